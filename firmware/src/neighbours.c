@@ -3,17 +3,11 @@
 
 void tp_nbr_init(tp_nbr_table *t)
 {
+    int i;
+    for (i = 0; i < TP_NBR_MAX; i++)
+        t->id[i] = TP_ROBOT_NONE;
     t->n = 0;
     t->sides = 0;
-}
-
-int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
-{
-    int i;
-    for (i = 0; i < t->n; i++)
-        if (t->e[i].id == id)
-            return i;
-    return -1;
 }
 
 int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id)
@@ -41,8 +35,8 @@ int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id)
     }
     if (t->n >= TP_NBR_MAX)
         return -1;
+    t->id[t->n] = id;
     e = &t->e[t->n++];
-    e->id = id;
     e->last = 0;
     e->bearing = 0;
     e->flags = TP_NBR_SIDE;
@@ -52,10 +46,11 @@ int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id)
     return 0;
 }
 
-static void nbr_fill(tp_nbr *e, tp_robot_id id, tp_time now, tp_bearing bearing,
+static void nbr_fill(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_bearing bearing,
                      uint8_t role, uint8_t ver, uint8_t flags)
 {
-    e->id = id;
+    tp_nbr *e = &t->e[i];
+    t->id[i] = id;
     e->last = now;
     e->bearing = bearing;
     e->flags = flags;
@@ -63,31 +58,22 @@ static void nbr_fill(tp_nbr *e, tp_robot_id id, tp_time now, tp_bearing bearing,
     e->role = role;
 }
 
-int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now, tp_bearing bearing,
-                 uint8_t role, uint8_t ver, tp_robot_id *evicted, int *ver_changed)
+int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_bearing bearing,
+                      uint8_t role, uint8_t ver, tp_robot_id *evicted)
 {
-    int i = tp_nbr_find(t, id), victim = -1;
+    int victim = -1;
     uint16_t victim_age = 1;
-
-    *ver_changed = 0;
-    if (i >= 0) {
+    if (i >= 0) { /* a side heard (again) */
         tp_nbr *e = &t->e[i];
         e->last = now;
         e->bearing = bearing;
         e->role = role;
-        if (!(e->flags & TP_NBR_ALIVE)) { /* a side heard (again) */
-            e->flags |= TP_NBR_ALIVE;
-            e->ver = ver;
-            return TP_NBR_FOUND;
-        }
-        if (e->ver != ver) {
-            e->ver = ver;
-            *ver_changed = 1;
-        }
-        return TP_NBR_UPDATED;
+        e->flags |= TP_NBR_ALIVE;
+        e->ver = ver;
+        return TP_NBR_FOUND;
     }
     if (t->n < TP_NBR_MAX) {
-        nbr_fill(&t->e[t->n++], id, now, bearing, role, ver, TP_NBR_ALIVE);
+        nbr_fill(t, t->n++, id, now, bearing, role, ver, TP_NBR_ALIVE);
         return TP_NBR_FOUND;
     }
     /* Full: the stalest non-side entry that has missed a round. */
@@ -103,8 +89,8 @@ int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now, tp_bearing bearin
     }
     if (victim < 0)
         return TP_NBR_REFUSED;
-    *evicted = t->e[victim].id;
-    nbr_fill(&t->e[victim], id, now, bearing, role, ver, TP_NBR_ALIVE);
+    *evicted = t->id[victim];
+    nbr_fill(t, victim, id, now, bearing, role, ver, TP_NBR_ALIVE);
     return TP_NBR_EVICTED;
 }
 
@@ -114,11 +100,14 @@ int tp_nbr_expire(tp_nbr_table *t, tp_time now, uint8_t timeout, tp_robot_id *lo
     while (i < t->n) {
         tp_nbr *e = &t->e[i];
         if ((e->flags & TP_NBR_ALIVE) && tp_age16(now, e->last) >= timeout) {
-            lost[n_lost++] = e->id;
+            lost[n_lost++] = t->id[i];
             if (e->flags & TP_NBR_SIDE) {
                 e->flags &= (uint8_t)~TP_NBR_ALIVE;
             } else { /* free the slot: the last entry takes it */
-                *e = t->e[--t->n];
+                --t->n;
+                *e = t->e[t->n];
+                t->id[i] = t->id[t->n];
+                t->id[t->n] = TP_ROBOT_NONE;
                 continue; /* look at the moved entry in this slot */
             }
         }

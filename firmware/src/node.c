@@ -168,26 +168,25 @@ static void node_drop(tp_node *n, tp_drop reason)
 
 static void node_rx_ir(tp_node *n, const tp_rx *rx)
 {
-    tp_msg m;
+    tp_beacon b;
     tp_robot_id evicted = TP_ROBOT_NONE;
     int ver_changed, r;
-    tp_drop d = tp_wire_decode(TP_CHAN_IR, rx->data, rx->len, &m);
+    tp_drop d = tp_wire_decode_beacon(rx->data, rx->len, &b); /* IR carries beacons only */
     if (d != TP_DROP_NONE) {
         node_drop(n, d);
         return;
     }
-    /* only beacons pass the decoder on IR */
-    if (m.u.beacon.id == n->id) {
+    if (b.id == n->id) {
         node_drop(n, TP_DROP_OWN_ID);
         return;
     }
     n->stats.rx[TP_MSG_BEACON]++;
-    if (m.u.beacon.role == TP_ROLE_PATROLLER) {
+    if (b.role == TP_ROLE_PATROLLER) {
         n->stats.ignore[TP_IGN_PATROLLER_BEACON]++;
         return;
     }
-    r = tp_nbr_heard(&n->nbrs, m.u.beacon.id, n->now, rx->bearing, m.u.beacon.role,
-                     m.u.beacon.ver, &evicted, &ver_changed);
+    r = tp_nbr_heard(&n->nbrs, b.id, n->now, rx->bearing, b.role,
+                     b.ver, &evicted, &ver_changed);
     switch (r) {
     case TP_NBR_UPDATED:
         if (ver_changed)
@@ -206,7 +205,7 @@ static void node_rx_ir(tp_node *n, const tp_rx *rx)
             if (n->own[k].pub == 0)
                 n->own[k].pub = 1;
         n->pub_pending = n->tris.n_owned > 0;
-        tp_node_event(n, TP_EV_NBR_FOUND, 0, m.u.beacon.id, TP_TRI_NONE, TP_TRI_NONE);
+        tp_node_event(n, TP_EV_NBR_FOUND, 0, b.id, TP_TRI_NONE, TP_TRI_NONE);
         break;
     }
     default: /* TP_NBR_REFUSED */
@@ -364,12 +363,11 @@ static void node_refresh(tp_node *n)
 
 static void node_beacon(tp_node *n, tp_outbox *out)
 {
-    tp_msg m;
-    m.type = TP_MSG_BEACON;
-    m.u.beacon.id = n->id;
-    m.u.beacon.role = n->role;
-    m.u.beacon.ver = n->ver;
-    out->ir_len = (uint8_t)tp_wire_encode(&m, out->ir, TP_IR_PAYLOAD_MAX);
+    tp_beacon b;
+    b.id = n->id;
+    b.role = n->role;
+    b.ver = n->ver;
+    out->ir_len = (uint8_t)tp_wire_encode_beacon(&b, out->ir, TP_IR_PAYLOAD_MAX);
     if (out->ir_len)
         n->stats.tx[TP_MSG_BEACON]++;
 }
@@ -390,11 +388,20 @@ void tp_node_step(tp_node *n, const tp_inbox *in, tp_outbox *out)
 
     if (in != NULL && in->rx != NULL) {
         /* IR first: the neighbour table is current before radio data is
-         * judged against it. */
-        for (i = 0; i < in->n; i++)
-            if (in->rx[i].chan == TP_CHAN_IR)
+         * judged against it.  The second pass covers only the span where
+         * radio messages were seen (a HAL that queues them after the
+         * beacons makes it exactly those). */
+        int first = in->n, last = -1;
+        for (i = 0; i < in->n; i++) {
+            if (in->rx[i].chan == TP_CHAN_IR) {
                 node_rx_ir(n, &in->rx[i]);
-        for (i = 0; i < in->n; i++)
+            } else {
+                if (first > i)
+                    first = i;
+                last = i;
+            }
+        }
+        for (i = first; i <= last; i++)
             if (in->rx[i].chan != TP_CHAN_IR)
                 node_rx_radio(n, &in->rx[i], q, &nq, &reply, &have_reply);
     }
@@ -461,7 +468,7 @@ int tp_node_nbr_info(const tp_node *n, int i, tp_nbr_info *out)
     if (i < 0 || i >= n->nbrs.n)
         return TP_NODE_EINVAL;
     e = &n->nbrs.e[i];
-    out->id = e->id;
+    out->id = n->nbrs.id[i];
     out->age = tp_age16(n->now, e->last);
     out->bearing = e->bearing;
     out->side = (e->flags & TP_NBR_SIDE) != 0;

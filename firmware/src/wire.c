@@ -43,6 +43,13 @@ static int wire_tri_ok(tp_tri_id t)
     return t <= TP_TRI_ID_MAX;
 }
 
+static tp_drop wire_check_beacon(const tp_beacon *b)
+{
+    if (b->id == TP_ROBOT_NONE || b->role > 1)
+        return TP_DROP_BAD_FIELD;
+    return TP_DROP_NONE;
+}
+
 static tp_drop wire_check_owner(const tp_owner_msg *o)
 {
     unsigned i;
@@ -120,9 +127,7 @@ tp_drop tp_wire_check(const tp_msg *m)
 {
     switch (m->type) {
     case TP_MSG_BEACON:
-        if (m->u.beacon.id == TP_ROBOT_NONE || m->u.beacon.role > 1)
-            return TP_DROP_BAD_FIELD;
-        return TP_DROP_NONE;
+        return wire_check_beacon(&m->u.beacon);
     case TP_MSG_OWNER:
         return wire_check_owner(&m->u.owner);
     case TP_MSG_REQUEST:
@@ -160,14 +165,39 @@ static size_t wire_expected_len(uint8_t type, size_t len, uint8_t second)
     }
 }
 
+/* The checks in the order tp_wire_decode makes them, so that a bad beacon
+ * is dropped for the same reason on either path. */
+tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out)
+{
+    if (buf == 0 || len == 0)
+        return TP_DROP_TRUNCATED;
+    if (len > TP_IR_PAYLOAD_MAX)
+        return TP_DROP_OVERSIZED;
+    if (buf[0] != TP_MSG_BEACON)
+        return buf[0] == 0 || buf[0] >= TP_MSG_TYPES ? TP_DROP_UNKNOWN_TYPE
+                                                    : TP_DROP_WRONG_CHANNEL;
+    if (len != TP_WIRE_BEACON_LEN)
+        return len < TP_WIRE_BEACON_LEN ? TP_DROP_TRUNCATED : TP_DROP_OVERSIZED;
+    if (buf[1] & (uint8_t)~WIRE_FLAG_HI) /* reserved bits */
+        return TP_DROP_BAD_FIELD;
+    out->role = (uint8_t)(buf[1] >> 7);
+    out->id = wire_get16(buf + 2);
+    out->ver = buf[4];
+    return wire_check_beacon(out);
+}
+
 tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out)
 {
     uint8_t type;
     size_t need;
 
+    if (chan == TP_CHAN_IR) {
+        out->type = TP_MSG_BEACON;
+        return tp_wire_decode_beacon(buf, len, &out->u.beacon);
+    }
     if (buf == 0 || len == 0)
         return TP_DROP_TRUNCATED;
-    if (len > (chan == TP_CHAN_IR ? (size_t)TP_IR_PAYLOAD_MAX : (size_t)TP_RADIO_PAYLOAD_MAX))
+    if (len > TP_RADIO_PAYLOAD_MAX)
         return TP_DROP_OVERSIZED;
     type = buf[0];
     if (type == 0 || type >= TP_MSG_TYPES)
@@ -184,15 +214,6 @@ tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out
 
     out->type = type;
     switch (type) {
-    case TP_MSG_BEACON: {
-        tp_beacon *b = &out->u.beacon;
-        if (buf[1] & (uint8_t)~WIRE_FLAG_HI) /* reserved bits */
-            return TP_DROP_BAD_FIELD;
-        b->role = (uint8_t)(buf[1] >> 7);
-        b->id = wire_get16(buf + 2);
-        b->ver = buf[4];
-        break;
-    }
     case TP_MSG_OWNER: {
         tp_owner_msg *o = &out->u.owner;
         unsigned i;
@@ -250,6 +271,18 @@ tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out
     return tp_wire_check(out);
 }
 
+size_t tp_wire_encode_beacon(const tp_beacon *b, uint8_t *buf, size_t cap)
+{
+    if (b == 0 || buf == 0 || wire_check_beacon(b) != TP_DROP_NONE ||
+        cap < TP_WIRE_BEACON_LEN)
+        return 0;
+    buf[0] = TP_MSG_BEACON;
+    buf[1] = b->role ? WIRE_FLAG_HI : 0;
+    wire_put16(buf + 2, b->id);
+    buf[4] = b->ver;
+    return TP_WIRE_BEACON_LEN;
+}
+
 size_t tp_wire_encode(const tp_msg *m, uint8_t *buf, size_t cap)
 {
     size_t len;
@@ -257,14 +290,7 @@ size_t tp_wire_encode(const tp_msg *m, uint8_t *buf, size_t cap)
         return 0;
     switch (m->type) {
     case TP_MSG_BEACON:
-        len = TP_WIRE_BEACON_LEN;
-        if (cap < len)
-            return 0;
-        buf[0] = TP_MSG_BEACON;
-        buf[1] = m->u.beacon.role ? WIRE_FLAG_HI : 0;
-        wire_put16(buf + 2, m->u.beacon.id);
-        buf[4] = m->u.beacon.ver;
-        return len;
+        return tp_wire_encode_beacon(&m->u.beacon, buf, cap);
     case TP_MSG_OWNER: {
         const tp_owner_msg *o = &m->u.owner;
         unsigned i;

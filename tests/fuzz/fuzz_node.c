@@ -87,7 +87,7 @@ static void fz_check_mapping(const tp_node *n)
         n->tris.e[1].v[0] != 1 || !(n->tris.e[0].flags & TP_TRI_OWNED))
         abort();
     for (i = 0; i < n->nbrs.n; i++)
-        if (n->nbrs.e[i].id == 1 || n->nbrs.e[i].id == TP_ROBOT_NONE)
+        if (n->nbrs.id[i] == 1 || n->nbrs.id[i] == TP_ROBOT_NONE)
             abort();
     for (i = n->tris.n_owned; i < n->tris.n; i++)
         if (n->tris.e[i].flags & TP_TRI_OWNED)

@@ -31,8 +31,9 @@ extern "C" {
 #define TP_NBR_SIDE 0x01u  /* deployed triangulation neighbour */
 #define TP_NBR_ALIVE 0x02u /* heard within the timeout */
 
+/* Slot i of the table: its id is id[i] of the table (kept apart, so that
+ * a lookup compares one short array). */
 typedef struct tp_nbr {
-    tp_robot_id id;
     tp_time last;       /* round last heard (meaningful while alive) */
     tp_bearing bearing; /* of the last beacon heard */
     uint8_t flags;      /* TP_NBR_* */
@@ -41,6 +42,7 @@ typedef struct tp_nbr {
 } tp_nbr;
 
 typedef struct tp_nbr_table {
+    tp_robot_id id[TP_NBR_MAX]; /* of slot i; TP_ROBOT_NONE beyond n */
     tp_nbr e[TP_NBR_MAX];
     uint8_t n;     /* e[0..n) in use */
     uint8_t sides; /* how many of them are sides */
@@ -58,8 +60,36 @@ void tp_nbr_init(tp_nbr_table *t);
 /* Deployment: add a side.  0 added, 1 already there, -1 table full. */
 int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id);
 
-/* Slot of `id`, or -1. */
-int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id);
+/* Slot of `id`, or -1.  Inline, as the common case of tp_nbr_heard: a
+ * robot hears a dozen beacons a round and the emulator steps 10^4-10^5
+ * robots.  Up to 32 slots, every slot is compared without an early exit:
+ * the slot of a message's sender is unpredictable, and an exit there costs
+ * a mispredicted branch, more than the dozen compares (measured: +9% robot-
+ * rounds per second in the emulator).  Ids in the table are distinct. */
+static inline int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
+{
+    int i;
+#if TP_NBR_MAX <= 32
+    uint32_t hit = 0;
+    for (i = 0; i < TP_NBR_MAX; i++)
+        hit |= (uint32_t)(t->id[i] == id) << i;
+    hit &= (uint32_t)(((uint64_t)1u << t->n) - 1u); /* slots in use */
+    if (hit == 0)
+        return -1;
+#if defined(__GNUC__)
+    return __builtin_ctz(hit);
+#else
+    for (i = 0; !(hit & 1u); i++)
+        hit >>= 1;
+    return i;
+#endif
+#else
+    for (i = 0; i < t->n; i++)
+        if (t->id[i] == id)
+            return i;
+    return -1;
+#endif
+}
 
 /* 1 when `id` is in the table and alive. */
 int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id);
@@ -67,11 +97,35 @@ int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id);
 /* 1 when `id` is a deployed side. */
 int tp_nbr_is_side(const tp_nbr_table *t, tp_robot_id id);
 
+/* The part of tp_nbr_heard for a robot not alive in the table (slot i of
+ * a side not alive, or -1): it becomes alive in that slot, a free one or
+ * an evicted one.  Returns TP_NBR_FOUND, _EVICTED or _REFUSED. */
+int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_bearing bearing,
+                      uint8_t role, uint8_t ver, tp_robot_id *evicted);
+
 /* A beacon from `id` was heard in round `now`.  Returns a tp_nbr_result;
  * sets *evicted to the evicted id (TP_NBR_EVICTED) and *ver_changed to 1
- * when an alive entry's version changed. */
-int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now, tp_bearing bearing,
-                 uint8_t role, uint8_t ver, tp_robot_id *evicted, int *ver_changed);
+ * when an alive entry's version changed.  Nearly every beacon comes from a
+ * robot already alive in the table: that case is inline. */
+static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
+                               tp_bearing bearing, uint8_t role, uint8_t ver,
+                               tp_robot_id *evicted, int *ver_changed)
+{
+    const int i = tp_nbr_find(t, id);
+    *ver_changed = 0;
+    if (i >= 0 && (t->e[i].flags & TP_NBR_ALIVE)) {
+        tp_nbr *e = &t->e[i];
+        e->last = now;
+        e->bearing = bearing;
+        e->role = role;
+        if (e->ver != ver) {
+            e->ver = ver;
+            *ver_changed = 1;
+        }
+        return TP_NBR_UPDATED;
+    }
+    return tp_nbr_heard_anew(t, i, id, now, bearing, role, ver, evicted);
+}
 
 /* End of round `now`: lose every alive entry silent for >= timeout rounds.
  * Their ids go to lost[] (room for TP_NBR_MAX); returns how many. */

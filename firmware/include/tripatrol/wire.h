@@ -133,6 +133,12 @@ typedef struct tp_msg {
  * or the reason for dropping (then *out is unspecified). */
 tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out);
 
+/* The IR channel carries beacons only, and a robot hears a dozen a round:
+ * these two are the whole IR path of tp_wire_decode / tp_wire_encode (same
+ * checks, same drop reasons), callable without building a tp_msg. */
+tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out);
+size_t tp_wire_encode_beacon(const tp_beacon *b, uint8_t *buf, size_t cap);
+
 /* Check a decoded or to-be-encoded message (the range rules of the table;
  * a REPLY must have status OK, a REFUSAL any other). */
 tp_drop tp_wire_check(const tp_msg *m);
