@@ -45,52 +45,48 @@ typedef struct wld_inbox {
     uint16_t n, n_radio;
 } wld_inbox;
 
-static int wld_lost(tp_world *w, const tp_wbot *rcv)
-{
-    const uint32_t p = rcv->burst_bad ? w->loss_bad : w->loss_good;
-    return p != 0 && wld_rand32(w) < p;
-}
-
-static void wld_deliver(tp_world *w, wld_inbox *in, const tp_wbot *rcv, const uint8_t *data,
+/* One message reaches the receiver, unless lost (`loss`: the receiver's
+ * loss probability * 2^32 in its current burst state) or its inbox is
+ * full.  Deliveries heard are counted once per step, from the inbox. */
+static void wld_deliver(tp_world *w, wld_inbox *in, uint32_t loss, const uint8_t *data,
                         uint8_t len, uint8_t chan, tp_bearing bearing)
 {
-    if (wld_lost(w, rcv)) {
+    tp_rx *slot;
+    if (loss != 0 && wld_rand32(w) < loss) {
         w->c.lost++;
         return;
     }
-    {
-        tp_rx *slot;
-        if (in->n + in->n_radio >= TP_WORLD_INBOX_MAX) {
-            w->c.inbox_full++;
-            return;
-        }
-        slot = chan == TP_CHAN_IR ? &in->rx[in->n++] : &in->radio[in->n_radio++];
-        slot->data = data;
-        slot->len = len;
-        slot->chan = chan;
-        slot->bearing = bearing;
+    if (in->n + in->n_radio >= TP_WORLD_INBOX_MAX) {
+        w->c.inbox_full++;
+        return;
     }
-    w->c.heard++;
+    slot = chan == TP_CHAN_IR ? &in->rx[in->n++] : &in->radio[in->n_radio++];
+    slot->data = data;
+    slot->len = len;
+    slot->chan = chan;
+    slot->bearing = bearing;
 }
 
-/* Everything robot j sent that robot `rcv` has not heard yet. */
-static void wld_pull(tp_world *w, wld_inbox *in, const tp_wbot *rcv, int32_t j,
+/* Everything robot j sent that the receiver has not heard yet: the outbox
+ * versions sent in slots [since, now). */
+static void wld_pull(tp_world *w, wld_inbox *in, int64_t since, uint32_t loss, int32_t j,
                      tp_bearing bearing)
 {
-    const tp_wbot *snd = &w->bots[j];
+    const tp_wsent *s = &w->sent[j];
+    const int64_t now = w->slot;
     int v;
-    if (!snd->alive)
-        return;
     for (v = 0; v < 2; v++) {
         const tp_outbox *ob;
         int k;
-        if (snd->stamp[v] < rcv->last_pull || snd->stamp[v] >= w->slot)
+        if (s->stamp[v] < since || s->stamp[v] >= now)
+            continue;
+        if (s->ir_len[v])
+            wld_deliver(w, in, loss, s->ir[v], s->ir_len[v], TP_CHAN_IR, bearing);
+        if (s->n_radio[v] == 0)
             continue;
         ob = &w->out[2 * (int64_t)j + v];
-        if (ob->ir_len)
-            wld_deliver(w, in, rcv, ob->ir, ob->ir_len, TP_CHAN_IR, bearing);
         for (k = 0; k < ob->n_radio; k++)
-            wld_deliver(w, in, rcv, ob->radio[k], ob->radio_len[k], TP_CHAN_RADIO, bearing);
+            wld_deliver(w, in, loss, ob->radio[k], ob->radio_len[k], TP_CHAN_RADIO, bearing);
     }
 }
 
@@ -147,7 +143,7 @@ int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
     b->role = TP_ROLE_PATROLLER;
     b->next_slot = w->slot;
     b->last_pull = w->slot;
-    b->stamp[0] = b->stamp[1] = -1;
+    w->sent[pt->robot].stamp[0] = w->sent[pt->robot].stamp[1] = -1;
     if (p >= w->n_pat)
         w->n_pat = p + 1;
     if (tp_node_place_patroller(&w->nodes[pt->robot], (tp_tri_id)tri,
@@ -162,8 +158,11 @@ int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
 
 void tp_world_kill(tp_world *w, int32_t robot)
 {
-    if (robot >= 0 && robot < w->n_bots)
+    if (robot >= 0 && robot < w->n_bots) {
         w->bots[robot].alive = 0;
+        /* what it sent and nobody heard yet dies with it */
+        w->sent[robot].stamp[0] = w->sent[robot].stamp[1] = -1;
+    }
 }
 
 /* Move patrollers along; finished moves become arrivals. */
@@ -249,28 +248,32 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
     tp_wbot *b = &w->bots[i];
     wld_inbox in;
     tp_inbox inbox;
+    tp_wsent *sent = &w->sent[i];
     tp_outbox *ob;
     int32_t q;
+    const int64_t since = b->last_pull;
+    const uint32_t loss = b->burst_bad ? w->loss_bad : w->loss_good;
 
     in.n = in.n_radio = 0;
     if (pat < 0) {
         /* a mapping robot: its static links, then the patrollers in range */
         for (q = w->link_off[i]; q < w->link_off[i + 1]; q++)
-            wld_pull(w, &in, b, w->link_to[q], w->link_bearing[q]);
+            wld_pull(w, &in, since, loss, w->link_to[q], w->link_bearing[q]);
         if (b->extra_slot == w->slot)
             for (q = b->extra_head; q >= 0; q = w->pair_next[q]) {
                 const tp_wbot *pb = &w->bots[w->pats[w->pair_pat[q]].robot];
-                wld_pull(w, &in, b, w->pats[w->pair_pat[q]].robot,
+                wld_pull(w, &in, since, loss, w->pats[w->pair_pat[q]].robot,
                          tp_world_bearing(b->x, b->y, b->heading, pb->x, pb->y, w->sectors));
             }
     } else {
         /* a patroller hears the mapping robots in range */
         WLD_FOR_NEAR(w, b->x, b->y, m, {
             const tp_wbot *mb = &w->bots[m];
-            wld_pull(w, &in, b, m,
+            wld_pull(w, &in, since, loss, m,
                      tp_world_bearing(b->x, b->y, b->heading, mb->x, mb->y, w->sectors));
         });
     }
+    w->c.heard += (uint64_t)in.n + in.n_radio;
 
     /* the receiver's burst state moves once per step */
     if (w->p_enter_bad != 0) {
@@ -288,7 +291,10 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
     }
     ob = &w->out[2 * (int64_t)i + b->cur];
     tp_node_step(&w->nodes[i], &inbox, ob);
-    b->stamp[b->cur] = w->slot;
+    sent->stamp[b->cur] = w->slot;
+    sent->ir_len[b->cur] = ob->ir_len;
+    sent->n_radio[b->cur] = ob->n_radio;
+    memcpy(sent->ir[b->cur], ob->ir, sizeof sent->ir[0]);
     b->cur ^= 1u;
     b->last_pull = w->slot;
     if (ob->ir_len)
@@ -351,7 +357,8 @@ int tp_world_init_robot(tp_world *w, int32_t i, uint16_t id, uint8_t role, uint8
         return TP_WORLD_EINVAL;
     b = &w->bots[i];
     b->role = role;
-    b->stamp[0] = b->stamp[1] = -1;
+    memset(&w->sent[i], 0, sizeof w->sent[i]);
+    w->sent[i].stamp[0] = w->sent[i].stamp[1] = -1;
     b->extra_head = -1;
     b->extra_slot = -1;
     b->cur = 0;

@@ -34,7 +34,6 @@ typedef struct tp_wbot {
     double heading;       /* radians; bearings are relative to it */
     int64_t next_slot;    /* the slot of its next step */
     int64_t last_pull;    /* messages sent in slots >= this are new to it */
-    int64_t stamp[2];     /* send slot of outbox version 0 / 1 (-1: none) */
     uint8_t alive;
     uint8_t role;         /* tp_role */
     uint8_t burst_bad;    /* Gilbert-Elliott state of its receiver */
@@ -42,6 +41,18 @@ typedef struct tp_wbot {
     int32_t extra_head;   /* first entry of the patrollers in range (pair pool) */
     int64_t extra_slot;   /* the slot extra_head belongs to */
 } tp_wbot;
+
+/* What robot i put on the air, as its receivers read it: the send slots
+ * of its two outbox versions and copies of their IR beacons and radio
+ * counts.  Every robot reads a dozen of these per round, so they are kept
+ * apart from the rest (32 bytes, two robots to a cache line); the radio
+ * bytes, rarer, stay in the outbox. */
+typedef struct tp_wsent {
+    int64_t stamp[2];   /* send slot of outbox version 0 / 1 (-1: none, or dead) */
+    uint8_t ir_len[2];
+    uint8_t n_radio[2];
+    uint8_t ir[2][TP_IR_PAYLOAD_MAX];
+} tp_wsent;
 
 /* Patroller motion. */
 typedef struct tp_wpat {
@@ -77,6 +88,7 @@ typedef struct tp_world {
     tp_node *nodes;             /* n_bots */
     tp_outbox *out;             /* 2 * n_bots: versions 0 and 1 of robot i at 2i, 2i+1 */
     tp_wbot *bots;              /* n_bots */
+    tp_wsent *sent;             /* n_bots */
     tp_wpat *pats;              /* max_pat */
     /* static links between mapping robots (CSR, both directions), with the
      * bearing at which i hears each sender */

@@ -171,6 +171,7 @@ class World:
         self._nodes = ffi.new("char[]", lib.tp_world_node_size() * n_bots)
         self._out = ffi.new("char[]", lib.tp_world_outbox_size() * 2 * n_bots)
         self._bots = ffi.new("tp_wbot[]", n_bots)
+        self._sent = ffi.new("tp_wsent[]", n_bots)
         self._pats = ffi.new("tp_wpat[]", max(self.max_pat, 1))
         pair_cap = max(self.max_pat, 1) * 256
         self._pair_pat = ffi.new("int32_t[]", pair_cap)
@@ -181,7 +182,7 @@ class World:
         w.n_map, w.n_bots, w.n_tri, w.n_pat, w.max_pat = self.n_map, n_bots, self.n_tri, 0, self.max_pat
         w.nodes = ffi.cast("struct tp_node *", self._nodes)
         w.out = ffi.cast("struct tp_outbox *", self._out)
-        w.bots, w.pats = self._bots, self._pats
+        w.bots, w.sent, w.pats = self._bots, self._sent, self._pats
         k = self._keep
         w.link_off = ffi.from_buffer("int32_t[]", k["link_off"])
         w.link_to = ffi.from_buffer("int32_t[]", k["link_to"])
@@ -318,7 +319,7 @@ class World:
 
     # ---- state -------------------------------------------------------------
     def _buffers(self):
-        return [self._nodes, self._out, self._bots, self._pats, self._log]
+        return [self._nodes, self._out, self._bots, self._sent, self._pats, self._log]
 
     def snapshot(self) -> dict:
         self._drain()
