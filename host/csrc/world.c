@@ -67,27 +67,57 @@ static void wld_deliver(tp_world *w, wld_inbox *in, uint32_t loss, const uint8_t
     slot->bearing = bearing;
 }
 
+/* The radio messages of robot j's outbox version v. */
+static void wld_pull_radio(tp_world *w, wld_inbox *in, uint32_t loss, int32_t j, int v,
+                           tp_bearing bearing)
+{
+    const tp_outbox *ob = &w->out[2 * (int64_t)j + v];
+    int k;
+    for (k = 0; k < ob->n_radio; k++)
+        wld_deliver(w, in, loss, ob->radio[k], ob->radio_len[k], TP_CHAN_RADIO, bearing);
+}
+
 /* Everything robot j sent that the receiver has not heard yet: the outbox
- * versions sent in slots [since, now). */
+ * versions sent in slots [since, now), version 0 first. */
 static void wld_pull(tp_world *w, wld_inbox *in, int64_t since, uint32_t loss, int32_t j,
                      tp_bearing bearing)
 {
     const tp_wsent *s = &w->sent[j];
     const int64_t now = w->slot;
-    int v;
-    for (v = 0; v < 2; v++) {
-        const tp_outbox *ob;
-        int k;
-        if (s->stamp[v] < since || s->stamp[v] >= now)
-            continue;
-        if (s->ir_len[v])
-            wld_deliver(w, in, loss, s->ir[v], s->ir_len[v], TP_CHAN_IR, bearing);
-        if (s->n_radio[v] == 0)
-            continue;
-        ob = &w->out[2 * (int64_t)j + v];
-        for (k = 0; k < ob->n_radio; k++)
-            wld_deliver(w, in, loss, ob->radio[k], ob->radio_len[k], TP_CHAN_RADIO, bearing);
+    const unsigned new0 = (s->stamp[0] >= since) & (s->stamp[0] < now);
+    const unsigned new1 = (s->stamp[1] >= since) & (s->stamp[1] < now);
+    if (loss == 0 && in->n + in->n_radio + 2 <= TP_WORLD_INBOX_MAX) {
+        /* Lossless, with room: the beacons go in without a branch on which
+         * version is new (that changes from sender to sender: a
+         * mispredicted branch at every other one).  An entry not counted
+         * in n is overwritten by the next. */
+        tp_rx *slot = &in->rx[in->n];
+        slot->data = s->ir[0];
+        slot->len = s->ir_len[0];
+        slot->chan = TP_CHAN_IR;
+        slot->bearing = bearing;
+        in->n = (uint16_t)(in->n + (new0 & (s->ir_len[0] != 0)));
+        slot = &in->rx[in->n];
+        slot->data = s->ir[1];
+        slot->len = s->ir_len[1];
+        slot->chan = TP_CHAN_IR;
+        slot->bearing = bearing;
+        in->n = (uint16_t)(in->n + (new1 & (s->ir_len[1] != 0)));
+        if (new0 && s->n_radio[0])
+            wld_pull_radio(w, in, 0, j, 0, bearing);
+        if (new1 && s->n_radio[1])
+            wld_pull_radio(w, in, 0, j, 1, bearing);
+        return;
     }
+    /* the general case, in the order the losses are drawn */
+    if (new0 && s->ir_len[0])
+        wld_deliver(w, in, loss, s->ir[0], s->ir_len[0], TP_CHAN_IR, bearing);
+    if (new0 && s->n_radio[0])
+        wld_pull_radio(w, in, loss, j, 0, bearing);
+    if (new1 && s->ir_len[1])
+        wld_deliver(w, in, loss, s->ir[1], s->ir_len[1], TP_CHAN_IR, bearing);
+    if (new1 && s->n_radio[1])
+        wld_pull_radio(w, in, loss, j, 1, bearing);
 }
 
 /* Runs BODY for every mapping robot m within range of (PX, PY), by the grid. */
