@@ -4,7 +4,7 @@
 void tp_nbr_init(tp_nbr_table *t)
 {
     int i;
-    for (i = 0; i < TP_NBR_MAX; i++)
+    for (i = 0; i < TP_NBR_ID_SLOTS; i++)
         t->id[i] = TP_ROBOT_NONE;
     t->n = 0;
     t->sides = 0;

@@ -166,6 +166,45 @@ static void test_wrap(void)
     }
 }
 
+/* tp_nbr_find against a plain scan, through a long random history of
+ * beacons, expiries and sides (the table's slots move on expiry), for ids
+ * in the table, ids not in it and TP_ROBOT_NONE.  Built twice: with the
+ * host's SSE2 lookup and with the plain C one (test_neighbours_portable.c). */
+static void test_find_matches_scan(void)
+{
+    tp_nbr_table t;
+    tp_robot_id ev, lost[TP_NBR_MAX];
+    uint32_t rng = 12345u;
+    int vc, step, k, i;
+    tp_time now = 0;
+    tp_nbr_init(&t);
+    for (k = 0; k < 4; k++)
+        tp_nbr_add_side(&t, (tp_robot_id)(1000 + 17 * k));
+    for (step = 0; step < 20000; step++) {
+        tp_robot_id probe;
+        rng = rng * 1103515245u + 12345u;
+        if ((rng >> 28) < 11) { /* a beacon from one of 40 robots, some sides */
+            tp_robot_id id = (tp_robot_id)(1000 + 17 * ((rng >> 8) % 40));
+            heard(&t, id, now, 0, &ev, &vc);
+        } else {
+            now++;
+            tp_nbr_expire(&t, now, 4, lost);
+        }
+        for (i = t.n; i < TP_NBR_ID_SLOTS; i++)
+            CHECK_EQ(t.id[i], TP_ROBOT_NONE);
+        for (k = -1; k <= 40; k++) {
+            int want = -1;
+            probe = k < 0 ? TP_ROBOT_NONE : (tp_robot_id)(1000 + 17 * k);
+            for (i = 0; i < t.n; i++)
+                if (t.id[i] == probe)
+                    want = i;
+            CHECK_EQ(tp_nbr_find(&t, probe), want);
+        }
+        CHECK_EQ(tp_nbr_find(&t, 1), -1);
+    }
+    CHECK(t.n > TP_NBR_MAX / 2); /* the history did fill the table */
+}
+
 int main(void)
 {
     RUN(test_insert_refresh);
@@ -175,5 +214,10 @@ int main(void)
     RUN(test_overflow_never_evicts_sides);
     RUN(test_expire_many);
     RUN(test_wrap);
+    RUN(test_find_matches_scan);
+#ifdef TP_NBR_SSE2
+    return check_report("test_neighbours (SSE2 lookup)");
+#else
     return check_report("test_neighbours");
+#endif
 }
