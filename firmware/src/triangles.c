@@ -76,9 +76,10 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
     const int member = (a == self || b == self);
     int i;
 
-    if (tri_known_same(t, owner, r) >= 0)
-        return TP_TRI_SAME; /* the common case: a repeated announce */
-
+    /* The cheap tests first, then the table: most records a robot hears
+     * are of triangles it does not keep, and a triangle it keeps passed
+     * all of these when it was learned (sides and owned triangles never
+     * change), so the order changes no verdict. */
     if (owner == self || a == b || owner == a || owner == b || r->tri > TP_TRI_ID_MAX)
         return TP_TRI_IMPOSSIBLE;
     if (role == TP_ROLE_PATROLLER) {
@@ -99,6 +100,8 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
         if (!relevant)
             return TP_TRI_IGNORED;
     }
+    if (tri_known_same(t, owner, r) >= 0)
+        return TP_TRI_SAME; /* the common case: a repeated announce */
     for (i = 0; i < t->n; i++) {
         const tp_tri *e = &t->e[i];
         if (e->id == r->tri) {
