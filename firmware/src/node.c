@@ -152,7 +152,7 @@ int tp_node_across(const tp_node *n, int k, int s)
         const tp_tri *e = &t->e[j];
         if (j == k || !(e->flags & TP_TRI_VALID) || !tp_tri_has(e, x) || !tp_tri_has(e, y))
             continue;
-        if (best < 0 || e->id < t->e[best].id)
+        if (best < 0 || t->id[j] < t->id[best])
             best = j;
     }
     return best;
@@ -355,7 +355,7 @@ static void node_refresh(tp_node *n)
                 else
                     n->stats.tri_down++;
                 tp_node_event(n, (mask & bit) ? TP_EV_TRI_UP : TP_EV_TRI_DOWN, 0,
-                              TP_ROBOT_NONE, n->tris.e[k].id, TP_TRI_NONE);
+                              TP_ROBOT_NONE, n->tris.id[k], TP_TRI_NONE);
             }
         }
     }
@@ -495,7 +495,7 @@ int tp_node_tri_info(const tp_node *n, int i, tp_tri_info *out)
         return TP_NODE_EINVAL;
     e = &n->tris.e[i];
     memset(out, 0, sizeof *out);
-    out->id = e->id;
+    out->id = n->tris.id[i];
     out->owner = e->v[0];
     out->v[0] = e->v[0];
     out->v[1] = e->v[1];
@@ -513,7 +513,7 @@ int tp_node_tri_info(const tp_node *n, int i, tp_tri_info *out)
         const tp_owned *o = &n->own[i];
         for (k = 0; k < 3; k++) {
             const int j = tp_node_across(n, i, k);
-            out->across[k] = j >= 0 ? n->tris.e[j].id : TP_TRI_NONE;
+            out->across[k] = j >= 0 ? n->tris.id[j] : TP_TRI_NONE;
             out->edge_age[k] = node_age_or_never(n, (o->never >> k) & 1u, o->edge[k].stamp);
             out->edge_uses[k] = o->edge[k].uses;
         }

@@ -38,9 +38,9 @@ void tp_patrol_decide(tp_node *n, int k, tp_decision *d)
         if (slot < 0)
             continue;
         /* insert in increasing triangle id */
-        for (j = nc; j > 0 && c[j - 1].id > n->tris.e[slot].id; j--)
+        for (j = nc; j > 0 && c[j - 1].id > n->tris.id[slot]; j--)
             c[j] = c[j - 1];
-        c[j].id = n->tris.e[slot].id;
+        c[j].id = n->tris.id[slot];
         c[j].slot = (uint8_t)slot;
         c[j].side = (uint8_t)s;
         nc++;
@@ -82,7 +82,7 @@ void tp_patrol_decide(tp_node *n, int k, tp_decision *d)
         tp_tri_side(t, c[pick].side, &x, &y);
         d->status = TP_REPLY_OK;
         d->side = c[pick].side;
-        d->next = w->id;
+        d->next = n->tris.id[c[pick].slot];
         d->next_owner = w->v[0];
         d->side_a = x < y ? x : y;
         d->side_b = x < y ? y : x;
@@ -285,7 +285,7 @@ void tp_patrol_publish(tp_node *n, tp_outbox *out)
                 continue;
             }
             rec = &o->rec[o->n];
-            rec->tri = e->id;
+            rec->tri = t->id[k];
             rec->a = e->v[1];
             rec->b = e->v[2];
             if (e->flags & TP_TRI_NEVER) {

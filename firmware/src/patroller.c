@@ -71,20 +71,20 @@ tp_tri_id tp_patroller_locate(const tp_node *n, tp_robot_id *owner)
             !ptl_heard(n, e->v[1], TP_LOCATE_FRESH, &b1) ||
             !ptl_heard(n, e->v[2], TP_LOCATE_FRESH, &b2))
             continue;
-        if (e->id == p->cur) {
+        if (t->id[j] == p->cur) {
             best_in = j;
             break;
         }
-        if (tp_bearings_surround(b0, b1, b2) && (best_in < 0 || e->id < t->e[best_in].id))
+        if (tp_bearings_surround(b0, b1, b2) && (best_in < 0 || t->id[j] < t->id[best_in]))
             best_in = j;
-        if (best_any < 0 || e->id < t->e[best_any].id)
+        if (best_any < 0 || t->id[j] < t->id[best_any])
             best_any = j;
     }
     j = best_in >= 0 ? best_in : best_any;
     if (j < 0)
         return TP_TRI_NONE;
     *owner = t->e[j].v[0];
-    return t->e[j].id;
+    return t->id[j];
 }
 
 int tp_patroller_match(const tp_node *n, const tp_reply *r)

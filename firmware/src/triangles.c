@@ -3,17 +3,11 @@
 
 void tp_tri_init(tp_tri_table *t)
 {
+    int i;
+    for (i = 0; i < TP_TRI_ID_SLOTS; i++)
+        t->id[i] = TP_TRI_NONE;
     t->n = 0;
     t->n_owned = 0;
-}
-
-int tp_tri_find(const tp_tri_table *t, tp_tri_id id)
-{
-    int i;
-    for (i = 0; i < t->n; i++)
-        if (t->e[i].id == id)
-            return i;
-    return -1;
 }
 
 int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a,
@@ -25,7 +19,7 @@ int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_i
     if (tp_tri_find(t, id) >= 0)
         return -2;
     e = &t->e[t->n];
-    e->id = id;
+    t->id[t->n] = id;
     e->v[0] = self;
     e->v[1] = a < b ? a : b;
     e->v[2] = a < b ? b : a;
@@ -104,7 +98,7 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
         return TP_TRI_SAME; /* the common case: a repeated announce */
     for (i = 0; i < t->n; i++) {
         const tp_tri *e = &t->e[i];
-        if (e->id == r->tri) {
+        if (t->id[i] == r->tri) {
             if (e->flags & TP_TRI_OWNED)
                 return TP_TRI_CONFLICT; /* someone claims a triangle we own */
             if (e->v[0] != owner && (e->flags & TP_TRI_VALID))
@@ -161,7 +155,7 @@ int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
                 slot = i;
     if (slot >= 0) {
         e = &t->e[slot];
-        changed = e->id != r->tri || e->v[0] != owner || e->v[1] != a || e->v[2] != b ||
+        changed = t->id[slot] != r->tri || e->v[0] != owner || e->v[1] != a || e->v[2] != b ||
                   e->ver != ver;
     } else {
         if (t->n < TP_TRI_MAX) {
@@ -186,7 +180,7 @@ int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
             e->visits = r->visits;
         return TP_TRI_SAME;
     }
-    e->id = r->tri;
+    t->id[slot] = r->tri;
     e->v[0] = owner;
     e->v[1] = a;
     e->v[2] = b;
@@ -211,8 +205,11 @@ int tp_tri_purge_owner(tp_tri_table *t, tp_robot_id owner)
 {
     int i = t->n_owned, purged = 0;
     while (i < t->n) {
-        if (t->e[i].v[0] == owner) {
-            t->e[i] = t->e[--t->n];
+        if (t->e[i].v[0] == owner) { /* the last entry takes the slot */
+            --t->n;
+            t->e[i] = t->e[t->n];
+            t->id[i] = t->id[t->n];
+            t->id[t->n] = TP_TRI_NONE;
             purged++;
             continue;
         }

@@ -215,7 +215,7 @@ int main(void)
     RUN(test_expire_many);
     RUN(test_wrap);
     RUN(test_find_matches_scan);
-#ifdef TP_NBR_SSE2
+#ifdef TP_IDMATCH_SSE2
     return check_report("test_neighbours (SSE2 lookup)");
 #else
     return check_report("test_neighbours");

@@ -205,8 +205,45 @@ static void test_overflow(void)
     hear(&nb, 1, 6, 1);
     tp_tri_refresh(&t, &nb, SELF);
     CHECK_EQ(tp_tri_learn(&t, &nb, SELF, TP_ROLE_PATROLLER, 1, 1, &r, 6), TP_TRI_CHANGED);
-    CHECK_EQ(t.e[0].id, 5000);
+    CHECK_EQ(t.id[0], 5000);
     CHECK_EQ(t.n, TP_TRI_MAX);
+}
+
+/* tp_tri_find against a plain scan while a patroller learns triangles of
+ * several owners and forgets owners (purge moves slots), for known ids,
+ * unknown ids and TP_TRI_NONE.  Built twice, as test_neighbours.c. */
+static void test_find_matches_scan(void)
+{
+    tp_tri_table t;
+    tp_nbr_table nb;
+    uint32_t rng = 777u;
+    int step, k, i;
+    tp_nbr_init(&nb);
+    tp_tri_init(&t);
+    for (k = 1; k <= 6; k++)
+        hear(&nb, (tp_robot_id)k, 5, 0);
+    for (step = 0; step < 5000; step++) {
+        rng = rng * 1103515245u + 12345u;
+        if ((rng >> 28) < 13) { /* owner o announces triangle 1000 + 7q */
+            const tp_robot_id o = (tp_robot_id)(1 + (rng >> 8) % 6);
+            const unsigned q = (rng >> 12) % 40;
+            tp_owner_rec r = rec((tp_tri_id)(1000 + 7 * q), (tp_robot_id)(100 + 2 * q),
+                                 (tp_robot_id)(101 + 2 * q), 0, 0);
+            tp_tri_learn(&t, &nb, SELF, TP_ROLE_PATROLLER, o, 0, &r, 5);
+        } else {
+            tp_tri_purge_owner(&t, (tp_robot_id)(1 + (rng >> 8) % 6));
+        }
+        for (i = t.n; i < TP_TRI_ID_SLOTS; i++)
+            CHECK_EQ(t.id[i], TP_TRI_NONE);
+        for (k = -1; k <= 40; k++) {
+            const tp_tri_id probe = k < 0 ? TP_TRI_NONE : (tp_tri_id)(1000 + 7 * k);
+            int want = -1;
+            for (i = 0; i < t.n; i++)
+                if (t.id[i] == probe)
+                    want = i;
+            CHECK_EQ(tp_tri_find(&t, probe), want);
+        }
+    }
 }
 
 int main(void)
@@ -216,5 +253,10 @@ int main(void)
     RUN(test_validity_follows_neighbours);
     RUN(test_impossible_and_conflicts);
     RUN(test_overflow);
+    RUN(test_find_matches_scan);
+#ifdef TP_IDMATCH_SSE2
+    return check_report("test_triangles (SSE2 lookup)");
+#else
     return check_report("test_triangles");
+#endif
 }

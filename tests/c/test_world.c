@@ -277,7 +277,7 @@ static void test_robot_dies(void)
             continue;
         for (j = 0; j < w->node[r].tris.n; j++) {
             const tp_tri *e = &w->node[r].tris.e[j];
-            if (tw_has(w->tri[e->id], victim))
+            if (tw_has(w->tri[w->node[r].tris.id[j]], victim))
                 CHECK(!(e->flags & TP_TRI_VALID));
         }
     }

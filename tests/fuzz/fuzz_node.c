@@ -83,7 +83,7 @@ static void fz_check_mapping(const tp_node *n)
     if (n->nbrs.n > TP_NBR_MAX || n->tris.n > TP_TRI_MAX || n->tris.n_owned != 2 ||
         n->nbrs.sides != 5)
         abort();
-    if (n->tris.e[0].id != 10 || n->tris.e[1].id != 11 || n->tris.e[0].v[0] != 1 ||
+    if (n->tris.id[0] != 10 || n->tris.id[1] != 11 || n->tris.e[0].v[0] != 1 ||
         n->tris.e[1].v[0] != 1 || !(n->tris.e[0].flags & TP_TRI_OWNED))
         abort();
     for (i = 0; i < n->nbrs.n; i++)

@@ -5,7 +5,8 @@
  * Every table of a robot has a fixed capacity chosen here; overflow is
  * handled by a documented rule and counted (docs/FIRMWARE.md), never
  * undefined.  A build may override any capacity with -DTP_...=N; the limits
- * checked below keep every index in 8 bits.  The defaults fit the r-one
+ * checked below keep every index in 8 bits and every table within 32
+ * slots.  The defaults fit the r-one
  * (platform.md: 12 neighbours kept, 4-round neighbour timeout) and keep
  * sizeof(tp_node) under 2 KB (tests/c/test_node.c checks it).
  */
@@ -67,11 +68,13 @@
 #define TP_DEFAULT_LOCATE_WAIT 4      /* patroller: rounds to wait for the corners */
 
 /* ---- limits ---------------------------------------------------------- */
-#if TP_NBR_MAX < 3 || TP_NBR_MAX > 250
-#error "TP_NBR_MAX must be in 3..250"
+/* Tables of at most 32 slots: a lookup compares them all into a 32-bit
+ * mask (tripatrol/idmatch.h). */
+#if TP_NBR_MAX < 3 || TP_NBR_MAX > 32
+#error "TP_NBR_MAX must be in 3..32"
 #endif
-#if TP_TRI_MAX < 1 || TP_TRI_MAX > 250
-#error "TP_TRI_MAX must be in 1..250"
+#if TP_TRI_MAX < 1 || TP_TRI_MAX > 32
+#error "TP_TRI_MAX must be in 1..32"
 #endif
 #if TP_OWNED_MAX < 1 || TP_OWNED_MAX > TP_TRI_MAX || TP_OWNED_MAX > 32
 #error "TP_OWNED_MAX must be in 1..min(TP_TRI_MAX, 32)"

@@ -24,14 +24,7 @@
 #include "tripatrol/config.h"
 #include "tripatrol/types.h"
 
-/* On a host with SSE2 (the emulator) a lookup compares 16 ids in one
- * instruction; everywhere else (the robot) it is plain C.  Both give the
- * same answer; TP_NBR_PORTABLE forces the plain one (tests/c compares
- * them). */
-#if defined(__SSE2__) && !defined(TP_NBR_PORTABLE) && TP_NBR_MAX <= 32
-#define TP_NBR_SSE2 1
-#include <emmintrin.h>
-#endif
+#include "tripatrol/idmatch.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -50,9 +43,9 @@ typedef struct tp_nbr {
     uint8_t role;       /* tp_role it published */
 } tp_nbr;
 
-/* The id array is padded to whole groups of 16 (the width of the SSE2
- * compare); slots from n on hold TP_ROBOT_NONE. */
-#define TP_NBR_ID_SLOTS ((TP_NBR_MAX + 15) / 16 * 16)
+/* The id array is padded for tp_idmatch16; slots from n on hold
+ * TP_ROBOT_NONE. */
+#define TP_NBR_ID_SLOTS TP_IDMATCH_PAD(TP_NBR_MAX)
 
 typedef struct tp_nbr_table {
     tp_robot_id id[TP_NBR_ID_SLOTS]; /* of slot i */
@@ -75,46 +68,10 @@ int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id);
 
 /* Slot of `id`, or -1.  Inline, as the common case of tp_nbr_heard: a
  * robot hears a dozen beacons a round and the emulator steps 10^4-10^5
- * robots.  Up to 32 slots, every slot is compared without an early exit:
- * the slot of a message's sender is unpredictable, and an exit there costs
- * a mispredicted branch, more than the dozen compares (measured in the
- * emulator: +9% robot-rounds per second, and +9% more with SSE2).  Ids in
- * the table are distinct, so at most one slot below n matches. */
+ * robots. */
 static inline int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
 {
-    int i;
-#if TP_NBR_MAX <= 32
-    uint32_t hit = 0;
-#if defined(TP_NBR_SSE2)
-    const __m128i key = _mm_set1_epi16((short)id);
-    for (i = 0; i < TP_NBR_ID_SLOTS; i += 16) {
-        const __m128i lo = _mm_loadu_si128((const __m128i *)(const void *)(t->id + i));
-        const __m128i hi = _mm_loadu_si128((const __m128i *)(const void *)(t->id + i + 8));
-        /* one bit per slot: equal lanes are -1, packed to bytes, sign bits taken */
-        hit |= (uint32_t)_mm_movemask_epi8(
-                   _mm_packs_epi16(_mm_cmpeq_epi16(lo, key), _mm_cmpeq_epi16(hi, key)))
-               << i;
-    }
-#else
-    for (i = 0; i < TP_NBR_MAX; i++)
-        hit |= (uint32_t)(t->id[i] == id) << i;
-#endif
-    hit &= (uint32_t)(((uint64_t)1u << t->n) - 1u); /* slots in use */
-    if (hit == 0)
-        return -1;
-#if defined(__GNUC__)
-    return __builtin_ctz(hit);
-#else
-    for (i = 0; !(hit & 1u); i++)
-        hit >>= 1;
-    return i;
-#endif
-#else
-    for (i = 0; i < t->n; i++)
-        if (t->id[i] == id)
-            return i;
-    return -1;
-#endif
+    return tp_idmatch_first(tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id), t->n);
 }
 
 /* 1 when `id` is in the table and alive. */

@@ -30,6 +30,7 @@
 #define TRIPATROL_TRIANGLES_H
 
 #include "tripatrol/config.h"
+#include "tripatrol/idmatch.h"
 #include "tripatrol/neighbours.h"
 #include "tripatrol/types.h"
 #include "tripatrol/wire.h"
@@ -49,8 +50,9 @@ extern "C" {
 /* Rounds a predicted visit is kept against older announcements. */
 #define TP_AHEAD_MAX 64u
 
+/* Slot i of the table; its id is id[i] of the table (kept apart for
+ * tp_idmatch32). */
 typedef struct tp_tri {
-    tp_tri_id id;
     tp_robot_id v[3]; /* corners: v[0] the owner, v[1] < v[2] */
     tp_time stamp;    /* last visit, on this robot's clock */
     tp_count visits;
@@ -58,7 +60,10 @@ typedef struct tp_tri {
     uint8_t flags;    /* TP_TRI_* */
 } tp_tri;
 
+#define TP_TRI_ID_SLOTS TP_IDMATCH_PAD(TP_TRI_MAX)
+
 typedef struct tp_tri_table {
+    tp_tri_id id[TP_TRI_ID_SLOTS]; /* of slot i; TP_TRI_NONE from n on */
     tp_tri e[TP_TRI_MAX];
     uint8_t n;       /* e[0..n) in use */
     uint8_t n_owned; /* e[0..n_owned) are owned */
@@ -81,8 +86,11 @@ void tp_tri_init(tp_tri_table *t);
 int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a,
                      tp_robot_id b);
 
-/* Slot of triangle `id`, or -1. */
-int tp_tri_find(const tp_tri_table *t, tp_tri_id id);
+/* Slot of triangle `id`, or -1 (inline: every record heard is looked up). */
+static inline int tp_tri_find(const tp_tri_table *t, tp_tri_id id)
+{
+    return tp_idmatch_first(tp_idmatch32(t->id, TP_TRI_ID_SLOTS, id), t->n);
+}
 
 /* 1 when record `r` has corner `v`. */
 static inline int tp_tri_has(const tp_tri *r, tp_robot_id v)
