@@ -83,41 +83,61 @@ static void wld_pull(tp_world *w, wld_inbox *in, int64_t since, uint32_t loss, i
                      tp_bearing bearing)
 {
     const tp_wsent *s = &w->sent[j];
-    const int64_t now = w->slot;
-    const unsigned new0 = (s->stamp[0] >= since) & (s->stamp[0] < now);
-    const unsigned new1 = (s->stamp[1] >= since) & (s->stamp[1] < now);
-    if (loss == 0 && in->n + in->n_radio + 2 <= TP_WORLD_INBOX_MAX) {
-        /* Lossless, with room: the beacons go in without a branch on which
-         * version is new (that changes from sender to sender: a
-         * mispredicted branch at every other one).  An entry not counted
-         * in n is overwritten by the next. */
-        tp_rx *slot = &in->rx[in->n];
-        slot->data = s->ir[0];
-        slot->len = s->ir_len[0];
-        slot->chan = TP_CHAN_IR;
-        slot->bearing = bearing;
-        in->n = (uint16_t)(in->n + (new0 & (s->ir_len[0] != 0)));
-        slot = &in->rx[in->n];
-        slot->data = s->ir[1];
-        slot->len = s->ir_len[1];
-        slot->chan = TP_CHAN_IR;
-        slot->bearing = bearing;
-        in->n = (uint16_t)(in->n + (new1 & (s->ir_len[1] != 0)));
-        if (new0 && s->n_radio[0])
-            wld_pull_radio(w, in, 0, j, 0, bearing);
-        if (new1 && s->n_radio[1])
-            wld_pull_radio(w, in, 0, j, 1, bearing);
-        return;
+    int v;
+    for (v = 0; v < 2; v++) {
+        if (s->stamp[v] < since || s->stamp[v] >= w->slot)
+            continue;
+        if (s->ir_len[v])
+            wld_deliver(w, in, loss, s->ir[v], s->ir_len[v], TP_CHAN_IR, bearing);
+        if (s->n_radio[v])
+            wld_pull_radio(w, in, loss, j, v, bearing);
     }
-    /* the general case, in the order the losses are drawn */
-    if (new0 && s->ir_len[0])
-        wld_deliver(w, in, loss, s->ir[0], s->ir_len[0], TP_CHAN_IR, bearing);
-    if (new0 && s->n_radio[0])
-        wld_pull_radio(w, in, loss, j, 0, bearing);
-    if (new1 && s->ir_len[1])
-        wld_deliver(w, in, loss, s->ir[1], s->ir_len[1], TP_CHAN_IR, bearing);
-    if (new1 && s->n_radio[1])
-        wld_pull_radio(w, in, loss, j, 1, bearing);
+}
+
+/* The most messages one sender's two outbox versions hold. */
+#define WLD_PER_SENDER (2 * (1 + TP_RADIO_TX_MAX))
+
+/* Mapping robot i hears its links, in a lossless world and when its inbox
+ * cannot fill (WLD_PER_SENDER messages per link fit): the deliveries of
+ * wld_pull for each link, in the same order, without its per-message
+ * checks; and the beacons go in without a branch on which version is new
+ * (that changes from sender to sender: a mispredicted branch at every
+ * other one).  The emulator's hottest loop. */
+static void wld_pull_links_lossless(tp_world *w, wld_inbox *in, int32_t i, int64_t since)
+{
+    /* locals, so that the byte stores into the inbox (which may alias
+     * anything, to the compiler) do not force reloads of *w */
+    const int64_t now = w->slot;
+    const int32_t *to = w->link_to, q1 = w->link_off[i + 1];
+    const uint8_t *bearings = w->link_bearing;
+    const tp_wsent *sent = w->sent;
+    tp_rx *rx = in->rx;
+    unsigned n = in->n;
+    int32_t q;
+    for (q = w->link_off[i]; q < q1; q++) {
+        const tp_wsent *s = &sent[to[q]];
+        const unsigned new0 = (s->stamp[0] >= since) & (s->stamp[0] < now);
+        const unsigned new1 = (s->stamp[1] >= since) & (s->stamp[1] < now);
+        tp_rx m;
+        m.chan = TP_CHAN_IR;
+        m.bearing = bearings[q];
+        m.data = s->ir[0];
+        m.len = s->ir_len[0];
+        rx[n] = m;
+        n += new0 & (s->ir_len[0] != 0); /* not counted: overwritten next */
+        m.data = s->ir[1];
+        m.len = s->ir_len[1];
+        rx[n] = m;
+        n += new1 & (s->ir_len[1] != 0);
+        if ((new0 & (s->n_radio[0] != 0)) | (new1 & (s->n_radio[1] != 0))) {
+            in->n = (uint16_t)n;
+            if (new0)
+                wld_pull_radio(w, in, 0, to[q], 0, bearings[q]);
+            if (new1)
+                wld_pull_radio(w, in, 0, to[q], 1, bearings[q]);
+        }
+    }
+    in->n = (uint16_t)n;
 }
 
 /* Runs BODY for every mapping robot m within range of (PX, PY), by the grid. */
@@ -287,8 +307,12 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
     in.n = in.n_radio = 0;
     if (pat < 0) {
         /* a mapping robot: its static links, then the patrollers in range */
-        for (q = w->link_off[i]; q < w->link_off[i + 1]; q++)
-            wld_pull(w, &in, since, loss, w->link_to[q], w->link_bearing[q]);
+        if (loss == 0 &&
+            (w->link_off[i + 1] - w->link_off[i]) * WLD_PER_SENDER <= TP_WORLD_INBOX_MAX)
+            wld_pull_links_lossless(w, &in, i, since);
+        else
+            for (q = w->link_off[i]; q < w->link_off[i + 1]; q++)
+                wld_pull(w, &in, since, loss, w->link_to[q], w->link_bearing[q]);
         if (b->extra_slot == w->slot)
             for (q = b->extra_head; q >= 0; q = w->pair_next[q]) {
                 const tp_wbot *pb = &w->bots[w->pats[w->pair_pat[q]].robot];
