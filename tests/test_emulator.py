@@ -11,7 +11,7 @@ from tripatrol.errors import TripatrolError
 from tripatrol.policies import EXACT_POLICIES
 from tripatrol.sim import run_graph
 from tripatrol.sim.emulator import run_emulated
-from tripatrol.sim.world import World
+from tripatrol.sim.world import Channel, World
 
 
 def _entered(res, patroller=0):
@@ -100,6 +100,27 @@ def test_added_patrollers_shorten_the_refresh():
     assert res.phases[2].max_refresh < res.phases[1].max_refresh < res.phases[0].max_refresh
     assert res.phases[2].mean_refresh < res.phases[0].mean_refresh / 5
     assert len(res.trajectories()) == 9
+
+
+def test_lossless_fast_delivery_matches_the_general_one():
+    """With no loss the world delivers a mapping robot's links in one
+    unchecked loop; a loss probability of 2^-32 (nothing lost in this run,
+    checked) takes the general path: same arrivals, same counts."""
+    env = build("open:2000")
+
+    def run(loss):
+        w = World(env, "lfv-e", max_patrollers=4, move_rounds=2, channel=Channel(loss=loss))
+        w.run_rounds(12)
+        for k in range(4):
+            w.add_patroller(k * env.n // 4)
+        w.run_rounds(400)
+        return w.arrival_log().copy(), w.counters()
+
+    fast, general = run(0.0), run(2.0 ** -32)
+    assert general[1]["lost"] == 0
+    assert len(fast[0]) > 300
+    assert np.array_equal(fast[0], general[0])
+    assert fast[1] == general[1]
 
 
 def test_snapshot_and_restore_replay_the_same_future():
