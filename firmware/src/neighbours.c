@@ -1,11 +1,14 @@
 /* neighbours.c - the neighbour table (see tripatrol/neighbours.h). */
 #include "tripatrol/neighbours.h"
 
+#define NBR_BIT(i) ((uint32_t)1u << (i))
+
 void tp_nbr_init(tp_nbr_table *t)
 {
     int i;
     for (i = 0; i < TP_NBR_ID_SLOTS; i++)
         t->id[i] = TP_ROBOT_NONE;
+    t->alive = 0;
     t->n = 0;
     t->sides = 0;
 }
@@ -13,7 +16,7 @@ void tp_nbr_init(tp_nbr_table *t)
 int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id)
 {
     int i = tp_nbr_find(t, id);
-    return i >= 0 && (t->e[i].flags & TP_NBR_ALIVE) != 0;
+    return i >= 0 && tp_nbr_slot_alive(t, i);
 }
 
 int tp_nbr_is_side(const tp_nbr_table *t, tp_robot_id id)
@@ -46,14 +49,16 @@ int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id)
     return 0;
 }
 
+/* Slot i becomes robot `id`, alive, not a side. */
 static void nbr_fill(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_bearing bearing,
-                     uint8_t role, uint8_t ver, uint8_t flags)
+                     uint8_t role, uint8_t ver)
 {
     tp_nbr *e = &t->e[i];
     t->id[i] = id;
+    t->alive |= NBR_BIT(i);
     e->last = now;
     e->bearing = bearing;
-    e->flags = flags;
+    e->flags = 0;
     e->ver = ver;
     e->role = role;
 }
@@ -68,12 +73,12 @@ int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_be
         e->last = now;
         e->bearing = bearing;
         e->role = role;
-        e->flags |= TP_NBR_ALIVE;
         e->ver = ver;
+        t->alive |= NBR_BIT(i);
         return TP_NBR_FOUND;
     }
     if (t->n < TP_NBR_MAX) {
-        nbr_fill(t, t->n++, id, now, bearing, role, ver, TP_NBR_ALIVE);
+        nbr_fill(t, t->n++, id, now, bearing, role, ver);
         return TP_NBR_FOUND;
     }
     /* Full: the stalest non-side entry that has missed a round. */
@@ -90,7 +95,7 @@ int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_be
     if (victim < 0)
         return TP_NBR_REFUSED;
     *evicted = t->id[victim];
-    nbr_fill(t, victim, id, now, bearing, role, ver, TP_NBR_ALIVE);
+    nbr_fill(t, victim, id, now, bearing, role, ver);
     return TP_NBR_EVICTED;
 }
 
@@ -99,15 +104,17 @@ int tp_nbr_expire(tp_nbr_table *t, tp_time now, uint8_t timeout, tp_robot_id *lo
     int i = 0, n_lost = 0;
     while (i < t->n) {
         tp_nbr *e = &t->e[i];
-        if ((e->flags & TP_NBR_ALIVE) && tp_age16(now, e->last) >= timeout) {
+        if (tp_nbr_slot_alive(t, i) && tp_age16(now, e->last) >= timeout) {
             lost[n_lost++] = t->id[i];
-            if (e->flags & TP_NBR_SIDE) {
-                e->flags &= (uint8_t)~TP_NBR_ALIVE;
-            } else { /* free the slot: the last entry takes it */
+            t->alive &= ~NBR_BIT(i);
+            if (!(e->flags & TP_NBR_SIDE)) { /* free the slot: the last entry takes it */
                 --t->n;
                 *e = t->e[t->n];
                 t->id[i] = t->id[t->n];
                 t->id[t->n] = TP_ROBOT_NONE;
+                if (tp_nbr_slot_alive(t, t->n))
+                    t->alive |= NBR_BIT(i);
+                t->alive &= ~NBR_BIT(t->n);
                 continue; /* look at the moved entry in this slot */
             }
         }

@@ -219,7 +219,7 @@ static void node_rx_owner(tp_node *n, const tp_owner_msg *o)
     int j = tp_nbr_find(&n->nbrs, o->sender), i;
     int res[TP_WIRE_OWNER_RECS_MAX];
 
-    if (j < 0 || !(n->nbrs.e[j].flags & TP_NBR_ALIVE)) {
+    if (j < 0 || !tp_nbr_slot_alive(&n->nbrs, j)) {
         n->stats.rx[TP_MSG_OWNER]++;
         n->stats.ignore[TP_IGN_UNKNOWN_SENDER]++;
         return;
@@ -472,7 +472,7 @@ int tp_node_nbr_info(const tp_node *n, int i, tp_nbr_info *out)
     out->age = tp_age16(n->now, e->last);
     out->bearing = e->bearing;
     out->side = (e->flags & TP_NBR_SIDE) != 0;
-    out->alive = (e->flags & TP_NBR_ALIVE) != 0;
+    out->alive = tp_nbr_slot_alive(&n->nbrs, i);
     out->role = e->role;
     out->ver = e->ver;
     return TP_NODE_OK;

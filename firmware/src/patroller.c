@@ -37,7 +37,7 @@ static int ptl_heard(const tp_node *n, tp_robot_id id, uint16_t max_age, tp_bear
 {
     const tp_nbr_table *nb = &n->nbrs;
     const int i = tp_nbr_find(nb, id);
-    if (i < 0 || !(nb->e[i].flags & TP_NBR_ALIVE) || tp_age16(n->now, nb->e[i].last) > max_age)
+    if (i < 0 || !tp_nbr_slot_alive(nb, i) || tp_age16(n->now, nb->e[i].last) > max_age)
         return 0;
     *bearing = nb->e[i].bearing;
     return 1;

@@ -231,7 +231,7 @@ uint32_t tp_tri_refresh(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id s
                 mask |= (uint32_t)1u << i;
         } else {
             const int j = tp_nbr_find(nbrs, e->v[0]);
-            ok = j >= 0 && (nbrs->e[j].flags & TP_NBR_ALIVE) && nbrs->e[j].ver == e->ver;
+            ok = j >= 0 && tp_nbr_slot_alive(nbrs, j) && nbrs->e[j].ver == e->ver;
             if (ok && (e->flags & TP_TRI_MEMBER))
                 ok = tp_nbr_alive(nbrs, e->v[1] == self ? e->v[2] : e->v[1]);
         }

@@ -176,7 +176,10 @@ static void test_find_matches_scan(void)
     tp_robot_id ev, lost[TP_NBR_MAX];
     uint32_t rng = 12345u;
     int vc, step, k, i;
+    int heard_at[40]; /* round each robot was last heard, or -1 */
     tp_time now = 0;
+    for (k = 0; k < 40; k++)
+        heard_at[k] = -1;
     tp_nbr_init(&t);
     for (k = 0; k < 4; k++)
         tp_nbr_add_side(&t, (tp_robot_id)(1000 + 17 * k));
@@ -184,14 +187,20 @@ static void test_find_matches_scan(void)
         tp_robot_id probe;
         rng = rng * 1103515245u + 12345u;
         if ((rng >> 28) < 11) { /* a beacon from one of 40 robots, some sides */
-            tp_robot_id id = (tp_robot_id)(1000 + 17 * ((rng >> 8) % 40));
-            heard(&t, id, now, 0, &ev, &vc);
+            const int who = (int)((rng >> 8) % 40);
+            heard(&t, (tp_robot_id)(1000 + 17 * who), now, 0, &ev, &vc);
+            heard_at[who] = now;
         } else {
             now++;
             tp_nbr_expire(&t, now, 4, lost);
         }
         for (i = t.n; i < TP_NBR_ID_SLOTS; i++)
             CHECK_EQ(t.id[i], TP_ROBOT_NONE);
+        CHECK(t.n >= 32 || (t.alive >> t.n) == 0); /* no alive bit beyond n */
+        for (i = 0; i < t.n; i++) { /* alive: heard within the timeout */
+            const int who = (t.id[i] - 1000) / 17;
+            CHECK_EQ(tp_nbr_slot_alive(&t, i), heard_at[who] >= 0 && now - heard_at[who] < 4);
+        }
         for (k = -1; k <= 40; k++) {
             int want = -1;
             probe = k < 0 ? TP_ROBOT_NONE : (tp_robot_id)(1000 + 17 * k);

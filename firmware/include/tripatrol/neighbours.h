@@ -30,15 +30,14 @@
 extern "C" {
 #endif
 
-#define TP_NBR_SIDE 0x01u  /* deployed triangulation neighbour */
-#define TP_NBR_ALIVE 0x02u /* heard within the timeout */
+#define TP_NBR_SIDE 0x01u /* deployed triangulation neighbour */
 
 /* Slot i of the table: its id is id[i] of the table (kept apart, so that
  * a lookup compares one short array). */
 typedef struct tp_nbr {
     tp_time last;       /* round last heard (meaningful while alive) */
     tp_bearing bearing; /* of the last beacon heard */
-    uint8_t flags;      /* TP_NBR_* */
+    uint8_t flags;      /* TP_NBR_SIDE */
     uint8_t ver;        /* the claims version it published last */
     uint8_t role;       /* tp_role it published */
 } tp_nbr;
@@ -50,6 +49,7 @@ typedef struct tp_nbr {
 typedef struct tp_nbr_table {
     tp_robot_id id[TP_NBR_ID_SLOTS]; /* of slot i */
     tp_nbr e[TP_NBR_MAX];
+    uint32_t alive; /* bit i: slot i heard within the timeout (none from n on) */
     uint8_t n;     /* e[0..n) in use */
     uint8_t sides; /* how many of them are sides */
 } tp_nbr_table;
@@ -74,6 +74,12 @@ static inline int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
     return tp_idmatch_first(tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id), t->n);
 }
 
+/* 1 when slot i is alive. */
+static inline int tp_nbr_slot_alive(const tp_nbr_table *t, int i)
+{
+    return (t->alive >> i) & 1u;
+}
+
 /* 1 when `id` is in the table and alive. */
 int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id);
 
@@ -94,10 +100,11 @@ static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
                                tp_bearing bearing, uint8_t role, uint8_t ver,
                                tp_robot_id *evicted, int *ver_changed)
 {
-    const int i = tp_nbr_find(t, id);
+    /* the alive mask decides without a load from the matched slot */
+    const uint32_t hit = tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id);
     *ver_changed = 0;
-    if (i >= 0 && (t->e[i].flags & TP_NBR_ALIVE)) {
-        tp_nbr *e = &t->e[i];
+    if (hit & t->alive) {
+        tp_nbr *e = &t->e[tp_idmatch_first(hit & t->alive, 32)];
         e->last = now;
         e->bearing = bearing;
         e->role = role;
@@ -107,7 +114,8 @@ static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
         }
         return TP_NBR_UPDATED;
     }
-    return tp_nbr_heard_anew(t, i, id, now, bearing, role, ver, evicted);
+    return tp_nbr_heard_anew(t, tp_idmatch_first(hit, t->n), id, now, bearing, role, ver,
+                             evicted);
 }
 
 /* End of round `now`: lose every alive entry silent for >= timeout rounds.
