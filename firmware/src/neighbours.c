@@ -8,6 +8,8 @@ void tp_nbr_init(tp_nbr_table *t)
     int i;
     for (i = 0; i < TP_NBR_ID_SLOTS; i++)
         t->id[i] = TP_ROBOT_NONE;
+    for (i = 0; i < TP_NBR_MAX; i++)
+        t->e[i].last = 0; /* read, unused, by tp_nbr_expire's first pass */
     t->alive = 0;
     t->n = 0;
     t->sides = 0;
@@ -102,6 +104,14 @@ int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_be
 int tp_nbr_expire(tp_nbr_table *t, tp_time now, uint8_t timeout, tp_robot_id *lost)
 {
     int i = 0, n_lost = 0;
+    uint32_t due = 0;
+    /* Most rounds nobody is lost: find that out without a branch per slot
+     * (slots from n on are not alive, whatever their age says). */
+    for (i = 0; i < TP_NBR_MAX; i++)
+        due |= (uint32_t)(tp_age16(now, t->e[i].last) >= timeout) << i;
+    if ((due & t->alive) == 0)
+        return 0;
+    i = 0;
     while (i < t->n) {
         tp_nbr *e = &t->e[i];
         if (tp_nbr_slot_alive(t, i) && tp_age16(now, e->last) >= timeout) {
