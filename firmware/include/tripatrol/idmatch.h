@@ -33,7 +33,10 @@ static inline uint32_t tp_idmatch16(const uint16_t *ids, int slots, uint16_t key
     uint32_t hit = 0;
     int i;
 #if defined(TP_IDMATCH_SSE2)
-    const __m128i k = _mm_set1_epi16((short)key);
+    /* the key broadcast from a register: _mm_set1_epi16 let GCC go through
+     * a 16-bit store and a 32-bit load, which cannot be forwarded (a stall
+     * per lookup) */
+    const __m128i k = _mm_shuffle_epi32(_mm_shufflelo_epi16(_mm_cvtsi32_si128(key), 0), 0);
     for (i = 0; i < slots; i += 16) {
         const __m128i lo = _mm_cmpeq_epi16(_mm_loadu_si128((const __m128i *)(const void *)(ids + i)), k);
         const __m128i hi = _mm_cmpeq_epi16(_mm_loadu_si128((const __m128i *)(const void *)(ids + i + 8)), k);
@@ -52,7 +55,7 @@ static inline uint32_t tp_idmatch32(const uint32_t *ids, int slots, uint32_t key
     uint32_t hit = 0;
     int i;
 #if defined(TP_IDMATCH_SSE2)
-    const __m128i k = _mm_set1_epi32((int)key);
+    const __m128i k = _mm_shuffle_epi32(_mm_cvtsi32_si128((int)key), 0);
     for (i = 0; i < slots; i += 16) {
         const __m128i *p = (const __m128i *)(const void *)(ids + i);
         const __m128i a = _mm_cmpeq_epi32(_mm_loadu_si128(p), k);

@@ -22,9 +22,8 @@
 #define TRIPATROL_NEIGHBOURS_H
 
 #include "tripatrol/config.h"
-#include "tripatrol/types.h"
-
 #include "tripatrol/idmatch.h"
+#include "tripatrol/types.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -104,7 +103,7 @@ static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
     const uint32_t hit = tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id);
     *ver_changed = 0;
     if (hit & t->alive) {
-        tp_nbr *e = &t->e[tp_idmatch_first(hit & t->alive, 32)];
+        tp_nbr *e = &t->e[tp_idmatch_first(hit & t->alive, 32)]; /* no alive bit >= n */
         e->last = now;
         e->bearing = bearing;
         e->role = role;
