@@ -8,6 +8,8 @@
 #   make firmware-qemu    run that image in QEMU (lm3s6965evb): measured stack,
 #                         a patrol served on the Cortex-M3 (in make test when
 #                         qemu-system-arm is installed)
+#   make ctest-aarch64    the table tests through the NEON lookup, under
+#                         qemu-aarch64 (in make test when the tools are there)
 #   make bench-node       cost of one robot-round (in make bench)
 
 FW_CORE     := neighbours node patrol patroller policy triangles wire
@@ -108,6 +110,29 @@ firmware-qemu: $(ARM_PROBE)/probe.elf
 
 ifneq ($(shell command -v $(QEMU_ARM) 2>/dev/null),)
 TEST_EXTRA += firmware-qemu
+endif
+
+# ---- the lookups' NEON path, on 64-bit ARM under QEMU ------------------------
+# tripatrol/idmatch.h compares ids with SSE2 on x86 hosts, NEON on 64-bit ARM
+# hosts and plain C on the robot.  `make ctest` covers the host's own path
+# and the plain one; on an x86 machine with the aarch64 cross compiler and
+# qemu-user this runs the table tests through the NEON path too.
+A64_CC   ?= aarch64-linux-gnu-gcc
+QEMU_A64 ?= qemu-aarch64
+A64_TESTS := $(patsubst %,build/a64/%,test_neighbours test_neighbours_portable \
+                                      test_triangles test_triangles_portable)
+
+build/a64/%: tests/c/%.c $(FW_CORE_SRC) $(FW_HEADERS) tests/c/check.h
+	@mkdir -p $(@D)
+	$(A64_CC) -std=c99 -O2 -Wall -Wextra -Werror -static -Ifirmware/include -Itests/c \
+	    -o $@ $< $(FW_CORE_SRC)
+
+.PHONY: ctest-aarch64
+ctest-aarch64: $(A64_TESTS)
+	@set -e; for t in $(A64_TESTS); do echo "== $$t (aarch64, qemu)"; $(QEMU_A64) $$t; done
+
+ifneq ($(and $(shell command -v $(A64_CC) 2>/dev/null),$(shell command -v $(QEMU_A64) 2>/dev/null)),)
+TEST_EXTRA += ctest-aarch64
 endif
 
 # ---- the cost of a robot-round ---------------------------------------------

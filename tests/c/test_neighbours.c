@@ -224,8 +224,10 @@ int main(void)
     RUN(test_expire_many);
     RUN(test_wrap);
     RUN(test_find_matches_scan);
-#ifdef TP_IDMATCH_SSE2
+#if defined(TP_IDMATCH_SSE2)
     return check_report("test_neighbours (SSE2 lookup)");
+#elif defined(TP_IDMATCH_NEON)
+    return check_report("test_neighbours (NEON lookup)");
 #else
     return check_report("test_neighbours");
 #endif

@@ -254,8 +254,10 @@ int main(void)
     RUN(test_impossible_and_conflicts);
     RUN(test_overflow);
     RUN(test_find_matches_scan);
-#ifdef TP_IDMATCH_SSE2
+#if defined(TP_IDMATCH_SSE2)
     return check_report("test_triangles (SSE2 lookup)");
+#elif defined(TP_IDMATCH_NEON)
+    return check_report("test_triangles (NEON lookup)");
 #else
     return check_report("test_triangles");
 #endif

@@ -256,7 +256,7 @@ static inline int tw_ir_link(const tw_world *w, int from, int to)
 
 static inline tp_bearing tw_bearing(const tw_world *w, int from, int to)
 {
-    double fx, fy, tx, ty, a;
+    double fx = 0, fy = 0, tx = 0, ty = 0, a; /* set by tw_pos (GCC -O2 cannot tell) */
     tw_pos(w, from, &fx, &fy);
     tw_pos(w, to, &tx, &ty);
     a = atan2(fy - ty, fx - tx) / (2.0 * 3.14159265358979323846) * 256.0;

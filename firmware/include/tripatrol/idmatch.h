@@ -8,10 +8,11 @@
  * every slot and return a bit mask instead (bit i: slot i matches), and
  * the caller takes the lowest bit below its count.
  *
- * On a host with SSE2 (the emulator) 16 slots are compared a few
- * instructions at a time; elsewhere (the robot) in plain C.  Both give the
- * same mask; TP_IDMATCH_PORTABLE forces the plain C (tests/c runs the
- * table tests both ways).  Arrays are padded to TP_IDMATCH_PAD slots.
+ * On a host with SSE2 or 64-bit ARM NEON (the emulator) 8 or 16 slots are
+ * compared a few instructions at a time; elsewhere (the robot) in plain C.
+ * All give the same mask; TP_IDMATCH_PORTABLE forces the plain C (tests/c
+ * runs the table tests both ways).  Arrays are padded to TP_IDMATCH_PAD
+ * slots.
  */
 #ifndef TRIPATROL_IDMATCH_H
 #define TRIPATROL_IDMATCH_H
@@ -21,6 +22,10 @@
 #if defined(__SSE2__) && !defined(TP_IDMATCH_PORTABLE)
 #define TP_IDMATCH_SSE2 1
 #include <emmintrin.h>
+#elif defined(__aarch64__) && defined(__ARM_NEON) && !defined(__ARM_BIG_ENDIAN) && \
+    !defined(TP_IDMATCH_PORTABLE)
+#define TP_IDMATCH_NEON 1
+#include <arm_neon.h>
 #endif
 
 /* Slots an array must have for n ids: whole groups of 16. */
@@ -43,6 +48,13 @@ static inline uint32_t tp_idmatch16(const uint16_t *ids, int slots, uint16_t key
         /* equal lanes are -1: packed to bytes, their sign bits are the mask */
         hit |= (uint32_t)_mm_movemask_epi8(_mm_packs_epi16(lo, hi)) << i;
     }
+#elif defined(TP_IDMATCH_NEON)
+    /* equal lanes are all ones: keep each lane's own bit and add them up */
+    const uint16x8_t k = vdupq_n_u16(key);
+    const uint16x8_t bit = vcombine_u16(vcreate_u16(0x0008000400020001ull),
+                                        vcreate_u16(0x0080004000200010ull));
+    for (i = 0; i < slots; i += 8)
+        hit |= (uint32_t)vaddvq_u16(vandq_u16(vceqq_u16(vld1q_u16(ids + i), k), bit)) << i;
 #else
     for (i = 0; i < slots; i++)
         hit |= (uint32_t)(ids[i] == key) << i;
@@ -66,6 +78,12 @@ static inline uint32_t tp_idmatch32(const uint32_t *ids, int slots, uint32_t key
                    _mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d)))
                << i;
     }
+#elif defined(TP_IDMATCH_NEON)
+    const uint32x4_t k = vdupq_n_u32(key);
+    const uint32x4_t bit = vcombine_u32(vcreate_u32(0x0000000200000001ull),
+                                        vcreate_u32(0x0000000800000004ull));
+    for (i = 0; i < slots; i += 4)
+        hit |= (uint32_t)vaddvq_u32(vandq_u32(vceqq_u32(vld1q_u32(ids + i), k), bit)) << i;
 #else
     for (i = 0; i < slots; i++)
         hit |= (uint32_t)(ids[i] == key) << i;
