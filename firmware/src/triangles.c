@@ -85,11 +85,14 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
         if (nbrs->sides > 0 && (!tp_nbr_is_side(nbrs, owner) || !tp_nbr_is_side(nbrs, other)))
             return TP_TRI_IMPOSSIBLE;
     } else {
-        /* Kept only when across a side of a triangle we own. */
-        int relevant = 0;
-        for (i = 0; i < t->n_owned && !relevant; i++) {
+        /* Kept only when across a side of a triangle we own.  Bitwise, no
+         * early exit: most records are not, and the test's outcome is
+         * unpredictable record to record. */
+        unsigned relevant = 0;
+        for (i = 0; i < t->n_owned; i++) {
             const tp_robot_id x = t->e[i].v[1], y = t->e[i].v[2];
-            relevant = (x == owner || x == a || x == b) && (y == owner || y == a || y == b);
+            relevant |= ((unsigned)(x == owner) | (x == a) | (x == b)) &
+                        ((unsigned)(y == owner) | (y == a) | (y == b));
         }
         if (!relevant)
             return TP_TRI_IGNORED;

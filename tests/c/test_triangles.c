@@ -102,6 +102,12 @@ static void test_learn_member_and_adjacent(void)
     /* 13 owns (13, 14, 15): nothing to do with us */
     r = rec(103, 14, 15, 0, 1);
     CHECK_EQ(tp_tri_learn(&t, &nb, SELF, TP_ROLE_MAPPING, 13, 2, &r, 6), TP_TRI_IGNORED);
+    /* 13 owns (13, 11, 15) and 15 owns (15, 12, 16): each shares one corner
+     * of our far side (11, 12), neither shares the side */
+    r = rec(104, 11, 15, 0, 1);
+    CHECK_EQ(tp_tri_learn(&t, &nb, SELF, TP_ROLE_MAPPING, 13, 2, &r, 6), TP_TRI_IGNORED);
+    r = rec(105, 12, 16, 0, 1);
+    CHECK_EQ(tp_tri_check(&t, &nb, SELF, TP_ROLE_MAPPING, 15, &r), TP_TRI_IGNORED);
     CHECK_EQ(t.n, 3);
 }
 
