@@ -165,8 +165,9 @@ static size_t wire_expected_len(uint8_t type, size_t len, uint8_t second)
     }
 }
 
-/* The checks in the order tp_wire_decode makes them, so that a bad beacon
- * is dropped for the same reason on either path. */
+/* tp_wire_decode on IR.  Its checks come in the order the generic decoder
+ * makes them for the radio types (channel limit, type, channel, exact
+ * length, fields), so a drop reason means the same on both channels. */
 tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out)
 {
     if (buf == 0 || len == 0)

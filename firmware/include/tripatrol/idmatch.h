@@ -94,17 +94,20 @@ static inline uint32_t tp_idmatch32(const uint32_t *ids, int slots, uint32_t key
 /* The lowest slot of `hit` below `n`, or -1. */
 static inline int tp_idmatch_first(uint32_t hit, int n)
 {
-    int i;
     hit &= (uint32_t)(((uint64_t)1u << n) - 1u);
     if (hit == 0)
         return -1;
 #if defined(__GNUC__)
-    (void)i;
     return __builtin_ctz(hit);
 #else
-    for (i = 0; !(hit & 1u); i++)
-        hit >>= 1;
-    return i;
+    {
+        int i = 0;
+        while (!(hit & 1u)) {
+            hit >>= 1;
+            i++;
+        }
+        return i;
+    }
 #endif
 }
 
