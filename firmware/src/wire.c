@@ -140,14 +140,13 @@ tp_drop tp_wire_check(const tp_msg *m)
     }
 }
 
-/* The exact length of a message of this type, from its first two bytes
- * (`second` is valid when len >= 2); 0 when the count byte of an OWNER
- * message is out of range (reported as BAD_FIELD). */
+/* The exact length of a radio message of this type, from its first two
+ * bytes (`second` is valid when len >= 2); 0 when the count byte of an
+ * OWNER message is out of range (reported as BAD_FIELD).  Beacons have
+ * their own decoder (tp_wire_decode_beacon). */
 static size_t wire_expected_len(uint8_t type, size_t len, uint8_t second)
 {
     switch (type) {
-    case TP_MSG_BEACON:
-        return TP_WIRE_BEACON_LEN;
     case TP_MSG_OWNER:
         if (len < 2)
             return TP_WIRE_OWNER_HDR_LEN; /* truncated */
