@@ -46,7 +46,15 @@ def test_quick_run_succeeds_and_prints_the_claims(quick):
     assert "report: " + str(quick["dir"] / "report.md") in out
     for i, row in enumerate(quick["claims"], start=1):
         assert re.search(rf"^\s*{i}\s+{re.escape(row['verdict'])}\s", out, re.M), row
-    assert quick["stderr"] == ""  # no progress line when stderr is not a terminal
+    # off a terminal the progress is a line per finished task, each naming
+    # the task and its time, numbered up to the number of tasks
+    lines = quick["stderr"].splitlines()
+    assert lines, "no progress lines when stderr is not a terminal"
+    total = len(lines)
+    for i, line in enumerate(lines, start=1):
+        assert re.match(rf"experiment paper --quick: {i}/{total} tasks at \d+ s: \S.* \(\d+\.\d s\)$", line), line
+    assert "\r" not in quick["stderr"]
+    assert any("offline tour" in line for line in lines)
 
 
 def _png_size(path):

@@ -39,3 +39,22 @@ def test_progress_between_calls_and_the_same_result():
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
     assert (a.max_refresh, a.final_positions, a.visits.tolist()) == \
            (b.max_refresh, b.final_positions, b.visits.tolist())
+
+
+def test_the_library_refuses_what_the_cli_refuses():
+    # the checks live where the run starts, so a script calling run_graph
+    # gets the same one-line errors as the command line
+    import pytest
+
+    from tripatrol.errors import TripatrolError
+    from tripatrol.graph import Graph
+    g = grid_dual(3, 3)
+    with pytest.raises(TripatrolError, match="at most one robot per vertex"):
+        run_graph(g, "lrv-v", robots=g.n + 1, steps=10)
+    with pytest.raises(TripatrolError, match="at most one robot per vertex"):
+        run_graph(g, "lrv-v", robots=99999999999999, steps=10)  # at once, no list of that size
+    two = Graph.from_adjacency([[1], [0], [3], [2]])
+    with pytest.raises(TripatrolError, match="not connected"):
+        run_graph(two, "lrv-v", starts=[0, 2], steps=10)
+    # stacking robots on purpose stays possible: give the starts
+    assert run_graph(g, "lrv-v", starts=[0] * (g.n + 2), steps=10).robots == g.n + 2

@@ -10,6 +10,7 @@ from tripatrol.graph import Graph
 from tripatrol.metrics import idleness_series, refresh
 from tripatrol.policies import POLICIES
 from tripatrol.sim import run_graph
+from tripatrol.sim.kernel import spread_starts
 
 
 @settings(max_examples=200)
@@ -19,7 +20,9 @@ def test_offline_metrics_equal_the_kernels(n, seed, robots, steps, policy, data)
     g = Graph.from_adjacency(random_connected(n, 3, n, random.Random(seed)))
     a = data.draw(st.integers(0, steps))
     b = data.draw(st.integers(a, steps))
-    res = run_graph(g, policy, robots=robots, steps=steps, window=(a, b), trace=True,
+    # (spread_starts by hand: more robots than vertices stack, which
+    # run_graph's robots= refuses)
+    res = run_graph(g, policy, starts=spread_starts(n, robots), steps=steps, window=(a, b), trace=True,
                     sample_every=7, seed=seed)
     # a visit is the start or a move (a robot on an isolated vertex stays put)
     moved = np.ones_like(res.trace, dtype=bool)

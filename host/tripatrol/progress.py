@@ -1,6 +1,10 @@
-"""One progress display for long runs, on stderr: shown only on a terminal
-(logs, pipes and tests stay clean), rewritten in place, at most ten times
-a second, and optionally only once a run has lasted `delay` seconds."""
+"""One progress display for long runs, on stderr.
+
+On a terminal it is one line rewritten in place, at most ten times a
+second, optionally only once a run has lasted `delay` seconds.  Elsewhere
+(logs, pipes, CI) it is silent, unless the caller asks for `lines`: then
+every finished step is a line of its own, so a log shows what finished
+when."""
 from __future__ import annotations
 
 import sys
@@ -11,9 +15,14 @@ WIDTH = 110
 
 class ProgressBar:
     def __init__(self, total: int, title: str, stream=None, enabled: bool | None = None,
-                 delay: float = 2.0, unit: str = ""):
+                 delay: float = 2.0, unit: str = "", lines: bool = False):
         self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
+        tty = self.stream.isatty()
+        self.enabled = tty if enabled is None else enabled
+        # a line per step instead of a bar: only off a terminal, only if asked
+        self.lines = bool(lines) and enabled is not False and not tty
+        if self.lines:
+            self.enabled = True
         self.total, self.title, self.delay, self.unit = max(int(total), 1), title, delay, unit
         self.t0 = time.monotonic()
         self.done = 0
@@ -41,11 +50,19 @@ class ProgressBar:
         self.stream.flush()
         self.shown = True
 
-    def step(self, label: str = "") -> None:
-        """One more of `total` done."""
+    def step(self, label: str = "", seconds: float | None = None) -> None:
+        """One more of `total` done (`seconds`: what that step took)."""
+        if self.lines:
+            self.done += 1
+            unit = f" {self.unit}" if self.unit else ""
+            took = f" ({seconds:.1f} s)" if seconds is not None else ""
+            self.stream.write(f"{self.title}: {self.done}/{self.total}{unit} at "
+                              f"{time.monotonic() - self.t0:.0f} s: {label}{took}\n")
+            self.stream.flush()
+            return
         self.update(self.done + 1, label=label)
 
     def close(self) -> None:
-        if self.shown:
+        if self.shown and not self.lines:
             self.stream.write("\r" + " " * WIDTH + "\r")
             self.stream.flush()

@@ -22,12 +22,52 @@ from ..graph import Graph
 HILBERT_BITS = 16
 
 
+# The Hilbert curve as a machine of 4 states (how the current sub-square is
+# turned: as is, transposed, anti-transposed, turned half round) reading one
+# quadrant (x bit, y bit) per level.  Reading HILBERT_STEP levels at once
+# through a table keeps the numpy work per point to a few operations.
+HILBERT_STEP = 4
+
+
+def _hilbert_tables(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(digits, next state) for k levels at once, indexed by
+    state << 2k | x bits << k | y bits."""
+    turns = [lambda a, b: (a, b), lambda a, b: (b, a), lambda a, b: (1 - b, 1 - a), lambda a, b: (1 - a, 1 - b)]
+
+    def compose(f: int, g: int) -> int:
+        return next(h for h in range(4) if all(turns[h](a, b) == turns[f](*turns[g](a, b))
+                                               for a in (0, 1) for b in (0, 1)))
+    digit, step = [0] * 16, [0] * 16
+    for st in range(4):
+        for quad in range(4):
+            rx, ry = turns[st](quad >> 1, quad & 1)
+            digit[st * 4 + quad] = (3 * rx) ^ ry
+            # the lower quadrants turn: mirrored and transposed (x set) or transposed
+            step[st * 4 + quad] = compose((2 if rx else 1) if not ry else 0, st)
+    D = np.zeros(4 << 2 * k, dtype=np.int64)
+    N = np.zeros(4 << 2 * k, dtype=np.int64)
+    for st in range(4):
+        for xs in range(1 << k):
+            for ys in range(1 << k):
+                s, d = st, 0
+                for i in range(k - 1, -1, -1):
+                    q = s * 4 + (((xs >> i) & 1) << 1) + ((ys >> i) & 1)
+                    d, s = (d << 2) | digit[q], step[q]
+                D[(st << 2 * k) | (xs << k) | ys], N[(st << 2 * k) | (xs << k) | ys] = d, s
+    return D, N
+
+
+_HILBERT = _hilbert_tables(HILBERT_STEP)
+
+
 def hilbert_index(xy: np.ndarray, bits: int = HILBERT_BITS) -> np.ndarray:
     """Index of each point along a Hilbert curve over the points' bounding
     square (one scale for both axes, so a long strip stays a strip)."""
     xy = np.asarray(xy, dtype=np.float64)
     if len(xy) == 0:
         return np.zeros(0, dtype=np.int64)
+    if bits % HILBERT_STEP:
+        raise ValueError(f"bits must be a multiple of {HILBERT_STEP}")
     lo = xy.min(axis=0)
     span = float((xy.max(axis=0) - lo).max())
     side = (1 << bits) - 1
@@ -35,20 +75,15 @@ def hilbert_index(xy: np.ndarray, bits: int = HILBERT_BITS) -> np.ndarray:
         q = np.zeros_like(xy, dtype=np.int64)
     else:
         q = np.clip(np.floor((xy - lo) / span * side + 0.5), 0, side).astype(np.int64)
-    x, y = q[:, 0].copy(), q[:, 1].copy()
+    x, y = q[:, 0], q[:, 1]
+    digits, nxt = _HILBERT
+    k, mask = HILBERT_STEP, (1 << HILBERT_STEP) - 1
     d = np.zeros(len(xy), dtype=np.int64)
-    s = 1 << (bits - 1)
-    while s > 0:
-        rx = (x & s) > 0
-        ry = (y & s) > 0
-        d += s * s * ((3 * rx) ^ ry)
-        # rotate the quadrant
-        flip = ~ry
-        swap_and_mirror = flip & rx
-        x = np.where(swap_and_mirror, s - 1 - x, x)
-        y = np.where(swap_and_mirror, s - 1 - y, y)
-        x, y = np.where(flip, y, x), np.where(flip, x, y)
-        s >>= 1
+    state = np.zeros(len(xy), dtype=np.int64)
+    for i in range(bits - k, -1, -k):
+        idx = (state << 2 * k) | (((x >> i) & mask) << k) | ((y >> i) & mask)
+        d = (d << 2 * k) | digits[idx]
+        state = nxt[idx]
     return d
 
 

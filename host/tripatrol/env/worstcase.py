@@ -36,8 +36,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely.geometry import Polygon
-from shapely.ops import unary_union
+import shapely
 
 from ..errors import TripatrolError
 from ..policies import policy_id
@@ -225,9 +224,9 @@ def _well_shaped(points, tris) -> bool:
 
 
 def _no_overlap(points, tris) -> bool:
-    polys = [Polygon(points[t]) for t in tris]
-    total = sum(p.area for p in polys)
-    return abs(unary_union(polys).area - total) <= 1e-9 * max(total, 1.0)
+    polys = shapely.polygons(points[np.asarray(tris)])
+    total = float(shapely.area(polys).sum())
+    return abs(shapely.union_all(polys).area - total) <= 1e-9 * max(total, 1.0)
 
 
 def _compact(points, tris):
@@ -574,9 +573,8 @@ def result_env(res: SearchResult, name: str = "worstcase") -> Env:
     """The best instance as an Env, with its `worstcase` record."""
     b = res.best
     env = b.instance.env()
-    polys = [Polygon(env.points[t]) for t in env.triangles]
     try:
-        env.region = Region.from_geometry(unary_union(polys))
+        env.region = Region.from_geometry(shapely.union_all(shapely.polygons(env.points[env.triangles])))
     except TripatrolError:
         env.region = None
     env.name = f"{name}-{res.policy}"

@@ -8,6 +8,7 @@ progress line.  With one job everything runs in this process.
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -24,12 +25,16 @@ class Task:
 
 
 def _call(fn, args):
-    return fn(*args)
+    """The task's result and the seconds it took (measured where it ran)."""
+    t0 = time.monotonic()
+    out = fn(*args)
+    return out, time.monotonic() - t0
 
 
 def Progress(total: int, title: str, stream=None, enabled: bool | None = None):
-    """The experiment's progress line: tasks done, shown at once."""
-    return ProgressBar(total, title, stream=stream, enabled=enabled, delay=0.0, unit="tasks")
+    """The experiment's progress: a bar on a terminal, shown at once;
+    elsewhere a line per finished task with what it took."""
+    return ProgressBar(total, title, stream=stream, enabled=enabled, delay=0.0, unit="tasks", lines=True)
 
 
 def default_jobs() -> int:
@@ -45,9 +50,9 @@ def run_tasks(tasks: list[Task], jobs: int, progress: Progress | None = None) ->
     out = {}
     if jobs <= 1 or len(order) <= 1:
         for t in order:
-            out[t.key] = t.fn(*t.args)
+            out[t.key], took = _call(t.fn, t.args)
             if progress:
-                progress.step(t.label)
+                progress.step(t.label, took)
         return out
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     pool = ProcessPoolExecutor(max_workers=jobs)
@@ -57,9 +62,9 @@ def run_tasks(tasks: list[Task], jobs: int, progress: Progress | None = None) ->
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
                 t = pending.pop(f)
-                out[t.key] = f.result()
+                out[t.key], took = f.result()
                 if progress:
-                    progress.step(t.label)
+                    progress.step(t.label, took)
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise

@@ -44,7 +44,12 @@ def check_run(n: int, starts, robots, length, window, *, thing: str, unit: str):
     if starts is None:
         if robots is None:
             raise TripatrolError(f"give the start {thing} of each robot or a number of robots")
-        starts = spread_starts(n, robots)
+        if int(robots) > n:
+            # (spread over more robots than places would stack them; and a
+            # typo of a huge count would only fill memory)
+            raise TripatrolError(f"{robots} robots cannot be spread over {n} start {thing}s: "
+                                 f"at most one robot per {thing} ({n}); give the starts (spread_starts) to stack them")
+        starts = spread_starts(n, int(robots))
     starts = [int(s) for s in starts]
     if not starts:
         raise TripatrolError("at least one robot is needed")
@@ -192,6 +197,7 @@ def run_graph(graph: Graph, policy: str, starts: Sequence[int] | None = None,
     """
     pid = policy_id(policy)
     n = graph.n
+    graph.require_connected()
     steps, starts, (a, b) = check_run(n, starts, robots, steps, window, thing="vertex", unit="steps")
     if sample_every is not None and int(sample_every) < 1:
         raise TripatrolError(f"the sampling interval must be at least 1 step (got {sample_every})")
