@@ -99,6 +99,8 @@ def normalise(proto: Protocol, m: Message, values: dict) -> dict:
                 out[f.name] = [norm_group(f.of.fields, e) for e in v]
             elif f.type == "array":
                 out[f.name] = list(v)
+            elif f.type == "bytes" and isinstance(v, list):
+                out[f.name] = bytes(v)  # a golden vector gives bytes as a list of numbers
             else:
                 out[f.name] = v
         return out

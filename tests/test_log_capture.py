@@ -97,7 +97,7 @@ def test_damaged_bytes_cost_only_the_damaged_frames(tmp_path):
 
 def test_unknown_record_types_are_kept_raw_and_reported(tmp_path):
     rounds, produced = standin_rounds(robot=4, n=10)
-    alien = [bytes([0x3E, 0, 4, 0, 3, 200]) + b"future", bytes([0x07, 0, 4, 0, 3, 201, 1, 2])]
+    alien = [bytes([0x3E, 0, 4, 0, 3, 200]) + b"future", bytes([0x1D, 0, 4, 0, 3, 201, 1, 2])]
     mixed = produced[:5] + alien + produced[5:]
     srv = Server("tcp:127.0.0.1:0", data=wire(mixed))
     path = str(tmp_path / "alien.mcap")
@@ -106,11 +106,11 @@ def test_unknown_record_types_are_kept_raw_and_reported(tmp_path):
     log = read_log(path)
     assert [r.raw for r in log.records] == mixed
     unknown = [r for r in log.records if not r.ok]
-    assert [r.code for r in unknown] == [0x3E, 0x07] and all(r.error == "unknown_type" for r in unknown)
+    assert [r.code for r in unknown] == [0x3E, 0x1D] and all(r.error == "unknown_type" for r in unknown)
     assert unknown[0].robot == 4
     from tripatrol.logs.analyze import stats
     s = stats(log)
-    assert s["unknown"] == 2 and s["unknown_types"] == {"62": 1, "7": 1} and s["records"] == len(produced)
+    assert s["unknown"] == 2 and s["unknown_types"] == {"62": 1, "29": 1} and s["records"] == len(produced)
 
 
 def test_a_port_that_does_not_exist_is_one_line_exit_2(tmp_path):

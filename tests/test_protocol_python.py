@@ -52,7 +52,7 @@ def test_unknown_type_keeps_its_header(p):
 
 def test_commands_decode_on_their_channel(p):
     raw = p.encode("set_log", {"robot": 5, "token": 1, "mask": {"event": 1, "round": 1, "drops": 0,
-                                                                 "text": 0, "reserved": 0},
+                                                                 "text": 0, "bbox": 0, "reserved": 0},
                                "round_period": 2, "drops_period": 0, "hello_period": 0})
     assert p.decode(raw, "command").values["round_period"] == 2
     assert p.decode(raw).error == "unknown_type"  # not a record type
@@ -69,11 +69,11 @@ def test_a_new_record_type_needs_no_python_code():
     docs = canon.load_docs(protocol.protocol_dir())
     d = copy.deepcopy(docs)
     d["records.json"]["messages"].append({
-        "name": "battery", "code": 7, "channel": "log", "header": "record",
+        "name": "battery", "code": 15, "channel": "log", "header": "record",
         "fields": [{"name": "millivolts", "type": "u16"}, {"name": "temp", "type": "i16"}]})
     q = protocol.load(docs=d)
     raw = q.encode("battery", {"robot": 4, "round": 9, "seq": 1, "millivolts": 3700, "temp": -5})
-    assert raw.hex() == "0700040009010e74fffb"
+    assert raw.hex() == "0f00040009010e74fffb"
     assert q.decode(raw).values == {"millivolts": 3700, "temp": -5}
     assert protocol.get().decode(raw).error == "unknown_type"
 

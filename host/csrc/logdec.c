@@ -36,6 +36,9 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
     case TP_LOG_ROUND:
     case TP_LOG_DROPS:
     case TP_LOG_TEXT:
+    case TP_LOG_INPUT:
+    case TP_LOG_OUTPUT:
+    case TP_LOG_SNAP:
         break;
     default:
         return TP_LOG_ETYPE;
@@ -146,6 +149,71 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
         out->u.ack.token = p[1];
         out->u.ack.status = p[2];
         break;
+    case TP_LOG_INPUT: {
+        tp_log_input *in = &out->u.input;
+        uint8_t f;
+        if (len < TP_LOG_INPUT_LEN(0u))
+            return TP_LOG_ESHORT;
+        if (len > TP_LOG_INPUT_LEN(TP_LOG_INPUT_MAX))
+            return TP_LOG_ELONG;
+        f = p[0];
+        in->moved = (uint8_t)(f >> 7);
+        in->more = (uint8_t)((f >> 6) & 1u);
+        in->part = (uint8_t)((f >> 3) & 7u);
+        in->reserved = (uint8_t)(f & 7u);
+        in->msgs_len = (uint8_t)(len - TP_LOG_INPUT_LEN(0u));
+        memcpy(in->msgs, p + 1, in->msgs_len);
+        if (in->reserved != 0)
+            return TP_LOG_EFIELD;
+        break;
+    }
+    case TP_LOG_OUTPUT: {
+        tp_log_output *o = &out->u.output;
+        size_t need;
+        if (len < TP_LOG_OUTPUT_LEN(0u))
+            return TP_LOG_ESHORT;
+        o->has_move = (uint8_t)(p[0] >> 7);
+        o->reserved = (uint8_t)(p[0] & 0x7Fu);
+        o->ir_len = p[1];
+        o->ir_crc = tp_get16(p + 2);
+        o->n_radio = p[4];
+        if (o->n_radio > TP_LOG_OUTPUT_RADIO_MAX)
+            return TP_LOG_EFIELD;
+        need = TP_LOG_OUTPUT_LEN((size_t)o->n_radio);
+        if (len < need)
+            return TP_LOG_ESHORT;
+        if (len > need)
+            return TP_LOG_ELONG;
+        p += 5;
+        for (i = 0; i < o->n_radio; i++, p += 4) {
+            o->radio[i].mtype = p[0];
+            o->radio[i].len = p[1];
+            o->radio[i].crc = tp_get16(p + 2);
+        }
+        o->move_to = tp_get24(p);
+        o->move_crc = tp_get16(p + 3);
+        o->n_events = p[5];
+        o->events_crc = tp_get16(p + 6);
+        if (o->reserved != 0)
+            return TP_LOG_EFIELD;
+        break;
+    }
+    case TP_LOG_SNAP: {
+        tp_log_snap *sn = &out->u.snap;
+        if (len < TP_LOG_SNAP_LEN(0u))
+            return TP_LOG_ESHORT;
+        if (len > TP_LOG_SNAP_LEN(TP_LOG_SNAP_DATA_MAX))
+            return TP_LOG_ELONG;
+        sn->snap = p[0];
+        sn->part = p[1];
+        sn->parts = p[2];
+        sn->size = tp_get16(p + 3);
+        sn->data_len = (uint8_t)(len - TP_LOG_SNAP_LEN(0u));
+        memcpy(sn->data, p + 5, sn->data_len);
+        if (sn->parts < 1)
+            return TP_LOG_EFIELD;
+        break;
+    }
     default:
         return TP_LOG_ETYPE;
     }
@@ -160,7 +228,8 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
         return 0;
     if (c->type == TP_LOG_CMD_SET_LOG) {
         const tp_log_set_log *s = &c->u.set_log;
-        if (s->event > 1 || s->round > 1 || s->drops > 1 || s->text > 1 || s->reserved != 0)
+        if (s->event > 1 || s->round > 1 || s->drops > 1 || s->text > 1 || s->bbox > 1 ||
+            s->reserved > 7)
             return 0;
     }
     p = tp_put8(p, c->type);
@@ -169,7 +238,7 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
     if (c->type == TP_LOG_CMD_SET_LOG) {
         const tp_log_set_log *s = &c->u.set_log;
         p = tp_put8(p, (uint8_t)((s->event << 7) | (s->round << 6) | (s->drops << 5) |
-                                     (s->text << 4) | s->reserved));
+                                     (s->text << 4) | (s->bbox << 3) | s->reserved));
         p = tp_put8(p, s->round_period);
         p = tp_put8(p, s->drops_period);
         p = tp_put8(p, s->hello_period);

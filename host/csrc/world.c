@@ -364,7 +364,12 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
     }
     ob = &w->out[2 * (int64_t)i + b->cur];
     if (w->external == NULL || !w->external[i]) {
+        tp_logger *box = w->bbox != NULL ? w->bbox[i] : NULL;
+        if (box != NULL)
+            tp_logger_bbox_input(box, &w->nodes[i], &inbox);
         tp_node_step(&w->nodes[i], &inbox, ob);
+        if (box != NULL)
+            tp_logger_bbox_output(box, ob);
     } else {
         if (w->ext_shadow)
             tp_node_step(&w->nodes[i], &inbox, ob);

@@ -26,6 +26,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tripatrol/logrec.h"
 #include "tripatrol/node.h"
 
 /* Per-robot world state besides its node. */
@@ -137,6 +138,10 @@ typedef struct tp_world {
     void *ext_ctx;
     int32_t ext_shadow;
     int32_t ext_stop;
+    /* Black boxes: robot i with bbox[i] != NULL has its round's inbox and
+     * outbox recorded into that logger (tp_logger_bbox_input/output around
+     * its step), as a robot's own loop records them.  NULL: none. */
+    struct tp_logger **bbox;
 } tp_world;
 
 enum { TP_WORLD_OK = 0, TP_WORLD_EFULL = -1, TP_WORLD_EINVAL = -2, TP_WORLD_EEXT = -3 };

@@ -6,10 +6,17 @@
 
 #include "tripatrol/bytes.h"
 #include "tripatrol/node.h"
+#include "tripatrol/snapshot.h"
 
 typedef char logrec_round_fits[(TP_LOG_ROUND_LEN(TP_LOG_ROUND_NBR_MAX, TP_LOG_ROUND_OWNED_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_drops_fit[(TP_LOG_DROPS_LEN(TP_LOG_DROPS_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_text_fits[(TP_LOG_TEXT_LEN(TP_LOG_TEXT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char logrec_input_fits[(TP_LOG_INPUT_LEN(TP_LOG_INPUT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char logrec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char logrec_snap_fits[(TP_LOG_SNAP_LEN(TP_LOG_SNAP_DATA_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char logrec_radio_digest_fits[(TP_RADIO_TX_MAX <= TP_LOG_OUTPUT_RADIO_MAX) ? 1 : -1];
+/* a round's inbox, at 2 + len bytes a message, fits its INPUT parts */
+typedef char logrec_snap_parts_fit[((TP_SNAP_MAX + TP_LOG_SNAP_DATA_MAX - 1) / TP_LOG_SNAP_DATA_MAX <= 255) ? 1 : -1];
 typedef char logrec_reasons_fit[(TP_DROP_COUNT - 1 <= TP_LOG_DROPS_MAX) ? 1 : -1];
 
 /* ---- rules (the "range"s and bit widths of records.json) ---------------- */
@@ -55,6 +62,24 @@ size_t tp_log_len(const tp_log_rec *r)
         return TP_LOG_TEXT_LEN((size_t)r->u.text.text_len);
     case TP_LOG_ACK:
         return TP_LOG_ACK_LEN;
+    case TP_LOG_INPUT: {
+        const tp_log_input *in = &r->u.input;
+        if (in->moved > 1 || in->more > 1 || in->part > 7 || in->reserved != 0 ||
+            in->msgs_len > TP_LOG_INPUT_MAX)
+            return 0;
+        return TP_LOG_INPUT_LEN((size_t)in->msgs_len);
+    }
+    case TP_LOG_OUTPUT: {
+        const tp_log_output *o = &r->u.output;
+        if (o->has_move > 1 || o->reserved != 0 || o->n_radio > TP_LOG_OUTPUT_RADIO_MAX ||
+            o->move_to > 0xFFFFFFu)
+            return 0;
+        return TP_LOG_OUTPUT_LEN((size_t)o->n_radio);
+    }
+    case TP_LOG_SNAP:
+        if (r->u.snap.parts < 1 || r->u.snap.data_len > TP_LOG_SNAP_DATA_MAX)
+            return 0;
+        return TP_LOG_SNAP_LEN((size_t)r->u.snap.data_len);
     default:
         return 0;
     }
@@ -133,6 +158,40 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
         p = tp_put8(p, r->u.ack.token);
         p = tp_put8(p, r->u.ack.status);
         break;
+    case TP_LOG_INPUT: {
+        const tp_log_input *in = &r->u.input;
+        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) | in->reserved));
+        memcpy(p, in->msgs, in->msgs_len);
+        p += in->msgs_len;
+        break;
+    }
+    case TP_LOG_OUTPUT: {
+        const tp_log_output *o = &r->u.output;
+        p = tp_put8(p, (uint8_t)((o->has_move << 7) | o->reserved));
+        p = tp_put8(p, o->ir_len);
+        p = tp_put16(p, o->ir_crc);
+        p = tp_put8(p, o->n_radio);
+        for (i = 0; i < o->n_radio; i++) {
+            p = tp_put8(p, o->radio[i].mtype);
+            p = tp_put8(p, o->radio[i].len);
+            p = tp_put16(p, o->radio[i].crc);
+        }
+        p = tp_put24(p, o->move_to);
+        p = tp_put16(p, o->move_crc);
+        p = tp_put8(p, o->n_events);
+        p = tp_put16(p, o->events_crc);
+        break;
+    }
+    case TP_LOG_SNAP: {
+        const tp_log_snap *sn = &r->u.snap;
+        p = tp_put8(p, sn->snap);
+        p = tp_put8(p, sn->part);
+        p = tp_put8(p, sn->parts);
+        p = tp_put16(p, sn->size);
+        memcpy(p, sn->data, sn->data_len);
+        p += sn->data_len;
+        break;
+    }
     default:
         return 0;
     }
@@ -178,7 +237,8 @@ int tp_log_cmd_decode(const uint8_t *buf, size_t len, tp_log_cmd *out)
         s->round = (uint8_t)((m >> 6) & 1u);
         s->drops = (uint8_t)((m >> 5) & 1u);
         s->text = (uint8_t)((m >> 4) & 1u);
-        s->reserved = (uint8_t)(m & 0xFu);
+        s->bbox = (uint8_t)((m >> 3) & 1u);
+        s->reserved = (uint8_t)(m & 0x7u);
         s->round_period = buf[5];
         s->drops_period = buf[6];
         s->hello_period = buf[7];
@@ -284,6 +344,7 @@ void tp_logger_init(tp_logger *l, tp_robot_id robot, uint8_t role, uint16_t roun
     l->round_period = TP_LOG_DEFAULT_ROUND_PERIOD;
     l->drops_period = TP_LOG_DEFAULT_DROPS_PERIOD;
     l->hello_period = TP_LOG_DEFAULT_HELLO_PERIOD;
+    l->snap_period = TP_LOG_DEFAULT_SNAP_PERIOD;
 }
 
 static void logrec_ring_put(tp_logger *l, uint8_t b)
@@ -350,10 +411,19 @@ void tp_logger_on_event(void *ctx, const tp_event *e)
 {
     tp_logger *l = (tp_logger *)ctx;
     tp_log_rec r;
-    if (l == 0 || !l->en_event)
+    if (l == 0)
         return;
     tp_log_from_event(&r, l->robot, e);
-    (void)tp_logger_put(l, &r);
+    if (l->bb_open) {
+        /* the digest covers the EVENT payload: everything the record says */
+        uint8_t buf[TP_LOG_EVENT_LEN];
+        if (tp_log_encode(&r, buf, sizeof buf) == TP_LOG_EVENT_LEN) {
+            l->bb_ev_crc = tp_crc16(buf + TP_LOG_HDR_LEN, TP_LOG_EVENT_LEN - TP_LOG_HDR_LEN, l->bb_ev_crc);
+            l->bb_events++;
+        }
+    }
+    if (l->en_event)
+        (void)tp_logger_put(l, &r);
 }
 
 int tp_logger_round(tp_logger *l, const struct tp_node *n)
@@ -379,6 +449,145 @@ void tp_logger_end_round(tp_logger *l, const struct tp_node *n)
         (void)tp_logger_round(l, n);
     if (l->en_drops && l->drops_period && now % l->drops_period == 0)
         (void)tp_logger_drops(l, n);
+}
+
+/* ---- the black box ------------------------------------------------------------ */
+
+size_t tp_logger_room(const tp_logger *l)
+{
+    return (size_t)(TP_LOG_RING - l->used);
+}
+
+int tp_logger_snap_due(const tp_logger *l, const struct tp_node *n)
+{
+    if (!l->en_bbox)
+        return 0;
+    if (!l->bb_snapped)
+        return 1;
+    return l->snap_period != 0 && tp_node_now(n) % l->snap_period == 0;
+}
+
+unsigned tp_logger_snap_parts(const struct tp_node *n)
+{
+    const size_t size = tp_snap_size(n);
+    return (unsigned)((size + TP_LOG_SNAP_DATA_MAX - 1) / TP_LOG_SNAP_DATA_MAX);
+}
+
+int tp_logger_snap_part(tp_logger *l, const struct tp_node *n, unsigned part)
+{
+    tp_log_rec r;
+    const size_t size = tp_snap_size(n);
+    const unsigned parts = tp_logger_snap_parts(n);
+    if (part >= parts || size > 0xFFFFu)
+        return -1;
+    memset(&r, 0, sizeof r);
+    r.type = TP_LOG_SNAP;
+    r.round = tp_node_now(n);
+    r.u.snap.snap = l->snap_seq;
+    r.u.snap.part = (uint8_t)part;
+    r.u.snap.parts = (uint8_t)parts;
+    r.u.snap.size = (uint16_t)size;
+    r.u.snap.data_len = (uint8_t)tp_snap_encode_part(n, (size_t)part * TP_LOG_SNAP_DATA_MAX,
+                                                     r.u.snap.data, TP_LOG_SNAP_DATA_MAX);
+    return tp_logger_put(l, &r);
+}
+
+void tp_logger_snap_done(tp_logger *l)
+{
+    l->snap_seq++;
+    l->bb_snapped = 1;
+}
+
+void tp_logger_snap_cut(tp_logger *l)
+{
+    l->snap_seq++; /* the parts sent so far belong to no complete snapshot */
+    l->snap_cut++;
+}
+
+void tp_logger_bbox_input(tp_logger *l, const struct tp_node *n, const tp_inbox *in)
+{
+    tp_log_rec r;
+    tp_log_input *ri = &r.u.input;
+    unsigned i;
+    if (!l->en_bbox)
+        return;
+    l->bb_open = 1;
+    l->bb_events = 0;
+    l->bb_ev_crc = 0xFFFFu;
+    l->bb_round = tp_node_now(n);
+    memset(&r, 0, sizeof r);
+    r.type = TP_LOG_INPUT;
+    r.round = l->bb_round;
+    ri->moved = in != 0 && in->moved ? 1u : 0u;
+    for (i = 0; in != 0 && i < in->n; i++) {
+        const tp_rx *m = &in->rx[i];
+        /* what the core could not take is not recorded as taken: it drops
+         * messages over 31 bytes whatever they say */
+        const uint8_t len = (uint8_t)(m->len > 31u ? 31u : m->len);
+        if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MAX && ri->part < TP_LOG_INPUT_PARTS - 1u) {
+            ri->more = 1;
+            (void)tp_logger_put(l, &r);
+            ri->part++;
+            ri->more = 0;
+            ri->msgs_len = 0;
+        }
+        if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MAX)
+            break; /* cannot happen within TP_ROBOT_INBOX_MAX messages */
+        ri->msgs[ri->msgs_len++] = (uint8_t)(((m->chan == TP_CHAN_RADIO) ? 0x80u : 0u) | len);
+        ri->msgs[ri->msgs_len++] = m->chan == TP_CHAN_RADIO ? 0u : m->bearing;
+        memcpy(&ri->msgs[ri->msgs_len], m->data, len);
+        ri->msgs_len = (uint8_t)(ri->msgs_len + len);
+    }
+    (void)tp_logger_put(l, &r);
+}
+
+static uint16_t logrec_move_crc(const tp_move *mv)
+{
+    uint8_t b[14], *p = b;
+    p = tp_put24(p, mv->from > 0xFFFFFFu ? 0xFFFFFFu : mv->from);
+    p = tp_put24(p, mv->to > 0xFFFFFFu ? 0xFFFFFFu : mv->to);
+    p = tp_put16(p, mv->side_a);
+    p = tp_put16(p, mv->side_b);
+    p = tp_put16(p, mv->apex);
+    p = tp_put16(p, mv->owner);
+    return tp_frame_crc(b, (size_t)(p - b));
+}
+
+void tp_log_output_digest(tp_log_output *o, const tp_outbox *out, uint8_t n_events, uint16_t ev_crc)
+{
+    unsigned i;
+    memset(o, 0, sizeof *o);
+    o->ir_len = out->ir_len;
+    o->ir_crc = tp_frame_crc(out->ir, out->ir_len > TP_IR_PAYLOAD_MAX ? TP_IR_PAYLOAD_MAX : out->ir_len);
+    o->n_radio = (uint8_t)(out->n_radio > TP_LOG_OUTPUT_RADIO_MAX ? TP_LOG_OUTPUT_RADIO_MAX : out->n_radio);
+    for (i = 0; i < o->n_radio && i < TP_RADIO_TX_MAX; i++) {
+        const uint8_t len = (uint8_t)(out->radio_len[i] > TP_RADIO_PAYLOAD_MAX ? TP_RADIO_PAYLOAD_MAX
+                                                                               : out->radio_len[i]);
+        o->radio[i].mtype = len > 0 ? out->radio[i][0] : 0u;
+        o->radio[i].len = len;
+        o->radio[i].crc = tp_frame_crc(out->radio[i], len);
+    }
+    o->has_move = out->has_move ? 1u : 0u;
+    o->move_to = TP_TRI_NONE;
+    if (out->has_move) {
+        o->move_to = out->move.to > 0xFFFFFFu ? (uint32_t)TP_TRI_NONE : (uint32_t)out->move.to;
+        o->move_crc = logrec_move_crc(&out->move);
+    }
+    o->n_events = n_events;
+    o->events_crc = ev_crc;
+}
+
+void tp_logger_bbox_output(tp_logger *l, const tp_outbox *out)
+{
+    tp_log_rec r;
+    if (!l->en_bbox || !l->bb_open)
+        return;
+    l->bb_open = 0;
+    memset(&r, 0, sizeof r);
+    r.type = TP_LOG_OUTPUT;
+    r.round = l->bb_round;
+    tp_log_output_digest(&r.u.output, out, l->bb_events, l->bb_ev_crc);
+    (void)tp_logger_put(l, &r);
 }
 
 static void logrec_ack(tp_logger *l, tp_time now, uint8_t cmd, uint8_t token, uint8_t status)
@@ -417,6 +626,9 @@ int tp_logger_command(tp_logger *l, tp_time now, const uint8_t *buf, size_t len)
         l->round_period = c.u.set_log.round_period;
         l->drops_period = c.u.set_log.drops_period;
         l->hello_period = c.u.set_log.hello_period;
+        if (c.u.set_log.bbox && !l->en_bbox)
+            l->bb_snapped = 0; /* a black box starts with a snapshot */
+        l->en_bbox = c.u.set_log.bbox;
         break;
     default: /* PING */
         break;

@@ -65,6 +65,23 @@ static unsigned robot_take(tp_rx *rx, unsigned room, const tp_rxq *q)
     return k;
 }
 
+/* The black box's snapshot, before the step: part by part, each drained
+ * to the sinks at once, so that the ring needs room for one part only.  A
+ * part that finds no room cuts the snapshot; the next round tries again. */
+static void robot_snapshot(tp_robot *r)
+{
+    const unsigned parts = tp_logger_snap_parts(&r->node);
+    unsigned k;
+    for (k = 0; k < parts; k++) {
+        if (tp_logger_snap_part(&r->log, &r->node, k) != 0) {
+            tp_logger_snap_cut(&r->log);
+            return;
+        }
+        tp_robot_drain_log(r);
+    }
+    tp_logger_snap_done(&r->log);
+}
+
 void tp_robot_round(tp_robot *r)
 {
     tp_inbox in;
@@ -83,7 +100,11 @@ void tp_robot_round(tp_robot *r)
     if (in.moved) /* cleared only once read: a report landing now is not lost */
         r->moved = 0;
 
+    if (tp_logger_snap_due(&r->log, &r->node))
+        robot_snapshot(r);
+    tp_logger_bbox_input(&r->log, &r->node, &in);
     tp_node_step(&r->node, &in, out);
+    tp_logger_bbox_output(&r->log, out);
 
     if (r->port.ir_rx != NULL)
         tp_rxq_release(r->port.ir_rx, n_ir);

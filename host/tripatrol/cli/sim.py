@@ -86,7 +86,21 @@ def register(sub) -> None:
                           "(docs/QEMU.md)")
     emu.add_argument("--qemu-timeout", type=_args.positive_float, default=None, metavar="S",
                      help="seconds a QEMU robot may take to answer a round (default 10)")
+    emu.add_argument("--record", metavar="DIR",
+                     help="record each robot as a lab does: its firmware logger with the black box "
+                          "on writes DIR/robot-ID.mcap (re-run it with `tripatrol replay DIR`)")
+    emu.add_argument("--record-robots", metavar="IDS",
+                     help="the robots --record records: ids and ranges, e.g. 0,3,10-12 "
+                          "(default: every robot, patrollers included)")
+    emu.add_argument("--snap-period", type=_args.c_int("uint8_t"), default=None, metavar="ROUNDS",
+                     help="rounds between the black box's snapshots (default "
+                          f"{_snap_period_default()}; 0: only at the start)")
     p.set_defaults(func=run)
+
+
+def _snap_period_default() -> int:
+    from .._core import lib
+    return int(lib.TP_LOG_DEFAULT_SNAP_PERIOD)
 
 
 def _open_trace(path: str):
@@ -103,9 +117,9 @@ def run(args) -> int:
         if getattr(args, flag) is not None:
             raise TripatrolError(f"--{flag.replace('_', '-')} is for the emulator: add --emulate")
     if args.add or args.kill or args.loss or args.async_rounds or args.log_stream or args.realtime \
-            or args.qemu:
-        raise TripatrolError("--add, --kill, --loss, --async, --log-stream, --realtime and --qemu "
-                             "are for the emulator: add --emulate")
+            or args.qemu or args.record or args.record_robots:
+        raise TripatrolError("--add, --kill, --loss, --async, --log-stream, --realtime, --qemu and "
+                             "--record are for the emulator: add --emulate")
     if args.steps is None:
         raise TripatrolError("--steps N is required (or --emulate with --rounds N)")
     if args.env is not None:
@@ -174,6 +188,12 @@ def run_emulate(args) -> int:
         _, target = parse_log_stream(spec)
         if target.kind == "can":
             check_between_processes(f"{target.interface}:{target.channel}", "--log-stream")
+    if (args.record_robots or args.snap_period is not None) and not args.record:
+        raise TripatrolError("--record-robots and --snap-period go with --record DIR")
+    record_robots = None
+    if args.record_robots:
+        from ..sim.record import parse_robot_ids
+        record_robots = parse_robot_ids(args.record_robots)
     trace_file = _open_trace(args.trace) if args.trace else None
     bar = ProgressBar(args.rounds, f"{env.name} {args.policy}",
                       enabled=None if not args.json or sys.stdout.isatty() else False)
@@ -187,7 +207,9 @@ def run_emulate(args) -> int:
                               log_streams=args.log_stream, realtime=args.realtime,
                               round_ms=args.round_ms, wait_timeout=args.log_wait,
                               announce=lambda text: print(text, file=sys.stderr, flush=True),
-                              qemu=args.qemu, qemu_timeout=args.qemu_timeout)
+                              qemu=args.qemu, qemu_timeout=args.qemu_timeout,
+                              record=args.record, record_robots=record_robots,
+                              snap_period=args.snap_period)
     finally:
         bar.close()
     if trace_file:
@@ -226,7 +248,9 @@ def run_emulate(args) -> int:
         ("messages sent", f"{m['sent_ir']} IR, {m['sent_radio']} radio"),
         ("deliveries", f"{m['heard']} heard, {m['lost']} lost, {m['inbox_full']} inbox full"),
         ("dropped", ", ".join(f"{k} {v}" for k, v in m["dropped"].items() if v) or "none"),
-    ] + ([("QEMU robots", _qemu_summary(result.qemu))] if result.qemu else []))
+    ] + ([("QEMU robots", _qemu_summary(result.qemu))] if result.qemu else [])
+      + ([("recorded", f"{len(result.recorded)} robots in {args.record} (tripatrol replay {args.record})")]
+         if result.recorded else []))
     if len(result.phases) > 1:
         print()
         print_table(["from round", "to round", "patrollers", "triangles", "max refresh (rounds)",

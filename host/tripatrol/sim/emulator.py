@@ -143,6 +143,8 @@ class EmuResult:
     log_records: dict = field(default_factory=dict, repr=False)
     #: per QEMU robot id (run_emulated(qemu=...)): see tripatrol.sim.qemu.QemuSwarm.results
     qemu: dict = field(default_factory=dict, repr=False)
+    #: run_emulated(record=DIR): robot id -> the log file written for it
+    recorded: dict = field(default_factory=dict, repr=False)
 
     @property
     def max_refresh_rounds(self) -> int:
@@ -307,7 +309,9 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                  round_ms: float = 500.0, announce: Callable[[str], None] | None = None,
                  wait_timeout: float | None = LOG_WAIT_SECONDS, qemu: Sequence | str = (),
                  qemu_timeout: float | None = None, qemu_shadow: bool = True,
-                 qemu_image: str | None = None) -> EmuResult:
+                 qemu_image: str | None = None, record: str | None = None,
+                 record_robots: Sequence[int] | None = None,
+                 snap_period: int | None = None) -> EmuResult:
     """Run the swarm (see the module docstring for the contract).
 
     log_streams: "ROBOT=TARGET" texts (or parsed (robot, target) pairs): the
@@ -326,6 +330,11 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
         ``qemu`` holds per robot id its counters, per-round ticks and the
         log records its UART0 carried.  qemu_timeout: seconds a QEMU robot
         may take to answer one round.
+    record: a directory: each recorded robot (record_robots: ids; default
+        every robot) gets its firmware logger with the black box on and
+        writes DIR/robot-ID.mcap, the files a lab capture writes
+        (tripatrol.sim.record); snap_period: rounds between its snapshots.
+        One round per C call.
     """
     policy_id(policy)
     n = env.n
@@ -371,20 +380,29 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
         swarm = qemu_mod.QemuSwarm(world, indices, labels, image=qemu_image,
                                    timeout=qemu_timeout or qemu_mod.ANSWER_TIMEOUT,
                                    round_ms=round_ms, shadow=qemu_shadow)
-    streams = None
+    streams = recorders = None
     guard = qemu_mod.terminate_cleanly() if swarm is not None else contextlib.nullcontext()
     with guard:
         try:
             if swarm is not None:
                 swarm.start()
             streams = _LogStreams(world, log_streams, round_ms, announce, wait_timeout, swarm)
+            if record is not None:
+                from .record import Recorders
+                recorders = Recorders(world, record, record_robots, round_ms=round_ms,
+                                      snap_period=snap_period, streamed=set(streams.records),
+                                      source=f"{env.name} {policy} seed {seed}")
             pace = _Pacer(round_ms) if realtime else None
             res = _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds,
-                       events, (a, b), sample_every, progress, slots)
+                       events, (a, b), sample_every, progress, slots, recorders)
             if swarm is not None:
                 res.qemu = swarm.results()
+            if recorders:
+                res.recorded = recorders.paths()
             return res
         finally:
+            if recorders is not None:
+                recorders.close()
             if streams is not None:
                 streams.close()
             if swarm is not None:
@@ -518,16 +536,20 @@ class _Pacer:
 
 
 def _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds, events, window,
-         sample_every, progress, slots) -> EmuResult:
+         sample_every, progress, slots, recorders=None) -> EmuResult:
     n = env.n
     a, b = window
 
     def advance(k: int) -> None:
-        if not streams and pace is None:
+        if not streams and pace is None and not recorders:
             world.run_rounds(k)
             return
         for _ in range(k):
+            if recorders:
+                recorders.before_round()
             world.run_rounds(1)
+            if recorders:
+                recorders.after_round()
             if streams:
                 streams.pump()
             if pace is not None:

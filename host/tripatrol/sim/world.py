@@ -288,7 +288,19 @@ class World:
         ev = self.w.nodes[i].cfg.events
         ev.event = ffi.NULL
         ev.ctx = ffi.NULL
+        if self.w.bbox != ffi.NULL:
+            self.w.bbox[i] = ffi.NULL
         self._sinks.pop(i, None)
+
+    def attach_black_box(self, i: int) -> None:
+        """Record robot i's rounds (inbox and outbox) into the logger
+        attached to it (attach_logger first), as a robot's own loop does."""
+        if i not in self._sinks:
+            raise TripatrolError(f"robot index {i} has no logger to record into")
+        if self.w.bbox == ffi.NULL:
+            self._bbox = ffi.new("struct tp_logger *[]", self.n_map + self.max_pat)
+            self.w.bbox = self._bbox
+        self.w.bbox[i] = self._sinks[i].ptr
 
     def _reapply_sinks(self) -> None:
         """Every node's sink as attach/detach left it (after a restore, whose

@@ -17,6 +17,9 @@
  *   DROPS   4    11..75    drop counters by reason (wire.h tp_drop), lost log records
  *   TEXT    5    7..250    a console line
  *   ACK     6    9         answer to a host command
+ *   INPUT   7    8..250    black box: the messages a round's step takes in
+ *   OUTPUT  8    19..51    black box: a digest of what the step sent and reported
+ *   SNAP    9    11..250   black box: a part of a snapshot of the node (snapshot.h)
  *
  *   header  type u8, robot u16, round u16, seq u8    (every record)
  *
@@ -51,6 +54,7 @@
 #include "tripatrol/config.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/events.h"
+#include "tripatrol/io.h"
 #include "tripatrol/logcan.h"
 #include "tripatrol/protohash.h"
 #include "tripatrol/types.h"
@@ -70,6 +74,9 @@ enum tp_log_type {
     TP_LOG_DROPS = 4,
     TP_LOG_TEXT = 5,
     TP_LOG_ACK = 6,
+    TP_LOG_INPUT = 7,
+    TP_LOG_OUTPUT = 8,
+    TP_LOG_SNAP = 9,
     TP_LOG_CMD_HELLO_REQ = 32,
     TP_LOG_CMD_PING = 33,
     TP_LOG_CMD_SET_LOG = 34
@@ -88,6 +95,13 @@ enum tp_log_type {
 #define TP_LOG_TEXT_MAX 243
 #define TP_LOG_TEXT_LEN(n) (TP_LOG_HDR_LEN + 1 + (n))
 #define TP_LOG_ACK_LEN 9
+#define TP_LOG_INPUT_MAX 243 /* msgs bytes in one INPUT */
+#define TP_LOG_INPUT_LEN(n) (TP_LOG_HDR_LEN + 1 + (n))
+#define TP_LOG_INPUT_PARTS 8 /* part is 3 bits */
+#define TP_LOG_OUTPUT_RADIO_MAX 8
+#define TP_LOG_OUTPUT_LEN(n) (TP_LOG_HDR_LEN + 13 + 4 * (n))
+#define TP_LOG_SNAP_DATA_MAX 239
+#define TP_LOG_SNAP_LEN(n) (TP_LOG_HDR_LEN + 5 + (n))
 #define TP_LOG_HELLO_REQ_LEN 4
 #define TP_LOG_PING_LEN 4
 #define TP_LOG_SET_LOG_LEN 8
@@ -167,6 +181,36 @@ typedef struct tp_log_ack {
     uint8_t cmd, token, status;
 } tp_log_ack;
 
+typedef struct tp_log_input {
+    uint8_t moved, more, part, reserved; /* flags */
+    uint8_t msgs_len;
+    uint8_t msgs[TP_LOG_INPUT_MAX];
+} tp_log_input;
+
+typedef struct tp_log_radio_digest {
+    uint8_t mtype, len;
+    uint16_t crc;
+} tp_log_radio_digest;
+
+typedef struct tp_log_output {
+    uint8_t has_move, reserved; /* oflags */
+    uint8_t ir_len;
+    uint16_t ir_crc;
+    uint8_t n_radio;
+    tp_log_radio_digest radio[TP_LOG_OUTPUT_RADIO_MAX];
+    uint32_t move_to; /* TP_TRI_NONE: no move */
+    uint16_t move_crc;
+    uint8_t n_events;
+    uint16_t events_crc;
+} tp_log_output;
+
+typedef struct tp_log_snap {
+    uint8_t snap, part, parts;
+    uint16_t size;
+    uint8_t data_len;
+    uint8_t data[TP_LOG_SNAP_DATA_MAX];
+} tp_log_snap;
+
 typedef struct tp_log_rec {
     uint8_t type;
     tp_robot_id robot;
@@ -179,11 +223,14 @@ typedef struct tp_log_rec {
         tp_log_drops drops;
         tp_log_text text;
         tp_log_ack ack;
+        tp_log_input input;
+        tp_log_output output;
+        tp_log_snap snap;
     } u;
 } tp_log_rec;
 
 typedef struct tp_log_set_log {
-    uint8_t event, round, drops, text, reserved; /* mask */
+    uint8_t event, round, drops, text, bbox, reserved; /* mask */
     uint8_t round_period, drops_period, hello_period;
 } tp_log_set_log;
 
@@ -230,6 +277,7 @@ void tp_log_drops_from_node(tp_log_rec *r, const struct tp_node *n, uint32_t los
 #define TP_LOG_DEFAULT_ROUND_PERIOD 1  /* ROUND every round */
 #define TP_LOG_DEFAULT_DROPS_PERIOD 10
 #define TP_LOG_DEFAULT_HELLO_PERIOD 20 /* a host that joins late learns who speaks */
+#define TP_LOG_DEFAULT_SNAP_PERIOD 100 /* black box: rounds between snapshots */
 
 typedef struct tp_logger {
     tp_robot_id robot;
@@ -237,6 +285,16 @@ typedef struct tp_logger {
     uint8_t seq; /* the next record's */
     uint8_t en_event, en_round, en_drops, en_text;
     uint8_t round_period, drops_period, hello_period; /* 0 = never */
+    /* the black box (off unless asked for: it takes bandwidth) */
+    uint8_t en_bbox;
+    uint8_t snap_period; /* rounds between snapshots; 0: only the first */
+    uint8_t snap_seq;    /* the next snapshot's number */
+    uint8_t bb_open;     /* between bbox_input and bbox_output */
+    uint8_t bb_events;   /* events of the open round */
+    uint8_t bb_snapped;  /* a snapshot was sent since the black box was on */
+    uint16_t bb_round;   /* the open round's number */
+    uint16_t bb_ev_crc;  /* CRC register over the open round's events */
+    uint32_t snap_cut;   /* snapshots abandoned: no room for a part */
     uint16_t round_ms;
     uint32_t queued; /* records queued */
     uint32_t lost;   /* records lost: ring full */
@@ -261,6 +319,32 @@ int tp_logger_drops(tp_logger *l, const struct tp_node *n);
 /* After tp_node_step: HELLO, ROUND and DROPS as their periods say (a
  * period p means rounds that are multiples of p). */
 void tp_logger_end_round(tp_logger *l, const struct tp_node *n);
+
+/* The black box (en_bbox; INPUT, OUTPUT and SNAP records), around the
+ * step:
+ *   if (tp_logger_snap_due(l, n)) for each part k < tp_logger_snap_parts(n):
+ *       tp_logger_snap_part(l, n, k)    (drain between parts if the ring is small)
+ *   tp_logger_bbox_input(l, n, &inbox);
+ *   tp_node_step(n, &inbox, &out);
+ *   tp_logger_bbox_output(l, &out);
+ * A snapshot is due at the first black-box round and then every
+ * snap_period rounds.  tp_logger_snap_part returns -1 when the part was
+ * lost; the caller then abandons that snapshot (tp_logger_snap_cut) and
+ * the next round tries again. */
+int tp_logger_snap_due(const tp_logger *l, const struct tp_node *n);
+unsigned tp_logger_snap_parts(const struct tp_node *n);
+int tp_logger_snap_part(tp_logger *l, const struct tp_node *n, unsigned part);
+void tp_logger_snap_done(tp_logger *l);
+void tp_logger_snap_cut(tp_logger *l);
+void tp_logger_bbox_input(tp_logger *l, const struct tp_node *n, const tp_inbox *in);
+void tp_logger_bbox_output(tp_logger *l, const tp_outbox *out);
+/* The digest of a round's output (OUTPUT's contents), given its events'
+ * count and CRC register: what the black box records and a replay
+ * compares. */
+void tp_log_output_digest(tp_log_output *o, const tp_outbox *out, uint8_t n_events,
+                          uint16_t ev_crc);
+/* Bytes free in the ring. */
+size_t tp_logger_room(const tp_logger *l);
 
 /* A command from the host (exactly len bytes).  Applies it and queues its
  * ACK (HELLO_REQ: a HELLO, then the ACK).  Returns a tp_log_status:
