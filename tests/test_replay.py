@@ -152,7 +152,7 @@ def test_an_emulated_experiment_recorded_and_replayed(tmp_path, capsys):
     capsys.readouterr()
     assert sorted(os.listdir(rec)) == sorted(f"robot-{i}.mcap" for i in (0, 1, 2, 3, 65534))
     rc, out, _ = _run(capsys, rec)
-    assert rc == 0 and out.strip().endswith("5 of 5 robots identical")
+    assert rc == 0 and "\n5 of 5 robots identical\n" in out
     rc, out, _ = _run(capsys, rec, "--json")
     d = json.loads(out)
     assert d["identical"] and sorted(r["robot"] for r in d["robots"]) == [0, 1, 2, 3, 65534]
@@ -171,3 +171,44 @@ def test_record_arguments(capsys):
                    "--rounds", "10", "--move-rounds", "2", *argv])
         err = capsys.readouterr().err
         assert rc == 2 and msg in err, (argv, err)
+
+
+def test_the_experiment_from_its_logs_equals_the_emulators(tmp_path):
+    # synchronous rounds: the logs' clock is the emulator's, so the
+    # reconstruction must give exactly its visits and refresh times
+    from tripatrol.env import resolve
+    from tripatrol.replay.experiment import reconstruct
+    from tripatrol.sim.emulator import run_emulated
+    env = resolve("hardware16")
+    rec = str(tmp_path / "rec")
+    res = run_emulated(env, "lfv-e", robots=2, rounds=260, move_rounds=2, record=rec, add=[(130, 1)],
+                       record_robots=[65532, 65533, 65534, 4])
+    tapes = []
+    for f in sorted(os.listdir(rec)):
+        log = read_log(os.path.join(rec, f))
+        tapes.append(read_tape(log))
+    ex = reconstruct(tapes, n=env.n, window=res.window)
+    assert sorted(x for tr in ex.patrollers.values() for x in tr) == \
+        sorted((int(t), int(tri)) for t, _, tri in res.arrivals)
+    assert ex.max_refresh == res.max_refresh and ex.mean_refresh == res.mean_refresh
+    assert ex.per_triangle_max_refresh.tolist() == res.per_vertex_max_refresh.tolist()
+    assert ex.visits.tolist() == res.visits.tolist()
+    assert len(ex.patrollers) == 3
+
+
+def test_replay_dir_prints_the_experiment_and_draws_it(tmp_path, capsys):
+    d = os.path.join(HERE, "replay", "hardware16-lfv-e")
+    png = str(tmp_path / "heat.png")
+    rc, out, err = _run(capsys, d, "--env", "hardware16", "-o", png)
+    assert rc == 0 and err == ""
+    assert "the experiment, from the logs: 1 patroller, " in out
+    assert re.search(r"max refresh \d+ rounds, mean [\d.]+ rounds, over \(0, \d+\]", out)
+    with open(png, "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    rc, out, err = _run(capsys, d, "-o", png)
+    assert rc == 2 and "give its environment with --env" in err
+    rc, out, err = _run(capsys, FILE, "--env", "hardware16")
+    assert rc == 2 and "for a directory" in err
+    rc, out, _ = _run(capsys, d, "--json", "--env", "hardware16")
+    exp = json.loads(out)["experiment"]
+    assert exp["triangles"] == 19 and len(exp["per_triangle_max_refresh"]) == 19

@@ -31,13 +31,26 @@ def register(sub) -> None:
     p.add_argument("--policy", choices=POLICIES, metavar="P",
                    help=f"what-if: the robot decides by policy P instead ({', '.join(POLICIES)}); "
                         "reports where it would have decided differently")
+    p.add_argument("--env", metavar="NAME|FILE",
+                   help="DIR: the experiment's environment: its refresh times are then over all its "
+                        "triangles, and -o can draw it")
+    p.add_argument("--window", type=_args.window, metavar="A:B",
+                   help="DIR: measure refresh times over rounds (A, B] (default: the whole run)")
+    p.add_argument("-o", "--output", metavar="FILE.png",
+                   help="DIR: a heat map of the region, each triangle coloured by its maximum "
+                        "refresh time as reconstructed from the logs (needs --env)")
     p.add_argument("--json", action="store_true", help="print the verdict(s) as JSON")
     p.set_defaults(func=run)
 
 
+def _natural(name: str):
+    import re
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
+
+
 def _files(path: str) -> list[str]:
     if os.path.isdir(path):
-        files = sorted(os.path.join(path, f) for f in os.listdir(path) if f.endswith(".mcap"))
+        files = [os.path.join(path, f) for f in sorted(os.listdir(path), key=_natural) if f.endswith(".mcap")]
         if not files:
             raise TripatrolError(f"{path}: no .mcap log files in it")
         return files
@@ -57,27 +70,77 @@ def _replay_file(path, args, proto):
     out = []
     for rid in robots:
         tape = read_tape(log, rid)
-        out.append(replay(tape, start=args.start, stop=args.stop, policy=args.policy, proto=proto))
+        out.append((tape, replay(tape, start=args.start, stop=args.stop, policy=args.policy, proto=proto)))
     return out
 
 
 def run(args) -> int:
     from ..protocol import load
     proto = load()
-    verdicts = []
+    is_dir = os.path.isdir(args.log)
+    if not is_dir and (args.env or args.output or args.window):
+        raise TripatrolError("--env, --window and -o are for a directory of an experiment's logs")
+    if args.output and not args.env:
+        raise TripatrolError("-o draws the region: give its environment with --env")
+    env = None
+    if args.env:
+        from ..env import resolve
+        env = resolve(args.env)
+    if args.output:
+        from ..env.draw import _check_path
+        _check_path(args.output)
+    tapes, verdicts = [], []
     for path in _files(args.log):
-        verdicts.extend(_replay_file(path, args, proto))
+        for tape, v in _replay_file(path, args, proto):
+            tapes.append(tape)
+            verdicts.append(v)
+    ex = None
+    if is_dir:
+        from ..replay.experiment import reconstruct
+        try:
+            ex = reconstruct(tapes, n=env.n if env is not None else None, window=args.window, proto=proto)
+        except TripatrolError as e:
+            if args.output or args.env or args.window:
+                raise
+            ex = str(e)
+    if args.output and ex is not None and not isinstance(ex, str):
+        from ..env.draw import draw_env
+        draw_env(env, args.output, heat=ex.per_triangle_max_refresh,
+                 title=f"from the logs: max refresh in ({ex.window[0]}, {ex.window[1]}]")
     if args.json:
-        print_json(verdicts[0].to_dict() if len(verdicts) == 1 and not os.path.isdir(args.log)
-                   else {"robots": [v.to_dict() for v in verdicts],
-                         "identical": all(v.identical for v in verdicts)})
+        if not is_dir:
+            print_json(verdicts[0].to_dict())
+        else:
+            d = {"robots": [v.to_dict() for v in verdicts], "identical": all(v.identical for v in verdicts)}
+            d["experiment"] = ex.to_dict() if ex is not None and not isinstance(ex, str) else None
+            print_json(d)
     else:
         for v in verdicts:
             _print(v)
         if len(verdicts) > 1:
             same = sum(v.identical for v in verdicts)
             print(f"\n{same} of {len(verdicts)} robots identical")
+        if isinstance(ex, str):
+            print(f"experiment: not reconstructed: {ex}")
+        elif ex is not None:
+            _print_experiment(ex, args.output)
     return 0 if all(v.identical for v in verdicts) else 1
+
+
+def _print_experiment(ex, picture) -> None:
+    a, b = ex.window
+    mean = "-" if ex.mean_refresh is None else f"{ex.mean_refresh:.1f} rounds"
+    k = len(ex.patrollers)
+    print(f"\nthe experiment, from the logs: {k} patroller{'s' if k != 1 else ''}, {ex.rounds} rounds, "
+          f"{int(ex.visits.sum())} visits of {ex.n} triangles")
+    print(f"  max refresh {ex.max_refresh} rounds, mean {mean}, over ({a}, {b}]")
+    for rid, tr in sorted(ex.patrollers.items()):
+        path = " ".join(str(t) for _, t in tr[:12]) + (" ..." if len(tr) > 12 else "")
+        print(f"  patroller {rid}: {len(tr)} triangles entered: {path}")
+    for note in ex.notes:
+        print(f"  ({note})")
+    if picture:
+        print(f"  heat map: {picture}")
 
 
 def _print(v) -> None:
