@@ -212,3 +212,20 @@ def test_replay_dir_prints_the_experiment_and_draws_it(tmp_path, capsys):
     rc, out, _ = _run(capsys, d, "--json", "--env", "hardware16")
     exp = json.loads(out)["experiment"]
     assert exp["triangles"] == 19 and len(exp["per_triangle_max_refresh"]) == 19
+
+
+def test_what_if_another_setting(capsys):
+    kill = os.path.join(HERE, "replay", "hardware16-random-kill", "robot-4.mcap")
+    rc, out, _ = _run(capsys, kill, "--set", "nbr_timeout=6")
+    # robot 5 falls silent: with a longer timeout robot 4 notices it later
+    assert rc == 1 and out.startswith("what-if nbr_timeout=6: robot 4 goes differently in ")
+    from tripatrol._core import ffi, lib
+    snap = read_tape(read_log(kill)).snapshots[0].data
+    node = ffi.new("tp_node *")
+    assert lib.tp_snap_decode(node, snap, len(snap)) == 0
+    rc, out, _ = _run(capsys, kill, "--set", f"nbr_timeout={node.cfg.nbr_timeout}")  # what it ran with
+    assert rc == 0 and "decides the same in all" in out
+    for bad, msg in [("nbr_timeout=0", "must be at least 1"), ("bogus=1", "not a setting of the node"),
+                     ("backoff=256", "out of range 0..255"), ("backoff", "give KEY=VALUE")]:
+        rc, out, err = _run(capsys, kill, "--set", bad)
+        assert rc == 2 and msg in err, (bad, err)

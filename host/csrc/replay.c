@@ -35,6 +35,21 @@ void tp_replay_attach(tp_node *n, tp_logger *box)
     box->hello_period = 0;
 }
 
+int tp_replay_configure(tp_node *n, const tp_node_cfg *cfg)
+{
+    tp_node scratch;
+    const tp_event_sink sink = n->cfg.events;
+    const uint64_t seed = n->cfg.seed;
+    if (tp_node_init(&scratch, cfg) != TP_NODE_OK || cfg->id != n->cfg.id || cfg->role != n->cfg.role)
+        return TP_NODE_EINVAL;
+    n->cfg = *cfg;
+    n->cfg.events = sink;
+    n->nbr_timeout = cfg->nbr_timeout; /* the node's copy of it */
+    if (cfg->seed != seed)
+        tp_rng_seed(&n->rng, cfg->seed);
+    return TP_NODE_OK;
+}
+
 int tp_replay_round(tp_node *n, tp_logger *box, const uint8_t *msgs, size_t len, uint8_t moved,
                     tp_outbox *out)
 {

@@ -30,6 +30,12 @@ int tp_replay_inbox(const uint8_t *msgs, size_t len, tp_rx *rx, int max);
  * periodic records are off (only what a round's step produces). */
 void tp_replay_attach(tp_node *n, tp_logger *box);
 
+/* What-if: the node goes on under cfg (its id and role unchanged; the
+ * event sink kept).  A new seed reseeds the random policy's generator.
+ * TP_NODE_EINVAL when tp_node_init would refuse cfg or it changes the id
+ * or role. */
+int tp_replay_configure(tp_node *n, const tp_node_cfg *cfg);
+
 /* One round: 0, or -1 when msgs is malformed (nothing stepped). */
 int tp_replay_round(tp_node *n, tp_logger *box, const uint8_t *msgs, size_t len, uint8_t moved,
                     tp_outbox *out);

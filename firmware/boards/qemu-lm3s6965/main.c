@@ -291,6 +291,8 @@ int main(void)
             if (qb_ready)
                 tp_robot_host_bytes(&qb_robot, &b, 1);
         }
+        if (busy && qb_ready)
+            tp_robot_drain_log(&qb_robot); /* a command's ACK goes out at once, as on a robot */
         if (!busy)
             qb_wait_rx();
     }

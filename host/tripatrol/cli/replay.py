@@ -31,6 +31,9 @@ def register(sub) -> None:
     p.add_argument("--policy", choices=POLICIES, metavar="P",
                    help=f"what-if: the robot decides by policy P instead ({', '.join(POLICIES)}); "
                         "reports where it would have decided differently")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
+                   help="what-if: change a setting of the robot's configuration, e.g. nbr_timeout=6 "
+                        "(repeatable; see the list in docs/REPLAY.md)")
     p.add_argument("--env", metavar="NAME|FILE",
                    help="DIR: the experiment's environment: its refresh times are then over all its "
                         "triangles, and -o can draw it")
@@ -70,7 +73,21 @@ def _replay_file(path, args, proto):
     out = []
     for rid in robots:
         tape = read_tape(log, rid)
-        out.append((tape, replay(tape, start=args.start, stop=args.stop, policy=args.policy, proto=proto)))
+        out.append((tape, replay(tape, start=args.start, stop=args.stop, policy=args.policy,
+                                 settings=_settings(args.settings), proto=proto)))
+    return out
+
+
+def _settings(items) -> dict:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[key.strip()] = int(value, 0)
+        except ValueError:
+            raise TripatrolError(f"--set {item}: give KEY=VALUE with an integer value") from None
     return out
 
 
@@ -146,15 +163,16 @@ def _print_experiment(ex, picture) -> None:
 def _print(v) -> None:
     what = f"robot {v.robot}"
     if v.whatif:
+        label = ", ".join(f"policy {x}" if k == "policy" else f"{k}={x}" for k, x in v.whatif.items())
         if v.identical:
-            print(f"what-if policy {v.whatif['policy']}: robot {v.robot} decides the same in all "
+            print(f"what-if {label}: robot {v.robot} decides the same in all "
                   f"{v.rounds} rounds ({v.first_round}..{v.last_round})")
             return
-        print(f"what-if policy {v.whatif['policy']}: robot {v.robot} goes differently in "
+        print(f"what-if {label}: robot {v.robot} goes differently in "
               f"{v.differing_rounds} of {v.rounds} rounds, first at round {v.first_divergence.round} "
               "(its inputs stay the recorded ones)")
         if v.decisions:
-            print_table(["round", "recorded", "with " + v.whatif["policy"]],
+            print_table(["round", "recorded", "with " + label],
                         [[r, "; ".join(e) or "-", "; ".join(g) or "-"] for r, e, g in v.decisions[:20]])
             if len(v.decisions) > 20:
                 print(f"... and {len(v.decisions) - 20} more rounds with other decisions")

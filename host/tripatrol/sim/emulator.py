@@ -391,7 +391,7 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                 from .record import Recorders
                 recorders = Recorders(world, record, record_robots, round_ms=round_ms,
                                       snap_period=snap_period, streamed=set(streams.records),
-                                      source=f"{env.name} {policy} seed {seed}")
+                                      source=f"{env.name} {policy} seed {seed}", swarm=swarm)
             pace = _Pacer(round_ms) if realtime else None
             res = _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds,
                        events, (a, b), sample_every, progress, slots, recorders)

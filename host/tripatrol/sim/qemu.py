@@ -51,6 +51,9 @@ ANSWER_TIMEOUT = 10.0
 #: icount shift: 2^shift ns of virtual time per instruction; 0 makes the
 #: virtual clock count instructions, so the tick counts are exact
 ICOUNT_SHIFT = 0
+#: UART0 bytes kept from boot until a recorder takes them (tap_log); a
+#: robot nobody records gives them up past this many
+RAW_KEEP = 1 << 16
 
 
 def repo_root() -> str:
@@ -124,6 +127,10 @@ class QemuRobot:
         self._pending: list[bytes] = []
         self.records: list[bytes] = []  # every log record from UART0
         self._unread = 0  # records not yet taken by take_records()
+        # UART0's bytes as they came: kept from boot for a recorder (tap_log),
+        # given up past RAW_KEEP bytes if none comes
+        self._raw: Optional[bytearray] = bytearray()
+        self._tapped = False
         self.boot: dict = {}
         self.ticks: list[int] = []  # per round stepped
         self.rounds = 0
@@ -306,7 +313,30 @@ class QemuRobot:
                 return
             if not data:
                 return
+            if self._raw is not None:
+                self._raw += data
+                if not self._tapped and len(self._raw) > RAW_KEEP:
+                    self._raw = None  # nobody records this robot
             self.records.extend(self._log_dec.feed(data))
+
+    def tap_log(self) -> bool:
+        """Keep UART0's bytes for a recorder that writes what the line
+        carried (take_log_bytes).  True: they are kept from boot on; False:
+        from now on only (the records so far are in self.records)."""
+        self._tapped = True
+        if self._raw is None:
+            self._raw = bytearray()
+            return False
+        return True
+
+    def take_log_bytes(self) -> bytes:
+        """UART0's bytes since tap_log() or the last call (read first)."""
+        if self.uart0 is not None:
+            self.pump_log()
+        if self._raw is None:
+            return b""
+        out, self._raw = bytes(self._raw), bytearray()
+        return out
 
     def take_records(self) -> list[bytes]:
         self.pump_log()

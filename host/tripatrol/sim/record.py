@@ -8,6 +8,13 @@ capture`` uses for a serial port (framed, deframed, decoded, written): an
 emulated experiment and a lab experiment leave the same kind of files, and
 ``tripatrol replay`` reads both.
 
+A robot run under QEMU (``--qemu``) is recorded as a lab records a real
+robot: the host turns its black box on with a SET_LOG host command on its
+UART0 (every other setting as the image's logger has it by default), and
+its file holds what its UART0 carried, the image's own logger's records,
+not an emulated twin's.  Its snapshots come every
+TP_LOG_DEFAULT_SNAP_PERIOD rounds (SET_LOG does not carry a period).
+
 Time in the files is emulated: round k of the world is at k * round_ms
 after the start of the recording.
 """
@@ -16,7 +23,7 @@ from __future__ import annotations
 import os
 import time
 
-from .._core import ffi
+from .._core import ffi, lib
 from ..errors import TripatrolError
 from .world import ROLE_MAPPING, ROLE_PATROLLER
 
@@ -47,16 +54,26 @@ class Recorders:
     """The recorded robots of one emulated run (none when ``where`` is None)."""
 
     def __init__(self, world, where, robots=None, *, round_ms: float = 500.0, snap_period=None,
-                 source: str = "", streamed=()):
+                 source: str = "", streamed=(), swarm=None):
         from ..logs.robotlog import RobotLogger
         from ..protocol import load
 
         self.world, self.live = world, []
+        self.qemu: list[_QemuRecord] = []
+        self.sent: dict[int, int] = {}
         if where is None:
             return
         index = {int(rid): i for i, rid in enumerate(world.ids.tolist())}
         total = world.n_map + world.max_pat
         ids = list(robots) if robots is not None else [int(world.ids[i]) for i in range(total)]
+        period = int(lib.TP_LOG_DEFAULT_SNAP_PERIOD)
+        if swarm is not None and snap_period is not None and int(snap_period) != period:
+            for rid in ids:
+                if index.get(int(rid)) in swarm.bots:
+                    raise TripatrolError(f"--snap-period {snap_period}: robot {rid} runs under QEMU, "
+                                         f"whose image takes a snapshot every {period} rounds (its "
+                                         "logger's default: SET_LOG carries no period); record it "
+                                         "without --snap-period, or leave it out of --record-robots")
         try:
             os.makedirs(where, exist_ok=True)
         except OSError as e:
@@ -68,13 +85,17 @@ class Recorders:
             for rid in ids:
                 i = index.get(int(rid))
                 if i is None or i >= total:
+                    pats = [int(world.ids[k]) for k in range(world.n_map, total)]
                     raise TripatrolError(f"--record-robots: no robot has id {rid} "
                                          f"(mapping robots are 0..{world.n_map - 1}, patrollers "
-                                         f"{world.n_map}..{total - 1})")
+                                         + (", ".join(map(str, pats)) if pats else "none") + ")")
                 if int(rid) in streamed:
                     raise TripatrolError(f"robot {rid} is both streamed (--log-stream) and recorded "
                                          "(--record): its one logger can feed one of them")
                 role = ROLE_PATROLLER if i >= world.n_map else ROLE_MAPPING
+                if swarm is not None and i in swarm.bots:
+                    self._qemu(int(rid), i, swarm.bots[i], where, source)
+                    continue
                 lg = RobotLogger(int(rid), role, int(round_ms))
                 if snap_period is not None:
                     lg.black_box(int(snap_period))
@@ -89,16 +110,77 @@ class Recorders:
             self.close()
             raise
 
-    def _writer(self, where, rid, source):
+    def _writer(self, where, rid, source, what=None, extra=None):
         from ..logs.capture import Capture
         from ..logs.mcapio import LogWriter
         path = os.path.join(where, f"robot-{rid}.mcap")
-        writer = LogWriter(path, self.proto, f"emulator robot {rid}" + (f" ({source})" if source else ""),
-                           extra={"robot": rid, "emulated": "yes"})
+        writer = LogWriter(path, self.proto, (what or f"emulator robot {rid}") + (f" ({source})" if source else ""),
+                           extra=extra or {"robot": rid, "emulated": "yes"})
         return Capture(writer, self.proto)
 
+    def _qemu(self, rid, i, bot, where, source):
+        """A QEMU robot: its black box on by SET_LOG, its UART0 to its file."""
+        cap = self._writer(where, rid, source, what=f"QEMU robot {rid}",
+                           extra={"robot": rid, "emulated": "qemu", "image": bot.image})
+        rec = _QemuRecord(rid, i, bot, cap)
+        self.qemu.append(rec)  # closed by close() from here on
+        # the line's bytes since boot (the boot HELLO, ...); had they been
+        # given up, the records so far framed again as the image framed them
+        bot.pump_log()
+        if not bot.tap_log():
+            self._feed_records(rec, list(bot.records))
+        self._pump(rec)
+        self._black_box_on(rec)
+
+    def _feed_records(self, rec, recs) -> None:
+        from ..link.framing import encode_frame
+        if recs:
+            rec.cap.feed_bytes(b"".join(encode_frame(r) for r in recs), self._now())
+
+    def _now(self) -> int:
+        return self.t0 + self.world.round * self.round_ns
+
+    def _black_box_on(self, rec) -> None:
+        """SET_LOG with the black box on and the rest as the image's logger
+        starts (tp_logger_init): events, ROUND, DROPS and TEXT on, the
+        default periods; then wait for its ACK on UART0."""
+        token = 0xB0
+        cmd = self.proto.encode("set_log", {
+            "robot": rec.rid, "token": token,
+            "mask": {"event": 1, "round": 1, "drops": 1, "text": 1, "bbox": 1, "reserved": 0},
+            "round_period": int(lib.TP_LOG_DEFAULT_ROUND_PERIOD),
+            "drops_period": int(lib.TP_LOG_DEFAULT_DROPS_PERIOD),
+            "hello_period": int(lib.TP_LOG_DEFAULT_HELLO_PERIOD)})
+        bot = rec.bot
+        bot.host_command(cmd)
+        deadline = time.monotonic() + bot.timeout
+        code = self.proto.message("set_log").code
+        while True:
+            # a query makes the image drain its log (the ACK) even if it is
+            # busy with the tether; it changes nothing in the robot
+            bot.query()
+            self._pump(rec)
+            for raw in bot.records[rec.acked:]:
+                d = self.proto.decode(raw)
+                if d.ok and d.name == "ack" and d.values.get("cmd") == code and d.values.get("token") == token:
+                    if d.values.get("status") not in (0, "ok"):
+                        raise TripatrolError(f"{bot.label} refused its SET_LOG (black box on): "
+                                             f"{d.values.get('status')}")
+                    return
+            rec.acked = len(bot.records)
+            if time.monotonic() > deadline:
+                raise TripatrolError(f"{bot.label} did not acknowledge its SET_LOG (black box on) "
+                                     f"within {bot.timeout:g} s")
+            time.sleep(0.005)
+
+    def _pump(self, rec) -> None:
+        """What rec's UART0 carried since the last call, into its file."""
+        data = rec.bot.take_log_bytes()
+        if data:
+            rec.cap.feed_bytes(data, self._now())
+
     def __bool__(self) -> bool:
-        return bool(self.live)
+        return bool(self.live) or bool(self.qemu)
 
     def before_round(self) -> None:
         """Snapshots due, from each recorded robot's state before its step."""
@@ -118,9 +200,15 @@ class Recorders:
                 self.sent[rid] += len(recs)
             if cap.writer.due():
                 cap.writer.flush()
+        for rec in self.qemu:
+            self._pump(rec)
+            if rec.cap.writer.due():
+                rec.cap.writer.flush()
 
     def paths(self) -> dict[int, str]:
-        return {rid: cap.writer.path for rid, _, _, cap in self.live}
+        out = {rid: cap.writer.path for rid, _, _, cap in self.live}
+        out.update({rec.rid: rec.cap.writer.path for rec in self.qemu})
+        return dict(sorted(out.items()))
 
     def close(self) -> None:
         """Each file ends as a stream that ended cleanly: the end marker
@@ -137,3 +225,24 @@ class Recorders:
             cap.feed_bytes(b"".join(encode_frame(r) for r in rest + [end]), t)
             cap.finish(END_CLOSED)
         self.live = []
+        for rec in self.qemu:
+            try:
+                self._pump(rec)
+            except Exception:  # noqa: BLE001 - a dead QEMU: its file ends with what came
+                pass
+            # the end marker: every record the line carried, the next
+            # sequence number after its last record's
+            recs = rec.bot.records
+            seq = (recs[-1][5] + 1) & 0xFF if recs and len(recs[-1]) > 5 else 0
+            end = end_marker(self.proto, rec.rid, int(self.world.w.nodes[rec.i].now), seq, len(recs))
+            rec.cap.feed_bytes(encode_frame(end), t)
+            rec.cap.finish(END_CLOSED)
+        self.qemu = []
+
+
+class _QemuRecord:
+    """One recorded QEMU robot: its QemuRobot and its file's capture."""
+
+    def __init__(self, rid, i, bot, cap):
+        self.rid, self.i, self.bot, self.cap = rid, i, bot, cap
+        self.acked = 0  # records already searched for the SET_LOG's ACK
