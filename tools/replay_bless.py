@@ -51,16 +51,33 @@ def _natural(name: str):
 
 
 def bless(root: str = CORPUS) -> None:
+    import contextlib
+    import io
+    import tempfile
+
     from tripatrol.cli import main
     with open(os.path.join(root, "corpus.json"), encoding="utf-8") as f:
         corpus = json.load(f)
     for e in corpus["entries"]:
         out = os.path.join(root, e["name"])
-        shutil.rmtree(out, ignore_errors=True)
-        argv = ["sim", "--emulate", "--record", out, "--record-robots", e["robots"], *e["args"]]
-        print("tripatrol " + " ".join(argv), flush=True)
-        if main(argv) != 0:
-            raise SystemExit(f"replay-bless: {e['name']} failed")
+        argv = ["sim", "--emulate", "--record-robots", e["robots"], *e["args"]]
+        print("tripatrol " + " ".join(argv[:2] + ["--record", os.path.relpath(out)] + argv[2:]), flush=True)
+        with tempfile.TemporaryDirectory() as tmp:
+            fresh = os.path.join(tmp, e["name"])
+            with contextlib.redirect_stdout(io.StringIO()):
+                rc = main(argv[:2] + ["--record", fresh] + argv[2:])
+            if rc != 0:
+                raise SystemExit(f"replay-bless: {e['name']} failed")
+            # a file whose robot does the same is kept as it was (the new one
+            # differs only in its times), so the corpus changes where the core did
+            same = os.path.isdir(out) and summary_lines(fresh) == summary_lines(out) and \
+                sorted(os.listdir(fresh)) == sorted(os.listdir(out))
+            if same:
+                print(f"  unchanged: {e['name']}")
+            else:
+                shutil.rmtree(out, ignore_errors=True)
+                shutil.copytree(fresh, out)
+                print(f"  re-recorded: {e['name']}")
     with open(os.path.join(root, "SUMMARY.txt"), "w", encoding="utf-8") as f:
         f.write("# what the replay corpus holds (tools/replay_bless.py); a re-bless that changes a\n"
                 "# line changed what that robot does\n")
