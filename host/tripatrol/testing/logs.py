@@ -1,0 +1,120 @@
+"""Recorded logs for tests: which files, which robots, their replays.
+
+The same reading and replaying ``tripatrol replay LOG|DIR`` does, as a
+library: a directory means its .mcap files, and every robot a file holds
+black-box records of is replayed.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Optional
+
+
+def log_files(target) -> list[str]:
+    """The log files of a file, a directory (its .mcap files), an emulated
+    run's result (its ``recorded`` files), a {robot: path} mapping or a list
+    of paths.  TripatrolError when there are none."""
+    from ..errors import TripatrolError
+    if isinstance(target, (str, os.PathLike)):
+        p = os.fspath(target)
+        if os.path.isdir(p):
+            files = sorted(os.path.join(p, f) for f in os.listdir(p) if f.endswith(".mcap"))
+            if not files:
+                raise TripatrolError(f"{p}: no .mcap log files in it")
+            return files
+        if not os.path.exists(p):
+            raise TripatrolError(f"{p}: no such file or directory")
+        return [p]
+    recorded = getattr(target, "recorded", None)
+    if recorded is not None:
+        if not recorded:
+            raise TripatrolError("the run recorded no robot: run it with record=True "
+                                 "(tripatrol_swarm) or record=DIR (run_emulated)")
+        target = recorded
+    if isinstance(target, Mapping):
+        return [os.fspath(p) for _, p in sorted(target.items())]
+    files = [os.fspath(p) for p in target]
+    if not files:
+        raise TripatrolError("no log files given")
+    return files
+
+
+def replay_files(files, robot: Optional[int] = None, *, start=None, stop=None, policy=None,
+                 read=None) -> list:
+    """The Verdict of every robot in the files (only of `robot` if given),
+    in file order.  read: how a file is read (default read_log)."""
+    from ..errors import TripatrolError
+    from ..logs.mcapio import read_log
+    from ..protocol import load
+    from ..replay import read_tape, replay, robots_in
+
+    read = read or read_log
+    proto = load()
+    files = list(files)
+    out = []
+    for path in files:
+        log = read(path)
+        robots = robots_in(log)
+        if robot is not None:
+            if robot not in robots:
+                if len(files) == 1:
+                    read_tape(log, robot)  # raises the reason, naming the robots it has
+                continue
+            robots = [robot]
+        elif not robots:
+            read_tape(log)  # raises the one-line reason
+        for rid in robots:
+            out.append(replay(read_tape(log, rid), start=start, stop=stop, policy=policy, proto=proto))
+    if robot is not None and not out:
+        raise TripatrolError(f"none of the {len(files)} log files holds black-box records of robot {robot}")
+    return out
+
+
+class RecordedLogs:
+    """The .mcap logs of a directory: ``files``, ``robots`` (per file, the
+    robots it holds black-box records of), ``replay()`` and
+    ``assert_identical()``.  Each file is read once (the reading is the
+    slow part)."""
+
+    def __init__(self, where):
+        from ..errors import TripatrolError
+        self.dir = Path(where)
+        if not self.dir.is_dir():
+            raise TripatrolError(f"{self.dir}: no such directory")
+        self.files = [Path(p) for p in log_files(self.dir)]
+        self._read: dict = {}
+
+    def __repr__(self) -> str:
+        return f"RecordedLogs({str(self.dir)!r}, {len(self.files)} files)"
+
+    def __len__(self) -> int:
+        return len(self.files)
+
+    def __iter__(self):
+        return iter(self.files)
+
+    def log(self, path):
+        """A file read (tripatrol.logs.mcapio.read_log), kept for later."""
+        key = os.fspath(path)
+        if key not in self._read:
+            from ..logs.mcapio import read_log
+            self._read[key] = read_log(key)
+        return self._read[key]
+
+    @property
+    def robots(self) -> dict[Path, list[int]]:
+        from ..replay import robots_in
+        return {p: robots_in(self.log(p)) for p in self.files}
+
+    def replay(self, robot: Optional[int] = None, *, start=None, stop=None, policy=None) -> list:
+        """Every robot's Verdict (tripatrol.replay.Verdict), or `robot`'s;
+        `policy`: a what-if replay."""
+        return replay_files(self.files, robot, start=start, stop=stop, policy=policy, read=self.log)
+
+    def assert_identical(self, robot: Optional[int] = None, *, start=None, stop=None) -> list:
+        """assert_replay_identical over this directory."""
+        __tracebackhide__ = True
+        from .assertions import assert_replay_identical
+        return assert_replay_identical(self, robot, start=start, stop=stop)
