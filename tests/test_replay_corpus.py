@@ -1,6 +1,8 @@
 """The replay regression corpus (tests/replay/): every recorded robot
 replays identical through the current core, and the corpus is what its
-SUMMARY.txt says (re-record both on purpose with `make replay-bless`)."""
+SUMMARY.txt says (re-record both on purpose with `make replay-bless`).
+The check is the one a lab's CI uses (tripatrol.testing, the pytest
+plugin)."""
 import os
 import sys
 
@@ -13,6 +15,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tools"))
 from replay_bless import summary_lines  # noqa: E402
 from tripatrol.logs.mcapio import read_log  # noqa: E402
 from tripatrol.replay import read_tape, replay, robots_in  # noqa: E402
+from tripatrol.testing import assert_replay_identical  # noqa: E402
 
 
 def _files():
@@ -31,16 +34,14 @@ def test_the_corpus_is_there():
 
 @pytest.mark.parametrize("path", _files(), ids=lambda p: os.path.relpath(p, CORPUS))
 def test_every_recorded_robot_replays_identical(path):
+    # (a divergence here: a change to the core changed what this robot does;
+    # if on purpose, `make replay-bless` and commit the new corpus)
+    assert_replay_identical(path)
     log = read_log(path)
-    robots = robots_in(log)
-    assert robots
-    for rid in robots:
+    assert robots_in(log)
+    for rid in robots_in(log):
         tape = read_tape(log, rid)
         v = replay(tape)
-        assert v.identical, (f"{os.path.relpath(path, CORPUS)} robot {rid} diverges at round "
-                             f"{v.first_divergence.round}: {'; '.join(v.first_divergence.what)} "
-                             "(a change to the core changed what this robot does: if on purpose, "
-                             "`make replay-bless` and commit the new corpus)")
         assert v.rounds == len(tape.rounds) and v.skipped == 0
 
 
