@@ -24,14 +24,16 @@ FUZZ_FLAGS := -std=c99 -g -O1 -Wall -Wextra -Werror $(FW_INCS) -Ihost/csrc \
               -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZ_TIME  ?= 3
 FUZZ_RUNS  ?= 5000000
-FUZZ_TARGETS := wire node frame logrec logcan
+FUZZ_TARGETS := wire node frame logrec logcan snapshot
 FUZZ_BINS   = $(patsubst %,build/fuzz/fuzz_%,$(FUZZ_TARGETS))
 # Per target libFuzzer options of the runs (not of merges): inputs long
 # enough for every path (the longest frame and an overlong one; logger and
-# CAN scripts), short enough to keep the runs fast.
-FUZZ_OPTS_frame  := -max_len=320
-FUZZ_OPTS_logrec := -max_len=384
-FUZZ_OPTS_logcan := -max_len=400
+# CAN scripts; the largest snapshot, TP_SNAP_MAX = 801 bytes, and longer),
+# short enough to keep the runs fast.
+FUZZ_OPTS_frame    := -max_len=320
+FUZZ_OPTS_logrec   := -max_len=384
+FUZZ_OPTS_logcan   := -max_len=400
+FUZZ_OPTS_snapshot := -max_len=900
 fuzz_rp := )
 FUZZ_OPTS_CASE = case $$t in $(foreach t,$(FUZZ_TARGETS),$(t)$(fuzz_rp) opts='$(FUZZ_OPTS_$(t))';;) esac
 FUZZ_LOG_SRC := $(wildcard firmware/log/src/*.c)
@@ -61,6 +63,13 @@ build/fuzz/fuzz_logcan: tests/fuzz/fuzz_logcan.c firmware/log/src/logcan.c host/
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_logcan.c firmware/log/src/logcan.c \
 	    host/csrc/logcan_reasm.c
+
+# the snapshot decoder (host) against the encoder (robot); a decoded node is stepped
+build/fuzz/fuzz_snapshot: tests/fuzz/fuzz_snapshot.c firmware/log/src/snapshot.c host/csrc/snapdec.c \
+                          $(FW_CORE_SRC) $(FW_HEADERS) $(FUZZ_HOST_H)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_snapshot.c firmware/log/src/snapshot.c \
+	    host/csrc/snapdec.c $(FW_CORE_SRC)
 
 .PHONY: fuzz-short fuzz-short-run fuzz-long fuzz-merge fuzz-seeds
 # Can $(FUZZ_CC) link a libFuzzer target with the sanitizers?
@@ -121,8 +130,9 @@ fuzz-merge: $(FUZZ_BINS)
 	    echo "corpus/$$t: $$(ls tests/fuzz/corpus/$$t | wc -l) files, $$(du -sk tests/fuzz/corpus/$$t | cut -f1) KB"; \
 	done
 
-fuzz-seeds:
-	$(PYTHON) tests/fuzz/seeds.py
+# (the snapshot seeds are real snapshots of an emulated run: the package)
+fuzz-seeds: $(STAMP)
+	$(PY) tests/fuzz/seeds.py
 
 TEST_EXTRA += fuzz-short
 

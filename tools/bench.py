@@ -224,10 +224,98 @@ def bench_logs(quick: bool) -> dict:
     return out
 
 
+# ---- replay ---------------------------------------------------------------------------
+
+REPLAY_ENV, REPLAY_ROBOT, REPLAY_PATROLLERS = "paper193", 90, 3
+REPLAY_ROUNDS = 7200          # one hour of 500 ms rounds
+REPLAY_TARGET_S = 1.0         # one robot's hour replays well under this
+
+
+def bench_replay(quick: bool, rounds: int | None = None) -> dict:
+    """Record one robot's hour once (untimed), then rounds replayed per
+    second (best of 3) against the emulator's robot-rounds per second on
+    the same environment."""
+    import shutil
+    import tempfile
+
+    from tripatrol import protocol
+    from tripatrol.env import resolve
+    from tripatrol.replay.run import replay
+    from tripatrol.replay.tape import read_records, read_tape, robots_in
+    from tripatrol.sim.emulator import run_emulated
+    from tripatrol.sim.kernel import spread_starts
+    from tripatrol.sim.world import World
+
+    rounds = rounds or (300 if quick else REPLAY_ROUNDS)
+    repeats = 1 if quick else 3
+    env = resolve(REPLAY_ENV)
+    proto = protocol.get()  # loaded once, as `tripatrol replay` does
+    tmp = tempfile.mkdtemp(prefix="tripatrol-bench-replay-")
+    try:
+        t0 = time.perf_counter()
+        run_emulated(env, "lfv-e", robots=REPLAY_PATROLLERS, rounds=rounds, move_rounds=1, record=tmp,
+                     record_robots=[REPLAY_ROBOT])
+        record_s = time.perf_counter() - t0
+        path = os.path.join(tmp, f"robot-{REPLAY_ROBOT}.mcap")
+        size = os.path.getsize(path)
+
+        whole = loop = float("inf")
+        verdict = None
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            log = read_records(path)
+            tape = read_tape(log, robots_in(log)[0])
+            t1 = time.perf_counter()
+            verdict = replay(tape, proto=proto)
+            t2 = time.perf_counter()
+            whole, loop = min(whole, t2 - t0), min(loop, t2 - t1)
+        if not verdict.identical:
+            raise SystemExit(f"bench: the replay of its own recording diverges at round "
+                             f"{verdict.first_divergence.round}")
+        replayed = verdict.rounds
+
+        # the emulator on the same environment: lfv-e, the same patrollers, move_rounds 1
+        w = World(env, "lfv-e", max_patrollers=REPLAY_PATROLLERS, move_rounds=1)
+        for s in spread_starts(env.n, REPLAY_PATROLLERS):
+            w.add_patroller(s)
+        emu_rounds = max(50, int((2e5 if quick else 6e6) / w.n_map))
+        w.run_rounds(5)
+        dt = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            w.run_rounds(emu_rounds)
+            dt = min(dt, time.perf_counter() - t0)
+        emu_rate = emu_rounds * w.n_map / dt
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return dict(rounds=replayed, size=size, record_s=record_s, whole_s=whole, loop_s=loop,
+                whole_rate=replayed / whole, loop_rate=replayed / loop, emu_rate=emu_rate,
+                emu_robots=w.n_map)
+
+
+def print_replay(res: dict) -> None:
+    print(f"recorded robot {REPLAY_ROBOT} of {REPLAY_ENV} ({REPLAY_PATROLLERS} patrollers, lfv-e): "
+          f"{res['rounds']} rounds, {res['size'] / 1e6:.2f} MB, in {res['record_s']:.1f} s (untimed)")
+    print(f"{'what':<34} {'s':>8} {'rounds/s':>12} {'vs emulator':>12}")
+    emu = res["emu_rate"]
+    for name, s, rate in (("replay, file to verdict", res["whole_s"], res["whole_rate"]),
+                          ("replay loop alone", res["loop_s"], res["loop_rate"])):
+        print(f"{name:<34} {s:8.3f} {rate:12,.0f} {rate / emu:11.3f}x")
+    print(f"{'emulator (' + str(res['emu_robots']) + ' mapping robots)':<34} {'':>8} {emu:12,.0f} "
+          f"{'1.000x':>12}  robot-rounds/s")
+    hour = REPLAY_ROUNDS / res["whole_rate"]
+    print(f"\nreplay speed: {res['whole_rate']:,.0f} rounds/s from the file ({res['loop_rate']:,.0f} in the "
+          f"loop), {res['whole_rate'] / emu:.3f}x the emulator's {emu:,.0f} robot-rounds/s; at this rate a "
+          f"robot's hour ({REPLAY_ROUNDS} rounds) takes {hour:.2f} s (target < {REPLAY_TARGET_S:.0f} s), "
+          f"100 such robots {100 * hour:.1f} s (target < 10 s)")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small runs (a smoke test, not a measurement)")
-    ap.add_argument("--section", choices=("all", "kernel", "emulator", "logs"), default="all")
+    ap.add_argument("--section", choices=("all", "kernel", "emulator", "logs", "replay"), default="all")
+    ap.add_argument("--replay-rounds", type=int, default=None, metavar="N",
+                    help="replay section: rounds to record (default 7200, 300 with --quick)")
     args = ap.parse_args()
     print(f"tripatrol bench on {platform.machine()}, Python {platform.python_version()}, "
           f"{os.cpu_count()} cores{' (quick)' if args.quick else ''}\n")
@@ -257,6 +345,10 @@ def main() -> int:
         res = bench_logs(args.quick)
         print(f"\nlog capture: serial {res['serial capture to MCAP, zstd']:.3f} of a core, "
               f"CAN {res['can capture to MCAP, zstd']:.3f} of a core (target < 1)")
+    if args.section in ("all", "replay"):
+        print("\nreplay: one robot's recorded rounds replayed per second (best of "
+              f"{1 if args.quick else 3}), against the emulator on the same environment")
+        print_replay(bench_replay(args.quick, args.replay_rounds))
     return 0
 
 

@@ -229,7 +229,7 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
     if (c->type == TP_LOG_CMD_SET_LOG) {
         const tp_log_set_log *s = &c->u.set_log;
         if (s->event > 1 || s->round > 1 || s->drops > 1 || s->text > 1 || s->bbox > 1 ||
-            s->reserved > 7)
+            s->reserved != 0)
             return 0;
     }
     p = tp_put8(p, c->type);

@@ -17,6 +17,8 @@ typedef struct fake {
     int index;
     int ir_room, radio_room;   /* sends the port takes this round (-1: any) */
     size_t log_room;           /* bytes the UART sink takes at a time */
+    size_t round_cap;          /* 0, or bytes it takes until round_used is reset (a TX ring) */
+    size_t round_used;
     uint8_t log[LOG_CAP];
     size_t log_len;
     int moves;
@@ -69,7 +71,9 @@ static void fake_move(void *ctx, const tp_move *m)
 static size_t fake_room(void *ctx)
 {
     fake *f = (fake *)ctx;
-    const size_t left = LOG_CAP - f->log_len;
+    size_t left = LOG_CAP - f->log_len;
+    if (f->round_cap != 0 && f->round_cap - f->round_used < left)
+        left = f->round_cap - f->round_used;
     return left < f->log_room ? left : f->log_room;
 }
 
@@ -79,6 +83,7 @@ static void fake_write(void *ctx, const uint8_t *d, size_t len)
     CHECK(len <= fake_room(ctx)); /* the robot never writes past the room */
     memcpy(f->log + f->log_len, d, len);
     f->log_len += len;
+    f->round_used += len;
 }
 
 static void world_init(void)
@@ -418,6 +423,93 @@ static void test_seed_and_clock_from_the_port(void)
     CHECK(tp_robot_due(&rb));
 }
 
+/* Decode what the fake UART got: INPUT parts in order and their message
+ * bytes, SNAP records. */
+static void bbox_seen(const fake *f, int *parts, int *msgs_bytes, int *snaps)
+{
+    tp_frame_decoder d;
+    uint8_t rec[TP_FRAME_MAX_RECORD];
+    size_t k;
+    *parts = *msgs_bytes = *snaps = 0;
+    tp_frame_decoder_init(&d);
+    for (k = 0; k < f->log_len; k++) {
+        const int n = tp_frame_decoder_feed(&d, f->log[k], rec);
+        tp_log_rec r;
+        if (n < 0)
+            continue;
+        CHECK_EQ(tp_log_decode(rec, (size_t)n, &r), TP_LOG_OK);
+        if (r.type == TP_LOG_INPUT) {
+            if (r.u.input.part == 0)
+                *parts = 0;
+            CHECK_EQ(r.u.input.part, *parts);
+            (*parts)++;
+            *msgs_bytes += r.u.input.msgs_len;
+        }
+        *snaps += r.type == TP_LOG_SNAP;
+    }
+}
+
+/* The UART sends its ring, round after round, until the logger is empty. */
+static void drain_all(void)
+{
+    int k;
+    for (k = 0; k < 16 && robots[0].log.count > 0; k++) {
+        fakes[0].round_used = 0;
+        tp_robot_drain_log(&robots[0]);
+    }
+    CHECK_EQ(robots[0].log.count, 0);
+}
+
+static void push_junk(int count)
+{
+    uint8_t data[TP_RADIO_PAYLOAD_MAX];
+    int i;
+    for (i = 0; i < count; i++) {
+        memset(data, i, sizeof data);
+        CHECK(tp_rxq_push(&radio_q[0], TP_CHAN_RADIO, 0, data, sizeof data));
+    }
+}
+
+/* The black box through a UART sink that takes 512 bytes before the round
+ * ends (the r-one's TX ring), with the logger's 1 KB ring.  A busy round
+ * (10 radio packets of 30 bytes, each dropped with an event) and its
+ * snapshot: nothing lost, the INPUT leaves part by part.  A full inbox
+ * (1 KB of messages): the snapshot waits for a quieter round, which then
+ * sends it. */
+static void test_black_box_through_a_small_sink(void)
+{
+    int parts, bytes, snaps;
+    world_init();
+    robots[0].log.en_bbox = 1; /* as SET_LOG's bbox bit does */
+    fakes[0].round_cap = 512;
+    push_junk(10);
+    tp_robot_round(&robots[0]);
+    CHECK_EQ(robots[0].log.lost, 0);
+    CHECK_EQ(robots[0].log.snap_cut, 0);
+    drain_all();
+    bbox_seen(&fakes[0], &parts, &bytes, &snaps);
+    CHECK(parts > 1);
+    CHECK_EQ(bytes, 10 * (2 + TP_RADIO_PAYLOAD_MAX));
+    CHECK_EQ(snaps, (int)tp_logger_snap_parts(&robots[0].node));
+
+    world_init();
+    robots[0].log.en_bbox = 1;
+    fakes[0].round_cap = 512;
+    push_junk(TP_ROBOT_INBOX_MAX);
+    tp_robot_round(&robots[0]);
+    CHECK_EQ(robots[0].log.snap_cut, 1); /* put off */
+    drain_all();
+    bbox_seen(&fakes[0], &parts, &bytes, &snaps);
+    CHECK_EQ(snaps, 0);
+    CHECK_EQ(bytes, TP_ROBOT_INBOX_MAX * (2 + TP_RADIO_PAYLOAD_MAX)); /* every message recorded */
+    fakes[0].round_used = 0;
+    tp_robot_round(&robots[0]); /* quiet: the snapshot goes */
+    CHECK_EQ(robots[0].log.snap_cut, 1);
+    drain_all();
+    bbox_seen(&fakes[0], &parts, &bytes, &snaps);
+    CHECK_EQ(snaps, (int)tp_logger_snap_parts(&robots[0].node));
+}
+
 int main(void)
 {
     RUN(test_both_sinks_get_every_record);
@@ -428,5 +520,6 @@ int main(void)
     RUN(test_unsent_counted);
     RUN(test_log_room_respected);
     RUN(test_host_command_answered);
+    RUN(test_black_box_through_a_small_sink);
     return check_report("test_robot");
 }

@@ -117,6 +117,21 @@ FZ_CHECK static size_t fz_rule_len(const tp_log_rec *r)
         return r->u.text.text_len <= 243 ? 7u + r->u.text.text_len : 0;
     case 6:
         return 9;
+    case 7: {
+        const tp_log_input *x = &r->u.input;
+        return x->moved <= 1 && x->more <= 1 && x->part <= 7 && x->reserved == 0 &&
+                       x->msgs_len <= 243
+                   ? 7u + x->msgs_len
+                   : 0;
+    }
+    case 8: {
+        const tp_log_output *o = &r->u.output;
+        return o->has_move <= 1 && o->reserved == 0 && o->n_radio <= 8 && o->move_to <= 0xFFFFFFu
+                   ? 19u + 4u * o->n_radio
+                   : 0;
+    }
+    case 9:
+        return r->u.snap.parts >= 1 && r->u.snap.data_len <= 239 ? 11u + r->u.snap.data_len : 0;
     default:
         return 0;
     }
@@ -170,6 +185,31 @@ FZ_CHECK static int fz_rec_eq(const tp_log_rec *a, const tp_log_rec *b)
     case 6:
         return a->u.ack.cmd == b->u.ack.cmd && a->u.ack.token == b->u.ack.token &&
                a->u.ack.status == b->u.ack.status;
+    case 7: {
+        const tp_log_input *x = &a->u.input, *y = &b->u.input;
+        return x->moved == y->moved && x->more == y->more && x->part == y->part &&
+               x->reserved == y->reserved && x->msgs_len == y->msgs_len &&
+               memcmp(x->msgs, y->msgs, x->msgs_len) == 0;
+    }
+    case 8: {
+        const tp_log_output *x = &a->u.output, *y = &b->u.output;
+        if (x->has_move != y->has_move || x->reserved != y->reserved || x->ir_len != y->ir_len ||
+            x->ir_crc != y->ir_crc || x->n_radio != y->n_radio || x->move_to != y->move_to ||
+            x->move_crc != y->move_crc || x->n_events != y->n_events ||
+            x->events_crc != y->events_crc)
+            return 0;
+        for (i = 0; i < x->n_radio; i++)
+            if (x->radio[i].mtype != y->radio[i].mtype || x->radio[i].len != y->radio[i].len ||
+                x->radio[i].crc != y->radio[i].crc)
+                return 0;
+        return 1;
+    }
+    case 9: {
+        const tp_log_snap *x = &a->u.snap, *y = &b->u.snap;
+        return x->snap == y->snap && x->part == y->part && x->parts == y->parts &&
+               x->size == y->size && x->data_len == y->data_len &&
+               memcmp(x->data, y->data, x->data_len) == 0;
+    }
     default:
         return 0;
     }
@@ -246,6 +286,42 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
         r->u.ack.token = fz_u8(in);
         r->u.ack.status = fz_u8(in);
         break;
+    case 7:
+        r->u.input.moved = fz_u8(in);
+        r->u.input.more = fz_u8(in);
+        r->u.input.part = fz_u8(in);
+        r->u.input.reserved = fz_u8(in);
+        r->u.input.msgs_len = fz_u8(in);
+        for (i = 0; i < r->u.input.msgs_len && i < TP_LOG_INPUT_MAX; i++)
+            r->u.input.msgs[i] = fz_u8(in);
+        break;
+    case 8: {
+        tp_log_output *o = &r->u.output;
+        o->has_move = fz_u8(in);
+        o->reserved = fz_u8(in);
+        o->ir_len = fz_u8(in);
+        o->ir_crc = fz_u16(in);
+        o->n_radio = fz_u8(in);
+        for (i = 0; i < o->n_radio && i < TP_LOG_OUTPUT_RADIO_MAX; i++) {
+            o->radio[i].mtype = fz_u8(in);
+            o->radio[i].len = fz_u8(in);
+            o->radio[i].crc = fz_u16(in);
+        }
+        o->move_to = fz_u32(in);
+        o->move_crc = fz_u16(in);
+        o->n_events = fz_u8(in);
+        o->events_crc = fz_u16(in);
+        break;
+    }
+    case 9:
+        r->u.snap.snap = fz_u8(in);
+        r->u.snap.part = fz_u8(in);
+        r->u.snap.parts = fz_u8(in);
+        r->u.snap.size = fz_u16(in);
+        r->u.snap.data_len = fz_u8(in);
+        for (i = 0; i < r->u.snap.data_len && i < TP_LOG_SNAP_DATA_MAX; i++)
+            r->u.snap.data[i] = fz_u8(in);
+        break;
     default:
         break;
     }
@@ -294,6 +370,16 @@ static void fz_record(const uint8_t *p, size_t n)
         if (r.type == TP_LOG_TEXT &&
             !fz_zero(r.u.text.text + r.u.text.text_len, TP_LOG_TEXT_MAX - r.u.text.text_len))
             abort();
+        if (r.type == TP_LOG_INPUT &&
+            !fz_zero(r.u.input.msgs + r.u.input.msgs_len, TP_LOG_INPUT_MAX - r.u.input.msgs_len))
+            abort();
+        if (r.type == TP_LOG_OUTPUT &&
+            !fz_zero(r.u.output.radio + r.u.output.n_radio,
+                     sizeof r.u.output.radio[0] * (TP_LOG_OUTPUT_RADIO_MAX - r.u.output.n_radio)))
+            abort();
+        if (r.type == TP_LOG_SNAP &&
+            !fz_zero(r.u.snap.data + r.u.snap.data_len, TP_LOG_SNAP_DATA_MAX - r.u.snap.data_len))
+            abort();
         free(out);
         free(small);
     }
@@ -308,7 +394,8 @@ static int fz_cmd_ok(const tp_log_cmd *c)
     if (c->type < TP_LOG_CMD_HELLO_REQ || c->type > TP_LOG_CMD_SET_LOG)
         return 0;
     return c->type != TP_LOG_CMD_SET_LOG ||
-           (s->event <= 1 && s->round <= 1 && s->drops <= 1 && s->text <= 1 && s->reserved == 0);
+           (s->event <= 1 && s->round <= 1 && s->drops <= 1 && s->text <= 1 && s->bbox <= 1 &&
+            s->reserved == 0);
 }
 
 static void fz_command(const uint8_t *p, size_t n)
@@ -376,6 +463,7 @@ static void fz_encoders(const uint8_t *p, size_t n)
     c.u.set_log.round = fz_u8(&in);
     c.u.set_log.drops = fz_u8(&in);
     c.u.set_log.text = fz_u8(&in);
+    c.u.set_log.bbox = fz_u8(&in);
     c.u.set_log.reserved = fz_u8(&in);
     c.u.set_log.round_period = fz_u8(&in);
     c.u.set_log.drops_period = fz_u8(&in);
@@ -391,7 +479,8 @@ static void fz_encoders(const uint8_t *p, size_t n)
             (cback.u.set_log.event != c.u.set_log.event ||
              cback.u.set_log.round != c.u.set_log.round ||
              cback.u.set_log.drops != c.u.set_log.drops ||
-             cback.u.set_log.text != c.u.set_log.text || cback.u.set_log.reserved != 0 ||
+             cback.u.set_log.text != c.u.set_log.text || cback.u.set_log.bbox != c.u.set_log.bbox ||
+             cback.u.set_log.reserved != 0 ||
              cback.u.set_log.round_period != c.u.set_log.round_period ||
              cback.u.set_log.drops_period != c.u.set_log.drops_period ||
              cback.u.set_log.hello_period != c.u.set_log.hello_period))

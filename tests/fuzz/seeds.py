@@ -5,7 +5,11 @@ Seeds are well-formed messages laid out as protocol/messages.json says and
 log records, commands and frames as protocol/records.json says (its golden
 vectors), so the fuzzers start from inputs that reach deep into the
 decoders, the node, the logger and the CAN reassembler.  Standard library
-only.  `make fuzz-seeds` reruns it; the committed
+only, except the snapshot seeds (and the logger's real black-box records):
+real snapshots of robots of a short emulated run (paper193, robot 90 with
+12 neighbours and a patroller), which need the built host package
+(`make setup`); without it those seed files are left as they are.
+`make fuzz-seeds` reruns it; the committed
 corpus is this output merged with what a long fuzzing run found (kept small
 with libFuzzer's -merge=1).
 """
@@ -98,6 +102,37 @@ def round_rec(n_nbr, n_owned, robot=7):
     return out
 
 
+def input_msgs(n, size=None):
+    """n inbox messages as an INPUT record carries them: chan << 7 | len,
+    bearing (IR), then the message (beacons on IR, owner states on radio)."""
+    out = b""
+    for i in range(n):
+        if i % 3 == 2:
+            m = owner(100 + i, i, [(1000 + i, 100 + i, 200 + i, i, 3 * i)] * (1 + i % 2))
+            if size is not None:
+                m = (m + bytes(31))[:size]
+            out += bytes([0x80 | len(m), 0]) + m
+        else:
+            m = beacon(100 + i, i % 2, i)
+            out += bytes([len(m), (i * 37) & 0xF8]) + m
+    return out
+
+
+def input_rec(msgs, moved=0, more=0, part=0, rnd=1):
+    return hdr(7, rnd=rnd) + bytes([(moved << 7) | (more << 6) | (part << 3)]) + msgs
+
+
+def output_rec(n_radio, move_to=NONE24, n_events=0, rnd=1):
+    out = hdr(8, rnd=rnd) + bytes([0x80 if move_to != NONE24 else 0, 6]) + struct.pack(">HB", 0x1234, n_radio)
+    out += b"".join(bytes([2 + i % 4, 10 + i]) + struct.pack(">H", 0xA000 + i) for i in range(n_radio))
+    return out + u24(move_to) + struct.pack(">HBH", 0 if move_to == NONE24 else 0xBEEF, n_events,
+                                            0xFFFF if n_events == 0 else 0x4242)
+
+
+def snap_rec(data, snap=1, part=0, parts=1, size=None):
+    return hdr(9) + struct.pack(">BBBH", snap, part, parts, len(data) if size is None else size) + data
+
+
 def log_records():
     recs = {name: b for code, name, b in golden() if code < 32}
     recs["round-max"] = round_rec(24, 12)
@@ -105,6 +140,18 @@ def log_records():
         struct.pack(">I", i) for i in range(16))
     recs["text-max"] = hdr(5) + bytes([1]) + bytes(range(1, 244))
     recs["text-empty"] = hdr(5) + bytes([3])
+    # the black box: INPUT (empty, a full part of 243 bytes, a later part),
+    # OUTPUT (no radio, the format's 8 packets, a move), SNAP (a full part,
+    # the last part of three)
+    big = input_msgs(12)
+    recs["input-empty"] = input_rec(b"", moved=1)
+    recs["input-full"] = input_rec((big + bytes(243))[:243], more=1)
+    recs["input-part"] = input_rec(input_msgs(5), part=3)
+    recs["output-none"] = output_rec(0)
+    recs["output-max"] = output_rec(8, n_events=3)
+    recs["output-move"] = output_rec(4, move_to=70001, n_events=1)
+    recs["snap-full"] = snap_rec(bytes(range(239)), part=0, parts=3, size=700)
+    recs["snap-last"] = snap_rec(bytes(range(222)), snap=255, part=2, parts=3, size=700)
     return recs
 
 
@@ -164,7 +211,7 @@ def lr_fields_round():
     return out
 
 
-def lr_fields_cmd(ctype=34, robot=7, token=9, mask=(1, 0, 1, 1, 0), periods=(2, 5, 0)):
+def lr_fields_cmd(ctype=34, robot=7, token=9, mask=(1, 0, 1, 1, 0, 0), periods=(2, 5, 0)):
     return bytes([ctype]) + struct.pack(">HB", robot, token) + bytes(mask) + bytes(periods)
 
 
@@ -181,6 +228,15 @@ def logrec_seeds():
     seeds["fields-text"] = bytes([2, 5]) + struct.pack(">HHB", 7, 1, 0) + bytes([2, 3]) + b"abc"
     seeds["fields-drops"] = bytes([2, 4]) + struct.pack(">HHBIB", 7, 1, 0, 9, 2) \
         + struct.pack(">II", 1, 2)
+    # the black box's records, field by field in the record's order (flags
+    # one value a byte, then the counts and what they count)
+    seeds["fields-input"] = bytes([2, 7]) + struct.pack(">HHB", 7, 1, 0) + bytes([1, 0, 2, 0, 8]) \
+        + input_msgs(1) + b"\x01\x00"
+    seeds["fields-output"] = bytes([2, 8]) + struct.pack(">HHB", 7, 1, 0) + bytes([1, 0, 6]) \
+        + struct.pack(">HB", 0x1234, 2) + bytes([2, 12]) + struct.pack(">H", 0xABCD) + bytes([4, 20]) \
+        + struct.pack(">HIHBH", 0x55AA, 70001, 0xBEEF, 2, 0x4242)
+    seeds["fields-snap"] = bytes([2, 9]) + struct.pack(">HHB", 7, 1, 0) + struct.pack(">BBBHB", 3, 1, 4, 801, 5) \
+        + b"\x00\x01\x02\x03\x04"
     ping7, ping_all, ping_other = (bytes([33, 0, 7, 1]), bytes([33, 0xFF, 0xFF, 2]),
                                    bytes([33, 0, 8, 3]))
     hello_req = bytes([32, 0, 7, 4])
@@ -257,6 +313,63 @@ def logcan_seeds():
     return seeds
 
 
+# snapshot: a mode byte (bit 0: 0 = the target puts the layout hash in
+# front, 1 = the bytes are the whole snapshot), then the snapshot
+# (fuzz_snapshot.c).  Real snapshots come from the black box of a short
+# emulated run, as a lab's log holds them: the SNAP parts put together.
+def recorded_snapshots(rounds=101, snap_period=50):
+    """{name: snapshot bytes} of robot 90 of paper193 (12 neighbours) and a
+    patroller at rounds 0, 50 and 100, and {name: record} of one INPUT,
+    OUTPUT and SNAP record of each; None without the host package."""
+    import tempfile
+    sys.path.insert(0, os.path.join(HERE, "..", "..", "host"))
+    try:
+        from tripatrol.env import resolve
+        from tripatrol.logs.mcapio import read_log
+        from tripatrol.sim.emulator import run_emulated
+    except ImportError:
+        return None
+    with tempfile.TemporaryDirectory() as d:
+        res = run_emulated(resolve("paper193"), "lfv-e", robots=3, rounds=rounds, move_rounds=1,
+                           record=d, record_robots=[90, 65532], snap_period=snap_period)
+        snaps, real = {}, {}
+        # 65532: the first of the 3 patrollers (they take the top robot ids)
+        for rid, who in ((90, "owner12"), (65532, "patroller")):
+            parts = {}
+            for r in read_log(res.recorded[rid]).records:
+                if r.name == "snap":
+                    v = r.values
+                    parts.setdefault((r.round, v["snap"]), {})[v["part"]] = (v["parts"], v["data"])
+                elif r.name in ("input", "output") and r.round == 60:
+                    real.setdefault("%s-%s" % (r.name, who), r.raw)
+                if r.name == "snap" and r.round == 50 and r.values["part"] == 1:
+                    real.setdefault("snap-%s" % who, r.raw)
+            for (rnd, _), got in sorted(parts.items()):
+                total = next(iter(got.values()))[0]
+                if sorted(got) == list(range(total)):
+                    snaps["%s-r%d" % (who, rnd)] = b"".join(bytes(got[k][1]) for k in range(total))
+    return snaps, real
+
+
+def snapshot_seeds():
+    got = recorded_snapshots()
+    if got is None:
+        return None
+    snaps, real = got
+    seeds = {}
+    for name, s in snaps.items():
+        seeds[name] = bytes([0]) + s[4:]          # the target adds the layout hash
+        seeds[name + "-whole"] = bytes([1]) + s  # hash included
+    s = snaps["owner12-r100"]
+    seeds["short"] = bytes([0]) + s[4:-1]
+    seeds["long"] = bytes([0]) + s[4:] + b"\x00"
+    bad = bytearray(s)
+    bad[0] ^= 0x01
+    seeds["bad-layout"] = bytes([1]) + bytes(bad)
+    seeds["empty"] = bytes([0])
+    return seeds, real
+
+
 def main():
     wire = {
         "beacon": bytes([IR]) + beacon(0x0102, 1, 0x33),
@@ -296,8 +409,19 @@ def main():
                     + rec(RADIO, 0, 0, request(1, 1 if False else 2, 0, 10))
                     + rec(IR, 0, 1, b"\x01\x00\xff\xff\x00") + rec(RADIO, 0, 1, b"\x07" * 13))
     n["overflow"] = b"".join(rec(IR, i % 2, i % 7 == 6, beacon(100 + i)) for i in range(40))
+    lr = logrec_seeds()
+    snaps = snapshot_seeds()
+    if snaps is None:
+        print("seeds.py: the snapshot seeds need the built host package (make setup); "
+              "corpus/snapshot and the logger's real black-box seeds are left as they are",
+              file=sys.stderr)
+        snaps = {}
+    else:
+        snaps, real = snaps
+        for name, b in real.items():
+            lr["rec-real-" + name] = bytes([0]) + b
     for sub, seeds in (("wire", wire), ("node", n), ("frame", frame_seeds()),
-                       ("logrec", logrec_seeds()), ("logcan", logcan_seeds())):
+                       ("logrec", lr), ("logcan", logcan_seeds()), ("snapshot", snaps)):
         d = os.path.join(HERE, "corpus", sub)
         os.makedirs(d, exist_ok=True)
         for name, data in seeds.items():

@@ -502,9 +502,16 @@ void tp_logger_snap_cut(tp_logger *l)
 {
     l->snap_seq++; /* the parts sent so far belong to no complete snapshot */
     l->snap_cut++;
+    l->bb_snapped = 0; /* due again next round */
 }
 
 void tp_logger_bbox_input(tp_logger *l, const struct tp_node *n, const tp_inbox *in)
+{
+    tp_logger_bbox_input_drained(l, n, in, 0, 0);
+}
+
+void tp_logger_bbox_input_drained(tp_logger *l, const struct tp_node *n, const tp_inbox *in,
+                                  void (*drain)(void *ctx), void *ctx)
 {
     tp_log_rec r;
     tp_log_input *ri = &r.u.input;
@@ -527,6 +534,8 @@ void tp_logger_bbox_input(tp_logger *l, const struct tp_node *n, const tp_inbox 
         if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MAX && ri->part < TP_LOG_INPUT_PARTS - 1u) {
             ri->more = 1;
             (void)tp_logger_put(l, &r);
+            if (drain != 0)
+                drain(ctx);
             ri->part++;
             ri->more = 0;
             ri->msgs_len = 0;

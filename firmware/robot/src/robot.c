@@ -1,5 +1,6 @@
 /* robot.c - a running robot: the round loop over the port (tripatrol/robot.h). */
 #include "tripatrol/robot.h"
+#include "tripatrol/snapshot.h"
 
 #include <string.h>
 
@@ -65,13 +66,40 @@ static unsigned robot_take(tp_rx *rx, unsigned room, const tp_rxq *q)
     return k;
 }
 
+static void robot_drain(void *ctx)
+{
+    tp_robot_drain_log((tp_robot *)ctx);
+}
+
+/* Bytes the round's records may take in the ring: its INPUT (each part
+ * its header and length byte, each message 2 bytes and its data) and an
+ * EVENT per message (one is dropped with an event, or answered). */
+static size_t robot_round_bytes(const tp_inbox *in)
+{
+    size_t msgs = 0;
+    unsigned i;
+    for (i = 0; i < in->n; i++)
+        msgs += 2u + (in->rx[i].len > 31u ? 31u : in->rx[i].len);
+    return msgs + (msgs / TP_LOG_INPUT_MAX + 1u) * (TP_LOG_INPUT_LEN(0u) + 1u) +
+           (size_t)in->n * (TP_LOG_EVENT_LEN + 1u);
+}
+
 /* The black box's snapshot, before the step: part by part, each drained
  * to the sinks at once, so that the ring needs room for one part only.  A
- * part that finds no room cuts the snapshot; the next round tries again. */
-static void robot_snapshot(tp_robot *r)
+ * round whose inbox would leave too little room for the rest puts the
+ * snapshot off; a part that finds no room cuts it; either way the next
+ * round tries again. */
+static void robot_snapshot(tp_robot *r, const tp_inbox *in)
 {
     const unsigned parts = tp_logger_snap_parts(&r->node);
+    size_t room = tp_logger_room(&r->log);
     unsigned k;
+    if (r->port.log.write != NULL && r->port.can.send == NULL)
+        room += r->port.log.room(r->port.log.ctx);
+    if (room < tp_snap_size(&r->node) + robot_round_bytes(in) + TP_ROBOT_LOG_RESERVE) {
+        tp_logger_snap_cut(&r->log);
+        return;
+    }
     for (k = 0; k < parts; k++) {
         if (tp_logger_snap_part(&r->log, &r->node, k) != 0) {
             tp_logger_snap_cut(&r->log);
@@ -101,8 +129,8 @@ void tp_robot_round(tp_robot *r)
         r->moved = 0;
 
     if (tp_logger_snap_due(&r->log, &r->node))
-        robot_snapshot(r);
-    tp_logger_bbox_input(&r->log, &r->node, &in);
+        robot_snapshot(r, &in);
+    tp_logger_bbox_input_drained(&r->log, &r->node, &in, robot_drain, r);
     tp_node_step(&r->node, &in, out);
     tp_logger_bbox_output(&r->log, out);
 

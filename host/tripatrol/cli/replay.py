@@ -63,10 +63,9 @@ def _files(path: str) -> list[str]:
 
 
 def _replay_file(path, args, proto):
-    from ..logs.mcapio import read_log
     from ..replay.run import replay
-    from ..replay.tape import read_tape, robots_in
-    log = read_log(path)
+    from ..replay.tape import read_records, read_tape, robots_in
+    log = read_records(path)  # the raw records only: decoded where the tape needs them
     robots = [args.robot] if args.robot is not None else robots_in(log)
     if args.robot is None and not robots:
         read_tape(log)  # raises the one-line reason

@@ -452,3 +452,201 @@ def read_log(path: str) -> LogFile:
         out.damaged.append({"chunk": None, "reason": f"{orphans} messages of undefined channels",
                             "messages": {}})
     return out
+
+
+
+# ---- reading the raw records fast ------------------------------------------------------
+
+def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes]]:
+    """The /records messages of a log as (log time, record bytes), in file
+    order and not decoded: exactly the records ``read_log`` decodes into
+    ``LogFile.records``, in the same order; and the data of the file's
+    first records.json schema (None when it has none).
+
+    A plain file (every chunk's CRC checks, every message's channel is
+    known, the file ends with its footer or is cut at its end) is walked
+    here with struct and the decompressor alone, skipping the other
+    channels' messages by their channel id; anything else (a damaged chunk,
+    unreadable bytes, a record the walk does not expect) is read again
+    through ``iter_mcap`` with read_log's rules, so a damaged file gives
+    what read_log gives."""
+    import zlib
+
+    from mcap.opcode import Opcode
+
+    class NotPlain(Exception):
+        pass
+
+    def exact() -> tuple[list[tuple[int, bytes]], Optional[bytes]]:
+        channels: dict[int, Any] = _summary_channels(path)
+        recs: list[tuple[int, bytes]] = []
+        first = None
+        for kind, r in iter_mcap(path):
+            if kind == "schema":
+                if first is None and r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING:
+                    first = bytes(r.data)
+            elif kind == "channel":
+                channels[r.id] = r
+            elif kind == "message":
+                ch = channels.get(r.channel_id)
+                if ch is not None and ch.topic == "/records":
+                    recs.append((r.log_time, bytes(r.data)))
+        return recs, first
+
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise TripatrolError(f"cannot read {path}: {e.strerror or e}") from None
+    size = len(data)
+    if size <= len(MAGIC) or not data.startswith(MAGIC):
+        return exact()  # iter_mcap says what is wrong
+    known = {int(o) for o in Opcode}
+    u16, u32, u64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+    OP_CHUNK, OP_MESSAGE, OP_CHANNEL, OP_SCHEMA = (int(Opcode.CHUNK), int(Opcode.MESSAGE),
+                                                   int(Opcode.CHANNEL), int(Opcode.SCHEMA))
+    OP_FOOTER, OP_HEADER, OP_DATA_END = int(Opcode.FOOTER), int(Opcode.HEADER), int(Opcode.DATA_END)
+    OP_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
+    MSG_HEAD = 22  # channel id u16, sequence u32, log time u64, publish time u64 (the MCAP spec)
+    # a record's opcode and length, then (a message's) channel id
+    msg_head = struct.Struct("<BQH")
+    record_ids: set[int] = set()
+    seen_ids: set[int] = set()
+    out: list[tuple[int, bytes]] = []
+    schema: list[bytes] = []
+
+    def string(buf, p: int, end: int) -> tuple[str, int]:
+        n = u32.unpack_from(buf, p)[0]
+        if p + 4 + n > end:
+            raise NotPlain("a string past its record")
+        return bytes(buf[p + 4:p + 4 + n]).decode("utf-8"), p + 4 + n
+
+    def record(buf, op: int, p: int, end: int) -> None:
+        """A message, channel or schema record, its body from p to end."""
+        if op == OP_MESSAGE:
+            if end - p < MSG_HEAD:
+                raise NotPlain("a message cut short")
+            cid = u16.unpack_from(buf, p)[0]
+            if cid in record_ids:
+                out.append((u64.unpack_from(buf, p + 6)[0], bytes(buf[p + MSG_HEAD:end])))
+            elif cid not in seen_ids:
+                raise NotPlain("a message of a channel not defined before it")
+        elif op == OP_CHANNEL:
+            cid = u16.unpack_from(buf, p)[0]
+            topic, _ = string(buf, p + 4, end)
+            seen_ids.add(cid)
+            if topic == "/records":
+                record_ids.add(cid)
+            else:
+                record_ids.discard(cid)
+        elif op == OP_SCHEMA:
+            name, q = string(buf, p + 2, end)
+            encoding, q = string(buf, q, end)
+            n = u32.unpack_from(buf, q)[0]
+            if q + 4 + n > end:
+                raise NotPlain("a schema cut short")
+            if not schema and name == RECORD_SCHEMA and encoding == RECORD_SCHEMA_ENCODING:
+                schema.append(bytes(buf[q + 4:q + 4 + n]))
+
+    view = memoryview(data)
+    zstd: list = []  # one decompressor for all chunks
+
+    def chunk(p: int, end: int):
+        """The records of the chunk record whose body runs from p to end
+        (its CRC checked)."""
+        if end - p < 40:
+            raise NotPlain("a chunk record too short")
+        usize = u64.unpack_from(data, p + 16)[0]
+        crc = u32.unpack_from(data, p + 24)[0]
+        compression, q = string(data, p + 28, end)
+        n = u64.unpack_from(data, q)[0]
+        if q + 8 + n != end or not crc:
+            raise NotPlain("a chunk of another length, or without a CRC")
+        body = view[q + 8:end]
+        if compression == "zstd":
+            if not zstd:
+                import zstandard
+                zstd.append(zstandard.ZstdDecompressor())
+            buf = zstd[0].decompress(body, max_output_size=usize)
+        elif compression == "lz4":
+            import lz4.frame
+            buf = lz4.frame.decompress(body)
+        elif compression == "":
+            buf = bytes(body)
+        else:
+            raise NotPlain(f"compression {compression!r}")
+        if zlib.crc32(buf) != crc:
+            raise NotPlain("a chunk's CRC does not check")
+        return buf
+
+    def walk(buf) -> None:
+        """A chunk's records, one after the other."""
+        at, blen = 0, len(buf)
+        ids, seen, add, head, time_at = record_ids, seen_ids, out.append, msg_head.unpack_from, u64.unpack_from
+        try:
+            while at < blen:
+                op, ln, cid = head(buf, at)  # (a record too short for this one: struct.error)
+                e = at + 9 + ln
+                if op == OP_MESSAGE and ln >= MSG_HEAD:
+                    if cid in ids:
+                        add((time_at(buf, at + 15)[0], buf[at + 9 + MSG_HEAD:e]))
+                    elif cid not in seen:
+                        raise NotPlain("a message of a channel not defined before it")
+                elif op == OP_MESSAGE or op == OP_CHANNEL or op == OP_SCHEMA:
+                    record(buf, op, at + 9, min(e, blen))
+                at = e
+        except struct.error:
+            raise NotPlain("a record cut short inside a chunk") from None
+        if at != blen:  # the last record runs past the chunk's end
+            raise NotPlain("a record cut short inside a chunk")
+
+    def good_chunk_after(at: int) -> bool:
+        """Whether a chunk whose CRC checks starts after `at` (where
+        iter_mcap, meeting bytes it cannot read, would go on)."""
+        p = data.find(bytes([OP_CHUNK]), at + 1)
+        while p != -1:
+            if p + 9 <= size:
+                e = p + 9 + u64.unpack_from(data, p + 1)[0]
+                if e <= size:
+                    try:
+                        chunk(p + 9, e)
+                        return True
+                    except Exception:  # noqa: BLE001 - no good chunk there
+                        pass
+            p = data.find(bytes([OP_CHUNK]), p + 1)
+        return False
+
+    try:
+        at = len(MAGIC)
+        data_end = False
+        top = struct.Struct("<BQ").unpack_from
+        while at + 9 <= size:  # else: cut at the end; iter_mcap reads up to there too
+            op, end = top(data, at)
+            end += at + 9
+            if op == OP_MESSAGE_INDEX and end <= size:
+                at = end  # (what it says is not needed: the chunk's messages are read one by one)
+                continue
+            misplaced = ((op == OP_FOOTER and end + len(MAGIC) != size) or (op == OP_HEADER and at != len(MAGIC))
+                         or (op == OP_DATA_END and end - at - 9 != 4))
+            if op not in known or end > size or misplaced:
+                if data_end:
+                    break  # a cut or damaged summary: all data was read
+                if op in known and end > size and not good_chunk_after(at):
+                    break  # the last record cut short: nothing after it
+                return exact()
+            if op == OP_CHUNK:
+                if data_end:
+                    return exact()
+                walk(chunk(at + 9, end))
+            elif op == OP_MESSAGE or op == OP_CHANNEL or op == OP_SCHEMA:
+                if data_end and op == OP_MESSAGE:
+                    return exact()
+                record(data, op, at + 9, end)
+            elif op == OP_DATA_END:
+                data_end = True
+            elif op == OP_FOOTER:
+                break
+            at = end
+    except Exception:  # noqa: BLE001 - NotPlain, struct.error, a decompressor's error: iter_mcap decides
+        return exact()
+    return out, (schema[0] if schema else None)

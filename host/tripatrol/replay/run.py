@@ -60,6 +60,38 @@ class Verdict:
         return d
 
 
+#: what a what-if may change: the node's configuration (tp_node_cfg), but
+#: who the robot is, where its counter starts and where its events go
+SETTABLE = tuple(name for name, _ in ffi.typeof("tp_node_cfg").fields
+                 if name not in ("id", "role", "policy", "first_round", "events"))
+
+
+def _configure(node, policy: Optional[str], settings: dict) -> dict:
+    """Apply a what-if's configuration (tp_replay_configure checks it as
+    tp_node_init would); returns what was changed."""
+    if policy is None and not settings:
+        return {}
+    cfg = ffi.new("tp_node_cfg *")
+    cfg[0] = node.cfg
+    changed = {}
+    if policy is not None:
+        cfg.policy = policy_id(policy)
+        changed["policy"] = policy
+    for key, value in settings.items():
+        if key not in SETTABLE:
+            raise TripatrolError(f"--set {key}: not a setting of the node (choose from {', '.join(SETTABLE)})")
+        top = (1 << (8 * ffi.sizeof(dict(ffi.typeof("tp_node_cfg").fields)[key].type))) - 1
+        if not 0 <= int(value) <= top:
+            raise TripatrolError(f"--set {key}={value}: out of range 0..{top}")
+        setattr(cfg, key, int(value))
+        changed[key] = int(value)
+    if lib.tp_replay_configure(node, cfg) != 0:
+        raise TripatrolError("the what-if configuration is not one the node accepts ("
+                             + ", ".join(f"{k}={v}" for k, v in changed.items()) + "): timeouts and periods "
+                             "must be at least 1")
+    return changed
+
+
 def check_firmware(tape: Tape) -> None:
     """A log from firmware of another protocol is refused, not misread."""
     h = tape.hello
@@ -164,9 +196,10 @@ def _decisions(proto, events: list) -> list[str]:
 
 
 def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = None,
-           policy: Optional[str] = None, proto=None) -> Verdict:
+           policy: Optional[str] = None, settings: Optional[dict] = None, proto=None) -> Verdict:
     """Replay rounds [start, stop] of the tape (default: all from its first
-    snapshot).  With `policy`, a what-if: the node decides by that policy."""
+    snapshot).  With `policy` or `settings` ({cfg field: value}, see
+    SETTABLE), a what-if: the node goes on under that configuration."""
     from ..protocol import load
     proto = proto or load()
     check_firmware(tape)
@@ -174,17 +207,18 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
         raise TripatrolError(f"--to {stop} is before --from {start}")
     snap = tape.snapshot_at(start)
     node = _node_from(tape, snap.data)
-    whatif = {}
-    if policy is not None:
-        pid = policy_id(policy)
-        whatif["policy"] = policy
-        node.cfg.policy = pid
+    whatif = _configure(node, policy, settings or {})
     box = _Box(tape.robot, int(node.cfg.role))
     lib.tp_replay_attach(node, box.ptr)
 
     verdict = Verdict(robot=tape.robot, path=tape.path, first_round=None, last_round=None, rounds=0,
                       identical=True, whatif=whatif)
-    history: list[dict] = []
+    # the last CONTEXT_ROUNDS rounds fed, summed up (_context) only when a
+    # divergence needs them
+    history: list = []
+    take, ptr, buf, cap, outbox = lib.tp_logger_pop, box.ptr, box.buf, int(lib.TP_LOG_MAX_LEN), box.out
+    step, OUTPUT, EVENT = lib.tp_replay_round, int(lib.TP_LOG_OUTPUT), int(lib.TP_LOG_EVENT)
+    events_logged, tail = tape.events_logged, HDR - 1
     for r in tape.rounds[snap.index:]:
         if stop is not None and r.round > stop:
             break
@@ -193,20 +227,31 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
             # state after it is unknown, so the replay ends there
             verdict.skipped += 1
             break
-        if lib.tp_replay_round(node, box.ptr, r.msgs, len(r.msgs), 1 if r.moved else 0, box.out) != 0:
+        msgs = r.msgs
+        if step(node, ptr, msgs, len(msgs), 1 if r.moved else 0, outbox) != 0:
             raise TripatrolError(f"{tape.path}: robot {tape.robot}, round {r.round}: its INPUT messages "
                                  "are malformed")
-        produced = box.take()
-        got_out = next((x for x in reversed(produced) if x[0] == lib.TP_LOG_OUTPUT), b"")
-        got_ev = [x for x in produced if x[0] == lib.TP_LOG_EVENT]
+        got_out, got_ev = b"", []
+        while True:  # what the logger wrote for the round (_Box.take), the OUTPUT and EVENTs kept
+            n = take(ptr, buf, cap)
+            if n == 0:
+                break
+            code = buf[0]
+            if code == OUTPUT:
+                got_out = ffi.buffer(buf, n)[:]
+            elif code == EVENT:
+                got_ev.append(ffi.buffer(buf, n)[:])
         counted = start is None or r.round >= start
         if counted:
             if verdict.first_round is None:
                 verdict.first_round = r.round
             verdict.last_round = r.round
             verdict.rounds += 1
-        same = _same(r.output, got_out) and (not tape.events_logged or (
-            len(got_ev) == len(r.events) and all(_same(a, b) for a, b in zip(r.events, got_ev))))
+        exp = r.output
+        # _same, inline: equal but for the sequence numbers
+        exp_ev = r.events
+        same = exp[:tail] == got_out[:tail] and exp[HDR:] == got_out[HDR:] and (not events_logged or (
+            len(got_ev) == len(exp_ev) and (not exp_ev or all(_same(a, b) for a, b in zip(exp_ev, got_ev)))))
         if not same and counted:
             verdict.identical = False
             verdict.differing_rounds += 1
@@ -217,16 +262,22 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
                     expected={"output": _decode(proto, r.output),
                               "events": [_event_text(proto, x) for x in r.events]},
                     got={"output": _decode(proto, got_out), "events": [_event_text(proto, x) for x in got_ev]},
-                    context=history[-CONTEXT_ROUNDS:])
+                    context=[_context(proto, h) for h in history[-CONTEXT_ROUNDS:]])
             if not whatif:
                 break
             exp_d, got_d = _decisions(proto, r.events), _decisions(proto, got_ev)
             if exp_d != got_d:
                 verdict.decisions.append((r.round, exp_d, got_d))
-        history.append({"round": r.round, "messages": _count_msgs(r.msgs),
-                        "output": _summary(proto, r.output), "events": [_event_text(proto, x) for x in r.events]})
-        del history[:-CONTEXT_ROUNDS]
+        history.append(r)
+        if len(history) > CONTEXT_ROUNDS:
+            del history[0]
     return verdict
+
+
+def _context(proto, r) -> dict:
+    """A round before a divergence, as recorded."""
+    return {"round": r.round, "messages": _count_msgs(r.msgs),
+            "output": _summary(proto, r.output), "events": [_event_text(proto, x) for x in r.events]}
 
 
 def _count_msgs(msgs: bytes) -> int:

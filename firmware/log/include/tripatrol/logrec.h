@@ -294,7 +294,7 @@ typedef struct tp_logger {
     uint8_t bb_snapped;  /* a snapshot was sent since the black box was on */
     uint16_t bb_round;   /* the open round's number */
     uint16_t bb_ev_crc;  /* CRC register over the open round's events */
-    uint32_t snap_cut;   /* snapshots abandoned: no room for a part */
+    uint32_t snap_cut;   /* snapshots abandoned or put off: no room */
     uint16_t round_ms;
     uint32_t queued; /* records queued */
     uint32_t lost;   /* records lost: ring full */
@@ -329,14 +329,19 @@ void tp_logger_end_round(tp_logger *l, const struct tp_node *n);
  *   tp_logger_bbox_output(l, &out);
  * A snapshot is due at the first black-box round and then every
  * snap_period rounds.  tp_logger_snap_part returns -1 when the part was
- * lost; the caller then abandons that snapshot (tp_logger_snap_cut) and
- * the next round tries again. */
+ * lost; the caller then abandons that snapshot (tp_logger_snap_cut; also
+ * for one it puts off) and it is due again the next round. */
 int tp_logger_snap_due(const tp_logger *l, const struct tp_node *n);
 unsigned tp_logger_snap_parts(const struct tp_node *n);
 int tp_logger_snap_part(tp_logger *l, const struct tp_node *n, unsigned part);
 void tp_logger_snap_done(tp_logger *l);
 void tp_logger_snap_cut(tp_logger *l);
 void tp_logger_bbox_input(tp_logger *l, const struct tp_node *n, const tp_inbox *in);
+/* The same, calling drain(ctx) after every INPUT part but the last: a
+ * robot empties its ring into the sinks there, so that a round's INPUT
+ * (a full inbox takes more than TP_LOG_RING) never needs the whole ring. */
+void tp_logger_bbox_input_drained(tp_logger *l, const struct tp_node *n, const tp_inbox *in,
+                                  void (*drain)(void *ctx), void *ctx);
 void tp_logger_bbox_output(tp_logger *l, const tp_outbox *out);
 /* The digest of a round's output (OUTPUT's contents), given its events'
  * count and CRC register: what the black box records and a replay

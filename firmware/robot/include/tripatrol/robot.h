@@ -43,6 +43,14 @@ extern "C" {
 #error "TP_ROBOT_INBOX_MAX must be in 1..255"
 #endif
 
+/* Black box: ring and sink bytes a round keeps free, beyond its snapshot,
+ * its INPUT and an EVENT per message, for its OUTPUT, its end-of-round
+ * records and the room a sink wastes when the next record does not fit;
+ * a snapshot that would eat into them waits for a quieter round. */
+#ifndef TP_ROBOT_LOG_RESERVE
+#define TP_ROBOT_LOG_RESERVE (2u * TP_LOG_MAX_LEN)
+#endif
+
 typedef struct tp_robot_cfg {
     tp_node_cfg node;
     uint16_t round_ms;      /* the round length the HELLO record reports */
