@@ -8,7 +8,14 @@
 - jobs.py: worker processes and the progress line; plots.py, report.py: the output;
 - paper.py: ``run_paper``, the whole experiment.
 """
-from .paper import PaperResult, run_paper  # noqa: F401
-
 #: experiments `tripatrol experiment NAME` knows
 EXPERIMENTS = ("paper",)
+
+
+def __getattr__(name):
+    # run_paper pulls in matplotlib: imported when asked for, so that every
+    # other command (and `tripatrol --help`) starts without it
+    if name in ("run_paper", "PaperResult"):
+        from . import paper
+        return getattr(paper, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
