@@ -20,7 +20,6 @@ world (protocol/tether.json, docs/QEMU.md).
 import json
 import os
 import random
-import shutil
 import signal
 import socket
 import subprocess
@@ -31,14 +30,11 @@ import time
 import numpy as np
 import pytest
 
+from qemu_needs import needs_qemu
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-_MISSING = [(tool, pkg) for tool, pkg in (("qemu-system-arm", "qemu-system-arm"),
-                                          ("arm-none-eabi-gcc", "gcc-arm-none-eabi"))
-            if shutil.which(tool) is None]
-pytestmark = pytest.mark.skipif(
-    bool(_MISSING), reason="QEMU loop: " + ", ".join(f"{t} missing (Debian package {p})"
-                                                     for t, p in _MISSING))
+pytestmark = needs_qemu("QEMU loop")
 
 from tripatrol import protocol  # noqa: E402
 from tripatrol._core import ffi, lib  # noqa: E402

@@ -15,19 +15,15 @@ robot"; host/tripatrol/sim/record.py).
 - a --snap-period the image cannot be given is refused in one line.
 """
 import os
-import shutil
 import subprocess
 
 import pytest
 
+from qemu_needs import needs_qemu
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-_MISSING = [(tool, pkg) for tool, pkg in (("qemu-system-arm", "qemu-system-arm"),
-                                          ("arm-none-eabi-gcc", "gcc-arm-none-eabi"))
-            if shutil.which(tool) is None]
-pytestmark = pytest.mark.skipif(
-    bool(_MISSING), reason="QEMU replay: " + ", ".join(f"{t} missing (Debian package {p})"
-                                                       for t, p in _MISSING))
+pytestmark = needs_qemu("QEMU replay")
 
 from tripatrol import protocol  # noqa: E402
 from tripatrol._core import lib  # noqa: E402
