@@ -1,6 +1,7 @@
 """The pieces of `tripatrol experiment`: one patrol run, the offline tour,
 the statistics, the task runner and its progress line."""
 import io
+import re
 import math
 
 import numpy as np
@@ -92,13 +93,21 @@ def _square(x):
     return x * x
 
 
-def test_tasks_run_in_workers_and_progress_is_silent_off_a_terminal():
+def test_tasks_run_in_workers_and_progress_is_a_line_per_task_off_a_terminal():
     tasks = [jobs.Task(i, _square, (i,), cost=i, label=f"t{i}") for i in range(6)]
     buf = io.StringIO()
     bar = jobs.Progress(len(tasks), "t", stream=buf)
     assert jobs.run_tasks(tasks, 2, bar) == {i: i * i for i in range(6)}
     bar.close()
-    assert buf.getvalue() == "" and bar.done == 6
+    lines = buf.getvalue().splitlines()
+    assert bar.done == 6 and len(lines) == 6 and "\r" not in buf.getvalue()
+    for k, line in enumerate(lines, 1):
+        assert re.match(rf"t: {k}/6 tasks at \d+ s: t\d \(\d+\.\d s\)$", line), line
+    assert sorted(line.split(": ")[2].split(" (")[0] for line in lines) == [f"t{i}" for i in range(6)]
+    quiet = io.StringIO()
+    bar = jobs.Progress(len(tasks), "t", stream=quiet, enabled=False)
+    jobs.run_tasks(tasks, 1, bar)
+    assert quiet.getvalue() == ""
     shown = io.StringIO()
     bar = jobs.Progress(2, "t", stream=shown, enabled=True)
     assert jobs.run_tasks(tasks[:2], 1, bar) == {0: 0, 1: 1}
