@@ -277,7 +277,7 @@ def test_log_stream_of_a_qemu_robot(image):
     def reader(where):
         host, port = where.split(":")[1:]
         s = socket.create_connection((host, int(port)))
-        dec, data = FrameDecoder(), b""
+        dec = FrameDecoder()
         while True:
             chunk = s.recv(65536)
             if not chunk:

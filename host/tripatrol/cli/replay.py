@@ -178,7 +178,7 @@ def _print(v) -> None:
         return
     if v.identical:
         tail = f" ({v.first_round}..{v.last_round})" if v.rounds else ""
-        cut = f"; stopped at a round whose records were lost" if v.skipped else ""
+        cut = "; stopped at a round whose records were lost" if v.skipped else ""
         print(f"replayed {v.rounds} rounds of {what}: identical{tail}{cut}")
         return
     d = v.first_divergence
