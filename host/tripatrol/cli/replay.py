@@ -31,9 +31,10 @@ def register(sub) -> None:
     p.add_argument("--policy", choices=POLICIES, metavar="P",
                    help=f"what-if: the robot decides by policy P instead ({', '.join(POLICIES)}); "
                         "reports where it would have decided differently")
+    from ..replay.run import SETTABLE
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="what-if: change a setting of the robot's configuration, e.g. nbr_timeout=6 "
-                        "(repeatable; see the list in docs/REPLAY.md)")
+                        f"(repeatable; KEY: {', '.join(SETTABLE)})")
     p.add_argument("--env", metavar="NAME|FILE",
                    help="DIR: the experiment's environment: its refresh times are then over all its "
                         "triangles, and -o can draw it")
