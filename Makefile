@@ -81,8 +81,10 @@ build/ctest/%: tests/c/%.c $(CTEST_OBJS) $(C_HEADERS) $(wildcard tests/c/*.h)
 	@echo "CC $@"
 	@$(CC) $(CTEST_FLAGS) $(SANITIZE) -o $@ $< $(CTEST_OBJS) -lm
 
+# On every core (pytest-xdist), the tests of one file in one worker: the
+# files' fixtures (recorded runs, servers, QEMU robots) stay shared.
 pytest: $(STAMP)
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n auto --dist loadfile tests
 
 bench: $(STAMP) $(BENCH_EXTRA)
 	$(PY) tools/bench.py
