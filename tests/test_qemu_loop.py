@@ -30,7 +30,7 @@ import time
 import numpy as np
 import pytest
 
-from qemu_needs import needs_qemu
+from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -48,16 +48,6 @@ MOVES = 300
 ROUNDS = 960  # about 3 rounds a move at move_rounds=1: >= 300 moves
 CORE_HZ = 50_000_000  # the r-one's clock
 ROUND_S = 0.5
-
-
-@pytest.fixture(scope="module")
-def image():
-    """The image, built (incrementally) by its make rule."""
-    r = subprocess.run(["make", "-s", "qemu-image"], cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
-    path = os.path.join(ROOT, "build", "firmware", "qemu-lm3s6965", "tripatrol.elf")
-    assert os.path.isfile(path)
-    return path
 
 
 # ---- the codec against protocol/tether.json ---------------------------------------

@@ -15,13 +15,11 @@ robot"; host/tripatrol/sim/record.py).
 - a --snap-period the image cannot be given is refused in one line.
 """
 import os
-import subprocess
 
 import pytest
 
-from qemu_needs import needs_qemu
+from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 pytestmark = needs_qemu("QEMU replay")
 
@@ -36,16 +34,6 @@ from tripatrol.sim.emulator import run_emulated  # noqa: E402
 
 QEMU_ROBOT = 3  # a mapping robot of hardware16 owning four triangles
 RUN = dict(policy="lfv-e", robots=1, rounds=150, move_rounds=2)
-
-
-@pytest.fixture(scope="module")
-def image():
-    """The image, built (incrementally) by its make rule."""
-    r = subprocess.run(["make", "-s", "qemu-image"], cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
-    path = os.path.join(ROOT, "build", "firmware", "qemu-lm3s6965", "tripatrol.elf")
-    assert os.path.isfile(path)
-    return path
 
 
 @pytest.fixture(scope="module")

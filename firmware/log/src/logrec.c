@@ -411,7 +411,7 @@ void tp_logger_on_event(void *ctx, const tp_event *e)
 {
     tp_logger *l = (tp_logger *)ctx;
     tp_log_rec r;
-    if (l == 0)
+    if (l == 0 || (!l->en_event && !l->bb_open))
         return;
     tp_log_from_event(&r, l->robot, e);
     if (l->bb_open) {

@@ -15,6 +15,7 @@ from typing import Optional
 
 from .._core import ffi, lib
 from ..errors import TripatrolError
+from ..logs.robotlog import RobotLogger
 from ..policies import policy_id
 from .tape import HDR, Tape
 
@@ -120,24 +121,6 @@ def _decode(proto, raw: bytes) -> dict:
     return {k: v for k, v in d.values.items() if k not in ("type", "robot", "round", "seq")}
 
 
-class _Box:
-    """The replay's logger: the node's event sink and black box."""
-
-    def __init__(self, robot: int, role: int):
-        self.ptr = ffi.new("tp_logger *")
-        lib.tp_logger_init(self.ptr, robot, role, 500)
-        self.buf = ffi.new("uint8_t[]", lib.TP_LOG_MAX_LEN)
-        self.out = ffi.new("tp_outbox *")
-
-    def take(self) -> list[bytes]:
-        out = []
-        while True:
-            n = lib.tp_logger_pop(self.ptr, self.buf, lib.TP_LOG_MAX_LEN)
-            if n == 0:
-                return out
-            out.append(bytes(ffi.buffer(self.buf, n)))
-
-
 def _same(a: bytes, b: bytes) -> bool:
     """Two records equal but for their sequence numbers."""
     return a[:HDR - 1] == b[:HDR - 1] and a[HDR:] == b[HDR:]
@@ -208,7 +191,7 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     snap = tape.snapshot_at(start)
     node = _node_from(tape, snap.data)
     whatif = _configure(node, policy, settings or {})
-    box = _Box(tape.robot, int(node.cfg.role))
+    box = RobotLogger(tape.robot, int(node.cfg.role))  # the node's event sink and black box
     lib.tp_replay_attach(node, box.ptr)
 
     verdict = Verdict(robot=tape.robot, path=tape.path, first_round=None, last_round=None, rounds=0,
@@ -216,7 +199,8 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     # the last CONTEXT_ROUNDS rounds fed, summed up (_context) only when a
     # divergence needs them
     history: list = []
-    take, ptr, buf, cap, outbox = lib.tp_logger_pop, box.ptr, box.buf, int(lib.TP_LOG_MAX_LEN), box.out
+    cap = int(lib.TP_LOG_MAX_LEN)
+    take, ptr, buf, outbox = lib.tp_logger_pop, box.ptr, ffi.new("uint8_t[]", cap), ffi.new("tp_outbox *")
     step, OUTPUT, EVENT = lib.tp_replay_round, int(lib.TP_LOG_OUTPUT), int(lib.TP_LOG_EVENT)
     events_logged, tail = tape.events_logged, HDR - 1
     for r in tape.rounds[snap.index:]:
@@ -232,7 +216,7 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
             raise TripatrolError(f"{tape.path}: robot {tape.robot}, round {r.round}: its INPUT messages "
                                  "are malformed")
         got_out, got_ev = b"", []
-        while True:  # what the logger wrote for the round (_Box.take), the OUTPUT and EVENTs kept
+        while True:  # what the logger wrote for the round, the OUTPUT and EVENTs kept
             n = take(ptr, buf, cap)
             if n == 0:
                 break
