@@ -16,13 +16,27 @@
 #                   rounds (the fault record and the reset, for the test)
 #   lm3s8962-qemu-hang    the QEMU image whose main loop hangs after 2 rounds
 #                   (the watchdog's reset, for the test)
+#   lm3s8962-tpboot the robot linked for the run slot of tripatrol's boot
+#                   loader on the LM3S8962 (map tpboot-lm3s8962: 0x4000)
+#   lm3s8962-qemu-tpboot  the QEMU image linked for the run slot of the
+#                   loader under QEMU (map tpboot-qemu: SRAM 0x20002000,
+#                   its RAM the 8 KB below); lm3s8962-qemu-tpboot-fault
+#                   is its fault variant (a reset through the loader)
+# Every image carries the identity block (firmware/boards/lm3s/imageid.c,
+# BOARD_NAME); an image for a tpboot map is flashed sealed (tripatrol
+# image seal / tripatrol flash), which needs its vector-table word 7 at 0.
 #
 # Without the cross toolchain each target prints one "skipped:" line and
 # succeeds.
 
 BOARD_OUT      := build/firmware
-BOARD_IMAGES   := lm3s8962 lm3s8962-qemu
-BOARD_QEMU_IMAGES := lm3s8962-qemu lm3s8962-qemu-fault lm3s8962-qemu-hang
+BOARD_IMAGES   := lm3s8962 lm3s8962-qemu lm3s8962-tpboot lm3s8962-qemu-tpboot
+BOARD_QEMU_IMAGES := lm3s8962-qemu lm3s8962-qemu-fault lm3s8962-qemu-hang lm3s8962-qemu-tpboot \
+                     lm3s8962-qemu-tpboot-fault
+# The images the size report checks against the budgets: the tpboot-qemu
+# image runs from SRAM addresses, which the report would count as RAM (its
+# flash and RAM are those of lm3s8962-qemu, linked elsewhere).
+BOARD_SIZE_IMAGES := lm3s8962 lm3s8962-qemu lm3s8962-tpboot
 BOARD_OBJCOPY  ?= arm-none-eabi-objcopy
 BOARD_NM       ?= arm-none-eabi-nm
 BOARD_PY       ?= $(PYTHON)
@@ -77,17 +91,28 @@ $(1)_FILES := $(BOARD_OUT)/$(1)/tripatrol.elf $(BOARD_OUT)/$(1)/tripatrol.bin \
               $(BOARD_OUT)/$(1)/tripatrol.hex
 endef
 
-$(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),,rone.ld))
-$(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1,rone.ld))
+BOARD_ID_R1   := -DBOARD_NAME=\"lm3s8962\"
+BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
+$(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
+$(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone.ld))
+# for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
+$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone-tpboot.ld))
+$(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other
 # objects are shared.  $(call board_variant,name,extra cflags)
 define board_variant
-$$(eval $$(call board_image,$(1),firmware/boards/lm3s8962/main.c,-DBOARD_QEMU=1 $(2),rone.ld))
+$$(eval $$(call board_image,$(1),firmware/boards/lm3s8962/main.c,-DBOARD_QEMU=1 $(BOARD_ID_QEMU) $(2),rone.ld))
 $(1)_OBJS += $$(filter-out %/main.o,$$(lm3s8962-qemu_OBJS))
 $(BOARD_OUT)/$(1)/tripatrol.elf: $$(filter-out %/main.o,$$(lm3s8962-qemu_OBJS))
 endef
 $(eval $(call board_variant,lm3s8962-qemu-fault,-DBOARD_FAULT_ROUND=3))
 $(eval $(call board_variant,lm3s8962-qemu-hang,-DBOARD_HANG_ROUND=2))
+# the fault variant linked for the tpboot-qemu run slot: its reset (the
+# fault path's SYSRESETREQ) goes through the loader again
+# (tests/test_tpboot_qemu.py)
+$(eval $(call board_image,lm3s8962-qemu-tpboot-fault,firmware/boards/lm3s8962/main.c,-DBOARD_QEMU=1 $(BOARD_ID_QEMU) -DBOARD_FAULT_ROUND=3,qemu-tpboot.ld))
+lm3s8962-qemu-tpboot-fault_OBJS += $(filter-out %/main.o,$(lm3s8962-qemu-tpboot_OBJS))
+$(BOARD_OUT)/lm3s8962-qemu-tpboot-fault/tripatrol.elf: $(filter-out %/main.o,$(lm3s8962-qemu-tpboot_OBJS))
 
 # The interrupt handlers the stack report adds on top of main (all at one
 # priority: they do not nest, so the deepest one counts) and the
@@ -103,7 +128,7 @@ firmware-images: $(foreach i,$(BOARD_IMAGES),$($(i)_FILES))
 firmware-qemu-images: $(foreach i,$(BOARD_QEMU_IMAGES),$($(i)_FILES))
 
 firmware-images-size: firmware-images
-	@rc=0; for i in $(BOARD_IMAGES); do \
+	@rc=0; for i in $(BOARD_SIZE_IMAGES); do \
 	    $(BOARD_PY) tools/size_report.py --elf $(BOARD_OUT)/$$i/tripatrol.elf \
 	        --map $(BOARD_OUT)/$$i/tripatrol.map --nm $(BOARD_NM) \
 	        --flash-budget $(BOARD_FLASH_BUDGET) --ram-budget $(BOARD_RAM_BUDGET) \

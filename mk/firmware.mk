@@ -24,16 +24,19 @@ FUZZ_FLAGS := -std=c99 -g -O1 -Wall -Wextra -Werror $(FW_INCS) -Ihost/csrc \
               -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZ_TIME  ?= 3
 FUZZ_RUNS  ?= 5000000
-FUZZ_TARGETS := wire node frame logrec logcan snapshot
+FUZZ_TARGETS := wire node frame logrec logcan snapshot boot crypto rlnc
 FUZZ_BINS   = $(patsubst %,build/fuzz/fuzz_%,$(FUZZ_TARGETS))
 # Per target libFuzzer options of the runs (not of merges): inputs long
-# enough for every path (the longest frame and an overlong one; logger and
-# CAN scripts; the largest snapshot, TP_SNAP_MAX = 801 bytes, and longer),
-# short enough to keep the runs fast.
+# enough for every path (the longest frame and an overlong one; logger,
+# CAN and boot loader scripts; the largest snapshot, TP_SNAP_MAX = 801
+# bytes, and longer), short enough to keep the runs fast.
 FUZZ_OPTS_frame    := -max_len=320
 FUZZ_OPTS_logrec   := -max_len=384
 FUZZ_OPTS_logcan   := -max_len=400
 FUZZ_OPTS_snapshot := -max_len=900
+FUZZ_OPTS_boot     := -max_len=512
+FUZZ_OPTS_crypto   := -max_len=600
+FUZZ_OPTS_rlnc     := -max_len=2048
 fuzz_rp := )
 FUZZ_OPTS_CASE = case $$t in $(foreach t,$(FUZZ_TARGETS),$(t)$(fuzz_rp) opts='$(FUZZ_OPTS_$(t))';;) esac
 FUZZ_LOG_SRC := $(wildcard firmware/log/src/*.c)
@@ -147,9 +150,9 @@ $(ARM_PROBE)/%.o: firmware/core/src/%.c $(C_HEADERS)
 	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS)) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
 
-$(ARM_PROBE)/probe.o: tests/arm/probe.c $(C_HEADERS)
+$(ARM_PROBE)/probe.o: tests/arm/probe.c tests/arm/m3rig.h $(C_HEADERS)
 	@mkdir -p $(@D)
-	@$(ARM_CC) $(ARM_FLAGS) -c -o $@ $<
+	@$(ARM_CC) $(ARM_FLAGS) -Itests/arm -c -o $@ $<
 
 $(ARM_PROBE)/probe.elf: $(ARM_PROBE)/probe.o $(ARM_CORE_OBJS) tests/arm/lm3s.ld
 	@$(ARM_CC) $(ARM_LINK) -o $@ $(ARM_PROBE)/probe.o $(ARM_CORE_OBJS)

@@ -22,10 +22,12 @@ QEMU_CAPS      := -DTP_ROBOT_INBOX_MAX=160
 # The shared LM3S layer (firmware/boards/lm3s) gives the start-up, the
 # vectors, fault capture (its record goes out by the layer's polled UART
 # write), the clock and the linker script; the board adds
-# its UARTs and the tether (firmware/boards/qemu-lm3s6965).
+# its UARTs and the tether (firmware/boards/qemu-lm3s6965).  The identity
+# block (imageid.c) names the board "qemu-lm3s6965".
 QEMU_LM3S      := firmware/boards/lm3s
 QEMU_SRC       := $(FW_SOURCES) $(wildcard $(QEMU_BOARD_DIR)/*.c) \
-                  $(addprefix $(QEMU_LM3S)/,startup.c clock.c fault.c uart.c)
+                  $(addprefix $(QEMU_LM3S)/,startup.c clock.c fault.c uart.c imageid.c)
+QEMU_ID        := -DBOARD_NAME=\"qemu-lm3s6965\"
 QEMU_OBJS      := $(patsubst %.c,$(QEMU_BUILD)/tether/%.o,$(QEMU_SRC))
 QEMU_STACK     := 4096
 QEMU_LINK      := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
@@ -34,7 +36,7 @@ QEMU_LINK      := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,-
 
 $(QEMU_BUILD)/tether/%.o: %.c $(C_HEADERS) $(wildcard $(QEMU_BOARD_DIR)/*.h $(QEMU_LM3S)/*.h) mk/qemu.mk
 	@mkdir -p $(@D)
-	@$(ARM_CC) $(ARM_FLAGS) $(QEMU_CAPS) -I$(QEMU_BOARD_DIR) -I$(QEMU_LM3S) -fstack-usage -c -o $@ $<
+	@$(ARM_CC) $(ARM_FLAGS) $(QEMU_CAPS) $(QEMU_ID) -I$(QEMU_BOARD_DIR) -I$(QEMU_LM3S) -fstack-usage -c -o $@ $<
 
 $(QEMU_IMAGE): $(QEMU_OBJS) $(wildcard $(QEMU_LM3S)/*.ld)
 	@$(ARM_CC) $(QEMU_LINK) -Wl,-Map=$(QEMU_BUILD)/tripatrol.map -o $@ $(QEMU_OBJS)

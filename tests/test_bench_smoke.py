@@ -16,3 +16,4 @@ def test_bench_quick_prints_ratios():
     rows = [l for l in out.splitlines() if l.strip().split()[:1] in (["200"], ["20000"])]
     assert len(rows) == 2 * 2 * 6
     assert "emulator: cost per robot-round at most" in out
+    assert "flash: a 32 KB image at 230400 baud takes at most" in out

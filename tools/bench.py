@@ -11,6 +11,9 @@ Sections:
   emulator mapping-robot-rounds per second of the swarm emulator at about
            200, 2,000, 20,000 and 100,000 robots, against the 200-robot
            swarm of the same run (tools/bench_emulator.py).
+  flash    flashing a 32 KB image at 230400 baud into the host build of the
+           boot loader over a pty, against the time the protocol's own
+           bytes need on the wire (tools/bench_flash.py).
   logs     log capture: decoding and writing a saturated
            230400-baud stream and a 1 Mbit/s CAN bus (8,000 frames/s) to an
            MCAP file, as the fraction of one core it takes per second of
@@ -313,7 +316,7 @@ def print_replay(res: dict) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small runs (a smoke test, not a measurement)")
-    ap.add_argument("--section", choices=("all", "kernel", "emulator", "logs", "replay"), default="all")
+    ap.add_argument("--section", choices=("all", "kernel", "emulator", "logs", "replay", "flash"), default="all")
     ap.add_argument("--replay-rounds", type=int, default=None, metavar="N",
                     help="replay section: rounds to record (default 7200, 300 with --quick)")
     args = ap.parse_args()
@@ -349,6 +352,11 @@ def main() -> int:
         print("\nreplay: one robot's recorded rounds replayed per second (best of "
               f"{1 if args.quick else 3}), against the emulator on the same environment")
         print_replay(bench_replay(args.quick, args.replay_rounds))
+    if args.section in ("all", "flash"):
+        import bench_flash
+        print(f"\nflash: a {bench_flash.IMAGE_BYTES // 1024} KB image into the boot loader's host build at "
+              f"{bench_flash.BAUD} baud over a pty (best of {1 if args.quick else 3})")
+        bench_flash.print_flash(bench_flash.bench_flash(args.quick))
     return 0
 
 

@@ -12,70 +12,15 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "m3rig.h"
 #include "tripatrol/node.h"
 
 #define PROBE_ROUNDS 400
 #define PROBE_PAINT 0xA5A5A5A5u
 #define PROBE_PAINT_WORDS 1024 /* 4 KB of stack painted */
 
-extern uint32_t _etext, _sdata, _edata, _sbss, _ebss, _stack_top;
-void probe_reset(void);
-int main(void);
-
-__attribute__((section(".vectors"), used)) static void (*const probe_vectors[2])(void) = {
-    (void (*)(void))&_stack_top, probe_reset};
-
 static tp_node probe_owner, probe_pat; /* a robot's whole state */
 static tp_outbox probe_oo, probe_po;
-
-void probe_reset(void)
-{
-    uint32_t *s = &_etext, *d = &_sdata;
-    while (d < &_edata)
-        *d++ = *s++;
-    for (d = &_sbss; d < &_ebss; d++)
-        *d = 0;
-    main();
-    for (;;)
-        ;
-}
-
-/* ---- UART0 (PL011) and semihosting ---------------------------------------- */
-#define PROBE_UART_DR (*(volatile uint32_t *)0x4000C000u)
-#define PROBE_UART_FR (*(volatile uint32_t *)0x4000C018u)
-
-static void probe_putc(char c)
-{
-    while (PROBE_UART_FR & (1u << 5))
-        ;
-    PROBE_UART_DR = (uint32_t)(unsigned char)c;
-}
-
-static void probe_puts(const char *s)
-{
-    while (*s)
-        probe_putc(*s++);
-}
-
-static void probe_putu(uint32_t v)
-{
-    char b[11];
-    int i = 10;
-    b[i] = 0;
-    do {
-        b[--i] = (char)('0' + v % 10);
-        v /= 10;
-    } while (v);
-    probe_puts(b + i);
-}
-
-static void probe_exit(int ok)
-{
-    /* SYS_EXIT with ADP_Stopped_ApplicationExit (0x20026) or RunTimeErrorUnknown */
-    register uint32_t r0 __asm__("r0") = 0x18;
-    register uint32_t r1 __asm__("r1") = ok ? 0x20026u : 0x20023u;
-    __asm__ volatile("bkpt 0xAB" : : "r"(r0), "r"(r1) : "memory");
-}
 
 /* ---- the scripted neighbourhood -------------------------------------------- */
 typedef struct probe_box {
@@ -183,20 +128,20 @@ int main(void)
             moving = 3;
         }
     }
-    probe_puts("tripatrol probe: sizeof(tp_node)=");
-    probe_putu((uint32_t)sizeof(tp_node));
-    probe_puts(" stack(owner step)=");
-    probe_putu(used_owner);
-    probe_puts(" stack(patroller step)=");
-    probe_putu(used_pat);
-    probe_puts(" moves=");
-    probe_putu(probe_pat.stats.pat_moves);
-    probe_puts(" visits=");
-    probe_putu((uint32_t)probe_owner.tris.e[0].visits + probe_owner.tris.e[1].visits);
-    probe_puts(" drops=");
-    probe_putu(probe_owner.stats.drop[TP_DROP_BAD_FIELD] + probe_pat.stats.drop[TP_DROP_BAD_FIELD]);
-    probe_puts("\n");
-    probe_exit(probe_pat.stats.pat_moves > 50 &&
+    m3_puts("tripatrol probe: sizeof(tp_node)=");
+    m3_putu((uint32_t)sizeof(tp_node));
+    m3_puts(" stack(owner step)=");
+    m3_putu(used_owner);
+    m3_puts(" stack(patroller step)=");
+    m3_putu(used_pat);
+    m3_puts(" moves=");
+    m3_putu(probe_pat.stats.pat_moves);
+    m3_puts(" visits=");
+    m3_putu((uint32_t)probe_owner.tris.e[0].visits + probe_owner.tris.e[1].visits);
+    m3_puts(" drops=");
+    m3_putu(probe_owner.stats.drop[TP_DROP_BAD_FIELD] + probe_pat.stats.drop[TP_DROP_BAD_FIELD]);
+    m3_puts("\n");
+    m3_exit(probe_pat.stats.pat_moves > 50 &&
                probe_owner.tris.e[0].visits + probe_owner.tris.e[1].visits >= probe_pat.stats.pat_moves);
     return 0;
 }

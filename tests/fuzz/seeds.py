@@ -370,6 +370,63 @@ def snapshot_seeds():
     return seeds, real
 
 
+# ---- the boot loader's port (tests/fuzz/fuzz_boot.c's script) ----
+
+def boot_seeds():
+    """Scripts of fuzz_boot: its NEW image (400 bytes + a 72-byte trailer)
+    sent whole by XMODEM (128- and 1024-byte blocks) and by the Stellaris
+    protocol, with a resent block, a cut, and the board's resets."""
+    xm128 = b"".join(bytes([0xA0, n]) for n in range(1, 5)) + b"\xc0"
+    xm1k = b"\xa1\x01\xc0"
+    sf = (b"\x01\x55\x55" + b"\xb3\xb1\xb3" + b"\xb2\xb3" * 7 + b"\xb4")
+    return {
+        "xmodem-128": b"\x84" + xm128 + b"\xff",
+        "xmodem-1k": b"\x84" + xm1k + b"\xff",
+        "xmodem-damaged": b"\xa0\x01\xa2\x02\x10\xa0\x02\xa0\x02\xa0\x03\xa0\x04\xc0",
+        "xmodem-cut": b"\xc2\x05\x01" + xm128 + b"\xff" + xm128,
+        "xmodem-timeout": b"\xa0\x01\x05\x01\x03\xfc\x00\x00\x00\x9f\x9f\xa0\x02\xc1\xc1",
+        "stellaris": sf,
+        "stellaris-cut": b"\xc2\x09\x00" + sf + b"\xff" + sf,
+        "stellaris-raw": b"\x0a\x00\x00\x03\x20\x20\x03\x23\x23\x00\xcc\x0b" + b"\xb0\x05\x21\x00\x00\x00\x00",
+    }
+
+
+# ---- SHA-256 / HMAC (tests/fuzz/fuzz_crypto.c's layout) ----
+
+def crypto_seeds():
+    """Inputs of fuzz_crypto: [count | piece lengths | key length | key | message],
+    at the block boundaries (55, 56, 64 bytes) and with a key over 64 bytes."""
+    def seed(pieces, key, msg):
+        return bytes([len(pieces)]) + bytes(pieces) + bytes([len(key)]) + key + msg
+    return {
+        "empty": seed([], b"", b""),
+        "abc": seed([1], b"k", b"abc"),
+        "pad-boundary": seed([55, 1], b"\x0b" * 20, b"a" * 56),
+        "two-blocks": seed([63, 2, 64], b"Jefe", bytes(range(130))),
+        "long-key": seed([7], b"\xaa" * 131, b"Test Using Larger Than Block-Size Key"),
+    }
+
+
+# ---- the re-flash decoder (tests/fuzz/fuzz_rlnc.c's layout) ----
+
+def rlnc_seeds():
+    """Inputs of fuzz_rlnc: [k | payload | mode | ...]: a page of 32 packets of
+    26 bytes sent uncoded, then coded repairs (mode odd), and raw packets with
+    wrong lengths (mode even)."""
+    k, pay = 32, 26
+    page = bytes((i * 7 + 3) & 0xFF for i in range(k * pay))
+    def seeds(*ss):
+        return b"".join(s.to_bytes(2, "big") for s in ss)
+    coded = bytes([k, pay, 1]) + len(page).to_bytes(2, "big") + page
+    return {
+        "systematic": coded + seeds(*range(k)),
+        "lossy": coded + seeds(*[i for i in range(k) if i % 3]) + seeds(*range(1000, 1012)),
+        "repeats": coded + seeds(0x8000 | 40, 41, 0x8000 | 3) + seeds(*range(100, 140)),
+        "short-page": bytes([8, 10, 3]) + (35).to_bytes(2, "big") + page[:35] + seeds(*range(8, 20)),
+        "raw": bytes([4, 5, 0]) + bytes([0, 7]) + b"\x00\x09" + b"abcde" + bytes([1, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9]),
+    }
+
+
 def main():
     wire = {
         "beacon": bytes([IR]) + beacon(0x0102, 1, 0x33),
@@ -421,7 +478,9 @@ def main():
         for name, b in real.items():
             lr["rec-real-" + name] = bytes([0]) + b
     for sub, seeds in (("wire", wire), ("node", n), ("frame", frame_seeds()),
-                       ("logrec", lr), ("logcan", logcan_seeds()), ("snapshot", snaps)):
+                       ("logrec", lr), ("logcan", logcan_seeds()), ("snapshot", snaps),
+                       ("boot", boot_seeds()), ("crypto", crypto_seeds()),
+                       ("rlnc", rlnc_seeds())):
         d = os.path.join(HERE, "corpus", sub)
         os.makedirs(d, exist_ok=True)
         for name, data in seeds.items():

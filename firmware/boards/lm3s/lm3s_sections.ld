@@ -1,6 +1,10 @@
 /* lm3s_sections.ld - the sections of an LM3S image (start-up: startup.c).
  * INCLUDEd by a memory map that defines the regions FLASH and RAM.
  *
+ * Flash, from the start: the vector table (.vectors), the image identity
+ * block (.tp_image_id, protocol/boot.json "image_id"), code, constants,
+ * the .data image.
+ *
  * RAM, from the bottom: .data, .bss, then the stack reserve at the top of
  * RAM (__stack_size bytes, __stack_bottom..__stack_top; the main loop and
  * the interrupt handlers share it).  What lies between _ebss and
@@ -22,6 +26,10 @@ SECTIONS
     .text : {
         __flash_start = .;
         KEEP(*(.vectors))
+        /* the image identity block (imageid.c), at a fixed place after the
+         * vectors so a host finds it at once (it may search for it too) */
+        . = ALIGN(4);
+        KEEP(*(.tp_image_id))
         *(.text .text.*)
         *(.rodata .rodata.*)
         . = ALIGN(4);

@@ -6,6 +6,9 @@
 """
 from __future__ import annotations
 
+import errno
+import re
+
 from ..errors import TripatrolError
 
 R_ONE_BAUD = 230400
@@ -19,31 +22,64 @@ class PortGone(TripatrolError):
 
 
 def open_serial(url: str, baud: int = R_ONE_BAUD, timeout: float = 0.05,
-                connect_wait: float = CONNECT_WAIT):
-    """Open `url` for reading and writing; a TripatrolError names the problem.
-    A socket:// URL is retried for `connect_wait` seconds (the server may not
-    be listening yet); other ports fail at once."""
+                connect_wait: float = CONNECT_WAIT, write_timeout: float = 1.0):
+    """Open `url` for reading and writing; a TripatrolError names the problem
+    in one line.  A socket:// URL is retried for `connect_wait` seconds (the
+    server may not be listening yet); other ports fail at once."""
+    import socket
     import time
     import serial
     deadline = time.monotonic() + max(0.0, connect_wait)
     retry = url.startswith("socket://")
     while True:
         try:
-            port = serial.serial_for_url(url, baudrate=baud, timeout=timeout, write_timeout=1.0,
-                                         do_not_open=True)
+            port = serial.serial_for_url(url, baudrate=baud, timeout=timeout,
+                                         write_timeout=write_timeout, do_not_open=True)
             # pyserial's open() discards input already there (reset_input_buffer):
             # on socket:// that is the first bytes a server sends right after
-            # accepting (QEMU, the emulator).  A capture keeps everything; the
-            # framing copes with a partial first frame.
+            # accepting (QEMU, the emulator, a boot loader's first NAK).  A
+            # capture keeps everything; the framing copes with a partial first frame.
             port.reset_input_buffer = lambda: None
             port.open()
+            sock = getattr(port, "_socket", None)
+            if sock is not None:
+                # stop-and-wait exchanges (flashing) are a few bytes each way:
+                # Nagle's algorithm would hold each one back
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             return port
         except (serial.SerialException, ValueError, OSError) as e:
             if retry and isinstance(e, (serial.SerialException, OSError)) and time.monotonic() < deadline:
                 time.sleep(0.1)
                 continue
             tried = f" (retried for {connect_wait:g} s)" if retry and connect_wait > 0 else ""
-            raise TripatrolError(f"cannot open serial port {url}: {_reason(e)}{tried}") from None
+            raise TripatrolError(f"cannot open serial port {url}: {open_error(e)}{tried}") from None
+
+
+_OPEN_ERRORS = (
+    (errno.ECONNREFUSED, ("Connection refused",), "connection refused (nothing listens there)"),
+    (errno.EACCES, ("Permission denied",), "permission denied (is the user in the dialout group?)"),
+    (errno.EBUSY, ("Device or resource busy",), "the device is busy (another program has it open)"),
+    (errno.EHOSTUNREACH, ("No route to host",), "no route to host"),
+    (errno.ETIMEDOUT, ("timed out",), "the connection timed out"),
+    (errno.ENOTTY, ("Inappropriate ioctl",), "not a serial port"),
+)
+
+
+def open_error(e: Exception) -> str:
+    """Why a port did not open, in a few words (pyserial's text, trimmed)."""
+    text = _reason(e)
+    code = getattr(e, "errno", None)
+    m = re.search(r"\[Errno (\d+)\]", text)
+    if code is None and m:
+        code = int(m.group(1))
+    for num, words, say in _OPEN_ERRORS:
+        if code == num or any(w in text for w in words):
+            return say
+    if code == errno.ENOENT or "No such file" in text:
+        return "no such device"
+    # pyserial's "Could not open port URL: [Errno -2] ...": keep the reason
+    text = re.sub(r"^(?i:could not open port) \S+: ", "", text)
+    return re.sub(r"^\[Errno -?\d+\] ", "", text)
 
 
 def _reason(e: Exception) -> str:

@@ -45,11 +45,20 @@ def protocol_hash(docs: dict) -> int:
     return int.from_bytes(digest[:4], "big")
 
 
+#: the schema of the robot's protocol: only those files make up its hash.
+#: (protocol/boot.json, "tripatrol-boot/1", describes flashing: not what a
+#: robot speaks, so it has its own version and is left out.)
+ROBOT_SCHEMA = "tripatrol-protocol/1"
+
+
 def load_docs(directory: str) -> dict:
+    """The robot protocol's files in directory: {file name: parsed JSON}."""
     docs = {}
     for path in protocol_files(directory):
         with open(path, encoding="utf-8") as f:
-            docs[os.path.basename(path)] = json.load(f)
+            doc = json.load(f)
+        if doc.get("schema") == ROBOT_SCHEMA:
+            docs[os.path.basename(path)] = doc
     return docs
 
 

@@ -1,0 +1,61 @@
+/*
+ * board.h - the boot loader's board pieces (LM3S8962, and QEMU's
+ * lm3s6965evb with RAM standing in for the flash): a polled UART0, a
+ * polled millisecond clock, the jump into an image, the RAM flash.
+ *
+ * Build options (-D...):
+ *   TPBOOT_QEMU=1     the QEMU build: the tpboot-qemu map, its slots in
+ *                     SRAM (ramflash.c); else the tpboot-lm3s8962 map over
+ *                     the flash controller (firmware/drivers/lm3s_flash)
+ *   TPBOOT_WAIT_MS    the wait window before a runnable image runs (500)
+ *   TPBOOT_BAUD       UART0 (230400, 8N1)
+ */
+#ifndef TPBOOT_BOARD_H
+#define TPBOOT_BOARD_H
+
+#include <stdint.h>
+
+#include "tripatrol/bootflash.h"
+#include "tripatrol/bootimage.h"
+
+#ifndef TPBOOT_QEMU
+#define TPBOOT_QEMU 0
+#endif
+#ifndef TPBOOT_BAUD
+#define TPBOOT_BAUD 230400u
+#endif
+
+/* ---- UART0 by polling (uart_poll.c): no interrupt, no ring ---------------- */
+void tpb_uart_init(uint32_t sysclk_hz, uint32_t baud);
+/* a received byte, or -1 (none; a byte with a framing/parity/overrun
+ * error is dropped) */
+int tpb_uart_getc(void);
+/* into the FIFO, waiting (boundedly) for room */
+void tpb_uart_send(const uint8_t *data, uint32_t n);
+/* wait (boundedly) until the last bit left */
+void tpb_uart_drain(void);
+
+/* ---- milliseconds from SysTick's counter, polled (mstime.c) --------------
+ * SysTick counts the processor clock down from 2^24 - 1 without an
+ * interrupt; tpb_ms() adds what it counted since the last call, so it
+ * must be called at least once per 2^24 cycles (335 ms at 50 MHz); a
+ * longer gap (a long flash operation) only slows the clock. */
+void tpb_ms_init(uint32_t sysclk_hz);
+uint32_t tpb_ms(void);
+
+/* ---- running an image (jump.c) -------------------------------------------
+ * Interrupts masked, SysTick stopped, VTOR = base, MSP = word 0, branch to
+ * word 1.  Only for an image tp_image_check passed. */
+void tpb_jump(uint32_t base) __attribute__((noreturn));
+
+/* ---- the RAM flash for QEMU (ramflash.c) ----------------------------------
+ * tp_flash_ops over SRAM [lo, hi), with flash's rules: erase sets a page
+ * to 0xFF, program ANDs a word in; anything outside or unaligned is
+ * refused.  QEMU models no flash writes, and keeps RAM across a system
+ * reset, so the slots survive the image's resets. */
+typedef struct tpb_ramflash {
+    uint32_t lo, hi, page;
+} tpb_ramflash;
+void tpb_ramflash_init(tpb_ramflash *r, tp_flash_ops *ops, uint32_t lo, uint32_t hi, uint32_t page);
+
+#endif /* TPBOOT_BOARD_H */

@@ -1,0 +1,15 @@
+/* tpboot-lm3s8962.ld - the boot loader on the LM3S8962 (protocol/boot.json
+ * map "tpboot-lm3s8962"):
+ *
+ *   0x00000 .. 0x03FFF  the boot loader: this image (16 KB; the link fails
+ *                       if it does not fit)
+ *   0x04000 .. 0x21FFF  the run slot (images are linked for 0x4000)
+ *   0x22000 .. 0x3FFFF  the staging slot (its last page: the seal marks)
+ *   0x20000000 + 64 KB  SRAM (the loader's, then the image's)
+ */
+MEMORY
+{
+    FLASH (rx) : ORIGIN = 0x00000000, LENGTH = 0x4000
+    RAM (rwx)  : ORIGIN = 0x20000000, LENGTH = 64K
+}
+INCLUDE lm3s_sections.ld

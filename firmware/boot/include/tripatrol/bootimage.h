@@ -1,0 +1,73 @@
+/*
+ * tripatrol/bootimage.h - flash maps and the check of a sealed image.
+ *
+ * An image is sealed (protocol/boot.json "trailer"): the linked image,
+ * with its length in the vector table's word 7, then a 72-byte trailer
+ * (length, load address, target, version, CRC-32, SHA-256, the trailer's
+ * own CRC-32).  tp_image_check reads an image in flash through the flash
+ * operations and says whether it may run.  Nothing here writes.
+ */
+#ifndef TRIPATROL_BOOTIMAGE_H
+#define TRIPATROL_BOOTIMAGE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "tripatrol/bootflash.h"
+#include "tripatrol/bootproto.h"
+
+/* A tpboot flash map (protocol/boot.json "maps"): the image runs from the
+ * run slot and is received into the staging slot, whose last page holds
+ * the seal marks, so an image with its trailer takes at most
+ * slot_size - page bytes. */
+typedef struct tp_bootmap {
+    uint32_t code;        /* the trailer's "target" */
+    uint32_t page;        /* erase page, bytes */
+    uint32_t run_base;    /* where images are linked to run */
+    uint32_t stage_base;  /* where they are received */
+    uint32_t slot_size;   /* bytes of each slot */
+    uint32_t ram_base;    /* the RAM an image's initial stack pointer must lie in */
+    uint32_t ram_size;
+} tp_bootmap;
+
+/* The maps of protocol/boot.json, filled from bootproto.h. */
+void tp_bootmap_lm3s8962(tp_bootmap *m);
+void tp_bootmap_qemu(tp_bootmap *m);
+
+/* Largest sealed image (image + trailer) a slot takes. */
+uint32_t tp_bootmap_image_max(const tp_bootmap *m);
+
+/* CRC-32/ISO-HDLC (zlib's crc32): crc = tp_crc32(0, data, n) for a whole
+ * buffer; feed the result back in to continue over more bytes. */
+uint32_t tp_crc32(uint32_t crc, const uint8_t *data, size_t n);
+
+typedef enum tp_image_verdict {
+    TP_IMAGE_OK = 0,
+    TP_IMAGE_NO_LENGTH,     /* word 7 is erased, zero, unaligned or too large */
+    TP_IMAGE_NO_TRAILER,    /* no trailer magic at base + length */
+    TP_IMAGE_BAD_TRAILER,   /* the trailer's CRC, format, size or length disagree */
+    TP_IMAGE_WRONG_TARGET,  /* sealed for another flash map */
+    TP_IMAGE_WRONG_ADDRESS, /* linked for another address than the run slot */
+    TP_IMAGE_BAD_VECTORS,   /* initial SP outside RAM, or reset vector outside the image */
+    TP_IMAGE_BAD_CRC,       /* the image's bytes do not match the trailer's CRC-32 */
+    TP_IMAGE_VERDICT_COUNT
+} tp_image_verdict;
+
+typedef struct tp_image_info {
+    uint32_t image_len;   /* bytes before the trailer */
+    uint32_t version;
+    uint32_t image_crc;
+    uint32_t entry;       /* the reset vector */
+    uint32_t stack;       /* the initial stack pointer */
+} tp_image_info;
+
+/* Check the sealed image whose first byte is at flash address `at` (a
+ * slot's base), as linked for map->run_base and map->code.  Fills info
+ * (when not NULL) on TP_IMAGE_OK. */
+tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
+                                tp_image_info *info);
+
+/* A short name for a verdict ("ok", "bad crc", ...). */
+const char *tp_image_verdict_name(tp_image_verdict v);
+
+#endif /* TRIPATROL_BOOTIMAGE_H */

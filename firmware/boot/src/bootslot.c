@@ -1,0 +1,186 @@
+/* bootslot.c - receiving into the staging slot, the boot decision and the
+ * install (tripatrol/bootslot.h).
+ *
+ * Order is the whole safety argument: the seal page is erased before the
+ * first byte of a transfer lands, STAGED is programmed only after the
+ * complete image verified in place, and INSTALLED only after its copy in
+ * the run slot verified.  A cut anywhere leaves a state tp_boot_decide
+ * reads as "run the old image", "install the staged one (again)" or "wait". */
+#include "tripatrol/bootslot.h"
+
+#define CHUNK 32u
+#define ERASED 0xFFFFFFFFu
+
+static uint32_t le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+/* the word STAGED goes to; INSTALLED is the next one */
+static uint32_t seal_addr(const tp_bootmap *m)
+{
+    return m->stage_base + m->slot_size - 8u;
+}
+
+static void read_seal(const tp_bootmap *m, const tp_flash_ops *f, uint32_t *staged,
+                      uint32_t *installed)
+{
+    uint8_t b[8];
+    f->read(f->ctx, seal_addr(m), b, 8u);
+    *staged = le32(b);
+    *installed = le32(b + 4);
+}
+
+int tp_stage_begin(tp_stage *s, const tp_bootmap *map, const tp_flash_ops *flash, uint32_t size)
+{
+    s->map = map;
+    s->flash = flash;
+    s->next = 0;
+    s->erased_to = 0;
+    s->announced = size;
+    s->word_fill = 0;
+    s->active = 0;
+    s->verdict = TP_IMAGE_NO_LENGTH;
+    if (size > tp_bootmap_image_max(map) || map->page == 0 || map->slot_size % map->page != 0)
+        return TP_STAGE_ERANGE;
+    /* from here on the slot is not STAGED, whatever it held */
+    if (flash->erase(flash->ctx, map->stage_base + map->slot_size - map->page) < 0)
+        return TP_STAGE_EFLASH;
+    s->active = 1;
+    return 0;
+}
+
+/* program one word of the slot, erasing its page first if this is the page's first write */
+static int put_word(tp_stage *s, uint32_t off, uint32_t w)
+{
+    while (off >= s->erased_to) {
+        if (s->flash->erase(s->flash->ctx, s->map->stage_base + s->erased_to) < 0)
+            return TP_STAGE_EFLASH;
+        s->erased_to += s->map->page;
+    }
+    if (w == ERASED) /* already what the erase left */
+        return 0;
+    return s->flash->program(s->flash->ctx, s->map->stage_base + off, w) < 0 ? TP_STAGE_EFLASH : 0;
+}
+
+int tp_stage_write(tp_stage *s, const uint8_t *data, uint32_t n)
+{
+    uint32_t room, i;
+    if (!s->active)
+        return TP_STAGE_EORDER;
+    room = tp_bootmap_image_max(s->map);
+    for (i = 0; i < n; i++) {
+        const uint8_t b = data[i];
+        if ((s->announced != 0 && s->next >= s->announced) || s->next >= room) {
+            /* XMODEM pads its last block: padding past the room is dropped,
+             * anything else there is an image too large for the slot */
+            if (s->announced == 0 && (b == TP_XM_PAD || b == 0xFFu))
+                continue;
+            s->active = 0;
+            return TP_STAGE_ERANGE;
+        }
+        s->word[s->word_fill++] = b;
+        s->next++;
+        if (s->word_fill == 4u) {
+            const int r = put_word(s, s->next - 4u, le32(s->word));
+            s->word_fill = 0;
+            if (r < 0) {
+                s->active = 0;
+                return r;
+            }
+        }
+    }
+    return 0;
+}
+
+int tp_stage_finish(tp_stage *s)
+{
+    tp_image_info info;
+    if (!s->active)
+        return TP_STAGE_EORDER;
+    s->active = 0;
+    if (s->announced != 0 && s->next != s->announced)
+        return TP_STAGE_EORDER;
+    if (s->word_fill != 0) {
+        while (s->word_fill < 4u)
+            s->word[s->word_fill++] = 0xFFu;
+        s->word_fill = 0;
+        if (put_word(s, (s->next - 1u) & ~3u, le32(s->word)) < 0)
+            return TP_STAGE_EFLASH;
+    }
+    s->verdict = tp_image_check(s->map, s->flash, s->map->stage_base, &info);
+    /* the trailer must have come in this transfer, not be left from an older one */
+    if (s->verdict == TP_IMAGE_OK && s->next < info.image_len + TP_TRAILER_SIZE)
+        s->verdict = TP_IMAGE_NO_TRAILER;
+    if (s->verdict != TP_IMAGE_OK)
+        return TP_STAGE_EVERIFY;
+    if (s->flash->program(s->flash->ctx, seal_addr(s->map), TP_SEAL_STAGED) < 0)
+        return TP_STAGE_EFLASH;
+    return 0;
+}
+
+tp_boot_action tp_boot_decide(const tp_bootmap *map, const tp_flash_ops *flash)
+{
+    uint32_t staged, installed;
+    read_seal(map, flash, &staged, &installed);
+    if (staged == TP_SEAL_STAGED && installed != TP_SEAL_INSTALLED
+        && tp_image_check(map, flash, map->stage_base, 0) == TP_IMAGE_OK)
+        return TP_BOOT_INSTALL;
+    if (tp_image_check(map, flash, map->run_base, 0) == TP_IMAGE_OK)
+        return TP_BOOT_RUN;
+    /* The run slot no longer verifies although its image was installed
+     * (flash that wore or was written from outside): the staged copy, while
+     * it still verifies, repairs it. */
+    if (staged == TP_SEAL_STAGED && tp_image_check(map, flash, map->stage_base, 0) == TP_IMAGE_OK)
+        return TP_BOOT_INSTALL;
+    return TP_BOOT_WAIT;
+}
+
+/* the run slot holds exactly the staging slot's first n bytes */
+static int same_bytes(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t n)
+{
+    uint8_t a[CHUNK], b[CHUNK];
+    uint32_t off, i;
+    for (off = 0; off < n; off += CHUNK) {
+        const uint32_t k = n - off < CHUNK ? n - off : CHUNK;
+        flash->read(flash->ctx, map->stage_base + off, a, k);
+        flash->read(flash->ctx, map->run_base + off, b, k);
+        for (i = 0; i < k; i++)
+            if (a[i] != b[i])
+                return 0;
+    }
+    return 1;
+}
+
+int tp_boot_install(const tp_bootmap *map, const tp_flash_ops *flash)
+{
+    uint8_t chunk[CHUNK];
+    tp_image_info info, copy;
+    uint32_t staged, installed, total, off, at, i;
+
+    read_seal(map, flash, &staged, &installed);
+    if (staged != TP_SEAL_STAGED || tp_image_check(map, flash, map->stage_base, &info) != TP_IMAGE_OK)
+        return TP_STAGE_EVERIFY;
+    total = info.image_len + TP_TRAILER_SIZE; /* a multiple of 4 */
+    for (off = 0; off < total; off += map->page) {
+        if (flash->erase(flash->ctx, map->run_base + off) < 0)
+            return TP_STAGE_EFLASH;
+        for (at = off; at < off + map->page && at < total; at += CHUNK) {
+            const uint32_t k = total - at < CHUNK ? total - at : CHUNK;
+            flash->read(flash->ctx, map->stage_base + at, chunk, k);
+            for (i = 0; i < k; i += 4u) {
+                const uint32_t w = le32(chunk + i);
+                if (w != ERASED && flash->program(flash->ctx, map->run_base + at + i, w) < 0)
+                    return TP_STAGE_EFLASH;
+            }
+        }
+    }
+    if (tp_image_check(map, flash, map->run_base, &copy) != TP_IMAGE_OK
+        || copy.image_len != info.image_len || copy.image_crc != info.image_crc
+        || !same_bytes(map, flash, total))
+        return TP_STAGE_EVERIFY;
+    if (installed != TP_SEAL_INSTALLED
+        && flash->program(flash->ctx, seal_addr(map) + 4u, TP_SEAL_INSTALLED) < 0)
+        return TP_STAGE_EFLASH;
+    return 0;
+}

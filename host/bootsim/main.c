@@ -1,0 +1,650 @@
+/* main.c - tpboot-host: tripatrol's boot loader as a host program.
+ *
+ * It runs the boards' own logic (firmware/boards/tpboot/tpboot.c: decide,
+ * install, the wait window, the serial port's two protocols, RUN and
+ * RESET) over the simulated flash (simflash.c) kept in a file, and serves
+ * the port over TCP or a pty instead of UART0.  See usage() for the
+ * options and what it prints.  POSIX; one thread, one poll() loop. */
+#define _XOPEN_SOURCE 700
+#define _DEFAULT_SOURCE
+
+#include <errno.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+#include <arpa/inet.h>
+
+#include "simflash.h"
+#include "tpboot.h"
+#include "tripatrol/bootimage.h"
+#include "tripatrol/bootproto.h"
+
+static void usage(FILE *to)
+{
+    fputs(
+        "usage: tpboot-host --flash FILE (--listen PORT | --pty LINK) [options]\n"
+        "       tpboot-host --check IMAGE.bin [--map MAP]\n"
+        "\n"
+        "tripatrol's boot loader (the boards' logic) over a simulated flash kept in\n"
+        "FILE, its serial port on TCP 127.0.0.1:PORT or a pty.\n"
+        "\n"
+        "  --flash FILE           the flash, created erased (0xFF) if absent; byte k of\n"
+        "                         the file is address base + k (lm3s8962: base 0, 256 KB;\n"
+        "                         qemu: base 0x20000000, 64 KB, the slots at their SRAM\n"
+        "                         addresses).  Mapped shared: a kill -9 at any moment\n"
+        "                         leaves it as flash would be\n"
+        "  --map lm3s8962|qemu    the flash map (default lm3s8962)\n"
+        "  --listen PORT          TCP on 127.0.0.1 (0: a free port); prints\n"
+        "                         \"listening on PORT\"; one connection at a time, a\n"
+        "                         closed connection leaves the port idle again\n"
+        "  --pty LINK             a pty whose slave LINK points to; prints \"pty LINK\"\n"
+        "  --baud N               pace the wire as a UART at N baud would (10 bits a\n"
+        "                         byte, each direction); 0: unpaced (default)\n"
+        "  --sf-buffer N          the Stellaris engine's data limit (default 252)\n"
+        "  --wait-ms N            the wait window before a runnable image runs (500)\n"
+        "  --cut-after-ops N      power loss at the N-th flash erase/program: prints\n"
+        "                         \"power cut\" and exits 3\n"
+        "  --cut-mode low|high    which half of the cut operation is done (low)\n"
+        "  --reset-after-bytes N  the loader resets after N received bytes (once)\n"
+        "  --once                 exit after the first run, reset or end of a\n"
+        "                         transfer: 0 after a run or reset, 1 otherwise\n"
+        "  --check IMAGE.bin      no serving: IMAGE placed at the run slot of an erased\n"
+        "                         flash, prints tp_image_check's verdict (\"ok\", ...);\n"
+        "                         exit 0 if ok, 1 if not\n"
+        "\n"
+        "stdout, one line per event:\n"
+        "  listening on PORT | pty LINK | connected | disconnected\n"
+        "  window                 a runnable image: the wait window opened\n"
+        "  heard                  a host spoke in the window: the loader stays\n"
+        "  wait                   nothing runnable: the loader serves\n"
+        "  staged                 a transfer verified and is STAGED\n"
+        "  install | install failed\n"
+        "  run version=V len=N crc=XXXXXXXX   the run slot's image would run now;\n"
+        "                         the program then goes on serving as the loader\n"
+        "                         (so a host may flash again) without running anything\n"
+        "  failed xmodem error=E verdict=V | failed stellaris status=S verdict=V\n"
+        "  reset | reset after N bytes        fresh engines, decide again\n"
+        "  power cut\n"
+        "  ops N                  flash erases + programs so far (after staged, at exit)\n"
+        "exit status: 0, 1 (--once without a run, --check not ok), 2 bad arguments or\n"
+        "files, 3 power cut.\n",
+        to);
+}
+
+/* ---- options ------------------------------------------------------------ */
+typedef struct opts {
+    const char *flash, *map, *pty, *check, *cut_mode;
+    long listen, baud, sf_buffer, wait_ms, cut_after, reset_after;
+    int once;
+} opts;
+
+static int fail(const char *what, const char *arg)
+{
+    fprintf(stderr, "tpboot-host: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
+    return 2;
+}
+
+static int num(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    long v;
+    if (s == NULL || *s == '\0')
+        return -1;
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (errno != 0 || *end != '\0' || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse(int argc, char **argv, opts *o)
+{
+    int i;
+    memset(o, 0, sizeof *o);
+    o->map = "lm3s8962";
+    o->listen = -1;
+    o->sf_buffer = TP_SF_DATA_MAX;
+    o->wait_ms = TPBOOT_WAIT_MS;
+    o->cut_mode = "low";
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        long *n = NULL, lo = 0, hi = 0;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            exit(0);
+        } else if (strcmp(a, "--once") == 0) {
+            o->once = 1;
+            continue;
+        } else if (strcmp(a, "--flash") == 0) {
+            o->flash = v;
+        } else if (strcmp(a, "--map") == 0) {
+            o->map = v;
+        } else if (strcmp(a, "--pty") == 0) {
+            o->pty = v;
+        } else if (strcmp(a, "--check") == 0) {
+            o->check = v;
+        } else if (strcmp(a, "--cut-mode") == 0) {
+            o->cut_mode = v;
+        } else if (strcmp(a, "--listen") == 0) {
+            n = &o->listen, hi = 65535;
+        } else if (strcmp(a, "--baud") == 0) {
+            n = &o->baud, hi = 100000000;
+        } else if (strcmp(a, "--sf-buffer") == 0) {
+            n = &o->sf_buffer, lo = 4, hi = TP_SF_DATA_MAX;
+        } else if (strcmp(a, "--wait-ms") == 0) {
+            n = &o->wait_ms, hi = 86400000;
+        } else if (strcmp(a, "--cut-after-ops") == 0) {
+            n = &o->cut_after, lo = 1, hi = 2000000000;
+        } else if (strcmp(a, "--reset-after-bytes") == 0) {
+            n = &o->reset_after, lo = 1, hi = 2000000000;
+        } else {
+            return fail("unknown option (see --help)", a);
+        }
+        if (v == NULL)
+            return fail("missing value for", a);
+        if (n != NULL && num(v, lo, hi, n) < 0)
+            return fail("bad value for", a);
+        i++;
+    }
+    if (strcmp(o->map, "lm3s8962") != 0 && strcmp(o->map, "qemu") != 0)
+        return fail("--map must be lm3s8962 or qemu, not", o->map);
+    if (strcmp(o->cut_mode, "low") != 0 && strcmp(o->cut_mode, "high") != 0)
+        return fail("--cut-mode must be low or high, not", o->cut_mode);
+    if (o->check != NULL)
+        return 0;
+    if (o->flash == NULL)
+        return fail("--flash FILE is needed", NULL);
+    if ((o->listen >= 0) == (o->pty != NULL))
+        return fail("give one of --listen PORT and --pty LINK", NULL);
+    return 0;
+}
+
+/* ---- time ---------------------------------------------------------------- */
+static uint64_t now_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
+}
+
+static uint64_t t0_us;
+
+static uint32_t now_ms(void)
+{
+    return (uint32_t)((now_us() - t0_us) / 1000u);
+}
+
+/* ---- the flash ------------------------------------------------------------ */
+static void map_of(const char *name, tp_bootmap *m, uint32_t *base, uint32_t *size)
+{
+    if (strcmp(name, "qemu") == 0) {
+        tp_bootmap_qemu(m);
+        *base = TP_MAP_TPBOOT_QEMU_RAM_BASE;
+    } else {
+        tp_bootmap_lm3s8962(m);
+        *base = 0;
+    }
+    *size = m->stage_base + m->slot_size - *base;
+}
+
+/* The file mapped shared, created erased when absent. */
+static uint8_t *flash_file(const char *path, uint32_t size)
+{
+    struct stat st;
+    uint8_t *mem;
+    int fd = open(path, O_RDWR | O_CREAT, 0644);
+    if (fd < 0 || fstat(fd, &st) < 0) {
+        fprintf(stderr, "tpboot-host: %s: %s\n", path, strerror(errno));
+        return NULL;
+    }
+    if (st.st_size == 0) {
+        static uint8_t ff[4096];
+        uint32_t done = 0;
+        memset(ff, 0xFF, sizeof ff);
+        while (done < size) {
+            const size_t k = size - done < sizeof ff ? size - done : sizeof ff;
+            if (write(fd, ff, k) != (ssize_t)k) {
+                fprintf(stderr, "tpboot-host: %s: %s\n", path, strerror(errno));
+                close(fd);
+                return NULL;
+            }
+            done += (uint32_t)k;
+        }
+    } else if ((uint64_t)st.st_size != size) {
+        fprintf(stderr, "tpboot-host: %s is %lld bytes, the map's flash is %u\n", path,
+                (long long)st.st_size, (unsigned)size);
+        close(fd);
+        return NULL;
+    }
+    mem = mmap(NULL, size, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    close(fd);
+    if (mem == MAP_FAILED) {
+        fprintf(stderr, "tpboot-host: %s: mmap: %s\n", path, strerror(errno));
+        return NULL;
+    }
+    return mem;
+}
+
+static int check_image(const opts *o)
+{
+    static uint8_t mem[0x40000];
+    tp_bootmap m;
+    tp_simflash sf;
+    tp_image_info info;
+    tp_image_verdict v;
+    uint32_t base, size;
+    size_t n;
+    FILE *f;
+    map_of(o->map, &m, &base, &size);
+    tp_simflash_init(&sf, mem, base, size);
+    tp_simflash_blank(&sf);
+    f = fopen(o->check, "rb");
+    if (f == NULL) {
+        fprintf(stderr, "tpboot-host: %s: %s\n", o->check, strerror(errno));
+        return 2;
+    }
+    n = fread(mem + (m.run_base - base), 1, m.slot_size + 1u, f);
+    fclose(f);
+    if (n > m.slot_size) {
+        fprintf(stderr, "tpboot-host: %s is larger than the run slot (%u bytes)\n", o->check,
+                (unsigned)m.slot_size);
+        return 2;
+    }
+    v = tp_image_check(&m, &sf.ops, m.run_base, &info);
+    printf("%s\n", tp_image_verdict_name(v));
+    return v == TP_IMAGE_OK ? 0 : 1;
+}
+
+/* ---- the wire: a TCP connection or a pty, paced like a UART ----------------- */
+#define RING 65536u
+
+typedef struct wire {
+    int listen_fd, fd;        /* fd: the connection or the pty master, -1: none */
+    int is_pty;
+    uint64_t byte_us;         /* per byte at the baud rate, 0: unpaced */
+    uint64_t next_rx_us, next_tx_us;
+    uint8_t rx[RING];         /* received, not yet delivered to the loader */
+    uint32_t rx_head, rx_tail;
+    uint8_t tx[RING];         /* to send */
+    uint32_t tx_head, tx_tail;
+} wire;
+
+static void wire_drop(wire *w)
+{
+    if (w->fd >= 0 && !w->is_pty) {
+        close(w->fd);
+        w->fd = -1;
+        w->rx_head = w->rx_tail = 0;
+        w->tx_head = w->tx_tail = 0;
+        printf("disconnected\n");
+    }
+}
+
+static int set_nonblock(int fd)
+{
+    const int fl = fcntl(fd, F_GETFL);
+    return fl < 0 ? -1 : fcntl(fd, F_SETFL, fl | O_NONBLOCK);
+}
+
+static int wire_listen(wire *w, long port)
+{
+    struct sockaddr_in a;
+    socklen_t len = sizeof a;
+    int one = 1;
+    w->listen_fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (w->listen_fd < 0)
+        return -1;
+    setsockopt(w->listen_fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (bind(w->listen_fd, (struct sockaddr *)&a, sizeof a) < 0 || listen(w->listen_fd, 4) < 0 ||
+        getsockname(w->listen_fd, (struct sockaddr *)&a, &len) < 0) {
+        fprintf(stderr, "tpboot-host: 127.0.0.1:%ld: %s\n", port, strerror(errno));
+        return -1;
+    }
+    printf("listening on %u\n", (unsigned)ntohs(a.sin_port));
+    return 0;
+}
+
+static int wire_pty(wire *w, const char *link)
+{
+    struct termios t;
+    const char *slave;
+    int sfd;
+    w->fd = posix_openpt(O_RDWR | O_NOCTTY);
+    if (w->fd < 0 || grantpt(w->fd) < 0 || unlockpt(w->fd) < 0 || (slave = ptsname(w->fd)) == NULL)
+        return fail("cannot open a pty", strerror(errno));
+    /* the loader keeps the slave open too, so the master never sees a
+     * hang-up when a host closes it; raw, as a UART */
+    sfd = open(slave, O_RDWR | O_NOCTTY);
+    if (sfd < 0 || tcgetattr(sfd, &t) < 0)
+        return fail("cannot open the pty's slave", strerror(errno));
+    cfmakeraw(&t);
+    tcsetattr(sfd, TCSANOW, &t);
+    (void)unlink(link);
+    if (symlink(slave, link) < 0)
+        return fail("cannot link the pty", link);
+    set_nonblock(w->fd);
+    w->is_pty = 1;
+    printf("pty %s\n", link);
+    return 0;
+}
+
+static void wire_accept(wire *w)
+{
+    int one = 1;
+    const int fd = accept(w->listen_fd, NULL, NULL);
+    if (fd < 0)
+        return;
+    /* stop-and-wait: a reply's bytes must not wait for an earlier one's ACK */
+    setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    set_nonblock(fd);
+    w->fd = fd;
+    w->next_rx_us = w->next_tx_us = now_us();
+    printf("connected\n");
+}
+
+static void wire_read(wire *w)
+{
+    uint8_t buf[4096];
+    ssize_t n;
+    uint32_t room = RING - 1u - ((w->rx_head - w->rx_tail) & (RING - 1u)), i;
+    if (w->fd < 0 || room == 0)
+        return;
+    n = read(w->fd, buf, room < sizeof buf ? room : sizeof buf);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR && errno != EIO)) {
+        wire_drop(w);
+        return;
+    }
+    for (i = 0; n > 0 && i < (uint32_t)n; i++) {
+        w->rx[w->rx_head] = buf[i];
+        w->rx_head = (w->rx_head + 1u) & (RING - 1u);
+    }
+}
+
+static void wire_put(wire *w, const uint8_t *d, uint32_t n)
+{
+    uint32_t i;
+    if (w->fd < 0)
+        return; /* nobody on the line: the bytes go nowhere, as from a UART */
+    for (i = 0; i < n; i++) {
+        const uint32_t next = (w->tx_head + 1u) & (RING - 1u);
+        if (next == w->tx_tail)
+            return;
+        w->tx[w->tx_head] = d[i];
+        w->tx_head = next;
+    }
+}
+
+/* Send what the pacing allows now. */
+static void wire_write(wire *w)
+{
+    while (w->fd >= 0 && w->tx_tail != w->tx_head) {
+        uint32_t n = w->tx_head > w->tx_tail ? w->tx_head - w->tx_tail : RING - w->tx_tail;
+        ssize_t k;
+        if (w->byte_us != 0) {
+            const uint64_t t = now_us();
+            if (t < w->next_tx_us)
+                return;
+            n = 1;
+            if (w->next_tx_us + w->byte_us < t)
+                w->next_tx_us = t; /* idle line: no credit saved up */
+            w->next_tx_us += w->byte_us;
+        }
+        k = send(w->fd, w->tx + w->tx_tail, n, MSG_NOSIGNAL);
+        if (w->is_pty && k < 0 && errno == ENOTSOCK)
+            k = write(w->fd, w->tx + w->tx_tail, n);
+        if (k < 0) {
+            if (errno == EAGAIN || errno == EINTR) {
+                if (w->is_pty) /* nobody reads the pty: drop, as a UART would */
+                    w->tx_tail = w->tx_head;
+                return;
+            }
+            wire_drop(w);
+            return;
+        }
+        w->tx_tail = (w->tx_tail + (uint32_t)k) & (RING - 1u);
+    }
+}
+
+/* The next received byte the pacing lets through now, or -1. */
+static int wire_next(wire *w)
+{
+    int b;
+    if (w->rx_tail == w->rx_head)
+        return -1;
+    if (w->byte_us != 0) {
+        const uint64_t t = now_us();
+        if (t < w->next_rx_us)
+            return -1;
+        if (w->next_rx_us + w->byte_us < t)
+            w->next_rx_us = t;
+        w->next_rx_us += w->byte_us;
+    }
+    b = w->rx[w->rx_tail];
+    w->rx_tail = (w->rx_tail + 1u) & (RING - 1u);
+    return b;
+}
+
+/* ---- the loader ----------------------------------------------------------- */
+typedef struct host {
+    opts o;
+    tp_bootmap map;
+    tp_simflash sf;
+    tpboot t;
+    wire w;
+    uint64_t bytes;         /* received bytes delivered to the loader */
+    int reset_done;         /* --reset-after-bytes happened */
+    int ran, ended;         /* --once: a run happened; the program should end */
+    uint8_t sf_downloading; /* the Stellaris engine's flag, last seen */
+    int exit_code;
+} host;
+
+static void note(void *ctx, tpboot_event ev, const tp_image_info *info)
+{
+    host *h = (host *)ctx;
+    switch (ev) {
+    case TPBOOT_EV_INSTALL:
+        printf("install\n");
+        break;
+    case TPBOOT_EV_INSTALL_FAILED:
+        printf("install failed\n");
+        break;
+    case TPBOOT_EV_WAIT:
+        printf("wait\n");
+        break;
+    case TPBOOT_EV_WINDOW:
+        printf("window\n");
+        break;
+    case TPBOOT_EV_HEARD:
+        printf("heard\n");
+        break;
+    case TPBOOT_EV_STAGED:
+        printf("staged\nops %u\n", (unsigned)h->sf.ops_done);
+        break;
+    case TPBOOT_EV_RUN:
+        printf("run version=%u len=%u crc=%08x\n", (unsigned)info->version,
+               (unsigned)info->image_len, (unsigned)info->image_crc);
+        break;
+    case TPBOOT_EV_RESET:
+        printf("reset\n");
+        break;
+    }
+}
+
+static void power_check(host *h)
+{
+    if (h->sf.dead) {
+        printf("power cut\n");
+        fflush(stdout);
+        exit(3);
+    }
+}
+
+/* A new host, or none: the port is idle again, whatever the last left. */
+static void port_idle(host *h)
+{
+    tp_bootserial_init(&h->t.bs, &h->map, &h->sf.ops, (uint16_t)h->o.sf_buffer, now_ms());
+    h->sf_downloading = 0;
+}
+
+static void boot(host *h)
+{
+    h->sf_downloading = 0;
+    tpboot_start(&h->t, &h->map, &h->sf.ops, (uint32_t)h->o.wait_ms, (uint16_t)h->o.sf_buffer, note,
+                 h, now_ms());
+    power_check(h);
+}
+
+/* After a loader call: the power, what it sent, what it asks for. */
+static void after(host *h, uint8_t mode_before)
+{
+    tpboot_do d;
+    power_check(h);
+    wire_put(&h->w, h->t.out.buf, h->t.out.len);
+    h->t.out.len = 0;
+    d = tpboot_next(&h->t);
+    if (d == TPBOOT_DO_RUN) {
+        h->ran = 1;
+        if (h->o.once) {
+            h->ended = 1;
+            h->exit_code = 0;
+        }
+        /* the image would run now; the program goes on as the loader */
+        return;
+    }
+    if (d == TPBOOT_DO_RESET) {
+        /* the board drains UART0 before it resets: the last reply goes out */
+        if (h->o.once) {
+            h->ended = 1;
+            h->exit_code = 0;
+            return;
+        }
+        boot(h);
+        return;
+    }
+    /* a transfer that ended without asking to run */
+    if (mode_before == TP_BSM_XMODEM && h->t.bs.mode == TP_BSM_IDLE) {
+        printf("failed xmodem error=%u verdict=%s\n", (unsigned)h->t.bs.xm.error,
+               tp_image_verdict_name(h->t.bs.stage.verdict));
+        if (h->o.once) {
+            h->ended = 1;
+            h->exit_code = 1;
+        }
+    }
+    /* a Stellaris DOWNLOAD that ended (all its bytes in, or refused) unstaged */
+    if (h->sf_downloading && !h->t.bs.sf.downloading && !h->t.bs.sf.staged) {
+        printf("failed stellaris status=0x%02x verdict=%s\n", (unsigned)h->t.bs.sf.status,
+               tp_image_verdict_name(h->t.bs.stage.verdict));
+        if (h->o.once) {
+            h->ended = 1;
+            h->exit_code = 1;
+        }
+    }
+    h->sf_downloading = h->t.bs.sf.downloading;
+}
+
+int main(int argc, char **argv)
+{
+    static host h;
+    uint32_t base, size;
+    uint8_t *mem;
+    int rc;
+
+    setvbuf(stdout, NULL, _IOLBF, 0);
+    signal(SIGPIPE, SIG_IGN);
+    rc = parse(argc, argv, &h.o);
+    if (rc != 0)
+        return rc;
+    if (h.o.check != NULL)
+        return check_image(&h.o);
+    t0_us = now_us();
+    map_of(h.o.map, &h.map, &base, &size);
+    mem = flash_file(h.o.flash, size);
+    if (mem == NULL)
+        return 2;
+    tp_simflash_init(&h.sf, mem, base, size);
+    if (h.o.cut_after > 0)
+        tp_simflash_cut(&h.sf, (uint32_t)h.o.cut_after,
+                        strcmp(h.o.cut_mode, "high") == 0 ? TP_SIMFLASH_CUT_HIGH : TP_SIMFLASH_CUT_LOW);
+    h.w.fd = h.w.listen_fd = -1;
+    h.w.byte_us = h.o.baud > 0 ? (uint64_t)(10000000u / (uint64_t)h.o.baud) : 0;
+    if (h.w.byte_us == 0 && h.o.baud > 0)
+        h.w.byte_us = 1;
+    if (h.o.pty != NULL ? wire_pty(&h.w, h.o.pty) != 0 : wire_listen(&h.w, h.o.listen) != 0)
+        return 2;
+    boot(&h);
+    after(&h, TP_BSM_IDLE);
+
+    while (!h.ended) {
+        struct pollfd p[2];
+        int np = 0, b, timeout = 2;
+        if (h.w.fd >= 0) {
+            p[np].fd = h.w.fd;
+            p[np].events = POLLIN;
+            np++;
+        } else if (h.w.listen_fd >= 0) {
+            p[np].fd = h.w.listen_fd;
+            p[np].events = POLLIN;
+            np++;
+        }
+        if (h.w.rx_head != h.w.rx_tail || h.w.tx_head != h.w.tx_tail)
+            timeout = 0;
+        if (poll(p, (nfds_t)np, timeout) > 0) {
+            if (h.w.fd < 0 && h.w.listen_fd >= 0 && (p[0].revents & POLLIN)) {
+                wire_accept(&h.w);
+                port_idle(&h);
+            } else if (h.w.fd >= 0 && (p[0].revents & (POLLIN | POLLHUP | POLLERR))) {
+                const int had = h.w.fd;
+                wire_read(&h.w);
+                if (h.w.fd < 0 && had >= 0)
+                    port_idle(&h);
+            }
+        }
+        while (!h.ended && (b = wire_next(&h.w)) >= 0) {
+            const uint8_t mode = h.t.bs.mode;
+            tpboot_byte(&h.t, (uint8_t)b, now_ms());
+            h.bytes++;
+            after(&h, mode);
+            if (h.o.reset_after > 0 && !h.reset_done && h.bytes >= (uint64_t)h.o.reset_after) {
+                h.reset_done = 1;
+                printf("reset after %llu bytes\n", (unsigned long long)h.bytes);
+                h.w.tx_head = h.w.tx_tail;
+                boot(&h);
+                after(&h, TP_BSM_IDLE);
+            }
+            wire_write(&h.w);
+        }
+        if (!h.ended) {
+            const uint8_t mode = h.t.bs.mode;
+            tpboot_poll(&h.t, now_ms());
+            after(&h, mode);
+        }
+        wire_write(&h.w);
+    }
+    /* the last reply goes out before the program ends (paced, as a UART
+     * drains; bounded) */
+    {
+        const uint64_t until = now_us() + 2000000u;
+        while (h.w.fd >= 0 && h.w.tx_tail != h.w.tx_head && now_us() < until) {
+            wire_write(&h.w);
+            usleep(100);
+        }
+    }
+    printf("ops %u\n", (unsigned)h.sf.ops_done);
+    return h.exit_code;
+}

@@ -1,0 +1,111 @@
+"""`tripatrol image ...`: what a firmware image is, and sealing it."""
+from __future__ import annotations
+
+import argparse
+import os
+
+from ..errors import TripatrolError
+from ._output import print_fields, print_json
+
+
+def address(text: str) -> int:
+    """0x4000, 16384: an address of the 32-bit space."""
+    try:
+        v = int(text, 0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an address (0x4000 or 16384)") from None
+    if not 0 <= v <= 0xFFFFFFFF:
+        raise argparse.ArgumentTypeError(f"{text} is outside the 32-bit address space")
+    return v
+
+
+def version(text: str) -> int:
+    """The trailer's 32-bit version: 0 .. 2^32 - 1 (decimal or 0x...)."""
+    try:
+        v = int(text, 0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 0 <= v <= 0xFFFFFFFF:
+        raise argparse.ArgumentTypeError(f"{text} does not fit the trailer's 32-bit version")
+    return v
+
+
+def target_name(text: str) -> str:
+    from ..protocol import boot
+    maps = boot.get().maps
+    if text not in maps:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a flash map ({', '.join(maps)})")
+    return text
+
+
+def register(sub) -> None:
+    p = sub.add_parser("image", help="look at firmware images and seal them",
+                       description="Firmware images (.elf, .hex, .bin) and the flash maps of "
+                                   "protocol/boot.json.")
+    isub = p.add_subparsers(dest="image_command", metavar="ACTION")
+    isub.required = True
+
+    q = isub.add_parser("info", help="board, target, addresses, checksums, identity block, trailer",
+                        description="Print what the image is for and whether it fits its flash map "
+                                    "(exit 2 with the reason when it does not).")
+    q.add_argument("file", metavar="FILE", help=".elf, .hex or .bin")
+    q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
+    q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
+    q.add_argument("--json", action="store_true", help="one JSON object")
+    q.set_defaults(func=run_info)
+
+    q = isub.add_parser("seal", help="write the image sealed for a tpboot map",
+                        description="Pad the image to 4 bytes, write its length into vector-table word 7 "
+                                    "and append the trailer (protocol/boot.json). OUT ending in .hex is "
+                                    "written as Intel HEX, anything else as a raw .bin.")
+    q.add_argument("file", metavar="FILE")
+    q.add_argument("-o", "--output", required=True, metavar="OUT")
+    q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
+    q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
+    q.add_argument("--version", dest="image_version", type=version, metavar="N",
+                   help="the image version in the trailer (default: kept, or 0)")
+    q.set_defaults(func=run_seal)
+
+
+def run_info(args) -> int:
+    from ..image import info, load
+    img = load.load(args.file, address=args.address, target=args.target)
+    d = info.describe(img, args.target)
+    if args.json:
+        print_json(d)
+    else:
+        print_fields(info.lines(d))
+        for line in d["problems"]:
+            print(f"  - {line}")
+    if not d["fits"]:
+        raise TripatrolError(f"{img.name} does not fit "
+                             f"{d['target'] or 'any flash map'}: {'; '.join(d['problems'])}")
+    return 0
+
+
+def run_seal(args) -> int:
+    from ..image import fit, load, trailer
+    img = load.load(args.file, address=args.address, target=args.target)
+    fmap = fit.pick_map(img, args.target)
+    if not fmap.trailer:
+        raise TripatrolError(f"{fmap.name} ({fmap.loader}) takes no trailer: nothing to seal "
+                             "(give --target for a tpboot map)")
+    fit.check(img, fmap)
+    sealed = trailer.seal(img.data, fmap, img.base, args.image_version)
+    t = trailer.parse(sealed)
+    out = args.output
+    try:
+        if out.lower().endswith(".hex"):
+            from intelhex import IntelHex
+            ih = IntelHex()
+            ih.frombytes(sealed, offset=img.base)
+            with open(out, "w") as f:
+                ih.write_hex_file(f)
+        else:
+            with open(out, "wb") as f:
+                f.write(sealed)
+    except OSError as e:
+        raise TripatrolError(f"cannot write {out}: {e.strerror or e}") from None
+    print(f"{os.path.basename(out)}: {len(sealed)} bytes sealed for {fmap.name} at 0x{img.base:08X}, "
+          f"version {t.version}, image {t.image_len} bytes, CRC-32 0x{t.image_crc:08X}")
+    return 0

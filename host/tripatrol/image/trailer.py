@@ -1,0 +1,151 @@
+"""Sealing: the image's length in vector-table word 7, then the trailer
+(boot.json "trailer"), so that the project's boot loader can tell a
+complete, intact image for its map from anything else.
+
+    sealed = seal(image_bytes, flash_map, version)
+    t = parse(sealed)     # None: not sealed; t.ok / t.problems: the check
+"""
+from __future__ import annotations
+
+import hashlib
+import struct
+import zlib
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..errors import TripatrolError
+from ..protocol import boot as bootdesc
+
+FILL = 0xFF
+
+
+class SealError(TripatrolError):
+    """An image that cannot be sealed as it is."""
+
+
+@dataclass
+class Trailer:
+    offset: int           # where the trailer starts (== image_len)
+    magic: int
+    format: int
+    size: int
+    image_len: int
+    load_addr: int
+    target: int
+    version: int
+    flags: int
+    image_crc: int
+    sha256: bytes
+    reserved: int
+    trailer_crc: int
+    problems: list = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    def as_dict(self, boot: Optional[bootdesc.Boot] = None) -> dict:
+        m = (boot or bootdesc.get()).map_by_code(self.target)
+        return {"image_len": self.image_len, "load_addr": f"0x{self.load_addr:08X}",
+                "target": self.target, "target_name": m.name if m else None,
+                "version": self.version, "flags": self.flags,
+                "image_crc": f"0x{self.image_crc:08X}", "sha256": self.sha256.hex(),
+                "trailer_crc": f"0x{self.trailer_crc:08X}", "ok": self.ok,
+                "problems": list(self.problems)}
+
+
+def _word7(boot: bootdesc.Boot) -> int:
+    return boot.trailer.length_vector_offset
+
+
+def parse(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[Trailer]:
+    """The trailer at the length word 7 names, or None when there is none
+    (word 7 zero, unaligned, past the data, or no trailer magic there).
+    Bytes after the trailer (XMODEM's padding) are allowed."""
+    boot = boot or bootdesc.get()
+    lay = boot.trailer
+    w7 = _word7(boot)
+    if len(data) < w7 + 4:
+        return None
+    n = struct.unpack_from("<I", data, w7)[0]
+    if n == 0 or n % 4 or n < w7 + 4 or n + lay.size > len(data):
+        return None
+    if data[n:n + 4] != lay.magic_bytes:
+        return None
+    v = lay.unpack(data, n)
+    t = Trailer(offset=n, **v)
+    t.sha256 = bytes(v["sha256"])
+    body = data[:n]
+    crc_field = lay.field("trailer_crc")
+    if v["format"] != lay.format:
+        t.problems.append(f"trailer format {v['format']}, this host knows {lay.format}")
+    if v["size"] != lay.size:
+        t.problems.append(f"trailer size {v['size']}, not {lay.size}")
+    if v["image_len"] != n:
+        t.problems.append(f"the trailer's image_len {v['image_len']} differs from word 7 ({n})")
+    if zlib.crc32(data[n:n + crc_field.offset]) != v["trailer_crc"]:
+        t.problems.append("the trailer's own CRC-32 does not match")
+    if zlib.crc32(body) != v["image_crc"]:
+        t.problems.append(f"the image's CRC-32 is 0x{zlib.crc32(body):08X}, the trailer says "
+                          f"0x{v['image_crc']:08X}")
+    if hashlib.sha256(body).digest() != t.sha256:
+        t.problems.append("the image's SHA-256 does not match the trailer")
+    return t
+
+
+def build_trailer(body: bytes, load_addr: int, target: int, version: int,
+                  boot: Optional[bootdesc.Boot] = None) -> bytes:
+    boot = boot or bootdesc.get()
+    lay = boot.trailer
+    t = bytearray(lay.size)
+    values = {"magic": lay.magic, "format": lay.format, "size": lay.size, "image_len": len(body),
+              "load_addr": load_addr, "target": target, "version": version, "flags": 0,
+              "image_crc": zlib.crc32(body), "sha256": hashlib.sha256(body).digest(), "reserved": 0}
+    for f in lay.fields:
+        if f.name != "trailer_crc":
+            f.put(t, values[f.name])
+    crc = lay.field("trailer_crc")
+    crc.put(t, zlib.crc32(bytes(t[:crc.offset])))
+    return bytes(t)
+
+
+def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional[int] = None,
+         boot: Optional[bootdesc.Boot] = None) -> bytes:
+    """The sealed image for `fmap`, linked for `load_addr`.
+
+    An image that is sealed already is kept as it is when its trailer
+    verifies and names this map and address (and `version`, if given);
+    otherwise its body is sealed again.  A trailer that does not verify is
+    refused: the bytes before it may be damaged."""
+    boot = boot or bootdesc.get()
+    if version is not None and not 0 <= version <= 0xFFFFFFFF:
+        raise SealError(f"version {version} does not fit the trailer's 32 bits")
+    w7 = _word7(boot)
+    old = parse(data, boot)
+    if old is not None:
+        if not old.ok:
+            raise SealError("the image carries a trailer that does not verify ("
+                            + "; ".join(old.problems) + "): refusing to seal it again")
+        if old.target == fmap.code and old.load_addr == load_addr and version in (None, old.version):
+            return bytes(data[:old.offset + old.size])
+        body = bytes(data[:old.offset])
+        return body + build_trailer(body, load_addr, fmap.code, version or 0, boot)
+    if len(data) < w7 + 4:
+        raise SealError(f"{len(data)} bytes: too short for a vector table with word 7 "
+                        f"(offset 0x{w7:X})")
+    body = bytearray(data)
+    body += bytes([FILL]) * (-len(body) % 4)
+    n = len(body)
+    w = struct.unpack_from("<I", body, w7)[0]
+    if w not in (0, n):
+        raise SealError(f"vector-table word 7 (offset 0x{w7:X}) holds 0x{w:08X}, neither 0 nor the "
+                        f"image's length 0x{n:08X}: it is not free for the seal")
+    struct.pack_into("<I", body, w7, n)
+    body = bytes(body)
+    return body + build_trailer(body, load_addr, fmap.code, version or 0, boot)
+
+
+def sealed_size(size: int, boot: Optional[bootdesc.Boot] = None) -> int:
+    """Bytes of an unsealed image of `size` bytes once sealed."""
+    boot = boot or bootdesc.get()
+    return size + (-size % 4) + boot.trailer.size

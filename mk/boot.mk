@@ -1,0 +1,99 @@
+# tripatrol's boot loader "tpboot" (firmware/boards/tpboot, over the
+# portable engines of firmware/boot) as board images and as a host program.
+#
+#   make tpboot-images   build/firmware/tpboot-lm3s8962/tpboot.elf, .bin
+#                        (the LM3S8962, its flash controller) and
+#                        build/firmware/tpboot-qemu/tpboot.elf, .bin (QEMU's
+#                        lm3s6965evb, the slots in SRAM), -Os -Werror, with
+#                        their flash and RAM; the link fails if a loader
+#                        does not fit its 16 KB, the build if its
+#                        worst-case stack (tools/stack_usage.py,
+#                        firmware/boards/tpboot/indirect.txt) exceeds the reserve;
+#                        part of `make firmware`
+#                        and of `make test`
+#   make tpboot-host     build/boot/tpboot-host: the same logic over a
+#                        simulated flash in a file, its port on TCP or a pty
+#                        (host/bootsim/main.c; --help); -O2, no sanitizers
+#                        (it serves benchmarks);
+#                        build/boot/tpboot-host-asan is the same under
+#                        ASan/UBSan (tests/test_tpboot_host.py runs it)
+
+TPB_DIR    := firmware/boards/tpboot
+TPB_OUT    := build/firmware
+# The portable engines and the simulated flash (mk/bootcore.mk names them
+# BOOT_SRC and SIMFLASH_SRC; read here by the same globs, as this file may
+# be read first).
+TPB_CORE   := $(wildcard firmware/boot/src/*.c)
+TPB_SIM    := $(wildcard host/bootsim/simflash.c)
+TPB_INC    := -Ifirmware/boot/include -I$(TPB_DIR) -Ifirmware/boards/lm3s \
+              -Ifirmware/drivers/lm3s_flash $(FW_INCS)
+TPB_HDRS   := $(wildcard firmware/boot/include/tripatrol/*.h $(TPB_DIR)/*.h $(TPB_DIR)/indirect.txt \
+                 firmware/drivers/lm3s_flash/*.h firmware/boards/lm3s/*.h)
+TPB_STACK  := 2048
+TPB_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
+              -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su $(TPB_INC)
+TPB_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
+               -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
+               -Wl,--defsym=__stack_size=$(TPB_STACK)
+# the loader's own pieces, then the LM3S layer's start-up and clock
+TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
+              $(TPB_DIR)/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
+              $(TPB_CORE)
+
+# $(call tpboot_image,name,sources,extra cflags)
+define tpboot_image
+$(1)_TPB_OBJS := $$(patsubst %.c,$(TPB_OUT)/$(1)/obj/%.o,$(2))
+
+$(TPB_OUT)/$(1)/obj/%.o: %.c $$(TPB_HDRS) mk/boot.mk
+	@mkdir -p $$(@D)
+	@$$(ARM_CC) $$(TPB_CFLAGS) $(3) -c -o $$@ $$<
+
+$(TPB_OUT)/$(1)/tpboot.elf: $$($(1)_TPB_OBJS) $(TPB_DIR)/$(1).ld firmware/boards/lm3s/lm3s_sections.ld
+	@$$(ARM_CC) $$(TPB_LDFLAGS) -T $(TPB_DIR)/$(1).ld -Wl,-Map=$(TPB_OUT)/$(1)/tpboot.map \
+	    -o $$@ $$($(1)_TPB_OBJS)
+	@$$(ARM_SIZE) $$@ | tail -1 | awk '{ printf "  LD  $$@: flash %d of 16384 bytes, RAM %d (.data %d + .bss %d + stack $(TPB_STACK))\n", $$$$1 + $$$$2, $$$$2 + $$$$3 + $(TPB_STACK), $$$$2, $$$$3 }'
+
+$(TPB_OUT)/$(1)/tpboot.bin: $(TPB_OUT)/$(1)/tpboot.elf
+	@arm-none-eabi-objcopy -O binary $$< $$@
+endef
+
+$(eval $(call tpboot_image,tpboot-lm3s8962,$(TPB_COMMON) firmware/drivers/lm3s_flash/lm3s_flash.c,))
+$(eval $(call tpboot_image,tpboot-qemu,$(TPB_COMMON) $(TPB_DIR)/ramflash.c,-DTPBOOT_QEMU=1))
+
+TPB_IMAGES := $(foreach i,tpboot-lm3s8962 tpboot-qemu,$(TPB_OUT)/$(i)/tpboot.elf $(TPB_OUT)/$(i)/tpboot.bin)
+
+# the cross compiler and newlib (as mk/boards.mk asks)
+TPB_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(shell $(ARM_CC) --specs=nano.specs -print-file-name=libc_nano.a 2>/dev/null)))
+
+.PHONY: tpboot-images tpboot-host
+ifneq ($(TPB_TOOLCHAIN),)
+# and the worst-case stack (tools/stack_usage.py) must fit the reserve
+tpboot-images: $(TPB_IMAGES)
+	@for i in tpboot-lm3s8962 tpboot-qemu; do \
+	    $(PYTHON) tools/stack_usage.py --root tp_lm3s_reset_handler --objdir $(TPB_OUT)/$$i/obj \
+	        --indirect $(TPB_DIR)/indirect.txt > $(TPB_OUT)/$$i/stack.txt || exit 1; \
+	    s=$$(head -1 $(TPB_OUT)/$$i/stack.txt | awk '{ print $$(NF-1) }'); \
+	    echo "  $$i: worst-case stack $$s of $(TPB_STACK) bytes"; \
+	    test "$$s" -le $(TPB_STACK) || { echo "$$i: the stack does not fit its reserve"; exit 1; }; \
+	done
+else
+tpboot-images:
+	$(call SKIP,the boot loader images,gcc-arm-none-eabi libnewlib-arm-none-eabi)
+endif
+firmware: tpboot-images
+TEST_EXTRA += tpboot-images
+
+# ---- the host program -------------------------------------------------------
+TPB_HOST_SRC := host/bootsim/main.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_SIM)
+TPB_HOST_DEPS := $(TPB_HOST_SRC) $(TPB_HDRS) $(wildcard host/bootsim/*.h) mk/boot.mk
+TPB_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -Ifirmware/boot/include -I$(TPB_DIR) -Ihost/bootsim
+
+build/boot/tpboot-host: $(TPB_HOST_DEPS)
+	@mkdir -p $(@D)
+	$(CC) $(TPB_HOST_FLAGS) -O2 -o $@ $(TPB_HOST_SRC)
+
+build/boot/tpboot-host-asan: $(TPB_HOST_DEPS)
+	@mkdir -p $(@D)
+	$(CC) $(TPB_HOST_FLAGS) -O1 $(SANITIZE) -o $@ $(TPB_HOST_SRC)
+
+tpboot-host: build/boot/tpboot-host build/boot/tpboot-host-asan

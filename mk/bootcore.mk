@@ -1,0 +1,60 @@
+# The portable boot loader logic (firmware/boot: the image check, the
+# staging slot, XMODEM-1K and Stellaris receivers) and its host tests over
+# a simulated flash that loses power on demand (host/bootsim/simflash.c).
+#
+#   make bootproto    rewrite firmware/boot/include/tripatrol/bootproto.h
+#                     from protocol/boot.json (tools/gen_bootproto.py)
+#   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test)
+#   make arm-boot     firmware/boot/src cross-compiled for the Cortex-M3
+#                     with -Werror, and its size (in make test when
+#                     arm-none-eabi-gcc is installed)
+#
+# For the host build of the loader program: BOOT_SRC, BOOT_INC, SIMFLASH_SRC.
+
+BOOT_SRC     := $(wildcard firmware/boot/src/*.c)
+BOOT_HDR     := $(wildcard firmware/boot/include/tripatrol/*.h)
+BOOT_INC     := -Ifirmware/boot/include
+SIMFLASH_SRC := host/bootsim/simflash.c
+SIMFLASH_INC := -Ihost/bootsim
+BOOT_TESTS   := $(patsubst tests/boot/%.c,build/ctest/boot/%,$(wildcard tests/boot/test_*.c))
+BOOT_ARM_OBJ := $(patsubst firmware/boot/src/%.c,build/arm-boot/%.o,$(BOOT_SRC))
+
+.PHONY: bootproto ctest-boot arm-boot
+bootproto:
+	$(PYTHON) tools/gen_bootproto.py
+
+build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) host/bootsim/simflash.h \
+                    $(wildcard tests/boot/*.h) tests/c/check.h
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(BOOT_INC) $(SIMFLASH_INC) \
+	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(SIMFLASH_SRC)
+
+ctest-boot: $(BOOT_TESTS)
+	@set -e; for t in $(BOOT_TESTS); do echo "== $$t"; $$t; done
+
+build/arm-boot/%.o: firmware/boot/src/%.c $(BOOT_HDR)
+	@mkdir -p $(@D)
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) -fstack-usage \
+	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
+ifeq ($(call HAVE,$(ARM_CC)),yes)
+arm-boot: $(BOOT_ARM_OBJ)
+	@$(ARM_SIZE) -t $(BOOT_ARM_OBJ) | tail -1 | \
+	    awk '{ printf "boot loader logic on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@set -e; for root in tp_bootserial_byte tp_bootserial_poll tp_boot_decide tp_boot_install; do \
+	    $(PYTHON) tests/arm/stack_usage.py $$root $(BOOT_ARM_OBJ:.o=.ci) | \
+	        sed -e 's/^/   /' -e 's/the event sink (cfg.events)/the flash operations/'; done
+else
+arm-boot:
+	$(call SKIP,the Cortex-M3 build of the boot loader logic,gcc-arm-none-eabi)
+endif
+
+TEST_EXTRA += ctest-boot arm-boot
+
+# the fuzz target (tests/fuzz/fuzz_boot.c; FUZZ_TARGETS in mk/firmware.mk)
+build/fuzz/fuzz_boot: tests/fuzz/fuzz_boot.c $(BOOT_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
+                      host/bootsim/simflash.h $(wildcard tests/boot/*.h)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(BOOT_INC) $(SIMFLASH_INC) -Itests/boot -o $@ tests/fuzz/fuzz_boot.c \
+	    $(BOOT_SRC) $(SIMFLASH_SRC)

@@ -1,0 +1,101 @@
+# SHA-256 and HMAC-SHA256 (firmware/crypto), for images signed with a lab
+# key: the boot loader and a robot image check an HMAC over the image.
+#
+#   make ctest-crypto    tests/crypto/test_*.c under ASan + UBSan, and
+#                        build/crypto/crypto_vectors (the host's cross-check
+#                        runs it: tests/test_crypto_vectors.py) (in make test)
+#   make arm-crypto      firmware/crypto/src cross-compiled for the Cortex-M3
+#                        with -Werror: sizes and worst-case stack (in make test
+#                        when arm-none-eabi-gcc is installed)
+#   make bench-crypto    SHA-256 and HMAC-SHA256 speed on this machine, -O2
+#                        (in make bench)
+#   make bench-crypto-m3 the same code on the Cortex-M3 under QEMU
+#                        (tests/crypto/m3_count.c): known answers checked,
+#                        instructions per block and per MAC, stack used (in
+#                        make bench when qemu-system-arm is installed)
+#
+# For other parts: CRYPTO_SRC, CRYPTO_HDR, CRYPTO_INC.  The fuzz target
+# tests/fuzz/fuzz_crypto.c links CRYPTO_SRC (FUZZ_TARGETS in mk/firmware.mk).
+
+CRYPTO_SRC     := $(wildcard firmware/crypto/src/*.c)
+CRYPTO_HDR     := $(wildcard firmware/crypto/include/tripatrol/*.h)
+CRYPTO_INC     := -Ifirmware/crypto/include
+CRYPTO_TESTS   := $(patsubst tests/crypto/%.c,build/ctest/crypto/%,$(wildcard tests/crypto/test_*.c))
+CRYPTO_VECTORS := build/crypto/crypto_vectors
+CRYPTO_ARM     := build/arm-crypto
+CRYPTO_ARM_OBJ := $(patsubst firmware/crypto/src/%.c,$(CRYPTO_ARM)/%.o,$(CRYPTO_SRC))
+CRYPTO_CFLAGS  := -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(CRYPTO_INC)
+
+build/ctest/crypto/%: tests/crypto/%.c $(CRYPTO_SRC) $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< $(CRYPTO_SRC)
+
+$(CRYPTO_VECTORS): tests/crypto/crypto_vectors.c $(CRYPTO_SRC) $(CRYPTO_HDR) mk/crypto.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) $(CRYPTO_CFLAGS) -o $@ $< $(CRYPTO_SRC)
+
+.PHONY: ctest-crypto arm-crypto bench-crypto
+ctest-crypto: $(CRYPTO_TESTS) $(CRYPTO_VECTORS)
+	@set -e; for t in $(CRYPTO_TESTS); do echo "== $$t"; $$t; done
+
+# -fcallgraph-info=su writes the .ci beside the object (the stack's call tree)
+$(CRYPTO_ARM)/%.o: firmware/crypto/src/%.c $(CRYPTO_HDR) mk/crypto.mk
+	@mkdir -p $(@D)
+	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+
+ifeq ($(call HAVE,$(ARM_CC)),yes)
+arm-crypto: $(CRYPTO_ARM_OBJ)
+	@$(ARM_SIZE) -t $(CRYPTO_ARM_OBJ) | tail -1 | \
+	    awk '{ printf "SHA-256 + HMAC-SHA256 on the Cortex-M3, -Os: text %d (constants included), data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@set -e; for f in tp_sha256 tp_hmac_sha256_init tp_hmac_sha256_final tp_hmac_sha256; do \
+	    out=$$($(PYTHON) tests/arm/stack_usage.py $$f $(CRYPTO_ARM_OBJ:.o=.ci)) || { echo "$$out"; exit 1; }; \
+	    echo "$$out" | sed -n '1s/^/   /p'; \
+	done
+else
+arm-crypto:
+	$(call SKIP,the Cortex-M3 build of SHA-256 and HMAC-SHA256,gcc-arm-none-eabi)
+endif
+
+TEST_EXTRA += ctest-crypto arm-crypto
+
+build/bench/bench_crypto: tests/crypto/bench_crypto.c $(CRYPTO_SRC) $(CRYPTO_HDR) mk/crypto.mk
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror $(CRYPTO_INC) -o $@ $< $(CRYPTO_SRC)
+
+bench-crypto: build/bench/bench_crypto
+	@build/bench/bench_crypto
+
+BENCH_EXTRA += bench-crypto
+
+# the fuzz target (tests/fuzz/fuzz_crypto.c)
+build/fuzz/fuzz_crypto: tests/fuzz/fuzz_crypto.c $(CRYPTO_SRC) $(CRYPTO_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(CRYPTO_INC) -o $@ tests/fuzz/fuzz_crypto.c $(CRYPTO_SRC)
+
+# ---- the Cortex-M3 under QEMU: instructions per block -----------------------
+CRYPTO_M3      := $(CRYPTO_ARM)/m3_count.elf
+CRYPTO_M3_LINK := -mcpu=cortex-m3 -mthumb -nostartfiles -T tests/arm/lm3s.ld -Wl,--entry=m3_reset \
+                  -Wl,--gc-sections --specs=nano.specs --specs=nosys.specs
+# (also set by mk/firmware.mk, which is read after this file)
+QEMU_ARM       ?= qemu-system-arm
+
+$(CRYPTO_M3): tests/crypto/m3_count.c tests/arm/m3rig.h $(CRYPTO_SRC) $(CRYPTO_HDR) tests/arm/lm3s.ld mk/crypto.mk
+	@mkdir -p $(@D)
+	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) -Itests/arm $(CRYPTO_M3_LINK) -o $@ \
+	    tests/crypto/m3_count.c $(CRYPTO_SRC)
+
+.PHONY: bench-crypto-m3
+ifeq ($(call HAVE,$(QEMU_ARM))$(call HAVE,$(ARM_CC)),yesyes)
+bench-crypto-m3: $(CRYPTO_M3)
+	@rc=0; timeout 60 $(QEMU_ARM) -M lm3s6965evb -icount shift=0 -nographic -monitor none \
+	    -serial stdio -semihosting-config enable=on,target=native -kernel $< \
+	    > $(CRYPTO_ARM)/qemu.log 2>&1 || rc=$$?; \
+	    grep -v 'Timer with period zero' $(CRYPTO_ARM)/qemu.log | tr -d '\r'; \
+	    if [ $$rc -ne 0 ]; then echo "bench-crypto-m3: failed ($$rc)"; exit 1; fi
+else
+bench-crypto-m3:
+	$(call SKIP,SHA-256 on the Cortex-M3 under QEMU,qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi)
+endif
+BENCH_EXTRA += bench-crypto-m3

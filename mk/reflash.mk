@@ -1,0 +1,88 @@
+# The re-flash codec (firmware/reflash): random linear network coding over
+# GF(2^8) per page of packets (tripatrol/rlnc.h; the choice of scheme and
+# page size: tools/reflash_study.py).
+#
+#   make ctest-reflash   tests/reflash/test_rlnc.c, ASan + UBSan, and the
+#                        line-driven codec build/ctest/reflash/rlnc_vectors
+#                        that tests/test_reflash_codec.py compares with the
+#                        Python reference (in make test)
+#   make arm-reflash     the codec cross-compiled for the Cortex-M3, -Os
+#                        -Werror: text/data/bss, sizeof(tp_rlnc_dec) and the
+#                        worst-case stack of tp_rlnc_dec_add (in make test
+#                        when arm-none-eabi-gcc is installed)
+#   make bench-reflash   decoding cost per packet on this host (-O2), and
+#                        instructions per packet on the Cortex-M3 under
+#                        qemu-system-arm -icount (in make bench)
+#   build/fuzz/fuzz_rlnc the libFuzzer target tests/fuzz/fuzz_rlnc.c
+#
+# The page size the decoder holds: TP_RLNC_K_MAX (default 32) and
+# TP_RLNC_PAYLOAD_MAX (default 26) in tripatrol/rlnc.h.
+
+RFL_SRC   := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c
+RFL_HDR   := firmware/reflash/include/tripatrol/rlnc.h
+RFL_INC   := -Ifirmware/reflash/include
+RFL_CTEST := build/ctest/reflash
+RFL_ARM   := build/arm-reflash
+RFL_ARM_OBJ := $(RFL_ARM)/gf256.o $(RFL_ARM)/rlnc.o
+
+$(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/reflash.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_INC) -Itests/c -o $@ $< $(RFL_SRC)
+
+.PHONY: ctest-reflash arm-reflash bench-reflash
+ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors
+	@echo "== $<"
+	@$<
+
+# each object in its own directory: GCC names the .su/.ci files after it
+$(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
+	@mkdir -p $(@D)
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_INC)) -fstack-usage \
+	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
+# a bare-metal program for QEMU's lm3s6965evb (the memory map of tests/arm)
+RFL_M3_FLAGS := -mcpu=cortex-m3 -mthumb -Os -std=c99 -Wall -Wextra -Werror $(RFL_INC) -Itests/arm
+$(RFL_ARM)/m3_rlnc.elf: tests/reflash/m3_rlnc.c tests/arm/m3rig.h $(RFL_SRC) $(RFL_HDR) tests/arm/lm3s.ld mk/reflash.mk
+	@mkdir -p $(@D)
+	@$(ARM_CC) $(RFL_M3_FLAGS) -ffunction-sections -fdata-sections -nostartfiles -T tests/arm/lm3s.ld \
+	    -Wl,--gc-sections -Wl,-e,m3_reset --specs=nano.specs --specs=nosys.specs -o $@ tests/reflash/m3_rlnc.c $(RFL_SRC)
+
+ifeq ($(call HAVE,$(ARM_CC)),yes)
+arm-reflash: $(RFL_ARM_OBJ) $(RFL_ARM)/m3_rlnc.elf
+	@$(ARM_SIZE) -t $(RFL_ARM_OBJ) | tail -1 | \
+	    awk '{ printf "re-flash codec (GF(256), RLNC) on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/m3_rlnc.elf | \
+	    awk '$$4 == "m3_dec" { printf "   decoder state: sizeof(tp_rlnc_dec) = %d bytes (K_MAX 32, payload 26)\n", $$2 + 0 }'
+	@$(PYTHON) tests/arm/stack_usage.py tp_rlnc_dec_add $(RFL_ARM)/*.ci | sed 's/^/   /'
+	@$(PYTHON) tests/arm/stack_usage.py tp_rlnc_encode $(RFL_ARM)/*.ci | sed -n 1p | sed 's/^/   /'
+else
+arm-reflash:
+	$(call SKIP,the Cortex-M3 build of the re-flash codec,gcc-arm-none-eabi libnewlib-arm-none-eabi)
+endif
+
+TEST_EXTRA += ctest-reflash arm-reflash
+
+# ---- benchmarks --------------------------------------------------------------
+build/bench/bench_rlnc: tests/reflash/bench_rlnc.c $(RFL_SRC) $(RFL_HDR)
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror $(RFL_INC) -o $@ tests/reflash/bench_rlnc.c $(RFL_SRC)
+
+QEMU_ARM ?= qemu-system-arm
+bench-reflash: build/bench/bench_rlnc
+	@build/bench/bench_rlnc
+ifeq ($(call HAVE,$(QEMU_ARM))$(call HAVE,$(ARM_CC)),yesyes)
+	@$(MAKE) --no-print-directory $(RFL_ARM)/m3_rlnc.elf
+	@rc=0; timeout 120 $(QEMU_ARM) -M lm3s6965evb -nographic -monitor none -serial stdio -icount shift=0 \
+	    -semihosting-config enable=on,target=native -kernel $(RFL_ARM)/m3_rlnc.elf > $(RFL_ARM)/qemu.log 2>&1 || rc=$$?; \
+	    grep -v 'Timer with period zero' $(RFL_ARM)/qemu.log | tr -d '\r'; \
+	    if [ $$rc -ne 0 ]; then echo "bench-reflash: the Cortex-M3 program failed ($$rc)"; exit 1; fi
+else
+	$(call SKIP,instructions per packet on the Cortex-M3 under QEMU,qemu-system-arm gcc-arm-none-eabi)
+endif
+BENCH_EXTRA += bench-reflash
+
+# ---- the fuzz target (tests/fuzz/fuzz_rlnc.c) ----------------------------------
+build/fuzz/fuzz_rlnc: tests/fuzz/fuzz_rlnc.c $(RFL_SRC) $(RFL_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(RFL_INC) -o $@ tests/fuzz/fuzz_rlnc.c $(RFL_SRC)
