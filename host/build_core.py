@@ -21,8 +21,13 @@ ROOT = os.path.join(HERE, "repo") if os.path.isdir(os.path.join(HERE, "repo")) \
     else os.path.dirname(HERE)
 # the firmware parts a host links (boards and drivers are for the robot only)
 FIRMWARE_PARTS = ("core", "log", "port", "robot", "tether")
+# parts compiled as translation units of their own (their files keep
+# static helpers of the same name, which one unit cannot hold): the boot
+# loader logic, SHA-256/HMAC and the swarm re-flash, for the re-flash world
+SEPARATE_PARTS = ("boot", "crypto", "reflash")
 FIRMWARE_SRC = [os.path.join(ROOT, "firmware", p, "src") for p in FIRMWARE_PARTS]
-FIRMWARE_INC = [os.path.join(ROOT, "firmware", p, "include") for p in FIRMWARE_PARTS]
+FIRMWARE_INC = [os.path.join(ROOT, "firmware", p, "include")
+                for p in FIRMWARE_PARTS + SEPARATE_PARTS]
 HOST_CSRC = os.path.join(ROOT, "host", "csrc")
 HOST_CDEFS = os.path.join(ROOT, "host", "cdefs")
 
@@ -35,6 +40,14 @@ def _c_files():
     if not files:
         raise SystemExit(f"tripatrol build: no C sources under {ROOT}")
     return files
+
+
+def _separate_files():
+    files = []
+    for p in SEPARATE_PARTS:
+        files += sorted(glob.glob(os.path.join(ROOT, "firmware", p, "src", "*.c")))
+    # setuptools wants them relative to setup.py's directory
+    return [os.path.relpath(f, HERE).replace(os.sep, "/") for f in files]
 
 
 def _cdefs():
@@ -52,6 +65,7 @@ ffibuilder.cdef(_cdefs())
 ffibuilder.set_source(
     "tripatrol._core",
     "\n".join(f'#include "{os.path.relpath(p, ROOT)}"' for p in _c_files()),
+    sources=_separate_files(),
     include_dirs=[ROOT, *FIRMWARE_INC, HOST_CSRC],
     # -fno-semantic-interposition: without it, -fPIC forbids inlining the
     # policy functions into the kernel loop (they could be interposed), which

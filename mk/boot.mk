@@ -1,7 +1,8 @@
 # tripatrol's boot loader "tpboot" (firmware/boards/tpboot, over the
 # portable engines of firmware/boot) as board images and as a host program.
 #
-#   make tpboot-images   build/firmware/tpboot-lm3s8962/tpboot.elf, .bin
+#   make tpboot-images [TPBOOT_KEY=path/key]
+#                        build/firmware/tpboot-lm3s8962/tpboot.elf, .bin
 #                        (the LM3S8962, its flash controller) and
 #                        build/firmware/tpboot-qemu/tpboot.elf, .bin (QEMU's
 #                        lm3s6965evb, the slots in SRAM), -Os -Werror, with
@@ -10,7 +11,11 @@
 #                        worst-case stack (tools/stack_usage.py,
 #                        firmware/boards/tpboot/indirect.txt) exceeds the reserve;
 #                        part of `make firmware`
-#                        and of `make test`
+#                        and of `make test`.  TPBOOT_KEY: the lab's key
+#                        (`tripatrol image keygen`), built into each loader
+#                        (tools/gen_key_c.py -> build/firmware/tpboot-*/key.c):
+#                        it then runs only images signed with it; without
+#                        it the loader has no key (said in the build output)
 #   make tpboot-host     build/boot/tpboot-host: the same logic over a
 #                        simulated flash in a file, its port on TCP or a pty
 #                        (host/bootsim/main.c; --help); -O2, no sanitizers
@@ -24,10 +29,13 @@ TPB_OUT    := build/firmware
 # BOOT_SRC and SIMFLASH_SRC; read here by the same globs, as this file may
 # be read first).
 TPB_CORE   := $(wildcard firmware/boot/src/*.c)
+# the image check's HMAC-SHA256 (mk/crypto.mk's CRYPTO_SRC, read later)
+TPB_CRYPTO := $(wildcard firmware/crypto/src/*.c)
 TPB_SIM    := $(wildcard host/bootsim/simflash.c)
-TPB_INC    := -Ifirmware/boot/include -I$(TPB_DIR) -Ifirmware/boards/lm3s \
+TPB_INC    := -Ifirmware/boot/include -Ifirmware/crypto/include -I$(TPB_DIR) -Ifirmware/boards/lm3s \
               -Ifirmware/drivers/lm3s_flash $(FW_INCS)
-TPB_HDRS   := $(wildcard firmware/boot/include/tripatrol/*.h $(TPB_DIR)/*.h $(TPB_DIR)/indirect.txt \
+TPB_HDRS   := $(wildcard firmware/boot/include/tripatrol/*.h firmware/crypto/include/tripatrol/*.h \
+                 $(TPB_DIR)/*.h $(TPB_DIR)/indirect.txt \
                  firmware/drivers/lm3s_flash/*.h firmware/boards/lm3s/*.h)
 TPB_STACK  := 2048
 TPB_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
@@ -38,11 +46,20 @@ TPB_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc
 # the loader's own pieces, then the LM3S layer's start-up and clock
 TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
               $(TPB_DIR)/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
-              $(TPB_CORE)
+              $(TPB_CORE) $(TPB_CRYPTO)
+TPBOOT_KEY ?=
 
 # $(call tpboot_image,name,sources,extra cflags)
 define tpboot_image
-$(1)_TPB_OBJS := $$(patsubst %.c,$(TPB_OUT)/$(1)/obj/%.o,$(2))
+$(1)_TPB_OBJS := $$(patsubst %.c,$(TPB_OUT)/$(1)/obj/%.o,$(2)) $(TPB_OUT)/$(1)/obj/key.o
+
+# the key, always regenerated (it follows TPBOOT_KEY), rewritten only when it changes
+$(TPB_OUT)/$(1)/key.c: FORCE
+	@$$(PYTHON) tools/gen_key_c.py $$@ $$(TPBOOT_KEY)
+
+$(TPB_OUT)/$(1)/obj/key.o: $(TPB_OUT)/$(1)/key.c
+	@mkdir -p $$(@D)
+	@$$(ARM_CC) $$(TPB_CFLAGS) $(3) -c -o $$@ $$<
 
 $(TPB_OUT)/$(1)/obj/%.o: %.c $$(TPB_HDRS) mk/boot.mk
 	@mkdir -p $$(@D)
@@ -65,7 +82,8 @@ TPB_IMAGES := $(foreach i,tpboot-lm3s8962 tpboot-qemu,$(TPB_OUT)/$(i)/tpboot.elf
 # the cross compiler and newlib (as mk/boards.mk asks)
 TPB_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(shell $(ARM_CC) --specs=nano.specs -print-file-name=libc_nano.a 2>/dev/null)))
 
-.PHONY: tpboot-images tpboot-host
+.PHONY: tpboot-images tpboot-host FORCE
+FORCE:
 ifneq ($(TPB_TOOLCHAIN),)
 # and the worst-case stack (tools/stack_usage.py) must fit the reserve
 tpboot-images: $(TPB_IMAGES)
@@ -84,9 +102,10 @@ firmware: tpboot-images
 TEST_EXTRA += tpboot-images
 
 # ---- the host program -------------------------------------------------------
-TPB_HOST_SRC := host/bootsim/main.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_SIM)
+TPB_HOST_SRC := host/bootsim/main.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_CRYPTO) $(TPB_SIM)
 TPB_HOST_DEPS := $(TPB_HOST_SRC) $(TPB_HDRS) $(wildcard host/bootsim/*.h) mk/boot.mk
-TPB_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -Ifirmware/boot/include -I$(TPB_DIR) -Ihost/bootsim
+TPB_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -Ifirmware/boot/include -Ifirmware/crypto/include \
+                  -I$(TPB_DIR) -Ihost/bootsim
 
 build/boot/tpboot-host: $(TPB_HOST_DEPS)
 	@mkdir -p $(@D)

@@ -10,25 +10,30 @@
 #                     arm-none-eabi-gcc is installed)
 #
 # For the host build of the loader program: BOOT_SRC, BOOT_INC, SIMFLASH_SRC.
+# The image check verifies signatures with firmware/crypto: BOOT_INC names
+# its headers, and whatever links BOOT_SRC links BOOT_CRYPTO_SRC too (the
+# same files as mk/crypto.mk's CRYPTO_SRC, which is read after this file).
 
 BOOT_SRC     := $(wildcard firmware/boot/src/*.c)
-BOOT_HDR     := $(wildcard firmware/boot/include/tripatrol/*.h)
-BOOT_INC     := -Ifirmware/boot/include
+BOOT_CRYPTO_SRC := $(wildcard firmware/crypto/src/*.c)
+BOOT_HDR     := $(wildcard firmware/boot/include/tripatrol/*.h firmware/crypto/include/tripatrol/*.h)
+BOOT_INC     := -Ifirmware/boot/include -Ifirmware/crypto/include
 SIMFLASH_SRC := host/bootsim/simflash.c
 SIMFLASH_INC := -Ihost/bootsim
 BOOT_TESTS   := $(patsubst tests/boot/%.c,build/ctest/boot/%,$(wildcard tests/boot/test_*.c))
 BOOT_ARM_OBJ := $(patsubst firmware/boot/src/%.c,build/arm-boot/%.o,$(BOOT_SRC))
+BOOT_ARM_CRYPTO := $(patsubst firmware/crypto/src/%.c,build/arm-boot/crypto/%.o,$(BOOT_CRYPTO_SRC))
 
 .PHONY: bootproto ctest-boot arm-boot
 bootproto:
 	$(PYTHON) tools/gen_bootproto.py
 
-build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) host/bootsim/simflash.h \
-                    $(wildcard tests/boot/*.h) tests/c/check.h
+build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
+                    host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/c/check.h
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(BOOT_INC) $(SIMFLASH_INC) \
-	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(SIMFLASH_SRC)
+	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC)
 
 ctest-boot: $(BOOT_TESTS)
 	@set -e; for t in $(BOOT_TESTS); do echo "== $$t"; $$t; done
@@ -38,12 +43,17 @@ build/arm-boot/%.o: firmware/boot/src/%.c $(BOOT_HDR)
 	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
 
+build/arm-boot/crypto/%.o: firmware/crypto/src/%.c $(BOOT_HDR)
+	@mkdir -p $(@D)
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) -fstack-usage \
+	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
 ifeq ($(call HAVE,$(ARM_CC)),yes)
-arm-boot: $(BOOT_ARM_OBJ)
+arm-boot: $(BOOT_ARM_OBJ) $(BOOT_ARM_CRYPTO)
 	@$(ARM_SIZE) -t $(BOOT_ARM_OBJ) | tail -1 | \
-	    awk '{ printf "boot loader logic on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	    awk '{ printf "boot loader logic on the Cortex-M3, -Os: text %d, data %d, bss %d bytes (+ firmware/crypto)\n", $$1, $$2, $$3 }'
 	@set -e; for root in tp_bootserial_byte tp_bootserial_poll tp_boot_decide tp_boot_install; do \
-	    $(PYTHON) tests/arm/stack_usage.py $$root $(BOOT_ARM_OBJ:.o=.ci) | \
+	    $(PYTHON) tests/arm/stack_usage.py $$root $(BOOT_ARM_OBJ:.o=.ci) $(BOOT_ARM_CRYPTO:.o=.ci) | \
 	        sed -e 's/^/   /' -e 's/the event sink (cfg.events)/the flash operations/'; done
 else
 arm-boot:
@@ -53,8 +63,8 @@ endif
 TEST_EXTRA += ctest-boot arm-boot
 
 # the fuzz target (tests/fuzz/fuzz_boot.c; FUZZ_TARGETS in mk/firmware.mk)
-build/fuzz/fuzz_boot: tests/fuzz/fuzz_boot.c $(BOOT_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
+build/fuzz/fuzz_boot: tests/fuzz/fuzz_boot.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
                       host/bootsim/simflash.h $(wildcard tests/boot/*.h)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(BOOT_INC) $(SIMFLASH_INC) -Itests/boot -o $@ tests/fuzz/fuzz_boot.c \
-	    $(BOOT_SRC) $(SIMFLASH_SRC)
+	    $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC)

@@ -14,7 +14,7 @@ LM3S_FLASH_DIR  := firmware/drivers/lm3s_flash
 LM3S_FLASH_SRC  := $(LM3S_FLASH_DIR)/lm3s_flash.c
 LM3S_FLASH_HDR  := $(LM3S_FLASH_DIR)/lm3s_flash.h
 LM3S_FLASH_TEST := build/ctest/test_lm3s_flash
-LM3S_FLASH_INC  := -Ifirmware/boot/include -I$(LM3S_FLASH_DIR)
+LM3S_FLASH_INC  := -Ifirmware/boot/include -Ifirmware/crypto/include -I$(LM3S_FLASH_DIR)
 LM3S_FLASH_FWH  := firmware/boot/include/tripatrol/bootflash.h
 
 # the simulated flash, when it is there:
@@ -22,7 +22,7 @@ LM3S_FLASH_SIM := $(wildcard host/bootsim/simflash.c)
 # the same operations must give the same bytes, and the loader's own
 # flash work (firmware/boot/src) must come out the same over both
 LM3S_FLASH_SIMFLAGS := $(if $(LM3S_FLASH_SIM),-DTP_TEST_SIMFLASH -Ihost/bootsim)
-LM3S_FLASH_BOOT := $(if $(LM3S_FLASH_SIM),$(wildcard firmware/boot/src/*.c))
+LM3S_FLASH_BOOT := $(if $(LM3S_FLASH_SIM),$(wildcard firmware/boot/src/*.c firmware/crypto/src/*.c))
 
 LM3S_FLASH_DEPS := tests/drivers/test_lm3s_flash.c tests/drivers/lm3s_flash_model.c \
                    tests/drivers/lm3s_flash_model.h tests/c/check.h $(LM3S_FLASH_SRC) \

@@ -5,11 +5,16 @@
 #   make ctest-reflash   tests/reflash/test_rlnc.c, ASan + UBSan, and the
 #                        line-driven codec build/ctest/reflash/rlnc_vectors
 #                        that tests/test_reflash_codec.py compares with the
-#                        Python reference (in make test)
-#   make arm-reflash     the codec cross-compiled for the Cortex-M3, -Os
-#                        -Werror: text/data/bss, sizeof(tp_rlnc_dec) and the
-#                        worst-case stack of tp_rlnc_dec_add (in make test
-#                        when arm-none-eabi-gcc is installed)
+#                        Python reference; tests/reflash/test_reflash.c: the
+#                        robot's and the gateway's engines (reflash_rx.c,
+#                        reflash_tx.c) in the simulated swarm
+#                        (host/csrc/reflash_world.c) over the boot loader's
+#                        staging calls and HMAC (in make test)
+#   make arm-reflash     the codec and the engines cross-compiled for the
+#                        Cortex-M3, -Os -Werror: text/data/bss,
+#                        sizeof(tp_rlnc_dec), sizeof(tp_reflash_rx) and
+#                        the worst-case stacks (in make test when
+#                        arm-none-eabi-gcc is installed)
 #   make bench-reflash   decoding cost per packet on this host (-O2), and
 #                        instructions per packet on the Cortex-M3 under
 #                        qemu-system-arm -icount (in make bench)
@@ -24,22 +29,51 @@ RFL_INC   := -Ifirmware/reflash/include
 RFL_CTEST := build/ctest/reflash
 RFL_ARM   := build/arm-reflash
 RFL_ARM_OBJ := $(RFL_ARM)/gf256.o $(RFL_ARM)/rlnc.o
+# the engines: over the codec, the boot loader's staging calls and HMAC
+RFL_ENG_SRC := firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tx.c \
+               firmware/reflash/src/reflash_tag.c
+RFL_ENG_HDR := firmware/reflash/include/tripatrol/reflash.h
+RFL_ENG_INC := $(RFL_INC) -Ifirmware/boot/include -Ifirmware/crypto/include
+RFL_WORLD   := host/csrc/reflash_world.c
+RFL_ENG_DEPS := $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_WORLD) host/csrc/reflash_world.h \
+                $(wildcard firmware/boot/src/*.c firmware/boot/include/tripatrol/*.h) \
+                $(wildcard firmware/crypto/src/*.c firmware/crypto/include/tripatrol/*.h)
+RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_tag.o
 
 $(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_INC) -Itests/c -o $@ $< $(RFL_SRC)
 
+$(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/check.h mk/reflash.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -o $@ $< \
+	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+
 .PHONY: ctest-reflash arm-reflash bench-reflash
-ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors
-	@echo "== $<"
-	@$<
+ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors $(RFL_CTEST)/test_reflash
+	@echo "== $(RFL_CTEST)/test_rlnc"
+	@$(RFL_CTEST)/test_rlnc
+	@echo "== $(RFL_CTEST)/test_reflash"
+	@$(RFL_CTEST)/test_reflash
 
 # each object in its own directory: GCC names the .su/.ci files after it
 $(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
 	@mkdir -p $(@D)
 	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_INC)) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
+$(RFL_ARM)/reflash_%.o: firmware/reflash/src/reflash_%.c $(RFL_HDR) $(RFL_ENG_HDR) mk/reflash.mk
+	@mkdir -p $(@D)
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_ENG_INC)) -fstack-usage \
+	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
+# sizeof(tp_reflash_rx), sizeof(tp_reflash_tx) on the Cortex-M3, read back from an object's symbols
+$(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR)
+	@mkdir -p $(@D)
+	@printf '#include "tripatrol/reflash.h"\nchar rfl_rx[sizeof(tp_reflash_rx)];\nchar rfl_tx[sizeof(tp_reflash_tx)];\n' | \
+	    $(ARM_CC) $(ARM_FLAGS) $(RFL_ENG_INC) -fcommon -x c -c -o $@ -
 
 # a bare-metal program for QEMU's lm3s6965evb (the memory map of tests/arm)
 RFL_M3_FLAGS := -mcpu=cortex-m3 -mthumb -Os -std=c99 -Wall -Wextra -Werror $(RFL_INC) -Itests/arm
@@ -49,9 +83,20 @@ $(RFL_ARM)/m3_rlnc.elf: tests/reflash/m3_rlnc.c tests/arm/m3rig.h $(RFL_SRC) $(R
 	    -Wl,--gc-sections -Wl,-e,m3_reset --specs=nano.specs --specs=nosys.specs -o $@ tests/reflash/m3_rlnc.c $(RFL_SRC)
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
-arm-reflash: $(RFL_ARM_OBJ) $(RFL_ARM)/m3_rlnc.elf
+arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)/m3_rlnc.elf $(BOOT_ARM_OBJ) \
+             $(CRYPTO_ARM_OBJ)
 	@$(ARM_SIZE) -t $(RFL_ARM_OBJ) | tail -1 | \
 	    awk '{ printf "re-flash codec (GF(256), RLNC) on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tag.o | tail -1 | \
+	    awk '{ printf "robot engine (reflash_rx + tags): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_tx.o | tail -1 | \
+	    awk '{ printf "gateway engine (reflash_tx): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/rfl_sizes.o | \
+	    awk '$$4 == "rfl_rx" { printf "   robot state: sizeof(tp_reflash_rx) = %d bytes (the decoder included)\n", $$2 + 0 } \
+	         $$4 == "rfl_tx" { printf "   gateway state: sizeof(tp_reflash_tx) = %d bytes\n", $$2 + 0 }'
+	@set -e; for f in tp_reflash_rx_hear tp_reflash_tx_next tp_reflash_tx_init; do \
+	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci $(BOOT_ARM_OBJ:.o=.ci) $(CRYPTO_ARM_OBJ:.o=.ci) | \
+	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (the flash and read callbacks not included)/'; done
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/m3_rlnc.elf | \
 	    awk '$$4 == "m3_dec" { printf "   decoder state: sizeof(tp_rlnc_dec) = %d bytes (K_MAX 32, payload 26)\n", $$2 + 0 }'
 	@$(PYTHON) tests/arm/stack_usage.py tp_rlnc_dec_add $(RFL_ARM)/*.ci | sed 's/^/   /'
@@ -86,3 +131,19 @@ BENCH_EXTRA += bench-reflash
 build/fuzz/fuzz_rlnc: tests/fuzz/fuzz_rlnc.c $(RFL_SRC) $(RFL_HDR)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(RFL_INC) -o $@ tests/fuzz/fuzz_rlnc.c $(RFL_SRC)
+
+# ---- swarm-host: the simulated swarm behind a TCP port (host/bootsim/swarm_main.c) ----
+# A host's gateway engine (tripatrol.reflash.Gateway) drives it as it would
+# drive real robots through a bridge robot: radio messages framed (COBS +
+# CRC-16, firmware/log frame.c) one way, the reports heard the other.
+#   make swarm-host      build/boot/swarm-host (ASan + UBSan)
+SWARM_HOST := build/boot/swarm-host
+$(SWARM_HOST): host/bootsim/swarm_main.c firmware/log/src/frame.c $(RFL_ENG_DEPS) mk/reflash.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -D_POSIX_C_SOURCE=200809L -D_ISOC11_SOURCE -Wall -Wextra -Werror -g -O1 $(SANITIZE) \
+	    $(RFL_ENG_INC) -Ifirmware/log/include -Ihost/csrc -o $@ $< firmware/log/src/frame.c \
+	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+
+.PHONY: swarm-host
+swarm-host: $(SWARM_HOST)

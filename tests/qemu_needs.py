@@ -4,9 +4,10 @@ under CI, tests/conftest.py turns a skip into a failure) and the image
 fixture (import it into the test module)."""
 import os
 import shutil
-import subprocess
 
 import pytest
+
+from build_needs import make
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -22,8 +23,7 @@ def needs_qemu(what: str):
 @pytest.fixture(scope="module")
 def image():
     """The image, built (incrementally) by its make rule."""
-    r = subprocess.run(["make", "-s", "qemu-image"], cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
+    make("qemu-image")
     path = os.path.join(ROOT, "build", "firmware", "qemu-lm3s6965", "tripatrol.elf")
     assert os.path.isfile(path)
     return path

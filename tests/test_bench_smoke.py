@@ -17,3 +17,4 @@ def test_bench_quick_prints_ratios():
     assert len(rows) == 2 * 2 * 6
     assert "emulator: cost per robot-round at most" in out
     assert "flash: a 32 KB image at 230400 baud takes at most" in out
+    assert "reflash: at 30 % loss with 100 robots:" in out

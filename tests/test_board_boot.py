@@ -23,6 +23,8 @@ import time
 
 import pytest
 
+from build_needs import make
+
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 
@@ -45,9 +47,7 @@ def images():
             [ARM_CC, "--specs=nano.specs", "-print-file-name=libc_nano.a"],
             capture_output=True, text=True).stdout.strip() == "libc_nano.a":
         pytest.skip("needs newlib (Debian package libnewlib-arm-none-eabi)")
-    res = subprocess.run(["make", "-s", "-j2", "firmware-qemu-images"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stdout + res.stderr
+    make("firmware-qemu-images")
     return {name: os.path.join(OUT, name, "tripatrol.elf")
             for name in ("lm3s8962-qemu", "lm3s8962-qemu-fault", "lm3s8962-qemu-hang")}
 

@@ -14,6 +14,8 @@ import subprocess
 
 import pytest
 
+from build_needs import make
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "crypto", "crypto_vectors")
 # where the padding spills into a second block (55/56), a block ends (63/64/65),
@@ -23,9 +25,7 @@ BOUNDARIES = (0, 1, 55, 56, 57, 63, 64, 65, 119, 120, 127, 128, 129, 131, 300)
 
 @pytest.fixture(scope="module")
 def exe():
-    r = subprocess.run(["make", "-s", "build/crypto/crypto_vectors"], cwd=ROOT,
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
+    make("build/crypto/crypto_vectors")
     return EXE
 
 

@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+from build_needs import firmware_images, make, needs_toolchain
+
 from flashpeers import ACK, EOT, NAK, BytePeer, RxPeer, StellarisResponder, rx_available
 from test_image import LM3S, QEMU, RONE, image_bytes
 from tripatrol.flash import xmodem
@@ -22,7 +24,19 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 REAL = os.path.join(ROOT, "build", "firmware", "lm3s8962", "tripatrol.elf")
 TPB = os.path.join(ROOT, "build", "boot", "tpboot-host")
 needs_rx = pytest.mark.skipif(not rx_available(), reason="needs lrzsz's rx (Debian package lrzsz)")
-needs_real = pytest.mark.skipif(not os.path.exists(REAL), reason="needs `make firmware-images`")
+needs_real = needs_toolchain("the real robot image")
+
+
+@pytest.fixture(scope="module")
+def real():
+    firmware_images()
+    return REAL
+
+
+@pytest.fixture(scope="module")
+def tpb():
+    make("tpboot-host")
+    return TPB
 JSON_KEYS = {"protocol", "target", "bytes", "blocks", "retries", "seconds", "verified", "sha256", "crc32"}
 
 
@@ -134,7 +148,7 @@ def test_an_image_that_does_not_fit_is_refused_before_a_byte_is_sent(tmp_path):
 # ---- success ---------------------------------------------------------------------------------------
 @needs_rx
 @needs_real
-def test_flash_the_real_image_to_rx_json(tmp_path):
+def test_flash_the_real_image_to_rx_json(tmp_path, real):
     from tripatrol.image import load
     out = str(tmp_path / "got.bin")
     with RxPeer(out) as rx:
@@ -197,8 +211,7 @@ def test_verify_without_a_hello(qemu_image):
                        "no HELLO within 0.5 s")
 
 
-@pytest.mark.skipif(not os.path.exists(TPB), reason="needs `make tpboot-host`")
-def test_flash_cli_against_the_loader_stellaris(tmp_path, qemu_image):
+def test_flash_cli_against_the_loader_stellaris(tmp_path, qemu_image, tpb):
     p = subprocess.Popen([TPB, "--flash", str(tmp_path / "flash"), "--map", "qemu", "--listen", "0"],
                          stdout=subprocess.PIPE, text=True)
     try:
@@ -215,7 +228,7 @@ def test_flash_cli_against_the_loader_stellaris(tmp_path, qemu_image):
 
 # ---- image info / seal ----------------------------------------------------------------------------
 @needs_real
-def test_image_info_real():
+def test_image_info_real(real):
     r = cli("image", "info", REAL)
     assert r.returncode == 0, r.stderr
     for word in ("board", "lm3s8962", "rone", "0x00000000", "CRC-32", "SHA-256", "sealed", "fits"):
@@ -233,7 +246,7 @@ def test_image_info_that_does_not_fit(tmp_path):
     assert "fits" in r.stdout and "NO" in r.stdout and "target        tpboot-lm3s8962" in r.stdout
 
 
-def test_image_seal_bin_and_hex(tmp_path):
+def test_image_seal_bin_and_hex(tmp_path, tpb):
     src = tmp_path / "l.bin"
     src.write_bytes(image_bytes(LM3S, size=4001))
     out, outh = str(tmp_path / "s.bin"), str(tmp_path / "s.hex")
@@ -248,9 +261,8 @@ def test_image_seal_bin_and_hex(tmp_path):
     d = json.loads(cli("image", "info", out, "--json").stdout)
     assert d["sealed"] and d["trailer"]["ok"] and d["trailer"]["version"] == 5 and d["fits"]
     assert d["address_from"] == "trailer"
-    if os.path.exists(TPB):   # the loader's own check of the sealed image
-        c = subprocess.run([TPB, "--check", out], capture_output=True, text=True)
-        assert c.stdout.strip() == "ok" and c.returncode == 0
+    c = subprocess.run([TPB, "--check", out], capture_output=True, text=True)  # the loader's own check
+    assert c.stdout.strip() == "ok" and c.returncode == 0
     one_line_error(cli("image", "seal", str(src), "-o", out, "--target", "rone"), "takes no trailer")
 
 

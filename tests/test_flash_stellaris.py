@@ -12,6 +12,8 @@ import time
 
 import pytest
 
+from build_needs import make
+
 from flashpeers import BytePeer, StellarisResponder
 from test_image import LM3S, QEMU, image_bytes
 from tripatrol.flash import port as port_mod, session, stellaris
@@ -135,10 +137,7 @@ TPB = os.path.join(ROOT, "build", "boot", "tpboot-host")
 
 @pytest.fixture(scope="module")
 def tpboot_host():
-    res = subprocess.run(["make", "-s", "tpboot-host"], cwd=ROOT, capture_output=True, text=True,
-                         timeout=300)
-    if res.returncode != 0 or not os.path.exists(TPB):
-        pytest.fail("make tpboot-host: " + res.stdout + res.stderr)
+    make("tpboot-host")
     return TPB
 
 

@@ -13,6 +13,8 @@ import zlib
 
 import pytest
 
+from build_needs import firmware_images, needs_toolchain
+
 from tripatrol.errors import TripatrolError
 from tripatrol.image import fit, ident, info, load, trailer
 from tripatrol.protocol import boot
@@ -177,9 +179,9 @@ def test_bin_address_ambiguous_or_unknown(tmp_path):
     assert b.base == LM3S.run.base and b.address_from == "trailer"
 
 
-@pytest.mark.skipif(not os.path.exists(os.path.join(REAL, "tripatrol.elf")),
-                    reason="needs `make firmware-images`")
+@needs_toolchain("the real robot images")
 def test_the_real_images_agree():
+    firmware_images()
     elf = load.load(os.path.join(REAL, "tripatrol.elf"))
     hx = load.load(os.path.join(REAL, "tripatrol.hex"))
     bn = load.load(os.path.join(REAL, "tripatrol.bin"), address=elf.base)
@@ -189,10 +191,10 @@ def test_the_real_images_agree():
     assert elf.reset_vector == elf.entry
 
 
-@pytest.mark.skipif(not os.path.exists(os.path.join(REAL, "tripatrol.elf")),
-                    reason="needs `make firmware-images`")
+@needs_toolchain("the real robot images")
 def test_the_real_image_carries_one_identity_block():
     from tripatrol import protocol
+    firmware_images()
     elf = load.load(os.path.join(REAL, "tripatrol.elf"))
     found, why = ident.identify(elf.data, elf.base)
     assert found is not None, why

@@ -14,18 +14,20 @@ import sys
 
 import pytest
 
+from build_needs import make
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tests", "reflash"))
 
 import gf256_ref as ref  # noqa: E402
 
-VECTORS = os.path.join(ROOT, "build", "ctest", "reflash", "rlnc_vectors")
+VECTORS_TARGET = "build/ctest/reflash/rlnc_vectors"  # the make rule is relative to ROOT
+VECTORS = os.path.join(ROOT, VECTORS_TARGET)
 
 
 @pytest.fixture(scope="module")
 def codec():
-    r = subprocess.run(["make", "-s", VECTORS], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
+    make(VECTORS_TARGET)
 
     def run(lines: list[str]) -> list[str]:
         p = subprocess.run([VECTORS], input="".join(x + "\n" for x in lines), capture_output=True,
@@ -84,7 +86,7 @@ def test_refused_calls_answer_bad(codec, limits):
 
 
 def test_garbage_line_is_one_error_and_exit_2():
-    subprocess.run(["make", "-s", VECTORS], cwd=ROOT, capture_output=True, timeout=300)
+    make(VECTORS_TARGET)
     p = subprocess.run([VECTORS], input="mul 1 2\nfrobnicate\nmul 2 2\n", capture_output=True,
                        text=True, timeout=20)
     assert p.returncode == 2

@@ -21,6 +21,8 @@ import time
 
 import pytest
 
+from build_needs import firmware_images, make, needs_toolchain
+
 import tpboot_wire as tw
 
 ROOT = tw.ROOT
@@ -32,9 +34,7 @@ FLASH_SIZE = M.stage_base + M.slot  # the lm3s8962 file: address k at offset k
 
 @pytest.fixture(scope="module")
 def host():
-    r = subprocess.run(["make", "-s", "tpboot-host"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
+    make("tpboot-host")
     return HOST
 
 
@@ -154,12 +154,12 @@ def test_check_verdicts(host, images, tmp_path):
     assert check(bytes(t)) == (1, "bad trailer")
 
 
+@needs_toolchain("the real robot images")
 def test_check_real_images(host, tmp_path):
     """The robot's images linked for the tpboot maps, sealed here, pass the C check."""
+    firmware_images()
     for board, m, mp in (("lm3s8962-tpboot", M, "lm3s8962"), ("lm3s8962-qemu-tpboot", MQ, "qemu")):
         path = os.path.join(ROOT, "build", "firmware", board, "tripatrol.bin")
-        if not os.path.exists(path):
-            pytest.skip(f"{path} not built (make firmware-images)")
         with open(path, "rb") as f:
             sealed = tw.seal(f.read(), m, 5)
         p = tmp_path / "real.bin"

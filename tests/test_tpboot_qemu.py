@@ -27,6 +27,8 @@ import time
 
 import pytest
 
+from build_needs import make
+
 import tpboot_wire as tw
 from qemu_needs import needs_qemu
 from tripatrol import protocol
@@ -43,9 +45,7 @@ pytestmark = needs_qemu("the boot loader under QEMU")
 
 @pytest.fixture(scope="module")
 def built():
-    r = subprocess.run(["make", "-s", "-j2", "tpboot-images", "firmware-qemu-images"], cwd=ROOT,
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stdout + r.stderr
+    make("tpboot-images", "firmware-qemu-images")
     with open(IMAGE, "rb") as f:
         raw = f.read()
     return raw

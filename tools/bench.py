@@ -19,6 +19,10 @@ Sections:
            MCAP file, as the fraction of one core it takes per second of
            stream (CPU time / stream time), against writing the same raw
            bytes to a plain file.
+  reflash  re-flashing 16, 100 and 1000 robots over a lossy radio with a
+           32 KB signed image: radio packets per image packet against the
+           limit 1/(1-p), coded repairs (RLNC) against repair-by-resend
+           with perfect requests (tools/bench_reflash.py).
 """
 from __future__ import annotations
 
@@ -316,7 +320,8 @@ def print_replay(res: dict) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small runs (a smoke test, not a measurement)")
-    ap.add_argument("--section", choices=("all", "kernel", "emulator", "logs", "replay", "flash"), default="all")
+    ap.add_argument("--section", default="all",
+                    choices=("all", "kernel", "emulator", "logs", "replay", "flash", "reflash"))
     ap.add_argument("--replay-rounds", type=int, default=None, metavar="N",
                     help="replay section: rounds to record (default 7200, 300 with --quick)")
     args = ap.parse_args()
@@ -357,6 +362,12 @@ def main() -> int:
         print(f"\nflash: a {bench_flash.IMAGE_BYTES // 1024} KB image into the boot loader's host build at "
               f"{bench_flash.BAUD} baud over a pty (best of {1 if args.quick else 3})")
         bench_flash.print_flash(bench_flash.bench_flash(args.quick))
+    if args.section in ("all", "reflash"):
+        import bench_reflash
+        print(f"\nreflash: a {bench_reflash.IMAGE_BYTES // 1024} KB signed image to a swarm over a lossy "
+              "radio, radio packets (gateway + reports) per image packet, RLNC vs resend")
+        bench_reflash.print_header()
+        print("\n" + bench_reflash.summary(bench_reflash.bench_reflash(args.quick)))
     return 0
 
 

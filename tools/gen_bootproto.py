@@ -84,6 +84,33 @@ def header_text(doc: dict) -> str:
             if m:
                 define(f"{prefix}_LEN_{_name(f['name'])}", int(m.group(1)), "{}u")
         d("")
+    g = doc["signature"]
+    d("/* signature: the block after a signed image's trailer */")
+    define("TP_SIG_MAGIC", _hex(g["magic"]), "0x{:08X}u")
+    define("TP_SIG_SIZE", g["size"], "{}u")
+    define("TP_SIG_FLAG_SIGNED", g["flag_signed"], "{}u")
+    define("TP_SIG_KEY_MIN", g["key_min"], "{}u")
+    define("TP_SIG_KEY_MAX", g["key_max"], "{}u")
+    for f in g["fields"]:
+        define(f"TP_SIG_OFF_{_name(f['name'])}", f["offset"], "{}u")
+    d("")
+    r = doc["reflash"]
+    d("/* reflash: the swarm re-flash over the radio */")
+    for k in ("k", "payload", "tag_len"):
+        define(f"TP_RF_{_name(k)}", r[k], "{}u")
+    sizes = {"u8": 1, "u16": 2, "u32": 4}
+    for k, v in r["messages"].items():
+        define(f"TP_RF_MSG_{_name(k)}", _hex(v["code"]))
+        at = 0
+        for f in v.get("fields", ()):
+            define(f"TP_RF_{_name(k)}_OFF_{_name(f['name'])}", at, "{}u")
+            m = re.fullmatch(r"u8\[(\d+)\]", f["type"])
+            at += int(m.group(1)) if m else sizes[f["type"]]
+        if "fields" in v:
+            define(f"TP_RF_{_name(k)}_SIZE", at, "{}u")
+    for k, v in r["states"].items():
+        define(f"TP_RF_STATE_{_name(k)}", v, "{}u")
+    d("")
     d("/* the seal marks in the last 8 bytes of the staging slot */")
     define("TP_SEAL_STAGED", _hex(doc["seal"]["staged"]), "0x{:08X}u")
     define("TP_SEAL_INSTALLED", _hex(doc["seal"]["installed"]), "0x{:08X}u")

@@ -8,6 +8,7 @@
 #define _XOPEN_SOURCE 700
 #define _DEFAULT_SOURCE
 
+#include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -29,12 +30,13 @@
 #include "tpboot.h"
 #include "tripatrol/bootimage.h"
 #include "tripatrol/bootproto.h"
+#include "tripatrol/sha256.h"
 
 static void usage(FILE *to)
 {
     fputs(
         "usage: tpboot-host --flash FILE (--listen PORT | --pty LINK) [options]\n"
-        "       tpboot-host --check IMAGE.bin [--map MAP]\n"
+        "       tpboot-host --check IMAGE.bin [--map MAP] [--key KEYFILE]\n"
         "\n"
         "tripatrol's boot loader (the boards' logic) over a simulated flash kept in\n"
         "FILE, its serial port on TCP 127.0.0.1:PORT or a pty.\n"
@@ -45,6 +47,9 @@ static void usage(FILE *to)
         "                         addresses).  Mapped shared: a kill -9 at any moment\n"
         "                         leaves it as flash would be\n"
         "  --map lm3s8962|qemu    the flash map (default lm3s8962)\n"
+        "  --key KEYFILE          the lab's key (hex text, or 16..64 raw bytes): only\n"
+        "                         signed images verify, none older than the run slot's\n"
+        "                         is staged (default: no key)\n"
         "  --listen PORT          TCP on 127.0.0.1 (0: a free port); prints\n"
         "                         \"listening on PORT\"; one connection at a time, a\n"
         "                         closed connection leaves the port idle again\n"
@@ -60,11 +65,13 @@ static void usage(FILE *to)
         "  --once                 exit after the first run, reset or end of a\n"
         "                         transfer: 0 after a run or reset, 1 otherwise\n"
         "  --check IMAGE.bin      no serving: IMAGE placed at the run slot of an erased\n"
-        "                         flash, prints tp_image_check's verdict (\"ok\", ...);\n"
-        "                         exit 0 if ok, 1 if not\n"
+        "                         flash, prints tp_image_check's verdict (\"ok\",\n"
+        "                         \"unsigned\", \"bad signature\", ...; with --key the\n"
+        "                         signature is checked); exit 0 if ok, 1 if not\n"
         "\n"
         "stdout, one line per event:\n"
         "  listening on PORT | pty LINK | connected | disconnected\n"
+        "  key id XXXXXXXX        with --key, after the first line\n"
         "  window                 a runnable image: the wait window opened\n"
         "  heard                  a host spoke in the window: the loader stays\n"
         "  wait                   nothing runnable: the loader serves\n"
@@ -84,7 +91,7 @@ static void usage(FILE *to)
 
 /* ---- options ------------------------------------------------------------ */
 typedef struct opts {
-    const char *flash, *map, *pty, *check, *cut_mode;
+    const char *flash, *map, *pty, *check, *cut_mode, *key;
     long listen, baud, sf_buffer, wait_ms, cut_after, reset_after;
     int once;
 } opts;
@@ -135,6 +142,8 @@ static int parse(int argc, char **argv, opts *o)
             o->pty = v;
         } else if (strcmp(a, "--check") == 0) {
             o->check = v;
+        } else if (strcmp(a, "--key") == 0) {
+            o->key = v;
         } else if (strcmp(a, "--cut-mode") == 0) {
             o->cut_mode = v;
         } else if (strcmp(a, "--listen") == 0) {
@@ -169,6 +178,79 @@ static int parse(int argc, char **argv, opts *o)
     if ((o->listen >= 0) == (o->pty != NULL))
         return fail("give one of --listen PORT and --pty LINK", NULL);
     return 0;
+}
+
+/* ---- the key --------------------------------------------------------------- */
+static int hexval(int c)
+{
+    return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
+         : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
+}
+
+/* As the host's key reader (tripatrol.image.sign.parse_key): the file,
+ * whitespace around it removed, is hex digits only -> hex text; else its
+ * raw bytes.  Either way TP_SIG_KEY_MIN..MAX bytes.  The length, or -1. */
+static long read_key(const char *path, uint8_t *key)
+{
+    static uint8_t raw[4096];
+    size_t n, lo = 0, hi, i;
+    FILE *f = fopen(path, "rb");
+    int hex = 1;
+    if (f == NULL) {
+        fprintf(stderr, "tpboot-host: %s: %s\n", path, strerror(errno));
+        return -1;
+    }
+    n = fread(raw, 1, sizeof raw, f);
+    fclose(f);
+    hi = n;
+    while (lo < hi && isspace(raw[lo]))
+        lo++;
+    while (hi > lo && isspace(raw[hi - 1]))
+        hi--;
+    for (i = lo; i < hi; i++)
+        if (hexval(raw[i]) < 0)
+            hex = 0;
+    if (hex && hi > lo) {
+        const size_t k = (hi - lo) / 2;
+        if ((hi - lo) % 2 != 0 || k < TP_SIG_KEY_MIN || k > TP_SIG_KEY_MAX) {
+            fprintf(stderr, "tpboot-host: %s: %u hex digits: a key is %u..%u bytes\n", path,
+                    (unsigned)(hi - lo), (unsigned)TP_SIG_KEY_MIN, (unsigned)TP_SIG_KEY_MAX);
+            return -1;
+        }
+        for (i = 0; i < k; i++)
+            key[i] = (uint8_t)(hexval(raw[lo + 2 * i]) << 4 | hexval(raw[lo + 2 * i + 1]));
+        return (long)k;
+    }
+    if (n < TP_SIG_KEY_MIN || n > TP_SIG_KEY_MAX) {
+        fprintf(stderr, "tpboot-host: %s: neither hex text nor a raw key of %u..%u bytes (%u bytes)\n",
+                path, (unsigned)TP_SIG_KEY_MIN, (unsigned)TP_SIG_KEY_MAX, (unsigned)n);
+        return -1;
+    }
+    memcpy(key, raw, n);
+    return (long)n;
+}
+
+/* The map's key from --key (none without it): 0, or 2 (bad file). */
+static int map_key(const opts *o, tp_bootmap *m)
+{
+    static uint8_t key[TP_SIG_KEY_MAX];
+    long n;
+    if (o->key == NULL)
+        return 0;
+    n = read_key(o->key, key);
+    if (n < 0)
+        return 2;
+    m->key = key;
+    m->key_len = (uint32_t)n;
+    return 0;
+}
+
+/* "key id XXXXXXXX" (as the host names it: SHA-256's first 4 bytes, little-endian) */
+static void say_key_id(const tp_bootmap *m)
+{
+    uint8_t d[TP_SHA256_LEN];
+    if (m->key != NULL && tp_sha256(m->key, m->key_len, d) == 0)
+        printf("key id %02x%02x%02x%02x\n", d[3], d[2], d[1], d[0]);
 }
 
 /* ---- time ---------------------------------------------------------------- */
@@ -248,6 +330,8 @@ static int check_image(const opts *o)
     size_t n;
     FILE *f;
     map_of(o->map, &m, &base, &size);
+    if (map_key(o, &m) != 0)
+        return 2;
     tp_simflash_init(&sf, mem, base, size);
     tp_simflash_blank(&sf);
     f = fopen(o->check, "rb");
@@ -574,6 +658,8 @@ int main(int argc, char **argv)
         return check_image(&h.o);
     t0_us = now_us();
     map_of(h.o.map, &h.map, &base, &size);
+    if (map_key(&h.o, &h.map) != 0)
+        return 2;
     mem = flash_file(h.o.flash, size);
     if (mem == NULL)
         return 2;
@@ -587,6 +673,7 @@ int main(int argc, char **argv)
         h.w.byte_us = 1;
     if (h.o.pty != NULL ? wire_pty(&h.w, h.o.pty) != 0 : wire_listen(&h.w, h.o.listen) != 0)
         return 2;
+    say_key_id(&h.map);
     boot(&h);
     after(&h, TP_BSM_IDLE);
 

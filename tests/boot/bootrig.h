@@ -9,6 +9,7 @@
 
 #include "simflash.h"
 #include "tripatrol/bootimage.h"
+#include "tripatrol/hmac.h"
 #include "tripatrol/bootserial.h"
 #include "tripatrol/bootslot.h"
 
@@ -97,6 +98,22 @@ static inline uint32_t img_make(uint8_t *img, const tp_bootmap *m, uint32_t imag
     put32(img + TP_TRAILER_LENGTH_VECTOR_OFFSET, image_len);
     img_seal(img, image_len, m->run_base, m->code, seed);
     return image_len + TP_TRAILER_SIZE;
+}
+
+/* Sign the sealed image of image_len bytes in img (as `tripatrol image
+ * sign` does, here with the C HMAC; tests/test_image_sign.py checks the
+ * Python signer against the loader): flags bit 0 set, the trailer's CRC
+ * again, the 40-byte block after it.  Returns the bytes of it all. */
+static inline uint32_t img_sign(uint8_t *img, uint32_t image_len, const uint8_t *key, uint32_t key_len)
+{
+    uint8_t *t = img + image_len, *b = t + TP_TRAILER_SIZE, digest[TP_SHA256_LEN];
+    put32(t + TP_TRAILER_OFF_FLAGS, get32(t + TP_TRAILER_OFF_FLAGS) | TP_SIG_FLAG_SIGNED);
+    put32(t + TP_TRAILER_OFF_TRAILER_CRC, tp_crc32(0, t, TP_TRAILER_OFF_TRAILER_CRC));
+    put32(b + TP_SIG_OFF_MAGIC, TP_SIG_MAGIC);
+    tp_sha256(key, key_len, digest);
+    memcpy(b + TP_SIG_OFF_KEY_ID, digest, 4);
+    tp_hmac_sha256(key, key_len, img, image_len + TP_TRAILER_SIZE, b + TP_SIG_OFF_MAC);
+    return image_len + TP_TRAILER_SIZE + TP_SIG_SIZE;
 }
 
 /* The run slot holds img, installed by an earlier transfer: the staging

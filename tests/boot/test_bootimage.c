@@ -140,7 +140,8 @@ static void test_every_verdict_from_one_corruption(void)
             seen[got]++;
         }
     }
-    for (v = 0; v < TP_IMAGE_VERDICT_COUNT; v++)
+    /* the verdicts of a map without a key (test_bootsig.c: those of a key) */
+    for (v = 0; v < TP_IMAGE_UNSIGNED; v++)
         CHECK(seen[v] > 0);
     CHECK(strcmp(tp_image_verdict_name(TP_IMAGE_OK), "ok") == 0);
     CHECK(strcmp(tp_image_verdict_name(TP_IMAGE_BAD_CRC), "bad crc") == 0);

@@ -9,7 +9,9 @@
  * the board resets (fresh engines, power back; the install itself may be
  * cut once more) and what would run is compared byte by byte with what was
  * sent: the complete OLD, the complete NEW, or nothing (only when there was
- * no OLD).  A cut-free retry must then run NEW. */
+ * no OLD).  A cut-free retry must then run NEW.  All of it again with a
+ * key in the map and both images signed (the signature checked at every
+ * decision, the version at every finish). */
 #include <stdio.h>
 #include <string.h>
 
@@ -220,6 +222,23 @@ static void test_transfer_cut_at_every_byte(void)
     }
 }
 
+static const uint8_t lab_key[32] = {
+    0x3c, 0x91, 0x0e, 0x5a, 0x77, 0x12, 0xd4, 0x6b, 0x08, 0xfe, 0x21, 0x9d, 0x40, 0xa3, 0x5f, 0xc6,
+    0x1b, 0x88, 0x72, 0xe9, 0x34, 0x0d, 0xb5, 0x66, 0xca, 0x17, 0x9e, 0x03, 0x58, 0xf1, 0x2d, 0xa0,
+};
+
+static void all_cuts(const char *what)
+{
+    cuts_run = ops_covered = outcome[0] = outcome[1] = outcome[2] = 0;
+    RUN(test_cut_at_every_operation_xmodem);
+    RUN(test_cut_at_every_operation_stellaris);
+    printf("   %s: %lu power cuts: 2 engines x 3 starting points (OLD installed, OLD in the run\n"
+           "   slot only, nothing) x 2 halves, each cut at every one of its operations (above) in\n"
+           "   turn; then NEW ran %lu times, OLD %lu, nothing (no OLD to fall back on) %lu, anything\n"
+           "   else 0\n", what, cuts_run, outcome[2], outcome[1], outcome[0]);
+    CHECK_EQ(cuts_run, ops_covered);
+}
+
 int main(void)
 {
     tp_bootmap_qemu(&R.map);
@@ -228,14 +247,15 @@ int main(void)
     old_n = img_make(old_img, &R.map, 1500, 100);
     /* 2272 bytes: blocks of 1024, 128, 128, then 1024 padded with 32 SUB */
     new_n = img_make(new_img, &R.map, 2200, 200);
-    RUN(test_cut_at_every_operation_xmodem);
-    RUN(test_cut_at_every_operation_stellaris);
-    printf("   %lu power cuts: 2 engines x 3 starting points (OLD installed, OLD in the run slot\n"
-           "   only, nothing) x 2 halves, each cut at every one of its operations (above) in turn;\n"
-           "   then NEW ran %lu times, OLD %lu, nothing (no OLD to fall back on) %lu, anything else 0\n",
-           cuts_run, outcome[2], outcome[1], outcome[0]);
-    CHECK_EQ(cuts_run, ops_covered);
+    all_cuts("no key");
     RUN(test_install_cut_twice);
+    RUN(test_transfer_cut_at_every_byte);
+    /* the same with the lab's key: both images signed (NEW is the newer) */
+    R.map.key = lab_key;
+    R.map.key_len = sizeof lab_key;
+    old_n = img_sign(old_img, 1500, lab_key, sizeof lab_key);
+    new_n = img_sign(new_img, 2200, lab_key, sizeof lab_key);
+    all_cuts("a key, signed images");
     RUN(test_transfer_cut_at_every_byte);
     return check_report("test_powercut");
 }

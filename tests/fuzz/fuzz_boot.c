@@ -32,6 +32,10 @@
  *     trailer (bitwise CRC-32); never nothing (OLD was there), never
  *     anything else.
  *
+ * Every script runs twice: as above, then with the lab's key in the map
+ * and OLD and NEW signed (NEW the newer): there nothing but the complete
+ * OLD or NEW may ever run, as no other bytes carry a MAC under the key.
+ *
  *   build/fuzz/fuzz_boot -runs=1000000 -max_len=512 build/fuzz/work-boot tests/fuzz/corpus/boot
  */
 #include <stdlib.h>
@@ -45,9 +49,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 #define FZ_ASSERT(c) do { if (!(c)) abort(); } while (0)
 
 static rig R;
-static uint8_t start[2u * TP_MAP_TPBOOT_QEMU_RUN_SIZE];
-static uint8_t old_img[1024], new_img[1024];
+static uint8_t start[2][2u * TP_MAP_TPBOOT_QEMU_RUN_SIZE];
+static uint8_t imgs[2][2][1024]; /* [keyed][old, new] */
+static uint32_t lens[2][2];
+static const uint8_t *old_img, *new_img;
 static uint32_t old_n, new_n;
+static int keyed;
+static const uint8_t lab_key[20] = {
+    0x71, 0x0a, 0xe3, 0x5c, 0x96, 0x28, 0xbd, 0x14, 0x4f, 0xd0,
+    0x82, 0x3e, 0xc7, 0x69, 0x05, 0xfb, 0x1d, 0xa8, 0x53, 0xe6,
+};
 static tp_bootserial bs;
 static uint32_t now, sent; /* NEW bytes sent by 0xB2 */
 
@@ -104,7 +115,7 @@ FZ_CHECK static void fz_board(void)
     tp_simflash_power_on(&R.f);
     rig_boot(&R);
     r = rig_running(&R, old_img, old_n, new_img, new_n);
-    FZ_ASSERT(r == 1 || r == 2 || (r == -1 && fz_verifies(rig_run(&R))));
+    FZ_ASSERT(r == 1 || r == 2 || (r == -1 && !keyed && fz_verifies(rig_run(&R))));
     FZ_ASSERT(R.f.bad_addr == 0 && R.f.set_bits == 0);
 }
 
@@ -137,28 +148,42 @@ static void sf_pkt(const uint8_t *d, uint32_t n)
     feed(pkt, sf_packet(pkt, d, n));
 }
 
-static void setup(void)
+static void setup(int with_key)
 {
     static int done;
+    int k;
     if (!done) {
-        rig_init(&R, 0);
-        old_n = img_make(old_img, &R.map, 600, 1);
-        new_n = img_make(new_img, &R.map, 400, 2);
-        rig_install(&R, old_img, old_n, 1);
-        memcpy(start, R.mem, sizeof start);
+        for (k = 0; k < 2; k++) {
+            rig_init(&R, 0);
+            lens[k][0] = img_make(imgs[k][0], &R.map, 600, 1);
+            lens[k][1] = img_make(imgs[k][1], &R.map, 400, 2);
+            if (k) {
+                lens[k][0] = img_sign(imgs[k][0], 600, lab_key, sizeof lab_key);
+                lens[k][1] = img_sign(imgs[k][1], 400, lab_key, sizeof lab_key);
+            }
+            rig_install(&R, imgs[k][0], lens[k][0], 1);
+            memcpy(start[k], R.mem, sizeof start[k]);
+        }
         done = 1;
     }
-    memcpy(R.mem, start, sizeof start);
+    keyed = with_key;
+    R.map.key = with_key ? lab_key : 0;
+    R.map.key_len = with_key ? sizeof lab_key : 0;
+    old_img = imgs[with_key][0];
+    old_n = lens[with_key][0];
+    new_img = imgs[with_key][1];
+    new_n = lens[with_key][1];
+    memcpy(R.mem, start[with_key], sizeof start[with_key]);
     tp_simflash_init(&R.f, R.mem, R.map.run_base, 2u * R.map.slot_size);
     now = 0x7FFFFF00u;
     sent = 0;
     tp_bootserial_init(&bs, &R.map, &R.f.ops, 0, now);
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+static void run_script(const uint8_t *data, size_t size, int with_key)
 {
     size_t i = 0;
-    setup();
+    setup(with_key);
     while (i < size) {
         const uint8_t ctl = data[i++];
         uint8_t d[TP_XM_BLOCK_LARGE + 4];
@@ -222,5 +247,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
     }
     fz_board();
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    run_script(data, size, 0);
+    run_script(data, size, 1);
     return 0;
 }

@@ -25,6 +25,13 @@
 #define TPBOOT_BAUD 230400u
 #endif
 
+/* ---- the lab's key (build/firmware/tpboot-NAME/key.c, made by
+ * tools/gen_key_c.py from `make tpboot-images TPBOOT_KEY=FILE`) ------------
+ * With tpboot_key_len 0 the loader has no key and runs unsigned images;
+ * else only images signed with the key, none older than the running one. */
+extern const uint8_t tpboot_key[];
+extern const uint32_t tpboot_key_len;
+
 /* ---- UART0 by polling (uart_poll.c): no interrupt, no ring ---------------- */
 void tpb_uart_init(uint32_t sysclk_hz, uint32_t baud);
 /* a received byte, or -1 (none; a byte with a framing/parity/overrun

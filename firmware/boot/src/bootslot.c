@@ -93,12 +93,33 @@ int tp_stage_write(tp_stage *s, const uint8_t *data, uint32_t n)
     return 0;
 }
 
+/* With a key: does the run slot hold a verified image newer than
+ * `version`?  Its trailer's version is read first (as tp_image_check finds
+ * it): only a claim above `version` needs the whole check. */
+static int run_slot_newer(const tp_bootmap *m, const tp_flash_ops *f, uint32_t version)
+{
+    uint8_t b[4];
+    tp_image_info run;
+    uint32_t len;
+    const uint32_t max = tp_bootmap_image_max(m);
+    f->read(f->ctx, m->run_base + TP_TRAILER_LENGTH_VECTOR_OFFSET, b, 4u);
+    len = le32(b);
+    if ((len & 3u) != 0 || max < TP_TRAILER_SIZE || len > max - TP_TRAILER_SIZE)
+        return 0; /* no image there tp_image_check would pass */
+    f->read(f->ctx, m->run_base + len + TP_TRAILER_OFF_VERSION, b, 4u);
+    if (le32(b) <= version)
+        return 0;
+    return tp_image_check(m, f, m->run_base, &run) == TP_IMAGE_OK && run.version > version;
+}
+
 int tp_stage_finish(tp_stage *s)
 {
     tp_image_info info;
+    int keyed;
     if (!s->active)
         return TP_STAGE_EORDER;
     s->active = 0;
+    keyed = s->map->key != 0 || s->map->key_len != 0;
     if (s->announced != 0 && s->next != s->announced)
         return TP_STAGE_EORDER;
     if (s->word_fill != 0) {
@@ -109,9 +130,16 @@ int tp_stage_finish(tp_stage *s)
             return TP_STAGE_EFLASH;
     }
     s->verdict = tp_image_check(s->map, s->flash, s->map->stage_base, &info);
-    /* the trailer must have come in this transfer, not be left from an older one */
+    /* the trailer (with a key, the signature block too) must have come in
+     * this transfer, not be left from an older one */
     if (s->verdict == TP_IMAGE_OK && s->next < info.image_len + TP_TRAILER_SIZE)
         s->verdict = TP_IMAGE_NO_TRAILER;
+    else if (s->verdict == TP_IMAGE_OK && keyed && s->next < info.total)
+        s->verdict = TP_IMAGE_BAD_SIGNATURE;
+    /* with a key, no going back to an older signed image (the same version
+     * may be flashed again) */
+    if (s->verdict == TP_IMAGE_OK && keyed && run_slot_newer(s->map, s->flash, info.version))
+        s->verdict = TP_IMAGE_OLD_VERSION;
     if (s->verdict != TP_IMAGE_OK)
         return TP_STAGE_EVERIFY;
     if (s->flash->program(s->flash->ctx, seal_addr(s->map), TP_SEAL_STAGED) < 0)
@@ -161,7 +189,7 @@ int tp_boot_install(const tp_bootmap *map, const tp_flash_ops *flash)
     read_seal(map, flash, &staged, &installed);
     if (staged != TP_SEAL_STAGED || tp_image_check(map, flash, map->stage_base, &info) != TP_IMAGE_OK)
         return TP_STAGE_EVERIFY;
-    total = info.image_len + TP_TRAILER_SIZE; /* a multiple of 4 */
+    total = info.total; /* image, trailer, the signature block if signed: a multiple of 4 */
     for (off = 0; off < total; off += map->page) {
         if (flash->erase(flash->ctx, map->run_base + off) < 0)
             return TP_STAGE_EFLASH;

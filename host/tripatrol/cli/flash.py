@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import _args
+from ..errors import TripatrolError
+from . import _args, flash_swarm
 from ._output import print_fields, print_json
 from .image import address, target_name, version
 
@@ -28,7 +29,8 @@ def register(sub) -> None:
                                    "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Exit 2 with one line "
                                    "on any failure; success only when every block was acknowledged.")
     p.add_argument("image", metavar="IMAGE")
-    p.add_argument("--port", required=True, metavar="URL", help="serial port or pyserial URL")
+    p.add_argument("--port", metavar="URL",
+                   help="serial port or pyserial URL (required, except with --swarm --emulate)")
     p.add_argument("--protocol", choices=("xmodem", "stellaris"),
                    help="default: the map's first protocol (xmodem)")
     p.add_argument("--baud", type=_args.positive_int, default=230400, help="baud rate (default 230400)")
@@ -44,20 +46,31 @@ def register(sub) -> None:
                    help="seconds for the loader's first answer and for the HELLO of --verify (default 10)")
     p.add_argument("--image-version", type=version, metavar="N",
                    help="the version sealed into the trailer (default: kept, or 0)")
+    p.add_argument("--key", metavar="KEYFILE",
+                   help="the lab's key: sign the image on the fly when it is not signed yet (a signed "
+                        "image must be signed with this key)")
     p.add_argument("--autobaud", action="store_true", help="stellaris: send 0x55 0x55 first")
     p.add_argument("--json", action="store_true", help="print one JSON object at the end")
     p.set_defaults(func=run)
+    flash_swarm.add_options(p)
 
 
 def run(args) -> int:
+    flash_swarm.check_args(args)
+    if args.swarm:
+        return flash_swarm.run(args)
+    if args.port is None:
+        raise TripatrolError("flash: --port URL is required (or --swarm --emulate --env E)")
     from ..flash import session
+    from ..image import sign
     from ..progress import ProgressBar
+    key = sign.read_key(args.key) if args.key else None
     bar = ProgressBar(1, "flash", delay=0.5, unit="bytes")
     try:
         res = session.flash(args.image, args.port, protocol=args.protocol, baud=args.baud,
                             verify=args.verify, no_run=args.no_run, target=args.target,
                             address=args.address, data_size=args.data_size, timeout=args.timeout,
-                            image_version=args.image_version, autobaud=args.autobaud,
+                            image_version=args.image_version, autobaud=args.autobaud, key=key,
                             progress=lambda done, total: bar.update(done, total))
     finally:
         bar.close()
@@ -71,6 +84,8 @@ def run(args) -> int:
         ("bytes", f"{res['bytes']} in {res['blocks']} blocks, {res['retries']} retries, "
                   f"{res['seconds']:.2f} s"),
         ("sealed", f"yes, version {res['image_version']}" if res["sealed"] else "no"),
+        ("signed", (f"yes, key id {res['key_id']}" + (" (signed now)" if res["signed_now"] else ""))
+         if res["signed"] else "no"),
         ("sent SHA-256", res["sha256"]),
         ("ran", "yes" if res["ran"] else "no (--no-run)"),
         ("verified", "not asked (--verify)" if res["verified"] is None

@@ -1,4 +1,5 @@
-"""`tripatrol image ...`: what a firmware image is, and sealing it."""
+"""`tripatrol image ...`: what a firmware image is, sealing and signing it,
+and making the lab's signing key."""
 from __future__ import annotations
 
 import argparse
@@ -51,6 +52,8 @@ def register(sub) -> None:
     q.add_argument("file", metavar="FILE", help=".elf, .hex or .bin")
     q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
     q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
+    q.add_argument("--key", metavar="KEYFILE",
+                   help="also check the signature under this key (exit 2 when it does not verify)")
     q.add_argument("--json", action="store_true", help="one JSON object")
     q.set_defaults(func=run_info)
 
@@ -66,11 +69,35 @@ def register(sub) -> None:
                    help="the image version in the trailer (default: kept, or 0)")
     q.set_defaults(func=run_seal)
 
+    q = isub.add_parser("sign", help="write the image sealed and signed with the lab's key",
+                        description="Seal the image (as `image seal`) with trailer flags bit 0 set and "
+                                    "append the signature block: HMAC-SHA256 under KEYFILE over the image "
+                                    "and its trailer (protocol/boot.json \"signature\"). A loader "
+                                    "provisioned with the key runs only images signed with it. OUT ending "
+                                    "in .hex is written as Intel HEX, anything else as a raw .bin.")
+    q.add_argument("file", metavar="IMAGE")
+    q.add_argument("--key", required=True, metavar="KEYFILE", help="the key: hex text or raw bytes")
+    q.add_argument("-o", "--output", required=True, metavar="OUT")
+    q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
+    q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
+    q.add_argument("--version", dest="image_version", type=version, metavar="N",
+                   help="the image version in the trailer (default: kept, or 0)")
+    q.set_defaults(func=run_sign)
+
+    q = isub.add_parser("keygen", help="make a new signing key for the lab",
+                        description="Write 32 random bytes as one line of hex to FILE (mode 0600) and print "
+                                    "the key id. Whoever holds the file can sign images every loader "
+                                    "provisioned with it will run: keep it secret.")
+    q.add_argument("-o", "--output", required=True, metavar="FILE")
+    q.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    q.set_defaults(func=run_keygen)
+
 
 def run_info(args) -> int:
-    from ..image import info, load
+    from ..image import info, load, sign
+    key = sign.read_key(args.key) if args.key else None
     img = load.load(args.file, address=args.address, target=args.target)
-    d = info.describe(img, args.target)
+    d = info.describe(img, args.target, key=key)
     if args.json:
         print_json(d)
     else:
@@ -78,8 +105,12 @@ def run_info(args) -> int:
         for line in d["problems"]:
             print(f"  - {line}")
     if not d["fits"]:
-        raise TripatrolError(f"{img.name} does not fit "
-                             f"{d['target'] or 'any flash map'}: {'; '.join(d['problems'])}")
+        sig = d["signature"]["refusals"]
+        other = [p for p in d["problems"] if p not in sig]
+        if other:
+            raise TripatrolError(f"{img.name} does not fit "
+                                 f"{d['target'] or 'any flash map'}: {'; '.join(d['problems'])}")
+        raise TripatrolError(f"{img.name}: a loader with that key refuses it: {'; '.join(sig)}")
     return 0
 
 
@@ -93,19 +124,52 @@ def run_seal(args) -> int:
     fit.check(img, fmap)
     sealed = trailer.seal(img.data, fmap, img.base, args.image_version)
     t = trailer.parse(sealed)
-    out = args.output
+    _write(args.output, sealed, img.base)
+    print(f"{os.path.basename(args.output)}: {len(sealed)} bytes sealed for {fmap.name} at 0x{img.base:08X}, "
+          f"version {t.version}, image {t.image_len} bytes, CRC-32 0x{t.image_crc:08X}")
+    return 0
+
+
+def _write(out: str, data: bytes, base: int) -> None:
+    """raw, or Intel HEX at base when out ends in .hex"""
     try:
         if out.lower().endswith(".hex"):
             from intelhex import IntelHex
             ih = IntelHex()
-            ih.frombytes(sealed, offset=img.base)
+            ih.frombytes(data, offset=base)
             with open(out, "w") as f:
                 ih.write_hex_file(f)
         else:
             with open(out, "wb") as f:
-                f.write(sealed)
+                f.write(data)
     except OSError as e:
         raise TripatrolError(f"cannot write {out}: {e.strerror or e}") from None
-    print(f"{os.path.basename(out)}: {len(sealed)} bytes sealed for {fmap.name} at 0x{img.base:08X}, "
-          f"version {t.version}, image {t.image_len} bytes, CRC-32 0x{t.image_crc:08X}")
+
+
+def run_sign(args) -> int:
+    from ..image import fit, load, sign, trailer
+    key = sign.read_key(args.key)
+    img = load.load(args.file, address=args.address, target=args.target)
+    fmap = fit.pick_map(img, args.target)
+    if not fmap.trailer:
+        raise TripatrolError(f"{fmap.name} ({fmap.loader}) takes no trailer and checks no signature: "
+                             "nothing to sign (give --target for a tpboot map)")
+    fit.check(img, fmap)
+    signed = sign.sign(img.data, key, fmap, img.base, args.image_version)
+    if len(signed) > fmap.image_max:
+        raise TripatrolError(f"{img.name} signed is {len(signed)} bytes, more than the {fmap.image_max} "
+                             f"bytes {fmap.name}'s run slot takes")
+    t = trailer.parse(signed)
+    _write(args.output, signed, img.base)
+    print(f"{os.path.basename(args.output)}: {len(signed)} bytes signed for {fmap.name} at "
+          f"0x{img.base:08X}, version {t.version}, key id {sign.key_id_text(sign.key_id(key))}, "
+          f"image {t.image_len} bytes, CRC-32 0x{t.image_crc:08X}")
+    return 0
+
+
+def run_keygen(args) -> int:
+    from ..image import sign
+    key = sign.keygen(args.output, force=args.force)
+    print(f"{os.path.basename(args.output)}: a new {len(key)}-byte key, key id "
+          f"{sign.key_id_text(sign.key_id(key))} (mode 0600; whoever holds it can sign images)")
     return 0

@@ -1,5 +1,6 @@
 """`tripatrol flash` as one call: load the image, pick its flash map, check
-that it fits, seal it when the map's loader wants a trailer, send it with
+that it fits, seal it when the map's loader wants a trailer (and, given the
+lab's key, sign it when it is not signed yet), send it with
 the map's protocol, and optionally verify that the device then runs it
 (its HELLO record carries the protocol hash the image's identity block
 names).
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 from typing import Callable, Optional
 
 from ..errors import TripatrolError
-from ..image import fit, ident, load as image_load, trailer as trailer_mod
+from ..image import fit, ident, load as image_load, sign as sign_mod, trailer as trailer_mod
 from ..protocol import boot as bootdesc
 from . import port as port_mod, stellaris, xmodem
 
@@ -40,12 +41,14 @@ class Plan:
     sealed: bool
     version: Optional[int]
     identity: Optional[ident.Identity]
+    key_id: Optional[int] = None      # of the signature the payload carries
+    signed_now: bool = False          # signed here with the key given
 
 
 def plan(path: str, *, protocol: Optional[str] = None, target: Optional[str] = None,
          address: Optional[int] = None, image_version: Optional[int] = None,
          no_run: bool = False, verify: bool = False, tail_small: bool = True,
-         boot: Optional[bootdesc.Boot] = None) -> Plan:
+         key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None) -> Plan:
     boot = boot or bootdesc.get()
     img = image_load.load(path, address=address, target=target, boot=boot)
     fmap = fit.pick_map(img, target, boot)
@@ -59,12 +62,21 @@ def plan(path: str, *, protocol: Optional[str] = None, target: Optional[str] = N
         raise FlashError("--verify needs the image to run: it cannot go with --no-run")
     fit.check(img, fmap, boot)
     t = trailer_mod.parse(img.data, boot)
+    signed_now = False
     if fmap.trailer:
-        payload = trailer_mod.seal(img.data, fmap, img.base, image_version, boot)
+        if key is not None:
+            payload, signed_now = _signed_payload(img, fmap, t, key, image_version, boot)
+        else:
+            payload = trailer_mod.seal(img.data, fmap, img.base, image_version, boot)
         sealed = True
+        if len(payload) > fmap.image_max:
+            raise FlashError(f"{img.name} is {len(payload)} bytes signed, more than the "
+                             f"{fmap.image_max} bytes {fmap.name}'s run slot takes")
     else:
         if image_version is not None:
             raise FlashError(f"--image-version: {fmap.name}'s loader takes no trailer to carry it")
+        if key is not None:
+            raise FlashError(f"--key: {fmap.name}'s loader ({fmap.loader}) checks no signature")
         payload, sealed = img.data, t is not None
     sealed_t = trailer_mod.parse(payload, boot) if sealed else None
     version = sealed_t.version if sealed_t is not None else None
@@ -77,7 +89,25 @@ def plan(path: str, *, protocol: Optional[str] = None, target: Optional[str] = N
         if padded > fmap.image_max:
             raise FlashError(f"with XMODEM's padding the image is {padded} bytes, more than the "
                              f"{fmap.image_max} bytes {fmap.name}'s slot takes: use --protocol stellaris")
-    return Plan(img, fmap, proto, payload, sealed, version, identity)
+    blk = sign_mod.block(payload, boot) if sealed else None
+    return Plan(img, fmap, proto, payload, sealed, version, identity,
+                blk.key_id if blk is not None else None, signed_now)
+
+
+def _signed_payload(img, fmap, t, key: bytes, image_version: Optional[int], boot) -> tuple:
+    """(payload, signed here): an image signed already must be signed with
+    this key and verify under it (it is then kept, or signed again for a new
+    version); any other is signed now."""
+    if t is not None and t.ok and t.signed(boot):
+        ok, why = sign_mod.verify(img.data, key, boot)
+        if not ok:
+            raise FlashError(f"{img.name} is signed, but not for --key: {why}")
+        if image_version is None or image_version == t.version:
+            return trailer_mod.seal(img.data, fmap, img.base, None, boot), False
+    try:
+        return sign_mod.sign(img.data, key, fmap, img.base, image_version, boot), True
+    except sign_mod.SignError as e:
+        raise FlashError(str(e)) from None
 
 
 def wait_hello(port: port_mod.Port, timeout: float, first: bytes = b"") -> dict:
@@ -107,10 +137,10 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
           timeout: float = DEFAULT_TIMEOUT, image_version: Optional[int] = None,
           autobaud: bool = False, tail_small: bool = True,
           progress: Optional[Callable[[int, int], None]] = None,
-          boot: Optional[bootdesc.Boot] = None) -> dict:
+          key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None) -> dict:
     boot = boot or bootdesc.get()
     p = plan(path, protocol=protocol, target=target, address=address, image_version=image_version,
-             no_run=no_run, verify=verify, tail_small=tail_small, boot=boot)
+             no_run=no_run, verify=verify, tail_small=tail_small, key=key, boot=boot)
     if data_size is not None:
         if p.protocol != "stellaris":
             raise FlashError("--data-size is the Stellaris protocol's packet size (use --protocol stellaris)")
@@ -118,6 +148,9 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
     result = {
         "file": path, "port": url, "protocol": p.protocol, "target": p.fmap.name,
         "address": f"0x{p.image.base:08X}", "sealed": p.sealed, "image_version": p.version,
+        "signed": p.key_id is not None,
+        "key_id": sign_mod.key_id_text(p.key_id) if p.key_id is not None else None,
+        "signed_now": p.signed_now,
         "sha256": hashlib.sha256(p.payload).hexdigest(), "crc32": f"0x{zlib.crc32(p.payload):08X}",
         "bytes": 0, "blocks": 0, "retries": 0, "seconds": 0.0, "ran": not no_run, "verified": None,
     }

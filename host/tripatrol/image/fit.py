@@ -5,6 +5,7 @@ slot's base with its vector table there (initial stack pointer in the
 map's RAM, reset vector odd and inside the image), it is no larger than
 the run slot takes (for a tpboot map, sealed, at most slot size - page),
 and it does not touch a reserved region (a boot loader, a state page).
+A signed image counts with its signature block.
 """
 from __future__ import annotations
 
@@ -27,10 +28,11 @@ def body_len(image: Image, boot: Optional[bootdesc.Boot] = None) -> int:
 
 
 def flashed_size(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot] = None) -> int:
-    """Bytes the transfer writes: sealed when the map wants a trailer."""
+    """Bytes the transfer writes: sealed when the map wants a trailer (a
+    signed image with its signature block)."""
     t = trailer_mod.parse(image.data, boot)
     if t is not None:
-        return t.offset + t.size
+        return t.end(boot)
     return trailer_mod.sealed_size(image.size, boot) if fmap.trailer else image.size
 
 

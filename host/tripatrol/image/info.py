@@ -8,14 +8,31 @@ from typing import Optional
 
 from ..errors import TripatrolError
 from ..protocol import boot as bootdesc
-from . import fit, ident, trailer as trailer_mod
+from . import fit, ident, sign, trailer as trailer_mod
 from .load import Image
 
 
+def _signature(image: Image, t, key: Optional[bytes], boot: bootdesc.Boot) -> dict:
+    """Signed or not, by which key id; with a key, whether it verifies."""
+    b = sign.block(image.data, boot) if t is not None else None
+    d = {"signed": b is not None, "key_id": None, "problems": list(b.problems) if b else [],
+         "verified": None}
+    if b is not None and b.key_id is not None:
+        d["key_id"] = sign.key_id_text(b.key_id)
+    if key is not None:
+        ok, why = sign.verify(image.data, key, boot)
+        d["verified"] = ok
+        d["with_key_id"] = sign.key_id_text(sign.key_id(key))
+        if not ok:
+            d["why"] = why
+    return d
+
+
 def describe(image: Image, target: Optional[str] = None,
-             boot: Optional[bootdesc.Boot] = None) -> dict:
+             boot: Optional[bootdesc.Boot] = None, key: Optional[bytes] = None) -> dict:
     """Everything known about the image, JSON-ready.  ``fits`` is False with
-    ``problems`` (one line each) when it does not fit the map (or no map)."""
+    ``problems`` (one line each) when it does not fit the map (or no map),
+    or, with a key, when the image's signature does not verify under it."""
     boot = boot or bootdesc.get()
     t = trailer_mod.parse(image.data, boot)
     body = image.data[:t.offset] if t is not None else image.data
@@ -33,12 +50,18 @@ def describe(image: Image, target: Optional[str] = None,
         "proto_hash": f"0x{identity.proto_hash:08X}" if identity else None,
         "proto_version": identity.proto_version if identity else None,
         "sealed": t is not None, "trailer": t.as_dict(boot) if t is not None else None,
+        "signature": _signature(image, t, key, boot),
         "target": None, "map": None, "fits": False, "problems": [],
     }
+    sig_problems = list(d["signature"]["problems"])
+    if d["signature"].get("why"):
+        sig_problems.append(f"with the key given (id {d['signature']['with_key_id']}): "
+                            + d["signature"]["why"])
+    d["signature"]["refusals"] = sig_problems
     try:
         fmap = fit.pick_map(image, target, boot)
     except TripatrolError as e:
-        d["problems"] = [str(e)]
+        d["problems"] = [str(e)] + sig_problems
         return d
     d["target"] = fmap.name
     d["map"] = {
@@ -49,7 +72,7 @@ def describe(image: Image, target: Optional[str] = None,
         "image_max": fmap.image_max,
     }
     d["flashed_size"] = fit.flashed_size(image, fmap, boot)
-    d["problems"] = fit.problems(image, fmap, boot)
+    d["problems"] = fit.problems(image, fmap, boot) + sig_problems
     d["fits"] = not d["problems"]
     return d
 
@@ -95,5 +118,18 @@ def lines(d: dict) -> list:
                 ("sealed target", f"{t['target']} ({t['target_name'] or 'unknown'})"),
                 ("version", t["version"]), ("image CRC-32", t["image_crc"]),
                 ("image SHA-256", t["sha256"]), ("trailer CRC-32", t["trailer_crc"])]
+    sg = d["signature"]
+    if not sg["signed"]:
+        said = "no"
+    elif sg["key_id"] is None:
+        said = "yes, but " + "; ".join(sg["problems"])
+    else:
+        said = f"yes, key id {sg['key_id']}" + (" (" + "; ".join(sg["problems"]) + ")"
+                                                if sg["problems"] else "")
+    if sg["verified"] is True:
+        said += ", the signature verifies under the key given"
+    elif sg["verified"] is False:
+        said += f"; NOT valid under the key given (id {sg['with_key_id']})"
+    out.append(("signed", said))
     out.append(("fits", "yes" if d["fits"] else "NO"))
     return out

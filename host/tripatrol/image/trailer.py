@@ -4,6 +4,10 @@ complete, intact image for its map from anything else.
 
     sealed = seal(image_bytes, flash_map, version)
     t = parse(sealed)     # None: not sealed; t.ok / t.problems: the check
+
+A signed image (sign.py) is a sealed one with flags bit 0 set and a block
+after the trailer: sealing keeps it whole, and refuses to change what its
+signature covers.
 """
 from __future__ import annotations
 
@@ -43,6 +47,17 @@ class Trailer:
     @property
     def ok(self) -> bool:
         return not self.problems
+
+    def signed(self, boot: Optional[bootdesc.Boot] = None) -> bool:
+        """The trailer says a signature block follows it."""
+        from . import sign
+        return bool(self.flags & sign.layout(boot).flag_signed)
+
+    def end(self, boot: Optional[bootdesc.Boot] = None) -> int:
+        """Where the sealed image ends: after the trailer, or after the
+        signature block when signed."""
+        from . import sign
+        return self.offset + self.size + (sign.layout(boot).size if self.signed(boot) else 0)
 
     def as_dict(self, boot: Optional[bootdesc.Boot] = None) -> dict:
         m = (boot or bootdesc.get()).map_by_code(self.target)
@@ -94,12 +109,12 @@ def parse(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[Trailer
 
 
 def build_trailer(body: bytes, load_addr: int, target: int, version: int,
-                  boot: Optional[bootdesc.Boot] = None) -> bytes:
+                  boot: Optional[bootdesc.Boot] = None, flags: int = 0) -> bytes:
     boot = boot or bootdesc.get()
     lay = boot.trailer
     t = bytearray(lay.size)
     values = {"magic": lay.magic, "format": lay.format, "size": lay.size, "image_len": len(body),
-              "load_addr": load_addr, "target": target, "version": version, "flags": 0,
+              "load_addr": load_addr, "target": target, "version": version, "flags": flags,
               "image_crc": zlib.crc32(body), "sha256": hashlib.sha256(body).digest(), "reserved": 0}
     for f in lay.fields:
         if f.name != "trailer_crc":
@@ -116,7 +131,9 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
     An image that is sealed already is kept as it is when its trailer
     verifies and names this map and address (and `version`, if given);
     otherwise its body is sealed again.  A trailer that does not verify is
-    refused: the bytes before it may be damaged."""
+    refused: the bytes before it may be damaged.  A signed image is kept
+    with its signature block, and never sealed again (that would need the
+    key: sign.sign)."""
     boot = boot or bootdesc.get()
     if version is not None and not 0 <= version <= 0xFFFFFFFF:
         raise SealError(f"version {version} does not fit the trailer's 32 bits")
@@ -126,7 +143,14 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
         if not old.ok:
             raise SealError("the image carries a trailer that does not verify ("
                             + "; ".join(old.problems) + "): refusing to seal it again")
-        if old.target == fmap.code and old.load_addr == load_addr and version in (None, old.version):
+        same = old.target == fmap.code and old.load_addr == load_addr and version in (None, old.version)
+        if old.signed(boot):
+            if not same:
+                raise SealError(f"the image is signed (version {old.version}, target {old.target}, "
+                                f"0x{old.load_addr:08X}): changing what its signature covers needs "
+                                "the key (tripatrol image sign, or --key)")
+            return bytes(data[:old.end(boot)])
+        if same:
             return bytes(data[:old.offset + old.size])
         body = bytes(data[:old.offset])
         return body + build_trailer(body, load_addr, fmap.code, version or 0, boot)

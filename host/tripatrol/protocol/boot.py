@@ -210,6 +210,17 @@ def _map(name: str, d: dict) -> FlashMap:
         ram=_region(d["ram"], "RAM"))
 
 
+@dataclass(frozen=True)
+class SigLayout:
+    """boot.json's "signature": the block after a signed image's trailer."""
+    magic: int
+    size: int
+    flag_signed: int
+    key_min: int
+    key_max: int
+    layout: Layout
+
+
 class Boot:
     """The whole of boot.json."""
 
@@ -232,6 +243,10 @@ class Boot:
                 status={k: Status(k, _hex(v["code"]), v.get("doc", "")) for k, v in s["status"].items()})
             self.image_id = _layout(doc["image_id"], f"{source}: image_id")
             self.trailer = _layout(doc["trailer"], f"{source}: trailer")
+            g = doc["signature"]
+            lay = _layout(g, f"{source}: signature")
+            self.signature = SigLayout(lay.magic, lay.size, int(g["flag_signed"]), int(g["key_min"]),
+                                       int(g["key_max"]), lay)
             self.seal_staged = _hex(doc["seal"]["staged"])
             self.seal_installed = _hex(doc["seal"]["installed"])
             self.maps = {k: _map(k, v) for k, v in doc["maps"].items() if isinstance(v, dict)}

@@ -6,6 +6,11 @@
  * (length, load address, target, version, CRC-32, SHA-256, the trailer's
  * own CRC-32).  tp_image_check reads an image in flash through the flash
  * operations and says whether it may run.  Nothing here writes.
+ *
+ * A map may carry the lab's key (boot.json "signature"): then only a
+ * signed image passes (trailer flags bit 0, then a 40-byte block whose key
+ * id names the key and whose HMAC-SHA256 over the image and its trailer
+ * verifies).  Without a key a signed image's block is ignored.
  */
 #ifndef TRIPATROL_BOOTIMAGE_H
 #define TRIPATROL_BOOTIMAGE_H
@@ -28,13 +33,20 @@ typedef struct tp_bootmap {
     uint32_t slot_size;   /* bytes of each slot */
     uint32_t ram_base;    /* the RAM an image's initial stack pointer must lie in */
     uint32_t ram_size;
+    /* the lab's key (TP_SIG_KEY_MIN..MAX bytes), or NULL and 0: no key,
+     * unsigned images pass.  A key pointer with a length out of range, or
+     * a length without a pointer, refuses every image. */
+    const uint8_t *key;
+    uint32_t key_len;
 } tp_bootmap;
 
-/* The maps of protocol/boot.json, filled from bootproto.h. */
+/* The maps of protocol/boot.json, filled from bootproto.h, without a key
+ * (the platform sets key and key_len when it has one). */
 void tp_bootmap_lm3s8962(tp_bootmap *m);
 void tp_bootmap_qemu(tp_bootmap *m);
 
-/* Largest sealed image (image + trailer) a slot takes. */
+/* Largest sealed image (image + trailer, + the signature block when
+ * signed) a slot takes. */
 uint32_t tp_bootmap_image_max(const tp_bootmap *m);
 
 /* CRC-32/ISO-HDLC (zlib's crc32): crc = tp_crc32(0, data, n) for a whole
@@ -43,13 +55,17 @@ uint32_t tp_crc32(uint32_t crc, const uint8_t *data, size_t n);
 
 typedef enum tp_image_verdict {
     TP_IMAGE_OK = 0,
-    TP_IMAGE_NO_LENGTH,     /* word 7 is erased, zero, unaligned or too large */
+    TP_IMAGE_NO_LENGTH,     /* word 7 is erased, zero, unaligned or too large (a signed
+                               image's block included) */
     TP_IMAGE_NO_TRAILER,    /* no trailer magic at base + length */
     TP_IMAGE_BAD_TRAILER,   /* the trailer's CRC, format, size or length disagree */
     TP_IMAGE_WRONG_TARGET,  /* sealed for another flash map */
     TP_IMAGE_WRONG_ADDRESS, /* linked for another address than the run slot */
     TP_IMAGE_BAD_VECTORS,   /* initial SP outside RAM, or reset vector outside the image */
     TP_IMAGE_BAD_CRC,       /* the image's bytes do not match the trailer's CRC-32 */
+    TP_IMAGE_UNSIGNED,      /* the map has a key, the trailer does not say signed */
+    TP_IMAGE_BAD_SIGNATURE, /* the block's magic, key id or MAC is not the key's */
+    TP_IMAGE_OLD_VERSION,   /* tp_stage_finish with a key: older than the run slot's image */
     TP_IMAGE_VERDICT_COUNT
 } tp_image_verdict;
 
@@ -59,11 +75,14 @@ typedef struct tp_image_info {
     uint32_t image_crc;
     uint32_t entry;       /* the reset vector */
     uint32_t stack;       /* the initial stack pointer */
+    uint32_t flags;       /* the trailer's (bit 0: TP_SIG_FLAG_SIGNED) */
+    uint32_t total;       /* bytes it takes in a slot: image, trailer, the block if signed */
 } tp_image_info;
 
 /* Check the sealed image whose first byte is at flash address `at` (a
- * slot's base), as linked for map->run_base and map->code.  Fills info
- * (when not NULL) on TP_IMAGE_OK. */
+ * slot's base), as linked for map->run_base and map->code, and with
+ * map->key its signature.  Fills info (when not NULL) on TP_IMAGE_OK.
+ * Never TP_IMAGE_OLD_VERSION (that is tp_stage_finish's). */
 tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
                                 tp_image_info *info);
 

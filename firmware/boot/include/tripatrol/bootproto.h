@@ -75,6 +75,64 @@
 #define TP_TRAILER_OFF_RESERVED 64u
 #define TP_TRAILER_OFF_TRAILER_CRC 68u
 
+/* signature: the block after a signed image's trailer */
+#define TP_SIG_MAGIC 0x47535054u
+#define TP_SIG_SIZE 40u
+#define TP_SIG_FLAG_SIGNED 1u
+#define TP_SIG_KEY_MIN 16u
+#define TP_SIG_KEY_MAX 64u
+#define TP_SIG_OFF_MAGIC 0u
+#define TP_SIG_OFF_KEY_ID 4u
+#define TP_SIG_OFF_MAC 8u
+
+/* reflash: the swarm re-flash over the radio */
+#define TP_RF_K 32u
+#define TP_RF_PAYLOAD 26u
+#define TP_RF_TAG_LEN 8u
+#define TP_RF_MSG_DATA 0xE0u
+#define TP_RF_DATA_OFF_TYPE 0u
+#define TP_RF_DATA_OFF_PAGE 1u
+#define TP_RF_DATA_OFF_SEED 2u
+#define TP_RF_DATA_OFF_PAYLOAD 4u
+#define TP_RF_DATA_SIZE 30u
+#define TP_RF_MSG_ANNOUNCE 0xF0u
+#define TP_RF_ANNOUNCE_OFF_TYPE 0u
+#define TP_RF_ANNOUNCE_OFF_SESSION 1u
+#define TP_RF_ANNOUNCE_OFF_VERSION 2u
+#define TP_RF_ANNOUNCE_OFF_SIZE 6u
+#define TP_RF_ANNOUNCE_OFF_K 10u
+#define TP_RF_ANNOUNCE_OFF_PAYLOAD 11u
+#define TP_RF_ANNOUNCE_OFF_PAGES 12u
+#define TP_RF_ANNOUNCE_OFF_SHA8 14u
+#define TP_RF_ANNOUNCE_OFF_TAG8 22u
+#define TP_RF_ANNOUNCE_SIZE 30u
+#define TP_RF_MSG_TAGS 0xF1u
+#define TP_RF_TAGS_OFF_TYPE 0u
+#define TP_RF_TAGS_OFF_SESSION 1u
+#define TP_RF_TAGS_OFF_FIRST 2u
+#define TP_RF_TAGS_OFF_COUNT 3u
+#define TP_RF_TAGS_OFF_TAGS 4u
+#define TP_RF_TAGS_SIZE 28u
+#define TP_RF_MSG_POLL 0xF2u
+#define TP_RF_POLL_OFF_TYPE 0u
+#define TP_RF_POLL_OFF_SESSION 1u
+#define TP_RF_POLL_OFF_PAGE 2u
+#define TP_RF_POLL_OFF_WINDOW 3u
+#define TP_RF_POLL_SIZE 4u
+#define TP_RF_MSG_REPORT 0xF3u
+#define TP_RF_REPORT_OFF_TYPE 0u
+#define TP_RF_REPORT_OFF_ROBOT 1u
+#define TP_RF_REPORT_OFF_SESSION 3u
+#define TP_RF_REPORT_OFF_STATE 4u
+#define TP_RF_REPORT_OFF_PAGE 5u
+#define TP_RF_REPORT_OFF_RANK 6u
+#define TP_RF_REPORT_OFF_VERSION 7u
+#define TP_RF_REPORT_SIZE 11u
+#define TP_RF_STATE_IDLE 0u
+#define TP_RF_STATE_RECEIVING 1u
+#define TP_RF_STATE_VERIFIED 2u
+#define TP_RF_STATE_REFUSED 3u
+
 /* the seal marks in the last 8 bytes of the staging slot */
 #define TP_SEAL_STAGED 0x47415453u
 #define TP_SEAL_INSTALLED 0x54534E49u

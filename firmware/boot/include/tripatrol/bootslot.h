@@ -59,7 +59,11 @@ int tp_stage_begin(tp_stage *s, const tp_bootmap *map, const tp_flash_ops *flash
 int tp_stage_write(tp_stage *s, const uint8_t *data, uint32_t n);
 /* The transfer is complete: check it and, if it verifies, mark it STAGED.
  * The image and its trailer must have come in this transfer (an older
- * trailer left in the slot does not count). */
+ * trailer left in the slot does not count).  With a key in the map its
+ * signature block must have come too (else TP_IMAGE_BAD_SIGNATURE), and
+ * an image older than the run slot's verified one is refused
+ * (TP_IMAGE_OLD_VERSION; the same version may be flashed again).  The run
+ * slot is checked only when its trailer claims a higher version. */
 int tp_stage_finish(tp_stage *s);
 
 typedef enum tp_boot_action {

@@ -1,0 +1,491 @@
+/* reflash_rx.c - the robot's re-flash engine (tripatrol/reflash.h).
+ *
+ * One page at a time: the decoder holds the first page the robot lacks;
+ * packets of other pages are not for it yet.  Nothing reaches the staging
+ * slot before its page tag verified, and nothing is STAGED before the
+ * whole image's signature and version did. */
+#include <string.h>
+
+#include "tripatrol/hmac.h"
+#include "tripatrol/reflash.h"
+
+#define RD_CHUNK 64u
+
+static uint32_t rx_le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static uint16_t rx_le16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | (p[1] << 8));
+}
+
+int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
+{
+    tp_reflash_rx_cfg c;
+    if (rx == NULL)
+        return -1;
+    if (cfg != NULL) {
+        c = *cfg; /* (cfg may be rx's own: a reboot) */
+        cfg = &c;
+    }
+    memset(rx, 0, sizeof *rx);
+    rx->state = TP_RF_STATE_IDLE;
+    /* the map must carry a key: tp_stage_finish checks the signature with it */
+    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->key == NULL ||
+        cfg->key_len < TP_SIG_KEY_MIN || cfg->key_len > TP_SIG_KEY_MAX || cfg->map->key == NULL)
+        return -1;
+    rx->cfg = *cfg;
+    return 0;
+}
+
+static void rx_refuse(tp_reflash_rx *rx)
+{
+    rx->state = TP_RF_STATE_REFUSED;
+    rx->report_due = 0;
+}
+
+static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
+{
+    int r;
+    if (rx->state == TP_RF_STATE_RECEIVING || rx->state == TP_RF_STATE_VERIFIED)
+        rx->count.abandoned++;
+    rx->session = m[1];
+    rx->version = rx_le32(m + 2);
+    rx->size = rx_le32(m + 6);
+    rx->k = m[10];
+    rx->payload = m[11];
+    rx->pages = rx_le16(m + 12);
+    memcpy(rx->sha8, m + 14, 8);
+    rx->page = 0;
+    rx->verified = 0;
+    rx->tag_valid = 0;
+    rx->report_due = 0;
+    (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+    r = tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size);
+    if (r < 0) {
+        if (r == TP_STAGE_ERANGE)
+            rx->count.malformed++;
+        else
+            rx->count.flash++;
+        rx_refuse(rx);
+        return;
+    }
+    rx->state = TP_RF_STATE_RECEIVING;
+    rx->count.started++;
+}
+
+static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    uint8_t tag[TP_RF_TAG_LEN];
+    uint32_t version, size, per;
+    unsigned k, payload, pages;
+    if (len != TP_RF_ANNOUNCE_LEN) {
+        rx->count.malformed++;
+        return;
+    }
+    if (tp_reflash_announce_tag(rx->cfg.key, rx->cfg.key_len, m, tag) < 0 ||
+        !tp_ct_equal(tag, m + 22, TP_RF_TAG_LEN)) {
+        rx->count.forged++;
+        return;
+    }
+    version = rx_le32(m + 2);
+    size = rx_le32(m + 6);
+    k = m[10];
+    payload = m[11];
+    pages = rx_le16(m + 12);
+    per = (uint32_t)k * payload;
+    /* sane: a decodable page, an image that fits the slot, pages that add up */
+    if (k < 1 || k > TP_RLNC_K_MAX || payload < 1 || payload > TP_RLNC_PAYLOAD_MAX ||
+        TP_RF_DATA_HEAD + payload > TP_RF_MSG_MAX || (size & 3u) != 0 ||
+        size < 32u + TP_TRAILER_SIZE + TP_SIG_SIZE || size > tp_bootmap_image_max(rx->cfg.map) ||
+        pages < 1 || pages > TP_RF_PAGES_MAX || pages != (size + per - 1u) / per) {
+        rx->count.malformed++;
+        return;
+    }
+    if (rx->state != TP_RF_STATE_IDLE) {
+        if (version == rx->version) {
+            if (memcmp(m + 14, rx->sha8, 8) != 0) {
+                rx->count.conflict++;
+            } else if (m[1] != rx->session) {
+                /* the same image under a new session: page tags change */
+                rx->session = m[1];
+                rx->tag_valid = 0;
+            }
+            return; /* a repeat */
+        }
+        if (version < rx->version) {
+            rx->count.old_version++;
+            return;
+        }
+    }
+    if (version <= rx->cfg.running) {
+        rx->count.old_version++;
+        if (rx->state == TP_RF_STATE_IDLE) {
+            /* remembered, so that its repeats are not counted again */
+            rx->session = m[1];
+            rx->version = version;
+            memcpy(rx->sha8, m + 14, 8);
+            rx_refuse(rx);
+        }
+        return;
+    }
+    rx_start(rx, m);
+}
+
+/* The trailer in the staging slot is of the version announced (the
+ * signature, and the version against the run slot's, are tp_stage_finish's:
+ * the map carries the key). */
+static int rx_version_ok(tp_reflash_rx *rx)
+{
+    const tp_flash_ops *f = rx->cfg.flash;
+    const uint32_t base = rx->cfg.map->stage_base;
+    uint8_t trailer[TP_TRAILER_SIZE];
+    uint32_t len;
+    f->read(f->ctx, base + TP_TRAILER_LENGTH_VECTOR_OFFSET, trailer, 4);
+    len = rx_le32(trailer);
+    if (len > rx->size || rx->size - len < TP_TRAILER_SIZE)
+        return 0;
+    f->read(f->ctx, base + len, trailer, TP_TRAILER_SIZE);
+    return rx_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version && rx->version > rx->cfg.running;
+}
+
+static void rx_finish(tp_reflash_rx *rx)
+{
+    if (!rx_version_ok(rx)) {
+        rx->count.bad_image++;
+        rx->stage.active = 0; /* nothing is STAGED: the seal page stays erased */
+        rx_refuse(rx);
+        return;
+    }
+    if (tp_stage_finish(&rx->stage) < 0) {
+        rx->count.bad_image++;
+        rx_refuse(rx);
+        return;
+    }
+    rx->state = TP_RF_STATE_VERIFIED;
+    rx->report_due = 0;
+}
+
+static void rx_page_head(const tp_reflash_rx *rx, unsigned page, uint8_t head[10])
+{
+    memcpy(head, "PAGE", 4);
+    head[4] = rx->session;
+    head[5] = (uint8_t)rx->version;
+    head[6] = (uint8_t)(rx->version >> 8);
+    head[7] = (uint8_t)(rx->version >> 16);
+    head[8] = (uint8_t)(rx->version >> 24);
+    head[9] = (uint8_t)page;
+}
+
+static int rx_has_tag(const tp_reflash_rx *rx, unsigned page)
+{
+    const unsigned slot = page % TP_RF_TAG_CACHE;
+    return (rx->tag_valid & (1u << slot)) && rx->tag_page[slot] == page;
+}
+
+/* the page's tag over its bytes: from the decoder (from_flash 0) or read
+ * back from the staging slot (0xFF past the image's end) */
+static int rx_tag_ok(tp_reflash_rx *rx, unsigned page, int from_flash)
+{
+    const uint32_t per = (uint32_t)rx->k * rx->payload, base = page * per;
+    const tp_flash_ops *f = rx->cfg.flash;
+    uint8_t head[10], mac[TP_SHA256_LEN], buf[RD_CHUNK];
+    tp_hmac_sha256_ctx m;
+    uint32_t off;
+    unsigned i;
+    int ok;
+    rx_page_head(rx, page, head);
+    ok = tp_hmac_sha256_init(&m, rx->cfg.key, rx->cfg.key_len) == 0 &&
+         tp_hmac_sha256_update(&m, head, sizeof head) == 0;
+    if (!from_flash) {
+        for (i = 0; ok && i < rx->k; i++)
+            ok = tp_hmac_sha256_update(&m, tp_rlnc_dec_packet(&rx->dec, i), rx->payload) == 0;
+    } else {
+        for (off = 0; ok && off < per; off += RD_CHUNK) {
+            const uint32_t n = per - off < RD_CHUNK ? per - off : RD_CHUNK;
+            uint32_t have = base + off < rx->size ? rx->size - (base + off) : 0;
+            if (have > n)
+                have = n;
+            if (have > 0)
+                f->read(f->ctx, rx->cfg.map->stage_base + base + off, buf, have);
+            memset(buf + have, 0xFF, n - have);
+            ok = tp_hmac_sha256_update(&m, buf, n) == 0;
+        }
+    }
+    ok = tp_hmac_sha256_final(&m, mac) == 0 && ok &&
+         tp_ct_equal(mac, rx->tag[page % TP_RF_TAG_CACHE], TP_RF_TAG_LEN);
+    memset(mac, 0, sizeof mac);
+    return ok;
+}
+
+static int rx_write_page(tp_reflash_rx *rx)
+{
+    const uint32_t per = (uint32_t)rx->k * rx->payload;
+    unsigned i;
+    for (i = 0; i < rx->k; i++) {
+        const uint32_t off = rx->page * per + i * (uint32_t)rx->payload;
+        uint32_t n = rx->payload;
+        if (off >= rx->size)
+            break; /* the last page's padding */
+        if (rx->size - off < n)
+            n = rx->size - off;
+        if (tp_stage_write(&rx->stage, tp_rlnc_dec_packet(&rx->dec, i), n) < 0) {
+            rx->count.flash++;
+            rx_refuse(rx);
+            return -1;
+        }
+    }
+    rx->page++;
+    (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+    return 0;
+}
+
+/* Check the tags of the pages written ahead of them, in order.  One that
+ * fails: the slot holds a page that is not the image's, and it is written
+ * in order only, so the transfer starts again (counted). */
+static void rx_check_written(tp_reflash_rx *rx)
+{
+    while (rx->state == TP_RF_STATE_RECEIVING && rx->verified < rx->page && rx_has_tag(rx, rx->verified)) {
+        if (!rx_tag_ok(rx, rx->verified, 1)) {
+            rx->count.bad_page++;
+            rx->tag_valid = 0;
+            rx->page = rx->verified = 0;
+            (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+            if (tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size) < 0) {
+                rx->count.flash++;
+                rx_refuse(rx);
+            }
+            return;
+        }
+        rx->tag_valid &= (uint8_t)~(1u << (rx->verified % TP_RF_TAG_CACHE));
+        rx->verified++;
+    }
+}
+
+/* After a packet or a TAGS: write what is complete, check what has its tag. */
+static void rx_try_page(tp_reflash_rx *rx)
+{
+    rx_check_written(rx);
+    if (rx->state != TP_RF_STATE_RECEIVING)
+        return;
+    if (tp_rlnc_dec_complete(&rx->dec) && rx->page < rx->pages) {
+        if (rx->verified == rx->page && rx_has_tag(rx, rx->page)) {
+            /* the common case: checked before it reaches the slot */
+            if (!rx_tag_ok(rx, rx->page, 0)) {
+                /* a forged or changed packet went in: start the page again */
+                rx->count.bad_page++;
+                rx->tag_valid &= (uint8_t)~(1u << (rx->page % TP_RF_TAG_CACHE));
+                (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+                return;
+            }
+            rx->tag_valid &= (uint8_t)~(1u << (rx->page % TP_RF_TAG_CACHE));
+            if (rx_write_page(rx) < 0)
+                return;
+            rx->verified = rx->page;
+        } else if ((unsigned)(rx->page - rx->verified) < TP_RF_TAG_CACHE - 1u) {
+            if (rx_write_page(rx) < 0)
+                return; /* its tag is checked when it comes */
+        }
+    }
+    if (rx->verified == rx->pages)
+        rx_finish(rx);
+}
+
+/* pages written, tags awaited, and the decoder complete: nothing moves until TAGS */
+static int rx_tag_wait(const tp_reflash_rx *rx)
+{
+    return rx->verified < rx->page &&
+           (rx->page == rx->pages ||
+            ((unsigned)(rx->page - rx->verified) >= TP_RF_TAG_CACHE - 1u && tp_rlnc_dec_complete(&rx->dec)));
+}
+
+/* Messages of a transfer: an idle robot has no session to compare with;
+ * one that holds a transfer counts those of other sessions. */
+static int rx_in_session(tp_reflash_rx *rx, uint8_t session)
+{
+    if (rx->state == TP_RF_STATE_IDLE)
+        return 0;
+    if ((session & 0x0Fu) != (rx->session & 0x0Fu)) {
+        rx->count.wrong_session++;
+        return 0;
+    }
+    return rx->state == TP_RF_STATE_RECEIVING;
+}
+
+static void rx_data(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    if (len != TP_RF_DATA_HEAD + (rx->state == TP_RF_STATE_RECEIVING ? rx->payload : TP_RF_PAYLOAD)) {
+        rx->count.malformed++;
+        return;
+    }
+    if (!rx_in_session(rx, m[0]))
+        return;
+    if (m[1] != rx->page)
+        return; /* a page it has, or one it cannot take yet */
+    if (tp_rlnc_dec_add(&rx->dec, (uint16_t)(m[2] | (m[3] << 8)), m + TP_RF_DATA_HEAD,
+                        len - TP_RF_DATA_HEAD) == TP_RLNC_INNOVATIVE && tp_rlnc_dec_complete(&rx->dec))
+        rx_try_page(rx);
+}
+
+static void rx_tags(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    unsigned i, n;
+    if (len < 4 || m[3] < 1 || m[3] > TP_RF_TAGS_MAX || len != TP_RF_TAGS_LEN(m[3])) {
+        rx->count.malformed++;
+        return;
+    }
+    if (!rx_in_session(rx, m[1]))
+        return;
+    n = m[3];
+    for (i = 0; i < n; i++) {
+        const unsigned p = (unsigned)m[2] + i;
+        const unsigned slot = p % TP_RF_TAG_CACHE;
+        if (p < rx->verified || p >= rx->verified + TP_RF_TAG_CACHE || p >= rx->pages)
+            continue;
+        memcpy(rx->tag[slot], m + 4 + TP_RF_TAG_LEN * i, TP_RF_TAG_LEN);
+        rx->tag_page[slot] = (uint16_t)p;
+        rx->tag_valid |= (uint8_t)(1u << slot);
+    }
+    rx_try_page(rx);
+}
+
+static unsigned rx_jitter(const tp_reflash_rx *rx, unsigned span)
+{
+    const uint32_t h = ((uint32_t)rx->cfg.robot * 2654435761u) ^ ((uint32_t)rx->polls * 40503u);
+    return span > 1 ? (unsigned)((h >> 16) % span) : 0;
+}
+
+/* What its report says: the first page it lacks and its rank there, or,
+ * when it waits for TAGS, the first page whose tag it lacks with rank k. */
+static void rx_said(const tp_reflash_rx *rx, unsigned *page, unsigned *rank)
+{
+    if (rx_tag_wait(rx)) {
+        *page = rx->verified;
+        *rank = rx->k;
+    } else {
+        *page = rx->page;
+        *rank = tp_rlnc_dec_rank(&rx->dec);
+    }
+}
+
+static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    unsigned w, q, page, rank;
+    if (len != TP_RF_POLL_LEN) {
+        rx->count.malformed++;
+        return;
+    }
+    rx->report_due = 0;
+    w = m[3] ? m[3] : 1u;
+    q = w / 4u ? w / 4u : 1u;
+    rx->polls++;
+    rx->roll_call = m[2] == TP_RF_POLL_ROLL_CALL;
+    if (rx->roll_call) {
+        /* every robot answers, in its own slot: the gateway counts the verified */
+        if (rx->state == TP_RF_STATE_RECEIVING && m[1] != rx->session)
+            rx->count.wrong_session++;
+        rx->report_slot = (uint8_t)(rx->cfg.robot % w);
+        rx->report_due = 1;
+        return;
+    }
+    if (rx->state == TP_RF_STATE_IDLE ||
+        (rx->state == TP_RF_STATE_RECEIVING && m[1] != rx->session)) {
+        /* the gateway must announce (again) */
+        if (rx->state != TP_RF_STATE_IDLE)
+            rx->count.wrong_session++;
+        rx->report_slot = (uint8_t)rx_jitter(rx, q);
+        rx->report_due = 1;
+        return;
+    }
+    if (rx->state != TP_RF_STATE_RECEIVING)
+        return; /* verified or refused: nothing to ask for */
+    rx_said(rx, &page, &rank);
+    if (rank == rx->k) {
+        rx->report_slot = (uint8_t)(w - 1u); /* TAGS wanted: last */
+        rx->report_due = 1;
+    } else if (page < m[2]) {
+        rx->report_slot = (uint8_t)rx_jitter(rx, q);
+        rx->report_due = 1;
+    } else if (page == m[2]) {
+        /* the largest deficit first */
+        rx->report_slot = (uint8_t)(q + (rank * (w - q - (w > q ? 1u : 0u))) / rx->k);
+        rx->report_due = 1;
+    }
+}
+
+/* Another robot's REPORT: one at least as bad as ours says what ours would. */
+static void rx_overhear(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    unsigned page, rank;
+    if (!rx->report_due || rx->roll_call || len != TP_RF_REPORT_LEN)
+        return; /* a roll call's answers are never suppressed */
+    if (rx->state == TP_RF_STATE_IDLE) {
+        if (m[4] == TP_RF_STATE_IDLE)
+            rx->report_due = 0;
+        return;
+    }
+    if (m[4] != TP_RF_STATE_RECEIVING || m[3] != rx->session)
+        return;
+    rx_said(rx, &page, &rank);
+    if (rank == rx->k) {
+        if (m[6] == rx->k && m[5] == page)
+            rx->report_due = 0;
+    } else if (m[6] < rx->k && (m[5] < page || (m[5] == page && m[6] <= rank))) {
+        rx->report_due = 0;
+    }
+}
+
+void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
+{
+    if (rx == NULL || rx->cfg.map == NULL || msg == NULL || len < 1 || msg[0] < 0xE0u)
+        return;
+    if ((msg[0] & 0xF0u) == TP_RF_MSG_DATA) {
+        rx_data(rx, msg, len);
+        return;
+    }
+    switch (msg[0]) {
+    case TP_RF_MSG_ANNOUNCE: rx_announce(rx, msg, len); break;
+    case TP_RF_MSG_TAGS: rx_tags(rx, msg, len); break;
+    case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
+    case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
+    default: rx->count.malformed++; break;
+    }
+}
+
+int tp_reflash_rx_report_slot(const tp_reflash_rx *rx)
+{
+    return rx != NULL && rx->report_due ? rx->report_slot : -1;
+}
+
+size_t tp_reflash_rx_report(tp_reflash_rx *rx, uint8_t *out, size_t cap)
+{
+    unsigned page = 0, rank = 0;
+    uint32_t v;
+    if (rx == NULL || out == NULL || !rx->report_due || cap < TP_RF_REPORT_LEN)
+        return 0;
+    rx->report_due = 0;
+    v = rx->state == TP_RF_STATE_VERIFIED ? rx->version : rx->cfg.running;
+    if (rx->state == TP_RF_STATE_RECEIVING)
+        rx_said(rx, &page, &rank);
+    else if (rx->state == TP_RF_STATE_VERIFIED)
+        page = rx->pages; /* all in */
+    out[0] = TP_RF_MSG_REPORT;
+    out[1] = (uint8_t)rx->cfg.robot;
+    out[2] = (uint8_t)(rx->cfg.robot >> 8);
+    out[3] = rx->session;
+    out[4] = rx->state;
+    out[5] = (uint8_t)page;
+    out[6] = (uint8_t)rank;
+    out[7] = (uint8_t)v;
+    out[8] = (uint8_t)(v >> 8);
+    out[9] = (uint8_t)(v >> 16);
+    out[10] = (uint8_t)(v >> 24);
+    return TP_RF_REPORT_LEN;
+}
+
+unsigned tp_reflash_rx_rank(const tp_reflash_rx *rx)
+{
+    return rx != NULL ? tp_rlnc_dec_rank(&rx->dec) : 0;
+}

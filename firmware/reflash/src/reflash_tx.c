@@ -1,0 +1,486 @@
+/* reflash_tx.c - the gateway's re-flash engine (tripatrol/reflash.h).
+ *
+ * The batch rule (tools/reflash_study.py): a page goes out first as its k
+ * uncoded packets (systematic), then coded repairs, each batch the
+ * smallest that completes the worst robot reported with probability 0.9
+ * (P(Binomial(n, 1 - loss) >= deficit)^m >= 0.9, m the robots reporting
+ * at that page) under the operator's loss estimate (cfg.loss_hint): the
+ * reports cannot give one, as suppression lets mostly the unluckiest
+ * robots speak.  A page's first batch is its k uncoded packets and the
+ * coded ones that make the whole swarm (cfg.swarm) complete it with
+ * probability 0.9.  The end is a roll call (reflash.h): done only when
+ * every robot expected confirmed VERIFIED. */
+#include <string.h>
+
+#include "tripatrol/hmac.h"
+#include "tripatrol/reflash.h"
+
+#define TX_CHUNK 64u
+#define TX_NO_PAGE 0xFFFFu
+#define TX_TARGET 0.9f
+
+static void tx_put32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static uint32_t tx_page_bytes(const tp_reflash_tx *tx, unsigned page)
+{
+    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD, off = page * per;
+    return tx->cfg.size - off < per ? tx->cfg.size - off : per;
+}
+
+static void tx_reset_window(tp_reflash_tx *tx)
+{
+    tx->r_count = 0;
+    tx->r_page = TX_NO_PAGE;
+    tx->r_deficit = 0;
+    tx->r_at_page = 0;
+    tx->r_rank = 0;
+    tx->r_idle = 0;
+    tx->r_tagwait = 0;
+    tx->r_tagpage = 0;
+    tx->r_new = 0;
+}
+
+static unsigned tx_batch(unsigned d, unsigned m, float loss);
+
+/* a batch: the page's k uncoded packets first (systematic) when asked,
+ * then n coded ones */
+static void tx_plan(tp_reflash_tx *tx, int systematic, unsigned n)
+{
+    tx->b_announce = tx->want_announce;
+    tx->want_announce = 0;
+    /* every batch carries the tags of its page and of the two before: a
+     * robot checks a page written before its tag came, so a TAGS lost
+     * costs it nothing while a later one comes (a POLL alone after the
+     * first silent window carries none) */
+    tx->b_tags = systematic || n > 0 || tx->silent <= 1 || tx->want_tags;
+    tx->b_tagpage = (uint16_t)(tx->page >= TP_RF_TAGS_MAX - 1u ? tx->page - (TP_RF_TAGS_MAX - 1u) : 0u);
+    if (tx->b_tagpage + TP_RF_TAGS_MAX > tx->pages)
+        tx->b_tagpage = (uint16_t)(tx->pages > TP_RF_TAGS_MAX ? tx->pages - TP_RF_TAGS_MAX : 0u);
+    tx->want_tags = 0;
+    tx->b_poll = 1;
+    tx->b_roll = 0;
+    tx->b_window = tx->cfg.window;
+    tx->b_seed = 0;
+    tx->b_sys = 0;
+    tx->b_left = 0;
+    if (tx->page >= tx->pages)
+        return;
+    if (systematic) {
+        tx->b_sys = TP_RF_K;
+        tx->passes++;
+    } else if (n > 0) {
+        tx->repairs++;
+    }
+    tx->b_left = (uint16_t)n;
+}
+
+/* a page from nothing (m robots lack all of it): k uncoded packets and
+ * the coded ones that make a batch complete them all with probability 0.9 */
+static void tx_plan_page(tp_reflash_tx *tx, unsigned m)
+{
+    if (tx->page >= tx->served)
+        tx->served = (uint16_t)(tx->page + 1u);
+    tx_plan(tx, 1, tx_batch(TP_RF_K, m, tx->loss) - TP_RF_K);
+}
+
+int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
+{
+    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD;
+    tp_sha256_ctx h;
+    uint8_t chunk[TX_CHUNK], digest[TP_SHA256_LEN];
+    uint32_t off;
+    tp_reflash_tx_cfg c;
+    if (tx == NULL)
+        return -1;
+    if (cfg != NULL)
+        c = *cfg; /* (cfg may be tx's own: init again) */
+    memset(tx, 0, sizeof *tx);
+    tx->status = TP_RF_TX_GAVE_UP;
+    if (cfg == NULL)
+        return -1;
+    cfg = &c;
+    if ( cfg->read == NULL || cfg->size == 0 || cfg->key == NULL ||
+        cfg->key_len < TP_SIG_KEY_MIN || cfg->key_len > TP_SIG_KEY_MAX ||
+        (cfg->size + per - 1u) / per > TP_RF_PAGES_MAX)
+        return -1;
+    tx->cfg = *cfg;
+    if (tx->cfg.window == 0)
+        tx->cfg.window = 16;
+    if (tx->cfg.announce_every == 0)
+        tx->cfg.announce_every = 16;
+    if (tx->cfg.max_rounds_page == 0)
+        tx->cfg.max_rounds_page = 64;
+    if (tx->cfg.quiet == 0)
+        tx->cfg.quiet = 8;
+    if (tx->cfg.confirm == 0)
+        tx->cfg.confirm = 3;
+    if (tx->cfg.swarm == 0)
+        tx->cfg.swarm = 1;
+    if (tx->cfg.confirmed == NULL || tx->cfg.confirmed_len < (tx->cfg.swarm + 7u) / 8u)
+        return -1;
+    memset(tx->cfg.confirmed, 0, tx->cfg.confirmed_len);
+    tx->pages = (uint16_t)((cfg->size + per - 1u) / per);
+    tp_sha256_init(&h);
+    for (off = 0; off < cfg->size; off += TX_CHUNK) {
+        const uint32_t n = cfg->size - off < TX_CHUNK ? cfg->size - off : TX_CHUNK;
+        if (cfg->read(cfg->read_ctx, off, chunk, n) < 0 || tp_sha256_update(&h, chunk, n) < 0)
+            return -1;
+    }
+    if (tp_sha256_final(&h, digest) < 0)
+        return -1;
+    memcpy(tx->sha8, digest, 8);
+    tx->loaded = TX_NO_PAGE;
+    tx->next_seed = TP_RF_K;
+    tx->loss = (float)tx->cfg.loss_hint / 1000.0f;
+    if (tx->loss > 0.95f)
+        tx->loss = 0.95f;
+    tx->status = TP_RF_TX_RUNNING;
+    tx_reset_window(tx);
+    tx->want_announce = 1;
+    tx->want_tags = 1;
+    tx_plan_page(tx, tx->cfg.swarm);
+    /* a robot that misses the first ANNOUNCE misses the first page: say it thrice */
+    tx->b_announce = 3;
+    return 0;
+}
+
+size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap)
+{
+    if (tx == NULL || out == NULL || cap < TP_RF_ANNOUNCE_LEN)
+        return 0;
+    out[0] = TP_RF_MSG_ANNOUNCE;
+    out[1] = tx->cfg.session;
+    tx_put32(out + 2, tx->cfg.version);
+    tx_put32(out + 6, tx->cfg.size);
+    out[10] = TP_RF_K;
+    out[11] = TP_RF_PAYLOAD;
+    out[12] = (uint8_t)tx->pages;
+    out[13] = (uint8_t)(tx->pages >> 8);
+    memcpy(out + 14, tx->sha8, 8);
+    if (tp_reflash_announce_tag(tx->cfg.key, tx->cfg.key_len, out, out + 22) < 0)
+        return 0;
+    return TP_RF_ANNOUNCE_LEN;
+}
+
+/* the tag of one page, read from the image in chunks (0xFF past its end) */
+static int tx_tag(const tp_reflash_tx *tx, unsigned page, uint8_t tag[TP_RF_TAG_LEN])
+{
+    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD, base = page * per, have = tx_page_bytes(tx, page);
+    uint8_t head[10], chunk[TX_CHUNK], mac[TP_SHA256_LEN];
+    tp_hmac_sha256_ctx m;
+    uint32_t off;
+    memcpy(head, "PAGE", 4);
+    head[4] = tx->cfg.session;
+    tx_put32(head + 5, tx->cfg.version);
+    head[9] = (uint8_t)page;
+    if (tp_hmac_sha256_init(&m, tx->cfg.key, tx->cfg.key_len) < 0 ||
+        tp_hmac_sha256_update(&m, head, sizeof head) < 0)
+        return -1;
+    for (off = 0; off < per; off += TX_CHUNK) {
+        const uint32_t n = per - off < TX_CHUNK ? per - off : TX_CHUNK;
+        uint32_t got = off < have ? (have - off < n ? have - off : n) : 0;
+        if (got > 0 && tx->cfg.read(tx->cfg.read_ctx, base + off, chunk, got) < 0)
+            return -1;
+        memset(chunk + got, 0xFF, n - got);
+        if (tp_hmac_sha256_update(&m, chunk, n) < 0)
+            return -1;
+    }
+    if (tp_hmac_sha256_final(&m, mac) < 0)
+        return -1;
+    memcpy(tag, mac, TP_RF_TAG_LEN);
+    return 0;
+}
+
+static size_t tx_tags(tp_reflash_tx *tx, uint8_t *out)
+{
+    const unsigned first = tx->b_tagpage;
+    unsigned n = tx->pages - first, i;
+    if (n > TP_RF_TAGS_MAX)
+        n = TP_RF_TAGS_MAX;
+    out[0] = TP_RF_MSG_TAGS;
+    out[1] = tx->cfg.session;
+    out[2] = (uint8_t)first;
+    out[3] = (uint8_t)n;
+    for (i = 0; i < n; i++)
+        if (tx_tag(tx, first + i, out + 4 + TP_RF_TAG_LEN * i) < 0)
+            return 0;
+    return TP_RF_TAGS_LEN(n);
+}
+
+static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
+{
+    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD, have = tx_page_bytes(tx, tx->page);
+    uint16_t seed;
+    if (tx->loaded != tx->page) {
+        if (tx->cfg.read(tx->cfg.read_ctx, tx->page * per, tx->buf, have) < 0)
+            return 0;
+        tx->loaded = tx->page;
+    }
+    if (systematic) {
+        seed = tx->b_seed++;
+    } else {
+        seed = tx->next_seed;
+        tx->next_seed = tx->next_seed == 0xFFFFu ? TP_RF_K : (uint16_t)(tx->next_seed + 1u);
+    }
+    out[0] = (uint8_t)(TP_RF_MSG_DATA | (tx->cfg.session & 0x0Fu));
+    out[1] = (uint8_t)tx->page;
+    out[2] = (uint8_t)seed;
+    out[3] = (uint8_t)(seed >> 8);
+    if (tp_rlnc_encode(tx->buf, have, TP_RF_K, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
+                       TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
+        return 0;
+    tx->sent_page++;
+    return TP_RF_DATA_LEN;
+}
+
+size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap)
+{
+    size_t n = 0;
+    if (tx == NULL || out == NULL || cap < TP_RF_MSG_MAX || tx->status != TP_RF_TX_RUNNING)
+        return 0;
+    if (tx->b_announce) {
+        tx->b_announce--;
+        n = tp_reflash_tx_announce(tx, out, cap);
+    } else if (tx->b_tags) {
+        tx->b_tags = 0;
+        n = tx_tags(tx, out);
+    } else if (tx->b_sys > 0) {
+        tx->b_sys--;
+        n = tx_data(tx, out, 1);
+    } else if (tx->b_left > 0) {
+        tx->b_left--;
+        n = tx_data(tx, out, 0);
+    } else if (tx->b_poll) {
+        tx->b_poll = 0;
+        out[0] = TP_RF_MSG_POLL;
+        out[1] = tx->cfg.session;
+        out[2] = tx->b_roll ? (uint8_t)TP_RF_POLL_ROLL_CALL : (uint8_t)tx->page;
+        out[3] = tx->b_window;
+        if (tx->b_roll)
+            tx->roll_calls++;
+        n = TP_RF_POLL_LEN;
+    }
+    if (n > 0)
+        tx->sent++;
+    return n;
+}
+
+void tp_reflash_tx_report(tp_reflash_tx *tx, const uint8_t *m, size_t len)
+{
+    unsigned page, rank;
+    if (tx == NULL || m == NULL)
+        return;
+    if (len != TP_RF_REPORT_LEN || m[0] != TP_RF_MSG_REPORT) {
+        tx->bad_reports++;
+        return;
+    }
+    tx->reports++;
+    tx->r_count++;
+    if (m[4] == TP_RF_STATE_IDLE || m[3] != tx->cfg.session) {
+        tx->r_idle = 1; /* it has not heard this transfer's ANNOUNCE */
+        return;
+    }
+    if (m[4] == TP_RF_STATE_REFUSED) {
+        tx->refused_reports++;
+        return;
+    }
+    if (m[4] == TP_RF_STATE_VERIFIED) {
+        const unsigned id = (unsigned)m[1] | ((unsigned)m[2] << 8);
+        const uint32_t v = (uint32_t)m[7] | ((uint32_t)m[8] << 8) | ((uint32_t)m[9] << 16) |
+                           ((uint32_t)m[10] << 24);
+        const uint8_t bit = (uint8_t)(1u << (id & 7u));
+        if (v != tx->cfg.version || id / 8u >= tx->cfg.confirmed_len) {
+            tx->bad_reports++;
+            return;
+        }
+        if (!(tx->cfg.confirmed[id / 8u] & bit)) {
+            tx->cfg.confirmed[id / 8u] |= bit;
+            tx->n_confirmed++;
+            tx->r_new++;
+        }
+        return;
+    }
+    page = m[5];
+    rank = m[6];
+    if (m[4] != TP_RF_STATE_RECEIVING || page >= tx->pages || rank > TP_RF_K) {
+        tx->bad_reports++;
+        return;
+    }
+    if (rank == TP_RF_K) {
+        /* it waits for the tag of `page`: TAGS from there, no DATA */
+        if (!tx->r_tagwait || page < tx->r_tagpage)
+            tx->r_tagpage = (uint16_t)page;
+        tx->r_tagwait = 1;
+        return;
+    }
+    if (tx->r_page == TX_NO_PAGE || page < tx->r_page) {
+        tx->r_page = (uint16_t)page;
+        tx->r_deficit = (uint8_t)(TP_RF_K - rank);
+        tx->r_rank = (uint8_t)rank;
+        tx->r_at_page = 1;
+    } else if (page == tx->r_page) {
+        tx->r_at_page++;
+        if (TP_RF_K - rank > tx->r_deficit) {
+            tx->r_deficit = (uint8_t)(TP_RF_K - rank);
+            tx->r_rank = (uint8_t)rank;
+        }
+    }
+}
+
+/* smallest n >= d with P(Binomial(n, q) >= d)^m >= TX_TARGET (capped) */
+static unsigned tx_batch(unsigned d, unsigned m, float loss)
+{
+    float dist[TP_RF_K + 1], all;
+    const float q = 1.0f - loss;
+    const unsigned cap = 8u * TP_RF_K;
+    unsigned n, j, i;
+    if (d == 0)
+        return 0;
+    if (m < 1)
+        m = 1;
+    if (m > 4096)
+        m = 4096;
+    memset(dist, 0, sizeof dist);
+    dist[0] = 1.0f; /* successes so far, d absorbing */
+    for (n = 1; n <= cap; n++) {
+        dist[d] += dist[d - 1] * q;
+        for (j = d - 1; j > 0; j--)
+            dist[j] = dist[j] * (1.0f - q) + dist[j - 1] * q;
+        dist[0] *= 1.0f - q;
+        if (n < d)
+            continue;
+        for (all = 1.0f, i = 0; i < m; i++)
+            all *= dist[d];
+        if (all >= TX_TARGET)
+            return n;
+    }
+    return cap;
+}
+
+/* Silent windows before the roll call: a robot still lacking is heard
+ * (its POLL and its REPORT both arrive) with probability (1 - loss)^2 a
+ * window; wait until missing it is below 1 in 1000 (at least cfg.quiet,
+ * at most 64).  As many roll calls without a new confirmation end the
+ * transfer INCOMPLETE: a robot alive would have confirmed by then. */
+static unsigned tx_quiet(const tp_reflash_tx *tx)
+{
+    const float q = (1.0f - tx->loss) * (1.0f - tx->loss);
+    float miss = 1.0f;
+    unsigned n = 0;
+    while (n < 64u && (n < tx->cfg.quiet || miss > 0.001f)) {
+        miss *= 1.0f - q;
+        n++;
+    }
+    return n;
+}
+
+/* Silent windows before leaving a page: until a robot still lacking it
+ * would have been heard with probability 0.9 (a clean channel needs one),
+ * at most cfg.confirm. */
+static unsigned tx_confirm(const tp_reflash_tx *tx)
+{
+    const float q = (1.0f - tx->loss) * (1.0f - tx->loss);
+    float miss = 1.0f - q;
+    unsigned n = 1;
+    while (n < tx->cfg.confirm && miss > 0.1f) {
+        miss *= 1.0f - q;
+        n++;
+    }
+    return n;
+}
+
+/* A roll call: a window for the robots not confirmed yet, one slot wider
+ * for each roll call in a row without a new confirmation (two robots
+ * whose ids differ by a multiple of one width do not share the next). */
+static void tx_plan_roll_call(tp_reflash_tx *tx)
+{
+    unsigned w = tx->cfg.swarm > tx->n_confirmed ? tx->cfg.swarm - tx->n_confirmed : 1u;
+    const uint8_t tags = tx->want_tags;
+    w += tx->stale;
+    tx_plan(tx, 0, 0);
+    tx->b_tags = tags;
+    tx->b_roll = 1;
+    tx->b_window = (uint8_t)(w > 255u ? 255u : w);
+}
+
+int tp_reflash_tx_end_window(tp_reflash_tx *tx)
+{
+    const int roll = tx != NULL && tx->b_roll;
+    if (tx == NULL)
+        return TP_RF_TX_GAVE_UP;
+    if (tx->status != TP_RF_TX_RUNNING)
+        return tx->status;
+    tx->rounds++;
+    if (tx->n_confirmed >= tx->cfg.swarm && tx->r_page == TX_NO_PAGE && !tx->r_tagwait) {
+        /* every robot expected said VERIFIED, and none in this transfer lacks anything */
+        tx->status = TP_RF_TX_DONE;
+        return tx->status;
+    }
+    if (tx->r_idle || tx->rounds % tx->cfg.announce_every == 0)
+        tx->want_announce = 1;
+    if (roll) {
+        tx->stale = tx->r_new ? 0 : (uint8_t)(tx->stale < 255u ? tx->stale + 1u : 255u);
+        if (tx->stale >= tx_quiet(tx)) {
+            tx->status = TP_RF_TX_INCOMPLETE;
+            return tx->status;
+        }
+    }
+    if (roll && tx->r_page == TX_NO_PAGE) {
+        /* nobody lacks a page (one may wait for TAGS: they go with it) */
+        tx_plan_roll_call(tx);
+    } else if (tx->r_page != TX_NO_PAGE) {
+        tx->silent = 0;
+        if (tx->r_page != tx->page) {
+            /* a robot lacks an earlier page (it joined late, rebooted or
+             * missed the end of it): serve that one again */
+            tx->page = tx->r_page;
+            tx->backs++;
+            tx->rounds_page = 0;
+            tx->sent_page = 0;
+            tx->want_tags = 1;
+        }
+        if (++tx->rounds_page > tx->cfg.max_rounds_page) {
+            tx->status = TP_RF_TX_GAVE_UP;
+            return tx->status;
+        }
+        if (tx->r_deficit == TP_RF_K)
+            tx_plan_page(tx, tx->r_at_page);
+        else
+            tx_plan(tx, 0, tx_batch(tx->r_deficit, tx->r_at_page, tx->loss));
+    } else if (tx->r_tagwait && tx->page >= tx->pages) {
+        tx->silent = 0; /* not done while a robot waits for a tag */
+        tx_plan(tx, 0, 0);
+    } else {
+        tx->silent++;
+        if (tx->page < tx->pages && tx->silent >= tx_confirm(tx)) {
+            tx->page++;
+            tx->silent = 0;
+            tx->rounds_page = 0;
+            tx->sent_page = 0;
+            if (tx->page < tx->served)
+                tx_plan(tx, 0, 0); /* served before (we went back): ask first */
+            else
+                tx_plan_page(tx, tx->cfg.swarm);
+        } else if (tx->page >= tx->pages &&
+                   tx->silent >= (tx->roll_calls ? tx_confirm(tx) : tx_quiet(tx))) {
+            /* the first roll call after a quiet period; after one sent us
+             * back, the next roll call finds anyone still lacking */
+            tx->silent = 0;
+            tx_plan_roll_call(tx);
+        } else {
+            tx_plan(tx, 0, 0); /* poll again */
+        }
+    }
+    if (tx->r_tagwait) {
+        tx->b_tags = 1;
+        tx->b_tagpage = tx->r_tagpage;
+    }
+    tx_reset_window(tx);
+    return tx->status;
+}

@@ -1,0 +1,203 @@
+/* swarm_main.c - swarm-host: a simulated swarm of robots (host/csrc/
+ * reflash_world.c) behind a TCP port, as a bridge robot's radio would put
+ * it: the host's gateway engine sends its radio messages, each framed
+ * (COBS + CRC-16, firmware/log frame.h), and after each POLL gets back the
+ * reports the gateway heard, each framed, then a frame of the one byte
+ * 0xF2 (the window is over).  A roll call (POLL page 0xFF) is a POLL like
+ * the others: every robot answers it, in the window the POLL names.  At the end of the connection it prints one
+ * line per state and "verified N/M" and exits: 0 when every robot holds
+ * the image (--image) byte for byte, STAGED and verifying, else 1.
+ *
+ *   swarm-host --image FILE --key-hex HEX --robots N --listen PORT
+ *              [--loss P] [--seed S] [--running V]
+ *
+ * --image is the signed image the robots should end with (it sizes their
+ * flash); --listen 0 takes a free port; prints "listening on PORT". */
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "reflash_world.h"
+#include "tripatrol/frame.h"
+
+#define IMG_MAX (256u * 1024u)
+#define RW_REPORTS_MAX 4096u
+
+static int usage(const char *why)
+{
+    fprintf(stderr, "swarm-host: %s\nusage: swarm-host --image FILE --key-hex HEX --robots N "
+                    "--listen PORT [--loss P] [--seed S] [--running V]\n", why);
+    return 2;
+}
+
+static int hexval(int c)
+{
+    return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
+         : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
+}
+
+static int send_frame(int fd, const uint8_t *rec, size_t len)
+{
+    uint8_t wire[TP_FRAME_MAX_WIRE];
+    const size_t n = tp_frame_encode(rec, len, wire, sizeof wire);
+    size_t off = 0;
+    while (off < n) {
+        const ssize_t k = write(fd, wire + off, n - off);
+        if (k <= 0)
+            return -1;
+        off += (size_t)k;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static uint8_t img[IMG_MAX];
+    static tp_rw w;
+    const char *image = NULL, *keyhex = NULL;
+    uint8_t key[TP_SIG_KEY_MAX], rec[TP_FRAME_MAX_RECORD], reports[RW_REPORTS_MAX * TP_RF_REPORT_LEN];
+    long robots = 0, port = -1, running = 0;
+    double loss = 0.0;
+    unsigned long long seed = 0;
+    size_t img_len, key_len, i, need;
+    tp_rw_cfg c;
+    tp_frame_decoder dec;
+    struct sockaddr_in a;
+    socklen_t alen = sizeof a;
+    int lfd, fd, one = 1, k, counts[6] = {0}, ok = 0;
+    void *mem;
+    FILE *f;
+
+    for (k = 1; k < argc; k++) {
+        const char *v = k + 1 < argc ? argv[k + 1] : NULL;
+        char *end = NULL;
+        if (v == NULL)
+            return usage("every option takes a value");
+        if (strcmp(argv[k], "--image") == 0)
+            image = v;
+        else if (strcmp(argv[k], "--key-hex") == 0)
+            keyhex = v;
+        else if (strcmp(argv[k], "--robots") == 0)
+            robots = strtol(v, &end, 10);
+        else if (strcmp(argv[k], "--listen") == 0)
+            port = strtol(v, &end, 10);
+        else if (strcmp(argv[k], "--running") == 0)
+            running = strtol(v, &end, 10);
+        else if (strcmp(argv[k], "--loss") == 0)
+            loss = strtod(v, &end);
+        else if (strcmp(argv[k], "--seed") == 0)
+            seed = strtoull(v, &end, 10);
+        else
+            return usage("unknown option");
+        if (end != NULL && (*end != '\0' || end == v))
+            return usage("a number is not a number");
+        k++;
+    }
+    if (image == NULL || keyhex == NULL || robots < 1 || robots > 65535 || port < 0 || port > 65535 ||
+        !(loss >= 0.0 && loss < 1.0) || running < 0)
+        return usage("--image, --key-hex, --robots 1..65535 and --listen 0..65535 are needed, loss in [0, 1)");
+    key_len = strlen(keyhex) / 2;
+    if (strlen(keyhex) % 2 || key_len < TP_SIG_KEY_MIN || key_len > TP_SIG_KEY_MAX)
+        return usage("--key-hex: 16..64 bytes in hex");
+    for (i = 0; i < key_len; i++) {
+        const int hi = hexval(keyhex[2 * i]), lo = hexval(keyhex[2 * i + 1]);
+        if (hi < 0 || lo < 0)
+            return usage("--key-hex: not hex");
+        key[i] = (uint8_t)(hi * 16 + lo);
+    }
+    f = fopen(image, "rb");
+    if (f == NULL) {
+        fprintf(stderr, "swarm-host: %s: %s\n", image, strerror(errno));
+        return 2;
+    }
+    img_len = fread(img, 1, sizeof img, f);
+    fclose(f);
+
+    memset(&c, 0, sizeof c);
+    c.robots = (int32_t)robots;
+    c.map_code = 0;
+    /* the map: the trailer's target, at the length word 7 names */
+    if (img_len >= 32u) {
+        const uint32_t n = (uint32_t)img[28] | (uint32_t)img[29] << 8 | (uint32_t)img[30] << 16 |
+                           (uint32_t)img[31] << 24;
+        if (n < img_len && img_len - n >= TP_TRAILER_SIZE) {
+            const uint8_t *t = img + n;
+            c.map_code = (uint32_t)t[16] | (uint32_t)t[17] << 8 | (uint32_t)t[18] << 16 | (uint32_t)t[19] << 24;
+            c.version = (uint32_t)t[20] | (uint32_t)t[21] << 8 | (uint32_t)t[22] << 16 | (uint32_t)t[23] << 24;
+        }
+    }
+    c.loss = loss;
+    c.seed = seed;
+    c.key = key;
+    c.key_len = (uint32_t)key_len;
+    c.image = img;
+    c.image_size = (uint32_t)img_len;
+    c.running = (uint32_t)running;
+    need = tp_rw_mem_size(&c);
+    mem = need ? aligned_alloc(8, (need + 7u) / 8u * 8u) : NULL;
+    if (mem == NULL || tp_rw_init(&w, &c, mem, (need + 7u) / 8u * 8u) < 0) {
+        fprintf(stderr, "swarm-host: %s: not a signed image for a tpboot map under this key\n", image);
+        return 2;
+    }
+
+    lfd = socket(AF_INET, SOCK_STREAM, 0);
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (lfd < 0 || setsockopt(lfd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) < 0 ||
+        bind(lfd, (struct sockaddr *)&a, sizeof a) < 0 || listen(lfd, 1) < 0 ||
+        getsockname(lfd, (struct sockaddr *)&a, &alen) < 0) {
+        fprintf(stderr, "swarm-host: 127.0.0.1:%ld: %s\n", port, strerror(errno));
+        return 2;
+    }
+    printf("listening on %u\n", (unsigned)ntohs(a.sin_port));
+    fflush(stdout);
+    fd = accept(lfd, NULL, NULL);
+    if (fd < 0) {
+        fprintf(stderr, "swarm-host: accept: %s\n", strerror(errno));
+        return 2;
+    }
+    tp_frame_decoder_init(&dec);
+    for (;;) {
+        uint8_t buf[512];
+        const ssize_t n = read(fd, buf, sizeof buf);
+        ssize_t j;
+        if (n <= 0)
+            break;
+        for (j = 0; j < n; j++) {
+            const int len = tp_frame_decoder_feed(&dec, buf[j], rec);
+            size_t r, count;
+            if (len <= 0 || (size_t)len > TP_RF_MSG_MAX)
+                continue;
+            tp_rw_radio(&w, rec, (size_t)len);
+            if (rec[0] != TP_RF_MSG_POLL)
+                continue;
+            count = tp_rw_window(&w, reports, sizeof reports);
+            for (r = 0; r < count; r++)
+                if (send_frame(fd, reports + r * TP_RF_REPORT_LEN, TP_RF_REPORT_LEN) < 0)
+                    break;
+            rec[0] = TP_RF_MSG_POLL; /* the window is over */
+            (void)send_frame(fd, rec, 1);
+        }
+    }
+    close(fd);
+    close(lfd);
+    for (k = 0; k < (int)robots; k++) {
+        tp_rw_info info;
+        tp_rw_robot_info(&w, k, &info);
+        ok += info.state == TP_RF_STATE_VERIFIED && info.staged_ok;
+        counts[info.state >= 0 ? info.state & 3 : info.state == -1 ? 4 : 5]++;
+    }
+    printf("idle %d receiving %d verified %d refused %d absent %d dead %d\n", counts[0], counts[1], counts[2],
+           counts[3], counts[4], counts[5]);
+    printf("verified %d/%ld, frames dropped %u\n", ok, robots,
+           (unsigned)(dec.dropped[0] + dec.dropped[1] + dec.dropped[2] + dec.dropped[3]));
+    free(mem);
+    return ok == robots ? 0 : 1;
+}

@@ -1,0 +1,6 @@
+"""Re-flashing a swarm over the radio: the robots' and the gateway's
+engines (firmware/reflash) in a simulated world of N robots
+(host/csrc/reflash_world.c), run through ``run_swarm``; the gateway engine
+alone (``Gateway``) for robots behind a bridge robot or swarm-host."""
+from .gateway import Gateway  # noqa: F401
+from .world import FAULT_KINDS, ReflashError, run_swarm  # noqa: F401

@@ -1,0 +1,524 @@
+/* test_reflash.c - the swarm re-flash engines (tripatrol/reflash.h) in the
+ * simulated world (host/csrc/reflash_world.h): every robot ends with the
+ * image byte for byte and verified, at any loss, through every fault; a
+ * forged or changed packet never reaches a staged image; a robot with
+ * another key or running the version refuses.  The end is a roll call:
+ * done only when every robot confirmed VERIFIED, else incomplete. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "reflash_world.h"
+#include "tripatrol/hmac.h"
+
+static const uint8_t KEY[32] = "tripatrol lab key for the tests";
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+/* A signed image for the qemu map: image_len bytes, trailer, signature. */
+static uint32_t img_signed(uint8_t *img, uint32_t image_len, uint32_t version, uint32_t seed,
+                           const uint8_t *key, size_t key_len)
+{
+    tp_bootmap m;
+    uint8_t *t = img + image_len, *s, id[32];
+    uint32_t i, x = seed * 2654435761u + 1u;
+    tp_bootmap_qemu(&m);
+    for (i = 0; i < image_len; i++) {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        img[i] = (uint8_t)x;
+    }
+    put32(img, m.ram_base + m.ram_size);
+    put32(img + 4, m.run_base + 0x41u);
+    for (i = 2; i < 7; i++)
+        put32(img + 4 * i, m.run_base + 0x43u);
+    put32(img + TP_TRAILER_LENGTH_VECTOR_OFFSET, image_len);
+    memset(t, 0, TP_TRAILER_SIZE);
+    put32(t + TP_TRAILER_OFF_MAGIC, TP_TRAILER_MAGIC);
+    t[4] = TP_TRAILER_FORMAT;
+    t[6] = TP_TRAILER_SIZE;
+    put32(t + TP_TRAILER_OFF_IMAGE_LEN, image_len);
+    put32(t + TP_TRAILER_OFF_LOAD_ADDR, m.run_base);
+    put32(t + TP_TRAILER_OFF_TARGET, m.code);
+    put32(t + TP_TRAILER_OFF_VERSION, version);
+    put32(t + TP_TRAILER_OFF_FLAGS, TP_SIG_FLAG_SIGNED);
+    put32(t + TP_TRAILER_OFF_IMAGE_CRC, tp_crc32(0, img, image_len));
+    tp_sha256(img, image_len, t + TP_TRAILER_OFF_SHA256);
+    put32(t + TP_TRAILER_OFF_TRAILER_CRC, tp_crc32(0, t, TP_TRAILER_OFF_TRAILER_CRC));
+    s = t + TP_TRAILER_SIZE;
+    put32(s + TP_SIG_OFF_MAGIC, TP_SIG_MAGIC);
+    tp_sha256(key, key_len, id);
+    memcpy(s + TP_SIG_OFF_KEY_ID, id, 4);
+    tp_hmac_sha256(key, key_len, img, image_len + TP_TRAILER_SIZE, s + TP_SIG_OFF_MAC);
+    return image_len + TP_TRAILER_SIZE + TP_SIG_SIZE;
+}
+
+#define IMG_LEN 4000u
+#define IMG_MAX (IMG_LEN + 1024u)
+static uint8_t img1[IMG_MAX], img2[IMG_MAX + 2048u];
+static uint32_t n1, n2;
+static uint64_t arena[(16u * 8192u) / 8u + 16u * 1024u];
+static tp_rw world;
+
+static void cfg_default(tp_rw_cfg *c, int robots, double loss, uint64_t seed)
+{
+    memset(c, 0, sizeof *c);
+    c->robots = robots;
+    c->map_code = TP_MAP_TPBOOT_QEMU_CODE;
+    c->loss = loss;
+    c->seed = seed;
+    c->key = KEY;
+    c->key_len = sizeof KEY;
+    c->image = img1;
+    c->image_size = n1;
+    c->version = 5;
+    c->image2 = img2;
+    c->image2_size = n2;
+    c->version2 = 6;
+    c->running = 4;
+}
+
+static int run(const tp_rw_cfg *c)
+{
+    const size_t need = tp_rw_mem_size(c);
+    CHECK(need > 0 && need <= sizeof arena);
+    if (need == 0 || need > sizeof arena || tp_rw_init(&world, c, arena, sizeof arena) < 0)
+        return -1;
+    while (tp_rw_round(&world))
+        ;
+    return world.done;
+}
+
+static int robot_ok(int i)
+{
+    tp_rw_info info;
+    return tp_rw_robot_info(&world, i, &info) == 0 && info.state == TP_RF_STATE_VERIFIED && info.staged_ok;
+}
+
+static tp_reflash_counts counts(int i)
+{
+    tp_rw_info info;
+    memset(&info, 0, sizeof info);
+    (void)tp_rw_robot_info(&world, i, &info);
+    return info.count;
+}
+
+static uint32_t total(size_t field)
+{
+    uint32_t sum = 0;
+    int i;
+    for (i = 0; i < world.cfg.robots; i++) {
+        tp_reflash_counts c = counts(i);
+        uint32_t v;
+        memcpy(&v, (const uint8_t *)&c + field, sizeof v);
+        sum += v;
+    }
+    return sum;
+}
+#define TOTAL(f) total(offsetof(tp_reflash_counts, f))
+
+static int robot_confirmed(int i)
+{
+    tp_rw_info info;
+    return tp_rw_robot_info(&world, i, &info) == 0 && info.confirmed;
+}
+
+/* the radio's count is every message the gateway sent and every report */
+static void packets_honest(void)
+{
+    CHECK_EQ(world.t.radio_packets, world.t.gateway_packets + world.t.reports);
+}
+
+static void all_ok(const char *what)
+{
+    int i, bad = 0;
+    for (i = 0; i < world.cfg.robots; i++)
+        if (!robot_ok(i))
+            bad++;
+    if (bad) {
+        fprintf(stderr, "%s: %d robots not verified (robots %d, loss %.2f, done %d, rounds %d)\n", what, bad,
+                world.cfg.robots, world.cfg.loss, world.done, world.round);
+        for (i = 0; i < world.cfg.robots; i++) {
+            tp_rw_info info;
+            (void)tp_rw_robot_info(&world, i, &info);
+            if (!robot_ok(i))
+                fprintf(stderr, "  robot %d: state %d page %d/%d rank %d staged %d bad_page %u\n", i,
+                        (int)info.state, (int)info.page, (int)info.pages, (int)info.rank, (int)info.staged_ok,
+                        (unsigned)info.count.bad_page);
+        }
+    }
+    CHECK_EQ(bad, 0);
+}
+
+static void test_losses(void)
+{
+    static const double loss[] = {0.0, 0.3, 0.5};
+    static const int robots[] = {1, 5, 16};
+    tp_rw_cfg c;
+    unsigned a, b;
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++) {
+            cfg_default(&c, robots[b], loss[a], 11 + a * 3 + b);
+            CHECK_EQ(run(&c), 1);
+            all_ok("losses");
+            CHECK_EQ(world.tx.n_confirmed, (uint32_t)robots[b]);
+            CHECK(world.t.reports >= (uint64_t)robots[b]); /* every robot answered the roll call */
+            packets_honest();
+            CHECK(world.t.data_packets >= world.t.image_packets);
+            if (loss[a] == 0.0)
+                CHECK_EQ(world.t.data_packets, world.t.image_packets);
+        }
+}
+
+static void test_bursts(void)
+{
+    tp_rw_cfg c;
+    cfg_default(&c, 16, 0.05, 3);
+    c.burst = 1;
+    c.p_enter = 0.03;
+    c.p_leave = 0.1;
+    c.loss_bad = 0.9;
+    CHECK_EQ(run(&c), 1);
+    all_ok("bursts");
+}
+
+static void test_die_reboot_join(void)
+{
+    tp_rw_fault f[3] = {{3, TP_RW_DIE, 2, 0}, {4, TP_RW_REBOOT, 5, 0}, {9, TP_RW_JOIN, 7, 0}};
+    tp_rw_cfg c;
+    tp_rw_info info;
+    int i;
+    cfg_default(&c, 10, 0.3, 5);
+    c.faults = f;
+    c.n_faults = 3;
+    /* robot 2 never confirms: incomplete, after a bounded number of roll calls */
+    CHECK_EQ(run(&c), 4);
+    CHECK(world.round < 2000);
+    CHECK_EQ(world.tx.status, TP_RF_TX_INCOMPLETE);
+    CHECK_EQ(world.tx.n_confirmed, 9);
+    CHECK(world.tx.stale >= 8 && world.tx.stale <= 64);
+    CHECK(world.tx.roll_calls >= world.tx.stale);
+    for (i = 0; i < 10; i++)
+        if (i != 2)
+            CHECK(robot_ok(i) && robot_confirmed(i));
+    CHECK(!robot_confirmed(2));
+    packets_honest();
+    CHECK(tp_rw_robot_info(&world, 2, &info) == 0 && info.state == -2 && !info.staged_ok);
+    CHECK(counts(5).started >= 1); /* RAM lost: the count restarted with it */
+}
+
+static void test_forged_and_junk(void)
+{
+    tp_rw_fault f[3] = {{1, TP_RW_FORGE, 0, 0}, {2, TP_RW_JUNK, 0, 20}, {5, TP_RW_FORGE, 0, 0}};
+    tp_rw_cfg c;
+    cfg_default(&c, 12, 0.2, 7);
+    c.faults = f;
+    c.n_faults = 3;
+    CHECK_EQ(run(&c), 1);
+    all_ok("forged and junk");
+    CHECK(TOTAL(forged) > 0);
+    CHECK(TOTAL(bad_page) > 0);
+    CHECK_EQ(TOTAL(bad_image), 0);
+}
+
+static void test_changed_byte(void)
+{
+    /* a payload byte: the page decodes wrong, fails its tag, is served again */
+    tp_rw_fault f[1] = {{0, TP_RW_CORRUPT, 0, 10}};
+    tp_rw_cfg c;
+    cfg_default(&c, 8, 0.0, 9);
+    c.faults = f;
+    c.n_faults = 1;
+    CHECK_EQ(run(&c), 1);
+    all_ok("changed byte");
+    CHECK_EQ(TOTAL(bad_page), 8);
+    CHECK(world.t.data_packets > world.t.image_packets);
+}
+
+static void test_wrong_key_and_old(void)
+{
+    tp_rw_fault f[2] = {{0, TP_RW_WRONG_KEY, 1, 0}, {0, TP_RW_RUNNING, 3, 5}};
+    tp_rw_cfg c;
+    tp_rw_info info;
+    int i;
+    cfg_default(&c, 6, 0.1, 13);
+    c.faults = f;
+    c.n_faults = 2;
+    CHECK_EQ(run(&c), 4); /* two robots never confirm */
+    CHECK_EQ(world.tx.n_confirmed, 4);
+    CHECK(world.tx.refused_reports > 0);
+    for (i = 0; i < 6; i++)
+        if (i != 1 && i != 3)
+            CHECK(robot_ok(i) && robot_confirmed(i));
+    CHECK(tp_rw_robot_info(&world, 1, &info) == 0 && info.state == TP_RF_STATE_IDLE && !info.staged_ok);
+    CHECK(info.count.forged > 0);
+    CHECK(tp_rw_robot_info(&world, 3, &info) == 0 && info.state == TP_RF_STATE_REFUSED && !info.staged_ok);
+    CHECK_EQ(info.count.old_version, 1);
+}
+
+static void test_second_image(void)
+{
+    tp_rw_fault f[1] = {{4, TP_RW_IMAGE2, 0, 0}};
+    tp_rw_cfg c;
+    cfg_default(&c, 10, 0.3, 17);
+    c.faults = f;
+    c.n_faults = 1;
+    CHECK_EQ(run(&c), 1);
+    CHECK(world.img == img2);
+    all_ok("second image");
+    CHECK(TOTAL(abandoned) >= 5); /* those that had begun the first (or finished it) */
+}
+
+static void test_bad_signature(void)
+{
+    /* the gateway serves an image whose signature is not the key's: the
+     * pages verify (tags are the gateway's), the image does not */
+    static uint8_t bad[IMG_MAX];
+    tp_rw_cfg c;
+    int i;
+    memcpy(bad, img1, n1);
+    bad[n1 - 1] ^= 1u;
+    cfg_default(&c, 4, 0.1, 19);
+    c.image = bad;
+    CHECK_EQ(run(&c), 4);
+    CHECK_EQ(world.tx.n_confirmed, 0);
+    for (i = 0; i < 4; i++) {
+        tp_rw_info info;
+        CHECK(tp_rw_robot_info(&world, i, &info) == 0 && info.state == TP_RF_STATE_REFUSED);
+        CHECK_EQ(info.count.bad_image, 1);
+        CHECK(!info.staged_ok);
+        CHECK(world.bots[i].mem[(world.slot_pages - 1u) * 1024u + 1016u] == 0xFFu); /* not STAGED */
+    }
+}
+
+static void test_resend_costs_more(void)
+{
+    tp_rw_cfg c;
+    uint64_t rlnc;
+    cfg_default(&c, 16, 0.3, 21);
+    CHECK_EQ(run(&c), 1);
+    rlnc = world.t.data_packets;
+    c.scheme = TP_RW_RESEND;
+    CHECK_EQ(run(&c), 1);
+    all_ok("resend");
+    CHECK(world.t.data_packets > rlnc); /* on 5 pages: the control messages are the 32 KB test's (pytest) */
+}
+
+static void test_messages_refused(void)
+{
+    /* lengths and fields out of range, straight at one robot */
+    tp_rw_cfg c;
+    tp_reflash_rx *rx;
+    uint8_t m[TP_RF_MSG_MAX + 2];
+    cfg_default(&c, 1, 0.0, 23);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    rx = &world.bots[0].rx;
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN - 1);
+    CHECK_EQ(rx->count.malformed, 1);
+    m[10] = 0; /* k = 0, tag no longer matches: forged first */
+    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(rx->count.forged, 1);
+    CHECK_EQ(rx->state, TP_RF_STATE_IDLE);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
+    m[0] = TP_RF_MSG_DATA | 1u;
+    tp_reflash_rx_hear(rx, m, TP_RF_DATA_LEN + 1);
+    CHECK_EQ(rx->count.malformed, 2);
+    m[0] = TP_RF_MSG_DATA | 2u;
+    tp_reflash_rx_hear(rx, m, TP_RF_DATA_LEN);
+    CHECK_EQ(rx->count.wrong_session, 1);
+    m[0] = TP_RF_MSG_TAGS;
+    m[3] = 4;
+    tp_reflash_rx_hear(rx, m, TP_RF_TAGS_LEN(4));
+    CHECK_EQ(rx->count.malformed, 3);
+    m[0] = TP_RF_MSG_POLL;
+    tp_reflash_rx_hear(rx, m, 5);
+    CHECK_EQ(rx->count.malformed, 4);
+    CHECK_EQ(tp_reflash_rx_rank(rx), 0);
+}
+
+/* A page written before its tag came, with a changed packet in it: when
+ * the tag comes the page fails, the transfer starts again, and the good
+ * packets then complete it (the check after writing, read back). */
+static void test_tag_checked_after_writing(void)
+{
+    tp_rw_cfg c;
+    tp_reflash_rx *rx;
+    uint8_t m[TP_RF_MSG_MAX], tags[TP_RF_MSG_MAX];
+    size_t n, tags_n = 0;
+    int pass, changed = 0;
+    cfg_default(&c, 1, 0.0, 29);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    rx = &world.bots[0].rx;
+    for (pass = 0; pass < 2; pass++) {
+        /* the gateway's first batch, TAGS held back, one DATA changed on the first pass */
+        CHECK(tp_reflash_tx_init(&world.tx, &world.tx.cfg) == 0);
+        while ((n = tp_reflash_tx_next(&world.tx, m, sizeof m)) > 0) {
+            if (m[0] == TP_RF_MSG_TAGS) {
+                memcpy(tags, m, n);
+                tags_n = n;
+                continue;
+            }
+            if (pass == 0 && (m[0] & 0xF0u) == TP_RF_MSG_DATA && m[2] == 3 && !changed) {
+                m[TP_RF_DATA_HEAD + 5] ^= 0x20u;
+                changed = 1;
+            }
+            tp_reflash_rx_hear(rx, m, n);
+        }
+        if (pass == 0) {
+            CHECK_EQ(rx->page, 1);      /* written, unchecked */
+            CHECK_EQ(rx->verified, 0);
+            tp_reflash_rx_hear(rx, tags, tags_n);
+            CHECK_EQ(rx->count.bad_page, 1);
+            CHECK_EQ(rx->page, 0);      /* from the start again */
+            CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
+        } else {
+            tp_reflash_rx_hear(rx, tags, tags_n);
+            CHECK_EQ(rx->verified, 1);
+            CHECK_EQ(rx->count.bad_page, 1);
+        }
+    }
+    CHECK(memcmp(world.bots[0].mem, img1, TP_RF_K * TP_RF_PAYLOAD) == 0);
+}
+
+/* Lossy runs end only when every robot is verified and confirmed (a quiet
+ * period alone once ended with a robot a page short). */
+static void test_roll_call_at_half_loss(void)
+{
+    tp_rw_cfg c;
+    uint64_t seed;
+    int i;
+    for (seed = 1; seed <= 8; seed++) {
+        cfg_default(&c, 16, 0.5, seed);
+        CHECK_EQ(run(&c), 1);
+        all_ok("half loss");
+        CHECK_EQ(world.tx.n_confirmed, 16);
+        for (i = 0; i < 16; i++)
+            CHECK(robot_confirmed(i));
+        CHECK(world.tx.roll_calls >= 1);
+        packets_honest();
+    }
+}
+
+/* A robot's REPORT for the gateway, by hand. */
+static void report_of(uint8_t *m, unsigned robot, unsigned session, unsigned state, unsigned page,
+                      unsigned rank, uint32_t version)
+{
+    m[0] = TP_RF_MSG_REPORT;
+    m[1] = (uint8_t)robot;
+    m[2] = (uint8_t)(robot >> 8);
+    m[3] = (uint8_t)session;
+    m[4] = (uint8_t)state;
+    m[5] = (uint8_t)page;
+    m[6] = (uint8_t)rank;
+    put32(m + 7, version);
+}
+
+/* A normal POLL's report is suppressed by one at least as bad; a roll
+ * call's never is, and every robot answers it in slot id mod window,
+ * verified or idle.  The gateway confirms a robot once, and only a
+ * VERIFIED report of its version from an id its bitmap holds. */
+static void test_roll_call_not_suppressed(void)
+{
+    tp_rw_cfg c;
+    tp_reflash_rx *a, *b, *idle;
+    uint8_t m[TP_RF_MSG_MAX], rep[TP_RF_REPORT_LEN], poll[TP_RF_POLL_LEN];
+    cfg_default(&c, 3, 0.0, 31);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    a = &world.bots[0].rx;
+    b = &world.bots[1].rx;
+    idle = &world.bots[2].rx;
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    tp_reflash_rx_hear(a, m, TP_RF_ANNOUNCE_LEN);
+    tp_reflash_rx_hear(b, m, TP_RF_ANNOUNCE_LEN);
+    CHECK(a->state == TP_RF_STATE_RECEIVING && b->state == TP_RF_STATE_RECEIVING);
+    poll[0] = TP_RF_MSG_POLL;
+    poll[1] = world.tx.cfg.session;
+    poll[2] = 0;
+    poll[3] = 16;
+    tp_reflash_rx_hear(a, poll, sizeof poll);
+    tp_reflash_rx_hear(b, poll, sizeof poll);
+    CHECK(tp_reflash_rx_report_slot(b) >= 0);
+    CHECK_EQ(tp_reflash_rx_report(a, rep, sizeof rep), TP_RF_REPORT_LEN);
+    tp_reflash_rx_hear(b, rep, sizeof rep); /* as bad as its own: quiet */
+    CHECK_EQ(tp_reflash_rx_report_slot(b), -1);
+    /* the roll call: all three, in their own slots, heard reports or not */
+    poll[2] = TP_RF_POLL_ROLL_CALL;
+    poll[3] = 2;
+    tp_reflash_rx_hear(a, poll, sizeof poll);
+    tp_reflash_rx_hear(b, poll, sizeof poll);
+    tp_reflash_rx_hear(idle, poll, sizeof poll);
+    CHECK_EQ(tp_reflash_rx_report_slot(a), 0);
+    CHECK_EQ(tp_reflash_rx_report_slot(b), 1);
+    CHECK_EQ(tp_reflash_rx_report_slot(idle), 0);
+    CHECK_EQ(tp_reflash_rx_report(a, rep, sizeof rep), TP_RF_REPORT_LEN);
+    tp_reflash_rx_hear(b, rep, sizeof rep);
+    tp_reflash_rx_hear(idle, rep, sizeof rep);
+    CHECK_EQ(tp_reflash_rx_report_slot(b), 1);
+    CHECK_EQ(tp_reflash_rx_report_slot(idle), 0);
+    CHECK_EQ(tp_reflash_rx_report(idle, rep, sizeof rep), TP_RF_REPORT_LEN);
+    CHECK_EQ(rep[4], TP_RF_STATE_IDLE);
+    /* a verified robot answers too, saying all its pages are in */
+    b->state = TP_RF_STATE_VERIFIED;
+    tp_reflash_rx_hear(b, poll, sizeof poll);
+    CHECK_EQ(tp_reflash_rx_report_slot(b), 1);
+    CHECK_EQ(tp_reflash_rx_report(b, rep, sizeof rep), TP_RF_REPORT_LEN);
+    CHECK(rep[4] == TP_RF_STATE_VERIFIED && rep[5] == b->pages && rep[1] == 1);
+    /* the gateway: confirmed once; another version or an id beyond its bitmap is not */
+    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
+    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
+    CHECK_EQ(world.tx.n_confirmed, 1);
+    CHECK_EQ(world.confirmed[0], 0x02);
+    report_of(rep, 2, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 4);
+    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
+    report_of(rep, 64, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
+    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
+    CHECK_EQ(world.tx.n_confirmed, 1);
+    CHECK_EQ(world.tx.bad_reports, 2);
+}
+
+/* The gateway needs its bitmap: none, or one short of the swarm, is refused. */
+static void test_gateway_needs_a_bitmap(void)
+{
+    tp_rw_cfg c;
+    tp_reflash_tx_cfg tc;
+    cfg_default(&c, 1, 0.0, 37);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    tc = world.tx.cfg;
+    tc.swarm = 9;
+    tc.confirmed_len = 1;
+    CHECK(tp_reflash_tx_init(&world.tx, &tc) < 0);
+    tc.confirmed = NULL;
+    tc.confirmed_len = 8;
+    CHECK(tp_reflash_tx_init(&world.tx, &tc) < 0);
+}
+
+int main(void)
+{
+    n1 = img_signed(img1, IMG_LEN, 5, 1, KEY, sizeof KEY);
+    n2 = img_signed(img2, IMG_LEN + 1200u, 6, 2, KEY, sizeof KEY);
+    RUN(test_losses);
+    RUN(test_bursts);
+    RUN(test_die_reboot_join);
+    RUN(test_forged_and_junk);
+    RUN(test_changed_byte);
+    RUN(test_wrong_key_and_old);
+    RUN(test_second_image);
+    RUN(test_bad_signature);
+    RUN(test_resend_costs_more);
+    RUN(test_messages_refused);
+    RUN(test_tag_checked_after_writing);
+    RUN(test_roll_call_at_half_loss);
+    RUN(test_roll_call_not_suppressed);
+    RUN(test_gateway_needs_a_bitmap);
+    return check_report("test_reflash");
+}

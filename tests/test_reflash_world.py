@@ -1,0 +1,211 @@
+"""The swarm re-flash in the simulated world, through run_swarm
+(tripatrol.reflash): every robot ends verified with the image at 30 %
+loss, within 1.5 x the limit 1/(1-p) in image-bearing packets; resend with
+perfect requests costs more in the same world; each fault leaves its
+count and never a staged image other than the real one; the end is a
+roll call that every robot answers, "done" only when every robot
+confirmed VERIFIED, else "incomplete"; bad arguments give one clear
+error."""
+from __future__ import annotations
+
+import json
+import os
+import random
+import struct
+import sys
+
+import pytest
+
+from tripatrol.image import sign
+from tripatrol.protocol import boot
+from tripatrol.reflash import ReflashError, run_swarm
+
+B = boot.get()
+MAP = B.map("tpboot-lm3s8962")
+KEY = bytes(range(0x20, 0x40))  # 32 bytes
+OTHER = bytes(range(0x60, 0x70))
+
+
+def image(size: int = 32768, version: int = 5, seed: int = 1, key: bytes = KEY) -> bytes:
+    """A signed image of `size` bytes in all for the lm3s8962 tpboot map."""
+    tail = B.trailer.size + sign.layout(B).size
+    body = bytearray(random.Random(seed).randbytes(size - tail))
+    struct.pack_into("<II", body, 0, MAP.ram.base + MAP.ram.size, MAP.run.base + 0x41)
+    for i in range(2, 7):
+        struct.pack_into("<I", body, 4 * i, MAP.run.base + 0x43)
+    struct.pack_into("<I", body, B.trailer.length_vector_offset, 0)
+    out = sign.sign(bytes(body), key, MAP, MAP.run.base, version)
+    assert len(out) == size
+    return out
+
+
+IMG = image()
+SMALL = image(6000)
+
+
+def test_100_robots_at_30_percent_loss():
+    rounds = []
+    r = run_swarm(IMG, 100, loss=0.3, seed=1, key=KEY, running_version=4,
+                  on_round=lambda n, states, progress: rounds.append((n, states, progress)))
+    assert r["end"] == "done"
+    assert r["verified"] == 100 and all(p["verified"] for p in r["per_robot"])
+    assert r["confirmed"] == 100 and all(p["confirmed"] for p in r["per_robot"])
+    assert r["image_packets"] == 40 * 32
+    limit = 1 / (1 - 0.3)
+    # the image-bearing packets are within 1.5 x the limit (seed 1: 1.39x);
+    # with every control message and report counted, the roll call's
+    # answers included (every robot answers each roll call), 1.81x
+    assert r["data_packets"] / r["image_packets"] <= 1.5 * limit
+    assert r["radio_packets"] / r["image_packets"] <= 2.0 * limit
+    assert r["radio_packets"] == r["gateway_packets"] + r["reports"]
+    assert r["rounds"] == len(rounds) and rounds[-1][1]["verified"] == 100
+    assert [n for n, _, _ in rounds] == list(range(1, len(rounds) + 1))
+    assert rounds[-1][2] == pytest.approx(1.0)
+    assert all(a[2] <= b[2] + 1e-9 for a, b in zip(rounds, rounds[1:]))
+    # resend, same world and seed: every robot too, at a higher cost
+    s = run_swarm(IMG, 100, loss=0.3, seed=1, key=KEY, running_version=4, scheme="resend")
+    assert s["verified"] == 100
+    assert s["radio_packets"] > 1.5 * r["radio_packets"]
+
+
+def test_bursts_complete():
+    r = run_swarm(SMALL, 30, loss=0.05, burst=(0.03, 0.1, 0.9), seed=2, key=KEY)
+    assert r["verified"] == 30
+
+
+def test_die_reboot_join():
+    r = run_swarm(SMALL, 12, loss=0.3, seed=3, key=KEY,
+                  faults=[{"kind": "die", "robot": 0, "round": 2},
+                          {"kind": "reboot", "robot": 1, "round": 3},
+                          {"kind": "join", "robot": 2, "round": 8}])
+    states = [p["state"] for p in r["per_robot"]]
+    assert states[0] == "dead" and not r["per_robot"][0]["verified"]
+    assert r["verified"] == 11
+    # the dead robot never confirms: the roll calls run out, well before the round cap
+    assert r["end"] == "incomplete" and r["confirmed"] == 11
+    assert [p["confirmed"] for p in r["per_robot"]] == [False] + [True] * 11
+    assert r["rounds"] < 2000 and r["roll_calls"] <= 64 + 8
+
+
+def test_quiet_period_alone_no_longer_ends_a_robot_short():
+    """At 50 % loss seed 3 a quiet period once ended "done" with robot 13
+    still receiving page 39; the roll call finds it and serves it."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tools"))
+    from bench_reflash import KEY as BENCH_KEY, signed_image
+    r = run_swarm(signed_image(), 16, loss=0.5, seed=3, key=BENCH_KEY)
+    assert r["end"] == "done"
+    assert r["verified"] == 16 and r["confirmed"] == 16
+    assert all(p["verified"] and p["confirmed"] for p in r["per_robot"])
+    assert r["radio_packets"] == r["gateway_packets"] + r["reports"]
+
+
+def test_roll_call_answers_are_not_suppressed():
+    # without loss one roll call hears every robot: none keeps quiet for another
+    r = run_swarm(SMALL, 20, loss=0.0, seed=8, key=KEY)
+    assert r["end"] == "done" and r["roll_calls"] == 1 and r["confirmed"] == 20
+    assert r["reports"] >= 20 and r["radio_packets"] == r["gateway_packets"] + r["reports"]
+
+
+def test_attacks_never_reach_a_staged_image():
+    r = run_swarm(SMALL, 12, loss=0.2, seed=4, key=KEY,
+                  faults=[{"kind": "forge", "round": 1}, {"kind": "junk", "round": 2, "count": 30},
+                          {"kind": "corrupt", "round": 3, "byte": 12}, {"kind": "forge", "round": 6}])
+    assert r["verified"] == 12  # byte for byte, STAGED, verifying
+    assert r["counters"]["forged"] > 0 and r["counters"]["bad_page"] > 0
+    assert r["attack_packets"] >= 32
+    assert r["counters"]["bad_image"] == 0
+
+
+def test_wrong_key_and_old_version_refuse():
+    r = run_swarm(SMALL, 6, loss=0.1, seed=5, key=KEY,
+                  faults=[{"kind": "wrong_key", "robot": 1}, {"kind": "running", "robot": 2, "version": 9}])
+    p = r["per_robot"]
+    assert not p[1]["verified"] and p[1]["counters"]["forged"] > 0
+    assert p[2]["state"] == "refused" and p[2]["counters"]["old_version"] == 1
+    assert r["verified"] == 4 and r["refused"] == 1
+    assert r["end"] == "incomplete" and r["confirmed"] == 4
+
+
+def test_second_image_wins():
+    newer = image(7000, version=6, seed=9)
+    r = run_swarm(SMALL, 10, loss=0.3, seed=6, key=KEY,
+                  faults=[{"kind": "image2", "round": 3, "image": newer}])
+    assert r["image"] == 2 and r["verified"] == 10
+    assert all(p["version"] == 6 for p in r["per_robot"])
+    assert r["counters"]["abandoned"] > 0
+
+
+def test_counters_are_totals():
+    r = run_swarm(SMALL, 5, loss=0.2, seed=7, key=KEY, faults=[{"kind": "junk", "round": 1, "count": 40}])
+    for name, total in r["counters"].items():
+        assert total == sum(p["counters"][name] for p in r["per_robot"])
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"robots": 0}, "robots"),
+    ({"loss": 1.0}, "loss"),
+    ({"scheme": "flood"}, "scheme"),
+    ({"key": b"short"}, "key"),
+    ({"key": OTHER}, "key id"),
+    ({"faults": [{"kind": "melt"}]}, "kind"),
+    ({"faults": [{"kind": "die", "robot": 99}]}, "robot"),
+    ({"burst": (0.1,)}, "burst"),
+])
+def test_bad_arguments(kwargs, words):
+    args = {"robots": 4, "key": KEY}
+    args.update(kwargs)
+    robots = args.pop("robots")
+    with pytest.raises(ReflashError, match=words):
+        run_swarm(SMALL, robots, **args)
+
+
+def test_unsigned_image_refused():
+    with pytest.raises(ReflashError, match="signed|sealed"):
+        run_swarm(b"\0" * 1000, 4, key=KEY)
+
+
+# ---- the host's gateway engine over build/boot/swarm-host --------------------------
+def test_gateway_through_swarm_host(tmp_path):
+    import os
+    import socket
+    import subprocess
+
+    from tripatrol.link.framing import FrameDecoder, encode_frame
+    from tripatrol.reflash import Gateway
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(root, "protocol", "boot.json"), encoding="utf-8") as f:
+        window_over = bytes([int(json.load(f)["reflash"]["messages"]["poll"]["code"], 16)])
+    r = subprocess.run(["make", "-s", "swarm-host"], cwd=root, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    path = tmp_path / "img.bin"
+    path.write_bytes(SMALL)
+    p = subprocess.Popen([os.path.join(root, "build", "boot", "swarm-host"), "--image", str(path),
+                          "--key-hex", KEY.hex(), "--robots", "8", "--loss", "0.3", "--seed", "3",
+                          "--running", "4", "--listen", "0"], stdout=subprocess.PIPE, text=True)
+    try:
+        port = int(p.stdout.readline().split()[-1])
+        s = socket.create_connection(("127.0.0.1", port), timeout=10)
+        g, dec, rounds = Gateway(SMALL, KEY, swarm=8, loss=0.3), FrameDecoder(), 0
+        while g.status == "running" and rounds < 500:
+            s.sendall(b"".join(encode_frame(m) for m in g.batch()))
+            pending, over = [], False
+            while not over:
+                for rec in dec.feed(s.recv(4096)):
+                    if rec == window_over:  # swarm-host: the window is over
+                        over = True
+                    else:
+                        pending.append(rec)
+            for rec in pending:
+                g.report(rec)
+            g.end_window()
+            rounds += 1
+        s.close()
+        out = p.stdout.read()
+        assert p.wait(timeout=20) == 0, out
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert g.status == "done"
+    assert g.confirmed == list(range(8)) and g.confirmed_count == 8
+    assert "verified 8/8" in out
