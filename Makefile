@@ -17,8 +17,15 @@ FW_PARTS   := core log port robot tether
 FW_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_PARTS))
 FW_SOURCES := $(wildcard $(patsubst %,firmware/%/src/*.c,$(FW_PARTS)))
 FW_HEADERS := $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(FW_PARTS)))
-C_SOURCES := $(FW_SOURCES) $(wildcard host/csrc/*.c)
-C_HEADERS := $(FW_HEADERS) $(wildcard host/csrc/*.h)
+# Parts a robot image links only where a board asks for them (the boot
+# loader, the crypto, the swarm re-flash), but the host's C core always
+# (host/build_core.py: the emulated swarm re-flash runs them).
+FW_FLASH_PARTS   := boot crypto reflash
+FW_FLASH_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_FLASH_PARTS))
+FW_FLASH_SOURCES := $(wildcard $(patsubst %,firmware/%/src/*.c,$(FW_FLASH_PARTS)))
+FW_FLASH_HEADERS := $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(FW_FLASH_PARTS)))
+C_SOURCES := $(FW_SOURCES) $(FW_FLASH_SOURCES) $(wildcard host/csrc/*.c)
+C_HEADERS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard host/csrc/*.h)
 CDEFS     := $(wildcard host/cdefs/*.cdef)
 
 # C unit tests: every tests/c/test_*.c, linked with the whole C core,
@@ -27,7 +34,7 @@ SANITIZE    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 # The host's builds of the core take the host's fast id lookups
 # (host/csrc/idmatch_simd.h); the robot's keep the plain C.
 HOST_FAST   := -DTP_IDMATCH_SIMD -Ihost/csrc
-CTEST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -O1 $(FW_INCS) $(HOST_FAST) -Itests/c
+CTEST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -O1 $(FW_INCS) $(FW_FLASH_INCS) $(HOST_FAST) -Itests/c
 C_TESTS     := $(patsubst tests/c/%.c,build/ctest/%,$(wildcard tests/c/test_*.c))
 CTEST_OBJS  := $(patsubst %.c,build/ctest/obj/%.o,$(C_SOURCES))
 .SECONDARY: $(CTEST_OBJS)

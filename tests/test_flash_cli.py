@@ -8,9 +8,10 @@ import json
 import os
 import socket
 import subprocess
-import sys
 
 import pytest
+
+from clirun import cli, one_line_error
 
 from build_needs import firmware_images, make, needs_toolchain
 
@@ -37,21 +38,9 @@ def real():
 def tpb():
     make("tpboot-host")
     return TPB
+
+
 JSON_KEYS = {"protocol", "target", "bytes", "blocks", "retries", "seconds", "verified", "sha256", "crc32"}
-
-
-def cli(*args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "tripatrol", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=ROOT)
-
-
-def one_line_error(r, *words):
-    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
-    assert r.stderr.startswith("tripatrol"), r.stderr
-    for w in words:
-        assert w in r.stderr, (w, r.stderr)
-    return r.stderr
 
 
 def _free_port() -> int:

@@ -13,6 +13,8 @@ import sys
 
 import pytest
 
+from clirun import cli, one_line_error
+
 from build_needs import make
 
 from test_image import LM3S, RONE, image_bytes
@@ -25,20 +27,6 @@ ROBOTS = MAPPING + 1         # and one patroller (--robots default 1)
 TRANSFERS = ("started", "abandoned")
 KEYS = {"robots", "verified", "seconds", "radio_packets", "image_packets", "rounds", "refused",
         "counters", "scheme", "loss"}
-
-
-def cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "tripatrol", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=ROOT)
-
-
-def one_line_error(r, *words):
-    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
-    assert r.stderr.startswith("tripatrol"), r.stderr
-    for w in words:
-        assert w in r.stderr, (w, r.stderr)
-    return r.stderr
 
 
 @pytest.fixture(scope="module")

@@ -22,6 +22,8 @@ import time
 
 import pytest
 
+from clirun import cli, one_line_error
+
 from build_needs import firmware_images, make, needs_toolchain
 
 from test_image import QEMU, image_bytes
@@ -40,19 +42,6 @@ OTHER = bytes(range(0x80, 0x90))         # 16 bytes, another key
 def host():
     make("tpboot-host")
     return HOST
-
-
-def cli(*args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "tripatrol", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=ROOT)
-
-
-def one_line_error(r, *words):
-    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
-    for w in words:
-        assert w in r.stderr, (w, r.stderr)
-    return r.stderr
 
 
 def keyfile(tmp_path, key: bytes, name: str = "lab.key", raw: bool = False) -> str:

@@ -3,9 +3,9 @@
 loss, within 1.5 x the limit 1/(1-p) in image-bearing packets; resend with
 perfect requests costs more in the same world; each fault leaves its
 count and never a staged image other than the real one; the end is a
-roll call that every robot answers, "done" only when every robot
-confirmed VERIFIED, else "incomplete"; bad arguments give one clear
-error."""
+roll call that every robot not yet confirmed answers (CONFIRM quiets the
+confirmed), "done" only when every robot confirmed VERIFIED, else
+"incomplete"; bad arguments give one clear error."""
 from __future__ import annotations
 
 import json
@@ -53,10 +53,14 @@ def test_100_robots_at_30_percent_loss():
     assert r["image_packets"] == 40 * 32
     limit = 1 / (1 - 0.3)
     # the image-bearing packets are within 1.5 x the limit (seed 1: 1.39x);
-    # with every control message and report counted, the roll call's
-    # answers included (every robot answers each roll call), 1.81x
+    # with every control message and report counted, CONFIRMs and the roll
+    # calls' answers included (only robots not yet confirmed answer), 1.64x
     assert r["data_packets"] / r["image_packets"] <= 1.5 * limit
-    assert r["radio_packets"] / r["image_packets"] <= 2.0 * limit
+    assert r["radio_packets"] / r["image_packets"] <= 1.7 * limit
+    assert r["roll_calls"] >= 2 and 1 <= r["confirms"] <= r["roll_calls"]
+    # a confirmed robot answers no more roll calls: the reports of the whole
+    # run stay below one per robot per roll call
+    assert r["reports"] < r["roll_calls"] * 100
     assert r["radio_packets"] == r["gateway_packets"] + r["reports"]
     assert r["rounds"] == len(rounds) and rounds[-1][1]["verified"] == 100
     assert [n for n, _, _ in rounds] == list(range(1, len(rounds) + 1))
@@ -96,6 +100,8 @@ def test_quiet_period_alone_no_longer_ends_a_robot_short():
     assert r["end"] == "done"
     assert r["verified"] == 16 and r["confirmed"] == 16
     assert all(p["verified"] and p["confirmed"] for p in r["per_robot"])
+    # the CONFIRMs are gateway packets: the count still adds up
+    assert r["confirms"] >= 1
     assert r["radio_packets"] == r["gateway_packets"] + r["reports"]
 
 
@@ -103,6 +109,7 @@ def test_roll_call_answers_are_not_suppressed():
     # without loss one roll call hears every robot: none keeps quiet for another
     r = run_swarm(SMALL, 20, loss=0.0, seed=8, key=KEY)
     assert r["end"] == "done" and r["roll_calls"] == 1 and r["confirmed"] == 20
+    assert r["confirms"] == 0  # done at once: nobody left to tell
     assert r["reports"] >= 20 and r["radio_packets"] == r["gateway_packets"] + r["reports"]
 
 

@@ -633,6 +633,7 @@ int tp_rw_totals_of(const tp_rw *w, tp_rw_totals *out, int32_t *rounds, int32_t 
             out->confirmed += rw_live(&w->bots[i]) && w->bots[i].rx.state == TP_RF_STATE_VERIFIED;
     }
     out->roll_calls = w->tx.roll_calls;
+    out->confirms = w->tx.confirms;
     *rounds = w->round;
     *done = w->done;
     *image_no = w->image_no;

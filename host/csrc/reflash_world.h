@@ -89,6 +89,7 @@ typedef struct tp_rw_totals {
     uint64_t confirmed;         /* robots the gateway confirmed VERIFIED (roll call);
                                    resend: those verified (its requests are perfect) */
     uint64_t roll_calls;        /* roll calls the gateway sent */
+    uint64_t confirms;          /* CONFIRMs the gateway sent (in gateway_packets) */
 } tp_rw_totals;
 
 typedef struct tp_rw {

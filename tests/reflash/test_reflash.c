@@ -486,6 +486,181 @@ static void test_roll_call_not_suppressed(void)
     CHECK_EQ(world.tx.bad_reports, 2);
 }
 
+/* A CONFIRM by hand: session, first id, count, and the ids set. */
+static void confirm_of(uint8_t *m, unsigned session, unsigned first, unsigned count, const unsigned *ids,
+                       unsigned n)
+{
+    unsigned i;
+    memset(m, 0, TP_RF_CONFIRM_LEN);
+    m[0] = TP_RF_MSG_CONFIRM;
+    m[1] = (uint8_t)session;
+    m[2] = (uint8_t)first;
+    m[3] = (uint8_t)(first >> 8);
+    m[4] = (uint8_t)count;
+    for (i = 0; i < n; i++)
+        m[TP_RF_CONFIRM_OFF_BITMAP + (ids[i] - first) / 8u] |= (uint8_t)(1u << ((ids[i] - first) % 8u));
+}
+
+/* A VERIFIED robot whose bit a CONFIRM of its session set is silent at
+ * the next roll call; one without its bit, one still receiving (bit set
+ * or not), and one told in another session answer; a CONFIRM of the
+ * wrong length or count is counted and changes nothing. */
+static void test_confirm_silences_the_confirmed(void)
+{
+    tp_rw_cfg c;
+    tp_reflash_rx *rx[4];
+    uint8_t m[TP_RF_MSG_MAX + 1], poll[TP_RF_POLL_LEN];
+    static const unsigned set[] = {0, 2};
+    int i;
+    cfg_default(&c, 4, 0.0, 41);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    for (i = 0; i < 4; i++) {
+        rx[i] = &world.bots[i].rx;
+        tp_reflash_rx_hear(rx[i], m, TP_RF_ANNOUNCE_LEN);
+        CHECK_EQ(rx[i]->state, TP_RF_STATE_RECEIVING);
+    }
+    rx[0]->state = rx[1]->state = rx[3]->state = TP_RF_STATE_VERIFIED; /* robot 2 still receives */
+    /* malformed: short, count 0, count 201 */
+    confirm_of(m, world.tx.cfg.session, 0, 4, set, 2);
+    tp_reflash_rx_hear(rx[0], m, TP_RF_CONFIRM_LEN - 1);
+    m[4] = 0;
+    tp_reflash_rx_hear(rx[0], m, TP_RF_CONFIRM_LEN);
+    m[4] = TP_RF_CONFIRM_IDS + 1u;
+    tp_reflash_rx_hear(rx[0], m, TP_RF_CONFIRM_LEN);
+    CHECK_EQ(rx[0]->count.malformed, 3);
+    CHECK_EQ(rx[0]->confirmed, 0);
+    /* robots 0 and 2 confirmed, robot 3's bit told in another session */
+    confirm_of(m, world.tx.cfg.session, 0, 4, set, 2);
+    for (i = 0; i < 3; i++)
+        tp_reflash_rx_hear(rx[i], m, TP_RF_CONFIRM_LEN);
+    m[1] = (uint8_t)(world.tx.cfg.session + 1u);
+    m[TP_RF_CONFIRM_OFF_BITMAP] = 0x08u;
+    tp_reflash_rx_hear(rx[3], m, TP_RF_CONFIRM_LEN);
+    CHECK_EQ(rx[3]->count.wrong_session, 1);
+    /* a range that does not hold robot 1: nothing */
+    confirm_of(m, world.tx.cfg.session, 2, 1, set + 1, 1);
+    tp_reflash_rx_hear(rx[1], m, TP_RF_CONFIRM_LEN);
+    CHECK(rx[0]->confirmed && !rx[1]->confirmed && !rx[2]->confirmed && !rx[3]->confirmed);
+    poll[0] = TP_RF_MSG_POLL;
+    poll[1] = world.tx.cfg.session;
+    poll[2] = TP_RF_POLL_ROLL_CALL;
+    poll[3] = 3;
+    for (i = 0; i < 4; i++)
+        tp_reflash_rx_hear(rx[i], poll, sizeof poll);
+    CHECK_EQ(tp_reflash_rx_report_slot(rx[0]), -1);
+    CHECK_EQ(tp_reflash_rx_report(rx[0], m, sizeof m), 0);
+    CHECK_EQ(tp_reflash_rx_report_slot(rx[1]), 1);
+    CHECK_EQ(tp_reflash_rx_report_slot(rx[2]), 2); /* receiving: its bit does not quiet it */
+    CHECK_EQ(tp_reflash_rx_report_slot(rx[3]), 0);
+    /* a roll call of another session is answered, and a new session clears it */
+    poll[1] = (uint8_t)(world.tx.cfg.session + 1u);
+    tp_reflash_rx_hear(rx[0], poll, sizeof poll);
+    CHECK_EQ(tp_reflash_rx_report_slot(rx[0]), 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    m[1] = (uint8_t)(world.tx.cfg.session + 1u);
+    CHECK(tp_reflash_announce_tag(KEY, sizeof KEY, m, m + 22) == 0);
+    tp_reflash_rx_hear(rx[0], m, TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(rx[0]->confirmed, 0);
+}
+
+/* The gateway alone, 200 robots expected: after the roll call confirmed
+ * robots 1, 3 and 250, every next batch (after each roll call) opens with
+ * CONFIRMs covering exactly those ids, one per range of 200 that holds
+ * one, and its roll call's window is for the 197 others; a window that
+ * confirmed nobody and was no roll call sends none. */
+static tp_rw_gw gw;
+static unsigned gw_batch(uint8_t msgs[][TP_RF_MSG_MAX], size_t *lens, unsigned cap)
+{
+    unsigned n = 0;
+    size_t len;
+    uint8_t m[TP_RF_MSG_MAX];
+    while ((len = tp_rw_gw_next(&gw, m, sizeof m)) > 0)
+        if (n < cap) {
+            memcpy(msgs[n], m, len);
+            lens[n++] = len;
+        }
+    return n;
+}
+
+static void test_gateway_sends_confirm(void)
+{
+    static uint8_t msgs[512][TP_RF_MSG_MAX];
+    static size_t lens[512];
+    static const unsigned ids[] = {1, 3, 250};
+    uint8_t rep[TP_RF_REPORT_LEN], want[TP_RF_CONFIRM_LEN];
+    unsigned n = 0, i, rounds, pass, conf;
+    CHECK(tp_rw_gw_init(&gw, img1, n1, 5, KEY, sizeof KEY, 1, 200, 0) == 0);
+    /* nobody reports: page after page, the quiet period, the roll call */
+    for (rounds = 0; rounds < 200; rounds++) {
+        n = gw_batch(msgs, lens, 512);
+        CHECK(n >= 1);
+        for (i = 0; i < n; i++)
+            CHECK(msgs[i][0] != TP_RF_MSG_CONFIRM); /* nobody confirmed yet */
+        if (msgs[n - 1][0] == TP_RF_MSG_POLL && msgs[n - 1][2] == TP_RF_POLL_ROLL_CALL)
+            break;
+        CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+    }
+    CHECK(rounds < 200);
+    CHECK_EQ(msgs[n - 1][3], 200);
+    for (i = 0; i < 3; i++) {
+        report_of(rep, ids[i], 1, TP_RF_STATE_VERIFIED, gw.tx.pages, 0, 5);
+        tp_rw_gw_report(&gw, rep, sizeof rep);
+    }
+    for (pass = 0; pass < 2; pass++) {
+        CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+        n = gw_batch(msgs, lens, 512);
+        for (conf = 0; conf < n && msgs[conf][0] == TP_RF_MSG_CONFIRM; conf++)
+            CHECK_EQ(lens[conf], TP_RF_CONFIRM_LEN);
+        CHECK_EQ(conf, 2);
+        confirm_of(want, 1, 0, 4, ids, 2);
+        CHECK(memcmp(msgs[0], want, TP_RF_CONFIRM_LEN) == 0);
+        confirm_of(want, 1, 200, 51, ids + 2, 1);
+        CHECK(memcmp(msgs[1], want, TP_RF_CONFIRM_LEN) == 0);
+        for (i = conf; i < n; i++)
+            CHECK(msgs[i][0] != TP_RF_MSG_CONFIRM);
+        CHECK(msgs[n - 1][0] == TP_RF_MSG_POLL && msgs[n - 1][2] == TP_RF_POLL_ROLL_CALL);
+        CHECK_EQ(msgs[n - 1][3], 197 + pass); /* the others, one wider without progress */
+    }
+    CHECK_EQ(gw.tx.confirms, 4);
+    CHECK_EQ(gw.tx.n_confirmed, 3);
+    /* a robot answers the roll call lacking page 2: back to it (the
+     * roll call's CONFIRMs first); the next window, silent and no roll
+     * call, sends none */
+    report_of(rep, 7, 1, TP_RF_STATE_RECEIVING, 2, 5, 4);
+    tp_rw_gw_report(&gw, rep, sizeof rep);
+    CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+    CHECK_EQ(gw.tx.page, 2);
+    n = gw_batch(msgs, lens, 512);
+    CHECK(n > 2 && msgs[0][0] == TP_RF_MSG_CONFIRM && msgs[1][0] == TP_RF_MSG_CONFIRM);
+    CHECK(msgs[n - 1][0] == TP_RF_MSG_POLL && msgs[n - 1][2] == 2);
+    CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+    n = gw_batch(msgs, lens, 512);
+    CHECK(n >= 1 && msgs[n - 1][0] == TP_RF_MSG_POLL);
+    for (i = 0; i < n; i++)
+        CHECK(msgs[i][0] != TP_RF_MSG_CONFIRM);
+    CHECK_EQ(gw.tx.confirms, 6);
+}
+
+/* In the world, at 30 % loss: the gateway's CONFIRMs are in its packets,
+ * and the confirmed robots stop answering the roll calls: the reports
+ * of the roll calls come to fewer than every robot at each. */
+static void test_confirm_in_the_world(void)
+{
+    tp_rw_cfg c;
+    int i, quiet = 0;
+    cfg_default(&c, 16, 0.3, 43);
+    CHECK_EQ(run(&c), 1);
+    all_ok("confirm");
+    CHECK(world.tx.roll_calls >= 2);
+    CHECK(world.tx.confirms >= 1);
+    CHECK_EQ(world.t.gateway_packets, world.tx.sent);
+    packets_honest();
+    for (i = 0; i < 16; i++)
+        quiet += world.bots[i].rx.confirmed;
+    CHECK(quiet > 0);
+}
+
 /* The gateway needs its bitmap: none, or one short of the swarm, is refused. */
 static void test_gateway_needs_a_bitmap(void)
 {
@@ -520,5 +695,8 @@ int main(void)
     RUN(test_roll_call_at_half_loss);
     RUN(test_roll_call_not_suppressed);
     RUN(test_gateway_needs_a_bitmap);
+    RUN(test_confirm_silences_the_confirmed);
+    RUN(test_gateway_sends_confirm);
+    RUN(test_confirm_in_the_world);
     return check_report("test_reflash");
 }

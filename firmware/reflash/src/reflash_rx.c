@@ -62,6 +62,7 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     rx->verified = 0;
     rx->tag_valid = 0;
     rx->report_due = 0;
+    rx->confirmed = 0;
     (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
     r = tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size);
     if (r < 0) {
@@ -112,6 +113,7 @@ static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
                 /* the same image under a new session: page tags change */
                 rx->session = m[1];
                 rx->tag_valid = 0;
+                rx->confirmed = 0;
             }
             return; /* a repeat */
         }
@@ -383,9 +385,12 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     rx->polls++;
     rx->roll_call = m[2] == TP_RF_POLL_ROLL_CALL;
     if (rx->roll_call) {
-        /* every robot answers, in its own slot: the gateway counts the verified */
+        /* every robot answers, in its own slot: the gateway counts the
+         * verified; one it confirmed (CONFIRM) keeps the channel free */
         if (rx->state == TP_RF_STATE_RECEIVING && m[1] != rx->session)
             rx->count.wrong_session++;
+        if (rx->confirmed && rx->state == TP_RF_STATE_VERIFIED && m[1] == rx->session)
+            return;
         rx->report_slot = (uint8_t)(rx->cfg.robot % w);
         rx->report_due = 1;
         return;
@@ -413,6 +418,32 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         rx->report_slot = (uint8_t)(q + (rank * (w - q - (w > q ? 1u : 0u))) / rx->k);
         rx->report_due = 1;
     }
+}
+
+/* CONFIRM: its own bit set, in its session, while VERIFIED -> silent at
+ * the session's roll calls.  A robot in another state ignores it: one
+ * that lacks something must keep answering. */
+static void rx_confirm(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    unsigned first, count, i;
+    if (len != TP_RF_CONFIRM_LEN || m[TP_RF_CONFIRM_OFF_COUNT] < 1 ||
+        m[TP_RF_CONFIRM_OFF_COUNT] > TP_RF_CONFIRM_IDS) {
+        rx->count.malformed++;
+        return;
+    }
+    if (rx->state == TP_RF_STATE_IDLE)
+        return;
+    if (m[TP_RF_CONFIRM_OFF_SESSION] != rx->session) {
+        rx->count.wrong_session++;
+        return;
+    }
+    first = rx_le16(m + TP_RF_CONFIRM_OFF_FIRST);
+    count = m[TP_RF_CONFIRM_OFF_COUNT];
+    if (rx->state != TP_RF_STATE_VERIFIED || rx->cfg.robot < first || rx->cfg.robot - first >= count)
+        return;
+    i = rx->cfg.robot - first;
+    if ((m[TP_RF_CONFIRM_OFF_BITMAP + i / 8u] >> (i % 8u)) & 1u)
+        rx->confirmed = 1;
 }
 
 /* Another robot's REPORT: one at least as bad as ours says what ours would. */
@@ -450,6 +481,7 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
     case TP_RF_MSG_TAGS: rx_tags(rx, msg, len); break;
     case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
     case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
+    case TP_RF_MSG_CONFIRM: rx_confirm(rx, msg, len); break;
     default: rx->count.malformed++; break;
     }
 }

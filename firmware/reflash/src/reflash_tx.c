@@ -9,7 +9,8 @@
  * robots speak.  A page's first batch is its k uncoded packets and the
  * coded ones that make the whole swarm (cfg.swarm) complete it with
  * probability 0.9.  The end is a roll call (reflash.h): done only when
- * every robot expected confirmed VERIFIED. */
+ * every robot expected confirmed VERIFIED; CONFIRM tells the confirmed
+ * ones to keep out of the next roll calls. */
 #include <string.h>
 
 #include "tripatrol/hmac.h"
@@ -239,12 +240,52 @@ static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
     return TP_RF_DATA_LEN;
 }
 
+static int tx_is_confirmed(const tp_reflash_tx *tx, uint32_t id)
+{
+    return (tx->cfg.confirmed[id / 8u] >> (id & 7u)) & 1u;
+}
+
+/* The CONFIRM of the next TP_RF_CONFIRM_IDS-aligned range from b_conf_id
+ * that holds a confirmed robot (its bitmap up to the last of them), or 0
+ * when no confirmed robot is left: ranges without one cost nothing. */
+static size_t tx_confirm_msg(tp_reflash_tx *tx, uint8_t *out)
+{
+    uint32_t bits = tx->cfg.confirmed_len * 8u, id = tx->b_conf_id, first, i, last = 0;
+    if (bits > 65536u)
+        bits = 65536u; /* robot ids are u16 */
+    while (id < bits && !tx_is_confirmed(tx, id))
+        id += (id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u;
+    if (id >= bits) {
+        tx->b_confirm = 0;
+        return 0;
+    }
+    first = id - id % TP_RF_CONFIRM_IDS;
+    memset(out, 0, TP_RF_CONFIRM_LEN);
+    for (i = 0; i < TP_RF_CONFIRM_IDS && first + i < bits; i++)
+        if (tx_is_confirmed(tx, first + i)) {
+            out[TP_RF_CONFIRM_OFF_BITMAP + i / 8u] |= (uint8_t)(1u << (i & 7u));
+            last = i;
+        }
+    out[TP_RF_CONFIRM_OFF_TYPE] = TP_RF_MSG_CONFIRM;
+    out[TP_RF_CONFIRM_OFF_SESSION] = tx->cfg.session;
+    out[TP_RF_CONFIRM_OFF_FIRST] = (uint8_t)first;
+    out[TP_RF_CONFIRM_OFF_FIRST + 1] = (uint8_t)(first >> 8);
+    out[TP_RF_CONFIRM_OFF_COUNT] = (uint8_t)(last + 1u);
+    tx->b_conf_id = first + TP_RF_CONFIRM_IDS;
+    tx->confirms++;
+    return TP_RF_CONFIRM_LEN;
+}
+
 size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap)
 {
     size_t n = 0;
     if (tx == NULL || out == NULL || cap < TP_RF_MSG_MAX || tx->status != TP_RF_TX_RUNNING)
         return 0;
-    if (tx->b_announce) {
+    if (tx->b_confirm)
+        n = tx_confirm_msg(tx, out);
+    if (n > 0) {
+        /* a CONFIRM */
+    } else if (tx->b_announce) {
         tx->b_announce--;
         n = tp_reflash_tx_announce(tx, out, cap);
     } else if (tx->b_tags) {
@@ -481,6 +522,10 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
         tx->b_tags = 1;
         tx->b_tagpage = tx->r_tagpage;
     }
+    /* after a roll call (or any window that confirmed someone): tell the
+     * confirmed robots, so that the next roll call hears only the others */
+    tx->b_confirm = (uint8_t)((roll || tx->r_new) && tx->n_confirmed > 0);
+    tx->b_conf_id = 0;
     tx_reset_window(tx);
     return tx->status;
 }

@@ -11,7 +11,9 @@ driving robots through a bridge robot's radio (or build/boot/swarm-host):
     g.confirmed      # robot ids whose REPORT VERIFIED the roll call heard
 
 The gateway ends "done" only when `swarm` robots confirmed VERIFIED (a
-roll call at the end: POLL page 0xFF, every robot answers); "incomplete"
+roll call at the end: POLL page 0xFF, every robot not yet confirmed
+answers; after each roll call a batch opens with CONFIRM messages naming
+the confirmed ids, which then keep quiet); "incomplete"
 when roll calls without a new confirmation ran out (a robot dead,
 refused or never reached); "gave up" when a page never completed.
 """
@@ -47,7 +49,7 @@ class Gateway:
         self.status = "running"
 
     def batch(self) -> list:
-        """The next batch of radio messages (ANNOUNCE, TAGS, DATA, ending with POLL)."""
+        """The next batch of radio messages (CONFIRM, ANNOUNCE, TAGS, DATA, ending with POLL)."""
         msgs = []
         while True:
             n = lib.tp_rw_gw_next(self._g, self._out, _MSG_MAX)

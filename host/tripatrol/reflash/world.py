@@ -126,8 +126,10 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
     counters (refusals, totalled), confirmed (robots the gateway's roll
     call confirmed VERIFIED; resend: those verified, its requests being
     perfect), and data_packets, gateway_packets, reports, reports_heard,
-    attack_packets, roll_calls, scheme, end ("done" only when every robot
-    confirmed; "incomplete" when the roll calls ran out without)."""
+    attack_packets, roll_calls, confirms (CONFIRM messages, in
+    gateway_packets: a confirmed robot answers no more roll calls), scheme,
+    end ("done" only when every robot confirmed; "incomplete" when the
+    roll calls ran out without)."""
     boot = bootdesc.get()
     if isinstance(robots, bool) or not isinstance(robots, int) or not 1 <= robots <= 65535:
         raise ReflashError("robots must be 1..65535")
@@ -223,7 +225,7 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
             "data_packets": int(tot.data_packets), "gateway_packets": int(tot.gateway_packets),
             "reports": int(tot.reports), "reports_heard": int(tot.reports_heard),
             "attack_packets": int(tot.attack_packets), "confirmed": int(tot.confirmed),
-            "roll_calls": int(tot.roll_calls), "scheme": scheme,
+            "roll_calls": int(tot.roll_calls), "confirms": int(tot.confirms), "scheme": scheme,
             "image": image_no, "end": _DONE.get(done, "running")}
 
 

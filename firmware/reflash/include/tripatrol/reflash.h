@@ -28,10 +28,16 @@
  * answering RECEIVING sends the gateway back to its page (and to another
  * roll call after it); after as many roll calls without a new
  * confirmation as the quiet period has windows it ends INCOMPLETE (a robot
- * died, refused, or never heard it).  The world does not model collisions:
- * on a shared channel the window, sized for the unconfirmed robots, is
- * shared by all (its width changes with each roll call without progress,
- * so that two robots do not share every slot).
+ * died, refused, or never heard it).  After each roll call's window (and
+ * any window that confirmed a robot) the next batch opens with CONFIRM
+ * messages: the confirmed ids, one message per TP_RF_CONFIRM_IDS ids that
+ * hold one.  A VERIFIED robot that sees its own bit in a CONFIRM of its
+ * session answers no more roll calls of that session, so each roll call
+ * costs about one report per robot not yet confirmed (one that missed the
+ * CONFIRM answers again and is confirmed again: harmless).  The world
+ * does not model collisions: the window is sized for the unconfirmed
+ * robots, the only ones that answer (its width changes with each roll
+ * call without progress, so that two robots do not share every slot).
  *
  * Robot: an ANNOUNCE whose tag8 verifies under the robot's key, of a
  * version above the one it runs and above any it holds, starts a transfer
@@ -68,6 +74,8 @@
 #define TP_RF_TAGS_LEN(n) (4u + TP_RF_TAG_LEN * (n))
 #define TP_RF_POLL_LEN 4u
 #define TP_RF_REPORT_LEN 11u
+#define TP_RF_CONFIRM_LEN 30u
+#define TP_RF_CONFIRM_IDS 200u  /* robot ids one CONFIRM covers, at most (its 25-byte bitmap) */
 #define TP_RF_MSG_MAX 30u
 #define TP_RF_PAGES_MAX 254u     /* page indices are u8; "page = pages" means all in;
                                     0xFF is the roll call's */
@@ -118,6 +126,8 @@ typedef struct tp_reflash_rx {
     uint8_t report_slot;
     uint8_t polls;              /* POLLs answered: jitters the slot */
     uint8_t roll_call;          /* the last POLL was a roll call: no suppression */
+    uint8_t confirmed;          /* a CONFIRM of its session held its bit: silent at roll calls
+                                   (cleared by any new transfer or session) */
     tp_reflash_counts count;
     tp_stage stage;
     tp_rlnc_dec dec;
@@ -133,7 +143,8 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len);
 
 /* After a POLL: the slot of the window this robot would report in, or -1
  * when it has nothing to report (or was suppressed).  After a roll call:
- * robot id mod window, whatever its state. */
+ * robot id mod window, whatever its state, unless it is VERIFIED and a
+ * CONFIRM of the session held its bit (-1). */
 int tp_reflash_rx_report_slot(const tp_reflash_rx *rx);
 
 /* At its slot: writes its REPORT (TP_RF_REPORT_LEN bytes) and returns the
@@ -193,10 +204,13 @@ typedef struct tp_reflash_tx {
     uint16_t b_sys, b_left;     /* uncoded, coded DATA still to send */
     uint16_t sent_page;         /* DATA sent for the page since it was (re)started */
     uint8_t b_roll;             /* the batch's POLL is a roll call */
+    uint8_t b_confirm;          /* the batch opens with CONFIRMs */
+    uint32_t b_conf_id;         /* the next robot id a CONFIRM may cover */
     uint8_t b_window;           /* its window */
     /* the roll call */
     uint32_t n_confirmed;       /* bits set in cfg.confirmed */
     uint32_t roll_calls;        /* roll calls sent */
+    uint32_t confirms;          /* CONFIRM messages sent */
     uint8_t stale;              /* roll calls in a row without a new confirmation */
     /* the reports of the window */
     uint16_t r_count;
@@ -225,8 +239,9 @@ typedef struct tp_reflash_tx {
  * too many pages, no key, read fails, no bitmap or one short of swarm bits). */
 int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg);
 
-/* The next message of the batch into out (cap >= TP_RF_MSG_MAX): its
- * length, or 0 when the batch is over (after its POLL) or done. */
+/* The next message of the batch (CONFIRMs when due, ANNOUNCE when due,
+ * TAGS, DATA, then POLL) into out (cap >= TP_RF_MSG_MAX): its length, or
+ * 0 when the batch is over (after its POLL) or done. */
 size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap);
 
 /* A REPORT heard during the window. */

@@ -1,0 +1,22 @@
+"""Running the `tripatrol` command line from a test, and the check every
+bad input must pass: exit status 2, one line on stderr, no traceback."""
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "tripatrol", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+def one_line_error(r, *words):
+    """r failed as bad input must: status 2, one stderr line naming `words`."""
+    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith("tripatrol"), r.stderr
+    for w in words:
+        assert w in r.stderr, (w, r.stderr)
+    return r.stderr
