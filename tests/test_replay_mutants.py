@@ -79,8 +79,10 @@ def _build(tmp, name, mutation):
     os.makedirs(os.path.join(src, "host"), exist_ok=True)
     with open(os.path.join(src, "host", "build_core.py"), "w", encoding="utf-8") as f:
         f.write(script)
+    # compiled in host/ itself: build_core.py names the separately compiled
+    # parts relative to it (setuptools refuses absolute source paths)
     code = ("import sys; sys.argv = ['build_core.py']; ns = {'__file__': sys.argv[0]};"
-            "exec(open('build_core.py').read(), ns); print(ns['ffibuilder'].compile(tmpdir='out'))")
+            "exec(open('build_core.py').read(), ns); print(ns['ffibuilder'].compile(tmpdir='.'))")
     r = subprocess.run([sys.executable, "-c", code], cwd=os.path.join(src, "host"),
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]

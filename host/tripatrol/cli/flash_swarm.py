@@ -187,14 +187,18 @@ def load_key(path: Optional[str]) -> tuple:
 def prepare(args, key: bytes) -> dict:
     """The signed image as `tripatrol flash --key` would send it, and what it is."""
     from ..flash import session
-    from ..image import fit, load as image_load
-    fmap = fit.pick_map(image_load.load(args.image, address=args.address, target=args.target),
-                        args.target)
+    from ..image import fit, load as image_load, trailer
+    img = image_load.load(args.image, address=args.address, target=args.target)
+    fmap = fit.pick_map(img, args.target)
     if not fmap.trailer:
         raise TripatrolError(f"{fmap.name}'s loader ({fmap.loader}) takes no sealed, signed image: a "
                              "swarm re-flash needs a tpboot map (give --target)")
+    version = args.image_version
+    if version is None and trailer.parse(img.data) is None:
+        # sealed here: one version above what the robots run, which they take
+        version = (getattr(args, "running_version", None) or 0) + 1
     p = session.plan(args.image, target=args.target, address=args.address,
-                     image_version=args.image_version, key=key)
+                     image_version=version, key=key)
     return {"plan": p, "image": p.payload, "version": p.version, "key_id": p.key_id}
 
 
