@@ -45,7 +45,8 @@ def register(sub) -> None:
     p.add_argument("--timeout", type=_args.positive_float, default=10.0, metavar="S",
                    help="seconds for the loader's first answer and for the HELLO of --verify (default 10)")
     p.add_argument("--image-version", type=version, metavar="N",
-                   help="the version sealed into the trailer (default: kept, or 0)")
+                   help="the version sealed into the trailer (default: kept, else 0; with --swarm "
+                        "one above --running-version)")
     p.add_argument("--key", metavar="KEYFILE",
                    help="the lab's key: sign the image on the fly when it is not signed yet (a signed "
                         "image must be signed with this key)")
