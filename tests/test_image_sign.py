@@ -12,13 +12,10 @@ import hashlib
 import hmac
 import json
 import os
-import queue
 import stat
 import struct
 import subprocess
 import sys
-import threading
-import time
 
 import pytest
 
@@ -27,6 +24,7 @@ from clirun import cli, one_line_error
 from build_needs import firmware_images, make, needs_toolchain
 
 from test_image import QEMU, image_bytes
+import tpboot_wire as tw
 from tripatrol.image import sign, trailer
 from tripatrol.protocol import boot
 
@@ -307,42 +305,7 @@ def test_flash_key_errors_are_one_line(tmp_path):
 
 # ---- end to end over the loader's serial port ---------------------------------------------------
 
-class Loader:
-    """tpboot-host --listen with a key; its stdout lines in a queue."""
-
-    def __init__(self, exe: str, flash: str, *args: str):
-        self.proc = subprocess.Popen([exe, "--flash", flash, "--map", "qemu", "--listen", "0", *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        self.lines: list = []
-        self.q: queue.Queue = queue.Queue()
-        threading.Thread(target=self._read, daemon=True).start()
-        self.port = int(self.expect(lambda line: line.startswith("listening on ")).split()[-1])
-
-    def _read(self):
-        for line in self.proc.stdout:
-            self.q.put(line.rstrip("\n"))
-        self.q.put(None)
-
-    def expect(self, pred, timeout: float = 20) -> str:
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                line = self.q.get(timeout=max(deadline - time.monotonic(), 0.01))
-            except queue.Empty:
-                raise AssertionError(f"timed out; lines: {self.lines}") from None
-            if line is None:
-                raise AssertionError(f"the loader exited; lines: {self.lines}")
-            self.lines.append(line)
-            if pred(line):
-                return line
-
-    def close(self):
-        if self.proc.poll() is None:
-            self.proc.terminate()
-        self.proc.wait(timeout=10)
-
-
-def flash(ld: Loader, path: str, *args: str):
+def flash(ld: tw.Loader, path: str, *args: str):
     return cli("flash", path, "--port", f"socket://127.0.0.1:{ld.port}", "--timeout", "5", "--json", *args)
 
 
@@ -351,7 +314,7 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
     fl = str(tmp_path / "flash.bin")
     unsigned = tmp_path / "u.bin"
     unsigned.write_bytes(image_bytes(QEMU, size=3000))
-    ld = Loader(host, fl, "--key", k, "--wait-ms", "0")
+    ld = tw.Loader(host, fl, "--map", "qemu", "--key", k, "--wait-ms", "0")
     try:
         assert ld.expect(lambda line: line.startswith("key id ")) == \
             f"key id {sign.key_id(KEY):08x}"
@@ -396,13 +359,14 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
     assert not [line for line in ld.lines if line.startswith("run ")
                 and not (line.startswith("run version=3 ") or line.startswith("run version=4 "))]
     # after a reset the loader runs version 4, the last good one
-    ld = Loader(host, fl, "--key", k, "--wait-ms", "0", "--once")
+    ld = tw.Loader(host, fl, "--map", "qemu", "--key", k, "--wait-ms", "0", "--once")
     try:
         assert ld.expect(lambda line: line.startswith("run ") or line == "wait") == v4
     finally:
         ld.close()
     # the same flash under a loader with another key: nothing runs
-    ld = Loader(host, fl, "--key", keyfile(tmp_path, OTHER, "o.key"), "--wait-ms", "0", "--once")
+    ld = tw.Loader(host, fl, "--map", "qemu", "--key", keyfile(tmp_path, OTHER, "o.key"),
+                   "--wait-ms", "0", "--once")
     try:
         assert ld.expect(lambda line: line.startswith("run ") or line == "wait") == "wait"
     finally:

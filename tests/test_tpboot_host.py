@@ -12,11 +12,8 @@ anything else.  Built by `make tpboot-host` (mk/boot.mk)."""
 from __future__ import annotations
 
 import os
-import queue
 import shutil
-import signal
 import subprocess
-import threading
 import time
 
 import pytest
@@ -48,59 +45,6 @@ def images():
     return {"a": a, "b": b, "bad": bytes(bad)}
 
 
-class Loader:
-    """One run of the program; its stdout lines in a queue."""
-
-    def __init__(self, exe: str, flash: str, *args: str):
-        self.proc = subprocess.Popen([exe, "--flash", flash, "--listen", "0", *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        self.lines: list[str] = []
-        self.q: queue.Queue = queue.Queue()
-        threading.Thread(target=self._read, daemon=True).start()
-        first = self.expect(lambda l: l.startswith("listening on "), 10)
-        self.port = int(first.split()[-1])
-
-    def _read(self):
-        for line in self.proc.stdout:
-            self.q.put(line.rstrip("\n"))
-        self.q.put(None)
-
-    def expect(self, pred, timeout: float = 10) -> str:
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                line = self.q.get(timeout=max(deadline - time.monotonic(), 0.01))
-            except queue.Empty:
-                raise AssertionError(f"timed out; lines: {self.lines}") from None
-            if line is None:
-                raise AssertionError(f"the loader exited ({self.proc.wait()}); lines: {self.lines}; "
-                                     f"stderr: {self.proc.stderr.read()}")
-            self.lines.append(line)
-            if pred(line):
-                return line
-
-    def connect(self) -> tw.Wire:
-        return tw.Wire.connect(self.port)
-
-    def wait(self, timeout: float = 20) -> int:
-        rc = self.proc.wait(timeout=timeout)
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip("\n"))
-        while True:  # what the reader thread already took
-            try:
-                line = self.q.get_nowait()
-            except queue.Empty:
-                break
-            if line is not None and line not in self.lines[-50:]:
-                self.lines.append(line)
-        return rc
-
-    def kill(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGKILL)
-        self.proc.wait(timeout=10)
-
-
 def run_line(sealed: bytes) -> str:
     return f"crc={tw.crc_of(sealed):08x}"
 
@@ -113,7 +57,7 @@ def read_flash(path: str) -> bytes:
 def flash_with(host, tmp_path, sealed: bytes, name: str = "flash.bin") -> str:
     """A flash file holding `sealed` installed (an XMODEM transfer)."""
     path = str(tmp_path / name)
-    ld = Loader(host, path, "--once", "--wait-ms", "0")
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "0")
     try:
         ld.expect(lambda l: l == "wait")
         w = ld.connect()
@@ -128,7 +72,7 @@ def flash_with(host, tmp_path, sealed: bytes, name: str = "flash.bin") -> str:
 
 def boot_outcome(host, path: str, *args: str) -> str:
     """Start the loader on the flash with nobody connected: "run ..." or "wait"."""
-    ld = Loader(host, path, "--once", "--wait-ms", "0", *args)
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "0", *args)
     try:
         return ld.expect(lambda l: l.startswith("run ") or l == "wait")
     finally:
@@ -185,7 +129,7 @@ def test_bad_arguments(host, tmp_path):
 
 def test_empty_flash_waits_and_naks(host, tmp_path):
     path = str(tmp_path / "flash.bin")
-    ld = Loader(host, path)
+    ld = tw.Loader(host, path)
     try:
         ld.expect(lambda l: l == "wait")
         w = ld.connect()
@@ -207,7 +151,7 @@ def test_xmodem_transfer_runs(host, images, tmp_path):
 
 def test_xmodem_events_and_version(host, images, tmp_path):
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--once", "--wait-ms", "60000")
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "60000")
     try:
         ld.expect(lambda l: l == "window")
         w = ld.connect()
@@ -224,7 +168,7 @@ def test_xmodem_events_and_version(host, images, tmp_path):
 
 def test_xmodem_bad_image_refused(host, images, tmp_path):
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--once", "--wait-ms", "60000")
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "60000")
     try:
         w = ld.connect()
         assert tw.xmodem_send(w, images["bad"]) == "can"
@@ -239,7 +183,7 @@ def test_xmodem_bad_image_refused(host, images, tmp_path):
 @pytest.mark.parametrize("chunk,buffer", [(252, 252), (76, 76)])
 def test_stellaris_transfer_runs(host, images, tmp_path, chunk, buffer):
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--once", "--wait-ms", "60000", "--sf-buffer", str(buffer))
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "60000", "--sf-buffer", str(buffer))
     try:
         w = ld.connect()
         assert tw.sf_download(w, M, images["b"], chunk) == tw.SF_STATUS["success"]
@@ -255,7 +199,7 @@ def test_stellaris_transfer_runs(host, images, tmp_path, chunk, buffer):
 
 def test_stellaris_refusals(host, images, tmp_path):
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--wait-ms", "60000")
+    ld = tw.Loader(host, path, "--wait-ms", "60000")
     try:
         w = ld.connect()
         # not the run slot's address: refused, nothing written
@@ -274,7 +218,7 @@ def test_stellaris_refusals(host, images, tmp_path):
 
 def test_stellaris_reset(host, images, tmp_path):
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--wait-ms", "60000")
+    ld = tw.Loader(host, path, "--wait-ms", "60000")
     try:
         w = ld.connect()
         tw.sf_autobaud(w)
@@ -287,7 +231,7 @@ def test_stellaris_reset(host, images, tmp_path):
 
 def test_window_runs_without_a_host(host, images, tmp_path):
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--wait-ms", "300")
+    ld = tw.Loader(host, path, "--wait-ms", "300")
     try:
         ld.expect(lambda l: l == "window")
         line = ld.expect(lambda l: l.startswith("run "), 10)
@@ -302,7 +246,7 @@ def test_paced_transfer(host, images, tmp_path, proto):
     """--baud paces the wire; the transfer is the same, and --once still
     sends its last reply (RUN's ACK) before it exits."""
     path = flash_with(host, tmp_path, images["a"])
-    ld = Loader(host, path, "--once", "--wait-ms", "60000", "--baud", "921600")
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "60000", "--baud", "921600")
     try:
         w = ld.connect()
         if proto == "xmodem":
@@ -346,7 +290,7 @@ def test_pty(host, tmp_path):
 def test_kill_mid_transfer_keeps_the_old_image(host, images, tmp_path):
     path = flash_with(host, tmp_path, images["a"])
     for blocks in (1, 4, 8):
-        ld = Loader(host, path, "--wait-ms", "60000")
+        ld = tw.Loader(host, path, "--wait-ms", "60000")
         try:
             w = ld.connect()
             assert tw.xmodem_send(w, images["b"], blocks_max=blocks) == "stopped"
@@ -359,7 +303,7 @@ def test_kill_mid_transfer_keeps_the_old_image(host, images, tmp_path):
 def _ops_of_transfer(host, tmp_path, old: bytes, new: bytes) -> tuple:
     """Flash operations until STAGED, and in all (staged + install)."""
     path = flash_with(host, tmp_path, old, "count.bin")
-    ld = Loader(host, path, "--once", "--wait-ms", "60000")
+    ld = tw.Loader(host, path, "--once", "--wait-ms", "60000")
     try:
         w = ld.connect()
         assert tw.xmodem_send(w, new) == "ack"
@@ -385,7 +329,7 @@ def test_power_cuts_never_run_a_bad_image(host, images, tmp_path, mode):
     for n in cuts:
         path = str(tmp_path / f"cut{n}.bin")
         shutil.copy(base, path)
-        ld = Loader(host, path, "--wait-ms", "60000", "--cut-after-ops", str(n), "--cut-mode", mode)
+        ld = tw.Loader(host, path, "--wait-ms", "60000", "--cut-after-ops", str(n), "--cut-mode", mode)
         try:
             w = ld.connect()
             try:
@@ -397,7 +341,7 @@ def test_power_cuts_never_run_a_bad_image(host, images, tmp_path, mode):
         finally:
             ld.kill()
         # the reboot: possibly install again, then run old or new, complete
-        ld = Loader(host, path, "--once", "--wait-ms", "0")
+        ld = tw.Loader(host, path, "--once", "--wait-ms", "0")
         try:
             out = ld.expect(lambda l: l.startswith("run ") or l == "wait")
         finally:
@@ -422,7 +366,7 @@ def test_reset_mid_transfer(host, images, tmp_path):
     (CAN); a new transfer completes."""
     path = flash_with(host, tmp_path, images["a"])
     block = 3 + 1024 + 1
-    ld = Loader(host, path, "--wait-ms", "60000", "--reset-after-bytes", str(2 * block))
+    ld = tw.Loader(host, path, "--wait-ms", "60000", "--reset-after-bytes", str(2 * block))
     try:
         w = ld.connect()
         assert tw.xmodem_send(w, images["b"], timeout=3) == "can"
@@ -440,7 +384,7 @@ def test_qemu_map(host, tmp_path):
     """The qemu map: its slots at their SRAM addresses, the file from 0x20000000."""
     sealed = tw.seal(tw.fake_image(MQ, 6000, 7), MQ, 9)
     path = str(tmp_path / "q.bin")
-    ld = Loader(host, path, "--map", "qemu", "--once", "--wait-ms", "0")
+    ld = tw.Loader(host, path, "--map", "qemu", "--once", "--wait-ms", "0")
     try:
         w = ld.connect()
         assert tw.xmodem_send(w, sealed) == "ack"

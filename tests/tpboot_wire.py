@@ -1,15 +1,20 @@
 """What the tests of tripatrol's boot loader (tests/test_tpboot_host.py,
 tests/test_tpboot_qemu.py) send and check, written from protocol/boot.json
 alone (no constant restated, no host package code): sealing an image,
-XMODEM-1K blocks and Stellaris packets as raw bytes, reading a slot."""
+XMODEM-1K blocks and Stellaris packets as raw bytes, reading a slot, and
+running tpboot-host itself (Loader)."""
 from __future__ import annotations
 
 import hashlib
 import json
 import os
+import queue
 import random
+import signal
 import socket
 import struct
+import subprocess
+import threading
 import time
 import zlib
 
@@ -291,3 +296,64 @@ def run_slot_image(flash: bytes, base: int, m: Map):
     if zlib.crc32(flash[off:off + n]) != struct.unpack_from("<I", t, _field("image_crc")["offset"])[0]:
         return None
     return bytes(flash[off:off + n + TRAILER["size"]])
+
+
+# ---- the program ---------------------------------------------------------------------------------
+
+class Loader:
+    """One run of build/boot/tpboot-host --listen; its stdout lines in a queue
+    (tests/test_tpboot_host.py, tests/test_image_sign.py)."""
+
+    def __init__(self, exe: str, flash: str, *args: str):
+        self.proc = subprocess.Popen([exe, "--flash", flash, "--listen", "0", *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.lines: list[str] = []
+        self.q: queue.Queue = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+        first = self.expect(lambda l: l.startswith("listening on "), 10)
+        self.port = int(first.split()[-1])
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.q.put(line.rstrip("\n"))
+        self.q.put(None)
+
+    def expect(self, pred, timeout: float = 20) -> str:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                line = self.q.get(timeout=max(deadline - time.monotonic(), 0.01))
+            except queue.Empty:
+                raise AssertionError(f"timed out; lines: {self.lines}") from None
+            if line is None:
+                raise AssertionError(f"the loader exited ({self.proc.wait()}); lines: {self.lines}; "
+                                     f"stderr: {self.proc.stderr.read()}")
+            self.lines.append(line)
+            if pred(line):
+                return line
+
+    def connect(self) -> "Wire":
+        return Wire.connect(self.port)
+
+    def wait(self, timeout: float = 20) -> int:
+        rc = self.proc.wait(timeout=timeout)
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+        while True:  # what the reader thread already took
+            try:
+                line = self.q.get_nowait()
+            except queue.Empty:
+                break
+            if line is not None and line not in self.lines[-50:]:
+                self.lines.append(line)
+        return rc
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(timeout=10)
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        self.proc.wait(timeout=10)

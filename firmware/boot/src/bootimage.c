@@ -2,20 +2,11 @@
  * key, signed) image (tripatrol/bootimage.h).  Reads only, through
  * flash->read, in small chunks. */
 #include "tripatrol/bootimage.h"
+#include "tripatrol/bootle.h"
 
 #include "tripatrol/hmac.h"
 
 #define CHUNK 64u
-
-static uint32_t le32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-
-static uint16_t le16(const uint8_t *p)
-{
-    return (uint16_t)(p[0] | (p[1] << 8));
-}
 
 void tp_bootmap_lm3s8962(tp_bootmap *m)
 {
@@ -65,10 +56,10 @@ static int block_names_key(const tp_bootmap *map, const tp_flash_ops *flash, uin
 {
     uint8_t b[8], digest[TP_SHA256_LEN];
     flash->read(flash->ctx, at, b, 8u);
-    if (le32(b + TP_SIG_OFF_MAGIC) != TP_SIG_MAGIC
+    if (tp_le32(b + TP_SIG_OFF_MAGIC) != TP_SIG_MAGIC
         || tp_sha256(map->key, map->key_len, digest) != 0)
         return 0;
-    return le32(b + TP_SIG_OFF_KEY_ID) == le32(digest);
+    return tp_le32(b + TP_SIG_OFF_KEY_ID) == tp_le32(digest);
 }
 
 /* The block's MAC equals mac (the one computed over the image and trailer). */
@@ -91,25 +82,25 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
     int mac_ok = 1;
 
     flash->read(flash->ctx, at, buf, 32u);
-    sp = le32(buf);
-    reset = le32(buf + 4);
-    len = le32(buf + TP_TRAILER_LENGTH_VECTOR_OFFSET);
+    sp = tp_le32(buf);
+    reset = tp_le32(buf + 4);
+    len = tp_le32(buf + TP_TRAILER_LENGTH_VECTOR_OFFSET);
     if (len < 32u || (len & 3u) != 0 || max < TP_TRAILER_SIZE || len > max - TP_TRAILER_SIZE)
         return TP_IMAGE_NO_LENGTH;
 
     flash->read(flash->ctx, at + len, buf, TP_TRAILER_SIZE);
-    if (le32(buf + TP_TRAILER_OFF_MAGIC) != TP_TRAILER_MAGIC)
+    if (tp_le32(buf + TP_TRAILER_OFF_MAGIC) != TP_TRAILER_MAGIC)
         return TP_IMAGE_NO_TRAILER;
-    if (tp_crc32(0, buf, TP_TRAILER_OFF_TRAILER_CRC) != le32(buf + TP_TRAILER_OFF_TRAILER_CRC)
-        || le16(buf + TP_TRAILER_OFF_FORMAT) != TP_TRAILER_FORMAT
-        || le16(buf + TP_TRAILER_OFF_SIZE) != TP_TRAILER_SIZE
-        || le32(buf + TP_TRAILER_OFF_IMAGE_LEN) != len)
+    if (tp_crc32(0, buf, TP_TRAILER_OFF_TRAILER_CRC) != tp_le32(buf + TP_TRAILER_OFF_TRAILER_CRC)
+        || tp_le16(buf + TP_TRAILER_OFF_FORMAT) != TP_TRAILER_FORMAT
+        || tp_le16(buf + TP_TRAILER_OFF_SIZE) != TP_TRAILER_SIZE
+        || tp_le32(buf + TP_TRAILER_OFF_IMAGE_LEN) != len)
         return TP_IMAGE_BAD_TRAILER;
-    if (le32(buf + TP_TRAILER_OFF_TARGET) != map->code)
+    if (tp_le32(buf + TP_TRAILER_OFF_TARGET) != map->code)
         return TP_IMAGE_WRONG_TARGET;
-    if (le32(buf + TP_TRAILER_OFF_LOAD_ADDR) != map->run_base)
+    if (tp_le32(buf + TP_TRAILER_OFF_LOAD_ADDR) != map->run_base)
         return TP_IMAGE_WRONG_ADDRESS;
-    flags = le32(buf + TP_TRAILER_OFF_FLAGS);
+    flags = tp_le32(buf + TP_TRAILER_OFF_FLAGS);
     total = len + TP_TRAILER_SIZE;
     if (flags & TP_SIG_FLAG_SIGNED) {
         /* the block must fit the room too */
@@ -125,8 +116,8 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
     if ((reset & 1u) == 0 || entry < map->run_base || entry - map->run_base >= len)
         return TP_IMAGE_BAD_VECTORS;
 
-    version = le32(buf + TP_TRAILER_OFF_VERSION);
-    image_crc = le32(buf + TP_TRAILER_OFF_IMAGE_CRC);
+    version = tp_le32(buf + TP_TRAILER_OFF_VERSION);
+    image_crc = tp_le32(buf + TP_TRAILER_OFF_IMAGE_CRC);
     mac_end = 0;
     if (keyed != 0) {
         if (!(flags & TP_SIG_FLAG_SIGNED))

@@ -7,14 +7,10 @@
  * the run slot verified.  A cut anywhere leaves a state tp_boot_decide
  * reads as "run the old image", "install the staged one (again)" or "wait". */
 #include "tripatrol/bootslot.h"
+#include "tripatrol/bootle.h"
 
 #define CHUNK 32u
 #define ERASED 0xFFFFFFFFu
-
-static uint32_t le32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
 
 /* the word STAGED goes to; INSTALLED is the next one */
 static uint32_t seal_addr(const tp_bootmap *m)
@@ -27,8 +23,8 @@ static void read_seal(const tp_bootmap *m, const tp_flash_ops *f, uint32_t *stag
 {
     uint8_t b[8];
     f->read(f->ctx, seal_addr(m), b, 8u);
-    *staged = le32(b);
-    *installed = le32(b + 4);
+    *staged = tp_le32(b);
+    *installed = tp_le32(b + 4);
 }
 
 int tp_stage_begin(tp_stage *s, const tp_bootmap *map, const tp_flash_ops *flash, uint32_t size)
@@ -82,7 +78,7 @@ int tp_stage_write(tp_stage *s, const uint8_t *data, uint32_t n)
         s->word[s->word_fill++] = b;
         s->next++;
         if (s->word_fill == 4u) {
-            const int r = put_word(s, s->next - 4u, le32(s->word));
+            const int r = put_word(s, s->next - 4u, tp_le32(s->word));
             s->word_fill = 0;
             if (r < 0) {
                 s->active = 0;
@@ -103,11 +99,11 @@ static int run_slot_newer(const tp_bootmap *m, const tp_flash_ops *f, uint32_t v
     uint32_t len;
     const uint32_t max = tp_bootmap_image_max(m);
     f->read(f->ctx, m->run_base + TP_TRAILER_LENGTH_VECTOR_OFFSET, b, 4u);
-    len = le32(b);
+    len = tp_le32(b);
     if ((len & 3u) != 0 || max < TP_TRAILER_SIZE || len > max - TP_TRAILER_SIZE)
         return 0; /* no image there tp_image_check would pass */
     f->read(f->ctx, m->run_base + len + TP_TRAILER_OFF_VERSION, b, 4u);
-    if (le32(b) <= version)
+    if (tp_le32(b) <= version)
         return 0;
     return tp_image_check(m, f, m->run_base, &run) == TP_IMAGE_OK && run.version > version;
 }
@@ -126,7 +122,7 @@ int tp_stage_finish(tp_stage *s)
         while (s->word_fill < 4u)
             s->word[s->word_fill++] = 0xFFu;
         s->word_fill = 0;
-        if (put_word(s, (s->next - 1u) & ~3u, le32(s->word)) < 0)
+        if (put_word(s, (s->next - 1u) & ~3u, tp_le32(s->word)) < 0)
             return TP_STAGE_EFLASH;
     }
     s->verdict = tp_image_check(s->map, s->flash, s->map->stage_base, &info);
@@ -197,7 +193,7 @@ int tp_boot_install(const tp_bootmap *map, const tp_flash_ops *flash)
             const uint32_t k = total - at < CHUNK ? total - at : CHUNK;
             flash->read(flash->ctx, map->stage_base + at, chunk, k);
             for (i = 0; i < k; i += 4u) {
-                const uint32_t w = le32(chunk + i);
+                const uint32_t w = tp_le32(chunk + i);
                 if (w != ERASED && flash->program(flash->ctx, map->run_base + at + i, w) < 0)
                     return TP_STAGE_EFLASH;
             }

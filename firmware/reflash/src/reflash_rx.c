@@ -6,20 +6,11 @@
  * whole image's signature and version did. */
 #include <string.h>
 
+#include "tripatrol/bootle.h"
 #include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
 
 #define RD_CHUNK 64u
-
-static uint32_t rx_le32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-
-static uint16_t rx_le16(const uint8_t *p)
-{
-    return (uint16_t)(p[0] | (p[1] << 8));
-}
 
 int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
 {
@@ -52,11 +43,11 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     if (rx->state == TP_RF_STATE_RECEIVING || rx->state == TP_RF_STATE_VERIFIED)
         rx->count.abandoned++;
     rx->session = m[1];
-    rx->version = rx_le32(m + 2);
-    rx->size = rx_le32(m + 6);
+    rx->version = tp_le32(m + 2);
+    rx->size = tp_le32(m + 6);
     rx->k = m[10];
     rx->payload = m[11];
-    rx->pages = rx_le16(m + 12);
+    rx->pages = tp_le16(m + 12);
     memcpy(rx->sha8, m + 14, 8);
     rx->page = 0;
     rx->verified = 0;
@@ -91,11 +82,11 @@ static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         rx->count.forged++;
         return;
     }
-    version = rx_le32(m + 2);
-    size = rx_le32(m + 6);
+    version = tp_le32(m + 2);
+    size = tp_le32(m + 6);
     k = m[10];
     payload = m[11];
-    pages = rx_le16(m + 12);
+    pages = tp_le16(m + 12);
     per = (uint32_t)k * payload;
     /* sane: a decodable page, an image that fits the slot, pages that add up */
     if (k < 1 || k > TP_RLNC_K_MAX || payload < 1 || payload > TP_RLNC_PAYLOAD_MAX ||
@@ -146,11 +137,11 @@ static int rx_version_ok(tp_reflash_rx *rx)
     uint8_t trailer[TP_TRAILER_SIZE];
     uint32_t len;
     f->read(f->ctx, base + TP_TRAILER_LENGTH_VECTOR_OFFSET, trailer, 4);
-    len = rx_le32(trailer);
+    len = tp_le32(trailer);
     if (len > rx->size || rx->size - len < TP_TRAILER_SIZE)
         return 0;
     f->read(f->ctx, base + len, trailer, TP_TRAILER_SIZE);
-    return rx_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version && rx->version > rx->cfg.running;
+    return tp_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version && rx->version > rx->cfg.running;
 }
 
 static void rx_finish(tp_reflash_rx *rx)
@@ -437,7 +428,7 @@ static void rx_confirm(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         rx->count.wrong_session++;
         return;
     }
-    first = rx_le16(m + TP_RF_CONFIRM_OFF_FIRST);
+    first = tp_le16(m + TP_RF_CONFIRM_OFF_FIRST);
     count = m[TP_RF_CONFIRM_OFF_COUNT];
     if (rx->state != TP_RF_STATE_VERIFIED || rx->cfg.robot < first || rx->cfg.robot - first >= count)
         return;

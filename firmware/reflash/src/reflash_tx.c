@@ -13,20 +13,13 @@
  * ones to keep out of the next roll calls. */
 #include <string.h>
 
+#include "tripatrol/bootle.h"
 #include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
 
 #define TX_CHUNK 64u
 #define TX_NO_PAGE 0xFFFFu
 #define TX_TARGET 0.9f
-
-static void tx_put32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
 
 static uint32_t tx_page_bytes(const tp_reflash_tx *tx, unsigned page)
 {
@@ -157,8 +150,8 @@ size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap)
         return 0;
     out[0] = TP_RF_MSG_ANNOUNCE;
     out[1] = tx->cfg.session;
-    tx_put32(out + 2, tx->cfg.version);
-    tx_put32(out + 6, tx->cfg.size);
+    tp_put_le32(out + 2, tx->cfg.version);
+    tp_put_le32(out + 6, tx->cfg.size);
     out[10] = TP_RF_K;
     out[11] = TP_RF_PAYLOAD;
     out[12] = (uint8_t)tx->pages;
@@ -178,7 +171,7 @@ static int tx_tag(const tp_reflash_tx *tx, unsigned page, uint8_t tag[TP_RF_TAG_
     uint32_t off;
     memcpy(head, "PAGE", 4);
     head[4] = tx->cfg.session;
-    tx_put32(head + 5, tx->cfg.version);
+    tp_put_le32(head + 5, tx->cfg.version);
     head[9] = (uint8_t)page;
     if (tp_hmac_sha256_init(&m, tx->cfg.key, tx->cfg.key_len) < 0 ||
         tp_hmac_sha256_update(&m, head, sizeof head) < 0)

@@ -68,6 +68,20 @@ def c_int(ctype: str, low: Optional[int] = None, high: Optional[int] = None) -> 
     return parse
 
 
+def uint32(bad: str, out_of_range: str) -> Callable[[str], int]:
+    """An argument type: a 32-bit unsigned value, decimal or 0x...  `bad`
+    and `out_of_range` finish the error lines ("'x' {bad}", "5e9 {out_of_range}")."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text, 0)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} {bad}") from None
+        if not 0 <= v <= 0xFFFFFFFF:
+            raise argparse.ArgumentTypeError(f"{text} {out_of_range}")
+        return v
+    return parse
+
+
 def positive_int(text: str) -> int:
     """1 .. the largest int64_t (the C kernel's counts)."""
     v = _int(text)

@@ -6,29 +6,14 @@ import argparse
 import os
 
 from ..errors import TripatrolError
+from . import _args
 from ._output import print_fields, print_json
 
 
-def address(text: str) -> int:
-    """0x4000, 16384: an address of the 32-bit space."""
-    try:
-        v = int(text, 0)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an address (0x4000 or 16384)") from None
-    if not 0 <= v <= 0xFFFFFFFF:
-        raise argparse.ArgumentTypeError(f"{text} is outside the 32-bit address space")
-    return v
-
-
-def version(text: str) -> int:
-    """The trailer's 32-bit version: 0 .. 2^32 - 1 (decimal or 0x...)."""
-    try:
-        v = int(text, 0)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 0 <= v <= 0xFFFFFFFF:
-        raise argparse.ArgumentTypeError(f"{text} does not fit the trailer's 32-bit version")
-    return v
+#: an address of the 32-bit space: 0x4000, 16384
+address = _args.uint32("is not an address (0x4000 or 16384)", "is outside the 32-bit address space")
+#: the trailer's 32-bit version (decimal or 0x...)
+version = _args.uint32("is not an integer", "does not fit the trailer's 32-bit version")
 
 
 def target_name(text: str) -> str:
