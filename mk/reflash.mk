@@ -98,7 +98,7 @@ arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)
 	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci $(BOOT_ARM_OBJ:.o=.ci) $(CRYPTO_ARM_OBJ:.o=.ci) | \
 	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (the flash and read callbacks not included)/'; done
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/m3_rlnc.elf | \
-	    awk '$$4 == "m3_dec" { printf "   decoder state: sizeof(tp_rlnc_dec) = %d bytes (K_MAX 32, payload 26)\n", $$2 + 0 }'
+	    awk '$$4 == "m3_dec" { printf "   decoder state: sizeof(tp_rlnc_dec) = %d bytes (TP_RLNC_K_MAX packets of TP_RLNC_PAYLOAD_MAX bytes)\n", $$2 + 0 }'
 	@$(PYTHON) tests/arm/stack_usage.py tp_rlnc_dec_add $(RFL_ARM)/*.ci | sed 's/^/   /'
 	@$(PYTHON) tests/arm/stack_usage.py tp_rlnc_encode $(RFL_ARM)/*.ci | sed -n 1p | sed 's/^/   /'
 else

@@ -1,6 +1,6 @@
 """The swarm re-flash in the simulated world, through run_swarm
 (tripatrol.reflash): every robot ends verified with the image at 30 %
-loss, within 1.5 x the limit 1/(1-p) in image-bearing packets; resend with
+loss, within 1.5 x the limit 1/(1-p) in every packet on the air; resend with
 perfect requests costs more in the same world; each fault leaves its
 count and never a staged image other than the real one; the end is a
 roll call that every robot not yet confirmed answers (CONFIRM quiets the
@@ -41,6 +41,9 @@ def image(size: int = 32768, version: int = 5, seed: int = 1, key: bytes = KEY) 
 
 IMG = image()
 SMALL = image(6000)
+with open(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "protocol", "boot.json"),
+          encoding="utf-8") as _f:
+    REFLASH = json.load(_f)["reflash"]
 
 
 def test_100_robots_at_30_percent_loss():
@@ -50,13 +53,12 @@ def test_100_robots_at_30_percent_loss():
     assert r["end"] == "done"
     assert r["verified"] == 100 and all(p["verified"] for p in r["per_robot"])
     assert r["confirmed"] == 100 and all(p["confirmed"] for p in r["per_robot"])
-    assert r["image_packets"] == 40 * 32
+    # the image in 26-byte packets: the pages' padding and tags are overhead
+    assert r["image_packets"] == -(-len(IMG) // REFLASH["payload"])
     limit = 1 / (1 - 0.3)
-    # the image-bearing packets are within 1.5 x the limit (seed 1: 1.39x);
-    # with every control message and report counted, CONFIRMs and the roll
-    # calls' answers included (only robots not yet confirmed answer), 1.64x
-    assert r["data_packets"] / r["image_packets"] <= 1.5 * limit
-    assert r["radio_packets"] / r["image_packets"] <= 1.7 * limit
+    # every message on the air, control messages, CONFIRMs and the roll
+    # calls' answers included, within 1.5 x the limit (seed 1: 1.45x)
+    assert r["radio_packets"] / r["image_packets"] <= 1.5 * limit
     assert r["roll_calls"] >= 2 and 1 <= r["confirms"] <= r["roll_calls"]
     # a confirmed robot answers no more roll calls: the reports of the whole
     # run stay below one per robot per roll call

@@ -3,7 +3,7 @@
 
 #include "reflash_world.h"
 
-#define RW_PER (TP_RF_K * TP_RF_PAYLOAD)
+#define RW_PER TP_RF_PAGE_IMAGE /* image bytes a page (the page chain) */
 #define RW_SLOTS 256
 
 static uint64_t rw_next(tp_rw *w)
@@ -162,7 +162,9 @@ static int rw_gateway(tp_rw *w, const uint8_t *img, uint32_t size, uint32_t vers
     w->img_size = size;
     w->img_version = version;
     w->packets = rw_packets(size);
-    w->t.image_packets = w->packets;
+    /* the image in payload-sized packets: what any scheme must deliver (the
+     * padding of the last page and the page chain's tags are overhead) */
+    w->t.image_packets = (size + TP_RF_PAYLOAD - 1u) / TP_RF_PAYLOAD;
     tc.read = rw_image_read;
     tc.read_ctx = w;
     tc.size = size;

@@ -85,7 +85,7 @@ typedef struct tp_rw_totals {
     uint64_t reports;           /* sent by robots */
     uint64_t reports_heard;     /* by the gateway */
     uint64_t attack_packets;    /* injected by the faults (not counted above) */
-    uint64_t image_packets;     /* pages * k of the (last) image */
+    uint64_t image_packets;     /* the (last) image's bytes / payload, rounded up */
     uint64_t confirmed;         /* robots the gateway confirmed VERIFIED (roll call);
                                    resend: those verified (its requests are perfect) */
     uint64_t roll_calls;        /* roll calls the gateway sent */

@@ -172,8 +172,8 @@ static void test_losses(void)
             CHECK(world.t.reports >= (uint64_t)robots[b]); /* every robot answered the roll call */
             packets_honest();
             CHECK(world.t.data_packets >= world.t.image_packets);
-            if (loss[a] == 0.0)
-                CHECK_EQ(world.t.data_packets, world.t.image_packets);
+            if (loss[a] == 0.0) /* each page's k uncoded packets once (the padding and the chain's tags in them) */
+                CHECK_EQ(world.t.data_packets, (uint64_t)world.tx.pages * TP_RF_K);
         }
 }
 
@@ -336,9 +336,8 @@ static void test_messages_refused(void)
     m[0] = TP_RF_MSG_DATA | 2u;
     tp_reflash_rx_hear(rx, m, TP_RF_DATA_LEN);
     CHECK_EQ(rx->count.wrong_session, 1);
-    m[0] = TP_RF_MSG_TAGS;
-    m[3] = 4;
-    tp_reflash_rx_hear(rx, m, TP_RF_TAGS_LEN(4));
+    m[0] = 0xF1u; /* a type of no message (page tags travel in the pages) */
+    tp_reflash_rx_hear(rx, m, 28);
     CHECK_EQ(rx->count.malformed, 3);
     m[0] = TP_RF_MSG_POLL;
     tp_reflash_rx_hear(rx, m, 5);
@@ -346,28 +345,50 @@ static void test_messages_refused(void)
     CHECK_EQ(tp_reflash_rx_rank(rx), 0);
 }
 
-/* A page written before its tag came, with a changed packet in it: when
- * the tag comes the page fails, the transfer starts again, and the good
- * packets then complete it (the check after writing, read back). */
-static void test_tag_checked_after_writing(void)
+/* The page chain, recomputed here from the image: page p is its image
+ * bytes, 0xFF, then page p + 1's tag (0xFF in the last page), and the
+ * gateway's tags and the ANNOUNCE's tag0 are those pages' HMACs. */
+static void test_page_chain(void)
+{
+    tp_rw_cfg c;
+    uint8_t page[TP_RF_PAGE_BYTES], tag[TP_RF_TAG_LEN], m[TP_RF_MSG_MAX];
+    unsigned p, pages;
+    cfg_default(&c, 1, 0.0, 31);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    pages = (unsigned)((n1 + TP_RF_PAGE_IMAGE - 1u) / TP_RF_PAGE_IMAGE);
+    CHECK_EQ(world.tx.pages, pages);
+    for (p = pages; p-- > 0;) {
+        const uint32_t off = p * TP_RF_PAGE_IMAGE;
+        const uint32_t have = n1 - off < TP_RF_PAGE_IMAGE ? n1 - off : TP_RF_PAGE_IMAGE;
+        memset(page, 0xFF, sizeof page);
+        memcpy(page, img1 + off, have);
+        if (p + 1u < pages)
+            memcpy(page + TP_RF_PAGE_IMAGE, world.tx.tag[p + 1u], TP_RF_TAG_LEN);
+        CHECK(tp_reflash_page_tag(c.key, c.key_len, c.version, (uint8_t)p, page, sizeof page, tag) == 0);
+        CHECK(memcmp(tag, world.tx.tag[p], TP_RF_TAG_LEN) == 0);
+    }
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK(memcmp(m + TP_RF_ANNOUNCE_OFF_TAG0, world.tx.tag[0], TP_RF_TAG_LEN) == 0);
+}
+
+/* A changed packet in a page: the decoded page fails the tag the robot
+ * holds, nothing of it reaches the slot, and the good packets then
+ * complete it (and bring the next page's tag). */
+static void test_changed_page_dropped(void)
 {
     tp_rw_cfg c;
     tp_reflash_rx *rx;
-    uint8_t m[TP_RF_MSG_MAX], tags[TP_RF_MSG_MAX];
-    size_t n, tags_n = 0;
+    uint8_t m[TP_RF_MSG_MAX];
+    size_t n;
     int pass, changed = 0;
+    unsigned i;
     cfg_default(&c, 1, 0.0, 29);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     rx = &world.bots[0].rx;
     for (pass = 0; pass < 2; pass++) {
-        /* the gateway's first batch, TAGS held back, one DATA changed on the first pass */
+        /* the gateway's first batch: k uncoded packets, one changed on the first pass */
         CHECK(tp_reflash_tx_init(&world.tx, &world.tx.cfg) == 0);
         while ((n = tp_reflash_tx_next(&world.tx, m, sizeof m)) > 0) {
-            if (m[0] == TP_RF_MSG_TAGS) {
-                memcpy(tags, m, n);
-                tags_n = n;
-                continue;
-            }
             if (pass == 0 && (m[0] & 0xF0u) == TP_RF_MSG_DATA && m[2] == 3 && !changed) {
                 m[TP_RF_DATA_HEAD + 5] ^= 0x20u;
                 changed = 1;
@@ -375,19 +396,17 @@ static void test_tag_checked_after_writing(void)
             tp_reflash_rx_hear(rx, m, n);
         }
         if (pass == 0) {
-            CHECK_EQ(rx->page, 1);      /* written, unchecked */
-            CHECK_EQ(rx->verified, 0);
-            tp_reflash_rx_hear(rx, tags, tags_n);
             CHECK_EQ(rx->count.bad_page, 1);
-            CHECK_EQ(rx->page, 0);      /* from the start again */
+            CHECK_EQ(rx->page, 0);
             CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
-        } else {
-            tp_reflash_rx_hear(rx, tags, tags_n);
-            CHECK_EQ(rx->verified, 1);
-            CHECK_EQ(rx->count.bad_page, 1);
+            for (i = 0; i < TP_RF_PAGE_IMAGE; i++)
+                CHECK(world.bots[0].mem[i] == 0xFFu); /* nothing written */
         }
     }
-    CHECK(memcmp(world.bots[0].mem, img1, TP_RF_K * TP_RF_PAYLOAD) == 0);
+    CHECK_EQ(rx->page, 1);
+    CHECK_EQ(rx->count.bad_page, 1);
+    CHECK(memcmp(world.bots[0].mem, img1, TP_RF_PAGE_IMAGE) == 0);
+    CHECK(memcmp(rx->tag, world.tx.tag[1], TP_RF_TAG_LEN) == 0);
 }
 
 /* Lossy runs end only when every robot is verified and confirmed (a quiet
@@ -691,7 +710,8 @@ int main(void)
     RUN(test_bad_signature);
     RUN(test_resend_costs_more);
     RUN(test_messages_refused);
-    RUN(test_tag_checked_after_writing);
+    RUN(test_page_chain);
+    RUN(test_changed_page_dropped);
     RUN(test_roll_call_at_half_loss);
     RUN(test_roll_call_not_suppressed);
     RUN(test_gateway_needs_a_bitmap);

@@ -2,7 +2,8 @@
  *
  * One page at a time: the decoder holds the first page the robot lacks;
  * packets of other pages are not for it yet.  Nothing reaches the staging
- * slot before its page tag verified, and nothing is STAGED before the
+ * slot before its page's tag verified (the page chain: the tag came with
+ * the page before, or the ANNOUNCE), and nothing is STAGED before the
  * whole image's signature and version did. */
 #include <string.h>
 
@@ -10,7 +11,6 @@
 #include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
 
-#define RD_CHUNK 64u
 
 int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
 {
@@ -48,10 +48,9 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     rx->k = m[10];
     rx->payload = m[11];
     rx->pages = tp_le16(m + 12);
-    memcpy(rx->sha8, m + 14, 8);
+    memcpy(rx->tag0, m + TP_RF_ANNOUNCE_OFF_TAG0, TP_RF_TAG_LEN);
+    memcpy(rx->tag, rx->tag0, TP_RF_TAG_LEN);
     rx->page = 0;
-    rx->verified = 0;
-    rx->tag_valid = 0;
     rx->report_due = 0;
     rx->confirmed = 0;
     (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
@@ -87,10 +86,11 @@ static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     k = m[10];
     payload = m[11];
     pages = tp_le16(m + 12);
-    per = (uint32_t)k * payload;
+    per = (uint32_t)k * payload - TP_RF_TAG_LEN; /* image bytes a page (the page chain) */
     /* sane: a decodable page, an image that fits the slot, pages that add up */
     if (k < 1 || k > TP_RLNC_K_MAX || payload < 1 || payload > TP_RLNC_PAYLOAD_MAX ||
         TP_RF_DATA_HEAD + payload > TP_RF_MSG_MAX || (size & 3u) != 0 ||
+        k * payload <= TP_RF_TAG_LEN ||
         size < 32u + TP_TRAILER_SIZE + TP_SIG_SIZE || size > tp_bootmap_image_max(rx->cfg.map) ||
         pages < 1 || pages > TP_RF_PAGES_MAX || pages != (size + per - 1u) / per) {
         rx->count.malformed++;
@@ -98,12 +98,11 @@ static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     }
     if (rx->state != TP_RF_STATE_IDLE) {
         if (version == rx->version) {
-            if (memcmp(m + 14, rx->sha8, 8) != 0) {
+            if (memcmp(m + TP_RF_ANNOUNCE_OFF_TAG0, rx->tag0, TP_RF_TAG_LEN) != 0) {
                 rx->count.conflict++;
             } else if (m[1] != rx->session) {
-                /* the same image under a new session: page tags change */
+                /* the same image under a new session: its pages are the same */
                 rx->session = m[1];
-                rx->tag_valid = 0;
                 rx->confirmed = 0;
             }
             return; /* a repeat */
@@ -119,7 +118,7 @@ static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
             /* remembered, so that its repeats are not counted again */
             rx->session = m[1];
             rx->version = version;
-            memcpy(rx->sha8, m + 14, 8);
+            memcpy(rx->tag0, m + TP_RF_ANNOUNCE_OFF_TAG0, TP_RF_TAG_LEN);
             rx_refuse(rx);
         }
         return;
@@ -161,137 +160,68 @@ static void rx_finish(tp_reflash_rx *rx)
     rx->report_due = 0;
 }
 
-static void rx_page_head(const tp_reflash_rx *rx, unsigned page, uint8_t head[10])
+/* The decoded page against the tag it must have (constant time). */
+static int rx_tag_ok(tp_reflash_rx *rx)
 {
-    memcpy(head, "PAGE", 4);
-    head[4] = rx->session;
-    head[5] = (uint8_t)rx->version;
-    head[6] = (uint8_t)(rx->version >> 8);
-    head[7] = (uint8_t)(rx->version >> 16);
-    head[8] = (uint8_t)(rx->version >> 24);
-    head[9] = (uint8_t)page;
-}
-
-static int rx_has_tag(const tp_reflash_rx *rx, unsigned page)
-{
-    const unsigned slot = page % TP_RF_TAG_CACHE;
-    return (rx->tag_valid & (1u << slot)) && rx->tag_page[slot] == page;
-}
-
-/* the page's tag over its bytes: from the decoder (from_flash 0) or read
- * back from the staging slot (0xFF past the image's end) */
-static int rx_tag_ok(tp_reflash_rx *rx, unsigned page, int from_flash)
-{
-    const uint32_t per = (uint32_t)rx->k * rx->payload, base = page * per;
-    const tp_flash_ops *f = rx->cfg.flash;
-    uint8_t head[10], mac[TP_SHA256_LEN], buf[RD_CHUNK];
+    uint8_t head[9], mac[TP_SHA256_LEN];
     tp_hmac_sha256_ctx m;
-    uint32_t off;
     unsigned i;
     int ok;
-    rx_page_head(rx, page, head);
+    memcpy(head, "PAGE", 4);
+    tp_put_le32(head + 4, rx->version);
+    head[8] = (uint8_t)rx->page;
     ok = tp_hmac_sha256_init(&m, rx->cfg.key, rx->cfg.key_len) == 0 &&
          tp_hmac_sha256_update(&m, head, sizeof head) == 0;
-    if (!from_flash) {
-        for (i = 0; ok && i < rx->k; i++)
-            ok = tp_hmac_sha256_update(&m, tp_rlnc_dec_packet(&rx->dec, i), rx->payload) == 0;
-    } else {
-        for (off = 0; ok && off < per; off += RD_CHUNK) {
-            const uint32_t n = per - off < RD_CHUNK ? per - off : RD_CHUNK;
-            uint32_t have = base + off < rx->size ? rx->size - (base + off) : 0;
-            if (have > n)
-                have = n;
-            if (have > 0)
-                f->read(f->ctx, rx->cfg.map->stage_base + base + off, buf, have);
-            memset(buf + have, 0xFF, n - have);
-            ok = tp_hmac_sha256_update(&m, buf, n) == 0;
-        }
-    }
-    ok = tp_hmac_sha256_final(&m, mac) == 0 && ok &&
-         tp_ct_equal(mac, rx->tag[page % TP_RF_TAG_CACHE], TP_RF_TAG_LEN);
+    for (i = 0; ok && i < rx->k; i++)
+        ok = tp_hmac_sha256_update(&m, tp_rlnc_dec_packet(&rx->dec, i), rx->payload) == 0;
+    ok = tp_hmac_sha256_final(&m, mac) == 0 && ok && tp_ct_equal(mac, rx->tag, TP_RF_TAG_LEN);
     memset(mac, 0, sizeof mac);
     return ok;
 }
 
+/* The page's image bytes into the slot; its last TP_RF_TAG_LEN bytes are
+ * the next page's tag. */
 static int rx_write_page(tp_reflash_rx *rx)
 {
-    const uint32_t per = (uint32_t)rx->k * rx->payload;
+    const uint32_t per = (uint32_t)rx->k * rx->payload - TP_RF_TAG_LEN, base = rx->page * per;
+    uint32_t done = 0;
     unsigned i;
-    for (i = 0; i < rx->k; i++) {
-        const uint32_t off = rx->page * per + i * (uint32_t)rx->payload;
+    for (i = 0; i < rx->k && done < per && base + done < rx->size; i++) {
+        const uint8_t *pkt = tp_rlnc_dec_packet(&rx->dec, i);
         uint32_t n = rx->payload;
-        if (off >= rx->size)
-            break; /* the last page's padding */
-        if (rx->size - off < n)
-            n = rx->size - off;
-        if (tp_stage_write(&rx->stage, tp_rlnc_dec_packet(&rx->dec, i), n) < 0) {
+        if (n > per - done)
+            n = per - done;
+        if (n > rx->size - (base + done))
+            n = rx->size - (base + done); /* the last page's padding */
+        if (tp_stage_write(&rx->stage, pkt, n) < 0) {
             rx->count.flash++;
             rx_refuse(rx);
             return -1;
         }
+        done += n;
+    }
+    for (i = 0; i < TP_RF_TAG_LEN; i++) {
+        const uint32_t at = per + i;
+        rx->tag[i] = tp_rlnc_dec_packet(&rx->dec, at / rx->payload)[at % rx->payload];
     }
     rx->page++;
     (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
     return 0;
 }
 
-/* Check the tags of the pages written ahead of them, in order.  One that
- * fails: the slot holds a page that is not the image's, and it is written
- * in order only, so the transfer starts again (counted). */
-static void rx_check_written(tp_reflash_rx *rx)
-{
-    while (rx->state == TP_RF_STATE_RECEIVING && rx->verified < rx->page && rx_has_tag(rx, rx->verified)) {
-        if (!rx_tag_ok(rx, rx->verified, 1)) {
-            rx->count.bad_page++;
-            rx->tag_valid = 0;
-            rx->page = rx->verified = 0;
-            (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
-            if (tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size) < 0) {
-                rx->count.flash++;
-                rx_refuse(rx);
-            }
-            return;
-        }
-        rx->tag_valid &= (uint8_t)~(1u << (rx->verified % TP_RF_TAG_CACHE));
-        rx->verified++;
-    }
-}
-
-/* After a packet or a TAGS: write what is complete, check what has its tag. */
+/* A complete page: written when its tag matches, else dropped (a forged or
+ * changed packet went in) and started again. */
 static void rx_try_page(tp_reflash_rx *rx)
 {
-    rx_check_written(rx);
-    if (rx->state != TP_RF_STATE_RECEIVING)
+    if (rx->state != TP_RF_STATE_RECEIVING || !tp_rlnc_dec_complete(&rx->dec) || rx->page >= rx->pages)
         return;
-    if (tp_rlnc_dec_complete(&rx->dec) && rx->page < rx->pages) {
-        if (rx->verified == rx->page && rx_has_tag(rx, rx->page)) {
-            /* the common case: checked before it reaches the slot */
-            if (!rx_tag_ok(rx, rx->page, 0)) {
-                /* a forged or changed packet went in: start the page again */
-                rx->count.bad_page++;
-                rx->tag_valid &= (uint8_t)~(1u << (rx->page % TP_RF_TAG_CACHE));
-                (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
-                return;
-            }
-            rx->tag_valid &= (uint8_t)~(1u << (rx->page % TP_RF_TAG_CACHE));
-            if (rx_write_page(rx) < 0)
-                return;
-            rx->verified = rx->page;
-        } else if ((unsigned)(rx->page - rx->verified) < TP_RF_TAG_CACHE - 1u) {
-            if (rx_write_page(rx) < 0)
-                return; /* its tag is checked when it comes */
-        }
+    if (!rx_tag_ok(rx)) {
+        rx->count.bad_page++;
+        (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+        return;
     }
-    if (rx->verified == rx->pages)
+    if (rx_write_page(rx) == 0 && rx->page == rx->pages)
         rx_finish(rx);
-}
-
-/* pages written, tags awaited, and the decoder complete: nothing moves until TAGS */
-static int rx_tag_wait(const tp_reflash_rx *rx)
-{
-    return rx->verified < rx->page &&
-           (rx->page == rx->pages ||
-            ((unsigned)(rx->page - rx->verified) >= TP_RF_TAG_CACHE - 1u && tp_rlnc_dec_complete(&rx->dec)));
 }
 
 /* Messages of a transfer: an idle robot has no session to compare with;
@@ -322,45 +252,17 @@ static void rx_data(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         rx_try_page(rx);
 }
 
-static void rx_tags(tp_reflash_rx *rx, const uint8_t *m, size_t len)
-{
-    unsigned i, n;
-    if (len < 4 || m[3] < 1 || m[3] > TP_RF_TAGS_MAX || len != TP_RF_TAGS_LEN(m[3])) {
-        rx->count.malformed++;
-        return;
-    }
-    if (!rx_in_session(rx, m[1]))
-        return;
-    n = m[3];
-    for (i = 0; i < n; i++) {
-        const unsigned p = (unsigned)m[2] + i;
-        const unsigned slot = p % TP_RF_TAG_CACHE;
-        if (p < rx->verified || p >= rx->verified + TP_RF_TAG_CACHE || p >= rx->pages)
-            continue;
-        memcpy(rx->tag[slot], m + 4 + TP_RF_TAG_LEN * i, TP_RF_TAG_LEN);
-        rx->tag_page[slot] = (uint16_t)p;
-        rx->tag_valid |= (uint8_t)(1u << slot);
-    }
-    rx_try_page(rx);
-}
-
 static unsigned rx_jitter(const tp_reflash_rx *rx, unsigned span)
 {
     const uint32_t h = ((uint32_t)rx->cfg.robot * 2654435761u) ^ ((uint32_t)rx->polls * 40503u);
     return span > 1 ? (unsigned)((h >> 16) % span) : 0;
 }
 
-/* What its report says: the first page it lacks and its rank there, or,
- * when it waits for TAGS, the first page whose tag it lacks with rank k. */
+/* What its report says: the first page it lacks and its rank there. */
 static void rx_said(const tp_reflash_rx *rx, unsigned *page, unsigned *rank)
 {
-    if (rx_tag_wait(rx)) {
-        *page = rx->verified;
-        *rank = rx->k;
-    } else {
-        *page = rx->page;
-        *rank = tp_rlnc_dec_rank(&rx->dec);
-    }
+    *page = rx->page;
+    *rank = tp_rlnc_dec_rank(&rx->dec);
 }
 
 static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
@@ -398,10 +300,7 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     if (rx->state != TP_RF_STATE_RECEIVING)
         return; /* verified or refused: nothing to ask for */
     rx_said(rx, &page, &rank);
-    if (rank == rx->k) {
-        rx->report_slot = (uint8_t)(w - 1u); /* TAGS wanted: last */
-        rx->report_due = 1;
-    } else if (page < m[2]) {
+    if (page < m[2]) {
         rx->report_slot = (uint8_t)rx_jitter(rx, q);
         rx->report_due = 1;
     } else if (page == m[2]) {
@@ -451,12 +350,8 @@ static void rx_overhear(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     if (m[4] != TP_RF_STATE_RECEIVING || m[3] != rx->session)
         return;
     rx_said(rx, &page, &rank);
-    if (rank == rx->k) {
-        if (m[6] == rx->k && m[5] == page)
-            rx->report_due = 0;
-    } else if (m[6] < rx->k && (m[5] < page || (m[5] == page && m[6] <= rank))) {
+    if (m[6] < rx->k && (m[5] < page || (m[5] == page && m[6] <= rank)))
         rx->report_due = 0;
-    }
 }
 
 void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
@@ -469,7 +364,6 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
     }
     switch (msg[0]) {
     case TP_RF_MSG_ANNOUNCE: rx_announce(rx, msg, len); break;
-    case TP_RF_MSG_TAGS: rx_tags(rx, msg, len); break;
     case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
     case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
     case TP_RF_MSG_CONFIRM: rx_confirm(rx, msg, len); break;

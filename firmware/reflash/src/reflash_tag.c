@@ -2,6 +2,7 @@
  * an ANNOUNCE's tag8 and a page's tag, both HMAC-SHA256 cut to 8 bytes. */
 #include <string.h>
 
+#include "tripatrol/bootle.h"
 #include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
 
@@ -32,20 +33,16 @@ int tp_reflash_announce_tag(const uint8_t *key, uint32_t key_len, const uint8_t 
     return rf_cut(&m, tag);
 }
 
-int tp_reflash_page_tag(const uint8_t *key, uint32_t key_len, uint8_t session, uint32_t version,
-                        uint8_t page, const uint8_t *data, size_t n, uint8_t tag[TP_RF_TAG_LEN])
+int tp_reflash_page_tag(const uint8_t *key, uint32_t key_len, uint32_t version, uint8_t page,
+                        const uint8_t *data, size_t n, uint8_t tag[TP_RF_TAG_LEN])
 {
     tp_hmac_sha256_ctx m;
-    uint8_t head[10];
+    uint8_t head[9];
     if (!rf_key_ok(key, key_len) || (data == NULL && n != 0))
         return -1;
     memcpy(head, "PAGE", 4);
-    head[4] = session;
-    head[5] = (uint8_t)version;
-    head[6] = (uint8_t)(version >> 8);
-    head[7] = (uint8_t)(version >> 16);
-    head[8] = (uint8_t)(version >> 24);
-    head[9] = page;
+    tp_put_le32(head + 4, version);
+    head[8] = page;
     if (tp_hmac_sha256_init(&m, key, key_len) < 0 || tp_hmac_sha256_update(&m, head, sizeof head) < 0 ||
         tp_hmac_sha256_update(&m, data, n) < 0)
         return -1;

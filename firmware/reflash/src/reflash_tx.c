@@ -8,7 +8,9 @@
  * reports cannot give one, as suppression lets mostly the unluckiest
  * robots speak.  A page's first batch is its k uncoded packets and the
  * coded ones that make the whole swarm (cfg.swarm) complete it with
- * probability 0.9.  The end is a roll call (reflash.h): done only when
+ * probability 0.9.  Each page ends with the tag of the next (the page
+ * chain, tripatrol/reflash.h): the tags are computed once, last page
+ * first, at init.  The end is a roll call (reflash.h): done only when
  * every robot expected confirmed VERIFIED; CONFIRM tells the confirmed
  * ones to keep out of the next roll calls. */
 #include <string.h>
@@ -17,14 +19,32 @@
 #include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
 
-#define TX_CHUNK 64u
 #define TX_NO_PAGE 0xFFFFu
 #define TX_TARGET 0.9f
 
+/* bytes of the image in `page` (the rest of its TP_RF_PAGE_IMAGE up to the
+ * next page's tag is 0xFF) */
 static uint32_t tx_page_bytes(const tp_reflash_tx *tx, unsigned page)
 {
-    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD, off = page * per;
+    const uint32_t per = TP_RF_PAGE_IMAGE, off = page * per;
     return tx->cfg.size - off < per ? tx->cfg.size - off : per;
+}
+
+/* The whole page into buf: its image bytes, 0xFF, then the next page's tag
+ * (0xFF after the last page). */
+static int tx_load(tp_reflash_tx *tx, unsigned page)
+{
+    const uint32_t have = tx_page_bytes(tx, page);
+    if (tx->loaded == page)
+        return 0;
+    tx->loaded = TX_NO_PAGE;
+    if (tx->cfg.read(tx->cfg.read_ctx, page * TP_RF_PAGE_IMAGE, tx->buf, have) < 0)
+        return -1;
+    memset(tx->buf + have, 0xFF, TP_RF_PAGE_BYTES - have);
+    if (page + 1u < tx->pages)
+        memcpy(tx->buf + TP_RF_PAGE_IMAGE, tx->tag[page + 1u], TP_RF_TAG_LEN);
+    tx->loaded = (uint16_t)page;
+    return 0;
 }
 
 static void tx_reset_window(tp_reflash_tx *tx)
@@ -35,8 +55,6 @@ static void tx_reset_window(tp_reflash_tx *tx)
     tx->r_at_page = 0;
     tx->r_rank = 0;
     tx->r_idle = 0;
-    tx->r_tagwait = 0;
-    tx->r_tagpage = 0;
     tx->r_new = 0;
 }
 
@@ -48,15 +66,6 @@ static void tx_plan(tp_reflash_tx *tx, int systematic, unsigned n)
 {
     tx->b_announce = tx->want_announce;
     tx->want_announce = 0;
-    /* every batch carries the tags of its page and of the two before: a
-     * robot checks a page written before its tag came, so a TAGS lost
-     * costs it nothing while a later one comes (a POLL alone after the
-     * first silent window carries none) */
-    tx->b_tags = systematic || n > 0 || tx->silent <= 1 || tx->want_tags;
-    tx->b_tagpage = (uint16_t)(tx->page >= TP_RF_TAGS_MAX - 1u ? tx->page - (TP_RF_TAGS_MAX - 1u) : 0u);
-    if (tx->b_tagpage + TP_RF_TAGS_MAX > tx->pages)
-        tx->b_tagpage = (uint16_t)(tx->pages > TP_RF_TAGS_MAX ? tx->pages - TP_RF_TAGS_MAX : 0u);
-    tx->want_tags = 0;
     tx->b_poll = 1;
     tx->b_roll = 0;
     tx->b_window = tx->cfg.window;
@@ -83,13 +92,22 @@ static void tx_plan_page(tp_reflash_tx *tx, unsigned m)
     tx_plan(tx, 1, tx_batch(TP_RF_K, m, tx->loss) - TP_RF_K);
 }
 
+static uint8_t tx_announce_copies(const tp_reflash_tx *tx)
+{
+    float miss = (float)tx->cfg.swarm;
+    uint8_t n = 0;
+    while (n < 16u && (n < 1u || miss > 0.01f)) {
+        miss *= tx->loss;
+        n++;
+    }
+    return n;
+}
+
 int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
 {
-    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD;
-    tp_sha256_ctx h;
-    uint8_t chunk[TX_CHUNK], digest[TP_SHA256_LEN];
-    uint32_t off;
+    const uint32_t per = TP_RF_PAGE_IMAGE;
     tp_reflash_tx_cfg c;
+    unsigned p;
     if (tx == NULL)
         return -1;
     if (cfg != NULL)
@@ -113,23 +131,21 @@ int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
     if (tx->cfg.quiet == 0)
         tx->cfg.quiet = 8;
     if (tx->cfg.confirm == 0)
-        tx->cfg.confirm = 3;
+        tx->cfg.confirm = 2; /* a third silent window cost more than the laggards it found */
     if (tx->cfg.swarm == 0)
         tx->cfg.swarm = 1;
     if (tx->cfg.confirmed == NULL || tx->cfg.confirmed_len < (tx->cfg.swarm + 7u) / 8u)
         return -1;
     memset(tx->cfg.confirmed, 0, tx->cfg.confirmed_len);
     tx->pages = (uint16_t)((cfg->size + per - 1u) / per);
-    tp_sha256_init(&h);
-    for (off = 0; off < cfg->size; off += TX_CHUNK) {
-        const uint32_t n = cfg->size - off < TX_CHUNK ? cfg->size - off : TX_CHUNK;
-        if (cfg->read(cfg->read_ctx, off, chunk, n) < 0 || tp_sha256_update(&h, chunk, n) < 0)
+    /* the chain, from the last page: page p ends with the tag of p + 1 */
+    tx->loaded = TX_NO_PAGE;
+    for (p = tx->pages; p-- > 0;) {
+        if (tx_load(tx, p) < 0 ||
+            tp_reflash_page_tag(tx->cfg.key, tx->cfg.key_len, tx->cfg.version, (uint8_t)p, tx->buf,
+                                TP_RF_PAGE_BYTES, tx->tag[p]) < 0)
             return -1;
     }
-    if (tp_sha256_final(&h, digest) < 0)
-        return -1;
-    memcpy(tx->sha8, digest, 8);
-    tx->loaded = TX_NO_PAGE;
     tx->next_seed = TP_RF_K;
     tx->loss = (float)tx->cfg.loss_hint / 1000.0f;
     if (tx->loss > 0.95f)
@@ -137,10 +153,10 @@ int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
     tx->status = TP_RF_TX_RUNNING;
     tx_reset_window(tx);
     tx->want_announce = 1;
-    tx->want_tags = 1;
     tx_plan_page(tx, tx->cfg.swarm);
-    /* a robot that misses the first ANNOUNCE misses the first page: say it thrice */
-    tx->b_announce = 3;
+    /* a robot that misses the first ANNOUNCE misses the first page: say it
+     * until fewer than one robot in a hundred swarms is expected to (at most 16) */
+    tx->b_announce = tx_announce_copies(tx);
     return 0;
 }
 
@@ -156,66 +172,17 @@ size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap)
     out[11] = TP_RF_PAYLOAD;
     out[12] = (uint8_t)tx->pages;
     out[13] = (uint8_t)(tx->pages >> 8);
-    memcpy(out + 14, tx->sha8, 8);
+    memcpy(out + TP_RF_ANNOUNCE_OFF_TAG0, tx->tag[0], TP_RF_TAG_LEN);
     if (tp_reflash_announce_tag(tx->cfg.key, tx->cfg.key_len, out, out + 22) < 0)
         return 0;
     return TP_RF_ANNOUNCE_LEN;
 }
 
-/* the tag of one page, read from the image in chunks (0xFF past its end) */
-static int tx_tag(const tp_reflash_tx *tx, unsigned page, uint8_t tag[TP_RF_TAG_LEN])
-{
-    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD, base = page * per, have = tx_page_bytes(tx, page);
-    uint8_t head[10], chunk[TX_CHUNK], mac[TP_SHA256_LEN];
-    tp_hmac_sha256_ctx m;
-    uint32_t off;
-    memcpy(head, "PAGE", 4);
-    head[4] = tx->cfg.session;
-    tp_put_le32(head + 5, tx->cfg.version);
-    head[9] = (uint8_t)page;
-    if (tp_hmac_sha256_init(&m, tx->cfg.key, tx->cfg.key_len) < 0 ||
-        tp_hmac_sha256_update(&m, head, sizeof head) < 0)
-        return -1;
-    for (off = 0; off < per; off += TX_CHUNK) {
-        const uint32_t n = per - off < TX_CHUNK ? per - off : TX_CHUNK;
-        uint32_t got = off < have ? (have - off < n ? have - off : n) : 0;
-        if (got > 0 && tx->cfg.read(tx->cfg.read_ctx, base + off, chunk, got) < 0)
-            return -1;
-        memset(chunk + got, 0xFF, n - got);
-        if (tp_hmac_sha256_update(&m, chunk, n) < 0)
-            return -1;
-    }
-    if (tp_hmac_sha256_final(&m, mac) < 0)
-        return -1;
-    memcpy(tag, mac, TP_RF_TAG_LEN);
-    return 0;
-}
-
-static size_t tx_tags(tp_reflash_tx *tx, uint8_t *out)
-{
-    const unsigned first = tx->b_tagpage;
-    unsigned n = tx->pages - first, i;
-    if (n > TP_RF_TAGS_MAX)
-        n = TP_RF_TAGS_MAX;
-    out[0] = TP_RF_MSG_TAGS;
-    out[1] = tx->cfg.session;
-    out[2] = (uint8_t)first;
-    out[3] = (uint8_t)n;
-    for (i = 0; i < n; i++)
-        if (tx_tag(tx, first + i, out + 4 + TP_RF_TAG_LEN * i) < 0)
-            return 0;
-    return TP_RF_TAGS_LEN(n);
-}
-
 static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
 {
-    const uint32_t per = TP_RF_K * TP_RF_PAYLOAD, have = tx_page_bytes(tx, tx->page);
     uint16_t seed;
-    if (tx->loaded != tx->page) {
-        if (tx->cfg.read(tx->cfg.read_ctx, tx->page * per, tx->buf, have) < 0)
-            return 0;
-        tx->loaded = tx->page;
-    }
+    if (tx_load(tx, tx->page) < 0)
+        return 0;
     if (systematic) {
         seed = tx->b_seed++;
     } else {
@@ -226,7 +193,7 @@ static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
     out[1] = (uint8_t)tx->page;
     out[2] = (uint8_t)seed;
     out[3] = (uint8_t)(seed >> 8);
-    if (tp_rlnc_encode(tx->buf, have, TP_RF_K, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
+    if (tp_rlnc_encode(tx->buf, TP_RF_PAGE_BYTES, TP_RF_K, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
                        TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
         return 0;
     tx->sent_page++;
@@ -281,9 +248,6 @@ size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap)
     } else if (tx->b_announce) {
         tx->b_announce--;
         n = tp_reflash_tx_announce(tx, out, cap);
-    } else if (tx->b_tags) {
-        tx->b_tags = 0;
-        n = tx_tags(tx, out);
     } else if (tx->b_sys > 0) {
         tx->b_sys--;
         n = tx_data(tx, out, 1);
@@ -342,15 +306,9 @@ void tp_reflash_tx_report(tp_reflash_tx *tx, const uint8_t *m, size_t len)
     }
     page = m[5];
     rank = m[6];
-    if (m[4] != TP_RF_STATE_RECEIVING || page >= tx->pages || rank > TP_RF_K) {
+    /* a robot decodes a page as soon as it is complete: rank k is not a report */
+    if (m[4] != TP_RF_STATE_RECEIVING || page >= tx->pages || rank >= TP_RF_K) {
         tx->bad_reports++;
-        return;
-    }
-    if (rank == TP_RF_K) {
-        /* it waits for the tag of `page`: TAGS from there, no DATA */
-        if (!tx->r_tagwait || page < tx->r_tagpage)
-            tx->r_tagpage = (uint16_t)page;
-        tx->r_tagwait = 1;
         return;
     }
     if (tx->r_page == TX_NO_PAGE || page < tx->r_page) {
@@ -435,10 +393,8 @@ static unsigned tx_confirm(const tp_reflash_tx *tx)
 static void tx_plan_roll_call(tp_reflash_tx *tx)
 {
     unsigned w = tx->cfg.swarm > tx->n_confirmed ? tx->cfg.swarm - tx->n_confirmed : 1u;
-    const uint8_t tags = tx->want_tags;
     w += tx->stale;
     tx_plan(tx, 0, 0);
-    tx->b_tags = tags;
     tx->b_roll = 1;
     tx->b_window = (uint8_t)(w > 255u ? 255u : w);
 }
@@ -451,7 +407,7 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
     if (tx->status != TP_RF_TX_RUNNING)
         return tx->status;
     tx->rounds++;
-    if (tx->n_confirmed >= tx->cfg.swarm && tx->r_page == TX_NO_PAGE && !tx->r_tagwait) {
+    if (tx->n_confirmed >= tx->cfg.swarm && tx->r_page == TX_NO_PAGE) {
         /* every robot expected said VERIFIED, and none in this transfer lacks anything */
         tx->status = TP_RF_TX_DONE;
         return tx->status;
@@ -466,7 +422,7 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
         }
     }
     if (roll && tx->r_page == TX_NO_PAGE) {
-        /* nobody lacks a page (one may wait for TAGS: they go with it) */
+        /* nobody lacks a page */
         tx_plan_roll_call(tx);
     } else if (tx->r_page != TX_NO_PAGE) {
         tx->silent = 0;
@@ -477,7 +433,6 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
             tx->backs++;
             tx->rounds_page = 0;
             tx->sent_page = 0;
-            tx->want_tags = 1;
         }
         if (++tx->rounds_page > tx->cfg.max_rounds_page) {
             tx->status = TP_RF_TX_GAVE_UP;
@@ -487,9 +442,6 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
             tx_plan_page(tx, tx->r_at_page);
         else
             tx_plan(tx, 0, tx_batch(tx->r_deficit, tx->r_at_page, tx->loss));
-    } else if (tx->r_tagwait && tx->page >= tx->pages) {
-        tx->silent = 0; /* not done while a robot waits for a tag */
-        tx_plan(tx, 0, 0);
     } else {
         tx->silent++;
         if (tx->page < tx->pages && tx->silent >= tx_confirm(tx)) {
@@ -510,10 +462,6 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
         } else {
             tx_plan(tx, 0, 0); /* poll again */
         }
-    }
-    if (tx->r_tagwait) {
-        tx->b_tags = 1;
-        tx->b_tagpage = tx->r_tagpage;
     }
     /* after a roll call (or any window that confirmed someone): tell the
      * confirmed robots, so that the next roll call hears only the others */

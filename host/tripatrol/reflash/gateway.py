@@ -49,7 +49,7 @@ class Gateway:
         self.status = "running"
 
     def batch(self) -> list:
-        """The next batch of radio messages (CONFIRM, ANNOUNCE, TAGS, DATA, ending with POLL)."""
+        """The next batch of radio messages (CONFIRM, ANNOUNCE, DATA, ending with POLL)."""
         msgs = []
         while True:
             n = lib.tp_rw_gw_next(self._g, self._out, _MSG_MAX)

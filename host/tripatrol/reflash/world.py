@@ -122,7 +122,7 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
     """Re-flash `robots` simulated robots with the signed `image` (see the
     module's doc); returns robots, verified, refused, rounds, radio_packets
     (every message the gateway sent, and the reports, the roll call's
-    included), image_packets (pages * k), seconds (wall), per_robot,
+    included), image_packets (the image in payload-sized packets), seconds (wall), per_robot,
     counters (refusals, totalled), confirmed (robots the gateway's roll
     call confirmed VERIFIED; resend: those verified, its requests being
     perfect), and data_packets, gateway_packets, reports, reports_heard,

@@ -86,7 +86,7 @@
 #define TP_SIG_OFF_MAC 8u
 
 /* reflash: the swarm re-flash over the radio */
-#define TP_RF_K 32u
+#define TP_RF_K 44u
 #define TP_RF_PAYLOAD 26u
 #define TP_RF_TAG_LEN 8u
 #define TP_RF_MSG_DATA 0xE0u
@@ -103,16 +103,9 @@
 #define TP_RF_ANNOUNCE_OFF_K 10u
 #define TP_RF_ANNOUNCE_OFF_PAYLOAD 11u
 #define TP_RF_ANNOUNCE_OFF_PAGES 12u
-#define TP_RF_ANNOUNCE_OFF_SHA8 14u
+#define TP_RF_ANNOUNCE_OFF_TAG0 14u
 #define TP_RF_ANNOUNCE_OFF_TAG8 22u
 #define TP_RF_ANNOUNCE_SIZE 30u
-#define TP_RF_MSG_TAGS 0xF1u
-#define TP_RF_TAGS_OFF_TYPE 0u
-#define TP_RF_TAGS_OFF_SESSION 1u
-#define TP_RF_TAGS_OFF_FIRST 2u
-#define TP_RF_TAGS_OFF_COUNT 3u
-#define TP_RF_TAGS_OFF_TAGS 4u
-#define TP_RF_TAGS_SIZE 28u
 #define TP_RF_MSG_POLL 0xF2u
 #define TP_RF_POLL_OFF_TYPE 0u
 #define TP_RF_POLL_OFF_SESSION 1u

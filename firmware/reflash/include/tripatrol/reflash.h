@@ -4,18 +4,26 @@
  * so that a robot can be the gateway.  Messages: protocol/boot.json
  * "reflash" (TP_RF_* in bootproto.h); pages are coded with tripatrol/rlnc.h.
  *
- * A round: the gateway sends a batch (ANNOUNCE when due, TAGS of the page
- * served and the two before it, DATA, then POLL), then listens for
- * REPORTs during `window` slots.  Only robots lacking something report
- * (and idle ones, so that the gateway announces again), each in a slot of
- * the window chosen by how far behind it is (the worst first), and a
- * robot that overhears a report at least as bad as its own stays quiet:
- * the gateway hears the worst deficit of the page in one or two reports.
- * A page's first batch is its k uncoded packets and enough coded ones to
- * complete the whole swarm with probability 0.9; repairs are sized from
- * the worst deficit reported (tools/reflash_study.py).  A silent window
+ * A round: the gateway sends a batch (ANNOUNCE when due, DATA, then
+ * POLL), then listens for REPORTs during `window` slots.  Only robots
+ * lacking something report (and idle ones, so that the gateway announces
+ * again), each in a slot of the window chosen by how far behind it is
+ * (the worst first), and a robot that overhears a report at least as bad
+ * as its own stays quiet: the gateway hears the worst deficit of the page
+ * in one or two reports.  A page's first batch is its k uncoded packets
+ * and enough coded ones to complete the whole swarm with probability 0.9;
+ * repairs are sized from the worst deficit reported.  A silent window
  * means nobody lacks the page; the gateway polls up to `confirm` times (a
  * lost report must not skip a page) and moves on.
+ *
+ * The page chain: a page is k packets of payload bytes, the first
+ * TP_RF_PAGE_IMAGE of them the image's (0xFF past its end), the last
+ * TP_RF_TAG_LEN the tag of the next page (0xFF in the last page).  A
+ * page's tag is HMAC(key, 'PAGE' + version + page + its k * payload
+ * bytes) cut to 8 bytes, and the ANNOUNCE (itself tagged) carries page
+ * 0's.  So a robot checks every page the moment it decodes it, against a
+ * tag it already holds, and no message carries tags: a lost one cannot
+ * stall a robot.
  *
  * The roll call: every page served and a quiet period (the loss estimate
  * sizes it) passed, the gateway sends POLL with page TP_RF_POLL_ROLL_CALL
@@ -43,12 +51,9 @@
  * version above the one it runs and above any it holds, starts a transfer
  * (tp_stage_begin on its staging slot).  DATA of its session for the
  * first page it lacks goes to its decoder; a complete page whose tag
- * (from TAGS) verifies is written (tp_stage_write); one whose tag does not
- * is dropped and the page starts again.  A page complete before its tag
- * came is written anyway and checked (read back) when the tag comes, up
- * to TP_RF_TAG_CACHE - 1 pages ahead, so a lost TAGS costs no round; such
- * a page failing its tag restarts the transfer (the slot is written in
- * order).  After the last page the trailer's version must be the one
+ * matches the one it holds is written (tp_stage_write) and its last bytes
+ * are the next page's tag; one that does not match is dropped and the page
+ * starts again.  After the last page the trailer's version must be the one
  * announced, and tp_stage_finish (the signature under the map's key, the
  * version against the run slot's image) marks it STAGED (VERIFIED), or the
  * robot is REFUSED.  Every message refused is counted.
@@ -70,8 +75,6 @@
 #define TP_RF_DATA_HEAD 4u       /* type, page, seed u16 */
 #define TP_RF_DATA_LEN (TP_RF_DATA_HEAD + TP_RF_PAYLOAD)
 #define TP_RF_ANNOUNCE_LEN 30u
-#define TP_RF_TAGS_MAX 3u
-#define TP_RF_TAGS_LEN(n) (4u + TP_RF_TAG_LEN * (n))
 #define TP_RF_POLL_LEN 4u
 #define TP_RF_REPORT_LEN 11u
 #define TP_RF_CONFIRM_LEN 30u
@@ -80,15 +83,19 @@
 #define TP_RF_PAGES_MAX 254u     /* page indices are u8; "page = pages" means all in;
                                     0xFF is the roll call's */
 #define TP_RF_POLL_ROLL_CALL 0xFFu /* POLL page: roll call, every robot answers */
-#define TP_RF_TAG_CACHE 4u       /* page tags a robot keeps, from its first unverified page */
+#define TP_RF_PAGE_BYTES (TP_RF_K * TP_RF_PAYLOAD)           /* a page, as coded */
+#if TP_RLNC_K_MAX < TP_RF_K || TP_RLNC_PAYLOAD_MAX < TP_RF_PAYLOAD
+#error "the decoder (TP_RLNC_K_MAX, TP_RLNC_PAYLOAD_MAX) must hold a re-flash page (TP_RF_K, TP_RF_PAYLOAD)"
+#endif
+#define TP_RF_PAGE_IMAGE (TP_RF_PAGE_BYTES - TP_RF_TAG_LEN)   /* the image's bytes in it */
 
 /* Refusals and events, counted per robot (and totalled by a gateway for
  * the reports it hears). */
 typedef struct tp_reflash_counts {
     uint32_t forged;         /* ANNOUNCE whose tag8 does not verify */
     uint32_t old_version;    /* ANNOUNCE not newer than what runs or is held */
-    uint32_t conflict;       /* ANNOUNCE of the version held with another sha8 */
-    uint32_t wrong_session;  /* DATA/TAGS/POLL of another session (or none) */
+    uint32_t conflict;       /* ANNOUNCE of the version held with another page-0 tag */
+    uint32_t wrong_session;  /* DATA/POLL/CONFIRM of another session (or none) */
     uint32_t malformed;      /* a length or a field out of range */
     uint32_t bad_page;       /* a decoded page whose tag did not verify */
     uint32_t bad_image;      /* the complete image refused (signature, version, check) */
@@ -115,13 +122,9 @@ typedef struct tp_reflash_rx {
     uint8_t session;
     uint8_t k, payload;
     uint16_t pages, page;       /* page: the first it lacks (in its decoder) */
-    uint16_t verified;          /* pages before it are written and their tags checked;
-                                   those from it to page are written, their tags awaited */
     uint32_t version, size;     /* of the image held or being received */
-    uint8_t sha8[8];
-    uint8_t tag[TP_RF_TAG_CACHE][TP_RF_TAG_LEN];  /* tag of page p in [p % CACHE] */
-    uint16_t tag_page[TP_RF_TAG_CACHE];
-    uint8_t tag_valid;          /* bit i: tag[i] holds tag_page[i]'s tag */
+    uint8_t tag0[TP_RF_TAG_LEN]; /* page 0's tag, from the ANNOUNCE: names the image */
+    uint8_t tag[TP_RF_TAG_LEN]; /* the tag `page` must have */
     uint8_t report_due;         /* a POLL asked; cleared by report or suppression */
     uint8_t report_slot;
     uint8_t polls;              /* POLLs answered: jitters the slot */
@@ -171,7 +174,7 @@ typedef struct tp_reflash_tx_cfg {
     uint8_t announce_every;     /* rounds between ANNOUNCEs (0: 16) */
     uint8_t max_rounds_page;    /* rounds on one page before giving up (0: 64) */
     uint8_t quiet;              /* silent windows before done, at least (0: 8) */
-    uint8_t confirm;            /* silent windows before leaving a page, at most (0: 3;
+    uint8_t confirm;            /* silent windows before leaving a page, at most (0: 2;
                                    fewer when the loss estimate is low) */
     uint16_t loss_hint;         /* the operator's loss estimate, per mille */
     uint16_t swarm;             /* robots expected (0: 1): sizes each page's first batch;
@@ -187,7 +190,7 @@ enum { TP_RF_TX_RUNNING = 0, TP_RF_TX_DONE = 1, TP_RF_TX_GAVE_UP = 2, TP_RF_TX_I
 
 typedef struct tp_reflash_tx {
     tp_reflash_tx_cfg cfg;
-    uint8_t sha8[8];
+    uint8_t tag[TP_RF_PAGES_MAX][TP_RF_TAG_LEN];  /* the page chain: tag[p] of page p */
     uint16_t pages;
     uint16_t page;              /* the page being served (= pages: all served) */
     uint16_t loaded;            /* the page in buf (0xFFFF: none) */
@@ -196,10 +199,9 @@ typedef struct tp_reflash_tx {
     uint8_t status;             /* TP_RF_TX_* */
     uint8_t silent;             /* silent windows in a row */
     uint8_t rounds_page;
-    uint8_t want_announce, want_tags;
+    uint8_t want_announce;
     /* the batch being sent */
-    uint8_t b_announce, b_tags, b_poll;
-    uint16_t b_tagpage;         /* the first page of the batch's TAGS */
+    uint8_t b_announce, b_poll;
     uint16_t b_seed;            /* next uncoded seed */
     uint16_t b_sys, b_left;     /* uncoded, coded DATA still to send */
     uint16_t sent_page;         /* DATA sent for the page since it was (re)started */
@@ -218,8 +220,7 @@ typedef struct tp_reflash_tx {
     uint8_t r_deficit;          /* the largest deficit at r_page */
     uint8_t r_at_page;          /* reports at r_page */
     uint8_t r_rank;             /* rank of the worst report */
-    uint8_t r_idle, r_tagwait;  /* a robot not in this transfer; one waiting for TAGS */
-    uint16_t r_tagpage;         /* the lowest page whose tag is awaited */
+    uint8_t r_idle;             /* a robot not in this transfer */
     uint16_t r_new;             /* robots confirmed in this window */
     float loss;                 /* the estimate */
     uint32_t rounds;
@@ -231,16 +232,16 @@ typedef struct tp_reflash_tx {
     uint32_t passes;            /* systematic passes sent */
     uint32_t repairs;           /* coded batches sent */
     uint32_t backs;             /* returns to an earlier page */
-    uint8_t buf[TP_RF_K * TP_RF_PAYLOAD];  /* the page served */
+    uint8_t buf[TP_RF_PAGE_BYTES];  /* the page served */
 } tp_reflash_tx;
 
-/* Reads the image once (its SHA-256 for the ANNOUNCE) and clears
+/* Reads the image once, last page first (the page chain), and clears
  * cfg.confirmed: 0, or -1 when the configuration is unusable (size 0 or
  * too many pages, no key, read fails, no bitmap or one short of swarm bits). */
 int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg);
 
 /* The next message of the batch (CONFIRMs when due, ANNOUNCE when due,
- * TAGS, DATA, then POLL) into out (cap >= TP_RF_MSG_MAX): its length, or
+ * DATA, then POLL) into out (cap >= TP_RF_MSG_MAX): its length, or
  * 0 when the batch is over (after its POLL) or done. */
 size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap);
 
@@ -259,8 +260,10 @@ size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap)
 int tp_reflash_announce_tag(const uint8_t *key, uint32_t key_len, const uint8_t *msg22,
                             uint8_t tag[TP_RF_TAG_LEN]);
 
-/* The tag of one page: HMAC(key, 'PAGE' + session + version + page + data). */
-int tp_reflash_page_tag(const uint8_t *key, uint32_t key_len, uint8_t session, uint32_t version,
-                        uint8_t page, const uint8_t *data, size_t n, uint8_t tag[TP_RF_TAG_LEN]);
+/* The tag of one page: HMAC(key, 'PAGE' + version u32 + page u8 + data) cut to
+ * 8 bytes (not the session's: a page's bytes, its last 8 included, are
+ * the same in every session of one image). */
+int tp_reflash_page_tag(const uint8_t *key, uint32_t key_len, uint32_t version, uint8_t page,
+                        const uint8_t *data, size_t n, uint8_t tag[TP_RF_TAG_LEN]);
 
 #endif /* TRIPATROL_REFLASH_H */

@@ -47,7 +47,7 @@
 /* The largest page (packets) and packet payload (bytes) a decoder holds;
  * its state is about K_MAX * (K_MAX + PAYLOAD_MAX) bytes. */
 #ifndef TP_RLNC_K_MAX
-#define TP_RLNC_K_MAX 32
+#define TP_RLNC_K_MAX 44
 #endif
 #ifndef TP_RLNC_PAYLOAD_MAX
 #define TP_RLNC_PAYLOAD_MAX 26
