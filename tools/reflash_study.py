@@ -76,7 +76,9 @@ HEADER = 4
 PAYLOAD = RADIO_MAX - HEADER
 PACKETS = -(-IMAGE // PAYLOAD)
 Q = 256
-RAM_BUDGET = 3 * 1024
+# the robot's re-flash state takes the place of the patrol's (tp_robot,
+# 2,952 B on the Cortex-M3) in the image's 8 KB, which leave 504 B more
+RAM_BUDGET = 2952 + 504
 M3_CYCLES_PER_OP = 16  # the row operation's loop at -Os on the Cortex-M3: 10 instructions
 
 # Gilbert-Elliott: good state loses 5 %, bad state 90 %, bursts of 10
@@ -379,7 +381,8 @@ def main(argv=None) -> int:
         lim = 1 / (1 - 0.3)
         r = lambda k, pol, ch=p3, i=0: res[(100, k, ch, pol)][i]
         print(SUMMARY.format(
-            payload=PAYLOAD, ram32=decoder_ram(32), ram40=decoder_ram(40), ram48=decoder_ram(48), ram64=decoder_ram(64),
+            payload=PAYLOAD, ram32=decoder_ram(32), ram44=decoder_ram(44), ram48=decoder_ram(48), ram64=decoder_ram(64),
+            budget=RAM_BUDGET,
             rs=resend_res[(100, p3)], rs_r=resend_res[(100, p3)] / lim,
             k32e=r(32, "exact"), k32e_r=r(32, "exact") / lim, k32p=r(32, "p90"), k32p_r=r(32, "p90") / lim,
             k16e_r=r(16, "exact") / lim, k16p_r=r(16, "p90") / lim,
@@ -393,22 +396,23 @@ def main(argv=None) -> int:
 SUMMARY = """\
 == choice
 Scheme: RLNC over GF(2^8) per page, systematic (the k packets of a page go
-out uncoded first, then coded repairs), k = 32 packets of {payload} bytes
-(832-byte pages, 40 pages for 32 KB), repair batches sized for a 90 %
-chance of completing every robot (p90) when air time matters, the largest
-deficit (exact) when transmissions do.
+out uncoded first, then coded repairs) of {payload}-byte packets, repair
+batches sized for a 90 % chance of completing every robot (p90) when air
+time matters, the largest deficit (exact) when transmissions do.  This
+study models the coding alone; the page size was then set in the
+simulated world, where the protocol's own messages count too: k = 44
+(docs/FLASHING.md), the largest page whose decoder fits the budget.
 - Resend pays for the unluckiest robot packet by packet: at N = 100,
   p = 0.3 {rs:.2f} transmissions per packet, {rs_r:.2f}x the limit; RLNC
   pays per page, where the robots' bad luck averages out, and one coded
   repair serves every robot lacking anything in the page: k = 32 costs
-  {k32e:.2f} (exact, {k32e_r:.2f}x) or {k32p:.2f} (p90, {k32p_r:.2f}x), within the
-  goal of 1.5x.
+  {k32e:.2f} (exact, {k32e_r:.2f}x) or {k32p:.2f} (p90, {k32p_r:.2f}x) in this
+  model, before any control message or report.
 - The overhead of RLNC falls as k grows (the maximum over robots of a
   negative binomial, relative to k), but the decoder RAM grows as
-  k^2 + k * payload: k = 32 needs {ram32} bytes, within the 3 KB budget;
-  k = 40 ({ram40} B) fits but leaves little of the budget for the rest
-  of the re-flash state; k = 48 ({ram48} B) and 64 ({ram64} B) do not fit;
-  all three buy only a few percent; k = 16 ({k16e_r:.2f}x exact, {k16p_r:.2f}x p90) misses the goal
+  k^2 + k * payload: k = 32 needs {ram32} bytes, k = 44 {ram44} bytes,
+  within the {budget}-byte budget with the rest of the re-flash state;
+  k = 48 ({ram48} B) and 64 ({ram64} B) do not fit; k = 16 ({k16e_r:.2f}x exact, {k16p_r:.2f}x p90) misses the goal
   with p90 and falls further behind at N = 1000.
 - Systematic costs nothing in transmissions (table c: a non-innovative
   coded packet is 1 in 256 at a robot's last packet either way) and makes
