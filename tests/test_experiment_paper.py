@@ -1,7 +1,7 @@
 """`tripatrol experiment paper --quick`: the report, its figures, tables and claims.
 
-The quick report is generated once for the module (through the CLI, on two
-worker processes); the tests read it, and re-judge its measurements with
+The quick report is generated once for the module (through the CLI, on a
+dask LocalCluster of two worker processes); the tests read it, and re-judge its measurements with
 values changed to see that every verdict follows the numbers.
 """
 import contextlib
@@ -31,7 +31,7 @@ def quick(tmp_path_factory):
         buf, err = io.StringIO(), io.StringIO()
         t0 = time.monotonic()
         with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
-            rc = main(["experiment", "paper", "--quick", "-o", str(out), "--jobs", "2"])
+            rc = main(["experiment", "paper", "--quick", "-o", str(out), "--scheduler", "local:2"])
         elapsed = time.monotonic() - t0
     data = json.loads((out / "results.json").read_text())
     return {"dir": out, "rc": rc, "stdout": buf.getvalue(), "stderr": err.getvalue(), "elapsed": elapsed,
@@ -118,7 +118,7 @@ def test_tables_hold_numbers(quick):
 
 def test_report_says_how_to_rerun_it(quick):
     md = quick["report"]
-    assert f"`tripatrol experiment paper -o {quick['dir']} --quick --jobs 2 --seed 0`" in md
+    assert f"`tripatrol experiment paper -o {quick['dir']} --quick --scheduler local:2 --seed 0`" in md
     assert "| seed | 0 |" in md
     assert f"| tripatrol | {__version__}, commit " in md
     assert "| python | " in md and "| platform | " in md and "| patrol backend | " in md
@@ -152,13 +152,19 @@ def test_verdicts_follow_the_numbers(quick):
     per["moves"] = 3 * n
     assert _verdict(M, "hamiltonian") == "does not reproduce"
 
-    hw = M["hardware"]["conditions"]["robot-like"]["lrv-v"]
-    hw["phase1"]["mean"], hw["phase2"]["mean"], hw["speedup"] = 984.0 * 1.1, 365.0 * 0.9, 984 * 1.1 / (365 * 0.9)
+    # the robot experiment: the predictions at the fitted move time are judged
+    pr = M["hardware"]["predictions"]
+    pr["lrv-v/1"]["mean"], pr["lrv-v/3"]["mean"] = 984.0 * 1.1, 365.0 * 0.9
     assert _verdict(M, "hardware-lrv-v") == "reproduces"
-    hw["phase1"]["mean"], hw["phase2"]["mean"], hw["speedup"] = 2000.0, 2000 / 2.7, 2.7
+    pr["lrv-v/3"]["mean"] = 2000.0
     assert _verdict(M, "hardware-lrv-v") == "partly"
-    hw["phase2"]["mean"], hw["speedup"] = 2000.0, 1.0
+    pr["lrv-v/1"]["mean"] = 2000.0
     assert _verdict(M, "hardware-lrv-v") == "does not reproduce"
+    # LFV-e with one robot is the fit's figure: only its 3-robot prediction is judged
+    pr["lfv-e/1"]["mean"], pr["lfv-e/3"]["mean"] = 10.0, 485.0 * 1.1
+    assert _verdict(M, "hardware-lfv-e") == "reproduces"
+    pr["lfv-e/3"]["mean"] = 2000.0
+    assert _verdict(M, "hardware-lfv-e") == "does not reproduce"
 
     for p in ("lrv-v", "lfv-e"):
         M["fig4d"]["fits"][p].update(beta=1.0, r2_loglog=0.99)
@@ -220,8 +226,9 @@ def test_the_yardstick_is_a_closed_walk_through_every_triangle(quick):
 
 @pytest.mark.parametrize("argv, needle", [
     (["experiment", "nope"], "invalid choice: 'nope'"),
-    (["experiment", "paper", "--jobs", "0"], "must be at least 1"),
-    (["experiment", "paper", "--jobs", "two"], "is not an integer"),
+    (["experiment", "paper", "--scheduler", "local:0"], "N >= 1"),
+    (["experiment", "paper", "--scheduler", "two"], "'two' is not a scheduler"),
+    (["experiment", "paper", "--jobs", "2"], "unrecognized arguments: --jobs"),
     (["experiment"], "required"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, needle, capsys):

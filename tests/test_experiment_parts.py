@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from tripatrol.experiments import jobs, stats, yardstick
-from tripatrol.experiments.plan import hardware_move_rounds, make_plan
+from tripatrol.experiments import paper, stats, yardstick
+from tripatrol.experiments.plan import make_plan, move_distance
 from tripatrol.experiments.runs import RunSpec, load_env, patrol_run
 from tripatrol.graph import Graph
+from tripatrol.sweep import engine
 
 
 @pytest.fixture(autouse=True)
@@ -27,9 +28,8 @@ def test_spec_phases():
 
 def test_one_run_with_an_addition():
     env = load_env("hardware16")
-    m, dist = hardware_move_rounds(env)
-    assert dist == pytest.approx(0.5 / math.sqrt(3))
-    assert m == math.ceil(dist / (0.1 * 0.5))
+    assert move_distance(env) == pytest.approx(0.5 / math.sqrt(3))
+    m = 6  # about 0.1 m/s at 0.5 s rounds
     s = RunSpec(env="hardware16", policy="lfv-e", rounds=1200, starts=(0,), additions=((600, 2),),
                 move_rounds=m, sample_every=10, trace=True)
     o = patrol_run(s)
@@ -93,22 +93,44 @@ def _square(x):
     return x * x
 
 
-def test_tasks_run_in_workers_and_progress_is_a_line_per_task_off_a_terminal():
-    tasks = [jobs.Task(i, _square, (i,), cost=i, label=f"t{i}") for i in range(6)]
+def test_tasks_run_costliest_first_and_progress_is_a_line_per_task_off_a_terminal():
+    # (the same tasks on dask workers: tests/test_sweep_dask.py)
+    tasks = [engine.Task(i, _square, (i,), cost=i, label=f"t{i}") for i in range(6)]
     buf = io.StringIO()
-    bar = jobs.Progress(len(tasks), "t", stream=buf)
-    assert jobs.run_tasks(tasks, 2, bar) == {i: i * i for i in range(6)}
+    bar = paper.Progress(len(tasks), "t", stream=buf)
+    with engine.open_pool("serial") as pool:
+        assert pool.workers == 1
+        assert engine.run_tasks(pool, tasks, bar) == {i: i * i for i in range(6)}
     bar.close()
     lines = buf.getvalue().splitlines()
     assert bar.done == 6 and len(lines) == 6 and "\r" not in buf.getvalue()
     for k, line in enumerate(lines, 1):
         assert re.match(rf"t: {k}/6 tasks at \d+ s: t\d \(\d+\.\d s\)$", line), line
-    assert sorted(line.split(": ")[2].split(" (")[0] for line in lines) == [f"t{i}" for i in range(6)]
+    assert [line.split(": ")[2].split(" (")[0] for line in lines] == [f"t{i}" for i in range(5, -1, -1)]
     quiet = io.StringIO()
-    bar = jobs.Progress(len(tasks), "t", stream=quiet, enabled=False)
-    jobs.run_tasks(tasks, 1, bar)
+    bar = paper.Progress(len(tasks), "t", stream=quiet, enabled=False)
+    with engine.open_pool("serial") as pool:
+        engine.run_tasks(pool, tasks, bar)
     assert quiet.getvalue() == ""
     shown = io.StringIO()
-    bar = jobs.Progress(2, "t", stream=shown, enabled=True)
-    assert jobs.run_tasks(tasks[:2], 1, bar) == {0: 0, 1: 1}
+    bar = paper.Progress(2, "t", stream=shown, enabled=True)
+    with engine.open_pool("serial") as pool:
+        assert engine.run_tasks(pool, tasks[:2], bar) == {0: 0, 1: 1}
     assert "2/2 tasks" in shown.getvalue()
+
+
+def test_a_task_that_raises_stops_the_experiment_with_its_error():
+    tasks = [engine.Task(i, divmod, (1, i), cost=-i) for i in range(3)]
+    with engine.open_pool("serial") as pool:
+        with pytest.raises(ZeroDivisionError):
+            engine.run_tasks(pool, tasks)
+        outs = list(pool.run(tasks))
+    assert [o.ok for o in outs] == [False, True, True] and outs[2].value == (0, 1)
+
+
+@pytest.mark.parametrize("text, kind, workers", [
+    ("serial", "serial", None), ("local:3", "local", 3), ("tcp://10.0.0.1:8786", "tcp", None)])
+def test_scheduler_texts(text, kind, workers):
+    s = engine.parse_scheduler(text)
+    assert (s.kind, s.workers, str(s)) == (kind, workers, text)
+    assert engine.parse_scheduler("local").workers == engine.default_workers()

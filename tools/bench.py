@@ -23,6 +23,11 @@ Sections:
            32 KB signed image: radio packets per image packet against the
            limit 1/(1-p), coded repairs (RLNC) against repair-by-resend
            with perfect requests (tools/bench_reflash.py).
+  sweep    1,000 short kernel cells run as `tripatrol sweep` runs them
+           (batched): cells per second and the scheduling overhead per
+           cell on a dask LocalCluster of 2 workers, against the engine's
+           serial path; two plain processes and one dask task per cell
+           for comparison (tools/bench_sweep.py).
 """
 from __future__ import annotations
 
@@ -321,7 +326,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small runs (a smoke test, not a measurement)")
     ap.add_argument("--section", default="all",
-                    choices=("all", "kernel", "emulator", "logs", "replay", "flash", "reflash"))
+                    choices=("all", "kernel", "emulator", "logs", "replay", "flash", "reflash", "sweep"))
     ap.add_argument("--replay-rounds", type=int, default=None, metavar="N",
                     help="replay section: rounds to record (default 7200, 300 with --quick)")
     args = ap.parse_args()
@@ -368,6 +373,10 @@ def main() -> int:
               "radio, radio packets (gateway + reports) per image packet, RLNC vs resend")
         bench_reflash.print_header()
         print("\n" + bench_reflash.summary(bench_reflash.bench_reflash(args.quick)))
+    if args.section in ("all", "sweep"):
+        import bench_sweep
+        bench_sweep.print_header(args.quick)
+        bench_sweep.print_sweep(bench_sweep.bench_sweep(args.quick))
     return 0
 
 

@@ -4,7 +4,8 @@ On a terminal it is one line rewritten in place, at most ten times a
 second, optionally only once a run has lasted `delay` seconds.  Elsewhere
 (logs, pipes, CI) it is silent, unless the caller asks for `lines`: then
 every finished step is a line of its own, so a log shows what finished
-when."""
+when; with `line_every` (a fraction of the total, e.g. 0.1) only the step
+that crosses each such fraction is, for runs of many short steps."""
 from __future__ import annotations
 
 import sys
@@ -15,7 +16,7 @@ WIDTH = 110
 
 class ProgressBar:
     def __init__(self, total: int, title: str, stream=None, enabled: bool | None = None,
-                 delay: float = 2.0, unit: str = "", lines: bool = False):
+                 delay: float = 2.0, unit: str = "", lines: bool = False, line_every: float = 0.0):
         self.stream = stream or sys.stderr
         tty = self.stream.isatty()
         self.enabled = tty if enabled is None else enabled
@@ -24,6 +25,7 @@ class ProgressBar:
         if self.lines:
             self.enabled = True
         self.total, self.title, self.delay, self.unit = max(int(total), 1), title, delay, unit
+        self.line_every = float(line_every)
         self.t0 = time.monotonic()
         self.done = 0
         self.shown = False
@@ -54,6 +56,10 @@ class ProgressBar:
         """One more of `total` done (`seconds`: what that step took)."""
         if self.lines:
             self.done += 1
+            if self.line_every > 0 and self.done < self.total:
+                per = self.total * self.line_every
+                if int(self.done / per) == int((self.done - 1) / per):
+                    return  # not a new fraction yet
             unit = f" {self.unit}" if self.unit else ""
             took = f" ({seconds:.1f} s)" if seconds is not None else ""
             self.stream.write(f"{self.title}: {self.done}/{self.total}{unit} at "

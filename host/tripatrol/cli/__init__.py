@@ -14,7 +14,7 @@ from .. import __version__
 from ..errors import TripatrolError
 
 # subcommand modules, in the order `tripatrol --help` lists them
-COMMANDS = ("sim", "compare", "env", "worstcase", "log", "replay", "experiment", "image", "flash")
+COMMANDS = ("sim", "compare", "env", "worstcase", "log", "replay", "experiment", "sweep", "image", "flash")
 
 
 class Parser(argparse.ArgumentParser):

@@ -7,6 +7,7 @@ import sys
 
 from . import _args
 from ._output import print_table
+from .sweep import add_scheduler
 
 
 def register(sub) -> None:
@@ -20,20 +21,19 @@ def register(sub) -> None:
     p.add_argument("name", choices=EXPERIMENTS, metavar="NAME", help=f"experiment: {', '.join(EXPERIMENTS)}")
     p.add_argument("-o", "--output", default="out/paper", metavar="DIR", help="output directory (default out/paper)")
     p.add_argument("--quick", action="store_true", help="a reduced run (shorter, fewer r), for tests")
-    p.add_argument("--jobs", type=_args.positive_int, metavar="J",
-                   help="worker processes (default: the CPUs available)")
+    add_scheduler(p)
     p.add_argument("--seed", type=_args.integer, default=0, help="seed of placements, loss and searches (default 0)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from ..experiments import run_paper
-    from ..experiments.jobs import default_jobs
-    jobs = args.jobs or default_jobs()
+    from ..sweep.engine import parse_scheduler
+    sched = args.scheduler or parse_scheduler("local")
     command = "tripatrol " + shlex.join(["experiment", args.name, "-o", args.output]
                                         + (["--quick"] if args.quick else [])
-                                        + ["--jobs", str(jobs), "--seed", str(args.seed)])
-    res = run_paper(outdir=args.output, quick=args.quick, jobs=jobs, seed=args.seed, command=command)
+                                        + ["--scheduler", str(sched), "--seed", str(args.seed)])
+    res = run_paper(outdir=args.output, quick=args.quick, scheduler=sched, seed=args.seed, command=command)
     backend = ", ".join(res.measurements["backend"])
     print(f"The seed paper's claims, re-run ({'quick' if args.quick else 'full'}, seed {args.seed}, "
           f"backend {backend}, {res.elapsed:.0f} s):\n")

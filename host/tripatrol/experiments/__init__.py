@@ -5,8 +5,9 @@
 - fig4c.py, fig4d.py, hardware.py, worstcases.py, yardstick.py: one section each
   (task specs and the analysis of their results);
 - claims.py: the paper's claims judged on the measurements;
-- jobs.py: worker processes and the progress line; plots.py, report.py: the output;
-- paper.py: ``run_paper``, the whole experiment.
+- plots.py, report.py: the output;
+- paper.py: ``run_paper``, the whole experiment (its tasks run through
+  tripatrol.sweep.engine, as a sweep's cells do).
 """
 #: experiments `tripatrol experiment NAME` knows
 EXPERIMENTS = ("paper",)

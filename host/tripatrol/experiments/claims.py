@@ -24,8 +24,10 @@ SPEEDUP_BETA = (0.8, 1.2)
 SPEEDUP_R2 = 0.9
 #: "a small number of weak robots" beat one robot on the offline tour: at most this many
 SMALL_TEAM = 3
-#: hardware averages: within this relative distance of the paper's value
+#: hardware averages: a prediction within this relative distance of the paper's value
 HW_TOLERANCE = 0.25
+#: how the hardware verdicts move with the fitted move time: shown for it +- this many rounds
+HW_SENSITIVITY = 4
 #: exponential growth: an exponential law fits better, with at least this base
 EXP_BASE = 1.1
 #: quadratic: a power law fits better, with its exponent in this range
@@ -209,30 +211,105 @@ def beats_single(M):
                 "for each policy", _both(*oks))
 
 
+def hw_close(x, paper) -> bool:
+    """A hardware average within HW_TOLERANCE of the paper's."""
+    return x is not None and abs(x / paper - 1) <= HW_TOLERANCE
+
+
+def _runs_of(grid, ok) -> list:
+    """The stretches of the grid (neighbours in it) where ok holds, as [first, last]:
+    grid 1..5, 9 with ok at 1, 2, 3, 5, 9 -> [[1, 3], [5, 9]]."""
+    out, prev = [], False
+    for m, o in zip(grid, ok):
+        if o and prev:
+            out[-1][1] = m
+        elif o:
+            out.append([m, m])
+        prev = o
+    return out
+
+
+def hardware_sensitivity(h: dict, k: int = HW_SENSITIVITY) -> dict:
+    """How the hardware verdicts move with the move time: per grid value within
+    k rounds of the fitted one, each figure's prediction (mean, sd over seeds)
+    and whether it is within the tolerance; and per figure the move times of
+    the whole grid at which it is (as [first, last] stretches of the grid)."""
+    c = h["curves"][h["fit"]["condition"]]
+    m0 = h["fit"]["move_rounds"]
+    rows = []
+    for m in h["grid"]:
+        if abs(m - m0) > k:
+            continue
+        figs = {}
+        for key, pr in h["predictions"].items():
+            v = c[pr["policy"]][str(m)][f"phase{pr['phase']}"]
+            figs[key] = {"mean": v["mean"], "std": v["std"], "close": hw_close(v["mean"], pr["paper"])}
+        rows.append({"move_rounds": m, "speed_m_s": h["distance_m"] / (m * h["round_s"]), "figures": figs})
+    ranges = {}
+    for key, pr in h["predictions"].items():
+        ok = [hw_close(c[pr["policy"]][str(m)][f"phase{pr['phase']}"]["mean"], pr["paper"]) for m in h["grid"]]
+        ranges[key] = _runs_of(h["grid"], ok)
+    return {"rows": rows, "ranges": ranges, "k": k}
+
+
+def hw_ranges_text(rs) -> str:
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in rs) if rs else "none of the grid"
+
+
+def hw_label(key: str) -> str:
+    """"lfv-e/3" -> "LFV-e, 3 robots"."""
+    p, r = key.split("/")
+    return f"{p[:3].upper()}{p[3:]}, {r} robot" + ("s" if r != "1" else "")
+
+
+def _fit_text(h) -> str:
+    ft = h["fit"]
+    return (f"move time fitted on {hw_label(ft['figure'])} ({ft['paper']}): "
+            f"{ft['move_rounds']} rounds of motion per move ({ft['speed_m_s']:.3f} m/s)")
+
+
+def _fit_failed(h) -> str | None:
+    ft = h["fit"]
+    if ft["move_rounds"] is None:
+        return "no move time measured"
+    if ft["at_edge"] or not hw_close(ft["mean"], ft["paper"]):
+        return (f"the fit figure is not matched on the grid of move times {h['grid'][0]}..{h['grid'][-1]} "
+                f"(best {ft['move_rounds']}: {_f(ft['mean'])} against {ft['paper']})")
+    return None
+
+
 def _hw(M, p):
     from .plan import PAPER
     h = M["hardware"]
-    c = h["conditions"]["robot-like"][p]
-    ideal = h["conditions"]["ideal"][p]
     pp1, pp2 = PAPER["hardware"][p]
-    m1, m2 = c["phase1"]["mean"], c["phase2"]["mean"]
-    meas = (f"robot-like: {_f(m1)} -> {_f(m2)} rounds (sd over seeds {_f(c['phase1']['std'])}, "
-            f"{_f(c['phase2']['std'])}), speedup {_f(c['speedup'], 2)} (paper {c['paper_speedup']:.2f}); ideal: "
-            f"{_f(ideal['phase1']['mean'])} -> {_f(ideal['phase2']['mean'])}; the paper's values imply "
-            f"{_f(c['paper_implied_rpm'][0], 1)} and {_f(c['paper_implied_rpm'][1], 1)} rounds per move "
-            f"(ours: {_f(c['rpm1']['mean'], 1)}, {_f(c['rpm2']['mean'], 1)})")
-    if m1 is None or m2 is None:
-        v = "not measured"
-    elif abs(m1 / pp1 - 1) <= HW_TOLERANCE and abs(m2 / pp2 - 1) <= HW_TOLERANCE:
-        v = "reproduces"
-    elif c["speedup"] is not None and abs(c["speedup"] / c["paper_speedup"] - 1) <= HW_TOLERANCE:
-        v = "partly"
+    sens = hardware_sensitivity(h)
+    preds = [h["predictions"][k] for k in (f"{p}/1", f"{p}/3")]
+    parts, oks = [], []
+    for pr, r in zip(preds, (1, 3)):
+        txt = f"{r} robot{'s' if r > 1 else ''}: {_f(pr['mean'])} +- {_f(pr['std'])} (paper {pr['paper']})"
+        if pr["fit"]:
+            txt += " [used for the fit]"
+        else:
+            oks.append(hw_close(pr["mean"], pr["paper"]))
+            txt += f", within {HW_TOLERANCE:.0%} for move times {hw_ranges_text(sens['ranges'][f'{p}/{r}'])}"
+        parts.append(txt)
+    sp = h["speedup"][p]
+    meas = (f"{_fit_text(h)}; predicted (robot-like, sd over {h['seeds'][h['fit']['condition']]} seeds): "
+            + "; ".join(parts) + f"; speedup {_f(sp['predicted'], 2)} (paper {sp['paper']:.2f})")
+    failed = _fit_failed(h)
+    if failed:
+        v, meas = "not measured", failed
+    elif len(oks) == 2:
+        v = _both(*oks)
     else:
-        v = "does not reproduce"
+        v = "reproduces" if oks[0] else "does not reproduce"
+    judged = ", ".join(f"{r} robot{'s' if r > 1 else ''}" for pr, r in zip(preds, (1, 3)) if not pr["fit"])
+    crit = (f"{'each' if len(oks) == 2 else 'the'} predicted average ({judged}) within {HW_TOLERANCE:.0%} of the "
+            "paper's at the fitted move time"
+            + (": both, reproduces; one, partly" if len(oks) == 2 else "")
+            + ("; the other figure was used for the fit, not judged" if len(oks) < 2 else ""))
     return _row(f"hardware-{p}", f"robot experiment, {p.upper()}: average max refresh {pp1} then {pp2} robot rounds",
-                "Sec. V, Fig. 4e", f"{pp1} (1 robot), {pp2} (3 robots)", meas,
-                f"both averages within {HW_TOLERANCE:.0%} of the paper's: reproduces; only the speedup 1->3 "
-                f"within {HW_TOLERANCE:.0%}: partly", v)
+                "Sec. V, Fig. 4e", f"{pp1} (1 robot), {pp2} (3 robots)", meas, crit, v)
 
 
 def hardware_lrvv(M):
@@ -244,15 +321,18 @@ def hardware_lfve(M):
 
 
 def hardware_order(M):
-    c = M["hardware"]["conditions"]["robot-like"]
-    a1, b1 = c["lfv-e"]["phase1"]["mean"], c["lrv-v"]["phase1"]["mean"]
-    a2, b2 = c["lfv-e"]["phase2"]["mean"], c["lrv-v"]["phase2"]["mean"]
+    h = M["hardware"]
+    pr = {k: v["mean"] for k, v in h["predictions"].items()}
+    a1, b1, a2, b2 = pr["lfv-e/1"], pr["lrv-v/1"], pr["lfv-e/3"], pr["lrv-v/3"]
     ok1 = a1 is not None and b1 is not None and a1 < b1
     ok2 = a2 is not None and b2 is not None and b2 < a2
-    meas = f"1 robot: LFV-e {_f(a1)}, LRV-v {_f(b1)}; 3 robots: LRV-v {_f(b2)}, LFV-e {_f(a2)} rounds (robot-like)"
+    meas = (f"{_fit_text(h)}; 1 robot: LFV-e {_f(a1)}, LRV-v {_f(b1)}; 3 robots: LRV-v {_f(b2)}, LFV-e {_f(a2)} "
+            "rounds (robot-like)")
+    failed = _fit_failed(h)
     return _row("hardware-order", "robot experiment: LFV-e better with one robot, LRV-v better with three",
-                "Sec. V, Fig. 4e", "750 < 984 (1 robot); 365 < 485 (3 robots)", meas,
-                "the same order in both phases", _both(ok1, ok2))
+                "Sec. V, Fig. 4e", "750 < 984 (1 robot); 365 < 485 (3 robots)", failed or meas,
+                "the same order in both phases, at the fitted move time",
+                "not measured" if failed else _both(ok1, ok2))
 
 
 def lrvv_exponential(M):

@@ -2,8 +2,9 @@
 
 Builds the task list of every section (patrol runs through
 runs.patrol_run, the graph-level worst-case growth and searches, the
-offline tour), runs it on J processes, analyses each section, judges the
-claims and writes DIR/report.md with its figures and DIR/results.json.
+offline tour), runs it through tripatrol.sweep.engine (in this process, on
+a dask LocalCluster or on a dask scheduler), analyses each section, judges
+the claims and writes DIR/report.md with its figures and DIR/results.json.
 """
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ import numpy as np
 from . import claims as claims_mod
 from . import fig4c, fig4d, hardware, plots, report, worstcases
 from ..errors import TripatrolError
-from .jobs import Progress, Task, default_jobs, run_tasks
+from ..progress import ProgressBar
+from ..sweep.engine import Task, open_pool, parse_scheduler, run_tasks
 from .plan import PAPER, WORST_POLICIES, Plan, make_plan
 from .runs import load_env, patrol_run
 
@@ -35,6 +37,12 @@ class PaperResult:
     elapsed: float
 
 
+def Progress(total: int, title: str, stream=None, enabled: bool | None = None):
+    """The experiment's progress: a bar on a terminal, shown at once;
+    elsewhere a line per finished task with what it took."""
+    return ProgressBar(total, title, stream=stream, enabled=enabled, delay=0.0, unit="tasks", lines=True)
+
+
 def tour_task(env_name: str, kicks: int, seed: int) -> dict:
     from .yardstick import best_tour
     return best_tour(load_env(env_name).graph, kicks=kicks, seed=seed)
@@ -46,7 +54,7 @@ def _run_label(spec) -> str:
         return f"Fig. 4d {t[1]} r={t[2]} placement {t[3]}"
     if t[0] == "fig4c":
         return f"Fig. 4c {t[1]}"
-    return f"robot experiment {t[2]} {t[1]} seed {t[3]}"
+    return f"robot experiment {t[2]} {t[1]} move {t[4]} seed {t[3]}"
 
 
 def build_tasks(plan: Plan) -> list[Task]:
@@ -83,14 +91,16 @@ def env_facts(env) -> dict:
     return out
 
 
-def run_paper(outdir: str = "out/paper", quick: bool = False, jobs: int | None = None, seed: int = 0,
+def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local", seed: int = 0,
               command: str | None = None, progress: bool | None = None) -> PaperResult:
+    """scheduler: where the tasks run (sweep.engine: "serial", "local",
+    "local:N", "tcp://HOST:PORT", or a Scheduler)."""
     t0 = time.monotonic()
     plan = make_plan(quick=quick, seed=seed)
-    jobs = default_jobs() if jobs is None else int(jobs)
+    sched = parse_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
     if command is None:
         command = "tripatrol experiment paper -o " + outdir + (" --quick" if quick else "") + \
-                  f" --jobs {jobs} --seed {seed}"
+                  f" --scheduler {sched} --seed {seed}"
     try:
         os.makedirs(outdir, exist_ok=True)
         probe = os.path.join(outdir, ".tripatrol-write-test")
@@ -101,7 +111,9 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, jobs: int | None =
     tasks = build_tasks(plan)  # builds (and caches) the environments before any worker starts
     bar = Progress(len(tasks), "experiment paper" + (" --quick" if quick else ""), enabled=progress)
     try:
-        res = run_tasks(tasks, jobs, bar)
+        with open_pool(sched) as pool:
+            jobs = pool.workers
+            res = run_tasks(pool, tasks, bar)
     finally:
         bar.close()
     run_time = time.monotonic() - t0

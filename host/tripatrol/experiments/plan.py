@@ -7,7 +7,6 @@ only numbers in the report not computed by the run) are in ``PAPER``.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 #: the paper's own figures, quoted in the report as the paper's
@@ -24,11 +23,6 @@ PAPER = {
 
 #: r-one neighbour round (docs/FIRMWARE.md)
 ROUND_S = 0.5
-#: the patroller's travel speed between triangles, an assumption: the r-one
-#: drives at up to a few tenths of a metre per second, but a patroller that
-#: steers by IR bearings to its three corners, turns in place and stops
-#: inside the next triangle averages much less; we take 0.1 m/s
-ROBOT_SPEED = 0.1
 #: paper193 is the paper's *simulation*, which counts iterations (one move of
 #: every patroller); it has no robot speed.  We give a move the shortest time
 #: the emulator allows (1 round of motion) so that a move costs the
@@ -41,14 +35,25 @@ HARDWARE_POLICIES = ("lrv-v", "lfv-e")
 WORST_POLICIES = ("lrv-v", "lfv-v", "lrv-e", "lfv-e")
 
 
-def hardware_move_rounds(env) -> tuple[int, float]:
-    """(rounds per move, mean distance in metres between the centroids of
-    adjacent triangles) for ROBOT_SPEED and ROUND_S."""
+#: the robot experiment's one free parameter is the patroller's move time (the
+#: paper gives no speed): it is fitted on this figure, (policy, phase), phase 1
+#: being the one-patroller phase.  LFV-e's: with one patroller no other
+#: patroller's visits interfere, and LFV-e's single walk settles into a fixed
+#: closed walk (section 1's period), so its average is a fixed number of moves
+#: times the time of a move: the figure that measures the move time most
+#: directly.  The other three figures are predicted with the fitted value.
+HW_FIT = ("lfv-e", 1)
+#: the four figures of the robot experiment: (policy, phase)
+HW_FIGURES = tuple((p, ph) for p in HARDWARE_POLICIES for ph in (1, 2))
+
+
+def move_distance(env) -> float:
+    """Mean distance in metres between the centroids of adjacent triangles:
+    with a move time it gives the patroller's speed."""
     import numpy as np
     c = env.centroids()
     e = np.asarray(env.graph.edges())
-    dist = float(np.hypot(*(c[e[:, 0]] - c[e[:, 1]]).T).mean())
-    return max(1, math.ceil(dist / (ROBOT_SPEED * ROUND_S) - 1e-9)), dist
+    return float(np.hypot(*(c[e[:, 0]] - c[e[:, 1]]).T).mean())
 
 
 @dataclass
@@ -70,6 +75,9 @@ class Plan:
     hw_seeds: int = 5
     hw_loss: float = 0.05  # the "robot-like" condition: 5% of messages lost, rounds not in step
     hw_sample: int = 5
+    # the move times (rounds of motion per move) tried for the fit: from the
+    # shortest the emulator allows to well past what the paper's figures need
+    hw_move_grid: tuple = tuple(range(1, 49))
     # worst cases (graph level)
     growth_ks: tuple = (1, 2, 4, 8, 16, 32, 64)
     search_triangles: int = 30
@@ -93,5 +101,5 @@ def make_plan(quick: bool = False, seed: int = 0) -> Plan:
         return Plan(quick=False, seed=seed)
     return Plan(quick=True, seed=seed, fig4c_rounds=9000, fig4c_additions=((3000, 2), (6000, 6)),
                 fig4c_sample=30, fig4d_robots=(1, 2, 4, 8, 15), fig4d_seeds=1, fig4d_rounds=4000,
-                fig4d_sample=20, hw_seeds=2, growth_ks=(1, 2, 4, 8, 16), search_triangles=12,
+                fig4d_sample=20, hw_seeds=2, hw_move_grid=(20, 24, 28), growth_ks=(1, 2, 4, 8, 16), search_triangles=12,
                 search_evals=300, tsp_kicks=40)

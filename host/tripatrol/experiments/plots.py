@@ -104,29 +104,68 @@ def fig4d(d: dict, tour_len: int | None, path: str) -> None:
 
 
 def hardware(d: dict, paper: dict, path: str) -> None:
-    conds = list(d["conditions"])
-    fig, axes = plt.subplots(1, len(conds), figsize=(5.5 * len(conds), 4), sharey=True, squeeze=False)
+    """Three panels: the predictions at the fitted move time against the
+    paper's four values; each figure against the move time, with the paper's
+    values and the fitted move time; the worst idleness over time at the fit."""
+    from .claims import HW_TOLERANCE
+    ft, preds = d["fit"], d["predictions"]
+    c = d["curves"][ft["condition"]]
+    fig, axes = plt.subplots(1, 3, figsize=(16.5, 4.3), gridspec_kw={"width_ratios": [1, 1.4, 1.4]})
+    ax = axes[0]
+    keys = list(preds)
+    for i, k in enumerate(keys):
+        x = preds[k]
+        col = COLORS.get(x["policy"])
+        ax.errorbar([i - 0.1], [x["mean"]], yerr=[[x["mean"] - x["min"]], [x["max"] - x["mean"]]], color=col,
+                    marker="o", ms=6, capsize=4, mfc="white" if x["fit"] else col, ls="none",
+                    label="prediction [min, max] over seeds" if i == 0 else None)
+        ax.errorbar([i + 0.1], [x["paper"]], yerr=[HW_TOLERANCE * x["paper"]], marker="D", color="black",
+                    ls="none", ms=5, capsize=3, elinewidth=0.8,
+                    label=f"paper +- {HW_TOLERANCE:.0%} (the claims' tolerance)" if i == 0 else None)
+    ax.set_xticks(range(len(keys)))
+    ax.set_xticklabels([f"{preds[k]['policy'].upper()}\n{k.split('/')[1]} robot" + ("s" if k[-1] != "1" else "")
+                        + ("\n(fit)" if preds[k]["fit"] else "") for k in keys], fontsize=8)
+    ax.set_xlim(-0.6, len(keys) - 0.4)
+    ax.set_ylim(bottom=0)
+    ax.set_ylabel("average maximum refresh time, rounds")
+    ax.set_title(f"at the fitted {ft['move_rounds']} rounds per move ({ft['speed_m_s']:.3f} m/s)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
+    ax = axes[1]
+    grid = np.asarray(d["grid"], dtype=float)
+    for k in keys:
+        x = preds[k]
+        col, ls = COLORS.get(x["policy"]), "-" if x["phase"] == 1 else "--"
+        y = np.asarray([c[x["policy"]][str(m)][f"phase{x['phase']}"]["mean"] for m in d["grid"]], dtype=float)
+        sd = np.asarray([c[x["policy"]][str(m)][f"phase{x['phase']}"]["std"] for m in d["grid"]], dtype=float)
+        lab = f"{x['policy'].upper()}, {k.split('/')[1]} robot" + ("s" if x["phase"] != 1 else "")
+        ax.plot(grid, y, color=col, ls=ls, lw=1.3, label=lab + (" (fit)" if x["fit"] else ""))
+        ax.fill_between(grid, y - sd, y + sd, color=col, alpha=0.15, lw=0)
+        ax.axhline(x["paper"], color=col, ls=ls, lw=0.8, alpha=0.7)
+        ax.text(grid[0], x["paper"], f" paper {x['paper']}", color=col, fontsize=7, va="bottom")
+    ax.axvline(ft["move_rounds"], color="black", lw=1, ls=":", label=f"fitted: {ft['move_rounds']} rounds")
+    ax.plot([ft["move_rounds"]], [ft["mean"]], marker="o", color="black", ms=5)
+    ax.set_xlabel("rounds of motion per move")
+    ax.set_ylabel("average maximum refresh time, rounds")
+    ax.set_title(f"each figure against the move time ({ft['condition']}, mean +- sd)", fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
+    ax = axes[2]
     T, tail = d["phase_rounds"], d["tail_rounds"]
     to_min = d["round_s"] / 60.0
-    for ax, cond in zip(axes[0], conds):
-        for p, agg in d["conditions"][cond].items():
-            run = agg["runs"][0]
-            y = np.asarray(run["series"] or [], dtype=float)
-            t = run["sample_every"] * np.arange(1, len(y) + 1) * to_min
-            ax.plot(t, y, color=COLORS.get(p), lw=0.7, alpha=0.8, label=f"{p.upper()} (seed 0)")
-            for ph, b in ((1, T), (2, 2 * T)):
-                v = agg[f"phase{ph}"]["mean"]
-                if v is not None:
-                    ax.hlines(v, (b - tail) * to_min, b * to_min, color=COLORS.get(p), lw=2.5)
-                pv = paper[p][ph - 1]
-                ax.hlines(pv, (b - tail) * to_min, b * to_min, color=COLORS.get(p), lw=1.2, ls="--",
-                          label=f"paper {p.upper()}" if ph == 1 else None)
-        ax.axvline(T * to_min, color="0.6", ls=":")
-        ax.set_xlabel("minutes (500 ms rounds)")
-        ax.set_title(f"robot experiment re-run, {cond}")
-        ax.set_ylim(bottom=0)
-    axes[0][0].set_ylabel("maximum refresh time (worst idleness), rounds")
-    axes[0][0].legend(fontsize=7, loc="upper right")
+    for p, ys in d["series"].items():
+        y = np.asarray(ys or [], dtype=float)
+        t = d["sample_every"] * np.arange(1, len(y) + 1) * to_min
+        ax.plot(t, y, color=COLORS.get(p), lw=0.7, alpha=0.8, label=f"{p.upper()} (seed 0)")
+        for ph, b in ((1, T), (2, 2 * T)):
+            x = preds[f"{p}/{1 if ph == 1 else 3}"]
+            ax.hlines(x["paper"], (b - tail) * to_min, b * to_min, color=COLORS.get(p), lw=1.2, ls="--",
+                      label=f"paper {p.upper()}" if ph == 1 else None)
+    ax.axvline(T * to_min, color="0.6", ls=":")
+    ax.set_xlabel("minutes (500 ms rounds)")
+    ax.set_ylabel("maximum refresh time (worst idleness), rounds")
+    ax.set_title(f"over time at the fit ({ft['condition']}); dashed: paper's averages", fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7, loc="upper right")
     _save(fig, path)
 
 

@@ -14,7 +14,7 @@ import subprocess
 import sys
 
 from .. import __version__
-from .plan import PAPER, PAPER193_MOVE_ROUNDS, ROBOT_SPEED, ROUND_S
+from .plan import PAPER, PAPER193_MOVE_ROUNDS
 
 
 def _git() -> str:
@@ -124,7 +124,7 @@ def _units(M) -> str:
     hw = M["hardware"]
     c4 = M["fig4c"]["rounds_per_move_1"]
     cd = M["fig4d"]["rounds_per_move_1"]
-    rpm_hw = hw["conditions"]["ideal"]["lrv-v"]["rpm1"]["mean"]
+    ft = hw["fit"]
     return "\n".join([
         "## Time, moves and what is measured\n",
         "- **Round**: the robots' step (500 ms on the r-one). All times below are rounds unless marked *moves*.",
@@ -137,10 +137,10 @@ def _units(M) -> str:
         "at rounds " + " and ".join(f"{r:,}" for r, _ in M["fig4c"]["additions"]) + ", come after about "
         + " and ".join(f(r / c4) for r, _ in M["fig4c"]["additions"]) + " moves." if c4 else "",
         f"- **hardware16 (the robot experiment)**: adjacent triangles' centroids are {hw['distance_m']:.3f} m "
-        f"apart (computed from the geometry); at an assumed {ROBOT_SPEED} m/s (an r-one steering by IR "
-        f"bearings and turning in place; an assumption, the paper gives no speed) and {ROUND_S} s rounds, that "
-        f"is {hw['distance_m'] / (ROBOT_SPEED * ROUND_S):.2f} rounds, so **{hw['move_rounds']} rounds of motion "
-        f"per move**. With the protocol's rounds a move measured {f(rpm_hw, 2)} rounds (one patroller, ideal).",
+        f"apart (computed from the geometry). The paper gives no speed, so the time of a move is fitted on one "
+        f"of its four figures (section 3): **{ft['move_rounds']} rounds of motion per move**, i.e. a patroller "
+        f"driving at {ft['speed_m_s']:.3f} m/s ({hw['round_s']} s rounds); with the protocol's rounds a move "
+        f"measured {f(ft['rounds_per_move'], 2)} rounds ({f(ft['speed_with_protocol_m_s'], 3)} m/s on average).",
         "- **Maximum refresh time at round t** (the curves of Fig. 4c/4e): the worst idleness "
         "max over triangles of (t - last visit), sampled every k rounds; its maximum over a stretch is the "
         "spec's maximum refresh time over that stretch (up to the sampling). **Average maximum refresh "
@@ -237,31 +237,84 @@ def _fig4d(M, figs) -> str:
 
 
 def _hardware(M, figs) -> str:
+    from .claims import HW_TOLERANCE, hardware_sensitivity, hw_close, hw_label, hw_ranges_text
     h = M["hardware"]
     T, tail = h["phase_rounds"], h["tail_rounds"]
-    s = ["## 3. The robot experiment (hardware16)\n",
+    ft, preds = h["fit"], h["predictions"]
+    cond = ft["condition"]
+    s = ["## 3. The robot experiment (hardware16), calibrated\n",
          f"{h['n']} triangles on {h['mapping_robots']} mapping robots (*paper*: 16 triangulation robots, layout "
          f"not given). One patroller from triangle {h['start']}; two more added at round {T:,} "
          f"({T * h['round_s'] / 60:g} minutes, *paper*: 22; the *paper* puts them in the start triangle and "
          "the one to its left, the emulator spreads added patrollers over the triangles); the second phase also "
          f"lasts {T:,} rounds (the paper does not say). Averages over the last {tail:,} rounds "
-         f"({tail * h['round_s'] / 60:g} minutes, *paper*: 10) of each phase. Move: {h['move_rounds']} rounds "
-         f"of motion (section above). Conditions: *ideal* (lossless, rounds in step, 1 run) and *robot-like* "
-         f"({h['loss']:.0%} of messages lost, rounds not in step, mean over seeds +- sd).\n",
+         f"({tail * h['round_s'] / 60:g} minutes, *paper*: 10) of each phase. Conditions: *robot-like* "
+         f"({h['loss']:.0%} of messages lost, rounds not in step, {h['seeds']['robot-like']} seeds) and *ideal* "
+         "(lossless, rounds in step, 1 run).\n",
+         "**The one free parameter** is the time a move takes: the paper gives no speed. Every move time of "
+         f"{h['grid'][0]}..{h['grid'][-1]} rounds of motion ({len(h['grid'])} values; the emulator takes whole "
+         "rounds and adds the protocol's own rounds) was run in both conditions. The move time is **fitted on "
+         f"{hw_label(ft['figure'])} ({ft['paper']} rounds, *paper*)**, {cond}: with one patroller no other "
+         "patroller's visits interfere, and LFV-e's single walk settles into a fixed closed walk (section 1), "
+         "so that figure is a fixed number of moves times the move time, the most direct measure of it. "
+         f"Fit: the grid value whose mean over seeds is closest, **{ft['move_rounds']} rounds of motion per "
+         f"move** ({f(ft['mean'])} rounds, {ft['error']:+.1%})"
+         + (f"; between its grid neighbours the curve crosses the paper's value at {ft['interpolated']:.2f} "
+            "(linear interpolation; the runs use the whole value)" if ft["interpolated"] is not None else "")
+         + (" **at the end of the grid: the paper's value is outside the curve, widen plan.hw_move_grid**"
+            if ft["at_edge"] else "")
+         + f". Implied patroller speed: {h['distance_m']:.3f} m / ({ft['move_rounds']} x {h['round_s']} s) = "
+         f"**{ft['speed_m_s']:.3f} m/s** while driving; {f(ft['speed_with_protocol_m_s'], 3)} m/s on average "
+         f"with the protocol's rounds ({f(ft['rounds_per_move'], 2)} rounds per move measured). The other three "
+         "figures are predictions.\n",
          f"![robot experiment]({figs['hardware']})\n"]
     rows = []
-    for cond, pols in h["conditions"].items():
-        for p, a in pols.items():
-            pp = PAPER["hardware"][p]
-            rows.append([cond, p.upper(), f"{f(a['phase1']['mean'])} +- {f(a['phase1']['std'])}",
-                         f"{f(a['phase2']['mean'])} +- {f(a['phase2']['std'])}", f"{pp[0]} / {pp[1]}",
-                         f(a["speedup"], 2), f(a["paper_speedup"], 2),
-                         f"{f(a['rpm1']['mean'], 1)} / {f(a['rpm2']['mean'], 1)}",
-                         f"{f(a['paper_implied_rpm'][0], 1)} / {f(a['paper_implied_rpm'][1], 1)}"])
-    s.append(table(["condition", "policy", "1 robot", "3 robots", "*paper* 1 / 3", "speedup 1->3",
-                    "*paper* speedup", "rounds/move 1 / 3", "rounds/move the paper implies"], rows))
-    s.append("\n\"Rounds/move the paper implies\": the paper's average divided by ours in moves, i.e. how long a "
-             "move must have taken on the real robots for our walk to give the paper's number.\n")
+    for p in dict.fromkeys(x["policy"] for x in preds.values()):
+        a, b = preds[f"{p}/1"], preds[f"{p}/3"]
+        pp = PAPER["hardware"][p]
+
+        def cell(x):
+            return (f"{f(x['mean'])} +- {f(x['std'])} [{f(x['min'])}, {f(x['max'])}]"
+                    + (" (fit)" if x["fit"] else f" ({x['mean'] / x['paper'] - 1:+.0%})" if x["mean"] else ""))
+        rows.append([p[:3].upper() + p[3:], cell(a), cell(b), f"{pp[0]} / {pp[1]}", f(h["speedup"][p]["predicted"], 2),
+                     f(h["speedup"][p]["paper"], 2), f"{f(a['ideal'])} / {f(b['ideal'])}",
+                     f"{f(a['rounds_per_move'], 1)} / {f(b['rounds_per_move'], 1)}"])
+    s.append(f"Predictions at {ft['move_rounds']} rounds of motion per move ({cond}; mean +- sd [min, max] over "
+             "seeds, and the relative difference from the paper's):\n")
+    s.append(table(["policy", "1 robot", "3 robots", "*paper* 1 / 3", "speedup 1->3", "*paper* speedup",
+                    "ideal 1 / 3", "rounds/move 1 / 3"], rows))
+    sens = hardware_sensitivity(h)
+    keys = list(preds)
+    s.append(f"\nHow the verdicts move with the move time: each figure at the fitted value +- {sens['k']} rounds "
+             f"(mean +- sd over seeds; *ok*: within {HW_TOLERANCE:.0%} of the paper's, the claims' tolerance). "
+             "Below it, the move times of the whole grid at which each figure is within it.\n")
+    rows = []
+    for r in sens["rows"]:
+        row = [f"{r['move_rounds']}" + (" (fit)" if r["move_rounds"] == ft["move_rounds"] else ""),
+               f(r["speed_m_s"], 3)]
+        for k in keys:
+            x = r["figures"][k]
+            row.append(f"{f(x['mean'])} +- {f(x['std'])} " + ("ok" if x["close"] else "out"))
+        rows.append(row)
+    s.append(table(["move rounds", "speed m/s"] + [f"{hw_label(k)} (*paper* {preds[k]['paper']})"
+                                                   + (" [fit]" if preds[k]["fit"] else "") for k in keys], rows))
+    s.append("\nWithin the tolerance at move times: " + "; ".join(
+        f"{hw_label(k)} {hw_ranges_text(sens['ranges'][k])}" for k in keys) + ".\n")
+    rows = []
+    for k in keys:
+        a = h["alone"][k]
+        rows.append([hw_label(k), preds[k]["paper"], a["move_rounds"], f(a["interpolated"], 2),
+                     f(h["distance_m"] / (a["move_rounds"] * h["round_s"]), 3) if a["move_rounds"] else "-",
+                     f"{a['error']:+.1%}" if a["error"] is not None else "-",
+                     "yes" if a["at_edge"] else "no"])
+    s.append("\nThe move time each figure alone would give (the same fit on each): if the emulator's patrol "
+             "were the robots', the four would agree.\n")
+    s.append(table(["figure", "*paper*", "move rounds", "interpolated", "speed m/s", "mean vs paper",
+                    "outside the grid"], rows))
+    close = [k for k in keys if not preds[k]["fit"] and hw_close(preds[k]["mean"], preds[k]["paper"])]
+    s.append(f"\nPredictions within {HW_TOLERANCE:.0%} of the paper's: {len(close)} of the "
+             f"{sum(1 for k in keys if not preds[k]['fit'])} predicted figures"
+             + (f" ({', '.join(hw_label(k) for k in close)})" if close else "") + ".\n")
     return "\n".join(s)
 
 
