@@ -13,10 +13,9 @@ import os
 import time
 from dataclasses import dataclass
 
-import numpy as np
-
 from . import claims as claims_mod
 from . import fig4c, fig4d, hardware, plots, report, worstcases
+from .._json import numpy_default
 from ..errors import TripatrolError
 from ..progress import ProgressBar
 from ..sweep.engine import Task, open_pool, parse_scheduler, run_tasks
@@ -160,18 +159,6 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
     report.write(rep, M, rows, figs)
     out_json = os.path.join(outdir, "results.json")
     with open(out_json, "w") as f:
-        json.dump({"measurements": M, "claims": rows}, f, default=_json_default, indent=1)
+        json.dump({"measurements": M, "claims": rows}, f, default=numpy_default, indent=1)
     return PaperResult(outdir=outdir, report=rep, results=out_json, claims=rows, measurements=M,
                        elapsed=elapsed)
-
-
-def _json_default(x):
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, tuple):
-        return list(x)
-    raise TypeError(f"not JSON: {type(x).__name__}")

@@ -17,6 +17,7 @@ import math
 import os
 import time
 
+from .._json import numpy_default
 from ..errors import TripatrolError
 
 #: the parameter columns, in order (docs/SWEEPS.md); NA where not applicable
@@ -215,7 +216,7 @@ class Writer:
     def add(self, row: dict) -> None:
         if self.fd is None:
             self._open()
-        line = json.dumps({c: row.get(c) for c in COLUMNS}, default=_json) + "\n"
+        line = json.dumps({c: row.get(c) for c in COLUMNS}, default=numpy_default) + "\n"
         os.write(self.fd, line.encode())  # one write: all of the line or none of it survives a kill
         self.pending.append(row)
         if time.monotonic() - self._last >= self.fold_seconds:
@@ -260,14 +261,3 @@ class Writer:
 
     def __exit__(self, *exc):
         self.close()
-
-
-def _json(x):
-    import numpy as np
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    raise TypeError(f"not JSON: {type(x).__name__}")
