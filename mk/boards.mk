@@ -17,7 +17,13 @@
 #   lm3s8962-qemu-hang    the QEMU image whose main loop hangs after 2 rounds
 #                   (the watchdog's reset, for the test)
 #   lm3s8962-tpboot the robot linked for the run slot of tripatrol's boot
-#                   loader on the LM3S8962 (map tpboot-lm3s8962: 0x4000)
+#                   loader on the LM3S8962 (map tpboot-lm3s8962: 0x4000),
+#                   with the swarm re-flash path (BOARD_REFLASH: the robot's
+#                   engine firmware/reflash, the staging calls of
+#                   firmware/boot, the HMAC, the flash driver); the key
+#                   is the loader's, read from its key block at boot (make
+#                   tpboot-images TPBOOT_KEY=lab.key), never in this image:
+#                   under a loader without a key the path is never entered
 #   lm3s8962-qemu-tpboot  the QEMU image linked for the run slot of the
 #                   loader under QEMU (map tpboot-qemu: SRAM 0x20002000,
 #                   its RAM the 8 KB below); lm3s8962-qemu-tpboot-fault
@@ -46,7 +52,8 @@ BOARD_RAM_BUDGET   ?= 8192
 BOARD_STACK    ?= 2048
 
 BOARD_INCS   := $(FW_INCS) -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
-                -Ifirmware/drivers/nrf24l01 -Ifirmware/drivers/lm3s_can -Ifirmware/drivers/lm3s
+                -Ifirmware/drivers/nrf24l01 -Ifirmware/drivers/lm3s_can -Ifirmware/drivers/lm3s \
+                $(FW_FLASH_INCS) -Ifirmware/drivers/lm3s_flash
 BOARD_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
                 -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
                 $(BOARD_INCS)
@@ -58,8 +65,8 @@ BOARD_COMMON_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) \
                     $(wildcard firmware/boards/lm3s8962/*.c)
 BOARD_DRIVER_SRC := $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s_can/*.c \
                                firmware/drivers/lm3s/*.c)
-BOARD_HDRS := $(FW_HEADERS) $(wildcard firmware/boards/lm3s/*.h firmware/boards/lm3s8962/*.h \
-                 firmware/drivers/*/*.h)
+BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/*.h \
+                 firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h)
 BOARD_LDS  := $(wildcard firmware/boards/lm3s/*.ld)
 
 # $(call board_image,name,sources,extra cflags,linker script)
@@ -91,12 +98,23 @@ $(1)_FILES := $(BOARD_OUT)/$(1)/tripatrol.elf $(BOARD_OUT)/$(1)/tripatrol.bin \
               $(BOARD_OUT)/$(1)/tripatrol.hex
 endef
 
+# The swarm re-flash path of the image for the tpboot-lm3s8962 map: the
+# robot's engine and its codec (not the gateway's), the staging calls and
+# the image check, SHA-256 and HMAC, the flash driver.  No key: the image
+# reads the loader's key block in place (protocol/boot.json key_block), so
+# the image a re-flash broadcasts never holds it.
+BOARD_RF_SRC := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c \
+                firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tag.c \
+                firmware/reflash/src/reflash_node.c firmware/boot/src/bootslot.c \
+                firmware/boot/src/bootimage.c firmware/boot/src/crc32.c \
+                $(wildcard firmware/crypto/src/*.c) firmware/drivers/lm3s_flash/lm3s_flash.c
+
 BOARD_ID_R1   := -DBOARD_NAME=\"lm3s8962\"
 BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
 $(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
 $(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone.ld))
 # for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
-$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone-tpboot.ld))
+$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1,rone-tpboot.ld))
 $(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other
 # objects are shared.  $(call board_variant,name,extra cflags)
@@ -134,7 +152,9 @@ firmware-images-size: firmware-images
 	        --flash-budget $(BOARD_FLASH_BUDGET) --ram-budget $(BOARD_RAM_BUDGET) \
 	        --isrs $(BOARD_ISRS) --ci-dir $(BOARD_OUT)/$$i/obj \
 	        --indirect firmware/boards/lm3s8962/indirect.txt || rc=1; \
-	done; exit $$rc
+	done; \
+	echo "lm3s8962-tpboot: its swarm re-flash path (counted above) takes the loader's key from its key block; under a loader without one it is never entered"; \
+	exit $$rc
 else
 firmware-images firmware-images-size firmware-qemu-images:
 	$(call SKIP,the robot images,gcc-arm-none-eabi libnewlib-arm-none-eabi)

@@ -10,8 +10,8 @@
 #                        reflash_tx.c) in the simulated swarm
 #                        (host/csrc/reflash_world.c) over the boot loader's
 #                        staging calls and HMAC (in make test)
-#   make arm-reflash     the codec and the engines cross-compiled for the
-#                        Cortex-M3, -Os -Werror: text/data/bss,
+#   make arm-reflash     the codec, the engines and the robot's node
+#                        cross-compiled for the Cortex-M3, -Os -Werror: text/data/bss,
 #                        sizeof(tp_rlnc_dec), sizeof(tp_reflash_rx) and
 #                        the worst-case stacks (in make test when
 #                        arm-none-eabi-gcc is installed)
@@ -38,7 +38,11 @@ RFL_WORLD   := host/csrc/reflash_world.c
 RFL_ENG_DEPS := $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_WORLD) host/csrc/reflash_world.h \
                 $(wildcard firmware/boot/src/*.c firmware/boot/include/tripatrol/*.h) \
                 $(wildcard firmware/crypto/src/*.c firmware/crypto/include/tripatrol/*.h)
-RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_tag.o
+RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_tag.o \
+                   $(RFL_ARM)/reflash_node.o
+# the robot's engine with a radio's timing (what a robot image links)
+RFL_NODE_SRC := firmware/reflash/src/reflash_node.c
+RFL_NODE_HDR := firmware/reflash/include/tripatrol/reflash_node.h
 
 $(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/reflash.mk
 	@mkdir -p $(@D)
@@ -51,12 +55,22 @@ $(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -o $@ $< \
 	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
 
+$(RFL_CTEST)/test_reflash_node: tests/reflash/test_reflash_node.c $(RFL_NODE_SRC) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) \
+                                tests/c/check.h mk/reflash.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Itests/c -o $@ $< \
+	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+
 .PHONY: ctest-reflash arm-reflash bench-reflash
-ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors $(RFL_CTEST)/test_reflash
+ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors $(RFL_CTEST)/test_reflash \
+               $(RFL_CTEST)/test_reflash_node
 	@echo "== $(RFL_CTEST)/test_rlnc"
 	@$(RFL_CTEST)/test_rlnc
 	@echo "== $(RFL_CTEST)/test_reflash"
 	@$(RFL_CTEST)/test_reflash
+	@echo "== $(RFL_CTEST)/test_reflash_node"
+	@$(RFL_CTEST)/test_reflash_node
 
 # each object in its own directory: GCC names the .su/.ci files after it
 $(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
@@ -64,15 +78,15 @@ $(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
 	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_INC)) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
 
-$(RFL_ARM)/reflash_%.o: firmware/reflash/src/reflash_%.c $(RFL_HDR) $(RFL_ENG_HDR) mk/reflash.mk
+$(RFL_ARM)/reflash_%.o: firmware/reflash/src/reflash_%.c $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) mk/reflash.mk
 	@mkdir -p $(@D)
 	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_ENG_INC)) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
 
 # sizeof(tp_reflash_rx), sizeof(tp_reflash_tx) on the Cortex-M3, read back from an object's symbols
-$(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR)
+$(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR)
 	@mkdir -p $(@D)
-	@printf '#include "tripatrol/reflash.h"\nchar rfl_rx[sizeof(tp_reflash_rx)];\nchar rfl_tx[sizeof(tp_reflash_tx)];\n' | \
+	@printf '#include "tripatrol/reflash_node.h"\nchar rfl_rx[sizeof(tp_reflash_rx)];\nchar rfl_tx[sizeof(tp_reflash_tx)];\nchar rfl_node[sizeof(tp_reflash_node)];\n' | \
 	    $(ARM_CC) $(ARM_FLAGS) $(RFL_ENG_INC) -fcommon -x c -c -o $@ -
 
 # a bare-metal program for QEMU's lm3s6965evb (the memory map of tests/arm)
@@ -91,10 +105,14 @@ arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)
 	    awk '{ printf "robot engine (reflash_rx + tags): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_tx.o | tail -1 | \
 	    awk '{ printf "gateway engine (reflash_tx): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_node.o | tail -1 | \
+	    awk '{ printf "robot node (reflash_node: report slots, worth): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/rfl_sizes.o | \
 	    awk '$$4 == "rfl_rx" { printf "   robot state: sizeof(tp_reflash_rx) = %d bytes (the decoder included)\n", $$2 + 0 } \
-	         $$4 == "rfl_tx" { printf "   gateway state: sizeof(tp_reflash_tx) = %d bytes\n", $$2 + 0 }'
-	@set -e; for f in tp_reflash_rx_hear tp_reflash_tx_next tp_reflash_tx_init; do \
+	         $$4 == "rfl_tx" { printf "   gateway state: sizeof(tp_reflash_tx) = %d bytes\n", $$2 + 0 } \
+	         $$4 == "rfl_node" { printf "   robot node: sizeof(tp_reflash_node) = %d bytes (the engine included)\n", $$2 + 0 }'
+	@set -e; for f in tp_reflash_rx_hear tp_reflash_tx_next tp_reflash_tx_init tp_reflash_node_hear \
+	                  tp_reflash_node_poll tp_reflash_node_worth; do \
 	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci $(BOOT_ARM_OBJ:.o=.ci) $(CRYPTO_ARM_OBJ:.o=.ci) | \
 	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (the flash and read callbacks not included)/'; done
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/m3_rlnc.elf | \

@@ -204,11 +204,11 @@ def test_tools_gen_key_c_reads_the_same_keys(tmp_path):
         assert r.returncode == 0, r.stderr
         assert f"key id {sign.key_id_text(sign.key_id(KEY))}" in r.stdout
         text = out.read_text()
-        assert "0x40, 0x41" in text and "tpboot_key_len = 32u" in text
+        assert "0x40, 0x41" in text and "key_len 32" in text  # the block's bytes: tests/test_keyblock.py
         assert stat.S_IMODE(os.stat(out).st_mode) == 0o600
     r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "gen_key_c.py"), str(tmp_path / "n.c")],
                        capture_output=True, text=True)
-    assert r.returncode == 0 and "no key" in r.stdout and "tpboot_key_len = 0;" in (tmp_path / "n.c").read_text()
+    assert r.returncode == 0 and "no key" in r.stdout and "key_len 0" in (tmp_path / "n.c").read_text()
     (tmp_path / "bad").write_bytes(bytes(3))
     r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "gen_key_c.py"), str(tmp_path / "b.c"),
                         str(tmp_path / "bad")], capture_output=True, text=True)

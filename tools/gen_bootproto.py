@@ -4,8 +4,8 @@
     tools/gen_bootproto.py          write the header (only if it changed)
     tools/gen_bootproto.py --check  exit 1 when the header is stale
 
-The flashing protocols, the image identity block, the trailer, the seal
-marks and the flash maps are described once, in protocol/boot.json; the C
+The flashing protocols, the image identity block, the trailer, the key
+block, the seal marks and the flash maps are described once, in protocol/boot.json; the C
 side takes every constant from this header and the host reads the JSON.
 """
 import argparse
@@ -94,6 +94,13 @@ def header_text(doc: dict) -> str:
     for f in g["fields"]:
         define(f"TP_SIG_OFF_{_name(f['name'])}", f["offset"], "{}u")
     d("")
+    k = doc["key_block"]
+    d("/* key_block: the lab key, in the boot loader at its map's key_block */")
+    define("TP_KEYBLOCK_MAGIC", _hex(k["magic"]), "0x{:08X}u")
+    define("TP_KEYBLOCK_SIZE", k["size"], "{}u")
+    for f in k["fields"]:
+        define(f"TP_KEYBLOCK_OFF_{_name(f['name'])}", f["offset"], "{}u")
+    d("")
     r = doc["reflash"]
     d("/* reflash: the swarm re-flash over the radio */")
     for k in ("k", "payload", "tag_len"):
@@ -126,6 +133,8 @@ def header_text(doc: dict) -> str:
             if region in m:
                 define(f"{p}_{_name(region)}_BASE", _hex(m[region]["base"]), "0x{:08X}u")
                 define(f"{p}_{_name(region)}_SIZE", _hex(m[region]["size"]), "0x{:05X}u")
+        if "key_block" in m:
+            define(f"{p}_KEY_BLOCK", _hex(m["key_block"]), "0x{:05X}u")
     d("")
     d("#endif /* TRIPATROL_BOOTPROTO_H */")
     return "\n".join(out) + "\n"

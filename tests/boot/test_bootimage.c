@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "bootrig.h"
+#include "tripatrol/bootle.h"
 #include "check.h"
 
 static rig R;
@@ -40,6 +41,37 @@ static void test_maps_from_the_description(void)
     CHECK_EQ(m.run_base, 0x20002000u);
     CHECK_EQ(m.ram_size, 0x2000);
     CHECK_EQ(tp_bootmap_image_max(&m), 0x7000 - 1024);
+}
+
+/* A key block gives its key in place; erased flash, another magic, no key
+ * or a length out of range give none and leave the map as it was. */
+static void test_key_from_block(void)
+{
+    uint8_t blk[TP_KEYBLOCK_SIZE];
+    tp_bootmap m;
+    unsigned i;
+    tp_bootmap_lm3s8962(&m);
+    memset(blk, 0xFF, sizeof blk);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1); /* erased */
+    CHECK(m.key == NULL && m.key_len == 0);
+    memset(blk, 0, sizeof blk);
+    tp_put_le32(blk + TP_KEYBLOCK_OFF_MAGIC, TP_KEYBLOCK_MAGIC);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1); /* key_len 0: no key */
+    for (i = 0; i < 32; i++)
+        blk[TP_KEYBLOCK_OFF_KEY + i] = (uint8_t)(0x40 + i);
+    tp_put_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN, TP_SIG_KEY_MIN - 1u);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1);
+    tp_put_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN, TP_SIG_KEY_MAX + 1u);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1);
+    CHECK(m.key == NULL && m.key_len == 0);
+    tp_put_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN, 32);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), 0);
+    CHECK(m.key == blk + TP_KEYBLOCK_OFF_KEY && m.key_len == 32); /* in place: not copied */
+    tp_put_le32(blk + TP_KEYBLOCK_OFF_MAGIC, TP_KEYBLOCK_MAGIC ^ 1u);
+    tp_bootmap_lm3s8962(&m);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1);
+    CHECK_EQ(tp_bootmap_key_from_block(NULL, blk), -1);
+    CHECK_EQ(tp_bootmap_key_from_block(&m, NULL), -1);
 }
 
 /* the verdict of img (n bytes) put into the run slot */
@@ -345,6 +377,7 @@ int main(void)
 {
     RUN(test_crc32_vectors);
     RUN(test_maps_from_the_description);
+    RUN(test_key_from_block);
     RUN(test_a_sealed_image_verifies);
     RUN(test_every_verdict_from_one_corruption);
     RUN(test_stage_in_odd_chunks);

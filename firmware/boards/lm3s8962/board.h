@@ -21,6 +21,20 @@
  *                         this many rounds (UsageFault, fault record, reset)
  *   BOARD_HANG_ROUND      a test: stop feeding the watchdog after this many
  *                         rounds (a hung main loop: reset within 2 s)
+ *   BOARD_REFLASH=0/1     the swarm re-flash path (reflash.c; default 0, set
+ *                         by mk/boards.mk for the image of the tpboot-lm3s8962
+ *                         map only; needs the radio): a genuine, newer
+ *                         ANNOUNCE ends the patrol, the image is received into
+ *                         the loader's staging slot, and the robot resets into
+ *                         the loader; the key is the loader's (its key block at
+ *                         TP_MAP_TPBOOT_LM3S8962_KEY_BLOCK): without one the
+ *                         path is linked but never entered
+ *   BOARD_RF_PATROL_SLOTS, BOARD_RF_SLOTS  the re-flash queue while patrolling
+ *                         (only an ANNOUNCE matters: 4) and while re-flashing
+ *                         (a page's batch comes back to back: 16)
+ *   BOARD_RF_SLOT_MS, BOARD_RF_QUIET_MS  a report slot (5) and the silence
+ *                         after which a re-flash is given up (10000):
+ *                         tripatrol/reflash_node.h
  */
 #ifndef TP_BOARD_LM3S8962_H
 #define TP_BOARD_LM3S8962_H
@@ -67,6 +81,24 @@
 #ifndef BOARD_HANG_ROUND
 #define BOARD_HANG_ROUND 0
 #endif
+#ifndef BOARD_REFLASH
+#define BOARD_REFLASH 0
+#endif
+#if BOARD_REFLASH && !BOARD_RADIO
+#error "BOARD_REFLASH needs the radio (BOARD_RADIO)"
+#endif
+#ifndef BOARD_RF_PATROL_SLOTS
+#define BOARD_RF_PATROL_SLOTS 4
+#endif
+#ifndef BOARD_RF_SLOTS
+#define BOARD_RF_SLOTS 16
+#endif
+#ifndef BOARD_RF_SLOT_MS
+#define BOARD_RF_SLOT_MS 5u
+#endif
+#ifndef BOARD_RF_QUIET_MS
+#define BOARD_RF_QUIET_MS 10000u
+#endif
 
 /* The deployment: called once after tp_robot_init, before the first
  * round.  A real deployment adds what it learnt from the triangulation:
@@ -88,7 +120,46 @@ tp_robot_id board_robot_id(void);
 #include "tripatrol/port.h"
 #include "tripatrol/rxq.h"
 /* The radio (radio.c): set up SSI0, the nRF24L01 and its IRQ pin; fill
- * port->radio.  Returns 0, or the driver's error (then no radio). */
-int board_radio_init(tp_port *port, tp_rxq *rx, uint32_t sysclk_hz);
+ * port->radio.  Returns 0, or the driver's error (then no radio).  With
+ * BOARD_REFLASH the interrupt sorts what the driver heard: messages of
+ * type >= 0xE0 (re-flash) go to rf_rx, stamped with the millisecond they
+ * came (the low 8 bits, in the slot's bearing byte: a POLL's window starts
+ * then, however late the main loop takes it), the others to rx; without it
+ * rf_rx is unused and everything goes to rx. */
+int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_hz);
+/* The patrol has stopped: messages below 0xE0 are dropped from now on (rx's
+ * storage is re-used).  Call with interrupts off. */
+void board_radio_patrol_off(void);
+
+#if BOARD_REFLASH
+#include "lm3s_flash.h"
+#include "tripatrol/reflash_node.h"
+/* The re-flash path (reflash.c).  Its state takes the place of the
+ * robot's (main.c: a union): a robot does not patrol while it re-flashes. */
+typedef struct board_rf {
+    tp_reflash_node node;
+    tp_lm3s_flash ctl;          /* the flash driver, over the staging slot only */
+    tp_flash_ops ops;
+    tp_bootmap map;             /* tpboot-lm3s8962, with the key */
+    uint8_t q_buf[TP_RXQ_BYTES(BOARD_RF_SLOTS, TP_RF_MSG_MAX)]; /* the re-flash queue's */
+} board_rf;
+
+/* The loader holds a lab key (its key block): 1, else 0 and the path is
+ * never entered. */
+int board_reflash_keyed(void);
+/* The version of the image in the run slot (it verifies under the key),
+ * else 0: once at boot. */
+uint32_t board_reflash_running(uint32_t sysclk_hz);
+/* The ANNOUNCE is genuine and newer than `running`. */
+int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len);
+/* Set up the flash driver and the engine in rf, and hand it the ANNOUNCE:
+ * 0, or -1 (then reset). */
+int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running,
+                        const uint8_t *announce, size_t len, uint32_t now_ms);
+/* One pass of the main loop: hand the queued messages to the engine, send
+ * a report when its slot has come.  TP_RFN_BUSY, or TP_RFN_DONE /
+ * TP_RFN_QUIET: reset (into the loader, which installs a staged image). */
+int board_reflash_step(board_rf *rf, tp_rxq *q, const tp_port_send *radio);
+#endif
 /* The CAN log sink (can.c): CAN0 on PD0/PD1; fill port->can. */
 int board_can_init(tp_port *port, uint32_t sysclk_hz);

@@ -1,5 +1,7 @@
 /* main.c - the r-one-class LM3S8962 board: one tp_robot over the LM3S
- * board layer (firmware/boards/lm3s) and the drivers (board.h). */
+ * board layer (firmware/boards/lm3s) and the drivers (board.h); with
+ * BOARD_REFLASH, a robot that leaves its patrol for a swarm re-flash
+ * (reflash.c) and then resets into the boot loader. */
 #include <string.h>
 
 #include "board.h"
@@ -8,13 +10,44 @@
 #include "lm3s_regs.h"
 #include "motion.h"
 #include "tripatrol/robot.h"
+#if BOARD_REFLASH
+#include "tripatrol/bootle.h"
+#endif
 
-static tp_robot robot;
 static tp_rxq ir_rx, radio_rx;
 /* Each queue sized for its channel: beacons are short and one a neighbour
  * per round; radio packets are long and up to TP_RADIO_TX_MAX a neighbour. */
 static uint8_t ir_rx_buf[TP_RXQ_BYTES(BOARD_IR_SLOTS, TP_IR_PAYLOAD_MAX)];
+#if BOARD_REFLASH
+/* The re-flash state takes the place of the robot and its radio queue's
+ * storage: 8 KB of RAM do not hold both, and a robot does not patrol while
+ * it re-flashes (it resets at the end).  patrolling says which one lives;
+ * once 0 nothing touches the robot again. */
+static union {
+    struct {
+        tp_robot robot;
+        uint8_t radio_rx_buf[TP_RXQ_BYTES(BOARD_RADIO_SLOTS, TP_RADIO_PAYLOAD_MAX)];
+    } p;
+    board_rf rf;
+} mem;
+#define ROBOT (&mem.p.robot)
+#define RADIO_RX_BUF (mem.p.radio_rx_buf)
+static volatile uint8_t patrolling = 1;
+/* re-flash messages: while patrolling a few slots (an ANNOUNCE is all that
+ * matters), then the re-flash state's */
+static tp_rxq rf_rx;
+static uint8_t rf_patrol_buf[TP_RXQ_BYTES(BOARD_RF_PATROL_SLOTS, TP_RF_MSG_MAX)];
+static uint32_t running_version, board_sysclk;
+static tp_robot_id board_id;
+#define RF_QUEUE_EMPTY (tp_rxq_count(&rf_rx) == 0)
+#else
+static tp_robot robot;
 static uint8_t radio_rx_buf[TP_RXQ_BYTES(BOARD_RADIO_SLOTS, TP_RADIO_PAYLOAD_MAX)];
+#define ROBOT (&robot)
+#define RADIO_RX_BUF radio_rx_buf
+#define patrolling 1
+#define RF_QUEUE_EMPTY 1
+#endif
 static tp_lm3s_uart uart0;
 static tp_lm3s_rounds rounds;
 
@@ -38,7 +71,8 @@ void tp_lm3s_isr_uart0(void)
 
 static void board_tick(void *ctx)
 {
-    tp_lm3s_rounds_tick((tp_lm3s_rounds *)ctx);
+    if (patrolling)
+        tp_lm3s_rounds_tick((tp_lm3s_rounds *)ctx);
 }
 
 static int board_beacon_out(void *ctx, const uint8_t *data, uint8_t len)
@@ -49,7 +83,8 @@ static int board_beacon_out(void *ctx, const uint8_t *data, uint8_t len)
 
 void board_motion_done(void)
 {
-    tp_robot_moved(&robot);
+    if (patrolling)
+        tp_robot_moved(ROBOT);
 }
 
 static void board_motion_start_port(void *ctx, const tp_move *m)
@@ -61,7 +96,13 @@ static void board_motion_start_port(void *ctx, const tp_move *m)
 /* The fault hook: one TEXT record at ERROR on UART0, by polling. */
 static void board_fault(const tp_lm3s_fault *f)
 {
-    tp_lm3s_fault_emit(f, UART_BASE(0), robot.log.robot, tp_node_now(&robot.node), robot.log.seq);
+#if BOARD_REFLASH
+    if (!patrolling) {
+        tp_lm3s_fault_emit(f, UART_BASE(0), board_id, 0, 0);
+        return;
+    }
+#endif
+    tp_lm3s_fault_emit(f, UART_BASE(0), ROBOT->log.robot, tp_node_now(&ROBOT->node), ROBOT->log.seq);
 }
 
 /* ---- identity and deployment ----------------------------------------------- */
@@ -115,8 +156,72 @@ __attribute__((noinline)) static void log_text(uint8_t level, const char *const 
         at = put_text(buf, at, parts[i]);
         at = put_u32(buf, at, values[i]);
     }
-    (void)tp_logger_text(&robot.log, tp_node_now(&robot.node), level, buf, at);
+    (void)tp_logger_text(&ROBOT->log, tp_node_now(&ROBOT->node), level, buf, at);
 }
+
+#if BOARD_REFLASH
+/* ---- the swarm re-flash ------------------------------------------------------ */
+static void host_bytes_dropped(void *ctx, const uint8_t *data, size_t len)
+{
+    (void)ctx;
+    (void)data;
+    (void)len;
+}
+
+/* The patrol stops for good: first nothing may touch the robot's memory
+ * (the round tick, the motion callback, patrol messages), then the
+ * re-flash state is laid over it.  The ANNOUNCE is copied first: where it
+ * sits is re-used. */
+__attribute__((noinline)) static void board_leave_patrol(const uint8_t *msg, size_t len)
+{
+    static const char *const parts[] = {"reflash version=", " running="};
+    uint8_t announce[TP_RF_ANNOUNCE_LEN];
+    uint32_t v[2];
+    memcpy(announce, msg, sizeof announce);
+    v[0] = tp_le32(announce + TP_RF_ANNOUNCE_OFF_VERSION);
+    v[1] = running_version;
+    log_text(TP_LOG_INFO, parts, v, 2); /* the last record, if the UART has room */
+    tp_robot_drain_log(ROBOT);
+    tp_lm3s_irq_off();
+    patrolling = 0;
+    board_radio_patrol_off();
+    (void)tp_rxq_init(&rf_rx, mem.rf.q_buf, BOARD_RF_SLOTS, TP_RF_MSG_MAX);
+    tp_lm3s_irq_on();
+    if (board_reflash_start(&mem.rf, board_sysclk, board_id, running_version, announce, len,
+                            tp_lm3s_millis()) != 0)
+        tp_lm3s_reset();
+}
+
+/* While patrolling: is a re-flash message worth leaving the patrol for? */
+static void board_offer(void)
+{
+    const tp_rxq_msg *m;
+    while ((m = tp_rxq_peek(&rf_rx, 0)) != NULL) {
+        if (board_reflash_worth(running_version, m->data, m->len)) {
+            board_leave_patrol(m->data, m->len);
+            return;
+        }
+        tp_rxq_release(&rf_rx, 1);
+    }
+}
+
+/* The re-flash's main loop; it ends in a reset (into the loader: it
+ * installs a staged image, else runs the old one again). */
+__attribute__((noreturn)) static void board_reflash_loop(tp_port_send radio)
+{
+    for (;;) {
+        tp_lm3s_wdt_feed();
+        tp_lm3s_uart_rx_deliver(&uart0, host_bytes_dropped, NULL);
+        if (board_reflash_step(&mem.rf, &rf_rx, &radio) != TP_RFN_BUSY)
+            tp_lm3s_reset();
+        /* SysTick wakes it every millisecond: the report slots' clock */
+        tp_lm3s_irq_off();
+        if (tp_rxq_count(&rf_rx) == 0)
+            tp_lm3s_wfi();
+        tp_lm3s_irq_on();
+    }
+}
+#endif
 
 /* ---- main ---------------------------------------------------------------------- */
 int main(void)
@@ -133,6 +238,11 @@ int main(void)
     tp_lm3s_fault_hook = board_fault;
 
     id = board_robot_id();
+#if BOARD_REFLASH
+    board_id = id;
+    board_sysclk = sysclk;
+    running_version = board_reflash_running(sysclk);
+#endif
     {
         uint8_t mac[6] = {0};
         (void)tp_lm3s_mac(mac);
@@ -141,7 +251,7 @@ int main(void)
     }
 
     (void)tp_rxq_init(&ir_rx, ir_rx_buf, BOARD_IR_SLOTS, TP_IR_PAYLOAD_MAX);
-    (void)tp_rxq_init(&radio_rx, radio_rx_buf, BOARD_RADIO_SLOTS, TP_RADIO_PAYLOAD_MAX);
+    (void)tp_rxq_init(&radio_rx, RADIO_RX_BUF, BOARD_RADIO_SLOTS, TP_RADIO_PAYLOAD_MAX);
     memset(&port, 0, sizeof port);
     port.ir_rx = &ir_rx;
     port.ir.send = tp_lm3s_beacon_send;
@@ -152,8 +262,12 @@ int main(void)
     port.log.ctx = &uart0;
     port.random.get = tp_lm3s_random_get;
     port.clock_ms.get = tp_lm3s_clock_ms;
-#if BOARD_RADIO
-    if (board_radio_init(&port, &radio_rx, sysclk) == 0)
+#if BOARD_REFLASH
+    (void)tp_rxq_init(&rf_rx, rf_patrol_buf, BOARD_RF_PATROL_SLOTS, TP_RF_MSG_MAX);
+    if (board_radio_init(&port, &radio_rx, &rf_rx, sysclk) == 0)
+        port.radio_rx = &radio_rx;
+#elif BOARD_RADIO
+    if (board_radio_init(&port, &radio_rx, NULL, sysclk) == 0)
         port.radio_rx = &radio_rx;
 #endif
 #if BOARD_CAN
@@ -162,9 +276,9 @@ int main(void)
 
     tp_robot_cfg_default(&cfg, id, BOARD_ROLE);
     cfg.round_ms = BOARD_ROUND_MS;
-    if (tp_robot_init(&robot, &cfg, &port) != TP_NODE_OK)
+    if (tp_robot_init(ROBOT, &cfg, &port) != TP_NODE_OK)
         tp_lm3s_reset();
-    board_deploy(&robot);
+    board_deploy(ROBOT);
     {
         static const char *const parts[] = {"boot resc=", " sysclk=", " pll_polls=", " id="};
         uint32_t v[4];
@@ -177,7 +291,7 @@ int main(void)
 
     board_ir_init(&ir_rx);
     board_motion_init();
-    tp_lm3s_rounds_init(&rounds, &robot, BOARD_ROUND_MS);
+    tp_lm3s_rounds_init(&rounds, ROBOT, BOARD_ROUND_MS);
     rounds.transmit = board_beacon_out;
     rounds.random = port.random;
     tp_lm3s_wdt_init(sysclk); /* reset after 2 s without a feed */
@@ -190,42 +304,48 @@ int main(void)
         uint32_t c0 = tp_lm3s_cycles();
 #endif
         tp_lm3s_wdt_feed();
-        tp_lm3s_uart_rx_deliver(&uart0, host_bytes, &robot);
-        ran = tp_robot_poll(&robot);
+        tp_lm3s_uart_rx_deliver(&uart0, host_bytes, ROBOT);
+        ran = tp_robot_poll(ROBOT);
+#if BOARD_REFLASH
+        /* every pass, not once a round: a batch is dense */
+        board_offer();
+        if (!patrolling)
+            board_reflash_loop(port.radio);
+#endif
 #if BOARD_PROFILE_PERIOD > 0
         if (ran) {
             prof_last = tp_lm3s_cycles() - c0;
-            if (robot.stats.rounds > 1) { /* round 1 also sends the boot records */
+            if (ROBOT->stats.rounds > 1) { /* round 1 also sends the boot records */
                 if (prof_last > prof_max)
                     prof_max = prof_last;
                 if (prof_last < prof_min)
                     prof_min = prof_last;
             }
-            if (robot.stats.rounds % BOARD_PROFILE_PERIOD == 0) {
+            if (ROBOT->stats.rounds % BOARD_PROFILE_PERIOD == 0) {
                 static const char *const parts[] = {"prof rounds=", " cycles_last=", " cycles_min=",
                                                     " cycles_max=", " stack_unused=", " beacons=",
                                                     " late=", " ms="};
                 uint32_t v[8];
-                v[0] = robot.stats.rounds;
+                v[0] = ROBOT->stats.rounds;
                 v[1] = prof_last;
                 v[2] = prof_min;
                 v[3] = prof_max;
                 v[4] = tp_lm3s_stack_unused();
                 v[5] = rounds.sent;
-                v[6] = robot.stats.late;
+                v[6] = ROBOT->stats.late;
                 v[7] = tp_lm3s_millis();
                 log_text(TP_LOG_INFO, parts, v, 8);
-                tp_robot_drain_log(&robot);
+                tp_robot_drain_log(ROBOT);
             }
         }
 #endif
 #if BOARD_FAULT_ROUND > 0
-        if (robot.stats.rounds >= BOARD_FAULT_ROUND && robot.log.used == 0 &&
+        if (ROBOT->stats.rounds >= BOARD_FAULT_ROUND && ROBOT->log.used == 0 &&
             tp_lm3s_uart_room(&uart0) == TP_LM3S_UART_TX_LEN - 1u)
             __asm__ volatile("udf #0"); /* a deliberate UsageFault (test) */
 #endif
 #if BOARD_HANG_ROUND > 0
-        if (robot.stats.rounds >= BOARD_HANG_ROUND && robot.log.used == 0 &&
+        if (ROBOT->stats.rounds >= BOARD_HANG_ROUND && ROBOT->log.used == 0 &&
             tp_lm3s_uart_room(&uart0) == TP_LM3S_UART_TX_LEN - 1u)
             for (;;) /* a deliberate hang (test): the watchdog resets */
                 ;
@@ -235,7 +355,7 @@ int main(void)
          * interrupt taken between the test and the wfi still wakes it:
          * PRIMASK holds it pending) */
         tp_lm3s_irq_off();
-        if (!tp_robot_due(&robot) && uart0.rx_head == uart0.rx_tail)
+        if (!tp_robot_due(ROBOT) && uart0.rx_head == uart0.rx_tail && RF_QUEUE_EMPTY)
             tp_lm3s_wfi();
         tp_lm3s_irq_on();
     }

@@ -2,7 +2,10 @@
  * (board.h).  The pins are build options: BOARD_NRF_CSN_*, BOARD_NRF_CE_*
  * and BOARD_NRF_IRQ_* (a GPIO port number, 0 = A .. 6 = G, and a pin).
  * The defaults (CSN PA3, CE PA6, IRQ PA7) follow the EK-LM3S8962's SSI0
- * header; check them against the r-one's schematic. */
+ * header; check them against the r-one's schematic.  With BOARD_REFLASH
+ * the interrupt sorts what the driver heard (board.h, board_radio_init):
+ * the patrol's messages to its queue, the re-flash messages (type >= 0xE0)
+ * to the re-flash queue. */
 #include "board.h"
 #include "lm3s.h"
 #include "lm3s_regs.h"
@@ -37,6 +40,38 @@
 static tp_ssi ssi;
 static tp_nrf nrf;
 
+#if BOARD_REFLASH
+/* The driver's queue, emptied by the same interrupt that fills it: the
+ * chip holds 3 packets, and one more may land while the handler drains. */
+#define RADIO_IN_SLOTS 4
+static tp_rxq radio_in;
+static uint8_t radio_in_buf[TP_RXQ_BYTES(RADIO_IN_SLOTS, TP_NRF_MSG_MAX)];
+static tp_rxq *patrol_rx, *reflash_rx; /* patrol_rx NULL: the patrol has stopped */
+
+/* The patrol never sees a re-flash message; the re-flash queue holds the
+ * millisecond each came in its bearing byte. */
+static void radio_sort(void)
+{
+    const tp_rxq_msg *m;
+    while ((m = tp_rxq_peek(&radio_in, 0)) != NULL) {
+        if (m->len > 0 && m->data[0] >= 0xE0u)
+            (void)tp_rxq_push(reflash_rx, m->chan, (tp_bearing)tp_lm3s_millis(), m->data, m->len);
+        else if (patrol_rx != NULL)
+            (void)tp_rxq_push(patrol_rx, m->chan, m->bearing, m->data, m->len);
+        tp_rxq_release(&radio_in, 1);
+    }
+}
+
+void board_radio_patrol_off(void)
+{
+    patrol_rx = NULL;
+}
+#else
+void board_radio_patrol_off(void)
+{
+}
+#endif
+
 /* The bus lock: tp_nrf_send masks the IRQ pin's interrupt around its SPI
  * traffic so tp_nrf_irq never cuts into it. */
 static void radio_lock(void *ctx, int on)
@@ -53,6 +88,9 @@ static void radio_isr(void)
     GPIO_ICR(IRQ_BASE) = IRQ_MASK;
     tp_lm3s_random_stir(tp_lm3s_cycles());
     tp_nrf_irq(&nrf);
+#if BOARD_REFLASH
+    radio_sort();
+#endif
 }
 
 #if BOARD_NRF_IRQ_PORT == 0
@@ -69,7 +107,7 @@ void tp_lm3s_isr_gpioe(void) { radio_isr(); }
 #error "BOARD_NRF_IRQ_PORT: ports A..E only"
 #endif
 
-int board_radio_init(tp_port *port, tp_rxq *rx, uint32_t sysclk_hz)
+int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_hz)
 {
     static const uint8_t addr[TP_NRF_ADDR_LEN] = {0xA7, 0x5C, 0x3B, 0x96, 0xE1};
     tp_ssi_cfg sc;
@@ -108,6 +146,15 @@ int board_radio_init(tp_port *port, tp_rxq *rx, uint32_t sysclk_hz)
     for (rc = 0; rc < (int)TP_NRF_ADDR_LEN; rc++)
         nc.addr[rc] = addr[rc];
     nc.rf_setup = TP_NRF_RF_SETUP_DEFAULT;
+#if BOARD_REFLASH
+    if (rf_rx == NULL || tp_rxq_init(&radio_in, radio_in_buf, RADIO_IN_SLOTS, TP_NRF_MSG_MAX) != 0)
+        return -1;
+    patrol_rx = rx;
+    reflash_rx = rf_rx;
+    rx = &radio_in;
+#else
+    (void)rf_rx;
+#endif
     rc = tp_nrf_init(&nrf, &bus, &nc, rx);
     if (rc != 0)
         return rc;
@@ -118,11 +165,16 @@ int board_radio_init(tp_port *port, tp_rxq *rx, uint32_t sysclk_hz)
     return 0;
 }
 #else
-int board_radio_init(tp_port *port, tp_rxq *rx, uint32_t sysclk_hz)
+int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_hz)
 {
     (void)port;
     (void)rx;
+    (void)rf_rx;
     (void)sysclk_hz;
     return -1;
+}
+
+void board_radio_patrol_off(void)
+{
 }
 #endif

@@ -25,12 +25,14 @@
 #define TPBOOT_BAUD 230400u
 #endif
 
-/* ---- the lab's key (build/firmware/tpboot-NAME/key.c, made by
+/* ---- the lab's key block (build/firmware/tpboot-NAME/key.c, made by
  * tools/gen_key_c.py from `make tpboot-images TPBOOT_KEY=FILE`) ------------
- * With tpboot_key_len 0 the loader has no key and runs unsigned images;
- * else only images signed with the key, none older than the running one. */
-extern const uint8_t tpboot_key[];
-extern const uint32_t tpboot_key_len;
+ * The linker script puts it at the map's key_block address
+ * (TP_MAP_*_KEY_BLOCK), where a robot image that re-flashes over the radio
+ * reads the key: no application image carries it.  With key_len 0 the
+ * loader has no key and runs unsigned images; else only images signed with
+ * the key, none older than the running one. */
+extern const uint8_t tpboot_key_block[];
 
 /* ---- UART0 by polling (uart_poll.c): no interrupt, no ring ---------------- */
 void tpb_uart_init(uint32_t sysclk_hz, uint32_t baud);

@@ -57,10 +57,7 @@ int main(void)
     else
         tp_lm3s_reset();
 #endif
-    if (tpboot_key_len != 0) {
-        map.key = tpboot_key;
-        map.key_len = tpboot_key_len;
-    }
+    (void)tp_bootmap_key_from_block(&map, tpboot_key_block); /* no key: unsigned images run */
     tpboot_start(&loader, &map, &flash, TPBOOT_WAIT_MS, TP_SF_DATA_MAX, 0, 0, tpb_ms());
     act();
     for (;;) {

@@ -19,3 +19,11 @@ MEMORY
     RAM (rwx)  : ORIGIN = 0x20000000, LENGTH = 0x2000
 }
 INCLUDE lm3s_sections.ld
+
+/* The key block (tools/gen_key_c.py) at the map's key_block address,
+ * 0x3F00 in protocol/boot.json, where a robot image reads the key
+ * (tests/test_keyblock.py checks the ELF against the map). */
+SECTIONS
+{
+    .tp_key 0x3F00 : { KEEP(*(.tp_key)) } > FLASH
+}

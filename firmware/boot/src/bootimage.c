@@ -34,6 +34,19 @@ void tp_bootmap_qemu(tp_bootmap *m)
     m->key_len = 0;
 }
 
+int tp_bootmap_key_from_block(tp_bootmap *m, const uint8_t *blk)
+{
+    uint32_t len;
+    if (m == NULL || blk == NULL || tp_le32(blk + TP_KEYBLOCK_OFF_MAGIC) != TP_KEYBLOCK_MAGIC)
+        return -1;
+    len = tp_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN);
+    if (len < TP_SIG_KEY_MIN || len > TP_SIG_KEY_MAX || len > TP_KEYBLOCK_SIZE - TP_KEYBLOCK_OFF_KEY)
+        return -1;
+    m->key = blk + TP_KEYBLOCK_OFF_KEY;
+    m->key_len = len;
+    return 0;
+}
+
 uint32_t tp_bootmap_image_max(const tp_bootmap *m)
 {
     /* the staging slot's last page holds the seal marks */

@@ -45,6 +45,14 @@ typedef struct tp_bootmap {
 void tp_bootmap_lm3s8962(tp_bootmap *m);
 void tp_bootmap_qemu(tp_bootmap *m);
 
+/* The key of a key block (protocol/boot.json "key_block": the loader
+ * holds one at its map's key_block address, TP_MAP_*_KEY_BLOCK, where an
+ * application reads it, so that no image a swarm re-flash broadcasts
+ * carries the key): sets m->key and m->key_len and returns 0, or leaves
+ * them and returns -1 when blk holds no key (erased flash, another magic,
+ * key_len 0 or out of TP_SIG_KEY_MIN..MAX). */
+int tp_bootmap_key_from_block(tp_bootmap *m, const uint8_t *blk);
+
 /* Largest sealed image (image + trailer, + the signature block when
  * signed) a slot takes. */
 uint32_t tp_bootmap_image_max(const tp_bootmap *m);

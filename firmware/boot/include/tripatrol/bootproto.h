@@ -85,6 +85,13 @@
 #define TP_SIG_OFF_KEY_ID 4u
 #define TP_SIG_OFF_MAC 8u
 
+/* key_block: the lab key, in the boot loader at its map's key_block */
+#define TP_KEYBLOCK_MAGIC 0x594B5054u
+#define TP_KEYBLOCK_SIZE 72u
+#define TP_KEYBLOCK_OFF_MAGIC 0u
+#define TP_KEYBLOCK_OFF_KEY_LEN 4u
+#define TP_KEYBLOCK_OFF_KEY 8u
+
 /* reflash: the swarm re-flash over the radio */
 #define TP_RF_K 44u
 #define TP_RF_PAYLOAD 26u
@@ -152,6 +159,7 @@
 #define TP_MAP_TPBOOT_LM3S8962_STAGE_SIZE 0x1E000u
 #define TP_MAP_TPBOOT_LM3S8962_RAM_BASE 0x20000000u
 #define TP_MAP_TPBOOT_LM3S8962_RAM_SIZE 0x10000u
+#define TP_MAP_TPBOOT_LM3S8962_KEY_BLOCK 0x03F00u
 #define TP_MAP_TPBOOT_QEMU_CODE 3u
 #define TP_MAP_TPBOOT_QEMU_PAGE 1024u
 #define TP_MAP_TPBOOT_QEMU_RUN_BASE 0x20002000u
@@ -160,5 +168,6 @@
 #define TP_MAP_TPBOOT_QEMU_STAGE_SIZE 0x07000u
 #define TP_MAP_TPBOOT_QEMU_RAM_BASE 0x20000000u
 #define TP_MAP_TPBOOT_QEMU_RAM_SIZE 0x02000u
+#define TP_MAP_TPBOOT_QEMU_KEY_BLOCK 0x03F00u
 
 #endif /* TRIPATROL_BOOTPROTO_H */

@@ -1,0 +1,73 @@
+/* reflash_node.c - the robot's re-flash engine with a radio's timing
+ * (tripatrol/reflash_node.h). */
+#include <string.h>
+
+#include "tripatrol/bootle.h"
+#include "tripatrol/hmac.h"
+#include "tripatrol/reflash_node.h"
+
+int tp_reflash_node_init(tp_reflash_node *n, const tp_reflash_rx_cfg *cfg, uint32_t slot_ms,
+                         uint32_t quiet_ms, uint32_t now_ms)
+{
+    if (n == NULL)
+        return -1;
+    memset(n, 0, sizeof *n);
+    n->slot_ms = slot_ms ? slot_ms : TP_REFLASH_NODE_SLOT_MS;
+    n->quiet_ms = quiet_ms ? quiet_ms : TP_REFLASH_NODE_QUIET_MS;
+    n->heard_at = now_ms;
+    return tp_reflash_rx_init(&n->rx, cfg);
+}
+
+void tp_reflash_node_hear(tp_reflash_node *n, const uint8_t *msg, size_t len, uint32_t now_ms)
+{
+    if (n == NULL || msg == NULL || len < 1 || msg[0] < 0xE0u)
+        return;
+    n->heard_at = now_ms;
+    tp_reflash_rx_hear(&n->rx, msg, len);
+    if (msg[0] == TP_RF_MSG_POLL && len == TP_RF_POLL_LEN) {
+        /* the window starts now, whatever the engine made of the POLL */
+        n->window_at = now_ms;
+        n->window = msg[3] ? msg[3] : 1u;
+        n->polled = 1;
+    }
+}
+
+int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_send_fn send, void *ctx)
+{
+    uint8_t out[TP_RF_MSG_MAX];
+    int slot;
+    if (n == NULL)
+        return TP_RFN_QUIET;
+    slot = tp_reflash_rx_report_slot(&n->rx);
+    if (slot >= 0 && n->polled) {
+        /* unsigned differences: right across the clock's wrap */
+        const uint32_t since = now_ms - n->window_at, at = (uint32_t)slot * n->slot_ms;
+        if (since >= at) {
+            const size_t len = tp_reflash_rx_report(&n->rx, out, sizeof out); /* clears it */
+            if (since - at >= n->slot_ms || slot >= n->window)
+                n->late++;
+            else if (len > 0 && send != NULL && send(ctx, out, (uint8_t)len) == 1)
+                n->sent++;
+            else
+                n->unsent++;
+        }
+    }
+    if (n->rx.state == TP_RF_STATE_VERIFIED && n->rx.confirmed)
+        return TP_RFN_DONE;
+    if (now_ms - n->heard_at >= n->quiet_ms)
+        return TP_RFN_QUIET;
+    return TP_RFN_BUSY;
+}
+
+int tp_reflash_node_worth(const uint8_t *key, uint32_t key_len, uint32_t running, const uint8_t *msg,
+                          size_t len)
+{
+    uint8_t tag[TP_RF_TAG_LEN];
+    int ok;
+    if (msg == NULL || len != TP_RF_ANNOUNCE_LEN || msg[0] != TP_RF_MSG_ANNOUNCE)
+        return 0;
+    if (tp_reflash_announce_tag(key, key_len, msg, tag) < 0)
+        return 0;
+    ok = tp_ct_equal(tag, msg + TP_RF_ANNOUNCE_OFF_TAG8, TP_RF_TAG_LEN);
+    return ok && tp_le32(msg + TP_RF_ANNOUNCE_OFF_VERSION) > running;
+}
