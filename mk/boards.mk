@@ -24,6 +24,11 @@
 #                   is the loader's, read from its key block at boot (make
 #                   tpboot-images TPBOOT_KEY=lab.key), never in this image:
 #                   under a loader without a key the path is never entered
+#   lm3s8962-gateway the robot on the host's USB serial for `tripatrol flash
+#                   IMAGE --swarm --port`: no patrol, UART0 to the radio
+#                   through the bridge (gateway_main.c, firmware/reflash
+#                   reflash_bridge.c), linked as lm3s8962 is (rone.ld); no key
+#                   (the host signs, the bridge relays)
 #   lm3s8962-qemu-tpboot  the QEMU image linked for the run slot of the
 #                   loader under QEMU (map tpboot-qemu: SRAM 0x20002000,
 #                   its RAM the 8 KB below); lm3s8962-qemu-tpboot-fault
@@ -36,13 +41,13 @@
 # succeeds.
 
 BOARD_OUT      := build/firmware
-BOARD_IMAGES   := lm3s8962 lm3s8962-qemu lm3s8962-tpboot lm3s8962-qemu-tpboot
+BOARD_IMAGES   := lm3s8962 lm3s8962-qemu lm3s8962-tpboot lm3s8962-qemu-tpboot lm3s8962-gateway
 BOARD_QEMU_IMAGES := lm3s8962-qemu lm3s8962-qemu-fault lm3s8962-qemu-hang lm3s8962-qemu-tpboot \
                      lm3s8962-qemu-tpboot-fault
 # The images the size report checks against the budgets: the tpboot-qemu
 # image runs from SRAM addresses, which the report would count as RAM (its
 # flash and RAM are those of lm3s8962-qemu, linked elsewhere).
-BOARD_SIZE_IMAGES := lm3s8962 lm3s8962-qemu lm3s8962-tpboot
+BOARD_SIZE_IMAGES := lm3s8962 lm3s8962-qemu lm3s8962-tpboot lm3s8962-gateway
 BOARD_OBJCOPY  ?= arm-none-eabi-objcopy
 BOARD_NM       ?= arm-none-eabi-nm
 BOARD_PY       ?= $(PYTHON)
@@ -61,8 +66,9 @@ BOARD_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs \
                  -Wl,--gc-sections -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
                  -Wl,--defsym=__stack_size=$(BOARD_STACK)
 
+# the robot images' board: every file of it but the gateway's main
 BOARD_COMMON_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) \
-                    $(wildcard firmware/boards/lm3s8962/*.c)
+                    $(filter-out %/gateway_main.c,$(wildcard firmware/boards/lm3s8962/*.c))
 BOARD_DRIVER_SRC := $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s_can/*.c \
                                firmware/drivers/lm3s/*.c)
 BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/*.h \
@@ -109,6 +115,14 @@ BOARD_RF_SRC := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c \
                 firmware/boot/src/bootimage.c firmware/boot/src/crc32.c \
                 $(wildcard firmware/crypto/src/*.c) firmware/drivers/lm3s_flash/lm3s_flash.c
 
+# The gateway robot: the board layer, the radio (radio.c built with
+# BOARD_REFLASH for its interrupt's sort: re-flash messages to their own
+# queue, stamped with the millisecond they came), the bridge and its frames;
+# none of main.c, reflash.c, the CAN sink, IR or motion.
+BOARD_GW_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) firmware/boards/lm3s8962/gateway_main.c \
+                firmware/boards/lm3s8962/radio.c $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s/*.c) \
+                firmware/reflash/src/reflash_bridge.c
+
 BOARD_ID_R1   := -DBOARD_NAME=\"lm3s8962\"
 BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
 $(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
@@ -116,6 +130,7 @@ $(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOA
 # for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
 $(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1,rone-tpboot.ld))
 $(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
+$(eval $(call board_image,lm3s8962-gateway,$(BOARD_GW_SRC),-DBOARD_NAME=\"lm3s8962-gateway\" -DBOARD_REFLASH=1,rone.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other
 # objects are shared.  $(call board_variant,name,extra cflags)
 define board_variant
@@ -151,9 +166,11 @@ firmware-images-size: firmware-images
 	        --map $(BOARD_OUT)/$$i/tripatrol.map --nm $(BOARD_NM) \
 	        --flash-budget $(BOARD_FLASH_BUDGET) --ram-budget $(BOARD_RAM_BUDGET) \
 	        --isrs $(BOARD_ISRS) --ci-dir $(BOARD_OUT)/$$i/obj \
-	        --indirect firmware/boards/lm3s8962/indirect.txt || rc=1; \
+	        --indirect $$(if [ $$i = lm3s8962-gateway ]; then echo firmware/boards/lm3s8962/gateway_indirect.txt; \
+	                      else echo firmware/boards/lm3s8962/indirect.txt; fi) || rc=1; \
 	done; \
 	echo "lm3s8962-tpboot: its swarm re-flash path (counted above) takes the loader's key from its key block; under a loader without one it is never entered"; \
+	echo "lm3s8962-gateway: the bridge of tripatrol flash --swarm --port (no patrol, no key); never run on a robot or a radio"; \
 	exit $$rc
 else
 firmware-images firmware-images-size firmware-qemu-images:

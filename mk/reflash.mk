@@ -9,8 +9,10 @@
 #                        robot's and the gateway's engines (reflash_rx.c,
 #                        reflash_tx.c) in the simulated swarm
 #                        (host/csrc/reflash_world.c) over the boot loader's
-#                        staging calls and HMAC (in make test)
-#   make arm-reflash     the codec, the engines and the robot's node
+#                        staging calls and HMAC (in make test);
+#                        tests/reflash/test_reflash_bridge.c: the gateway
+#                        robot's serial-to-radio bridge under a fake clock
+#   make arm-reflash     the codec, the engines, the robot's node and the bridge
 #                        cross-compiled for the Cortex-M3, -Os -Werror: text/data/bss,
 #                        sizeof(tp_rlnc_dec), sizeof(tp_reflash_rx) and
 #                        the worst-case stacks (in make test when
@@ -39,10 +41,13 @@ RFL_ENG_DEPS := $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_WORLD)
                 $(wildcard firmware/boot/src/*.c firmware/boot/include/tripatrol/*.h) \
                 $(wildcard firmware/crypto/src/*.c firmware/crypto/include/tripatrol/*.h)
 RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_tag.o \
-                   $(RFL_ARM)/reflash_node.o
+                   $(RFL_ARM)/reflash_node.o $(RFL_ARM)/reflash_bridge.o $(RFL_ARM)/frame.o
 # the robot's engine with a radio's timing (what a robot image links)
 RFL_NODE_SRC := firmware/reflash/src/reflash_node.c
 RFL_NODE_HDR := firmware/reflash/include/tripatrol/reflash_node.h
+# the gateway robot's serial-to-radio bridge (over the log part's frames)
+RFL_BRIDGE_SRC := firmware/reflash/src/reflash_bridge.c firmware/log/src/frame.c
+RFL_BRIDGE_HDR := firmware/reflash/include/tripatrol/reflash_bridge.h firmware/log/include/tripatrol/frame.h
 
 $(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/reflash.mk
 	@mkdir -p $(@D)
@@ -62,15 +67,24 @@ $(RFL_CTEST)/test_reflash_node: tests/reflash/test_reflash_node.c $(RFL_NODE_SRC
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Itests/c -o $@ $< \
 	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
 
+$(RFL_CTEST)/test_reflash_bridge: tests/reflash/test_reflash_bridge.c $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) \
+                                  $(RFL_NODE_HDR) $(RFL_ENG_HDR) tests/c/check.h mk/reflash.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ifirmware/log/include -Itests/c \
+	    -o $@ $< $(RFL_BRIDGE_SRC)
+
 .PHONY: ctest-reflash arm-reflash bench-reflash
 ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors $(RFL_CTEST)/test_reflash \
-               $(RFL_CTEST)/test_reflash_node
+               $(RFL_CTEST)/test_reflash_node $(RFL_CTEST)/test_reflash_bridge
 	@echo "== $(RFL_CTEST)/test_rlnc"
 	@$(RFL_CTEST)/test_rlnc
 	@echo "== $(RFL_CTEST)/test_reflash"
 	@$(RFL_CTEST)/test_reflash
 	@echo "== $(RFL_CTEST)/test_reflash_node"
 	@$(RFL_CTEST)/test_reflash_node
+	@echo "== $(RFL_CTEST)/test_reflash_bridge"
+	@$(RFL_CTEST)/test_reflash_bridge
 
 # each object in its own directory: GCC names the .su/.ci files after it
 $(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
@@ -78,16 +92,23 @@ $(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
 	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_INC)) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
 
-$(RFL_ARM)/reflash_%.o: firmware/reflash/src/reflash_%.c $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) mk/reflash.mk
+$(RFL_ARM)/reflash_%.o: firmware/reflash/src/reflash_%.c $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) \
+                        $(RFL_BRIDGE_HDR) mk/reflash.mk
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_ENG_INC)) -fstack-usage \
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_ENG_INC) -Ifirmware/log/include) -fstack-usage \
+	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
+# the bridge's frames (the log part's frame.c), so that its stacks count them
+$(RFL_ARM)/frame.o: firmware/log/src/frame.c firmware/log/include/tripatrol/frame.h mk/reflash.mk
+	@mkdir -p $(@D)
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) -Ifirmware/log/include) -fstack-usage \
 	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
 
 # sizeof(tp_reflash_rx), sizeof(tp_reflash_tx) on the Cortex-M3, read back from an object's symbols
-$(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR)
+$(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) $(RFL_BRIDGE_HDR)
 	@mkdir -p $(@D)
-	@printf '#include "tripatrol/reflash_node.h"\nchar rfl_rx[sizeof(tp_reflash_rx)];\nchar rfl_tx[sizeof(tp_reflash_tx)];\nchar rfl_node[sizeof(tp_reflash_node)];\n' | \
-	    $(ARM_CC) $(ARM_FLAGS) $(RFL_ENG_INC) -fcommon -x c -c -o $@ -
+	@printf '#include "tripatrol/reflash_bridge.h"\nchar rfl_rx[sizeof(tp_reflash_rx)];\nchar rfl_tx[sizeof(tp_reflash_tx)];\nchar rfl_node[sizeof(tp_reflash_node)];\nchar rfl_bridge[sizeof(tp_reflash_bridge)];\n' | \
+	    $(ARM_CC) $(ARM_FLAGS) $(RFL_ENG_INC) -Ifirmware/log/include -fcommon -x c -c -o $@ -
 
 # a bare-metal program for QEMU's lm3s6965evb (the memory map of tests/arm)
 RFL_M3_FLAGS := -mcpu=cortex-m3 -mthumb -Os -std=c99 -Wall -Wextra -Werror $(RFL_INC) -Itests/arm
@@ -107,14 +128,20 @@ arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)
 	    awk '{ printf "gateway engine (reflash_tx): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_node.o | tail -1 | \
 	    awk '{ printf "robot node (reflash_node: report slots, worth): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_bridge.o | tail -1 | \
+	    awk '{ printf "gateway robot bridge (reflash_bridge: serial to radio, the report window): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/rfl_sizes.o | \
 	    awk '$$4 == "rfl_rx" { printf "   robot state: sizeof(tp_reflash_rx) = %d bytes (the decoder included)\n", $$2 + 0 } \
 	         $$4 == "rfl_tx" { printf "   gateway state: sizeof(tp_reflash_tx) = %d bytes\n", $$2 + 0 } \
-	         $$4 == "rfl_node" { printf "   robot node: sizeof(tp_reflash_node) = %d bytes (the engine included)\n", $$2 + 0 }'
+	         $$4 == "rfl_node" { printf "   robot node: sizeof(tp_reflash_node) = %d bytes (the engine included)\n", $$2 + 0 } \
+	         $$4 == "rfl_bridge" { printf "   bridge: sizeof(tp_reflash_bridge) = %d bytes (the frame decoder included)\n", $$2 + 0 }'
 	@set -e; for f in tp_reflash_rx_hear tp_reflash_tx_next tp_reflash_tx_init tp_reflash_node_hear \
 	                  tp_reflash_node_poll tp_reflash_node_worth; do \
 	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci $(BOOT_ARM_OBJ:.o=.ci) $(CRYPTO_ARM_OBJ:.o=.ci) | \
 	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (the flash and read callbacks not included)/'; done
+	@set -e; for f in tp_reflash_bridge_host tp_reflash_bridge_hear tp_reflash_bridge_poll; do \
+	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci | \
+	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (frames included; the radio and host callbacks not)/'; done
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/m3_rlnc.elf | \
 	    awk '$$4 == "m3_dec" { printf "   decoder state: sizeof(tp_rlnc_dec) = %d bytes (TP_RLNC_K_MAX packets of TP_RLNC_PAYLOAD_MAX bytes)\n", $$2 + 0 }'
 	@$(PYTHON) tests/arm/stack_usage.py tp_rlnc_dec_add $(RFL_ARM)/*.ci | sed 's/^/   /'
@@ -156,11 +183,11 @@ build/fuzz/fuzz_rlnc: tests/fuzz/fuzz_rlnc.c $(RFL_SRC) $(RFL_HDR)
 # CRC-16, firmware/log frame.c) one way, the reports heard the other.
 #   make swarm-host      build/boot/swarm-host (ASan + UBSan)
 SWARM_HOST := build/boot/swarm-host
-$(SWARM_HOST): host/bootsim/swarm_main.c firmware/log/src/frame.c $(RFL_ENG_DEPS) mk/reflash.mk
+$(SWARM_HOST): host/bootsim/swarm_main.c $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) -std=c99 -D_POSIX_C_SOURCE=200809L -D_ISOC11_SOURCE -Wall -Wextra -Werror -g -O1 $(SANITIZE) \
-	    $(RFL_ENG_INC) -Ifirmware/log/include -Ihost/csrc -o $@ $< firmware/log/src/frame.c \
+	    $(RFL_ENG_INC) -Ifirmware/log/include -Ihost/csrc -o $@ $< $(RFL_BRIDGE_SRC) \
 	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
 
 .PHONY: swarm-host

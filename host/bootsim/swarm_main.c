@@ -1,10 +1,12 @@
 /* swarm_main.c - swarm-host: a simulated swarm of robots (host/csrc/
- * reflash_world.c) behind a TCP port, as a bridge robot's radio would put
- * it: the host's gateway engine sends its radio messages, each framed
- * (COBS + CRC-16, firmware/log frame.h), and after each POLL gets back the
- * reports the gateway heard, each framed, then a frame of the one byte
- * 0xF2 (the window is over).  A roll call (POLL page 0xFF) is a POLL like
- * the others: every robot answers it, in the window the POLL names.  At the end of the connection it prints one
+ * reflash_world.c) behind a TCP port, through the gateway robot's own
+ * bridge (firmware/reflash reflash_bridge.c, as lm3s8962-gateway runs it)
+ * with a simulated clock and the world as its radio: the host's gateway
+ * engine sends its radio messages, each framed (COBS + CRC-16,
+ * firmware/log frame.h), and after each POLL gets back the reports the
+ * gateway heard, each framed, then a frame of the one byte 0xF2 (the
+ * window is over).  A roll call (POLL page 0xFF) is a POLL like the
+ * others: every robot answers it, in the window the POLL names.  At the end of the connection it prints one
  * line per state and "verified N/M" and exits: 0 when every robot holds
  * the image (--image) byte for byte, STAGED and verifying, else 1.
  *
@@ -24,9 +26,17 @@
 
 #include "reflash_world.h"
 #include "tripatrol/frame.h"
+#include "tripatrol/reflash_bridge.h"
 
 #define IMG_MAX (256u * 1024u)
 #define RW_REPORTS_MAX 4096u
+
+/* the bridge's radio: the simulated swarm hears every message */
+static int world_send(void *ctx, const uint8_t *data, uint8_t len)
+{
+    tp_rw_radio((tp_rw *)ctx, data, len);
+    return 1;
+}
 
 static int usage(const char *why)
 {
@@ -41,32 +51,35 @@ static int hexval(int c)
          : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
 }
 
-static int send_frame(int fd, const uint8_t *rec, size_t len)
+/* the bridge's host link: the connection (bytes of frames) */
+static int conn_out(void *ctx, const uint8_t *data, size_t len)
 {
-    uint8_t wire[TP_FRAME_MAX_WIRE];
-    const size_t n = tp_frame_encode(rec, len, wire, sizeof wire);
+    const int fd = *(const int *)ctx;
     size_t off = 0;
-    while (off < n) {
-        const ssize_t k = write(fd, wire + off, n - off);
+    while (off < len) {
+        const ssize_t k = write(fd, data + off, len - off);
         if (k <= 0)
-            return -1;
+            return 0;
         off += (size_t)k;
     }
-    return 0;
+    return 1;
 }
 
 int main(int argc, char **argv)
 {
     static uint8_t img[IMG_MAX];
     static tp_rw w;
+    static tp_reflash_bridge br;
+    static uint8_t reports[RW_REPORTS_MAX * TP_RF_REPORT_LEN];
     const char *image = NULL, *keyhex = NULL;
-    uint8_t key[TP_SIG_KEY_MAX], rec[TP_FRAME_MAX_RECORD], reports[RW_REPORTS_MAX * TP_RF_REPORT_LEN];
+    uint8_t key[TP_SIG_KEY_MAX];
     long robots = 0, port = -1, running = 0;
     double loss = 0.0;
     unsigned long long seed = 0;
     size_t img_len, key_len, i, need;
     tp_rw_cfg c;
-    tp_frame_decoder dec;
+    tp_reflash_bridge_cfg bc;
+    uint32_t now = 0; /* the simulated clock, ms */
     struct sockaddr_in a;
     socklen_t alen = sizeof a;
     int lfd, fd, one = 1, k, counts[6] = {0}, ok = 0;
@@ -163,27 +176,31 @@ int main(int argc, char **argv)
         fprintf(stderr, "swarm-host: accept: %s\n", strerror(errno));
         return 2;
     }
-    tp_frame_decoder_init(&dec);
+    memset(&bc, 0, sizeof bc); /* the robots' slot and the bridge's margin */
+    bc.send = world_send;
+    bc.send_ctx = &w;
+    bc.out = conn_out;
+    bc.out_ctx = &fd;
+    (void)tp_reflash_bridge_init(&br, &bc);
     for (;;) {
         uint8_t buf[512];
         const ssize_t n = read(fd, buf, sizeof buf);
         ssize_t j;
         if (n <= 0)
             break;
+        /* a byte at a time: a window runs the moment its POLL went out */
         for (j = 0; j < n; j++) {
-            const int len = tp_frame_decoder_feed(&dec, buf[j], rec);
             size_t r, count;
-            if (len <= 0 || (size_t)len > TP_RF_MSG_MAX)
+            tp_reflash_bridge_host(&br, buf + j, 1, now);
+            if (br.state != TP_RFB_OPEN)
                 continue;
-            tp_rw_radio(&w, rec, (size_t)len);
-            if (rec[0] != TP_RF_MSG_POLL)
-                continue;
+            /* the swarm's reports, heard when the window opened; the
+             * clock then jumps to its end, and the bridge ends it */
             count = tp_rw_window(&w, reports, sizeof reports);
             for (r = 0; r < count; r++)
-                if (send_frame(fd, reports + r * TP_RF_REPORT_LEN, TP_RF_REPORT_LEN) < 0)
-                    break;
-            rec[0] = TP_RF_MSG_POLL; /* the window is over */
-            (void)send_frame(fd, rec, 1);
+                tp_reflash_bridge_hear(&br, reports + r * TP_RF_REPORT_LEN, TP_RF_REPORT_LEN, now);
+            now += br.length;
+            tp_reflash_bridge_poll(&br, now);
         }
     }
     close(fd);
@@ -197,7 +214,7 @@ int main(int argc, char **argv)
     printf("idle %d receiving %d verified %d refused %d absent %d dead %d\n", counts[0], counts[1], counts[2],
            counts[3], counts[4], counts[5]);
     printf("verified %d/%ld, frames dropped %u\n", ok, robots,
-           (unsigned)(dec.dropped[0] + dec.dropped[1] + dec.dropped[2] + dec.dropped[3]));
+           (unsigned)(br.dec.dropped[0] + br.dec.dropped[1] + br.dec.dropped[2] + br.dec.dropped[3]));
     free(mem);
     return ok == robots ? 0 : 1;
 }

@@ -32,7 +32,8 @@
  *   BOARD_RF_PATROL_SLOTS, BOARD_RF_SLOTS  the re-flash queue while patrolling
  *                         (only an ANNOUNCE matters: 4) and while re-flashing
  *                         (a page's batch comes back to back: 16)
- *   BOARD_RF_SLOT_MS, BOARD_RF_QUIET_MS  a report slot (5) and the silence
+ *   BOARD_RF_SLOT_MS, BOARD_RF_QUIET_MS  a report slot (TP_REFLASH_NODE_SLOT_MS,
+ *                         5: the one value the robots and the gateway read) and the silence
  *                         after which a re-flash is given up (10000):
  *                         tripatrol/reflash_node.h
  */
@@ -94,7 +95,7 @@
 #define BOARD_RF_SLOTS 16
 #endif
 #ifndef BOARD_RF_SLOT_MS
-#define BOARD_RF_SLOT_MS 5u
+#define BOARD_RF_SLOT_MS TP_REFLASH_NODE_SLOT_MS /* reflash_node.h: the robots' and the gateway's */
 #endif
 #ifndef BOARD_RF_QUIET_MS
 #define BOARD_RF_QUIET_MS 10000u

@@ -38,7 +38,7 @@
 
 #include "tripatrol/reflash.h"
 
-#define TP_REFLASH_NODE_SLOT_MS 5u      /* a report slot (the default; see above) */
+#define TP_REFLASH_NODE_SLOT_MS 5u      /* a report slot (the default; see above): the bridge's too */
 #define TP_REFLASH_NODE_QUIET_MS 10000u /* no re-flash message for this long: give up */
 
 /* What tp_reflash_node_poll says. */
