@@ -9,6 +9,7 @@
 
 #include "check.h"
 #include "reflash_world.h"
+#include "tripatrol/bootle.h"
 #include "tripatrol/hmac.h"
 
 static const uint8_t KEY[32] = "tripatrol lab key for the tests";
@@ -343,6 +344,35 @@ static void test_messages_refused(void)
     tp_reflash_rx_hear(rx, m, 5);
     CHECK_EQ(rx->count.malformed, 4);
     CHECK_EQ(tp_reflash_rx_rank(rx), 0);
+}
+
+/* What a robot checks of an ANNOUNCE beside its tag and version (the board
+ * asks before it leaves its patrol): sane fields for its map. */
+static void test_announce_fits(void)
+{
+    tp_rw_cfg c;
+    uint8_t m[TP_RF_MSG_MAX], bad[TP_RF_MSG_MAX];
+    const tp_bootmap *map;
+    cfg_default(&c, 1, 0.0, 37);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    map = &world.bots[0].map;
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(tp_reflash_announce_fits(map, m, TP_RF_ANNOUNCE_LEN), 1);
+    CHECK_EQ(tp_reflash_announce_fits(map, m, TP_RF_ANNOUNCE_LEN - 1), 0);
+    CHECK_EQ(tp_reflash_announce_fits(NULL, m, TP_RF_ANNOUNCE_LEN), 0);
+    memcpy(bad, m, sizeof bad);
+    tp_put_le32(bad + TP_RF_ANNOUNCE_OFF_SIZE, tp_bootmap_image_max(map) + 4u); /* too big for the slot */
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
+    memcpy(bad, m, sizeof bad);
+    bad[TP_RF_ANNOUNCE_OFF_K] = TP_RLNC_K_MAX + 1u; /* a page no decoder holds */
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
+    memcpy(bad, m, sizeof bad);
+    bad[TP_RF_ANNOUNCE_OFF_K] = 1;
+    bad[TP_RF_ANNOUNCE_OFF_PAYLOAD] = 8; /* no room beside the chain's tag */
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
+    memcpy(bad, m, sizeof bad);
+    bad[TP_RF_ANNOUNCE_OFF_PAGES] = (uint8_t)(bad[TP_RF_ANNOUNCE_OFF_PAGES] + 1u); /* pages do not add up */
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
 }
 
 /* The page chain, recomputed here from the image: page p is its image
@@ -710,6 +740,7 @@ int main(void)
     RUN(test_bad_signature);
     RUN(test_resend_costs_more);
     RUN(test_messages_refused);
+    RUN(test_announce_fits);
     RUN(test_page_chain);
     RUN(test_changed_page_dropped);
     RUN(test_roll_call_at_half_loss);

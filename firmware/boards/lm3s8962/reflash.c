@@ -53,7 +53,9 @@ __attribute__((noinline)) uint32_t board_reflash_running(uint32_t sysclk_hz)
 int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len)
 {
     tp_bootmap m;
-    return rf_map(&m) == 0 && tp_reflash_node_worth(m.key, m.key_len, running, msg, len);
+    /* and one the engine would take: else the patrol ends for nothing */
+    return rf_map(&m) == 0 && tp_reflash_node_worth(m.key, m.key_len, running, msg, len) &&
+           tp_reflash_announce_fits(&m, msg, len);
 }
 
 int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running,

@@ -67,35 +67,44 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     rx->count.started++;
 }
 
+int tp_reflash_announce_fits(const tp_bootmap *map, const uint8_t *m, size_t len)
+{
+    uint32_t size, per;
+    unsigned k, payload, pages;
+    if (map == NULL || m == NULL || len != TP_RF_ANNOUNCE_LEN || m[0] != TP_RF_MSG_ANNOUNCE)
+        return 0;
+    size = tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE);
+    k = m[TP_RF_ANNOUNCE_OFF_K];
+    payload = m[TP_RF_ANNOUNCE_OFF_PAYLOAD];
+    pages = tp_le16(m + TP_RF_ANNOUNCE_OFF_PAGES);
+    /* a decodable page with room for the chain's tag, an image that fits
+     * the slot, pages that add up */
+    if (k < 1 || k > TP_RLNC_K_MAX || payload < 1 || payload > TP_RLNC_PAYLOAD_MAX ||
+        TP_RF_DATA_HEAD + payload > TP_RF_MSG_MAX || k * payload <= TP_RF_TAG_LEN || (size & 3u) != 0 ||
+        size < 32u + TP_TRAILER_SIZE + TP_SIG_SIZE || size > tp_bootmap_image_max(map))
+        return 0;
+    per = (uint32_t)k * payload - TP_RF_TAG_LEN; /* image bytes a page */
+    return pages >= 1 && pages <= TP_RF_PAGES_MAX && pages == (size + per - 1u) / per;
+}
+
 static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
 {
     uint8_t tag[TP_RF_TAG_LEN];
-    uint32_t version, size, per;
-    unsigned k, payload, pages;
+    uint32_t version;
     if (len != TP_RF_ANNOUNCE_LEN) {
         rx->count.malformed++;
         return;
     }
     if (tp_reflash_announce_tag(rx->cfg.key, rx->cfg.key_len, m, tag) < 0 ||
-        !tp_ct_equal(tag, m + 22, TP_RF_TAG_LEN)) {
+        !tp_ct_equal(tag, m + TP_RF_ANNOUNCE_OFF_TAG8, TP_RF_TAG_LEN)) {
         rx->count.forged++;
         return;
     }
-    version = tp_le32(m + 2);
-    size = tp_le32(m + 6);
-    k = m[10];
-    payload = m[11];
-    pages = tp_le16(m + 12);
-    per = (uint32_t)k * payload - TP_RF_TAG_LEN; /* image bytes a page (the page chain) */
-    /* sane: a decodable page, an image that fits the slot, pages that add up */
-    if (k < 1 || k > TP_RLNC_K_MAX || payload < 1 || payload > TP_RLNC_PAYLOAD_MAX ||
-        TP_RF_DATA_HEAD + payload > TP_RF_MSG_MAX || (size & 3u) != 0 ||
-        k * payload <= TP_RF_TAG_LEN ||
-        size < 32u + TP_TRAILER_SIZE + TP_SIG_SIZE || size > tp_bootmap_image_max(rx->cfg.map) ||
-        pages < 1 || pages > TP_RF_PAGES_MAX || pages != (size + per - 1u) / per) {
+    if (!tp_reflash_announce_fits(rx->cfg.map, m, len)) {
         rx->count.malformed++;
         return;
     }
+    version = tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION);
     if (rx->state != TP_RF_STATE_IDLE) {
         if (version == rx->version) {
             if (memcmp(m + TP_RF_ANNOUNCE_OFF_TAG0, rx->tag0, TP_RF_TAG_LEN) != 0) {

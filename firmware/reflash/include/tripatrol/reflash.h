@@ -256,6 +256,11 @@ size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap)
 
 /* ---- shared ---------------------------------------------------------------- */
 
+/* 1 when an ANNOUNCE's fields are sane for the map (a decodable page, an
+ * image its staging slot holds, pages that add up), else 0: what a robot
+ * checks, beside the tag and the version, before it takes one. */
+int tp_reflash_announce_fits(const tp_bootmap *map, const uint8_t *msg, size_t len);
+
 /* tag8 of an ANNOUNCE (its first 22 bytes): 0, or -1 when the key is unusable. */
 int tp_reflash_announce_tag(const uint8_t *key, uint32_t key_len, const uint8_t *msg22,
                             uint8_t tag[TP_RF_TAG_LEN]);
