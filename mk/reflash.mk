@@ -54,17 +54,17 @@ $(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/refla
 	@echo "CC $@"
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_INC) -Itests/c -o $@ $< $(RFL_SRC)
 
-$(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/check.h mk/reflash.mk
+$(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/check.h tests/boot/imgmake.h mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -o $@ $< \
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -Itests/boot -o $@ $< \
 	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
 
 $(RFL_CTEST)/test_reflash_node: tests/reflash/test_reflash_node.c $(RFL_NODE_SRC) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) \
-                                tests/c/check.h mk/reflash.mk
+                                tests/c/check.h tests/boot/imgmake.h mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Itests/c -o $@ $< \
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Itests/c -Itests/boot -o $@ $< \
 	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
 
 $(RFL_CTEST)/test_reflash_bridge: tests/reflash/test_reflash_bridge.c $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) \

@@ -8,57 +8,23 @@
 #include <string.h>
 
 #include "check.h"
+#include "imgmake.h"
 #include "reflash_world.h"
 #include "tripatrol/bootle.h"
 #include "tripatrol/hmac.h"
 
 static const uint8_t KEY[32] = "tripatrol lab key for the tests";
 
-static void put32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
 
 /* A signed image for the qemu map: image_len bytes, trailer, signature. */
 static uint32_t img_signed(uint8_t *img, uint32_t image_len, uint32_t version, uint32_t seed,
                            const uint8_t *key, size_t key_len)
 {
     tp_bootmap m;
-    uint8_t *t = img + image_len, *s, id[32];
-    uint32_t i, x = seed * 2654435761u + 1u;
     tp_bootmap_qemu(&m);
-    for (i = 0; i < image_len; i++) {
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        img[i] = (uint8_t)x;
-    }
-    put32(img, m.ram_base + m.ram_size);
-    put32(img + 4, m.run_base + 0x41u);
-    for (i = 2; i < 7; i++)
-        put32(img + 4 * i, m.run_base + 0x43u);
-    put32(img + TP_TRAILER_LENGTH_VECTOR_OFFSET, image_len);
-    memset(t, 0, TP_TRAILER_SIZE);
-    put32(t + TP_TRAILER_OFF_MAGIC, TP_TRAILER_MAGIC);
-    t[4] = TP_TRAILER_FORMAT;
-    t[6] = TP_TRAILER_SIZE;
-    put32(t + TP_TRAILER_OFF_IMAGE_LEN, image_len);
-    put32(t + TP_TRAILER_OFF_LOAD_ADDR, m.run_base);
-    put32(t + TP_TRAILER_OFF_TARGET, m.code);
-    put32(t + TP_TRAILER_OFF_VERSION, version);
-    put32(t + TP_TRAILER_OFF_FLAGS, TP_SIG_FLAG_SIGNED);
-    put32(t + TP_TRAILER_OFF_IMAGE_CRC, tp_crc32(0, img, image_len));
-    tp_sha256(img, image_len, t + TP_TRAILER_OFF_SHA256);
-    put32(t + TP_TRAILER_OFF_TRAILER_CRC, tp_crc32(0, t, TP_TRAILER_OFF_TRAILER_CRC));
-    s = t + TP_TRAILER_SIZE;
-    put32(s + TP_SIG_OFF_MAGIC, TP_SIG_MAGIC);
-    tp_sha256(key, key_len, id);
-    memcpy(s + TP_SIG_OFF_KEY_ID, id, 4);
-    tp_hmac_sha256(key, key_len, img, image_len + TP_TRAILER_SIZE, s + TP_SIG_OFF_MAC);
-    return image_len + TP_TRAILER_SIZE + TP_SIG_SIZE;
+    (void)img_make(img, &m, image_len, seed);
+    img_seal(img, image_len, m.run_base, m.code, version);
+    return img_sign(img, image_len, key, (uint32_t)key_len);
 }
 
 #define IMG_LEN 4000u
@@ -469,7 +435,7 @@ static void report_of(uint8_t *m, unsigned robot, unsigned session, unsigned sta
     m[4] = (uint8_t)state;
     m[5] = (uint8_t)page;
     m[6] = (uint8_t)rank;
-    put32(m + 7, version);
+    tp_put_le32(m + 7, version);
 }
 
 /* A normal POLL's report is suppressed by one at least as bad; a roll

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "imgmake.h"
 #include "tripatrol/bootle.h"
 #include "tripatrol/hmac.h"
 #include "tripatrol/reflash_node.h"
@@ -69,37 +70,9 @@ static uint32_t img_n;
 
 static uint32_t img_signed(uint32_t image_len, uint32_t version)
 {
-    uint8_t *t = img + image_len, *s, id[32];
-    uint32_t i, x = 2654435761u;
-    for (i = 0; i < image_len; i++) {
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        img[i] = (uint8_t)x;
-    }
-    tp_put_le32(img, map.ram_base + map.ram_size);
-    tp_put_le32(img + 4, map.run_base + 0x41u);
-    for (i = 2; i < 7; i++)
-        tp_put_le32(img + 4 * i, map.run_base + 0x43u);
-    tp_put_le32(img + TP_TRAILER_LENGTH_VECTOR_OFFSET, image_len);
-    memset(t, 0, TP_TRAILER_SIZE);
-    tp_put_le32(t + TP_TRAILER_OFF_MAGIC, TP_TRAILER_MAGIC);
-    t[4] = TP_TRAILER_FORMAT;
-    t[6] = TP_TRAILER_SIZE;
-    tp_put_le32(t + TP_TRAILER_OFF_IMAGE_LEN, image_len);
-    tp_put_le32(t + TP_TRAILER_OFF_LOAD_ADDR, map.run_base);
-    tp_put_le32(t + TP_TRAILER_OFF_TARGET, map.code);
-    tp_put_le32(t + TP_TRAILER_OFF_VERSION, version);
-    tp_put_le32(t + TP_TRAILER_OFF_FLAGS, TP_SIG_FLAG_SIGNED);
-    tp_put_le32(t + TP_TRAILER_OFF_IMAGE_CRC, tp_crc32(0, img, image_len));
-    tp_sha256(img, image_len, t + TP_TRAILER_OFF_SHA256);
-    tp_put_le32(t + TP_TRAILER_OFF_TRAILER_CRC, tp_crc32(0, t, TP_TRAILER_OFF_TRAILER_CRC));
-    s = t + TP_TRAILER_SIZE;
-    tp_put_le32(s + TP_SIG_OFF_MAGIC, TP_SIG_MAGIC);
-    tp_sha256(KEY, sizeof KEY, id);
-    memcpy(s + TP_SIG_OFF_KEY_ID, id, 4);
-    tp_hmac_sha256(KEY, sizeof KEY, img, image_len + TP_TRAILER_SIZE, s + TP_SIG_OFF_MAC);
-    return image_len + TP_TRAILER_SIZE + TP_SIG_SIZE;
+    (void)img_make(img, &map, image_len, 1);
+    img_seal(img, image_len, map.run_base, map.code, version);
+    return img_sign(img, image_len, KEY, sizeof KEY);
 }
 
 /* ---- the gateway ------------------------------------------------------------ */
