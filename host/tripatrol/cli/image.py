@@ -24,6 +24,16 @@ def target_name(text: str) -> str:
     return text
 
 
+def _sealing_args(q) -> None:
+    """What `seal` and `sign` both take: the output, where a .bin goes, the
+    map and the version."""
+    q.add_argument("-o", "--output", required=True, metavar="OUT")
+    q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
+    q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
+    q.add_argument("--version", dest="image_version", type=version, metavar="N",
+                   help="the image version in the trailer (default: kept, or 0)")
+
+
 def register(sub) -> None:
     p = sub.add_parser("image", help="look at firmware images and seal them",
                        description="Firmware images (.elf, .hex, .bin) and the flash maps of "
@@ -47,11 +57,7 @@ def register(sub) -> None:
                                     "and append the trailer (protocol/boot.json). OUT ending in .hex is "
                                     "written as Intel HEX, anything else as a raw .bin.")
     q.add_argument("file", metavar="FILE")
-    q.add_argument("-o", "--output", required=True, metavar="OUT")
-    q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
-    q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
-    q.add_argument("--version", dest="image_version", type=version, metavar="N",
-                   help="the image version in the trailer (default: kept, or 0)")
+    _sealing_args(q)
     q.set_defaults(func=run_seal)
 
     q = isub.add_parser("sign", help="write the image sealed and signed with the lab's key",
@@ -62,11 +68,7 @@ def register(sub) -> None:
                                     "in .hex is written as Intel HEX, anything else as a raw .bin.")
     q.add_argument("file", metavar="IMAGE")
     q.add_argument("--key", required=True, metavar="KEYFILE", help="the key: hex text or raw bytes")
-    q.add_argument("-o", "--output", required=True, metavar="OUT")
-    q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
-    q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
-    q.add_argument("--version", dest="image_version", type=version, metavar="N",
-                   help="the image version in the trailer (default: kept, or 0)")
+    _sealing_args(q)
     q.set_defaults(func=run_sign)
 
     q = isub.add_parser("keygen", help="make a new signing key for the lab",
