@@ -138,20 +138,50 @@
 enum tp_lm3s_irq {
     TP_IRQ_GPIOA = 0, TP_IRQ_GPIOB = 1, TP_IRQ_GPIOC = 2, TP_IRQ_GPIOD = 3, TP_IRQ_GPIOE = 4,
     TP_IRQ_UART0 = 5, TP_IRQ_UART1 = 6, TP_IRQ_SSI0 = 7, TP_IRQ_I2C0 = 8,
-    TP_IRQ_WDT = 18, TP_IRQ_TIMER0A = 19, TP_IRQ_GPIOF = 30, TP_IRQ_GPIOG = 31,
-    TP_IRQ_UART2 = 33, TP_IRQ_CAN0 = 39, TP_IRQ_ETH = 42, TP_IRQ_HIB = 43,
+    TP_IRQ_PWM_GEN0 = 10, TP_IRQ_PWM_GEN1 = 11, TP_IRQ_PWM_GEN2 = 12, TP_IRQ_QEI0 = 13,
+    TP_IRQ_WDT = 18, TP_IRQ_TIMER0A = 19, TP_IRQ_TIMER1A = 21, TP_IRQ_TIMER1B = 22,
+    TP_IRQ_GPIOF = 30, TP_IRQ_GPIOG = 31, TP_IRQ_UART2 = 33, TP_IRQ_QEI1 = 38,
+    TP_IRQ_CAN0 = 39, TP_IRQ_ETH = 42, TP_IRQ_HIB = 43,
     TP_LM3S_IRQ_COUNT = 44
 };
 
-/* Priorities: every interrupt of the board layer uses this one level, so
- * no handler nests in another (the stack report counts one handler frame
- * above main's deepest path).  The LM3S implements 3 priority bits. */
+/* Priorities.  Every interrupt of the board layer uses one level, the
+ * board level, so no handler nests in another.  One interrupt may run
+ * above it, at the fast level: a sampling timer that must not wait behind
+ * another handler's SPI traffic (the r-one's IR receivers are sampled
+ * every 100 us).  A fast handler shares nothing with the board level but
+ * single-producer queues and flags, and may pre-empt any board handler
+ * (the stack report adds its frame on top of the deepest board handler's).
+ * The LM3S implements 3 priority bits: lower numbers are more urgent. */
 #define TP_LM3S_IRQ_PRIO 0xA0u
+#define TP_LM3S_IRQ_PRIO_FAST 0x80u
+
+static inline void tp_lm3s_irq_enable_at(unsigned irq, uint8_t prio)
+{
+    NVIC_IPR_BYTE(irq) = prio;
+    NVIC_ISER(irq >> 5) = 1u << (irq & 31u);
+}
 
 static inline void tp_lm3s_irq_enable(unsigned irq)
 {
-    NVIC_IPR_BYTE(irq) = TP_LM3S_IRQ_PRIO;
-    NVIC_ISER(irq >> 5) = 1u << (irq & 31u);
+    tp_lm3s_irq_enable_at(irq, TP_LM3S_IRQ_PRIO);
+}
+
+/* Mask every board-level interrupt (BASEPRI), leaving the fast level
+ * running; returns what to restore.  For main-loop code that shares a
+ * resource (the SPI bus) with board-level handlers: they never interrupt
+ * each other, so only the main loop needs it.  Nests. */
+static inline uint32_t tp_lm3s_board_mask(void)
+{
+    uint32_t old;
+    __asm__ volatile("mrs %0, basepri" : "=r"(old)::"memory");
+    __asm__ volatile("msr basepri_max, %0" ::"r"((uint32_t)TP_LM3S_IRQ_PRIO) : "memory");
+    return old;
+}
+
+static inline void tp_lm3s_board_unmask(uint32_t old)
+{
+    __asm__ volatile("msr basepri, %0" ::"r"(old) : "memory");
 }
 
 static inline void tp_lm3s_irq_disable(unsigned irq)
