@@ -51,14 +51,14 @@ BOARD_SIZE_IMAGES := lm3s8962 lm3s8962-qemu lm3s8962-tpboot lm3s8962-gateway
 BOARD_OBJCOPY  ?= arm-none-eabi-objcopy
 BOARD_NM       ?= arm-none-eabi-nm
 BOARD_PY       ?= $(PYTHON)
-BOARD_FLASH_BUDGET ?= 32768
+BOARD_FLASH_BUDGET ?= 40960
 BOARD_RAM_BUDGET   ?= 8192
 # The stack reserve at the top of RAM (lm3s_sections.ld: __stack_size).
 BOARD_STACK    ?= 2048
 
+# every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
 BOARD_INCS   := $(FW_INCS) -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
-                -Ifirmware/drivers/nrf24l01 -Ifirmware/drivers/lm3s_can -Ifirmware/drivers/lm3s \
-                $(FW_FLASH_INCS) -Ifirmware/drivers/lm3s_flash
+                $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS)
 BOARD_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
                 -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
                 $(BOARD_INCS)
@@ -71,6 +71,15 @@ BOARD_COMMON_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) \
                     $(filter-out %/gateway_main.c,$(wildcard firmware/boards/lm3s8962/*.c))
 BOARD_DRIVER_SRC := $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s_can/*.c \
                                firmware/drivers/lm3s/*.c)
+# The r-one's own hardware, one driver a line (each its folder's sources).
+BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_spi/*.c)
+
+BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_msp430/*.c)
+
+BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_ir/*.c)
+
+BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_motor/*.c)
+
 BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/*.h \
                  firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h)
 BOARD_LDS  := $(wildcard firmware/boards/lm3s/*.ld)
