@@ -118,6 +118,39 @@ def header_text(doc: dict) -> str:
     for k, v in r["states"].items():
         define(f"TP_RF_STATE_{_name(k)}", v, "{}u")
     d("")
+    rb = doc["ronebl"]
+    d("/* ronebl: the r-one's own boot loader, from the application's side */")
+    for k in ("base", "state_page", "state_word", "subnet_word", "qemu_state_page"):
+        define(f"TP_RONEBL_{_name(k)}", _hex(rb[k]), "0x{:08X}u")
+    define("TP_RONEBL_STATE_PAGE_SIZE", rb["state_page_size"], "{}u")
+    for k, v in rb["states"].items():
+        define(f"TP_RONEBL_STATE_{_name(k)}", _hex(v), "0x{:08X}u")
+    c = rb["console"]
+    define("TP_RONEBL_BAUD", c["baud"], "{}u")
+    define("TP_RONEBL_LINE_MAX", c["line_max"], "{}u")
+    define("TP_RONEBL_APP_SUBNET_DEFAULT", c["app_subnet_default"], "{}u")
+    for k, v in c["banners"].items():
+        d(f'#define TP_RONEBL_BANNER_{_name(k)} "{v}"')
+    x = rb["xmodem"]
+    for k in ("start_nak_ms", "max_errors", "page", "post_eot_ms"):
+        define(f"TP_RONEBL_XM_{_name(k)}", x[k], "{}u")
+    r = rb["radio"]
+    for k in ("subnet_shift", "query_crc_table", "segments", "segment_size", "packet_data",
+              "crc_table_chunks", "program_time_repeats", "program_time_gap_ms", "crc_table_repeats",
+              "crc_table_gap_ms", "transition_ms", "query_attempts", "segment_request_timeout",
+              "reboot_repeats", "reboot_gap_ms", "subnet_default"):
+        define(f"TP_RONEBL_RADIO_{_name(k)}", r[k], "{}u")
+    for k in ("type_mask", "accept_min_type"):
+        define(f"TP_RONEBL_RADIO_{_name(k)}", _hex(r[k]))
+    for k, v in r["types"].items():
+        define(f"TP_RONEBL_TYPE_{_name(k)}", _hex(v))
+    define("TP_RONEBL_CRC32_POLY", _hex(r["crc32"]["poly"]), "0x{:08X}u")
+    define("TP_RONEBL_CRC32_INIT", _hex(r["crc32"]["init"]), "0x{:08X}u")
+    define("TP_RONEBL_CRC32_XOROUT", _hex(r["crc32"]["xorout"]), "0x{:08X}u")
+    define("TP_RONEBL_CRC32_REFLECTED", int(bool(r["crc32"]["reflected"])), "{}")
+    define("TP_RONEBL_ID_MIN_DEFAULT", r["id_range_default"][0], "{}u")
+    define("TP_RONEBL_ID_MAX_DEFAULT", r["id_range_default"][1], "{}u")
+    d("")
     d("/* the seal marks in the last 8 bytes of the staging slot */")
     define("TP_SEAL_STAGED", _hex(doc["seal"]["staged"]), "0x{:08X}u")
     define("TP_SEAL_INSTALLED", _hex(doc["seal"]["installed"]), "0x{:08X}u")

@@ -221,6 +221,91 @@ class SigLayout:
     layout: Layout
 
 
+@dataclass(frozen=True)
+class RoneblConsole:
+    baud: int
+    line_max: int
+    commands: dict        # "bx" -> "xmodem", ...
+    app_subnet_default: int
+    banners: dict         # "xmodem" -> "Bootloader XMODEM mode", ...
+
+
+@dataclass(frozen=True)
+class RoneblXmodem:
+    start_nak_ms: int
+    max_errors: int
+    page: int
+    post_eot_ms: int
+
+
+@dataclass(frozen=True)
+class RoneblRadio:
+    subnet_shift: int
+    type_mask: int
+    accept_min_type: int
+    types: dict           # "program_time" -> 0x3E, ...
+    query_crc_table: int
+    segments: int
+    segment_size: int
+    packet_data: int
+    crc_table_chunks: int
+    crc32_poly: int
+    crc32_init: int
+    crc32_reflected: bool
+    crc32_xorout: int
+    program_time_repeats: int
+    program_time_gap_ms: int
+    crc_table_repeats: int
+    crc_table_gap_ms: int
+    transition_ms: int
+    query_attempts: int
+    segment_request_timeout: int
+    reboot_repeats: int
+    reboot_gap_ms: int
+    subnet_default: int
+    id_range_default: tuple
+
+
+@dataclass(frozen=True)
+class Ronebl:
+    """The r-one's own boot loader, as an application and a host meet it."""
+    base: int
+    state_page: int
+    state_page_size: int
+    state_word: int
+    subnet_word: int
+    qemu_state_page: int
+    states: dict          # "xmodem" -> 0xFFFFFF05, ...
+    console: RoneblConsole
+    xmodem: RoneblXmodem
+    radio: RoneblRadio
+
+    def state_name(self, word: int) -> Optional[str]:
+        return next((k for k, v in self.states.items() if v == word), None)
+
+
+def _ronebl(d: dict) -> Ronebl:
+    c, x, r = d["console"], d["xmodem"], d["radio"]
+    crc = r["crc32"]
+    ints = ("subnet_shift", "query_crc_table", "segments", "segment_size", "packet_data", "crc_table_chunks",
+            "program_time_repeats", "program_time_gap_ms", "crc_table_repeats", "crc_table_gap_ms",
+            "transition_ms", "query_attempts", "segment_request_timeout", "reboot_repeats", "reboot_gap_ms",
+            "subnet_default")
+    return Ronebl(
+        **{k: _hex(d[k]) for k in ("base", "state_page", "state_word", "subnet_word", "qemu_state_page")},
+        state_page_size=int(d["state_page_size"]),
+        states={k: _hex(v) for k, v in d["states"].items()},
+        console=RoneblConsole(int(c["baud"]), int(c["line_max"]), dict(c["commands"]),
+                              int(c["app_subnet_default"]), dict(c["banners"])),
+        xmodem=RoneblXmodem(**{k: int(x[k]) for k in ("start_nak_ms", "max_errors", "page", "post_eot_ms")}),
+        radio=RoneblRadio(**{k: int(r[k]) for k in ints},
+                          type_mask=_hex(r["type_mask"]), accept_min_type=_hex(r["accept_min_type"]),
+                          types={k: _hex(v) for k, v in r["types"].items()},
+                          crc32_poly=_hex(crc["poly"]), crc32_init=_hex(crc["init"]),
+                          crc32_reflected=bool(crc["reflected"]), crc32_xorout=_hex(crc["xorout"]),
+                          id_range_default=tuple(int(v) for v in r["id_range_default"])))
+
+
 class Boot:
     """The whole of boot.json."""
 
@@ -249,6 +334,7 @@ class Boot:
                                        int(g["key_max"]), lay)
             self.seal_staged = _hex(doc["seal"]["staged"])
             self.seal_installed = _hex(doc["seal"]["installed"])
+            self.ronebl = _ronebl(doc["ronebl"])
             self.maps = {k: _map(k, v) for k, v in doc["maps"].items() if isinstance(v, dict)}
         except (KeyError, TypeError, ValueError) as e:
             raise BootDescriptionError(f"{source}: malformed ({type(e).__name__}: {e})") from None
