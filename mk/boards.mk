@@ -66,9 +66,12 @@ BOARD_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs \
                  -Wl,--gc-sections -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
                  -Wl,--defsym=__stack_size=$(BOARD_STACK)
 
-# the robot images' board: every file of it but the gateway's main
+# the robot images' board: every file of it but the gateway's main; the
+# image's CRC (HELLO) and the hand-over to the r-one's own loader (its
+# state page: the flash driver)
 BOARD_COMMON_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) \
-                    $(filter-out %/gateway_main.c,$(wildcard firmware/boards/lm3s8962/*.c))
+                    $(filter-out %/gateway_main.c,$(wildcard firmware/boards/lm3s8962/*.c)) \
+                    firmware/boot/src/crc32.c firmware/drivers/lm3s_flash/lm3s_flash.c
 BOARD_DRIVER_SRC := $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s_can/*.c \
                                firmware/drivers/lm3s/*.c)
 # The r-one's own hardware, one driver a line (each its folder's sources).
@@ -121,29 +124,29 @@ endef
 BOARD_RF_SRC := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c \
                 firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tag.c \
                 firmware/reflash/src/reflash_node.c firmware/boot/src/bootslot.c \
-                firmware/boot/src/bootimage.c firmware/boot/src/crc32.c \
-                $(wildcard firmware/crypto/src/*.c) firmware/drivers/lm3s_flash/lm3s_flash.c
+                firmware/boot/src/bootimage.c $(wildcard firmware/crypto/src/*.c)
 
 # The gateway robot: the board layer, the radio (radio.c built with
 # BOARD_REFLASH for its interrupt's sort: re-flash messages to their own
 # queue, stamped with the millisecond they came), the bridge and its frames;
 # none of main.c, reflash.c, the CAN sink, IR or motion.
 BOARD_GW_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) firmware/boards/lm3s8962/gateway_main.c \
-                firmware/boards/lm3s8962/radio.c $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s/*.c) \
+                firmware/boards/lm3s8962/radio.c firmware/boards/lm3s8962/loader.c \
+                firmware/drivers/lm3s_flash/lm3s_flash.c $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s/*.c) \
                 firmware/reflash/src/reflash_bridge.c
 
 BOARD_ID_R1   := -DBOARD_NAME=\"lm3s8962\"
 BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
 $(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
-$(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone.ld))
+$(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone-qemu.ld))
 # for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
 $(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1,rone-tpboot.ld))
 $(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
-$(eval $(call board_image,lm3s8962-gateway,$(BOARD_GW_SRC),-DBOARD_NAME=\"lm3s8962-gateway\" -DBOARD_REFLASH=1,rone.ld))
+$(eval $(call board_image,lm3s8962-gateway,$(BOARD_GW_SRC),-DBOARD_NAME=\"lm3s8962-gateway\" -DBOARD_REFLASH=1 -DBOARD_RONEBL=1,rone.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other
 # objects are shared.  $(call board_variant,name,extra cflags)
 define board_variant
-$$(eval $$(call board_image,$(1),firmware/boards/lm3s8962/main.c,-DBOARD_QEMU=1 $(BOARD_ID_QEMU) $(2),rone.ld))
+$$(eval $$(call board_image,$(1),firmware/boards/lm3s8962/main.c,-DBOARD_QEMU=1 $(BOARD_ID_QEMU) $(2),rone-qemu.ld))
 $(1)_OBJS += $$(filter-out %/main.o,$$(lm3s8962-qemu_OBJS))
 $(BOARD_OUT)/$(1)/tripatrol.elf: $$(filter-out %/main.o,$$(lm3s8962-qemu_OBJS))
 endef

@@ -45,7 +45,7 @@ TPB_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc
                -Wl,--defsym=__stack_size=$(TPB_STACK)
 # the loader's own pieces, then the LM3S layer's start-up and clock
 TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
-              $(TPB_DIR)/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
+              firmware/boards/lm3s/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
               $(TPB_CORE) $(TPB_CRYPTO)
 TPBOOT_KEY ?=
 
@@ -75,7 +75,7 @@ $(TPB_OUT)/$(1)/tpboot.bin: $(TPB_OUT)/$(1)/tpboot.elf
 endef
 
 $(eval $(call tpboot_image,tpboot-lm3s8962,$(TPB_COMMON) firmware/drivers/lm3s_flash/lm3s_flash.c,))
-$(eval $(call tpboot_image,tpboot-qemu,$(TPB_COMMON) $(TPB_DIR)/ramflash.c,-DTPBOOT_QEMU=1))
+$(eval $(call tpboot_image,tpboot-qemu,$(TPB_COMMON) firmware/boards/lm3s/ramflash.c,-DTPBOOT_QEMU=1))
 
 TPB_IMAGES := $(foreach i,tpboot-lm3s8962 tpboot-qemu,$(TPB_OUT)/$(i)/tpboot.elf $(TPB_OUT)/$(i)/tpboot.bin)
 

@@ -25,13 +25,17 @@ QEMU_CAPS      := -DTP_ROBOT_INBOX_MAX=160
 # its UARTs and the tether (firmware/boards/qemu-lm3s6965).  The identity
 # block (imageid.c) names the board "qemu-lm3s6965".
 QEMU_LM3S      := firmware/boards/lm3s
+# The hand-over to the r-one's own loader: its state page in RAM, the
+# jump, the image's CRC for HELLO.
 QEMU_SRC       := $(FW_SOURCES) $(wildcard $(QEMU_BOARD_DIR)/*.c) \
-                  $(addprefix $(QEMU_LM3S)/,startup.c clock.c fault.c uart.c imageid.c)
+                  $(addprefix $(QEMU_LM3S)/,startup.c clock.c fault.c uart.c imageid.c \
+                                              jump.c ramflash.c ronebl.c) \
+                  firmware/boot/src/crc32.c
 QEMU_ID        := -DBOARD_NAME=\"qemu-lm3s6965\"
 QEMU_OBJS      := $(patsubst %.c,$(QEMU_BUILD)/tether/%.o,$(QEMU_SRC))
 QEMU_STACK     := 4096
 QEMU_LINK      := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
-                  -Wl,--no-warn-rwx-segments -L$(QEMU_LM3S) -T lm3s6965.ld \
+                  -Wl,--no-warn-rwx-segments -L$(QEMU_LM3S) -T rone-qemu.ld \
                   -Wl,--defsym=__stack_size=$(QEMU_STACK)
 
 $(QEMU_BUILD)/tether/%.o: %.c $(C_HEADERS) $(wildcard $(QEMU_BOARD_DIR)/*.h $(QEMU_LM3S)/*.h) mk/qemu.mk

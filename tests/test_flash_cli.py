@@ -172,7 +172,8 @@ def _hello_frame(proto_hash: int) -> bytes:
     from tripatrol.link.framing import encode_frame
     rec = protocol.get().encode("hello", {"robot": 9, "round": 0, "seq": 0, "version": 1,
                                           "hash": proto_hash, "role": "mapping", "nbr_max": 12,
-                                          "tri_max": 24, "owned_max": 8, "round_ms": 500})
+                                          "tri_max": 24, "owned_max": 8, "round_ms": 500,
+                                          "image_len": 0, "image_crc": 0})
     return encode_frame(rec)
 
 

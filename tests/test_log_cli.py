@@ -52,7 +52,8 @@ def test_stats_json_has_the_documented_keys(logfile, capsys):
 def test_a_robot_speaking_another_protocol_is_named(tmp_path, capsys):
     p = protocol.get()
     hello = p.encode("hello", {"robot": 5, "round": 0, "seq": 0, "version": 1, "hash": p.hash ^ 1,
-                               "role": 0, "nbr_max": 12, "tri_max": 24, "owned_max": 8, "round_ms": 500})
+                               "role": 0, "nbr_max": 12, "tri_max": 24, "owned_max": 8, "round_ms": 500,
+                               "image_len": 0, "image_crc": 0})
     path = str(tmp_path / "other.mcap")
     writer = LogWriter(path, p, "test")
     cap = Capture(writer, p)

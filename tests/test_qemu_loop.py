@@ -114,7 +114,8 @@ def _random_values(msg, rs):
                 hi = min(hi, 65534)
             v[f.name] = rs.randint(lo, hi)
         elif f.type == "bytes":
-            v[f.name] = bytes(rs.randrange(256) for _ in range(rs.randint(0, f.max)))
+            n = f.length if f.length is not None else rs.randint(0, f.max)
+            v[f.name] = bytes(rs.randrange(256) for _ in range(n))
     if msg.name == "sent":
         ir = [rs.randrange(256) for _ in range(rs.randint(0, 6))]
         radio = [[rs.randrange(256) for _ in range(rs.randint(1, 30))]

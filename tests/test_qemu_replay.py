@@ -99,21 +99,34 @@ def test_the_qemu_robot_replays_identical_for_all_its_rounds(recorded):
     assert v2.identical and v2.first_round == later and v2.last_round == tape.rounds[-1].round
 
 
-def test_the_image_logs_what_its_emulated_twin_logs(recorded, tmp_path):
+def test_the_image_logs_what_its_emulated_twin_logs(recorded, tmp_path, image):
     """The same run with robot 3 emulated and recorded: the same records,
     but for the ACK of the SET_LOG (an emulated recorder turns the black
-    box on directly) and the sequence numbers the ACK shifts."""
+    box on directly), the sequence numbers the ACK shifts, and HELLO's
+    image fields: the image reports itself as it is in QEMU's flash, an
+    emulated robot has no image (0, 0)."""
+    import zlib
     res, where = recorded
     twin = run_emulated(build("hardware16"), record=str(tmp_path), record_robots=[QEMU_ROBOT], **RUN)
     assert twin.arrivals.tolist() == res.arrivals.tolist()
+    image_fields = 8  # HELLO ends with image_len u32, image_crc u32
 
     def body(path):
-        out = []
+        out, hellos = [], []
         for r in read_log(path).records:
-            if r.name != "ack":
+            if r.name == "hello":
+                hellos.append((r.values["image_len"], r.values["image_crc"]))
+                out.append(r.raw[:5] + r.raw[6:-image_fields])
+            elif r.name != "ack":
                 out.append(r.raw[:5] + r.raw[6:])  # all but the seq byte
-        return out
-    assert body(twin.recorded[QEMU_ROBOT]) == body(os.path.join(where, f"robot-{QEMU_ROBOT}.mcap"))
+        return out, hellos
+    twin_body, twin_hellos = body(twin.recorded[QEMU_ROBOT])
+    qemu_body, qemu_hellos = body(os.path.join(where, f"robot-{QEMU_ROBOT}.mcap"))
+    assert twin_body == qemu_body
+    assert twin_hellos and set(twin_hellos) == {(0, 0)}
+    with open(os.path.splitext(image)[0] + ".bin", "rb") as f:
+        flashed = f.read()
+    assert set(qemu_hellos) == {(len(flashed), zlib.crc32(flashed))}
 
 
 def test_the_emulated_robots_of_the_same_run_replay_identical(recorded, capsys):

@@ -129,6 +129,8 @@ def header_text(doc: dict) -> str:
     define("TP_RONEBL_BAUD", c["baud"], "{}u")
     define("TP_RONEBL_LINE_MAX", c["line_max"], "{}u")
     define("TP_RONEBL_APP_SUBNET_DEFAULT", c["app_subnet_default"], "{}u")
+    for k, v in c["commands"].items():
+        d(f'#define TP_RONEBL_CMD_{_name(v)} "{k}"')
     for k, v in c["banners"].items():
         d(f'#define TP_RONEBL_BANNER_{_name(k)} "{v}"')
     x = rb["xmodem"]

@@ -3,10 +3,11 @@
 Each entry of tests/replay/corpus.json is an emulated experiment; it is
 recorded anew into tests/replay/NAME/ with the current core, and
 tests/replay/SUMMARY.txt is rewritten: per file and robot, the rounds it
-holds and a digest of everything the robot sent and reported (its OUTPUT
-and EVENT records).  Commit the files with the summary: its diff shows
-what the change to the core changed.  Files not made from corpus.json
-(a QEMU robot's recording) are kept and summarised too.
+holds, a digest of everything the robot sent and reported (its OUTPUT
+and EVENT records) and the protocol its firmware spoke.  Commit the files
+with the summary: its diff shows what the change to the core changed.  An
+entry with `--qemu` runs that robot's real image under QEMU (`make
+qemu-image` first; `make replay-bless` does).
 """
 from __future__ import annotations
 
@@ -31,6 +32,8 @@ def summary_lines(root: str = CORPUS) -> list[str]:
                 continue
             path = os.path.join(dirpath, f)
             log = read_log(path)
+            hello = next((r for r in log.records if r.name == "hello"), None)
+            proto = f", protocol 0x{hello.values['hash']:08X}" if hello is not None else ""
             for rid in robots_in(log):
                 tape = read_tape(log, rid)
                 h = hashlib.sha256()
@@ -41,7 +44,7 @@ def summary_lines(root: str = CORPUS) -> list[str]:
                 first = tape.rounds[0].round if tape.rounds else None
                 last = tape.rounds[-1].round if tape.rounds else None
                 lines.append(f"{rel} robot {rid}: {len(tape.rounds)} rounds ({first}..{last}), "
-                             f"{len(tape.snapshots)} snapshots, outputs {h.hexdigest()[:16]}")
+                             f"{len(tape.snapshots)} snapshots, outputs {h.hexdigest()[:16]}{proto}")
     return lines
 
 

@@ -56,6 +56,8 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
         h->tri_max = p[7];
         h->owned_max = p[8];
         h->round_ms = tp_get16(p + 9);
+        h->image_len = tp_get32(p + 11);
+        h->image_crc = tp_get32(p + 15);
         break;
     }
     case TP_LOG_EVENT: {
@@ -242,6 +244,10 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
         p = tp_put8(p, s->round_period);
         p = tp_put8(p, s->drops_period);
         p = tp_put8(p, s->hello_period);
+    } else if (c->type == TP_LOG_CMD_ENTER_LOADER) {
+        if (c->u.enter_loader.mode > TP_LOG_LOADER_LIMBO)
+            return 0;
+        p = tp_put8(p, c->u.enter_loader.mode);
     }
     return (size_t)(p - buf);
 }

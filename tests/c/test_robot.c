@@ -269,7 +269,7 @@ static void test_log_room_respected(void)
 {
     int by_type[16], moves = 0, bad = 0, frames, r;
     world_init();
-    fakes[0].log_room = 24; /* HELLO and EVENT frames fit, an owner's ROUND does not */
+    fakes[0].log_room = 30; /* HELLO and EVENT frames fit, an owner's ROUND does not */
     for (r = 0; r < 5; r++)
         world_round();
     memset(by_type, 0, sizeof by_type);
@@ -315,6 +315,145 @@ static void test_host_command_answered(void)
     memset(by_type, 0, sizeof by_type);
     decode_log(&fakes[0], by_type, &moves, &bad);
     CHECK_EQ(by_type[TP_LOG_ACK], 1);
+}
+
+/* ---- the hand-over to a boot loader --------------------------------------- */
+static int loader_calls, loader_mode;
+static size_t loader_log_at; /* bytes the log sink had when the loader was entered */
+
+static void fake_loader(void *ctx, uint8_t mode)
+{
+    loader_calls++;
+    loader_mode = mode;
+    loader_log_at = ((fake *)ctx)->log_len;
+}
+
+/* The TEXT and ACK records of a robot's log: the last ACK's status (-1:
+ * none), and whether a TEXT starting with `text` came. */
+static int last_ack(const fake *f, const char *text, int *text_seen)
+{
+    tp_frame_decoder d;
+    uint8_t rec[TP_FRAME_MAX_RECORD];
+    size_t i;
+    int status = -1;
+    tp_frame_decoder_init(&d);
+    *text_seen = 0;
+    for (i = 0; i < f->log_len; i++) {
+        const int n = tp_frame_decoder_feed(&d, f->log[i], rec);
+        tp_log_rec r;
+        if (n < 0 || tp_log_decode(rec, (size_t)n, &r) != TP_LOG_OK)
+            continue;
+        if (r.type == TP_LOG_ACK)
+            status = r.u.ack.status;
+        if (r.type == TP_LOG_TEXT && r.u.text.text_len >= strlen(text) &&
+            memcmp(r.u.text.text, text, strlen(text)) == 0)
+            *text_seen = 1;
+    }
+    return status;
+}
+
+/* A framed command after a 0x00, as a host sends it. */
+static size_t command_wire(uint8_t type, tp_robot_id robot, uint8_t arg, uint8_t *wire, size_t cap)
+{
+    tp_log_cmd c;
+    uint8_t rec[16];
+    size_t n;
+    memset(&c, 0, sizeof c);
+    c.type = type;
+    c.robot = robot;
+    c.token = 5;
+    c.u.enter_loader.mode = arg;
+    n = tp_log_cmd_encode(&c, rec, sizeof rec);
+    CHECK(n > 0);
+    wire[0] = 0x00;
+    return 1 + tp_frame_encode(rec, n, wire + 1, cap - 1);
+}
+
+static void test_loader_from_console_and_command(void)
+{
+    uint8_t wire[64];
+    size_t w;
+    int text;
+    static const uint8_t bx[] = {'b', 'x', '\r'};
+    world_init();
+    robots[0].port.loader.enter = fake_loader;
+    robots[0].port.loader.ctx = &fakes[0];
+    robots[0].log.loader_ok = 1; /* as tp_robot_init sets it for a port with a loader */
+    loader_calls = 0;
+    /* the console, typed: XMODEM, after its record went out */
+    tp_robot_host_bytes(&robots[0], bx, sizeof bx);
+    CHECK_EQ(loader_calls, 1);
+    CHECK_EQ(loader_mode, TP_LOG_LOADER_XMODEM);
+    CHECK_EQ(loader_log_at, fakes[0].log_len);
+    last_ack(&fakes[0], "loader mode=xmodem by=console", &text);
+    CHECK(text);
+    /* ENTER_LOADER: its ACK (ok) is out before the robot leaves */
+    w = command_wire(TP_LOG_CMD_ENTER_LOADER, 1, TP_LOG_LOADER_RECEIVE, wire, sizeof wire);
+    tp_robot_host_bytes(&robots[0], wire, w);
+    CHECK_EQ(loader_calls, 2);
+    CHECK_EQ(loader_mode, TP_LOG_LOADER_RECEIVE);
+    CHECK_EQ(last_ack(&fakes[0], "loader mode=receive by=command", &text), TP_LOG_ACK_OK);
+    CHECK(text);
+    CHECK_EQ(loader_log_at, fakes[0].log_len);
+    /* a mode out of range: the host's encoder refuses it, a robot sent one
+     * answers "bad" and enters nothing */
+    {
+        tp_log_cmd c;
+        uint8_t rec[16];
+        static const uint8_t bad_mode[] = {TP_LOG_CMD_ENTER_LOADER, 0, 1, 6, 4};
+        memset(&c, 0, sizeof c);
+        c.type = TP_LOG_CMD_ENTER_LOADER;
+        c.robot = 1;
+        c.u.enter_loader.mode = 4;
+        CHECK_EQ(tp_log_cmd_encode(&c, rec, sizeof rec), 0);
+        wire[0] = 0x00;
+        w = 1 + tp_frame_encode(bad_mode, sizeof bad_mode, wire + 1, sizeof wire - 1);
+        tp_robot_host_bytes(&robots[0], wire, w);
+        tp_robot_drain_log(&robots[0]);
+        CHECK_EQ(last_ack(&fakes[0], "loader", &text), TP_LOG_ACK_BAD);
+        CHECK_EQ(loader_calls, 2);
+    }
+    /* a robot without a loader: ACK unsupported, the console refused and counted */
+    w = command_wire(TP_LOG_CMD_ENTER_LOADER, 2, TP_LOG_LOADER_XMODEM, wire, sizeof wire);
+    tp_robot_host_bytes(&robots[1], wire, w);
+    tp_robot_drain_log(&robots[1]);
+    CHECK_EQ(last_ack(&fakes[1], "loader", &text), TP_LOG_ACK_UNSUPPORTED);
+    CHECK(!text);
+    tp_robot_host_bytes(&robots[1], bx, sizeof bx);
+    last_ack(&fakes[1], "loader mode=xmodem refused: no loader, by=console", &text);
+    CHECK(text);
+    CHECK_EQ(robots[1].stats.loader_refused, 1);
+    CHECK_EQ(loader_calls, 2);
+}
+
+/* Frames and console lines on one stream: every command applied, the
+ * console line seen once, in its place. */
+static void test_console_and_frames_share_the_uart(void)
+{
+    uint8_t stream[256];
+    size_t n = 0;
+    int text;
+    static const char bh[] = "bh\r\n";
+    world_init();
+    robots[0].port.loader.enter = fake_loader;
+    robots[0].port.loader.ctx = &fakes[0];
+    robots[0].log.loader_ok = 1;
+    loader_calls = 0;
+    n += command_wire(TP_LOG_CMD_PING, 1, 0, stream + n, sizeof stream - n);
+    memcpy(stream + n, "bz\r", 3); /* a line that is no command */
+    n += 3;
+    n += command_wire(TP_LOG_CMD_PING, 1, 0, stream + n, sizeof stream - n);
+    n += command_wire(TP_LOG_CMD_HELLO_REQ, 0xFFFF, 0, stream + n, sizeof stream - n);
+    memcpy(stream + n, bh, sizeof bh - 1);
+    n += sizeof bh - 1;
+    tp_robot_host_bytes(&robots[0], stream, n);
+    /* 3 commands (the console text before the second PING is dropped at its
+     * 0x00 as a damaged frame, and the PING after it still decodes) */
+    CHECK_EQ(robots[0].stats.host_commands, 3);
+    CHECK_EQ(loader_calls, 1);
+    CHECK_EQ(loader_mode, TP_LOG_LOADER_HOST);
+    CHECK_EQ(last_ack(&fakes[0], "loader mode=host by=console", &text), TP_LOG_ACK_OK);
+    CHECK(text);
 }
 
 /* ---- both sinks: a CAN bus beside the UART -------------------------------- */
@@ -363,12 +502,12 @@ static void test_both_sinks_get_every_record(void)
     robots[0].port.can.room = fake_can_room;
     robots[0].port.can.send = fake_can_send;
     can_len = 0;
-    can_room = 2; /* too few for most records: they wait, for both sinks */
+    can_room = 3; /* too few for most records: they wait, for both sinks */
     for (r = 0; r < 5; r++)
         world_round();
-    /* the HELLO (2 CAN frames) went to both; the next record, longer, waits
+    /* the HELLO (3 CAN frames) went to both; the next record, longer, waits
      * for the CAN bus, and the UART does not get it either */
-    CHECK_EQ(can_len, 2);
+    CHECK_EQ(can_len, 3);
     CHECK_EQ(robots[0].stats.log_frames, 1);
     CHECK(robots[0].log.count > 0);
     can_room = 100000;
@@ -520,6 +659,8 @@ int main(void)
     RUN(test_unsent_counted);
     RUN(test_log_room_respected);
     RUN(test_host_command_answered);
+    RUN(test_loader_from_console_and_command);
+    RUN(test_console_and_frames_share_the_uart);
     RUN(test_black_box_through_a_small_sink);
     return check_report("test_robot");
 }

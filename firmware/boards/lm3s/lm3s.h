@@ -165,6 +165,10 @@ void tp_lm3s_uart_write(void *ctx, const uint8_t *data, size_t len);
 /* Main loop: hand every byte received so far to fn (in at most two runs). */
 void tp_lm3s_uart_rx_deliver(tp_lm3s_uart *u, void (*fn)(void *ctx, const uint8_t *d, size_t n),
                              void *ctx);
+/* With interrupts masked (a hand-over to another program): what the ring
+ * holds out through the FIFO by polling, until the last bit left (bounded
+ * waits). */
+void tp_lm3s_uart_flush(tp_lm3s_uart *u);
 /* Fault path: write by polling, no interrupt, no ring (bounded waits). */
 void tp_lm3s_uart_poll_write(uintptr_t base, const uint8_t *data, size_t len);
 
@@ -184,6 +188,35 @@ void tp_lm3s_random_seed(uint32_t seed);
 void tp_lm3s_random_stir(uint32_t x);
 /* The port's random piece (ctx unused). */
 uint32_t tp_lm3s_random_get(void *ctx);
+
+/* ---- starting another program (jump.c) -------------------------------------
+ * Interrupts masked, SysTick stopped, every NVIC interrupt disabled and
+ * unpended, VTOR = base, MSP = word 0 of its vector table, branch to word
+ * 1: what a reset would do, without resetting the peripherals. */
+void tp_lm3s_jump(uint32_t base) __attribute__((noreturn));
+
+/* ---- flash in RAM (ramflash.c) -------------------------------------------
+ * SRAM with flash's rules (erase sets a page to 0xFF, programming only
+ * clears bits), for builds under QEMU, which models no flash writes: the
+ * boot loader's slots, the r-one loader's state page.  Only [lo, hi) is
+ * touched; reads outside it give 0xFF. */
+struct tp_flash_ops;
+typedef struct tp_lm3s_ramflash {
+    uint32_t lo, hi, page;
+} tp_lm3s_ramflash;
+void tp_lm3s_ramflash_init(tp_lm3s_ramflash *r, struct tp_flash_ops *ops, uint32_t lo, uint32_t hi,
+                           uint32_t page);
+
+/* ---- handing over to the r-one's own boot loader (ronebl.c) ---------------
+ * Interrupts masked, SysTick stopped, the watchdog's reset disabled (ronebl
+ * does not feed it), the state page written through f (the flash
+ * controller on the robot, ramflash under QEMU: tripatrol/ronebl.h), then
+ * the jump to ronebl's vector table (TP_RONEBL_BASE).  The board stops
+ * what it drives (motors, IR carrier) and lets its UART drain first.
+ * When the state does not read back it resets instead: this image runs
+ * again. */
+void tp_lm3s_ronebl_enter(const struct tp_flash_ops *f, uint32_t page, uint32_t state, uint32_t subnet)
+    __attribute__((noreturn));
 
 /* ---- identity ------------------------------------------------------------
  * The factory MAC address in USER0/USER1 (LM3S parts with Ethernet; QEMU's

@@ -114,6 +114,7 @@
 
 #define NVIC_ISER(i) TP_REG(0xE000E100u + 4u * (uint32_t)(i))
 #define NVIC_ICER(i) TP_REG(0xE000E180u + 4u * (uint32_t)(i))
+#define NVIC_ICPR(i) TP_REG(0xE000E280u + 4u * (uint32_t)(i))
 #define NVIC_IPR_BYTE(irq) (*(volatile uint8_t *)(uintptr_t)(0xE000E400u + (uint32_t)(irq)))
 
 #define SCB_ICSR TP_REG(0xE000ED04u)

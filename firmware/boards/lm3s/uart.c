@@ -150,3 +150,13 @@ void tp_lm3s_uart_poll_write(uintptr_t base, const uint8_t *data, size_t len)
     for (i = 0; i < 200000u && (UART_FR(base) & UART_FR_BUSY); i++)
         ;
 }
+
+void tp_lm3s_uart_flush(tp_lm3s_uart *u)
+{
+    uint16_t tail = u->tx_tail;
+    while (tail != u->tx_head) {
+        tp_lm3s_uart_poll_write(u->base, &u->tx[tail], 1);
+        tail = (uint16_t)((tail + 1u) & TXM);
+    }
+    u->tx_tail = tail;
+}

@@ -32,6 +32,13 @@
  *   BOARD_RF_PATROL_SLOTS, BOARD_RF_SLOTS  the re-flash queue while patrolling
  *                         (only an ANNOUNCE matters: 4) and while re-flashing
  *                         (a page's batch comes back to back: 16)
+ *   BOARD_RONEBL=0/1      the hand-over to the r-one's own boot loader (loader.c;
+ *                         default 1, but 0 with BOARD_REFLASH: the image for
+ *                         tripatrol's loader, whose staging slot lies where
+ *                         ronebl would be; the gateway image, on the r-one's
+ *                         own map, sets it)
+ *   BOARD_RONE_SUBNET     the radio subnet written beside the loader's state and
+ *                         matched against its PROGRAM_TIME (1, the r-one's default)
  *   BOARD_RF_SLOT_MS, BOARD_RF_QUIET_MS  a report slot (TP_REFLASH_NODE_SLOT_MS,
  *                         5: the one value the robots and the gateway read) and the silence
  *                         after which a re-flash is given up (10000):
@@ -40,6 +47,7 @@
 #ifndef TP_BOARD_LM3S8962_H
 #define TP_BOARD_LM3S8962_H
 
+#include "tripatrol/bootproto.h"
 #include "tripatrol/robot.h"
 
 #ifndef BOARD_QEMU
@@ -87,6 +95,12 @@
 #endif
 #if BOARD_REFLASH && !BOARD_RADIO
 #error "BOARD_REFLASH needs the radio (BOARD_RADIO)"
+#endif
+#ifndef BOARD_RONEBL
+#define BOARD_RONEBL (!BOARD_REFLASH)
+#endif
+#ifndef BOARD_RONE_SUBNET
+#define BOARD_RONE_SUBNET TP_RONEBL_APP_SUBNET_DEFAULT
 #endif
 #ifndef BOARD_RF_PATROL_SLOTS
 #define BOARD_RF_PATROL_SLOTS 4
@@ -162,5 +176,13 @@ int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32
  * TP_RFN_QUIET: reset (into the loader, which installs a staged image). */
 int board_reflash_step(board_rf *rf, tp_rxq *q, const tp_port_send *radio);
 #endif
+/* The hand-over to the r-one's own boot loader (loader.c): fill
+ * port->loader (0), or leave it NULL (-1: not built with BOARD_RONEBL, or
+ * the flash driver refused).  uart: the log UART, flushed before the jump. */
+struct tp_lm3s_uart;
+int board_loader_init(tp_port *port, struct tp_lm3s_uart *uart, uint32_t sysclk_hz);
+/* Stop what the board drives (motors, the IR carrier) before the hand-over;
+ * interrupts are off (main.c). */
+void board_quiet(void);
 /* The CAN log sink (can.c): CAN0 on PD0/PD1; fill port->can. */
 int board_can_init(tp_port *port, uint32_t sysclk_hz);

@@ -7,12 +7,16 @@
  * the gateway engine; this image only relays, so it holds no key.  The
  * radio interrupt (radio.c with BOARD_REFLASH: mk/boards.mk) queues every
  * message of type >= 0xE0 with the millisecond it came; SysTick counts
- * the milliseconds and wakes the loop; the watchdog resets a hung loop. */
+ * the milliseconds and wakes the loop; the watchdog resets a hung loop.
+ * Like every image on the r-one's own map it answers the console's bx, bh
+ * and br (tripatrol/console.h) by handing over to the r-one's loader
+ * (loader.c), so a gateway robot can always be flashed again. */
 #include <string.h>
 
 #include "board.h"
 #include "lm3s.h"
 #include "lm3s_regs.h"
+#include "tripatrol/console.h"
 #include "tripatrol/reflash_bridge.h"
 #include "tripatrol/rxq.h"
 
@@ -20,6 +24,13 @@ static tp_lm3s_uart uart0;
 static tp_rxq rf_rx; /* what the radio heard (types >= 0xE0), stamped */
 static uint8_t rf_buf[TP_RXQ_BYTES(BOARD_RF_SLOTS, TP_RF_MSG_MAX)];
 static tp_reflash_bridge bridge;
+static tp_console console;
+static tp_port port; /* its loader piece (loader.c) and its radio */
+
+void board_quiet(void)
+{
+    /* nothing moves here; the radio is set up again by the loader */
+}
 
 void tp_lm3s_isr_uart0(void)
 {
@@ -54,13 +65,18 @@ static int gw_no_radio(void *ctx, const uint8_t *data, uint8_t len)
 
 static void gw_host_bytes(void *ctx, const uint8_t *data, size_t len)
 {
+    size_t i;
+    for (i = 0; i < len; i++) { /* the same bytes, read as console lines */
+        const int mode = tp_console_byte(&console, data[i]);
+        if (mode && port.loader.enter != NULL)
+            port.loader.enter(port.loader.ctx, (uint8_t)(mode - 1));
+    }
     tp_reflash_bridge_host((tp_reflash_bridge *)ctx, data, len, tp_lm3s_millis());
 }
 
 int main(void)
 {
     tp_reflash_bridge_cfg bc;
-    tp_port port;
     uint32_t sysclk;
 
     SYSCTL_RESC = 0;
@@ -70,6 +86,8 @@ int main(void)
     tp_lm3s_random_seed(tp_lm3s_cycles()); /* radio.c stirs it; nothing here draws */
 
     memset(&port, 0, sizeof port);
+    tp_console_init(&console);
+    (void)board_loader_init(&port, &uart0, sysclk);
     bc.slot_ms = BOARD_RF_SLOT_MS; /* the robots' slot: one value (reflash_node.h) */
     bc.margin_ms = 0;              /* TP_REFLASH_BRIDGE_MARGIN_MS */
     bc.out = gw_out;

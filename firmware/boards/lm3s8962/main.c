@@ -9,6 +9,7 @@
 #include "lm3s.h"
 #include "lm3s_regs.h"
 #include "motion.h"
+#include "tripatrol/bootimage.h"
 #include "tripatrol/robot.h"
 #if BOARD_REFLASH
 #include "tripatrol/bootle.h"
@@ -103,6 +104,23 @@ static void board_fault(const tp_lm3s_fault *f)
     }
 #endif
     tp_lm3s_fault_emit(f, UART_BASE(0), ROBOT->log.robot, tp_node_now(&ROBOT->node), ROBOT->log.seq);
+}
+
+/* ---- the hand-over to the r-one's own loader (loader.c) ---------------------- */
+void board_quiet(void)
+{
+    /* nothing moves or transmits while the other program starts */
+}
+
+/* The image as it is in flash: its length as linked and the CRC-32 the
+ * HELLO record reports, so a host that flashed it can tell a doubled or
+ * shifted block from the image it sent. */
+extern const uint8_t __flash_start[], __flash_used[];
+
+static void board_image(tp_robot_cfg *cfg)
+{
+    cfg->image_len = (uint32_t)(uintptr_t)__flash_used;
+    cfg->image_crc = tp_crc32(0, __flash_start, cfg->image_len);
 }
 
 /* ---- identity and deployment ----------------------------------------------- */
@@ -274,8 +292,11 @@ int main(void)
     (void)board_can_init(&port, sysclk);
 #endif
 
+    (void)board_loader_init(&port, &uart0, sysclk);
+
     tp_robot_cfg_default(&cfg, id, BOARD_ROLE);
     cfg.round_ms = BOARD_ROUND_MS;
+    board_image(&cfg);
     if (tp_robot_init(ROBOT, &cfg, &port) != TP_NODE_OK)
         tp_lm3s_reset();
     board_deploy(ROBOT);

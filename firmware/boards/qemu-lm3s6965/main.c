@@ -13,10 +13,13 @@
 #include <string.h>
 
 #include "board.h"
-#include "tripatrol/tether.h"
+#include "lm3s.h"
+#include "tripatrol/bootimage.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/protohash.h"
 #include "tripatrol/robot.h"
+#include "tripatrol/ronebl.h"
+#include "tripatrol/tether.h"
 
 static tp_robot qb_robot;
 static int qb_ready; /* setup accepted: qb_robot is initialised */
@@ -99,6 +102,22 @@ static uint32_t qb_clock(void *ctx)
     return (uint32_t)(ticks / (QB_CORE_HZ / 1000u));
 }
 
+/* The hand-over to the r-one's own loader (a stand-in for it is loaded at
+ * its address beside this image: tests/test_ronebl_handoff.py): the state
+ * page is the last KB of SRAM, QEMU modelling no flash writes. */
+static tp_lm3s_ramflash qb_state_ram;
+static tp_flash_ops qb_state_ops;
+#define QB_RONE_SUBNET TP_RONEBL_APP_SUBNET_DEFAULT
+
+static void qb_loader_enter(void *ctx, uint8_t mode)
+{
+    const uint32_t state = tp_ronebl_state_of(mode);
+    (void)ctx;
+    if (state == 0)
+        return;
+    tp_lm3s_ronebl_enter(&qb_state_ops, TP_RONEBL_QEMU_STATE_PAGE, state, QB_RONE_SUBNET);
+}
+
 static const tp_port qb_port = {
     &qb_ir_q, &qb_radio_q,
     {NULL, qb_ir_send},
@@ -108,7 +127,11 @@ static const tp_port qb_port = {
     {NULL, NULL, NULL},
     {NULL, qb_random},
     {NULL, qb_clock},
+    {NULL, qb_loader_enter},
 };
+
+/* The image as it is in flash (HELLO's image_len, image_crc). */
+extern const uint8_t __flash_start[], __flash_used[];
 
 /* ---- the tether --------------------------------------------------------------- */
 static void qb_send(const tp_tether_msg *m)
@@ -166,6 +189,8 @@ static int qb_setup(const tp_tether_setup *s)
     cfg.node.seed = s->seed;
     cfg.round_ms = s->round_ms;
     cfg.seed_from_port = 0; /* the world's seed, exactly, even 0 */
+    cfg.image_len = (uint32_t)(uintptr_t)__flash_used;
+    cfg.image_crc = tp_crc32(0, __flash_start, cfg.image_len);
     rc = tp_robot_init(&qb_robot, &cfg, &qb_port);
     qb_ready = rc == TP_NODE_OK;
     qb_rng ^= s->id;
@@ -261,6 +286,18 @@ static void qb_handle(const uint8_t *rec, size_t len)
     case TP_TETHER_QUERY:
         qb_query();
         break;
+    case TP_TETHER_PACKET: {
+        /* what the r-one's radio would hear below the tripatrol link: only
+         * the loader's PROGRAM_TIME means anything here */
+        const int mode = qb_ready ? tp_ronebl_program_time(m.u.packet.data, TP_TETHER_PACKET_LEN,
+                                                           qb_robot.log.robot, QB_RONE_SUBNET)
+                                  : 0;
+        if (mode)
+            tp_robot_enter_loader(&qb_robot, (uint8_t)(mode - 1), "radio");
+        else
+            qb_stats.foreign++;
+        break;
+    }
     default:
         qb_stats.bad_frames++; /* a message for the host */
         break;
@@ -273,6 +310,8 @@ int main(void)
 {
     static uint8_t rec[TP_FRAME_MAX_RECORD];
     qb_init();
+    tp_lm3s_ramflash_init(&qb_state_ram, &qb_state_ops, TP_RONEBL_QEMU_STATE_PAGE,
+                          TP_RONEBL_QEMU_STATE_PAGE + TP_RONEBL_STATE_PAGE_SIZE, TP_RONEBL_STATE_PAGE_SIZE);
     (void)tp_rxq_init(&qb_ir_q, qb_ir_buf, QB_RXQ_SLOTS, TP_RXQ_DATA_MAX);
     (void)tp_rxq_init(&qb_radio_q, qb_radio_buf, QB_RXQ_SLOTS, TP_RXQ_DATA_MAX);
     tp_frame_decoder_init(&qb_tether);

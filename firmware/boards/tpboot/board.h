@@ -1,11 +1,12 @@
 /*
  * board.h - the boot loader's board pieces (LM3S8962, and QEMU's
- * lm3s6965evb with RAM standing in for the flash): a polled UART0, a
- * polled millisecond clock, the jump into an image, the RAM flash.
+ * lm3s6965evb with RAM standing in for the flash): a polled UART0 and a
+ * polled millisecond clock (the jump into an image and the RAM flash are
+ * the LM3S layer's).
  *
  * Build options (-D...):
  *   TPBOOT_QEMU=1     the QEMU build: the tpboot-qemu map, its slots in
- *                     SRAM (ramflash.c); else the tpboot-lm3s8962 map over
+ *                     SRAM (firmware/boards/lm3s/ramflash.c); else the tpboot-lm3s8962 map over
  *                     the flash controller (firmware/drivers/lm3s_flash)
  *   TPBOOT_WAIT_MS    the wait window before a runnable image runs (500)
  *   TPBOOT_BAUD       UART0 (230400, 8N1)
@@ -52,19 +53,10 @@ void tpb_uart_drain(void);
 void tpb_ms_init(uint32_t sysclk_hz);
 uint32_t tpb_ms(void);
 
-/* ---- running an image (jump.c) -------------------------------------------
- * Interrupts masked, SysTick stopped, VTOR = base, MSP = word 0, branch to
- * word 1.  Only for an image tp_image_check passed. */
-void tpb_jump(uint32_t base) __attribute__((noreturn));
-
-/* ---- the RAM flash for QEMU (ramflash.c) ----------------------------------
- * tp_flash_ops over SRAM [lo, hi), with flash's rules: erase sets a page
- * to 0xFF, program ANDs a word in; anything outside or unaligned is
- * refused.  QEMU models no flash writes, and keeps RAM across a system
- * reset, so the slots survive the image's resets. */
-typedef struct tpb_ramflash {
-    uint32_t lo, hi, page;
-} tpb_ramflash;
-void tpb_ramflash_init(tpb_ramflash *r, tp_flash_ops *ops, uint32_t lo, uint32_t hi, uint32_t page);
+/* Running an image is tp_lm3s_jump (firmware/boards/lm3s/jump.c), only
+ * for an image tp_image_check passed; under QEMU the slots are SRAM with
+ * flash's rules (tp_lm3s_ramflash, firmware/boards/lm3s/ramflash.c): QEMU
+ * models no flash writes and keeps RAM across a system reset, so the slots
+ * survive the image's resets. */
 
 #endif /* TPBOOT_BOARD_H */

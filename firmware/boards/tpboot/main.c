@@ -13,7 +13,7 @@ static tpboot loader;
 static tp_bootmap map;
 static tp_flash_ops flash;
 #if TPBOOT_QEMU
-static tpb_ramflash ramflash;
+static tp_lm3s_ramflash ramflash;
 #else
 static tp_lm3s_flash flashctl;
 #endif
@@ -35,7 +35,7 @@ static void act(void)
     flush();
     tpb_uart_drain(); /* the image re-initialises UART0 */
     if (d == TPBOOT_DO_RUN)
-        tpb_jump(map.run_base);
+        tp_lm3s_jump(map.run_base);
     tp_lm3s_reset();
 }
 
@@ -48,7 +48,7 @@ int main(void)
     tpb_ms_init(sysclk);
 #if TPBOOT_QEMU
     tp_bootmap_qemu(&map);
-    tpb_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size, map.page);
+    tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size, map.page);
 #else
     tp_bootmap_lm3s8962(&map);
     /* the loader's own pages stay out of the driver's reach */

@@ -107,6 +107,8 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
         p = tp_put8(p, h->tri_max);
         p = tp_put8(p, h->owned_max);
         p = tp_put16(p, h->round_ms);
+        p = tp_put32(p, h->image_len);
+        p = tp_put32(p, h->image_crc);
         break;
     }
     case TP_LOG_EVENT: {
@@ -209,6 +211,8 @@ size_t tp_log_cmd_len(uint8_t type)
         return TP_LOG_PING_LEN;
     case TP_LOG_CMD_SET_LOG:
         return TP_LOG_SET_LOG_LEN;
+    case TP_LOG_CMD_ENTER_LOADER:
+        return TP_LOG_ENTER_LOADER_LEN;
     default:
         return 0;
     }
@@ -243,6 +247,10 @@ int tp_log_cmd_decode(const uint8_t *buf, size_t len, tp_log_cmd *out)
         s->drops_period = buf[6];
         s->hello_period = buf[7];
         if (s->reserved != 0)
+            return TP_LOG_EFIELD;
+    } else if (out->type == TP_LOG_CMD_ENTER_LOADER) {
+        out->u.enter_loader.mode = buf[4];
+        if (buf[4] > TP_LOG_LOADER_LIMBO)
             return TP_LOG_EFIELD;
     }
     return TP_LOG_OK;
@@ -385,6 +393,8 @@ int tp_logger_hello(tp_logger *l, tp_time now)
     r.u.hello.tri_max = TP_TRI_MAX;
     r.u.hello.owned_max = TP_OWNED_MAX;
     r.u.hello.round_ms = l->round_ms;
+    r.u.hello.image_len = l->image_len;
+    r.u.hello.image_crc = l->image_crc;
     return tp_logger_put(l, &r);
 }
 
@@ -638,6 +648,13 @@ int tp_logger_command(tp_logger *l, tp_time now, const uint8_t *buf, size_t len)
         if (c.u.set_log.bbox && !l->en_bbox)
             l->bb_snapped = 0; /* a black box starts with a snapshot */
         l->en_bbox = c.u.set_log.bbox;
+        break;
+    case TP_LOG_CMD_ENTER_LOADER:
+        if (!l->loader_ok) {
+            logrec_ack(l, now, c.type, c.token, TP_LOG_ACK_UNSUPPORTED);
+            return TP_LOG_OK;
+        }
+        l->loader_req = (uint8_t)(1u + c.u.enter_loader.mode);
         break;
     default: /* PING */
         break;

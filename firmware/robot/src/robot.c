@@ -37,7 +37,11 @@ int tp_robot_init(tp_robot *r, const tp_robot_cfg *cfg, const tp_port *port)
         return rc;
     r->port = *port;
     tp_logger_init(&r->log, nc.id, nc.role, cfg->round_ms);
+    r->log.image_len = cfg->image_len;
+    r->log.image_crc = cfg->image_crc;
+    r->log.loader_ok = port->loader.enter != NULL;
     tp_frame_decoder_init(&r->cmd);
+    tp_console_init(&r->console);
     (void)tp_logger_hello(&r->log, tp_node_now(&r->node));
     return TP_NODE_OK;
 }
@@ -237,24 +241,63 @@ int tp_robot_poll(tp_robot *r)
     return ran;
 }
 
+static const char *const robot_loader_names[] = {"xmodem", "host", "receive", "limbo"};
+
+void tp_robot_enter_loader(tp_robot *r, uint8_t mode, const char *why)
+{
+    char text[64];
+    size_t n = 0;
+    const char *parts[4];
+    unsigned i;
+    parts[0] = "loader mode=";
+    parts[1] = mode <= TP_LOG_LOADER_LIMBO ? robot_loader_names[mode] : "?";
+    parts[2] = r->port.loader.enter != NULL ? " by=" : " refused: no loader, by=";
+    parts[3] = why;
+    for (i = 0; i < 4; i++) {
+        const char *s = parts[i];
+        while (*s && n < sizeof text)
+            text[n++] = *s++;
+    }
+    (void)tp_logger_text(&r->log, tp_node_now(&r->node),
+                         r->port.loader.enter != NULL ? TP_LOG_INFO : TP_LOG_WARN, text, n);
+    tp_robot_drain_log(r);
+    if (r->port.loader.enter != NULL && mode <= TP_LOG_LOADER_LIMBO)
+        r->port.loader.enter(r->port.loader.ctx, mode);
+    r->stats.loader_refused++;
+}
+
 void tp_robot_host_record(tp_robot *r, const uint8_t *rec, size_t len)
 {
     if (tp_logger_command(&r->log, tp_node_now(&r->node), rec, len) == TP_LOG_OK)
         r->stats.host_commands++;
     else
         r->stats.host_bad++;
+    if (r->log.loader_req) { /* ENTER_LOADER, ACKed: leave once the ACK is out */
+        const uint8_t mode = (uint8_t)(r->log.loader_req - 1u);
+        r->log.loader_req = 0;
+        tp_robot_enter_loader(r, mode, "command");
+    }
 }
 
 void tp_robot_host_bytes(tp_robot *r, const uint8_t *data, size_t len)
 {
     uint8_t rec[TP_FRAME_MAX_RECORD];
     while (len > 0) {
-        size_t used = 0;
+        size_t used = 0, i;
+        int console = 0;
         int n = tp_frame_decoder_push(&r->cmd, data, len, &used, rec);
+        for (i = 0; i < used; i++) { /* the same bytes, read as console lines */
+            const int c = tp_console_byte(&r->console, data[i]);
+            if (c && !console)
+                console = c;
+        }
         data += used;
         len -= used;
+        if (n >= 0)
+            tp_robot_host_record(r, rec, (size_t)n);
+        if (console)
+            tp_robot_enter_loader(r, (uint8_t)(console - 1), "console");
         if (n < 0)
             break;
-        tp_robot_host_record(r, rec, (size_t)n);
     }
 }

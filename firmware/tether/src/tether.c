@@ -137,6 +137,9 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         break;
     case TP_TETHER_QUERY:
         break;
+    case TP_TETHER_PACKET:
+        tt_bytes(&w, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        break;
     case TP_TETHER_BOOT: {
         const tp_tether_boot *b = &m->u.boot;
         tt_put(&w, b->version, 1);
@@ -195,6 +198,7 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         tt_put(&w, s->radio_unsent, 4);
         tt_put(&w, s->log_frames, 4);
         tt_put(&w, s->bad_frames, 4);
+        tt_put(&w, s->foreign, 4);
         break;
     }
     default:
@@ -270,6 +274,9 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         break;
     case TP_TETHER_QUERY:
         break;
+    case TP_TETHER_PACKET:
+        tt_take(&r, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        break;
     case TP_TETHER_BOOT: {
         tp_tether_boot *b = &m->u.boot;
         b->version = (uint8_t)tt_get(&r, 1);
@@ -329,6 +336,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         s->radio_unsent = tt_get(&r, 4);
         s->log_frames = tt_get(&r, 4);
         s->bad_frames = tt_get(&r, 4);
+        s->foreign = tt_get(&r, 4);
         break;
     }
     default:

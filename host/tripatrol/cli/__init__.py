@@ -14,7 +14,8 @@ from .. import __version__
 from ..errors import TripatrolError
 
 # subcommand modules, in the order `tripatrol --help` lists them
-COMMANDS = ("sim", "compare", "env", "worstcase", "log", "replay", "experiment", "sweep", "image", "flash")
+COMMANDS = ("sim", "compare", "env", "worstcase", "log", "replay", "experiment", "sweep", "image", "flash",
+            "robot")
 
 
 class Parser(argparse.ArgumentParser):

@@ -29,6 +29,13 @@ def encode_frame(record: bytes) -> bytes:
     return bytes(ffi.buffer(out, n))
 
 
+def command_frame(record: bytes) -> bytes:
+    """A host command as a host sends it: a 0x00 first, so that console text
+    typed before it never runs into the frame (tripatrol/console.h), then
+    the frame."""
+    return b"\x00" + encode_frame(record)
+
+
 @dataclass
 class FrameStats:
     frames: int

@@ -345,10 +345,11 @@ class QemuRobot:
         return new
 
     def host_command(self, record: bytes) -> None:
-        """A host command (from a log stream's reader) onto its UART0."""
-        from ..link.framing import encode_frame
+        """A host command (from a log stream's reader) onto its UART0, as a
+        host sends one (a 0x00 first: tripatrol/console.h)."""
+        from ..link.framing import command_frame
         try:
-            self.uart0.sendall(encode_frame(record))
+            self.uart0.sendall(command_frame(record))
         except OSError:
             pass
 

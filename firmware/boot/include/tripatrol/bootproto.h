@@ -156,6 +156,9 @@
 #define TP_RONEBL_BAUD 230400u
 #define TP_RONEBL_LINE_MAX 128u
 #define TP_RONEBL_APP_SUBNET_DEFAULT 1u
+#define TP_RONEBL_CMD_HOST "bh"
+#define TP_RONEBL_CMD_RECEIVE "br"
+#define TP_RONEBL_CMD_XMODEM "bx"
 #define TP_RONEBL_BANNER_XMODEM "Bootloader XMODEM mode"
 #define TP_RONEBL_BANNER_HOST "Bootloader radio host mode"
 #define TP_RONEBL_BANNER_RECEIVE "Bootloader radio receiver mode"

@@ -10,7 +10,8 @@
  * member of the C struct below of the same name).  Big-endian throughout.
  *
  *   record  code bytes     contents (after the 6-byte header)
- *   HELLO   1    17        protocol version and hash, role, capacities, round length
+ *   HELLO   1    25        protocol version and hash, role, capacities, round length,
+ *                             the running image's length and CRC-32
  *   EVENT   2    16        one tp_event of the core's event sink (events.h)
  *   ROUND   3    13..229   end-of-round summary: alive neighbours, owned
  *                          triangles with their visit and edge counters
@@ -79,12 +80,13 @@ enum tp_log_type {
     TP_LOG_SNAP = 9,
     TP_LOG_CMD_HELLO_REQ = 32,
     TP_LOG_CMD_PING = 33,
-    TP_LOG_CMD_SET_LOG = 34
+    TP_LOG_CMD_SET_LOG = 34,
+    TP_LOG_CMD_ENTER_LOADER = 35
 };
 
 #define TP_LOG_HDR_LEN 6     /* type, robot, round, seq */
 #define TP_LOG_CMD_HDR_LEN 4 /* type, robot, token */
-#define TP_LOG_HELLO_LEN 17
+#define TP_LOG_HELLO_LEN 25
 #define TP_LOG_EVENT_LEN 16
 #define TP_LOG_ROUND_NBR_MAX 24
 #define TP_LOG_ROUND_OWNED_MAX 12
@@ -105,6 +107,7 @@ enum tp_log_type {
 #define TP_LOG_HELLO_REQ_LEN 4
 #define TP_LOG_PING_LEN 4
 #define TP_LOG_SET_LOG_LEN 8
+#define TP_LOG_ENTER_LOADER_LEN 5
 #define TP_LOG_MAX_LEN TP_FRAME_MAX_RECORD
 
 /* Results of decoding (and of tp_logger_command). */
@@ -121,7 +124,17 @@ enum tp_log_status {
 enum tp_log_ack_status {
     TP_LOG_ACK_OK = 0,
     TP_LOG_ACK_UNKNOWN = 1,
-    TP_LOG_ACK_BAD = 2
+    TP_LOG_ACK_BAD = 2,
+    TP_LOG_ACK_UNSUPPORTED = 3
+};
+
+/* The modes ENTER_LOADER asks for (records.json enum loader_mode; the
+ * port's loader piece, tripatrol/port.h, takes the same numbers). */
+enum tp_log_loader_mode {
+    TP_LOG_LOADER_XMODEM = 0,
+    TP_LOG_LOADER_HOST = 1,
+    TP_LOG_LOADER_RECEIVE = 2,
+    TP_LOG_LOADER_LIMBO = 3
 };
 
 /* Console levels (records.json enum level). */
@@ -140,6 +153,7 @@ typedef struct tp_log_hello {
     uint32_t hash;
     uint8_t role, nbr_max, tri_max, owned_max;
     uint16_t round_ms;
+    uint32_t image_len, image_crc;
 } tp_log_hello;
 
 typedef struct tp_log_event {
@@ -234,12 +248,17 @@ typedef struct tp_log_set_log {
     uint8_t round_period, drops_period, hello_period;
 } tp_log_set_log;
 
+typedef struct tp_log_enter_loader {
+    uint8_t mode; /* enum tp_log_loader_mode */
+} tp_log_enter_loader;
+
 typedef struct tp_log_cmd {
     uint8_t type;
     tp_robot_id robot;
     uint8_t token;
     union {
         tp_log_set_log set_log;
+        tp_log_enter_loader enter_loader;
     } u;
 } tp_log_cmd;
 
@@ -296,6 +315,9 @@ typedef struct tp_logger {
     uint16_t bb_ev_crc;  /* CRC register over the open round's events */
     uint32_t snap_cut;   /* snapshots abandoned or put off: no room */
     uint16_t round_ms;
+    uint32_t image_len, image_crc; /* the running image, for HELLO (0: not known) */
+    uint8_t loader_ok;  /* 1: ENTER_LOADER can be honoured (the robot has a loader to hand over to) */
+    uint8_t loader_req; /* set by ENTER_LOADER: 1 + the mode asked for; the owner acts on it and clears it */
     uint32_t queued; /* records queued */
     uint32_t lost;   /* records lost: ring full */
     uint16_t head;   /* ring: first byte of the oldest record */
@@ -352,7 +374,8 @@ void tp_log_output_digest(tp_log_output *o, const tp_outbox *out, uint8_t n_even
 size_t tp_logger_room(const tp_logger *l);
 
 /* A command from the host (exactly len bytes).  Applies it and queues its
- * ACK (HELLO_REQ: a HELLO, then the ACK).  Returns a tp_log_status:
+ * ACK (HELLO_REQ: a HELLO, then the ACK; ENTER_LOADER: ACK ok and
+ * loader_req set when loader_ok, else ACK unsupported).  Returns a tp_log_status:
  * TP_LOG_ENOTUS for a command addressed to another robot (no ACK). */
 int tp_logger_command(tp_logger *l, tp_time now, const uint8_t *buf, size_t len);
 

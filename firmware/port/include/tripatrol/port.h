@@ -33,6 +33,12 @@
  *   clock        milliseconds since boot: the robot measures its rounds
  *                with it (tp_robot_stats.round_ms_max).  A board without a
  *                wall clock (QEMU in lockstep) counts its busy core time.
+ *   loader       hand the robot over to its boot loader (the r-one's own,
+ *                through its state page) in a mode of tp_log_loader_mode:
+ *                asked for on the console (bx, bh, br), by the host command
+ *                ENTER_LOADER, or by the board (the loader's radio
+ *                PROGRAM_TIME).  It does not return when it succeeds; NULL:
+ *                the robot has no loader to hand over to.
  *
  * What each board supplies, and which of these the r-one's custom IR
  * hardware must implement, is in docs/BOARDS.md.
@@ -83,6 +89,11 @@ typedef struct tp_port_u32 {
     uint32_t (*get)(void *ctx);
 } tp_port_u32;
 
+typedef struct tp_port_loader {
+    void *ctx;
+    void (*enter)(void *ctx, uint8_t mode);
+} tp_port_loader;
+
 typedef struct tp_port {
     tp_rxq *ir_rx;        /* filled by the platform (may be NULL) */
     tp_rxq *radio_rx;     /* filled by the platform (may be NULL) */
@@ -93,6 +104,7 @@ typedef struct tp_port {
     tp_port_can can;      /* CAN frames of log records */
     tp_port_u32 random;   /* 32 random bits */
     tp_port_u32 clock_ms; /* milliseconds since boot */
+    tp_port_loader loader; /* the boot loader to hand over to (may be NULL) */
 } tp_port;
 
 #ifdef __cplusplus

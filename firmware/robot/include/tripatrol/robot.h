@@ -26,6 +26,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tripatrol/console.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/logrec.h"
 #include "tripatrol/node.h"
@@ -58,6 +59,8 @@ typedef struct tp_robot_cfg {
                                port's random source; 0: node.seed is kept
                                (a deployment that gives every robot its
                                seed, as the emulator's world does) */
+    uint32_t image_len;     /* the running image: its bytes in flash and */
+    uint32_t image_crc;     /* their CRC-32, for HELLO (0, 0: not known) */
 } tp_robot_cfg;
 
 typedef struct tp_robot_stats {
@@ -68,6 +71,7 @@ typedef struct tp_robot_stats {
     uint32_t late;                    /* ticks skipped: rounds fell behind */
     uint32_t log_unsendable;          /* records no sink could carry (dropped) */
     uint32_t round_ms_max;            /* the longest round, by the port's clock */
+    uint32_t loader_refused;          /* asked to enter the loader: none, or it returned */
 } tp_robot_stats;
 
 typedef struct tp_robot {
@@ -81,6 +85,7 @@ typedef struct tp_robot {
     /* Written by the main loop only (so no update of one is lost): */
     uint8_t ticks_run;      /* ticks answered */
     tp_frame_decoder cmd;   /* host commands arriving as bytes */
+    tp_console console;     /* and the console's command lines among them */
     tp_rx rx[TP_ROBOT_INBOX_MAX];
     tp_outbox out;
 } tp_robot;
@@ -118,6 +123,14 @@ void tp_robot_drain_log(tp_robot *r);
  * interrupt handler buffers the bytes, as firmware/boards/lm3s does). */
 void tp_robot_host_bytes(tp_robot *r, const uint8_t *data, size_t len);
 void tp_robot_host_record(tp_robot *r, const uint8_t *rec, size_t len);
+
+/* Hand the robot over to its boot loader in a mode of tp_log_loader_mode:
+ * a TEXT record says so, the log is drained into the sinks (what they
+ * take now), then the port's loader.enter, which does not return when it
+ * succeeds.  The console and ENTER_LOADER come here; a board calls it for
+ * the loader's own radio request.  Main loop only.  Returns (counted in
+ * stats.loader_refused) when the port has no loader or it failed. */
+void tp_robot_enter_loader(tp_robot *r, uint8_t mode, const char *why);
 
 #ifdef __cplusplus
 }

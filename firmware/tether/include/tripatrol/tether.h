@@ -35,6 +35,7 @@ enum tp_tether_type {
     TP_TETHER_RX = 5,
     TP_TETHER_ROUND = 6,
     TP_TETHER_QUERY = 7,
+    TP_TETHER_PACKET = 8,
     /* board -> host */
     TP_TETHER_BOOT = 64,
     TP_TETHER_ACK = 65,
@@ -74,6 +75,12 @@ typedef struct tp_tether_rx {
     uint8_t data[TP_TETHER_RX_MAX];
 } tp_tether_rx;
 
+/* packet: a raw radio packet, the nRF24L01's 32 bytes */
+#define TP_TETHER_PACKET_LEN 32
+typedef struct tp_tether_packet {
+    uint8_t data[TP_TETHER_PACKET_LEN];
+} tp_tether_packet;
+
 typedef struct tp_tether_round {
     uint8_t moved;
 } tp_tether_round;
@@ -102,7 +109,7 @@ typedef struct tp_tether_sent {
 
 typedef struct tp_tether_stats {
     uint32_t rounds, ticks_max, ticks_total, stack_used, stack_size, rx_dropped, ir_unsent,
-        radio_unsent, log_frames, bad_frames;
+        radio_unsent, log_frames, bad_frames, foreign;
 } tp_tether_stats;
 
 typedef struct tp_tether_msg {
@@ -114,6 +121,7 @@ typedef struct tp_tether_msg {
         tp_tether_place place;
         tp_tether_rx rx;
         tp_tether_round round;
+        tp_tether_packet packet;
         tp_tether_boot boot;
         tp_tether_ack ack;
         tp_tether_sent sent;

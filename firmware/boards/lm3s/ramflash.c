@@ -1,11 +1,12 @@
-/* ramflash.c - SRAM with flash's rules, for the QEMU build (board.h). */
+/* ramflash.c - SRAM with flash's rules, for builds under QEMU (lm3s.h). */
 #include <string.h>
 
-#include "board.h"
+#include "lm3s.h"
+#include "tripatrol/bootflash.h"
 
 static int rf_erase(void *ctx, uint32_t addr)
 {
-    const tpb_ramflash *r = (const tpb_ramflash *)ctx;
+    const tp_lm3s_ramflash *r = (const tp_lm3s_ramflash *)ctx;
     if (addr < r->lo || addr >= r->hi || addr % r->page != 0 || r->hi - addr < r->page)
         return -1;
     memset((void *)(uintptr_t)addr, 0xFF, r->page);
@@ -14,7 +15,7 @@ static int rf_erase(void *ctx, uint32_t addr)
 
 static int rf_program(void *ctx, uint32_t addr, uint32_t word)
 {
-    const tpb_ramflash *r = (const tpb_ramflash *)ctx;
+    const tp_lm3s_ramflash *r = (const tp_lm3s_ramflash *)ctx;
     if (addr < r->lo || addr >= r->hi || (addr & 3u) != 0)
         return -1;
     *(volatile uint32_t *)(uintptr_t)addr &= word; /* bits only go 1 -> 0 */
@@ -23,7 +24,7 @@ static int rf_program(void *ctx, uint32_t addr, uint32_t word)
 
 static void rf_read(void *ctx, uint32_t addr, uint8_t *dst, uint32_t n)
 {
-    const tpb_ramflash *r = (const tpb_ramflash *)ctx;
+    const tp_lm3s_ramflash *r = (const tp_lm3s_ramflash *)ctx;
     uint32_t in = 0;
     /* only the slots read: elsewhere reads erased (no bus fault) */
     if (addr >= r->lo && addr < r->hi)
@@ -34,7 +35,7 @@ static void rf_read(void *ctx, uint32_t addr, uint8_t *dst, uint32_t n)
         memset(dst + in, 0xFF, n - in);
 }
 
-void tpb_ramflash_init(tpb_ramflash *r, tp_flash_ops *ops, uint32_t lo, uint32_t hi, uint32_t page)
+void tp_lm3s_ramflash_init(tp_lm3s_ramflash *r, tp_flash_ops *ops, uint32_t lo, uint32_t hi, uint32_t page)
 {
     r->lo = lo;
     r->hi = hi;
