@@ -1,12 +1,19 @@
 # SHA-256 and HMAC-SHA256 (firmware/crypto), for images signed with a lab
-# key: the boot loader and a robot image check an HMAC over the image.
+# key: the boot loader and a robot image check an HMAC over the image; and
+# SHA-512 with Ed25519 verification, for images signed with a public key.
 #
 #   make ctest-crypto    tests/crypto/test_*.c under ASan + UBSan, and
-#                        build/crypto/crypto_vectors (the host's cross-check
-#                        runs it: tests/test_crypto_vectors.py) (in make test)
+#                        build/crypto/crypto_vectors, build/crypto/ed25519_vectors
+#                        (the host's cross-checks run them:
+#                        tests/test_crypto_vectors.py, tests/test_ed25519.py)
+#                        (in make test)
 #   make arm-crypto      firmware/crypto/src cross-compiled for the Cortex-M3
 #                        with -Werror: sizes and worst-case stack (in make test
 #                        when arm-none-eabi-gcc is installed)
+#   make qemu-ed25519    tests/crypto/m3_ed25519.c on the Cortex-M3 under QEMU:
+#                        fixed signatures verified (1/0 as expected) with the
+#                        instructions each took, the stack used (in make test
+#                        when qemu-system-arm is installed)
 #   make bench-crypto    SHA-256 and HMAC-SHA256 speed on this machine, -O2
 #                        (in make bench)
 #   make bench-crypto-m3 the same code on the Cortex-M3 under QEMU
@@ -14,14 +21,15 @@
 #                        instructions per block and per MAC, stack used (in
 #                        make bench when qemu-system-arm is installed)
 #
-# For other parts: CRYPTO_SRC, CRYPTO_HDR, CRYPTO_INC.  The fuzz target
-# tests/fuzz/fuzz_crypto.c links CRYPTO_SRC (FUZZ_TARGETS in mk/firmware.mk).
+# For other parts: CRYPTO_SRC, CRYPTO_HDR, CRYPTO_INC.  The fuzz targets
+# tests/fuzz/fuzz_crypto.c and fuzz_ed25519.c link CRYPTO_SRC (FUZZ_TARGETS
+# in mk/firmware.mk).
 
 CRYPTO_SRC     := $(wildcard firmware/crypto/src/*.c)
 CRYPTO_HDR     := $(wildcard firmware/crypto/include/tripatrol/*.h)
 CRYPTO_INC     := -Ifirmware/crypto/include
 CRYPTO_TESTS   := $(patsubst tests/crypto/%.c,build/ctest/crypto/%,$(wildcard tests/crypto/test_*.c))
-CRYPTO_VECTORS := build/crypto/crypto_vectors
+CRYPTO_VECTORS := build/crypto/crypto_vectors build/crypto/ed25519_vectors
 CRYPTO_ARM     := build/arm-crypto
 CRYPTO_ARM_OBJ := $(patsubst firmware/crypto/src/%.c,$(CRYPTO_ARM)/%.o,$(CRYPTO_SRC))
 CRYPTO_CFLAGS  := -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(CRYPTO_INC)
@@ -31,7 +39,14 @@ build/ctest/crypto/%: tests/crypto/%.c $(CRYPTO_SRC) $(CRYPTO_HDR) tests/c/check
 	@echo "CC $@"
 	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< $(CRYPTO_SRC)
 
-$(CRYPTO_VECTORS): tests/crypto/crypto_vectors.c $(CRYPTO_SRC) $(CRYPTO_HDR) mk/crypto.mk
+# (white-box: it includes ed25519.c to reach its static functions)
+build/ctest/crypto/test_ed25519_field: tests/crypto/test_ed25519_field.c firmware/crypto/src/ed25519.c \
+                                       firmware/crypto/src/sha512.c $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< firmware/crypto/src/sha512.c
+
+build/crypto/%: tests/crypto/%.c $(CRYPTO_SRC) $(CRYPTO_HDR) mk/crypto.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) $(CRYPTO_CFLAGS) -o $@ $< $(CRYPTO_SRC)
@@ -45,11 +60,19 @@ $(CRYPTO_ARM)/%.o: firmware/crypto/src/%.c $(CRYPTO_HDR) mk/crypto.mk
 	@mkdir -p $(@D)
 	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) -fstack-usage -fcallgraph-info=su -c -o $@ $<
 
+# what each object costs on the Cortex-M3 (-Os, constants included): the
+# HMAC pair, then SHA-512 and Ed25519 on their own
+CRYPTO_ARM_HMAC := $(CRYPTO_ARM)/sha256.o $(CRYPTO_ARM)/hmac.o
+CRYPTO_ARM_SIZE = $(ARM_SIZE) -t $(1) | tail -1 | \
+    awk '{ printf "$(2) on the Cortex-M3, -Os: text %d (constants included), data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-crypto: $(CRYPTO_ARM_OBJ)
-	@$(ARM_SIZE) -t $(CRYPTO_ARM_OBJ) | tail -1 | \
-	    awk '{ printf "SHA-256 + HMAC-SHA256 on the Cortex-M3, -Os: text %d (constants included), data %d, bss %d bytes\n", $$1, $$2, $$3 }'
-	@set -e; for f in tp_sha256 tp_hmac_sha256_init tp_hmac_sha256_final tp_hmac_sha256; do \
+	@$(call CRYPTO_ARM_SIZE,$(CRYPTO_ARM_HMAC),SHA-256 + HMAC-SHA256)
+	@$(call CRYPTO_ARM_SIZE,$(CRYPTO_ARM)/sha512.o,SHA-512)
+	@$(call CRYPTO_ARM_SIZE,$(CRYPTO_ARM)/ed25519.o,Ed25519 verification)
+	@set -e; for f in tp_sha256 tp_hmac_sha256_init tp_hmac_sha256_final tp_hmac_sha256 \
+	                  tp_sha512 tp_ed25519_verify tp_ed25519_verify_final tp_ed25519_pubkey_ok; do \
 	    out=$$($(PYTHON) tests/arm/stack_usage.py $$f $(CRYPTO_ARM_OBJ:.o=.ci)) || { echo "$$out"; exit 1; }; \
 	    echo "$$out" | sed -n '1s/^/   /p'; \
 	done
@@ -69,10 +92,10 @@ bench-crypto: build/bench/bench_crypto
 
 BENCH_EXTRA += bench-crypto
 
-# the fuzz target (tests/fuzz/fuzz_crypto.c)
-build/fuzz/fuzz_crypto: tests/fuzz/fuzz_crypto.c $(CRYPTO_SRC) $(CRYPTO_HDR)
+# the fuzz targets (tests/fuzz/fuzz_crypto.c, fuzz_ed25519.c)
+build/fuzz/fuzz_crypto build/fuzz/fuzz_ed25519: build/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(CRYPTO_SRC) $(CRYPTO_HDR)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) $(CRYPTO_INC) -o $@ tests/fuzz/fuzz_crypto.c $(CRYPTO_SRC)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(CRYPTO_INC) -o $@ $< $(CRYPTO_SRC)
 
 # ---- the Cortex-M3 under QEMU: instructions per block -----------------------
 CRYPTO_M3      := $(CRYPTO_ARM)/m3_count.elf
@@ -86,16 +109,40 @@ $(CRYPTO_M3): tests/crypto/m3_count.c tests/arm/m3rig.h $(CRYPTO_SRC) $(CRYPTO_H
 	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) -Itests/arm $(CRYPTO_M3_LINK) -o $@ \
 	    tests/crypto/m3_count.c $(CRYPTO_SRC)
 
+# An image run under QEMU with -icount shift=0, its UART on stdout; a
+# non-zero exit (a wrong answer) fails the step.
+#   $(call CRYPTO_QEMU,image,log,step name)
+CRYPTO_QEMU = rc=0; timeout 120 $(QEMU_ARM) -M lm3s6965evb -icount shift=0 -nographic -monitor none \
+    -serial stdio -semihosting-config enable=on,target=native -kernel $(1) > $(2) 2>&1 || rc=$$?; \
+    grep -v 'Timer with period zero' $(2) | tr -d '\r'; \
+    if [ $$rc -ne 0 ]; then echo "$(3): failed ($$rc)"; exit 1; fi
+
 .PHONY: bench-crypto-m3
 ifeq ($(call HAVE,$(QEMU_ARM))$(call HAVE,$(ARM_CC)),yesyes)
 bench-crypto-m3: $(CRYPTO_M3)
-	@rc=0; timeout 60 $(QEMU_ARM) -M lm3s6965evb -icount shift=0 -nographic -monitor none \
-	    -serial stdio -semihosting-config enable=on,target=native -kernel $< \
-	    > $(CRYPTO_ARM)/qemu.log 2>&1 || rc=$$?; \
-	    grep -v 'Timer with period zero' $(CRYPTO_ARM)/qemu.log | tr -d '\r'; \
-	    if [ $$rc -ne 0 ]; then echo "bench-crypto-m3: failed ($$rc)"; exit 1; fi
+	@$(call CRYPTO_QEMU,$<,$(CRYPTO_ARM)/qemu.log,bench-crypto-m3)
 else
 bench-crypto-m3:
 	$(call SKIP,SHA-256 on the Cortex-M3 under QEMU,qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi)
 endif
 BENCH_EXTRA += bench-crypto-m3
+
+# ---- Ed25519 on the Cortex-M3 under QEMU: verdicts, instructions, stack -----
+# (the 32 KB message's signature in m3_ed25519.c was made on the host with
+# `cryptography`, the key's seed SHA-256 of the phrase the file names)
+CRYPTO_M3_ED := $(CRYPTO_ARM)/m3_ed25519.elf
+
+$(CRYPTO_M3_ED): tests/crypto/m3_ed25519.c tests/arm/m3rig.h $(CRYPTO_SRC) $(CRYPTO_HDR) tests/arm/lm3s.ld mk/crypto.mk
+	@mkdir -p $(@D)
+	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) -Itests/arm $(CRYPTO_M3_LINK) -o $@ \
+	    tests/crypto/m3_ed25519.c $(CRYPTO_SRC)
+
+.PHONY: qemu-ed25519
+ifeq ($(call HAVE,$(QEMU_ARM))$(call HAVE,$(ARM_CC)),yesyes)
+qemu-ed25519: $(CRYPTO_M3_ED)
+	@$(call CRYPTO_QEMU,$<,$(CRYPTO_ARM)/qemu-ed25519.log,qemu-ed25519)
+else
+qemu-ed25519:
+	$(call SKIP,Ed25519 on the Cortex-M3 under QEMU,qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi)
+endif
+TEST_EXTRA += qemu-ed25519

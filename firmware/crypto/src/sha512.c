@@ -69,14 +69,18 @@ static void sha5_store64(uint8_t *p, uint64_t v)
         p[i] = (uint8_t)(v >> (56 - 8 * i));
 }
 
-/* one 128-byte block into the hash value (section 6.4.2) */
+/* one 128-byte block into the hash value (section 6.4.2).  The working
+ * variables a..h stay where they are in s[] and the names move instead:
+ * in round t, a is s[-t mod 8], b the next, and so on, so a round writes
+ * two words (the new a and e) rather than shifting eight. */
 static void sha5_block(uint64_t h[8], const uint8_t *p)
 {
     uint64_t w[16], s[8];
     unsigned t, i;
+#define SV(n) s[((n) - t) & 7u]
     memcpy(s, h, sizeof s);
     for (t = 0; t < 80; t++) {
-        uint64_t x, t1, t2, a = s[0], e = s[4];
+        uint64_t x, t1, t2, a = SV(0), e = SV(4);
         if (t < 16) {
             x = sha5_load64(p + 8 * t);
         } else {
@@ -86,16 +90,14 @@ static void sha5_block(uint64_t h[8], const uint8_t *p)
                 (ROTR64(w15, 1) ^ ROTR64(w15, 8) ^ (w15 >> 7)) + w[t & 15u];
         }
         w[t & 15u] = x;
-        t1 = s[7] + (ROTR64(e, 14) ^ ROTR64(e, 18) ^ ROTR64(e, 41)) + ((e & s[5]) ^ (~e & s[6])) +
+        t1 = SV(7) + (ROTR64(e, 14) ^ ROTR64(e, 18) ^ ROTR64(e, 41)) + ((e & SV(5)) ^ (~e & SV(6))) +
              sha5_k[t] + x;
-        t2 = (ROTR64(a, 28) ^ ROTR64(a, 34) ^ ROTR64(a, 39)) + ((a & s[1]) ^ (a & s[2]) ^ (s[1] & s[2]));
-        /* the working variables a..h move down one: a loop, not eight
-         * assignments, keeps the code short on a 32-bit machine */
-        for (i = 7; i > 0; i--)
-            s[i] = s[i - 1];
-        s[4] += t1;
-        s[0] = t1 + t2;
+        t2 = (ROTR64(a, 28) ^ ROTR64(a, 34) ^ ROTR64(a, 39)) + ((a & SV(1)) ^ (a & SV(2)) ^ (SV(1) & SV(2)));
+        SV(3) += t1;      /* the next round's e */
+        SV(7) = t1 + t2;  /* the next round's a */
     }
+#undef SV
+    /* 80 rounds turn the names a whole number of times: a is s[0] again */
     for (i = 0; i < 8; i++)
         h[i] += s[i];
 }
