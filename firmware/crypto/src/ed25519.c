@@ -24,13 +24,10 @@ typedef struct ed_pt {
     ed_fe x, y, z, t;
 } ed_pt;
 
-/* d = -121665/121666, 2d, sqrt(-1) = 2^((p-1)/4), all mod p */
+/* d = -121665/121666 and sqrt(-1) = 2^((p-1)/4), mod p */
 static const uint32_t ed_d[8] = {
     0x135978A3u, 0x75EB4DCAu, 0x4141D8ABu, 0x00700A4Du,
     0x7779E898u, 0x8CC74079u, 0x2B6FFE73u, 0x52036CEEu};
-static const uint32_t ed_2d[8] = {
-    0x26B2F159u, 0xEBD69B94u, 0x8283B156u, 0x00E0149Au,
-    0xEEF3D130u, 0x198E80F2u, 0x56DFFCE7u, 0x2406D9DCu};
 static const uint32_t ed_sqrtm1[8] = {
     0x4A0EA0B0u, 0xC4EE1B27u, 0xAD2FE478u, 0x2F431806u,
     0x3DFBD7A7u, 0x2B4D0099u, 0x4FC1DF0Bu, 0x2B832480u};
@@ -84,13 +81,19 @@ static void ed_load8(uint32_t r[8], const uint8_t s[32])
 
 /* ---- the field ---------------------------------------------------------------- */
 
-/* r + c * 2^256, folded: 2^256 = 38 (mod p); c < 2^26 */
+/* r + c * 2^256, folded: 2^256 = 38 (mod p); c < 2^26.  The carry of
+ * 38c seldom runs past a word or two: stop where it ends. */
 static void fe_fold(ed_fe r, uint32_t c)
 {
     while (c) {
-        ed_fe w = {0};
-        w[0] = 38u * c;
-        c = ed_add8(r, r, w);
+        uint64_t s = (uint64_t)38u * c;
+        unsigned i;
+        for (i = 0; i < 8 && s; i++) {
+            s += r[i];
+            r[i] = (uint32_t)s;
+            s >>= 32;
+        }
+        c = (uint32_t)s; /* a carry out of the top word: 2^256 again */
     }
 }
 
@@ -99,30 +102,45 @@ static void fe_add(ed_fe r, const ed_fe a, const ed_fe b)
     fe_fold(r, ed_add8(r, a, b));
 }
 
-/* a borrow left a - b + 2^256, which is 38 too many (mod p) */
+/* a borrow left a - b + 2^256, which is 38 too many (mod p): take 38
+ * off, as far as its borrow runs (again if it runs out of the top) */
 static void fe_sub(ed_fe r, const ed_fe a, const ed_fe b)
 {
-    static const uint32_t w38[8] = {38u};
     uint32_t borrow = ed_sub8(r, a, b);
-    while (borrow)
-        borrow = ed_sub8(r, r, w38);
+    while (borrow) {
+        uint32_t take = 38u;
+        unsigned i;
+        for (i = 0; i < 8 && take; i++) {
+            uint32_t x = r[i];
+            r[i] = x - take;
+            take = x < take;
+        }
+        borrow = take;
+    }
 }
 
 static void fe_neg(ed_fe r, const ed_fe a)
 {
-    static const uint32_t zero[8] = {0};
+    ed_fe zero = {0};
     fe_sub(r, zero, a);
 }
 
 /* r = a b; r may be a or b.  Rows of a[i] b[j] + t + carry, each below
- * 2^64 exactly ((2^32-1)^2 + 2 (2^32-1) = 2^64 - 1). */
+ * 2^64 exactly ((2^32-1)^2 + 2 (2^32-1) = 2^64 - 1).  The first row has
+ * no t to add: its own loop spares zeroing t (a memset was a quarter of
+ * the time). */
 static void fe_mul(ed_fe r, const ed_fe a, const ed_fe b)
 {
     uint32_t t[16];
-    uint64_t c;
+    uint64_t c = 0;
     unsigned i, j;
-    memset(t, 0, sizeof t);
-    for (i = 0; i < 8; i++) {
+    for (j = 0; j < 8; j++) {
+        c += (uint64_t)a[0] * b[j];
+        t[j] = (uint32_t)c;
+        c >>= 32;
+    }
+    t[8] = (uint32_t)c;
+    for (i = 1; i < 8; i++) {
         c = 0;
         for (j = 0; j < 8; j++) {
             c += (uint64_t)a[i] * b[j] + t[i + j];
@@ -231,7 +249,8 @@ static void ed_add(ed_pt *r, const ed_pt *p, const ed_pt *q)
     fe_add(e, q->y, q->x);
     fe_mul(b, b, e);           /* B = (Y1+X1)(Y2+X2) */
     fe_mul(c, p->t, q->t);
-    fe_mul(c, c, ed_2d);       /* C = T1 2d T2 */
+    fe_mul(c, c, ed_d);
+    fe_add(c, c, c);           /* C = T1 2d T2 (d doubled: a constant 2d costs 32 bytes) */
     fe_mul(d, p->z, q->z);
     fe_add(d, d, d);           /* D = 2 Z1 Z2 */
     fe_sub(e, b, a);           /* E = B - A */
