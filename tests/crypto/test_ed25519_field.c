@@ -182,6 +182,40 @@ static void test_the_base_point(void)
     CHECK_EQ(ed_pubkey(&q, b_enc, &t), 1);
 }
 
+/* ed_decode's own rules (RFC 8032 5.1.3), apart from the small-order one
+ * ed_pubkey adds, which would hide some of them: x = 0 comes only with
+ * the identity and the point of order 2. */
+static void test_decoding_rules(void)
+{
+    uint8_t s[32];
+    ed_pt q, tmp;
+    memset(s, 0, sizeof s);
+    s[0] = 1;                       /* (0, 1) */
+    CHECK_EQ(ed_decode(&q, s), 1);
+    CHECK(fe_iszero(q.x));
+    s[31] = 0x80;                   /* x = 0 with the sign bit */
+    CHECK_EQ(ed_decode(&q, s), 0);
+    memset(s, 0xFF, sizeof s);
+    s[0] = 0xEC;
+    s[31] = 0x7F;                   /* (0, -1) */
+    CHECK_EQ(ed_decode(&q, s), 1);
+    s[31] = 0xFF;
+    CHECK_EQ(ed_decode(&q, s), 0);
+    s[0] = 0xEE;
+    s[31] = 0x7F;                   /* y = p + 1: the identity, not canonical */
+    CHECK_EQ(ed_decode(&q, s), 0);
+    s[0] = 0xF0;                    /* y = p + 3 (y = 3 is on the curve) */
+    CHECK_EQ(ed_decode(&q, s), 0);
+    memset(s, 0, sizeof s);
+    s[0] = 3;
+    CHECK_EQ(ed_decode(&q, s), 1);
+    s[31] = 0x80;
+    CHECK_EQ(ed_decode(&q, s), 1);
+    CHECK_EQ(ed_pubkey(&q, s, &tmp), 1); /* and not of small order */
+    s[0] = 2;                       /* y = 2: not on the curve */
+    CHECK_EQ(ed_decode(&q, s), 0);
+}
+
 static void le32(uint8_t *out, const char *hex)
 {
     unsigned i;
@@ -234,6 +268,7 @@ int main(void)
     RUN(test_carries_and_borrows_through_every_word);
     RUN(test_inverses);
     RUN(test_the_base_point);
+    RUN(test_decoding_rules);
     RUN(test_scalar_reduction);
     return check_report("test_ed25519_field");
 }

@@ -407,6 +407,30 @@ def crypto_seeds():
     }
 
 
+# ---- Ed25519 (tests/fuzz/fuzz_ed25519.c's layout) ----
+
+def ed25519_seeds():
+    """Inputs of fuzz_ed25519: [mode | pieces << 4, piece lengths, ...]:
+    RFC 8032's TEST 1 and TEST 3 raw (mode 0), TEST SHA(abc) unchanged and
+    with a bit of R, of the key and of the message changed (mode 1), with
+    S + 3L (mode 2)."""
+    t1 = bytes.fromhex("e5564300c360ac729086e2cc806e828a84877f1eb8e5d974d873e065224901555fb8821590a33bac"
+                       "c61e39701cf9b46bd25bf5f0595bbe24655141438e7a100b"
+                       "d75a980182b10ab7d54bfed3c964073a0ee172f3daa62325af021a68f707511a")
+    t3 = bytes.fromhex("6291d657deec24024827e69c3abe01a30ce548a284743a445e3680d7db5ac3ac18ff9b538d16f290"
+                       "ae67f760984dc6594a7c15e9716ed28dc027beceea1ec40a"
+                       "fc51cd8e6218a1a38da47ed00230f0580816ed13ba3303ac5deb911548908025af82")
+    return {
+        "test1": bytes([0]) + t1,
+        "test3-pieces": bytes([0x20, 1, 0]) + t3,
+        "abc": bytes([0x31, 7, 60, 1, 0xFF, 0xFF]),
+        "abc-r-bit": bytes([0x01, 0x00, 0x05]),
+        "abc-key-bit": bytes([0x01, 0x02, 0x10]),
+        "abc-msg-bit": bytes([0x11, 32, 0x04, 0x00]),
+        "abc-s-plus-3l": bytes([0x02, 2]),
+    }
+
+
 # ---- the re-flash decoder (tests/fuzz/fuzz_rlnc.c's layout) ----
 
 def rlnc_seeds():
@@ -480,7 +504,7 @@ def main():
     for sub, seeds in (("wire", wire), ("node", n), ("frame", frame_seeds()),
                        ("logrec", lr), ("logcan", logcan_seeds()), ("snapshot", snaps),
                        ("boot", boot_seeds()), ("crypto", crypto_seeds()),
-                       ("rlnc", rlnc_seeds())):
+                       ("ed25519", ed25519_seeds()), ("rlnc", rlnc_seeds())):
         d = os.path.join(HERE, "corpus", sub)
         os.makedirs(d, exist_ok=True)
         for name, data in seeds.items():
