@@ -20,11 +20,12 @@
  * whose bytes are not exactly those of [S]B - [k]A (so a non-canonical R
  * never verifies), a message longer than SHA-512 counts, a context already
  * finished.  The check is cofactorless, [S]B = R + [k]A, as OpenSSL's
- * (docs: firmware/crypto/README.md).
+ * (docs/FLASHING.md, "The Ed25519 verifier").
  *
- * Portable C99: no allocation, no globals, a bounded stack (about 1.3 KB
- * on the Cortex-M3 for tp_ed25519_verify).  Not constant time: every input
- * of a verification is public.
+ * Portable C99: no allocation, no globals, a bounded stack (on the
+ * Cortex-M3 at most 1,560 bytes for tp_ed25519_verify, 1,248 for
+ * tp_ed25519_verify_final with the context elsewhere).  Not constant time:
+ * every input of a verification is public.
  */
 #ifndef TRIPATROL_ED25519_H
 #define TRIPATROL_ED25519_H
