@@ -4,7 +4,7 @@
  * Field elements mod p = 2^255 - 19 are eight 32-bit words, little-endian,
  * holding any value below 2^256 that is congruent to the element (reduced
  * to [0, p) only to be compared or encoded): a product is 64 32x32->64
- * multiplies (the Cortex-M3's UMULL/UMLAL) in two short loops, and since
+ * multiplies (the Cortex-M3's UMULL/UMLAL) in short loops, and since
  * 2^256 = 38 (mod p) its high half folds onto the low one with one more
  * multiply per word.  Loops rather than unrolled code, and the same few
  * word routines for the field and the scalars, keep the code small; the
