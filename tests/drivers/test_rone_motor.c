@@ -28,6 +28,7 @@
 
 /* ---- the simulated processor ---------------------------------------------- */
 
+static unsigned long W_accesses(void);
 static unsigned g_depth;
 static unsigned long g_irq_at;   /* raise the interrupt at this access (0: none) */
 static void (*g_irq)(void);      /* what it runs */
@@ -46,8 +47,11 @@ static void take_irq(void)
     g_in_irq = 0;
 }
 
+/* An interrupt due may also be taken right before the mask takes hold. */
 uint32_t tp_rmm_lock(void)
 {
+    if (g_depth == 0 && g_irq != NULL && g_irq_at != 0 && W_accesses() + 1 >= g_irq_at && !g_in_irq)
+        take_irq();
     g_depth++;
     return 0;
 }
@@ -82,11 +86,17 @@ typedef struct world {
 
 static world W;
 
+static unsigned long W_accesses(void)
+{
+    return W.regs.accesses;
+}
+
 /* What the other drivers of the board left in the shared registers. */
 #define OTHER_ENABLE 0x10u /* PWM4: the IR carrier */
 #define OTHER_GEN2_LOAD 658u
 #define OTHER_GEN2_CMPA 329u
 #define OTHER_GEN2_GENA 0xB0u
+#define OTHER_GEN2_T 300u /* its counter, running */
 #define OTHER_GPIOB 0xDCu /* PB2..PB4, PB6, PB7 */
 #define OTHER_GPIOC 0x2Fu /* PC0..PC3, PC5 */
 #define OTHER_GPIOE 0x03u /* PE0, PE1 */
@@ -108,6 +118,7 @@ static void world_init(world *w)
     w->regs.gen[2].cmpa = OTHER_GEN2_CMPA;
     w->regs.gen[2].gena = OTHER_GEN2_GENA;
     w->regs.gen[2].dirty = 1;
+    w->regs.gen[2].t = OTHER_GEN2_T;
     w->regs.gpio[1].afsel = w->regs.gpio[1].den = OTHER_GPIOB;
     w->regs.gpio[2].afsel = w->regs.gpio[2].den = OTHER_GPIOC;
     w->regs.gpio[4].afsel = w->regs.gpio[4].den = OTHER_GPIOE;
@@ -468,6 +479,10 @@ static void test_init_registers(void)
     }
     for (int n = 0; n < 4; n++)
         CHECK_EQ(tp_rmm_high(&W.regs, n), 0);
+    for (int g = 0; g < 2; g++) { /* compares parked inside 1..LOAD-1 */
+        CHECK_EQ(W.regs.gen[g].cmpa, 1135);
+        CHECK_EQ(W.regs.gen[g].cmpb, 1135);
+    }
     /* outputs 0..3 enabled, the IR carrier's untouched; generator 2 untouched */
     CHECK_EQ(W.regs.pwm_enable, 0xFu | OTHER_ENABLE);
     CHECK_EQ(W.regs.pwm_invert, 0);
@@ -475,6 +490,7 @@ static void test_init_registers(void)
     CHECK_EQ(W.regs.gen[2].load, OTHER_GEN2_LOAD);
     CHECK_EQ(W.regs.gen[2].cmpa, OTHER_GEN2_CMPA);
     CHECK_EQ(W.regs.gen[2].gena, OTHER_GEN2_GENA);
+    CHECK_EQ(W.regs.gen[2].t, OTHER_GEN2_T); /* not restarted by the sync */
     /* pins: PF0, PG1, PB0, PB1 (PWM), PC4, PC6, PE2, PE3 (QEI): function
      * and digital enable; every other pin as the others left it */
     CHECK_EQ(W.regs.gpio[5].afsel, 0x01u);
@@ -966,6 +982,248 @@ static void test_square_path(void)
            g_pose_worst_mm, g_pose_worst_mrad, hypot(W.bot.x, W.bot.y), W.ms);
 }
 
+
+/* Both position counters cross their 16-bit wrap (0xFFFF -> 0 driving
+ * forward, 0 -> 0xFFFF backward): speeds and odometry do not notice. */
+static void test_counter_wrap(void)
+{
+    for (int dir = 1; dir >= -1; dir -= 2) {
+        uint32_t start = dir > 0 ? 0xFFFFu - 300u : 300u;
+        int32_t ml, mr, worst = 0;
+        tp_rone_pose p;
+        world_init(&W);
+        W.regs.qei[0].pos = W.regs.qei[1].pos = start;
+        tp_rone_motor_init(&W.mot);
+        for (long t = 0; t < 2000; t++) {
+            wheels_for(1, 150 * dir, 150 * dir);
+            tp_rone_motor_speeds(&W.mot, &ml, &mr);
+            worst = abs(ml) > worst ? abs(ml) : worst;
+            worst = abs(mr) > worst ? abs(mr) : worst;
+        }
+        wheels_for(1000, 0, 0);
+        /* the counters did wrap: about 4,700 counts each from 300 short of it */
+        if (dir > 0) {
+            CHECK(W.regs.qei[0].pos < 0x8000u && W.regs.qei[0].pos > 4000u);
+            CHECK(W.regs.qei[1].pos < 0x8000u && W.regs.qei[1].pos > 4000u);
+        } else {
+            CHECK(W.regs.qei[0].pos > 0x8000u && W.regs.qei[0].pos < 0xFFFFu - 4000u);
+            CHECK(W.regs.qei[1].pos > 0x8000u && W.regs.qei[1].pos < 0xFFFFu - 4000u);
+        }
+        /* no spike: a wrong unwrap would read +-2^16 counts, 256,000 mm/s;
+         * the 150 mm/s start overshoots to about 172 */
+        CHECK(worst <= 200);
+        pose_now(&p);
+        CHECK(fabs(p.x_mm - W.bot.x) <= 1.0);
+        CHECK(abs(p.y_mm) <= 1);
+        CHECK(fabs(W.bot.x - 300.0 * dir) <= 25.0); /* 2 s at 150 mm/s, with the ramps */
+    }
+}
+
+/* A command not repeated: the wheels are driven for 1.92 s, then coast. */
+static void test_command_timeout(void)
+{
+    long last_driven = -1, c0, c1;
+    world_start(&W);
+    CHECK_EQ(tp_rone_motor_wheels(&W.mot, 150, 150), 0);
+    for (long t = 0; t < 4000; t++) {
+        if (!lines_all_zero())
+            last_driven = W.ms;
+        world_ms(&W);
+    }
+    /* taken at the first period (16 ms), 120 periods of 16 ms from then:
+     * the last driven millisecond between 1.90 and 1.94 s */
+    CHECK(last_driven >= 1900 && last_driven <= 1936);
+    CHECK_EQ(W.mot.motion.timeouts, 1);
+    CHECK(W.bot.w[0].v == 0.0 && W.bot.w[1].v == 0.0);
+    c0 = W.bot.w[0].counts;
+    c1 = W.bot.w[1].counts;
+    world_run(&W, 1000);
+    CHECK(W.bot.w[0].counts == c0 && W.bot.w[1].counts == c1);
+    /* repeated every 1.5 s it holds: still moving after 5 s */
+    world_start(&W);
+    for (long t = 0; t < 5000; t++) {
+        if (t % 1500 == 0)
+            CHECK_EQ(tp_rone_motor_wheels(&W.mot, 150, 150), 0);
+        world_ms(&W);
+    }
+    CHECK(W.bot.w[0].v > 140.0 && W.bot.w[1].v > 140.0);
+    CHECK_EQ(W.mot.motion.timeouts, 0);
+    printf("   time-out: the last driven millisecond %ld after the only command\n", last_driven);
+}
+
+/* ---- the stop, from an interrupt in the middle of a period's update ------- */
+
+static int g_mixed; /* observations with some lines stopped and others not */
+
+static void isr_stop(void)
+{
+    tp_rone_motor_stop(&W.mot);
+}
+
+static void isr_tick(void)
+{
+    tp_rone_motor_tick(&W.mot);
+}
+
+/* At every unmasked access: the four lines are all driven or all at 0,
+ * never some of each ("at once"). */
+static void observe_lines(void)
+{
+    int zero = 0;
+    for (int n = 0; n < 4; n++)
+        zero += tp_rmm_high(&W.regs, n) == 0;
+    if (zero != 0 && zero != 4)
+        g_mixed++;
+}
+
+/* Bring the world to the millisecond before a controller period. */
+static void to_period_edge(void)
+{
+    while (W.mot.ms != TP_RONE_PERIOD_MS - 1u)
+        wheels_for(1, 150, 150);
+}
+
+static void test_stop_from_interrupt(void)
+{
+    unsigned long per_period;
+    /* how many register accesses a period makes */
+    world_start(&W);
+    wheels_for(1000, 150, 150);
+    to_period_edge();
+    per_period = W.regs.accesses;
+    world_ms(&W);
+    per_period = W.regs.accesses - per_period;
+    CHECK_EQ(per_period, 10); /* two positions read, four compares and four action registers */
+
+    for (unsigned long k = 0; k < per_period; k++) {
+        tp_rone_pose p;
+        long c0, c1;
+        world_start(&W);
+        wheels_for(1000, 150, 150);
+        CHECK(!lines_all_zero());
+        to_period_edge();
+        g_mixed = 0;
+        g_observe = observe_lines;
+        g_irq = isr_stop;
+        g_irq_at = W.regs.accesses + 1 + k; /* before the period's k-th access */
+        world_ms(&W);
+        CHECK_EQ(g_irq_runs, 1);
+        CHECK(W.mot.stopped);
+        CHECK(lines_all_zero()); /* at once: action registers act immediately */
+        /* the period's writes after the stop did not bring a line back,
+         * then or later; commands are refused; the robot coasts to rest
+         * and the odometry follows it */
+        for (long t = 0; t < 800; t++) {
+            if (t % 100 == 0)
+                CHECK_EQ(tp_rone_motor_wheels(&W.mot, 150, 150), -1);
+            world_ms(&W);
+            CHECK(lines_all_zero());
+        }
+        g_observe = NULL;
+        CHECK_EQ(g_mixed, 0);
+        CHECK(W.bot.w[0].v == 0.0 && W.bot.w[1].v == 0.0);
+        CHECK_EQ(W.mot.stats.refused, 8);
+        c0 = W.bot.w[0].counts;
+        c1 = W.bot.w[1].counts;
+        world_run(&W, 500);
+        CHECK(W.bot.w[0].counts == c0 && W.bot.w[1].counts == c1);
+        drive_for((16 - W.ms % 16) % 16, 0, 0);
+        pose_now(&p);
+        CHECK(fabs(p.x_mm - W.bot.x) <= 1.0);
+        CHECK_EQ(W.mot.motion.wheel[0].integ, 0);
+        /* resumed, it drives again on the next command */
+        tp_rone_motor_resume(&W.mot);
+        wheels_for(1000, 150, 150);
+        CHECK(W.bot.w[0].v > 130.0 && W.bot.w[1].v > 130.0);
+        CHECK_EQ(tp_rmm_misuse_total(&W.regs), 0);
+    }
+
+    /* the other way round: the tick's period comes right after a stop made
+     * from the main loop (held off by its mask): it writes nothing back */
+    world_start(&W);
+    wheels_for(1000, 150, 150);
+    to_period_edge();
+    g_irq = isr_tick;
+    g_irq_at = W.regs.accesses + 1;
+    tp_rone_motor_stop(&W.mot);
+    CHECK_EQ(g_irq_runs, 1); /* taken at the stop's unmask */
+    CHECK(lines_all_zero());
+    world_run(&W, 100);
+    CHECK(lines_all_zero());
+
+    /* a command sent before the stop is not taken after a resume */
+    world_start(&W);
+    wheels_for(1000, 150, 150);
+    to_period_edge();
+    world_ms(&W); /* a period just ran */
+    CHECK_EQ(tp_rone_motor_wheels(&W.mot, 300, 300), 0);
+    tp_rone_motor_stop(&W.mot);
+    world_run(&W, 500);
+    tp_rone_motor_resume(&W.mot);
+    world_run(&W, 500);
+    CHECK(lines_all_zero());
+    CHECK_EQ(W.mot.motion.wheel[0].goal, 0);
+
+    /* before init there is nothing to stop: no register is touched */
+    world_init(&W);
+    tp_rone_motor_stop(&W.mot);
+    CHECK_EQ(W.regs.accesses, 0);
+}
+
+/* Braking (both lines at 99 %) stops sooner than coasting. */
+static void test_brake(void)
+{
+    double coast_mm, brake_mm, t0;
+    long coast_ms = 0, brake_ms = 0;
+    world_start(&W);
+    wheels_for(1000, 300, 300);
+    t0 = W.bot.w[0].travel_um;
+    tp_rone_motor_stop(&W.mot);
+    while (W.bot.w[0].v != 0.0 && coast_ms < 2000) {
+        world_ms(&W);
+        coast_ms++;
+    }
+    coast_mm = (W.bot.w[0].travel_um - t0) / 1000.0;
+
+    world_start(&W);
+    wheels_for(1000, 300, 300);
+    to_period_edge();
+    CHECK_EQ(tp_rone_motor_brake(&W.mot), 0);
+    t0 = W.bot.w[0].travel_um;
+    while (W.bot.w[0].v != 0.0 && brake_ms < 2000) {
+        world_ms(&W);
+        brake_ms++;
+    }
+    brake_mm = (W.bot.w[0].travel_um - t0) / 1000.0;
+    for (int n = 0; n < 4; n++)
+        CHECK_EQ(tp_rmm_high(&W.regs, n), 2248);
+    CHECK(brake_mm < 0.7 * coast_mm);
+    CHECK(brake_ms < coast_ms);
+    /* it times out to coasting like any command */
+    world_run(&W, 2000);
+    CHECK(lines_all_zero());
+    printf("   from 300 mm/s: braking stops in %ld ms and %.1f mm, coasting in %ld ms and %.1f mm\n", brake_ms,
+           brake_mm, coast_ms, coast_mm);
+}
+
+static void test_pose_reset(void)
+{
+    tp_rone_pose p;
+    world_start(&W);
+    wheels_for(1000, 150, 150);
+    wheels_for(500, 0, 0);
+    pose_now(&p);
+    CHECK(p.x_mm > 100);
+    tp_rone_motor_pose_reset(&W.mot);
+    pose_now(&p);
+    CHECK(p.x_mm == 0 && p.y_mm == 0 && p.theta_mrad == 0);
+    CHECK(p.odometer_mm > 100); /* kept */
+    drive_for(1000, 0, 1000);
+    drive_for(500, 0, 0);
+    pose_now(&p);
+    CHECK(p.theta_mrad > 900 && abs(p.x_mm) <= 1);
+}
+
 int main(void)
 {
     RUN(test_drive_law);
@@ -989,5 +1247,10 @@ int main(void)
     RUN(test_ramp_limit);
     RUN(test_clamp);
     RUN(test_square_path);
+    RUN(test_counter_wrap);
+    RUN(test_command_timeout);
+    RUN(test_stop_from_interrupt);
+    RUN(test_brake);
+    RUN(test_pose_reset);
     return check_report("test_rone_motor");
 }

@@ -89,14 +89,15 @@ void tp_rone_motor_init(tp_rone_motor *m)
     m->stats.refused = 0;
     m->stats.stops = 0;
 
-    /* the PWM clock is the system clock; clocks on, then a read for the
-     * few cycles a peripheral needs before its first access */
+    /* the PWM clock is the system clock; then the clocks: a peripheral
+     * needs a few cycles after its gate opens, which the RCGC2 accesses
+     * between the PWM/QEI gates and their first use give (and the GPIO
+     * ports are touched much later) */
     WR(TP_RONE_SYSCTL_RCC, RD(TP_RONE_SYSCTL_RCC) & ~TP_RONE_RCC_USEPWMDIV);
     rmr_set_bits(TP_RONE_SYSCTL_RCGC0, TP_RONE_RCGC0_PWM | TP_RONE_RCGC0_QEI0 | TP_RONE_RCGC0_QEI1);
     rmr_set_bits(TP_RONE_SYSCTL_RCGC2, TP_RONE_RCGC2_GPIO(1) | TP_RONE_RCGC2_GPIO(2) |
                                            TP_RONE_RCGC2_GPIO(4) | TP_RONE_RCGC2_GPIO(5) |
                                            TP_RONE_RCGC2_GPIO(6));
-    (void)RD(TP_RONE_SYSCTL_RCGC2);
 
     /* generators first (every line low), then the pins */
     rmr_gen_init(GEN0);
