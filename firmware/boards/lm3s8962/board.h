@@ -8,6 +8,9 @@
  *   BOARD_RADIO=0/1       the nRF24L01 on SSI0 (default 1, 0 under QEMU)
  *   BOARD_CAN=0/1         the CAN log sink on CAN0 beside UART0 (default 1,
  *                         0 under QEMU): every record goes to both
+ *   BOARD_MOTORS=0/1      the motor driver (motion.c, firmware/drivers/
+ *                         rone_motor; default 1, 0 under QEMU, which models
+ *                         neither the PWM nor the QEI)
  *   BOARD_ROLE            TP_ROLE_MAPPING (default) or TP_ROLE_PATROLLER
  *   BOARD_IR_SLOTS, BOARD_RADIO_SLOTS  the receive queues (16, 32)
  *   BOARD_DEFAULT_ID      the id when the MAC registers are unprogrammed (1)
@@ -50,6 +53,9 @@
 #endif
 #ifndef BOARD_CAN
 #define BOARD_CAN (!BOARD_QEMU)
+#endif
+#ifndef BOARD_MOTORS
+#define BOARD_MOTORS (!BOARD_QEMU)
 #endif
 #ifndef BOARD_ROLE
 #define BOARD_ROLE TP_ROLE_MAPPING

@@ -73,6 +73,7 @@ static void board_tick(void *ctx)
 {
     if (patrolling)
         tp_lm3s_rounds_tick((tp_lm3s_rounds *)ctx);
+    board_motors_tick(); /* the motor driver's 1 ms tick (motion.h) */
 }
 
 static int board_beacon_out(void *ctx, const uint8_t *data, uint8_t len)
