@@ -17,8 +17,8 @@
  * between driving (only the reverse line high) and braking (both high);
  * d < 0 is the mirror image; d = 0 puts both lines low (coast); a brake is
  * both lines at 99 %.  Every "100 %" is clamped to 99 % of the period, as
- * the r-one's own firmware does (a compare at the counter's turning point
- * is ill-defined on this PWM, see rone_motor.c).
+ * the r-one's own firmware does (a full period would put the compare at
+ * the counter's turning point, where this PWM is ill-defined: rone_motor.h).
  *
  * The controller, every TP_RONE_PERIOD_MS: the measured speed is the
  * period's count difference (62.5 um / 16 ms = 3.9 mm/s per count); the

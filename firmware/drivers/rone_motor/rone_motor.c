@@ -76,6 +76,8 @@ static void rmr_qei_init(uint32_t base, uint32_t swap)
 
 void tp_rone_motor_init(tp_rone_motor *m)
 {
+    uint32_t rcc;
+
     tp_rone_motion_init(&m->motion);
     m->cmd = 0;
     m->cmd_kind = TP_RONE_MODE_VELOCITY;
@@ -93,7 +95,9 @@ void tp_rone_motor_init(tp_rone_motor *m)
      * needs a few cycles after its gate opens, which the RCGC2 accesses
      * between the PWM/QEI gates and their first use give (and the GPIO
      * ports are touched much later) */
-    WR(TP_RONE_SYSCTL_RCC, RD(TP_RONE_SYSCTL_RCC) & ~TP_RONE_RCC_USEPWMDIV);
+    rcc = RD(TP_RONE_SYSCTL_RCC);
+    if (rcc & TP_RONE_RCC_USEPWMDIV) /* RCC holds the PLL's set-up: written only if need be */
+        WR(TP_RONE_SYSCTL_RCC, rcc & ~TP_RONE_RCC_USEPWMDIV);
     rmr_set_bits(TP_RONE_SYSCTL_RCGC0, TP_RONE_RCGC0_PWM | TP_RONE_RCGC0_QEI0 | TP_RONE_RCGC0_QEI1);
     rmr_set_bits(TP_RONE_SYSCTL_RCGC2, TP_RONE_RCGC2_GPIO(1) | TP_RONE_RCGC2_GPIO(2) |
                                            TP_RONE_RCGC2_GPIO(4) | TP_RONE_RCGC2_GPIO(5) |

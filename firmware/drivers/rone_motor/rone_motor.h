@@ -47,8 +47,9 @@
  * through TP_RONE_MOTOR_LOCK() / TP_RONE_MOTOR_UNLOCK(state); a build may
  * define them (the host test points them at a register model).
  *
- * RAM: sizeof(tp_rone_motor), 104 bytes on the Cortex-M3; no other
- * state.
+ * RAM: sizeof(tp_rone_motor), 96 bytes on the Cortex-M3; no other
+ * state.  A stop before tp_rone_motor_init touches no register (nothing
+ * is driven yet) and is not remembered by it.
  */
 #ifndef TRIPATROL_RONE_MOTOR_H
 #define TRIPATROL_RONE_MOTOR_H
