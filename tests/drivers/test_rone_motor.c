@@ -26,10 +26,20 @@
 #define CLOCKS_PER_MS 50000u
 #define SUBSTEPS 4
 
+/* ---- the world: registers, robot, driver ----------------------------------- */
+
+typedef struct world {
+    tp_rone_model regs;
+    tp_robot bot;
+    tp_rone_motor mot;
+    long ms;
+} world;
+
+static world W;
+
 /* ---- the simulated processor ---------------------------------------------- */
 
-static unsigned long W_accesses(void);
-static unsigned g_depth;
+static unsigned g_depth;         /* mask nesting */
 static unsigned long g_irq_at;   /* raise the interrupt at this access (0: none) */
 static void (*g_irq)(void);      /* what it runs */
 static int g_in_irq;
@@ -50,7 +60,7 @@ static void take_irq(void)
 /* An interrupt due may also be taken right before the mask takes hold. */
 uint32_t tp_rmm_lock(void)
 {
-    if (g_depth == 0 && g_irq != NULL && g_irq_at != 0 && W_accesses() + 1 >= g_irq_at && !g_in_irq)
+    if (g_depth == 0 && g_irq != NULL && g_irq_at != 0 && W.regs.accesses + 1 >= g_irq_at && !g_in_irq)
         take_irq();
     g_depth++;
     return 0;
@@ -64,32 +74,19 @@ void tp_rmm_unlock(uint32_t state)
         take_irq(); /* held pending while masked */
 }
 
+/* Before every register access (the model's hook). */
 static void on_access(void *ctx, int write, uint32_t addr)
 {
-    tp_rone_model *m = ctx;
+    (void)ctx;
     (void)write;
     (void)addr;
     if (g_depth == 0 && g_observe != NULL)
         g_observe();
-    if (g_irq != NULL && g_irq_at != 0 && m->accesses + 1 >= g_irq_at && g_depth == 0 && !g_in_irq)
+    if (g_irq != NULL && g_irq_at != 0 && W.regs.accesses + 1 >= g_irq_at && g_depth == 0 && !g_in_irq)
         take_irq();
 }
 
-/* ---- the world: registers, robot, driver ----------------------------------- */
-
-typedef struct world {
-    tp_rone_model regs;
-    tp_robot bot;
-    tp_rone_motor mot;
-    long ms;
-} world;
-
-static world W;
-
-static unsigned long W_accesses(void)
-{
-    return W.regs.accesses;
-}
+/* ---- the world's set-up and its clock ---------------------------------------- */
 
 /* What the other drivers of the board left in the shared registers. */
 #define OTHER_ENABLE 0x10u /* PWM4: the IR carrier */
