@@ -91,12 +91,12 @@ void tp_rone_motor_init(tp_rone_motor *m)
     m->stats.refused = 0;
     m->stats.stops = 0;
 
-    /* the PWM clock is the system clock; then the clocks: a peripheral
-     * needs a few cycles after its gate opens, which the RCGC2 accesses
-     * between the PWM/QEI gates and their first use give (and the GPIO
-     * ports are touched much later) */
+    /* The PWM runs from the system clock (RCC also holds the PLL's set-up:
+     * written only if the divider is on).  A peripheral needs a few cycles
+     * after its gate opens: the RCGC2 accesses between opening the PWM and
+     * QEI gates and their first use give them (the GPIO ports come later). */
     rcc = RD(TP_RONE_SYSCTL_RCC);
-    if (rcc & TP_RONE_RCC_USEPWMDIV) /* RCC holds the PLL's set-up: written only if need be */
+    if (rcc & TP_RONE_RCC_USEPWMDIV)
         WR(TP_RONE_SYSCTL_RCC, rcc & ~TP_RONE_RCC_USEPWMDIV);
     rmr_set_bits(TP_RONE_SYSCTL_RCGC0, TP_RONE_RCGC0_PWM | TP_RONE_RCGC0_QEI0 | TP_RONE_RCGC0_QEI1);
     rmr_set_bits(TP_RONE_SYSCTL_RCGC2, TP_RONE_RCGC2_GPIO(1) | TP_RONE_RCGC2_GPIO(2) |
