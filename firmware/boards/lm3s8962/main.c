@@ -111,6 +111,7 @@ static void board_fault(const tp_lm3s_fault *f)
 void board_quiet(void)
 {
     /* nothing moves or transmits while the other program starts */
+    board_motors_stop();
 }
 
 /* The image as it is in flash: its length as linked and the CRC-32 the
@@ -201,6 +202,7 @@ __attribute__((noinline)) static void board_leave_patrol(const uint8_t *msg, siz
     v[1] = running_version;
     log_text(TP_LOG_INFO, parts, v, 2); /* the last record, if the UART has room */
     tp_robot_drain_log(ROBOT);
+    board_motors_stop(); /* a re-flashing robot does not move */
     tp_lm3s_irq_off();
     patrolling = 0;
     board_radio_patrol_off();
