@@ -37,7 +37,7 @@ static const struct {
     [R_SETUP_AW] = {0x03, 0x03, 1, 0},
     [R_SETUP_RETR] = {0x03, 0xFF, 1, 0},
     [R_RF_CH] = {0x02, 0x7F, 1, 0},
-    [R_RF_SETUP] = {0x0F, 0x1F, 1, 0},
+    [R_RF_SETUP] = {0x0E, 0xBF, 1, 0}, /* the +; the plain chip: below */
     [R_STATUS] = {0x0E, 0x70, 1, 0}, /* bits 6:4 write 1 to clear */
     [R_OBSERVE_TX] = {0x00, 0x00, 1, 1},
     [R_CD] = {0x00, 0x00, 1, 1},
@@ -98,12 +98,50 @@ void nrfm_air_init(nrfm_air *air)
     memset(air, 0, sizeof *air);
 }
 
+/* Where the plain nRF24L01 differs from the table (the +). */
+#define PLAIN_RF_SETUP_RESET 0x0Fu
+#define PLAIN_RF_SETUP_WRITABLE 0x1Fu /* bits 7:5 reserved */
+#define PLUS_RF_SETUP_WRITABLE 0xBFu  /* bit 6 reserved */
+
+uint8_t nrfm_reset_value(nrfm_variant v, uint8_t reg)
+{
+    if (reg >= 32)
+        return 0;
+    if (reg == R_RF_SETUP && v == NRFM_PLAIN)
+        return PLAIN_RF_SETUP_RESET;
+    return REG[reg].reset;
+}
+
+static uint8_t writable(const nrfm *m, uint8_t r)
+{
+    if (r == R_RF_SETUP)
+        return m->variant == NRFM_PLAIN ? PLAIN_RF_SETUP_WRITABLE : PLUS_RF_SETUP_WRITABLE;
+    return REG[r].writable;
+}
+
+/* FEATURE and DYNPD are reachable (the plain chip: after ACTIVATE). */
+static int features(const nrfm *m)
+{
+    return m->variant == NRFM_PLUS || m->features_on;
+}
+
+static uint8_t feature(const nrfm *m)
+{
+    return features(m) ? m->reg[R_FEATURE] : 0;
+}
+
 void nrfm_init(nrfm *m, nrfm_air *air, const char *name)
+{
+    nrfm_init_variant(m, air, name, NRFM_PLUS);
+}
+
+void nrfm_init_variant(nrfm *m, nrfm_air *air, const char *name, nrfm_variant v)
 {
     unsigned i;
     memset(m, 0, sizeof *m);
+    m->variant = v;
     for (i = 0; i < 32; i++)
-        m->reg[i] = REG[i].reset;
+        m->reg[i] = nrfm_reset_value(v, (uint8_t)i);
     memset(m->addr_p0, 0xE7, 5);
     memset(m->addr_p1, 0xC2, 5);
     memset(m->tx_addr, 0xE7, 5);
@@ -159,6 +197,15 @@ static uint32_t now(const nrfm *m)
 
 /* ---- the air -------------------------------------------------------------- */
 
+/* The data rate in kbps. */
+static unsigned rate_kbps(const nrfm *m)
+{
+    const uint8_t rf = m->reg[R_RF_SETUP];
+    if (m->variant == NRFM_PLUS && (rf & 0x20u))
+        return 250u;
+    return (rf & 0x08u) ? 2000u : 1000u;
+}
+
 static unsigned crc_bytes(const nrfm *m)
 {
     /* EN_CRC is forced on while any pipe has auto-acknowledge */
@@ -169,8 +216,7 @@ static unsigned crc_bytes(const nrfm *m)
 
 static int same_rf(const nrfm *a, const nrfm *b)
 {
-    return a->reg[R_RF_CH] == b->reg[R_RF_CH] &&
-           ((a->reg[R_RF_SETUP] ^ b->reg[R_RF_SETUP]) & 0x08u) == 0;
+    return a->reg[R_RF_CH] == b->reg[R_RF_CH] && rate_kbps(a) == rate_kbps(b);
 }
 
 /* The pipe of `rx` that takes the packet `tx` sends, or -1. */
@@ -193,7 +239,7 @@ static int match_pipe(const nrfm *tx, nrfm *rx, const nrfm_packet *p)
         }
         if (memcmp(a, tx->tx_addr, aw) != 0)
             continue;
-        if ((rx->reg[R_FEATURE] & 0x04u) && (rx->reg[R_DYNPD] & (1u << pipe))) {
+        if ((feature(rx) & 0x04u) && (rx->reg[R_DYNPD] & (1u << pipe))) {
             unsupported(rx, "dynamic payload length");
             return -1;
         }
@@ -219,7 +265,7 @@ static uint32_t air_time_us(const nrfm *m, unsigned len)
 {
     /* preamble, address, 9-bit packet control field, payload, CRC */
     const uint32_t bits = 8u * (1u + aw_bytes(m)) + 9u + 8u * len + 8u * crc_bytes(m);
-    return (m->reg[R_RF_SETUP] & 0x08u) ? (bits + 1u) / 2u : bits;
+    return (bits * 1000u + rate_kbps(m) - 1u) / rate_kbps(m);
 }
 
 static void tx_begin(nrfm *m)
@@ -439,23 +485,61 @@ static int reg_writes_allowed(const nrfm *m)
            m->state == NRFM_STANDBY_I || m->state == NRFM_STANDBY_II;
 }
 
-static void read_register(nrfm *m, uint8_t r, const uint8_t *tx, uint8_t *rx, size_t n)
+uint8_t nrfm_reg(const nrfm *m, uint8_t r)
 {
-    size_t i;
-    (void)tx;
+    r &= 0x1Fu;
+    if (r == R_STATUS)
+        return nrfm_status(m);
+    if (r == R_FIFO_STATUS)
+        return nrfm_fifo_status(m);
+    if ((r == R_FEATURE || r == R_DYNPD) && !features(m))
+        return 0;
+    return m->reg[r];
+}
+
+uint8_t nrfm_miso(const nrfm *m, uint8_t cmd, size_t i)
+{
+    if (i == 0)
+        return nrfm_status(m);
+    if (cmd < 0x20u) {
+        const uint8_t r = cmd;
+        if (r == R_RX_ADDR_P0 || r == R_RX_ADDR_P1 || r == R_TX_ADDR) {
+            const uint8_t *a = r == R_RX_ADDR_P0 ? m->addr_p0 : r == R_RX_ADDR_P1 ? m->addr_p1 : m->tx_addr;
+            return i <= 5 ? a[i - 1] : 0;
+        }
+        return i == 1 ? nrfm_reg(m, r) : 0;
+    }
+    if (cmd == 0x61u) /* R_RX_PAYLOAD */
+        return (m->n_rx && i <= m->rxf[0].len) ? m->rxf[0].data[i - 1] : 0;
+    if (cmd == 0x60u) /* R_RX_PL_WID */
+        return (i == 1 && m->n_rx && features(m)) ? m->rxf[0].len : 0;
+    return 0;
+}
+
+static void read_register(nrfm *m, uint8_t r)
+{
     m->rreg_count[r]++;
     if (!REG[r].valid)
         misuse(m, "R_REGISTER of reserved register 0x%02X", r);
-    for (i = 1; i < n; i++) {
-        uint8_t v = 0;
-        if (r == R_RX_ADDR_P0 || r == R_RX_ADDR_P1 || r == R_TX_ADDR) {
-            const uint8_t *a = r == R_RX_ADDR_P0 ? m->addr_p0 : r == R_RX_ADDR_P1 ? m->addr_p1 : m->tx_addr;
-            v = i <= 5 ? a[i - 1] : 0;
-        } else if (i == 1) {
-            v = r == R_STATUS ? nrfm_status(m) : r == R_FIFO_STATUS ? nrfm_fifo_status(m) : m->reg[r];
-        }
-        rx[i] = v;
+}
+
+/* A payload into the TX FIFO (W_TX_PAYLOAD and W_TX_PAYLOAD_NOACK). */
+static void tx_payload(nrfm *m, const uint8_t *d, size_t len, const char *what)
+{
+    if (len == 0 || len > NRFM_PAYLOAD_MAX) {
+        misuse(m, "%s of %u bytes", what, (unsigned)len);
+        return;
     }
+    if (m->n_tx == NRFM_FIFO) {
+        misuse(m, "%s with the TX FIFO full", what);
+        return;
+    }
+    m->tx_reuse = 0;
+    m->txf[m->n_tx].len = (uint8_t)len;
+    memset(m->txf[m->n_tx].data, 0, NRFM_PAYLOAD_MAX);
+    memcpy(m->txf[m->n_tx].data, d, len);
+    m->n_tx++;
+    eval(m);
 }
 
 static void write_register(nrfm *m, uint8_t r, const uint8_t *d, size_t len)
@@ -490,14 +574,18 @@ static void write_register(nrfm *m, uint8_t r, const uint8_t *d, size_t len)
         m->reg[R_STATUS] &= (uint8_t)~(d[0] & 0x70u);
         return;
     }
-    if (d[0] & (uint8_t)~REG[r].writable)
+    if ((r == R_FEATURE || r == R_DYNPD) && !features(m)) {
+        m->feature_writes_ignored++; /* the plain chip before ACTIVATE */
+        return;
+    }
+    if (d[0] & (uint8_t)~writable(m, r))
         misuse(m, "W_REGISTER 0x%02X = 0x%02X sets reserved bits", r, d[0]);
-    m->reg[r] = (uint8_t)(d[0] & REG[r].writable);
+    m->reg[r] = (uint8_t)(d[0] & writable(m, r));
     if (r == R_SETUP_AW && m->reg[r] == 0)
         misuse(m, "SETUP_AW = 0 (illegal address width)");
     if (r >= R_RX_PW_P0 && r <= R_RX_PW_P5 && m->reg[r] > NRFM_PAYLOAD_MAX)
         misuse(m, "RX_PW 0x%02X = %u (> 32)", r, m->reg[r]);
-    if ((r == R_FEATURE || r == R_DYNPD) && (m->reg[R_FEATURE] & 0x04u) && m->reg[R_DYNPD])
+    if ((r == R_FEATURE || r == R_DYNPD) && (feature(m) & 0x04u) && m->reg[R_DYNPD])
         unsupported(m, "dynamic payload length");
     if (r == R_CONFIG)
         eval(m);
@@ -513,11 +601,11 @@ void nrfm_xfer(nrfm *m, const uint8_t *tx, uint8_t *rx, size_t n)
         return;
     }
     cmd = tx[0];
-    rx[0] = nrfm_status(m);
-    for (i = 1; i < n; i++)
-        rx[i] = 0x00;
+    /* what the chip clocks out comes from the state at the start */
+    for (i = 0; i < n; i++)
+        rx[i] = nrfm_miso(m, cmd, i);
     if (cmd < 0x20u) {
-        read_register(m, cmd, tx, rx, n);
+        read_register(m, cmd);
     } else if (cmd < 0x40u) {
         write_register(m, (uint8_t)(cmd & 0x1Fu), tx + 1, n - 1);
     } else if (cmd == 0x61u) { /* R_RX_PAYLOAD */
@@ -529,26 +617,19 @@ void nrfm_xfer(nrfm *m, const uint8_t *tx, uint8_t *rx, size_t n)
         if (n - 1 != m->rxf[0].len)
             misuse(m, "R_RX_PAYLOAD of %u bytes, payload width %u", (unsigned)(n - 1),
                    m->rxf[0].len);
-        for (i = 1; i < n && i <= m->rxf[0].len; i++)
-            rx[i] = m->rxf[0].data[i - 1];
         memmove(&m->rxf[0], &m->rxf[1], sizeof m->rxf[0] * (NRFM_FIFO - 1));
         m->n_rx--;
     } else if (cmd == 0xA0u) { /* W_TX_PAYLOAD */
         m->cmd_payload_writes++;
-        if (n - 1 == 0 || n - 1 > NRFM_PAYLOAD_MAX) {
-            misuse(m, "W_TX_PAYLOAD of %u bytes", (unsigned)(n - 1));
+        tx_payload(m, tx + 1, n - 1, "W_TX_PAYLOAD");
+    } else if (cmd == 0xB0u) { /* W_TX_PAYLOAD_NOACK */
+        if (!(feature(m) & 0x01u)) {
+            m->noack_ignored++;
             return;
         }
-        if (m->n_tx == NRFM_FIFO) {
-            misuse(m, "W_TX_PAYLOAD with the TX FIFO full");
-            return;
-        }
-        m->tx_reuse = 0;
-        m->txf[m->n_tx].len = (uint8_t)(n - 1);
-        memset(m->txf[m->n_tx].data, 0, NRFM_PAYLOAD_MAX);
-        memcpy(m->txf[m->n_tx].data, tx + 1, n - 1);
-        m->n_tx++;
-        eval(m);
+        m->cmd_payload_writes++;
+        m->cmd_noack_writes++;
+        tx_payload(m, tx + 1, n - 1, "W_TX_PAYLOAD_NOACK");
     } else if (cmd == 0xE1u) { /* FLUSH_TX */
         m->cmd_flush_tx++;
         if (m->state == NRFM_TX) {
@@ -566,9 +647,18 @@ void nrfm_xfer(nrfm *m, const uint8_t *tx, uint8_t *rx, size_t n)
         else
             m->tx_reuse = m->n_tx != 0;
     } else if (cmd == 0x60u) { /* R_RX_PL_WID */
-        if (n > 1)
-            rx[1] = m->n_rx ? m->rxf[0].len : 0;
-    } else if (cmd == 0x50u) { /* ACTIVATE: features always reachable here */
+    } else if (cmd == 0x50u) { /* ACTIVATE */
+        m->cmd_activate++;
+        if (m->variant == NRFM_PLUS)
+            return; /* not a command of the + */
+        if (n != 2) {
+            misuse(m, "ACTIVATE of %u bytes", (unsigned)n);
+            return;
+        }
+        if (!reg_writes_allowed(m))
+            misuse(m, "ACTIVATE in %s (only in power down or standby)", nrfm_state_name(m->state));
+        if (tx[1] == 0x73u)
+            m->features_on = (uint8_t)!m->features_on;
     } else if (cmd == 0xFFu) { /* NOP */
     } else {
         misuse(m, "unknown or unmodelled command 0x%02X", cmd);

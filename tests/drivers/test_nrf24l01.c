@@ -49,7 +49,7 @@ static void bus_lock(void *ctx, int on)
 }
 
 static const tp_nrf_cfg CFG = {
-    76, {0x3A, 0xC5, 0x69, 0x1E, 0x5B}, TP_NRF_RF_SETUP_DEFAULT
+    76, {0x3A, 0xC5, 0x69, 0x1E, 0x5B}, 0x07 /* 1 Mbps, 0 dBm: not the r-one's */
 };
 
 static tp_nrf_bus bus_of(node *n)
@@ -63,15 +63,21 @@ static tp_nrf_bus bus_of(node *n)
 }
 
 /* A chip on `air`, its driver initialised (the chip still starting up). */
-static void node_init(node *n, nrfm_air *air, const char *name, const tp_nrf_cfg *cfg)
+static void node_init_variant(node *n, nrfm_air *air, const char *name, const tp_nrf_cfg *cfg,
+                              nrfm_variant v)
 {
     tp_nrf_bus b;
     memset(n, 0, sizeof *n);
-    nrfm_init(&n->chip, air, name);
+    nrfm_init_variant(&n->chip, air, name, v);
     node_q_init(n);
     b = bus_of(n);
     CHECK_EQ(tp_nrf_init(&n->drv, &b, cfg, &n->q), 0);
     n->irq_on = 1;
+}
+
+static void node_init(node *n, nrfm_air *air, const char *name, const tp_nrf_cfg *cfg)
+{
+    node_init_variant(n, air, name, cfg, NRFM_PLUS);
 }
 
 /* Time passes; every node whose IRQ pin is low (and served) gets its
@@ -148,7 +154,7 @@ static void test_model_reset_values(void)
     CHECK_EQ(raw_r(&m, 0x03), 0x03);
     CHECK_EQ(raw_r(&m, 0x04), 0x03);
     CHECK_EQ(raw_r(&m, 0x05), 0x02);
-    CHECK_EQ(raw_r(&m, 0x06), 0x0F);
+    CHECK_EQ(raw_r(&m, 0x06), 0x0E); /* the +: 2 Mbps, 0 dBm */
     CHECK_EQ(raw_r(&m, 0x07), 0x0E);
     CHECK_EQ(raw_r(&m, 0x11), 0x00);
     CHECK_EQ(raw_r(&m, 0x17), 0x11);
@@ -934,6 +940,377 @@ static void test_model_flags_misuse(void)
     CHECK(m.unsupported >= 1);
 }
 
+/* ---- the r-one's settings, the two chips ------------------------------------------ */
+
+static const char *variant_name(nrfm_variant v)
+{
+    return v == NRFM_PLAIN ? "nRF24L01" : "nRF24L01+";
+}
+
+/* The model's two chips as their specifications have them. */
+static void test_model_variants(void)
+{
+    nrfm p, q;
+    uint8_t tx[33], rx[33];
+    nrfm_init_variant(&p, NULL, "plain", NRFM_PLAIN);
+    nrfm_init_variant(&q, NULL, "plus", NRFM_PLUS);
+    CHECK_EQ(raw_r(&p, 0x06), 0x0F);
+    CHECK_EQ(raw_r(&q, 0x06), 0x0E);
+    CHECK_EQ(nrfm_reset_value(NRFM_PLAIN, 0x06), 0x0F);
+    CHECK_EQ(nrfm_reset_value(NRFM_PLUS, 0x05), 0x02);
+    /* FEATURE: the + takes it at once, the plain chip only after ACTIVATE */
+    raw_w(&q, 0x1D, 0x01);
+    CHECK_EQ(raw_r(&q, 0x1D), 0x01);
+    raw_w(&p, 0x1D, 0x01);
+    CHECK_EQ(raw_r(&p, 0x1D), 0x00);
+    CHECK_EQ(p.feature_writes_ignored, 1);
+    tx[0] = 0x50;
+    tx[1] = 0x55; /* not the key: nothing */
+    nrfm_xfer(&p, tx, rx, 2);
+    raw_w(&p, 0x1D, 0x01);
+    CHECK_EQ(raw_r(&p, 0x1D), 0x00);
+    tx[1] = 0x73;
+    nrfm_xfer(&p, tx, rx, 2);
+    raw_w(&p, 0x1D, 0x01);
+    CHECK_EQ(raw_r(&p, 0x1D), 0x01);
+    /* a second ACTIVATE turns the features off again (the value stays
+     * inside, unreachable) */
+    nrfm_xfer(&p, tx, rx, 2);
+    CHECK_EQ(raw_r(&p, 0x1D), 0x00);
+    nrfm_xfer(&p, tx, rx, 2);
+    CHECK_EQ(raw_r(&p, 0x1D), 0x01);
+    /* the + ignores ACTIVATE */
+    nrfm_xfer(&q, tx, rx, 2);
+    CHECK_EQ(raw_r(&q, 0x1D), 0x01);
+    CHECK_EQ(q.cmd_activate, 1);
+    /* W_TX_PAYLOAD_NOACK: only with EN_DYN_ACK */
+    memset(tx, 0, sizeof tx);
+    tx[0] = 0xB0;
+    nrfm_xfer(&q, tx, rx, 33);
+    CHECK_EQ(q.n_tx, 1);
+    raw_w(&q, 0x1D, 0x00);
+    nrfm_xfer(&q, tx, rx, 33);
+    CHECK_EQ(q.n_tx, 1);
+    CHECK_EQ(q.noack_ignored, 1);
+    CHECK_EQ(p.misuse + q.misuse, 0);
+    /* ACTIVATE of the wrong length, or outside power down and standby */
+    tx[0] = 0x50;
+    nrfm_xfer(&p, tx, rx, 1);
+    CHECK_EQ(p.misuse, 1);
+}
+
+/* What the r-one's firmware would find: the chip's reset values for what
+ * it never writes, EN_AA 0, pipe 0 only with 32-byte payloads, 2-byte
+ * CRC, EN_DYN_ACK.  Whatever a previous firmware left. */
+static void check_rone_registers(const node *n)
+{
+    const nrfm *c = &n->chip;
+    const nrfm_variant v = c->variant;
+    unsigned i;
+    CHECK_EQ(nrfm_reg(c, 0x05), nrfm_reset_value(v, 0x05)); /* RF_CH 2 */
+    CHECK_EQ(nrfm_reg(c, 0x05), 2);
+    CHECK_EQ(nrfm_reg(c, 0x03), nrfm_reset_value(v, 0x03)); /* SETUP_AW: 5 bytes */
+    CHECK_EQ(nrfm_reg(c, 0x03), 3);
+    if (v == NRFM_PLAIN)
+        CHECK_EQ(nrfm_reg(c, 0x06), nrfm_reset_value(v, 0x06)); /* RF_SETUP 0x0F exactly */
+    else /* the + resets to 0x0E; its bit 0 is unused */
+        CHECK_EQ(nrfm_reg(c, 0x06) & 0xFE, nrfm_reset_value(v, 0x06));
+    CHECK_EQ(nrfm_reg(c, 0x06) & TP_NRF_RF_SETUP_LINK_BITS, 0x0E); /* 2 Mbps, 0 dBm */
+    for (i = 0; i < 5; i++) {
+        CHECK_EQ(c->addr_p0[i], 0xE7);
+        CHECK_EQ(c->tx_addr[i], 0xE7);
+    }
+    CHECK_EQ(nrfm_reg(c, 0x01), 0x00); /* EN_AA */
+    CHECK_EQ(nrfm_reg(c, 0x02), 0x01); /* EN_RXADDR: pipe 0 */
+    CHECK_EQ(nrfm_reg(c, 0x04), 0x00); /* SETUP_RETR */
+    CHECK_EQ(nrfm_reg(c, 0x11), 32);   /* RX_PW_P0 */
+    CHECK_EQ(nrfm_reg(c, 0x1C), 0x00); /* DYNPD */
+    CHECK_EQ(nrfm_reg(c, 0x1D), 0x01); /* FEATURE: EN_DYN_ACK */
+    CHECK_EQ(nrfm_reg(c, 0x00) & 0x0C, 0x0C); /* EN_CRC, CRCO */
+    CHECK(n->drv.dyn_ack);
+}
+
+/* A previous firmware left other settings behind (a warm start). */
+static void scramble(nrfm *m)
+{
+    uint8_t tx[6] = {0x2A, 1, 2, 3, 4, 5}, rx[6];
+    nrfm_ce(m, 0);
+    raw_w(m, 0x00, 0x08);
+    raw_w(m, 0x05, 76);
+    raw_w(m, 0x06, 0x07);
+    raw_w(m, 0x01, 0x3F);
+    raw_w(m, 0x02, 0x03);
+    raw_w(m, 0x04, 0x2F);
+    raw_w(m, 0x11, 8);
+    nrfm_xfer(m, tx, rx, 6); /* RX_ADDR_P0 */
+    tx[0] = 0x30;
+    nrfm_xfer(m, tx, rx, 6); /* TX_ADDR */
+    raw_w(m, 0x03, 0x01);    /* 3-byte addresses last */
+}
+
+static void test_init_rone_values_both_chips(void)
+{
+    static const nrfm_variant vs[2] = {NRFM_PLUS, NRFM_PLAIN};
+    unsigned k, warm;
+    for (k = 0; k < 2; k++) {
+        for (warm = 0; warm < 2; warm++) {
+            nrfm_air air;
+            node a;
+            node *all[1] = {&a};
+            tp_nrf_cfg rone;
+            tp_nrf_bus b;
+            tp_nrf_cfg_rone(&rone);
+            nrfm_air_init(&air);
+            memset(&a, 0, sizeof a);
+            nrfm_init_variant(&a.chip, &air, variant_name(vs[k]), vs[k]);
+            if (warm)
+                scramble(&a.chip);
+            node_q_init(&a);
+            b = bus_of(&a);
+            CHECK_EQ(tp_nrf_init(&a.drv, &b, &rone, &a.q), 0);
+            run(&air, all, 1, 2000);
+            check_rone_registers(&a);
+            CHECK_EQ(a.drv.activated, vs[k] == NRFM_PLAIN);
+            CHECK_EQ(a.chip.cmd_activate, vs[k] == NRFM_PLAIN);
+            CHECK(listening(&a));
+            check_clean(&a);
+        }
+    }
+}
+
+/* A plain chip whose features a previous tripatrol boot turned on: init
+ * must not send ACTIVATE again (it would turn them off). */
+static void test_plain_chip_warm_restart_keeps_features(void)
+{
+    nrfm_air air;
+    node a;
+    node *all[1] = {&a};
+    tp_nrf_cfg rone;
+    tp_nrf_bus b;
+    tp_nrf_cfg_rone(&rone);
+    nrfm_air_init(&air);
+    node_init_variant(&a, &air, "plain", &rone, NRFM_PLAIN);
+    CHECK_EQ(a.chip.cmd_activate, 1);
+    CHECK(a.chip.features_on);
+    run(&air, all, 1, 2000);
+    node_q_init(&a);
+    b = bus_of(&a);
+    CHECK_EQ(tp_nrf_init(&a.drv, &b, &rone, &a.q), 0);
+    CHECK_EQ(a.chip.cmd_activate, 1);
+    CHECK(a.chip.features_on);
+    CHECK(!a.drv.activated);
+    run(&air, all, 1, 2000);
+    check_rone_registers(&a);
+    check_clean(&a);
+}
+
+/* A chip on which FEATURE never sticks (ACTIVATE lost): the link still
+ * comes up, dyn_ack says what is missing. */
+static void drop_activate_xfer(void *ctx, const uint8_t *tx, uint8_t *rx, size_t n)
+{
+    node *nd = (node *)ctx;
+    if (tx[0] == TP_NRF_CMD_ACTIVATE) {
+        memset(rx, 0x0E, n);
+        return;
+    }
+    nrfm_xfer(&nd->chip, tx, rx, n);
+}
+
+static void test_feature_that_never_sticks(void)
+{
+    node a;
+    tp_nrf_cfg rone;
+    tp_nrf_bus b;
+    tp_nrf_cfg_rone(&rone);
+    memset(&a, 0, sizeof a);
+    nrfm_init_variant(&a.chip, NULL, "plain", NRFM_PLAIN);
+    node_q_init(&a);
+    b = bus_of(&a);
+    b.xfer = drop_activate_xfer;
+    CHECK_EQ(tp_nrf_init(&a.drv, &b, &rone, &a.q), 0);
+    CHECK(a.drv.activated);
+    CHECK(!a.drv.dyn_ack);
+    CHECK(a.drv.ready);
+    CHECK_EQ(a.chip.misuse, 0);
+}
+
+/* The r-one's own firmware on the other end, raw on a model: its OS
+ * listens with the chip's defaults (EN_AA 0, 32-byte pipe 0, CONFIG
+ * 0x0F), its boot loader sends with W_TX_PAYLOAD_NOACK (after a jump from
+ * a firmware that set EN_DYN_ACK, without a power cycle). */
+static void roneos_listen(nrfm *m)
+{
+    raw_w(m, 0x01, 0x00);
+    raw_w(m, 0x11, 32);
+    raw_w(m, 0x04, 0x00);
+    raw_w(m, 0x02, 0x01);
+    raw_w(m, 0x00, 0x0F);
+    nrfm_ce(m, 1);
+}
+
+static void ronebl_send_noack(nrfm *m, const uint8_t p[32])
+{
+    uint8_t tx[33], rx[33];
+    nrfm_ce(m, 0);
+    raw_w(m, 0x07, 0x70);
+    raw_w(m, 0x00, 0x0E);
+    nrfm_ce(m, 1);
+    raw_cmd(m, 0xE1);
+    tx[0] = 0xB0;
+    memcpy(tx + 1, p, 32);
+    nrfm_xfer(m, tx, rx, 33);
+}
+
+typedef struct foreign_log {
+    unsigned n;
+    uint8_t last[32];
+    uint32_t counted_before; /* drop_header + drop_len when the hook ran */
+    const tp_nrf *drv;
+    unsigned program_time;   /* ronebl's PROGRAM_TIME (byte 0 low 6 bits 0x3E) */
+} foreign_log;
+
+static void on_foreign(void *ctx, const uint8_t pkt[32])
+{
+    foreign_log *f = (foreign_log *)ctx;
+    f->n++;
+    memcpy(f->last, pkt, 32);
+    f->counted_before = f->drv->drop_header + f->drv->drop_len;
+    if ((pkt[0] & 0x3Fu) == 0x3Eu)
+        f->program_time++;
+}
+
+static void test_tripatrol_and_rone_firmware_share_the_air(void)
+{
+    static const nrfm_variant vs[2] = {NRFM_PLUS, NRFM_PLAIN};
+    unsigned k;
+    for (k = 0; k < 2; k++) {
+        nrfm_air air;
+        nrfm os;
+        node t, u;
+        node *all[2] = {&t, &u};
+        tp_nrf_cfg rone;
+        foreign_log fl;
+        const uint8_t msg[4] = {0xC1, 0x02, 0x03, 0x04};
+        uint8_t pt[32];
+        unsigned i;
+
+        tp_nrf_cfg_rone(&rone);
+        nrfm_air_init(&air);
+        nrfm_init_variant(&os, &air, "roneos", NRFM_PLUS);
+        roneos_listen(&os);
+        node_init_variant(&t, &air, "tripatrol", &rone, vs[k]);
+        node_init_variant(&u, &air, "listener", &rone, NRFM_PLUS);
+        memset(&fl, 0, sizeof fl);
+        fl.drv = &u.drv;
+        tp_nrf_on_foreign(&u.drv, on_foreign, &fl);
+        run(&air, all, 2, 2000);
+
+        /* tripatrol -> the r-one's OS: heard, byte 0 the length, byte 1 0x51 */
+        CHECK_EQ(tp_nrf_send(&t.drv, msg, 4), 1);
+        run(&air, all, 2, 1000);
+        CHECK_EQ(os.n_rx, 1);
+        CHECK_EQ(os.rxf[0].data[0], 4);
+        CHECK_EQ(os.rxf[0].data[1], TP_NRF_LINK_HDR);
+        CHECK(memcmp(os.rxf[0].data + 2, msg, 4) == 0);
+        CHECK_EQ(tp_rxq_count(&u.q), 1);
+
+        /* the robot jumps into the boot loader (no power cycle): it sends a
+         * PROGRAM_TIME with W_TX_PAYLOAD_NOACK, which the chip takes only
+         * because tripatrol set EN_DYN_ACK */
+        t.irq_on = 0;
+        memset(pt, 0, sizeof pt);
+        pt[0] = 0x3E;
+        pt[1] = 1;
+        pt[2] = 200;
+        pt[3] = 7;
+        ronebl_send_noack(&t.chip, pt);
+        CHECK_EQ(t.chip.cmd_noack_writes, 1);
+        CHECK_EQ(t.chip.noack_ignored, 0);
+        run(&air, all, 2, 1000);
+        CHECK_EQ(os.n_rx, 2);
+        CHECK(memcmp(os.rxf[1].data, pt, 32) == 0);
+        /* a tripatrol robot hears it, hands it to the hook, counts it */
+        CHECK_EQ(fl.n, 1);
+        CHECK_EQ(fl.program_time, 1);
+        CHECK(memcmp(fl.last, pt, 32) == 0);
+        CHECK_EQ(fl.counted_before, 0);
+        CHECK_EQ(u.drv.drop_len + u.drv.drop_header, 1);
+        CHECK_EQ(tp_rxq_count(&u.q), 1);
+        CHECK_EQ(t.chip.misuse + u.chip.misuse + os.misuse, 0);
+        CHECK_EQ(u.locked, 0);
+        /* without EN_DYN_ACK (a chip straight from power-on) the loader's
+         * packet would not even leave */
+        nrfm_init_variant(&t.chip, NULL, "cold", vs[k]);
+        ronebl_send_noack(&t.chip, pt);
+        CHECK_EQ(t.chip.n_tx, 0);
+        CHECK_EQ(t.chip.noack_ignored, 1);
+        for (i = 0; i < 2; i++)
+            CHECK_EQ(all[i]->locked, 0);
+    }
+}
+
+/* Every packet that is not tripatrol's reaches the hook with its raw 32
+ * bytes, before it is counted; tripatrol's own never do. */
+static void test_foreign_hook(void)
+{
+    nrfm_air air;
+    nrfm f;
+    node b;
+    node *all[1] = {&b};
+    foreign_log fl;
+    uint8_t p[32];
+    struct {
+        uint8_t b0, b1;
+        int foreign;
+    } cases[] = {
+        {0x05, 0xFF, 1},            /* roneos command, type 5, to all */
+        {0x3E, 0x01, 1},            /* ronebl PROGRAM_TIME, ids 1.. */
+        {0x3E, TP_NRF_LINK_HDR, 1}, /* PROGRAM_TIME for ids from 0x51: a length of 62 */
+        {0x39, 0x00, 1},            /* ronebl SEGMENTS */
+        {0x00, TP_NRF_LINK_HDR, 1}, /* length 0 */
+        {0x06, TP_NRF_LINK_HDR, 0}, /* tripatrol's */
+    };
+    unsigned i, want = 0;
+
+    nrfm_air_init(&air);
+    nrfm_init(&f, &air, "foreign");
+    node_init(&b, &air, "b", &CFG);
+    raw_sender_init(&f);
+    memset(&fl, 0, sizeof fl);
+    fl.drv = &b.drv;
+    tp_nrf_on_foreign(&b.drv, on_foreign, &fl);
+    run(&air, all, 1, 2000);
+    for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        uint32_t before = b.drv.drop_header + b.drv.drop_len;
+        memset(p, 0, sizeof p);
+        p[0] = cases[i].b0;
+        p[1] = cases[i].b1;
+        p[2] = (uint8_t)i;
+        p[31] = 0xA5;
+        raw_send(&f, p, 32);
+        run(&air, all, 1, 1000);
+        want += (unsigned)cases[i].foreign;
+        CHECK_EQ(fl.n, want);
+        CHECK_EQ(b.drv.drop_header + b.drv.drop_len, before + (uint32_t)cases[i].foreign);
+        if (cases[i].foreign) {
+            CHECK(memcmp(fl.last, p, 32) == 0);
+            CHECK_EQ(fl.counted_before, before);
+        }
+    }
+    CHECK_EQ(fl.program_time, 2);
+    CHECK_EQ(b.drv.drop_header, 3);
+    CHECK_EQ(b.drv.drop_len, 2);
+    CHECK_EQ(b.drv.received, 1);
+    /* the hook removed: counted all the same */
+    tp_nrf_on_foreign(&b.drv, NULL, NULL);
+    p[1] = 0x00;
+    raw_send(&f, p, 32);
+    run(&air, all, 1, 1000);
+    CHECK_EQ(fl.n, want);
+    CHECK_EQ(b.drv.drop_header, 4);
+    check_clean(&b);
+}
+
 int main(void)
 {
     RUN(test_model_reset_values);
@@ -956,5 +1333,11 @@ int main(void)
     RUN(test_stale_rx_dr_cleared);
     RUN(test_half_duplex_keeps_rx_fifo);
     RUN(test_many_rounds);
+    RUN(test_model_variants);
+    RUN(test_init_rone_values_both_chips);
+    RUN(test_plain_chip_warm_restart_keeps_features);
+    RUN(test_feature_that_never_sticks);
+    RUN(test_tripatrol_and_rone_firmware_share_the_air);
+    RUN(test_foreign_hook);
     return check_report("test_nrf24l01");
 }

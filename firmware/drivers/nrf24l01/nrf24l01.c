@@ -66,10 +66,37 @@ static void nrf_listen(tp_nrf *r)
     r->txing = 0;
 }
 
+void tp_nrf_cfg_rone(tp_nrf_cfg *cfg)
+{
+    unsigned i;
+    cfg->channel = TP_NRF_RONE_CHANNEL;
+    cfg->rf_setup = TP_NRF_RONE_RF_SETUP;
+    for (i = 0; i < TP_NRF_ADDR_LEN; i++)
+        cfg->addr[i] = TP_NRF_RONE_ADDR_BYTE;
+}
+
+/* FEATURE = EN_DYN_ACK on either chip: a plain nRF24L01 ignores the write
+ * until ACTIVATE, and a second ACTIVATE would turn the features off again,
+ * so it is sent only when the first write did not stick (in power down).
+ * Then DYNPD = 0, which the plain chip also ignored until now. */
+static void nrf_features(tp_nrf *r)
+{
+    nrf_wreg1(r, TP_NRF_REG_FEATURE, TP_NRF_EN_DYN_ACK);
+    if (nrf_rreg1(r, TP_NRF_REG_FEATURE) != TP_NRF_EN_DYN_ACK) {
+        const uint8_t act[2] = {TP_NRF_CMD_ACTIVATE, TP_NRF_ACTIVATE_KEY};
+        uint8_t st[2];
+        r->bus.xfer(r->bus.ctx, act, st, sizeof act);
+        r->activated = 1;
+        nrf_wreg1(r, TP_NRF_REG_FEATURE, TP_NRF_EN_DYN_ACK);
+    }
+    r->dyn_ack = nrf_rreg1(r, TP_NRF_REG_FEATURE) == TP_NRF_EN_DYN_ACK;
+    nrf_wreg1(r, TP_NRF_REG_DYNPD, 0x00); /* static payloads */
+}
+
 int tp_nrf_init(tp_nrf *r, const tp_nrf_bus *bus, const tp_nrf_cfg *cfg, tp_rxq *rx)
 {
     /* register, value: all written in power-down, then read back */
-    uint8_t regs[9][2];
+    uint8_t regs[8][2];
     uint8_t back[TP_NRF_ADDR_LEN];
     unsigned i;
     int ok = 1;
@@ -88,14 +115,13 @@ int tp_nrf_init(tp_nrf *r, const tp_nrf_bus *bus, const tp_nrf_cfg *cfg, tp_rxq 
     regs[5][0] = TP_NRF_REG_RF_CH;      regs[5][1] = cfg->channel;
     regs[6][0] = TP_NRF_REG_RF_SETUP;   regs[6][1] = cfg->rf_setup;
     regs[7][0] = TP_NRF_REG_RX_PW_P0;   regs[7][1] = TP_NRF_PAYLOAD;
-    regs[8][0] = TP_NRF_REG_DYNPD;      regs[8][1] = 0x00;  /* static payloads */
 
     /* CE low first: out of RX/TX (a warm restart), into standby or power
      * down, where registers may be written. */
     bus->ce(bus->ctx, 0);
     for (i = 0; i < sizeof regs / sizeof regs[0]; i++)
         nrf_wreg1(r, regs[i][0], regs[i][1]);
-    nrf_wreg1(r, TP_NRF_REG_FEATURE, 0x00);
+    nrf_features(r);
     nrf_wreg(r, TP_NRF_REG_RX_ADDR_P0, cfg->addr, TP_NRF_ADDR_LEN);
     nrf_wreg(r, TP_NRF_REG_TX_ADDR, cfg->addr, TP_NRF_ADDR_LEN);
     nrf_cmd(r, TP_NRF_CMD_FLUSH_TX);
@@ -103,13 +129,15 @@ int tp_nrf_init(tp_nrf *r, const tp_nrf_bus *bus, const tp_nrf_cfg *cfg, tp_rxq 
     nrf_wreg1(r, TP_NRF_REG_STATUS, TP_NRF_RX_DR | TP_NRF_TX_DS | TP_NRF_MAX_RT);
 
     /* A missing or dead chip reads all ones or all zeros; check what the
-     * link depends on.  RF_SETUP's bits differ between chip revisions:
-     * only the data rate and power bits are compared. */
+     * link depends on.  RF_SETUP's bits differ between the chips: only the
+     * data rate and power bits are compared. */
     for (i = 0; i < sizeof regs / sizeof regs[0]; i++) {
-        uint8_t mask = regs[i][0] == TP_NRF_REG_RF_SETUP ? 0x0Eu : 0xFFu;
+        uint8_t mask = regs[i][0] == TP_NRF_REG_RF_SETUP ? TP_NRF_RF_SETUP_LINK_BITS : 0xFFu;
         if ((nrf_rreg1(r, regs[i][0]) & mask) != (regs[i][1] & mask))
             ok = 0;
     }
+    if (nrf_rreg1(r, TP_NRF_REG_DYNPD) != 0x00)
+        ok = 0;
     nrf_rreg(r, TP_NRF_REG_RX_ADDR_P0, back, TP_NRF_ADDR_LEN);
     if (memcmp(back, cfg->addr, TP_NRF_ADDR_LEN) != 0)
         ok = 0;
@@ -172,18 +200,32 @@ int tp_nrf_send(void *ctx, const uint8_t *data, uint8_t len)
     return taken;
 }
 
-/* One payload read from the RX FIFO: queue it or count why not. */
+void tp_nrf_on_foreign(tp_nrf *r, tp_nrf_foreign_fn fn, void *ctx)
+{
+    if (!r)
+        return;
+    r->foreign_ctx = ctx;
+    r->foreign = fn;
+}
+
+/* One payload read from the RX FIFO: queue it or count why not; a packet
+ * not in tripatrol's format goes to the foreign hook first. */
 static void nrf_take(tp_nrf *r, const uint8_t *p)
 {
     const uint8_t len = p[0];
-    if (p[1] != TP_NRF_LINK_HDR)
-        r->drop_header++;
-    else if (len == 0 || len > TP_NRF_MSG_MAX)
-        r->drop_len++;
-    else if (tp_rxq_push(r->rx, TP_CHAN_RADIO, 0, p + 2, len))
+    const int ours = p[1] == TP_NRF_LINK_HDR;
+    if (!ours || len == 0 || len > TP_NRF_MSG_MAX) {
+        if (r->foreign)
+            r->foreign(r->foreign_ctx, p);
+        if (!ours)
+            r->drop_header++;
+        else
+            r->drop_len++;
+    } else if (tp_rxq_push(r->rx, TP_CHAN_RADIO, 0, p + 2, len)) {
         r->received++;
-    else
+    } else {
         r->drop_queue++;
+    }
 }
 
 void tp_nrf_irq(tp_nrf *r)

@@ -1,7 +1,10 @@
 /*
- * nrf24l01.h - the r-one's radio: a Nordic nRF24L01 on an SPI port, used
- * as a broadcast link (static 32-byte payloads, no auto-acknowledge, no
- * retransmission).  The on-air packet layout is in protocol/radio-link.md.
+ * nrf24l01.h - the r-one's radio: a Nordic nRF24L01 (or nRF24L01+) on an
+ * SPI port, used as a broadcast link (static 32-byte payloads, no
+ * auto-acknowledge, no retransmission) on the r-one's own settings, so a
+ * tripatrol robot and a robot running the r-one's firmware hear each
+ * other (tp_nrf_cfg_rone).  The on-air packet layout and how the three
+ * firmwares share the channel are in protocol/radio-link.md.
  *
  * The driver owns no memory: all its state is the caller's tp_nrf, and it
  * reaches the chip only through a tp_nrf_bus (one SPI transaction per call
@@ -27,6 +30,15 @@
  * takes it around its work); when both run in one context, leave it NULL.
  * Polling tp_nrf_irq once per round as well as from the interrupt is
  * harmless and covers a missed edge.
+ *
+ * The two chips.  FEATURE (and DYNPD) answer on an nRF24L01+ at once; on
+ * a plain nRF24L01 they read 0 and ignore writes until the ACTIVATE
+ * command (0x50, 0x73), and a second ACTIVATE turns them off again.  A
+ * previous firmware may have left them on (no power cycle in between), so
+ * init writes FEATURE first and sends ACTIVATE only when the write did not
+ * stick.  FEATURE.EN_DYN_ACK is set because the r-one's boot loader sends
+ * with W_TX_PAYLOAD_NOACK, which the chip honours only with it set, and
+ * tripatrol may hand the robot to that loader without a power cycle.
  */
 #ifndef TRIPATROL_NRF24L01_H
 #define TRIPATROL_NRF24L01_H
@@ -51,6 +63,9 @@ extern "C" {
 #define TP_NRF_CMD_W_REGISTER 0x20u /* | register (5 bits) */
 #define TP_NRF_CMD_R_RX_PAYLOAD 0x61u
 #define TP_NRF_CMD_W_TX_PAYLOAD 0xA0u
+#define TP_NRF_CMD_W_TX_PAYLOAD_NOACK 0xB0u /* only with FEATURE.EN_DYN_ACK */
+#define TP_NRF_CMD_ACTIVATE 0x50u           /* plain nRF24L01: + TP_NRF_ACTIVATE_KEY */
+#define TP_NRF_ACTIVATE_KEY 0x73u
 #define TP_NRF_CMD_FLUSH_TX 0xE1u
 #define TP_NRF_CMD_FLUSH_RX 0xE2u
 #define TP_NRF_CMD_REUSE_TX_PL 0xE3u
@@ -94,10 +109,25 @@ extern "C" {
 #define TP_NRF_FIFO_TX_EMPTY 0x10u
 #define TP_NRF_FIFO_RX_FULL 0x02u
 #define TP_NRF_FIFO_RX_EMPTY 0x01u
-/* RF_SETUP (nRF24L01): bit 3 RF_DR (1: 2 Mbps), bits 2:1 RF_PWR (3: 0 dBm),
- * bit 0 LNA_HCURR.  The default: 1 Mbps (the better sensitivity), 0 dBm. */
-#define TP_NRF_RF_SETUP_DEFAULT 0x07u
+/* FEATURE */
+#define TP_NRF_EN_DYN_ACK 0x01u
+/* RF_SETUP: bits 2:1 RF_PWR (3: 0 dBm); bit 3 RF_DR (nRF24L01) or
+ * RF_DR_HIGH (+), 1: 2 Mbps; bit 5 RF_DR_LOW (+ only, 1: 250 kbps);
+ * bit 0 LNA_HCURR (nRF24L01) or unused (+).  What sets the link: bits 5,
+ * 3, 2:1. */
+#define TP_NRF_RF_SETUP_LINK_BITS 0x2Eu
 #define TP_NRF_RF_CH_MAX 125u
+
+/* The r-one's settings: its firmware (the OS and the boot loader) never
+ * writes the channel, the data rate, the address width or the addresses,
+ * so they are the chip's reset values, written here explicitly (another
+ * firmware may have changed them, and a power cycle is not guaranteed):
+ * RF_CH 2 (2402 MHz), RF_SETUP 0x0F (the plain chip's reset value: 2 Mbps,
+ * 0 dBm, LNA gain; the + part resets to 0x0E, the same link, its bit 0
+ * unused), 5-byte address 0xE7E7E7E7E7 on pipe 0 and as TX address. */
+#define TP_NRF_RONE_CHANNEL 2u
+#define TP_NRF_RONE_RF_SETUP 0x0Fu
+#define TP_NRF_RONE_ADDR_BYTE 0xE7u
 
 /* ---- the bus a board supplies --------------------------------------------- */
 typedef struct tp_nrf_bus {
@@ -115,14 +145,23 @@ typedef struct tp_nrf_bus {
 typedef struct tp_nrf_cfg {
     uint8_t channel;                  /* RF_CH, 0..125 (2400 + channel MHz) */
     uint8_t addr[TP_NRF_ADDR_LEN];    /* broadcast address, first byte = LSByte */
-    uint8_t rf_setup;                 /* RF_SETUP as written, e.g. TP_NRF_RF_SETUP_DEFAULT */
+    uint8_t rf_setup;                 /* RF_SETUP as written, e.g. TP_NRF_RONE_RF_SETUP */
 } tp_nrf_cfg;
+
+/* A packet that is not tripatrol's (header byte not TP_NRF_LINK_HDR, or
+ * a length byte outside 1..TP_NRF_MSG_MAX): its raw 32 bytes, in the
+ * context of tp_nrf_irq, before it is counted and dropped. */
+typedef void (*tp_nrf_foreign_fn)(void *ctx, const uint8_t pkt[TP_NRF_PAYLOAD]);
 
 typedef struct tp_nrf {
     tp_nrf_bus bus;   /* a copy of the caller's */
     tp_rxq *rx;       /* where packets heard go (TP_CHAN_RADIO, bearing 0) */
     volatile uint8_t txing; /* 1: set up as transmitter (PRIM_RX = 0, CE high) */
     uint8_t ready;    /* tp_nrf_init succeeded */
+    uint8_t dyn_ack;  /* FEATURE.EN_DYN_ACK read back set (W_TX_PAYLOAD_NOACK honoured) */
+    uint8_t activated; /* init needed the ACTIVATE command (a plain nRF24L01) */
+    tp_nrf_foreign_fn foreign; /* optional (tp_nrf_on_foreign) */
+    void *foreign_ctx;
     /* sending (tp_nrf_send) */
     volatile uint32_t sent;        /* packets taken into the TX FIFO */
     volatile uint32_t tx_full;     /* refused: TX FIFO full */
@@ -131,7 +170,7 @@ typedef struct tp_nrf {
     volatile uint32_t max_rt;      /* MAX_RT seen (never with EN_AA = 0; cleared) */
     /* receiving (tp_nrf_irq) */
     volatile uint32_t received;    /* packets queued into rx */
-    volatile uint32_t drop_len;    /* dropped: length byte 0 or > TP_NRF_MSG_MAX */
+    volatile uint32_t drop_len;    /* dropped: header right, length byte 0 or > TP_NRF_MSG_MAX */
     volatile uint32_t drop_header; /* dropped: header byte not TP_NRF_LINK_HDR */
     volatile uint32_t drop_queue;  /* dropped: rx queue full */
     volatile uint32_t rx_fifo_full; /* the chip's RX FIFO was found full
@@ -142,13 +181,24 @@ typedef struct tp_nrf {
 #define TP_NRF_EINVAL (-1) /* NULL argument, bus without xfer/ce, channel > 125 */
 #define TP_NRF_ENODEV (-2) /* the chip did not read back what was written */
 
+/* The r-one's settings (TP_NRF_RONE_*). */
+void tp_nrf_cfg_rone(tp_nrf_cfg *cfg);
+
 /* Configure the chip for the broadcast link (5-byte address cfg->addr on
  * pipe 0 and as TX address, 2-byte CRC, EN_AA = 0, SETUP_RETR = 0, static
- * 32-byte payload on pipe 0 only, MAX_RT masked), flush both FIFOs, clear
+ * 32-byte payload on pipe 0 only, DYNPD = 0, FEATURE = EN_DYN_ACK with
+ * ACTIVATE when the chip needs it, MAX_RT masked), flush both FIFOs, clear
  * the interrupt flags, check the configuration by reading it back, then
  * power up and listen.  Returns 0, or TP_NRF_EINVAL / TP_NRF_ENODEV (then
- * the chip is left powered down, CE low, and tp_nrf_send refuses). */
+ * the chip is left powered down, CE low, and tp_nrf_send refuses).  A
+ * FEATURE that would not take EN_DYN_ACK is not an error (dyn_ack = 0):
+ * tripatrol's own link does not need it. */
 int tp_nrf_init(tp_nrf *r, const tp_nrf_bus *bus, const tp_nrf_cfg *cfg, tp_rxq *rx);
+
+/* Hand every foreign packet to fn(ctx, pkt) from now on (fn NULL: none).
+ * Call it after tp_nrf_init (which clears it) and before tp_nrf_irq can
+ * run in an interrupt (or with that interrupt masked). */
+void tp_nrf_on_foreign(tp_nrf *r, tp_nrf_foreign_fn fn, void *ctx);
 
 /* The port's radio send (tripatrol/port.h), ctx = the tp_nrf: put one
  * message of 1..TP_NRF_MSG_MAX bytes in the TX FIFO and have it sent.
