@@ -608,6 +608,66 @@ static void test_lock_keeps_the_radio_irq_out(void)
     CHECK(total > 30); /* every byte of the send was tried */
 }
 
+/* One transfer straight from the main loop (no adapter lock around it):
+ * the lock inside tp_rone_spi_xfer holds a radio interrupt off until it
+ * is over; with the lock masking nothing the handler runs inside it and
+ * its own transfers are refused. */
+static unsigned g_mark, g_seen_inside;
+
+static void land_at_third_byte(rig *r, int code)
+{
+    if (r->in_isr || code != 5)
+        return;
+    if (r->radio_isrs != g_mark)
+        g_seen_inside++;
+    if (r->m.bytes[5] == 3) {
+        uint8_t p[32] = {1, TP_NRF_LINK_HDR, 'x'};
+        nrfm_inject_rx(&r->chip, p, 32, 0);
+    }
+}
+
+static void test_single_transfer_under_the_lock(void)
+{
+    static rig r;
+    probe sd;
+    tp_rone_spi_dev d;
+    uint8_t tx[20], rx[20];
+    unsigned k, broken;
+    for (broken = 0; broken < 2; broken++) {
+        rig_init(&r, NRFM_PLUS);
+        g_selected_now = 0;
+        probe_plug(&sd, &r.m, 5, "SD card", 0, 25000000);
+        CHECK_EQ(rig_start(&r, 0), 0);
+        rig_run(&r, 2000);
+        CHECK_EQ(tp_rone_spi_dev_init(&r.bus, &d, 5, 0, 1000000, 0), 0);
+        for (k = 0; k < sizeof tx; k++)
+            tx[k] = (uint8_t)(0x40 + k);
+        r.broken_lock = (int)broken;
+        r.on_byte = land_at_third_byte;
+        g_mark = r.radio_isrs;
+        g_seen_inside = 0;
+        CHECK_EQ(tp_rone_spi_xfer(&r.bus, &d, tx, rx, sizeof tx), 0);
+        r.on_byte = NULL;
+        CHECK_EQ(sd.n, sizeof tx);
+        CHECK(memcmp(sd.got, tx, sizeof tx) == 0);
+        for (k = 0; k < sizeof tx; k++)
+            CHECK_EQ(rx[k], (uint8_t)~tx[k]);
+        if (!broken) {
+            CHECK_EQ(g_seen_inside, 0);
+            CHECK(r.deferred > 0);
+            CHECK_EQ(r.radio_isrs, g_mark + 1); /* at the unlock */
+            CHECK_EQ(tp_rxq_count(&r.q), 1);
+            CHECK_EQ(r.bus.collisions, 0);
+            CHECK(rig_clean(&r));
+        } else {
+            CHECK(g_seen_inside > 0);
+            CHECK(r.bus.collisions > 0);
+            CHECK(rspim_misuse_total(&r.m) == 0); /* refused, never interleaved */
+        }
+        CHECK_EQ(g_overlaps, 0);
+    }
+}
+
 int main(void)
 {
     RUN(test_divisors);
@@ -619,5 +679,6 @@ int main(void)
     RUN(test_radio_on_the_bus);
     RUN(test_irq_edge_and_poll);
     RUN(test_lock_keeps_the_radio_irq_out);
+    RUN(test_single_transfer_under_the_lock);
     return check_report("test_rone_spi");
 }

@@ -82,24 +82,16 @@ void tp_rone_msp430_decode(const uint8_t payload[TP_MSP430_KEEP], tp_rone_msp430
 
 void tp_rone_msp430_rx(tp_rone_msp430 *m, uint8_t byte)
 {
-    unsigned i, h;
-    uint8_t sum = 0;
-
-    m->win[m->head] = byte;
-    m->head = (uint8_t)((m->head + 1u) % TP_MSP430_FRAME); /* now the oldest */
+    memmove(m->win, m->win + 1, TP_MSP430_FRAME - 1u);
+    m->win[TP_MSP430_FRAME - 1u] = byte;
     m->phase = (uint8_t)((m->phase + 1u) % TP_MSP430_FRAME);
-    h = m->head;
-    for (i = 0; i < 3; i++)
-        if (m->win[(h + i) % TP_MSP430_FRAME] != MSP430_CODE[i])
-            return;
-    for (i = 3; i < TP_MSP430_SUM; i++)
-        sum = (uint8_t)(sum + m->win[(h + i) % TP_MSP430_FRAME]);
-    if (sum != m->win[(h + TP_MSP430_SUM) % TP_MSP430_FRAME]) {
+    if (memcmp(m->win, MSP430_CODE, 3) != 0)
+        return;
+    if (!tp_rone_msp430_frame_ok(m->win)) {
         m->bad_sum++;
         return;
     }
-    for (i = 0; i < TP_MSP430_KEEP; i++)
-        m->last[i] = m->win[(h + TP_MSP430_S_BUMP + i) % TP_MSP430_FRAME];
+    memcpy(m->last, m->win + TP_MSP430_S_BUMP, TP_MSP430_KEEP);
     if (m->synced && m->phase != 0)
         m->resyncs++;
     m->synced = 1;

@@ -231,10 +231,10 @@ int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, 
         bus->cur_cpsr = 0; /* set SSI0 up afresh next time */
     }
     dev->xfers++;
-
+    /* free before the quiet ends: an interrupt it lets in may use the bus */
+    bus->busy = 0;
     if (quiet)
         bus->hooks.quiet(bus->hooks.ctx, 0);
-    bus->busy = 0;
     tp_rone_spi_unlock(bus, state);
     return rc;
 }
