@@ -9,7 +9,8 @@
 #   make firmware-qemu-images   the QEMU variants only (tests/test_board_boot.py)
 #
 # Images:
-#   lm3s8962        the r-one-class robot (radio, CAN, UART0 log)
+#   lm3s8962        the r-one robot (radio and MSP430 bottom board on the
+#                   shared SPI bus, CAN, UART0 log)
 #   lm3s8962-qemu   the r-one board built for QEMU's lm3s6965evb: no
 #                   radio, no CAN (QEMU models neither), profile records on
 #   lm3s8962-qemu-fault   the QEMU image with a deliberate UsageFault after 3
@@ -69,8 +70,7 @@ BOARD_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs \
 # the robot images' board: every file of it but the gateway's main
 BOARD_COMMON_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) \
                     $(filter-out %/gateway_main.c,$(wildcard firmware/boards/lm3s8962/*.c))
-BOARD_DRIVER_SRC := $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s_can/*.c \
-                               firmware/drivers/lm3s/*.c)
+BOARD_DRIVER_SRC := $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s_can/*.c)
 # The r-one's own hardware, one driver a line (each its folder's sources).
 BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_spi/*.c)
 
@@ -126,10 +126,12 @@ BOARD_RF_SRC := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c \
 
 # The gateway robot: the board layer, the radio (radio.c built with
 # BOARD_REFLASH for its interrupt's sort: re-flash messages to their own
-# queue, stamped with the millisecond they came), the bridge and its frames;
-# none of main.c, reflash.c, the CAN sink, IR or motion.
+# queue, stamped with the millisecond they came) on the shared SPI bus
+# (spi.c, rone_spi), the bridge and its frames; none of main.c, reflash.c,
+# the CAN sink, the MSP430 link, IR or motion.
 BOARD_GW_SRC := $(FW_SOURCES) $(wildcard firmware/boards/lm3s/*.c) firmware/boards/lm3s8962/gateway_main.c \
-                firmware/boards/lm3s8962/radio.c $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/lm3s/*.c) \
+                firmware/boards/lm3s8962/radio.c firmware/boards/lm3s8962/spi.c \
+                $(wildcard firmware/drivers/nrf24l01/*.c firmware/drivers/rone_spi/*.c) \
                 firmware/reflash/src/reflash_bridge.c
 
 BOARD_ID_R1   := -DBOARD_NAME=\"lm3s8962\"

@@ -2,10 +2,10 @@
 # against a register-level model of the chip (tests/drivers).
 #
 #   make ctest-nrf24l01   the driver against the model, ASan + UBSan (in make test)
-#   make arm-nrf24l01     the driver and the LM3S8962 SSI0 bus for it
-#                         (firmware/drivers/lm3s/ssi.c) cross-compiled for the
-#                         Cortex-M3 with -Werror, and their sizes (in make
-#                         test when arm-none-eabi-gcc is installed)
+#   make arm-nrf24l01     the driver cross-compiled for the Cortex-M3 with
+#                         -Werror, and its size (in make test when
+#                         arm-none-eabi-gcc is installed); the r-one's bus
+#                         for it is mk/rone_spi.mk's
 
 NRF_DIR     := firmware/drivers/nrf24l01
 NRF_SRC     := $(NRF_DIR)/nrf24l01.c
@@ -13,7 +13,6 @@ NRF_HDR     := $(NRF_DIR)/nrf24l01.h
 NRF_MODEL   := tests/drivers/nrf24l01_model.c
 NRF_TEST    := build/ctest/drivers/test_nrf24l01
 NRF_ARM_OBJ := build/arm-drivers/nrf24l01.o
-SSI_ARM_OBJ := build/arm-drivers/lm3s_ssi.o
 
 $(NRF_TEST): tests/drivers/test_nrf24l01.c $(NRF_MODEL) tests/drivers/nrf24l01_model.h \
              $(NRF_SRC) $(NRF_HDR) firmware/port/src/rxq.c $(FW_HEADERS) tests/c/check.h
@@ -31,16 +30,10 @@ $(NRF_ARM_OBJ): $(NRF_SRC) $(NRF_HDR) $(FW_HEADERS)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_FLAGS) -I$(NRF_DIR) -c -o $@ $<
 
-$(SSI_ARM_OBJ): firmware/drivers/lm3s/ssi.c firmware/drivers/lm3s/ssi.h $(NRF_HDR) $(FW_HEADERS)
-	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_FLAGS) -I$(NRF_DIR) -c -o $@ $<
-
 ifeq ($(call HAVE,$(ARM_CC)),yes)
-arm-nrf24l01: $(NRF_ARM_OBJ) $(SSI_ARM_OBJ)
+arm-nrf24l01: $(NRF_ARM_OBJ)
 	@$(ARM_SIZE) $(NRF_ARM_OBJ) | tail -1 | \
 	    awk '{ printf "nrf24l01 driver on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
-	@$(ARM_SIZE) $(SSI_ARM_OBJ) | tail -1 | \
-	    awk '{ printf "lm3s SSI0 bus on the Cortex-M3, -Os:   text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 else
 arm-nrf24l01:
 	$(call SKIP,the Cortex-M3 build of the nRF24L01 driver,gcc-arm-none-eabi)

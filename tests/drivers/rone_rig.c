@@ -68,14 +68,13 @@ void rig_init(rig *r, nrfm_variant chip)
 
 int rig_start(rig *r, int msp)
 {
-    tp_rone_spi_hooks h;
     tp_nrf_bus nb;
     tp_nrf_cfg cfg;
-    h.ctx = r;
-    h.lock = rig_lock;
-    h.unlock = rig_unlock;
-    h.quiet = rig_quiet;
-    if (tp_rone_spi_init(&r->bus, RSPIM_SYSCLK, &h) != 0 || tp_rone_nrf_init(&r->radio_bus, &r->bus, &nb) != 0)
+    r->hooks.ctx = r;
+    r->hooks.lock = rig_lock;
+    r->hooks.unlock = rig_unlock;
+    r->hooks.quiet = rig_quiet;
+    if (tp_rone_spi_init(&r->bus, RSPIM_SYSCLK, &r->hooks) != 0 || tp_rone_nrf_init(&r->radio_bus, &r->bus, &nb) != 0)
         return -100;
     tp_nrf_cfg_rone(&cfg);
     if (msp) {

@@ -37,6 +37,7 @@ typedef struct rig {
     nrfm chip;
     rspim_nrf nrfg;
     msp430m msp;
+    tp_rone_spi_hooks hooks;  /* the board's (a test may take one away) */
     tp_rone_spi bus;
     tp_rone_nrf radio_bus;
     tp_nrf nrf;

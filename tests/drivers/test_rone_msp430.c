@@ -522,7 +522,7 @@ static void test_quiet_keeps_the_radio_out(void)
         r.broken_lock = 1;
         r.msp_up = 0; /* not from SysTick: */
         if (!with_quiet)
-            r.bus.hooks.quiet = NULL;
+            r.hooks.quiet = NULL;
         for (i = 0; i < 3; i++) {
             to_mid_ms(&r);
             r.on_byte = land_in_msp430_byte;

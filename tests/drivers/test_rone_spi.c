@@ -181,7 +181,9 @@ static void test_each_device_its_code_mode_clock(void)
     CHECK_EQ(tp_rone_spi_dev_init(&bus, &d_msp, 1, 1, 2000000, TP_RONE_SPI_QUIET), 0);
     CHECK_EQ(tp_rone_spi_dev_init(&bus, &d_radio, 2, 0, 5000000, 0), 0);
     CHECK_EQ(tp_rone_spi_dev_init(&bus, &d_5, 5, 3, 1000000, 0), 0);
-    CHECK_EQ(d_msp.hz, 1923076);
+    CHECK_EQ(tp_rone_spi_dev_hz(&bus, &d_msp), 1923076);
+    CHECK_EQ(tp_rone_spi_dev_hz(&bus, &d_radio), 5000000);
+    CHECK_EQ(tp_rone_spi_dev_hz(&bus, &d_5), 1000000);
     for (i = 0; i < sizeof order / sizeof order[0]; i++) {
         const unsigned n = 1 + (i * 5) % 12, had = order[i].p->n;
         const rspim_session *s;

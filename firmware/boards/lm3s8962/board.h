@@ -5,7 +5,10 @@
  * Build options (-D...):
  *   BOARD_QEMU=1          the QEMU lm3s6965evb variant: no radio, no CAN
  *                         (QEMU models neither), profile records on
- *   BOARD_RADIO=0/1       the nRF24L01 on SSI0 (default 1, 0 under QEMU)
+ *   BOARD_RADIO=0/1       the nRF24L01 on the shared SPI bus (default 1, 0
+ *                         under QEMU)
+ *   BOARD_MSP430=0/1      the bottom board's MSP430 on the shared SPI bus
+ *                         (default 1, 0 under QEMU)
  *   BOARD_CAN=0/1         the CAN log sink on CAN0 beside UART0 (default 1,
  *                         0 under QEMU): every record goes to both
  *   BOARD_ROLE            TP_ROLE_MAPPING (default) or TP_ROLE_PATROLLER
@@ -50,6 +53,9 @@
 #endif
 #ifndef BOARD_CAN
 #define BOARD_CAN (!BOARD_QEMU)
+#endif
+#ifndef BOARD_MSP430
+#define BOARD_MSP430 (!BOARD_QEMU)
 #endif
 #ifndef BOARD_ROLE
 #define BOARD_ROLE TP_ROLE_MAPPING
@@ -117,11 +123,19 @@ tp_robot_id board_robot_id(void);
 
 #endif /* TP_BOARD_LM3S8962_H */
 
-/* ---- inside the board (main.c, radio.c, can.c) ---------------------------- */
+/* ---- inside the board (main.c, radio.c, msp430.c, spi.c, can.c) ------------ */
 #include "tripatrol/port.h"
 #include "tripatrol/rxq.h"
-/* The radio (radio.c): set up SSI0, the nRF24L01 and its IRQ pin; fill
- * port->radio.  Returns 0, or the driver's error (then no radio).  With
+
+/* The shared SPI bus (spi.c): SSI0 and the device decoder, set up at the
+ * first call (NULL if it could not be); its lock masks the board's
+ * interrupt level (BASEPRI), its quiet hook the radio's interrupt. */
+struct tp_rone_spi;
+struct tp_rone_spi *board_spi(uint32_t sysclk_hz);
+
+/* The radio (radio.c): the nRF24L01 at decoder code 2, CE PB2, IRQ PC5
+ * (GPIO port C's interrupt, falling edge), the r-one's radio settings;
+ * fill port->radio.  Returns 0, or the driver's error (then no radio).  With
  * BOARD_REFLASH the interrupt sorts what the driver heard: messages of
  * type >= 0xE0 (re-flash) go to rf_rx, stamped with the millisecond they
  * came (the low 8 bits, in the slot's bearing byte: a POLL's window starts
@@ -131,6 +145,29 @@ int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_h
 /* The patrol has stopped: messages below 0xE0 are dropped from now on (rx's
  * storage is re-used).  Call with interrupts off. */
 void board_radio_patrol_off(void);
+/* Serve the radio as its interrupt does, from the main loop (it masks the
+ * board level itself): once a round, for an edge the IRQ line never gave. */
+void board_radio_poll(void);
+/* Mask (1) or unmask (0) the radio's interrupt (the bus's quiet hook). */
+void board_radio_quiet(int on);
+/* Packets that are not tripatrol's (nrf24l01.h tp_nrf_on_foreign): their
+ * raw 32 bytes to fn(ctx, pkt) in the radio's interrupt (fn NULL: none). */
+void board_radio_on_foreign(void (*fn)(void *ctx, const uint8_t *pkt), void *ctx);
+
+/* The bottom board (msp430.c): the MSP430 at decoder code 1.  init once
+ * at boot (0, or -1: no bottom board link); tick from SysTick every
+ * millisecond (one byte each way).  board_msp430 gives the driver
+ * (rone_msp430.h: LEDs, requests, counters), NULL when it did not start;
+ * board_msp430_read copies the last sensor frame with the tick held off:
+ * 1, or 0 before the link is valid. */
+struct tp_rone_msp430;
+struct tp_rone_msp430_sensors;
+int board_msp430_init(uint32_t sysclk_hz);
+void board_msp430_tick(void);
+struct tp_rone_msp430 *board_msp430(void);
+int board_msp430_read(struct tp_rone_msp430_sensors *s);
+/* The MSP430 power-cycles the robot (reset frames until the power goes). */
+void board_msp430_power_cycle(void);
 
 #if BOARD_REFLASH
 #include "lm3s_flash.h"

@@ -94,6 +94,7 @@ int main(void)
         const tp_rxq_msg *m;
         tp_lm3s_wdt_feed();
         tp_lm3s_uart_rx_deliver(&uart0, gw_host_bytes, &bridge);
+        board_radio_poll(); /* an edge the radio's IRQ line never gave */
         /* what was heard first, then the window's end: a report heard in
          * time is never counted outside */
         while ((m = tp_rxq_peek(&rf_rx, 0)) != NULL) {

@@ -73,6 +73,7 @@ static void board_tick(void *ctx)
 {
     if (patrolling)
         tp_lm3s_rounds_tick((tp_lm3s_rounds *)ctx);
+    board_msp430_tick(); /* the bottom board: one byte a millisecond */
 }
 
 static int board_beacon_out(void *ctx, const uint8_t *data, uint8_t len)
@@ -212,6 +213,7 @@ __attribute__((noreturn)) static void board_reflash_loop(tp_port_send radio)
     for (;;) {
         tp_lm3s_wdt_feed();
         tp_lm3s_uart_rx_deliver(&uart0, host_bytes_dropped, NULL);
+        board_radio_poll();
         if (board_reflash_step(&mem.rf, &rf_rx, &radio) != TP_RFN_BUSY)
             tp_lm3s_reset();
         /* SysTick wakes it every millisecond: the report slots' clock */
@@ -273,6 +275,7 @@ int main(void)
 #if BOARD_CAN
     (void)board_can_init(&port, sysclk);
 #endif
+    (void)board_msp430_init(sysclk);
 
     tp_robot_cfg_default(&cfg, id, BOARD_ROLE);
     cfg.round_ms = BOARD_ROUND_MS;
@@ -306,6 +309,8 @@ int main(void)
         tp_lm3s_wdt_feed();
         tp_lm3s_uart_rx_deliver(&uart0, host_bytes, ROBOT);
         ran = tp_robot_poll(ROBOT);
+        if (ran)
+            board_radio_poll(); /* once a round: an edge the IRQ line never gave */
 #if BOARD_REFLASH
         /* every pass, not once a round: a batch is dense */
         board_offer();

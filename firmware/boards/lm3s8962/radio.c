@@ -1,44 +1,29 @@
-/* radio.c - the nRF24L01 on SSI0 with its IRQ pin on a GPIO interrupt
- * (board.h).  The pins are build options: BOARD_NRF_CSN_*, BOARD_NRF_CE_*
- * and BOARD_NRF_IRQ_* (a GPIO port number, 0 = A .. 6 = G, and a pin).
- * The defaults (CSN PA3, CE PA6, IRQ PA7) follow the EK-LM3S8962's SSI0
- * header; check them against the r-one's schematic.  With BOARD_REFLASH
- * the interrupt sorts what the driver heard (board.h, board_radio_init):
- * the patrol's messages to its queue, the re-flash messages (type >= 0xE0)
- * to the re-flash queue. */
+/* radio.c - the r-one's nRF24L01 (board.h): on the shared SPI bus at
+ * decoder code 2 (spi.c, firmware/drivers/rone_spi), CE on PB2, the IRQ
+ * line on PC5 (falling edge, GPIO port C's interrupt), the r-one's own
+ * radio settings (tp_nrf_cfg_rone), so tripatrol robots hear robots
+ * running the r-one's firmware and the other way round
+ * (protocol/radio-link.md).  With BOARD_REFLASH the interrupt sorts what
+ * the driver heard: the patrol's messages to its queue, the re-flash
+ * messages (type >= 0xE0) to the re-flash queue.
+ *
+ * Why an edge and a poll, not a level: the IRQ line stays low while any of
+ * the chip's flags is up.  Level-sensitive, a handler that cannot clear the
+ * flag (the chip not answering, a flag it does not handle) would be
+ * entered again at once, forever, and starve the main loop.  On the edge a
+ * packet landing just as the handler clears RX_DR may leave the line low
+ * with no new edge; board_radio_poll, once a round, serves that. */
 #include "board.h"
 #include "lm3s.h"
 #include "lm3s_regs.h"
-#include "nrf24l01.h"
-#include "ssi.h"
-
-#ifndef BOARD_NRF_CSN_PORT
-#define BOARD_NRF_CSN_PORT 0
-#define BOARD_NRF_CSN_PIN 3
-#endif
-#ifndef BOARD_NRF_CE_PORT
-#define BOARD_NRF_CE_PORT 0
-#define BOARD_NRF_CE_PIN 6
-#endif
-#ifndef BOARD_NRF_IRQ_PORT
-#define BOARD_NRF_IRQ_PORT 0
-#define BOARD_NRF_IRQ_PIN 7
-#endif
-#ifndef BOARD_NRF_CHANNEL
-#define BOARD_NRF_CHANNEL 76
-#endif
-#ifndef BOARD_NRF_SPI_HZ
-#define BOARD_NRF_SPI_HZ 6250000u
-#endif
-
-#define IRQ_BASE GPIO_BASE(BOARD_NRF_IRQ_PORT)
-#define IRQ_MASK (1u << BOARD_NRF_IRQ_PIN)
-/* GPIO ports A..E are interrupts 0..4, F and G 30 and 31 */
-#define IRQ_NUM (BOARD_NRF_IRQ_PORT < 5 ? BOARD_NRF_IRQ_PORT : 25 + BOARD_NRF_IRQ_PORT)
 
 #if BOARD_RADIO
-static tp_ssi ssi;
+#include "nrf24l01.h"
+#include "rone_spi.h"
+
+static tp_rone_nrf nrf_bus; /* the radio's device on the bus */
 static tp_nrf nrf;
+static volatile uint8_t radio_up;
 
 #if BOARD_REFLASH
 /* The driver's queue, emptied by the same interrupt that fills it: the
@@ -72,20 +57,9 @@ void board_radio_patrol_off(void)
 }
 #endif
 
-/* The bus lock: tp_nrf_send masks the IRQ pin's interrupt around its SPI
- * traffic so tp_nrf_irq never cuts into it. */
-static void radio_lock(void *ctx, int on)
+/* The handler's work: the chip served (and its packets sorted). */
+static void radio_serve(void)
 {
-    (void)ctx;
-    if (on)
-        tp_lm3s_irq_disable(IRQ_NUM);
-    else
-        tp_lm3s_irq_enable(IRQ_NUM);
-}
-
-static void radio_isr(void)
-{
-    GPIO_ICR(IRQ_BASE) = IRQ_MASK;
     tp_lm3s_random_stir(tp_lm3s_cycles());
     tp_nrf_irq(&nrf);
 #if BOARD_REFLASH
@@ -93,59 +67,49 @@ static void radio_isr(void)
 #endif
 }
 
-#if BOARD_NRF_IRQ_PORT == 0
-void tp_lm3s_isr_gpioa(void) { radio_isr(); }
-#elif BOARD_NRF_IRQ_PORT == 1
-void tp_lm3s_isr_gpiob(void) { radio_isr(); }
-#elif BOARD_NRF_IRQ_PORT == 2
-void tp_lm3s_isr_gpioc(void) { radio_isr(); }
-#elif BOARD_NRF_IRQ_PORT == 3
-void tp_lm3s_isr_gpiod(void) { radio_isr(); }
-#elif BOARD_NRF_IRQ_PORT == 4
-void tp_lm3s_isr_gpioe(void) { radio_isr(); }
-#else
-#error "BOARD_NRF_IRQ_PORT: ports A..E only"
-#endif
+void tp_lm3s_isr_gpioc(void)
+{
+    tp_rone_nrf_irq_clear();
+    radio_serve();
+}
+
+void board_radio_poll(void)
+{
+    uint32_t s;
+    if (!radio_up)
+        return;
+    s = tp_lm3s_board_mask(); /* the handler's level: it cannot cut in */
+    radio_serve();
+    tp_lm3s_board_unmask(s);
+}
+
+void board_radio_quiet(int on)
+{
+    if (!radio_up)
+        return;
+    if (on)
+        tp_lm3s_irq_disable(TP_IRQ_GPIOC);
+    else
+        tp_lm3s_irq_enable(TP_IRQ_GPIOC);
+}
+
+void board_radio_on_foreign(tp_nrf_foreign_fn fn, void *ctx)
+{
+    const uint32_t s = tp_lm3s_board_mask();
+    tp_nrf_on_foreign(&nrf, fn, ctx);
+    tp_lm3s_board_unmask(s);
+}
 
 int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_hz)
 {
-    static const uint8_t addr[TP_NRF_ADDR_LEN] = {0xA7, 0x5C, 0x3B, 0x96, 0xE1};
-    tp_ssi_cfg sc;
+    tp_rone_spi *bus = board_spi(sysclk_hz);
     tp_nrf_cfg nc;
-    tp_nrf_bus bus;
-    volatile uint32_t settle;
+    tp_nrf_bus b;
     int rc;
 
-    SYSCTL_RCGC2 |= RCGC2_GPIO(BOARD_NRF_CSN_PORT) | RCGC2_GPIO(BOARD_NRF_CE_PORT) |
-                    RCGC2_GPIO(BOARD_NRF_IRQ_PORT);
-    settle = SYSCTL_RCGC2;
-    (void)settle;
-    sc.sysclk_hz = sysclk_hz;
-    sc.bit_rate = BOARD_NRF_SPI_HZ;
-    sc.csn_port = GPIO_BASE(BOARD_NRF_CSN_PORT);
-    sc.csn_pin = (uint8_t)(1u << BOARD_NRF_CSN_PIN);
-    sc.ce_port = GPIO_BASE(BOARD_NRF_CE_PORT);
-    sc.ce_pin = (uint8_t)(1u << BOARD_NRF_CE_PIN);
-    if (tp_ssi_init(&ssi, &sc) != 0)
+    if (bus == NULL || tp_rone_nrf_init(&nrf_bus, bus, &b) != 0)
         return -1;
-    tp_ssi_nrf_bus(&ssi, &bus);
-    bus.lock = radio_lock;
-
-    /* the IRQ pin: input, pull-up, falling edge (active low) */
-    GPIO_DIR(IRQ_BASE) &= ~IRQ_MASK;
-    GPIO_AFSEL(IRQ_BASE) &= ~IRQ_MASK;
-    GPIO_PUR(IRQ_BASE) |= IRQ_MASK;
-    GPIO_DEN(IRQ_BASE) |= IRQ_MASK;
-    GPIO_IM(IRQ_BASE) &= ~IRQ_MASK;
-    GPIO_IS(IRQ_BASE) &= ~IRQ_MASK;
-    GPIO_IBE(IRQ_BASE) &= ~IRQ_MASK;
-    GPIO_IEV(IRQ_BASE) &= ~IRQ_MASK;
-    GPIO_ICR(IRQ_BASE) = IRQ_MASK;
-
-    nc.channel = BOARD_NRF_CHANNEL;
-    for (rc = 0; rc < (int)TP_NRF_ADDR_LEN; rc++)
-        nc.addr[rc] = addr[rc];
-    nc.rf_setup = TP_NRF_RF_SETUP_DEFAULT;
+    tp_nrf_cfg_rone(&nc);
 #if BOARD_REFLASH
     if (rf_rx == NULL || tp_rxq_init(&radio_in, radio_in_buf, RADIO_IN_SLOTS, TP_NRF_MSG_MAX) != 0)
         return -1;
@@ -155,11 +119,12 @@ int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_h
 #else
     (void)rf_rx;
 #endif
-    rc = tp_nrf_init(&nrf, &bus, &nc, rx);
+    rc = tp_nrf_init(&nrf, &b, &nc, rx);
     if (rc != 0)
         return rc;
-    GPIO_IM(IRQ_BASE) |= IRQ_MASK;
-    tp_lm3s_irq_enable(IRQ_NUM);
+    tp_rone_nrf_irq_clear(); /* an edge from the start-up */
+    radio_up = 1;
+    tp_lm3s_irq_enable(TP_IRQ_GPIOC);
     port->radio.send = tp_nrf_send;
     port->radio.ctx = &nrf;
     return 0;
@@ -176,5 +141,20 @@ int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_h
 
 void board_radio_patrol_off(void)
 {
+}
+
+void board_radio_poll(void)
+{
+}
+
+void board_radio_quiet(int on)
+{
+    (void)on;
+}
+
+void board_radio_on_foreign(void (*fn)(void *ctx, const uint8_t *pkt), void *ctx)
+{
+    (void)fn;
+    (void)ctx;
 }
 #endif

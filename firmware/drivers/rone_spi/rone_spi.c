@@ -41,10 +41,7 @@ int tp_rone_spi_init(tp_rone_spi *bus, uint32_t sysclk_hz, const tp_rone_spi_hoo
 {
     if (!bus || sysclk_hz == 0)
         return -1;
-    bus->hooks.ctx = hooks ? hooks->ctx : 0;
-    bus->hooks.lock = hooks ? hooks->lock : 0;
-    bus->hooks.unlock = hooks ? hooks->unlock : 0;
-    bus->hooks.quiet = hooks ? hooks->quiet : 0;
+    bus->hooks = hooks;
     bus->sysclk_hz = sysclk_hz;
     bus->cur_cr0 = 0;
     bus->cur_cpsr = 0;
@@ -103,7 +100,6 @@ int tp_rone_spi_dev_init(const tp_rone_spi *bus, tp_rone_spi_dev *dev, uint8_t c
         return -1;
     dev->xfers = dev->timeouts = 0;
     dev->cpsr = 0;
-    dev->hz = 0;
     if (!bus || code > 7u || mode > 3u)
         return -1;
     hz = tp_rone_spi_divisors(bus->sysclk_hz, max_hz, &cpsr, &scr);
@@ -113,20 +109,33 @@ int tp_rone_spi_dev_init(const tp_rone_spi *bus, tp_rone_spi_dev *dev, uint8_t c
                           ((mode & 2u) ? TP_RONE_SSI_CR0_SPO : 0u) | TP_RONE_SSI_CR0_DSS8);
     dev->code = code;
     dev->flags = flags;
-    dev->hz = hz;
     dev->cpsr = cpsr;
     return 0;
 }
 
+uint32_t tp_rone_spi_dev_hz(const tp_rone_spi *bus, const tp_rone_spi_dev *dev)
+{
+    if (!bus || !dev || dev->cpsr == 0)
+        return 0;
+    return bus->sysclk_hz / ((uint32_t)dev->cpsr * (1u + (dev->cr0 >> 8)));
+}
+
 uint32_t tp_rone_spi_lock(tp_rone_spi *bus)
 {
-    return bus->hooks.lock ? bus->hooks.lock(bus->hooks.ctx) : 0u;
+    const tp_rone_spi_hooks *h = bus->hooks;
+    return (h && h->lock) ? h->lock(h->ctx) : 0u;
 }
 
 void tp_rone_spi_unlock(tp_rone_spi *bus, uint32_t state)
 {
-    if (bus->hooks.unlock)
-        bus->hooks.unlock(bus->hooks.ctx, state);
+    const tp_rone_spi_hooks *h = bus->hooks;
+    if (h && h->unlock)
+        h->unlock(h->ctx, state);
+}
+
+static void rone_quiet(const tp_rone_spi *bus, int on)
+{
+    bus->hooks->quiet(bus->hooks->ctx, on);
 }
 
 /* Wait, bounded, for the shifter to go idle; 1 when it did. */
@@ -204,9 +213,9 @@ int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, 
         return -1;
     }
     bus->busy = 1;
-    quiet = (dev->flags & TP_RONE_SPI_QUIET) && bus->hooks.quiet;
+    quiet = (dev->flags & TP_RONE_SPI_QUIET) && bus->hooks && bus->hooks->quiet;
     if (quiet)
-        bus->hooks.quiet(bus->hooks.ctx, 1);
+        rone_quiet(bus, 1);
 
     /* a transfer cut short earlier may have left bytes in the FIFOs */
     if (!ssi_idle()) {
@@ -234,7 +243,7 @@ int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, 
     /* free before the quiet ends: an interrupt it lets in may use the bus */
     bus->busy = 0;
     if (quiet)
-        bus->hooks.quiet(bus->hooks.ctx, 0);
+        rone_quiet(bus, 0);
     tp_rone_spi_unlock(bus, state);
     return rc;
 }

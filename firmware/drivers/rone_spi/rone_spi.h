@@ -130,7 +130,8 @@ extern "C" {
 #endif
 
 /* ---- the bus -------------------------------------------------------------- */
-/* The board's hooks (any may be NULL: then nothing is masked).  lock
+/* The board's hooks (any may be NULL: then nothing is masked), kept by
+ * pointer: they must outlive the bus (a static const struct).  lock
  * returns what unlock restores and may be called while it is held. */
 typedef struct tp_rone_spi_hooks {
     void *ctx;
@@ -145,7 +146,6 @@ typedef struct tp_rone_spi_hooks {
 typedef struct tp_rone_spi_dev {
     volatile uint32_t xfers;    /* transfers done (cut short ones included) */
     volatile uint32_t timeouts; /* of those, cut short by a wait running out */
-    uint32_t hz;                /* the SPI clock it gets */
     uint16_t cr0;               /* SSICR0: SCR, SPH, SPO, Freescale SPI, 8 bits */
     uint8_t cpsr;               /* SSICPSR; 0: not made (transfers refused) */
     uint8_t code;               /* decoder code 0..7 */
@@ -153,7 +153,7 @@ typedef struct tp_rone_spi_dev {
 } tp_rone_spi_dev;
 
 typedef struct tp_rone_spi {
-    tp_rone_spi_hooks hooks;
+    const tp_rone_spi_hooks *hooks; /* NULL: none */
     uint32_t sysclk_hz;
     uint16_t cur_cr0;           /* what SSI0 holds; cur_cpsr 0: nothing valid */
     uint8_t cur_cpsr;
@@ -180,6 +180,8 @@ uint32_t tp_rone_spi_divisors(uint32_t sysclk_hz, uint32_t max_hz, uint8_t *cpsr
  * the device is refused by every transfer). */
 int tp_rone_spi_dev_init(const tp_rone_spi *bus, tp_rone_spi_dev *dev, uint8_t code, uint8_t mode,
                          uint32_t max_hz, uint8_t flags);
+/* The SPI clock dev gets (0: not made). */
+uint32_t tp_rone_spi_dev_hz(const tp_rone_spi *bus, const tp_rone_spi_dev *dev);
 
 /* One transfer to dev: n bytes of tx out, the n bytes clocked in to rx
  * (rx may be NULL).  Returns 0; -1 refused (NULL argument, device not
