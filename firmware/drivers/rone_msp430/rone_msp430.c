@@ -82,16 +82,24 @@ void tp_rone_msp430_decode(const uint8_t payload[TP_MSP430_KEEP], tp_rone_msp430
 
 void tp_rone_msp430_rx(tp_rone_msp430 *m, uint8_t byte)
 {
-    memmove(m->win, m->win + 1, TP_MSP430_FRAME - 1u);
-    m->win[TP_MSP430_FRAME - 1u] = byte;
+    uint8_t f[TP_MSP430_FRAME];
+    unsigned i;
+
+    m->win[m->head] = byte;
+    m->head = (uint8_t)((m->head + 1u) % TP_MSP430_FRAME); /* now the oldest */
     m->phase = (uint8_t)((m->phase + 1u) % TP_MSP430_FRAME);
-    if (memcmp(m->win, MSP430_CODE, 3) != 0)
+    if (m->win[m->head] != MSP430_CODE[0])
         return;
-    if (!tp_rone_msp430_frame_ok(m->win)) {
+    /* in order, oldest first, only when it may be a frame (once a frame) */
+    for (i = 0; i < TP_MSP430_FRAME; i++)
+        f[i] = m->win[(m->head + i) % TP_MSP430_FRAME];
+    if (memcmp(f, MSP430_CODE, 3) != 0)
+        return;
+    if (!tp_rone_msp430_frame_ok(f)) {
         m->bad_sum++;
         return;
     }
-    memcpy(m->last, m->win + TP_MSP430_S_BUMP, TP_MSP430_KEEP);
+    memcpy(m->last, f + TP_MSP430_S_BUMP, TP_MSP430_KEEP);
     if (m->synced && m->phase != 0)
         m->resyncs++;
     m->synced = 1;

@@ -112,7 +112,8 @@ typedef struct tp_rone_msp430 {
     uint8_t tx_pos;                 /* its next byte, 0..25 */
     uint8_t tx_sum;                 /* the sum of its bytes 3.. sent so far */
     /* receiving */
-    uint8_t win[TP_MSP430_FRAME];   /* the last 26 bytes, the oldest first */
+    uint8_t win[TP_MSP430_FRAME];   /* the last 26 bytes, a ring; win[head] the oldest */
+    uint8_t head;
     uint8_t phase;                  /* bytes since the last good frame ended, mod 26 */
     uint8_t synced;                 /* a good frame has come */
     volatile uint8_t valid;         /* ... one with a non-zero version */
