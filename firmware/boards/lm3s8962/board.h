@@ -151,7 +151,8 @@ void board_radio_poll(void);
 /* Mask (1) or unmask (0) the radio's interrupt (the bus's quiet hook). */
 void board_radio_quiet(int on);
 /* Packets that are not tripatrol's (nrf24l01.h tp_nrf_on_foreign): their
- * raw 32 bytes to fn(ctx, pkt) in the radio's interrupt (fn NULL: none). */
+ * raw 32 bytes to fn(ctx, pkt) in the radio's interrupt (fn NULL: none).
+ * Call it after board_radio_init (which clears it). */
 void board_radio_on_foreign(void (*fn)(void *ctx, const uint8_t *pkt), void *ctx);
 
 /* The bottom board (msp430.c): the MSP430 at decoder code 1.  init once

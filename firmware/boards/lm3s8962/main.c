@@ -213,7 +213,7 @@ __attribute__((noreturn)) static void board_reflash_loop(tp_port_send radio)
     for (;;) {
         tp_lm3s_wdt_feed();
         tp_lm3s_uart_rx_deliver(&uart0, host_bytes_dropped, NULL);
-        board_radio_poll();
+        board_radio_poll(); /* every pass: a missed edge would stall the transfer */
         if (board_reflash_step(&mem.rf, &rf_rx, &radio) != TP_RFN_BUSY)
             tp_lm3s_reset();
         /* SysTick wakes it every millisecond: the report slots' clock */

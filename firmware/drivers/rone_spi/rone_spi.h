@@ -211,7 +211,11 @@ typedef struct tp_rone_nrf {
     uint8_t lock_depth;
 } tp_rone_nrf;
 
-/* Make the device and its pins, fill *out (ctx = a).  Returns 0 or -1. */
+/* Make the device and its pins, fill *out (ctx = a).  Returns 0 or -1.
+ * A transfer the bus refuses or cuts short reads 0xFF to the nRF driver
+ * (a STATUS of 0xFF: nothing to read, TX_DS and MAX_RT seen, so its
+ * `max_rt` counter shows it); under the board's rules neither happens but
+ * for a chip that stops answering. */
 int tp_rone_nrf_init(tp_rone_nrf *a, tp_rone_spi *bus, tp_nrf_bus *out);
 /* The tp_nrf_bus entries (ctx: the tp_rone_nrf). */
 void tp_rone_nrf_xfer(void *ctx, const uint8_t *tx, uint8_t *rx, size_t n);
