@@ -9,8 +9,10 @@
 #include "lm3s.h"
 #include "lm3s_regs.h"
 #include "motion.h"
+#include "nrf24l01.h"
 #include "tripatrol/bootimage.h"
 #include "tripatrol/robot.h"
+#include "tripatrol/ronebl.h"
 #if BOARD_REFLASH
 #include "tripatrol/bootle.h"
 #endif
@@ -114,6 +116,26 @@ void board_quiet(void)
     /* nothing moves or transmits while the other program starts */
     board_motors_stop();
 }
+
+#if BOARD_RONEBL && BOARD_RADIO
+/* The r-one loader's radio PROGRAM_TIME (the radio driver's hook for
+ * packets that are not tripatrol's, in its interrupt): the main loop hands
+ * the robot over, RECEIVE when this robot is one the host programs, else
+ * LIMBO (tripatrol/ronebl.h). */
+static volatile uint8_t loader_asked; /* 1 + the mode, 0: none */
+static tp_robot_id loader_id;
+
+static void board_program_time(void *ctx, const uint8_t *pkt)
+{
+    const int mode = tp_ronebl_program_time(pkt, TP_NRF_PAYLOAD, loader_id, BOARD_RONE_SUBNET);
+    (void)ctx;
+    if (mode && !loader_asked)
+        loader_asked = (uint8_t)mode;
+}
+#define LOADER_ASKED (loader_asked != 0)
+#else
+#define LOADER_ASKED 0
+#endif
 
 /* The image as it is in flash: its length as linked and the CRC-32 the
  * HELLO record reports, so a host that flashed it can tell a doubled or
@@ -298,7 +320,12 @@ int main(void)
 #endif
     (void)board_msp430_init(sysclk);
 
-    (void)board_loader_init(&port, &uart0, sysclk);
+    if (board_loader_init(&port, &uart0, sysclk) == 0) {
+#if BOARD_RONEBL && BOARD_RADIO
+        loader_id = id;
+        board_radio_on_foreign(board_program_time, NULL);
+#endif
+    }
 
     tp_robot_cfg_default(&cfg, id, BOARD_ROLE);
     cfg.round_ms = BOARD_ROUND_MS;
@@ -335,6 +362,10 @@ int main(void)
         ran = tp_robot_poll(ROBOT);
         if (ran)
             board_radio_poll(); /* once a round: an edge the IRQ line never gave */
+#if BOARD_RONEBL && BOARD_RADIO
+        if (LOADER_ASKED)
+            tp_robot_enter_loader(ROBOT, (uint8_t)(loader_asked - 1u), "radio");
+#endif
 #if BOARD_REFLASH
         /* every pass, not once a round: a batch is dense */
         board_offer();
@@ -384,7 +415,7 @@ int main(void)
          * interrupt taken between the test and the wfi still wakes it:
          * PRIMASK holds it pending) */
         tp_lm3s_irq_off();
-        if (!tp_robot_due(ROBOT) && uart0.rx_head == uart0.rx_tail && RF_QUEUE_EMPTY)
+        if (!tp_robot_due(ROBOT) && uart0.rx_head == uart0.rx_tail && RF_QUEUE_EMPTY && !LOADER_ASKED)
             tp_lm3s_wfi();
         tp_lm3s_irq_on();
     }
