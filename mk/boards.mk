@@ -157,9 +157,12 @@ lm3s8962-qemu-tpboot-fault_OBJS += $(filter-out %/main.o,$(lm3s8962-qemu-tpboot_
 $(BOARD_OUT)/lm3s8962-qemu-tpboot-fault/tripatrol.elf: $(filter-out %/main.o,$(lm3s8962-qemu-tpboot_OBJS))
 
 # The interrupt handlers the stack report adds on top of main (all at one
-# priority: they do not nest, so the deepest one counts) and the
-# address-taken functions an indirect call may reach.
+# priority: they do not nest, so the deepest one counts), the handlers of
+# the fast level above them (the IR tick: it may pre-empt any of them, so
+# the deepest of those is added on top again) and the address-taken
+# functions an indirect call may reach.
 BOARD_ISRS := tp_lm3s_isr_systick,tp_lm3s_isr_uart0,tp_lm3s_isr_gpioa,tp_lm3s_isr_gpiob,tp_lm3s_isr_gpioc,tp_lm3s_isr_gpiod,tp_lm3s_isr_gpioe,tp_lm3s_isr_can0,tp_lm3s_isr_ssi0
+BOARD_FAST_ISRS := tp_lm3s_isr_timer1a
 
 BOARD_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(shell $(ARM_CC) --specs=nano.specs -print-file-name=libc_nano.a 2>/dev/null)))
 
@@ -174,7 +177,7 @@ firmware-images-size: firmware-images
 	    $(BOARD_PY) tools/size_report.py --elf $(BOARD_OUT)/$$i/tripatrol.elf \
 	        --map $(BOARD_OUT)/$$i/tripatrol.map --nm $(BOARD_NM) \
 	        --flash-budget $(BOARD_FLASH_BUDGET) --ram-budget $(BOARD_RAM_BUDGET) \
-	        --isrs $(BOARD_ISRS) --ci-dir $(BOARD_OUT)/$$i/obj \
+	        --isrs $(BOARD_ISRS) --fast-isrs $(BOARD_FAST_ISRS) --ci-dir $(BOARD_OUT)/$$i/obj \
 	        --indirect $$(if [ $$i = lm3s8962-gateway ]; then echo firmware/boards/lm3s8962/gateway_indirect.txt; \
 	                      else echo firmware/boards/lm3s8962/indirect.txt; fi) || rc=1; \
 	done; \

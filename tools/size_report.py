@@ -11,7 +11,8 @@ RAM: .data + .bss (from the map, by part, and the largest objects from
 `nm`, with the robot's own parts from the image's .tp_sizes section when
 the board records it) + the stack reserve (__stack_size).  Stack: the
 worst case of tools/stack_usage.py (main's deepest path plus the deepest
-interrupt handler) and the fault path (which restarts at the top of the
+interrupt handler plus the deepest handler of the fast level above it)
+and the fault path (which restarts at the top of the
 reserve), both of which must fit the reserve.
 
 Exits 1 when flash or RAM exceeds its budget or the stack does not fit
@@ -92,6 +93,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--ci-dir", required=True)
     ap.add_argument("--indirect")
     ap.add_argument("--isrs", default="")
+    ap.add_argument("--fast-isrs", default="")
     ap.add_argument("--nm", default="arm-none-eabi-nm")
     ap.add_argument("--readelf", default="arm-none-eabi-readelf")
     ap.add_argument("--flash-budget", type=int, default=32768)
@@ -152,7 +154,8 @@ def main(argv: list[str]) -> int:
     g = stack_usage.load_graph(stack_usage.ci_files(a.ci_dir))
     table = stack_usage.load_indirect(a.indirect) if a.indirect else {}
     isrs = [s for s in a.isrs.split(",") if s]
-    total, _m, _i, _d, sok = stack_usage.report(g, "tp_lm3s_reset_handler", isrs, table, 32)
+    fast = [s for s in a.fast_isrs.split(",") if s]
+    total, _m, _i, _d, sok = stack_usage.report(g, "tp_lm3s_reset_handler", isrs, table, 32, fast_isrs=fast)
     ok &= sok
     fault = 0
     if "tp_lm3s_fault_c" in g.frame:

@@ -2,13 +2,16 @@
 """Worst-case stack of a whole firmware image, from GCC's
 -fstack-usage -fcallgraph-info=su output (one .ci per object).
 
-    stack_usage.py --root tp_lm3s_reset_handler --isrs a,b,c [--objdir DIR] file.ci ...
+    stack_usage.py --root tp_lm3s_reset_handler --isrs a,b,c [--fast-isrs d]
+                   [--objdir DIR] file.ci ...
 
 The deepest path from the root (each function's frame as GCC reports it,
 summed along the calls), plus, on top of it, the deepest interrupt handler
 with the 32 bytes the Cortex-M3 stacks on entry and 4 of alignment padding
 (the handlers named share one priority, so they never nest: one of them at
-a time sits on main's stack).
+a time sits on main's stack).  Handlers of --fast-isrs run one level above
+the others (the r-one's IR tick) and may pre-empt any of them: the
+deepest of those, with its own entry frame, is added on top of that.
 
 Indirect calls (function pointers: the port's pieces, the event sink, the
 tick callback, a driver's bus) are resolved from a table (--indirect FILE:
@@ -140,8 +143,23 @@ def analyse(graph: Graph, root: str, table: dict[str, list[str]], extern_frame: 
     return total, path, external, unresolved
 
 
-def report(graph, root, isrs, table, extern_frame, out=sys.stdout):
-    """Print the worst case; return (total, main's, worst isr, its depth incl. entry, ok)."""
+def deepest_isr(graph, isrs, table, extern_frame):
+    """The deepest of the handlers present: (name, depth with entry, path, externals, unresolved)."""
+    worst, worst_depth, worst_path, ext, unres = None, 0, [], set(), set()
+    for isr in isrs:
+        if isr not in graph.frame:
+            continue
+        d, p, e, u = analyse(graph, isr, table, extern_frame)
+        ext |= e
+        unres |= u
+        if d + EXC_FRAME > worst_depth:
+            worst, worst_depth, worst_path = isr, d + EXC_FRAME, p
+    return worst, worst_depth, worst_path, ext, unres
+
+
+def report(graph, root, isrs, table, extern_frame, out=sys.stdout, fast_isrs=()):
+    """Print the worst case; return (total, main's, worst isr, its depth incl. entry, ok).
+    The depth of the deepest interrupt includes the deepest fast handler's."""
     ok = True
     total_main, path_main, ext, unres = analyse(graph, root, table, extern_frame)
     print(f"worst-case stack from {root}: {total_main} bytes", file=out)
@@ -152,19 +170,18 @@ def report(graph, root, isrs, table, extern_frame, out=sys.stdout):
         lib = f not in graph.frame
         print(f"  {extern_frame if lib else graph.frame[f]:5d}  {f.rsplit(':', 1)[-1]}"
               + ("  (C library, counted)" if lib else ""), file=out)
-    worst_isr, worst_isr_depth, isr_path = None, 0, []
-    for isr in isrs:
-        if isr not in graph.frame:
-            continue
-        d, p, e, u = analyse(graph, isr, table, extern_frame)
+    paths = []
+    for level, names in (("interrupt", isrs), ("fast interrupt, above it", fast_isrs)):
+        worst, depth, path, e, u = deepest_isr(graph, names, table, extern_frame)
         ext |= e
         unres |= u
-        if d + EXC_FRAME > worst_isr_depth:
-            worst_isr, worst_isr_depth, isr_path = isr, d + EXC_FRAME, p
-    if worst_isr:
-        print(f"  + the deepest interrupt, {worst_isr}: {worst_isr_depth} bytes ({EXC_FRAME} of "
-              "exception entry): " + " -> ".join(f.rsplit(":", 1)[-1] for f in isr_path if f != "(indirect)"),
-              file=out)
+        if worst:
+            print(f"  + the deepest {level}, {worst}: {depth} bytes ({EXC_FRAME} of exception entry): "
+                  + " -> ".join(f.rsplit(":", 1)[-1] for f in path if f != "(indirect)"), file=out)
+        paths.append((worst, depth, path))
+    (worst_isr, worst_isr_depth, isr_path), (_fast, fast_depth, fast_path) = paths
+    worst_isr_depth += fast_depth
+    isr_path = isr_path + fast_path
     total = total_main + worst_isr_depth
     print(f"  = {total} bytes", file=out)
     if ext:
@@ -199,6 +216,8 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--root", default="tp_lm3s_reset_handler")
     ap.add_argument("--isrs", default="", help="comma-separated interrupt handlers (one priority)")
+    ap.add_argument("--fast-isrs", default="",
+                    help="comma-separated handlers one priority above --isrs (added on top)")
     ap.add_argument("--indirect", help="the targets of each caller's indirect calls (caller: t1 t2 ...)")
     ap.add_argument("--extern-frame", type=int, default=32)
     ap.add_argument("--objdir", help="find the .ci files (and objects) under this directory")
@@ -213,8 +232,9 @@ def main(argv: list[str]) -> int:
         print(f"stack_usage: {a.root} not found", file=sys.stderr)
         return 2
     isrs = [s for s in a.isrs.split(",") if s]
+    fast = [s for s in a.fast_isrs.split(",") if s]
     table = load_indirect(a.indirect) if a.indirect else {}
-    _total, _m, _i, _d, ok = report(g, a.root, isrs, table, a.extern_frame)
+    _total, _m, _i, _d, ok = report(g, a.root, isrs, table, a.extern_frame, fast_isrs=fast)
     return 0 if ok else 1
 
 

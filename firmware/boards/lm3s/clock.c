@@ -8,6 +8,13 @@ static void clock_delay(volatile uint32_t n)
         ;
 }
 
+static uint32_t clock_hz; /* what tp_lm3s_clock_init ended on */
+
+uint32_t tp_lm3s_clock_hz(void)
+{
+    return clock_hz;
+}
+
 uint32_t tp_lm3s_clock_init(unsigned xtal, uint32_t xtal_hz, uint32_t *polls)
 {
     uint32_t rcc = SYSCTL_RCC, n;
@@ -44,10 +51,10 @@ uint32_t tp_lm3s_clock_init(unsigned xtal, uint32_t xtal_hz, uint32_t *polls)
         /* no lock: stay on the crystal, undivided */
         rcc &= ~RCC_USESYSDIV;
         SYSCTL_RCC = rcc;
-        return xtal_hz;
+        return clock_hz = xtal_hz;
     }
     /* 5: leave bypass */
     rcc &= ~RCC_BYPASS;
     SYSCTL_RCC = rcc;
-    return 50000000u;
+    return clock_hz = 50000000u;
 }

@@ -83,6 +83,9 @@ size_t tp_lm3s_fault_text(const tp_lm3s_fault *f, char *buf, size_t cap);
 #define TP_LM3S_XTAL_16MHZ 0x15u
 #define TP_LM3S_PLL_POLLS 200000u
 uint32_t tp_lm3s_clock_init(unsigned xtal, uint32_t xtal_hz, uint32_t *polls);
+/* The clock tp_lm3s_clock_init ended on (0 before it ran): for drivers
+ * set up later that time from it (the IR's tick and carrier). */
+uint32_t tp_lm3s_clock_hz(void);
 
 /* ---- SysTick: 1 ms tick, milliseconds, cycle stamps (tick.c) -------------
  * SysTick runs from the processor clock, one interrupt per millisecond;

@@ -6,8 +6,15 @@
  *   BOARD_QEMU=1          the QEMU lm3s6965evb variant: no radio, no CAN
  *                         (QEMU models neither), profile records on
  *   BOARD_RADIO=0/1       the nRF24L01 on SSI0 (default 1, 0 under QEMU)
- *   BOARD_CAN=0/1         the CAN log sink on CAN0 beside UART0 (default 1,
- *                         0 under QEMU): every record goes to both
+ *   BOARD_IR=0/1          the r-one's IR (ir.c; default 1, 0 under QEMU,
+ *                         which models no PWM); its receivers are PD0..PD7
+ *   BOARD_CAN=0/1         the CAN log sink on CAN0 beside UART0 (default 1
+ *                         only without IR and QEMU): every record goes to
+ *                         both.  CAN0's pins are PD0/PD1, the r-one's IR
+ *                         receivers 0 and 1 (CAN0Tx would drive against a
+ *                         receiver's output), so IR and CAN exclude each
+ *                         other: CAN is for a board without the r-one's IR
+ *                         (an EK-LM3S8962: BOARD_IR=0)
  *   BOARD_ROLE            TP_ROLE_MAPPING (default) or TP_ROLE_PATROLLER
  *   BOARD_IR_SLOTS, BOARD_RADIO_SLOTS  the receive queues (16, 32)
  *   BOARD_DEFAULT_ID      the id when the MAC registers are unprogrammed (1)
@@ -48,8 +55,14 @@
 #ifndef BOARD_RADIO
 #define BOARD_RADIO (!BOARD_QEMU)
 #endif
+#ifndef BOARD_IR
+#define BOARD_IR (!BOARD_QEMU)
+#endif
 #ifndef BOARD_CAN
-#define BOARD_CAN (!BOARD_QEMU)
+#define BOARD_CAN (!BOARD_QEMU && !BOARD_IR)
+#endif
+#if BOARD_CAN && BOARD_IR
+#error "BOARD_CAN and BOARD_IR both want PD0/PD1 (CAN0 / IR receivers 0 and 1)"
 #endif
 #ifndef BOARD_ROLE
 #define BOARD_ROLE TP_ROLE_MAPPING

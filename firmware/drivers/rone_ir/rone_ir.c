@@ -257,13 +257,15 @@ static tp_rone_ir_emit ir_tx(tp_rone_ir *ir)
 {
     tp_rone_ir_emit e = {TP_RONE_IR_ALL, 0};
     if (ir->tx_state == TP_RONE_IR_TX_IDLE && ir->full) {
-        uint8_t d[TP_RONE_IR_PAYLOAD_MAX];
+        /* send checked the length and the unused bits */
+        tp_rone_ir_frame *f = &ir->frame;
         unsigned i;
-        for (i = 0; i < ir->bytes; i++)
-            d[i] = ir->mail[i];
+        for (i = 0; i < TP_RONE_IR_PAYLOAD_MAX; i++)
+            f->data[i] = i < ir->bytes ? ir->mail[i] : 0;
         ir->full = 0;
-        /* send checked the length and the unused bits: this cannot fail */
-        (void)tp_rone_ir_frame_build(&ir->frame, d, ir->cfg.payload_bits, ir->cfg.power);
+        f->bits = ir->cfg.payload_bits;
+        f->power = ir->cfg.power;
+        f->check = tp_rone_ir_check(f->data, f->bits);
         ir->tx_state = TP_RONE_IR_TX_WAIT;
         ir->waited = 0;
         ir->backoff = 0;
@@ -348,7 +350,7 @@ static void ir_rx_bit(tp_rone_ir *ir, unsigned b, uint8_t heard, int on_air)
 static void ir_rx_process(tp_rone_ir *ir)
 {
     tp_rone_ir_rx *rx = &ir->rx;
-    tp_rone_ir_msg m;
+    tp_rone_ir_msg *m = &ir->msg;
     unsigned r, k, first = TP_RONE_IR_RECEIVERS, p = ir->cfg.payload_bits;
     uint8_t set = 0;
     /* Only receivers that saw this frame's own light: lit through the
@@ -374,33 +376,33 @@ static void ir_rx_process(tp_rone_ir *ir)
         ir->stats.rx_bad++;
         return;
     }
-    memset(&m, 0, sizeof m);
-    memcpy(m.data, rx->data[first], ir->bytes);
-    m.len = ir->bytes;
-    m.receivers = set;
+    memset(m, 0, sizeof *m);
+    memcpy(m->data, rx->data[first], ir->bytes);
+    m->len = ir->bytes;
+    m->receivers = set;
     for (k = 0; k < TP_RONE_IR_ORIENT_BITS; k++)
         if (rx->orient[k] & set)
-            m.emitters |= (uint8_t)(1u << k);
+            m->emitters |= (uint8_t)(1u << k);
     for (k = 0; k < TP_RONE_IR_RANGE_SLOTS; k++)
         if (rx->range[k] & set)
-            m.range_bits |= (uint32_t)1u << k;
-    if (tp_rone_ir_bearing(m.receivers, &m.bearing) != 0) {
-        m.flags |= TP_RONE_IR_F_NO_BEARING;
+            m->range_bits |= (uint32_t)1u << k;
+    if (tp_rone_ir_bearing(m->receivers, &m->bearing) != 0) {
+        m->flags |= TP_RONE_IR_F_NO_BEARING;
         ir->stats.rx_no_bearing++;
     }
-    if (tp_rone_ir_orientation(m.emitters, &m.orientation) != 0)
-        m.flags |= TP_RONE_IR_F_NO_ORIENTATION;
-    m.range_mm = tp_rone_ir_range_mm(m.range_bits);
-    if (rx->echo && memcmp(m.data, rx->echo_data, ir->bytes) == 0) {
+    if (tp_rone_ir_orientation(m->emitters, &m->orientation) != 0)
+        m->flags |= TP_RONE_IR_F_NO_ORIENTATION;
+    m->range_mm = tp_rone_ir_range_mm(m->range_bits);
+    if (rx->echo && memcmp(m->data, rx->echo_data, ir->bytes) == 0) {
         ir->stats.rx_echoes++;
         if (!ir->cfg.echoes)
             return;
-        m.flags |= TP_RONE_IR_F_ECHO;
+        m->flags |= TP_RONE_IR_F_ECHO;
     } else {
         ir->stats.rx_frames++;
     }
     if (ir->cfg.on_msg != 0)
-        ir->cfg.on_msg(ir->cfg.ctx, &m);
+        ir->cfg.on_msg(ir->cfg.ctx, m);
 }
 
 /* The receiver's part of a tick, with this tick's sample. */

@@ -236,6 +236,7 @@ typedef struct tp_rone_ir {
     uint32_t rng;
     tp_rone_ir_frame frame;
     tp_rone_ir_rx rx;
+    tp_rone_ir_msg msg;  /* the message handed to on_msg (kept off the stack) */
     tp_rone_ir_stats stats;
 } tp_rone_ir;
 
