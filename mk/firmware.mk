@@ -24,12 +24,13 @@ FUZZ_FLAGS := -std=c99 -g -O1 -Wall -Wextra -Werror $(FW_INCS) -Ihost/csrc \
               -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZ_TIME  ?= 3
 FUZZ_RUNS  ?= 5000000
-FUZZ_TARGETS := wire node frame logrec logcan snapshot boot crypto rlnc
+FUZZ_TARGETS := wire node frame logrec logcan snapshot boot crypto rlnc rone_ir
 FUZZ_BINS   = $(patsubst %,build/fuzz/fuzz_%,$(FUZZ_TARGETS))
 # Per target libFuzzer options of the runs (not of merges): inputs long
 # enough for every path (the longest frame and an overlong one; logger,
 # CAN and boot loader scripts; the largest snapshot, TP_SNAP_MAX = 801
-# bytes, and longer), short enough to keep the runs fast.
+# bytes, and longer; a few IR frames, each hundreds of ticks), short
+# enough to keep the runs fast.
 FUZZ_OPTS_frame    := -max_len=320
 FUZZ_OPTS_logrec   := -max_len=384
 FUZZ_OPTS_logcan   := -max_len=400
@@ -37,6 +38,7 @@ FUZZ_OPTS_snapshot := -max_len=900
 FUZZ_OPTS_boot     := -max_len=512
 FUZZ_OPTS_crypto   := -max_len=600
 FUZZ_OPTS_rlnc     := -max_len=2048
+FUZZ_OPTS_rone_ir  := -max_len=512
 fuzz_rp := )
 FUZZ_OPTS_CASE = case $$t in $(foreach t,$(FUZZ_TARGETS),$(t)$(fuzz_rp) opts='$(FUZZ_OPTS_$(t))';;) esac
 FUZZ_LOG_SRC := $(wildcard firmware/log/src/*.c)

@@ -427,6 +427,33 @@ def rlnc_seeds():
     }
 
 
+# ---- the IR driver's receiver (tests/fuzz/fuzz_rone_ir.c's layout) ----
+
+def rone_ir_seeds():
+    """Inputs of fuzz_rone_ir: [payload bits - 1 | options | ops]: whole frames
+    of another robot (op 4, the light from the driver's own schedule), a
+    send and its reflections (ops 5 and 6), raw receiver runs (ops 0..3)
+    and silence (op 7); the payloads are beacons (protocol/messages.json)."""
+    def frame(recv, facing, slot_max, payload):
+        return bytes([0x80 | slot_max, recv]) + payload + bytes([facing])
+    def send(payload):
+        return bytes([0xA0, 0]) + payload
+    def echo(runs, extra=0):
+        return bytes([0xDF, extra]) * runs
+    def raw(value, ticks):
+        return bytes([ticks - 1, value])
+    b1, b2 = beacon(0x0102, 1, 0x33), beacon(7)
+    return {
+        "beacon": bytes([39, 0]) + frame(0x03, 0x01, 19, b1) + bytes([0xE0, 3]),
+        "beacon-near-far": bytes([39, 0]) + frame(0x18, 0x30, 6, b2) + frame(0x80, 0x81, 1, b1),
+        "roneos-id": bytes([7, 0]) + frame(0x0C, 0x60, 12, b"\x2a") + frame(0xFF, 0xFF, 19, b"\x00"),
+        "echo": bytes([39, 1]) + send(b1) + echo(20) + bytes([0xE0, 0]),
+        "listen": bytes([39, 0x7E]) + raw(0x04, 6) + send(b2) + frame(0x40, 0x08, 9, b1) + echo(20, 0x01),
+        "glitches": bytes([39, 0]) + raw(0x01, 1) + raw(0, 8) + raw(0xF0, 3) + raw(0x0F, 32) * 4
+                    + frame(0x22, 0x02, 19, b2),
+    }
+
+
 def main():
     wire = {
         "beacon": bytes([IR]) + beacon(0x0102, 1, 0x33),
@@ -480,7 +507,7 @@ def main():
     for sub, seeds in (("wire", wire), ("node", n), ("frame", frame_seeds()),
                        ("logrec", lr), ("logcan", logcan_seeds()), ("snapshot", snaps),
                        ("boot", boot_seeds()), ("crypto", crypto_seeds()),
-                       ("rlnc", rlnc_seeds())):
+                       ("rlnc", rlnc_seeds()), ("rone_ir", rone_ir_seeds())):
         d = os.path.join(HERE, "corpus", sub)
         os.makedirs(d, exist_ok=True)
         for name, data in seeds.items():
