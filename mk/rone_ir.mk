@@ -63,3 +63,25 @@ TEST_EXTRA += ctest-rone-ir arm-rone-ir
 build/fuzz/fuzz_rone_ir: tests/fuzz/fuzz_rone_ir.c $(RONE_IR_DIR)/rone_ir.c $(RONE_IR_HDR) $(RONE_IR_FWH)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -I$(RONE_IR_DIR) -o $@ tests/fuzz/fuzz_rone_ir.c $(RONE_IR_DIR)/rone_ir.c
+
+# ---- the tick on the Cortex-M3 under QEMU: instructions -----------------------
+RONE_IR_M3      := $(RONE_IR_ARM)/m3_rone_ir.elf
+RONE_IR_M3_LINK := -mcpu=cortex-m3 -mthumb -nostartfiles -T tests/arm/lm3s.ld -Wl,--entry=m3_reset \
+                   -Wl,--gc-sections --specs=nano.specs --specs=nosys.specs
+
+$(RONE_IR_M3): tests/drivers/m3_rone_ir.c tests/arm/m3rig.h $(RONE_IR_SRC) $(RONE_IR_HDR) tests/arm/lm3s.ld mk/rone_ir.mk
+	@mkdir -p $(@D)
+	@$(ARM_CC) $(ARM_FLAGS) -I$(RONE_IR_DIR) -Itests/arm $(RONE_IR_M3_LINK) -o $@ tests/drivers/m3_rone_ir.c
+
+ifeq ($(call HAVE,$(QEMU_ARM))$(call HAVE,$(ARM_CC)),yesyes)
+bench-rone-ir-m3: $(RONE_IR_M3)
+	@rc=0; timeout 60 $(QEMU_ARM) -M lm3s6965evb -icount shift=0 -nographic -monitor none \
+	    -serial stdio -semihosting-config enable=on,target=native -kernel $< \
+	    > $(RONE_IR_ARM)/qemu.log 2>&1 || rc=$$?; \
+	    grep -v 'Timer with period zero' $(RONE_IR_ARM)/qemu.log | tr -d '\r'; \
+	    if [ $$rc -ne 0 ]; then echo "bench-rone-ir-m3: failed ($$rc)"; exit 1; fi
+else
+bench-rone-ir-m3:
+	$(call SKIP,the IR tick on the Cortex-M3 under QEMU,qemu-system-arm gcc-arm-none-eabi libnewlib-arm-none-eabi)
+endif
+BENCH_EXTRA += bench-rone-ir-m3

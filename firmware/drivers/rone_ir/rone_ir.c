@@ -10,6 +10,8 @@
  * it began, and not a shorter light that happened to cover its middle. */
 #define IR_START_FROM 2u
 #define IR_START_TO 6u
+/* receiver r is judged in range slot IR_JUDGE_AT + r (after slots 1, 2) */
+#define IR_JUDGE_AT 3u
 
 /* Range slots: each power level in two consecutive slots (the r-one's
  * guard against sampling a slot's edge), slot 0 dark.  Slot 20's entry is
@@ -117,31 +119,33 @@ tp_rone_ir_emit tp_rone_ir_frame_emit(const tp_rone_ir_frame *f, unsigned t)
 /* ---- decoding ---------------------------------------------------------------- */
 void tp_rone_ir_run(uint8_t bits, unsigned *start, unsigned *len)
 {
-    unsigned s, best_len = 0, best_start = 0;
-    int best_key = 0;
+    unsigned from = 0, i, n = 0, best_n = 0, best_s = 0;
+    uint32_t ring = (uint32_t)bits | (uint32_t)bits << 8; /* i + 8 is bit i again */
     if (bits == TP_RONE_IR_ALL) {
         *start = 0;
         *len = 8;
         return;
     }
-    /* every run starts at a set bit after a clear one; a run that wraps
-     * past bit 7 into bit 0 ranks first among equals (key below 0) */
-    for (s = 0; s < 8u; s++) {
-        unsigned n = 0;
-        int key;
-        if (!((bits >> s) & 1u) || ((bits >> ((s + 7u) & 7u)) & 1u))
-            continue;
-        while (n < 8u && ((bits >> ((s + n) & 7u)) & 1u))
-            n++;
-        key = s + n > 8u ? (int)s - 8 : (int)s;
-        if (n > best_len || (n == best_len && key < best_key)) {
-            best_len = n;
-            best_start = s;
-            best_key = key;
+    /* one pass around the ring, runs met in the order they rank among
+     * equals: a run through bit 7 into bit 0 first (then start just after
+     * the highest clear bit), else from bit 0 up; the first of the
+     * longest wins */
+    if ((bits & 0x81u) == 0x81u)
+        for (from = 7; (bits >> from) & 1u; from--)
+            ;
+    from = (bits & 0x81u) == 0x81u ? from + 1u : 0;
+    for (i = from; i < from + 8u; i++) {
+        if ((ring >> i) & 1u) {
+            if (++n > best_n) {
+                best_n = n;
+                best_s = (i + 1u - n) & 7u;
+            }
+        } else {
+            n = 0;
         }
     }
-    *start = best_start;
-    *len = best_len;
+    *start = best_s;
+    *len = best_n;
 }
 
 int tp_rone_ir_bearing(uint8_t receivers, tp_bearing *b)
@@ -346,38 +350,55 @@ static void ir_rx_bit(tp_rone_ir *ir, unsigned b, uint8_t heard, int on_air)
     }
 }
 
+/* a few bytes compared in line: memcmp's call costs more than 6 bytes */
+static int ir_same(const uint8_t *a, const uint8_t *b, unsigned n)
+{
+    while (n-- > 0)
+        if (a[n] != b[n])
+            return 0;
+    return 1;
+}
+
+/* Receiver r's part in the frame, judged in range slot IR_JUDGE_AT + r:
+ * one receiver a tick, so no tick checks all 8, and slots 1 and 2 are in
+ * by then.  Only a receiver that saw this frame's own light takes part:
+ * lit through the start bit, dark in the space bit, lit in range slot 1
+ * or 2 (full power, as far as the data bits carry).  Another frame's
+ * light seen a whole number of bits early or late passes a CRC with a
+ * zero initial value whenever the bits shifted out and in are 0 (as often
+ * as not for one bit), and then always fails one of the three.  In
+ * receiver order, the first with a good check defines the message, the
+ * others with the same check and payload join it. */
+static void ir_rx_judge(tp_rone_ir *ir, unsigned r)
+{
+    tp_rone_ir_rx *rx = &ir->rx;
+    uint8_t bit = (uint8_t)(1u << r);
+    uint8_t own = (uint8_t)(rx->start & ~rx->space & (rx->range[1] | rx->range[2]));
+    if (!(own & bit) || rx->check[r] != tp_rone_ir_check(rx->data[r], ir->cfg.payload_bits))
+        return;
+    if (rx->set == 0) {
+        rx->first = (uint8_t)r;
+        rx->set = bit;
+    } else if (rx->check[r] == rx->check[rx->first] && ir_same(rx->data[r], rx->data[rx->first], ir->bytes)) {
+        rx->set |= bit;
+    } else {
+        ir->stats.rx_other++;
+    }
+}
+
 /* The tick after range slot 20: one message, or counted. */
 static void ir_rx_process(tp_rone_ir *ir)
 {
     tp_rone_ir_rx *rx = &ir->rx;
     tp_rone_ir_msg *m = &ir->msg;
-    unsigned r, k, first = TP_RONE_IR_RECEIVERS, p = ir->cfg.payload_bits;
-    uint8_t set = 0;
-    /* Only receivers that saw this frame's own light: lit through the
-     * start bit, dark in the space bit, lit in range slot 1 or 2 (full
-     * power, as far as the data bits carry).  Another frame's light seen
-     * a whole number of bits early or late passes a CRC with a zero
-     * initial value whenever the bits shifted out and in are 0 (as often
-     * as not for a bit), and then always fails one of the three. */
-    uint8_t own = (uint8_t)(rx->start & ~rx->space & (rx->range[1] | rx->range[2]));
-    for (r = 0; r < TP_RONE_IR_RECEIVERS; r++) {
-        if (!((own >> r) & 1u) || rx->check[r] != tp_rone_ir_check(rx->data[r], p))
-            continue;
-        if (first == TP_RONE_IR_RECEIVERS) {
-            first = r;
-            set = (uint8_t)(1u << r);
-        } else if (rx->check[r] == rx->check[first] && memcmp(rx->data[r], rx->data[first], ir->bytes) == 0) {
-            set |= (uint8_t)(1u << r);
-        } else {
-            ir->stats.rx_other++;
-        }
-    }
-    if (first == TP_RONE_IR_RECEIVERS) {
+    unsigned k;
+    uint8_t set = rx->set;
+    if (set == 0) {
         ir->stats.rx_bad++;
         return;
     }
     memset(m, 0, sizeof *m);
-    memcpy(m->data, rx->data[first], ir->bytes);
+    memcpy(m->data, rx->data[rx->first], ir->bytes);
     m->len = ir->bytes;
     m->receivers = set;
     for (k = 0; k < TP_RONE_IR_ORIENT_BITS; k++)
@@ -393,7 +414,7 @@ static void ir_rx_process(tp_rone_ir *ir)
     if (tp_rone_ir_orientation(m->emitters, &m->orientation) != 0)
         m->flags |= TP_RONE_IR_F_NO_ORIENTATION;
     m->range_mm = tp_rone_ir_range_mm(m->range_bits);
-    if (rx->echo && memcmp(m->data, rx->echo_data, ir->bytes) == 0) {
+    if (rx->echo && ir_same(m->data, rx->echo_data, ir->bytes)) {
         ir->stats.rx_echoes++;
         if (!ir->cfg.echoes)
             return;
@@ -426,7 +447,10 @@ static void ir_rx(tp_rone_ir *ir, uint8_t heard, int on_air)
             return;
         }
         if (t < bits_ticks + TP_RONE_IR_RANGE_SLOTS) {
-            rx->range[t - bits_ticks] = heard;
+            unsigned s = t - bits_ticks;
+            rx->range[s] = heard;
+            if (s >= IR_JUDGE_AT && s < IR_JUDGE_AT + TP_RONE_IR_RECEIVERS)
+                ir_rx_judge(ir, s - IR_JUDGE_AT);
             return;
         }
         ir_rx_process(ir);

@@ -212,6 +212,8 @@ typedef struct tp_rone_ir_rx {
     uint8_t echo;               /* detected while our frame was on the air */
     uint8_t start;              /* receivers lit through the start bit */
     uint8_t space;              /* receivers lit in the space bit */
+    uint8_t set;                /* receivers of the message so far (judged in the range slots) */
+    uint8_t first;              /* the receiver that defines it */
     uint8_t orient[TP_RONE_IR_ORIENT_BITS];  /* sample of orientation bit k */
     uint8_t range[TP_RONE_IR_RANGE_SLOTS];   /* sample of range slot s */
     uint8_t data[TP_RONE_IR_RECEIVERS][TP_RONE_IR_PAYLOAD_MAX]; /* per receiver */
