@@ -568,6 +568,88 @@ static void test_rx_back_to_back(void)
     CHECK(memcmp(s.m[1].data, d2, 5) == 0);
 }
 
+/* A receiver takes part only where the frame's own light shows: lit through
+ * the start bit, dark in the space bit, lit in range slot 1 or 2. */
+static void test_rx_own_light_rules(void)
+{
+    static lay l[600];
+    static uint8_t smp[700];
+    tp_rone_ir ir;
+    sink s;
+    uint8_t d[6] = {0x01, 0x00, 0x00, 0x21, 0x09};
+    unsigned n = ref_layout(d, 40, 255, l), b = bits_ticks(40), k;
+    for (k = 0; k < 4; k++) {
+        ref_samples(l, n, b, 0x04, 0x04, 19, smp);
+        if (k == 1)
+            smp[8 * 65 + 4] = 0x04; /* the space bit lit */
+        if (k == 2)
+            smp[b + 1] = smp[b + 2] = 0; /* slots 1 and 2 dark (3.. lit) */
+        if (k == 3)
+            smp[5] = 0; /* a start bit that breaks off */
+        drv_init(&ir, 40, &s);
+        feed(&ir, smp, n);
+        feed_idle(&ir, 2);
+        CHECK_EQ(s.n, k == 0 ? 1u : 0u);
+        CHECK_EQ(ir.stats.rx_bad, k == 1 || k == 2 ? 1u : 0u);
+        /* (the rest of a broken start bit is detected again, and dropped) */
+        CHECK(k == 3 ? ir.stats.rx_abandoned >= 1 : ir.stats.rx_abandoned == 0);
+    }
+}
+
+/* Another frame seen a whole number of bits late by a receiver that the
+ * first frame did not reach, after some other light that looked like a
+ * start bit (the tail of a frame missed): its window holds the other
+ * frame shifted, which passes a zero-initialised CRC whenever the bits
+ * shifted out and in are 0 (found here by trying payloads).  It must not
+ * be delivered. */
+static void test_rx_shifted_frames_rejected(void)
+{
+    static lay lx[600], ly[600];
+    static uint8_t sx[800], sy[800];
+    tp_rone_ir ir;
+    sink s;
+    uint8_t dx[6] = {0x01, 0x00, 0x00, 0x0A, 0x11}, dy[6], w[6];
+    unsigned n = ref_layout(dx, 40, 255, lx), b = bits_ticks(40), k, t, tries, found = 0;
+    ref_samples(lx, n, b, 0x01, 0x01, 19, sx); /* X on receiver 0 */
+    for (k = 1; k <= 2; k++)
+        for (tries = 0; tries < 5000; tries++) {
+            unsigned bit;
+            uint16_t chk = 0;
+            random_payload(dy, 40);
+            (void)ref_layout(dy, 40, 255, ly);
+            memset(sy, 0, sizeof sy);
+            ref_samples(ly, n, b, 0x10, 0x01, 19, sy + 8 * k); /* Y on receiver 4, k bits late */
+            /* what receiver 4 holds, sampled on X's clock */
+            memset(w, 0, sizeof w);
+            for (bit = 0; bit < 56; bit++)
+                if (sy[4 + 8 * (9 + bit)] & 0x10) {
+                    if (bit < 40)
+                        w[bit / 8] |= (uint8_t)(1u << (bit % 8));
+                    else
+                        chk |= (uint16_t)(1u << (bit - 40));
+                }
+            if (ref_check(w, 40) != chk || memcmp(w, dy, 5) == 0)
+                continue;
+            found++;
+            for (t = 0; t < n + 8 * k; t++)
+                sy[t] |= t < n ? sx[t] : 0;
+            for (t = 0; t < 8; t++)
+                sy[t] |= 0x10;
+            drv_init(&ir, 40, &s);
+            feed(&ir, sy, n + 8 * k);
+            feed_idle(&ir, 600);
+            /* X, from receiver 0 alone; receiver 4's window counts for nothing */
+            CHECK(s.n >= 1);
+            CHECK(memcmp(s.m[0].data, dx, 5) == 0);
+            CHECK_EQ(s.m[0].receivers, 0x01);
+            CHECK_EQ(ir.stats.rx_other, 0);
+            for (t = 0; t < s.n && t < GOT_MAX; t++)
+                CHECK(memcmp(s.m[t].data, w, 5) != 0);
+            break;
+        }
+    CHECK_EQ(found, 2); /* both shifts had a payload that passes the CRC */
+}
+
 /* own frames: the emission fed back to the receivers, as reflections */
 static void test_echoes(void)
 {
@@ -1340,6 +1422,8 @@ int main(void)
     RUN(test_rx_two_payloads_aligned);
     RUN(test_rx_glitch_abandoned_then_frame);
     RUN(test_rx_back_to_back);
+    RUN(test_rx_own_light_rules);
+    RUN(test_rx_shifted_frames_rejected);
     RUN(test_echoes);
     RUN(test_send_api);
     RUN(test_send_preempted_everywhere);
