@@ -1362,6 +1362,59 @@ static void test_swarm_round_listening(void)
     CHECK(with > without);
 }
 
+/* The r-one's own receiver (roneos), written from its description in
+ * rone_ir.h's terms: the same sampling, but no look at the start bit, at
+ * the space bit or at range slots 1 and 2, one message pushed for every
+ * receiver that matches, and the next look a tick after processing.
+ * Returns the messages pushed; the first one's byte 0 in *id. */
+static unsigned roneos_rx(const uint8_t *smp, unsigned n, unsigned p, uint8_t *id)
+{
+    unsigned tick, t = 0, busy = 0, c = ref_check_bits(p), bt = bits_ticks(p), pushed = 0, r;
+    uint8_t data[8][6];
+    uint16_t chk[8];
+    for (tick = 0; tick < n; tick++) {
+        uint8_t h = smp[tick];
+        if (!busy) {
+            if (h == 0)
+                continue;
+            busy = 1;
+            t = 0;
+            memset(data, 0, sizeof data);
+            memset(chk, 0, sizeof chk);
+            continue;
+        }
+        t++;
+        if (t < bt) {
+            unsigned b = t / 8;
+            if (t % 8 != 4 || b < 9 || b >= 9 + p + c)
+                continue;
+            for (r = 0; r < 8; r++)
+                if ((h >> r) & 1u) {
+                    if (b < 9 + p)
+                        data[r][(b - 9) / 8] |= (uint8_t)(1u << ((b - 9) % 8));
+                    else
+                        chk[r] |= (uint16_t)(1u << (b - 9 - p));
+                }
+        } else if (t == bt + 21) {
+            int first = -1;
+            for (r = 0; r < 8; r++) {
+                if (chk[r] != ref_check(data[r], p))
+                    continue;
+                if (first < 0) {
+                    first = (int)r;
+                    if (pushed == 0)
+                        *id = data[r][0];
+                } else if (chk[r] != chk[first] || memcmp(data[r], data[first], (p + 7) / 8) != 0) {
+                    continue;
+                }
+                pushed++;
+            }
+            busy = 0; /* looks again from the next tick */
+        }
+    }
+    return pushed;
+}
+
 /* What a robot with another payload length makes of a frame: the r-one's
  * default 8-bit id payload against tripatrol's 40-bit beacon. */
 static void test_other_payload_lengths(void)
@@ -1371,7 +1424,7 @@ static void test_other_payload_lengths(void)
     tp_rone_ir ir;
     sink s;
     uint8_t d[6];
-    unsigned id, n, t, false8 = 0, frames8 = 0, role, v;
+    unsigned id, n, false8 = 0, false_r1 = 0, frames8 = 0, role, v;
     /* a tripatrol robot hears every roneos id: nothing passes its CRC */
     for (id = 0; id < 256; id++) {
         d[0] = (uint8_t)id;
@@ -1383,29 +1436,47 @@ static void test_other_payload_lengths(void)
         CHECK_EQ(s.n, 0);
         CHECK_EQ(ir.stats.rx_bad, 1);
     }
+    /* the same through the r-one's own receiver: its one look at an 8-bit
+     * frame fails the CRC, for every id */
+    for (id = 0; id < 256; id++) {
+        uint8_t got;
+        d[0] = (uint8_t)id;
+        n = ref_layout(d, 8, 255, l);
+        ref_samples(l, n, bits_ticks(8), 0x01, 0x01, 19, smp);
+        memset(smp + n, 0, 600);
+        CHECK_EQ(roneos_rx(smp, n + 600, 40, &got), 0);
+        /* and it hears its own kind, of course */
+        CHECK_EQ(roneos_rx(smp, n + 10, 8, &got), 1);
+        CHECK_EQ(got, id);
+    }
     /* a roneos robot (8 bits) hears tripatrol beacons: its first look
-     * fails (byte 1 is not the inverse of byte 0: 0x01 vs 0x00/0x80); it
-     * looks again inside the frame, where a payload byte and the next can
-     * happen to pass */
-    for (v = 0; v < 64; v++)
+     * fails (byte 1 is not the inverse of byte 0: 0x00 or 0x80 against
+     * 0xFE); it looks again inside the frame, where 8 bits and the next 8
+     * can happen to pass: a phantom id.  This driver at 8 bits, with its
+     * look at the frame's own light, takes fewer. */
+    for (v = 0; v < 16; v++)
         for (role = 0; role < 2; role++)
-            for (id = 0; id < 256; id += 5) {
+            for (id = 0; id < 256; id++) {
+                uint8_t got = 0;
                 d[0] = 0x01;
                 d[1] = (uint8_t)(role << 7);
-                d[2] = (uint8_t)(id >> 8);
+                d[2] = 0;
                 d[3] = (uint8_t)id;
-                d[4] = (uint8_t)(v * 4 + role);
+                d[4] = (uint8_t)(v * 17 + role);
                 n = ref_layout(d, 40, 255, l);
                 ref_samples(l, n, bits_ticks(40), 0x01, 0x01, 19, smp);
-                drv_init(&ir, 8, &s);
-                feed(&ir, smp, n);
-                for (t = 0; t < 300; t++)
-                    (void)tp_rone_ir_step(&ir, 0);
+                memset(smp + n, 0, 300);
                 frames8++;
-                false8 += s.n;
+                if (roneos_rx(smp, n + 300, 8, &got) != 0)
+                    false_r1++;
+                drv_init(&ir, 8, &s);
+                feed(&ir, smp, n + 300);
+                false8 += s.n != 0;
             }
-    printf("  an 8-bit receiver took %u false ids from %u tripatrol beacons\n", false8, frames8);
-    CHECK(false8 * 20 < frames8); /* rare, not impossible: docs/FIRMWARE.md */
+    printf("  of %u tripatrol beacons (ids 0..255) the r-one's own 8-bit receiver took a phantom id "
+           "from %u, this driver at 8 bits from %u\n", frames8, false_r1, false8);
+    CHECK(false8 <= false_r1);
+    CHECK(false_r1 * 10 < frames8); /* rare, not impossible: docs/FIRMWARE.md */
 }
 
 int main(void)
