@@ -44,7 +44,7 @@ uint16_t tp_rone_ir_check(const uint8_t *payload, unsigned p)
     if (p == 0 || p > TP_RONE_IR_PAYLOAD_BITS_MAX)
         return 0;
     if (p < TP_RONE_IR_CRC_FROM)
-        return (uint16_t)(~payload[0] & ((1u << p) - 1u));
+        return (uint16_t)(~(unsigned)payload[0] & ((1u << p) - 1u));
     n = (p + 7u) / 8u;
     for (i = 0; i < n; i++) {
         /* the byte table's step T[crc ^ b] ^ crc >> 8, in two nibbles;
@@ -130,10 +130,12 @@ void tp_rone_ir_run(uint8_t bits, unsigned *start, unsigned *len)
      * equals: a run through bit 7 into bit 0 first (then start just after
      * the highest clear bit), else from bit 0 up; the first of the
      * longest wins */
-    if ((bits & 0x81u) == 0x81u)
-        for (from = 7; (bits >> from) & 1u; from--)
-            ;
-    from = (bits & 0x81u) == 0x81u ? from + 1u : 0;
+    if ((bits & 0x81u) == 0x81u) {
+        from = 7;
+        while ((bits >> from) & 1u) /* stops: not every bit is set */
+            from--;
+        from++;
+    }
     for (i = from; i < from + 8u; i++) {
         if ((ring >> i) & 1u) {
             if (++n > best_n) {
@@ -309,9 +311,9 @@ static tp_rone_ir_emit ir_tx(tp_rone_ir *ir)
 }
 
 /* Our frame is on the air while this one is heard: keep what we send.
- * Ours decodes here when it started within the 4 ticks before the start
- * bit's sample (later, its bits are read a bit off), so that is when to
- * look: at detection and at that sample. */
+ * Ours can decode here only if it began by the start bit's sample, 4
+ * ticks after the detection (later, its bits are read a bit off): so we
+ * look at the detection and at that sample. */
 static void ir_rx_ours(tp_rone_ir *ir, int on_air)
 {
     tp_rone_ir_rx *rx = &ir->rx;

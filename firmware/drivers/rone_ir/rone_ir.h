@@ -30,20 +30,30 @@
  * frame) does not check.
  *
  * Receiving (tp_rone_ir_step, once per tick with the 8 receivers' sample).
- * One state machine for all receivers.  Idle, a tick with any receiver
- * active is tick 0 (detection); bits are sampled at tick 4 mod 8 (mid-bit:
- * start at 4, orientation bit k at 4 + 8 (k + 1), ...); the space bit's
- * sample is ignored; range slot s at tick 8 (10 + P + C) + s; at the tick
- * after slot 20 the frame is processed: the first receiver whose check is
- * good defines the message, the others with the same check and payload add
- * their receiver bit, the emitters they heard in the orientation bits and
- * the range slots they heard.  ONE message per frame (the r-one pushes one
- * per matching receiver).  A receiver with a good check but another
- * payload is counted (rx_other) and dropped.  Two changes from the r-one,
- * neither visible on the air: a detection whose start-bit sample is dark
- * on every receiver was no frame and is abandoned at once (rx_abandoned;
- * the r-one stays deaf for a frame's time), and the processing tick's own
- * sample may start the next frame (the r-one looks again a tick later).
+ * One state machine for all receivers, as the r-one's.  Idle, a tick with
+ * any receiver active is tick 0 (detection); bits are sampled at tick 4
+ * mod 8 (mid-bit: start at 4, orientation bit k at 4 + 8 (k + 1), ...);
+ * range slot s at tick 8 (10 + P + C) + s; at the tick after slot 20 the
+ * frame is processed: the first receiver whose check is good defines the
+ * message, the others with the same check and payload add their receiver
+ * bit, the emitters they heard in the orientation bits and the range
+ * slots they heard.  ONE message per frame (the r-one pushes one per
+ * matching receiver).  A receiver with a good check but another payload
+ * is counted (rx_other) and dropped.  What differs from the r-one, none of
+ * it visible on the air:
+ *   - a receiver takes part only where the frame's own light shows: lit
+ *     at ticks 2..6 (the start bit), dark at the space bit's sample, lit
+ *     in range slot 1 or 2 (full power, as far as the data bits carry).
+ *     The check has a zero initial value, so another frame seen a whole
+ *     bit early or late passes it as often as not (the bits shifted out
+ *     and in are 0); such a window always fails one of the three.  The
+ *     r-one's own 8-bit frames pass a shifted look just as easily;
+ *   - a detection with no receiver lit through ticks 2..6 was no frame
+ *     and is abandoned at once (rx_abandoned; the r-one stays deaf for a
+ *     frame's time);
+ *   - receiver r is checked in range slot 3 + r, so no tick computes all
+ *     8 checks; the processing tick's own sample may start the next frame
+ *     (the r-one looks again a tick later).
  *
  * What a message says.  bearing: where the sender is, in this robot's
  * frame: the centre of the longest run of adjacent receivers that heard it
