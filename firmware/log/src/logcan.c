@@ -14,15 +14,14 @@ int tp_can_frames_for(size_t len)
     return (int)(1u + (p - TP_CAN_FIRST_DATA + 7u) / 8u);
 }
 
-int tp_can_segment(const uint8_t *rec, size_t len, tp_can_frame *out, int max)
+int tp_can_frame_at(const uint8_t *rec, size_t len, int i, tp_can_frame *out)
 {
     const int n = tp_can_frames_for(len);
     uint8_t type;
     tp_robot_id robot;
-    size_t p, at, k;
-    int i;
+    size_t p, at, chunk, k;
 
-    if (rec == 0 || n == 0 || n > max)
+    if (rec == 0 || out == 0 || n == 0 || i < 0 || i >= n)
         return 0;
     type = rec[0];
     if (type == 0 || type > 0x3Fu)
@@ -30,26 +29,38 @@ int tp_can_segment(const uint8_t *rec, size_t len, tp_can_frame *out, int max)
     robot = (tp_robot_id)(((uint16_t)rec[1] << 8) | rec[2]);
     p = len - TP_CAN_IN_ID;
     if (n == 1) {
-        out[0].id = tp_can_id(type, TP_CAN_SINGLE, 0, robot);
-        out[0].dlc = (uint8_t)p;
+        out->id = tp_can_id(type, TP_CAN_SINGLE, 0, robot);
+        out->dlc = (uint8_t)p;
         for (k = 0; k < 8; k++)
-            out[0].data[k] = k < p ? rec[TP_CAN_IN_ID + k] : 0;
+            out->data[k] = k < p ? rec[TP_CAN_IN_ID + k] : 0;
         return 1;
     }
-    out[0].id = tp_can_id(type, TP_CAN_FIRST, 0, robot);
-    out[0].dlc = 8;
-    out[0].data[0] = (uint8_t)p;
-    for (k = 0; k < TP_CAN_FIRST_DATA; k++)
-        out[0].data[1 + k] = rec[TP_CAN_IN_ID + k];
-    at = TP_CAN_IN_ID + TP_CAN_FIRST_DATA;
-    for (i = 1; i < n; i++) {
-        const size_t chunk = len - at < 8u ? len - at : 8u;
-        out[i].id = tp_can_id(type, TP_CAN_NEXT, (uint8_t)i, robot);
-        out[i].dlc = (uint8_t)chunk;
-        for (k = 0; k < 8; k++)
-            out[i].data[k] = k < chunk ? rec[at + k] : 0;
-        at += chunk;
+    if (i == 0) {
+        out->id = tp_can_id(type, TP_CAN_FIRST, 0, robot);
+        out->dlc = 8;
+        out->data[0] = (uint8_t)p;
+        for (k = 0; k < TP_CAN_FIRST_DATA; k++)
+            out->data[1 + k] = rec[TP_CAN_IN_ID + k];
+        return 1;
     }
+    at = TP_CAN_IN_ID + TP_CAN_FIRST_DATA + 8u * (size_t)(i - 1);
+    chunk = len - at < 8u ? len - at : 8u;
+    out->id = tp_can_id(type, TP_CAN_NEXT, (uint8_t)i, robot);
+    out->dlc = (uint8_t)chunk;
+    for (k = 0; k < 8; k++)
+        out->data[k] = k < chunk ? rec[at + k] : 0;
+    return 1;
+}
+
+int tp_can_segment(const uint8_t *rec, size_t len, tp_can_frame *out, int max)
+{
+    const int n = tp_can_frames_for(len);
+    int i;
+    if (rec == 0 || n == 0 || n > max)
+        return 0;
+    for (i = 0; i < n; i++)
+        if (!tp_can_frame_at(rec, len, i, &out[i]))
+            return 0;
     return n;
 }
 

@@ -188,12 +188,11 @@ static TP_ROBOT_NOINLINE void robot_send_frame(tp_robot *r, const uint8_t *rec, 
 
 static TP_ROBOT_NOINLINE void robot_send_can(tp_robot *r, const uint8_t *rec, size_t len)
 {
-    tp_can_frame f[TP_CAN_MAX_FRAMES];
-    const int n = tp_can_segment(rec, len, f, TP_CAN_MAX_FRAMES);
+    tp_can_frame f; /* one at a time: a record's worth would be 500 B of stack */
     int k;
-    for (k = 0; k < n; k++)
-        r->port.can.send(r->port.can.ctx, &f[k]);
-    r->stats.can_frames += (uint32_t)n;
+    for (k = 0; tp_can_frame_at(rec, len, k, &f); k++)
+        r->port.can.send(r->port.can.ctx, &f);
+    r->stats.can_frames += (uint32_t)k;
 }
 
 /* A record leaves when every sink present has room for all of it (a frame

@@ -82,6 +82,10 @@ int tp_can_frames_for(size_t len);
  * out[0..max).  Returns the number of frames, or 0 when the record cannot
  * be sent (bad type or length, or max too small). */
 int tp_can_segment(const uint8_t *rec, size_t len, tp_can_frame *out, int max);
+/* Frame i of that segmentation alone (1, or 0 as tp_can_segment would
+ * refuse, or i out of range): a sender that puts frames out one at a time
+ * holds one frame, not a record's worth, on its stack. */
+int tp_can_frame_at(const uint8_t *rec, size_t len, int i, tp_can_frame *out);
 
 #ifdef __cplusplus
 }
