@@ -129,6 +129,8 @@ def header_text(doc: dict) -> str:
     define("TP_RONEBL_BAUD", c["baud"], "{}u")
     define("TP_RONEBL_LINE_MAX", c["line_max"], "{}u")
     define("TP_RONEBL_APP_SUBNET_DEFAULT", c["app_subnet_default"], "{}u")
+    for k, v in c["commands"].items():
+        d(f'#define TP_RONEBL_CMD_{_name(v)} "{k}"')
     for k, v in c["banners"].items():
         d(f'#define TP_RONEBL_BANNER_{_name(k)} "{v}"')
     x = rb["xmodem"]
@@ -138,7 +140,8 @@ def header_text(doc: dict) -> str:
     for k in ("subnet_shift", "query_crc_table", "segments", "segment_size", "packet_data",
               "crc_table_chunks", "program_time_repeats", "program_time_gap_ms", "crc_table_repeats",
               "crc_table_gap_ms", "transition_ms", "query_attempts", "segment_request_timeout",
-              "reboot_repeats", "reboot_gap_ms", "subnet_default"):
+              "reboot_repeats", "reboot_gap_ms", "subnet_default", "id_default", "query_wait_polls",
+              "query_wait_ms", "packet_air_us", "dot_bytes"):
         define(f"TP_RONEBL_RADIO_{_name(k)}", r[k], "{}u")
     for k in ("type_mask", "accept_min_type"):
         define(f"TP_RONEBL_RADIO_{_name(k)}", _hex(r[k]))
@@ -150,6 +153,12 @@ def header_text(doc: dict) -> str:
     define("TP_RONEBL_CRC32_REFLECTED", int(bool(r["crc32"]["reflected"])), "{}")
     define("TP_RONEBL_ID_MIN_DEFAULT", r["id_range_default"][0], "{}u")
     define("TP_RONEBL_ID_MAX_DEFAULT", r["id_range_default"][1], "{}u")
+    # each line's text up to its first {}, then after each {} (_1, _2)
+    for k, v in rb["lines"].items():
+        if k == "doc":
+            continue
+        for i, piece in enumerate(v.split("{}")):
+            d(f'#define TP_RONEBL_LINE_{_name(k)}{"_" + str(i) if i else ""} "{piece}"')
     d("")
     d("/* the seal marks in the last 8 bytes of the staging slot */")
     define("TP_SEAL_STAGED", _hex(doc["seal"]["staged"]), "0x{:08X}u")

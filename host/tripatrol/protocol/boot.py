@@ -264,6 +264,11 @@ class RoneblRadio:
     reboot_gap_ms: int
     subnet_default: int
     id_range_default: tuple
+    id_default: int
+    query_wait_polls: int
+    query_wait_ms: int       # the stand-ins' estimate of that wait
+    packet_air_us: int       # the stand-ins' estimate of one packet's time
+    dot_bytes: int
 
 
 @dataclass(frozen=True)
@@ -279,6 +284,7 @@ class Ronebl:
     console: RoneblConsole
     xmodem: RoneblXmodem
     radio: RoneblRadio
+    lines: dict           # "querying" -> "Querying robot {}", ... (no line end)
 
     def state_name(self, word: int) -> Optional[str]:
         return next((k for k, v in self.states.items() if v == word), None)
@@ -290,7 +296,8 @@ def _ronebl(d: dict) -> Ronebl:
     ints = ("subnet_shift", "query_crc_table", "segments", "segment_size", "packet_data", "crc_table_chunks",
             "program_time_repeats", "program_time_gap_ms", "crc_table_repeats", "crc_table_gap_ms",
             "transition_ms", "query_attempts", "segment_request_timeout", "reboot_repeats", "reboot_gap_ms",
-            "subnet_default")
+            "subnet_default", "id_default", "query_wait_polls", "query_wait_ms", "packet_air_us",
+            "dot_bytes")
     return Ronebl(
         **{k: _hex(d[k]) for k in ("base", "state_page", "state_word", "subnet_word", "qemu_state_page")},
         state_page_size=int(d["state_page_size"]),
@@ -303,7 +310,8 @@ def _ronebl(d: dict) -> Ronebl:
                           types={k: _hex(v) for k, v in r["types"].items()},
                           crc32_poly=_hex(crc["poly"]), crc32_init=_hex(crc["init"]),
                           crc32_reflected=bool(crc["reflected"]), crc32_xorout=_hex(crc["xorout"]),
-                          id_range_default=tuple(int(v) for v in r["id_range_default"])))
+                          id_range_default=tuple(int(v) for v in r["id_range_default"])),
+        lines={k: str(v) for k, v in d["lines"].items() if k != "doc"})
 
 
 class Boot:

@@ -156,6 +156,9 @@
 #define TP_RONEBL_BAUD 230400u
 #define TP_RONEBL_LINE_MAX 128u
 #define TP_RONEBL_APP_SUBNET_DEFAULT 1u
+#define TP_RONEBL_CMD_HOST "bh"
+#define TP_RONEBL_CMD_RECEIVE "br"
+#define TP_RONEBL_CMD_XMODEM "bx"
 #define TP_RONEBL_BANNER_XMODEM "Bootloader XMODEM mode"
 #define TP_RONEBL_BANNER_HOST "Bootloader radio host mode"
 #define TP_RONEBL_BANNER_RECEIVE "Bootloader radio receiver mode"
@@ -182,6 +185,11 @@
 #define TP_RONEBL_RADIO_REBOOT_REPEATS 50u
 #define TP_RONEBL_RADIO_REBOOT_GAP_MS 50u
 #define TP_RONEBL_RADIO_SUBNET_DEFAULT 0u
+#define TP_RONEBL_RADIO_ID_DEFAULT 126u
+#define TP_RONEBL_RADIO_QUERY_WAIT_POLLS 30000u
+#define TP_RONEBL_RADIO_QUERY_WAIT_MS 30u
+#define TP_RONEBL_RADIO_PACKET_AIR_US 400u
+#define TP_RONEBL_RADIO_DOT_BYTES 256u
 #define TP_RONEBL_RADIO_TYPE_MASK 0x3Fu
 #define TP_RONEBL_RADIO_ACCEPT_MIN_TYPE 0x36u
 #define TP_RONEBL_TYPE_REBOOT 0x36u
@@ -196,6 +204,35 @@
 #define TP_RONEBL_CRC32_REFLECTED 0
 #define TP_RONEBL_ID_MIN_DEFAULT 1u
 #define TP_RONEBL_ID_MAX_DEFAULT 255u
+#define TP_RONEBL_LINE_ID "ID = "
+#define TP_RONEBL_LINE_ID_1 ""
+#define TP_RONEBL_LINE_SUBNET_PROMPT "Please select subnet (0 - 3)(default = "
+#define TP_RONEBL_LINE_SUBNET_PROMPT_1 ") "
+#define TP_RONEBL_LINE_SUBNET_INPUT "Subnet: "
+#define TP_RONEBL_LINE_SUBNET_INVALID "Error: Invalid subnet."
+#define TP_RONEBL_LINE_RANGE_PROMPT "Please select the range of robot ID to be programmed (default = ["
+#define TP_RONEBL_LINE_RANGE_PROMPT_1 ", "
+#define TP_RONEBL_LINE_RANGE_PROMPT_2 "])"
+#define TP_RONEBL_LINE_RANGE_START "start: "
+#define TP_RONEBL_LINE_RANGE_END "end: "
+#define TP_RONEBL_LINE_RANGE_INVALID "Error: Invalid range."
+#define TP_RONEBL_LINE_LOCAL_CRC "Local CRC computed"
+#define TP_RONEBL_LINE_PROGRAM_TIME "Broadcasting PROGRAM TIME command"
+#define TP_RONEBL_LINE_CRC_TABLE "Broadcasting CRC Table"
+#define TP_RONEBL_LINE_QUERYING "Querying robot "
+#define TP_RONEBL_LINE_QUERYING_1 ""
+#define TP_RONEBL_LINE_SEGMENT "Broadcasting Segment "
+#define TP_RONEBL_LINE_SEGMENT_1 ""
+#define TP_RONEBL_LINE_TIMED_OUT "Error: Robot "
+#define TP_RONEBL_LINE_TIMED_OUT_1 " timed out"
+#define TP_RONEBL_LINE_REBOOT "Broadcasting reboot command"
+#define TP_RONEBL_LINE_REBOOTING "Rebooting"
+#define TP_RONEBL_LINE_TABLE_COMPLETE "CRC Table complete"
+#define TP_RONEBL_LINE_SEGMENT_RECEIVED "Segment "
+#define TP_RONEBL_LINE_SEGMENT_RECEIVED_1 " received"
+#define TP_RONEBL_LINE_SEGMENT_CORRUPTED "Segment "
+#define TP_RONEBL_LINE_SEGMENT_CORRUPTED_1 " corrupted"
+#define TP_RONEBL_LINE_ALL_RECEIVED "All segments received"
 
 /* the seal marks in the last 8 bytes of the staging slot */
 #define TP_SEAL_STAGED 0x47415453u

@@ -1,0 +1,45 @@
+# A stand-in for the r-one's own boot loader, ronebl (host/ronebl: its
+# console, XMODEM receiver and radio programming, written from the facts
+# of protocol/boot.json "ronebl"), and the places it runs.
+#
+#   make ctest-ronebl   tests/ronebl/test_*.c under ASan + UBSan (in make test)
+#   make arm-ronebl     host/ronebl cross-compiled for the Cortex-M3 with
+#                       -Werror, and its size (in make test)
+
+RONEBL_SRC  := $(wildcard host/ronebl/rb_*.c)
+RONEBL_HDR  := $(wildcard host/ronebl/*.h) firmware/boot/include/tripatrol/bootproto.h \
+               firmware/boot/include/tripatrol/bootflash.h
+RONEBL_INC  := -Ihost/ronebl -Ifirmware/boot/include
+RONEBL_TESTS := $(patsubst tests/ronebl/%.c,build/ctest/ronebl/%,$(wildcard tests/ronebl/test_*.c))
+RONEBL_ARM_OBJ := $(patsubst host/ronebl/%.c,build/arm-ronebl/%.o,$(RONEBL_SRC))
+
+.PHONY: ctest-ronebl arm-ronebl
+
+build/ctest/ronebl/%: tests/ronebl/%.c $(RONEBL_SRC) $(RONEBL_HDR) $(wildcard tests/ronebl/*.h) \
+                      host/bootsim/simflash.c host/bootsim/simflash.h tests/c/check.h
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RONEBL_INC) -Ihost/bootsim \
+	    -Itests/c -Itests/ronebl -o $@ $< $(RONEBL_SRC) host/bootsim/simflash.c
+
+ctest-ronebl: $(RONEBL_TESTS)
+	@set -e; for t in $(RONEBL_TESTS); do echo "== $$t"; $$t; done
+
+build/arm-ronebl/%.o: host/ronebl/%.c $(RONEBL_HDR)
+	@mkdir -p $(@D)
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RONEBL_INC)) -fstack-usage \
+	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+
+ifeq ($(call HAVE,$(ARM_CC)),yes)
+arm-ronebl: $(RONEBL_ARM_OBJ)
+	@$(ARM_SIZE) -t $(RONEBL_ARM_OBJ) | tail -1 | \
+	    awk '{ printf "ronebl stand-in on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@set -e; for root in rb_byte rb_packet rb_poll rb_start; do \
+	    $(PYTHON) tests/arm/stack_usage.py $$root $(RONEBL_ARM_OBJ:.o=.ci) | \
+	        sed -e 's/^/   /' -e 's/the event sink (cfg.events)/the flash operations/'; done
+else
+arm-ronebl:
+	$(call SKIP,the Cortex-M3 build of the ronebl stand-in,gcc-arm-none-eabi)
+endif
+
+TEST_EXTRA += ctest-ronebl arm-ronebl
