@@ -6,7 +6,9 @@
 #   make arm-ronebl     host/ronebl cross-compiled for the Cortex-M3 with
 #                       -Werror, and its size (in make test)
 
-RONEBL_SRC  := $(wildcard host/ronebl/rb_*.c)
+RONEBL_SRC  := $(filter-out host/ronebl/rb_world.c,$(wildcard host/ronebl/rb_*.c))
+# the simulated swarm: host only (not in the Cortex-M3 build)
+RONEBL_WORLD := host/ronebl/rb_world.c
 RONEBL_HDR  := $(wildcard host/ronebl/*.h) firmware/boot/include/tripatrol/bootproto.h \
                firmware/boot/include/tripatrol/bootflash.h
 RONEBL_INC  := -Ihost/ronebl -Ifirmware/boot/include
@@ -20,7 +22,7 @@ build/ctest/ronebl/%: tests/ronebl/%.c $(RONEBL_SRC) $(RONEBL_HDR) $(wildcard te
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RONEBL_INC) -Ihost/bootsim \
-	    -Itests/c -Itests/ronebl -o $@ $< $(RONEBL_SRC) host/bootsim/simflash.c
+	    -Itests/c -Itests/ronebl -o $@ $< $(RONEBL_SRC) $(RONEBL_WORLD) host/bootsim/simflash.c
 
 ctest-ronebl: $(RONEBL_TESTS)
 	@set -e; for t in $(RONEBL_TESTS); do echo "== $$t"; $$t; done
