@@ -102,7 +102,7 @@ firmware: tpboot-images
 TEST_EXTRA += tpboot-images
 
 # ---- the host program -------------------------------------------------------
-TPB_HOST_SRC := host/bootsim/main.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_CRYPTO) $(TPB_SIM)
+TPB_HOST_SRC := host/bootsim/main.c host/bootsim/simwire.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_CRYPTO) $(TPB_SIM)
 TPB_HOST_DEPS := $(TPB_HOST_SRC) $(TPB_HDRS) $(wildcard host/bootsim/*.h) mk/boot.mk
 TPB_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -Ifirmware/boot/include -Ifirmware/crypto/include \
                   -I$(TPB_DIR) -Ihost/bootsim

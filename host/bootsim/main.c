@@ -11,22 +11,17 @@
 #include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
-#include <termios.h>
-#include <time.h>
 #include <unistd.h>
-#include <arpa/inet.h>
 
 #include "simflash.h"
+#include "simwire.h"
 #include "tpboot.h"
 #include "tripatrol/bootimage.h"
 #include "tripatrol/bootproto.h"
@@ -254,18 +249,11 @@ static void say_key_id(const tp_bootmap *m)
 }
 
 /* ---- time ---------------------------------------------------------------- */
-static uint64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
-}
-
 static uint64_t t0_us;
 
 static uint32_t now_ms(void)
 {
-    return (uint32_t)((now_us() - t0_us) / 1000u);
+    return (uint32_t)((tp_simwire_now_us() - t0_us) / 1000u);
 }
 
 /* ---- the flash ------------------------------------------------------------ */
@@ -351,186 +339,13 @@ static int check_image(const opts *o)
     return v == TP_IMAGE_OK ? 0 : 1;
 }
 
-/* ---- the wire: a TCP connection or a pty, paced like a UART ----------------- */
-#define RING 65536u
-
-typedef struct wire {
-    int listen_fd, fd;        /* fd: the connection or the pty master, -1: none */
-    int is_pty;
-    uint64_t byte_us;         /* per byte at the baud rate, 0: unpaced */
-    uint64_t next_rx_us, next_tx_us;
-    uint8_t rx[RING];         /* received, not yet delivered to the loader */
-    uint32_t rx_head, rx_tail;
-    uint8_t tx[RING];         /* to send */
-    uint32_t tx_head, tx_tail;
-} wire;
-
-static void wire_drop(wire *w)
-{
-    if (w->fd >= 0 && !w->is_pty) {
-        close(w->fd);
-        w->fd = -1;
-        w->rx_head = w->rx_tail = 0;
-        w->tx_head = w->tx_tail = 0;
-        printf("disconnected\n");
-    }
-}
-
-static int set_nonblock(int fd)
-{
-    const int fl = fcntl(fd, F_GETFL);
-    return fl < 0 ? -1 : fcntl(fd, F_SETFL, fl | O_NONBLOCK);
-}
-
-static int wire_listen(wire *w, long port)
-{
-    struct sockaddr_in a;
-    socklen_t len = sizeof a;
-    int one = 1;
-    w->listen_fd = socket(AF_INET, SOCK_STREAM, 0);
-    if (w->listen_fd < 0)
-        return -1;
-    setsockopt(w->listen_fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    memset(&a, 0, sizeof a);
-    a.sin_family = AF_INET;
-    a.sin_port = htons((uint16_t)port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (bind(w->listen_fd, (struct sockaddr *)&a, sizeof a) < 0 || listen(w->listen_fd, 4) < 0 ||
-        getsockname(w->listen_fd, (struct sockaddr *)&a, &len) < 0) {
-        fprintf(stderr, "tpboot-host: 127.0.0.1:%ld: %s\n", port, strerror(errno));
-        return -1;
-    }
-    printf("listening on %u\n", (unsigned)ntohs(a.sin_port));
-    return 0;
-}
-
-static int wire_pty(wire *w, const char *link)
-{
-    struct termios t;
-    const char *slave;
-    int sfd;
-    w->fd = posix_openpt(O_RDWR | O_NOCTTY);
-    if (w->fd < 0 || grantpt(w->fd) < 0 || unlockpt(w->fd) < 0 || (slave = ptsname(w->fd)) == NULL)
-        return fail("cannot open a pty", strerror(errno));
-    /* the loader keeps the slave open too, so the master never sees a
-     * hang-up when a host closes it; raw, as a UART */
-    sfd = open(slave, O_RDWR | O_NOCTTY);
-    if (sfd < 0 || tcgetattr(sfd, &t) < 0)
-        return fail("cannot open the pty's slave", strerror(errno));
-    cfmakeraw(&t);
-    tcsetattr(sfd, TCSANOW, &t);
-    (void)unlink(link);
-    if (symlink(slave, link) < 0)
-        return fail("cannot link the pty", link);
-    set_nonblock(w->fd);
-    w->is_pty = 1;
-    printf("pty %s\n", link);
-    return 0;
-}
-
-static void wire_accept(wire *w)
-{
-    int one = 1;
-    const int fd = accept(w->listen_fd, NULL, NULL);
-    if (fd < 0)
-        return;
-    /* stop-and-wait: a reply's bytes must not wait for an earlier one's ACK */
-    setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-    set_nonblock(fd);
-    w->fd = fd;
-    w->next_rx_us = w->next_tx_us = now_us();
-    printf("connected\n");
-}
-
-static void wire_read(wire *w)
-{
-    uint8_t buf[4096];
-    ssize_t n;
-    uint32_t room = RING - 1u - ((w->rx_head - w->rx_tail) & (RING - 1u)), i;
-    if (w->fd < 0 || room == 0)
-        return;
-    n = read(w->fd, buf, room < sizeof buf ? room : sizeof buf);
-    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR && errno != EIO)) {
-        wire_drop(w);
-        return;
-    }
-    for (i = 0; n > 0 && i < (uint32_t)n; i++) {
-        w->rx[w->rx_head] = buf[i];
-        w->rx_head = (w->rx_head + 1u) & (RING - 1u);
-    }
-}
-
-static void wire_put(wire *w, const uint8_t *d, uint32_t n)
-{
-    uint32_t i;
-    if (w->fd < 0)
-        return; /* nobody on the line: the bytes go nowhere, as from a UART */
-    for (i = 0; i < n; i++) {
-        const uint32_t next = (w->tx_head + 1u) & (RING - 1u);
-        if (next == w->tx_tail)
-            return;
-        w->tx[w->tx_head] = d[i];
-        w->tx_head = next;
-    }
-}
-
-/* Send what the pacing allows now. */
-static void wire_write(wire *w)
-{
-    while (w->fd >= 0 && w->tx_tail != w->tx_head) {
-        uint32_t n = w->tx_head > w->tx_tail ? w->tx_head - w->tx_tail : RING - w->tx_tail;
-        ssize_t k;
-        if (w->byte_us != 0) {
-            const uint64_t t = now_us();
-            if (t < w->next_tx_us)
-                return;
-            n = 1;
-            if (w->next_tx_us + w->byte_us < t)
-                w->next_tx_us = t; /* idle line: no credit saved up */
-            w->next_tx_us += w->byte_us;
-        }
-        k = send(w->fd, w->tx + w->tx_tail, n, MSG_NOSIGNAL);
-        if (w->is_pty && k < 0 && errno == ENOTSOCK)
-            k = write(w->fd, w->tx + w->tx_tail, n);
-        if (k < 0) {
-            if (errno == EAGAIN || errno == EINTR) {
-                if (w->is_pty) /* nobody reads the pty: drop, as a UART would */
-                    w->tx_tail = w->tx_head;
-                return;
-            }
-            wire_drop(w);
-            return;
-        }
-        w->tx_tail = (w->tx_tail + (uint32_t)k) & (RING - 1u);
-    }
-}
-
-/* The next received byte the pacing lets through now, or -1. */
-static int wire_next(wire *w)
-{
-    int b;
-    if (w->rx_tail == w->rx_head)
-        return -1;
-    if (w->byte_us != 0) {
-        const uint64_t t = now_us();
-        if (t < w->next_rx_us)
-            return -1;
-        if (w->next_rx_us + w->byte_us < t)
-            w->next_rx_us = t;
-        w->next_rx_us += w->byte_us;
-    }
-    b = w->rx[w->rx_tail];
-    w->rx_tail = (w->rx_tail + 1u) & (RING - 1u);
-    return b;
-}
-
 /* ---- the loader ----------------------------------------------------------- */
 typedef struct host {
     opts o;
     tp_bootmap map;
     tp_simflash sf;
     tpboot t;
-    wire w;
+    tp_simwire w;
     uint64_t bytes;         /* received bytes delivered to the loader */
     int reset_done;         /* --reset-after-bytes happened */
     int ran, ended;         /* --once: a run happened; the program should end */
@@ -599,7 +414,7 @@ static void after(host *h, uint8_t mode_before)
 {
     tpboot_do d;
     power_check(h);
-    wire_put(&h->w, h->t.out.buf, h->t.out.len);
+    tp_simwire_put(&h->w, h->t.out.buf, h->t.out.len);
     h->t.out.len = 0;
     d = tpboot_next(&h->t);
     if (d == TPBOOT_DO_RUN) {
@@ -656,7 +471,7 @@ int main(int argc, char **argv)
         return rc;
     if (h.o.check != NULL)
         return check_image(&h.o);
-    t0_us = now_us();
+    t0_us = tp_simwire_now_us();
     map_of(h.o.map, &h.map, &base, &size);
     if (map_key(&h.o, &h.map) != 0)
         return 2;
@@ -668,10 +483,11 @@ int main(int argc, char **argv)
         tp_simflash_cut(&h.sf, (uint32_t)h.o.cut_after,
                         strcmp(h.o.cut_mode, "high") == 0 ? TP_SIMFLASH_CUT_HIGH : TP_SIMFLASH_CUT_LOW);
     h.w.fd = h.w.listen_fd = -1;
+    h.w.who = "tpboot-host";
     h.w.byte_us = h.o.baud > 0 ? (uint64_t)(10000000u / (uint64_t)h.o.baud) : 0;
     if (h.w.byte_us == 0 && h.o.baud > 0)
         h.w.byte_us = 1;
-    if (h.o.pty != NULL ? wire_pty(&h.w, h.o.pty) != 0 : wire_listen(&h.w, h.o.listen) != 0)
+    if (h.o.pty != NULL ? tp_simwire_pty(&h.w, h.o.pty) != 0 : tp_simwire_listen(&h.w, h.o.listen) != 0)
         return 2;
     say_key_id(&h.map);
     boot(&h);
@@ -693,16 +509,16 @@ int main(int argc, char **argv)
             timeout = 0;
         if (poll(p, (nfds_t)np, timeout) > 0) {
             if (h.w.fd < 0 && h.w.listen_fd >= 0 && (p[0].revents & POLLIN)) {
-                wire_accept(&h.w);
+                tp_simwire_accept(&h.w);
                 port_idle(&h);
             } else if (h.w.fd >= 0 && (p[0].revents & (POLLIN | POLLHUP | POLLERR))) {
                 const int had = h.w.fd;
-                wire_read(&h.w);
+                tp_simwire_read(&h.w);
                 if (h.w.fd < 0 && had >= 0)
                     port_idle(&h);
             }
         }
-        while (!h.ended && (b = wire_next(&h.w)) >= 0) {
+        while (!h.ended && (b = tp_simwire_next(&h.w)) >= 0) {
             const uint8_t mode = h.t.bs.mode;
             tpboot_byte(&h.t, (uint8_t)b, now_ms());
             h.bytes++;
@@ -714,21 +530,21 @@ int main(int argc, char **argv)
                 boot(&h);
                 after(&h, TP_BSM_IDLE);
             }
-            wire_write(&h.w);
+            tp_simwire_write(&h.w);
         }
         if (!h.ended) {
             const uint8_t mode = h.t.bs.mode;
             tpboot_poll(&h.t, now_ms());
             after(&h, mode);
         }
-        wire_write(&h.w);
+        tp_simwire_write(&h.w);
     }
     /* the last reply goes out before the program ends (paced, as a UART
      * drains; bounded) */
     {
-        const uint64_t until = now_us() + 2000000u;
-        while (h.w.fd >= 0 && h.w.tx_tail != h.w.tx_head && now_us() < until) {
-            wire_write(&h.w);
+        const uint64_t until = tp_simwire_now_us() + 2000000u;
+        while (h.w.fd >= 0 && h.w.tx_tail != h.w.tx_head && tp_simwire_now_us() < until) {
+            tp_simwire_write(&h.w);
             usleep(100);
         }
     }
