@@ -160,6 +160,13 @@ def header_text(doc: dict) -> str:
         for i, piece in enumerate(v.split("{}")):
             d(f'#define TP_RONEBL_LINE_{_name(k)}{"_" + str(i) if i else ""} "{piece}"')
     d("")
+    d("/* the image identity block (little-endian, on a 4-byte boundary) */")
+    iid = doc["image_id"]
+    define("TP_IMAGE_ID_MAGIC", _hex(iid["magic"]), "0x{:08X}u")
+    define("TP_IMAGE_ID_SIZE", iid["size"], "{}u")
+    for f in iid["fields"]:
+        define(f"TP_IMAGE_ID_{_name(f['name'])}_OFFSET", f["offset"], "{}u")
+    d("")
     d("/* the seal marks in the last 8 bytes of the staging slot */")
     define("TP_SEAL_STAGED", _hex(doc["seal"]["staged"]), "0x{:08X}u")
     define("TP_SEAL_INSTALLED", _hex(doc["seal"]["installed"]), "0x{:08X}u")

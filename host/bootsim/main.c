@@ -10,14 +10,11 @@
 
 #include <ctype.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "simflash.h"
@@ -269,44 +266,6 @@ static void map_of(const char *name, tp_bootmap *m, uint32_t *base, uint32_t *si
     *size = m->stage_base + m->slot_size - *base;
 }
 
-/* The file mapped shared, created erased when absent. */
-static uint8_t *flash_file(const char *path, uint32_t size)
-{
-    struct stat st;
-    uint8_t *mem;
-    int fd = open(path, O_RDWR | O_CREAT, 0644);
-    if (fd < 0 || fstat(fd, &st) < 0) {
-        fprintf(stderr, "tpboot-host: %s: %s\n", path, strerror(errno));
-        return NULL;
-    }
-    if (st.st_size == 0) {
-        static uint8_t ff[4096];
-        uint32_t done = 0;
-        memset(ff, 0xFF, sizeof ff);
-        while (done < size) {
-            const size_t k = size - done < sizeof ff ? size - done : sizeof ff;
-            if (write(fd, ff, k) != (ssize_t)k) {
-                fprintf(stderr, "tpboot-host: %s: %s\n", path, strerror(errno));
-                close(fd);
-                return NULL;
-            }
-            done += (uint32_t)k;
-        }
-    } else if ((uint64_t)st.st_size != size) {
-        fprintf(stderr, "tpboot-host: %s is %lld bytes, the map's flash is %u\n", path,
-                (long long)st.st_size, (unsigned)size);
-        close(fd);
-        return NULL;
-    }
-    mem = mmap(NULL, size, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
-    close(fd);
-    if (mem == MAP_FAILED) {
-        fprintf(stderr, "tpboot-host: %s: mmap: %s\n", path, strerror(errno));
-        return NULL;
-    }
-    return mem;
-}
-
 static int check_image(const opts *o)
 {
     static uint8_t mem[0x40000];
@@ -475,7 +434,7 @@ int main(int argc, char **argv)
     map_of(h.o.map, &h.map, &base, &size);
     if (map_key(&h.o, &h.map) != 0)
         return 2;
-    mem = flash_file(h.o.flash, size);
+    mem = tp_simwire_flash_file(h.o.flash, size, "tpboot-host");
     if (mem == NULL)
         return 2;
     tp_simflash_init(&h.sf, mem, base, size);

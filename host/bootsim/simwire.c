@@ -9,7 +9,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <time.h>
 #include <unistd.h>
@@ -188,5 +190,43 @@ int tp_simwire_next(tp_simwire *w)
     b = w->rx[w->rx_tail];
     w->rx_tail = (w->rx_tail + 1u) & (TP_SIMWIRE_RING - 1u);
     return b;
+}
+
+
+uint8_t *tp_simwire_flash_file(const char *path, uint32_t size, const char *who)
+{
+    struct stat st;
+    uint8_t *mem;
+    int fd = open(path, O_RDWR | O_CREAT, 0644);
+    if (fd < 0 || fstat(fd, &st) < 0) {
+        fprintf(stderr, "%s: %s: %s\n", who, path, strerror(errno));
+        return NULL;
+    }
+    if (st.st_size == 0) {
+        static uint8_t ff[4096];
+        uint32_t done = 0;
+        memset(ff, 0xFF, sizeof ff);
+        while (done < size) {
+            const size_t k = size - done < sizeof ff ? size - done : sizeof ff;
+            if (write(fd, ff, k) != (ssize_t)k) {
+                fprintf(stderr, "%s: %s: %s\n", who, path, strerror(errno));
+                close(fd);
+                return NULL;
+            }
+            done += (uint32_t)k;
+        }
+    } else if ((uint64_t)st.st_size != size) {
+        fprintf(stderr, "%s: %s is %lld bytes, the flash is %u\n", who, path,
+                (long long)st.st_size, (unsigned)size);
+        close(fd);
+        return NULL;
+    }
+    mem = mmap(NULL, size, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    close(fd);
+    if (mem == MAP_FAILED) {
+        fprintf(stderr, "%s: %s: mmap: %s\n", who, path, strerror(errno));
+        return NULL;
+    }
+    return mem;
 }
 

@@ -1,5 +1,6 @@
 /*
- * simwire.h - a simulated program's serial port: a TCP connection on
+ * simwire.h - the POSIX pieces of the host programs that stand in for a
+ * robot: its flash kept in a file, and its serial port, a TCP connection on
  * 127.0.0.1 or a pty, paced as a UART at a baud rate would be (10 bits a
  * byte each way), with rings both ways.  Shared by the host programs that
  * stand in for a robot's loader (tpboot-host, rone-host).  POSIX.
@@ -38,5 +39,11 @@ void tp_simwire_drop(tp_simwire *w);            /* prints "disconnected" (TCP on
 void tp_simwire_put(tp_simwire *w, const uint8_t *d, uint32_t n);
 void tp_simwire_write(tp_simwire *w);           /* send what the pacing allows now */
 int tp_simwire_next(tp_simwire *w);             /* the next received byte the pacing allows, or -1 */
+
+/* A flash of size bytes kept in the file at path, mapped shared (a kill -9
+ * at any moment leaves it as flash would be), created erased (0xFF) when
+ * absent; NULL (said on stderr, as who) when it cannot be, or the file has
+ * another size. */
+uint8_t *tp_simwire_flash_file(const char *path, uint32_t size, const char *who);
 
 #endif /* TRIPATROL_SIMWIRE_H */

@@ -234,6 +234,16 @@
 #define TP_RONEBL_LINE_SEGMENT_CORRUPTED_1 " corrupted"
 #define TP_RONEBL_LINE_ALL_RECEIVED "All segments received"
 
+/* the image identity block (little-endian, on a 4-byte boundary) */
+#define TP_IMAGE_ID_MAGIC 0x44495054u
+#define TP_IMAGE_ID_SIZE 32u
+#define TP_IMAGE_ID_MAGIC_OFFSET 0u
+#define TP_IMAGE_ID_FORMAT_OFFSET 4u
+#define TP_IMAGE_ID_PROTO_VERSION_OFFSET 5u
+#define TP_IMAGE_ID_RESERVED_OFFSET 6u
+#define TP_IMAGE_ID_PROTO_HASH_OFFSET 8u
+#define TP_IMAGE_ID_BOARD_OFFSET 12u
+
 /* the seal marks in the last 8 bytes of the staging slot */
 #define TP_SEAL_STAGED 0x47415453u
 #define TP_SEAL_INSTALLED 0x54534E49u
