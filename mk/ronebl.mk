@@ -45,3 +45,26 @@ arm-ronebl:
 endif
 
 TEST_EXTRA += ctest-ronebl arm-ronebl
+
+# ---- rone-host: a simulated r-one behind a port (host/ronebl/rone_host.c) -------
+#   make rone-host      build/boot/rone-host (-O2) and build/boot/rone-host-asan
+#                       (ASan + UBSan: the tests run it)
+# Its application's HELLO is encoded by the core's own logger code
+# (firmware/log), so it links the firmware parts the host links.
+RONE_HOST_SRC := host/ronebl/rone_host.c $(RONEBL_SRC) $(RONEBL_WORLD) host/bootsim/simwire.c \
+                 firmware/boot/src/crc32.c $(FW_SOURCES)
+RONE_HOST_DEPS := $(RONE_HOST_SRC) $(RONEBL_HDR) $(FW_HEADERS) host/bootsim/simwire.h mk/ronebl.mk
+RONE_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g $(RONEBL_INC) -Ihost/bootsim $(FW_INCS)
+
+build/boot/rone-host: $(RONE_HOST_DEPS)
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) $(RONE_HOST_FLAGS) -O2 -o $@ $(RONE_HOST_SRC) -lm
+
+build/boot/rone-host-asan: $(RONE_HOST_DEPS)
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) $(RONE_HOST_FLAGS) -O1 $(SANITIZE) -o $@ $(RONE_HOST_SRC) -lm
+
+.PHONY: rone-host
+rone-host: build/boot/rone-host build/boot/rone-host-asan

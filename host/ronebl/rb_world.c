@@ -34,7 +34,7 @@ static void rbw_read(void *ctx, uint32_t addr, uint8_t *dst, uint32_t n)
         memset(dst + in, 0xFF, n - in);
 }
 
-static void rbw_ops(tp_flash_ops *ops, uint8_t *mem)
+void rb_memflash(tp_flash_ops *ops, uint8_t *mem)
 {
     ops->erase = rbw_erase;
     ops->program = rbw_program;
@@ -205,14 +205,14 @@ int rb_world_init(rb_world *w, const rb_world_cfg *cfg, void *mem, size_t len)
     w->host_mem = m;
     m += RB_FLASH_SIZE;
     lay(w->host_mem, cfg, 1);
-    rbw_ops(&w->host_ops, w->host_mem);
+    rb_memflash(&w->host_ops, w->host_mem);
     for (i = 0; i < w->n; i++) {
         rb_robot *r = &w->robot[i];
         memset(r, 0, sizeof *r);
         r->mem = m;
         m += RB_FLASH_SIZE;
         lay(r->mem, cfg, 0);
-        rbw_ops(&r->ops, r->mem);
+        rb_memflash(&r->ops, r->mem);
         r->id = (uint8_t)(cfg->first_id + i);
         r->where = RB_W_APP;
     }

@@ -101,6 +101,11 @@ typedef struct rb_world {
     uint8_t replies[4u * RB_PACKET];
 } rb_world;
 
+/* tp_flash_ops over RB_FLASH_SIZE bytes of RAM at mem, with flash's rules
+ * (erase: a 1 KB page to 0xFF; program: a word ANDed in); outside, or
+ * unaligned: refused */
+void rb_memflash(tp_flash_ops *ops, uint8_t *mem);
+
 size_t rb_world_sizeof(void);
 size_t rb_world_mem_size(const rb_world_cfg *cfg);
 /* 0, or -1 when cfg is out of range or mem too small (8-aligned) */
