@@ -46,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except TripatrolError as e:
         print(f"tripatrol: error: {e}", file=sys.stderr)
-        return 2
+        # a command may document finer statuses (e.g. flash --target rone)
+        return int(getattr(e, "exit_status", 2))
     except KeyboardInterrupt:
         print("tripatrol: interrupted", file=sys.stderr)
         return 130

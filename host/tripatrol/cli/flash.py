@@ -11,6 +11,22 @@ from ._output import print_fields, print_json
 from .image import address, target_name, version
 
 
+RONE_EPILOG = """\
+--target rone (the r-one's own loader, ronebl): if ronebl does not already
+NAK, the running application is sent bx and ronebl's banner and NAK awaited;
+then XMODEM-1K in 1024-byte blocks, no block sent again unless ronebl NAKed
+it at once; with --verify the HELLO of the image the robot then runs must
+carry the image's protocol hash and the length and CRC-32 of the bytes sent.
+Exit status: 0 flashed (and verified); 2 bad input, or the image refused
+before a byte was sent; 3 ronebl's XMODEM not reached (nothing written);
+4 the transfer failed after it started (the robot may hold part of the image:
+the message says how to recover); 5 the robot does not run the image sent
+(--verify). --json prints one object also on failure ("ok": false, "error",
+"stages").
+
+--swarm --via ronebl: see docs/FLASHING.md."""
+
+
 def data_size(text: str) -> int:
     from ..flash import stellaris
     from ..protocol import boot
@@ -27,7 +43,8 @@ def register(sub) -> None:
                        description="Check that IMAGE (.elf, .hex, .bin) fits its flash map, seal it when "
                                    "the map's loader wants a trailer, and send it over URL (any pyserial "
                                    "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Exit 2 with one line "
-                                   "on any failure; success only when every block was acknowledged.")
+                                   "on any failure; success only when every block was acknowledged.",
+                       epilog=RONE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("image", metavar="IMAGE")
     p.add_argument("--port", metavar="URL",
                    help="serial port or pyserial URL (required, except with --swarm --emulate)")
@@ -62,21 +79,27 @@ def run(args) -> int:
         return flash_swarm.run(args)
     if args.port is None:
         raise TripatrolError("flash: --port URL is required (or --swarm --emulate --env E)")
-    from ..flash import session
+    from ..flash import rone, session
     from ..image import sign
     from ..progress import ProgressBar
     key = sign.read_key(args.key) if args.key else None
     bar = ProgressBar(1, "flash", delay=0.5, unit="bytes")
+    stages = rone.Stages()
     try:
         res = session.flash(args.image, args.port, protocol=args.protocol, baud=args.baud,
                             verify=args.verify, no_run=args.no_run, target=args.target,
                             address=args.address, data_size=args.data_size, timeout=args.timeout,
                             image_version=args.image_version, autobaud=args.autobaud, key=key,
-                            progress=lambda done, total: bar.update(done, total))
+                            progress=lambda done, total: bar.update(done, total), stages=stages)
+    except TripatrolError as e:
+        if args.json:  # one object, the error in it, also on failure
+            print_json({"ok": False, "error": str(e), "exit_status": int(getattr(e, "exit_status", 2)),
+                        "file": args.image, "port": args.port, "stages": stages.items})
+        raise
     finally:
         bar.close()
     if args.json:
-        print_json(res)
+        print_json({"ok": True, **res})
         return 0
     print_fields([
         ("flashed", f"{res['file']} -> {res['port']}"),
@@ -90,7 +113,21 @@ def run(args) -> int:
         ("sent SHA-256", res["sha256"]),
         ("ran", "yes" if res["ran"] else "no (--no-run)"),
         ("verified", "not asked (--verify)" if res["verified"] is None
-         else f"yes: HELLO from robot {res['hello']['robot']} with protocol hash {res['hello']['hash']}"),
-    ])
+         else f"yes: HELLO from robot {res['hello']['robot']} with protocol hash {res['hello']['hash']}"
+              + _image_check(res)),
+    ] + ([("stages", "; ".join(_stage_text(s) for s in res["stages"]))] if res.get("stages") else []))
     sys.stdout.flush()
     return 0
+
+
+def _image_check(res: dict) -> str:
+    if "image_checked" not in res:
+        return ""
+    if not res["image_checked"]:
+        return f" ({res['image_note']})"
+    return f", image {res['image_len']} bytes with CRC-32 {res['image_crc']} as sent"
+
+
+def _stage_text(s: dict) -> str:
+    extra = ", ".join(f"{k} {v}" for k, v in s.items() if k not in ("stage", "at"))
+    return f"{s['stage']} at {s['at']:.2f} s" + (f" ({extra})" if extra else "")

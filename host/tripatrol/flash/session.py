@@ -123,7 +123,9 @@ def wait_hello(port: port_mod.Port, timeout: float, first: bytes = b"") -> dict:
         for raw in dec.feed(chunk):
             d = proto.decode(raw)
             if d.ok and d.name == "hello":
-                return {"robot": d.robot, "version": d.values["version"], "hash": d.values["hash"]}
+                # image_len/image_crc: the running image as the robot reads it (0: unknown)
+                return {"robot": d.robot, "version": d.values["version"], "hash": d.values["hash"],
+                        "image_len": d.values.get("image_len"), "image_crc": d.values.get("image_crc")}
         left = deadline - time.monotonic()
         if left <= 0:
             raise FlashError(f"the device sent no HELLO within {timeout:g} s after the transfer: "
@@ -137,7 +139,11 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
           timeout: float = DEFAULT_TIMEOUT, image_version: Optional[int] = None,
           autobaud: bool = False, tail_small: bool = True,
           progress: Optional[Callable[[int, int], None]] = None,
-          key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None) -> dict:
+          key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None,
+          stages=None) -> dict:
+    """One flash; for the r-one's own loader, `stages` (a rone.Stages)
+    records each step, also when it raises."""
+    from . import rone as rone_mod
     boot = boot or bootdesc.get()
     p = plan(path, protocol=protocol, target=target, address=address, image_version=image_version,
              no_run=no_run, verify=verify, tail_small=tail_small, key=key, boot=boot)
@@ -154,6 +160,14 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
         "sha256": hashlib.sha256(p.payload).hexdigest(), "crc32": f"0x{zlib.crc32(p.payload):08X}",
         "bytes": 0, "blocks": 0, "retries": 0, "seconds": 0.0, "ran": not no_run, "verified": None,
     }
+    if target == rone_mod.MAP and p.protocol == "xmodem":
+        # asked for by name, the r-one's own loader: its own exchange
+        # (flash/rone.py); otherwise the generic XMODEM receiver of today
+        result["stages"] = stages if stages is not None else rone_mod.Stages()
+        result.update(rone_mod.flash(p, url, baud=baud, verify=verify, timeout=timeout,
+                                     stages=result["stages"], progress=progress, boot=boot))
+        result["stages"] = result["stages"].items
+        return result
     with port_mod.open_port(url, baud) as port:
         if p.protocol == "xmodem":
             engine = xmodem.Sender(port, boot, start_timeout=timeout, tail_small=tail_small,

@@ -7,6 +7,15 @@ block goes out, so an old answer is never taken for a new block's).
 CAN CAN from the receiver ends the transfer; EOT is sent again until it is
 ACKed.  Nothing is reported as sent unless every block and the EOT were
 ACKed.
+
+ronebl mode (the r-one's own loader, boot.json "ronebl" "xmodem"): ronebl
+erases the page under every block and writes a block sent again at the
+next address, so only 1024-byte blocks go out and a block is sent again
+only on a NAK that can be ronebl's verdict on that block: one that comes
+before ronebl could have ACKed the block, waited its start_nak_ms and
+NAKed the silence.  A later NAK, or silence, may follow a block ronebl
+took (its ACK lost): the transfer fails (XmodemError.partial) instead of
+risking a doubled block.
 """
 from __future__ import annotations
 
@@ -22,8 +31,22 @@ from .port import Port
 START_TIMEOUT = 10.0
 
 
+#: seconds ronebl's ACK may take in ronebl mode: a page erase and 1 KB
+#: programmed are tens of milliseconds, and its silence NAK comes at 0.5 s
+RONEBL_ACK_TIMEOUT = 3.0
+#: how much sooner than ronebl's silence NAK (start_nak_ms after its ACK)
+#: a NAK must come to be its verdict on the block
+RONEBL_NAK_MARGIN = 0.1
+
+
 class XmodemError(TripatrolError):
-    """The transfer failed; the message says where and why."""
+    """The transfer failed; the message says where and why.  partial: it
+    failed after the first block went out, so the device may hold part
+    of the image."""
+
+    def __init__(self, message: str, partial: bool = False):
+        super().__init__(message)
+        self.partial = partial
 
 
 @dataclass
@@ -36,6 +59,7 @@ class XmodemStats:
     timeouts: int = 0
     ignored: int = 0      # bytes that answered nothing (line noise, a banner)
     seconds: float = 0.0
+    late_naks: int = 0    # ronebl mode: NAKs too late to be a block's verdict
 
 
 def split(data: bytes, c: bootdesc.XmodemConsts, tail_small: bool = True) -> list:
@@ -74,18 +98,25 @@ class Sender:
     def __init__(self, port: Port, boot: Optional[bootdesc.Boot] = None, *,
                  start_timeout: float = START_TIMEOUT, block_timeout: Optional[float] = None,
                  max_tries: Optional[int] = None, tail_small: bool = True,
-                 progress: Optional[Callable[[int, int], None]] = None):
+                 progress: Optional[Callable[[int, int], None]] = None, ronebl: bool = False):
         self.port = port
         boot = boot or bootdesc.get()
         self.c = boot.xmodem
         self._sflash = boot.sflash
         self.start_timeout = start_timeout
-        # longer than the receiver's own block timeout, so that a block cut
-        # short is NAKed by the receiver before it is sent again
-        self.block_timeout = (block_timeout if block_timeout is not None
-                              else 2 * self.c.block_timeout_ms / 1000 + _wire_time(port, self.c.block_large + 4))
+        self.ronebl = ronebl
+        wire = _wire_time(port, self.c.block_large + 4)
+        if ronebl:
+            # silence is never answered with a resend, so the wait is long
+            self.block_timeout = block_timeout if block_timeout is not None else RONEBL_ACK_TIMEOUT + wire
+            self.nak_window = boot.ronebl.xmodem.start_nak_ms / 1000 - RONEBL_NAK_MARGIN + wire
+        else:
+            # longer than the receiver's own block timeout, so that a block cut
+            # short is NAKed by the receiver before it is sent again
+            self.block_timeout = (block_timeout if block_timeout is not None
+                                  else 2 * self.c.block_timeout_ms / 1000 + wire)
         self.max_tries = max_tries or self.c.max_tries
-        self.tail_small = tail_small
+        self.tail_small = tail_small and not ronebl
         self.progress = progress
         self.stats = XmodemStats()
         self._pending = bytearray()
@@ -100,11 +131,13 @@ class Sender:
         return self._pending.pop(0)
 
     def _answer(self, timeout: float) -> str:
-        """'ack', 'nak', 'can' (CAN CAN) or 'timeout'; anything else is ignored."""
+        """'ack', 'nak', 'can' (CAN CAN) or 'timeout'; anything else is ignored.
+        self.answered_at: when it came (time.monotonic())."""
         deadline = time.monotonic() + timeout
         c = self.c
         while True:
             b = self._next_byte(deadline)
+            self.answered_at = time.monotonic()
             if b is None:
                 return "timeout"
             if b == c.ack:
@@ -168,6 +201,7 @@ class Sender:
             tries = 0
             while True:
                 self._discard_stale()
+                sent_at = time.monotonic()
                 self.port.write(pkt)
                 self.stats.wire_bytes += len(pkt)
                 tries += 1
@@ -176,13 +210,17 @@ class Sender:
                     break
                 if a == "can":
                     raise XmodemError(f"the receiver cancelled the transfer (CAN CAN) at block {k} of "
-                                      f"{len(blocks)}" + _cancel_hint(k))
+                                      f"{len(blocks)}" + _cancel_hint(k), partial=k > 1)
                 if a == "nak":
                     self.stats.naks += 1
                 else:
                     self.stats.timeouts += 1
+                if self.ronebl and (a != "nak" or self.answered_at - sent_at > self.nak_window):
+                    self.stats.late_naks += a == "nak"
+                    raise XmodemError(_ronebl_unsure(k, len(blocks), a, self.answered_at - sent_at),
+                                      partial=True)
                 if tries >= self.max_tries:
-                    raise XmodemError(_gave_up(k, len(blocks), tries, a))
+                    raise XmodemError(_gave_up(k, len(blocks), tries, a), partial=k > 1 or self.ronebl)
                 self.stats.retries += 1
             self.stats.blocks += 1
             done = min(total, done + len(payload))
@@ -236,6 +274,14 @@ def _gave_up(k: int, n: int, tries: int, last: str) -> str:
         return (f"the receiver NAKed block {k} of {n} {tries} times in a row: giving up (a noisy line, "
                 "a wrong baud rate, or a receiver that refuses the data)")
     return f"no answer to block {k} of {n} after {tries} tries: the receiver went silent"
+
+
+def _ronebl_unsure(k: int, n: int, answer: str, after: float) -> str:
+    what = (f"no answer to block {k} of {n} within {after:.1f} s" if answer == "timeout" else
+            f"block {k} of {n} was NAKed only {after:.2f} s after it went out, when ronebl's NAK "
+            "means silence, not a bad block")
+    return (f"{what}: ronebl may have written it (its ACK lost), and would write it again one block "
+            "further on, so it is not sent again; the robot may hold a partial image")
 
 
 def _cancel_hint(k: int) -> str:
