@@ -68,3 +68,46 @@ build/boot/rone-host-asan: $(RONE_HOST_DEPS)
 
 .PHONY: rone-host
 rone-host: build/boot/rone-host build/boot/rone-host-asan
+
+# ---- the stand-in under QEMU (host/ronebl/qemu) ------------------------------------
+#   make ronebl-qemu    build/ronebl/qemu/ronebl.elf: the stand-in linked at
+#                       0x3A000 for QEMU's lm3s6965evb (load it beside an image
+#                       with -device loader,file=ronebl.elf), and
+#                       build/ronebl/qemu/testapp.elf, a test application at
+#                       0x0 (tests/test_ronebl_qemu.py); -Os -Werror, sizes
+RBQ_DIR := host/ronebl/qemu
+RBQ_OUT := build/ronebl/qemu
+RBQ_INC := $(RONEBL_INC) -I$(RBQ_DIR) -Ifirmware/boards/tpboot -Ifirmware/boards/lm3s $(FW_INCS)
+RBQ_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
+              -ffunction-sections -fdata-sections $(RBQ_INC)
+RBQ_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
+               -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s -Wl,--defsym=__stack_size=2048
+# the polled UART and millisecond clock of tripatrol's loader, the LM3S start-up
+RBQ_BOARD := firmware/boards/tpboot/uart_poll.c firmware/boards/tpboot/mstime.c \
+             firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c firmware/boards/lm3s/fault.c
+RBQ_RONEBL_SRC := $(RBQ_DIR)/main.c $(RONEBL_SRC) $(RBQ_BOARD)
+RBQ_APP_SRC := $(RBQ_DIR)/testapp.c firmware/boards/tpboot/jump.c firmware/boot/src/crc32.c \
+               firmware/log/src/logrec.c firmware/log/src/frame.c $(RBQ_BOARD)
+RBQ_DEPS := $(RONEBL_HDR) $(wildcard $(RBQ_DIR)/*.h $(RBQ_DIR)/*.ld firmware/boards/lm3s/*.h) \
+            firmware/boards/lm3s/lm3s_sections.ld mk/ronebl.mk
+
+$(RBQ_OUT)/obj/%.o: %.c $(RBQ_DEPS)
+	@mkdir -p $(@D)
+	@$(ARM_CC) $(RBQ_CFLAGS) -c -o $@ $<
+
+$(RBQ_OUT)/ronebl.elf: $(patsubst %.c,$(RBQ_OUT)/obj/%.o,$(RBQ_RONEBL_SRC)) $(RBQ_DIR)/ronebl-qemu.ld
+	@$(ARM_CC) $(RBQ_LDFLAGS) -T $(RBQ_DIR)/ronebl-qemu.ld -o $@ $(filter %.o,$^)
+	@$(ARM_SIZE) $@ | tail -1 | awk '{ printf "  LD  $@: flash %d of 23552 bytes, RAM %d (+ stack 2048)\n", $$1 + $$2, $$2 + $$3 }'
+
+$(RBQ_OUT)/testapp.elf: $(patsubst %.c,$(RBQ_OUT)/obj/%.o,$(RBQ_APP_SRC)) $(RBQ_DIR)/testapp.ld
+	@$(ARM_CC) $(RBQ_LDFLAGS) -T $(RBQ_DIR)/testapp.ld -o $@ $(filter %.o,$^)
+	@$(ARM_SIZE) $@ | tail -1 | awk '{ printf "  LD  $@: flash %d bytes, RAM %d (+ stack 2048)\n", $$1 + $$2, $$2 + $$3 }'
+
+.PHONY: ronebl-qemu
+ifneq ($(TPB_TOOLCHAIN),)
+ronebl-qemu: $(RBQ_OUT)/ronebl.elf $(RBQ_OUT)/testapp.elf
+else
+ronebl-qemu:
+	$(call SKIP,the ronebl stand-in under QEMU,gcc-arm-none-eabi libnewlib-arm-none-eabi)
+endif
+TEST_EXTRA += ronebl-qemu
