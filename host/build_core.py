@@ -29,6 +29,9 @@ FIRMWARE_SRC = [os.path.join(ROOT, "firmware", p, "src") for p in FIRMWARE_PARTS
 FIRMWARE_INC = [os.path.join(ROOT, "firmware", p, "include")
                 for p in FIRMWARE_PARTS + SEPARATE_PARTS]
 HOST_CSRC = os.path.join(ROOT, "host", "csrc")
+# the stand-in for the r-one's own loader and its simulated swarm, its own
+# translation units too (host/ronebl/rb_*.c; its host programs are not)
+RONEBL = os.path.join(ROOT, "host", "ronebl")
 HOST_CDEFS = os.path.join(ROOT, "host", "cdefs")
 
 
@@ -46,6 +49,7 @@ def _separate_files():
     files = []
     for p in SEPARATE_PARTS:
         files += sorted(glob.glob(os.path.join(ROOT, "firmware", p, "src", "*.c")))
+    files += sorted(glob.glob(os.path.join(RONEBL, "rb_*.c")))
     # setuptools wants them relative to setup.py's directory
     return [os.path.relpath(f, HERE).replace(os.sep, "/") for f in files]
 
@@ -64,9 +68,11 @@ ffibuilder = FFI()
 ffibuilder.cdef(_cdefs())
 ffibuilder.set_source(
     "tripatrol._core",
-    "\n".join(f'#include "{os.path.relpath(p, ROOT)}"' for p in _c_files()),
+    "\n".join([f'#include "{os.path.relpath(p, ROOT)}"' for p in _c_files()]
+              # what the separately compiled parts give Python
+              + ['#include "host/ronebl/rb_world.h"']),
     sources=_separate_files(),
-    include_dirs=[ROOT, *FIRMWARE_INC, HOST_CSRC],
+    include_dirs=[ROOT, *FIRMWARE_INC, HOST_CSRC, RONEBL],
     # -fno-semantic-interposition: without it, -fPIC forbids inlining the
     # policy functions into the kernel loop (they could be interposed), which
     # costs a factor of three in robot-steps per second.

@@ -28,7 +28,8 @@ ROOT = os.path.join(HERE, SDIST_TREE) if os.path.isdir(os.path.join(HERE, SDIST_
     else os.path.dirname(HERE)
 
 # what the build reads, relative to ROOT: directories copied whole, and the protocol
-TREE_DIRS = ("firmware", os.path.join("host", "csrc"), os.path.join("host", "cdefs"))
+TREE_DIRS = ("firmware", os.path.join("host", "csrc"), os.path.join("host", "cdefs"),
+             os.path.join("host", "ronebl"))
 PROTOCOL_GLOB = os.path.join("protocol", "*.json")
 # where the package keeps its copy of the protocol description
 PACKAGE_DATA_DIR = os.path.join("tripatrol", "protocol", "data")

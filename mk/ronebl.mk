@@ -111,3 +111,6 @@ ronebl-qemu:
 	$(call SKIP,the ronebl stand-in under QEMU,gcc-arm-none-eabi libnewlib-arm-none-eabi)
 endif
 TEST_EXTRA += ronebl-qemu
+
+# the Python package's C core compiles host/ronebl's rb_*.c too (host/build_core.py)
+$(STAMP): $(RONEBL_SRC) $(RONEBL_WORLD) $(RONEBL_HDR)
