@@ -172,8 +172,9 @@ size_t rb_world_mem_size(const rb_world_cfg *cfg)
 static void lay(uint8_t *mem, const rb_world_cfg *cfg, int host)
 {
     memset(mem, 0xFF, RB_FLASH_SIZE);
-    memcpy(mem, cfg->old_image, cfg->old_len);
-    if (host) {
+    if (cfg->old_len > 0)
+        memcpy(mem, cfg->old_image, cfg->old_len);
+    if (host && cfg->image_len > 0) {
         const uint32_t padded = (cfg->image_len + RB_PAGE - 1u) & ~(RB_PAGE - 1u);
         memset(mem, TP_XM_PAD, padded);
         memcpy(mem, cfg->image, cfg->image_len);

@@ -428,10 +428,11 @@ static void after_ronebl(robot *r, rb_out *out, uint32_t blocks_before, uint8_t 
             for (i = 0; i < r->world->n; i++) {
                 rb_world_info in;
                 rb_world_robot(r->world, i, &in);
+                /* matches: its program area is this robot's, byte for byte */
                 printf("robot %d %s matches=%d\n", (int)in.id,
                        in.finished ? "finished" : in.where == RB_W_APP ? "app"
                        : in.mode == RB_M_LIMBO || (in.where == RB_W_REBOOTED && !in.finished) ? "limbo"
-                       : "unfinished", (int)in.matches);
+                       : "unfinished", memcmp(r->world->robot[i].mem, r->mem, RB_PROGRAM_SIZE) == 0);
             }
         }
         power_cycle(r);

@@ -109,6 +109,20 @@ def fault(text: str) -> dict:
     return out
 
 
+def id_range(text: str) -> tuple:
+    """'A-B' (or one id 'A'): robot ids, bytes as ronebl keeps them, A <= B."""
+    lo, dash, hi = text.partition("-")
+    try:
+        a, b = int(lo), int(hi) if dash else int(lo)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not A-B (two robot ids)") from None
+    if not (0 <= a <= 255 and 0 <= b <= 255):
+        raise argparse.ArgumentTypeError(f"{text!r}: ronebl's ids are 0..255")
+    if b < a:
+        raise argparse.ArgumentTypeError(f"{text!r}: the end is below the start (ronebl refuses it)")
+    return a, b
+
+
 def add_options(p) -> None:
     """The --swarm options of `tripatrol flash` (--key only if the serial
     flash has not defined it already: both paths sign with it)."""
@@ -141,6 +155,19 @@ def add_options(p) -> None:
                         "image announced then); robots are numbered mapping robots first, then patrollers")
     g.add_argument("--running-version", type=_args.c_int("uint32_t"), default=0, metavar="N",
                    help="--emulate: the image version the robots run (default 0)")
+    g.add_argument("--via", choices=("gateway", "ronebl"), default="gateway",
+                   help="gateway: tripatrol's coded re-flash (default); ronebl: the r-one's own loader's "
+                        "radio programming, from the robot on --port (XMODEMed first) or, with "
+                        "--emulate, in an emulated swarm")
+    g.add_argument("--subnet", type=_args.c_int("uint8_t"), metavar="S",
+                   help="--via ronebl: the radio subnet (0..3) typed into ronebl's dialogue (default: "
+                        "its own default, the robot's subnet)")
+    g.add_argument("--ids", type=id_range, metavar="A-B",
+                   help="--via ronebl: the robot ids ronebl queries (default: ronebl's 1-255 through "
+                        "--port, the swarm's ids with --emulate)")
+    g.add_argument("--old", metavar="IMAGE",
+                   help="--via ronebl --emulate: what the robots' flash holds (default: an older build "
+                        "of IMAGE, every byte different)")
     if "--key" not in p._option_string_actions:
         g.add_argument("--key", metavar="KEYFILE",
                        help="sign the image with this key (--swarm --emulate without it: a throwaway key)")
@@ -148,11 +175,20 @@ def add_options(p) -> None:
 
 def check_args(args) -> None:
     """One line for every combination that cannot work."""
+    ronebl_only = [o for o, v in (("--subnet", args.subnet is not None), ("--ids", args.ids),
+                                  ("--old", args.old)) if v]
     if not args.swarm:
-        given = [o for o, v in (("--emulate", args.emulate), ("--env", args.env)) if v]
+        given = [o for o, v in (("--emulate", args.emulate), ("--env", args.env),
+                                ("--via ronebl", args.via == "ronebl")) if v] + ronebl_only
         if given:
             raise TripatrolError(f"{' and '.join(given)} go with --swarm")
         return
+    if args.via != "ronebl" and ronebl_only:
+        raise TripatrolError(f"{', '.join(ronebl_only)}: options of --via ronebl")
+    if args.subnet is not None and args.subnet > 3:
+        raise TripatrolError(f"--subnet {args.subnet}: ronebl's subnets are 0..3")
+    if args.via == "ronebl" and args.old and not args.emulate:
+        raise TripatrolError("--old: the emulated robots' image (--emulate); robots on the air hold their own")
     bad = [opt for name, opt in SERIAL_ONLY if getattr(args, name, None)]
     if bad:
         raise TripatrolError(f"{', '.join(bad)}: an option of the serial flash, not of --swarm")
@@ -326,6 +362,9 @@ def _why(res: dict, failed: list, stale: list, want_version: int, tail: Optional
 
 def run(args) -> int:
     check_args(args)
+    if args.via == "ronebl":
+        from . import flash_ronebl
+        return flash_ronebl.run(args)
     if args.port:
         return run_port(args)
     return run_emulated(args)

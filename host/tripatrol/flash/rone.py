@@ -160,39 +160,136 @@ def check_hello(hello: dict, p: Plan, sent: bytes) -> dict:
 
 def flash(p: Plan, url: str, *, baud: int, verify: bool, timeout: float, stages: Stages,
           progress: Optional[Callable[[int, int], None]] = None,
-          boot: Optional[bootdesc.Boot] = None) -> dict:
+          boot: Optional[bootdesc.Boot] = None, keep_port: bool = False) -> dict:
     """The whole exchange; the result's keys as session.flash's, and
-    "stages".  Raises RoneError (its exit_status) or a port error."""
+    "stages".  Raises RoneError (its exit_status) or a port error.
+    keep_port: the port stays open, in the result as "_port" (with
+    "_leftover", the bytes read past the last answer) for what follows."""
     boot = boot or bootdesc.get()
     check_fits(p, boot)
     sent = sent_bytes(p.payload, boot)
     res = {"bytes": 0, "blocks": 0, "retries": 0, "seconds": 0.0, "loader": "ronebl",
            "sent_crc32": f"0x{zlib.crc32(sent):08X}", "sent_bytes": len(sent)}
-    with port_mod.open_port(url, baud) as port:
-        rest = enter_xmodem(port, boot, timeout, stages)
-        engine = xmodem.Sender(port, boot, start_timeout=timeout, progress=progress, ronebl=True)
-        engine._pending += rest
+    port = port_mod.open_port(url, baud)
+    try:
+        leftover = _transfer(p, port, sent, res, verify=verify, timeout=timeout, stages=stages,
+                             progress=progress, boot=boot)
+    except BaseException:
+        port.close()
+        raise
+    if keep_port:
+        res["_port"], res["_leftover"] = port, leftover
+    else:
+        port.close()
+    return res
+
+
+def _transfer(p: Plan, port: port_mod.Port, sent: bytes, res: dict, *, verify: bool, timeout: float,
+              stages: Stages, progress, boot: bootdesc.Boot) -> bytes:
+    """Into XMODEM, the image, the HELLO if asked; the bytes read past the
+    last answer (the rebooted application's first output)."""
+    rest = enter_xmodem(port, boot, timeout, stages)
+    engine = xmodem.Sender(port, boot, start_timeout=timeout, progress=progress, ronebl=True)
+    engine.prime(rest)
+    try:
+        st = engine.send(p.payload)
+    except xmodem.XmodemError as e:
+        stages.add("xmodem", ok=False, blocks=engine.stats.blocks, naks=engine.stats.naks)
+        if not e.partial and engine.stats.blocks == 0 and engine.stats.wire_bytes == 0:
+            raise RoneError(f"{e} (nothing was written)", EXIT_NOT_ENTERED) from None
+        raise RoneError(f"{e}; {RECOVER}", EXIT_TRANSFER) from None
+    stages.add("xmodem", ok=True, blocks=st.blocks, naks=st.naks, retries=st.retries,
+               seconds=round(st.seconds, 3))
+    res.update(bytes=st.bytes, blocks=st.blocks, retries=st.retries, seconds=round(st.seconds, 3),
+               wire_sent=st.wire_sent, wire_received=st.wire_received, start_wait=round(st.start_wait, 3))
+    if verify:
         try:
-            st = engine.send(p.payload)
-        except xmodem.XmodemError as e:
-            stages.add("xmodem", ok=False, blocks=engine.stats.blocks, naks=engine.stats.naks)
-            if not e.partial and engine.stats.blocks == 0 and engine.stats.wire_bytes == 0:
-                raise RoneError(f"{e} (nothing was written)", EXIT_NOT_ENTERED) from None
-            raise RoneError(f"{e}; {RECOVER}", EXIT_TRANSFER) from None
-        stages.add("xmodem", ok=True, blocks=st.blocks, naks=st.naks, retries=st.retries,
-                   seconds=round(st.seconds, 3))
-        res.update(bytes=st.bytes, blocks=st.blocks, retries=st.retries, seconds=round(st.seconds, 3),
-                   wire_sent=st.wire_sent, wire_received=st.wire_received, start_wait=round(st.start_wait, 3))
-        if verify:
-            try:
-                hello = wait_hello(port, timeout, engine.leftover())
-            except FlashError as e:
-                raise RoneError(f"{e}; ronebl ACKed every block", EXIT_VERIFY) from None
-            stages.add("hello", robot=hello["robot"], hash=f"0x{hello['hash']:08X}",
-                       image_len=hello.get("image_len"))
-            res["hello"] = {"robot": hello["robot"], "version": hello["version"],
-                            "hash": f"0x{hello['hash']:08X}"}
-            res.update(check_hello(hello, p, sent))
-            res["verified"] = True
-            stages.add("verified")
+            hello = wait_hello(port, timeout, engine.leftover())
+        except FlashError as e:
+            raise RoneError(f"{e}; ronebl ACKed every block", EXIT_VERIFY) from None
+        stages.add("hello", robot=hello["robot"], hash=f"0x{hello['hash']:08X}",
+                   image_len=hello.get("image_len"))
+        res["hello"] = {"robot": hello["robot"], "version": hello["version"],
+                        "hash": f"0x{hello['hash']:08X}"}
+        res.update(check_hello(hello, p, sent))
+        res["verified"] = True
+        stages.add("verified")
+        return b""
+    return engine.leftover()
+
+
+# ---- a swarm through ronebl's radio, from the robot on the cable ----------------------------------
+
+#: after EOT: ronebl pauses post_eot_ms, writes NORMAL, the bottom board
+#: power-cycles the robot; `bh` waits for the application's first bytes, at
+#: most this long (an application that sends nothing is told then)
+APP_BOOT_WAIT = 3.0
+#: once the application spoke, a little more for its console to be ready
+APP_SETTLE = 0.2
+
+
+def _after_reboot(port: port_mod.Port, first: bytes, stages: Stages) -> None:
+    """Wait for the power-cycled robot's application (bytes it sends), then
+    a moment; `bh` must reach the application, not ronebl or nobody."""
+    got = bytes(first)
+    deadline = time.monotonic() + APP_BOOT_WAIT
+    while not got and time.monotonic() < deadline:
+        got += port.read(min(0.25, max(0.0, deadline - time.monotonic())))
+    stages.add("rebooted", heard=f"{len(got)} bytes" if got else "nothing (told bh anyway)")
+    time.sleep(APP_SETTLE)
+    port.drain()
+
+
+def _host_mode(port: port_mod.Port, boot: bootdesc.Boot, timeout: float, stages: Stages,
+               dialogue: str) -> str:
+    """bh, ronebl's HOST banner and subnet prompt, the dialogue typed;
+    returns the console text so far."""
+    rb = boot.ronebl
+    cmd = _command(rb, "host")
+    port.write(cmd.encode() + b"\r")
+    stages.add("command", sent=cmd)
+    prompt = rb.lines["subnet_input"].encode()
+    seen = bytearray()
+    deadline = time.monotonic() + timeout
+    while prompt not in seen:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise RoneError(_no_banner(port.url, cmd, timeout, bytes(seen), rb).replace(
+                repr(rb.console.banners["xmodem"]), repr(rb.console.banners["host"])), EXIT_NOT_ENTERED)
+        seen += port.read(min(left, 0.25))
+    stages.add("banner", text=rb.console.banners["host"])
+    port.write(dialogue.encode())
+    stages.add("dialogue", typed=dialogue.replace("\r", "<CR>"))
+    return seen.decode("ascii", "replace")
+
+
+def swarm(p: Plan, url: str, *, baud: int, timeout: float, dialogue: str, stages: Stages,
+          on_text: Callable[[str], None], progress: Optional[Callable[[int, int], None]] = None,
+          boot: Optional[bootdesc.Boot] = None) -> dict:
+    """XMODEM the image to the robot on the cable, then have that robot
+    broadcast it as ronebl's radio host: bh, the dialogue, then ronebl's
+    console followed (on_text) until it reboots.  ronebl is silent for
+    seconds at a time (3.75 s of PROGRAM_TIME, 2.5 s of CRC table
+    broadcasts): silence longer than `timeout` (at least 10 s) fails."""
+    boot = boot or bootdesc.get()
+    res = flash(p, url, baud=baud, verify=False, timeout=timeout, stages=stages, progress=progress,
+                boot=boot, keep_port=True)
+    port = res.pop("_port")
+    with port:
+        _after_reboot(port, res.pop("_leftover"), stages)
+        on_text(_host_mode(port, boot, timeout, stages, dialogue))
+        quiet_max = max(timeout, 10.0)
+        last = time.monotonic()
+        done = boot.ronebl.lines["rebooting"].encode() + b"\n"
+        tail = b""
+        while done not in tail:
+            chunk = port.read(0.25)
+            if chunk:
+                last = time.monotonic()
+                tail = (tail + chunk)[-64:]
+                on_text(chunk.decode("ascii", "replace"))
+            elif time.monotonic() - last > quiet_max:
+                raise RoneError(f"ronebl on {url} fell silent for {quiet_max:g} s before it rebooted (was the "
+                                "robot reset, or unplugged?)", EXIT_TRANSFER)
+        stages.add("rebooting")
     return res

@@ -152,6 +152,11 @@ class Sender:
                     self._pending.insert(0, b2)
             self.stats.ignored += 1
 
+    def prime(self, data: bytes) -> None:
+        """Bytes already read from the port that belong to this transfer
+        (e.g. the receiver's first NAK, read while looking for a banner)."""
+        self._pending += data
+
     def leftover(self) -> bytes:
         """Bytes read after the last answer (the booted image's first output)."""
         out = bytes(self._pending)
