@@ -18,4 +18,5 @@ def test_bench_quick_prints_ratios():
     assert "emulator: cost per robot-round at most" in out
     assert "flash: a 32 KB image at 230400 baud takes at most" in out
     assert "reflash: at 30 % loss with 100 robots:" in out
+    assert "ronebl: at 30 % loss with 16 robots:" in out
     assert "cells/s on local:2 against" in out and "overhead" in out

@@ -23,6 +23,9 @@ Sections:
            32 KB signed image: radio packets per image packet against the
            limit 1/(1-p), coded repairs (RLNC) against repair-by-resend
            with perfect requests (tools/bench_reflash.py).
+  ronebl   the r-one's own loader programming 16 and 100 robots over its
+           radio with the same image and losses as reflash: radio packets
+           per image packet, robots finished (tools/bench_ronebl.py).
   sweep    1,000 short kernel cells run as `tripatrol sweep` runs them
            (batched): cells per second and the scheduling overhead per
            cell on a dask LocalCluster of 2 workers, against the engine's
@@ -326,7 +329,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small runs (a smoke test, not a measurement)")
     ap.add_argument("--section", default="all",
-                    choices=("all", "kernel", "emulator", "logs", "replay", "flash", "reflash", "sweep"))
+                    choices=("all", "kernel", "emulator", "logs", "replay", "flash", "reflash", "ronebl",
+                             "sweep"))
     ap.add_argument("--replay-rounds", type=int, default=None, metavar="N",
                     help="replay section: rounds to record (default 7200, 300 with --quick)")
     args = ap.parse_args()
@@ -373,6 +377,12 @@ def main() -> int:
               "radio, radio packets (gateway + reports) per image packet, RLNC vs resend")
         bench_reflash.print_header()
         print("\n" + bench_reflash.summary(bench_reflash.bench_reflash(args.quick)))
+    if args.section in ("all", "ronebl"):
+        import bench_ronebl
+        print("\nronebl: the same image to a swarm by the r-one's own loader over its radio, radio packets "
+              "(host and replies) per image packet (28 bytes of a segment that differs)")
+        bench_ronebl.print_header()
+        print("\n" + bench_ronebl.summary(bench_ronebl.bench_ronebl(args.quick)))
     if args.section in ("all", "sweep"):
         import bench_sweep
         bench_sweep.print_header(args.quick)
