@@ -12,6 +12,8 @@ RONEBL_WORLD := host/ronebl/rb_world.c
 RONEBL_HDR  := $(wildcard host/ronebl/*.h) firmware/boot/include/tripatrol/bootproto.h \
                firmware/boot/include/tripatrol/bootflash.h
 RONEBL_INC  := -Ihost/ronebl -Ifirmware/boot/include
+# the simulated robots hand over with the robot's own code (firmware/robot ronebl.c)
+RONEBL_APP  := firmware/robot/src/ronebl.c
 RONEBL_TESTS := $(patsubst tests/ronebl/%.c,build/ctest/ronebl/%,$(wildcard tests/ronebl/test_*.c))
 RONEBL_ARM_OBJ := $(patsubst host/ronebl/%.c,build/arm-ronebl/%.o,$(RONEBL_SRC))
 
@@ -21,8 +23,8 @@ build/ctest/ronebl/%: tests/ronebl/%.c $(RONEBL_SRC) $(RONEBL_HDR) $(wildcard te
                       host/bootsim/simflash.c host/bootsim/simflash.h tests/c/check.h
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RONEBL_INC) -Ihost/bootsim \
-	    -Itests/c -Itests/ronebl -o $@ $< $(RONEBL_SRC) $(RONEBL_WORLD) host/bootsim/simflash.c
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RONEBL_INC) $(FW_INCS) -Ihost/bootsim \
+	    -Itests/c -Itests/ronebl -o $@ $< $(RONEBL_SRC) $(RONEBL_WORLD) $(RONEBL_APP) host/bootsim/simflash.c
 
 ctest-ronebl: $(RONEBL_TESTS)
 	@set -e; for t in $(RONEBL_TESTS); do echo "== $$t"; $$t; done
@@ -86,7 +88,8 @@ RBQ_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc
 RBQ_BOARD := firmware/boards/tpboot/uart_poll.c firmware/boards/tpboot/mstime.c \
              firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c firmware/boards/lm3s/fault.c
 RBQ_RONEBL_SRC := $(RBQ_DIR)/main.c $(RONEBL_SRC) $(RBQ_BOARD)
-RBQ_APP_SRC := $(RBQ_DIR)/testapp.c firmware/boards/tpboot/jump.c firmware/boot/src/crc32.c \
+RBQ_APP_SRC := $(RBQ_DIR)/testapp.c firmware/boards/lm3s/jump.c firmware/boards/lm3s/ronebl.c \
+               firmware/boards/lm3s/ramflash.c $(RONEBL_APP) firmware/boot/src/crc32.c \
                firmware/log/src/logrec.c firmware/log/src/frame.c $(RBQ_BOARD)
 RBQ_DEPS := $(RONEBL_HDR) $(wildcard $(RBQ_DIR)/*.h $(RBQ_DIR)/*.ld firmware/boards/lm3s/*.h) \
             firmware/boards/lm3s/lm3s_sections.ld mk/ronebl.mk

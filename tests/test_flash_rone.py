@@ -60,8 +60,8 @@ def test_a_running_robot_is_told_bx_and_flashed_and_verified(tmp_path):
         got = robot.flash()
         assert got[:9 * 1024] == _padded(new)
         assert robot.lines().count("command bx") == 1
-        if _hello_has_image_crc():
-            assert res["image_checked"] and res["image_len"] == 9 * 1024 and res["image_crc"] == f"0x{zlib.crc32(_padded(new)):08X}"
+        assert res["image_checked"] and res["image_len"] == 9 * 1024
+        assert res["image_crc"] == f"0x{zlib.crc32(_padded(new)):08X}"
 
 
 def test_a_robot_already_in_xmodem_starts_at_once(tmp_path):
@@ -104,14 +104,6 @@ def test_silence_after_a_block_fails_instead_of_sending_it_again(tmp_path, fault
         assert robot.flash()[:written * 1024] == _padded(new)[:written * 1024]   # none twice
 
 
-def _hello_has_image_crc() -> bool:
-    from tripatrol import protocol
-    return any(f["name"] == "image_crc" for f in protocol.get().records["hello"]["fields"]) \
-        if hasattr(protocol.get(), "records") else "image_crc" in open(
-            protocol.protocol_dir() + "/records.json", encoding="utf-8").read()
-
-
-@pytest.mark.skipif(not _hello_has_image_crc(), reason="records.json's HELLO has no image_crc yet")
 def test_a_doubled_block_is_caught_by_verify(tmp_path):
     old_path, old = _image(tmp_path, "old.bin", 6000, salt=1)
     new_path, new = _image(tmp_path, "new.bin", 6000, salt=2)

@@ -104,9 +104,9 @@ def test_xmodem_through_tripatrol_flash_then_the_image_is_reported(tmp_path):
         res = json.loads(r.stdout)
         assert [st["stage"] for st in res["stages"]][:4] == ["listen", "command", "banner", "xmodem"]
         assert res["verified"] and res["blocks"] == 7
-        if res.get("image_checked"):
-            sent = img + bytes([boot.get().xmodem.pad]) * (-len(img) % 1024)
-            assert res["image_len"] == len(sent) and res["image_crc"] == f"0x{zlib.crc32(sent):08X}"
+        sent = img + bytes([boot.get().xmodem.pad]) * (-len(img) % 1024)
+        assert res["image_checked"]
+        assert res["image_len"] == len(sent) and res["image_crc"] == f"0x{zlib.crc32(sent):08X}"
 
 
 def test_host_dialogue_and_progress_lines(tmp_path):

@@ -2,6 +2,7 @@
 #include <string.h>
 
 #include "rb_world.h"
+#include "tripatrol/ronebl.h"
 
 /* ---- flash in RAM, with flash's rules ------------------------------------------------ */
 static int rbw_erase(void *ctx, uint32_t addr)
@@ -85,18 +86,17 @@ static void count_sent(rb_airtime *a, const uint8_t *p)
     }
 }
 
-/* the robots' application: what it does with a PROGRAM_TIME */
+/* the robots' application, the tripatrol image: what it does with a
+ * packet, in the robot's own code (tripatrol/ronebl.h) */
 static void app_hears(rb_world *w, rb_robot *r, const uint8_t *p, uint32_t now_ms)
 {
-    const uint8_t subnet = (uint8_t)(p[0] >> TP_RONEBL_RADIO_SUBNET_SHIFT);
-    uint32_t state;
+    const int what = tp_ronebl_program_time(p, RB_PACKET, r->id, (uint8_t)w->cfg.app_subnet);
     rb_out none;
-    if ((p[0] & TP_RONEBL_RADIO_TYPE_MASK) != TP_RONEBL_TYPE_PROGRAM_TIME)
+    if (what == 0)
         return;
-    if (subnet != 0 && subnet != (uint8_t)w->cfg.app_subnet)
-        return;
-    state = r->id >= p[1] && r->id <= p[2] ? TP_RONEBL_STATE_RECEIVE : TP_RONEBL_STATE_LIMBO;
-    (void)rb_write_state(&r->ops, state, (uint32_t)w->cfg.app_subnet);
+    if (tp_ronebl_write_state(&r->ops, TP_RONEBL_STATE_PAGE, tp_ronebl_state_of((uint8_t)(what - 1)),
+                              (uint32_t)w->cfg.app_subnet) != 0)
+        return; /* the image would run on */
     memset(&none, 0, sizeof none); /* a robot's console goes nowhere */
     r->l.host.window_ms = 0;
     rb_start(&r->l, &r->ops, r->id, now_ms, &none);

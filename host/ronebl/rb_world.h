@@ -9,11 +9,12 @@
  * replies).  Time is the host's: milliseconds, advanced by its waits and
  * by packet_air_us for every packet it sends (a robot answers at once).
  *
- * The robots' application is a stand-in for the one the r-one runs
- * (boot.json "radio"): a PROGRAM_TIME with subnet 0 or its own and its id
- * within the packet's range sends it to RECEIVE, one with another id to
- * LIMBO, with another subnet nowhere.  A robot that misses every
- * PROGRAM_TIME stays in its application and is not programmed.
+ * The robots' application is the tripatrol image, as far as ronebl is
+ * concerned: its own code decides (tripatrol/ronebl.h,
+ * tp_ronebl_program_time): a PROGRAM_TIME with subnet 0 or its own and its
+ * id within the packet's range sends it to RECEIVE, any other to LIMBO.
+ * A robot that misses every PROGRAM_TIME stays in its application and is
+ * not programmed.
  *
  * Two ways to drive it: rb_world_run, whose host is a stand-in of its own
  * (its flash: the robots' old image with the new one written over it, as

@@ -29,6 +29,7 @@
 #include "tripatrol/bootimage.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/logrec.h"
+#include "tripatrol/ronebl.h"
 
 static void usage(FILE *to)
 {
@@ -317,7 +318,8 @@ static rb_out fresh_out(robot *r)
 static void enter_ronebl(robot *r, uint32_t state)
 {
     rb_out out = fresh_out(r);
-    (void)rb_write_state(&r->ops, state, TP_RONEBL_APP_SUBNET_DEFAULT);
+    /* the robot's own code writes the state page (tripatrol/ronebl.h) */
+    (void)tp_ronebl_write_state(&r->ops, TP_RONEBL_STATE_PAGE, state, TP_RONEBL_APP_SUBNET_DEFAULT);
     r->where = IN_RONEBL;
     r->ran_ronebl = 1;
     r->blocks_seen = r->good_seen = 0;

@@ -1,7 +1,8 @@
 /* testapp.c - a test application at 0x0 for the ronebl stand-in under
  * QEMU (rbq.h), in place of the robot's: it answers the console commands
- * bx, bh and br as roneos and the tripatrol image do (the RAM state page
- * written, then a jump to 0x3A000), and once the stand-in's XMODEM has
+ * bx, bh and br as roneos and the tripatrol image do, with the image's own
+ * hand-over (tp_lm3s_ronebl_enter: the RAM state page written, the jump to
+ * 0x3A000), and once the stand-in's XMODEM has
  * put an image into the RAM window, it sends a HELLO record every 500 ms
  * (framed as a robot's log) with the protocol hash of the identity block
  * it finds there and the length and zlib CRC-32 of what the window holds. */
@@ -13,17 +14,11 @@
 #include "tripatrol/bootimage.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/logrec.h"
+#include "tripatrol/ronebl.h"
 
 static uint32_t rd32(uint32_t addr)
 {
     return *(const volatile uint32_t *)(uintptr_t)addr;
-}
-
-static void write_state(uint32_t state)
-{
-    memset((void *)(uintptr_t)RBQ_PAGE, 0xFF, TP_RONEBL_STATE_PAGE_SIZE);
-    *(volatile uint32_t *)(uintptr_t)RBQ_STATE_WORD = state;
-    *(volatile uint32_t *)(uintptr_t)RBQ_SUBNET_WORD = TP_RONEBL_APP_SUBNET_DEFAULT;
 }
 
 static void hello(uint32_t len, uint32_t crc, uint32_t hash, uint8_t version, uint8_t seq)
@@ -92,9 +87,13 @@ int main(void)
                                   : strncmp(line, TP_RONEBL_CMD_RECEIVE, 2) == 0 ? TP_RONEBL_STATE_RECEIVE
                                   : 0;
                 if (st != 0) {
-                    write_state(st);
+                    /* as the robot image hands over: its own code, over RAM */
+                    tp_lm3s_ramflash rf;
+                    tp_flash_ops ops;
+                    tp_lm3s_ramflash_init(&rf, &ops, RBQ_PAGE, RBQ_PAGE + TP_RONEBL_STATE_PAGE_SIZE,
+                                          TP_RONEBL_STATE_PAGE_SIZE);
                     tpb_uart_drain();
-                    tpb_jump(TP_RONEBL_BASE);
+                    tp_lm3s_ronebl_enter(&ops, RBQ_PAGE, st, TP_RONEBL_APP_SUBNET_DEFAULT);
                 }
             }
             n = 0;
