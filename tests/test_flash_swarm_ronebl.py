@@ -115,3 +115,28 @@ def test_the_console_as_ronebl_prints_it(images):
     assert c.segments_sent * 147 == res["sent"]["segments"]
     assert res["sent"]["query"] == sum(r["queries"] for r in c.per_robot())
     assert ronebl.dialogue(2, (3, 9)) == "2\r3\r9\r" and ronebl.dialogue(None, None) == "\r\r\r"
+
+
+@pytest.mark.parametrize("loss, seed", [(0.0, 1), (0.3, 1), (0.5, 0)])
+def test_sixteen_robots_who_finished_who_timed_out(images, loss, seed):
+    """16 robots: the truth of each against what ronebl's console said."""
+    _, _, new = images
+    res = ronebl.run_swarm(new, 16, loss=loss, seed=seed)
+    truth = {p["robot"]: p["truth"] for p in res["per_robot"]}
+    told = {p["robot"]: p["outcome"] for p in res["console"].per_robot()}
+    assert sorted(told) == list(range(1, 17))
+    finished = [i for i, t in truth.items() if t == "finished"]
+    timed_out = [i for i, o in told.items() if o == "timed out"]
+    if loss == 0.0:
+        assert len(finished) == 16 and not timed_out
+        assert res["sent"]["segments"] == res["image_packets"]
+    if loss == 0.3:
+        assert len(finished) >= 14 and not timed_out
+    if loss == 0.5:
+        assert timed_out, "at 50 % loss this seed has a robot ronebl gives up"
+    # a robot ronebl gave up never finished, and one that finished was never given up
+    assert all(truth[i] == "unfinished" for i in timed_out)
+    # finished or not, a robot that answered then fell silent looks the same to the host
+    silent = {told[i] for i in finished}
+    assert silent <= {"silent after replies", "never answered"}
+    assert res["radio_packets"] == sum(res["sent"].values())
