@@ -109,7 +109,8 @@ def enter_xmodem(port: port_mod.Port, boot: bootdesc.Boot, timeout: float, stage
     while banner not in seen:
         left = deadline - time.monotonic()
         if left <= 0:
-            raise RoneError(_no_banner(port.url, cmd, timeout, bytes(seen), rb), EXIT_NOT_ENTERED)
+            raise RoneError(_no_banner(port.url, cmd, timeout, bytes(seen), rb.console.banners["xmodem"]),
+                            EXIT_NOT_ENTERED)
         seen += port.read(min(left, 0.25))
         for name in ("invalid", "xmodem_failed"):
             if rb.console.banners[name].encode() in seen:
@@ -127,9 +128,8 @@ def _describe(heard: bytes) -> str:
     return f"{len(heard)} bytes"
 
 
-def _no_banner(url: str, cmd: str, timeout: float, seen: bytes, rb: bootdesc.Ronebl) -> str:
-    base = (f"{url}: no {rb.console.banners['xmodem']!r} within {timeout:g} s of {cmd!r}: the robot did not "
-            "enter ronebl")
+def _no_banner(url: str, cmd: str, timeout: float, seen: bytes, banner: str) -> str:
+    base = f"{url}: no {banner!r} within {timeout:g} s of {cmd!r}: the robot did not enter ronebl"
     if not seen:
         return (base + " (it is silent: is it on, at the baud rate? a robot whose application cannot "
                 "take console commands, or a blank one, can only be reached with JTAG)")
@@ -254,8 +254,8 @@ def _host_mode(port: port_mod.Port, boot: bootdesc.Boot, timeout: float, stages:
     while prompt not in seen:
         left = deadline - time.monotonic()
         if left <= 0:
-            raise RoneError(_no_banner(port.url, cmd, timeout, bytes(seen), rb).replace(
-                repr(rb.console.banners["xmodem"]), repr(rb.console.banners["host"])), EXIT_NOT_ENTERED)
+            raise RoneError(_no_banner(port.url, cmd, timeout, bytes(seen), rb.console.banners["host"]),
+                            EXIT_NOT_ENTERED)
         seen += port.read(min(left, 0.25))
     stages.add("banner", text=rb.console.banners["host"])
     port.write(dialogue.encode())
