@@ -114,9 +114,13 @@ class QemuRobot:
     """One robot image under QEMU and its two sockets."""
 
     def __init__(self, index: int, rid: int, label: str, image: str, *,
-                 timeout: float = ANSWER_TIMEOUT, icount: Optional[int] = ICOUNT_SHIFT):
+                 timeout: float = ANSWER_TIMEOUT, icount: Optional[int] = ICOUNT_SHIFT,
+                 extra_images: tuple = ()):
         self.index, self.rid, self.label = index, rid, label
         self.image, self.timeout, self.icount = image, float(timeout), icount
+        # ELF files QEMU loads beside the image (a stand-in for the r-one's
+        # own boot loader at its address, for the hand-over's tests)
+        self.extra_images = tuple(extra_images)
         self.proc: Optional[subprocess.Popen] = None
         self.dir: Optional[str] = None
         self.tether: Optional[socket.socket] = None
@@ -150,6 +154,8 @@ class QemuRobot:
                "-chardev", f"socket,id=u1,path={paths[1]}",
                "-serial", "chardev:u0", "-serial", "chardev:u1",
                "-semihosting-config", "enable=on,target=native", "-kernel", self.image]
+        for extra_image in self.extra_images:
+            cmd += ["-device", f"loader,file={extra_image}"]
         if self.icount is not None:
             cmd[1:1] = ["-icount", f"shift={int(self.icount)}"]
         extra = os.environ.get("TRIPATROL_QEMU_ARGS", "").split()  # e.g. -d int (debugging)
