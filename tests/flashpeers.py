@@ -116,12 +116,15 @@ class FaultProxy(_Server):
       swallow_ack={k}    drop the k-th ACK the receiver sends
       nak_for={k: n}     turn n answers to the host's k-th distinct block into NAKs
       close_after=n      close both ends once n blocks went through
+      lose_first_nak     drop the receiver's first NAK, as opening a pty does
+                         to the NAK a receiver sent before the port was open
     Blocks are counted as sent (a retransmission is a new count), except
     nak_for, which counts block numbers."""
 
     def __init__(self, upstream_port: int, corrupt=(), drop=None, swallow_ack=(), nak_for=None,
-                 close_after=None):
+                 close_after=None, lose_first_nak=False):
         super().__init__()
+        self.lose_first_nak = lose_first_nak
         self.upstream_port = upstream_port
         self.corrupt, self.drop = set(corrupt), dict(drop or {})
         self.swallow_ack, self.nak_for = set(swallow_ack), dict(nak_for or {})
@@ -198,6 +201,10 @@ class FaultProxy(_Server):
                 return
             out = bytearray()
             for b in data:
+                if b == NAK and self.lose_first_nak:
+                    self.lose_first_nak = False
+                    self.hits.append(("lost NAK",))
+                    continue
                 if b == ACK:
                     with self._lock:
                         self.acks += 1

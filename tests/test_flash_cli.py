@@ -15,7 +15,7 @@ from clirun import cli, one_line_error
 
 from build_needs import firmware_images, make, needs_toolchain
 
-from flashpeers import ACK, EOT, NAK, BytePeer, RxPeer, StellarisResponder, rx_available
+from flashpeers import ACK, EOT, NAK, BytePeer, FaultProxy, RxPeer, StellarisResponder, rx_available
 from test_image import LM3S, QEMU, RONE, image_bytes
 from tripatrol.flash import xmodem
 from tripatrol.image import trailer
@@ -141,7 +141,7 @@ def test_flash_the_real_image_to_rx_json(tmp_path, real):
     from tripatrol.image import load
     out = str(tmp_path / "got.bin")
     with RxPeer(out) as rx:
-        r = cli("flash", REAL, "--port", rx.url, "--json")
+        r = cli("flash", REAL, "--port", rx.url, "--json", "--plain-xmodem")
     assert r.returncode == 0, r.stderr
     assert r.stderr == "", "no progress bar off a terminal"
     res = json.loads(r.stdout)
@@ -152,6 +152,25 @@ def test_flash_the_real_image_to_rx_json(tmp_path, real):
     c = boot.get().xmodem
     assert open(out, "rb").read() == b"".join(xmodem.split(img.data, c))
     assert res["blocks"] == len(xmodem.split(img.data, c))
+
+
+@needs_rx
+@needs_real
+def test_plain_xmodem_starts_when_the_first_nak_was_lost(tmp_path, real):
+    """A plain receiver whose first NAK was lost (opening a pty drops it;
+    rx repeats it only after about 14 s): the first block goes out unasked
+    after 2 s of silence, and the transfer completes within the default
+    --timeout.  (Without --plain-xmodem an image for the r-one's map goes the
+    r-one loader's way: tests/test_flash_rone.py.)"""
+    from tripatrol.image import load
+    out = str(tmp_path / "got.bin")
+    with RxPeer(out) as rx, FaultProxy(rx.port, lose_first_nak=True) as px:
+        r = cli("flash", REAL, "--port", px.url, "--json", "--plain-xmodem")
+    assert r.returncode == 0, r.stderr
+    assert ("lost NAK",) in px.hits and rx.returncode == 0, rx.stderr
+    c = boot.get().xmodem
+    img = load.load(REAL)
+    assert open(out, "rb").read() == b"".join(xmodem.split(img.data, c))
 
 
 @needs_rx

@@ -64,6 +64,23 @@ def test_a_running_robot_is_told_bx_and_flashed_and_verified(tmp_path):
         assert res["image_crc"] == f"0x{zlib.crc32(_padded(new)):08X}"
 
 
+def test_an_image_for_the_rone_map_goes_ronebl_s_way_without_target(tmp_path):
+    """The r-one's map inferred from the image (a .bin at 0x0 with its
+    vectors), no --target: the same exchange, never plain XMODEM (whose
+    128-byte tail blocks ronebl's per-block erase would destroy)."""
+    old_path, old = _image(tmp_path, "old.bin", 6000, salt=1)
+    new_path, new = _image(tmp_path, "new.bin", 9100, salt=2)  # a tail shorter than a block
+    with RoneHost(str(tmp_path / "flash.bin"), "--hello-ms", "200", flash=old) as robot:
+        r = cli("flash", new_path, "--port", robot.url, "--json", "--timeout", "5")
+        assert r.returncode == 0, r.stderr
+        res = json.loads(r.stdout)
+        assert res["target"] == "rone" and res["loader"] == "ronebl"
+        assert _stage_names(res)[:4] == ["listen", "command", "banner", "xmodem"]
+        assert res["blocks"] == 9  # 1024-byte blocks only, the tail padded
+        robot.wait_for("power cycle")
+        assert robot.flash()[:9 * 1024] == _padded(new)
+
+
 def test_a_robot_already_in_xmodem_starts_at_once(tmp_path):
     new_path, new = _image(tmp_path, "new.bin", 3000)
     with RoneHost(str(tmp_path / "flash.bin"), "--state", "xmodem") as robot:

@@ -12,7 +12,8 @@ from .image import address, target_name, version
 
 
 RONE_EPILOG = """\
---target rone (the r-one's own loader, ronebl): if ronebl does not already
+An image for the r-one's own map (--target rone, or inferred: an image at
+0x0) goes the way the r-one's own loader (ronebl) needs, always: if ronebl does not already
 NAK, the running application is sent bx and ronebl's banner and NAK awaited;
 then XMODEM-1K in 1024-byte blocks, no block sent again unless ronebl NAKed
 it at once; with --verify the HELLO of the image the robot then runs must
@@ -68,6 +69,11 @@ def register(sub) -> None:
                    help="the lab's key: sign the image on the fly when it is not signed yet (a signed "
                         "image must be signed with this key)")
     p.add_argument("--autobaud", action="store_true", help="stellaris: send 0x55 0x55 first")
+    p.add_argument("--plain-xmodem", action="store_true",
+                   help="a receiver that is no r-one loader (lrzsz's rx, a terminal program): plain "
+                        "XMODEM-1K, no console command, 128-byte tail blocks, a block sent again on "
+                        "silence, and the first block unasked after 2 s of silence (a receiver whose "
+                        "first NAK came before the port was open)")
     p.add_argument("--json", action="store_true", help="print one JSON object at the end")
     p.set_defaults(func=run)
     flash_swarm.add_options(p)
@@ -90,7 +96,8 @@ def run(args) -> int:
                             verify=args.verify, no_run=args.no_run, target=args.target,
                             address=args.address, data_size=args.data_size, timeout=args.timeout,
                             image_version=args.image_version, autobaud=args.autobaud, key=key,
-                            progress=lambda done, total: bar.update(done, total), stages=stages)
+                            progress=lambda done, total: bar.update(done, total), stages=stages,
+                            plain=args.plain_xmodem)
     except TripatrolError as e:
         if args.json:  # one object, the error in it, also on failure
             print_json({"ok": False, "error": str(e), "exit_status": int(getattr(e, "exit_status", 2)),

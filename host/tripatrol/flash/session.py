@@ -25,6 +25,8 @@ from . import port as port_mod, stellaris, xmodem
 DEFAULT_BAUD = 230400
 #: seconds for the loader's first answer and for the booted image's HELLO
 DEFAULT_TIMEOUT = 10.0
+#: --plain-xmodem: seconds of silence before the first block goes out unasked
+PLAIN_UNPROMPTED_AFTER = 2.0
 
 
 class FlashError(TripatrolError):
@@ -140,9 +142,14 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
           autobaud: bool = False, tail_small: bool = True,
           progress: Optional[Callable[[int, int], None]] = None,
           key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None,
-          stages=None) -> dict:
+          stages=None, plain: bool = False) -> dict:
     """One flash; for the r-one's own loader, `stages` (a rone.Stages)
-    records each step, also when it raises."""
+    records each step, also when it raises.  An image for the r-one's own
+    map always goes the way its loader needs (flash/rone.py), whether the
+    map was named or inferred: the plain XMODEM of other receivers (128-byte
+    tail blocks, a block sent again on silence) would leave an r-one with a
+    broken image that only JTAG reaches.  plain: a receiver that is no
+    boot loader of the r-one's (lrzsz's rx, a terminal program)."""
     from . import rone as rone_mod
     boot = boot or bootdesc.get()
     p = plan(path, protocol=protocol, target=target, address=address, image_version=image_version,
@@ -160,9 +167,9 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
         "sha256": hashlib.sha256(p.payload).hexdigest(), "crc32": f"0x{zlib.crc32(p.payload):08X}",
         "bytes": 0, "blocks": 0, "retries": 0, "seconds": 0.0, "ran": not no_run, "verified": None,
     }
-    if target == rone_mod.MAP and p.protocol == "xmodem":
-        # asked for by name, the r-one's own loader: its own exchange
-        # (flash/rone.py); otherwise the generic XMODEM receiver of today
+    if plain and p.protocol != "xmodem":
+        raise FlashError("--plain-xmodem goes with the XMODEM protocol, not Stellaris")
+    if p.fmap.name == rone_mod.MAP and p.protocol == "xmodem" and not plain:
         result["stages"] = stages if stages is not None else rone_mod.Stages()
         result.update(rone_mod.flash(p, url, baud=baud, verify=verify, timeout=timeout,
                                      stages=result["stages"], progress=progress, boot=boot))
@@ -171,7 +178,8 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
     with port_mod.open_port(url, baud) as port:
         if p.protocol == "xmodem":
             engine = xmodem.Sender(port, boot, start_timeout=timeout, tail_small=tail_small,
-                                   progress=progress)
+                                   progress=progress,
+                                   unprompted_after=PLAIN_UNPROMPTED_AFTER if plain else None)
             st = engine.send(p.payload)
         else:
             engine = stellaris.Host(port, boot, data_size=data_size, progress=progress)

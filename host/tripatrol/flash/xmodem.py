@@ -60,6 +60,7 @@ class XmodemStats:
     ignored: int = 0      # bytes that answered nothing (line noise, a banner)
     seconds: float = 0.0
     late_naks: int = 0    # ronebl mode: NAKs too late to be a block's verdict
+    unprompted: bool = False  # the first block went out without a NAK (plain receivers)
 
 
 def split(data: bytes, c: bootdesc.XmodemConsts, tail_small: bool = True) -> list:
@@ -98,8 +99,13 @@ class Sender:
     def __init__(self, port: Port, boot: Optional[bootdesc.Boot] = None, *,
                  start_timeout: float = START_TIMEOUT, block_timeout: Optional[float] = None,
                  max_tries: Optional[int] = None, tail_small: bool = True,
-                 progress: Optional[Callable[[int, int], None]] = None, ronebl: bool = False):
+                 progress: Optional[Callable[[int, int], None]] = None, ronebl: bool = False,
+                 unprompted_after: Optional[float] = None):
         self.port = port
+        # plain receivers (lrzsz's rx): start without a NAK after this much
+        # silence, as XMODEM senders do; the receiver's first NAK may have
+        # gone before the port was open, and rx repeats it only after ~14 s
+        self.unprompted_after = None if ronebl else unprompted_after
         boot = boot or bootdesc.get()
         self.c = boot.xmodem
         self._sflash = boot.sflash
@@ -175,9 +181,14 @@ class Sender:
     def _wait_start(self) -> None:
         c = self.c
         seen = bytearray()
-        deadline = time.monotonic() + self.start_timeout
+        t0 = time.monotonic()
+        deadline = t0 + self.start_timeout
         while True:
-            b = self._next_byte(deadline)
+            quiet = self.unprompted_after is not None and not seen
+            b = self._next_byte(min(deadline, t0 + self.unprompted_after) if quiet else deadline)
+            if b is None and quiet and time.monotonic() < deadline:
+                self.stats.unprompted = True  # nothing but silence: go first
+                return
             if b is None:
                 raise XmodemError(_no_start(self.port.url, self.start_timeout, bytes(seen), self._sflash))
             if b == c.nak:
