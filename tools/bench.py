@@ -25,7 +25,8 @@ Sections:
            with perfect requests (tools/bench_reflash.py).
   ronebl   the r-one's own loader programming 16 and 100 robots over its
            radio with the same image and losses as reflash: radio packets
-           per image packet, robots finished (tools/bench_ronebl.py).
+           per image packet, robots finished (tools/bench_ronebl.py); also
+           printed by the reflash section, beside it.
   sweep    1,000 short kernel cells run as `tripatrol sweep` runs them
            (batched): cells per second and the scheduling overhead per
            cell on a dask LocalCluster of 2 workers, against the engine's
@@ -377,7 +378,9 @@ def main() -> int:
               "radio, radio packets (gateway + reports) per image packet, RLNC vs resend")
         bench_reflash.print_header()
         print("\n" + bench_reflash.summary(bench_reflash.bench_reflash(args.quick)))
-    if args.section in ("all", "ronebl"):
+    if args.section in ("all", "reflash", "ronebl"):
+        # in the reflash section too: the r-one's own loader is the anchor a
+        # lab compares tripatrol's coded re-flash with
         import bench_ronebl
         print("\nronebl: the same image to a swarm by the r-one's own loader over its radio, radio packets "
               "(host and replies) per image packet (28 bytes of a segment that differs)")
