@@ -5,7 +5,9 @@ slot's base with its vector table there (initial stack pointer in the
 map's RAM, reset vector odd and inside the image), it is no larger than
 the run slot takes (for a tpboot map, sealed, at most slot size - page),
 and it does not touch a reserved region (a boot loader, a state page).
-A signed image counts with its signature block.
+A signed image counts with its signature block.  An image that holds a
+boot loader's key block where a loader's map puts it is that loader, not
+an image any loader runs: it is refused for every map.
 """
 from __future__ import annotations
 
@@ -36,10 +38,27 @@ def flashed_size(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.
     return trailer_mod.sealed_size(image.size, boot) if fmap.trailer else image.size
 
 
+def loader_key_block(image: Image, boot: Optional[bootdesc.Boot] = None) -> Optional[int]:
+    """The address of a boot loader's key block in the image (boot.json
+    "key_block", at a map's key_block address), or None."""
+    boot = boot or bootdesc.get()
+    lay = boot.key_block
+    for m in boot.maps.values():
+        at = m.key_block
+        if at is not None and image.base <= at and at + lay.size <= image.end \
+                and image.data[at - image.base:at - image.base + 4] == lay.magic_bytes:
+            return at
+    return None
+
+
 def problems(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot] = None) -> list:
     boot = boot or bootdesc.get()
     out = []
     base = image.base
+    kb = loader_key_block(image, boot)
+    if kb is not None:
+        out.append(f"the image holds a boot loader's key block at 0x{kb:08X}: it is tripatrol's boot "
+                   "loader itself, not an image a loader runs (it goes on a board with a debugger)")
     if base != fmap.run.base:
         out.append(f"the image starts at 0x{base:08X}, {fmap.name}'s run slot at 0x{fmap.run.base:08X}")
     n = body_len(image, boot)

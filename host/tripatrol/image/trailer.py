@@ -108,6 +108,45 @@ def parse(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[Trailer
     return t
 
 
+def cut_short(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[str]:
+    """Why `data` is a sealed image cut short, or None.
+
+    A sealed image says how long it is: word 7 holds where its trailer
+    starts, the trailer where it ends (with the signature block when
+    signed).  A file that ends before that lost part of its image, its
+    trailer or its signature, and is not to be read as a shorter image (or
+    sealed again on the fly).  Word 7 counts as such a length when it is a
+    multiple of 4 past the vector table's word 7 and within the largest run
+    slot, and either points past the end of the file or at the start of a
+    trailer (its magic, or as much of it as the file holds)."""
+    boot = boot or bootdesc.get()
+    lay = boot.trailer
+    w7 = _word7(boot)
+    if len(data) < w7 + 4:
+        return None
+    t = parse(data, boot)
+    if t is not None:
+        end = t.end(boot)
+        if end > len(data):
+            return (f"the trailer says a signature block follows it, to byte {end}; the file ends "
+                    f"at byte {len(data)}")
+        return None
+    n = struct.unpack_from("<I", data, w7)[0]
+    largest = max(m.run.size for m in boot.maps.values())
+    if n == 0 or n % 4 or n < w7 + 4 or n > largest:
+        return None
+    if n > len(data):
+        return (f"vector-table word 7 says the sealed image's trailer starts at byte {n}; the "
+                f"file ends at byte {len(data)}")
+    if n == len(data):
+        return (f"the file ends at byte {n}, where vector-table word 7 says the sealed image's "
+                "trailer starts: the trailer was cut off")
+    if lay.magic_bytes.startswith(bytes(data[n:n + 4])):
+        return (f"the trailer at byte {n} (word 7) is cut: the file ends at byte {len(data)}, "
+                f"the trailer at byte {n + lay.size}")
+    return None
+
+
 def build_trailer(body: bytes, load_addr: int, target: int, version: int,
                   boot: Optional[bootdesc.Boot] = None, flags: int = 0) -> bytes:
     boot = boot or bootdesc.get()

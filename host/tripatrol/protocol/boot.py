@@ -71,6 +71,7 @@ class FlashMap:
     stage: Optional[Region]
     reserved: tuple
     ram: Region
+    key_block: Optional[int] = None  # where the map's loader holds its key block
 
     @property
     def tpboot(self) -> bool:
@@ -207,7 +208,7 @@ def _map(name: str, d: dict) -> FlashMap:
         run=_region(d["run"], "the run slot"),
         stage=_region(d["stage"], "the staging slot") if "stage" in d else None,
         reserved=tuple(_region(r, r.get("name", "reserved")) for r in d.get("reserved", ())),
-        ram=_region(d["ram"], "RAM"))
+        ram=_region(d["ram"], "RAM"), key_block=_hex(d["key_block"]) if "key_block" in d else None)
 
 
 @dataclass(frozen=True)
@@ -332,6 +333,7 @@ class Boot:
             lay = _layout(g, f"{source}: signature")
             self.signature = SigLayout(lay.magic, lay.size, int(g["flag_signed"]), int(g["key_min"]),
                                        int(g["key_max"]), lay)
+            self.key_block = _layout(doc["key_block"], f"{source}: key_block")
             self.seal_staged = _hex(doc["seal"]["staged"])
             self.seal_installed = _hex(doc["seal"]["installed"])
             self.ronebl = _ronebl(doc["ronebl"])
