@@ -183,7 +183,7 @@ build/fuzz/fuzz_rlnc: tests/fuzz/fuzz_rlnc.c $(RFL_SRC) $(RFL_HDR)
 # CRC-16, firmware/log frame.c) one way, the reports heard the other.
 #   make swarm-host      build/boot/swarm-host (ASan + UBSan)
 SWARM_HOST := build/boot/swarm-host
-$(SWARM_HOST): host/bootsim/swarm_main.c $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) mk/reflash.mk
+$(SWARM_HOST): host/bootsim/swarm_main.c host/bootsim/keyin.h $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) -std=c99 -D_POSIX_C_SOURCE=200809L -D_ISOC11_SOURCE -Wall -Wextra -Werror -g -O1 $(SANITIZE) \

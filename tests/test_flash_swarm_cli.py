@@ -16,6 +16,7 @@ import pytest
 from clirun import cli, one_line_error
 
 from build_needs import make
+import keyed_hosts
 
 from test_image import LM3S, RONE, image_bytes
 
@@ -214,7 +215,7 @@ def test_version_not_above_the_robots(image):
 
 # ---- through a gateway robot: build/boot/swarm-host, a simulated swarm behind a TCP port ----------
 
-SWARM_HOST = os.path.join(ROOT, "build", "boot", "swarm-host")
+SWARM_HOST = keyed_hosts.SWARM_HOST
 
 
 @pytest.fixture(scope="module")
@@ -226,9 +227,8 @@ def swarm_host():
 def _swarm_host(signed: bytes, key: bytes, tmp_path, robots: int, loss: str = "0.3"):
     img = tmp_path / "signed.bin"
     img.write_bytes(signed)
-    proc = subprocess.Popen([SWARM_HOST, "--image", str(img), "--key-hex", key.hex(), "--robots",
-                             str(robots), "--listen", "0", "--loss", loss, "--seed", "5"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = keyed_hosts.start(img, key, "--robots", str(robots), "--listen", "0", "--loss", loss,
+                           "--seed", "5", stderr=subprocess.PIPE)
     first = proc.stdout.readline()
     assert first.startswith("listening on "), (first, proc.stderr.read())
     return proc, f"socket://127.0.0.1:{int(first.split()[2])}"

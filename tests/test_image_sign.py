@@ -12,6 +12,7 @@ import hashlib
 import hmac
 import json
 import os
+import re
 import stat
 import struct
 import subprocess
@@ -42,9 +43,9 @@ def host():
     return HOST
 
 
-def keyfile(tmp_path, key: bytes, name: str = "lab.key", raw: bool = False) -> str:
+def keyfile(tmp_path, key: bytes, name: str = "lab.key") -> str:
     p = tmp_path / name
-    p.write_bytes(key if raw else (key.hex() + "\n").encode())
+    p.write_bytes((key.hex() + "\n").encode())
     return str(p)
 
 
@@ -102,33 +103,66 @@ def test_verify_names_each_problem():
     assert "magic" in sign.verify(bytes(bad), KEY)[1]
 
 
-def test_key_files(tmp_path):
+#: (content, words of the refusal): every way a key file can be wrong
+BAD_KEY_FILES = [
+    (b"", "empty"), (b"\n", "an empty line"),
+    (b"ab" * 15 + b"\n", "15 bytes"), (b"ab" * 65 + b"\n", "65 bytes"), (b"abc" * 11 + b"\n", "odd"),
+    (KEY.hex().encode()[:-1] + b"g\n", "'g' at byte 63"),          # one typo
+    (KEY.hex().encode() + b"\r\n", "a carriage return at byte 64"),
+    (b" " + KEY.hex().encode() + b"\n", "a space at byte 0"),
+    (KEY.hex().encode() + b"\n\n", "a second line at byte 64"),
+    (KEY.hex().encode() + b"\n" + KEY.hex().encode() + b"\n", "a second line"),
+    (KEY[:20] + bytes(12), "not a hex digit"),                        # 32 raw bytes: no longer a key
+    (bytes(range(0x80, 0xA0)), "byte 0x80 at byte 0"),
+    (b"0" * 5000, "more than a key file's"),
+]
+
+
+def test_key_files_have_one_format(tmp_path):
     assert sign.read_key(keyfile(tmp_path, KEY)) == KEY
-    assert sign.read_key(keyfile(tmp_path, KEY, raw=True)) == KEY
-    (tmp_path / "spaced").write_text("  " + KEY.hex().upper() + "\r\n\n")
-    assert sign.read_key(str(tmp_path / "spaced")) == KEY
-    for name, content, words in (
-            ("short", b"ab" * 15, "15 bytes"), ("long", b"ab" * 65, "65 bytes"),
-            ("odd", b"abc" * 11, "odd"), ("rawshort", bytes(10), "neither hex"),
-            ("rawlong", bytes(100), "neither hex"), ("empty", b"", "neither hex")):
-        (tmp_path / name).write_bytes(content)
-        with pytest.raises(sign.KeyFileError, match=words):
-            sign.read_key(str(tmp_path / name))
+    (tmp_path / "nonl").write_bytes(KEY.hex().upper().encode())    # upper case, no final newline
+    assert sign.read_key(str(tmp_path / "nonl")) == KEY
+    assert sign.read_key(keyfile(tmp_path, bytes(16), "k16")) == bytes(16)   # the smallest and largest
+    assert sign.read_key(keyfile(tmp_path, bytes(range(64)), "k64")) == bytes(range(64))
+    for i, (content, words) in enumerate(BAD_KEY_FILES):
+        (tmp_path / f"bad{i}").write_bytes(content)
+        with pytest.raises(sign.KeyFileError, match=re.escape(words)) as e:
+            sign.read_key(str(tmp_path / f"bad{i}"))
+        assert str(e.value).count("\n") == 0 and "one line of hexadecimal digits" in str(e.value)
     with pytest.raises(sign.KeyFileError, match="no such key file"):
         sign.read_key(str(tmp_path / "missing"))
-    # the smallest and largest keys
-    assert sign.read_key(keyfile(tmp_path, bytes(16), "k16")) == bytes(16)
-    assert sign.read_key(keyfile(tmp_path, bytes(range(64)), "k64", raw=True)) == bytes(range(64))
+    with pytest.raises(sign.KeyFileError, match="is a directory"):
+        sign.read_key(str(tmp_path))
+
+
+def test_a_typo_is_never_another_key(tmp_path):
+    """Every one-character change of a good key file is refused or reads as
+    a key of another id, said so by its key id (never silently the same
+    length of other raw bytes)."""
+    good = (KEY.hex() + "\n").encode()
+    for at in range(len(good)):
+        for c in b"g 0\n\r\x00":
+            bad = good[:at] + bytes([c]) + good[at + 1:]
+            if bad == good:
+                continue
+            try:
+                key = sign.parse_key(bad, "k")
+            except sign.KeyFileError:
+                continue
+            assert c in b"0" and len(key) == len(KEY) and key != KEY, (at, c)
 
 
 # ---- the C check agrees -------------------------------------------------------------------------
 
-def check(host, tmp_path, data: bytes, *args):
+def check(host, tmp_path, data: bytes, *args, key=None, mp="qemu"):
+    """tpboot-host --check's (status, verdict) for `data`; key: on its
+    standard input (--key-stdin)."""
     p = tmp_path / "img.bin"
     p.write_bytes(data)
-    r = subprocess.run([host, "--check", str(p), "--map", "qemu", *args], capture_output=True,
-                       text=True, timeout=20)
-    return r.returncode, r.stdout.strip()
+    more = ["--key-stdin"] if key is not None else []
+    r = subprocess.run([host, "--check", str(p), "--map", mp, *more, *args], capture_output=True,
+                       input=key or b"", timeout=20)
+    return r.returncode, r.stdout.decode().strip()
 
 
 def tamperings(s: bytes) -> dict:
@@ -163,49 +197,67 @@ def tamperings(s: bytes) -> dict:
 
 
 def test_the_loader_checks_what_python_signed(host, tmp_path):
-    k = keyfile(tmp_path, KEY)
-    kraw = keyfile(tmp_path, KEY, "raw.key", raw=True)
     s = signed_image(4)
-    assert check(host, tmp_path, s, "--key", k) == (0, "ok")
-    assert check(host, tmp_path, s, "--key", kraw) == (0, "ok")
+    assert check(host, tmp_path, s, key=KEY) == (0, "ok")
     assert check(host, tmp_path, s) == (0, "ok")  # no key: the block is ignored
-    assert check(host, tmp_path, s, "--key", keyfile(tmp_path, OTHER, "o.key")) == (1, "bad signature")
+    assert check(host, tmp_path, s, key=OTHER) == (1, "bad signature")
     unsigned = trailer.seal(image_bytes(QEMU, size=3000), QEMU, QEMU.run.base, 4)
-    assert check(host, tmp_path, unsigned, "--key", k) == (1, "unsigned")
+    assert check(host, tmp_path, unsigned, key=KEY) == (1, "unsigned")
     assert check(host, tmp_path, unsigned) == (0, "ok")
     for what, data in tamperings(s).items():
         assert sign.verify(data, KEY)[0] is False, what
-        assert check(host, tmp_path, data, "--key", k) == (1, "bad signature"), what
+        assert check(host, tmp_path, data, key=KEY) == (1, "bad signature"), what
     # a flipped image byte left as it is: the CRC-32 sees it first
     b = bytearray(s)
     b[1000] ^= 0x10
-    assert check(host, tmp_path, bytes(b), "--key", k) == (1, "bad crc")
+    assert check(host, tmp_path, bytes(b), key=KEY) == (1, "bad crc")
 
 
-def test_the_loader_reads_key_files_as_the_host_does(host, tmp_path):
+def test_the_host_programs_take_the_key_on_stdin_only(host, tmp_path, swarm_host_exe):
+    """tpboot-host and swarm-host read no key file and take no key on their
+    command line: the key's raw bytes come on standard input, checked for
+    its length; the old options are refused, saying so."""
     s = signed_image(1, key=bytes(range(64)))
-    assert check(host, tmp_path, s, "--key", keyfile(tmp_path, bytes(range(64)), "k64", raw=True)) == (0, "ok")
-    (tmp_path / "spaced").write_text("\t" + bytes(range(64)).hex().upper() + " \n")
-    assert check(host, tmp_path, s, "--key", str(tmp_path / "spaced")) == (0, "ok")
-    for content in (b"ab" * 15, b"abc" * 11, bytes(10), bytes(65), b""):
-        (tmp_path / "bad.key").write_bytes(content)
-        with pytest.raises(sign.KeyFileError):
-            sign.read_key(str(tmp_path / "bad.key"))
-        r = subprocess.run([host, "--check", str(tmp_path / "img.bin"), "--key", str(tmp_path / "bad.key")],
-                           capture_output=True, text=True, timeout=20)
-        assert r.returncode == 2 and r.stderr.count("\n") == 1 and r.stderr.startswith("tpboot-host: ")
+    assert check(host, tmp_path, s, key=bytes(range(64))) == (0, "ok")
+    assert check(host, tmp_path, s, key=bytes(range(16)))[0] == 1
+    for bad in (b"", bytes(15), bytes(65)):
+        r = subprocess.run([host, "--check", str(tmp_path / "img.bin"), "--key-stdin"], input=bad,
+                           capture_output=True, timeout=20)
+        assert r.returncode == 2 and b"16..64" in r.stderr and r.stderr.count(b"\n") == 1
+    r = subprocess.run([host, "--check", str(tmp_path / "img.bin"), "--key", keyfile(tmp_path, KEY)],
+                       capture_output=True, text=True, timeout=20)
+    assert r.returncode == 2 and "--key-stdin" in r.stderr
+    r = subprocess.run([swarm_host_exe, "--image", str(tmp_path / "img.bin"), "--key-hex", KEY.hex(),
+                        "--robots", "2", "--listen", "0"], capture_output=True, text=True, timeout=20)
+    assert r.returncode == 2 and "--key-stdin" in r.stderr
+    for bad in (b"", bytes(15), bytes(65)):
+        r = subprocess.run([swarm_host_exe, "--image", str(tmp_path / "img.bin"), "--key-stdin",
+                            "--robots", "2", "--listen", "0"], input=bad, capture_output=True, timeout=20)
+        assert r.returncode == 2 and b"16..64" in r.stderr
+
+
+@pytest.fixture(scope="module")
+def swarm_host_exe():
+    make("swarm-host")
+    import keyed_hosts
+    return keyed_hosts.SWARM_HOST
 
 
 def test_tools_gen_key_c_reads_the_same_keys(tmp_path):
-    for raw in (False, True):
-        out = tmp_path / f"key{raw}.c"
-        r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "gen_key_c.py"), str(out),
-                            keyfile(tmp_path, KEY, f"k{raw}", raw=raw)], capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-        assert f"key id {sign.key_id_text(sign.key_id(KEY))}" in r.stdout
-        text = out.read_text()
-        assert "0x40, 0x41" in text and "key_len 32" in text  # the block's bytes: tests/test_keyblock.py
-        assert stat.S_IMODE(os.stat(out).st_mode) == 0o600
+    out = tmp_path / "key.c"
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "gen_key_c.py"), str(out),
+                        keyfile(tmp_path, KEY)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"key id {sign.key_id_text(sign.key_id(KEY))}" in r.stdout
+    text = out.read_text()
+    assert "0x40, 0x41" in text and "key_len 32" in text  # the block's bytes: tests/test_keyblock.py
+    assert stat.S_IMODE(os.stat(out).st_mode) == 0o600
+    # every file the host refuses, refused the same way (one reader: keyfile.py)
+    for i, (content, words) in enumerate(BAD_KEY_FILES):
+        (tmp_path / f"bad{i}").write_bytes(content)
+        r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "gen_key_c.py"),
+                            str(tmp_path / f"b{i}.c"), str(tmp_path / f"bad{i}")], capture_output=True, text=True)
+        assert r.returncode == 2 and words in r.stderr and not (tmp_path / f"b{i}.c").exists(), content
     r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "gen_key_c.py"), str(tmp_path / "n.c")],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "no key" in r.stdout and "key_len 0" in (tmp_path / "n.c").read_text()
@@ -232,6 +284,27 @@ def test_keygen(tmp_path):
     assert cli("image", "keygen", "-o", p, "--force").returncode == 0
     assert sign.read_key(p) != key and stat.S_IMODE(os.stat(p).st_mode) == 0o600
     one_line_error(cli("image", "keygen", "-o", str(tmp_path / "no" / "dir" / "k")), "cannot write")
+
+
+def test_keygen_never_follows_a_link(tmp_path):
+    """-o LINK --force replaces the link itself; the file it pointed at is
+    left as it was.  Without --force even a dangling link is an existing
+    file.  No temporary file is left behind."""
+    target = tmp_path / "precious"
+    target.write_text("keep me\n")
+    link = tmp_path / "lab.key"
+    link.symlink_to(target)
+    one_line_error(cli("image", "keygen", "-o", str(link)), "exists", "--force")
+    r = cli("image", "keygen", "-o", str(link), "--force")
+    assert r.returncode == 0, r.stderr
+    assert target.read_text() == "keep me\n"
+    assert not link.is_symlink() and stat.S_IMODE(os.stat(link).st_mode) == 0o600
+    assert len(sign.read_key(str(link))) == sign.KEYGEN_BYTES
+    dangling = tmp_path / "d.key"
+    dangling.symlink_to(tmp_path / "nowhere")
+    one_line_error(cli("image", "keygen", "-o", str(dangling)), "exists")
+    assert not (tmp_path / "nowhere").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.key", "lab.key", "precious"]
 
 
 def test_sign_and_info(tmp_path):
@@ -271,7 +344,7 @@ def test_sign_errors_are_one_line(tmp_path):
     o = str(tmp_path / "o.bin")
     one_line_error(cli("image", "sign", str(src), "--key", str(tmp_path / "nope"), "-o", o), "no such key file")
     (tmp_path / "bad.key").write_bytes(b"xyz")
-    one_line_error(cli("image", "sign", str(src), "--key", str(tmp_path / "bad.key"), "-o", o), "neither hex")
+    one_line_error(cli("image", "sign", str(src), "--key", str(tmp_path / "bad.key"), "-o", o), "not a hex digit")
     one_line_error(cli("image", "sign", str(src), "--key", k, "-o", o, "--target", "rone"))
     one_line_error(cli("image", "sign", str(tmp_path / "missing.bin"), "--key", k, "-o", o), "no such file")
     one_line_error(cli("image", "sign", str(src), "--key", k, "-o", str(tmp_path / "x" / "y.bin")),
@@ -314,7 +387,7 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
     fl = str(tmp_path / "flash.bin")
     unsigned = tmp_path / "u.bin"
     unsigned.write_bytes(image_bytes(QEMU, size=3000))
-    ld = tw.Loader(host, fl, "--map", "qemu", "--key", k, "--wait-ms", "0")
+    ld = tw.Loader(host, fl, "--map", "qemu", "--wait-ms", "0", key=KEY)
     try:
         assert ld.expect(lambda line: line.startswith("key id ")) == \
             f"key id {sign.key_id(KEY):08x}"
@@ -359,14 +432,13 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
     assert not [line for line in ld.lines if line.startswith("run ")
                 and not (line.startswith("run version=3 ") or line.startswith("run version=4 "))]
     # after a reset the loader runs version 4, the last good one
-    ld = tw.Loader(host, fl, "--map", "qemu", "--key", k, "--wait-ms", "0", "--once")
+    ld = tw.Loader(host, fl, "--map", "qemu", "--wait-ms", "0", "--once", key=KEY)
     try:
         assert ld.expect(lambda line: line.startswith("run ") or line == "wait") == v4
     finally:
         ld.close()
     # the same flash under a loader with another key: nothing runs
-    ld = tw.Loader(host, fl, "--map", "qemu", "--key", keyfile(tmp_path, OTHER, "o.key"),
-                   "--wait-ms", "0", "--once")
+    ld = tw.Loader(host, fl, "--map", "qemu", "--wait-ms", "0", "--once", key=OTHER)
     try:
         assert ld.expect(lambda line: line.startswith("run ") or line == "wait") == "wait"
     finally:
@@ -382,11 +454,6 @@ def test_real_images_signed_pass_the_c_check(host, tmp_path):
         path = os.path.join(ROOT, "build", "firmware", board, "tripatrol.bin")
         img = load.load(path)
         fmap = B.map("tpboot-lm3s8962" if mp == "lm3s8962" else "tpboot-qemu")
-        p = tmp_path / "real.bin"
-        p.write_bytes(sign.sign(img.data, KEY, fmap, img.base, 12))
-        k = keyfile(tmp_path, KEY)
-        r = subprocess.run([host, "--check", str(p), "--map", mp, "--key", k], capture_output=True, text=True)
-        assert (r.returncode, r.stdout.strip()) == (0, "ok"), board
-        r = subprocess.run([host, "--check", str(p), "--map", mp, "--key", keyfile(tmp_path, OTHER, "o")],
-                           capture_output=True, text=True)
-        assert (r.returncode, r.stdout.strip()) == (1, "bad signature"), board
+        real = sign.sign(img.data, KEY, fmap, img.base, 12)
+        assert check(host, tmp_path, real, key=KEY, mp=mp) == (0, "ok"), board
+        assert check(host, tmp_path, real, key=OTHER, mp=mp) == (1, "bad signature"), board

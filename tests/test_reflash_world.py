@@ -16,6 +16,7 @@ import sys
 
 import pytest
 
+import keyed_hosts
 from tripatrol.image import sign
 from tripatrol.protocol import boot
 from tripatrol.reflash import ReflashError, run_swarm
@@ -189,9 +190,8 @@ def test_gateway_through_swarm_host(tmp_path):
     assert r.returncode == 0, r.stderr
     path = tmp_path / "img.bin"
     path.write_bytes(SMALL)
-    p = subprocess.Popen([os.path.join(root, "build", "boot", "swarm-host"), "--image", str(path),
-                          "--key-hex", KEY.hex(), "--robots", "8", "--loss", "0.3", "--seed", "3",
-                          "--running", "4", "--listen", "0"], stdout=subprocess.PIPE, text=True)
+    p = keyed_hosts.start(path, KEY, "--robots", "8", "--loss", "0.3", "--seed", "3", "--running", "4",
+                        "--listen", "0")
     try:
         port = int(p.stdout.readline().split()[-1])
         s = socket.create_connection(("127.0.0.1", port), timeout=10)

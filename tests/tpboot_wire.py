@@ -17,6 +17,7 @@ import subprocess
 import threading
 import time
 import zlib
+from typing import Optional
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 with open(os.path.join(ROOT, "protocol", "boot.json"), encoding="utf-8") as _f:
@@ -304,9 +305,12 @@ class Loader:
     """One run of build/boot/tpboot-host --listen; its stdout lines in a queue
     (tests/test_tpboot_host.py, tests/test_image_sign.py)."""
 
-    def __init__(self, exe: str, flash: str, *args: str):
-        self.proc = subprocess.Popen([exe, "--flash", flash, "--listen", "0", *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    def __init__(self, exe: str, flash: str, *args: str, key: Optional[bytes] = None):
+        """key: the lab key, given on its standard input (--key-stdin)."""
+        from keyed_hosts import popen_with_key
+        more = ["--key-stdin"] if key is not None else []
+        self.proc = popen_with_key([exe, "--flash", flash, "--listen", "0", *more, *args], key or b"",
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines: list[str] = []
         self.q: queue.Queue = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()

@@ -3,18 +3,18 @@
 
     tools/gen_key_c.py OUT.c [KEYFILE]
 
-KEYFILE is read as `tripatrol image keygen` writes it and as the host
-reads it (tripatrol.image.sign.parse_key): the file, surrounding
-whitespace removed, is hex digits only -> hex text, else its raw bytes;
-either way protocol/boot.json's signature key_min..key_max bytes.  Without
-KEYFILE the loader gets no key (key_len 0: unsigned images run).
+KEYFILE is read by the host's own reader of key files
+(host/tripatrol/image/keyfile.py, loaded here by its path: one line of
+hex, protocol/boot.json's signature key_min..key_max bytes; anything else
+is refused).  Without KEYFILE the loader gets no key (key_len 0: unsigned
+images run).
 OUT.c is rewritten only when it changes (mode 0600: it holds the key),
 and one line says what it holds.  Standard library only.
 """
 import hashlib
+import importlib.util
 import json
 import os
-import string
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -30,19 +30,19 @@ def limits() -> tuple:
     return int(sig["key_min"]), int(sig["key_max"])
 
 
+def keyfile():
+    """host/tripatrol/image/keyfile.py, the one reader of key files
+    (standard library only), loaded without importing tripatrol."""
+    path = os.path.join(ROOT, "host", "tripatrol", "image", "keyfile.py")
+    spec = importlib.util.spec_from_file_location("tripatrol_keyfile", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def parse_key(raw: bytes, name: str) -> bytes:
     lo, hi = limits()
-    text = raw.strip()
-    if text and all(chr(c) in string.hexdigits for c in text):
-        if len(text) % 2:
-            raise ValueError(f"{name}: {len(text)} hex digits, an odd number: not a key")
-        key = bytes.fromhex(text.decode("ascii"))
-        if not lo <= len(key) <= hi:
-            raise ValueError(f"{name}: a hex key of {len(key)} bytes; a key is {lo}..{hi} bytes")
-        return key
-    if not lo <= len(raw) <= hi:
-        raise ValueError(f"{name}: neither hex text nor a raw key of {lo}..{hi} bytes ({len(raw)} bytes)")
-    return raw
+    return keyfile().parse(raw, name, lo, hi)
 
 
 def key_id(key: bytes) -> int:
@@ -87,7 +87,7 @@ def main(argv) -> int:
     if path:
         try:
             with open(path, "rb") as f:
-                key = parse_key(f.read(4096), path)
+                key = parse_key(f.read(keyfile().MAX_FILE + 1), path)
         except (OSError, ValueError) as e:
             print(f"gen_key_c.py: {e.strerror if isinstance(e, OSError) else e}"
                   + (f": {path}" if isinstance(e, OSError) else ""), file=sys.stderr)

@@ -8,7 +8,6 @@
 #define _XOPEN_SOURCE 700
 #define _DEFAULT_SOURCE
 
-#include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -27,6 +26,7 @@
 #include <arpa/inet.h>
 
 #include "simflash.h"
+#include "keyin.h"
 #include "tpboot.h"
 #include "tripatrol/bootimage.h"
 #include "tripatrol/bootproto.h"
@@ -36,7 +36,7 @@ static void usage(FILE *to)
 {
     fputs(
         "usage: tpboot-host --flash FILE (--listen PORT | --pty LINK) [options]\n"
-        "       tpboot-host --check IMAGE.bin [--map MAP] [--key KEYFILE]\n"
+        "       tpboot-host --check IMAGE.bin [--map MAP] [--key-stdin < KEY]\n"
         "\n"
         "tripatrol's boot loader (the boards' logic) over a simulated flash kept in\n"
         "FILE, its serial port on TCP 127.0.0.1:PORT or a pty.\n"
@@ -47,9 +47,10 @@ static void usage(FILE *to)
         "                         addresses).  Mapped shared: a kill -9 at any moment\n"
         "                         leaves it as flash would be\n"
         "  --map lm3s8962|qemu    the flash map (default lm3s8962)\n"
-        "  --key KEYFILE          the lab's key (hex text, or 16..64 raw bytes): only\n"
-        "                         signed images verify, none older than the run slot's\n"
-        "                         is staged (default: no key)\n"
+        "  --key-stdin            the lab's key, its 16..64 raw bytes on standard\n"
+        "                         input (`xxd -r -p lab.key |`): only signed images\n"
+        "                         verify, none older than the run slot's is staged\n"
+        "                         (default: no key)\n"
         "  --listen PORT          TCP on 127.0.0.1 (0: a free port); prints\n"
         "                         \"listening on PORT\"; one connection at a time, a\n"
         "                         closed connection leaves the port idle again\n"
@@ -66,12 +67,12 @@ static void usage(FILE *to)
         "                         transfer: 0 after a run or reset, 1 otherwise\n"
         "  --check IMAGE.bin      no serving: IMAGE placed at the run slot of an erased\n"
         "                         flash, prints tp_image_check's verdict (\"ok\",\n"
-        "                         \"unsigned\", \"bad signature\", ...; with --key the\n"
+        "                         \"unsigned\", \"bad signature\", ...; with a key the\n"
         "                         signature is checked); exit 0 if ok, 1 if not\n"
         "\n"
         "stdout, one line per event:\n"
         "  listening on PORT | pty LINK | connected | disconnected\n"
-        "  key id XXXXXXXX        with --key, after the first line\n"
+        "  key id XXXXXXXX        with --key-stdin, after the first line\n"
         "  window                 a runnable image: the wait window opened\n"
         "  heard                  a host spoke in the window: the loader stays\n"
         "  wait                   nothing runnable: the loader serves\n"
@@ -91,9 +92,9 @@ static void usage(FILE *to)
 
 /* ---- options ------------------------------------------------------------ */
 typedef struct opts {
-    const char *flash, *map, *pty, *check, *cut_mode, *key;
+    const char *flash, *map, *pty, *check, *cut_mode;
     long listen, baud, sf_buffer, wait_ms, cut_after, reset_after;
-    int once;
+    int once, key_stdin;
 } opts;
 
 static int fail(const char *what, const char *arg)
@@ -134,6 +135,9 @@ static int parse(int argc, char **argv, opts *o)
         } else if (strcmp(a, "--once") == 0) {
             o->once = 1;
             continue;
+        } else if (strcmp(a, "--key-stdin") == 0) {
+            o->key_stdin = 1;
+            continue;
         } else if (strcmp(a, "--flash") == 0) {
             o->flash = v;
         } else if (strcmp(a, "--map") == 0) {
@@ -143,7 +147,9 @@ static int parse(int argc, char **argv, opts *o)
         } else if (strcmp(a, "--check") == 0) {
             o->check = v;
         } else if (strcmp(a, "--key") == 0) {
-            o->key = v;
+            fprintf(stderr, "tpboot-host: --key KEYFILE is gone: give the key's raw bytes on standard "
+                            "input with --key-stdin (key files have one reader, the host's)\n");
+            exit(2);
         } else if (strcmp(a, "--cut-mode") == 0) {
             o->cut_mode = v;
         } else if (strcmp(a, "--listen") == 0) {
@@ -181,65 +187,19 @@ static int parse(int argc, char **argv, opts *o)
 }
 
 /* ---- the key --------------------------------------------------------------- */
-static int hexval(int c)
-{
-    return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
-         : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
-}
-
-/* As the host's key reader (tripatrol.image.sign.parse_key): the file,
- * whitespace around it removed, is hex digits only -> hex text; else its
- * raw bytes.  Either way TP_SIG_KEY_MIN..MAX bytes.  The length, or -1. */
-static long read_key(const char *path, uint8_t *key)
-{
-    static uint8_t raw[4096];
-    size_t n, lo = 0, hi, i;
-    FILE *f = fopen(path, "rb");
-    int hex = 1;
-    if (f == NULL) {
-        fprintf(stderr, "tpboot-host: %s: %s\n", path, strerror(errno));
-        return -1;
-    }
-    n = fread(raw, 1, sizeof raw, f);
-    fclose(f);
-    hi = n;
-    while (lo < hi && isspace(raw[lo]))
-        lo++;
-    while (hi > lo && isspace(raw[hi - 1]))
-        hi--;
-    for (i = lo; i < hi; i++)
-        if (hexval(raw[i]) < 0)
-            hex = 0;
-    if (hex && hi > lo) {
-        const size_t k = (hi - lo) / 2;
-        if ((hi - lo) % 2 != 0 || k < TP_SIG_KEY_MIN || k > TP_SIG_KEY_MAX) {
-            fprintf(stderr, "tpboot-host: %s: %u hex digits: a key is %u..%u bytes\n", path,
-                    (unsigned)(hi - lo), (unsigned)TP_SIG_KEY_MIN, (unsigned)TP_SIG_KEY_MAX);
-            return -1;
-        }
-        for (i = 0; i < k; i++)
-            key[i] = (uint8_t)(hexval(raw[lo + 2 * i]) << 4 | hexval(raw[lo + 2 * i + 1]));
-        return (long)k;
-    }
-    if (n < TP_SIG_KEY_MIN || n > TP_SIG_KEY_MAX) {
-        fprintf(stderr, "tpboot-host: %s: neither hex text nor a raw key of %u..%u bytes (%u bytes)\n",
-                path, (unsigned)TP_SIG_KEY_MIN, (unsigned)TP_SIG_KEY_MAX, (unsigned)n);
-        return -1;
-    }
-    memcpy(key, raw, n);
-    return (long)n;
-}
-
-/* The map's key from --key (none without it): 0, or 2 (bad file). */
+/* The map's key from standard input with --key-stdin (none without it):
+ * 0, or 2 (not a key's bytes).  Read once: the loader may be asked again. */
 static int map_key(const opts *o, tp_bootmap *m)
 {
     static uint8_t key[TP_SIG_KEY_MAX];
-    long n;
-    if (o->key == NULL)
+    static size_t n;
+    if (!o->key_stdin)
         return 0;
-    n = read_key(o->key, key);
-    if (n < 0)
+    if (n == 0 && (n = keyin_read(key)) == 0) {
+        fprintf(stderr, "tpboot-host: --key-stdin: standard input must hold the key's raw bytes, "
+                        "%u..%u of them\n", (unsigned)TP_SIG_KEY_MIN, (unsigned)TP_SIG_KEY_MAX);
         return 2;
+    }
     m->key = key;
     m->key_len = (uint32_t)n;
     return 0;

@@ -10,11 +10,14 @@
  * line per state and "verified N/M" and exits: 0 when every robot holds
  * the image (--image) byte for byte, STAGED and verifying, else 1.
  *
- *   swarm-host --image FILE --key-hex HEX --robots N --listen PORT
- *              [--loss P] [--seed S] [--running V]
+ *   swarm-host --image FILE --key-stdin --robots N --listen PORT
+ *              [--loss P] [--seed S] [--running V] < KEY
  *
  * --image is the signed image the robots should end with (it sizes their
- * flash); --listen 0 takes a free port; prints "listening on PORT". */
+ * flash); --listen 0 takes a free port; prints "listening on PORT".
+ * --key-stdin: the lab key's raw bytes (16..64) on standard input, up to
+ * its end, so that the key never shows on a command line (ps); whoever
+ * starts it reads the key file (keyin.h). */
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netinet/in.h>
@@ -24,6 +27,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "keyin.h"
 #include "reflash_world.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/reflash_bridge.h"
@@ -40,15 +44,9 @@ static int world_send(void *ctx, const uint8_t *data, uint8_t len)
 
 static int usage(const char *why)
 {
-    fprintf(stderr, "swarm-host: %s\nusage: swarm-host --image FILE --key-hex HEX --robots N "
-                    "--listen PORT [--loss P] [--seed S] [--running V]\n", why);
+    fprintf(stderr, "swarm-host: %s\nusage: swarm-host --image FILE --key-stdin --robots N "
+                    "--listen PORT [--loss P] [--seed S] [--running V] < KEY\n", why);
     return 2;
-}
-
-static int hexval(int c)
-{
-    return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
-         : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
 }
 
 /* the bridge's host link: the connection (bytes of frames) */
@@ -71,12 +69,13 @@ int main(int argc, char **argv)
     static tp_rw w;
     static tp_reflash_bridge br;
     static uint8_t reports[RW_REPORTS_MAX * TP_RF_REPORT_LEN];
-    const char *image = NULL, *keyhex = NULL;
+    const char *image = NULL;
+    int key_stdin = 0;
     uint8_t key[TP_SIG_KEY_MAX];
     long robots = 0, port = -1, running = 0;
     double loss = 0.0;
     unsigned long long seed = 0;
-    size_t img_len, key_len, i, need;
+    size_t img_len, key_len, need;
     tp_rw_cfg c;
     tp_reflash_bridge_cfg bc;
     uint32_t now = 0; /* the simulated clock, ms */
@@ -89,12 +88,17 @@ int main(int argc, char **argv)
     for (k = 1; k < argc; k++) {
         const char *v = k + 1 < argc ? argv[k + 1] : NULL;
         char *end = NULL;
+        if (strcmp(argv[k], "--key-stdin") == 0) {
+            key_stdin = 1;
+            continue;
+        }
+        if (strcmp(argv[k], "--key-hex") == 0)
+            return usage("--key-hex is gone (a key on the command line shows in ps): give the key's "
+                         "bytes on standard input with --key-stdin");
         if (v == NULL)
-            return usage("every option takes a value");
+            return usage("every option but --key-stdin takes a value");
         if (strcmp(argv[k], "--image") == 0)
             image = v;
-        else if (strcmp(argv[k], "--key-hex") == 0)
-            keyhex = v;
         else if (strcmp(argv[k], "--robots") == 0)
             robots = strtol(v, &end, 10);
         else if (strcmp(argv[k], "--listen") == 0)
@@ -111,18 +115,12 @@ int main(int argc, char **argv)
             return usage("a number is not a number");
         k++;
     }
-    if (image == NULL || keyhex == NULL || robots < 1 || robots > 65535 || port < 0 || port > 65535 ||
+    if (image == NULL || !key_stdin || robots < 1 || robots > 65535 || port < 0 || port > 65535 ||
         !(loss >= 0.0 && loss < 1.0) || running < 0)
-        return usage("--image, --key-hex, --robots 1..65535 and --listen 0..65535 are needed, loss in [0, 1)");
-    key_len = strlen(keyhex) / 2;
-    if (strlen(keyhex) % 2 || key_len < TP_SIG_KEY_MIN || key_len > TP_SIG_KEY_MAX)
-        return usage("--key-hex: 16..64 bytes in hex");
-    for (i = 0; i < key_len; i++) {
-        const int hi = hexval(keyhex[2 * i]), lo = hexval(keyhex[2 * i + 1]);
-        if (hi < 0 || lo < 0)
-            return usage("--key-hex: not hex");
-        key[i] = (uint8_t)(hi * 16 + lo);
-    }
+        return usage("--image, --key-stdin, --robots 1..65535 and --listen 0..65535 are needed, loss in [0, 1)");
+    key_len = keyin_read(key);
+    if (key_len == 0)
+        return usage("--key-stdin: standard input must hold the key's raw bytes, 16..64 of them");
     f = fopen(image, "rb");
     if (f == NULL) {
         fprintf(stderr, "swarm-host: %s: %s\n", image, strerror(errno));

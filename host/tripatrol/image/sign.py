@@ -3,7 +3,7 @@ flags bit 0 set, then a block {magic 'TPSG', key id, HMAC-SHA256 under the
 lab's key over the image and its trailer}.  A loader provisioned with the
 key runs only images whose block verifies under it.
 
-    key = read_key("lab.key")            # hex text or raw bytes, 16..64 bytes
+    key = read_key("lab.key")            # one line of hex, 16..64 bytes (keyfile.py)
     signed = sign(sealed, key)            # a sealed image: its map, address, version kept
     signed = sign(data, key, fmap, base, version)
     ok, why = verify(signed, key)
@@ -12,16 +12,14 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-import os
 import secrets
-import string
 import struct
 from dataclasses import dataclass, field
 from typing import Optional
 
 from ..errors import TripatrolError
 from ..protocol import boot as bootdesc
-from . import trailer as trailer_mod
+from . import keyfile, trailer as trailer_mod
 
 #: bytes of a key `tripatrol image keygen` makes
 KEYGEN_BYTES = 32
@@ -49,27 +47,19 @@ def key_id(key: bytes) -> int:
 
 
 def parse_key(raw: bytes, name: str, boot: Optional[bootdesc.Boot] = None) -> bytes:
-    """A key from a file's bytes: hex text (surrounding whitespace allowed),
-    else the raw bytes; either way key_min..key_max bytes."""
+    """A key from a key file's bytes, in its one format (keyfile.py):
+    anything else is refused."""
     lay = layout(boot)
-    text = raw.strip()
-    span = f"{lay.key_min}..{lay.key_max} bytes"
-    if text and all(chr(c) in string.hexdigits for c in text):
-        if len(text) % 2:
-            raise KeyFileError(f"{name}: {len(text)} hex digits, an odd number: not a key")
-        key = bytes.fromhex(text.decode("ascii"))
-        if not lay.key_min <= len(key) <= lay.key_max:
-            raise KeyFileError(f"{name}: a hex key of {len(key)} bytes; a key is {span}")
-        return key
-    if not lay.key_min <= len(raw) <= lay.key_max:
-        raise KeyFileError(f"{name}: neither hex text nor a raw key of {span} ({len(raw)} bytes)")
-    return bytes(raw)
+    try:
+        return keyfile.parse(raw, name, lay.key_min, lay.key_max)
+    except keyfile.KeyFormatError as e:
+        raise KeyFileError(str(e)) from None
 
 
 def read_key(path: str, boot: Optional[bootdesc.Boot] = None) -> bytes:
     try:
         with open(path, "rb") as f:
-            raw = f.read(4096)
+            raw = f.read(keyfile.MAX_FILE + 1)
     except FileNotFoundError:
         raise KeyFileError(f"{path}: no such key file") from None
     except IsADirectoryError:
@@ -85,22 +75,16 @@ def generate_key() -> bytes:
 
 
 def keygen(path: str, force: bool = False) -> bytes:
-    """A new random key written to path as one line of hex, mode 0600."""
+    """A new random key written to `path` as its key file, mode 0600:
+    written beside it and renamed over it (tripatrol.outputs.write), so a
+    symbolic link at `path` is replaced, never followed, and an existing
+    file only with `force`."""
+    from .. import outputs
     key = generate_key()
-    flags = os.O_WRONLY | os.O_CREAT | (os.O_TRUNC if force else os.O_EXCL)
     try:
-        fd = os.open(path, flags, 0o600)
-    except FileExistsError:
+        outputs.write(path, keyfile.text(key), force=force, mode=0o600)
+    except outputs.OutputExists:
         raise KeyFileError(f"{path} exists: refusing to overwrite a key (--force)") from None
-    except OSError as e:
-        raise KeyFileError(f"cannot write {path}: {e.strerror or e}") from None
-    try:
-        os.fchmod(fd, 0o600)  # an existing file overwritten with --force keeps no wider mode
-        os.write(fd, (key.hex() + "\n").encode("ascii"))
-    except OSError as e:
-        raise KeyFileError(f"cannot write {path}: {e.strerror or e}") from None
-    finally:
-        os.close(fd)
     return key
 
 
