@@ -71,7 +71,7 @@ $(STAMP): host/pyproject.toml host/setup.py host/build_core.py $(C_SOURCES) $(C_
 	@touch $@
 
 demo: $(STAMP)
-	$(VENV)/bin/tripatrol experiment paper --scheduler local:2
+	$(VENV)/bin/tripatrol experiment paper --scheduler local:2 --force
 
 test: ctest pytest $(TEST_EXTRA)
 

@@ -122,7 +122,7 @@ def test_show_and_heat(tmp_path, capsys):
     g.write_text(json.dumps({"adjacency": [[1, 2], [0, 2], [0, 1, 3], [2]]}))
     for src in (str(g), os.path.join(DATA, "tiny.graph")):
         out = tmp_path / "g.png"
-        assert main(["env", "show", src, "-o", str(out)]) == 0
+        assert main(["env", "show", src, "-o", str(out), "--force"]) == 0
         assert png_size(out)[0] > 2000
     capsys.readouterr()
     # a heat file of the wrong size

@@ -35,7 +35,9 @@ def test_search_is_deterministic_and_reproducible(tmp_path, capsys):
     assert main(argv) == 0
     first = json.loads(capsys.readouterr().out)
     saved = out.read_text()
-    assert main(argv) == 0
+    assert main(argv) == 2  # the saved instance is not overwritten without --force
+    capsys.readouterr()
+    assert main(argv + ["--force"]) == 0
     second = json.loads(capsys.readouterr().out)
     for k in ("max_refresh", "starts", "steps", "window", "n", "evaluations"):
         assert first[k] == second[k]

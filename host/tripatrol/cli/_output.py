@@ -50,3 +50,9 @@ def print_json(obj: Any, out=None) -> None:
     out = out or sys.stdout
     json.dump(obj, out)
     out.write("\n")
+
+
+def add_force(parser, what: str = "the output") -> None:
+    """The --force of a command that writes files (tripatrol.outputs)."""
+    parser.add_argument("--force", action="store_true",
+                        help=f"replace {what} if it exists (an existing one is refused without it)")

@@ -5,11 +5,12 @@ import os
 
 import numpy as np
 
+from .. import outputs
 from ..errors import TripatrolError
 from ..graph import _read_json
 from ..policies import POLICIES
 from . import _args
-from ._output import print_fields, print_json, print_table
+from ._output import add_force, print_fields, print_json, print_table
 
 
 def register(sub) -> None:
@@ -28,6 +29,7 @@ def register(sub) -> None:
                                     "the environment file with -o.")
     q.add_argument("source", metavar="NAME|FILE")
     q.add_argument("-o", "--output", metavar="FILE.json", help="write the environment file")
+    add_force(q, "FILE.json")
     q.add_argument("--max-side", type=_args.positive_float, metavar="L", help="maximum side length (region files)")
     q.add_argument("--min-angle", type=_args.positive_float, metavar="DEG",
                    help="minimum angle (region files; default 20)")
@@ -45,6 +47,7 @@ def register(sub) -> None:
                                     "time from a `tripatrol sim --json` result.")
     q.add_argument("source", metavar="NAME|FILE")
     q.add_argument("-o", "--output", required=True, metavar="FILE.png")
+    add_force(q, "FILE.png")
     q.add_argument("--heat", metavar="RESULT.json", help="a `tripatrol sim --json` result on this environment")
     q.add_argument("--dpi", type=_args.positive_int, default=150)
     q.set_defaults(func=run_show)
@@ -64,6 +67,7 @@ def register(sub) -> None:
     q.add_argument("--window-factor", type=_args.positive_float, metavar="F",
                    help="window after the cover of F * n * d steps (default 8)")
     q.add_argument("-o", "--output", metavar="PLOT.png", help="also plot the measurements and fits")
+    add_force(q, "PLOT.png")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     q.set_defaults(func=run_growth)
 
@@ -97,6 +101,8 @@ def _load_region_file(path: str, obj, args):
 
 def run_build(args) -> int:
     from ..env import resolve, save_env
+    if args.output:
+        outputs.check(args.output, args.force)
     src = args.source
     env = None
     if os.path.exists(src) and src.endswith(".json"):
@@ -204,6 +210,8 @@ def _read_heat(path: str, n: int) -> np.ndarray:
 
 def run_show(args) -> int:
     from ..env import resolve
+    from ..env.draw import _check_path
+    _check_path(args.output, args.dpi, args.force)
     env = resolve(args.source)
     heat = _read_heat(args.heat, env.n) if args.heat else None
     from ..env.draw import draw_env
@@ -215,6 +223,9 @@ def run_show(args) -> int:
 def run_growth(args) -> int:
     from ..env.growth import measure_growth, parse_ks
     ks = parse_ks(args.k)
+    if args.output:
+        from ..env.draw import _check_path
+        _check_path(args.output, force=args.force)
     if args.window_factor is not None and not args.window_factor > 0:
         raise TripatrolError("--window-factor must be positive")
     g = measure_growth(args.family, args.policy, ks, robots=args.robots, window_factor=args.window_factor)

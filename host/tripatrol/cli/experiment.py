@@ -6,7 +6,7 @@ import shlex
 import sys
 
 from . import _args
-from ._output import print_table
+from ._output import add_force, print_table
 from .sweep import add_scheduler
 
 
@@ -22,6 +22,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", default="out/paper", metavar="DIR", help="output directory (default out/paper)")
     p.add_argument("--quick", action="store_true", help="a reduced run (shorter, fewer r), for tests")
     add_scheduler(p)
+    add_force(p, "the report in DIR (report.md, results.json, the figures)")
     p.add_argument("--seed", type=_args.integer, default=0, help="seed of placements, loss and searches (default 0)")
     p.set_defaults(func=run)
 
@@ -33,7 +34,8 @@ def run(args) -> int:
     command = "tripatrol " + shlex.join(["experiment", args.name, "-o", args.output]
                                         + (["--quick"] if args.quick else [])
                                         + ["--scheduler", str(sched), "--seed", str(args.seed)])
-    res = run_paper(outdir=args.output, quick=args.quick, scheduler=sched, seed=args.seed, command=command)
+    res = run_paper(outdir=args.output, quick=args.quick, scheduler=sched, seed=args.seed, command=command,
+                    force=args.force)
     backend = ", ".join(res.measurements["backend"])
     print(f"The seed paper's claims, re-run ({'quick' if args.quick else 'full'}, seed {args.seed}, "
           f"backend {backend}, {res.elapsed:.0f} s):\n")

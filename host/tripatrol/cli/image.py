@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import os
 
+from .. import outputs
 from ..errors import TripatrolError
 from . import _args
-from ._output import print_fields, print_json
+from ._output import add_force, print_fields, print_json
 
 
 #: an address of the 32-bit space: 0x4000, 16384
@@ -28,6 +29,7 @@ def _sealing_args(q) -> None:
     """What `seal` and `sign` both take: the output, where a .bin goes, the
     map and the version."""
     q.add_argument("-o", "--output", required=True, metavar="OUT")
+    add_force(q, "OUT")
     q.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
     q.add_argument("--target", type=target_name, metavar="T", help="the flash map (default: from the base)")
     q.add_argument("--version", dest="image_version", type=version, metavar="N",
@@ -67,14 +69,16 @@ def register(sub) -> None:
                                     "provisioned with the key runs only images signed with it. OUT ending "
                                     "in .hex is written as Intel HEX, anything else as a raw .bin.")
     q.add_argument("file", metavar="IMAGE")
-    q.add_argument("--key", required=True, metavar="KEYFILE", help="the key: hex text or raw bytes")
+    q.add_argument("--key", required=True, metavar="KEYFILE", help="the key file: one line of hex (as keygen writes it)")
     _sealing_args(q)
     q.set_defaults(func=run_sign)
 
     q = isub.add_parser("keygen", help="make a new signing key for the lab",
                         description="Write 32 random bytes as one line of hex to FILE (mode 0600) and print "
-                                    "the key id. Whoever holds the file can sign images every loader "
-                                    "provisioned with it will run: keep it secret.")
+                                    "the key id. FILE is written beside its name and renamed over it: "
+                                    "a symbolic link there is replaced, never followed. Whoever holds "
+                                    "the file can sign images every loader provisioned with it will "
+                                    "run: keep it secret.")
     q.add_argument("-o", "--output", required=True, metavar="FILE")
     q.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     q.set_defaults(func=run_keygen)
@@ -103,6 +107,7 @@ def run_info(args) -> int:
 
 def run_seal(args) -> int:
     from ..image import fit, load, trailer
+    outputs.check(args.output, args.force)
     img = load.load(args.file, address=args.address, target=args.target)
     fmap = fit.pick_map(img, args.target)
     if not fmap.trailer:
@@ -111,30 +116,28 @@ def run_seal(args) -> int:
     fit.check(img, fmap)
     sealed = trailer.seal(img.data, fmap, img.base, args.image_version)
     t = trailer.parse(sealed)
-    _write(args.output, sealed, img.base)
+    _write(args.output, sealed, img.base, args.force)
     print(f"{os.path.basename(args.output)}: {len(sealed)} bytes sealed for {fmap.name} at 0x{img.base:08X}, "
           f"version {t.version}, image {t.image_len} bytes, CRC-32 0x{t.image_crc:08X}")
     return 0
 
 
-def _write(out: str, data: bytes, base: int) -> None:
-    """raw, or Intel HEX at base when out ends in .hex"""
-    try:
-        if out.lower().endswith(".hex"):
-            from intelhex import IntelHex
-            ih = IntelHex()
-            ih.frombytes(data, offset=base)
-            with open(out, "w") as f:
-                ih.write_hex_file(f)
-        else:
-            with open(out, "wb") as f:
-                f.write(data)
-    except OSError as e:
-        raise TripatrolError(f"cannot write {out}: {e.strerror or e}") from None
+def _write(out: str, data: bytes, base: int, force: bool) -> None:
+    """raw, or Intel HEX at base when out ends in .hex (tripatrol.outputs)"""
+    if out.lower().endswith(".hex"):
+        import io
+        from intelhex import IntelHex
+        ih = IntelHex()
+        ih.frombytes(data, offset=base)
+        text = io.StringIO()
+        ih.write_hex_file(text)
+        data = text.getvalue().encode("ascii")
+    outputs.write(out, data, force=force)
 
 
 def run_sign(args) -> int:
     from ..image import fit, load, sign, trailer
+    outputs.check(args.output, args.force)
     key = sign.read_key(args.key)
     img = load.load(args.file, address=args.address, target=args.target)
     fmap = fit.pick_map(img, args.target)
@@ -147,7 +150,7 @@ def run_sign(args) -> int:
         raise TripatrolError(f"{img.name} signed is {len(signed)} bytes, more than the {fmap.image_max} "
                              f"bytes {fmap.name}'s run slot takes")
     t = trailer.parse(signed)
-    _write(args.output, signed, img.base)
+    _write(args.output, signed, img.base, args.force)
     print(f"{os.path.basename(args.output)}: {len(signed)} bytes signed for {fmap.name} at "
           f"0x{img.base:08X}, version {t.version}, key id {sign.key_id_text(sign.key_id(key))}, "
           f"image {t.image_len} bytes, CRC-32 0x{t.image_crc:08X}")

@@ -61,6 +61,7 @@ def register(sub) -> None:
                      help="continue into an existing RESULTS: run only the cells it lacks (and those "
                           "that failed)")
     plot = p.add_argument_group("sweep plot RESULTS")
+    plot.add_argument("--force", action="store_true", help="replace FILE if it exists")
     plot.add_argument("--x", metavar="COL", help="the column along the x axis, e.g. robots")
     plot.add_argument("--y", metavar="COL", help="the metric on the y axis, e.g. max_refresh")
     plot.add_argument("--hue", metavar="COL", help="a line per value of this column, e.g. policy")
@@ -76,8 +77,11 @@ def main(args) -> int:
     if args.target == "plot":
         return run_plot(args)
     given = [f"--{k}" for k in PLOT_ONLY if getattr(args, k) is not None]
+    if args.force:
+        given.append("--force")
     if given:
-        raise TripatrolError(f"{', '.join(given)} go with `tripatrol sweep plot RESULTS`")
+        raise TripatrolError(f"{', '.join(given)} go with `tripatrol sweep plot RESULTS` "
+                             "(a sweep refuses an existing RESULTS: --resume continues it)")
     if args.table is not None:
         raise TripatrolError(f"tripatrol sweep takes one SPEC (got {args.table!r} too); "
                              "to draw a table: tripatrol sweep plot RESULTS")
@@ -93,6 +97,8 @@ def run_plot(args) -> int:
     for k in ("x", "y"):
         if getattr(args, k) is None:
             raise TripatrolError(f"tripatrol sweep plot needs --{k} COL")
+    from ..env.draw import _check_path
+    _check_path(args.output, force=args.force)
     df = results.read(args.table)
     from ..sweep.plot import plot
     kw = {} if args.spread is None else {"spread": args.spread}

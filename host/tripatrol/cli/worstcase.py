@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..errors import TripatrolError
 from ..policies import POLICIES
 from . import _args
-from ._output import print_fields, print_json
+from ._output import add_force, print_fields, print_json
 
 
 def register(sub) -> None:
@@ -35,6 +35,7 @@ def register(sub) -> None:
     p.add_argument("--max-evals", type=_args.positive_int, metavar="E",
                    help="also stop after E scored instances (a budget that does not depend on speed)")
     p.add_argument("-o", "--output", metavar="FILE.json", help="save the worst instance as an environment file")
+    add_force(p, "FILE.json")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -44,6 +45,9 @@ def run(args) -> int:
     from ..env.worstcase import best_of_size, result_env, search
     if not args.budget > 0:
         raise TripatrolError(f"--budget must be positive (got {args.budget})")
+    if args.output:
+        from ..outputs import check
+        check(args.output, args.force)
     res = search(args.policy, args.triangles, budget=args.budget, seed=args.seed,
                  objective=args.objective, robots=args.robots, max_evals=args.max_evals,
                  exact=not args.up_to)

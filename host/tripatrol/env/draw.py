@@ -27,7 +27,9 @@ FORMATS = (".png", ".svg", ".pdf")
 MAX_DPI = 1200
 
 
-def _check_path(path: str, dpi: int = 150) -> None:
+def _check_path(path: str, dpi: int = 150, force: bool = True) -> None:
+    """A picture file name `path` can take (and, unless `force`, free)."""
+    from ..outputs import check
     if os.path.isdir(path):
         raise TripatrolError(f"{path}: is a directory; give a picture file name "
                              f"({', '.join('NAME' + e for e in FORMATS)})")
@@ -39,13 +41,13 @@ def _check_path(path: str, dpi: int = 150) -> None:
     ext = os.path.splitext(str(path))[1].lower()
     if ext not in FORMATS:
         raise TripatrolError(f"{path}: unknown picture format {ext or '(none)'!r} (use {', '.join(FORMATS)})")
+    check(path, force)
 
 
 def _save(fig, path: str, dpi: int) -> None:
+    from ..outputs import save_figure
     try:
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    except OSError as e:
-        raise TripatrolError(f"cannot write {path}: {e.strerror or e}") from None
+        save_figure(fig, path, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
 

@@ -173,13 +173,9 @@ def env_to_json_obj(env: Env) -> dict:
 
 
 def save_env(env: Env, path: str | os.PathLike) -> None:
-    text = json.dumps(env_to_json_obj(env), separators=(",", ":"))
-    try:
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.write("\n")
-    except OSError as e:
-        raise TripatrolError(f"cannot write {path}: {e.strerror}") from None
+    """The environment file, written atomically (tripatrol.outputs)."""
+    from ..outputs import write
+    write(path, (json.dumps(env_to_json_obj(env), separators=(",", ":")) + "\n").encode("utf-8"))
 
 
 def load_env_file(path: str | os.PathLike) -> Env:

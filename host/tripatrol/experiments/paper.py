@@ -13,6 +13,7 @@ import os
 import time
 from dataclasses import dataclass
 
+from .. import outputs
 from . import claims as claims_mod
 from . import fig4c, fig4d, hardware, plots, report, worstcases
 from .._json import numpy_default
@@ -90,16 +91,24 @@ def env_facts(env) -> dict:
     return out
 
 
+#: what a run writes into its directory that says a report is there
+PRODUCTS = ("report.md", "results.json")
+
+
 def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local", seed: int = 0,
-              command: str | None = None, progress: bool | None = None) -> PaperResult:
+              command: str | None = None, progress: bool | None = None, force: bool = False) -> PaperResult:
     """scheduler: where the tasks run (sweep.engine: "serial", "local",
-    "local:N", "tcp://HOST:PORT", or a Scheduler)."""
+    "local:N", "tcp://HOST:PORT", or a Scheduler).  A directory that holds
+    a report already is refused (before anything runs) unless `force`."""
     t0 = time.monotonic()
     plan = make_plan(quick=quick, seed=seed)
     sched = parse_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
     if command is None:
         command = "tripatrol experiment paper -o " + outdir + (" --quick" if quick else "") + \
                   f" --scheduler {sched} --seed {seed}"
+    if not force:
+        for name in PRODUCTS:
+            outputs.check(os.path.join(outdir, name), what="the report's")
     try:
         os.makedirs(outdir, exist_ok=True)
         probe = os.path.join(outdir, ".tripatrol-write-test")
@@ -158,7 +167,7 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
     rep = os.path.join(outdir, "report.md")
     report.write(rep, M, rows, figs)
     out_json = os.path.join(outdir, "results.json")
-    with open(out_json, "w") as f:
-        json.dump({"measurements": M, "claims": rows}, f, default=numpy_default, indent=1)
+    outputs.write(out_json, json.dumps({"measurements": M, "claims": rows}, default=numpy_default,
+                                       indent=1).encode("utf-8"))
     return PaperResult(outdir=outdir, report=rep, results=out_json, claims=rows, measurements=M,
                        elapsed=elapsed)

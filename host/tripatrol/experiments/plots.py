@@ -24,8 +24,11 @@ STYLE = {"lrv-v": dict(marker="o", ms=7, mfc="none", lw=2.6, alpha=0.7),
 
 
 def _save(fig, path):
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
+    from ..outputs import save_figure
+    try:
+        save_figure(fig, path, dpi=DPI, bbox_inches="tight")
+    finally:
+        plt.close(fig)
 
 
 def fig4c(d: dict, path: str) -> None:

@@ -83,8 +83,8 @@ def table(headers, rows) -> str:
 def write(path: str, M: dict, claims: list, figs: dict) -> None:
     parts = [_head(M), _units(M), _fig4c(M, figs), _fig4d(M, figs), _hardware(M, figs), _worst(M, figs),
              _tour(M, figs), _claims(claims), _files(M, figs)]
-    with open(path, "w") as fh:
-        fh.write("\n".join(parts))
+    from ..outputs import write as write_file
+    write_file(path, "\n".join(parts).encode("utf-8"))
 
 
 def _head(M) -> str:

@@ -272,12 +272,16 @@ def capture_serial(port, cap: Capture, *, duration: Optional[float] = None,
     return cap.finish(end=end)
 
 
-def _open_can_log(path: str):
+def _open_can_log(path: str, force: bool = False):
     import can
+    from ..outputs import check
     ext = os.path.splitext(path)[1].lower()
     if ext not in (".log", ".asc", ".blf", ".csv", ".trc"):
         raise TripatrolError(f"--can-log {path}: use .log (can-utils candump), .asc, .blf, .csv or .trc")
+    check(path, force, "--can-log")
     try:
+        if os.path.lexists(path):
+            os.unlink(path)  # (force) python-can's writer would follow a link there
         return can.Logger(path)
     except (OSError, ValueError) as e:
         raise TripatrolError(f"cannot write {path}: {e}") from None
@@ -292,12 +296,14 @@ def _flush_can_log(logger) -> None:
             pass
 
 
-def capture_can(bus, cap: Capture, *, can_log: Optional[str] = None, duration: Optional[float] = None,
+def capture_can(bus, cap: Capture, *, can_log: Optional[str] = None, force: bool = False,
+                duration: Optional[float] = None,
                 max_records: Optional[int] = None, stop: Optional[Callable[[], bool]] = None) -> dict:
     """Capture from an open python-can bus; optionally also write the raw
-    frames to a python-can log file chosen by extension (.log, .asc, .blf)."""
+    frames to a python-can log file chosen by extension (.log, .asc, .blf),
+    refused when it exists unless `force`."""
     import can
-    logger = _open_can_log(can_log) if can_log else None
+    logger = _open_can_log(can_log, force) if can_log else None
     blf = bool(can_log) and can_log.lower().endswith(".blf")
     limits = _Limits(cap, duration, max_records, stop)
     end = "stopped"

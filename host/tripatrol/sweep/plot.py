@@ -319,9 +319,5 @@ def plot(df: pd.DataFrame, x: str, y: str, hue: Optional[str] = None, facet: Opt
     if out is None:
         plt.close(fig)  # pyplot lets go of it; the figure stays whole for the caller
         return drawn
-    try:
-        _save(fig, out)
-    except OSError as e:
-        plt.close(fig)
-        raise TripatrolError(f"cannot write {out}: {e.strerror or e}") from None
+    _save(fig, out)
     return drawn
