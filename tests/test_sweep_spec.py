@@ -84,7 +84,7 @@ EMU = 'mode = "emulate"\nenv = "hardware16"\npolicy = "lrv-v"\nrobots = 1\nround
     (BASE.replace("robots = 2", 'robots = "2"'), ["robots = \"2\"", "integer"]),
     (BASE.replace("robots = 2", "robots = [2, 500]"), ["cell", "robots=500", "500 robots"]),
     (BASE.replace("robots = 2", "robots = [2, 2]"), ["robots", "twice"]),
-    (BASE + 'window = "5:5"\n', ["window 5:5 is empty"]),
+    (BASE + 'window = "5:5"\n', ["'5:5' is empty"]),
     (BASE + 'window = "0:999"\n', ["window (0, 999]", "outside the run"]),
     (BASE + 'window = "soon"\n', ["window = \"soon\"", "A:B"]),
     (BASE + "seeds = 0\n", ["seeds = 0"]),

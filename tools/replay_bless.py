@@ -3,8 +3,9 @@
 Each entry of tests/replay/corpus.json is an emulated experiment; it is
 recorded anew into tests/replay/NAME/ with the current core, and
 tests/replay/SUMMARY.txt is rewritten: per file and robot, the rounds it
-holds and a digest of everything the robot sent and reported (its OUTPUT
-and EVENT records).  Commit the files with the summary: its diff shows
+holds, a digest of everything the robot sent and reported (its OUTPUT
+and EVENT records) and the run the file says it is of (its environment and
+protocol; not its id, new at each recording).  Commit the files with the summary: its diff shows
 what the change to the core changed.  Files not made from corpus.json
 (a QEMU robot's recording) are kept and summarised too.
 """
@@ -31,6 +32,9 @@ def summary_lines(root: str = CORPUS) -> list[str]:
                 continue
             path = os.path.join(dirpath, f)
             log = read_log(path)
+            run = log.metadata.get("tripatrol.run")
+            said = (f"; run of {run.get('env')} (digest {run.get('env_digest')}), protocol "
+                    f"{run.get('protocol_hash')}" if run else "; says no run")
             for rid in robots_in(log):
                 tape = read_tape(log, rid)
                 h = hashlib.sha256()
@@ -41,7 +45,7 @@ def summary_lines(root: str = CORPUS) -> list[str]:
                 first = tape.rounds[0].round if tape.rounds else None
                 last = tape.rounds[-1].round if tape.rounds else None
                 lines.append(f"{rel} robot {rid}: {len(tape.rounds)} rounds ({first}..{last}), "
-                             f"{len(tape.snapshots)} snapshots, outputs {h.hexdigest()[:16]}")
+                             f"{len(tape.snapshots)} snapshots, outputs {h.hexdigest()[:16]}{said}")
     return lines
 
 

@@ -26,7 +26,8 @@ def int_list(text: str) -> list[int]:
 
 
 def window(text: str) -> tuple[int, int]:
-    """'A:B' -> (A, B), the window (A, B]"""
+    """'A:B' -> (A, B), the window (A, B]: 0 <= A < B (an empty or reversed
+    window measures nothing, whichever command takes it)."""
     a, sep, b = text.partition(":")
     try:
         if not sep:
@@ -34,7 +35,13 @@ def window(text: str) -> tuple[int, int]:
         a_, b_ = int(a), int(b)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a window A:B (two integers)") from None
-    return integer(str(a_)), integer(str(b_))
+    a_, b_ = integer(str(a_)), integer(str(b_))
+    if a_ < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: the window (A, B] starts at A >= 0")
+    if b_ <= a_:
+        raise argparse.ArgumentTypeError(f"{text!r} is {'empty' if a_ == b_ else 'reversed'}: measure "
+                                         "over (A, B] with A < B")
+    return a_, b_
 
 
 @lru_cache(maxsize=None)

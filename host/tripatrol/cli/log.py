@@ -6,7 +6,7 @@ import sys
 
 from ..errors import TripatrolError
 from . import _args
-from ._output import print_fields, print_json, print_table
+from ._output import add_force, print_fields, print_json, print_table
 
 
 def register(sub) -> None:
@@ -35,6 +35,7 @@ def register(sub) -> None:
     q.add_argument("--connect-wait", type=_args.nonnegative_float, default=5.0, metavar="S",
                    help="socket://: keep trying to connect for S seconds (default 5)")
     q.add_argument("-o", "--output", required=True, metavar="FILE.mcap")
+    add_force(q, "FILE.mcap (and the --can-log file)")
     q.add_argument("--can-log", metavar="FILE", help="CAN: also write the raw frames (.log candump, .asc, .blf)")
     q.add_argument("--duration", type=_args.positive_float, metavar="S", help="stop after S seconds")
     q.add_argument("--max-records", type=_args.positive_int, metavar="N", help="stop after N records")
@@ -42,6 +43,10 @@ def register(sub) -> None:
                    help="flush the file every S seconds (default 0.5)")
     q.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
     q.add_argument("--hello", action="store_true", help="ask every robot for a HELLO at the start")
+    q.add_argument("--run", metavar="ID",
+                   help="say which run the capture is of (the file's \"tripatrol.run\" metadata): give the "
+                        "captures of one experiment the same ID, so that `tripatrol replay DIR` takes "
+                        "them as one run and refuses files of another")
     q.add_argument("--quiet", action="store_true", help="no status line, no summary")
     q.set_defaults(func=run_capture)
 
@@ -64,6 +69,7 @@ def register(sub) -> None:
     fmt.add_argument("--csv", action="store_true")
     fmt.add_argument("--jsonl", action="store_true")
     q.add_argument("-o", "--output", metavar="OUT", help="write to OUT (default: standard output)")
+    add_force(q, "OUT")
     _filters(q)
     q.set_defaults(func=run_export)
 
@@ -105,6 +111,10 @@ def run_capture(args) -> int:
     proto = get()
     if args.can_log and not args.can:
         raise TripatrolError("--can-log goes with --can")
+    from .. import outputs
+    outputs.check(args.output, args.force)  # before the port opens: nothing is read for nothing
+    if args.can_log:
+        outputs.check(args.can_log, args.force, "--can-log")
     if args.port:
         from ..link.framing import encode_frame
         from ..link.uart import open_serial
@@ -116,7 +126,9 @@ def run_capture(args) -> int:
         bus = open_bus(args.can, receive_buffer=RECEIVE_BUFFER)
         source = f"can {args.can}"
     try:
-        writer = LogWriter(args.output, proto, source, flush_every=args.flush, compression=args.compression)
+        run = {"run": args.run, "protocol_hash": f"0x{proto.hash:08X}"} if args.run else None
+        writer = LogWriter(args.output, proto, source, flush_every=args.flush, compression=args.compression,
+                           run=run, force=args.force)
         cap = Capture(writer, proto, status_out=None if args.quiet else status_stream())
         hello = proto.encode("hello_req", {"robot": 0xFFFF, "token": 0}) if args.hello else None
         if args.port:
@@ -127,7 +139,7 @@ def run_capture(args) -> int:
             if hello:
                 for msg in to_messages(hello):
                     bus.send(msg)
-            stats = capture_can(bus, cap, can_log=args.can_log, duration=args.duration,
+            stats = capture_can(bus, cap, can_log=args.can_log, force=args.force, duration=args.duration,
                                 max_records=args.max_records)
     finally:
         if args.port:
@@ -188,8 +200,9 @@ def run_stats(args) -> int:
         ("file", s["file"]),
         ("source", s["source"]),
         ("start", s["start_time"]),
-        ("protocol", s["protocol_hash"] + (f" (robots {', '.join(map(str, s['protocol_differs']))} "
-                                            "speak another: see their HELLO)" if s["protocol_differs"] else "")),
+        ("protocol", (s["protocol_hash"] or "- (the file names none)")
+         + (f" (robots {', '.join(map(str, s['protocol_differs']))} speak another: see their HELLO)"
+            if s["protocol_differs"] else "")),
         ("complete", "yes" if s["complete"] else f"no ({s['incomplete']})"),
         ("records", s["records"]),
         ("bad frames", f"{s['bad_frames']}" + (f" ({drops})" if drops else "")),
@@ -214,14 +227,14 @@ def run_stats(args) -> int:
 
 def run_export(args) -> int:
     from ..logs.analyze import export_csv, export_jsonl
+    from ..outputs import check, open_stream
+    if args.output:
+        check(args.output, args.force)
     log = _load(args.file)
     recs = _selected(args, log)
     out = sys.stdout
     if args.output:
-        try:
-            out = open(args.output, "w", encoding="utf-8", newline="")
-        except OSError as e:
-            raise TripatrolError(f"cannot write {args.output}: {e.strerror or e}") from None
+        out = open_stream(args.output, force=args.force, binary=False)
     try:
         n = export_csv(recs, out) if args.csv else export_jsonl(recs, out)
     finally:

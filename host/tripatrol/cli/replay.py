@@ -1,26 +1,36 @@
 """`tripatrol replay LOG|DIR`: re-run what a recorded robot experienced
-through the same C core, and say whether it does the same (exit 0) or
-where it first does not (exit 1)."""
+through the same C core, and say whether it does the same (exit 0), where
+it first does not (exit 1), or that it does the same as far as a log that
+is not whole goes (exit 3: no verdict on the whole recording)."""
 from __future__ import annotations
 
 import os
 import sys
 
 from . import _args
-from ._output import print_json, print_table
+from ._output import add_force, print_json, print_table
 from ..errors import TripatrolError
+
+#: exit statuses (2 is bad input, as everywhere)
+EXIT_IDENTICAL, EXIT_DIVERGES, EXIT_INCOMPLETE = 0, 1, 3
+EPILOG = ("exit status: 0 every robot replayed identical over its whole log; 1 a robot diverges (with "
+          "--policy or --set: decides differently); 3 identical as far as the logs go, but a log is not "
+          "whole (cut, damaged, records lost, no end of stream, or the replay stopped at a round whose "
+          "records were lost): the verdict covers only what the log holds, said on stderr and in --json "
+          "(\"complete\": false, \"incomplete\": [why]); 2 bad input (a directory mixing two runs' "
+          "recordings, --env of another environment than the recording's, --from past the end, ...).")
 
 
 def register(sub) -> None:
     from ..policies import POLICIES
     p = sub.add_parser("replay", help="re-run a recorded robot through the C core, to the first divergence",
+                       epilog=EPILOG,
                        description="Rebuild a recorded robot from its black box's snapshot, feed it the "
                                    "messages it heard, round by round, through the same C core the robot "
                                    "runs, and compare everything it sends and reports with the recording. "
                                    "LOG is one robot's log file (tripatrol log capture, tripatrol sim "
-                                   "--emulate --record); DIR replays every file in it. Exit status 0: "
-                                   "identical; 1: a divergence (or, with --policy, a different decision); "
-                                   "2: an error.")
+                                   "--emulate --record); DIR replays every file in it, the recordings "
+                                   "of one run (refused when they say they are of two).")
     p.add_argument("log", metavar="LOG|DIR", help="a log file, or a directory of them")
     p.add_argument("--robot", type=_args.c_int("uint16_t", high=65534), metavar="ID",
                    help="the robot to replay (needed when a file holds several)")
@@ -43,6 +53,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", metavar="FILE.png",
                    help="DIR: a heat map of the region, each triangle coloured by its maximum "
                         "refresh time as reconstructed from the logs (needs --env)")
+    add_force(p, "FILE.png")
     p.add_argument("--json", action="store_true", help="print the verdict(s) as JSON")
     p.set_defaults(func=run)
 
@@ -61,6 +72,50 @@ def _files(path: str) -> list[str]:
     if not os.path.exists(path):
         raise TripatrolError(f"{path}: no such file or directory")
     return [path]
+
+
+def run_of(path: str):
+    """The "tripatrol.run" metadata of a log file (None when it has none),
+    read from the file's start: a recorder writes it before any record."""
+    from ..logs.mcapio import iter_mcap
+    from ..replay.tape import RUN_METADATA
+    for kind, r in iter_mcap(path):
+        if kind == "metadata" and r.name == RUN_METADATA:
+            return dict(r.metadata)
+        if kind in ("message", "truncated"):
+            return None
+    return None
+
+
+def _one_run(where: str, files: list, env, env_name):
+    """The run a directory's files are of: refused when they say two (or
+    some say one and some none), or another environment than --env's."""
+    runs = {f: run_of(f) for f in files}
+    groups: dict = {}
+    for f, r in runs.items():
+        groups.setdefault(r.get("run") if r else None, []).append(os.path.basename(f))
+    if len(groups) > 1:
+        def one(rid, names):
+            r = next((runs[f] for f in files if (runs[f] or {}).get("run") == rid), None) if rid else None
+            what = f"run {rid[:12]} ({r.get('env') or '?'} {r.get('policy', '')} seed {r.get('seed', '?')})" \
+                if rid else "no run id"
+            shown = ", ".join(names[:2]) + (f", ... {len(names)} files" if len(names) > 2 else "")
+            return f"{what}: {shown}"
+        raise TripatrolError(f"{where} mixes the recordings of {len(groups)} runs: "
+                             + "; ".join(one(k, v) for k, v in groups.items())
+                             + ": replay one run's files (record each run into a directory of its own)")
+    run = next(iter(runs.values())) if runs else None
+    if run is None:
+        print(f"tripatrol: warning: {where}: its files do not say which run they are of (recorded "
+              "before tripatrol wrote run ids, or captured without --run): they are taken as one run",
+              file=sys.stderr)
+    if env is not None and run is not None and run.get("env_digest"):
+        if run["env_digest"] != env.digest():
+            raise TripatrolError(f"{where} was recorded on {run.get('env') or 'another environment'} "
+                                 f"({run.get('triangles', '?')} triangles, digest {run['env_digest']}), "
+                                 f"not on --env {env_name} ({env.n} triangles, digest {env.digest()}): "
+                                 "its refresh times would be measured against the wrong region")
+    return run
 
 
 def _replay_file(path, args, proto):
@@ -105,12 +160,18 @@ def run(args) -> int:
         env = resolve(args.env)
     if args.output:
         from ..env.draw import _check_path
-        _check_path(args.output)
+        _check_path(args.output, force=args.force)
+    files = _files(args.log)
+    run = _one_run(args.log, files, env, args.env) if is_dir else None
     tapes, verdicts = [], []
-    for path in _files(args.log):
+    for path in files:
         for tape, v in _replay_file(path, args, proto):
             tapes.append(tape)
             verdicts.append(v)
+    for v in verdicts:
+        if not v.complete:
+            print(f"tripatrol: warning: {v.path}: robot {v.robot}'s log is incomplete ("
+                  + "; ".join(v.incomplete) + "): the verdict covers only the rounds it holds", file=sys.stderr)
     ex = None
     if is_dir:
         from ..replay.experiment import reconstruct
@@ -120,28 +181,50 @@ def run(args) -> int:
             if args.output or args.env or args.window:
                 raise
             ex = str(e)
+        cut = sorted(t.robot for t in tapes if not t.complete)
+        if cut and not isinstance(ex, str):
+            ex.notes.append(f"rebuilt from incomplete logs (robot{'s' if len(cut) > 1 else ''} "
+                            f"{', '.join(map(str, cut))}): the trajectories and refresh times may miss "
+                            "what those logs lost")
     if args.output and ex is not None and not isinstance(ex, str):
         from ..env.draw import draw_env
         draw_env(env, args.output, heat=ex.per_triangle_max_refresh,
                  title=f"from the logs: max refresh in ({ex.window[0]}, {ex.window[1]}]")
+    status = (EXIT_DIVERGES if not all(v.identical for v in verdicts)
+              else EXIT_INCOMPLETE if not all(v.complete for v in verdicts) else EXIT_IDENTICAL)
+    verdict = {EXIT_DIVERGES: "diverges", EXIT_INCOMPLETE: "incomplete", EXIT_IDENTICAL: "identical"}[status]
     if args.json:
         if not is_dir:
             print_json(verdicts[0].to_dict())
         else:
-            d = {"robots": [v.to_dict() for v in verdicts], "identical": all(v.identical for v in verdicts)}
+            d = {"robots": [v.to_dict() for v in verdicts], "verdict": verdict,
+                 "identical": status == EXIT_IDENTICAL, "complete": all(v.complete for v in verdicts),
+                 "run": run}
             d["experiment"] = ex.to_dict() if ex is not None and not isinstance(ex, str) else None
             print_json(d)
     else:
         for v in verdicts:
             _print(v)
         if len(verdicts) > 1:
-            same = sum(v.identical for v in verdicts)
-            print(f"\n{same} of {len(verdicts)} robots identical")
+            print("\n" + _final_line(verdicts))
         if isinstance(ex, str):
             print(f"experiment: not reconstructed: {ex}")
         elif ex is not None:
             _print_experiment(ex, args.output)
-    return 0 if all(v.identical for v in verdicts) else 1
+    return status
+
+
+def _final_line(verdicts) -> str:
+    """The directory's verdict, which reads as a clean one only when it is."""
+    n = len(verdicts)
+    same = sum(v.identical for v in verdicts)
+    cut = [v.robot for v in verdicts if not v.complete]
+    line = f"{same} of {n} robots identical"
+    if cut:
+        line += (f" as far as their logs go; {len(cut)} log{'s' if len(cut) > 1 else ''} "
+                 f"INCOMPLETE (robot{'s' if len(cut) > 1 else ''} {', '.join(map(str, cut[:10]))}"
+                 f"{', ...' if len(cut) > 10 else ''}): no verdict on the whole recording")
+    return line
 
 
 def _print_experiment(ex, picture) -> None:
@@ -165,8 +248,9 @@ def _print(v) -> None:
     if v.whatif:
         label = ", ".join(f"policy {x}" if k == "policy" else f"{k}={x}" for k, x in v.whatif.items())
         if v.identical:
+            cut = "" if v.complete else f"; the log is INCOMPLETE: {'; '.join(v.incomplete)}"
             print(f"what-if {label}: robot {v.robot} decides the same in all "
-                  f"{v.rounds} rounds ({v.first_round}..{v.last_round})")
+                  f"{v.rounds} rounds ({v.first_round}..{v.last_round}){cut}")
             return
         print(f"what-if {label}: robot {v.robot} goes differently in "
               f"{v.differing_rounds} of {v.rounds} rounds, first at round {v.first_divergence.round} "
@@ -179,8 +263,11 @@ def _print(v) -> None:
         return
     if v.identical:
         tail = f" ({v.first_round}..{v.last_round})" if v.rounds else ""
-        cut = "; stopped at a round whose records were lost" if v.skipped else ""
-        print(f"replayed {v.rounds} rounds of {what}: identical{tail}{cut}")
+        if v.complete:
+            print(f"replayed {v.rounds} rounds of {what}: identical{tail}")
+        else:
+            print(f"replayed {v.rounds} rounds of {what}: identical{tail} as far as the log goes; "
+                  f"the log is INCOMPLETE: {'; '.join(v.incomplete)}")
         return
     d = v.first_divergence
     print(f"replayed {v.rounds} rounds of {what}: diverges at round {d.round}", file=sys.stdout)

@@ -49,6 +49,9 @@ def register(sub) -> None:
     p.add_argument("--trace", metavar="FILE",
                    help='kernel: every robot\'s position at every step, JSON lines {"t": T, "positions": [...]}; '
                         'emulator: per patroller the triangles it entered, {"patroller": P, "entered": [[ROUND, TRI], ...]}')
+    p.add_argument("--force", action="store_true",
+                   help="replace the --trace FILE if it exists, and the recordings a --record DIR holds "
+                        "(deleted first); without it either is refused")
     emu = p.add_argument_group("emulator (--emulate)")
     emu.add_argument("--emulate", action="store_true",
                      help="run the full swarm emulator (every robot a firmware core) on --env")
@@ -88,7 +91,9 @@ def register(sub) -> None:
                      help="seconds a QEMU robot may take to answer a round (default 10)")
     emu.add_argument("--record", metavar="DIR",
                      help="record each robot as a lab does: its firmware logger with the black box "
-                          "on writes DIR/robot-ID.mcap (re-run it with `tripatrol replay DIR`)")
+                          "on writes DIR/robot-ID.mcap, each file saying which run it is of (re-run "
+                          "it with `tripatrol replay DIR`); a DIR that holds recordings already is "
+                          "refused without --force")
     emu.add_argument("--record-robots", metavar="IDS",
                      help="the robots --record records: ids and ranges, e.g. 0,3,10-12 "
                           "(default: every robot, patrollers included)")
@@ -103,11 +108,9 @@ def _snap_period_default() -> int:
     return int(lib.TP_LOG_DEFAULT_SNAP_PERIOD)
 
 
-def _open_trace(path: str):
-    try:
-        return open(path, "w", encoding="utf-8")
-    except OSError as e:
-        raise TripatrolError(f"cannot write trace file {path}: {e.strerror}") from None
+def _open_trace(path: str, force: bool):
+    from ..outputs import open_stream
+    return open_stream(path, force=force, binary=False)
 
 
 def run(args) -> int:
@@ -131,10 +134,7 @@ def run(args) -> int:
     if args.robots is not None and args.robots > graph.n:
         raise TripatrolError(f"--robots {args.robots}: the graph has {graph.n} vertices; at most "
                              f"one robot per vertex ({graph.n})")
-    if args.window is not None and args.window[0] == args.window[1]:
-        a = args.window[0]
-        raise TripatrolError(f"--window {a}:{a} is empty: measure over (A, B] with A < B")
-    trace_file = _open_trace(args.trace) if args.trace else None
+    trace_file = _open_trace(args.trace, args.force) if args.trace else None
     from ..progress import ProgressBar
     bar = ProgressBar(args.steps, f"{graph.name or 'graph'} {args.policy}", unit="steps",
                       enabled=None if not args.json or sys.stdout.isatty() else False)
@@ -194,7 +194,12 @@ def run_emulate(args) -> int:
     if args.record_robots:
         from ..sim.record import parse_robot_ids
         record_robots = parse_robot_ids(args.record_robots)
-    trace_file = _open_trace(args.trace) if args.trace else None
+    if args.record:
+        from ..sim.record import claim_dir
+        claim_dir(args.record, args.force)  # before anything runs
+    if args.trace:
+        from ..outputs import check
+        check(args.trace, args.force, "--trace")
     bar = ProgressBar(args.rounds, f"{env.name} {args.policy}",
                       enabled=None if not args.json or sys.stdout.isatty() else False)
     try:
@@ -209,11 +214,11 @@ def run_emulate(args) -> int:
                               announce=lambda text: print(text, file=sys.stderr, flush=True),
                               qemu=args.qemu, qemu_timeout=args.qemu_timeout,
                               record=args.record, record_robots=record_robots,
-                              snap_period=args.snap_period)
+                              snap_period=args.snap_period, record_force=args.force)
     finally:
         bar.close()
-    if trace_file:
-        with trace_file:
+    if args.trace:
+        with _open_trace(args.trace, args.force) as trace_file:
             for p, entered in sorted(result.trajectories().items()):
                 trace_file.write(json.dumps({"patroller": p, "entered": entered}) + "\n")
     if args.json:

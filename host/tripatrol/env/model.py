@@ -42,6 +42,18 @@ class Env:
     def robots(self) -> Optional[int]:
         return None if self.points is None else len(self.points)
 
+    def digest(self) -> str:
+        """16 hex digits that change with the dual graph, the triangles and
+        their owners: which environment a recording was made on."""
+        import hashlib
+        h = hashlib.sha256()
+        for a in (self.graph.offsets, self.graph.arcs[:, 0], self.triangles, self.owners):
+            if a is not None:
+                b = np.ascontiguousarray(a, dtype="<i8")
+                h.update(str(b.shape).encode() + b.tobytes())
+            h.update(b"|")
+        return h.hexdigest()[:16]
+
     @property
     def has_mesh(self) -> bool:
         return self.points is not None and self.triangles is not None

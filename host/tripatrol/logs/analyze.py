@@ -40,6 +40,32 @@ def select(log: LogFile, robot: Optional[int] = None, rtype: Optional[str] = Non
     return out
 
 
+def why_incomplete(*, truncation: str = "", damaged: int = 0, lost: int = 0, robots=(), ends=None,
+                   end: Optional[str] = None) -> list[str]:
+    """Why a log (or one robot's part of it) is not complete, one phrase
+    each; empty when it is: the whole file read (`truncation` empty, no
+    `damaged` chunks), nothing `lost` on the way, and the whole stream
+    seen, that is an end marker from each of `robots` when the file has
+    any (`ends`: robot -> records sent), else a capture that ended with
+    the stream (its summary's `end`).  `log stats` and `replay` both say
+    what this says."""
+    from .capture import END_CLOSED
+    why = []
+    if truncation:
+        why.append(f"the file ends early: {truncation}")
+    if damaged:
+        why.append(f"{damaged} damaged chunk(s) skipped")
+    if lost:
+        why.append(f"{lost} records lost")
+    if ends:
+        unended = sorted(r for r in robots if r not in ends)
+        if unended:
+            why.append(f"no end of stream from robot(s) {', '.join(map(str, unended))}")
+    elif end != END_CLOSED and not truncation:
+        why.append("the end of the stream was not seen" + (f" (the capture ended: {end})" if end else ""))
+    return why
+
+
 def stats(log: LogFile) -> dict:
     """Counts of a log.  ``records``: well-formed records; ``bad_frames``:
     frames dropped as damaged; ``robots``: robot ids seen; ``first_round``
@@ -62,7 +88,7 @@ def stats(log: LogFile) -> dict:
             if r.round is not None:
                 p["first_round"] = min(p["first_round"], r.round)
                 p["last_round"] = max(p["last_round"], r.round)
-    from .capture import END_CLOSED, lost_per_robot
+    from .capture import lost_per_robot
     lost = lost_per_robot(log.book, log.ends)
     for robot in log.ends:
         per_robot.setdefault(robot, {"records": 0, "first_round": None, "last_round": None})
@@ -84,21 +110,8 @@ def stats(log: LogFile) -> dict:
     ts = [r.t for r in log.records]
     lost_total = max(sum(lost.values()), log.lost_in_file)
     end = summary.get("end")
-    # complete: the whole file read, the whole stream seen (its end) and
-    # nothing lost on the way
-    why = []
-    if log.truncated:
-        why.append(f"the file ends early: {log.truncation}")
-    if log.damaged:
-        why.append(f"{len(log.damaged)} damaged chunk(s) skipped")
-    if lost_total:
-        why.append(f"{lost_total} records lost")
-    if log.ends:
-        unended = sorted(r for r in per_robot if r not in log.ends)
-        if unended:
-            why.append(f"no end of stream from robot(s) {', '.join(map(str, unended))}")
-    elif end != END_CLOSED and not log.truncated:
-        why.append("the end of the stream was not seen" + (f" (the capture ended: {end})" if end else ""))
+    why = why_incomplete(truncation=log.truncation if log.truncated else "", damaged=len(log.damaged),
+                         lost=lost_total, robots=per_robot, ends=log.ends, end=end)
     return {
         "file": log.path,
         "records": sum(by_type.values()),

@@ -12,8 +12,11 @@ Channels (topic: message encoding, schema):
   /capture/end     json              a robot's stream ended: {"robot", "sent"} (records
                                      it sent; see logs/records.py END_TEXT)
 Metadata records: "tripatrol.capture" at the start (protocol version and
-hash, host version, source, start time); "tripatrol.summary" at a clean end
-(robots seen, records, bad frames, firmware hashes seen).
+hash, host version, source, start time); "tripatrol.run" next, when the
+recorder says which run the file is of (tripatrol.sim.record.run_metadata:
+an id of the run, its environment and the protocol hash; `log capture
+--run`); "tripatrol.summary" at a clean end (robots seen, records, bad
+frames, firmware hashes seen).
 
 Chunks are small and the writer flushes at least every `flush_every`
 seconds (0.5 s by default), so killing a capture loses at most that much;
@@ -55,17 +58,17 @@ def _compression(name: str) -> CompressionType:
 
 class LogWriter:
     """Writes one experiment log.  Call ``tick()`` often (it flushes when
-    due) and ``close()`` at the end."""
+    due) and ``close()`` at the end.  An existing file at `path` is refused
+    unless `force` (tripatrol.outputs.open_stream)."""
 
     def __init__(self, path: str, proto: Protocol, source: str, *, flush_every: float = 0.5,
-                 chunk_size: int = 64 * 1024, compression: str = "zstd", extra: Optional[dict] = None):
+                 chunk_size: int = 64 * 1024, compression: str = "zstd", extra: Optional[dict] = None,
+                 run: Optional[dict] = None, force: bool = False):
+        from ..outputs import open_stream
         self.path = path
         self.proto = proto
         self.flush_every = flush_every
-        try:
-            self._f = open(path, "wb")
-        except OSError as e:
-            raise TripatrolError(f"cannot write {path}: {e.strerror or e}") from None
+        self._f = open_stream(path, force=force)
         self._w = Writer(self._f, chunk_size=chunk_size, compression=_compression(compression))
         self._w.start(profile=PROFILE, library=f"tripatrol {__version__}")
         self._channels: dict[str, int] = {}
@@ -82,6 +85,8 @@ class LogWriter:
         }
         meta.update({k: str(v) for k, v in (extra or {}).items()})
         self._w.add_metadata("tripatrol.capture", meta)
+        if run is not None:
+            self._w.add_metadata("tripatrol.run", {k: str(v) for k, v in run.items()})
         rec_schema = self._w.register_schema(RECORD_SCHEMA, RECORD_SCHEMA_ENCODING, proto.records_json())
         self._channels["/records"] = self._w.register_channel("/records", "tripatrol.record", rec_schema)
         self._closed = False
@@ -457,11 +462,45 @@ def read_log(path: str) -> LogFile:
 
 # ---- reading the raw records fast ------------------------------------------------------
 
+@dataclass
+class RawLog:
+    """What ``read_raw`` reads of a log file: its records undecoded, and
+    what says whether the file is whole (as ``read_log`` has it)."""
+    path: str
+    records: list                    # (log time, record bytes), in file order
+    schema: Optional[bytes]          # the first records.json schema's data
+    metadata: dict = field(default_factory=dict)   # name -> {key: value}
+    truncation: str = ""             # why the file ends early ("" when it does not)
+    damaged: int = 0                 # chunks or byte runs skipped as unreadable
+    ends: dict = field(default_factory=dict)       # robot -> records sent (its end marker)
+
+    @property
+    def truncated(self) -> bool:
+        return bool(self.truncation)
+
+
 def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes]]:
+    """``read_raw``'s records and schema."""
+    r = read_raw(path)
+    return r.records, r.schema
+
+
+def _end_of(data) -> Optional[tuple[int, int]]:
+    """A /capture/end message's (robot, sent), or None."""
+    try:
+        end = json.loads(bytes(data))
+        return int(end["robot"]), int(end["sent"])
+    except (ValueError, KeyError, TypeError, RecursionError):
+        return None
+
+
+def read_raw(path: str) -> RawLog:
     """The /records messages of a log as (log time, record bytes), in file
     order and not decoded: exactly the records ``read_log`` decodes into
-    ``LogFile.records``, in the same order; and the data of the file's
-    first records.json schema (None when it has none).
+    ``LogFile.records``, in the same order; the data of the file's first
+    records.json schema (None when it has none); the metadata records, the
+    streams' end markers, and whether the file was cut or damaged, as
+    read_log says.
 
     A plain file (every chunk's CRC checks, every message's channel is
     known, the file ends with its footer or is cut at its end) is walked
@@ -477,21 +516,32 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
     class NotPlain(Exception):
         pass
 
-    def exact() -> tuple[list[tuple[int, bytes]], Optional[bytes]]:
+    def exact() -> RawLog:
         channels: dict[int, Any] = _summary_channels(path)
-        recs: list[tuple[int, bytes]] = []
-        first = None
+        out = RawLog(path, [], None)
         for kind, r in iter_mcap(path):
             if kind == "schema":
-                if first is None and r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING:
-                    first = bytes(r.data)
+                if out.schema is None and r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING:
+                    out.schema = bytes(r.data)
             elif kind == "channel":
                 channels[r.id] = r
             elif kind == "message":
                 ch = channels.get(r.channel_id)
                 if ch is not None and ch.topic == "/records":
-                    recs.append((r.log_time, bytes(r.data)))
-        return recs, first
+                    out.records.append((r.log_time, bytes(r.data)))
+                elif ch is not None and ch.topic == "/capture/end":
+                    e = _end_of(r.data)
+                    if e is not None:
+                        out.ends[e[0]] = e[1]
+                elif ch is None:
+                    out.damaged = max(out.damaged, 1)  # a message of no readable channel
+            elif kind == "metadata":
+                out.metadata[r.name] = dict(r.metadata)
+            elif kind == "damaged":
+                out.damaged += 1
+            elif kind == "truncated":
+                out.truncation = r
+        return out
 
     try:
         with open(path, "rb") as f:
@@ -506,13 +556,15 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
     OP_CHUNK, OP_MESSAGE, OP_CHANNEL, OP_SCHEMA = (int(Opcode.CHUNK), int(Opcode.MESSAGE),
                                                    int(Opcode.CHANNEL), int(Opcode.SCHEMA))
     OP_FOOTER, OP_HEADER, OP_DATA_END = int(Opcode.FOOTER), int(Opcode.HEADER), int(Opcode.DATA_END)
-    OP_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
+    OP_MESSAGE_INDEX, OP_METADATA = int(Opcode.MESSAGE_INDEX), int(Opcode.METADATA)
     MSG_HEAD = 22  # channel id u16, sequence u32, log time u64, publish time u64 (the MCAP spec)
     # a record's opcode and length, then (a message's) channel id
     msg_head = struct.Struct("<BQH")
     record_ids: set[int] = set()
+    end_ids: set[int] = set()
     seen_ids: set[int] = set()
-    out: list[tuple[int, bytes]] = []
+    raw = RawLog(path, [], None)
+    out: list[tuple[int, bytes]] = raw.records
     schema: list[bytes] = []
 
     def string(buf, p: int, end: int) -> tuple[str, int]:
@@ -529,16 +581,20 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
             cid = u16.unpack_from(buf, p)[0]
             if cid in record_ids:
                 out.append((u64.unpack_from(buf, p + 6)[0], bytes(buf[p + MSG_HEAD:end])))
+            elif cid in end_ids:
+                end_marker(buf[p + MSG_HEAD:end])
             elif cid not in seen_ids:
                 raise NotPlain("a message of a channel not defined before it")
         elif op == OP_CHANNEL:
             cid = u16.unpack_from(buf, p)[0]
             topic, _ = string(buf, p + 4, end)
             seen_ids.add(cid)
+            record_ids.discard(cid)
+            end_ids.discard(cid)
             if topic == "/records":
                 record_ids.add(cid)
-            else:
-                record_ids.discard(cid)
+            elif topic == "/capture/end":
+                end_ids.add(cid)
         elif op == OP_SCHEMA:
             name, q = string(buf, p + 2, end)
             encoding, q = string(buf, q, end)
@@ -547,6 +603,19 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
                 raise NotPlain("a schema cut short")
             if not schema and name == RECORD_SCHEMA and encoding == RECORD_SCHEMA_ENCODING:
                 schema.append(bytes(buf[q + 4:q + 4 + n]))
+
+    def end_marker(body) -> None:
+        e = _end_of(body)
+        if e is None:
+            raise NotPlain("an end marker that does not read")
+        raw.ends[e[0]] = e[1]
+
+    def metadata(p: int, end: int) -> None:
+        from io import BytesIO
+        from mcap.data_stream import ReadDataStream
+        from mcap.records import Metadata
+        m = Metadata.read(ReadDataStream(BytesIO(data[p:end])))
+        raw.metadata[m.name] = dict(m.metadata)
 
     view = memoryview(data)
     zstd: list = []  # one decompressor for all chunks
@@ -590,6 +659,8 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
                 if op == OP_MESSAGE and ln >= MSG_HEAD:
                     if cid in ids:
                         add((time_at(buf, at + 15)[0], buf[at + 9 + MSG_HEAD:e]))
+                    elif cid in end_ids:
+                        end_marker(buf[at + 9 + MSG_HEAD:e])
                     elif cid not in seen:
                         raise NotPlain("a message of a channel not defined before it")
                 elif op == OP_MESSAGE or op == OP_CHANNEL or op == OP_SCHEMA:
@@ -620,7 +691,12 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
         at = len(MAGIC)
         data_end = False
         top = struct.Struct("<BQ").unpack_from
-        while at + 9 <= size:  # else: cut at the end; iter_mcap reads up to there too
+        cut = None  # why the walk stopped before the footer (iter_mcap's words)
+        while True:
+            if at + 9 > size:  # cut at the end; iter_mcap reads up to there too
+                cut = ("the summary section at the end is cut (all data was read)" if data_end
+                       else "no end of data" if at == size else "a record cut short")
+                break
             op, end = top(data, at)
             end += at + 9
             if op == OP_MESSAGE_INDEX and end <= size:
@@ -630,8 +706,10 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
                          or (op == OP_DATA_END and end - at - 9 != 4))
             if op not in known or end > size or misplaced:
                 if data_end:
-                    break  # a cut or damaged summary: all data was read
+                    cut = "the summary section at the end is cut or damaged (all data was read)"
+                    break
                 if op in known and end > size and not good_chunk_after(at):
+                    cut = "a chunk cut short" if op == OP_CHUNK else "a record cut short"
                     break  # the last record cut short: nothing after it
                 return exact()
             if op == OP_CHUNK:
@@ -642,6 +720,8 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
                 if data_end and op == OP_MESSAGE:
                     return exact()
                 record(data, op, at + 9, end)
+            elif op == OP_METADATA:
+                metadata(at + 9, end)
             elif op == OP_DATA_END:
                 data_end = True
             elif op == OP_FOOTER:
@@ -649,4 +729,6 @@ def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes
             at = end
     except Exception:  # noqa: BLE001 - NotPlain, struct.error, a decompressor's error: iter_mcap decides
         return exact()
-    return out, (schema[0] if schema else None)
+    raw.schema = schema[0] if schema else None
+    raw.truncation = cut or ""
+    return raw

@@ -46,9 +46,24 @@ class Verdict:
     decisions: list = field(default_factory=list)  # what-if: (round, expected, got) of decisions
     skipped: int = 0             # rounds not replayable (part of their records lost)
     whatif: dict = field(default_factory=dict)
+    incomplete: list = field(default_factory=list)  # why the log (so the verdict) is not whole
+
+    @property
+    def complete(self) -> bool:
+        """The whole log replayed: a verdict about the whole recording."""
+        return not self.incomplete
+
+    @property
+    def verdict(self) -> str:
+        """"diverges" (what-if: "differs"), else "incomplete" when the log
+        is not whole (identical as far as it goes), else "identical"."""
+        if not self.identical:
+            return "differs" if self.whatif else "diverges"
+        return "identical" if self.complete else "incomplete"
 
     def to_dict(self) -> dict:
         d = {"robot": self.robot, "file": self.path, "rounds": self.rounds, "identical": self.identical,
+             "complete": self.complete, "verdict": self.verdict, "incomplete": list(self.incomplete),
              "first_round": self.first_round, "last_round": self.last_round, "skipped": self.skipped}
         if self.first_divergence is not None:
             dv = self.first_divergence
@@ -188,6 +203,9 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     check_firmware(tape)
     if start is not None and stop is not None and stop < start:
         raise TripatrolError(f"--to {stop} is before --from {start}")
+    if tape.rounds and start is not None and start > tape.rounds[-1].round:
+        raise TripatrolError(f"{tape.path}: --from {start} is past the end of robot {tape.robot}'s "
+                             f"log (its rounds are {tape.rounds[0].round}..{tape.rounds[-1].round})")
     snap = tape.snapshot_at(start)
     node = _node_from(tape, snap.data)
     whatif = _configure(node, policy, settings or {})
@@ -203,6 +221,7 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     take, ptr, buf, outbox = lib.tp_logger_pop, box.ptr, ffi.new("uint8_t[]", cap), ffi.new("tp_outbox *")
     step, OUTPUT, EVENT = lib.tp_replay_round, int(lib.TP_LOG_OUTPUT), int(lib.TP_LOG_EVENT)
     events_logged, tail = tape.events_logged, HDR - 1
+    stopped_at = None
     for r in tape.rounds[snap.index:]:
         if stop is not None and r.round > stop:
             break
@@ -210,6 +229,7 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
             # a round of which a part was lost cannot be fed: the node's
             # state after it is unknown, so the replay ends there
             verdict.skipped += 1
+            stopped_at = r.round
             break
         msgs = r.msgs
         if step(node, ptr, msgs, len(msgs), 1 if r.moved else 0, outbox) != 0:
@@ -255,6 +275,15 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
         history.append(r)
         if len(history) > CONTEXT_ROUNDS:
             del history[0]
+    verdict.incomplete = list(tape.incomplete)
+    if verdict.skipped:
+        verdict.incomplete.append(f"the replay stopped at round {stopped_at}: part of its records were lost")
+    if verdict.rounds == 0:
+        if start is not None or stop is not None:
+            raise TripatrolError(f"{tape.path}: robot {tape.robot} has no replayable round in "
+                                 f"--from/--to (its snapshot is at round {snap.round}, its last round "
+                                 f"{tape.rounds[-1].round if tape.rounds else '-'})")
+        verdict.incomplete.append("no round after its first snapshot to replay")
     return verdict
 
 

@@ -32,6 +32,9 @@ if TYPE_CHECKING:
     from ..logs.mcapio import LogFile
 
 HDR = int(lib.TP_LOG_HDR_LEN)
+#: the metadata record a recorder writes to say which run a file is of
+#: (tripatrol.sim.record.run_metadata)
+RUN_METADATA = "tripatrol.run"
 
 
 @dataclass
@@ -62,6 +65,12 @@ class Tape:
     events_logged: bool              # the recording holds EVENT records
     gaps: int                        # records lost inside the black box (sequence gaps)
     broken_snapshots: int            # snapshots missing a part
+    incomplete: list = field(default_factory=list)  # why the robot's log is not whole (logs.analyze.why_incomplete)
+    run: Optional[dict] = None       # the recording's run (its "tripatrol.run" metadata), if it says one
+
+    @property
+    def complete(self) -> bool:
+        return not self.incomplete
 
     def snapshot_at(self, round_: Optional[int]) -> Snapshot:
         """The last complete snapshot taken at or before round_ (the first
@@ -170,8 +179,15 @@ def read_tape(log, robot: Optional[int] = None) -> Tape:
     for r in rounds:
         if r.output is None:
             r.complete = False
+    from ..logs.analyze import why_incomplete
+    from ..logs.capture import lost_per_robot
+    incomplete = why_incomplete(
+        truncation=log.truncation if log.truncated else "", damaged=len(log.damaged),
+        lost=lost_per_robot(log.book, log.ends).get(robot, 0), robots=[robot], ends=log.ends,
+        end=log.summary.get("end"))
     return Tape(robot=robot, path=log.path, rounds=rounds, snapshots=snapshots, hello=hello,
-                events_logged=events_logged, gaps=gaps, broken_snapshots=broken)
+                events_logged=events_logged, gaps=gaps, broken_snapshots=broken, incomplete=incomplete,
+                run=log.metadata.get(RUN_METADATA))
 
 
 # ---- the fast way: raw records --------------------------------------------------------
@@ -243,11 +259,25 @@ class RecordLog:
     records as (log time, bytes), in file order, with the protocol they
     are decoded by (this host's)."""
 
-    def __init__(self, path: str, raw: list, proto):
+    def __init__(self, path: str, raw: list, proto, info=None):
+        from ..logs.mcapio import RawLog
         self.path = path
         self.raw = raw
         self.proto = proto
+        self.info = info if info is not None else RawLog(path, raw, None)
         self._robots: Optional[list[int]] = None
+
+    @property
+    def run(self) -> Optional[dict]:
+        return self.info.metadata.get(RUN_METADATA)
+
+    def incomplete(self, robot: int, records: int, lost: int) -> list[str]:
+        """Why robot's part of the file is not whole (why_incomplete)."""
+        from ..logs.analyze import why_incomplete
+        i = self.info
+        lost = max(lost, i.ends.get(robot, records) - records)
+        return why_incomplete(truncation=i.truncation, damaged=i.damaged, lost=lost, robots=[robot],
+                              ends=i.ends, end=i.metadata.get("tripatrol.summary", {}).get("end"))
 
     def robots_in(self) -> list[int]:
         """robots_in: the robots of a good INPUT record."""
@@ -276,10 +306,11 @@ def read_records(path) -> "RecordLog | LogFile":
     the file was written with another protocol description than this
     host's, the file read by read_log (decoded by the description it
     carries).  Either goes to robots_in and read_tape."""
-    from ..logs.mcapio import read_log, read_raw_records
+    from ..logs.mcapio import read_log, read_raw
     path = os.fspath(path)
     lay = _layout()
-    raw, schema = read_raw_records(path)
+    info = read_raw(path)
+    raw, schema = info.records, info.schema
     if schema is not None and schema != lay.records_json:
         try:
             same = json.loads(schema) == lay.proto.docs[lay.proto.file]
@@ -287,7 +318,7 @@ def read_records(path) -> "RecordLog | LogFile":
             same = False
         if not same:
             return read_log(path)
-    return RecordLog(path, raw, lay.proto)
+    return RecordLog(path, raw, lay.proto, info)
 
 
 def _tape_of(log: RecordLog, robot: int) -> Tape:
@@ -319,6 +350,8 @@ def _tape_of(log: RecordLog, robot: int) -> Tape:
     snap: Optional[dict] = None
     next_seq = None      # the sequence number after the last good record's
     last16 = rnd = None
+    records = lost = 0   # the robot's records in the file; those its sequence numbers say are missing
+    book_seq = None
     for t, raw in log.raw:
         # a record whose header says another robot is not this robot's, good
         # or not (a decoded header is the raw one, when there is one)
@@ -327,6 +360,12 @@ def _tape_of(log: RecordLog, robot: int) -> Tape:
         rid, r16, seq = pick(header(raw, 0))
         if rid != robot:
             continue
+        # counted as RobotBook counts them: every record with a header
+        if book_seq is not None and seq != book_seq:
+            gap = (seq - book_seq) & 0xFF
+            lost += gap if gap <= 200 else 0  # far back: a repeat or a reboot, not 200+ losses
+        book_seq = (seq + 1) & 0xFF
+        records += 1
         if decode(raw, len(raw), rec) != ok_status:
             d = proto.decode(raw)
             if d.robot is None or d.round is None:
@@ -397,4 +436,5 @@ def _tape_of(log: RecordLog, robot: int) -> Tape:
             r.complete = False
     hello = proto.decode(hello_raw).values if hello_raw is not None else None
     return Tape(robot=robot, path=log.path, rounds=rounds, snapshots=snapshots, hello=hello,
-                events_logged=events_logged, gaps=gaps, broken_snapshots=broken)
+                events_logged=events_logged, gaps=gaps, broken_snapshots=broken,
+                incomplete=log.incomplete(robot, records, lost), run=log.run)

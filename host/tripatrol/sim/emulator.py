@@ -311,7 +311,7 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                  qemu_timeout: float | None = None, qemu_shadow: bool = True,
                  qemu_image: str | None = None, record: str | None = None,
                  record_robots: Sequence[int] | None = None,
-                 snap_period: int | None = None) -> EmuResult:
+                 snap_period: int | None = None, record_force: bool = False) -> EmuResult:
     """Run the swarm (see the module docstring for the contract).
 
     log_streams: "ROBOT=TARGET" texts (or parsed (robot, target) pairs): the
@@ -334,7 +334,9 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
         every robot) gets its firmware logger with the black box on and
         writes DIR/robot-ID.mcap, the files a lab capture writes
         (tripatrol.sim.record); snap_period: rounds between its snapshots.
-        One round per C call.
+        One round per C call.  A directory that holds recordings already is
+        refused unless record_force (then they are deleted first); each
+        file says which run it is of (record.run_metadata).
     """
     policy_id(policy)
     n = env.n
@@ -388,10 +390,11 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                 swarm.start()
             streams = _LogStreams(world, log_streams, round_ms, announce, wait_timeout, swarm)
             if record is not None:
-                from .record import Recorders
+                from .record import Recorders, run_metadata
                 recorders = Recorders(world, record, record_robots, round_ms=round_ms,
                                       snap_period=snap_period, streamed=set(streams.records),
-                                      source=f"{env.name} {policy} seed {seed}", swarm=swarm)
+                                      source=f"{env.name} {policy} seed {seed}", swarm=swarm,
+                                      force=record_force, run=run_metadata(env, policy, seed))
             pace = _Pacer(round_ms) if realtime else None
             res = _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds,
                        events, (a, b), sample_every, progress, slots, recorders)

@@ -17,6 +17,12 @@ TP_LOG_DEFAULT_SNAP_PERIOD rounds (SET_LOG does not carry a period).
 
 Time in the files is emulated: round k of the world is at k * round_ms
 after the start of the recording.
+
+Each file says which run it is of (``run_metadata``: the "tripatrol.run"
+metadata record), and a directory that holds recordings already is refused
+unless told to replace them (``claim_dir``): a run recorded into another's
+directory would otherwise mix with it, and `replay DIR` rebuild one
+experiment from two.
 """
 from __future__ import annotations
 
@@ -26,6 +32,51 @@ import time
 from .._core import ffi, lib
 from ..errors import TripatrolError
 from .world import ROLE_MAPPING, ROLE_PATROLLER
+
+
+def run_metadata(env, policy: str, seed: int, proto=None) -> dict:
+    """What says which run a recording is of, written into each of its
+    files (the "tripatrol.run" metadata): an id new for each run, the
+    environment (its name, its digest: tripatrol.env.model.Env.digest, and
+    its triangles), the policy and seed, and the protocol hash.  `replay
+    DIR` refuses files of two runs, and `replay --env E` a run of another
+    environment."""
+    import uuid
+    from ..protocol import get
+    proto = proto or get()
+    return {"run": uuid.uuid4().hex, "env": env.name or "", "env_digest": env.digest(),
+            "triangles": env.n, "policy": policy, "seed": seed,
+            "protocol_hash": f"0x{proto.hash:08X}"}
+
+
+def recordings_in(where) -> list[str]:
+    """The log files (.mcap) a directory holds: what `replay DIR` would read."""
+    try:
+        return sorted(f for f in os.listdir(where) if f.endswith(".mcap"))
+    except FileNotFoundError:
+        return []
+    except NotADirectoryError:
+        raise TripatrolError(f"--record {where}: not a directory") from None
+    except OSError as e:
+        raise TripatrolError(f"--record {where}: cannot read it ({e.strerror or e})") from None
+
+
+def claim_dir(where, force: bool = False, remove: bool = False) -> None:
+    """Refuse to record into a directory that holds recordings already
+    (a run recorded there would mix with them, and its files replace some
+    of theirs), unless `force`; with `remove` (and force), delete them."""
+    old = recordings_in(where)
+    if old and not force:
+        shown = ", ".join(old[:3]) + (f" and {len(old) - 3} more" if len(old) > 3 else "")
+        raise TripatrolError(f"--record {where} holds {len(old)} recording(s) already ({shown}): a run "
+                             "recorded there would mix with them; give another DIR, or --force to "
+                             "replace them")
+    if old and remove:
+        for f in old:
+            try:
+                os.unlink(os.path.join(where, f))
+            except OSError as e:
+                raise TripatrolError(f"--record {where}: cannot remove {f} ({e.strerror or e})") from None
 
 
 def parse_robot_ids(text: str) -> list[int]:
@@ -54,11 +105,13 @@ class Recorders:
     """The recorded robots of one emulated run (none when ``where`` is None)."""
 
     def __init__(self, world, where, robots=None, *, round_ms: float = 500.0, snap_period=None,
-                 source: str = "", streamed=(), swarm=None):
+                 source: str = "", streamed=(), swarm=None, force: bool = False,
+                 run: dict | None = None):
         from ..logs.robotlog import RobotLogger
         from ..protocol import load
 
         self.world, self.live = world, []
+        self.run = run
         self.qemu: list[_QemuRecord] = []
         self.sent: dict[int, int] = {}
         if where is None:
@@ -74,24 +127,28 @@ class Recorders:
                                          f"whose image takes a snapshot every {period} rounds (its "
                                          "logger's default: SET_LOG carries no period); record it "
                                          "without --snap-period, or leave it out of --record-robots")
+        for rid in ids:  # every robot checked before a file is touched
+            i = index.get(int(rid))
+            if i is None or i >= total:
+                pats = [int(world.ids[k]) for k in range(world.n_map, total)]
+                raise TripatrolError(f"--record-robots: no robot has id {rid} "
+                                     f"(mapping robots are 0..{world.n_map - 1}, patrollers "
+                                     + (", ".join(map(str, pats)) if pats else "none") + ")")
+            if int(rid) in streamed:
+                raise TripatrolError(f"robot {rid} is both streamed (--log-stream) and recorded "
+                                     "(--record): its one logger can feed one of them")
+        claim_dir(where, force)
         try:
             os.makedirs(where, exist_ok=True)
         except OSError as e:
             raise TripatrolError(f"--record: cannot make the directory {where}: {e.strerror or e}") from None
+        claim_dir(where, force, remove=True)
         self.proto = load()
         self.round_ns = int(float(round_ms) * 1e6)
         self.t0 = time.time_ns()
         try:
             for rid in ids:
-                i = index.get(int(rid))
-                if i is None or i >= total:
-                    pats = [int(world.ids[k]) for k in range(world.n_map, total)]
-                    raise TripatrolError(f"--record-robots: no robot has id {rid} "
-                                         f"(mapping robots are 0..{world.n_map - 1}, patrollers "
-                                         + (", ".join(map(str, pats)) if pats else "none") + ")")
-                if int(rid) in streamed:
-                    raise TripatrolError(f"robot {rid} is both streamed (--log-stream) and recorded "
-                                         "(--record): its one logger can feed one of them")
+                i = index[int(rid)]
                 role = ROLE_PATROLLER if i >= world.n_map else ROLE_MAPPING
                 if swarm is not None and i in swarm.bots:
                     self._qemu(int(rid), i, swarm.bots[i], where, source)
@@ -115,7 +172,7 @@ class Recorders:
         from ..logs.mcapio import LogWriter
         path = os.path.join(where, f"robot-{rid}.mcap")
         writer = LogWriter(path, self.proto, (what or f"emulator robot {rid}") + (f" ({source})" if source else ""),
-                           extra=extra or {"robot": rid, "emulated": "yes"})
+                           extra=extra or {"robot": rid, "emulated": "yes"}, run=self.run)
         return Capture(writer, self.proto)
 
     def _qemu(self, rid, i, bot, where, source):

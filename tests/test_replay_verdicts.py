@@ -1,0 +1,210 @@
+"""No clean verdict from an incomplete input, no verdict from a mix.
+
+Every command that reports a verdict on a log is given an incomplete one
+(cut at many places, records dropped, no end of stream) and must not give
+the clean verdict: `replay FILE` and `replay DIR` exit 3 ("identical as far
+as the log goes"), say so on stderr and in --json, and DIR's last line does
+not read as a clean one; `log stats` says "complete no" and neither it nor
+`log show` crashes.  A directory that mixes two runs' recordings, or
+--env of another environment, is refused in one line naming them; so are
+--from past the end and a reversed --window."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import pytest
+
+from tripatrol.cli import main
+from tripatrol.link.framing import encode_frame
+from tripatrol.logs.capture import Capture
+from tripatrol.logs.mcapio import LogWriter, read_log
+from tripatrol.protocol import load
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RUN = os.path.join(HERE, "replay", "hardware16-lfv-e")
+FILE = os.path.join(RUN, "robot-3.mcap")
+OTHER_RUN = os.path.join(HERE, "replay", "hardware16-random-kill")
+
+
+def _run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _one_error(rc, err, *words):
+    assert rc == 2, (rc, err)
+    lines = [x for x in err.splitlines() if x.startswith("tripatrol: error: ")]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for w in words:
+        assert w in lines[0], (w, err)
+
+
+def _cuts(size: int) -> list:
+    return sorted({size * k // 23 for k in range(1, 23)} | {size - 1, size - 50, size - 300})
+
+
+@pytest.mark.parametrize("at", _cuts(os.path.getsize(FILE)))
+def test_replay_of_a_cut_file_is_never_a_clean_verdict(tmp_path, capsys, at):
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(open(FILE, "rb").read()[:at])
+    rc, out, err = _run(capsys, "replay", str(cut), "--json")
+    assert rc in (2, 3), (rc, out, err)  # too short for a snapshot: an error; else incomplete
+    assert "Traceback" not in err
+    if rc == 3:
+        d = json.loads(out)
+        assert d["complete"] is False and d["verdict"] == "incomplete" and d["incomplete"]
+        assert "incomplete" in err and "the file ends early" in err
+        rc, out, err = _run(capsys, "replay", str(cut))
+        assert rc == 3 and "INCOMPLETE" in out and "identical (" in out
+    # log stats agrees, and neither it nor show crashes
+    rc, out, err = _run(capsys, "log", "stats", str(cut), "--json")
+    assert rc == 0 and json.loads(out)["complete"] is False, err
+    rc, out, err = _run(capsys, "log", "stats", str(cut))
+    assert rc == 0 and "complete       no" in out and "Traceback" not in err
+    assert _run(capsys, "log", "show", str(cut))[0] == 0
+
+
+def _rewrite(dst, change=lambda k, raw: raw, end=True):
+    """FILE's records into dst, each through change(k, raw) (None: dropped);
+    with `end`, the stream's end marker too (as the recorder writes it)."""
+    proto = load()
+    log = read_log(FILE)
+    cap = Capture(LogWriter(str(dst), proto, "test rewrite"), proto)
+    for k, rec in enumerate(log.records):
+        raw = change(k, rec.raw)
+        if raw is not None:
+            cap.feed_bytes(encode_frame(raw), rec.t)
+    if end:
+        from tripatrol.logs.records import end_marker
+        last = log.records[-1]
+        cap.feed_bytes(encode_frame(end_marker(proto, 3, last.round16, (last.seq + 1) & 0xFF,
+                                               log.ends[3])), last.t)
+    cap.finish("closed by the other end" if end else "stopped")
+
+
+def test_the_rewrite_itself_is_clean(tmp_path, capsys):
+    _rewrite(tmp_path / "same.mcap")
+    rc, out, err = _run(capsys, "replay", str(tmp_path / "same.mcap"))
+    assert rc == 0 and err == "" and "INCOMPLETE" not in out
+
+
+@pytest.mark.parametrize("what, change, end, says", [
+    ("records dropped", lambda k, raw: None if k in (5, 300, 301) else raw, True, "records lost"),
+    ("the tail dropped", lambda k, raw: raw if k < 400 else None, True, "records lost"),
+    ("no end of stream", lambda k, raw: raw, False, "the end of the stream was not seen"),
+])
+def test_replay_of_an_incomplete_log_exits_3(tmp_path, capsys, what, change, end, says):
+    p = tmp_path / "r.mcap"
+    _rewrite(p, change, end)
+    rc, out, err = _run(capsys, "replay", str(p), "--json")
+    d = json.loads(out)
+    assert rc in (1, 3) and d["complete"] is False and says in " ".join(d["incomplete"]), (what, d)
+    assert rc == 1 or (d["verdict"] == "incomplete" and says in err)
+    rc2, out, _ = _run(capsys, "log", "stats", str(p), "--json")
+    assert json.loads(out)["complete"] is False
+
+
+def test_replay_dir_with_an_incomplete_file(tmp_path, capsys):
+    d = tmp_path / "run"
+    shutil.copytree(RUN, d)
+    data = (d / "robot-2.mcap").read_bytes()
+    (d / "robot-2.mcap").write_bytes(data[:len(data) * 2 // 3])
+    rc, out, err = _run(capsys, "replay", str(d))
+    last = [x for x in out.splitlines() if "robots identical" in x]
+    assert rc == 3 and len(last) == 1
+    assert "INCOMPLETE (robot 2)" in last[0] and "no verdict on the whole recording" in last[0]
+    assert "robot-2.mcap: robot 2's log is incomplete" in err
+    assert "rebuilt from incomplete logs (robot 2)" in out
+    rc, out, err = _run(capsys, "replay", str(d), "--json")
+    j = json.loads(out)
+    assert rc == 3 and j["verdict"] == "incomplete" and j["identical"] is False and j["complete"] is False
+    assert [r["robot"] for r in j["robots"] if not r["complete"]] == [2]
+    # whole again: clean
+    shutil.copy(os.path.join(RUN, "robot-2.mcap"), d / "robot-2.mcap")
+    rc, out, err = _run(capsys, "replay", str(d), "--json")
+    assert rc == 0 and json.loads(out)["verdict"] == "identical" and json.loads(out)["run"]["env"] == "hardware16"
+
+
+# ---- which run ------------------------------------------------------------------------------------
+def test_every_recording_says_its_run(capsys):
+    runs = [read_log(os.path.join(RUN, f)).metadata["tripatrol.run"] for f in sorted(os.listdir(RUN))]
+    assert len({r["run"] for r in runs}) == 1 and len(runs[0]["run"]) == 32
+    from tripatrol.env import resolve
+    assert {r["env"] for r in runs} == {"hardware16"}
+    assert {r["env_digest"] for r in runs} == {resolve("hardware16").digest()}
+    assert {r["protocol_hash"] for r in runs} == {f"0x{load().hash:08X}"}
+    other = read_log(os.path.join(OTHER_RUN, "robot-4.mcap")).metadata["tripatrol.run"]
+    assert other["run"] != runs[0]["run"] and other["policy"] == "random"
+
+
+def test_a_directory_mixing_two_runs_is_refused(tmp_path, capsys):
+    d = tmp_path / "mixed"
+    shutil.copytree(RUN, d)
+    shutil.copy(os.path.join(OTHER_RUN, "robot-4.mcap"), d / "robot-4.mcap")
+    rc, out, err = _run(capsys, "replay", str(d))
+    _one_error(rc, err, "mixes the recordings of 2 runs", "lfv-e seed 1", "random seed 3", "robot-4.mcap")
+    assert "identical" not in out
+    # a file that says no run among files that say one is a mix too
+    os.unlink(d / "robot-4.mcap")
+    _rewrite(d / "robot-9.mcap")
+    rc, out, err = _run(capsys, "replay", str(d), "--json")
+    _one_error(rc, err, "2 runs", "no run id")
+
+
+def test_sim_record_twice_into_one_directory_cannot_mix(tmp_path, capsys):
+    d = tmp_path / "rec"
+    base = ["sim", "--emulate", "--env", "hardware16", "--robots", "1", "--rounds", "40", "--move-rounds", "2",
+            "--record", str(d)]
+    assert _run(capsys, *base, "--policy", "lfv-e", "--record-robots", "2,65534")[0] == 0
+    rc, _, err = _run(capsys, *base, "--policy", "random", "--record-robots", "3")
+    _one_error(rc, err, "holds 2 recording(s)", "--force")
+    assert _run(capsys, *base, "--policy", "random", "--record-robots", "3", "--force")[0] == 0
+    assert sorted(os.listdir(d)) == ["robot-3.mcap"]
+    rc, out, err = _run(capsys, "replay", str(d))
+    assert rc == 0, err
+
+
+def test_replay_env_of_another_environment_is_refused(capsys):
+    rc, out, err = _run(capsys, "replay", RUN, "--env", "paper193")
+    _one_error(rc, err, "recorded on hardware16", "not on --env paper193", "wrong region")
+    rc, out, err = _run(capsys, "replay", RUN, "--env", "hardware16")
+    assert rc == 0, err
+
+
+def test_files_that_say_no_run_are_replayed_with_a_warning(tmp_path, capsys):
+    d = tmp_path / "old"
+    d.mkdir()
+    _rewrite(d / "robot-3.mcap")
+    rc, out, err = _run(capsys, "replay", str(d))
+    assert rc == 0 and "do not say which run" in err
+
+
+# ---- arguments that ask for nothing ----------------------------------------------------------------
+def test_from_past_the_end_and_to_before_the_snapshot(capsys):
+    rc, out, err = _run(capsys, "replay", FILE, "--from", "100000")
+    _one_error(rc, err, "--from 100000 is past the end", "0..211")
+    assert "identical" not in out
+    rc, out, err = _run(capsys, "replay", FILE, "--from", "210", "--to", "210")
+    assert rc == 0 and "replayed 1 rounds" in out
+
+
+@pytest.mark.parametrize("argv", [
+    ["replay", RUN, "--window", "5:1"], ["replay", RUN, "--window", "5:5"], ["replay", RUN, "--window=-3:4"],
+    ["sim", "--env", "hardware16", "--policy", "lfv-e", "--robots", "1", "--steps", "9", "--window", "5:1"],
+    ["sim", "--env", "hardware16", "--policy", "lfv-e", "--robots", "1", "--steps", "9", "--window", "5:5"],
+])
+def test_an_empty_or_reversed_window_is_refused_by_every_command(capsys, argv):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1 and "--window" in err and ("A < B" in err or "A >= 0" in err)
+
+
+def test_replay_help_documents_the_exit_statuses(capsys):
+    with pytest.raises(SystemExit):
+        main(["replay", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "exit status: 0" in out and "1 a robot diverges" in out and "3 identical as far as the logs go" in out
