@@ -57,8 +57,9 @@ def tcp_cluster(tmp_path_factory):
     d = tmp_path_factory.mktemp("dask")
     info = d / "scheduler.json"
     log = open(d / "dask.log", "w")
+    # every port on loopback: --no-dashboard alone still serves HTTP on 0.0.0.0
     procs = [_start([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                     "--scheduler-file", str(info)], log)]
+                     "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(info)], log)]
     try:
         deadline = time.monotonic() + 60
         while not info.exists() and time.monotonic() < deadline:
@@ -66,7 +67,7 @@ def tcp_cluster(tmp_path_factory):
         address = json.loads(info.read_text())["address"]
         for _ in range(2):
             procs.append(_start([DASK, "worker", address, "--nthreads", "1", "--no-dashboard",
-                                 "--host", "127.0.0.1"], log))
+                                 "--dashboard-address", "127.0.0.1:0", "--host", "127.0.0.1"], log))
         from distributed import Client
         with Client(address, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)

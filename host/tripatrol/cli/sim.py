@@ -16,6 +16,9 @@ from ._output import print_fields, print_json, print_table
 DEFAULT_SPEED = 0.05
 #: seconds `--log-stream` waits for its readers (sim/emulator.py LOG_WAIT_SECONDS)
 LOG_WAIT_SECONDS = 30.0
+#: progress on stderr once a run has lasted PROGRESS_DELAY seconds: a bar on
+#: a terminal, elsewhere a line every PROGRESS_EVERY seconds
+PROGRESS_DELAY, PROGRESS_EVERY = 2.0, 60.0
 
 
 def register(sub) -> None:
@@ -36,7 +39,8 @@ def register(sub) -> None:
                      help="R robots spread over the vertex ids: robot i starts on floor(i*n/R) "
                           "(at most one robot per vertex: R <= n)")
     p.add_argument("--steps", type=_args.positive_int, metavar="N",
-                   help="steps to run (kernel; one move a step)")
+                   help="steps to run (kernel; one move a step; at most 4e12 robot steps, "
+                        "steps x robots, refused beyond with the largest N that fits)")
     p.add_argument("--rounds", type=_args.positive_int, metavar="N",
                    help="rounds to run (--emulate; refused beyond what the arrival log and "
                         "the running time allow, with the largest N that fits)")
@@ -137,7 +141,7 @@ def run(args) -> int:
     trace_file = _open_trace(args.trace, args.force) if args.trace else None
     from ..progress import ProgressBar
     bar = ProgressBar(args.steps, f"{graph.name or 'graph'} {args.policy}", unit="steps",
-                      enabled=None if not args.json or sys.stdout.isatty() else False)
+                      delay=PROGRESS_DELAY, every=PROGRESS_EVERY)
 
     def write_rows(t0, rows):
         lines = [json.dumps({"t": t0 + i, "positions": row}) for i, row in enumerate(rows.tolist())]
@@ -200,8 +204,8 @@ def run_emulate(args) -> int:
     if args.trace:
         from ..outputs import check
         check(args.trace, args.force, "--trace")
-    bar = ProgressBar(args.rounds, f"{env.name} {args.policy}",
-                      enabled=None if not args.json or sys.stdout.isatty() else False)
+    bar = ProgressBar(args.rounds, f"{env.name} {args.policy}", unit="rounds", delay=PROGRESS_DELAY,
+                      every=PROGRESS_EVERY)
     try:
         result = run_emulated(env, args.policy, starts=args.starts, robots=args.robots,
                               rounds=args.rounds, seed=args.seed, move_rounds=args.move_rounds,

@@ -13,6 +13,8 @@ USAGE = ("tripatrol sweep SPEC -o RESULTS [--scheduler S] [--resume]\n"
          "       tripatrol sweep plot RESULTS --x COL --y COL [--hue COL] [--facet COL] "
          "[--where KEY=V[,V...]] [--spread std|minmax] -o FILE")
 PLOT_ONLY = ("x", "y", "hue", "facet", "where", "spread")
+#: seconds between the lines that show a sweep runs while no cell finishes
+KEEPALIVE = 60.0
 DESCRIPTION = "\n\n".join(textwrap.fill(para, 78) for para in (
     "tripatrol sweep SPEC -o RESULTS runs every cell of the grid a TOML SPEC describes (axes: mode, "
     "env, policy, robots, steps or rounds, window, seeds and the emulator's move_rounds, speed, loss, "
@@ -40,7 +42,8 @@ def add_scheduler(p) -> None:
     from ..sweep.engine import SCHEDULERS
     p.add_argument("--scheduler", type=scheduler, metavar="S",
                    help=f"where the runs go: {SCHEDULERS}. local (the default) starts a dask LocalCluster "
-                        "of one worker process per CPU, local:N of N; serial runs them in this process; "
+                        "of one worker process per CPU, local:N of N (at most 4 per CPU, within the "
+                        "open-files limit); serial runs them in this process; "
                         "tcp://HOST:PORT is a running dask scheduler (`dask scheduler`, dask-jobqueue) "
                         "whose workers have this tripatrol installed")
 
@@ -123,7 +126,8 @@ def run_sweep(args) -> int:
         if todo:
             bar = ProgressBar(len(todo), "sweep", delay=0.0, unit="cells", lines=True, line_every=0.1)
             try:
-                with engine.open_pool(sched) as pool:
+                with engine.open_pool(sched) as pool, \
+                        bar.keepalive(KEEPALIVE, lambda: f"{failed} failed, {pool.running} running"):
                     for params, res in run_grid(pool, todo):
                         row = dict(params, **res)
                         out.add(row)

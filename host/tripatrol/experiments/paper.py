@@ -106,7 +106,7 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
     if command is None:
         command = "tripatrol experiment paper -o " + outdir + (" --quick" if quick else "") + \
                   f" --scheduler {sched} --seed {seed}"
-    if not force:
+    if not force and os.path.isdir(outdir):
         for name in PRODUCTS:
             outputs.check(os.path.join(outdir, name), what="the report's")
     try:

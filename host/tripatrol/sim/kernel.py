@@ -24,6 +24,13 @@ TRACE_CHUNK = 65536
 CALL_SECONDS = 0.1
 #: most samples of the idleness series kept in memory (8 bytes each)
 MAX_SERIES = 1 << 27
+#: most robot steps (steps x robots) a run may take: about half a day at
+#: the kernel's hundred million robot steps a second (docs/BENCHMARKS.md),
+#: as the emulator bounds its own (sim.emulator.MAX_ROBOT_STEPS)
+MAX_ROBOT_STEPS = 4 * 10 ** 12
+#: most positions (steps x robots) a streamed trace may write: about
+#: 10 GB of JSON lines
+MAX_TRACE_POSITIONS = 2 * 10 ** 9
 
 
 def spread_starts(n: int, robots: int) -> list[int]:
@@ -32,6 +39,10 @@ def spread_starts(n: int, robots: int) -> list[int]:
     if robots < 1:
         raise TripatrolError(f"the number of robots must be at least 1 (got {robots})")
     return [(i * n) // robots for i in range(robots)]
+
+
+#: the plural of the places a run starts on
+PLURAL = {"vertex": "vertices", "triangle": "triangles"}
 
 
 def check_run(n: int, starts, robots, length, window, *, thing: str, unit: str):
@@ -47,7 +58,7 @@ def check_run(n: int, starts, robots, length, window, *, thing: str, unit: str):
         if int(robots) > n:
             # (spread over more robots than places would stack them; and a
             # typo of a huge count would only fill memory)
-            raise TripatrolError(f"{robots} robots cannot be spread over {n} start {thing}s: "
+            raise TripatrolError(f"{robots} robots cannot be spread over {n} start {PLURAL.get(thing, thing + 's')}: "
                                  f"at most one robot per {thing} ({n}); give the starts (spread_starts) to stack them")
         starts = spread_starts(n, int(robots))
     starts = [int(s) for s in starts]
@@ -60,6 +71,22 @@ def check_run(n: int, starts, robots, length, window, *, thing: str, unit: str):
     if not 0 <= a <= b <= length:
         raise TripatrolError(f"window ({a}, {b}] is outside the run: need 0 <= a <= b <= {unit} = {length}")
     return length, starts, (a, b)
+
+
+def check_budget(steps: int, robots: int, trace: bool = False) -> None:
+    """Refuse a kernel run out of all proportion, before it starts: more
+    than MAX_ROBOT_STEPS robot steps, or a trace of more than
+    MAX_TRACE_POSITIONS positions; each one line naming the largest run
+    that fits."""
+    work = int(steps) * int(robots)
+    if work > MAX_ROBOT_STEPS:
+        raise TripatrolError(f"{steps:,} steps of {robots} robot(s) are {work:,} robot steps; at most "
+                             f"{MAX_ROBOT_STEPS:,} (about half a day of running): run at most "
+                             f"{MAX_ROBOT_STEPS // int(robots):,} steps")
+    if trace and (int(steps) + 1) * int(robots) > MAX_TRACE_POSITIONS:
+        raise TripatrolError(f"a trace of {steps:,} steps of {robots} robot(s) writes "
+                             f"{(int(steps) + 1) * int(robots):,} positions; at most {MAX_TRACE_POSITIONS:,} "
+                             f"(about 10 GB): trace at most {MAX_TRACE_POSITIONS // int(robots) - 1:,} steps")
 
 
 def lower_bound(n: int, robots: int) -> int:
@@ -199,6 +226,7 @@ def run_graph(graph: Graph, policy: str, starts: Sequence[int] | None = None,
     n = graph.n
     graph.require_connected()
     steps, starts, (a, b) = check_run(n, starts, robots, steps, window, thing="vertex", unit="steps")
+    check_budget(steps, len(starts), trace=trace or on_positions is not None)
     if sample_every is not None and int(sample_every) < 1:
         raise TripatrolError(f"the sampling interval must be at least 1 step (got {sample_every})")
     t_max = (1 << 63) - 1  # tp_kernel: int64_t steps

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Optional
@@ -30,8 +31,16 @@ from ..errors import TripatrolError
 
 #: seconds to wait for a dask scheduler at tcp://HOST:PORT before giving up
 CONNECT_SECONDS = 5.0
+#: seconds a closed LocalCluster's worker processes get to end
+REAP_SECONDS = 10.0
 #: tasks handed to dask per worker thread, ahead of those running
 AHEAD = 2
+#: a LocalCluster has at most this many worker processes per CPU (a cell
+#: is CPU-bound: more buy nothing but memory and open files)
+WORKERS_PER_CPU = 4
+#: open files a local worker process costs this one (its nanny's pipes,
+#: the scheduler's and client's connections), with room for the rest
+FILES_PER_WORKER, FILES_KEPT = 16, 256
 SCHEDULERS = "serial, local, local:N or tcp://HOST:PORT"
 
 
@@ -76,8 +85,26 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def max_workers() -> tuple[int, str]:
+    """The most local workers this machine takes, and why: WORKERS_PER_CPU
+    per CPU this process may run on, and what the open-files limit leaves."""
+    cpus = default_workers()
+    most, why = WORKERS_PER_CPU * cpus, f"{WORKERS_PER_CPU} per CPU of {cpus}"
+    try:
+        import resource
+        soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+    except (ImportError, OSError, ValueError):  # pragma: no cover - not POSIX
+        soft = -1
+    if soft > 0:
+        files = max(1, (soft - FILES_KEPT) // FILES_PER_WORKER)
+        if files < most:
+            most, why = files, f"the open-files limit {soft} (ulimit -n) leaves room for {files}"
+    return most, why
+
+
 def parse_scheduler(text: str) -> Scheduler:
-    """'serial', 'local' (a worker per CPU), 'local:N' or 'tcp://HOST:PORT'."""
+    """'serial', 'local' (a worker per CPU), 'local:N' (N at most
+    max_workers()) or 'tcp://HOST:PORT'."""
     t = str(text).strip()
     if t == "serial":
         return Scheduler("serial")
@@ -88,6 +115,10 @@ def parse_scheduler(text: str) -> Scheduler:
         if not n.isdigit() or int(n) < 1:
             raise TripatrolError(f"{text!r}: local:N needs a number of workers N >= 1 "
                                  "(serial runs everything in this process)")
+        most, why = max_workers()
+        if int(n) > most:
+            raise TripatrolError(f"{text!r}: at most local:{most} on this machine ({why}); a cluster "
+                                 "of more machines is a tcp:// scheduler")
         return Scheduler("local", int(n))
     if t.startswith("tcp://"):
         host, sep, port = t[len("tcp://"):].rpartition(":")
@@ -175,9 +206,36 @@ class DaskPool:
                 self.running = min(len(pending), threads)
                 yield out
         finally:
+            if sys.exc_info()[0] is not None or pending:
+                # stopped early (Ctrl-C, a caller that gave up): what dask
+                # says about the tasks cancelled now is noise
+                _silence()
             if pending:
                 client.cancel(list(pending))
             self.running = 0
+
+
+def _silence() -> None:
+    """Not even dask's errors: for a pool being torn down early, where
+    "Couldn't gather keys" of a cancelled task is no news."""
+    import logging
+    logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
+
+
+def _reap() -> None:
+    """Wait for this process's worker processes, so that none is left
+    <defunct> once the pool is closed: a LocalCluster's nannies collect an
+    ended worker only when their event loop comes to it, and its close may
+    return before.  (Ending them here first does not help: the nannies
+    start new ones.)"""
+    import multiprocessing
+    children = multiprocessing.active_children()  # (joins those that ended)
+    deadline = time.monotonic() + REAP_SECONDS
+    for p in children:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
 
 
 def _quiet() -> None:
@@ -235,10 +293,14 @@ def open_pool(scheduler) -> Iterator:
         if s.kind == "tcp":
             _check_workers(client, s.address)
         yield DaskPool(client)
+    except BaseException:
+        _silence()  # an interrupted or failed run: dask's shutdown chatter is not the news
+        raise
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+            _reap()
 
 
 def _one_line(e: BaseException) -> str:

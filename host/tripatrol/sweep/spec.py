@@ -9,8 +9,12 @@ its id, ``cell``.
 
 Every value goes through the parser `tripatrol sim` uses for it
 (cli/_args), and every cell through the checks the run itself makes
-(sim.kernel.check_run, the emulator's budget and events), so a bad spec
-fails before any run starts, in one line that names the key or the cell.
+(sim.kernel.check_run and check_budget, the emulator's budget and events),
+so a bad spec fails before any run starts, in one line that names the key
+or the cell.  The grid's size is counted from the axes' lengths before any
+value is parsed or any cell made, and a grid of more than MAX_CELLS cells
+is refused: the grid is held in memory (a dict per cell) and its table
+written whole.
 """
 from __future__ import annotations
 
@@ -31,6 +35,9 @@ EMULATE_ONLY = ("rounds", "move_rounds", "speed", "loss", "burst", "async", "add
 KEYS = ("mode",) + COMMON + KERNEL_ONLY + EMULATE_ONLY
 #: emulator defaults (a cell without loss is lossless, ...)
 EMULATE_DEFAULTS = {"loss": 0.0, "async": False}
+#: the most cells a sweep may have (its grid and its table are held in
+#: memory, a kilobyte or two a cell); split a larger one into several specs
+MAX_CELLS = 100_000
 
 
 @dataclass
@@ -181,16 +188,50 @@ def _axis(key: str, raw, parse) -> list:
     values = raw if isinstance(raw, list) else [raw]
     if not values:
         raise TripatrolError(f"{key}: the list is empty (give at least one value)")
-    out = []
+    out, seen = [], set()
     for v in values:
         if isinstance(v, (list, dict)):
             raise TripatrolError(f"{key}: give a value or a list of values, not "
                                  f"{'a table' if isinstance(v, dict) else 'a list of lists'}")
         p = parse(key, v)
-        if p in out:
+        if p in seen:
             raise TripatrolError(f"{key}: {_toml(v)} is given twice")
+        seen.add(p)
         out.append(p)
     return out
+
+
+def _length(key: str, raw) -> int:
+    """The number of values of an axis, from the TOML value alone (seeds = N
+    is N values): what the grid's size is counted from."""
+    if key == "seeds" and isinstance(raw, int) and not isinstance(raw, bool):
+        return max(raw, 0)
+    return len(raw) if isinstance(raw, list) else 1
+
+
+def count(data: dict) -> int:
+    """The cells the grid of a parsed TOML document has, counted from its
+    axes' lengths alone (no value parsed, no cell made): per mode, the
+    product of the lengths of the axes that mode takes."""
+    modes = data.get("mode", ["kernel"])
+    modes = modes if isinstance(modes, list) else [modes]
+    total = 0
+    for mode in modes:
+        own = KERNEL_ONLY if mode == "kernel" else EMULATE_ONLY if mode == "emulate" else ()
+        n = 1
+        for k, v in data.items():
+            if k in COMMON or k in own:
+                n *= _length(k, v)
+        total += n
+    return total
+
+
+def _check_count(data: dict) -> None:
+    n = count(data)
+    if n > MAX_CELLS:
+        sizes = " x ".join(f"{k} {_length(k, v):,}" for k, v in data.items() if _length(k, v) > 1)
+        raise TripatrolError(f"the grid has {n:,} cells ({sizes}); a sweep has at most {MAX_CELLS:,}: "
+                             "split it into several specs (or fewer values per axis)")
 
 
 # --- the grid -------------------------------------------------------------------------
@@ -209,6 +250,7 @@ def _grid(data: dict) -> list[dict]:
             hint = (" (the axis is seeds: a number or a list)" if k == "seed" else
                     " (a table: every key of a spec is at its top level)" if isinstance(v, dict) else "")
             raise TripatrolError(f"unknown key {k!r}{hint}; the keys are {', '.join(KEYS)}")
+    _check_count(data)  # before any value is parsed or any cell made
     parsers = _parsers()
     axes = {k: _axis(k, v, parsers["seed" if k == "seeds" else k]) for k, v in data.items()}
     if "seed" in axes:
@@ -292,6 +334,9 @@ def _check_run(params: dict, window: tuple, length: int) -> None:
         env.graph.require_connected()
     check_run(env.n, None, params["robots"], length, window, thing="vertex" if kernel else "triangle",
               unit="steps" if kernel else "rounds")
+    if kernel:
+        from ..sim.kernel import check_budget
+        check_budget(length, params["robots"])
     a, b = window
     if a == b:  # (as `tripatrol sim` refuses it)
         raise TripatrolError(f"window {a}:{b} is empty: measure over (A, B] with A < B")
