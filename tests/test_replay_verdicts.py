@@ -208,3 +208,25 @@ def test_replay_help_documents_the_exit_statuses(capsys):
         main(["replay", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "exit status: 0" in out and "1 a robot diverges" in out and "3 identical as far as the logs go" in out
+
+
+def test_an_mcap_of_another_program(tmp_path, capsys):
+    """A valid MCAP file that tripatrol did not write: counted, shown and
+    refused for replay, each without a traceback."""
+    import json as _json
+    from mcap.writer import Writer
+    p = tmp_path / "other.mcap"
+    with open(p, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="another program")
+        cid = w.register_channel("/pose", "json", w.register_schema("pose", "jsonschema", b"{}"))
+        for i in range(10):
+            w.add_message(cid, log_time=i, publish_time=i, data=_json.dumps({"x": i}).encode())
+        w.finish()
+    rc, out, err = _run(capsys, "log", "stats", str(p))
+    assert rc == 0 and "Traceback" not in err and "complete       no" in out and "protocol       -" in out
+    rc, out, err = _run(capsys, "log", "stats", str(p), "--json")
+    assert rc == 0 and json.loads(out)["protocol_hash"] is None and json.loads(out)["complete"] is False
+    assert _run(capsys, "log", "show", str(p))[0] == 0
+    rc, out, err = _run(capsys, "replay", str(p))
+    _one_error(rc, err, "no black-box records")
