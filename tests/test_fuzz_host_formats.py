@@ -61,6 +61,13 @@ def _hex(data: bytes, base: int) -> bytes:
 
 @st.composite
 def hex_files(draw):
+    """(base, body, text): random bytes, or (half the time) an image sealed
+    for a tpboot map, as `image seal -o X.hex` writes it."""
+    from test_image import LM3S, QEMU, image_bytes
+    if draw(st.booleans()):
+        fmap = draw(st.sampled_from([LM3S, QEMU]))
+        body = trailer.seal(image_bytes(fmap, draw(st.integers(0x60, 0x300))), fmap, fmap.run.base, 1)
+        return fmap.run.base, body, _hex(body, fmap.run.base)
     base = draw(st.sampled_from([0, 0x4000, 0x20002000, 0x12340]))
     body = draw(st.binary(min_size=8, max_size=600))
     return base, body, _hex(body, base)
@@ -89,10 +96,15 @@ def test_fuzz_hex_cut_or_changed(f, data):
         k = data.draw(st.integers(0, len(lines)))
         bad = b"".join(lines[:k] + [data.draw(st.binary(max_size=40)) + b"\n"] + lines[k:])
     got = _load(bad, "f.hex")
-    if got is not None and bad.strip() != text.strip():
-        # accepted although changed: only if it still is the same image (a
-        # flipped case of a hex digit, trailing blank lines)
-        assert (got.base, got.data) == (base, body), what
+    if got is None or bad.strip() == text.strip() or (got.base, got.data) == (base, body):
+        return
+    # read as another image: only when a whole record went missing from the
+    # middle (Intel HEX has no count of its records, nor a checksum over
+    # them) or was added; a sealed image then fails its trailer or its map
+    assert what in ("drop a line", "junk line"), what
+    if trailer.parse(body) is not None:
+        from tripatrol.image import info
+        assert not info.describe(got)["fits"], what
 
 
 @FUZZ
@@ -226,10 +238,23 @@ RUNS = {name: sorted(os.path.join(HERE, "replay", name, f) for f in os.listdir(o
         for name in ("hardware16-lfv-e", "hardware16-random-kill")}
 
 
+def _what_replay_reads(path_or_bytes) -> tuple:
+    """A recording's records, end markers, run metadata and whether it was
+    cut: what a replay's verdict rests on."""
+    from tripatrol.logs.mcapio import read_raw
+    try:
+        r = read_raw(path_or_bytes)
+    except TripatrolError as e:
+        return str(e)
+    return r.records, r.ends, r.metadata.get("tripatrol.run"), r.truncated, r.damaged
+
+
 @st.composite
 def recording_dirs(draw):
     """A directory: some files of one run, each kept, cut or with bytes
-    changed; sometimes a file of the other run too."""
+    changed; sometimes a file of the other run too.  `whole`: every file
+    holds what the original holds (a changed byte may fall where nothing
+    a replay reads is: the summary section, a time, a text)."""
     run = draw(st.sampled_from(sorted(RUNS)))
     files = draw(st.lists(st.sampled_from(RUNS[run]), min_size=1, max_size=3, unique=True))
     out, whole = [], True
@@ -244,14 +269,13 @@ def recording_dirs(draw):
                 k = draw(st.integers(0, len(b) - 1))
                 b[k] ^= draw(st.integers(1, 255))
             raw = bytes(b)
-        whole &= how == "keep"
-        out.append((os.path.basename(f), raw))
+        out.append((os.path.basename(f), raw, f))
     mixed = draw(st.integers(0, 4)) == 0
     if mixed:
         other = next(r for r in RUNS if r != run)
         f = draw(st.sampled_from(RUNS[other]))
-        out.append(("other-" + os.path.basename(f), open(f, "rb").read()))
-    return out, whole and not mixed
+        out.append(("other-" + os.path.basename(f), open(f, "rb").read(), f))
+    return out, mixed
 
 
 @settings(FUZZ, max_examples=max(5, FUZZ_EXAMPLES // 3))
@@ -259,12 +283,16 @@ def recording_dirs(draw):
 def test_fuzz_replay_directories(d):
     import contextlib
     from tripatrol.cli import main
-    files, clean = d
+    files, mixed = d
     tmp = tempfile.mkdtemp()
     try:
-        for name, raw in files:
+        for name, raw, _ in files:
             with open(os.path.join(tmp, name), "wb") as f:
                 f.write(raw)
+        clean = not mixed and all(
+            raw == open(src, "rb").read()
+            or _what_replay_reads(os.path.join(tmp, name)) == _what_replay_reads(src)
+            for name, raw, src in files)
         err = io.StringIO()
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
             rc = main(["replay", tmp, "--json"])

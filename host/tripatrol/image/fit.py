@@ -87,6 +87,12 @@ def problems(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot
         if r.overlaps(base, end):
             out.append(f"the {what} 0x{base:08X}..0x{end:08X} overlaps {r.name} {r.span()}")
     t = trailer_mod.parse(image.data, boot)
+    if t is not None and not t.ok:  # damaged since it was sealed: nothing may take it
+        out.append("the image is sealed but its trailer does not verify (" + "; ".join(t.problems) + ")")
+    if t is None and fmap.trailer:  # flash seals it on the fly: can it?
+        why = trailer_mod.word7_taken(image.data, boot)
+        if why:
+            out.append(why)
     if t is not None and t.ok:
         if t.target != fmap.code:
             other = boot.map_by_code(t.target)

@@ -196,16 +196,30 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
     if len(data) < w7 + 4:
         raise SealError(f"{len(data)} bytes: too short for a vector table with word 7 "
                         f"(offset 0x{w7:X})")
+    why = word7_taken(data, boot)
+    if why:
+        raise SealError(why)
     body = bytearray(data)
     body += bytes([FILL]) * (-len(body) % 4)
     n = len(body)
-    w = struct.unpack_from("<I", body, w7)[0]
-    if w not in (0, n):
-        raise SealError(f"vector-table word 7 (offset 0x{w7:X}) holds 0x{w:08X}, neither 0 nor the "
-                        f"image's length 0x{n:08X}: it is not free for the seal")
     struct.pack_into("<I", body, w7, n)
     body = bytes(body)
     return body + build_trailer(body, load_addr, fmap.code, version or 0, boot)
+
+
+def word7_taken(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[str]:
+    """Why an unsealed image cannot be sealed as it is (its word 7 holds
+    something else than 0 or its own length), or None."""
+    boot = boot or bootdesc.get()
+    w7 = _word7(boot)
+    if len(data) < w7 + 4:
+        return None
+    n = len(data) + (-len(data) % 4)
+    w = struct.unpack_from("<I", data, w7)[0]
+    if w not in (0, n):
+        return (f"vector-table word 7 (offset 0x{w7:X}) holds 0x{w:08X}, neither 0 nor the image's "
+                f"length 0x{n:08X}: it is not free for the seal")
+    return None
 
 
 def sealed_size(size: int, boot: Optional[bootdesc.Boot] = None) -> int:
