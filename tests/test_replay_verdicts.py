@@ -230,3 +230,45 @@ def test_an_mcap_of_another_program(tmp_path, capsys):
     assert _run(capsys, "log", "show", str(p))[0] == 0
     rc, out, err = _run(capsys, "replay", str(p))
     _one_error(rc, err, "no black-box records")
+
+
+def _record_boundaries(raw: bytes) -> list:
+    """The offsets where each top-level MCAP record starts (and the end of
+    the magic), from its opcode and length."""
+    at, out = 8, [8]
+    while at + 9 <= len(raw):
+        at += 9 + int.from_bytes(raw[at + 1:at + 9], "little")
+        out.append(at)
+    return [x for x in out if x < len(raw)]
+
+
+def test_a_recording_cut_at_every_record_boundary(tmp_path, capsys):
+    raw = open(FILE, "rb").read()
+    cuts = _record_boundaries(raw)
+    assert len(cuts) > 20
+    for n in cuts:
+        p = tmp_path / "c.mcap"
+        p.write_bytes(raw[:n])
+        rc, out, err = _run(capsys, "replay", str(p), "--json")
+        assert rc in (2, 3) and "Traceback" not in err, (n, rc, err)
+        if rc == 3:
+            assert json.loads(out)["complete"] is False
+        rc, out, err = _run(capsys, "log", "stats", str(p), "--json")
+        assert rc == 0 and json.loads(out)["complete"] is False, n
+
+
+def test_a_ros_graph_cut_at_every_token_is_refused(tmp_path):
+    from tripatrol.env import load_env_file
+    from tripatrol.errors import TripatrolError
+    src = os.path.join(HERE, "data", "tiny.graph")
+    text = open(src).read()
+    full = load_env_file(src)
+    ends = [i for i in range(1, len(text)) if text[i - 1].strip() and not text[i].strip()]
+    for n in ends[:-1]:
+        p = tmp_path / "c.graph"
+        p.write_text(text[:n])
+        try:
+            env = load_env_file(str(p))
+        except TripatrolError:
+            continue
+        assert env.graph.adjacency() == full.graph.adjacency(), f"a cut at {n} was read as another graph"
