@@ -23,7 +23,9 @@ DESCRIPTION = "\n\n".join(textwrap.fill(para, 78) for para in (
     "parameters and metrics. Cells are kept as they finish (in RESULTS.journal until folded in), so "
     "a killed sweep loses only the cells that were running; --resume runs only the cells RESULTS "
     "lacks. A cell whose run failed is a row with its error; the sweep goes on and exits with "
-    "status 1.",
+    "status 1. The grid is counted from its axes before anything is built: more than 100,000 "
+    "cells is refused, and so is a cell beyond its run's own bounds. An existing RESULTS is "
+    "refused unless --resume.",
     "tripatrol sweep plot RESULTS --x COL --y COL ... -o FILE draws y against x, the mean over seeds "
     "with error bars, a line per --hue value and a panel per --facet value.",
     "docs/SWEEPS.md has the format, the columns and a cluster example."))
