@@ -246,7 +246,8 @@ def _what_replay_reads(path_or_bytes) -> tuple:
         r = read_raw(path_or_bytes)
     except TripatrolError as e:
         return str(e)
-    return r.records, r.ends, r.metadata.get("tripatrol.run"), r.truncated, r.damaged
+    # (of the run's metadata, replay DIR without --env reads the run's id alone)
+    return r.records, r.ends, (r.metadata.get("tripatrol.run") or {}).get("run"), r.truncated, r.damaged
 
 
 @st.composite
@@ -289,17 +290,26 @@ def test_fuzz_replay_directories(d):
         for name, raw, _ in files:
             with open(os.path.join(tmp, name), "wb") as f:
                 f.write(raw)
-        clean = not mixed and all(
-            raw == open(src, "rb").read()
-            or _what_replay_reads(os.path.join(tmp, name)) == _what_replay_reads(src)
-            for name, raw, src in files)
+        def same(name, raw, src, run_too):
+            if raw == open(src, "rb").read():
+                return True
+            a, b = _what_replay_reads(os.path.join(tmp, name)), _what_replay_reads(src)
+            return a == b if run_too else a[:2] + a[3:] == b[:2] + b[3:]
+        # (a lone file's run id is nothing to check against)
+        clean = not mixed and all(same(name, raw, src, len(files) > 1) for name, raw, src in files)
         err = io.StringIO()
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
             rc = main(["replay", tmp, "--json"])
             main(["log", "stats", os.path.join(tmp, files[0][0]), "--json"])
         assert rc in (0, 1, 2, 3) and "Traceback" not in err.getvalue()
         if rc == 0:
-            assert clean, err.getvalue()  # the clean verdict only for whole files of one run
+            def _diff(name, src):
+                a, b = _what_replay_reads(os.path.join(tmp, name)), _what_replay_reads(src)
+                if isinstance(a, str) or isinstance(b, str):
+                    return (name, a if isinstance(a, str) else "-", b if isinstance(b, str) else "-")
+                return (name, a[0] == b[0], a[1] == b[1], a[2] == b[2], a[3], b[3], a[4], b[4])
+            # the clean verdict only for whole files of one run
+            assert clean, [_diff(name, src) for name, _, src in files]
         if clean:
             assert rc == 0, err.getvalue()
     finally:

@@ -226,3 +226,15 @@ def test_a_pool_left_early_silences_dask_and_collects_its_workers():
     assert logging.getLogger("distributed").level > logging.CRITICAL
     assert multiprocessing.active_children() == []
     logging.getLogger("distributed").setLevel(logging.ERROR)
+
+
+def test_the_help_states_the_bounds_the_code_has(capsys):
+    from tripatrol.sim.kernel import MAX_ROBOT_STEPS
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"more than {spec.MAX_CELLS:,} cells is refused" in out
+    with pytest.raises(SystemExit):
+        main(["sim", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"at most {MAX_ROBOT_STEPS:.0e}".replace("+", "").replace("e0", "e") in out
