@@ -272,3 +272,21 @@ def test_a_ros_graph_cut_at_every_token_is_refused(tmp_path):
         except TripatrolError:
             continue
         assert env.graph.adjacency() == full.graph.adjacency(), f"a cut at {n} was read as another graph"
+
+
+def test_the_pytest_plugin_gives_no_clean_verdict_either(tmp_path):
+    """tripatrol.testing.assert_replay_identical, a lab's CI check, fails on
+    an incomplete log (unless allow_incomplete) and on a mix of runs."""
+    from tripatrol.testing import assert_replay_identical
+    assert len(assert_replay_identical(RUN)) == 3
+    cut = tmp_path / "cut.mcap"
+    raw = open(FILE, "rb").read()
+    cut.write_bytes(raw[:len(raw) * 3 // 4])
+    with pytest.raises(AssertionError, match="its log is incomplete .*the file ends early"):
+        assert_replay_identical(str(cut))
+    assert assert_replay_identical(str(cut), allow_incomplete=True)[0].complete is False
+    d = tmp_path / "mixed"
+    shutil.copytree(RUN, d)
+    shutil.copy(os.path.join(OTHER_RUN, "robot-4.mcap"), d / "robot-4.mcap")
+    with pytest.raises(AssertionError, match="mixes the recordings of 2 runs"):
+        assert_replay_identical(str(d))

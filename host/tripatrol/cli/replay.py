@@ -74,47 +74,12 @@ def _files(path: str) -> list[str]:
     return [path]
 
 
-def run_of(path: str):
-    """The "tripatrol.run" metadata of a log file (None when it has none),
-    read from the file's start: a recorder writes it before any record."""
-    from ..logs.mcapio import iter_mcap
-    from ..replay.tape import RUN_METADATA
-    for kind, r in iter_mcap(path):
-        if kind == "metadata" and r.name == RUN_METADATA:
-            return dict(r.metadata)
-        if kind in ("message", "truncated"):
-            return None
-    return None
-
-
 def _one_run(where: str, files: list, env, env_name):
-    """The run a directory's files are of: refused when they say two (or
-    some say one and some none), or another environment than --env's."""
-    runs = {f: run_of(f) for f in files}
-    groups: dict = {}
-    for f, r in runs.items():
-        groups.setdefault(r.get("run") if r else None, []).append(os.path.basename(f))
-    if len(groups) > 1:
-        def one(rid, names):
-            r = next((runs[f] for f in files if (runs[f] or {}).get("run") == rid), None) if rid else None
-            what = f"run {rid[:12]} ({r.get('env') or '?'} {r.get('policy', '')} seed {r.get('seed', '?')})" \
-                if rid else "no run id"
-            shown = ", ".join(names[:2]) + (f", ... {len(names)} files" if len(names) > 2 else "")
-            return f"{what}: {shown}"
-        raise TripatrolError(f"{where} mixes the recordings of {len(groups)} runs: "
-                             + "; ".join(one(k, v) for k, v in groups.items())
-                             + ": replay one run's files (record each run into a directory of its own)")
-    run = next(iter(runs.values())) if runs else None
+    """replay.runs.one_run, its warning on stderr."""
+    from ..replay.runs import NO_RUN, one_run
+    run = one_run(where, files, env, env_name)
     if run is None:
-        print(f"tripatrol: warning: {where}: its files do not say which run they are of (recorded "
-              "before tripatrol wrote run ids, or captured without --run): they are taken as one run",
-              file=sys.stderr)
-    if env is not None and run is not None and run.get("env_digest"):
-        if run["env_digest"] != env.digest():
-            raise TripatrolError(f"{where} was recorded on {run.get('env') or 'another environment'} "
-                                 f"({run.get('triangles', '?')} triangles, digest {run['env_digest']}), "
-                                 f"not on --env {env_name} ({env.n} triangles, digest {env.digest()}): "
-                                 "its refresh times would be measured against the wrong region")
+        print(f"tripatrol: warning: {where}: {NO_RUN}", file=sys.stderr)
     return run
 
 

@@ -15,7 +15,7 @@ SHOWN = 10
 
 
 def assert_replay_identical(target, robot: Optional[int] = None, *, start: Optional[int] = None,
-                            stop: Optional[int] = None) -> list:
+                            stop: Optional[int] = None, allow_incomplete: bool = False) -> list:
     """Every recorded robot, replayed through this tripatrol's C core, does
     exactly what its log says it did (tripatrol replay).
 
@@ -23,8 +23,11 @@ def assert_replay_identical(target, robot: Optional[int] = None, *, start: Optio
     run's result (its ``recorded`` files) or a RecordedLogs (tripatrol_logs).
     robot: replay only this robot.  start/stop: rounds, as ``--from/--to``.
     Fails when a robot diverges (the first divergence: round and what
-    differed), when a file cannot be replayed, or when a robot has no
-    round to replay.  Returns the Verdicts.
+    differed), when a file cannot be replayed, when files of two runs are
+    given together, when a robot has no round to replay, or when a log is
+    not whole (cut, damaged, records lost, no end of stream: identical as
+    far as it goes is not verified), unless `allow_incomplete` (a capture
+    stopped by hand has no end of stream).  Returns the Verdicts.
     """
     __tracebackhide__ = True  # pytest: the failure shows at the caller's line
     from ..errors import TripatrolError
@@ -43,6 +46,13 @@ def assert_replay_identical(target, robot: Optional[int] = None, *, start: Optio
         v = empty[0]
         raise AssertionError(f"robot {v.robot} ({v.path}): no round to replay after its first snapshot"
                              + (" in the rounds asked for" if start is not None or stop is not None else ""))
+    cut = [v for v in verdicts if v.identical and not v.complete and not allow_incomplete]
+    if cut:
+        v = cut[0]
+        more = f" (and {len(cut) - 1} more)" if len(cut) > 1 else ""
+        raise AssertionError(f"robot {v.robot} ({v.path}): its log is incomplete ({'; '.join(v.incomplete)}): "
+                             f"identical as far as it goes, the rest not verified{more} "
+                             "(allow_incomplete=True to accept that)")
     bad = [v for v in verdicts if not v.identical]
     if bad:
         lines = [divergence_text(bad[0])]

@@ -44,7 +44,8 @@ def log_files(target) -> list[str]:
 def replay_files(files, robot: Optional[int] = None, *, start=None, stop=None, policy=None,
                  read=None) -> list:
     """The Verdict of every robot in the files (only of `robot` if given),
-    in file order.  read: how a file is read (default read_log)."""
+    in file order; several files must be of one run (replay.runs.one_run).
+    read: how a file is read (default read_log)."""
     from ..errors import TripatrolError
     from ..logs.mcapio import read_log
     from ..protocol import load
@@ -53,6 +54,9 @@ def replay_files(files, robot: Optional[int] = None, *, start=None, stop=None, p
     read = read or read_log
     proto = load()
     files = list(files)
+    if len(files) > 1:  # one run's files, as `tripatrol replay DIR` requires
+        from ..replay.runs import one_run
+        one_run(os.path.dirname(files[0]) or ".", files)
     out = []
     for path in files:
         log = read(path)
