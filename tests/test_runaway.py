@@ -238,3 +238,11 @@ def test_the_help_states_the_bounds_the_code_has(capsys):
         main(["sim", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert f"at most {MAX_ROBOT_STEPS:.0e}".replace("+", "").replace("e0", "e") in out
+
+
+def test_log_synth_bulk_is_bounded_by_the_ring(capsys):
+    from tripatrol._core import lib
+    with pytest.raises(SystemExit) as e:
+        main(["log", "synth", "3=pty", "--bulk", str(10 ** 8)])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and f"need 0 <= N <= {int(lib.TP_LOG_RING)}" in err and err.count("\n") == 1

@@ -87,11 +87,18 @@ def register(sub) -> None:
                    help="round length (default 500)")
     q.add_argument("--baud", type=_args.positive_int, metavar="B", help="byte streams: hold to B baud")
     q.add_argument("--seed", type=_args.seed, default=0)
-    q.add_argument("--bulk", type=_args.nonnegative_int, default=0, metavar="K",
-                   help="K extra console lines per round")
+    q.add_argument("--bulk", type=_bulk, default=0, metavar="K",
+                   help="K extra console lines per round (at most the logger's ring in bytes, "
+                        "TP_LOG_RING: more could not fit a round anyway)")
     q.add_argument("--wait", type=_args.positive_float, metavar="S",
                    help="give up when no reader comes within S seconds")
     q.set_defaults(func=run_synth)
+
+
+def _bulk(text: str) -> int:
+    """--bulk: 0 .. TP_LOG_RING lines a round (a line takes a byte at least)."""
+    from .._core import lib
+    return _args.c_int("int64_t", 0, int(lib.TP_LOG_RING))(text)
 
 
 def _filters(q) -> None:
