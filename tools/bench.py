@@ -152,7 +152,7 @@ def bench_logs(quick: bool) -> dict:
     def capture(compression):
         def run():
             w = LogWriter(os.path.join(tmp, f"serial-{compression}.mcap"), proto, "bench",
-                          flush_every=1e9, compression=compression)
+                          flush_every=1e9, compression=compression, force=True)  # a scratch file, again each repeat
             cap = Capture(w, proto)
             for i, c in enumerate(chunks):
                 cap.feed_bytes(c)
@@ -196,7 +196,7 @@ def bench_logs(quick: bool) -> dict:
                     f.flush()
 
     def can_capture():
-        w = LogWriter(os.path.join(tmp, "can.mcap"), proto, "bench", flush_every=1e9)
+        w = LogWriter(os.path.join(tmp, "can.mcap"), proto, "bench", flush_every=1e9, force=True)
         cap = Capture(w, proto)
         for k, m in enumerate(msgs):
             cap.feed_can(m)
