@@ -18,7 +18,6 @@ from __future__ import annotations
 import io
 import os
 import shutil
-import struct
 import tempfile
 
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -253,12 +252,11 @@ def _what_replay_reads(path_or_bytes) -> tuple:
 @st.composite
 def recording_dirs(draw):
     """A directory: some files of one run, each kept, cut or with bytes
-    changed; sometimes a file of the other run too.  `whole`: every file
-    holds what the original holds (a changed byte may fall where nothing
-    a replay reads is: the summary section, a time, a text)."""
+    changed; sometimes a file of the other run too: ([(name, bytes, the
+    original's path)], whether another run's file is there)."""
     run = draw(st.sampled_from(sorted(RUNS)))
     files = draw(st.lists(st.sampled_from(RUNS[run]), min_size=1, max_size=3, unique=True))
-    out, whole = [], True
+    out = []
     for f in files:
         raw = open(f, "rb").read()
         how = draw(st.sampled_from(["keep", "keep", "cut", "flip"]))

@@ -69,7 +69,8 @@ def register(sub) -> None:
                                     "provisioned with the key runs only images signed with it. OUT ending "
                                     "in .hex is written as Intel HEX, anything else as a raw .bin.")
     q.add_argument("file", metavar="IMAGE")
-    q.add_argument("--key", required=True, metavar="KEYFILE", help="the key file: one line of hex (as keygen writes it)")
+    q.add_argument("--key", required=True, metavar="KEYFILE",
+                   help="the key file: one line of hex (as keygen writes it)")
     _sealing_args(q)
     q.set_defaults(func=run_sign)
 
