@@ -13,6 +13,8 @@ USAGE = ("tripatrol sweep SPEC -o RESULTS [--scheduler S] [--resume]\n"
          "       tripatrol sweep plot RESULTS --x COL --y COL [--hue COL] [--facet COL] "
          "[--where KEY=V[,V...]] [--spread std|minmax] -o FILE")
 PLOT_ONLY = ("x", "y", "hue", "facet", "where", "spread")
+#: seconds between the lines that show a sweep runs while no cell finishes
+KEEPALIVE = 60.0
 DESCRIPTION = "\n\n".join(textwrap.fill(para, 78) for para in (
     "tripatrol sweep SPEC -o RESULTS runs every cell of the grid a TOML SPEC describes (axes: mode, "
     "env, policy, robots, steps or rounds, window, seeds and the emulator's move_rounds, speed, loss, "
@@ -21,7 +23,9 @@ DESCRIPTION = "\n\n".join(textwrap.fill(para, 78) for para in (
     "parameters and metrics. Cells are kept as they finish (in RESULTS.journal until folded in), so "
     "a killed sweep loses only the cells that were running; --resume runs only the cells RESULTS "
     "lacks. A cell whose run failed is a row with its error; the sweep goes on and exits with "
-    "status 1.",
+    "status 1. The grid is counted from its axes before anything is built: more than 100,000 "
+    "cells is refused, and so is a cell beyond its run's own bounds. An existing RESULTS is "
+    "refused unless --resume.",
     "tripatrol sweep plot RESULTS --x COL --y COL ... -o FILE draws y against x, the mean over seeds "
     "with error bars, a line per --hue value and a panel per --facet value.",
     "docs/SWEEPS.md has the format, the columns and a cluster example."))
@@ -40,7 +44,8 @@ def add_scheduler(p) -> None:
     from ..sweep.engine import SCHEDULERS
     p.add_argument("--scheduler", type=scheduler, metavar="S",
                    help=f"where the runs go: {SCHEDULERS}. local (the default) starts a dask LocalCluster "
-                        "of one worker process per CPU, local:N of N; serial runs them in this process; "
+                        "of one worker process per CPU, local:N of N (at most 4 per CPU, within the "
+                        "open-files limit); serial runs them in this process; "
                         "tcp://HOST:PORT is a running dask scheduler (`dask scheduler`, dask-jobqueue) "
                         "whose workers have this tripatrol installed")
 
@@ -61,6 +66,7 @@ def register(sub) -> None:
                      help="continue into an existing RESULTS: run only the cells it lacks (and those "
                           "that failed)")
     plot = p.add_argument_group("sweep plot RESULTS")
+    plot.add_argument("--force", action="store_true", help="replace FILE if it exists")
     plot.add_argument("--x", metavar="COL", help="the column along the x axis, e.g. robots")
     plot.add_argument("--y", metavar="COL", help="the metric on the y axis, e.g. max_refresh")
     plot.add_argument("--hue", metavar="COL", help="a line per value of this column, e.g. policy")
@@ -76,8 +82,11 @@ def main(args) -> int:
     if args.target == "plot":
         return run_plot(args)
     given = [f"--{k}" for k in PLOT_ONLY if getattr(args, k) is not None]
+    if args.force:
+        given.append("--force")
     if given:
-        raise TripatrolError(f"{', '.join(given)} go with `tripatrol sweep plot RESULTS`")
+        raise TripatrolError(f"{', '.join(given)} go with `tripatrol sweep plot RESULTS` "
+                             "(a sweep refuses an existing RESULTS: --resume continues it)")
     if args.table is not None:
         raise TripatrolError(f"tripatrol sweep takes one SPEC (got {args.table!r} too); "
                              "to draw a table: tripatrol sweep plot RESULTS")
@@ -93,6 +102,8 @@ def run_plot(args) -> int:
     for k in ("x", "y"):
         if getattr(args, k) is None:
             raise TripatrolError(f"tripatrol sweep plot needs --{k} COL")
+    from ..env.draw import _check_path
+    _check_path(args.output, force=args.force)
     df = results.read(args.table)
     from ..sweep.plot import plot
     kw = {} if args.spread is None else {"spread": args.spread}
@@ -117,7 +128,8 @@ def run_sweep(args) -> int:
         if todo:
             bar = ProgressBar(len(todo), "sweep", delay=0.0, unit="cells", lines=True, line_every=0.1)
             try:
-                with engine.open_pool(sched) as pool:
+                with engine.open_pool(sched) as pool, \
+                        bar.keepalive(KEEPALIVE, lambda: f"{failed} failed, {pool.running} running"):
                     for params, res in run_grid(pool, todo):
                         row = dict(params, **res)
                         out.add(row)
