@@ -452,8 +452,10 @@ def test_real_images_signed_pass_the_c_check(host, tmp_path):
     from tripatrol.image import load
     for board, mp in (("lm3s8962-tpboot", "lm3s8962"), ("lm3s8962-qemu-tpboot", "qemu")):
         path = os.path.join(ROOT, "build", "firmware", board, "tripatrol.bin")
-        img = load.load(path)
         fmap = B.map("tpboot-lm3s8962" if mp == "lm3s8962" else "tpboot-qemu")
+        # a .bin has no address: an image this large has its reset vector
+        # inside both maps' readings, so the map is given
+        img = load.load(path, target=fmap.name)
         real = sign.sign(img.data, KEY, fmap, img.base, 12)
         assert check(host, tmp_path, real, key=KEY, mp=mp) == (0, "ok"), board
         assert check(host, tmp_path, real, key=OTHER, mp=mp) == (1, "bad signature"), board

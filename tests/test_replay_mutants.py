@@ -67,8 +67,13 @@ print(json.dumps(out))
 
 def _build(tmp, name, mutation):
     src = os.path.join(tmp, name)
-    for part in ("firmware", "protocol", os.path.join("host", "csrc"), os.path.join("host", "cdefs")):
-        shutil.copytree(os.path.join(ROOT, part), os.path.join(src, part))
+    # the C core's sources: firmware/, protocol/ and host/'s C (not its
+    # package, nor its packaging, which setuptools would read)
+    shutil.copytree(os.path.join(ROOT, "firmware"), os.path.join(src, "firmware"))
+    shutil.copytree(os.path.join(ROOT, "protocol"), os.path.join(src, "protocol"))
+    shutil.copytree(os.path.join(ROOT, "host"), os.path.join(src, "host"),
+                    ignore=shutil.ignore_patterns("tripatrol", "build", "dist", "*.egg-info", "__pycache__",
+                                                  "*.so", "pyproject.toml", "setup.py", "MANIFEST.in"))
     rel, old, new = mutation
     path = os.path.join(src, rel)
     text = open(path, encoding="utf-8").read()
@@ -76,7 +81,6 @@ def _build(tmp, name, mutation):
     open(path, "w", encoding="utf-8").write(text.replace(old, new))
     script = open(os.path.join(ROOT, "host", "build_core.py"), encoding="utf-8").read()
     script = script.replace('"tripatrol._core"', '"mutant_core"').replace('"-O3"', '"-O0"')
-    os.makedirs(os.path.join(src, "host"), exist_ok=True)
     with open(os.path.join(src, "host", "build_core.py"), "w", encoding="utf-8") as f:
         f.write(script)
     # compiled in host/ itself: build_core.py names the separately compiled
