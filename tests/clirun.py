@@ -12,9 +12,10 @@ def cli(*args, timeout=120):
                           timeout=timeout, cwd=ROOT)
 
 
-def one_line_error(r, *words):
-    """r failed as bad input must: status 2, one stderr line naming `words`."""
-    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+def one_line_error(r, *words, status=2):
+    """r failed as bad input must: status 2 (or the failure's own status),
+    one stderr line naming `words`."""
+    assert r.returncode == status, (r.returncode, r.stdout, r.stderr)
     assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith("tripatrol"), r.stderr
     for w in words:

@@ -126,9 +126,10 @@ def test_live_table_on_a_terminal(image):
 
 def test_dead_robot_fails_with_one_line(image):
     r = swarm(image, "--fault", "die:2@3")
-    err = one_line_error(r, "1 of 5 robots did not verify", "1 dead (robot 2)", "refusals counted")
+    err = one_line_error(r, "incomplete: 1 of 5 robots did not verify", "1 dead (robot 2)", "refusals counted",
+                         status=4)
     d = json.loads(r.stdout)
-    assert d["verified"] == ROBOTS - 1 and d["dead"] == 1 and not d["ok"], err
+    assert d["verified"] == ROBOTS - 1 and d["dead"] == 1 and not d["ok"] and not d["complete"], err
     assert [x["state"] for x in d["per_robot"]].count("dead") == 1 and d["per_robot"][2]["state"] == "dead"
 
 
@@ -266,7 +267,7 @@ def test_port_robots_with_another_key_fail(image, tmp_path, swarm_host):
         r = cli("flash", image, "--swarm", "--port", url, "--key", keyfile, "--image-version", "2")
     finally:
         proc.communicate(timeout=60)
-    one_line_error(r, "3 of 3 robots did not verify", "3 idle")
+    one_line_error(r, "incomplete: 3 of 3 robots did not verify", "3 idle", status=4)
 
 
 def test_port_needs_a_key_and_an_answer(image, tmp_path):
@@ -279,3 +280,30 @@ def test_port_needs_a_key_and_an_answer(image, tmp_path):
                        "--image-version", "2", "--timeout", "0.5"), "did not end within 0.5 s")
     one_line_error(cli("flash", image, "--swarm", "--port", "loop://", "--key", keyfile,
                        "--fault", "forge@1"), "--fault", "--emulate")
+
+
+def test_a_robot_whose_confirmation_was_lost_is_no_clean_verdict(capsys):
+    """The verdict's words, its exit status and --json's ok agree: every
+    robot holds the image, one robot's VERIFIED was never heard, the
+    gateway's roll call ended without it: incomplete (exit 4), that robot
+    named as holding the image all the same; never "every robot verified"."""
+    import argparse
+    from tripatrol.cli import flash_swarm
+    from tripatrol.protocol import boot
+
+    per = [{"robot": i, "state": "verified", "verified": True, "confirmed": i != 3, "page": 0,
+            "version": 2} for i in range(5)]
+    res = {"robots": 5, "verified": 5, "refused": 0, "rounds": 40, "seconds": 0.1, "radio_packets": 100,
+           "image_packets": 80, "per_robot": per, "counters": {}, "end": "incomplete", "image": 1}
+    args = argparse.Namespace(json=True, image="fw.bin", robots=1, loss=0.3, burst=None, scheme="rlnc",
+                              seed=0, fault=[], running_version=1, key=None)
+    prep = {"version": 2, "image": b"\0" * 64, "key_id": 1,
+            "plan": argparse.Namespace(fmap=boot.get().map("tpboot-lm3s8962"))}
+    env = argparse.Namespace(name=ENV)
+    rc = flash_swarm.report(args, env, MAPPING, prep, True, res)
+    out, err = capsys.readouterr()
+    d = json.loads(out)
+    assert rc == flash_swarm.EXIT_INCOMPLETE == 4
+    assert d["ok"] is False and d["complete"] is False and d["verified"] == 4 and d["hold_image"] == 5
+    assert "hold the image, but their VERIFIED was never heard (robot 3)" in err
+    assert "every robot verified" not in err and err.count("\n") == 1

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 
 from ..errors import TripatrolError
 from . import _args, flash_swarm
@@ -45,7 +46,8 @@ def register(sub) -> None:
                                    "the map's loader wants a trailer, and send it over URL (any pyserial "
                                    "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Exit 2 with one line "
                                    "on any failure; success only when every block was acknowledged.",
-                       epilog=RONE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=RONE_EPILOG + "\n\n" + textwrap.fill("--swarm: " + flash_swarm.EPILOG, 78),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("image", metavar="IMAGE")
     p.add_argument("--port", metavar="URL",
                    help="serial port or pyserial URL (required, except with --swarm --emulate)")

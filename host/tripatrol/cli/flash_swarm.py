@@ -16,8 +16,14 @@ records are (COBS + CRC-16), answering each POLL with the reports it
 heard and a frame of the POLL code alone.  build/boot/swarm-host is such
 a robot with a simulated swarm behind it.
 
-Exit 0 only when every robot that answered verified the new image;
-otherwise one line saying how many did not and why, exit 2.
+What the words mean: a robot has *verified* the image when its own
+VERIFIED report for this image was heard in the gateway's roll call (the
+one thing a lab can know of a robot it cannot touch); the re-flash is
+*complete* when every robot has verified and the transfer ended.  Exit 0
+only when complete; 4 when the transfer ran but is incomplete (one line
+naming the robots that did not verify, and why; with --emulate also those
+of them that hold the image all the same, their confirmation lost); 2 on
+bad input, before anything was sent.  --json's "ok" is "complete".
 """
 from __future__ import annotations
 
@@ -33,6 +39,12 @@ from . import _args
 from ._output import print_fields, print_json
 
 STATES = ("idle", "receiving", "verified", "refused", "dead")
+#: the exit status of a transfer that ran and is incomplete (2 is bad input)
+EXIT_INCOMPLETE = 4
+EPILOG = ("verified: the robot's own VERIFIED report for this image, heard in the gateway's roll call; "
+          "complete: every robot verified and the transfer ended. Exit status: 0 complete; 2 bad input "
+          "(nothing sent); 4 incomplete (the robots that did not verify are named, and why). --json: "
+          "\"ok\" is \"complete\".")
 SCHEMES = ("rlnc", "resend")
 #: faults that name a robot (KIND:ROBOT@ROUND) and those that do not (KIND@ROUND)
 ROBOT_FAULTS = ("die", "reboot", "late")
@@ -337,8 +349,13 @@ def _why(res: dict, failed: list, stale: list, want_version: int, tail: Optional
     transfer ended, and the refusal counters."""
     by = {}
     for r in failed:
-        # "verified" with a slot that does not hold the image byte for byte is no success
-        state = r["state"] if r["state"] != "verified" else "verified, but the slot does not verify"
+        if r.get("holds_image"):
+            state = "hold the image, but their VERIFIED was never heard"
+        elif r["state"] == "verified":
+            # the robot says so, but its slot does not hold the image byte for byte
+            state = "verified, but the slot does not verify"
+        else:
+            state = r["state"]
         by.setdefault(state, []).append(r["robot"])
     for r in stale:
         by.setdefault(f"left with version {r['version']}", []).append(r["robot"])
@@ -347,8 +364,9 @@ def _why(res: dict, failed: list, stale: list, want_version: int, tail: Optional
         names = ", ".join(map(str, ids[:8])) + (", ..." if len(ids) > 8 else "")
         parts.append(f"{len(ids)} {state} (robot{'s' if len(ids) > 1 else ''} {names})")
     n = len(failed) + len(stale)
-    what = (f"{n} of {res['robots']} robots did not verify the new image (version {want_version}): "
-            + "; ".join(parts)) if n else "every robot verified"
+    what = (f"incomplete: {n} of {res['robots']} robots did not verify the new image (version "
+            f"{want_version}): " + "; ".join(parts)) if n else \
+        f"incomplete: every robot verified, but the transfer did not end"
     end = res.get("end", "done")
     if end != "done":
         what += f"; the transfer ended after {res['rounds']} rounds: {end}"
@@ -500,9 +518,10 @@ def run_port(args) -> int:
            "seconds": seconds, "per_robot": per, "counters": counters,
            "end": gw.status if gw.status != "running" else "done"}
     short = expected is not None and len(per) < expected
-    ok = bool(per) and not failed and res["end"] == "done" and not short
+    ok = bool(per) and not failed and res["end"] == "done" and not short  # complete
     out = {
-        "ok": ok, "file": args.image, "port": args.port, "robots": len(per), "expected": expected,
+        "ok": ok, "complete": ok, "file": args.image, "port": args.port, "robots": len(per),
+        "expected": expected,
         "verified": verified, "refused": res["refused"], "rounds": rounds, "end": res["end"],
         "seconds": round(seconds, 3), "radio_packets": radio, "image_packets": image_packets,
         "scheme": "rlnc", "loss": loss, "counters": counters, "per_robot": per,
@@ -533,7 +552,7 @@ def run_port(args) -> int:
         why = _why(res, failed, [], want, f"their last reports; {reports} reports heard, "
                                            f"{other} other frames, {fs.bad_frames} bad frames")
     print(f"tripatrol: error: {why}", file=sys.stderr)
-    return 2
+    return EXIT_INCOMPLETE
 
 
 def run_emulated(args) -> int:
@@ -585,19 +604,27 @@ def run_emulated(args) -> int:
 
 
 def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int:
-    per = res["per_robot"]
+    # verified: the robot's own VERIFIED, heard in the gateway's roll call
+    # (what a lab knows); holds_image: the emulator's ground truth, the
+    # robot's state says verified and its slot holds the image, staged
+    # robot's state says verified and its slot holds the image, staged.  The
+    # resend baseline has no roll call: its requests are perfect, so the
+    # gateway knows what the robots hold.
+    perfect = args.scheme == "resend"
+    per = [dict(r, holds_image=bool(r["verified"]),
+                verified=bool(r["verified"] and (r["confirmed"] or perfect)))
+           for r in res["per_robot"]]
     counts = _counts(per)
-    # verified: the state says so and the slot holds the image, staged, verifying;
-    # a robot never there (a late joiner that did not join) never answered
-    failed = [r for r in per if not r["verified"] and r["state"] != "absent"]
+    failed = [r for r in per if not r["verified"]]
     want_version = prep["version"] + 1 if res.get("image") == 2 else prep["version"]
     stale = [r for r in per if r["verified"] and r["version"] != want_version]
-    ok = not failed and not stale and res.get("end", "done") == "done"
+    ok = not failed and not stale and res.get("end", "done") == "done"  # complete
     limit = 1.0 / (1.0 - mean_loss(args.loss, args.burst))
     ratio = res["radio_packets"] / res["image_packets"] if res["image_packets"] else None
     out = {
-        "ok": ok, "file": args.image, "env": env.name, "mapping_robots": n_map,
-        "patrollers": args.robots, "gateway": 1, "robots": res["robots"], "verified": res["verified"],
+        "ok": ok, "complete": ok, "file": args.image, "env": env.name, "mapping_robots": n_map,
+        "patrollers": args.robots, "gateway": 1, "robots": res["robots"],
+        "verified": sum(r["verified"] for r in per), "hold_image": sum(r["holds_image"] for r in per),
         "refused": res["refused"], "dead": counts.get("dead", 0), "states": counts,
         "rounds": res["rounds"], "end": res.get("end"), "seconds": round(res["seconds"], 3),
         "radio_packets": res["radio_packets"], "image_packets": res["image_packets"],
@@ -607,7 +634,8 @@ def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int
         "counters": res["counters"], "faults": args.fault,
         "gateway_packets": res.get("gateway_packets"), "reports": res.get("reports"),
         "attack_packets": res.get("attack_packets"),
-        "per_robot": [{k: r[k] for k in ("robot", "state", "verified", "version")} for r in per],
+        "per_robot": [{k: r[k] for k in ("robot", "state", "verified", "holds_image", "version")}
+                      for r in per],
         "target": prep["plan"].fmap.name, "bytes": len(prep["image"]),
         "image_version": prep["version"], "final_version": want_version,
         "running_version": args.running_version, "sha256": hashlib.sha256(prep["image"]).hexdigest(),
@@ -630,8 +658,11 @@ def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int
             ("radio", f"{args.scheme}, loss {args.loss:g}"
                       + (f", bursts {','.join(f'{x:g}' for x in args.burst)}" if args.burst else "")
                       + f", seed {args.seed}"),
-            ("verified", f"{res['verified']} of {res['robots']}"
-                         + (f" (version {want_version})" if want_version != prep["version"] else "")),
+            ("verified", f"{out['verified']} of {res['robots']} (their own word, heard in the roll call)"
+                         + (f" (version {want_version})" if want_version != prep["version"] else "")
+                         + (f"; {out['hold_image']} hold the image" if out["hold_image"] != out["verified"]
+                            else "")),
+            ("complete", "yes" if ok else "no"),
             ("states", ", ".join(f"{s} {v}" for s, v in counts.items() if v or s in STATES)),
             ("rounds", f"{res['rounds']} ({res.get('end', 'done')})"),
             ("radio packets", f"{res['radio_packets']:,} for {res['image_packets']:,} image packets: {rat}"),
@@ -644,4 +675,4 @@ def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int
     if ok:
         return 0
     print(f"tripatrol: error: {_why(res, failed, stale, want_version)}", file=sys.stderr)
-    return 2
+    return EXIT_INCOMPLETE
