@@ -97,7 +97,7 @@ FZ_CHECK static size_t fz_rule_len(const tp_log_rec *r)
         return 0;
     switch (r->type) {
     case 1:
-        return 17;
+        return 25;
     case 2:
         return r->u.event.tri <= 0xFFFFFFu && r->u.event.tri2 <= 0xFFFFFFu ? 16 : 0;
     case 3: {
@@ -148,7 +148,9 @@ FZ_CHECK static int fz_rec_eq(const tp_log_rec *a, const tp_log_rec *b)
                a->u.hello.role == b->u.hello.role && a->u.hello.nbr_max == b->u.hello.nbr_max &&
                a->u.hello.tri_max == b->u.hello.tri_max &&
                a->u.hello.owned_max == b->u.hello.owned_max &&
-               a->u.hello.round_ms == b->u.hello.round_ms;
+               a->u.hello.round_ms == b->u.hello.round_ms &&
+               a->u.hello.image_len == b->u.hello.image_len &&
+               a->u.hello.image_crc == b->u.hello.image_crc;
     case 2:
         return a->u.event.kind == b->u.event.kind && a->u.event.arg == b->u.event.arg &&
                a->u.event.subject == b->u.event.subject && a->u.event.tri == b->u.event.tri &&
@@ -234,6 +236,8 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
         r->u.hello.tri_max = fz_u8(in);
         r->u.hello.owned_max = fz_u8(in);
         r->u.hello.round_ms = fz_u16(in);
+        r->u.hello.image_len = fz_u32(in);
+        r->u.hello.image_crc = fz_u32(in);
         break;
     case 2:
         r->u.event.kind = fz_u8(in);
@@ -391,8 +395,10 @@ static void fz_record(const uint8_t *p, size_t n)
 static int fz_cmd_ok(const tp_log_cmd *c)
 {
     const tp_log_set_log *s = &c->u.set_log;
-    if (c->type < TP_LOG_CMD_HELLO_REQ || c->type > TP_LOG_CMD_SET_LOG)
+    if (c->type < TP_LOG_CMD_HELLO_REQ || c->type > TP_LOG_CMD_ENTER_LOADER)
         return 0;
+    if (c->type == TP_LOG_CMD_ENTER_LOADER)
+        return c->u.enter_loader.mode <= 3; /* xmodem, host, receive, limbo */
     return c->type != TP_LOG_CMD_SET_LOG ||
            (s->event <= 1 && s->round <= 1 && s->drops <= 1 && s->text <= 1 && s->bbox <= 1 &&
             s->reserved == 0);
@@ -484,6 +490,8 @@ static void fz_encoders(const uint8_t *p, size_t n)
              cback.u.set_log.round_period != c.u.set_log.round_period ||
              cback.u.set_log.drops_period != c.u.set_log.drops_period ||
              cback.u.set_log.hello_period != c.u.set_log.hello_period))
+            abort();
+        if (c.type == TP_LOG_CMD_ENTER_LOADER && cback.u.enter_loader.mode != c.u.enter_loader.mode)
             abort();
     }
     free(buf);
@@ -613,12 +621,22 @@ static void fz_op_command(fz_log *f, fz_in *in, tp_logger *snap)
         abort();
     if (l->lost == snap->lost) {
         /* nothing lost: the newest record is the ACK */
-        const uint8_t status = rc0 == TP_LOG_OK      ? TP_LOG_ACK_OK
+        /* ENTER_LOADER: ok only for a logger whose robot has a loader */
+        const uint8_t status = rc0 == TP_LOG_OK && raw[0] == TP_LOG_CMD_ENTER_LOADER && !l->loader_ok
+                                   ? TP_LOG_ACK_UNSUPPORTED
+                               : rc0 == TP_LOG_OK    ? TP_LOG_ACK_OK
                                : rc0 == TP_LOG_ETYPE ? TP_LOG_ACK_UNKNOWN
                                                      : TP_LOG_ACK_BAD;
         if (last.type != TP_LOG_ACK || last.u.ack.cmd != raw[0] || last.u.ack.token != raw[3] ||
             last.u.ack.status != status || last.round != now || last.seq != (uint8_t)(l->seq - 1u))
             abort();
+    }
+    if (rc0 == TP_LOG_OK && raw[0] == TP_LOG_CMD_ENTER_LOADER) {
+        if (l->loader_req != (l->loader_ok ? 1u + raw[4] : snap->loader_req))
+            abort();
+        l->loader_req = 0; /* as the robot does once it acted */
+    } else if (l->loader_req != snap->loader_req) {
+        abort();
     }
     if (rc0 == TP_LOG_OK && raw[0] == TP_LOG_CMD_SET_LOG) {
         if (l->en_event != c.u.set_log.event || l->en_round != c.u.set_log.round ||
@@ -746,6 +764,7 @@ static void fz_logger(const uint8_t *p, size_t n)
     in.n = n;
     in.at = 0;
     fz_start(&f);
+    f.l.loader_ok = (uint8_t)(n & 1u); /* a robot with a loader to hand over to, or one without */
     while (in.at < in.n && ops++ < FZ_OPS_MAX) {
         tp_logger *l = &f.l;
         const uint8_t op = (uint8_t)(fz_u8(&in) % 11u);
