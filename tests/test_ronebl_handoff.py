@@ -22,7 +22,6 @@ import json
 import os
 import socket
 import subprocess
-import tempfile
 import time
 import zlib
 
@@ -30,7 +29,7 @@ import pytest
 
 from build_needs import make
 from clirun import cli
-from qemu_needs import needs_qemu
+from qemu_needs import QemuBoard, needs_qemu
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 from tripatrol.protocol import boot
@@ -49,70 +48,10 @@ def built():
     make("ronebl-qemu", "firmware-qemu-images", "qemu-image")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Robot:
-    """QEMU with the r-one image and the loader's stand-in; UART0 on TCP
-    (the guest starts when a client connects), the monitor on a socket to
-    read the state page."""
-
-    def __init__(self, elf: str = R1_QEMU + ".elf"):
-        self.port = _free_port()
-        self.dir = tempfile.mkdtemp(prefix="tripatrol-handoff-")
-        self.mon_path = os.path.join(self.dir, "monitor")
-        self.proc = subprocess.Popen(
-            ["qemu-system-arm", "-M", "lm3s6965evb", "-display", "none",
-             "-serial", f"tcp:127.0.0.1:{self.port},server=on,wait=on,nodelay=on",
-             "-monitor", f"unix:{self.mon_path},server=on,wait=off",
-             "-kernel", elf, "-device", f"loader,file={STANDIN}"],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-        self.url = f"socket://127.0.0.1:{self.port}"
-
-    def connect(self) -> socket.socket:
-        deadline = time.monotonic() + 10
-        while True:
-            try:
-                s = socket.create_connection(("127.0.0.1", self.port), timeout=1)
-                s.settimeout(0.1)
-                return s
-            except OSError:
-                assert time.monotonic() < deadline and self.proc.poll() is None, "QEMU did not start"
-                time.sleep(0.1)
-
-    def words(self, addr: int, n: int) -> list[int]:
-        """n 32-bit words of guest memory from the monitor (xp)."""
-        mon = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-        mon.connect(self.mon_path)
-        mon.settimeout(0.2)
-        mon.sendall(f"xp /{n}wx 0x{addr:08x}\n".encode())
-        got, deadline = "", time.monotonic() + 5
-        while time.monotonic() < deadline:
-            try:
-                got += mon.recv(4096).decode("ascii", "replace")
-            except socket.timeout:
-                pass
-            # the answer's line: "000000002000fff8: 0x00000001 0xffffff05"
-            for ln in got.split("\n"):
-                head, _, words = ln.partition(": ")
-                if words and head.strip().isalnum() and int(head.strip(), 16) == addr:
-                    mon.close()
-                    return [int(w, 16) for w in words.split()[:n]]
-        mon.close()
-        raise AssertionError(f"the monitor gave no memory: {got[-200:]!r}")
-
-    def close(self):
-        self.proc.kill()
-        self.proc.wait(timeout=5)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+def Robot(elf: str = R1_QEMU + ".elf") -> QemuBoard:
+    """QEMU with the r-one image and the loader's stand-in, the monitor on
+    to read the state page."""
+    return QemuBoard(elf, extra=[STANDIN], monitor=True)
 
 
 def _read(s: socket.socket, until, timeout: float, got: bytearray) -> bytes:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 import socket
-import subprocess
 import time
 import zlib
 
@@ -20,7 +19,7 @@ import pytest
 
 from build_needs import make
 from clirun import cli
-from qemu_needs import needs_qemu
+from qemu_needs import QemuBoard, needs_qemu
 from test_image import RONE, image_bytes
 from tripatrol.protocol import boot
 
@@ -36,46 +35,9 @@ def built():
     make("ronebl-qemu")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Robot:
-    """QEMU with the test application and the stand-in; UART0 on TCP (the
-    guest starts when a client connects)."""
-
-    def __init__(self):
-        self.port = _free_port()
-        self.proc = subprocess.Popen(
-            ["qemu-system-arm", "-M", "lm3s6965evb", "-nographic", "-monitor", "none",
-             "-serial", f"tcp:127.0.0.1:{self.port},server=on,wait=on,nodelay=on",
-             "-kernel", os.path.join(OUT, "testapp.elf"),
-             "-device", f"loader,file={os.path.join(OUT, 'ronebl.elf')}"],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-        self.url = f"socket://127.0.0.1:{self.port}"
-
-    def connect(self) -> socket.socket:
-        deadline = time.monotonic() + 10
-        while True:
-            try:
-                s = socket.create_connection(("127.0.0.1", self.port), timeout=1)
-                s.settimeout(0.1)
-                return s
-            except OSError:
-                assert time.monotonic() < deadline and self.proc.poll() is None, "QEMU did not start"
-                time.sleep(0.1)
-
-    def close(self):
-        self.proc.kill()
-        self.proc.wait(timeout=5)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+def Robot() -> QemuBoard:
+    """QEMU with the test application and the stand-in."""
+    return QemuBoard(os.path.join(OUT, "testapp.elf"), extra=[os.path.join(OUT, "ronebl.elf")])
 
 
 def _until(s: socket.socket, text: bytes, timeout: float, got: bytearray) -> bytes:
