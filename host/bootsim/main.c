@@ -91,23 +91,9 @@ typedef struct opts {
 
 static int fail(const char *what, const char *arg)
 {
-    fprintf(stderr, "tpboot-host: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
-    return 2;
+    return tp_simwire_fail("tpboot-host", what, arg);
 }
 
-static int num(const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    long v;
-    if (s == NULL || *s == '\0')
-        return -1;
-    errno = 0;
-    v = strtol(s, &end, 10);
-    if (errno != 0 || *end != '\0' || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
-}
 
 static int parse(int argc, char **argv, opts *o)
 {
@@ -161,7 +147,7 @@ static int parse(int argc, char **argv, opts *o)
         }
         if (v == NULL)
             return fail("missing value for", a);
-        if (n != NULL && num(v, lo, hi, n) < 0)
+        if (n != NULL && tp_simwire_num(v, lo, hi, n) < 0)
             return fail("bad value for", a);
         i++;
     }

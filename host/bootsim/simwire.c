@@ -230,3 +230,23 @@ uint8_t *tp_simwire_flash_file(const char *path, uint32_t size, const char *who)
     return mem;
 }
 
+
+int tp_simwire_num(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    long v;
+    if (s == NULL || *s == '\0')
+        return -1;
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (errno != 0 || *end != '\0' || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int tp_simwire_fail(const char *who, const char *what, const char *arg)
+{
+    fprintf(stderr, "%s: %s%s%s\n", who, what, arg ? ": " : "", arg ? arg : "");
+    return 2;
+}

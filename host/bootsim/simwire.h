@@ -46,4 +46,9 @@ int tp_simwire_next(tp_simwire *w);             /* the next received byte the pa
  * another size. */
 uint8_t *tp_simwire_flash_file(const char *path, uint32_t size, const char *who);
 
+/* The programs' command lines: a decimal integer in [lo, hi] (0, or -1 for
+ * anything else), and the one line of a refusal ("WHO: what: arg"; 2). */
+int tp_simwire_num(const char *s, long lo, long hi, long *out);
+int tp_simwire_fail(const char *who, const char *what, const char *arg);
+
 #endif /* TRIPATROL_SIMWIRE_H */
