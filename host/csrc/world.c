@@ -2,19 +2,32 @@
 #include "world.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stddef.h>
 #include <string.h>
 
 #define WLD_TWO_PI 6.283185307179586
 
-static uint32_t wld_rand32(tp_world *w)
+/* ---- random numbers: a stream per robot ------------------------------------- */
+
+/* splitmix64's finaliser: a robot's stream starts from (seed, robot) */
+static uint64_t wld_mix64(uint64_t x)
 {
-    /* xorshift64*: fast, and deterministic for a given seed and history */
-    uint64_t x = w->rng;
+    x += 0x9E3779B97F4A7C15ULL;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+    return x ^ (x >> 31);
+}
+
+/* xorshift64*: a robot draws from its own state, only in its own step, so
+ * what it draws cannot depend on which thread steps it or when. */
+static uint32_t wld_rand32(uint64_t *state)
+{
+    uint64_t x = *state;
     x ^= x >> 12;
     x ^= x << 25;
     x ^= x >> 27;
-    w->rng = x;
+    *state = x;
     return (uint32_t)((x * 0x2545F4914F6CDD1DULL) >> 32);
 }
 
@@ -43,6 +56,88 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
                                   sectors);
 }
 
+/* ---- threads ------------------------------------------------------------------ */
+
+#define WLD_THREADS_MAX 64
+/* barrier waits spin this many times before they sleep: a slot's two
+ * halves are a few hundred microseconds apart at 10^4 robots, but the
+ * machine may be shared, and a thread spinning for one that is not
+ * running only delays it */
+#define WLD_SPIN 4000
+
+#if defined(__x86_64__) || defined(__i386__)
+#define WLD_RELAX() __builtin_ia32_pause()
+#elif defined(__aarch64__)
+#define WLD_RELAX() __asm__ __volatile__("yield")
+#else
+#define WLD_RELAX() ((void)0)
+#endif
+
+typedef struct wld_barrier {
+    int n;
+    int count;         /* arrivals at this generation */
+    unsigned gen;      /* bumped by the last arrival */
+    int sleepers;      /* threads waiting on cv */
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+} wld_barrier;
+
+static void wld_barrier_wait(wld_barrier *b)
+{
+    const unsigned gen = __atomic_load_n(&b->gen, __ATOMIC_SEQ_CST);
+    int k;
+    if (__atomic_add_fetch(&b->count, 1, __ATOMIC_SEQ_CST) == b->n) {
+        __atomic_store_n(&b->count, 0, __ATOMIC_SEQ_CST);
+        __atomic_store_n(&b->gen, gen + 1, __ATOMIC_SEQ_CST);
+        if (__atomic_load_n(&b->sleepers, __ATOMIC_SEQ_CST) > 0) {
+            pthread_mutex_lock(&b->mu);
+            pthread_cond_broadcast(&b->cv);
+            pthread_mutex_unlock(&b->mu);
+        }
+        return;
+    }
+    for (k = 0; k < WLD_SPIN; k++) {
+        if (__atomic_load_n(&b->gen, __ATOMIC_SEQ_CST) != gen)
+            return;
+        WLD_RELAX();
+    }
+    /* the last arrival bumps gen before it looks at sleepers, and a sleeper
+     * counts itself before it looks at gen: one of them sees the other */
+    pthread_mutex_lock(&b->mu);
+    __atomic_add_fetch(&b->sleepers, 1, __ATOMIC_SEQ_CST);
+    while (__atomic_load_n(&b->gen, __ATOMIC_SEQ_CST) == gen)
+        pthread_cond_wait(&b->cv, &b->mu);
+    __atomic_sub_fetch(&b->sleepers, 1, __ATOMIC_SEQ_CST);
+    pthread_mutex_unlock(&b->mu);
+}
+
+struct wld_run;
+
+/* One thread's share of a run: a contiguous range of mapping robots (a
+ * spatial block) and of patrollers, its own counters and the outbox its
+ * robots' steps write into (reused robot after robot, so it stays in the
+ * thread's cache; what a robot sent is copied from it into sent/radio). */
+typedef struct wld_thread {
+    tp_world *w;
+    struct wld_run *run;
+    int32_t lo, hi;   /* mapping robots [lo, hi) */
+    int32_t plo, phi; /* patrollers [plo, phi) */
+    tp_world_counters c;
+    tp_outbox ob;
+    int index;
+    pthread_t tid;
+} __attribute__((aligned(64))) wld_thread;
+
+typedef struct wld_run {
+    tp_world *w;
+    int64_t end;     /* the slot to stop at */
+    int n;           /* threads */
+    int go;          /* the threads may start (under mu) */
+    int stop;        /* the run ends before this slot (thread 0 decides) */
+    int rc;
+    wld_barrier bar;
+} wld_run;
+
 /* ---- hearing -------------------------------------------------------------- */
 
 /* IR messages fill rx from the front and radio messages a second array;
@@ -52,22 +147,43 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 typedef struct wld_inbox {
     tp_rx rx[TP_WORLD_INBOX_MAX];
     tp_rx radio[TP_WORLD_INBOX_MAX];
-    uint16_t n, n_radio;
+    unsigned n, n_radio;
 } wld_inbox;
 
-/* One message reaches the receiver, unless lost (`loss`: the receiver's
- * loss probability * 2^32 in its current burst state) or its inbox is
- * full.  Deliveries heard are counted once per step, from the inbox. */
-static void wld_deliver(tp_world *w, wld_inbox *in, uint32_t loss, const uint8_t *data,
+/* What the robot being stepped reads: the versions sent in [since, now),
+ * its loss probability (* 2^32, in its burst state) and its stream. */
+typedef struct wld_recv {
+    int64_t since, now;
+    uint32_t loss;
+    int sync;      /* synchronous rounds: only version (now - 1) & 1 can be new */
+    uint64_t *rng;
+} wld_recv;
+
+/* Send slots are read while the thread stepping their robot may be
+ * writing the other... or, unsynchronised, the same robot's other
+ * version: relaxed atomics (plain moves on the hosts we run on). */
+static inline int64_t wld_stamp(const tp_wsent *s)
+{
+    return __atomic_load_n(&s->stamp, __ATOMIC_RELAXED);
+}
+
+static inline size_t wld_version(const tp_world *w, int v)
+{
+    return (size_t)v * (size_t)w->n_bots;
+}
+
+/* One message reaches the receiver, unless lost or its inbox is full.
+ * Deliveries heard are counted once per step, from the inbox. */
+static void wld_deliver(wld_thread *t, wld_inbox *in, const wld_recv *r, const uint8_t *data,
                         uint8_t len, uint8_t chan, tp_bearing bearing)
 {
     tp_rx *slot;
-    if (loss != 0 && wld_rand32(w) < loss) {
-        w->c.lost++;
+    if (r->loss != 0 && wld_rand32(r->rng) < r->loss) {
+        t->c.lost++;
         return;
     }
     if (in->n + in->n_radio >= TP_WORLD_INBOX_MAX) {
-        w->c.inbox_full++;
+        t->c.inbox_full++;
         return;
     }
     slot = chan == TP_CHAN_IR ? &in->rx[in->n++] : &in->radio[in->n_radio++];
@@ -77,77 +193,83 @@ static void wld_deliver(tp_world *w, wld_inbox *in, uint32_t loss, const uint8_t
     slot->bearing = bearing;
 }
 
-/* The radio messages of robot j's outbox version v. */
-static void wld_pull_radio(tp_world *w, wld_inbox *in, uint32_t loss, int32_t j, int v,
-                           tp_bearing bearing)
-{
-    const tp_outbox *ob = &w->out[2 * (int64_t)j + v];
-    int k;
-    for (k = 0; k < ob->n_radio; k++)
-        wld_deliver(w, in, loss, ob->radio[k], ob->radio_len[k], TP_CHAN_RADIO, bearing);
-}
-
 /* Everything robot j sent that the receiver has not heard yet: the outbox
- * versions sent in slots [since, now), version 0 first. */
-static void wld_pull(tp_world *w, wld_inbox *in, int64_t since, uint32_t loss, int32_t j,
+ * versions sent in slots [since, now), version 0 first.  A version in that
+ * window is never the one being written in this slot (world.h), so its
+ * bytes are read without care. */
+static void wld_pull(wld_thread *t, wld_inbox *in, const wld_recv *r, int32_t j,
                      tp_bearing bearing)
 {
-    const tp_wsent *s = &w->sent[j];
+    const tp_world *w = t->w;
     int v;
     for (v = 0; v < 2; v++) {
-        if (s->stamp[v] < since || s->stamp[v] >= w->slot)
+        const size_t x = wld_version(w, v) + (size_t)j;
+        const tp_wsent *s = &w->sent[x];
+        int64_t stamp;
+        int k;
+        if (r->sync && v != (int)((r->now - 1) & 1))
+            continue; /* the version its robot is writing now */
+        stamp = wld_stamp(s);
+        if (stamp < r->since || stamp >= r->now)
             continue;
-        if (s->ir_len[v])
-            wld_deliver(w, in, loss, s->ir[v], s->ir_len[v], TP_CHAN_IR, bearing);
-        if (s->n_radio[v])
-            wld_pull_radio(w, in, loss, j, v, bearing);
+        if (s->ir_len)
+            wld_deliver(t, in, r, s->ir, s->ir_len, TP_CHAN_IR, bearing);
+        for (k = 0; k < s->n_radio; k++)
+            wld_deliver(t, in, r, w->radio[x].data[k], w->radio[x].len[k], TP_CHAN_RADIO, bearing);
     }
 }
 
-/* The most messages one sender's two outbox versions hold. */
-#define WLD_PER_SENDER (2 * (1 + TP_RADIO_TX_MAX))
-
-/* Mapping robot i hears its links, in a lossless world and when its inbox
- * cannot fill (WLD_PER_SENDER messages per link fit): the deliveries of
- * wld_pull for each link, in the same order, without its per-message
- * checks; and the beacons go in without a branch on which version is new
- * (that changes from sender to sender: a mispredicted branch at every
- * other one).  The emulator's hottest loop. */
-static void wld_pull_links_lossless(tp_world *w, wld_inbox *in, int32_t i, int64_t since)
+/* Mapping robot i hears its links, in synchronous lossless rounds when
+ * its inbox cannot fill (1 + TP_RADIO_TX_MAX messages per link fit): the
+ * deliveries of wld_pull for each link, in the same order, without its
+ * per-message checks.  Every beacon is written and counted only when new
+ * (no branch on it: whether a sender was heard changes from sender to
+ * sender); the links that also carry radio are listed on the way and
+ * read after.  The emulator's hottest loop. */
+static __attribute__((noinline)) void wld_pull_links_sync(const tp_world *w, wld_inbox *in,
+                                                          int32_t i, int64_t since, int64_t now)
 {
-    /* locals, so that the byte stores into the inbox (which may alias
-     * anything, to the compiler) do not force reloads of *w */
-    const int64_t now = w->slot;
-    const int32_t *to = w->link_to, q1 = w->link_off[i + 1];
+    /* locals, so that the stores into the inbox (which may alias anything,
+     * to the compiler) do not force reloads of *w */
+    const size_t x = wld_version(w, (int)((now - 1) & 1));
+    const tp_wsent *sent = w->sent + x;
+    const tp_wradio *radio = w->radio + x;
+    const int32_t *to = w->link_to;
     const uint8_t *bearings = w->link_bearing;
-    const tp_wsent *sent = w->sent;
-    tp_rx *rx = in->rx;
-    unsigned n = in->n;
+    const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
+    tp_rx *rx = in->rx, *rr = in->radio;
+    int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
+    unsigned n = in->n, nr = in->n_radio, k = 0, m;
     int32_t q;
-    for (q = w->link_off[i]; q < q1; q++) {
+    for (q = q0; q < q1; q++) {
         const tp_wsent *s = &sent[to[q]];
-        const unsigned new0 = (s->stamp[0] >= since) & (s->stamp[0] < now);
-        const unsigned new1 = (s->stamp[1] >= since) & (s->stamp[1] < now);
-        tp_rx m;
-        m.chan = TP_CHAN_IR;
-        m.bearing = bearings[q];
-        m.data = s->ir[0];
-        m.len = s->ir_len[0];
-        rx[n] = m;
-        n += new0 & (s->ir_len[0] != 0); /* not counted: overwritten next */
-        m.data = s->ir[1];
-        m.len = s->ir_len[1];
-        rx[n] = m;
-        n += new1 & (s->ir_len[1] != 0);
-        if ((new0 & (s->n_radio[0] != 0)) | (new1 & (s->n_radio[1] != 0))) {
-            in->n = (uint16_t)n;
-            if (new0)
-                wld_pull_radio(w, in, 0, to[q], 0, bearings[q]);
-            if (new1)
-                wld_pull_radio(w, in, 0, to[q], 1, bearings[q]);
+        const unsigned fresh = s->stamp >= since; /* < now: written before this slot */
+        tp_rx e;
+        e.data = s->ir;
+        e.len = s->ir_len;
+        e.chan = TP_CHAN_IR;
+        e.bearing = bearings[q];
+        rx[n] = e;
+        n += fresh & (s->ir_len != 0); /* not counted: overwritten next */
+        with_radio[k] = q;
+        k += fresh & (s->n_radio != 0);
+    }
+    for (m = 0; m < k; m++) {
+        const int32_t qq = with_radio[m], j = to[qq];
+        const tp_wradio *rd = &radio[j];
+        const unsigned nrad = sent[j].n_radio;
+        unsigned c;
+        for (c = 0; c < nrad; c++) {
+            tp_rx e;
+            e.data = rd->data[c];
+            e.len = rd->len[c];
+            e.chan = TP_CHAN_RADIO;
+            e.bearing = bearings[qq];
+            rr[nr++] = e;
         }
     }
-    in->n = (uint16_t)n;
+    in->n = n;
+    in->n_radio = nr;
 }
 
 /* Runs BODY for every mapping robot m within range of (PX, PY), by the grid. */
@@ -184,6 +306,12 @@ static void wld_log_arrival(tp_world *w, int64_t slot, int32_t p, int32_t tri)
     a->tri = tri;
 }
 
+static void wld_silence(tp_world *w, int32_t robot)
+{
+    w->sent[wld_version(w, 0) + (size_t)robot].stamp = -1;
+    w->sent[wld_version(w, 1) + (size_t)robot].stamp = -1;
+}
+
 int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
 {
     tp_wpat *pt;
@@ -203,7 +331,7 @@ int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
     b->role = TP_ROLE_PATROLLER;
     b->next_slot = w->slot;
     b->last_pull = w->slot;
-    w->sent[pt->robot].stamp[0] = w->sent[pt->robot].stamp[1] = -1;
+    wld_silence(w, pt->robot);
     if (p >= w->n_pat)
         w->n_pat = p + 1;
     if (tp_node_place_patroller(&w->nodes[pt->robot], (tp_tri_id)tri,
@@ -224,12 +352,12 @@ int tp_world_kill(tp_world *w, int32_t robot)
     was = w->bots[robot].alive != 0;
     w->bots[robot].alive = 0;
     /* what it sent and nobody heard yet dies with it */
-    w->sent[robot].stamp[0] = w->sent[robot].stamp[1] = -1;
+    wld_silence(w, robot);
     return was;
 }
 
 /* Move patrollers along; finished moves become arrivals. */
-static void wld_motion(tp_world *w)
+static void wld_motion(tp_world *w, int64_t now)
 {
     int32_t p;
     for (p = 0; p < w->n_pat; p++) {
@@ -237,7 +365,7 @@ static void wld_motion(tp_world *w)
         tp_wbot *b = &w->bots[pt->robot];
         if (!b->alive || pt->target < 0)
             continue;
-        if (w->slot >= pt->arrive_slot) {
+        if (now >= pt->arrive_slot) {
             b->x = pt->x1;
             b->y = pt->y1;
             pt->tri = pt->target;
@@ -245,7 +373,7 @@ static void wld_motion(tp_world *w)
             pt->moved = 1;
             wld_log_arrival(w, pt->arrive_slot, p, pt->tri);
         } else {
-            const double f = (double)(w->slot - pt->depart_slot) /
+            const double f = (double)(now - pt->depart_slot) /
                              (double)(pt->arrive_slot - pt->depart_slot);
             b->x = pt->x0 + f * (pt->x1 - pt->x0);
             b->y = pt->y0 + f * (pt->y1 - pt->y0);
@@ -253,8 +381,9 @@ static void wld_motion(tp_world *w)
     }
 }
 
-static void wld_start_move(tp_world *w, int32_t p, const tp_move *m)
+static void wld_start_move(wld_thread *t, int32_t p, const tp_move *m, int64_t now)
 {
+    tp_world *w = t->w;
     tp_wpat *pt = &w->pats[p];
     const tp_wbot *b = &w->bots[pt->robot];
     int64_t dur;
@@ -279,14 +408,15 @@ static void wld_start_move(tp_world *w, int32_t p, const tp_move *m)
         if (dur < 1)
             dur = 1;
     }
-    pt->depart_slot = w->slot;
-    pt->arrive_slot = w->slot + dur;
-    w->c.moves++;
+    pt->depart_slot = now;
+    pt->arrive_slot = now + dur;
+    t->c.moves++;
 }
 
 /* Put every alive patroller on the list of each mapping robot in range. */
-static void wld_patrollers_in_range(tp_world *w)
+static void wld_patrollers_in_range(wld_thread *t, int64_t now)
 {
+    tp_world *w = t->w;
     int32_t p;
     w->pair_len = 0;
     for (p = 0; p < w->n_pat; p++) {
@@ -296,15 +426,15 @@ static void wld_patrollers_in_range(tp_world *w)
         WLD_FOR_NEAR(w, pb->x, pb->y, m, {
             tp_wbot *mb = &w->bots[m];
             if (w->pair_len < w->pair_cap) {
-                if (mb->extra_slot != w->slot) {
-                    mb->extra_slot = w->slot;
+                if (mb->extra_slot != now) {
+                    mb->extra_slot = now;
                     mb->extra_head = -1;
                 }
                 w->pair_pat[w->pair_len] = p;
                 w->pair_next[w->pair_len] = mb->extra_head;
                 mb->extra_head = w->pair_len++;
             } else {
-                w->c.inbox_full++;
+                t->c.inbox_full++;
             }
         });
     }
@@ -312,45 +442,74 @@ static void wld_patrollers_in_range(tp_world *w)
 
 /* ---- the slot ------------------------------------------------------------------ */
 
-static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
+/* What robot i sent in this slot becomes its outbox version v. */
+static void wld_publish(tp_world *w, int32_t i, int v, const tp_outbox *ob, int64_t now)
 {
+    const size_t x = wld_version(w, v) + (size_t)i;
+    tp_wsent *s = &w->sent[x];
+    int k;
+    if (ob->n_radio) {
+        tp_wradio *r = &w->radio[x];
+        for (k = 0; k < ob->n_radio && k < TP_RADIO_TX_MAX; k++) {
+            const uint8_t len = ob->radio_len[k] <= TP_RADIO_PAYLOAD_MAX ? ob->radio_len[k]
+                                                                         : TP_RADIO_PAYLOAD_MAX;
+            r->len[k] = len;
+            memcpy(r->data[k], ob->radio[k], len);
+        }
+    }
+    s->ir_len = ob->ir_len;
+    s->n_radio = ob->n_radio <= TP_RADIO_TX_MAX ? ob->n_radio : TP_RADIO_TX_MAX;
+    memcpy(s->ir, ob->ir, sizeof s->ir);
+    __atomic_store_n(&s->stamp, now, __ATOMIC_RELAXED);
+}
+
+static int wld_sync(const tp_world *w) { return w->slots == 1 && w->jitter == 0; }
+
+static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
+{
+    tp_world *w = t->w;
     tp_wbot *b = &w->bots[i];
+    tp_outbox *ob = &t->ob;
     wld_inbox in;
     tp_inbox inbox;
-    tp_wsent *sent = &w->sent[i];
-    tp_outbox *ob;
+    wld_recv r;
     int32_t q;
-    const int64_t since = b->last_pull;
-    const uint32_t loss = b->burst_bad ? w->loss_bad : w->loss_good;
+    int v;
 
+    r.since = b->last_pull;
+    r.now = now;
+    r.loss = b->burst_bad ? w->loss_bad : w->loss_good;
+    r.sync = wld_sync(w);
+    r.rng = &b->rng;
     in.n = in.n_radio = 0;
     if (pat < 0) {
         /* a mapping robot: its static links, then the patrollers in range */
-        if (loss == 0 &&
-            (w->link_off[i + 1] - w->link_off[i]) * WLD_PER_SENDER <= TP_WORLD_INBOX_MAX)
-            wld_pull_links_lossless(w, &in, i, since);
+        if (r.sync && r.loss == 0 &&
+            (w->link_off[i + 1] - w->link_off[i]) * (1 + TP_RADIO_TX_MAX) <= TP_WORLD_INBOX_MAX)
+            wld_pull_links_sync(w, &in, i, r.since, now);
         else
             for (q = w->link_off[i]; q < w->link_off[i + 1]; q++)
-                wld_pull(w, &in, since, loss, w->link_to[q], w->link_bearing[q]);
-        if (b->extra_slot == w->slot)
+                wld_pull(t, &in, &r, w->link_to[q], w->link_bearing[q]);
+        if (b->extra_slot == now)
             for (q = b->extra_head; q >= 0; q = w->pair_next[q]) {
-                const tp_wbot *pb = &w->bots[w->pats[w->pair_pat[q]].robot];
-                wld_pull(w, &in, since, loss, w->pats[w->pair_pat[q]].robot,
+                const int32_t j = w->pats[w->pair_pat[q]].robot;
+                const tp_wbot *pb = &w->bots[j];
+                wld_pull(t, &in, &r, j,
                          tp_world_bearing(b->x, b->y, b->heading, pb->x, pb->y, w->sectors));
             }
     } else {
         /* a patroller hears the mapping robots in range */
         WLD_FOR_NEAR(w, b->x, b->y, m, {
             const tp_wbot *mb = &w->bots[m];
-            wld_pull(w, &in, since, loss, m,
+            wld_pull(t, &in, &r, m,
                      tp_world_bearing(b->x, b->y, b->heading, mb->x, mb->y, w->sectors));
         });
     }
-    w->c.heard += (uint64_t)in.n + in.n_radio;
+    t->c.heard += (uint64_t)in.n + in.n_radio;
 
     /* the receiver's burst state moves once per step */
     if (w->p_enter_bad != 0) {
-        const uint32_t u = wld_rand32(w);
+        const uint32_t u = wld_rand32(&b->rng);
         b->burst_bad = b->burst_bad ? (uint8_t)(u >= w->p_leave_bad) : (uint8_t)(u < w->p_enter_bad);
     }
 
@@ -362,7 +521,6 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
         inbox.moved = 1;
         w->pats[pat].moved = 0;
     }
-    ob = &w->out[2 * (int64_t)i + b->cur];
     if (w->external == NULL || !w->external[i]) {
         tp_logger *box = w->bbox != NULL ? w->bbox[i] : NULL;
         if (box != NULL)
@@ -371,29 +529,32 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
         if (box != NULL)
             tp_logger_bbox_output(box, ob);
     } else {
+        ob->ir_len = ob->n_radio = ob->has_move = 0;
         if (w->ext_shadow)
             tp_node_step(&w->nodes[i], &inbox, ob);
         w->ext_step(w->ext_ctx, i, &inbox, ob);
     }
-    sent->stamp[b->cur] = w->slot;
-    sent->ir_len[b->cur] = ob->ir_len;
-    sent->n_radio[b->cur] = ob->n_radio;
-    memcpy(sent->ir[b->cur], ob->ir, sizeof sent->ir[0]);
-    b->cur ^= 1u;
-    b->last_pull = w->slot;
+    if (r.sync) {
+        v = (int)(now & 1);
+    } else {
+        v = b->cur;
+        b->cur ^= 1u;
+    }
+    wld_publish(w, i, v, ob, now);
+    b->last_pull = now;
     if (ob->ir_len)
-        w->c.sent_ir++;
-    w->c.sent_radio += ob->n_radio;
+        t->c.sent_ir++;
+    t->c.sent_radio += ob->n_radio;
     if (pat >= 0 && ob->has_move && w->pats[pat].target < 0)
-        wld_start_move(w, pat, &ob->move);
+        wld_start_move(t, pat, &ob->move, now);
 
     {
         int32_t period = w->slots;
         if (w->jitter > 0)
-            period += (int32_t)(wld_rand32(w) % (uint32_t)(2 * w->jitter + 1)) - w->jitter;
+            period += (int32_t)(wld_rand32(&b->rng) % (uint32_t)(2 * w->jitter + 1)) - w->jitter;
         if (period < 1)
             period = 1;
-        b->next_slot = w->slot + period;
+        b->next_slot = now + period;
     }
 }
 
@@ -413,39 +574,192 @@ static void wld_prefetch_node(const tp_world *w, int32_t i)
         __builtin_prefetch(p + k);
 }
 
+/* The first phase of a slot, for one thread's robots. */
+static void wld_step_range(wld_thread *t, int64_t now)
+{
+    tp_world *w = t->w;
+    int32_t i, p;
+    for (i = t->lo; i < t->hi; i++) {
+        if (i + WLD_PREFETCH_AHEAD < t->hi)
+            wld_prefetch_node(w, i + WLD_PREFETCH_AHEAD);
+        if (w->bots[i].alive && w->bots[i].next_slot <= now)
+            wld_step_robot(t, i, -1, now);
+    }
+    for (p = t->plo; p < t->phi; p++) {
+        const int32_t r = w->pats[p].robot;
+        if (w->bots[r].alive && w->bots[r].next_slot <= now)
+            wld_step_robot(t, r, p, now);
+    }
+}
+
+/* Thread 0, between two slots: whether to go on, and if so the
+ * patrollers' motion and who hears them in slot `now`. */
+static int wld_between(wld_thread *t, int64_t now)
+{
+    tp_world *w = t->w;
+    wld_run *run = t->run;
+    if (now >= run->end)
+        return 1;
+    if (w->ext_stop) {
+        run->rc = TP_WORLD_EEXT;
+        return 1;
+    }
+    /* room for every patroller to arrive this slot */
+    if (w->log_cap - w->log_len < w->n_pat) {
+        run->rc = TP_WORLD_EFULL;
+        return 1;
+    }
+    wld_motion(w, now);
+    if (w->n_pat > 0)
+        wld_patrollers_in_range(t, now);
+    return 0;
+}
+
+/* A thread's run: slot after slot, its robots, between two barriers
+ * (the second lets thread 0 move the patrollers on its own). */
+static void wld_loop(wld_thread *t)
+{
+    wld_run *run = t->run;
+    int64_t now = t->w->slot;
+    for (;;) {
+        if (t->index == 0)
+            run->stop = wld_between(t, now);
+        if (run->n > 1)
+            wld_barrier_wait(&run->bar);
+        if (run->stop)
+            break;
+        wld_step_range(t, now);
+        if (run->n > 1)
+            wld_barrier_wait(&run->bar);
+        now++;
+        if (t->index == 0)
+            t->w->slot = now;
+    }
+}
+
+static void *wld_thread_main(void *arg)
+{
+    wld_thread *t = arg;
+    wld_run *run = t->run;
+    pthread_mutex_lock(&run->bar.mu);
+    while (!run->go)
+        pthread_cond_wait(&run->bar.cv, &run->bar.mu);
+    pthread_mutex_unlock(&run->bar.mu);
+    wld_loop(t);
+    return NULL;
+}
+
+/* Relative cost of a robot's step apart from its links, in links. */
+#define WLD_STEP_LINKS 4
+
+static int64_t wld_weight(const tp_world *w, int32_t i)
+{
+    return (int64_t)(w->link_off[i] - w->link_off[0]) + (int64_t)WLD_STEP_LINKS * i;
+}
+
+/* n contiguous ranges of mapping robots of about equal cost, and of
+ * patrollers. */
+static void wld_partition(const tp_world *w, wld_thread *t, int n)
+{
+    const int64_t total = wld_weight(w, w->n_map);
+    int k;
+    int32_t lo = 0;
+    for (k = 0; k < n; k++) {
+        int32_t hi = w->n_map;
+        if (k + 1 < n) {
+            /* the first robot whose weight reaches (k + 1) / n of the total */
+            const int64_t want = total * (k + 1) / n;
+            int32_t a = lo, b = w->n_map;
+            while (a < b) {
+                const int32_t mid = a + (b - a) / 2;
+                if (wld_weight(w, mid) < want)
+                    a = mid + 1;
+                else
+                    b = mid;
+            }
+            hi = a;
+        }
+        t[k].lo = lo;
+        t[k].hi = hi;
+        t[k].plo = (int32_t)((int64_t)w->n_pat * k / n);
+        t[k].phi = (int32_t)((int64_t)w->n_pat * (k + 1) / n);
+        lo = hi;
+    }
+}
+
+int tp_world_threads_used(const tp_world *w)
+{
+    int n = w->threads < 1 ? 1 : w->threads;
+    const int32_t per = w->min_per_thread < 1 ? 1 : w->min_per_thread;
+    if (n > WLD_THREADS_MAX)
+        n = WLD_THREADS_MAX;
+    if (n > w->n_map / per)
+        n = w->n_map / per;
+    if (w->external != NULL || n < 1)
+        n = 1;
+    return n;
+}
+
 int tp_world_run(tp_world *w, int64_t slots)
 {
-    const int64_t end = w->slot + slots;
-    while (w->slot < end) {
-        int32_t i, p;
-        if (w->ext_stop)
-            return TP_WORLD_EEXT;
-        /* room for every patroller to arrive this slot */
-        if (w->log_cap - w->log_len < w->n_pat)
-            return TP_WORLD_EFULL;
-        wld_motion(w);
-        if (w->n_pat > 0)
-            wld_patrollers_in_range(w);
-        for (i = 0; i < w->n_map; i++) {
-            if (i + WLD_PREFETCH_AHEAD < w->n_map)
-                wld_prefetch_node(w, i + WLD_PREFETCH_AHEAD);
-            if (w->bots[i].alive && w->bots[i].next_slot <= w->slot)
-                wld_step_robot(w, i, -1);
-        }
-        for (p = 0; p < w->n_pat; p++) {
-            const int32_t r = w->pats[p].robot;
-            if (w->bots[r].alive && w->bots[r].next_slot <= w->slot)
-                wld_step_robot(w, r, p);
-        }
-        w->slot++;
+    wld_thread t[WLD_THREADS_MAX];
+    wld_run run;
+    int n = tp_world_threads_used(w), started = 1, k;
+    if (w->jitter < 0 || (w->jitter > 0 && 2 * (w->slots - w->jitter) <= w->slots + w->jitter))
+        return TP_WORLD_EINVAL; /* a version overwritten before every receiver heard it */
+    memset(&run, 0, sizeof run);
+    run.w = w;
+    run.end = w->slot + slots;
+    run.rc = TP_WORLD_OK;
+    for (k = 0; k < n; k++) {
+        memset(&t[k].c, 0, sizeof t[k].c);
+        t[k].w = w;
+        t[k].run = &run;
+        t[k].index = k;
     }
-    return w->ext_stop ? TP_WORLD_EEXT : TP_WORLD_OK;
+    if (n > 1) {
+        pthread_mutex_init(&run.bar.mu, NULL);
+        pthread_cond_init(&run.bar.cv, NULL);
+        /* the threads wait for `go`: one that cannot be started only
+         * leaves fewer ranges to cut */
+        for (k = 1; k < n; k++) {
+            if (pthread_create(&t[k].tid, NULL, wld_thread_main, &t[k]) != 0)
+                break;
+            started++;
+        }
+    }
+    run.n = started;
+    run.bar.n = started;
+    wld_partition(w, t, started);
+    if (n > 1) {
+        pthread_mutex_lock(&run.bar.mu);
+        run.go = 1;
+        pthread_cond_broadcast(&run.bar.cv);
+        pthread_mutex_unlock(&run.bar.mu);
+    }
+    wld_loop(&t[0]);
+    if (n > 1) {
+        for (k = 1; k < started; k++)
+            pthread_join(t[k].tid, NULL);
+        pthread_cond_destroy(&run.bar.cv);
+        pthread_mutex_destroy(&run.bar.mu);
+    }
+    for (k = 0; k < started; k++) {
+        w->c.sent_ir += t[k].c.sent_ir;
+        w->c.sent_radio += t[k].c.sent_radio;
+        w->c.heard += t[k].c.heard;
+        w->c.lost += t[k].c.lost;
+        w->c.inbox_full += t[k].c.inbox_full;
+        w->c.moves += t[k].c.moves;
+    }
+    if (run.rc == TP_WORLD_OK && w->ext_stop)
+        run.rc = TP_WORLD_EEXT;
+    return run.rc;
 }
 
 /* ---- set-up helpers, so that Python needs no node declarations ------------- */
 
 size_t tp_world_node_size(void) { return sizeof(tp_node); }
-size_t tp_world_outbox_size(void) { return sizeof(tp_outbox); }
 
 int tp_world_init_robot(tp_world *w, int32_t i, uint16_t id, uint8_t role, uint8_t policy,
                         uint64_t seed, uint16_t first_round)
@@ -462,13 +776,13 @@ int tp_world_init_robot(tp_world *w, int32_t i, uint16_t id, uint8_t role, uint8
         return TP_WORLD_EINVAL;
     b = &w->bots[i];
     b->role = role;
-    memset(&w->sent[i], 0, sizeof w->sent[i]);
-    w->sent[i].stamp[0] = w->sent[i].stamp[1] = -1;
+    b->rng = wld_mix64(w->seed ^ wld_mix64((uint64_t)i)) | 1u; /* xorshift: never 0 */
+    memset(&w->sent[wld_version(w, 0) + (size_t)i], 0, sizeof(tp_wsent));
+    memset(&w->sent[wld_version(w, 1) + (size_t)i], 0, sizeof(tp_wsent));
+    wld_silence(w, i);
     b->extra_head = -1;
     b->extra_slot = -1;
     b->cur = 0;
-    w->out[2 * (int64_t)i].ir_len = w->out[2 * (int64_t)i + 1].ir_len = 0;
-    w->out[2 * (int64_t)i].n_radio = w->out[2 * (int64_t)i + 1].n_radio = 0;
     return TP_WORLD_OK;
 }
 

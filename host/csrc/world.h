@@ -13,7 +13,21 @@
  * +-jitter each round when unsynchronised) at its own phase.  A message
  * sent in slot s is heard in the receiver's first step in a slot > s; each
  * sender keeps its last two outboxes, so a faster sender's earlier message
- * is not overwritten before a slower receiver steps.
+ * is not overwritten before a slower receiver steps (the periods must be
+ * such that 2 (slots - jitter) > slots + jitter: the version a sender
+ * overwrites is then always one every receiver has heard).
+ *
+ * A slot is stepped in two phases: every robot due steps (reading what
+ * the others sent in earlier slots, writing the outbox version nobody
+ * reads in this slot), then, on one thread, the patrollers move and who
+ * hears which patroller is found for the next slot.  So a slot's result
+ * does not depend on the order in which its robots step, and with
+ * `threads` > 1 the first phase runs on that many threads (POSIX threads
+ * started for each tp_world_run, each stepping a contiguous range of
+ * robots) with no lock: each robot's random numbers come from its own
+ * stream (tp_wbot.rng), counters are kept per thread and summed.  The
+ * result is bit-identical for any number of threads.  Robots stepped
+ * outside (external, below) make the world run on the calling thread.
  *
  * The caller (host/tripatrol/sim/world.py) owns every array; nothing here
  * allocates.  Robots 0..n_map-1 are mapping robots (in the environment's
@@ -29,31 +43,41 @@
 #include "tripatrol/logrec.h"
 #include "tripatrol/node.h"
 
-/* Per-robot world state besides its node. */
+/* Per-robot world state besides its node: one cache line, written only
+ * by the thread that steps the robot (and by motion, between steps, for a
+ * patroller's position). */
 typedef struct tp_wbot {
     double x, y;          /* position (metres) */
     double heading;       /* radians; bearings are relative to it */
     int64_t next_slot;    /* the slot of its next step */
     int64_t last_pull;    /* messages sent in slots >= this are new to it */
+    uint64_t rng;         /* its own random stream (loss, bursts, jitter) */
     uint8_t alive;
     uint8_t role;         /* tp_role */
     uint8_t burst_bad;    /* Gilbert-Elliott state of its receiver */
-    uint8_t cur;          /* outbox version written next */
+    uint8_t cur;          /* outbox version written next (unsynchronised rounds) */
     int32_t extra_head;   /* first entry of the patrollers in range (pair pool) */
     int64_t extra_slot;   /* the slot extra_head belongs to */
 } tp_wbot;
 
-/* What robot i put on the air, as its receivers read it: the send slots
- * of its two outbox versions and copies of their IR beacons and radio
- * counts.  Every robot reads a dozen of these per round, so they are kept
- * apart from the rest (32 bytes, two robots to a cache line); the radio
- * bytes, rarer, stay in the outbox. */
+/* What robot j put on the air in one outbox version, as its receivers
+ * read it: the send slot, a copy of its IR beacon and its radio count
+ * (16 bytes, four to a cache line).  Version v of robot j is sent[v *
+ * n_bots + j]: in synchronous rounds every robot writes version (slot & 1)
+ * and reads the other, so a round's reads touch one array of the two. */
 typedef struct tp_wsent {
-    int64_t stamp[2];   /* send slot of outbox version 0 / 1 (-1: none, or dead) */
-    uint8_t ir_len[2];
-    uint8_t n_radio[2];
-    uint8_t ir[2][TP_IR_PAYLOAD_MAX];
+    int64_t stamp;        /* send slot (-1: none, or dead) */
+    uint8_t ir_len;
+    uint8_t n_radio;
+    uint8_t ir[TP_IR_PAYLOAD_MAX];
 } tp_wsent;
+
+/* The radio packets of one outbox version (radio[v * n_bots + j]); the
+ * lengths and the first packet share the first cache line. */
+typedef struct tp_wradio {
+    uint8_t len[TP_RADIO_TX_MAX];
+    uint8_t data[TP_RADIO_TX_MAX][TP_RADIO_PAYLOAD_MAX];
+} tp_wradio;
 
 /* Patroller motion. */
 typedef struct tp_wpat {
@@ -87,9 +111,9 @@ typedef struct tp_world {
     int32_t n_tri;
     int32_t n_pat, max_pat;
     tp_node *nodes;             /* n_bots */
-    tp_outbox *out;             /* 2 * n_bots: versions 0 and 1 of robot i at 2i, 2i+1 */
+    tp_wradio *radio;           /* 2 * n_bots: version v of robot i at v * n_bots + i */
     tp_wbot *bots;              /* n_bots */
-    tp_wsent *sent;             /* n_bots */
+    tp_wsent *sent;             /* 2 * n_bots, as radio */
     tp_wpat *pats;              /* max_pat */
     /* static links between mapping robots (CSR, both directions), with the
      * bearing at which i hears each sender */
@@ -120,7 +144,12 @@ typedef struct tp_world {
     uint32_t loss_good;         /* loss probability * 2^32, good state */
     uint32_t loss_bad;          /* in the bad (burst) state */
     uint32_t p_enter_bad, p_leave_bad; /* per-step transition probabilities * 2^32 */
-    uint64_t rng;
+    uint64_t seed;              /* each robot's random stream is drawn from (seed, robot) */
+    /* threads: the mapping robots are cut into this many contiguous
+     * ranges (spatial blocks: the robots are in Hilbert order), at least
+     * min_per_thread robots each; results do not depend on it */
+    int32_t threads;
+    int32_t min_per_thread;
     /* arrival log (caller drains it) */
     tp_arrival *log;
     int64_t log_cap, log_len;
@@ -165,8 +194,13 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 /* Run until `slots` more slots have passed, or the arrival log is full
  * (then returns TP_WORLD_EFULL early, at a slot boundary: drain and call
  * again), or an external robot's step asked to stop (TP_WORLD_EEXT).
- * Returns TP_WORLD_OK when done. */
+ * Returns TP_WORLD_OK when done.  Runs on tp_world_threads_used(w)
+ * threads (the calling one and others started and joined here). */
 int tp_world_run(tp_world *w, int64_t slots);
+
+/* How many threads tp_world_run would use now: w->threads (at least 1),
+ * no more than n_map / min_per_thread, 1 with external robots. */
+int tp_world_threads_used(const tp_world *w);
 
 /* Put patroller `p` (0..max_pat-1, its node already initialised by the
  * caller) in triangle `tri` now; its start is logged as an arrival.  The
@@ -182,7 +216,6 @@ int tp_world_kill(tp_world *w, int32_t robot);
 
 /* Set-up through the world, so that the Python side needs no node types. */
 size_t tp_world_node_size(void);
-size_t tp_world_outbox_size(void);
 int tp_world_init_robot(tp_world *w, int32_t i, uint16_t id, uint8_t role, uint8_t policy,
                         uint64_t seed, uint16_t first_round);
 int tp_world_add_side(tp_world *w, int32_t i, uint16_t nbr);

@@ -12,7 +12,8 @@ Contract (what callers may rely on):
     run_emulated(env, policy, *, starts=None, robots=None, rounds,
                  seed=0, move_rounds=None, speed=None, loss=0.0, burst=None,
                  async_rounds=False, add=(), kill=(), window=None,
-                 sample_every=None, progress=None, log_streams=()) -> EmuResult
+                 sample_every=None, progress=None, log_streams=(),
+                 threads=None) -> EmuResult
 
 - ``env``: a ``tripatrol.env.Env`` with points, triangles and owners.
 - ``starts``: triangle ids of the env (one per patroller at round 0), or
@@ -30,6 +31,8 @@ Contract (what callers may rely on):
 - ``window``: (a, b) in rounds, default (0, rounds].
 - ``sample_every``: worst idleness every k rounds (``idleness`` series).
 - ``progress``: called as progress(rounds_done, rounds_total).
+- ``threads``: threads of the world's step (default: every core); the
+  result is bit-identical for any number.
 
 EmuResult carries the kernel's metrics (max_refresh and mean_refresh in
 rounds, lower_bound = ceil(n/r) in moves; the ``*_rounds`` / ``*_moves``
@@ -311,7 +314,7 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                  qemu_timeout: float | None = None, qemu_shadow: bool = True,
                  qemu_image: str | None = None, record: str | None = None,
                  record_robots: Sequence[int] | None = None,
-                 snap_period: int | None = None) -> EmuResult:
+                 snap_period: int | None = None, threads: int | None = None) -> EmuResult:
     """Run the swarm (see the module docstring for the contract).
 
     log_streams: "ROBOT=TARGET" texts (or parsed (robot, target) pairs): the
@@ -335,6 +338,10 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
         writes DIR/robot-ID.mcap, the files a lab capture writes
         (tripatrol.sim.record); snap_period: rounds between its snapshots.
         One round per C call.
+    threads: threads of the world's step (default: every core; see
+        tripatrol.sim.world.World.threads_used for how many a swarm gets).
+        The result does not depend on it, recordings and log streams
+        included.
     """
     policy_id(policy)
     n = env.n
@@ -371,7 +378,7 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
         channel.burst_enter, channel.burst_leave, channel.burst_loss = (float(x) for x in burst)
     world = World(env, policy, max_patrollers=max_pat, seed=seed, channel=channel,
                   slots_per_round=slots, jitter=1 if async_rounds else 0,
-                  move_rounds=move_rounds, speed=speed)
+                  move_rounds=move_rounds, speed=speed, threads=threads)
 
     swarm = None
     if qemu:

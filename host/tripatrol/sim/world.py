@@ -12,6 +12,8 @@ sizes) are read from it through cffi, never restated here.
 from __future__ import annotations
 
 import math
+import numbers
+import os
 from dataclasses import dataclass
 from typing import Optional
 
@@ -28,6 +30,15 @@ DROP_REASONS = tuple(name[len("TP_DROP_"):].lower() for name, _ in sorted(
     ((k, getattr(lib, k)) for k in dir(lib) if k.startswith("TP_DROP_") and k != "TP_DROP_COUNT"),
     key=lambda kv: kv[1]))
 RANGE_MARGIN = 1.02  # the range reaches the longest side with a little room
+#: fewest mapping robots a thread of the world's step is given: below it the
+#: two waits per slot cost more than a thread gains (tests set it to 1 to
+#: cut small swarms into many ranges)
+MIN_ROBOTS_PER_THREAD = 512
+
+
+def default_threads() -> int:
+    """Threads of the world's step when none are asked for: every core."""
+    return os.cpu_count() or 1
 
 
 @dataclass
@@ -150,7 +161,7 @@ class World:
     def __init__(self, env, policy: str, *, max_patrollers: int, seed: int = 0,
                  channel: Channel | None = None, slots_per_round: int = 1, jitter: int = 0,
                  move_rounds: int | None = None, speed: float | None = None,
-                 log_capacity: int = 1 << 16):
+                 log_capacity: int = 1 << 16, threads: int | None = None):
         if not getattr(env, "has_mesh", False) or env.owners is None:
             raise TripatrolError(f"{env.name or 'this environment'}: the emulator needs robot "
                                  "positions, triangles and owners (an adjacency-only file is not enough)")
@@ -165,6 +176,12 @@ class World:
             raise TripatrolError(f"{self.max_pat} patrollers exceed the 16-bit robot ids")
         n_bots = self.n_map + self.max_pat
         self.slots_per_round = int(slots_per_round)
+        if int(jitter) < 0 or (int(jitter) > 0 and
+                               2 * (self.slots_per_round - int(jitter)) <= self.slots_per_round + int(jitter)):
+            # the world keeps two outbox versions per robot: a sender twice as
+            # fast as a receiver would overwrite one it has not heard yet
+            raise TripatrolError(f"a jitter of {jitter} slots in rounds of {slots_per_round}: the "
+                                 "fastest period must be more than half the slowest")
 
         sides = _sides(tris)
         longest = float(np.sqrt(((pts[sides[:, 0]] - pts[sides[:, 1]]) ** 2).sum(axis=1)).max())
@@ -189,9 +206,9 @@ class World:
                           tri_v=np.ascontiguousarray(tris, dtype=np.int32).ravel(),
                           tri_owner=np.ascontiguousarray(owners, dtype=np.int32))
         self._nodes = ffi.new("char[]", lib.tp_world_node_size() * n_bots)
-        self._out = ffi.new("char[]", lib.tp_world_outbox_size() * 2 * n_bots)
+        self._radio = ffi.new("tp_wradio[]", 2 * n_bots)
         self._bots = ffi.new("tp_wbot[]", n_bots)
-        self._sent = ffi.new("tp_wsent[]", n_bots)
+        self._sent = ffi.new("tp_wsent[]", 2 * n_bots)
         self._pats = ffi.new("tp_wpat[]", max(self.max_pat, 1))
         pair_cap = max(self.max_pat, 1) * 256
         self._pair_pat = ffi.new("int32_t[]", pair_cap)
@@ -201,8 +218,7 @@ class World:
         w = self.w = ffi.new("tp_world *")
         w.n_map, w.n_bots, w.n_tri, w.n_pat, w.max_pat = self.n_map, n_bots, self.n_tri, 0, self.max_pat
         w.nodes = ffi.cast("struct tp_node *", self._nodes)
-        w.out = ffi.cast("struct tp_outbox *", self._out)
-        w.bots, w.sent, w.pats = self._bots, self._sent, self._pats
+        w.radio, w.bots, w.sent, w.pats = self._radio, self._bots, self._sent, self._pats
         k = self._keep
         w.link_off = ffi.from_buffer("int32_t[]", k["link_off"])
         w.link_to = ffi.from_buffer("int32_t[]", k["link_to"])
@@ -230,7 +246,8 @@ class World:
         w.loss_bad = _prob32(ch.burst_loss, "the burst loss probability")
         w.p_enter_bad = _prob32(ch.burst_enter, "the burst entry probability")
         w.p_leave_bad = _prob32(ch.burst_leave, "the burst exit probability")
-        w.rng = (seed * 0x9E3779B97F4A7C15 + 0x632BE59BD9B4E019) & 0xFFFFFFFFFFFFFFFF or 1
+        w.seed = (seed * 0x9E3779B97F4A7C15 + 0x632BE59BD9B4E019) & 0xFFFFFFFFFFFFFFFF
+        self.threads = threads  # the setter checks it
         w.log, w.log_cap, w.log_len = self._log, log_capacity, 0
 
         self.ids = _robot_ids(self.n_map, self.max_pat, link_off, link_to)
@@ -339,6 +356,26 @@ class World:
         self._external, self._ext_owner = flags, owner
         self.w.external = flags
 
+    # ---- threads -----------------------------------------------------------
+    @property
+    def threads(self) -> int:
+        """Threads asked for (the results do not depend on it)."""
+        return int(self.w.threads)
+
+    @threads.setter
+    def threads(self, n: int | None) -> None:
+        n = default_threads() if n is None else n
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+            raise TripatrolError(f"threads must be a whole number of at least 1 (got {n!r})")
+        self.w.threads = min(int(n), 2**31 - 1)
+        self.w.min_per_thread = MIN_ROBOTS_PER_THREAD
+
+    @property
+    def threads_used(self) -> int:
+        """Threads a run would use now: no more than asked for, and none
+        with fewer than MIN_ROBOTS_PER_THREAD mapping robots."""
+        return int(lib.tp_world_threads_used(self.w))
+
     # ---- time ------------------------------------------------------------
     @property
     def slot(self) -> int:
@@ -429,7 +466,7 @@ class World:
 
     # ---- state -------------------------------------------------------------
     def _buffers(self):
-        return [self._nodes, self._out, self._bots, self._sent, self._pats, self._log]
+        return [self._nodes, self._radio, self._bots, self._sent, self._pats, self._log]
 
     def snapshot(self) -> dict:
         if self._external is not None:
