@@ -59,11 +59,12 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 /* ---- threads ------------------------------------------------------------------ */
 
 #define WLD_THREADS_MAX 64
-/* barrier waits spin this many times before they sleep: a slot's two
- * halves are a few hundred microseconds apart at 10^4 robots, but the
- * machine may be shared, and a thread spinning for one that is not
- * running only delays it */
-#define WLD_SPIN 4000
+/* barrier waits spin this many times (a pause is 40-65 ns on the AMD EPYC
+ * of docs/BENCHMARKS.md: 20-30 us) before they sleep: threads of a slot
+ * finish within microseconds of each other when each has a core, and on a
+ * shared machine a thread spinning for one that is not running only
+ * delays it */
+#define WLD_SPIN 500
 
 #if defined(__x86_64__) || defined(__i386__)
 #define WLD_RELAX() __builtin_ia32_pause()
@@ -457,9 +458,9 @@ static void wld_publish(tp_world *w, int32_t i, int v, const tp_outbox *ob, int6
             memcpy(r->data[k], ob->radio[k], len);
         }
     }
-    s->ir_len = ob->ir_len;
+    s->ir_len = ob->ir_len <= TP_IR_PAYLOAD_MAX ? ob->ir_len : TP_IR_PAYLOAD_MAX;
     s->n_radio = ob->n_radio <= TP_RADIO_TX_MAX ? ob->n_radio : TP_RADIO_TX_MAX;
-    memcpy(s->ir, ob->ir, sizeof s->ir);
+    memcpy(s->ir, ob->ir, sizeof s->ir); /* the step found it zeroed: no stale bytes */
     __atomic_store_n(&s->stamp, now, __ATOMIC_RELAXED);
 }
 
@@ -521,6 +522,7 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
         inbox.moved = 1;
         w->pats[pat].moved = 0;
     }
+    memset(ob->ir, 0, sizeof ob->ir);
     if (w->external == NULL || !w->external[i]) {
         tp_logger *box = w->bbox != NULL ? w->bbox[i] : NULL;
         if (box != NULL)

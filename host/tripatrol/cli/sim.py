@@ -95,6 +95,9 @@ def register(sub) -> None:
     emu.add_argument("--snap-period", type=_args.c_int("uint8_t"), default=None, metavar="ROUNDS",
                      help="rounds between the black box's snapshots (default "
                           f"{_snap_period_default()}; 0: only at the start)")
+    emu.add_argument("--threads", type=_args.c_int("int32_t", 1), default=None, metavar="N",
+                     help="threads of the world's step (default: every core; 1: one); the "
+                          "results do not depend on it")
     p.set_defaults(func=run)
 
 
@@ -113,7 +116,7 @@ def _open_trace(path: str):
 def run(args) -> int:
     if args.emulate:
         return run_emulate(args)
-    for flag in ("rounds", "move_rounds", "burst"):
+    for flag in ("rounds", "move_rounds", "burst", "threads"):
         if getattr(args, flag) is not None:
             raise TripatrolError(f"--{flag.replace('_', '-')} is for the emulator: add --emulate")
     if args.add or args.kill or args.loss or args.async_rounds or args.log_stream or args.realtime \
@@ -202,6 +205,7 @@ def run_emulate(args) -> int:
                               rounds=args.rounds, seed=args.seed, move_rounds=args.move_rounds,
                               speed=args.speed if args.move_rounds is None else None,
                               loss=args.loss, burst=args.burst, async_rounds=args.async_rounds,
+                              threads=args.threads,
                               add=args.add, kill=args.kill, window=args.window,
                               sample_every=args.sample_every, progress=bar.update,
                               log_streams=args.log_stream, realtime=args.realtime,
