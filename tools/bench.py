@@ -9,8 +9,9 @@ Sections:
   kernel   graph-level kernel vs the pure-Python reference of the spec
            (tests/reference.py), robot-steps per second.
   emulator mapping-robot-rounds per second of the swarm emulator at about
-           200, 2,000, 20,000 and 100,000 robots, against the 200-robot
-           swarm of the same run (tools/bench_emulator.py).
+           200, 2,000, 10,000, 20,000 and 100,000 robots, on 1 thread and
+           on every core, against the emulator before its threaded step
+           (built from git) in the same run (tools/bench_emulator.py).
   flash    flashing a 32 KB image at 230400 baud into the host build of the
            boot loader over a pty, against the time the protocol's own
            bytes need on the wire (tools/bench_flash.py).
@@ -346,13 +347,7 @@ def main() -> int:
     if args.section in ("all", "emulator"):
         import bench_emulator
         print()
-        bench_emulator.print_header()
-        rows = bench_emulator.bench_emulator(args.quick)
-        worst = max(rows[0]["rate"] / r["rate"] for r in rows)
-        near_10k = min(rows, key=lambda r: abs(r["robots"] - 10000))
-        print(f"\nemulator: cost per robot-round at most {worst:.2f}x the 200-robot swarm's "
-              f"(target <= 2x); {near_10k['rate'] / 1e6:.2f} M robot-rounds/s at "
-              f"{near_10k['robots']} robots (target >= {bench_emulator.TARGET_10K / 1e6:.1f} M at 10,000)")
+        bench_emulator.run_section(args.quick)
     if args.section in ("all", "logs"):
         print("\nlogs: capture CPU time per second of stream (1.0 = one whole core)")
         res = bench_logs(args.quick)

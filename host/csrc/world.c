@@ -220,57 +220,75 @@ static void wld_pull(wld_thread *t, wld_inbox *in, const wld_recv *r, int32_t j,
     }
 }
 
-/* Mapping robot i hears its links, in synchronous lossless rounds when
- * its inbox cannot fill (1 + TP_RADIO_TX_MAX messages per link fit): the
- * deliveries of wld_pull for each link, in the same order, without its
- * per-message checks.  Every beacon is written and counted only when new
- * (no branch on it: whether a sender was heard changes from sender to
- * sender); the links that also carry radio are listed on the way and
- * read after.  The emulator's hottest loop. */
-static __attribute__((noinline)) void wld_pull_links_sync(const tp_world *w, wld_inbox *in,
-                                                          int32_t i, int64_t since, int64_t now)
+/* The links of mapping robot i that carry radio in version v, listed
+ * without a branch per link (whether a neighbour sent radio changes from
+ * neighbour to neighbour); returns how many. */
+static unsigned wld_radio_links(const tp_world *w, int32_t i, int v, int32_t *with_radio)
 {
-    /* locals, so that the stores into the inbox (which may alias anything,
-     * to the compiler) do not force reloads of *w */
-    const size_t x = wld_version(w, (int)((now - 1) & 1));
-    const tp_wsent *sent = w->sent + x;
-    const tp_wradio *radio = w->radio + x;
+    const uint8_t *rn = w->radio_n + wld_version(w, v);
     const int32_t *to = w->link_to;
-    const uint8_t *bearings = w->link_bearing;
-    const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
-    tp_rx *rx = in->rx, *rr = in->radio;
-    int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
-    unsigned n = in->n, nr = in->n_radio, k = 0, m;
+    const int32_t q1 = w->link_off[i + 1];
+    unsigned k = 0;
     int32_t q;
-    for (q = q0; q < q1; q++) {
-        const tp_wsent *s = &sent[to[q]];
-        const unsigned fresh = s->stamp >= since; /* < now: written before this slot */
-        tp_rx e;
-        e.data = s->ir;
-        e.len = s->ir_len;
-        e.chan = TP_CHAN_IR;
-        e.bearing = bearings[q];
-        rx[n] = e;
-        n += fresh & (s->ir_len != 0); /* not counted: overwritten next */
+    for (q = w->link_off[i]; q < q1; q++) {
         with_radio[k] = q;
-        k += fresh & (s->n_radio != 0);
+        k += rn[to[q]] != 0;
     }
+    return k;
+}
+
+/* The radio packets of the links listed, in link order, into rx. */
+static unsigned wld_radio_entries(const tp_world *w, int v, const int32_t *with_radio, unsigned k,
+                                  tp_rx *rx)
+{
+    const size_t x = wld_version(w, v);
+    const uint8_t *rn = w->radio_n + x;
+    unsigned m, n = 0;
     for (m = 0; m < k; m++) {
-        const int32_t qq = with_radio[m], j = to[qq];
-        const tp_wradio *rd = &radio[j];
-        const unsigned nrad = sent[j].n_radio;
+        const int32_t q = with_radio[m], j = w->link_to[q];
+        const tp_wradio *rd = &w->radio[x + (size_t)j];
+        const unsigned nrad = rn[j];
         unsigned c;
         for (c = 0; c < nrad; c++) {
-            tp_rx e;
-            e.data = rd->data[c];
-            e.len = rd->len[c];
-            e.chan = TP_CHAN_RADIO;
-            e.bearing = bearings[qq];
-            rr[nr++] = e;
+            tp_rx *e = &rx[n++];
+            e->data = rd->data[c];
+            e->len = rd->len[c];
+            e->chan = TP_CHAN_RADIO;
+            e->bearing = w->link_bearing[q];
         }
     }
-    in->n = n;
-    in->n_radio = nr;
+    return n;
+}
+
+static void wld_links_rx_of(tp_world *w, int32_t i)
+{
+    const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
+    const size_t nl = (size_t)w->link_off[w->n_map];
+    int32_t q, k = 0;
+    for (q = q0; q < q1; q++) {
+        const int32_t j = w->link_to[q];
+        int v;
+        if (!w->bots[j].alive)
+            continue;
+        for (v = 0; v < 2; v++) {
+            tp_rx *e = &w->link_rx[(size_t)v * nl + (size_t)(q0 + k)];
+            e->data = w->sent[wld_version(w, v) + (size_t)j].ir;
+            e->len = TP_WIRE_BEACON_LEN;
+            e->chan = TP_CHAN_IR;
+            e->bearing = w->link_bearing[q];
+        }
+        k++;
+    }
+    w->link_rx_n[i] = (int16_t)k;
+}
+
+void tp_world_links_rx(tp_world *w)
+{
+    int32_t i;
+    if (w->link_rx == NULL)
+        return;
+    for (i = 0; i < w->n_map; i++)
+        wld_links_rx_of(w, i);
 }
 
 /* Runs BODY for every mapping robot m within range of (PX, PY), by the grid. */
@@ -309,8 +327,14 @@ static void wld_log_arrival(tp_world *w, int64_t slot, int32_t p, int32_t tri)
 
 static void wld_silence(tp_world *w, int32_t robot)
 {
-    w->sent[wld_version(w, 0) + (size_t)robot].stamp = -1;
-    w->sent[wld_version(w, 1) + (size_t)robot].stamp = -1;
+    int v;
+    for (v = 0; v < 2; v++) {
+        const size_t x = wld_version(w, v) + (size_t)robot;
+        w->sent[x].stamp = -1;
+        w->sent[x].n_radio = 0;
+        if (w->radio_n != NULL)
+            w->radio_n[x] = 0;
+    }
 }
 
 int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
@@ -354,6 +378,11 @@ int tp_world_kill(tp_world *w, int32_t robot)
     w->bots[robot].alive = 0;
     /* what it sent and nobody heard yet dies with it */
     wld_silence(w, robot);
+    if (was && robot < w->n_map && w->link_rx != NULL) {
+        int32_t q; /* links are symmetric: those it hears hear it */
+        for (q = w->link_off[robot]; q < w->link_off[robot + 1]; q++)
+            wld_links_rx_of(w, w->link_to[q]);
+    }
     return was;
 }
 
@@ -460,6 +489,10 @@ static void wld_publish(tp_world *w, int32_t i, int v, const tp_outbox *ob, int6
     }
     s->ir_len = ob->ir_len <= TP_IR_PAYLOAD_MAX ? ob->ir_len : TP_IR_PAYLOAD_MAX;
     s->n_radio = ob->n_radio <= TP_RADIO_TX_MAX ? ob->n_radio : TP_RADIO_TX_MAX;
+    if (w->radio_n != NULL)
+        w->radio_n[x] = s->n_radio;
+    if (s->ir_len != TP_WIRE_BEACON_LEN && i < w->n_map)
+        __atomic_store_n(&w->irregular, 1, __ATOMIC_RELAXED); /* link_rx would be wrong */
     memcpy(s->ir, ob->ir, sizeof s->ir); /* the step found it zeroed: no stale bytes */
     __atomic_store_n(&s->stamp, now, __ATOMIC_RELAXED);
 }
@@ -483,15 +516,38 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
     r.sync = wld_sync(w);
     r.rng = &b->rng;
     in.n = in.n_radio = 0;
+    inbox.rx = in.rx;
     if (pat < 0) {
         /* a mapping robot: its static links, then the patrollers in range */
-        if (r.sync && r.loss == 0 &&
-            (w->link_off[i + 1] - w->link_off[i]) * (1 + TP_RADIO_TX_MAX) <= TP_WORLD_INBOX_MAX)
-            wld_pull_links_sync(w, &in, i, r.since, now);
-        else
-            for (q = w->link_off[i]; q < w->link_off[i + 1]; q++)
+        const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
+        const int extras = b->extra_slot == now;
+        if (r.sync && r.loss == 0 && now >= 1 && w->link_rx != NULL &&
+            !__atomic_load_n(&w->irregular, __ATOMIC_RELAXED) &&
+            (q1 - q0) * (1 + TP_RADIO_TX_MAX) <= TP_WORLD_INBOX_MAX) {
+            /* synchronous, lossless (the inbox cannot fill): what the
+             * links sent is what every alive one sent in the last slot,
+             * beacons as link_rx already says, then the radio */
+            const int vr = (int)((now - 1) & 1);
+            const tp_rx *base = w->link_rx + (size_t)vr * (size_t)w->link_off[w->n_map] + q0;
+            int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
+            const unsigned k = wld_radio_links(w, i, vr, with_radio);
+            const unsigned n_ir = (unsigned)w->link_rx_n[i];
+            if (k == 0 && !extras) {
+                inbox.rx = base; /* nothing else: the core reads it in place */
+                in.n = n_ir;
+            } else {
+                memcpy(in.rx, base, n_ir * sizeof in.rx[0]);
+                in.n = n_ir;
+                if (!extras)
+                    in.n += wld_radio_entries(w, vr, with_radio, k, in.rx + n_ir);
+                else
+                    in.n_radio = wld_radio_entries(w, vr, with_radio, k, in.radio);
+            }
+        } else {
+            for (q = q0; q < q1; q++)
                 wld_pull(t, &in, &r, w->link_to[q], w->link_bearing[q]);
-        if (b->extra_slot == now)
+        }
+        if (extras)
             for (q = b->extra_head; q >= 0; q = w->pair_next[q]) {
                 const int32_t j = w->pats[w->pair_pat[q]].robot;
                 const tp_wbot *pb = &w->bots[j];
@@ -514,8 +570,8 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
         b->burst_bad = b->burst_bad ? (uint8_t)(u >= w->p_leave_bad) : (uint8_t)(u < w->p_enter_bad);
     }
 
-    memcpy(&in.rx[in.n], in.radio, in.n_radio * sizeof in.radio[0]);
-    inbox.rx = in.rx;
+    if (in.n_radio)
+        memcpy(&in.rx[in.n], in.radio, in.n_radio * sizeof in.radio[0]);
     inbox.n = (uint16_t)(in.n + in.n_radio);
     inbox.moved = 0;
     if (pat >= 0 && w->pats[pat].moved) {

@@ -120,6 +120,18 @@ typedef struct tp_world {
     const int32_t *link_off;    /* n_map + 1 */
     const int32_t *link_to;
     const uint8_t *link_bearing;
+    /* Synchronous rounds: what each mapping robot hears from its links,
+     * as the inbox entries the core reads, kept from round to round (the
+     * beacons' bytes are read in place, in sent[]): link_rx[v * n_links +
+     * q] for the senders' version v, robot i's at link_off[i], its
+     * link_rx_n[i] alive senders first (tp_world_links_rx rebuilds them;
+     * a kill rebuilds its neighbours').  radio_n[v * n_bots + j]: radio
+     * packets in robot j's version v, one byte a robot, so that finding
+     * the links with radio touches little memory. */
+    tp_rx *link_rx;             /* 2 * link_off[n_map] */
+    int16_t *link_rx_n;         /* n_map */
+    uint8_t *radio_n;           /* 2 * n_bots */
+    int32_t irregular;          /* a mapping robot sent a beacon of another length */
     /* spatial grid of the mapping robots (cell size >= range), CSR by cell */
     int32_t grid_w, grid_h;
     double grid_x0, grid_y0, grid_cell;
@@ -150,6 +162,7 @@ typedef struct tp_world {
      * min_per_thread robots each; results do not depend on it */
     int32_t threads;
     int32_t min_per_thread;
+    int32_t exp; /* EXPERIMENT */
     /* arrival log (caller drains it) */
     tp_arrival *log;
     int64_t log_cap, log_len;
@@ -208,6 +221,10 @@ int tp_world_threads_used(const tp_world *w);
  * as an experimenter placing a robot does, so that it need not guess its
  * first triangle from quantised bearings. */
 int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri);
+
+/* Build every mapping robot's link_rx from the links and who is alive
+ * (after the world is set up, and after its arrays are restored). */
+void tp_world_links_rx(tp_world *w);
 
 /* Robot `robot` falls silent (mapping robots and patrollers alike).
  * Returns 1 if it was alive, 0 if it was already silent (nothing changes),

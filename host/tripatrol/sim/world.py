@@ -207,6 +207,11 @@ class World:
                           tri_owner=np.ascontiguousarray(owners, dtype=np.int32))
         self._nodes = ffi.new("char[]", lib.tp_world_node_size() * n_bots)
         self._radio = ffi.new("tp_wradio[]", 2 * n_bots)
+        self._radio_n = ffi.new("uint8_t[]", 2 * n_bots)
+        # what each mapping robot hears from its links, rebuilt from the
+        # arrays (tp_world_links_rx): derived state, not in snapshots
+        self._link_rx = ffi.new("tp_rx[]", max(1, 2 * int(link_off[-1])))
+        self._link_rx_n = ffi.new("int16_t[]", max(1, self.n_map))
         self._bots = ffi.new("tp_wbot[]", n_bots)
         self._sent = ffi.new("tp_wsent[]", 2 * n_bots)
         self._pats = ffi.new("tp_wpat[]", max(self.max_pat, 1))
@@ -219,6 +224,7 @@ class World:
         w.n_map, w.n_bots, w.n_tri, w.n_pat, w.max_pat = self.n_map, n_bots, self.n_tri, 0, self.max_pat
         w.nodes = ffi.cast("struct tp_node *", self._nodes)
         w.radio, w.bots, w.sent, w.pats = self._radio, self._bots, self._sent, self._pats
+        w.radio_n, w.link_rx, w.link_rx_n = self._radio_n, self._link_rx, self._link_rx_n
         k = self._keep
         w.link_off = ffi.from_buffer("int32_t[]", k["link_off"])
         w.link_to = ffi.from_buffer("int32_t[]", k["link_to"])
@@ -269,6 +275,7 @@ class World:
         for p in range(self.max_pat):
             self._pats[p].robot = self.n_map + p
             self._pats[p].target = -1
+        lib.tp_world_links_rx(w)
         self._sides, self._tris, self._owners = sides, tris, owners
         for x, kind, args in self._deployment_calls():
             if kind == "side":
@@ -466,7 +473,7 @@ class World:
 
     # ---- state -------------------------------------------------------------
     def _buffers(self):
-        return [self._nodes, self._radio, self._bots, self._sent, self._pats, self._log]
+        return [self._nodes, self._radio, self._radio_n, self._bots, self._sent, self._pats, self._log]
 
     def snapshot(self) -> dict:
         if self._external is not None:
@@ -490,6 +497,7 @@ class World:
         ffi.buffer(self.w)[:] = snap["world"]
         for name, value in ptrs.items():
             setattr(self.w, name, value)
+        lib.tp_world_links_rx(self.w)
         self._reapply_sinks()
         self.placed = snap["placed"]
         self.arrivals = [a.copy() for a in snap["arrivals"]]
