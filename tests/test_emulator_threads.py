@@ -1,8 +1,8 @@
 """The emulator's world step on several threads gives the run it gives on
 one: everything run_emulated returns, the recorded files byte for byte and
 the log streams' records, with loss, bursts, unsynchronised rounds, kills
-and additions (1, 2, 3 and 8 threads; the swarms are cut into ranges of a
-single robot and up, so that the threads really share them)."""
+and additions (1, 2, 3 and 8 threads; the threads take the robots one at a
+time, so that they really share every slot)."""
 import json
 import os
 import socket
@@ -28,9 +28,9 @@ THREADS = (1, 2, 3, 8)
 
 @pytest.fixture
 def threads_used(monkeypatch):
-    """Every swarm cut into ranges of one robot and up; the list collects
+    """Threads that take one robot at a time; the list collects
     how many threads each run_rounds of run_emulated really used."""
-    monkeypatch.setattr(world, "MIN_ROBOTS_PER_THREAD", 1)
+    monkeypatch.setattr(world, "CHUNK_ROBOTS", 1)
     used = []
 
     class Counting(World):
@@ -138,8 +138,8 @@ def test_recordings_and_log_streams_are_byte_for_byte_the_same(threads_used, tmp
 def test_threads_used_and_bad_counts(monkeypatch):
     env = build("paper193")  # 117 mapping robots
     w = World(env, "lfv-e", max_patrollers=1, move_rounds=1, threads=4)
-    assert w.threads == 4 and w.threads_used == 1  # below MIN_ROBOTS_PER_THREAD a range each
-    monkeypatch.setattr(world, "MIN_ROBOTS_PER_THREAD", 40)
+    assert w.threads == 4 and w.threads_used == 1  # less than two chunks: one thread
+    monkeypatch.setattr(world, "CHUNK_ROBOTS", 29)
     w.threads = 4
     assert w.threads_used == 2
     w.threads = None

@@ -164,9 +164,9 @@ def cores() -> int:
     return max(2, os.cpu_count() or 1)
 
 
-def bench_emulator(quick: bool) -> list[dict]:
-    sizes = SIZES[:2] if quick else SIZES
-    repeats = 1 if quick else REPEATS
+def bench_emulator(quick: bool, sizes=None, repeats=None) -> list[dict]:
+    sizes = sizes or (SIZES[:2] if quick else SIZES)
+    repeats = repeats or (1 if quick else REPEATS)
     base = None
     if quick and not os.path.exists(os.path.join(BASE_DIR, "host", "tripatrol", ".built")):
         print(f"today's emulator: skipped in --quick (not built yet; `make bench` builds it)")
@@ -243,9 +243,9 @@ def print_summary(rows: list[dict]) -> None:
                   f"{goal}x)")
 
 
-def run_section(quick: bool) -> list[dict]:
+def run_section(quick: bool, sizes=None, repeats=None) -> list[dict]:
     print_header()
-    rows = bench_emulator(quick)
+    rows = bench_emulator(quick, sizes, repeats)
     print_summary(rows)
     return rows
 
@@ -253,5 +253,11 @@ def run_section(quick: bool) -> list[dict]:
 if __name__ == "__main__":
     if sys.argv[1:] == ["--serve"]:
         sys.exit(serve())
-    sys.path.insert(0, os.path.join(ROOT, "tools"))
-    run_section("--quick" in sys.argv)
+    import argparse
+    ap = argparse.ArgumentParser(description="the emulator section of make bench alone")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--sizes", type=lambda t: [int(x) for x in t.split(",")], default=None,
+                    metavar="T,T,...", help=f"triangles of the open:T halls (default {SIZES})")
+    ap.add_argument("--repeats", type=int, default=None, metavar="K", help="stretches of each")
+    a = ap.parse_args()
+    run_section(a.quick, a.sizes, a.repeats)

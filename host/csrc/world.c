@@ -59,11 +59,13 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 /* ---- threads ------------------------------------------------------------------ */
 
 #define WLD_THREADS_MAX 64
-/* barrier waits spin this many times (a pause is 40-65 ns on the AMD EPYC
- * of docs/BENCHMARKS.md: 20-30 us) before they sleep: threads of a slot
- * finish within microseconds of each other when each has a core, and on a
- * shared machine a thread spinning for one that is not running only
- * delays it */
+/* A slot's robots are handed out in chunks of w->chunk contiguous robots
+ * (a spatial block, the robots being in Hilbert order), taken by
+ * whichever thread is free, so that a thread the machine does not run for
+ * a while (it is shared) delays the slot by one chunk at most. */
+#define WLD_PAT_CHUNK 16 /* patrollers a chunk, or w->chunk if fewer */
+/* waits spin this many times (a pause is 40-65 ns on the AMD EPYC of
+ * docs/BENCHMARKS.md: 20-30 us) before they sleep */
 #define WLD_SPIN 500
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -74,70 +76,70 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 #define WLD_RELAX() ((void)0)
 #endif
 
-typedef struct wld_barrier {
-    int n;
-    int count;         /* arrivals at this generation */
-    unsigned gen;      /* bumped by the last arrival */
-    int sleepers;      /* threads waiting on cv */
-    pthread_mutex_t mu;
-    pthread_cond_t cv;
-} wld_barrier;
-
-static void wld_barrier_wait(wld_barrier *b)
-{
-    const unsigned gen = __atomic_load_n(&b->gen, __ATOMIC_SEQ_CST);
-    int k;
-    if (__atomic_add_fetch(&b->count, 1, __ATOMIC_SEQ_CST) == b->n) {
-        __atomic_store_n(&b->count, 0, __ATOMIC_SEQ_CST);
-        __atomic_store_n(&b->gen, gen + 1, __ATOMIC_SEQ_CST);
-        if (__atomic_load_n(&b->sleepers, __ATOMIC_SEQ_CST) > 0) {
-            pthread_mutex_lock(&b->mu);
-            pthread_cond_broadcast(&b->cv);
-            pthread_mutex_unlock(&b->mu);
-        }
-        return;
-    }
-    for (k = 0; k < WLD_SPIN; k++) {
-        if (__atomic_load_n(&b->gen, __ATOMIC_SEQ_CST) != gen)
-            return;
-        WLD_RELAX();
-    }
-    /* the last arrival bumps gen before it looks at sleepers, and a sleeper
-     * counts itself before it looks at gen: one of them sees the other */
-    pthread_mutex_lock(&b->mu);
-    __atomic_add_fetch(&b->sleepers, 1, __ATOMIC_SEQ_CST);
-    while (__atomic_load_n(&b->gen, __ATOMIC_SEQ_CST) == gen)
-        pthread_cond_wait(&b->cv, &b->mu);
-    __atomic_sub_fetch(&b->sleepers, 1, __ATOMIC_SEQ_CST);
-    pthread_mutex_unlock(&b->mu);
-}
-
 struct wld_run;
 
-/* One thread's share of a run: a contiguous range of mapping robots (a
- * spatial block) and of patrollers, its own counters and the outbox its
- * robots' steps write into (reused robot after robot, so it stays in the
- * thread's cache; what a robot sent is copied from it into sent/radio). */
+/* One thread of a run: its own counters and the outbox its robots' steps
+ * write into (reused robot after robot, so it stays in the thread's
+ * cache; what a robot sent is copied from it into sent/radio). */
 typedef struct wld_thread {
     tp_world *w;
     struct wld_run *run;
-    int32_t lo, hi;   /* mapping robots [lo, hi) */
-    int32_t plo, phi; /* patrollers [plo, phi) */
     tp_world_counters c;
     tp_outbox ob;
     int index;
     pthread_t tid;
 } __attribute__((aligned(64))) wld_thread;
 
+/* A run's slots: thread 0 (the caller) moves the patrollers, then opens
+ * the slot (its generation `gen`); every thread takes chunks until none
+ * is left; the slot is over when `done` reaches n_chunks. */
 typedef struct wld_run {
     tp_world *w;
-    int64_t end;     /* the slot to stop at */
-    int n;           /* threads */
-    int go;          /* the threads may start (under mu) */
-    int stop;        /* the run ends before this slot (thread 0 decides) */
+    int64_t end;       /* the slot to stop at */
+    int n;             /* threads */
+    int32_t chunk, pat_chunk;     /* robots a chunk */
+    int32_t map_chunks, n_chunks; /* chunks of mapping robots, then of patrollers */
+    int64_t now;       /* the open slot */
+    unsigned gen;      /* the open slot's generation (0: none yet) */
+    uint64_t next;     /* gen << 32 | the next chunk to take */
+    int32_t done;      /* chunks of the open slot stepped */
+    int stop;          /* the run is over */
     int rc;
-    wld_barrier bar;
-} wld_run;
+    int sleeping;      /* threads waiting on cv (for gen, or thread 0 for done) */
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+} __attribute__((aligned(64))) wld_run;
+
+static void wld_wake(wld_run *run)
+{
+    if (__atomic_load_n(&run->sleeping, __ATOMIC_SEQ_CST) > 0) {
+        pthread_mutex_lock(&run->mu);
+        pthread_cond_broadcast(&run->cv);
+        pthread_mutex_unlock(&run->mu);
+    }
+}
+
+/* Wait until *p != v (if `differ`) or *p == v: spin, then sleep.  Whoever
+ * changes *p changes it before it looks at `sleeping`, and a sleeper counts
+ * itself before it looks at *p again: one of them sees the other. */
+static void wld_wait(wld_run *run, const void *p, int is_gen, unsigned v)
+{
+    int k;
+#define WLD_READY() (is_gen ? __atomic_load_n((const unsigned *)p, __ATOMIC_SEQ_CST) != v \
+                            : (unsigned)__atomic_load_n((const int32_t *)p, __ATOMIC_SEQ_CST) == v)
+    for (k = 0; k < WLD_SPIN; k++) {
+        if (WLD_READY())
+            return;
+        WLD_RELAX();
+    }
+    pthread_mutex_lock(&run->mu);
+    __atomic_add_fetch(&run->sleeping, 1, __ATOMIC_SEQ_CST);
+    while (!WLD_READY())
+        pthread_cond_wait(&run->cv, &run->mu);
+    __atomic_sub_fetch(&run->sleeping, 1, __ATOMIC_SEQ_CST);
+    pthread_mutex_unlock(&run->mu);
+#undef WLD_READY
+}
 
 /* ---- hearing -------------------------------------------------------------- */
 
@@ -263,7 +265,6 @@ static unsigned wld_radio_entries(const tp_world *w, int v, const int32_t *with_
 static void wld_links_rx_of(tp_world *w, int32_t i)
 {
     const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
-    const size_t nl = (size_t)w->link_off[w->n_map];
     int32_t q, k = 0;
     for (q = q0; q < q1; q++) {
         const int32_t j = w->link_to[q];
@@ -271,7 +272,7 @@ static void wld_links_rx_of(tp_world *w, int32_t i)
         if (!w->bots[j].alive)
             continue;
         for (v = 0; v < 2; v++) {
-            tp_rx *e = &w->link_rx[(size_t)v * nl + (size_t)(q0 + k)];
+            tp_rx *e = tp_world_link_rx_at(w, v, i) + k;
             e->data = w->sent[wld_version(w, v) + (size_t)j].ir;
             e->len = TP_WIRE_BEACON_LEN;
             e->chan = TP_CHAN_IR;
@@ -528,13 +529,21 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
              * links sent is what every alive one sent in the last slot,
              * beacons as link_rx already says, then the radio */
             const int vr = (int)((now - 1) & 1);
-            const tp_rx *base = w->link_rx + (size_t)vr * (size_t)w->link_off[w->n_map] + q0;
+            tp_rx *base = tp_world_link_rx_at(w, vr, i);
             int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
             const unsigned k = wld_radio_links(w, i, vr, with_radio);
             const unsigned n_ir = (unsigned)w->link_rx_n[i];
-            if (k == 0 && !extras) {
-                inbox.rx = base; /* nothing else: the core reads it in place */
-                in.n = n_ir;
+            unsigned nr = 0, m;
+            for (m = 0; m < k; m++)
+                nr += w->radio_n[wld_version(w, vr) + (size_t)w->link_to[with_radio[m]]];
+            if (!extras && nr <= TP_WORLD_RX_RADIO && (w->bbox == NULL || w->bbox[i] == NULL) &&
+                (w->external == NULL || !w->external[i])) {
+                /* the core reads it in place, the radio in front (the
+                 * inbox of a recorded or external robot keeps the order of
+                 * the copy below, as the general path has it) */
+                wld_radio_entries(w, vr, with_radio, k, base - nr);
+                inbox.rx = base - nr;
+                in.n = n_ir + nr;
             } else {
                 memcpy(in.rx, base, n_ir * sizeof in.rx[0]);
                 in.n = n_ir;
@@ -632,21 +641,62 @@ static void wld_prefetch_node(const tp_world *w, int32_t i)
         __builtin_prefetch(p + k);
 }
 
-/* The first phase of a slot, for one thread's robots. */
-static void wld_step_range(wld_thread *t, int64_t now)
+/* ... and its inbox entries (two radio ones in front, its beacons) */
+static void wld_prefetch_rx(const tp_world *w, int v, int32_t i)
+{
+    const char *p = (const char *)(tp_world_link_rx_at(w, v, i) - 2);
+    const char *end = (const char *)(tp_world_link_rx_at(w, v, i) + w->link_rx_n[i]);
+    for (; p < end; p += 64)
+        __builtin_prefetch(p);
+}
+
+/* Chunk c of the open slot: mapping robots, or patrollers. */
+static void wld_step_chunk(wld_thread *t, int32_t c, int64_t now)
 {
     tp_world *w = t->w;
+    const wld_run *run = t->run;
     int32_t i, p;
-    for (i = t->lo; i < t->hi; i++) {
-        if (i + WLD_PREFETCH_AHEAD < t->hi)
-            wld_prefetch_node(w, i + WLD_PREFETCH_AHEAD);
-        if (w->bots[i].alive && w->bots[i].next_slot <= now)
-            wld_step_robot(t, i, -1, now);
+    if (c < run->map_chunks) {
+        const int32_t lo = c * run->chunk;
+        const int32_t hi = lo + run->chunk < w->n_map ? lo + run->chunk : w->n_map;
+        const int lrx = w->link_rx != NULL && wld_sync(w) && now >= 1;
+        for (i = lo; i < hi; i++) {
+            if (i + WLD_PREFETCH_AHEAD < hi) {
+                wld_prefetch_node(w, i + WLD_PREFETCH_AHEAD);
+                if (lrx)
+                    wld_prefetch_rx(w, (int)((now - 1) & 1), i + WLD_PREFETCH_AHEAD);
+            }
+            if (w->bots[i].alive && w->bots[i].next_slot <= now)
+                wld_step_robot(t, i, -1, now);
+        }
+    } else {
+        const int32_t lo = (c - run->map_chunks) * run->pat_chunk;
+        const int32_t hi = lo + run->pat_chunk < w->n_pat ? lo + run->pat_chunk : w->n_pat;
+        for (p = lo; p < hi; p++) {
+            const int32_t r = w->pats[p].robot;
+            if (w->bots[r].alive && w->bots[r].next_slot <= now)
+                wld_step_robot(t, r, p, now);
+        }
     }
-    for (p = t->plo; p < t->phi; p++) {
-        const int32_t r = w->pats[p].robot;
-        if (w->bots[r].alive && w->bots[r].next_slot <= now)
-            wld_step_robot(t, r, p, now);
+}
+
+/* Take and step chunks of slot generation `gen` until none is left.  A
+ * chunk taken keeps the slot open, so run->now is the slot's until it is
+ * stepped. */
+static void wld_take_chunks(wld_thread *t, unsigned gen)
+{
+    wld_run *run = t->run;
+    for (;;) {
+        uint64_t v = __atomic_load_n(&run->next, __ATOMIC_SEQ_CST);
+        const uint32_t c = (uint32_t)v;
+        if ((unsigned)(v >> 32) != gen || c >= (uint32_t)run->n_chunks)
+            return;
+        if (!__atomic_compare_exchange_n(&run->next, &v, v + 1, 0, __ATOMIC_SEQ_CST,
+                                         __ATOMIC_SEQ_CST))
+            continue;
+        wld_step_chunk(t, (int32_t)c, run->now);
+        if (__atomic_add_fetch(&run->done, 1, __ATOMIC_SEQ_CST) == run->n_chunks)
+            wld_wake(run); /* thread 0 may be waiting for the last one */
     }
 }
 
@@ -673,86 +723,62 @@ static int wld_between(wld_thread *t, int64_t now)
     return 0;
 }
 
-/* A thread's run: slot after slot, its robots, between two barriers
- * (the second lets thread 0 move the patrollers on its own). */
-static void wld_loop(wld_thread *t)
+/* Thread 0: slot after slot, the patrollers moved, the slot opened, its
+ * share of the chunks, the wait for the others'. */
+static void wld_lead(wld_thread *t)
 {
     wld_run *run = t->run;
     int64_t now = t->w->slot;
+    unsigned gen = 0;
     for (;;) {
-        if (t->index == 0)
-            run->stop = wld_between(t, now);
+        const int stop = wld_between(t, now);
+        gen++;
+        if (stop) {
+            __atomic_store_n(&run->stop, 1, __ATOMIC_SEQ_CST);
+        } else {
+            run->now = now;
+            __atomic_store_n(&run->done, 0, __ATOMIC_SEQ_CST);
+            __atomic_store_n(&run->next, (uint64_t)gen << 32, __ATOMIC_SEQ_CST);
+        }
+        __atomic_store_n(&run->gen, gen, __ATOMIC_SEQ_CST);
         if (run->n > 1)
-            wld_barrier_wait(&run->bar);
-        if (run->stop)
+            wld_wake(run);
+        if (stop)
             break;
-        wld_step_range(t, now);
+        wld_take_chunks(t, gen);
         if (run->n > 1)
-            wld_barrier_wait(&run->bar);
+            wld_wait(run, &run->done, 0, (unsigned)run->n_chunks);
         now++;
-        if (t->index == 0)
-            t->w->slot = now;
+        t->w->slot = now;
     }
 }
 
-static void *wld_thread_main(void *arg)
+/* The other threads: every slot opened, chunks until none is left. */
+static void *wld_follow(void *arg)
 {
     wld_thread *t = arg;
     wld_run *run = t->run;
-    pthread_mutex_lock(&run->bar.mu);
-    while (!run->go)
-        pthread_cond_wait(&run->bar.cv, &run->bar.mu);
-    pthread_mutex_unlock(&run->bar.mu);
-    wld_loop(t);
-    return NULL;
-}
-
-/* Relative cost of a robot's step apart from its links, in links. */
-#define WLD_STEP_LINKS 4
-
-static int64_t wld_weight(const tp_world *w, int32_t i)
-{
-    return (int64_t)(w->link_off[i] - w->link_off[0]) + (int64_t)WLD_STEP_LINKS * i;
-}
-
-/* n contiguous ranges of mapping robots of about equal cost, and of
- * patrollers. */
-static void wld_partition(const tp_world *w, wld_thread *t, int n)
-{
-    const int64_t total = wld_weight(w, w->n_map);
-    int k;
-    int32_t lo = 0;
-    for (k = 0; k < n; k++) {
-        int32_t hi = w->n_map;
-        if (k + 1 < n) {
-            /* the first robot whose weight reaches (k + 1) / n of the total */
-            const int64_t want = total * (k + 1) / n;
-            int32_t a = lo, b = w->n_map;
-            while (a < b) {
-                const int32_t mid = a + (b - a) / 2;
-                if (wld_weight(w, mid) < want)
-                    a = mid + 1;
-                else
-                    b = mid;
-            }
-            hi = a;
-        }
-        t[k].lo = lo;
-        t[k].hi = hi;
-        t[k].plo = (int32_t)((int64_t)w->n_pat * k / n);
-        t[k].phi = (int32_t)((int64_t)w->n_pat * (k + 1) / n);
-        lo = hi;
+    unsigned seen = 0;
+    for (;;) {
+        wld_wait(run, &run->gen, 1, seen);
+        seen = __atomic_load_n(&run->gen, __ATOMIC_SEQ_CST);
+        if (__atomic_load_n(&run->stop, __ATOMIC_SEQ_CST))
+            break;
+        /* a thread late for slot `seen` finds no chunk of it left */
+        wld_take_chunks(t, seen);
     }
+    return NULL;
 }
 
 int tp_world_threads_used(const tp_world *w)
 {
     int n = w->threads < 1 ? 1 : w->threads;
-    const int32_t per = w->min_per_thread < 1 ? 1 : w->min_per_thread;
+    const int32_t chunk = w->chunk < 1 ? 1 : w->chunk;
+    const int32_t chunks = (int32_t)(((int64_t)w->n_map + chunk - 1) / chunk);
     if (n > WLD_THREADS_MAX)
         n = WLD_THREADS_MAX;
-    if (n > w->n_map / per)
-        n = w->n_map / per;
+    if (n > chunks / 2)
+        n = chunks / 2;
     if (w->external != NULL || n < 1)
         n = 1;
     return n;
@@ -762,47 +788,35 @@ int tp_world_run(tp_world *w, int64_t slots)
 {
     wld_thread t[WLD_THREADS_MAX];
     wld_run run;
-    int n = tp_world_threads_used(w), started = 1, k;
+    int n = tp_world_threads_used(w), k;
     if (w->jitter < 0 || (w->jitter > 0 && 2 * (w->slots - w->jitter) <= w->slots + w->jitter))
         return TP_WORLD_EINVAL; /* a version overwritten before every receiver heard it */
     memset(&run, 0, sizeof run);
     run.w = w;
     run.end = w->slot + slots;
     run.rc = TP_WORLD_OK;
+    run.chunk = w->chunk < 1 ? 1 : w->chunk;
+    run.pat_chunk = run.chunk < WLD_PAT_CHUNK ? run.chunk : WLD_PAT_CHUNK;
+    run.map_chunks = (int32_t)(((int64_t)w->n_map + run.chunk - 1) / run.chunk);
+    run.n_chunks = run.map_chunks + (w->n_pat + run.pat_chunk - 1) / run.pat_chunk;
+    run.n = 1;
     for (k = 0; k < n; k++) {
         memset(&t[k].c, 0, sizeof t[k].c);
         t[k].w = w;
         t[k].run = &run;
         t[k].index = k;
     }
-    if (n > 1) {
-        pthread_mutex_init(&run.bar.mu, NULL);
-        pthread_cond_init(&run.bar.cv, NULL);
-        /* the threads wait for `go`: one that cannot be started only
-         * leaves fewer ranges to cut */
-        for (k = 1; k < n; k++) {
-            if (pthread_create(&t[k].tid, NULL, wld_thread_main, &t[k]) != 0)
-                break;
-            started++;
-        }
-    }
-    run.n = started;
-    run.bar.n = started;
-    wld_partition(w, t, started);
-    if (n > 1) {
-        pthread_mutex_lock(&run.bar.mu);
-        run.go = 1;
-        pthread_cond_broadcast(&run.bar.cv);
-        pthread_mutex_unlock(&run.bar.mu);
-    }
-    wld_loop(&t[0]);
-    if (n > 1) {
-        for (k = 1; k < started; k++)
-            pthread_join(t[k].tid, NULL);
-        pthread_cond_destroy(&run.bar.cv);
-        pthread_mutex_destroy(&run.bar.mu);
-    }
-    for (k = 0; k < started; k++) {
+    pthread_mutex_init(&run.mu, NULL);
+    pthread_cond_init(&run.cv, NULL);
+    /* a thread that cannot be started only leaves more chunks to the others */
+    for (k = 1; k < n && pthread_create(&t[k].tid, NULL, wld_follow, &t[k]) == 0; k++)
+        run.n++;
+    wld_lead(&t[0]);
+    for (k = 1; k < run.n; k++)
+        pthread_join(t[k].tid, NULL);
+    pthread_cond_destroy(&run.cv);
+    pthread_mutex_destroy(&run.mu);
+    for (k = 0; k < run.n; k++) {
         w->c.sent_ir += t[k].c.sent_ir;
         w->c.sent_radio += t[k].c.sent_radio;
         w->c.heard += t[k].c.heard;

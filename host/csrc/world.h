@@ -73,11 +73,13 @@ typedef struct tp_wsent {
 } tp_wsent;
 
 /* The radio packets of one outbox version (radio[v * n_bots + j]); the
- * lengths and the first packet share the first cache line. */
+ * lengths and the first packet share the first cache line (the caller
+ * aligns the array to 64 bytes). */
 typedef struct tp_wradio {
     uint8_t len[TP_RADIO_TX_MAX];
     uint8_t data[TP_RADIO_TX_MAX][TP_RADIO_PAYLOAD_MAX];
-} tp_wradio;
+    uint8_t pad[(128 - (TP_RADIO_TX_MAX * (1 + TP_RADIO_PAYLOAD_MAX)) % 128) % 128];
+} tp_wradio; /* 128 bytes by default: in an array aligned to 64, two lines */
 
 /* Patroller motion. */
 typedef struct tp_wpat {
@@ -122,13 +124,16 @@ typedef struct tp_world {
     const uint8_t *link_bearing;
     /* Synchronous rounds: what each mapping robot hears from its links,
      * as the inbox entries the core reads, kept from round to round (the
-     * beacons' bytes are read in place, in sent[]): link_rx[v * n_links +
-     * q] for the senders' version v, robot i's at link_off[i], its
-     * link_rx_n[i] alive senders first (tp_world_links_rx rebuilds them;
-     * a kill rebuilds its neighbours').  radio_n[v * n_bots + j]: radio
-     * packets in robot j's version v, one byte a robot, so that finding
-     * the links with radio touches little memory. */
-    tp_rx *link_rx;             /* 2 * link_off[n_map] */
+     * beacons' bytes are read in place, in sent[]): for the senders'
+     * version v, robot i's entries start at tp_world_link_rx_at(w, v, i),
+     * its link_rx_n[i] alive senders first, after room for
+     * TP_WORLD_RX_RADIO radio entries (the core takes a round's IR and
+     * radio in two passes, each in inbox order, so the radio may come
+     * first); tp_world_links_rx rebuilds them, a kill its neighbours'.
+     * radio_n[v * n_bots + j]: radio packets in robot j's version v, one
+     * byte a robot, so that finding the links with radio touches little
+     * memory. */
+    tp_rx *link_rx;             /* tp_world_link_rx_size(w) */
     int16_t *link_rx_n;         /* n_map */
     uint8_t *radio_n;           /* 2 * n_bots */
     int32_t irregular;          /* a mapping robot sent a beacon of another length */
@@ -157,11 +162,11 @@ typedef struct tp_world {
     uint32_t loss_bad;          /* in the bad (burst) state */
     uint32_t p_enter_bad, p_leave_bad; /* per-step transition probabilities * 2^32 */
     uint64_t seed;              /* each robot's random stream is drawn from (seed, robot) */
-    /* threads: the mapping robots are cut into this many contiguous
-     * ranges (spatial blocks: the robots are in Hilbert order), at least
-     * min_per_thread robots each; results do not depend on it */
+    /* threads: how many step a slot's robots, which they take `chunk`
+     * contiguous mapping robots at a time (a spatial block: the robots are
+     * in Hilbert order); results do not depend on either */
     int32_t threads;
-    int32_t min_per_thread;
+    int32_t chunk;
     int32_t exp; /* EXPERIMENT */
     /* arrival log (caller drains it) */
     tp_arrival *log;
@@ -212,7 +217,8 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 int tp_world_run(tp_world *w, int64_t slots);
 
 /* How many threads tp_world_run would use now: w->threads (at least 1),
- * no more than n_map / min_per_thread, 1 with external robots. */
+ * no more than one per two chunks of mapping robots, 1 with external
+ * robots. */
 int tp_world_threads_used(const tp_world *w);
 
 /* Put patroller `p` (0..max_pat-1, its node already initialised by the
@@ -221,6 +227,19 @@ int tp_world_threads_used(const tp_world *w);
  * as an experimenter placing a robot does, so that it need not guess its
  * first triangle from quantised bearings. */
 int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri);
+
+#define TP_WORLD_RX_RADIO 8
+
+/* Entries link_rx needs, and where robot i's beacons from version v start. */
+static inline size_t tp_world_link_rx_size(int32_t n_map, int32_t n_links)
+{
+    return 2 * ((size_t)n_links + (size_t)TP_WORLD_RX_RADIO * (size_t)n_map);
+}
+static inline tp_rx *tp_world_link_rx_at(const tp_world *w, int v, int32_t i)
+{
+    return w->link_rx + tp_world_link_rx_size(w->n_map, w->link_off[w->n_map]) / 2 * (size_t)v +
+           (size_t)w->link_off[i] + (size_t)TP_WORLD_RX_RADIO * (size_t)(i + 1);
+}
 
 /* Build every mapping robot's link_rx from the links and who is alive
  * (after the world is set up, and after its arrays are restored). */

@@ -3,12 +3,12 @@
  *
  * A swarm of a few hundred robots on a triangulated grid is built here as
  * tripatrol.sim.world builds one from an environment (links within range,
- * a spatial grid, bearings, deployment), cut into ranges of at least one
- * robot (min_per_thread = 1), and run with loss, bursts, unsynchronised
+ * a spatial grid, bearings, deployment), its threads taking one robot at
+ * a time (chunk = 1), and run with loss, bursts, unsynchronised
  * rounds, patrollers placed and killed, a mapping robot killed.  After
  * each stretch the whole state (every node, every robot's world record,
  * what each sent, the patrollers, the arrival log, the counters) must
- * equal the one-thread run's byte for byte.  `make ctest-world-tsan` runs
+ * equal the one-thread run's byte for byte.  `make ctest-emulator` runs
  * this file under ThreadSanitizer as well (mk/emulator.mk). */
 #include <math.h>
 #include <stdlib.h>
@@ -174,7 +174,7 @@ static void sw_build(swarm *s, int threads, int async, uint32_t loss, uint32_t b
     w->p_leave_bad = burst ? 0x60000000u : 0;
     w->seed = 0x1234567ULL;
     w->threads = threads;
-    w->min_per_thread = 1;
+    w->chunk = 1;
     w->log = s->log;
     w->log_cap = LOGCAP;
     for (i = 0; i < NB; i++) {
@@ -298,11 +298,11 @@ static void test_threads_used(void)
         return;
     sw_build(s, 8, 0, 0, 0);
     CHECK_EQ(tp_world_threads_used(&s->w), 8);
-    s->w.min_per_thread = NP / 2;
+    s->w.chunk = NP / 4;
     CHECK_EQ(tp_world_threads_used(&s->w), 2);
-    s->w.min_per_thread = NP + 1;
+    s->w.chunk = NP;
     CHECK_EQ(tp_world_threads_used(&s->w), 1);
-    s->w.min_per_thread = 1;
+    s->w.chunk = 1;
     s->w.threads = 0;
     CHECK_EQ(tp_world_threads_used(&s->w), 1);
     s->w.threads = 1000;

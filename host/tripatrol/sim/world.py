@@ -30,10 +30,11 @@ DROP_REASONS = tuple(name[len("TP_DROP_"):].lower() for name, _ in sorted(
     ((k, getattr(lib, k)) for k in dir(lib) if k.startswith("TP_DROP_") and k != "TP_DROP_COUNT"),
     key=lambda kv: kv[1]))
 RANGE_MARGIN = 1.02  # the range reaches the longest side with a little room
-#: fewest mapping robots a thread of the world's step is given: below it the
-#: two waits per slot cost more than a thread gains (tests set it to 1 to
-#: cut small swarms into many ranges)
-MIN_ROBOTS_PER_THREAD = 512
+#: mapping robots a thread of the world's step takes at a time (a spatial
+#: block); a world has at most one thread per two such chunks, since with
+#: fewer robots the waits of each slot cost more than a thread gains (tests
+#: set it to 1 to cut small swarms into many pieces)
+CHUNK_ROBOTS = 256
 
 
 def default_threads() -> int:
@@ -206,11 +207,16 @@ class World:
                           tri_v=np.ascontiguousarray(tris, dtype=np.int32).ravel(),
                           tri_owner=np.ascontiguousarray(owners, dtype=np.int32))
         self._nodes = ffi.new("char[]", lib.tp_world_node_size() * n_bots)
-        self._radio = ffi.new("tp_wradio[]", 2 * n_bots)
+        # the radio packets, two cache lines a robot and version: aligned to 64
+        size = ffi.sizeof("tp_wradio") * 2 * n_bots
+        self._radio_buf = ffi.new("char[]", size + 64)
+        skip = -int(ffi.cast("uintptr_t", self._radio_buf)) % 64
+        self._radio = ffi.cast("tp_wradio *", self._radio_buf + skip)
+        self._radio_bytes = ffi.buffer(self._radio_buf + skip, size)
         self._radio_n = ffi.new("uint8_t[]", 2 * n_bots)
         # what each mapping robot hears from its links, rebuilt from the
         # arrays (tp_world_links_rx): derived state, not in snapshots
-        self._link_rx = ffi.new("tp_rx[]", max(1, 2 * int(link_off[-1])))
+        self._link_rx = ffi.new("tp_rx[]", lib.tp_world_link_rx_size(self.n_map, int(link_off[-1])))
         self._link_rx_n = ffi.new("int16_t[]", max(1, self.n_map))
         self._bots = ffi.new("tp_wbot[]", n_bots)
         self._sent = ffi.new("tp_wsent[]", 2 * n_bots)
@@ -375,12 +381,12 @@ class World:
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
             raise TripatrolError(f"threads must be a whole number of at least 1 (got {n!r})")
         self.w.threads = min(int(n), 2**31 - 1)
-        self.w.min_per_thread = MIN_ROBOTS_PER_THREAD
+        self.w.chunk = CHUNK_ROBOTS
 
     @property
     def threads_used(self) -> int:
-        """Threads a run would use now: no more than asked for, and none
-        with fewer than MIN_ROBOTS_PER_THREAD mapping robots."""
+        """Threads a run would use now: no more than asked for, and no
+        more than one per 2 * CHUNK_ROBOTS mapping robots."""
         return int(lib.tp_world_threads_used(self.w))
 
     # ---- time ------------------------------------------------------------
@@ -473,13 +479,16 @@ class World:
 
     # ---- state -------------------------------------------------------------
     def _buffers(self):
-        return [self._nodes, self._radio, self._radio_n, self._bots, self._sent, self._pats, self._log]
+        """The world's state, as buffers (link_rx is derived from them)."""
+        return [ffi.buffer(self._nodes), self._radio_bytes, ffi.buffer(self._radio_n),
+                ffi.buffer(self._bots), ffi.buffer(self._sent), ffi.buffer(self._pats),
+                ffi.buffer(self._log)]
 
     def snapshot(self) -> dict:
         if self._external is not None:
             raise TripatrolError("a world with QEMU robots cannot be snapshotted (their state is in QEMU)")
         self._drain()
-        return {"bufs": [bytes(ffi.buffer(b)) for b in self._buffers()],
+        return {"bufs": [bytes(b) for b in self._buffers()],
                 "world": bytes(ffi.buffer(self.w)), "placed": self.placed,
                 "arrivals": [a.copy() for a in self.arrivals]}
 
@@ -488,12 +497,12 @@ class World:
         shape).  The pointers stay this world's own: the snapshot's bytes
         hold the addresses of the arrays (and the loggers, QEMU hooks) of
         whichever world it was taken from, which may be gone."""
-        sizes = [len(ffi.buffer(b)) for b in self._buffers()] + [ffi.sizeof("tp_world")]
+        sizes = [len(b) for b in self._buffers()] + [ffi.sizeof("tp_world")]
         if [len(d) for d in snap["bufs"]] + [len(snap["world"])] != sizes:
             raise TripatrolError("this snapshot is of a world of another shape")
         ptrs = {name: getattr(self.w, name) for name in _WORLD_POINTERS}
         for b, data in zip(self._buffers(), snap["bufs"]):
-            ffi.buffer(b)[:] = data
+            b[:] = data
         ffi.buffer(self.w)[:] = snap["world"]
         for name, value in ptrs.items():
             setattr(self.w, name, value)
