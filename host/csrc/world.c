@@ -262,6 +262,30 @@ static unsigned wld_radio_entries(const tp_world *w, int v, const int32_t *with_
     return n;
 }
 
+/* A mapping robot's links with radio, found a few robots ahead of its
+ * step, while their radio packets are fetched (the first reader of a
+ * packet finds it in no cache: it was written a whole slot ago). */
+#define WLD_AHEAD 3
+typedef struct wld_ahead {
+    int32_t robot; /* whose, or -1 */
+    unsigned k, nr; /* links with radio, radio packets */
+    int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
+} wld_ahead;
+
+static void wld_look_ahead(const tp_world *w, int v, int32_t i, wld_ahead *ah)
+{
+    const size_t x = wld_version(w, v);
+    unsigned m;
+    ah->robot = i;
+    ah->k = wld_radio_links(w, i, v, ah->with_radio);
+    ah->nr = 0;
+    for (m = 0; m < ah->k; m++) {
+        const int32_t j = w->link_to[ah->with_radio[m]];
+        ah->nr += w->radio_n[x + (size_t)j];
+        __builtin_prefetch(&w->radio[x + (size_t)j]);
+    }
+}
+
 static void wld_links_rx_of(tp_world *w, int32_t i)
 {
     const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
@@ -500,7 +524,16 @@ static void wld_publish(tp_world *w, int32_t i, int v, const tp_outbox *ob, int6
 
 static int wld_sync(const tp_world *w) { return w->slots == 1 && w->jitter == 0; }
 
-static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
+/* Synchronous lossless rounds after the first, beacons of the usual
+ * length: mapping robots hear their links through link_rx. */
+static int wld_links_fast(const tp_world *w, int64_t now)
+{
+    return wld_sync(w) && w->loss_good == 0 && w->p_enter_bad == 0 && now >= 1 &&
+           w->link_rx != NULL && !__atomic_load_n(&w->irregular, __ATOMIC_RELAXED);
+}
+
+/* Step robot i (patroller `pat`, or -1); `ah`: its look-ahead, or NULL. */
+static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, const wld_ahead *ah)
 {
     tp_world *w = t->w;
     tp_wbot *b = &w->bots[i];
@@ -522,20 +555,23 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now)
         /* a mapping robot: its static links, then the patrollers in range */
         const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
         const int extras = b->extra_slot == now;
-        if (r.sync && r.loss == 0 && now >= 1 && w->link_rx != NULL &&
-            !__atomic_load_n(&w->irregular, __ATOMIC_RELAXED) &&
-            (q1 - q0) * (1 + TP_RADIO_TX_MAX) <= TP_WORLD_INBOX_MAX) {
+        if (wld_links_fast(w, now) && (q1 - q0) * (1 + TP_RADIO_TX_MAX) <= TP_WORLD_INBOX_MAX) {
             /* synchronous, lossless (the inbox cannot fill): what the
              * links sent is what every alive one sent in the last slot,
              * beacons as link_rx already says, then the radio */
             const int vr = (int)((now - 1) & 1);
             tp_rx *base = tp_world_link_rx_at(w, vr, i);
-            int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
-            const unsigned k = wld_radio_links(w, i, vr, with_radio);
+            wld_ahead here;
+            const int32_t *with_radio;
+            unsigned k, nr;
             const unsigned n_ir = (unsigned)w->link_rx_n[i];
-            unsigned nr = 0, m;
-            for (m = 0; m < k; m++)
-                nr += w->radio_n[wld_version(w, vr) + (size_t)w->link_to[with_radio[m]]];
+            if (ah == NULL || ah->robot != i) {
+                wld_look_ahead(w, vr, i, &here);
+                ah = &here;
+            }
+            with_radio = ah->with_radio;
+            k = ah->k;
+            nr = ah->nr;
             if (!extras && nr <= TP_WORLD_RX_RADIO && (w->bbox == NULL || w->bbox[i] == NULL) &&
                 (w->external == NULL || !w->external[i])) {
                 /* the core reads it in place, the radio in front (the
@@ -659,15 +695,20 @@ static void wld_step_chunk(wld_thread *t, int32_t c, int64_t now)
     if (c < run->map_chunks) {
         const int32_t lo = c * run->chunk;
         const int32_t hi = lo + run->chunk < w->n_map ? lo + run->chunk : w->n_map;
-        const int lrx = w->link_rx != NULL && wld_sync(w) && now >= 1;
+        const int fast = wld_links_fast(w, now), vr = (int)((now - 1) & 1);
+        wld_ahead ah[WLD_AHEAD + 1];
+        for (i = 0; i <= WLD_AHEAD; i++)
+            ah[i].robot = -1;
         for (i = lo; i < hi; i++) {
             if (i + WLD_PREFETCH_AHEAD < hi) {
                 wld_prefetch_node(w, i + WLD_PREFETCH_AHEAD);
-                if (lrx)
-                    wld_prefetch_rx(w, (int)((now - 1) & 1), i + WLD_PREFETCH_AHEAD);
+                if (fast)
+                    wld_prefetch_rx(w, vr, i + WLD_PREFETCH_AHEAD);
             }
+            if (fast && i + WLD_AHEAD < hi)
+                wld_look_ahead(w, vr, i + WLD_AHEAD, &ah[(i + WLD_AHEAD) % (WLD_AHEAD + 1)]);
             if (w->bots[i].alive && w->bots[i].next_slot <= now)
-                wld_step_robot(t, i, -1, now);
+                wld_step_robot(t, i, -1, now, &ah[i % (WLD_AHEAD + 1)]);
         }
     } else {
         const int32_t lo = (c - run->map_chunks) * run->pat_chunk;
@@ -675,7 +716,7 @@ static void wld_step_chunk(wld_thread *t, int32_t c, int64_t now)
         for (p = lo; p < hi; p++) {
             const int32_t r = w->pats[p].robot;
             if (w->bots[r].alive && w->bots[r].next_slot <= now)
-                wld_step_robot(t, r, p, now);
+                wld_step_robot(t, r, p, now, NULL);
         }
     }
 }

@@ -167,7 +167,6 @@ typedef struct tp_world {
      * in Hilbert order); results do not depend on either */
     int32_t threads;
     int32_t chunk;
-    int32_t exp; /* EXPERIMENT */
     /* arrival log (caller drains it) */
     tp_arrival *log;
     int64_t log_cap, log_len;
