@@ -16,6 +16,9 @@ stretch each, so that a machine shared with others slows them alike:
 
 The figures are the best stretch of each (M robot-rounds/s) and their
 ratios; every emulator must end each swarm with the same deliveries heard.
+Beside them, right after, Kilombo with as many bots, each sending every
+kilotick and hearing about as many messages (tools/bench_kilombo.py; skipped
+with one line when it cannot be built).
 The cost per robot-round of the 1-thread emulator from 200 to 100,000 robots
 (neighbours are near each other in memory) is reported too.  Without git or
 the sources of BASE_COMMIT the "today" column is skipped with one line.
@@ -164,18 +167,31 @@ def cores() -> int:
     return max(2, os.cpu_count() or 1)
 
 
-def bench_emulator(quick: bool, sizes=None, repeats=None) -> list[dict]:
-    sizes = sizes or (SIZES[:2] if quick else SIZES)
-    repeats = repeats or (1 if quick else REPEATS)
+def _others(quick: bool):
+    """Today's emulator (a BaseProcess or None) and whether Kilombo runs;
+    one line for each that does not."""
+    import bench_kilombo
     base = None
     if quick and not os.path.exists(os.path.join(BASE_DIR, "host", "tripatrol", ".built")):
-        print(f"today's emulator: skipped in --quick (not built yet; `make bench` builds it)")
+        print("today's emulator: skipped in --quick (not built yet; `make bench` builds it)")
     else:
         host, why = _base_core()
         if host is None:
             print(f"today's emulator: skipped ({why})")
         else:
             base = BaseProcess(host)
+    kilombo = bench_kilombo.available(build=not quick)
+    if not kilombo:
+        print(f"Kilombo: skipped ({bench_kilombo.why()})")
+    return base, kilombo
+
+
+def bench_emulator(quick: bool, sizes=None, repeats=None) -> list[dict]:
+    import bench_kilombo
+    sizes = sizes or (SIZES[:2] if quick else SIZES)
+    repeats = repeats or (1 if quick else REPEATS)
+    base, kilombo = _others(quick)
+    print_header()
     rows = []
     try:
         for tri in sizes:
@@ -198,7 +214,14 @@ def bench_emulator(quick: bool, sizes=None, repeats=None) -> list[dict]:
             row = dict(robots=one.robots, triangles=one.triangles, rounds=rounds, setup=one.setup,
                        threads=many.w.threads_used, base=rate.get("base"), one=rate["one"],
                        many=rate["many"],
-                       heard=(one.heard() - one.heard0) / (repeats * rounds * one.robots))
+                       heard=(one.heard() - one.heard0) / (repeats * rounds * one.robots),
+                       kilombo=None, kilombo_heard=None)
+            if kilombo:
+                kb = bench_kilombo.measure(one.robots, 1 if quick else 2)
+                if kb is None:
+                    print(f"Kilombo: {bench_kilombo.why()}")
+                else:
+                    row["kilombo"], row["kilombo_heard"] = kb["bot_ticks_per_s"], kb["heard"]
             rows.append(row)
             _print_row(row, rows[0])
             del one, many
@@ -210,9 +233,10 @@ def bench_emulator(quick: bool, sizes=None, repeats=None) -> list[dict]:
 
 def print_header() -> None:
     print("emulator: mapping-robot-rounds per second (lfv-e, 4 patrollers, lossless, synchronous), "
-          "best of the stretches each emulator ran in turns")
+          "best of the stretches each emulator ran in turns; Kilombo: bot-ticks per second")
     print(f"{'robots':>8} {'triangles':>9} {'rounds':>7} {'today M/s':>10} {'1 thread':>15} "
-          f"{f'{cores()} threads':>15} {'scaling':>8} {'cost vs 200':>12} {'heard/rr':>8} {'setup s':>8}")
+          f"{f'{cores()} threads (used)':>20} {'scaling':>8} {'cost vs 200':>12} {'heard/rr':>8} "
+          f"{'Kilombo M/s':>11} {'heard':>6} {'vs Kilombo':>10} {'setup s':>8}")
 
 
 def _ratio(x, base) -> str:
@@ -223,8 +247,12 @@ def _print_row(r: dict, first: dict) -> None:
     today = f"{r['base'] / 1e6:10.2f}" if r["base"] else f"{'-':>10}"
     print(f"{r['robots']:>8} {r['triangles']:>9} {r['rounds']:>7} {today} "
           f"{r['one'] / 1e6:6.2f} {_ratio(r['one'], r['base']):>8} "
-          f"{r['many'] / 1e6:6.2f} {_ratio(r['many'], r['base']):>8} {r['many'] / r['one']:7.2f}x "
-          f"{first['one'] / r['one']:12.2f} {r['heard']:8.1f} {r['setup']:8.2f}", flush=True)
+          f"{r['many'] / 1e6:6.2f} {_ratio(r['many'], r['base']):>8} ({r['threads']:>2}) "
+          f"{r['many'] / r['one']:7.2f}x "
+          f"{first['one'] / r['one']:12.2f} {r['heard']:8.1f} "
+          + (f"{r['kilombo'] / 1e6:11.2f} {r['kilombo_heard']:6.1f} {r['many'] / r['kilombo']:9.2f}x"
+             if r["kilombo"] else f"{'-':>11} {'-':>6} {'-':>10}")
+          + f" {r['setup']:8.2f}", flush=True)
 
 
 def print_summary(rows: list[dict]) -> None:
@@ -236,6 +264,10 @@ def print_summary(rows: list[dict]) -> None:
           f"threads, {r10['one'] / 1e6:.2f} M on 1")
     print(f"emulator: thread scaling at {r10['robots']} robots {r10['many'] / r10['one']:.2f}x from 1 "
           f"to {r10['threads']} threads (goal >= {GOAL_SCALING}x)")
+    for r in rows:
+        if r["kilombo"]:
+            print(f"emulator: {r['many'] / r['kilombo']:.2f}x Kilombo's bot-ticks/s at {r['robots']} "
+                  f"robots ({r['many'] / 1e6:.2f} against {r['kilombo'] / 1e6:.2f} M)")
     for r, goal in ((r10, GOAL_10K), (r100, GOAL_100K)):
         if r["base"]:
             print(f"emulator: at {r['robots']} robots {r['many'] / r['base']:.2f}x today's rate "
@@ -244,7 +276,6 @@ def print_summary(rows: list[dict]) -> None:
 
 
 def run_section(quick: bool, sizes=None, repeats=None) -> list[dict]:
-    print_header()
     rows = bench_emulator(quick, sizes, repeats)
     print_summary(rows)
     return rows
