@@ -66,7 +66,7 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 #define WLD_PAT_CHUNK 16 /* patrollers a chunk, or w->chunk if fewer */
 /* waits spin this many times (a pause is 40-65 ns on the AMD EPYC of
  * docs/BENCHMARKS.md: 20-30 us) before they sleep */
-#define WLD_SPIN 500
+#define WLD_SPIN 2000
 
 #if defined(__x86_64__) || defined(__i386__)
 #define WLD_RELAX() __builtin_ia32_pause()

@@ -34,7 +34,7 @@ RANGE_MARGIN = 1.02  # the range reaches the longest side with a little room
 #: block); a world has at most one thread per two such chunks, since with
 #: fewer robots the waits of each slot cost more than a thread gains (tests
 #: set it to 1 to cut small swarms into many pieces)
-CHUNK_ROBOTS = 256
+CHUNK_ROBOTS = 128
 
 
 def default_threads() -> int:
