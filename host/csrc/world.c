@@ -286,6 +286,32 @@ static void wld_look_ahead(const tp_world *w, int v, int32_t i, wld_ahead *ah)
     }
 }
 
+/* Large swarms keep no link_rx (it would not stay in any cache): robot i's
+ * beacon entries are built from its senders' records of version v, which
+ * do (16 bytes a robot); in synchronous rounds a link is heard when its
+ * sender's record has a beacon (a dead one's was cleared).  Returns how
+ * many. */
+static unsigned wld_beacon_entries(const tp_world *w, int v, int32_t i, tp_rx *rx)
+{
+    const tp_wsent *sent = w->sent + wld_version(w, v);
+    const int32_t *to = w->link_to;
+    const uint8_t *bearings = w->link_bearing;
+    const int32_t q1 = w->link_off[i + 1];
+    unsigned n = 0;
+    int32_t q;
+    for (q = w->link_off[i]; q < q1; q++) {
+        const tp_wsent *s = &sent[to[q]];
+        tp_rx e;
+        e.data = s->ir;
+        e.len = s->ir_len;
+        e.chan = TP_CHAN_IR;
+        e.bearing = bearings[q];
+        rx[n] = e;
+        n += s->ir_len != 0; /* not counted: overwritten next */
+    }
+    return n;
+}
+
 static void wld_links_rx_of(tp_world *w, int32_t i)
 {
     const int32_t q0 = w->link_off[i], q1 = w->link_off[i + 1];
@@ -356,6 +382,7 @@ static void wld_silence(tp_world *w, int32_t robot)
     for (v = 0; v < 2; v++) {
         const size_t x = wld_version(w, v) + (size_t)robot;
         w->sent[x].stamp = -1;
+        w->sent[x].ir_len = 0; /* synchronous rounds tell a silent link by it */
         w->sent[x].n_radio = 0;
         if (w->radio_n != NULL)
             w->radio_n[x] = 0;
@@ -529,7 +556,7 @@ static int wld_sync(const tp_world *w) { return w->slots == 1 && w->jitter == 0;
 static int wld_links_fast(const tp_world *w, int64_t now)
 {
     return wld_sync(w) && w->loss_good == 0 && w->p_enter_bad == 0 && now >= 1 &&
-           w->link_rx != NULL && !__atomic_load_n(&w->irregular, __ATOMIC_RELAXED);
+           w->radio_n != NULL && !__atomic_load_n(&w->irregular, __ATOMIC_RELAXED);
 }
 
 /* Step robot i (patroller `pat`, or -1); `ah`: its look-ahead, or NULL. */
@@ -560,11 +587,12 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, c
              * links sent is what every alive one sent in the last slot,
              * beacons as link_rx already says, then the radio */
             const int vr = (int)((now - 1) & 1);
-            tp_rx *base = tp_world_link_rx_at(w, vr, i);
+            tp_rx *base = w->link_rx != NULL ? tp_world_link_rx_at(w, vr, i) : NULL;
             wld_ahead here;
             const int32_t *with_radio;
             unsigned k, nr;
-            const unsigned n_ir = (unsigned)w->link_rx_n[i];
+            const unsigned n_ir = base != NULL ? (unsigned)w->link_rx_n[i]
+                                               : wld_beacon_entries(w, vr, i, in.rx);
             if (ah == NULL || ah->robot != i) {
                 wld_look_ahead(w, vr, i, &here);
                 ah = &here;
@@ -572,8 +600,8 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, c
             with_radio = ah->with_radio;
             k = ah->k;
             nr = ah->nr;
-            if (!extras && nr <= TP_WORLD_RX_RADIO && (w->bbox == NULL || w->bbox[i] == NULL) &&
-                (w->external == NULL || !w->external[i])) {
+            if (base != NULL && !extras && nr <= TP_WORLD_RX_RADIO &&
+                (w->bbox == NULL || w->bbox[i] == NULL) && (w->external == NULL || !w->external[i])) {
                 /* the core reads it in place, the radio in front (the
                  * inbox of a recorded or external robot keeps the order of
                  * the copy below, as the general path has it) */
@@ -581,7 +609,8 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, c
                 inbox.rx = base - nr;
                 in.n = n_ir + nr;
             } else {
-                memcpy(in.rx, base, n_ir * sizeof in.rx[0]);
+                if (base != NULL)
+                    memcpy(in.rx, base, n_ir * sizeof in.rx[0]);
                 in.n = n_ir;
                 if (!extras)
                     in.n += wld_radio_entries(w, vr, with_radio, k, in.rx + n_ir);
@@ -702,7 +731,7 @@ static void wld_step_chunk(wld_thread *t, int32_t c, int64_t now)
         for (i = lo; i < hi; i++) {
             if (i + WLD_PREFETCH_AHEAD < hi) {
                 wld_prefetch_node(w, i + WLD_PREFETCH_AHEAD);
-                if (fast)
+                if (fast && w->link_rx != NULL)
                     wld_prefetch_rx(w, vr, i + WLD_PREFETCH_AHEAD);
             }
             if (fast && i + WLD_AHEAD < hi)

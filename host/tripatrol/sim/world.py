@@ -35,6 +35,10 @@ RANGE_MARGIN = 1.02  # the range reaches the longest side with a little room
 #: fewer robots the waits of each slot cost more than a thread gains (tests
 #: set it to 1 to cut small swarms into many pieces)
 CHUNK_ROBOTS = 128
+#: the largest inbox entries kept from round to round (World._link_rx): a
+#: larger swarm's are built every round from the senders' records, which
+#: stay in the caches when those entries would not
+LINK_RX_BYTES_MAX = 16 << 20
 
 
 def default_threads() -> int:
@@ -215,9 +219,14 @@ class World:
         self._radio_bytes = ffi.buffer(self._radio_buf + skip, size)
         self._radio_n = ffi.new("uint8_t[]", 2 * n_bots)
         # what each mapping robot hears from its links, rebuilt from the
-        # arrays (tp_world_links_rx): derived state, not in snapshots
-        self._link_rx = ffi.new("tp_rx[]", lib.tp_world_link_rx_size(self.n_map, int(link_off[-1])))
-        self._link_rx_n = ffi.new("int16_t[]", max(1, self.n_map))
+        # arrays (tp_world_links_rx): derived state, not in snapshots; a
+        # swarm whose entries would not stay in the caches has none
+        rx_entries = lib.tp_world_link_rx_size(self.n_map, int(link_off[-1]))
+        if rx_entries * ffi.sizeof("tp_rx") <= LINK_RX_BYTES_MAX:
+            self._link_rx = ffi.new("tp_rx[]", rx_entries)
+            self._link_rx_n = ffi.new("int16_t[]", max(1, self.n_map))
+        else:
+            self._link_rx = self._link_rx_n = ffi.NULL
         self._bots = ffi.new("tp_wbot[]", n_bots)
         self._sent = ffi.new("tp_wsent[]", 2 * n_bots)
         self._pats = ffi.new("tp_wpat[]", max(self.max_pat, 1))
