@@ -42,6 +42,9 @@ typedef struct swarm {
     tp_wbot bots[NB];
     tp_wsent sent[2 * NB];
     tp_wradio radio[2 * NB];
+    uint8_t radio_n[2 * NB];
+    tp_rx link_rx[2 * (NP * 8 + TP_WORLD_RX_RADIO * NP)];
+    int16_t link_rx_n[NP];
     tp_wpat pats[MAXPAT];
     tp_arrival log[LOGCAP];
     int32_t pair_pat[PAIRCAP], pair_next[PAIRCAP];
@@ -129,7 +132,9 @@ static void sw_geometry(swarm *s)
     }
 }
 
-static void sw_build(swarm *s, int threads, int async, uint32_t loss, uint32_t burst)
+/* kept: the inbox entries kept from round to round (World does so up to
+ * a size), else built every round */
+static void sw_build(swarm *s, int threads, int async, uint32_t loss, uint32_t burst, int kept)
 {
     tp_world *w = &s->w;
     int i, t, k;
@@ -142,6 +147,9 @@ static void sw_build(swarm *s, int threads, int async, uint32_t loss, uint32_t b
     w->max_pat = MAXPAT;
     w->nodes = s->nodes;
     w->radio = s->radio;
+    w->radio_n = s->radio_n;
+    w->link_rx = kept ? s->link_rx : NULL;
+    w->link_rx_n = kept ? s->link_rx_n : NULL;
     w->bots = s->bots;
     w->sent = s->sent;
     w->pats = s->pats;
@@ -205,6 +213,8 @@ static void sw_build(swarm *s, int threads, int async, uint32_t loss, uint32_t b
         CHECK_EQ(tp_world_add_owned(w, s->tri_owner[t], (uint32_t)t, sw_id(s->tri_v[3 * t]),
                                     sw_id(s->tri_v[3 * t + 1]), sw_id(s->tri_v[3 * t + 2])),
                  TP_NODE_OK);
+    CHECK(tp_world_link_rx_size(NP, s->link_off[NP]) <= sizeof s->link_rx / sizeof s->link_rx[0]);
+    tp_world_links_rx(w);
 }
 
 /* Everything the world holds, as it compares: its arrays and the
@@ -221,6 +231,7 @@ static int sw_same(const swarm *a, const swarm *b)
     SW_CMP(bots)
     SW_CMP(sent)
     SW_CMP(radio)
+    SW_CMP(radio_n)
     SW_CMP(pats)
     SW_CMP(log)
 #undef SW_CMP
@@ -257,7 +268,7 @@ static void sw_stretch(swarm *s, int step)
 
 #define SW_STRETCHES 6
 
-static void check_threads(int async, uint32_t loss, uint32_t burst)
+static void check_threads(int async, uint32_t loss, uint32_t burst, int kept)
 {
     static const int threads[] = {2, 3, 5};
     swarm *one = malloc(sizeof *one), *many = malloc(sizeof *many);
@@ -267,8 +278,8 @@ static void check_threads(int async, uint32_t loss, uint32_t burst)
     if (one == NULL || many == NULL)
         return;
     for (k = 0; k < sizeof threads / sizeof threads[0]; k++) {
-        sw_build(one, 1, async, loss, burst);
-        sw_build(many, threads[k], async, loss, burst);
+        sw_build(one, 1, async, loss, burst, kept);
+        sw_build(many, threads[k], async, loss, burst, kept);
         CHECK_EQ(tp_world_threads_used(&one->w), 1);
         CHECK_EQ(tp_world_threads_used(&many->w), threads[k]);
         for (step = 0; step < SW_STRETCHES; step++) {
@@ -285,9 +296,36 @@ static void check_threads(int async, uint32_t loss, uint32_t burst)
     free(many);
 }
 
-static void test_synchronous_lossless(void) { check_threads(0, 0, 0); }
-static void test_synchronous_loss_and_bursts(void) { check_threads(0, 0x30000000u, 0x08000000u); }
-static void test_unsynchronised_with_loss(void) { check_threads(1, 0x20000000u, 0); }
+static void test_synchronous_lossless(void) { check_threads(0, 0, 0, 1); }
+static void test_synchronous_lossless_built(void) { check_threads(0, 0, 0, 0); }
+static void test_synchronous_loss_and_bursts(void) { check_threads(0, 0x30000000u, 0x08000000u, 1); }
+static void test_unsynchronised_with_loss(void) { check_threads(1, 0x20000000u, 0, 1); }
+
+/* The kept and the built inboxes give the same run (and the general path,
+ * a loss so small that nothing is lost, too). */
+static void test_kept_built_and_general_agree(void)
+{
+    swarm *a = malloc(sizeof *a), *b = malloc(sizeof *b), *c = malloc(sizeof *c);
+    int step;
+    CHECK(a != NULL && b != NULL && c != NULL);
+    if (a != NULL && b != NULL && c != NULL) {
+        sw_build(a, 2, 0, 0, 0, 1);
+        sw_build(b, 2, 0, 0, 0, 0);
+        sw_build(c, 2, 0, 1, 0, 1); /* 2^-32 */
+        for (step = 0; step < SW_STRETCHES; step++) {
+            sw_stretch(a, step);
+            sw_stretch(b, step);
+            sw_stretch(c, step);
+            CHECK(sw_same(a, b));
+            CHECK(memcmp(a->nodes, c->nodes, sizeof a->nodes) == 0);
+            CHECK(memcmp(a->log, c->log, sizeof a->log) == 0);
+        }
+        CHECK_EQ(c->w.c.lost, 0);
+    }
+    free(a);
+    free(b);
+    free(c);
+}
 
 static void test_threads_used(void)
 {
@@ -296,7 +334,7 @@ static void test_threads_used(void)
     CHECK(s != NULL);
     if (s == NULL)
         return;
-    sw_build(s, 8, 0, 0, 0);
+    sw_build(s, 8, 0, 0, 0, 1);
     CHECK_EQ(tp_world_threads_used(&s->w), 8);
     s->w.chunk = NP / 4;
     CHECK_EQ(tp_world_threads_used(&s->w), 2);
@@ -321,6 +359,8 @@ static void test_threads_used(void)
 int main(void)
 {
     RUN(test_synchronous_lossless);
+    RUN(test_synchronous_lossless_built);
+    RUN(test_kept_built_and_general_agree);
     RUN(test_synchronous_loss_and_bursts);
     RUN(test_unsynchronised_with_loss);
     RUN(test_threads_used);
