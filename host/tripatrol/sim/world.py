@@ -41,6 +41,36 @@ CHUNK_ROBOTS = 128
 LINK_RX_BYTES_MAX = 16 << 20
 
 
+#: arrays this large are given mappings of their own, in huge pages
+HUGE_PAGES_FROM = 2 << 20
+
+
+class _Array:
+    """A zeroed array of n `ctype` for the world's state, aligned to 64
+    bytes (a cache line).  A large one gets an anonymous mapping of its
+    own and asks for huge pages (at 10^5 robots the nodes alone are 100 MB,
+    whose 4 KB pages the TLB cannot cover: measured +33% robot-rounds/s at
+    100,599 robots, none at 10,166).  `ptr` is what the C side points at,
+    `buf` its bytes (snapshots)."""
+
+    def __init__(self, ctype: str, n: int):
+        size = max(1, n) * ffi.sizeof(ctype)
+        if size >= HUGE_PAGES_FROM:
+            import mmap
+            self._keep = mmap.mmap(-1, size)  # page-aligned, zeroed
+            if hasattr(mmap, "MADV_HUGEPAGE"):
+                try:
+                    self._keep.madvise(mmap.MADV_HUGEPAGE)
+                except OSError:
+                    pass  # no huge pages here: ordinary ones
+            base = ffi.from_buffer("char[]", self._keep)
+        else:
+            self._keep = ffi.new("char[]", size + 64)
+            base = self._keep + (-int(ffi.cast("uintptr_t", self._keep)) % 64)
+        self.ptr = ffi.cast(f"{ctype} *", base)
+        self.buf = ffi.buffer(base, size)
+
+
 def default_threads() -> int:
     """Threads of the world's step when none are asked for: every core."""
     return os.cpu_count() or 1
@@ -210,25 +240,25 @@ class World:
                           cy=np.ascontiguousarray(centroids[:, 1]),
                           tri_v=np.ascontiguousarray(tris, dtype=np.int32).ravel(),
                           tri_owner=np.ascontiguousarray(owners, dtype=np.int32))
-        self._nodes = ffi.new("char[]", lib.tp_world_node_size() * n_bots)
-        # the radio packets, two cache lines a robot and version: aligned to 64
-        size = ffi.sizeof("tp_wradio") * 2 * n_bots
-        self._radio_buf = ffi.new("char[]", size + 64)
-        skip = -int(ffi.cast("uintptr_t", self._radio_buf)) % 64
-        self._radio = ffi.cast("tp_wradio *", self._radio_buf + skip)
-        self._radio_bytes = ffi.buffer(self._radio_buf + skip, size)
+        self._arrays = {  # the large state, by field of tp_world
+            "nodes": _Array("char", lib.tp_world_node_size() * n_bots),
+            "radio": _Array("tp_wradio", 2 * n_bots),  # two cache lines a robot and version
+            "bots": _Array("tp_wbot", n_bots),  # a cache line a robot
+            "sent": _Array("tp_wsent", 2 * n_bots)}
+        self._nodes = self._arrays["nodes"].ptr
+        self._radio, self._bots = self._arrays["radio"].ptr, self._arrays["bots"].ptr
+        self._sent = self._arrays["sent"].ptr
         self._radio_n = ffi.new("uint8_t[]", 2 * n_bots)
         # what each mapping robot hears from its links, rebuilt from the
         # arrays (tp_world_links_rx): derived state, not in snapshots; a
         # swarm whose entries would not stay in the caches has none
         rx_entries = lib.tp_world_link_rx_size(self.n_map, int(link_off[-1]))
         if rx_entries * ffi.sizeof("tp_rx") <= LINK_RX_BYTES_MAX:
-            self._link_rx = ffi.new("tp_rx[]", rx_entries)
+            self._link_rx_array = _Array("tp_rx", rx_entries)
+            self._link_rx = self._link_rx_array.ptr
             self._link_rx_n = ffi.new("int16_t[]", max(1, self.n_map))
         else:
             self._link_rx = self._link_rx_n = ffi.NULL
-        self._bots = ffi.new("tp_wbot[]", n_bots)
-        self._sent = ffi.new("tp_wsent[]", 2 * n_bots)
         self._pats = ffi.new("tp_wpat[]", max(self.max_pat, 1))
         pair_cap = max(self.max_pat, 1) * 256
         self._pair_pat = ffi.new("int32_t[]", pair_cap)
@@ -489,9 +519,8 @@ class World:
     # ---- state -------------------------------------------------------------
     def _buffers(self):
         """The world's state, as buffers (link_rx is derived from them)."""
-        return [ffi.buffer(self._nodes), self._radio_bytes, ffi.buffer(self._radio_n),
-                ffi.buffer(self._bots), ffi.buffer(self._sent), ffi.buffer(self._pats),
-                ffi.buffer(self._log)]
+        return [a.buf for a in self._arrays.values()] + [
+            ffi.buffer(self._radio_n), ffi.buffer(self._pats), ffi.buffer(self._log)]
 
     def snapshot(self) -> dict:
         if self._external is not None:
