@@ -8,7 +8,6 @@ import os
 import socket
 import threading
 import time
-import types
 
 import numpy as np
 import pytest
@@ -120,7 +119,7 @@ def test_recordings_and_log_streams_are_byte_for_byte_the_same(threads_used, tmp
                                kill=[(60, "robot", 40)], add=[(90, 1)], record=str(out),
                                record_robots=[39, 41, 90, 65533, 65534], threads=n,
                                log_streams=[f"42=tcp:127.0.0.1:{port}"],
-                               announce=lambda text: ready.set(), wait_timeout=20)
+                               announce=lambda text, ready=ready: ready.set(), wait_timeout=20)
         finally:
             ready.set()
             reader.join(30)
