@@ -162,9 +162,9 @@ typedef struct wld_recv {
     uint64_t *rng;
 } wld_recv;
 
-/* Send slots are read while the thread stepping their robot may be
- * writing the other... or, unsynchronised, the same robot's other
- * version: relaxed atomics (plain moves on the hosts we run on). */
+/* Unsynchronised, a send slot may be read while the thread stepping its
+ * robot writes it (the version it overwrites, which no receiver needs any
+ * more): relaxed atomics, plain moves on the hosts we run on. */
 static inline int64_t wld_stamp(const tp_wsent *s)
 {
     return __atomic_load_n(&s->stamp, __ATOMIC_RELAXED);

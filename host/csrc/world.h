@@ -43,9 +43,9 @@
 #include "tripatrol/logrec.h"
 #include "tripatrol/node.h"
 
-/* Per-robot world state besides its node: one cache line, written only
- * by the thread that steps the robot (and by motion, between steps, for a
- * patroller's position). */
+/* Per-robot world state besides its node: one cache line, written by the
+ * thread that steps the robot, and between the slot's steps by the one
+ * that moves the patrollers (their positions, the patrollers in range). */
 typedef struct tp_wbot {
     double x, y;          /* position (metres) */
     double heading;       /* radians; bearings are relative to it */
