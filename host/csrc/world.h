@@ -13,7 +13,21 @@
  * +-jitter each round when unsynchronised) at its own phase.  A message
  * sent in slot s is heard in the receiver's first step in a slot > s; each
  * sender keeps its last two outboxes, so a faster sender's earlier message
- * is not overwritten before a slower receiver steps.
+ * is not overwritten before a slower receiver steps (the periods must be
+ * such that 2 (slots - jitter) > slots + jitter: the version a sender
+ * overwrites is then always one every receiver has heard).
+ *
+ * A slot is stepped in two phases: every robot due steps (reading what
+ * the others sent in earlier slots, writing the outbox version nobody
+ * reads in this slot), then, on one thread, the patrollers move and who
+ * hears which patroller is found for the next slot.  So a slot's result
+ * does not depend on the order in which its robots step, and with
+ * `threads` > 1 the first phase runs on that many threads (POSIX threads
+ * started for each tp_world_run, each stepping a contiguous range of
+ * robots) with no lock: each robot's random numbers come from its own
+ * stream (tp_wbot.rng), counters are kept per thread and summed.  The
+ * result is bit-identical for any number of threads.  Robots stepped
+ * outside (external, below) make the world run on the calling thread.
  *
  * The caller (host/tripatrol/sim/world.py) owns every array; nothing here
  * allocates.  Robots 0..n_map-1 are mapping robots (in the environment's
@@ -29,31 +43,43 @@
 #include "tripatrol/logrec.h"
 #include "tripatrol/node.h"
 
-/* Per-robot world state besides its node. */
+/* Per-robot world state besides its node: one cache line, written by the
+ * thread that steps the robot, and between the slot's steps by the one
+ * that moves the patrollers (their positions, the patrollers in range). */
 typedef struct tp_wbot {
     double x, y;          /* position (metres) */
     double heading;       /* radians; bearings are relative to it */
     int64_t next_slot;    /* the slot of its next step */
     int64_t last_pull;    /* messages sent in slots >= this are new to it */
+    uint64_t rng;         /* its own random stream (loss, bursts, jitter) */
     uint8_t alive;
     uint8_t role;         /* tp_role */
     uint8_t burst_bad;    /* Gilbert-Elliott state of its receiver */
-    uint8_t cur;          /* outbox version written next */
+    uint8_t cur;          /* outbox version written next (unsynchronised rounds) */
     int32_t extra_head;   /* first entry of the patrollers in range (pair pool) */
     int64_t extra_slot;   /* the slot extra_head belongs to */
 } tp_wbot;
 
-/* What robot i put on the air, as its receivers read it: the send slots
- * of its two outbox versions and copies of their IR beacons and radio
- * counts.  Every robot reads a dozen of these per round, so they are kept
- * apart from the rest (32 bytes, two robots to a cache line); the radio
- * bytes, rarer, stay in the outbox. */
+/* What robot j put on the air in one outbox version, as its receivers
+ * read it: the send slot, a copy of its IR beacon and its radio count
+ * (16 bytes, four to a cache line).  Version v of robot j is sent[v *
+ * n_bots + j]: in synchronous rounds every robot writes version (slot & 1)
+ * and reads the other, so a round's reads touch one array of the two. */
 typedef struct tp_wsent {
-    int64_t stamp[2];   /* send slot of outbox version 0 / 1 (-1: none, or dead) */
-    uint8_t ir_len[2];
-    uint8_t n_radio[2];
-    uint8_t ir[2][TP_IR_PAYLOAD_MAX];
+    int64_t stamp;        /* send slot (-1: none, or dead) */
+    uint8_t ir_len;
+    uint8_t n_radio;
+    uint8_t ir[TP_IR_PAYLOAD_MAX];
 } tp_wsent;
+
+/* The radio packets of one outbox version (radio[v * n_bots + j]); the
+ * lengths and the first packet share the first cache line (the caller
+ * aligns the array to 64 bytes). */
+typedef struct tp_wradio {
+    uint8_t len[TP_RADIO_TX_MAX];
+    uint8_t data[TP_RADIO_TX_MAX][TP_RADIO_PAYLOAD_MAX];
+    uint8_t pad[(128 - (TP_RADIO_TX_MAX * (1 + TP_RADIO_PAYLOAD_MAX)) % 128) % 128];
+} tp_wradio; /* 128 bytes by default: in an array aligned to 64, two lines */
 
 /* Patroller motion. */
 typedef struct tp_wpat {
@@ -87,15 +113,30 @@ typedef struct tp_world {
     int32_t n_tri;
     int32_t n_pat, max_pat;
     tp_node *nodes;             /* n_bots */
-    tp_outbox *out;             /* 2 * n_bots: versions 0 and 1 of robot i at 2i, 2i+1 */
+    tp_wradio *radio;           /* 2 * n_bots: version v of robot i at v * n_bots + i */
     tp_wbot *bots;              /* n_bots */
-    tp_wsent *sent;             /* n_bots */
+    tp_wsent *sent;             /* 2 * n_bots, as radio */
     tp_wpat *pats;              /* max_pat */
     /* static links between mapping robots (CSR, both directions), with the
      * bearing at which i hears each sender */
     const int32_t *link_off;    /* n_map + 1 */
     const int32_t *link_to;
     const uint8_t *link_bearing;
+    /* Synchronous rounds: what each mapping robot hears from its links,
+     * as the inbox entries the core reads, kept from round to round (the
+     * beacons' bytes are read in place, in sent[]): for the senders'
+     * version v, robot i's entries start at tp_world_link_rx_at(w, v, i),
+     * its link_rx_n[i] alive senders first, after room for
+     * TP_WORLD_RX_RADIO radio entries (the core takes a round's IR and
+     * radio in two passes, each in inbox order, so the radio may come
+     * first); tp_world_links_rx rebuilds them, a kill its neighbours'.
+     * radio_n[v * n_bots + j]: radio packets in robot j's version v, one
+     * byte a robot, so that finding the links with radio touches little
+     * memory. */
+    tp_rx *link_rx;             /* tp_world_link_rx_size(w) */
+    int16_t *link_rx_n;         /* n_map */
+    uint8_t *radio_n;           /* 2 * n_bots */
+    int32_t irregular;          /* a mapping robot sent a beacon of another length */
     /* spatial grid of the mapping robots (cell size >= range), CSR by cell */
     int32_t grid_w, grid_h;
     double grid_x0, grid_y0, grid_cell;
@@ -120,7 +161,12 @@ typedef struct tp_world {
     uint32_t loss_good;         /* loss probability * 2^32, good state */
     uint32_t loss_bad;          /* in the bad (burst) state */
     uint32_t p_enter_bad, p_leave_bad; /* per-step transition probabilities * 2^32 */
-    uint64_t rng;
+    uint64_t seed;              /* each robot's random stream is drawn from (seed, robot) */
+    /* threads: how many step a slot's robots, which they take `chunk`
+     * contiguous mapping robots at a time (a spatial block: the robots are
+     * in Hilbert order); results do not depend on either */
+    int32_t threads;
+    int32_t chunk;
     /* arrival log (caller drains it) */
     tp_arrival *log;
     int64_t log_cap, log_len;
@@ -165,8 +211,14 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 /* Run until `slots` more slots have passed, or the arrival log is full
  * (then returns TP_WORLD_EFULL early, at a slot boundary: drain and call
  * again), or an external robot's step asked to stop (TP_WORLD_EEXT).
- * Returns TP_WORLD_OK when done. */
+ * Returns TP_WORLD_OK when done.  Runs on tp_world_threads_used(w)
+ * threads (the calling one and others started and joined here). */
 int tp_world_run(tp_world *w, int64_t slots);
+
+/* How many threads tp_world_run would use now: w->threads (at least 1),
+ * no more than one per two chunks of mapping robots, 1 with external
+ * robots. */
+int tp_world_threads_used(const tp_world *w);
 
 /* Put patroller `p` (0..max_pat-1, its node already initialised by the
  * caller) in triangle `tri` now; its start is logged as an arrival.  The
@@ -175,6 +227,23 @@ int tp_world_run(tp_world *w, int64_t slots);
  * first triangle from quantised bearings. */
 int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri);
 
+#define TP_WORLD_RX_RADIO 8
+
+/* Entries link_rx needs, and where robot i's beacons from version v start. */
+static inline size_t tp_world_link_rx_size(int32_t n_map, int32_t n_links)
+{
+    return 2 * ((size_t)n_links + (size_t)TP_WORLD_RX_RADIO * (size_t)n_map);
+}
+static inline tp_rx *tp_world_link_rx_at(const tp_world *w, int v, int32_t i)
+{
+    return w->link_rx + tp_world_link_rx_size(w->n_map, w->link_off[w->n_map]) / 2 * (size_t)v +
+           (size_t)w->link_off[i] + (size_t)TP_WORLD_RX_RADIO * (size_t)(i + 1);
+}
+
+/* Build every mapping robot's link_rx from the links and who is alive
+ * (after the world is set up, and after its arrays are restored). */
+void tp_world_links_rx(tp_world *w);
+
 /* Robot `robot` falls silent (mapping robots and patrollers alike).
  * Returns 1 if it was alive, 0 if it was already silent (nothing changes),
  * TP_WORLD_EINVAL if there is no such robot. */
@@ -182,7 +251,6 @@ int tp_world_kill(tp_world *w, int32_t robot);
 
 /* Set-up through the world, so that the Python side needs no node types. */
 size_t tp_world_node_size(void);
-size_t tp_world_outbox_size(void);
 int tp_world_init_robot(tp_world *w, int32_t i, uint16_t id, uint8_t role, uint8_t policy,
                         uint64_t seed, uint16_t first_round);
 int tp_world_add_side(tp_world *w, int32_t i, uint16_t nbr);

@@ -12,6 +12,8 @@ sizes) are read from it through cffi, never restated here.
 from __future__ import annotations
 
 import math
+import numbers
+import os
 from dataclasses import dataclass
 from typing import Optional
 
@@ -28,6 +30,50 @@ DROP_REASONS = tuple(name[len("TP_DROP_"):].lower() for name, _ in sorted(
     ((k, getattr(lib, k)) for k in dir(lib) if k.startswith("TP_DROP_") and k != "TP_DROP_COUNT"),
     key=lambda kv: kv[1]))
 RANGE_MARGIN = 1.02  # the range reaches the longest side with a little room
+#: mapping robots a thread of the world's step takes at a time (a spatial
+#: block); a world has at most one thread per two such chunks, since with
+#: fewer robots the waits of each slot cost more than a thread gains (tests
+#: set it to 1 to cut small swarms into many pieces)
+CHUNK_ROBOTS = 128
+#: the largest inbox entries kept from round to round (World._link_rx): a
+#: larger swarm's are built every round from the senders' records, which
+#: stay in the caches when those entries would not
+LINK_RX_BYTES_MAX = 16 << 20
+
+
+#: arrays this large are given mappings of their own, in huge pages
+HUGE_PAGES_FROM = 2 << 20
+
+
+class _Array:
+    """A zeroed array of n `ctype` for the world's state, aligned to 64
+    bytes (a cache line).  A large one gets an anonymous mapping of its
+    own and asks for huge pages (at 10^5 robots the nodes alone are 100 MB,
+    whose 4 KB pages the TLB cannot cover: measured +33% robot-rounds/s at
+    100,599 robots, none at 10,166).  `ptr` is what the C side points at,
+    `buf` its bytes (snapshots)."""
+
+    def __init__(self, ctype: str, n: int):
+        size = max(1, n) * ffi.sizeof(ctype)
+        if size >= HUGE_PAGES_FROM:
+            import mmap
+            self._keep = mmap.mmap(-1, size)  # page-aligned, zeroed
+            if hasattr(mmap, "MADV_HUGEPAGE"):
+                try:
+                    self._keep.madvise(mmap.MADV_HUGEPAGE)
+                except OSError:
+                    pass  # no huge pages here: ordinary ones
+            base = ffi.from_buffer("char[]", self._keep)
+        else:
+            self._keep = ffi.new("char[]", size + 64)
+            base = self._keep + (-int(ffi.cast("uintptr_t", self._keep)) % 64)
+        self.ptr = ffi.cast(f"{ctype} *", base)
+        self.buf = ffi.buffer(base, size)
+
+
+def default_threads() -> int:
+    """Threads of the world's step when none are asked for: every core."""
+    return os.cpu_count() or 1
 
 
 @dataclass
@@ -150,7 +196,7 @@ class World:
     def __init__(self, env, policy: str, *, max_patrollers: int, seed: int = 0,
                  channel: Channel | None = None, slots_per_round: int = 1, jitter: int = 0,
                  move_rounds: int | None = None, speed: float | None = None,
-                 log_capacity: int = 1 << 16):
+                 log_capacity: int = 1 << 16, threads: int | None = None):
         if not getattr(env, "has_mesh", False) or env.owners is None:
             raise TripatrolError(f"{env.name or 'this environment'}: the emulator needs robot "
                                  "positions, triangles and owners (an adjacency-only file is not enough)")
@@ -165,6 +211,12 @@ class World:
             raise TripatrolError(f"{self.max_pat} patrollers exceed the 16-bit robot ids")
         n_bots = self.n_map + self.max_pat
         self.slots_per_round = int(slots_per_round)
+        if int(jitter) < 0 or (int(jitter) > 0 and
+                               2 * (self.slots_per_round - int(jitter)) <= self.slots_per_round + int(jitter)):
+            # the world keeps two outbox versions per robot: a sender twice as
+            # fast as a receiver would overwrite one it has not heard yet
+            raise TripatrolError(f"a jitter of {jitter} slots in rounds of {slots_per_round}: the "
+                                 "fastest period must be more than half the slowest")
 
         sides = _sides(tris)
         longest = float(np.sqrt(((pts[sides[:, 0]] - pts[sides[:, 1]]) ** 2).sum(axis=1)).max())
@@ -188,10 +240,25 @@ class World:
                           cy=np.ascontiguousarray(centroids[:, 1]),
                           tri_v=np.ascontiguousarray(tris, dtype=np.int32).ravel(),
                           tri_owner=np.ascontiguousarray(owners, dtype=np.int32))
-        self._nodes = ffi.new("char[]", lib.tp_world_node_size() * n_bots)
-        self._out = ffi.new("char[]", lib.tp_world_outbox_size() * 2 * n_bots)
-        self._bots = ffi.new("tp_wbot[]", n_bots)
-        self._sent = ffi.new("tp_wsent[]", n_bots)
+        self._arrays = {  # the large state, by field of tp_world
+            "nodes": _Array("char", lib.tp_world_node_size() * n_bots),
+            "radio": _Array("tp_wradio", 2 * n_bots),  # two cache lines a robot and version
+            "bots": _Array("tp_wbot", n_bots),  # a cache line a robot
+            "sent": _Array("tp_wsent", 2 * n_bots)}
+        self._nodes = self._arrays["nodes"].ptr
+        self._radio, self._bots = self._arrays["radio"].ptr, self._arrays["bots"].ptr
+        self._sent = self._arrays["sent"].ptr
+        self._radio_n = ffi.new("uint8_t[]", 2 * n_bots)
+        # what each mapping robot hears from its links, rebuilt from the
+        # arrays (tp_world_links_rx): derived state, not in snapshots; a
+        # swarm whose entries would not stay in the caches has none
+        rx_entries = lib.tp_world_link_rx_size(self.n_map, int(link_off[-1]))
+        if rx_entries * ffi.sizeof("tp_rx") <= LINK_RX_BYTES_MAX:
+            self._link_rx_array = _Array("tp_rx", rx_entries)
+            self._link_rx = self._link_rx_array.ptr
+            self._link_rx_n = ffi.new("int16_t[]", max(1, self.n_map))
+        else:
+            self._link_rx = self._link_rx_n = ffi.NULL
         self._pats = ffi.new("tp_wpat[]", max(self.max_pat, 1))
         pair_cap = max(self.max_pat, 1) * 256
         self._pair_pat = ffi.new("int32_t[]", pair_cap)
@@ -201,8 +268,8 @@ class World:
         w = self.w = ffi.new("tp_world *")
         w.n_map, w.n_bots, w.n_tri, w.n_pat, w.max_pat = self.n_map, n_bots, self.n_tri, 0, self.max_pat
         w.nodes = ffi.cast("struct tp_node *", self._nodes)
-        w.out = ffi.cast("struct tp_outbox *", self._out)
-        w.bots, w.sent, w.pats = self._bots, self._sent, self._pats
+        w.radio, w.bots, w.sent, w.pats = self._radio, self._bots, self._sent, self._pats
+        w.radio_n, w.link_rx, w.link_rx_n = self._radio_n, self._link_rx, self._link_rx_n
         k = self._keep
         w.link_off = ffi.from_buffer("int32_t[]", k["link_off"])
         w.link_to = ffi.from_buffer("int32_t[]", k["link_to"])
@@ -230,7 +297,8 @@ class World:
         w.loss_bad = _prob32(ch.burst_loss, "the burst loss probability")
         w.p_enter_bad = _prob32(ch.burst_enter, "the burst entry probability")
         w.p_leave_bad = _prob32(ch.burst_leave, "the burst exit probability")
-        w.rng = (seed * 0x9E3779B97F4A7C15 + 0x632BE59BD9B4E019) & 0xFFFFFFFFFFFFFFFF or 1
+        w.seed = (seed * 0x9E3779B97F4A7C15 + 0x632BE59BD9B4E019) & 0xFFFFFFFFFFFFFFFF
+        self.threads = threads  # the setter checks it
         w.log, w.log_cap, w.log_len = self._log, log_capacity, 0
 
         self.ids = _robot_ids(self.n_map, self.max_pat, link_off, link_to)
@@ -252,6 +320,7 @@ class World:
         for p in range(self.max_pat):
             self._pats[p].robot = self.n_map + p
             self._pats[p].target = -1
+        lib.tp_world_links_rx(w)
         self._sides, self._tris, self._owners = sides, tris, owners
         for x, kind, args in self._deployment_calls():
             if kind == "side":
@@ -338,6 +407,26 @@ class World:
             flags[i] = 1
         self._external, self._ext_owner = flags, owner
         self.w.external = flags
+
+    # ---- threads -----------------------------------------------------------
+    @property
+    def threads(self) -> int:
+        """Threads asked for (the results do not depend on it)."""
+        return int(self.w.threads)
+
+    @threads.setter
+    def threads(self, n: int | None) -> None:
+        n = default_threads() if n is None else n
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+            raise TripatrolError(f"threads must be a whole number of at least 1 (got {n!r})")
+        self.w.threads = min(int(n), 2**31 - 1)
+        self.w.chunk = CHUNK_ROBOTS
+
+    @property
+    def threads_used(self) -> int:
+        """Threads a run would use now: no more than asked for, and no
+        more than one per 2 * CHUNK_ROBOTS mapping robots."""
+        return int(lib.tp_world_threads_used(self.w))
 
     # ---- time ------------------------------------------------------------
     @property
@@ -429,13 +518,15 @@ class World:
 
     # ---- state -------------------------------------------------------------
     def _buffers(self):
-        return [self._nodes, self._out, self._bots, self._sent, self._pats, self._log]
+        """The world's state, as buffers (link_rx is derived from them)."""
+        return [a.buf for a in self._arrays.values()] + [
+            ffi.buffer(self._radio_n), ffi.buffer(self._pats), ffi.buffer(self._log)]
 
     def snapshot(self) -> dict:
         if self._external is not None:
             raise TripatrolError("a world with QEMU robots cannot be snapshotted (their state is in QEMU)")
         self._drain()
-        return {"bufs": [bytes(ffi.buffer(b)) for b in self._buffers()],
+        return {"bufs": [bytes(b) for b in self._buffers()],
                 "world": bytes(ffi.buffer(self.w)), "placed": self.placed,
                 "arrivals": [a.copy() for a in self.arrivals]}
 
@@ -444,15 +535,16 @@ class World:
         shape).  The pointers stay this world's own: the snapshot's bytes
         hold the addresses of the arrays (and the loggers, QEMU hooks) of
         whichever world it was taken from, which may be gone."""
-        sizes = [len(ffi.buffer(b)) for b in self._buffers()] + [ffi.sizeof("tp_world")]
+        sizes = [len(b) for b in self._buffers()] + [ffi.sizeof("tp_world")]
         if [len(d) for d in snap["bufs"]] + [len(snap["world"])] != sizes:
             raise TripatrolError("this snapshot is of a world of another shape")
         ptrs = {name: getattr(self.w, name) for name in _WORLD_POINTERS}
         for b, data in zip(self._buffers(), snap["bufs"]):
-            ffi.buffer(b)[:] = data
+            b[:] = data
         ffi.buffer(self.w)[:] = snap["world"]
         for name, value in ptrs.items():
             setattr(self.w, name, value)
+        lib.tp_world_links_rx(self.w)
         self._reapply_sinks()
         self.placed = snap["placed"]
         self.arrivals = [a.copy() for a in snap["arrivals"]]
