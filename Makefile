@@ -88,7 +88,7 @@ build/ctest/obj/%.o: %.c $(C_HEADERS)
 build/ctest/%: tests/c/%.c $(CTEST_OBJS) $(C_HEADERS) $(wildcard tests/c/*.h)
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) $(CTEST_FLAGS) $(SANITIZE) -o $@ $< $(CTEST_OBJS) -lm
+	@$(CC) $(CTEST_FLAGS) $(SANITIZE) -o $@ $< $(CTEST_OBJS) -lm -pthread
 
 # On every core (pytest-xdist), the tests of one file in one worker: the
 # files' fixtures (recorded runs, servers, QEMU robots) stay shared.

@@ -79,7 +79,9 @@ ffibuilder.set_source(
     extra_compile_args=["-O3", "-std=gnu99", "-Wall", "-Wno-unused-function",
                         "-fno-semantic-interposition",
                         # the host's fast id lookups (csrc/idmatch_simd.h)
-                        "-DTP_IDMATCH_SIMD"],
+                        "-DTP_IDMATCH_SIMD", "-pthread"],
+    # the emulator's world steps on POSIX threads (libc has them since glibc 2.34)
+    extra_link_args=["-pthread"],
 )
 
 if __name__ == "__main__":

@@ -107,6 +107,10 @@ def _drain(port, ready):
 def test_recordings_and_log_streams_are_byte_for_byte_the_same(threads_used, tmp_path, monkeypatch):
     for mod in (tripatrol.sim.record, tripatrol.logs.capture, tripatrol.logs.mcapio):
         monkeypatch.setattr(mod, "time", _FixedClock)
+    # each recording names its run with an id new at every run: one id here
+    real = tripatrol.sim.record.run_metadata
+    monkeypatch.setattr(tripatrol.sim.record, "run_metadata",
+                        lambda *a, **k: dict(real(*a, **k), run="0" * 32))
     env = build("paper193")
     files, results = {}, {}
     for n in THREADS:

@@ -146,7 +146,8 @@ def patrol_run(spec: RunSpec) -> RunOutcome:
         env, spec.policy, starts=list(spec.starts) or None,
         robots=None if spec.starts else spec.robots, rounds=spec.rounds, seed=spec.seed,
         move_rounds=spec.move_rounds, loss=spec.loss, async_rounds=spec.async_rounds,
-        add=tuple(spec.additions), window=spec.window, sample_every=spec.sample_every)
+        add=tuple(spec.additions), window=spec.window, sample_every=spec.sample_every,
+        threads=1)  # the plan's runs go side by side on the sweep engine: one core each
     out = _from_emulator(spec, env, res)
     out.elapsed = time.perf_counter() - t0
     return out

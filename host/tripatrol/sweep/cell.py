@@ -69,7 +69,8 @@ def _emulate(p: dict) -> dict:
     r = run_emulated(env, p["policy"], robots=p["robots"], rounds=p["rounds"], seed=p["seed"],
                      move_rounds=p["move_rounds"], speed=p["speed"] if p["move_rounds"] is None else None,
                      loss=p["loss"], burst=burst, async_rounds=bool(p["async"]),
-                     add=add_events(p["add"]), window=_window(p))
+                     add=add_events(p["add"]), window=_window(p),
+                     threads=1)  # the sweep runs cells side by side: one core each
     m = r.messages
     out = dict.fromkeys(METRICS)
     out.update(n=r.n, mapping_robots=r.mapping_robots, lower_bound=r.lower_bound,
