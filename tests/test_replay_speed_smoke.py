@@ -36,7 +36,7 @@ def recorded(tmp_path_factory):
     from tripatrol.env import resolve
     from tripatrol.sim.emulator import run_emulated
     d = tmp_path_factory.mktemp("rec")
-    run_emulated(resolve("paper193"), "lfv-e", robots=3, rounds=250, move_rounds=1, record=str(d),
+    run_emulated(resolve("paper193"), "lfv-e", robots=3, rounds=600, move_rounds=1, record=str(d),
                  record_robots=[90], snap_period=40)
     return str(d / "robot-90.mcap")
 
@@ -82,9 +82,24 @@ def test_fast_tape_on_a_cut_file(recorded, tmp_path):
         _same_tapes(str(cut))
 
 
+def _middle_chunk(data: bytes) -> int:
+    """A byte inside the data of the middle one of the file's chunk
+    records (neither the first nor the last: records are lost between
+    records kept)."""
+    import struct
+    at, chunks = 8, []  # past the magic
+    while at + 9 <= len(data):
+        op, length = struct.unpack_from("<BQ", data, at)
+        if op == 0x06:  # a chunk
+            chunks.append(at + 9 + length // 2)
+        at += 9 + length
+    assert len(chunks) >= 3, "the recording is too short to lose a chunk in its middle"
+    return chunks[len(chunks) // 2]
+
+
 def test_fast_tape_on_a_damaged_chunk(recorded, tmp_path):
     data = bytearray(open(recorded, "rb").read())
-    at = len(data) // 2
+    at = _middle_chunk(bytes(data))
     data[at] ^= 0xFF
     bad = tmp_path / "damaged.mcap"
     bad.write_bytes(bytes(data))

@@ -18,7 +18,8 @@ Sections:
            230400-baud stream and a 1 Mbit/s CAN bus (8,000 frames/s) to an
            MCAP file, as the fraction of one core it takes per second of
            stream (CPU time / stream time), against writing the same raw
-           bytes to a plain file.
+           bytes to a plain file; and recording 100 emulated robots
+           against the same run without recording (tools/bench_record.py).
   reflash  re-flashing 16, 100 and 1000 robots over a lossy radio with a
            32 KB signed image: radio packets per image packet against the
            limit 1/(1-p), coded repairs (RLNC) against repair-by-resend
@@ -363,6 +364,11 @@ def main() -> int:
         res = bench_logs(args.quick)
         print(f"\nlog capture: serial {res['serial capture to MCAP, zstd']:.3f} of a core, "
               f"CAN {res['can capture to MCAP, zstd']:.3f} of a core (target < 1)")
+        import bench_record
+        print(f"\nrecording emulated robots (run_emulated(record=...)): wall time of the run against the same "
+              f"run without recording, best of {1 if args.quick else bench_record.REPEATS}")
+        bench_record.print_header()
+        print("\n" + bench_record.summary(bench_record.bench_record(args.quick)))
     if args.section in ("all", "replay"):
         print("\nreplay: one robot's recorded rounds replayed per second (best of "
               f"{1 if args.quick else 3}), against the emulator on the same environment")

@@ -183,18 +183,25 @@ class Capture:
             self.status_out.write("\n")
             self.status_out.flush()
         self.writer.status(time.time_ns(), stats)
-        self.writer.close({
-            "robots_seen": ",".join(map(str, self.book.robots)),
-            "records": stats["records"],
-            "unknown": stats["unknown"],
-            "malformed": stats["malformed"],
-            "bad_frames": stats["bad_frames"],
-            "lost": stats["lost"],
-            "firmware_hashes": ",".join(f"0x{h:08X}" for h in sorted(self.hashes)),
-            "end": end,
-            "end_time_ns": time.time_ns(),
-        })
+        self.writer.close(summary_metadata(stats, self.hashes))
         return stats
+
+
+def summary_metadata(stats: dict, hashes) -> dict:
+    """A file's "tripatrol.summary" metadata, from its capture's final
+    stats (Capture.stats, with its "end") and the firmware hashes its
+    robots' HELLOs gave."""
+    return {
+        "robots_seen": ",".join(map(str, stats["robots"])),
+        "records": stats["records"],
+        "unknown": stats["unknown"],
+        "malformed": stats["malformed"],
+        "bad_frames": stats["bad_frames"],
+        "lost": stats["lost"],
+        "firmware_hashes": ",".join(f"0x{h:08X}" for h in sorted(hashes)),
+        "end": stats["end"],
+        "end_time_ns": time.time_ns(),
+    }
 
 
 def lost_per_robot(book: RobotBook, ends: dict[int, int]) -> dict[int, int]:

@@ -45,7 +45,30 @@ from .records import LogRecord, RobotBook
 PROFILE = "tripatrol"
 RECORD_SCHEMA = "tripatrol.records"
 RECORD_SCHEMA_ENCODING = "tripatrol-protocol/1"
+RECORDS_TOPIC, RECORD_ENCODING = "/records", "tripatrol.record"
 _CAN = struct.Struct(">IB")
+
+
+#: the metadata records: what captured the file (at its start), which run
+#: it is of (next, when the recorder says), its summary (at a clean end)
+CAPTURE_METADATA, RUN_METADATA, SUMMARY_METADATA = "tripatrol.capture", "tripatrol.run", "tripatrol.summary"
+#: the channels besides /records: (topic, the title of its JSON schema)
+END_TOPIC, STATUS_TOPIC = ("/capture/end", "tripatrol.end"), ("/capture/status", "tripatrol.status")
+
+
+def capture_metadata(proto: Protocol, source: str, start_ns: int, extra: Optional[dict] = None) -> dict:
+    """The "tripatrol.capture" metadata of a file started at start_ns (ns
+    since the epoch) by `source`, with `extra` keys (values as text)."""
+    meta = {
+        "protocol_version": str(proto.version),
+        "protocol_hash": f"0x{proto.hash:08X}",
+        "host": f"tripatrol {__version__}",
+        "source": source,
+        "start_time": _dt.datetime.fromtimestamp(start_ns / 1e9, _dt.timezone.utc).isoformat(),
+        "start_time_ns": str(start_ns),
+    }
+    meta.update({k: str(v) for k, v in (extra or {}).items()})
+    return meta
 
 
 def _compression(name: str) -> CompressionType:
@@ -75,20 +98,11 @@ class LogWriter:
         self._seq: dict[int, int] = {}
         self._last_flush = time.monotonic()
         self.start_ns = time.time_ns()
-        meta = {
-            "protocol_version": str(proto.version),
-            "protocol_hash": f"0x{proto.hash:08X}",
-            "host": f"tripatrol {__version__}",
-            "source": source,
-            "start_time": _dt.datetime.fromtimestamp(self.start_ns / 1e9, _dt.timezone.utc).isoformat(),
-            "start_time_ns": str(self.start_ns),
-        }
-        meta.update({k: str(v) for k, v in (extra or {}).items()})
-        self._w.add_metadata("tripatrol.capture", meta)
+        self._w.add_metadata(CAPTURE_METADATA, capture_metadata(proto, source, self.start_ns, extra))
         if run is not None:
-            self._w.add_metadata("tripatrol.run", {k: str(v) for k, v in run.items()})
+            self._w.add_metadata(RUN_METADATA, {k: str(v) for k, v in run.items()})
         rec_schema = self._w.register_schema(RECORD_SCHEMA, RECORD_SCHEMA_ENCODING, proto.records_json())
-        self._channels["/records"] = self._w.register_channel("/records", "tripatrol.record", rec_schema)
+        self._channels[RECORDS_TOPIC] = self._w.register_channel(RECORDS_TOPIC, RECORD_ENCODING, rec_schema)
         self._closed = False
         self.flush()
 
@@ -116,7 +130,7 @@ class LogWriter:
         self._add(cid, t, _CAN.pack(arbitration_id | (0x80000000 if extended else 0), len(data)) + bytes(data))
 
     def record(self, rec: LogRecord) -> None:
-        self._add(self._channels["/records"], rec.t, rec.raw)
+        self._add(self._channels[RECORDS_TOPIC], rec.t, rec.raw)
         if rec.ok:
             topic = f"/log/{rec.name}"
             cid = self._channels.get(topic)
@@ -128,11 +142,11 @@ class LogWriter:
 
     def stream_end(self, t: int, robot: int, sent: int) -> None:
         """A robot's stream ended after `sent` records (its end marker)."""
-        cid = self._channel("/capture/end", "json", {"title": "tripatrol.end", "type": "object"})
+        cid = self._channel(END_TOPIC[0], "json", {"title": END_TOPIC[1], "type": "object"})
         self._add(cid, t, json.dumps({"robot": robot, "sent": sent}, separators=(",", ":")).encode())
 
     def status(self, t: int, stats: dict) -> None:
-        cid = self._channel("/capture/status", "json", {"title": "tripatrol.status", "type": "object"})
+        cid = self._channel(STATUS_TOPIC[0], "json", {"title": STATUS_TOPIC[1], "type": "object"})
         self._add(cid, t, json.dumps(stats, separators=(",", ":")).encode())
 
     def flush(self) -> None:
@@ -147,7 +161,7 @@ class LogWriter:
             return
         self._closed = True
         if summary is not None:
-            self._w.add_metadata("tripatrol.summary", {k: str(v) for k, v in summary.items()})
+            self._w.add_metadata(SUMMARY_METADATA, {k: str(v) for k, v in summary.items()})
         self._w.finish()
         self._f.close()
 

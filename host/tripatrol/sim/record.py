@@ -3,10 +3,15 @@
 ``tripatrol sim --emulate --record DIR`` gives each recorded robot the
 firmware's own logger with its black box on (INPUT, OUTPUT and SNAP
 records next to the usual ones), and writes what that logger sends to
-``DIR/robot-ID.mcap`` through the same capture path ``tripatrol log
-capture`` uses for a serial port (framed, deframed, decoded, written): an
-emulated experiment and a lab experiment leave the same kind of files, and
-``tripatrol replay`` reads both.
+``DIR/robot-ID.mcap``: the same records, in the same kind of file, as
+``tripatrol log capture`` leaves of a lab robot, so ``tripatrol replay``
+and ``tripatrol log`` read both.  The records are taken at emulator speed:
+each round, C (host/csrc/recorder.c) empties every recorded robot's
+logger into an MCAP chunk of its own, and a full chunk is compressed and
+written (tripatrol.logs.chunkfile).  No record is framed, decoded or seen
+by Python on the way; a reader decodes them (a capture from a serial port
+decodes every record as it comes and writes a decoded copy beside it,
+which costs about a millisecond per robot and round).
 
 A robot run under QEMU (``--qemu``) is recorded as a lab records a real
 robot: the host turns its black box on with a SET_LOG host command on its
@@ -32,6 +37,9 @@ import time
 from .._core import ffi, lib
 from ..errors import TripatrolError
 from .world import ROLE_MAPPING, ROLE_PATROLLER
+
+#: seconds between the flushes of the recorded robots' files (as a capture's)
+FLUSH_EVERY = 0.5
 
 
 def run_metadata(env, policy: str, seed: int, proto=None) -> dict:
@@ -101,6 +109,12 @@ def parse_robot_ids(text: str) -> list[int]:
     return sorted(set(out))
 
 
+#: the bytes at which a robot's chunk is written (LogWriter's chunk size),
+#: lowered when many robots are recorded so that their chunks together
+#: stay within RECORD_MEMORY
+CHUNK_BYTES, MIN_CHUNK_BYTES, RECORD_MEMORY = 64 * 1024, 4 * 1024, 128 * 1024 * 1024
+
+
 class Recorders:
     """The recorded robots of one emulated run (none when ``where`` is None)."""
 
@@ -110,10 +124,12 @@ class Recorders:
         from ..logs.robotlog import RobotLogger
         from ..protocol import load
 
-        self.world, self.live = world, []
+        self.world = world
         self.run = run
+        self.live: list[_Emulated] = []
         self.qemu: list[_QemuRecord] = []
-        self.sent: dict[int, int] = {}
+        self._bots = None  # the emulated robots' tp_rec_bot[] (recorder.h), once they are all open
+        self._thread = None  # the WriterThread their chunks go to, then
         if where is None:
             return
         index = {int(rid): i for i, rid in enumerate(world.ids.tolist())}
@@ -161,25 +177,73 @@ class Recorders:
                 world.attach_logger(i, lg)
                 world.attach_black_box(i)
                 lg.hello(world.w.nodes[i].now)
-                self.live.append((int(rid), i, lg, self._writer(where, int(rid), source)))
-            self.sent = {rid: 0 for rid, _, _, _ in self.live}
+                self.live.append(_Emulated(int(rid), i, lg, self._file(where, int(rid), source)))
+            self._open_chunks()
         except BaseException:
             self.close()
             raise
 
-    def _writer(self, where, rid, source, what=None, extra=None):
+    def _file(self, where, rid, source):
+        from ..logs.chunkfile import ChunkFile
+        return ChunkFile(os.path.join(where, f"robot-{rid}.mcap"), self.proto,
+                         f"emulator robot {rid}" + (f" ({source})" if source else ""),
+                         extra={"robot": rid, "emulated": "yes"}, run=self.run)
+
+    def _open_chunks(self) -> None:
+        """Every emulated robot's chunk, in one tp_rec_bot array for C."""
+        n = len(self.live)
+        if not n:
+            return
+        self._full = max(MIN_CHUNK_BYTES, min(CHUNK_BYTES, RECORD_MEMORY // n - int(lib.TP_REC_ROOM)))
+        cap = self._full + int(lib.TP_REC_ROOM)
+        bots = ffi.new("tp_rec_bot[]", n)
+        self._flags = ffi.new("uint8_t[]", n)
+        for k, e in enumerate(self.live):
+            e.chunk = ffi.new("uint8_t[]", cap)
+            e.index = ffi.new("uint8_t[]", lib.tp_rec_index_cap(cap))
+            rc = lib.tp_rec_bot_init(bots + k, e.lg.ptr, ffi.addressof(self.world.w.nodes[e.i]),
+                                     ffi.addressof(self.world.w.bots[e.i], "alive"), e.file.records_channel,
+                                     e.chunk, cap, e.index, len(e.index))
+            if rc != 0:
+                raise TripatrolError("the recorder's chunks are too small (a bug)")
+            e.bot = bots + k
+        self._bots, self._n = bots, n
+        self._last_flush = time.monotonic()
+        from ..logs.chunkfile import WriterThread
+        self._thread = WriterThread()
+
+    def _later(self, fn, *args) -> None:
+        """fn(*args) in the writer thread, after what it has; here when there is none."""
+        if self._thread is not None:
+            self._thread.submit(fn, *args)
+        else:
+            fn(*args)
+
+    def _write(self, e: "_Emulated") -> None:
+        """e's open chunk, to be compressed and written into its file (by
+        the writer thread: a copy of its bytes goes there); the chunk
+        starts empty again."""
+        b = e.bot
+        if b.messages:
+            records, index = ffi.buffer(b.chunk, b.chunk_len)[:], ffi.buffer(b.index, b.index_len)[:]
+            self._thread.submit(e.file.chunk, records, int(b.messages), int(b.t_first), int(b.t_last), index,
+                                size=len(records) + len(index))
+            lib.tp_rec_clear(b)
+
+    def _flagged(self) -> list:
+        import numpy as np
+        flags = np.frombuffer(ffi.buffer(self._flags, self._n), dtype=np.uint8)
+        return [(self.live[k], int(flags[k])) for k in np.flatnonzero(flags)]
+
+    def _qemu(self, rid, i, bot, where, source):
+        """A QEMU robot: its black box on by SET_LOG, its UART0 to its file,
+        through the capture path (its file holds the bytes its UART0 carried)."""
         from ..logs.capture import Capture
         from ..logs.mcapio import LogWriter
         path = os.path.join(where, f"robot-{rid}.mcap")
-        writer = LogWriter(path, self.proto, (what or f"emulator robot {rid}") + (f" ({source})" if source else ""),
-                           extra=extra or {"robot": rid, "emulated": "yes"}, run=self.run)
-        return Capture(writer, self.proto)
-
-    def _qemu(self, rid, i, bot, where, source):
-        """A QEMU robot: its black box on by SET_LOG, its UART0 to its file."""
-        cap = self._writer(where, rid, source, what=f"QEMU robot {rid}",
-                           extra={"robot": rid, "emulated": "qemu", "image": bot.image})
-        rec = _QemuRecord(rid, i, bot, cap)
+        writer = LogWriter(path, self.proto, f"QEMU robot {rid}" + (f" ({source})" if source else ""),
+                           extra={"robot": rid, "emulated": "qemu", "image": bot.image}, run=self.run)
+        rec = _QemuRecord(rid, i, bot, Capture(writer, self.proto))
         self.qemu.append(rec)  # closed by close() from here on
         # the line's bytes since boot (the boot HELLO, ...); had they been
         # given up, the records so far framed again as the image framed them
@@ -194,8 +258,9 @@ class Recorders:
         if recs:
             rec.cap.feed_bytes(b"".join(encode_frame(r) for r in recs), self._now())
 
-    def _now(self) -> int:
-        return self.t0 + self.world.round * self.round_ns
+    def _now(self, ahead: int = 0) -> int:
+        """The emulated time of the world's round (`ahead` rounds on)."""
+        return self.t0 + (self.world.round + ahead) * self.round_ns
 
     def _black_box_on(self, rec) -> None:
         """SET_LOG with the black box on and the rest as the image's logger
@@ -240,30 +305,39 @@ class Recorders:
         return bool(self.live) or bool(self.qemu)
 
     def before_round(self) -> None:
-        """Snapshots due, from each recorded robot's state before its step."""
-        for _, i, lg, _ in self.live:
-            if self.world.w.bots[i].alive:
-                lg.snapshot_if_due(ffi.addressof(self.world.w.nodes[i]))
+        """Snapshots due, from each recorded robot's state before its step
+        (stamped with the coming round's time, as its other records)."""
+        if self._bots is None:
+            return
+        t = self._now(1)
+        if lib.tp_rec_before(self._bots, self._n, t, self._flags):
+            for e, _ in self._flagged():  # no room for a snapshot: its chunk first
+                self._write(e)
+                if lib.tp_rec_before(e.bot, 1, t, self._flags) != 0:
+                    raise TripatrolError(f"robot {e.rid}: an empty chunk has no room for its snapshot (a bug)")
 
     def after_round(self) -> None:
-        """Each recorded robot's records of the round go to its file."""
-        from ..link.framing import encode_frame
-        t = self.t0 + self.world.round * self.round_ns
-        for rid, i, lg, cap in self.live:
-            lg.end_round(ffi.addressof(self.world.w.nodes[i]))
-            recs = lg.take()
-            if recs:
-                cap.feed_bytes(b"".join(encode_frame(r) for r in recs), t)
-                self.sent[rid] += len(recs)
-            if cap.writer.due():
-                cap.writer.flush()
+        """Each recorded robot's records of the round into its chunk; the
+        full chunks into their files; every file flushed twice a second."""
+        if self._bots is not None:
+            t = self._now()
+            if lib.tp_rec_after(self._bots, self._n, t, self._full, self._flags):
+                for e, flag in self._flagged():
+                    self._write(e)
+                    if flag == lib.TP_REC_BLOCKED and lib.tp_rec_take(e.bot, t) != 0:
+                        raise TripatrolError(f"robot {e.rid}: an empty chunk has no room for a round (a bug)")
+            if time.monotonic() - self._last_flush >= FLUSH_EVERY:
+                for e in self.live:
+                    self._write(e)
+                    self._later(e.file.flush)
+                self._last_flush = time.monotonic()
         for rec in self.qemu:
             self._pump(rec)
             if rec.cap.writer.due():
                 rec.cap.writer.flush()
 
     def paths(self) -> dict[int, str]:
-        out = {rid: cap.writer.path for rid, _, _, cap in self.live}
+        out = {e.rid: e.file.path for e in self.live}
         out.update({rec.rid: rec.cap.writer.path for rec in self.qemu})
         return dict(sorted(out.items()))
 
@@ -271,17 +345,29 @@ class Recorders:
         """Each file ends as a stream that ended cleanly: the end marker
         (how many records were sent), then the file's summary."""
         from ..link.framing import encode_frame
-        from ..logs.capture import END_CLOSED
+        from ..logs.capture import END_CLOSED, summary_metadata
         from ..logs.records import end_marker
-        t = self.t0 + self.world.round * self.round_ns
-        for rid, i, lg, cap in self.live:
-            self.world.detach_logger(i)
-            rest = lg.take()
-            sent = self.sent.get(rid, 0) + len(rest)
-            end = end_marker(self.proto, rid, int(self.world.w.nodes[i].now), int(lg.ptr.seq), sent)
-            cap.feed_bytes(b"".join(encode_frame(r) for r in rest + [end]), t)
-            cap.finish(END_CLOSED)
-        self.live = []
+        t = self._now()
+        try:
+            for e in self.live:
+                self.world.detach_logger(e.i)
+                if e.bot is not None:
+                    if lib.tp_rec_take(e.bot, t) != 0:
+                        self._write(e)
+                        if lib.tp_rec_take(e.bot, t) != 0:
+                            raise TripatrolError(f"robot {e.rid}: an empty chunk has no room for its ring (a bug)")
+                    self._write(e)
+                    records, lost = int(e.bot.taken), int(e.lg.ptr.lost)
+                else:  # (a run that failed before its chunks were open)
+                    records, lost = 0, 0
+                stats = _stats(e, records, lost, END_CLOSED)
+                self._later(_end_file, e.file, t, e.rid, records, stats,
+                            summary_metadata(stats, [int(lib.TP_PROTO_HASH)] if records else []))
+        finally:
+            self.live, self._bots = [], None
+            if self._thread is not None:
+                thread, self._thread = self._thread, None
+                thread.close()
         for rec in self.qemu:
             try:
                 self._pump(rec)
@@ -295,6 +381,36 @@ class Recorders:
             rec.cap.feed_bytes(encode_frame(end), t)
             rec.cap.finish(END_CLOSED)
         self.qemu = []
+
+
+def _end_file(file, t: int, robot: int, records: int, stats: dict, summary: dict) -> None:
+    """A recorded robot's file ends as a capture's whose stream ended: its
+    end marker, its last status, its summary."""
+    file.stream_end(t, robot, records)
+    file.status(time.time_ns(), stats)
+    file.close(summary)
+
+
+def _stats(e: "_Emulated", records: int, lost: int, end: str) -> dict:
+    """An emulated robot's final counters, as a capture's (Capture.stats)
+    would count its records: its logger's records are well formed (the
+    firmware's encoder made them and nothing lay between), none came as
+    bytes or CAN frames, and its lost records are those its logger lost
+    (a full ring), each a gap in its sequence numbers."""
+    from ..link.framing import DROP_REASONS
+    return {"records": records, "unknown": 0, "unknown_types": {}, "malformed": 0, "bad_frames": 0,
+            "frame_drops": {r: 0 for r in DROP_REASONS}, "bytes": 0, "can_frames": 0,
+            "robots": [e.rid] if records else [], "lost": lost, "ended": [e.rid],
+            "elapsed": round(time.monotonic() - e.opened, 3), "end": end}
+
+
+class _Emulated:
+    """One recorded emulated robot: its logger, its file, its chunk."""
+
+    def __init__(self, rid, i, lg, file):
+        self.rid, self.i, self.lg, self.file = rid, i, lg, file
+        self.bot = self.chunk = self.index = None  # its tp_rec_bot and its buffers, once open
+        self.opened = time.monotonic()
 
 
 class _QemuRecord:
