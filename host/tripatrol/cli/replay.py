@@ -54,6 +54,12 @@ def register(sub) -> None:
                    help="DIR: a heat map of the region, each triangle coloured by its maximum "
                         "refresh time as reconstructed from the logs (needs --env)")
     add_force(p, "FILE.png")
+    from .sweep import scheduler
+    from ..sweep.engine import SCHEDULERS
+    p.add_argument("--scheduler", type=scheduler, metavar="S",
+                   help=f"DIR: where the files are replayed, one task a file: {SCHEDULERS}, as for "
+                        "`tripatrol sweep` (dask); by default a process of this machine per CPU, without "
+                        "dask")
     p.add_argument("--json", action="store_true", help="print the verdict(s) as JSON")
     p.set_defaults(func=run)
 
@@ -83,21 +89,6 @@ def _one_run(where: str, files: list, env, env_name):
     return run
 
 
-def _replay_file(path, args, proto):
-    from ..replay.run import replay
-    from ..replay.tape import read_records, read_tape, robots_in
-    log = read_records(path)  # the raw records only: decoded where the tape needs them
-    robots = [args.robot] if args.robot is not None else robots_in(log)
-    if args.robot is None and not robots:
-        read_tape(log)  # raises the one-line reason
-    out = []
-    for rid in robots:
-        tape = read_tape(log, rid)
-        out.append((tape, replay(tape, start=args.start, stop=args.stop, policy=args.policy,
-                                 settings=_settings(args.settings), proto=proto)))
-    return out
-
-
 def _settings(items) -> dict:
     out = {}
     for item in items:
@@ -112,8 +103,6 @@ def _settings(items) -> dict:
 
 
 def run(args) -> int:
-    from ..protocol import load
-    proto = load()
     is_dir = os.path.isdir(args.log)
     if not is_dir and (args.env or args.output or args.window):
         raise TripatrolError("--env, --window and -o are for a directory of an experiment's logs")
@@ -128,11 +117,10 @@ def run(args) -> int:
         _check_path(args.output, force=args.force)
     files = _files(args.log)
     run = _one_run(args.log, files, env, args.env) if is_dir else None
-    tapes, verdicts = [], []
-    for path in files:
-        for tape, v in _replay_file(path, args, proto):
-            tapes.append(tape)
-            verdicts.append(v)
+    from ..replay.batch import replay_files
+    replayed = replay_files(files, robot=args.robot, start=args.start, stop=args.stop, policy=args.policy,
+                            settings=_settings(args.settings), scheduler=args.scheduler)
+    verdicts = [r.verdict for r in replayed]
     for v in verdicts:
         if not v.complete:
             print(f"tripatrol: warning: {v.path}: robot {v.robot}'s log is incomplete ("
@@ -141,12 +129,13 @@ def run(args) -> int:
     if is_dir:
         from ..replay.experiment import reconstruct
         try:
-            ex = reconstruct(tapes, n=env.n if env is not None else None, window=args.window, proto=proto)
+            ex = reconstruct([r.trace for r in replayed if r.trace is not None],
+                             n=env.n if env is not None else None, window=args.window)
         except TripatrolError as e:
             if args.output or args.env or args.window:
                 raise
             ex = str(e)
-        cut = sorted(t.robot for t in tapes if not t.complete)
+        cut = sorted(r.verdict.robot for r in replayed if not r.tape_complete)
         if cut and not isinstance(ex, str):
             ex.notes.append(f"rebuilt from incomplete logs (robot{'s' if len(cut) > 1 else ''} "
                             f"{', '.join(map(str, cut))}): the trajectories and refresh times may miss "

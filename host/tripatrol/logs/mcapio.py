@@ -476,21 +476,124 @@ def read_log(path: str) -> LogFile:
 
 # ---- reading the raw records fast ------------------------------------------------------
 
-@dataclass
 class RawLog:
     """What ``read_raw`` reads of a log file: its records undecoded, and
-    what says whether the file is whole (as ``read_log`` has it)."""
-    path: str
-    records: list                    # (log time, record bytes), in file order
-    schema: Optional[bytes]          # the first records.json schema's data
-    metadata: dict = field(default_factory=dict)   # name -> {key: value}
-    truncation: str = ""             # why the file ends early ("" when it does not)
-    damaged: int = 0                 # chunks or byte runs skipped as unreadable
-    ends: dict = field(default_factory=dict)       # robot -> records sent (its end marker)
+    what says whether the file is whole (as ``read_log`` has it).
+
+    The records are kept as the file's chunks hold them: record i is
+    ``data[off[i]:off[i] + size[i]]``, logged at ``t[i]`` (numpy arrays),
+    so that a reader of a robot's hour (some 20,000 records) makes no
+    Python object per record; ``records`` gives them as (log time, bytes)."""
+
+    def __init__(self, path: str, records=(), schema: Optional[bytes] = None):
+        self.path = path
+        self.schema = schema                  # the first records.json schema's data
+        self.metadata: dict = {}              # name -> {key: value}
+        self.truncation = ""                  # why the file ends early ("" when it does not)
+        self.damaged = 0                      # chunks or byte runs skipped as unreadable
+        self.ends: dict = {}                  # robot -> records sent (its end marker)
+        self._store = _RecordStore()
+        for t, b in records:
+            self._store.add(t, b)
 
     @property
     def truncated(self) -> bool:
         return bool(self.truncation)
+
+    @property
+    def data(self) -> bytes:
+        """The bytes the records sit in."""
+        return self._store.data
+
+    @property
+    def off(self):
+        return self._store.off[:self._store.n]
+
+    @property
+    def size(self):
+        return self._store.size[:self._store.n]
+
+    @property
+    def t(self):
+        return self._store.t[:self._store.n]
+
+    def __len__(self) -> int:
+        return self._store.n
+
+    @property
+    def records(self) -> list:
+        """(log time, record bytes) of every record, in file order."""
+        d, off, size, t = self._store.data, self.off.tolist(), self.size.tolist(), self.t.tolist()
+        return [(t[i], bytes(d[off[i]:off[i] + size[i]])) for i in range(len(off))]
+
+
+class _RecordStore:
+    """The records of a RawLog as read: the bytes they sit in (the chunks'
+    contents, one after the other) and where each is."""
+
+    def __init__(self) -> None:
+        import numpy as np
+        self._parts: list = []   # the bytes, in pieces (decompressed chunks, single records)
+        self._size = 0           # their total length
+        self._data = None        # the pieces joined, once asked for
+        self.n = 0
+        self.off = np.zeros(1024, dtype=np.uint64)
+        self.size = np.zeros(1024, dtype=np.uint32)
+        self.t = np.zeros(1024, dtype=np.int64)
+
+    @property
+    def data(self) -> bytes:
+        if self._data is None or len(self._parts) > 1:
+            self._data = b"".join(self._parts)
+            self._parts = [self._data]
+        return self._data
+
+    def _piece(self, buf) -> int:
+        """buf appended to the bytes; where it starts."""
+        base = self._size
+        self._parts.append(buf)
+        self._size += len(buf)
+        return base
+
+    def room(self, more: int) -> None:
+        """Arrays for `more` records beyond those held."""
+        import numpy as np
+        if self.n + more > len(self.off):
+            cap = max(2 * len(self.off), self.n + more)
+            self.off, self.size, self.t = (np.resize(a, cap) for a in (self.off, self.size, self.t))
+
+    def add(self, t: int, record) -> None:
+        self.room(1)
+        self.off[self.n], self.size[self.n], self.t[self.n] = self._piece(bytes(record)), len(record), t
+        self.n += 1
+
+    def chunk(self, buf: bytes, walk_stop) -> None:
+        """A decompressed chunk's records: its /records messages noted by
+        the C walk (tp_mcap_walk, with `kind` the channel table), every
+        other record handed to walk_stop(buf, at, end) -> the offset after
+        it."""
+        from .._core import ffi, lib
+        first, end, at = self.n, len(buf), 0
+        self.room(end // MSG_RECORD_MIN + 1)  # as many as the chunk can hold
+        n = ffi.new("size_t *", self.n)
+        cbuf, kind = ffi.from_buffer("uint8_t[]", buf), ffi.from_buffer("uint8_t[]", self.kind)
+        off, size, t = (ffi.from_buffer(c, a) for c, a in (("uint64_t[]", self.off), ("uint32_t[]", self.size),
+                                                          ("int64_t[]", self.t)))
+        while at < end:
+            got = lib.tp_mcap_walk(cbuf, end, at, kind, off, size, t, len(self.off), n)
+            if got < 0 or (got < end and n[0] == len(self.off)):
+                raise _NotPlain("a record cut short inside a chunk")
+            at = walk_stop(buf, got, end) if got < end else got
+        self.n = n[0]
+        self.off[first:self.n] += self._piece(buf)  # (the walk's offsets are the chunk's)
+
+
+#: the smallest MCAP Message record (opcode, length, its head): the most a chunk can hold
+MSG_RECORD_MIN = 9 + 22
+
+
+class _NotPlain(Exception):
+    """read_raw's fast walk meets what iter_mcap must decide."""
 
 
 def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes]]:
@@ -518,8 +621,9 @@ def read_raw(path: str) -> RawLog:
 
     A plain file (every chunk's CRC checks, every message's channel is
     known, the file ends with its footer or is cut at its end) is walked
-    here with struct and the decompressor alone, skipping the other
-    channels' messages by their channel id; anything else (a damaged chunk,
+    here with struct, the decompressor and, inside the chunks, a C walk
+    (tp_mcap_walk) that notes where each record is and steps over the
+    other channels' messages by their channel id; anything else (a damaged chunk,
     unreadable bytes, a record the walk does not expect) is read again
     through ``iter_mcap`` with read_log's rules, so a damaged file gives
     what read_log gives."""
@@ -527,12 +631,13 @@ def read_raw(path: str) -> RawLog:
 
     from mcap.opcode import Opcode
 
-    class NotPlain(Exception):
-        pass
+    from .._core import lib
+
+    NotPlain = _NotPlain
 
     def exact() -> RawLog:
         channels: dict[int, Any] = _summary_channels(path)
-        out = RawLog(path, [], None)
+        out = RawLog(path)
         for kind, r in iter_mcap(path):
             if kind == "schema":
                 if out.schema is None and r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING:
@@ -542,7 +647,7 @@ def read_raw(path: str) -> RawLog:
             elif kind == "message":
                 ch = channels.get(r.channel_id)
                 if ch is not None and ch.topic == "/records":
-                    out.records.append((r.log_time, bytes(r.data)))
+                    out._store.add(r.log_time, bytes(r.data))
                 elif ch is not None and ch.topic == "/capture/end":
                     e = _end_of(r.data)
                     if e is not None:
@@ -572,13 +677,12 @@ def read_raw(path: str) -> RawLog:
     OP_FOOTER, OP_HEADER, OP_DATA_END = int(Opcode.FOOTER), int(Opcode.HEADER), int(Opcode.DATA_END)
     OP_MESSAGE_INDEX, OP_METADATA = int(Opcode.MESSAGE_INDEX), int(Opcode.METADATA)
     MSG_HEAD = 22  # channel id u16, sequence u32, log time u64, publish time u64 (the MCAP spec)
-    # a record's opcode and length, then (a message's) channel id
-    msg_head = struct.Struct("<BQH")
     record_ids: set[int] = set()
     end_ids: set[int] = set()
     seen_ids: set[int] = set()
-    raw = RawLog(path, [], None)
-    out: list[tuple[int, bytes]] = raw.records
+    raw = RawLog(path)
+    out = raw._store
+    out.kind = bytearray(65536)  # channel id -> what the C walk does with its messages (TP_MCAP_*)
     schema: list[bytes] = []
 
     def string(buf, p: int, end: int) -> tuple[str, int]:
@@ -594,7 +698,7 @@ def read_raw(path: str) -> RawLog:
                 raise NotPlain("a message cut short")
             cid = u16.unpack_from(buf, p)[0]
             if cid in record_ids:
-                out.append((u64.unpack_from(buf, p + 6)[0], bytes(buf[p + MSG_HEAD:end])))
+                out.add(u64.unpack_from(buf, p + 6)[0], bytes(buf[p + MSG_HEAD:end]))
             elif cid in end_ids:
                 end_marker(buf[p + MSG_HEAD:end])
             elif cid not in seen_ids:
@@ -609,6 +713,8 @@ def read_raw(path: str) -> RawLog:
                 record_ids.add(cid)
             elif topic == "/capture/end":
                 end_ids.add(cid)
+            out.kind[cid] = (lib.TP_MCAP_TAKE if topic == "/records" else
+                             lib.TP_MCAP_STOP if topic == "/capture/end" else lib.TP_MCAP_SKIP)
         elif op == OP_SCHEMA:
             name, q = string(buf, p + 2, end)
             encoding, q = string(buf, q, end)
@@ -662,28 +768,13 @@ def read_raw(path: str) -> RawLog:
             raise NotPlain("a chunk's CRC does not check")
         return buf
 
-    def walk(buf) -> None:
-        """A chunk's records, one after the other."""
-        at, blen = 0, len(buf)
-        ids, seen, add, head, time_at = record_ids, seen_ids, out.append, msg_head.unpack_from, u64.unpack_from
-        try:
-            while at < blen:
-                op, ln, cid = head(buf, at)  # (a record too short for this one: struct.error)
-                e = at + 9 + ln
-                if op == OP_MESSAGE and ln >= MSG_HEAD:
-                    if cid in ids:
-                        add((time_at(buf, at + 15)[0], buf[at + 9 + MSG_HEAD:e]))
-                    elif cid in end_ids:
-                        end_marker(buf[at + 9 + MSG_HEAD:e])
-                    elif cid not in seen:
-                        raise NotPlain("a message of a channel not defined before it")
-                elif op == OP_MESSAGE or op == OP_CHANNEL or op == OP_SCHEMA:
-                    record(buf, op, at + 9, min(e, blen))
-                at = e
-        except struct.error:
-            raise NotPlain("a record cut short inside a chunk") from None
-        if at != blen:  # the last record runs past the chunk's end
-            raise NotPlain("a record cut short inside a chunk")
+    def walk_stop(buf, at: int, end: int) -> int:
+        """A record of a chunk the C walk left to Python (a channel, a
+        schema, a message of the end markers' channel or of no channel
+        defined before it); the offset after it."""
+        op, length = top(buf, at)
+        record(buf, op, at + 9, at + 9 + length)
+        return at + 9 + length
 
     def good_chunk_after(at: int) -> bool:
         """Whether a chunk whose CRC checks starts after `at` (where
@@ -701,10 +792,10 @@ def read_raw(path: str) -> RawLog:
             p = data.find(bytes([OP_CHUNK]), p + 1)
         return False
 
+    top = struct.Struct("<BQ").unpack_from
     try:
         at = len(MAGIC)
         data_end = False
-        top = struct.Struct("<BQ").unpack_from
         cut = None  # why the walk stopped before the footer (iter_mcap's words)
         while True:
             if at + 9 > size:  # cut at the end; iter_mcap reads up to there too
@@ -729,7 +820,7 @@ def read_raw(path: str) -> RawLog:
             if op == OP_CHUNK:
                 if data_end:
                     return exact()
-                walk(chunk(at + 9, end))
+                out.chunk(chunk(at + 9, end), walk_stop)
             elif op == OP_MESSAGE or op == OP_CHANNEL or op == OP_SCHEMA:
                 if data_end and op == OP_MESSAGE:
                     return exact()

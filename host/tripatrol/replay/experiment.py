@@ -55,55 +55,72 @@ def _first_state(tape: Tape):
     return node, s
 
 
-def _trajectory(tape: Tape, proto, t0: int, round_ns: int) -> list[tuple[int, int]]:
+@dataclass
+class PatrolTrace:
+    """What the experiment needs of one recorded patroller's tape (small:
+    a worker replaying the tape sends it back): the log times of its
+    first and last rounds, its round length (its HELLO's), and the
+    triangles it entered with the log time of each entry."""
+    robot: int
+    first_t: int
+    last_t: int
+    round_ms: Optional[int]         # None: no HELLO
+    entered: list[tuple[int, int]]  # (log time in ns, triangle)
+
+
+def trace_of(tape: Tape) -> Optional[PatrolTrace]:
+    """A patroller's trace (None for a mapping robot or an empty tape):
+    placed where its first snapshot says, then each triangle its OUTPUT
+    asked to move to (the C decoder reads it), entered when an INPUT says
+    the move was done."""
     node, snap = _first_state(tape)
-    out: list[tuple[int, int]] = []
-    rounds = tape.rounds[snap.index:] if snap is not None else []
-    if not rounds:
-        return out
+    if node is None or int(node.cfg.role) != int(lib.TP_ROLE_PATROLLER) or not tape.n_rounds:
+        return None
+    c = tape.packed.c
+    entered: list[tuple[int, int]] = []
     pat = node.pat
     # placed by the experimenter: an arrival from no triangle, still to report
-    placed = pat.has_expect and pat.arrived and int(getattr(pat, "from")) == int(lib.TP_TRI_NONE)
-    when = lambda r: int(round((r.t - t0) / round_ns))  # noqa: E731
-    if placed:
-        out.append((when(rounds[0]), int(pat.expect)))
+    if snap.index < c.n_rounds and pat.has_expect and pat.arrived and \
+            int(getattr(pat, "from")) == int(lib.TP_TRI_NONE):
+        entered.append((int(c.rounds[snap.index].t), int(pat.expect)))
     target = None
-    out_code = int(lib.TP_LOG_OUTPUT)
-    for r in rounds:
+    out_code, ok = int(lib.TP_LOG_OUTPUT), int(lib.TP_LOG_OK)
+    rec = ffi.new("tp_log_rec *")
+    for r in c.rounds[snap.index:c.n_rounds]:
         if r.moved and target is not None:
-            out.append((when(r), target))
+            entered.append((int(r.t), target))
             target = None
-        if r.output and r.output[0] == out_code:
-            v = proto.decode(r.output).values
-            if v["oflags"]["has_move"]:
-                target = int(v["move_to"])
-    return out
+        o = r.output
+        if o.len and c.data[o.off] == out_code and lib.tp_log_decode(c.data + o.off, o.len, rec) == ok \
+                and rec.u.output.has_move:
+            target = int(rec.u.output.move_to)
+    hello = tape.hello
+    return PatrolTrace(robot=tape.robot, first_t=int(c.rounds[0].t), last_t=int(c.rounds[c.n_rounds - 1].t),
+                       round_ms=int(hello["round_ms"]) if hello else None,
+                       entered=entered)
 
 
-def reconstruct(tapes: list[Tape], *, n: Optional[int] = None, window: Optional[tuple[int, int]] = None,
+def reconstruct(tapes: list, *, n: Optional[int] = None, window: Optional[tuple[int, int]] = None,
                 proto=None) -> Experiment:
-    """The experiment of these tapes (every recorded robot of one run; the
-    patrollers are the ones that count).  n: the triangles of the region
-    (default: the highest triangle visited + 1)."""
-    from ..protocol import load
-    proto = proto or load()
-    pats = []
-    for tape in tapes:
-        node, _ = _first_state(tape)
-        if node is not None and int(node.cfg.role) == int(lib.TP_ROLE_PATROLLER) and tape.rounds:
-            pats.append(tape)
+    """The experiment of these tapes (every recorded robot of one run, as
+    Tapes or as their PatrolTraces; the patrollers are the ones that
+    count).  n: the triangles of the region (default: the highest triangle
+    visited + 1)."""
+    traces = [t if isinstance(t, PatrolTrace) else trace_of(t) for t in tapes]
+    pats = [t for t in traces if t is not None]
     if not pats:
         raise TripatrolError("no recorded patroller: the trajectories and refresh times need the "
                              "patrollers' logs (record them too)")
-    round_ms = next((int(t.hello["round_ms"]) for t in pats if t.hello), None)
+    round_ms = next((t.round_ms for t in pats if t.round_ms is not None), None)
     if not round_ms:
         raise TripatrolError("no HELLO record gives the round length")
     round_ns = round_ms * 1_000_000
-    t0 = min(t.rounds[0].t for t in pats)
-    trajectories = {t.robot: _trajectory(t, proto, t0, round_ns) for t in pats}
+    t0 = min(t.first_t for t in pats)
+    when = lambda t: int(round((t - t0) / round_ns))  # noqa: E731
+    trajectories = {t.robot: [(when(x), tri) for x, tri in t.entered] for t in pats}
     times = np.array([x for tr in trajectories.values() for x, _ in tr], dtype=np.int64)
     tris = np.array([y for tr in trajectories.values() for _, y in tr], dtype=np.int64)
-    last = max(int(round((t.rounds[-1].t - t0) / round_ns)) for t in pats)
+    last = max(when(t.last_t) for t in pats)
     notes = []
     if n is None:
         n = int(tris.max()) + 1 if len(tris) else 0

@@ -198,14 +198,14 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     """Replay rounds [start, stop] of the tape (default: all from its first
     snapshot).  With `policy` or `settings` ({cfg field: value}, see
     SETTABLE), a what-if: the node goes on under that configuration."""
-    from ..protocol import load
-    proto = proto or load()
+    from ..protocol import get
+    proto = proto or get()
     check_firmware(tape)
     if start is not None and stop is not None and stop < start:
         raise TripatrolError(f"--to {stop} is before --from {start}")
-    if tape.rounds and start is not None and start > tape.rounds[-1].round:
+    if tape.n_rounds and start is not None and start > tape.round_at(tape.n_rounds - 1).round:
         raise TripatrolError(f"{tape.path}: --from {start} is past the end of robot {tape.robot}'s "
-                             f"log (its rounds are {tape.rounds[0].round}..{tape.rounds[-1].round})")
+                             f"log (its rounds are {tape.round_at(0).round}..{tape.round_at(tape.n_rounds - 1).round})")
     snap = tape.snapshot_at(start)
     node = _node_from(tape, snap.data)
     whatif = _configure(node, policy, settings or {})
@@ -214,77 +214,75 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
 
     verdict = Verdict(robot=tape.robot, path=tape.path, first_round=None, last_round=None, rounds=0,
                       identical=True, whatif=whatif)
-    # the last CONTEXT_ROUNDS rounds fed, summed up (_context) only when a
-    # divergence needs them
-    history: list = []
-    cap = int(lib.TP_LOG_MAX_LEN)
-    take, ptr, buf, outbox = lib.tp_logger_pop, box.ptr, ffi.new("uint8_t[]", cap), ffi.new("tp_outbox *")
-    step, OUTPUT, EVENT = lib.tp_replay_round, int(lib.TP_LOG_OUTPUT), int(lib.TP_LOG_EVENT)
-    events_logged, tail = tape.events_logged, HDR - 1
+    packed = tape.packed
+    run = ffi.new("tp_tape_run *")
+    run.resume = snap.index
+    run.has_start, run.start = start is not None, start or 0
+    run.has_stop, run.stop = stop is not None, stop or 0
+    got = ffi.new("uint8_t[]", int(lib.TP_TAPE_GOT_MAX))
     stopped_at = None
-    for r in tape.rounds[snap.index:]:
-        if stop is not None and r.round > stop:
-            break
-        if not r.complete:
+    while True:
+        # the rounds up to one that differs (or the end), in C; the
+        # rounds before a divergence are summed up only when there is one
+        lib.tp_tape_replay(packed.c, node, box.ptr, run, got, len(got))
+        if run.why == lib.TP_TAPE_INCOMPLETE:
             # a round of which a part was lost cannot be fed: the node's
             # state after it is unknown, so the replay ends there
             verdict.skipped += 1
-            stopped_at = r.round
+            stopped_at = tape.round_at(run.at).round
             break
-        msgs = r.msgs
-        if step(node, ptr, msgs, len(msgs), 1 if r.moved else 0, outbox) != 0:
-            raise TripatrolError(f"{tape.path}: robot {tape.robot}, round {r.round}: its INPUT messages "
-                                 "are malformed")
-        got_out, got_ev = b"", []
-        while True:  # what the logger wrote for the round, the OUTPUT and EVENTs kept
-            n = take(ptr, buf, cap)
-            if n == 0:
-                break
-            code = buf[0]
-            if code == OUTPUT:
-                got_out = ffi.buffer(buf, n)[:]
-            elif code == EVENT:
-                got_ev.append(ffi.buffer(buf, n)[:])
-        counted = start is None or r.round >= start
-        if counted:
-            if verdict.first_round is None:
-                verdict.first_round = r.round
-            verdict.last_round = r.round
-            verdict.rounds += 1
-        exp = r.output
-        # _same, inline: equal but for the sequence numbers
-        exp_ev = r.events
-        same = exp[:tail] == got_out[:tail] and exp[HDR:] == got_out[HDR:] and (not events_logged or (
-            len(got_ev) == len(exp_ev) and (not exp_ev or all(_same(a, b) for a, b in zip(exp_ev, got_ev)))))
-        if not same and counted:
-            verdict.identical = False
-            verdict.differing_rounds += 1
-            if verdict.first_divergence is None:
-                verdict.first_divergence = Divergence(
-                    round=r.round,
-                    what=_differences(proto, r.output, got_out, r.events, got_ev, tape.events_logged),
-                    expected={"output": _decode(proto, r.output),
-                              "events": [_event_text(proto, x) for x in r.events]},
-                    got={"output": _decode(proto, got_out), "events": [_event_text(proto, x) for x in got_ev]},
-                    context=[_context(proto, h) for h in history[-CONTEXT_ROUNDS:]])
-            if not whatif:
-                break
-            exp_d, got_d = _decisions(proto, r.events), _decisions(proto, got_ev)
-            if exp_d != got_d:
-                verdict.decisions.append((r.round, exp_d, got_d))
-        history.append(r)
-        if len(history) > CONTEXT_ROUNDS:
-            del history[0]
+        if run.why == lib.TP_TAPE_MALFORMED:
+            raise TripatrolError(f"{tape.path}: robot {tape.robot}, round {tape.round_at(run.at).round}: its "
+                                 "INPUT messages are malformed")
+        if run.why != lib.TP_TAPE_DIFFERS:
+            break
+        i = run.at
+        r = tape.round_at(i)
+        got_out, got_ev = _got(got, run.got_len)
+        verdict.identical = False
+        verdict.differing_rounds += 1
+        if verdict.first_divergence is None:
+            verdict.first_divergence = Divergence(
+                round=r.round,
+                what=_differences(proto, r.output, got_out, r.events, got_ev, tape.events_logged),
+                expected={"output": _decode(proto, r.output), "events": [_event_text(proto, x) for x in r.events]},
+                got={"output": _decode(proto, got_out), "events": [_event_text(proto, x) for x in got_ev]},
+                context=[_context(proto, tape.round_at(k)) for k in range(max(snap.index, i - CONTEXT_ROUNDS), i)])
+        if not whatif:
+            break
+        exp_d, got_d = _decisions(proto, r.events), _decisions(proto, got_ev)
+        if exp_d != got_d:
+            verdict.decisions.append((r.round, exp_d, got_d))
+        run.resume = i + 1
+    if run.counted:
+        verdict.rounds = int(run.counted)
+        verdict.first_round, verdict.last_round = int(run.first_round), int(run.last_round)
     verdict.incomplete = list(tape.incomplete)
     if verdict.skipped:
         verdict.incomplete.append(f"the replay stopped at round {stopped_at}: part of its records were lost")
     if verdict.rounds == 0:
         if start is not None or stop is not None:
+            last = tape.round_at(tape.n_rounds - 1).round if tape.n_rounds else "-"
             raise TripatrolError(f"{tape.path}: robot {tape.robot} has no replayable round in "
-                                 f"--from/--to (its snapshot is at round {snap.round}, its last round "
-                                 f"{tape.rounds[-1].round if tape.rounds else '-'})")
+                                 f"--from/--to (its snapshot is at round {snap.round}, its last round {last})")
         verdict.incomplete.append("no round after its first snapshot to replay")
     return verdict
+
+
+def _got(buf, length: int) -> tuple[bytes, list]:
+    """The OUTPUT and the EVENTs the replay wrote for a round (tp_tape_run's
+    got: each record its length byte, then its bytes)."""
+    data = ffi.buffer(buf, length)[:]
+    out, events, at = b"", [], 0
+    while at < length:
+        n = data[at]
+        rec = data[at + 1:at + 1 + n]
+        if rec[0] == int(lib.TP_LOG_OUTPUT):
+            out = rec
+        else:
+            events.append(rec)
+        at += 1 + n
+    return out, events
 
 
 def _context(proto, r) -> dict:

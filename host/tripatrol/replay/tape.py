@@ -10,18 +10,16 @@ wire).
 
 ``read_tape`` takes a read log file (``read_log``), or a path, or what
 ``read_records`` made of a path: the fast way, which reads the file's raw
-records (``mcapio.read_raw_records``), checks each with the C decoder
-(``tp_log_decode``, held to the description by tests/protocol_check.py)
-and takes the few fields a tape needs straight from the bytes, at the
-offsets the protocol description gives; it makes the same Tape as reading
-through read_log (tests/test_replay_speed_smoke.py).
+records (``mcapio.read_raw``: undecoded, left where the chunks hold them)
+and groups them in C (host/csrc/tape.c: each record checked by the C
+decoder, ``tp_log_decode``, held to the description by
+tests/protocol_check.py); it makes the same Tape as reading through
+read_log (tests/test_replay_speed_smoke.py).
 """
 from __future__ import annotations
 
 import json
-import operator
 import os
-import struct
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Optional
 
@@ -55,18 +53,62 @@ class Snapshot:
     data: bytes
 
 
-@dataclass
 class Tape:
-    robot: int
-    path: str
-    rounds: list[Round]
-    snapshots: list[Snapshot]
-    hello: Optional[dict]            # the robot's last HELLO's values
-    events_logged: bool              # the recording holds EVENT records
-    gaps: int                        # records lost inside the black box (sequence gaps)
-    broken_snapshots: int            # snapshots missing a part
-    incomplete: list = field(default_factory=list)  # why the robot's log is not whole (logs.analyze.why_incomplete)
-    run: Optional[dict] = None       # the recording's run (its "tripatrol.run" metadata), if it says one
+    """A robot's recorded rounds (``rounds``, a list of Round), its
+    snapshots and what says whether its log is whole.  A tape read the
+    fast way (``read_records``) holds its rounds in the C form the replay
+    runs (``packed``, host/csrc/tape.h) and makes the Round objects only
+    when asked; one read through read_log holds the Rounds and makes the C
+    form when replayed."""
+
+    def __init__(self, robot: int, path: str, rounds: Optional[list] = None, snapshots: Optional[list] = None,
+                 hello: Optional[dict] = None, events_logged: bool = False, gaps: int = 0,
+                 broken_snapshots: int = 0, incomplete: Optional[list] = None, run: Optional[dict] = None,
+                 packed: "Optional[PackedTape]" = None):
+        self.robot, self.path = robot, path
+        self._rounds, self._packed = rounds, packed
+        self.snapshots: list[Snapshot] = list(snapshots or [])
+        self.hello = hello                   # the robot's last HELLO's values
+        self.events_logged = events_logged   # the recording holds EVENT records
+        self.gaps = gaps                     # records lost inside the black box (sequence gaps)
+        self.broken_snapshots = broken_snapshots  # snapshots missing a part
+        self.incomplete = list(incomplete or [])  # why the robot's log is not whole (logs.analyze.why_incomplete)
+        self.run = run                       # the recording's run (its "tripatrol.run" metadata), if it says one
+
+    def _fields(self) -> tuple:
+        return (self.robot, self.path, self.rounds, self.snapshots, self.hello, self.events_logged, self.gaps,
+                self.broken_snapshots, self.incomplete, self.run)
+
+    def __eq__(self, other) -> bool:
+        """Equal as the dataclass it was: field by field, the rounds included."""
+        return isinstance(other, Tape) and self._fields() == other._fields()
+
+    __hash__ = None  # type: ignore[assignment]  (mutable, as a dataclass)
+
+    def __repr__(self) -> str:
+        return f"Tape(robot={self.robot}, path={self.path!r}, {self.n_rounds} rounds, " \
+               f"{len(self.snapshots)} snapshots, incomplete={self.incomplete!r})"
+
+    @property
+    def rounds(self) -> list:
+        if self._rounds is None:
+            self._rounds = self._packed.rounds()
+        return self._rounds
+
+    @property
+    def packed(self) -> "PackedTape":
+        """The rounds in the C form (tp_tape) that tp_tape_replay runs."""
+        if self._packed is None:
+            self._packed = PackedTape.of_rounds(self._rounds, self.events_logged)
+        return self._packed
+
+    @property
+    def n_rounds(self) -> int:
+        return len(self._rounds) if self._rounds is not None else int(self._packed.c.n_rounds)
+
+    def round_at(self, i: int) -> Round:
+        """Round i (an index of ``rounds``), without making the others."""
+        return self._rounds[i] if self._rounds is not None else self._packed.round(i)
 
     @property
     def complete(self) -> bool:
@@ -88,6 +130,80 @@ class Tape:
             raise TripatrolError(f"{self.path}: robot {self.robot}'s first snapshot is at round "
                                  f"{self.snapshots[0].round}, after --from {round_}")
         return best
+
+
+#: arrays that are not zeroed first: a robot's hour takes megabytes of them
+_UNCLEARED = ffi.new_allocator(should_clear_after_alloc=False)
+
+
+class PackedTape:
+    """A tape's rounds in the C form (tape.h's tp_tape, ``c``) and the
+    buffers it points into."""
+
+    def __init__(self, c, keep: list):
+        self.c, self._keep = c, keep
+
+    @classmethod
+    def build(cls, raw, robot: int) -> "PackedTape":
+        """robot's rounds from a RawLog's records (tp_tape_build)."""
+        n, size = len(raw), max(len(raw.data), 1)
+        c = ffi.new("tp_tape *")
+        new = _UNCLEARED  # (tp_tape_build writes every byte it hands out)
+        keep = [ffi.from_buffer("uint8_t[]", raw.data), ffi.from_buffer("uint64_t[]", raw.off),
+                ffi.from_buffer("uint32_t[]", raw.size), ffi.from_buffer("int64_t[]", raw.t),
+                new("tp_tape_round[]", max(n, 1)), new("uint8_t[]", size), new("tp_tape_ref[]", max(n, 1)),
+                new("tp_tape_snap[]", max(n, 1)), new("uint8_t[]", size)]
+        c.data, c.off, c.len, c.t = keep[:4]
+        c.n = n
+        c.rounds, c.msgs, c.events, c.snaps, c.snap_data = keep[4:]
+        c.rounds_cap = c.events_cap = c.snaps_cap = max(n, 1)
+        c.msgs_cap = c.snap_cap = size
+        if lib.tp_tape_build(c, robot) != 0:
+            raise TripatrolError(f"{raw.path}: robot {robot}'s tape does not fit its arrays (a bug)")
+        return cls(c, keep)
+
+    @classmethod
+    def of_rounds(cls, rounds: list, events_logged: bool) -> "PackedTape":
+        """Round objects (read_log's tape) in the C form."""
+        n = len(rounds)
+        data, msgs, events = bytearray(), bytearray(), []
+        c = ffi.new("tp_tape *")
+        cr = ffi.new("tp_tape_round[]", max(n, 1))
+        for i, r in enumerate(rounds):
+            x = cr[i]
+            x.round, x.t, x.moved, x.complete = r.round, r.t, bool(r.moved), bool(r.complete)
+            x.msgs_off, x.msgs_len = len(msgs), len(r.msgs)
+            msgs += r.msgs
+            x.ev_first, x.ev_n = len(events), len(r.events)
+            for e in r.events:
+                events.append((len(data), len(e)))
+                data += e
+            if r.output is not None:
+                x.output.off, x.output.len = len(data), len(r.output)
+                data += r.output
+        ce = ffi.new("tp_tape_ref[]", max(len(events), 1))
+        for k, (off, length) in enumerate(events):
+            ce[k].off, ce[k].len = off, length
+        keep = [ffi.from_buffer("uint8_t[]", bytes(data) or b"\0"), ffi.from_buffer("uint8_t[]", bytes(msgs) or b"\0"),
+                cr, ce]
+        c.data, c.msgs, c.rounds, c.events = keep
+        c.n_rounds, c.n_events, c.msgs_len = n, len(events), len(msgs)
+        c.events_logged = bool(events_logged)
+        c.hello = -1
+        return cls(c, keep)
+
+    def _bytes(self, base, ref) -> Optional[bytes]:
+        return ffi.buffer(base + ref.off, ref.len)[:] if ref.len else None
+
+    def round(self, i: int) -> Round:
+        c = self.c
+        r = c.rounds[i]
+        events = [ffi.buffer(c.data + e.off, e.len)[:] for e in c.events[r.ev_first:r.ev_first + r.ev_n]]
+        return Round(round=r.round, msgs=ffi.buffer(c.msgs + r.msgs_off, r.msgs_len)[:], moved=bool(r.moved),
+                     events=events, output=self._bytes(c.data, r.output), complete=bool(r.complete), t=r.t)
+
+    def rounds(self) -> list:
+        return [self.round(i) for i in range(int(self.c.n_rounds))]
 
 
 def robots_in(log) -> list[int]:
@@ -192,80 +308,34 @@ def read_tape(log, robot: Optional[int] = None) -> Tape:
 
 # ---- the fast way: raw records --------------------------------------------------------
 
-class _Layout:
-    """Where the tape's fields sit in a record, from the protocol
-    description (the header's fields, each message's fields up to its first
-    of variable size)."""
-
-    _FMT = {1: "B", 2: "H", 4: "I"}
-
-    def __init__(self, proto):
-        self.proto = proto
-        hfields = proto.desc.headers[proto.message("input").header].fields
-        self.hdr_len = sum(f.size for f in hfields)
-        if self.hdr_len != HDR:
-            raise TripatrolError(f"records.json gives records a {self.hdr_len}-byte header, the C core "
-                                 f"a {HDR}-byte one: rebuild tripatrol")
-        self.header = struct.Struct(">" + "".join(self._FMT[f.size] for f in hfields))
-        names = [f.name for f in hfields]
-        self.h_robot, self.h_round, self.h_seq = (names.index(k) for k in ("robot", "round", "seq"))
-        self.robot_round_seq = operator.itemgetter(self.h_robot, self.h_round, self.h_seq)
-        self.records_json = proto.records_json()
-        self.code = {n: proto.message(n).code for n in ("hello", "snap", "input", "event", "output")}
-        self.at = {n: self._offsets(proto, n) for n in ("snap", "input")}
-        flags_at, flags = self.at["input"]["flags"]
-        self.flags_at = flags_at
-        self.moved, self.more, self.part = (flags[k] for k in ("moved", "more", "part"))
-        self.msgs_at = self.at["input"]["msgs"][0]
-        snap = self.at["snap"]
-        self.snap_at = {k: snap[k][0] for k in ("snap", "part", "parts")}
-        self.size_at, self.data_at = snap["size"][0], snap["data"][0]
-        size_field = next(f for f in proto.message("snap").fields if f.name == "size")
-        self.size_struct = struct.Struct(">" + self._FMT[size_field.size])
-
-    @staticmethod
-    def _offsets(proto, name: str) -> dict:
-        """field -> (offset, bits) for the fields at a fixed offset; bits:
-        sub-field -> (shift, mask) of a bits field (most significant first)."""
-        m = proto.message(name)
-        out, at = {}, 0
-        for f in proto.desc.headers[m.header].fields + m.fields:
-            bits = {}
-            if f.type == "bits":
-                shift = 8 * f.size
-                for b in f.bits:
-                    shift -= b.bits
-                    bits[b.name] = (shift, (1 << b.bits) - 1)
-            out[f.name] = (at, bits)
-            if f.size is None:
-                break
-            at += f.size
-        return out
+_PROTO = None
 
 
-_LAYOUT: Optional[_Layout] = None
-
-
-def _layout() -> _Layout:
-    global _LAYOUT
-    if _LAYOUT is None:
+def _proto():
+    """This host's description (loaded once) and its records.json as a file holds it."""
+    global _PROTO
+    if _PROTO is None:
         from ..protocol import get
-        _LAYOUT = _Layout(get())
-    return _LAYOUT
+        proto = get()
+        _PROTO = (proto, proto.records_json())
+    return _PROTO
 
 
 class RecordLog:
-    """A log file's records, read the fast way (``read_records``): the raw
-    records as (log time, bytes), in file order, with the protocol they
-    are decoded by (this host's)."""
+    """A log file's records, read the fast way (``read_records``): its
+    raw records (a RawLog: undecoded, where each sits in the file's
+    chunks), with the protocol they are decoded by (this host's)."""
 
-    def __init__(self, path: str, raw: list, proto, info=None):
-        from ..logs.mcapio import RawLog
+    def __init__(self, path: str, info, proto):
         self.path = path
-        self.raw = raw
+        self.info = info
         self.proto = proto
-        self.info = info if info is not None else RawLog(path, raw, None)
         self._robots: Optional[list[int]] = None
+
+    @property
+    def raw(self) -> list:
+        """The records as (log time, bytes), in file order."""
+        return self.info.records
 
     @property
     def run(self) -> Optional[dict]:
@@ -280,25 +350,38 @@ class RecordLog:
                               ends=i.ends, end=i.metadata.get("tripatrol.summary", {}).get("end"))
 
     def robots_in(self) -> list[int]:
-        """robots_in: the robots of a good INPUT record."""
+        """robots_in: the robots of a good INPUT record (tp_tape_robots)."""
         if self._robots is None:
-            self._robots = self._find_robots()
+            c = ffi.new("tp_tape *")
+            keep = [ffi.from_buffer("uint8_t[]", self.info.data), ffi.from_buffer("uint64_t[]", self.info.off),
+                    ffi.from_buffer("uint32_t[]", self.info.size)]
+            c.data, c.off, c.len = keep
+            c.n = len(self.info)
+            ids = ffi.new("uint16_t[]", 65536)
+            k = lib.tp_tape_robots(c, ids, 65536)
+            self._robots = [int(ids[j]) for j in range(k)]
         return list(self._robots)
 
-    def _find_robots(self) -> list[int]:
-        lay = _layout()
-        c_input, header, hr, hlen = lay.code["input"], lay.header.unpack_from, lay.h_robot, lay.hdr_len
-        decode, rec, ok = lib.tp_log_decode, ffi.new("tp_log_rec *"), int(lib.TP_LOG_OK)
-        found: set[int] = set()
-        for _, b in self.raw:
-            if len(b) >= hlen and b[0] == c_input:
-                robot = header(b, 0)[hr]
-                if robot not in found and decode(b, len(b), rec) == ok:
-                    found.add(robot)
-        return sorted(found)
-
     def tape(self, robot: int) -> Tape:
-        return _tape_of(self, robot)
+        """read_tape's grouping (above), on the raw records, in C
+        (tp_tape_build): a record counts when the C decoder finds it good
+        (as read_log's decoding would); its round is unwrapped over every
+        record of the robot with a header, good or not
+        (tripatrol.logs.records.RobotBook)."""
+        packed = PackedTape.build(self.info, robot)
+        c = packed.c
+        snapshots = [Snapshot(round=int(x.round), index=int(x.index),
+                              data=ffi.buffer(c.snap_data + x.data_off, x.size)[:])
+                     for x in c.snaps[0:c.n_snaps]]
+        hello = None
+        if c.hello >= 0:
+            i = int(c.hello)
+            off, size = int(self.info.off[i]), int(self.info.size[i])
+            hello = self.proto.decode(bytes(self.info.data[off:off + size])).values
+        return Tape(robot=robot, path=self.path, snapshots=snapshots, hello=hello,
+                    events_logged=bool(c.events_logged), gaps=int(c.gaps), broken_snapshots=int(c.broken),
+                    incomplete=self.incomplete(robot, int(c.records), int(c.lost)), run=self.run,
+                    packed=packed)
 
 
 def read_records(path) -> "RecordLog | LogFile":
@@ -308,133 +391,14 @@ def read_records(path) -> "RecordLog | LogFile":
     carries).  Either goes to robots_in and read_tape."""
     from ..logs.mcapio import read_log, read_raw
     path = os.fspath(path)
-    lay = _layout()
+    proto, records_json = _proto()
     info = read_raw(path)
-    raw, schema = info.records, info.schema
-    if schema is not None and schema != lay.records_json:
+    schema = info.schema
+    if schema is not None and schema != records_json:
         try:
-            same = json.loads(schema) == lay.proto.docs[lay.proto.file]
+            same = json.loads(schema) == proto.docs[proto.file]
         except (ValueError, RecursionError):
             same = False
         if not same:
             return read_log(path)
-    return RecordLog(path, raw, lay.proto, info)
-
-
-def _tape_of(log: RecordLog, robot: int) -> Tape:
-    """read_tape's grouping (above), on raw records: a record counts when
-    the C decoder finds it good (as read_log's decoding would); its round
-    is unwrapped over every record of the robot with a header, good or not
-    (tripatrol.logs.records.RobotBook)."""
-    lay = _layout()
-    proto = log.proto
-    c_hello, c_snap, c_input, c_event, c_output = (lay.code[k] for k in
-                                                   ("hello", "snap", "input", "event", "output"))
-    header, pick, hlen = lay.header.unpack_from, lay.robot_round_seq, lay.hdr_len
-    decode, rec, ok_status = lib.tp_log_decode, ffi.new("tp_log_rec *"), int(lib.TP_LOG_OK)
-    fa = lay.flags_at
-    (m_sh, m_mk), (more_sh, more_mk), (p_sh, p_mk) = lay.moved, lay.more, lay.part
-    msgs_at = lay.msgs_at
-    s_snap, s_part, s_parts = (lay.snap_at[k] for k in ("snap", "part", "parts"))
-    s_size, s_data = lay.size_at, lay.data_at
-    size_of = lay.size_struct.unpack_from
-    rounds: list[Round] = []
-    add_round = rounds.append
-    snapshots: list[Snapshot] = []
-    hello_raw = None
-    events_logged = False
-    gaps = broken = 0
-    cur: Optional[Round] = None
-    cur_round = None
-    cur_more = False
-    snap: Optional[dict] = None
-    next_seq = None      # the sequence number after the last good record's
-    last16 = rnd = None
-    records = lost = 0   # the robot's records in the file; those its sequence numbers say are missing
-    book_seq = None
-    for t, raw in log.raw:
-        # a record whose header says another robot is not this robot's, good
-        # or not (a decoded header is the raw one, when there is one)
-        if len(raw) < hlen:
-            continue
-        rid, r16, seq = pick(header(raw, 0))
-        if rid != robot:
-            continue
-        # counted as RobotBook counts them: every record with a header
-        if book_seq is not None and seq != book_seq:
-            gap = (seq - book_seq) & 0xFF
-            lost += gap if gap <= 200 else 0  # far back: a repeat or a reboot, not 200+ losses
-        book_seq = (seq + 1) & 0xFF
-        records += 1
-        if decode(raw, len(raw), rec) != ok_status:
-            d = proto.decode(raw)
-            if d.robot is None or d.round is None:
-                continue
-            if last16 is not None:
-                dd = (d.round - last16) & 0xFFFF
-                rnd += dd - 0x10000 if dd >= 0x8000 else dd
-            else:
-                rnd = d.round
-            last16 = d.round
-            if not d.ok:
-                continue
-            seq = d.seq
-        elif last16 is not None:
-            if r16 != last16:
-                dd = (r16 - last16) & 0xFFFF
-                rnd += dd - 0x10000 if dd >= 0x8000 else dd
-                last16 = r16
-        else:
-            rnd = last16 = r16
-        if seq != next_seq and next_seq is not None and cur is not None:
-            gaps += 1
-            cur.complete = False
-        next_seq = (seq + 1) & 0xFF
-        code = raw[0]
-        if code == c_input:
-            f = raw[fa]
-            if (f >> p_sh) & p_mk == 0:
-                cur = Round(round=rnd, msgs=raw[msgs_at:], moved=bool((f >> m_sh) & m_mk), complete=True, t=t)
-                cur_round = rnd
-                add_round(cur)
-            elif cur is None or cur_round != rnd:
-                continue
-            else:
-                cur.msgs += raw[msgs_at:]
-            cur_more = (f >> more_sh) & more_mk
-        elif code == c_output:
-            if cur is not None and cur.output is None and rnd == cur_round:
-                cur.output = raw
-                if cur_more:
-                    cur.complete = False
-        elif code == c_event:
-            events_logged = True
-            if cur is not None and cur.output is None:
-                cur.events.append(raw)
-        elif code == c_snap:
-            number, part = raw[s_snap], raw[s_part]
-            if part == 0:
-                snap = {"snap": number, "round": rnd, "parts": raw[s_parts], "size": size_of(raw, s_size)[0],
-                        "data": bytearray(), "got": 0}
-            if snap is None or number != snap["snap"] or part != snap["got"]:
-                if snap is not None and part != 0:
-                    broken += 1
-                snap = None
-                continue
-            snap["got"] += 1
-            snap["data"] += raw[s_data:]
-            if snap["got"] == snap["parts"]:
-                if len(snap["data"]) == snap["size"]:
-                    snapshots.append(Snapshot(round=snap["round"], index=len(rounds), data=bytes(snap["data"])))
-                else:
-                    broken += 1
-                snap = None
-        elif code == c_hello:
-            hello_raw = raw
-    for r in rounds:
-        if r.output is None:
-            r.complete = False
-    hello = proto.decode(hello_raw).values if hello_raw is not None else None
-    return Tape(robot=robot, path=log.path, rounds=rounds, snapshots=snapshots, hello=hello,
-                events_logged=events_logged, gaps=gaps, broken_snapshots=broken,
-                incomplete=log.incomplete(robot, records, lost), run=log.run)
+    return RecordLog(path, info, proto)

@@ -1,5 +1,6 @@
-"""The one way tripatrol farms out work: in this process, on a dask
-LocalCluster, or on a dask scheduler already running at tcp://HOST:PORT.
+"""The one way tripatrol farms out work: in this process, on worker
+processes of this machine (without dask), on a dask LocalCluster, or on a
+dask scheduler already running at tcp://HOST:PORT.
 
 A task is a top-level function and its arguments (picklable; a worker
 imports the function by name, so every worker needs the same tripatrol),
@@ -8,6 +9,10 @@ long task is left to run alone at the end) and a label for progress.
 ``open_pool(scheduler)`` gives a Pool whose ``run(tasks)`` yields each
 task's Outcome as it finishes; a task that raised (or whose worker died)
 is an Outcome with its error, and the caller decides what that means.
+``Scheduler("processes", N)``, which no --scheduler text names, is the
+plain process pool that a command of a few seconds uses by default
+(`tripatrol replay DIR`), where a LocalCluster's start-up would be most
+of its time.
 
 Only a window of tasks is handed to dask at a time (a few per worker
 thread), so a grid of any size costs the scheduler little and a stopped
@@ -67,13 +72,13 @@ class Outcome:
 
 @dataclass(frozen=True)
 class Scheduler:
-    kind: str  # "serial", "local" or "tcp"
-    workers: Optional[int] = None  # local: worker processes
+    kind: str  # "serial", "processes", "local" or "tcp"
+    workers: Optional[int] = None  # processes, local: worker processes
     address: Optional[str] = None  # tcp://HOST:PORT
 
     def __str__(self) -> str:
-        if self.kind == "local":
-            return f"local:{self.workers}"
+        if self.kind in ("local", "processes"):
+            return f"{self.kind}:{self.workers}"
         return self.address if self.kind == "tcp" else self.kind
 
 
@@ -156,6 +161,50 @@ class SerialPool:
                 out = Outcome(t, error=e)
             self.running = 0
             yield out
+
+
+def _ignore_sigint() -> None:
+    """(A worker process's start) Ctrl-C stops the run in the process
+    that started it; its workers ignore it rather than each printing a
+    KeyboardInterrupt traceback."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class ProcessPool:
+    """Tasks on worker processes of this machine, without dask: for a
+    command whose whole work takes seconds (a LocalCluster takes about a
+    second to start; a forked worker starts with what this process has
+    imported, in milliseconds).  Workers are forked where the platform
+    can, started fresh ("spawn") elsewhere."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = max(1, int(workers))
+        self.running = 0
+
+    def run(self, tasks: list[Task]) -> Iterator[Outcome]:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        order = sorted(tasks, key=lambda t: -t.cost)
+        if not order:
+            return
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        ex = ProcessPoolExecutor(min(self.workers, len(order)), mp_context=multiprocessing.get_context(method),
+                                 initializer=_ignore_sigint)
+        try:
+            pending = {ex.submit(_call, t.fn, t.args): t for t in order}
+            self.running = min(len(pending), self.workers)
+            for f in as_completed(pending):
+                t = pending.pop(f)
+                try:
+                    out = Outcome(t, *f.result())
+                except Exception as e:  # the task raised, or its worker died (BrokenProcessPool)
+                    out = Outcome(t, error=e)
+                self.running = min(len(pending), self.workers)
+                yield out
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
+            self.running = 0
 
 
 class DaskPool:
@@ -271,6 +320,9 @@ def open_pool(scheduler) -> Iterator:
     s = parse_scheduler(scheduler) if isinstance(scheduler, str) else scheduler
     if s.kind == "serial":
         yield SerialPool()
+        return
+    if s.kind == "processes":
+        yield ProcessPool(s.workers or default_workers())
         return
     _quiet()
     from distributed import Client, LocalCluster
