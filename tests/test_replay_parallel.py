@@ -83,7 +83,7 @@ def test_a_clean_run_the_same_on_every_scheduler_and_the_decoded_path(run_dir, c
     assert d["experiment"]["max_refresh"] > 0 and len(d["experiment"]["patrollers"]) == 2
     # the decoded path: read_log, Round objects, the tape packed for C from them
     from tripatrol.testing.logs import log_files, replay_files
-    slow = replay_files(log_files(str(run_dir)))
+    slow = replay_files(log_files(str(run_dir)), read=read_log)
     assert sorted((v.to_dict() for v in slow), key=lambda v: v["robot"]) == d["robots"]
 
 

@@ -45,14 +45,15 @@ def replay_files(files, robot: Optional[int] = None, *, start=None, stop=None, p
                  read=None) -> list:
     """The Verdict of every robot in the files (only of `robot` if given),
     in file order; several files must be of one run (replay.runs.one_run).
-    read: how a file is read (default read_log)."""
+    read: how a file is read (default read_records, the fast way
+    `tripatrol replay` reads: the same tapes as read_log's)."""
     from ..errors import TripatrolError
-    from ..logs.mcapio import read_log
-    from ..protocol import load
+    from ..protocol import get
     from ..replay import read_tape, replay, robots_in
+    from ..replay.tape import read_records
 
-    read = read or read_log
-    proto = load()
+    read = read or read_records
+    proto = get()
     files = list(files)
     if len(files) > 1:  # one run's files, as `tripatrol replay DIR` requires
         from ..replay.runs import one_run
