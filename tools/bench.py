@@ -246,21 +246,33 @@ def bench_logs(quick: bool) -> dict:
 REPLAY_ENV, REPLAY_ROBOT, REPLAY_PATROLLERS = "paper193", 90, 3
 REPLAY_ROUNDS = 7200          # one hour of 500 ms rounds
 REPLAY_TARGET_S = 1.0         # one robot's hour replays well under this
+#: the 100-robot hour: mapping robots 0-96 and the 3 patrollers, replayed by the command
+REPLAY_DIR_ROBOTS = "0-96,65532-65534"
+REPLAY_DIR_TARGET_S = 3.0
+#: that hour before the tape moved to C (docs/BENCHMARKS.md, one idle core)
+REPLAY_DIR_BEFORE_S = (9.0, 10.0)
 
 
 def bench_replay(quick: bool, rounds: int | None = None) -> dict:
-    """Record one robot's hour once (untimed), then rounds replayed per
-    second (best of 3) against the emulator's robot-rounds per second on
-    the same environment."""
+    """Record 100 robots' hour once (untimed), then: one robot's rounds
+    replayed per second (best of 3) against the emulator's robot-rounds per
+    second on the same environment, and against the replay loop as it was
+    (tests/replay_reference.py) on the same tape; and the 100 robots'
+    files replayed by the command (`tripatrol replay DIR`, start-up
+    included), on its default process pool and on one process."""
     import shutil
+    import subprocess
     import tempfile
 
+    import replay_reference  # noqa: E402  (tests/replay_reference.py)
     from tripatrol import protocol
     from tripatrol.env import resolve
+    from tripatrol.logs.mcapio import read_log
     from tripatrol.replay.run import replay
     from tripatrol.replay.tape import read_records, read_tape, robots_in
     from tripatrol.sim.emulator import run_emulated
     from tripatrol.sim.kernel import spread_starts
+    from tripatrol.sim.record import parse_robot_ids
     from tripatrol.sim.world import World
 
     rounds = rounds or (300 if quick else REPLAY_ROUNDS)
@@ -271,10 +283,11 @@ def bench_replay(quick: bool, rounds: int | None = None) -> dict:
     try:
         t0 = time.perf_counter()
         run_emulated(env, "lfv-e", robots=REPLAY_PATROLLERS, rounds=rounds, move_rounds=1, record=tmp,
-                     record_robots=[REPLAY_ROBOT])
+                     record_robots=parse_robot_ids(REPLAY_DIR_ROBOTS))
         record_s = time.perf_counter() - t0
         path = os.path.join(tmp, f"robot-{REPLAY_ROBOT}.mcap")
         size = os.path.getsize(path)
+        dir_size = sum(os.path.getsize(os.path.join(tmp, f)) for f in os.listdir(tmp))
 
         whole = loop = float("inf")
         verdict = None
@@ -290,6 +303,29 @@ def bench_replay(quick: bool, rounds: int | None = None) -> dict:
             raise SystemExit(f"bench: the replay of its own recording diverges at round "
                              f"{verdict.first_divergence.round}")
         replayed = verdict.rounds
+        # the loop as it was, one C call a round from Python, on read_log's tape
+        slow_tape = read_tape(read_log(path), REPLAY_ROBOT)
+        old_loop = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            old = replay_reference.replay(slow_tape, proto=proto)
+            old_loop = min(old_loop, time.perf_counter() - t0)
+        if old.to_dict() != verdict.to_dict():
+            raise SystemExit("bench: the replay loop and the reference loop disagree")
+
+        # the command on the whole directory
+        cmd = [sys.executable, "-m", "tripatrol", "replay", tmp, "--env", REPLAY_ENV]
+        dir_s = {}
+        for name, extra in (("default", []), ("serial", ["--scheduler", "serial"])):
+            best = float("inf")
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                r = subprocess.run(cmd + extra, capture_output=True, text=True)
+                best = min(best, time.perf_counter() - t0)
+                if r.returncode != 0:
+                    raise SystemExit(f"bench: tripatrol replay DIR exited {r.returncode}: {r.stderr.strip()}")
+            dir_s[name] = best
+        files = len(os.listdir(tmp))
 
         # the emulator on the same environment: lfv-e, the same patrollers, move_rounds 1
         w = World(env, "lfv-e", max_patrollers=REPLAY_PATROLLERS, move_rounds=1)
@@ -305,26 +341,38 @@ def bench_replay(quick: bool, rounds: int | None = None) -> dict:
         emu_rate = emu_rounds * w.n_map / dt
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    from tripatrol.sweep.engine import default_workers
     return dict(rounds=replayed, size=size, record_s=record_s, whole_s=whole, loop_s=loop,
                 whole_rate=replayed / whole, loop_rate=replayed / loop, emu_rate=emu_rate,
-                emu_robots=w.n_map)
+                emu_robots=w.n_map, old_loop_s=old_loop, files=files, dir_bytes=dir_size,
+                dir_default_s=dir_s["default"], dir_serial_s=dir_s["serial"], workers=default_workers(),
+                hour=rounds == REPLAY_ROUNDS)
 
 
 def print_replay(res: dict) -> None:
-    print(f"recorded robot {REPLAY_ROBOT} of {REPLAY_ENV} ({REPLAY_PATROLLERS} patrollers, lfv-e): "
-          f"{res['rounds']} rounds, {res['size'] / 1e6:.2f} MB, in {res['record_s']:.1f} s (untimed)")
+    print(f"recorded {res['files']} robots of {REPLAY_ENV} ({REPLAY_PATROLLERS} patrollers, lfv-e) for "
+          f"{res['rounds']} rounds, {res['dir_bytes'] / 1e6:.1f} MB, in {res['record_s']:.1f} s (untimed); "
+          f"robot {REPLAY_ROBOT}'s file {res['size'] / 1e6:.2f} MB")
     print(f"{'what':<34} {'s':>8} {'rounds/s':>12} {'vs emulator':>12}")
     emu = res["emu_rate"]
     for name, s, rate in (("replay, file to verdict", res["whole_s"], res["whole_rate"]),
-                          ("replay loop alone", res["loop_s"], res["loop_rate"])):
+                          ("replay loop alone", res["loop_s"], res["loop_rate"]),
+                          ("the loop as it was (Python)", res["old_loop_s"], res["rounds"] / res["old_loop_s"])):
         print(f"{name:<34} {s:8.3f} {rate:12,.0f} {rate / emu:11.3f}x")
     print(f"{'emulator (' + str(res['emu_robots']) + ' mapping robots)':<34} {'':>8} {emu:12,.0f} "
           f"{'1.000x':>12}  robot-rounds/s")
     hour = REPLAY_ROUNDS / res["whole_rate"]
     print(f"\nreplay speed: {res['whole_rate']:,.0f} rounds/s from the file ({res['loop_rate']:,.0f} in the "
-          f"loop), {res['whole_rate'] / emu:.3f}x the emulator's {emu:,.0f} robot-rounds/s; at this rate a "
-          f"robot's hour ({REPLAY_ROUNDS} rounds) takes {hour:.2f} s (target < {REPLAY_TARGET_S:.0f} s), "
-          f"100 such robots {100 * hour:.1f} s (target < 10 s)")
+          f"loop, {res['old_loop_s'] / res['loop_s']:.1f}x the loop as it was), {res['whole_rate'] / emu:.3f}x the "
+          f"emulator's {emu:,.0f} robot-rounds/s; at this rate a robot's hour ({REPLAY_ROUNDS} rounds) takes "
+          f"{hour:.3f} s (target < {REPLAY_TARGET_S:.0f} s)")
+    what = "hour" if res["hour"] else f"{res['rounds']} rounds"
+    lo, hi = REPLAY_DIR_BEFORE_S
+    print(f"tripatrol replay DIR, {res['files']} robots' {what}, the command with its start-up: "
+          f"{res['dir_default_s']:.2f} s on its process pool ({res['workers']} workers), "
+          f"{res['dir_serial_s']:.2f} s on one process (target < {REPLAY_DIR_TARGET_S:.0f} s; "
+          f"before: {lo:.0f}-{hi:.0f} s for the hour on an idle core, {lo / res['dir_default_s']:.0f}-"
+          f"{hi / res['dir_default_s']:.0f}x)")
 
 
 def main() -> int:
@@ -371,7 +419,8 @@ def main() -> int:
         print("\n" + bench_record.summary(bench_record.bench_record(args.quick)))
     if args.section in ("all", "replay"):
         print("\nreplay: one robot's recorded rounds replayed per second (best of "
-              f"{1 if args.quick else 3}), against the emulator on the same environment")
+              f"{1 if args.quick else 3}), against the emulator on the same environment; a 100-robot "
+              "directory replayed by the command")
         print_replay(bench_replay(args.quick, args.replay_rounds))
     if args.section in ("all", "flash"):
         import bench_flash
