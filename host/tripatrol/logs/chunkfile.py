@@ -43,8 +43,8 @@ from .mcapio import (CAPTURE_METADATA, END_TOPIC, MAGIC, PROFILE, RECORD_ENCODIN
 #: a MessageIndex record's head: opcode, record length, channel id, the entries' byte length
 _INDEX_HEAD = struct.Struct("<BQHI")
 _ENTRY = struct.Struct("<QQ")
-#: zstd level: 1 is about twice as fast as LogWriter's 3 on these records and
-#: makes files a few per cent larger
+#: zstd level: 1 compresses these records a quarter faster than LogWriter's 3
+#: (550 against 430 MB/s here), into 3 % more bytes
 ZSTD_LEVEL = 1
 
 
@@ -192,7 +192,10 @@ class ChunkFile:
     def flush(self) -> None:
         """Everything so far, out to the file (a killed run keeps it)."""
         self._json_chunk()
-        self._f.flush()
+        try:
+            self._f.flush()
+        except OSError as e:
+            raise TripatrolError(f"cannot write {self.path}: {e.strerror or e}") from None
 
     def close(self, summary: Optional[dict] = None) -> None:
         """The summary metadata, then the summary section (as the mcap
@@ -234,7 +237,10 @@ class ChunkFile:
         Footer(summary_start=start, summary_offset_start=offsets, summary_crc=crc).write(self._b)
         self._put()
         self._emit(MAGIC)
-        self._f.close()
+        try:
+            self._f.close()
+        except OSError as e:
+            raise TripatrolError(f"cannot write {self.path}: {e.strerror or e}") from None
 
 
 class WriterThread:
