@@ -26,25 +26,26 @@ _TAPES: dict = {}
 
 
 def _tapes(path) -> list:
-    """Per robot of the file: its fast tape and read_log's (read once)."""
+    """The file's tapes, read once (the fast way: its Round objects are
+    read_log's, tests/test_replay_speed_smoke.py)."""
     if path not in _TAPES:
-        fast, slow = read_records(path), read_log(path)
-        _TAPES[path] = [(read_tape(fast, rid), read_tape(slow, rid)) for rid in robots_in(fast)]
+        log = read_records(path)
+        _TAPES[path] = [read_tape(log, rid) for rid in robots_in(log)]
     return _TAPES[path]
 
 
 def _both(path, **kw):
-    """The C loop's verdict on the fast tape and on read_log's, and the
-    reference's on read_log's: all equal (or the same error)."""
+    """The C loop's verdict and the reference's, on the same tape: equal
+    (or the same error)."""
     out = []
-    for fast, slow in _tapes(path):
+    for tape in _tapes(path):
         runs = []
-        for fn, tape in ((replay, fast), (replay, slow), (replay_reference.replay, slow)):
+        for fn in (replay, replay_reference.replay):
             try:
                 runs.append(fn(tape, **kw).to_dict())
             except TripatrolError as e:
                 runs.append(("error", str(e)))
-        assert runs[0] == runs[1] == runs[2], (fast.robot, kw)
+        assert runs[0] == runs[1], (tape.robot, kw)
         out.append(runs[0])
     return out
 

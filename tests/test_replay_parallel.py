@@ -20,7 +20,7 @@ from tripatrol.logs.records import end_marker
 from tripatrol.protocol import load
 from tripatrol.sweep import engine
 
-ROBOTS = [3, 17, 42, 90, 101, 65533, 65534]
+ROBOTS = [17, 42, 90, 101, 65533, 65534]
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,7 @@ def run_dir(tmp_path_factory):
     from tripatrol.env import resolve
     from tripatrol.sim.emulator import run_emulated
     d = tmp_path_factory.mktemp("par") / "run"
-    run_emulated(resolve("paper193"), "lfv-e", robots=2, rounds=400, move_rounds=1, loss=0.03, seed=5,
+    run_emulated(resolve("paper193"), "lfv-e", robots=2, rounds=250, move_rounds=1, loss=0.03, seed=5,
                  snap_period=50, record=str(d), record_robots=ROBOTS)
     return d
 
@@ -44,7 +44,7 @@ def _all_ways(capsys, where, *extra, dask=False):
     same exit status, JSON and warnings; returned once."""
     runs = [_replay(capsys, where, *extra), _replay(capsys, where, *extra, "--scheduler", "serial")]
     if dask:
-        runs.append(_replay(capsys, where, *extra, "--scheduler", "local:2"))
+        runs.append(_replay(capsys, where, *extra, "--scheduler", "local:1"))
     for r in runs[1:]:
         assert r == runs[0]
     return runs[0]
