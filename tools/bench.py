@@ -366,13 +366,14 @@ def print_replay(res: dict) -> None:
           f"loop, {res['old_loop_s'] / res['loop_s']:.1f}x the loop as it was), {res['whole_rate'] / emu:.3f}x the "
           f"emulator's {emu:,.0f} robot-rounds/s; at this rate a robot's hour ({REPLAY_ROUNDS} rounds) takes "
           f"{hour:.3f} s (target < {REPLAY_TARGET_S:.0f} s)")
-    what = "hour" if res["hour"] else f"{res['rounds']} rounds"
     lo, hi = REPLAY_DIR_BEFORE_S
+    what, before = "hour", (f"; before: {lo:.0f}-{hi:.0f} s on an idle core, {lo / res['dir_default_s']:.0f}-"
+                            f"{hi / res['dir_default_s']:.0f}x")
+    if not res["hour"]:
+        what, before = f"{res['rounds']} rounds", ""
     print(f"tripatrol replay DIR, {res['files']} robots' {what}, the command with its start-up: "
           f"{res['dir_default_s']:.2f} s on its process pool ({res['workers']} workers), "
-          f"{res['dir_serial_s']:.2f} s on one process (target < {REPLAY_DIR_TARGET_S:.0f} s; "
-          f"before: {lo:.0f}-{hi:.0f} s for the hour on an idle core, {lo / res['dir_default_s']:.0f}-"
-          f"{hi / res['dir_default_s']:.0f}x)")
+          f"{res['dir_serial_s']:.2f} s on one process (target < {REPLAY_DIR_TARGET_S:.0f} s for the hour{before})")
 
 
 def main() -> int:
