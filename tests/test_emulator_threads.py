@@ -105,7 +105,9 @@ def _drain(port, ready):
 
 
 def test_recordings_and_log_streams_are_byte_for_byte_the_same(threads_used, tmp_path, monkeypatch):
-    for mod in (tripatrol.sim.record, tripatrol.logs.capture, tripatrol.logs.mcapio):
+    import tripatrol.logs.chunkfile
+    for mod in (tripatrol.sim.record, tripatrol.logs.capture, tripatrol.logs.mcapio,
+                tripatrol.logs.chunkfile):
         monkeypatch.setattr(mod, "time", _FixedClock)
     # each recording names its run with an id new at every run: one id here
     real = tripatrol.sim.record.run_metadata
