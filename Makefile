@@ -26,8 +26,17 @@ FW_FLASH_PARTS   := boot crypto reflash
 FW_FLASH_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_FLASH_PARTS))
 FW_FLASH_SOURCES := $(wildcard $(patsubst %,firmware/%/src/*.c,$(FW_FLASH_PARTS)))
 FW_FLASH_HEADERS := $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(FW_FLASH_PARTS)))
-C_SOURCES := $(FW_SOURCES) $(FW_FLASH_SOURCES) $(wildcard host/csrc/*.c)
-C_HEADERS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard host/csrc/*.h)
+# The patroller's navigation (firmware/nav, mk/nav.mk) and the portable
+# arithmetic of the r-one drivers it and the emulator's physics use: the
+# host's C core and the C tests link them (host/build_core.py: the same
+# files); a robot image only where its board asks for them.
+NAV_INCS     := -Ifirmware/nav/include -Ifirmware/drivers/rone_motor -Ifirmware/drivers/rone_ir
+NAV_HOST_SRC := $(wildcard firmware/nav/src/*.c) firmware/drivers/rone_motor/rone_motion.c \
+                firmware/drivers/rone_motor/rone_odom.c firmware/drivers/rone_ir/rone_ir.c
+NAV_HOST_HDR := $(wildcard firmware/nav/include/tripatrol/*.h) firmware/drivers/rone_motor/rone_motion.h \
+                firmware/drivers/rone_ir/rone_ir.h
+C_SOURCES := $(FW_SOURCES) $(FW_FLASH_SOURCES) $(NAV_HOST_SRC) $(wildcard host/csrc/*.c)
+C_HEADERS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(NAV_HOST_HDR) $(wildcard host/csrc/*.h)
 CDEFS     := $(wildcard host/cdefs/*.cdef)
 
 # C unit tests: every tests/c/test_*.c, linked with the whole C core,
@@ -36,7 +45,7 @@ SANITIZE    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 # The host's builds of the core take the host's fast id lookups
 # (host/csrc/idmatch_simd.h); the robot's keep the plain C.
 HOST_FAST   := -DTP_IDMATCH_SIMD -Ihost/csrc
-CTEST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -O1 $(FW_INCS) $(FW_FLASH_INCS) $(HOST_FAST) -Itests/c
+CTEST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -O1 $(FW_INCS) $(FW_FLASH_INCS) $(NAV_INCS) $(HOST_FAST) -Itests/c
 C_TESTS     := $(patsubst tests/c/%.c,build/ctest/%,$(wildcard tests/c/test_*.c))
 CTEST_OBJS  := $(patsubst %.c,build/ctest/obj/%.o,$(C_SOURCES))
 .SECONDARY: $(CTEST_OBJS)

@@ -33,10 +33,17 @@ typedef struct tp_rx {
     tp_bearing bearing; /* TP_CHAN_IR: where it came from */
 } tp_rx;
 
+/* tp_inbox.moved: a patroller's move has ended, and how. */
+#define TP_MOVED_NONE 0u      /* not (yet) */
+#define TP_MOVED_THERE 1u     /* in the triangle asked for */
+#define TP_MOVED_ELSEWHERE 2u /* in another triangle: locate afresh */
+#define TP_MOVED_GAVE_UP 3u   /* the platform gave up (the move took too
+                                 long): locate afresh */
+
 typedef struct tp_inbox {
     const tp_rx *rx;
     uint16_t n;
-    uint8_t moved; /* patroller: the move asked for is done */
+    uint8_t moved; /* patroller: TP_MOVED_*; any other value reads as THERE */
 } tp_inbox;
 
 typedef struct tp_outbox {

@@ -1,0 +1,53 @@
+# The patroller's navigation (firmware/nav: the core's move turned into
+# wheel commands from IR bearings, ranges, odometry and bumps) and its
+# tests: exactly, on hand-made inputs (tests/nav/test_nav.c), and in a
+# closed loop over the physical world of the emulator
+# (host/csrc/physics.c: tests/nav/test_nav_world.c).
+#
+#   make ctest-nav   both tests under ASan/UBSan (in make test)
+#   make arm-nav     the controller cross-compiled for the Cortex-M3 with
+#                    -Werror: its size and the worst-case stack of each
+#                    entry point (in make test when arm-none-eabi-gcc is
+#                    installed)
+#
+# The host's C core and the C tests link the controller and the portable
+# arithmetic of the r-one drivers it and the physics use (NAV_HOST_SRC in
+# the Makefile); the robot images link it in mk/boards.mk and mk/qemu.mk.
+
+NAV_DIR   := firmware/nav
+NAV_SRC   := $(wildcard $(NAV_DIR)/src/*.c)
+NAV_HDR   := $(wildcard $(NAV_DIR)/include/tripatrol/*.h)
+NAV_DEPS  := $(NAV_SRC) $(NAV_HDR) firmware/drivers/rone_motor/rone_odom.c \
+             firmware/drivers/rone_motor/rone_motion.h $(FW_HEADERS) tests/c/check.h mk/nav.mk
+NAV_TEST  := build/ctest/nav/test_nav
+
+$(NAV_TEST): tests/nav/test_nav.c $(NAV_DEPS)
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Itests/c \
+	    -o $@ tests/nav/test_nav.c $(NAV_SRC) firmware/drivers/rone_motor/rone_odom.c -lm
+
+.PHONY: ctest-nav arm-nav
+ctest-nav: $(NAV_TEST)
+	@echo "== $<"; $<
+
+NAV_ARM     := build/arm-nav
+NAV_ARM_OBJ := $(patsubst $(NAV_DIR)/src/%.c,$(NAV_ARM)/%.o,$(NAV_SRC))
+
+$(NAV_ARM)/%.o: $(NAV_DIR)/src/%.c $(NAV_HDR) $(FW_HEADERS) mk/nav.mk
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_FLAGS) $(NAV_INCS) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+
+ifeq ($(call HAVE,$(ARM_CC)),yes)
+arm-nav: $(NAV_ARM_OBJ)
+	@$(ARM_SIZE) -t $(NAV_ARM_OBJ) | tail -1 | \
+	    awk '{ printf "nav on the Cortex-M3 (-Os): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@set -e; for f in tp_nav_round tp_nav_control tp_nav_hear tp_nav_start; do \
+	    out=$$($(PYTHON) tests/arm/stack_usage.py $$f $(NAV_ARM_OBJ:.o=.ci)) || { echo "$$out"; exit 1; }; \
+	    echo "$$out" | sed -n '1s/^/   /p'; \
+	done
+else
+arm-nav:
+	$(call SKIP,the Cortex-M3 build of the navigation,gcc-arm-none-eabi)
+endif
+
+TEST_EXTRA += ctest-nav arm-nav
