@@ -43,7 +43,7 @@ MUTATIONS = {
     "a field renamed": lambda d: _msg(d, "hello")["fields"][0].__setitem__("name", "ver"),
     "a field added": lambda d: _msg(d, "ack")["fields"].append({"name": "extra", "type": "u8"}),
     "a type code changed": lambda d: _msg(d, "text").__setitem__("code", 12),
-    "an enum value changed": lambda d: d["enums"]["event_kind"].__setitem__("decision", 11),
+    "an enum value changed": lambda d: d["enums"]["event_kind"].__setitem__("decision", 12),
     "an enum value missing": lambda d: d["enums"]["drop_reason"].pop("conflict"),
     "a count's maximum raised": lambda d: (_msg(d, "round")["fields"][3].__setitem__("range", [0, 25]),
                                            _msg(d, "round")["fields"][4].__setitem__("max", 25)),

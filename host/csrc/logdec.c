@@ -162,10 +162,11 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
         in->moved = (uint8_t)(f >> 7);
         in->more = (uint8_t)((f >> 6) & 1u);
         in->part = (uint8_t)((f >> 3) & 7u);
-        in->reserved = (uint8_t)(f & 7u);
+        in->astray = (uint8_t)((f >> 1) & 3u);
+        in->reserved = (uint8_t)(f & 1u);
         in->msgs_len = (uint8_t)(len - TP_LOG_INPUT_LEN(0u));
         memcpy(in->msgs, p + 1, in->msgs_len);
-        if (in->reserved != 0)
+        if (in->reserved != 0 || in->astray > 2)
             return TP_LOG_EFIELD;
         break;
     }

@@ -60,7 +60,7 @@ int tp_replay_round(tp_node *n, tp_logger *box, const uint8_t *msgs, size_t len,
         return -1;
     in.rx = rx;
     in.n = (uint16_t)k;
-    in.moved = moved ? 1u : 0u;
+    in.moved = moved; /* TP_MOVED_* */
     tp_logger_bbox_input(box, n, &in);
     tp_node_step(n, &in, out);
     tp_logger_bbox_output(box, out);

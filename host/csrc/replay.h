@@ -36,7 +36,8 @@ void tp_replay_attach(tp_node *n, tp_logger *box);
  * or role. */
 int tp_replay_configure(tp_node *n, const tp_node_cfg *cfg);
 
-/* One round: 0, or -1 when msgs is malformed (nothing stepped). */
+/* One round (moved: tp_inbox.moved, TP_MOVED_*): 0, or -1 when msgs is
+ * malformed (nothing stepped). */
 int tp_replay_round(tp_node *n, tp_logger *box, const uint8_t *msgs, size_t len, uint8_t moved,
                     tp_outbox *out);
 

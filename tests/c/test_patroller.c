@@ -225,6 +225,89 @@ static void test_locate_wait(void)
     CHECK_EQ(q.owner, 4);
 }
 
+/* The events a patroller reports (the astray ones, for the test below). */
+static tp_event astray_ev[4];
+static int astray_n;
+
+static void astray_sink(void *ctx, const tp_event *e)
+{
+    (void)ctx;
+    if (e->kind == TP_EV_ASTRAY && astray_n < 4)
+        astray_ev[astray_n++] = *e;
+}
+
+/* The platform says the move ended elsewhere (or was given up): the
+ * patroller trusts neither the triangle it was sent to nor the one it
+ * left, but the bearings: it asks the owner of the triangle its corners
+ * surround it in, with the arrival still to record, and reports the event. */
+static void test_move_ended_elsewhere(void)
+{
+    static const uint8_t how[2] = {TP_MOVED_ELSEWHERE, TP_MOVED_GAVE_UP};
+    int k;
+    for (k = 0; k < 2; k++) {
+        prig g;
+        tp_request q;
+        tp_reply r = ok_reply(0);
+        prig_init(&g);
+        g.p.cfg.events.event = astray_sink;
+        astray_n = 0;
+        g.heard[4] = 1;
+        g.bearing[4] = 128; /* T10's corners surround it, T11's do not */
+        prig_round(&g, 0);
+        tm_reply(&g.b, &r);
+        prig_round(&g, 0);
+        CHECK_EQ(g.p.pat.state, TP_PAT_MOVING);
+        /* bearings of the robot back in T10 */
+        prig_round(&g, how[k]);
+        CHECK_EQ(astray_n, 1);
+        CHECK_EQ(astray_ev[0].arg, how[k]);
+        CHECK_EQ(astray_ev[0].tri, 10);
+        CHECK_EQ(astray_ev[0].tri2, 11);
+        CHECK_EQ(astray_ev[0].robot, 4);
+        CHECK(sent_request(&g, &q));
+        CHECK_EQ(q.tri, 10);
+        CHECK_EQ(q.owner, 1);
+        CHECK_EQ(q.seq, 1);
+        CHECK_EQ(q.arrived, 1);
+        CHECK_EQ(q.from, TP_TRI_NONE); /* it never left */
+        CHECK_EQ(g.p.pat.has_expect, 0);
+    }
+    {   /* bearings of a robot in T11 after all, though not where the
+         * platform meant it to stop: it asks T11's owner, from T10 */
+        prig g;
+        tp_request q;
+        tp_reply r = ok_reply(0);
+        prig_init(&g);
+        g.heard[4] = 1;
+        g.bearing[4] = 128;
+        prig_round(&g, 0);
+        tm_reply(&g.b, &r);
+        prig_round(&g, 0);
+        g.bearing[2] = 0;
+        g.bearing[3] = 85;
+        g.bearing[4] = 170;
+        g.bearing[1] = 40;
+        prig_round(&g, 0); /* the new bearings heard once, still moving */
+        prig_round(&g, TP_MOVED_ELSEWHERE);
+        CHECK(sent_request(&g, &q));
+        CHECK_EQ(q.tri, 11);
+        CHECK_EQ(q.owner, 4);
+        CHECK_EQ(q.from, 10);
+        CHECK_EQ(q.arrived, 1);
+    }
+    {   /* any other value than NONE, ELSEWHERE, GAVE_UP: there */
+        prig g;
+        tp_reply r = ok_reply(0);
+        prig_init(&g);
+        prig_round(&g, 0);
+        tm_reply(&g.b, &r);
+        prig_round(&g, 0);
+        prig_round(&g, 9);
+        CHECK_EQ(g.p.pat.has_expect, 1);
+        CHECK_EQ(g.p.pat.expect, 11);
+    }
+}
+
 static void test_refusals(void)
 {
     prig g;
@@ -357,6 +440,7 @@ int main(void)
     RUN(test_lost_reply_resend_then_give_up);
     RUN(test_reply_move_arrival);
     RUN(test_locate_wait);
+    RUN(test_move_ended_elsewhere);
     RUN(test_refusals);
     RUN(test_locate_by_bearings);
     RUN(test_placed_patroller);

@@ -208,8 +208,7 @@ static void qb_round(uint8_t moved)
     qb_sent.out.ir_len = 0;
     qb_sent.out.n_radio = 0;
     qb_sent.out.has_move = 0;
-    if (moved)
-        tp_robot_moved(&qb_robot);
+    tp_robot_move_ended(&qb_robot, moved);
     t0 = qb_ticks();
     tp_robot_round(&qb_robot);
     t1 = qb_ticks();

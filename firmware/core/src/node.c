@@ -400,7 +400,7 @@ void tp_node_step(tp_node *n, const tp_inbox *in, tp_outbox *out)
             tp_patrol_serve(&pa, &q[i]);
         tp_patrol_publish(&pa);
     } else {
-        tp_patroller_round(&w, have_reply ? &reply : NULL, in != NULL && in->moved);
+        tp_patroller_round(&w, have_reply ? &reply : NULL, in != NULL ? in->moved : TP_MOVED_NONE);
     }
     node_beacon(n, out);
 }

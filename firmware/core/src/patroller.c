@@ -191,6 +191,17 @@ void tp_patroller_round(tp_patrol_walk *w, const tp_reply *reply, int moved)
         p->arrived = 1;
         p->since = 0;
         p->from = p->move.from;
+        if (moved == TP_MOVED_ELSEWHERE || moved == TP_MOVED_GAVE_UP) {
+            /* not where the reply sent it: the bearings must say where
+             * (neither `to` nor the triangle it left is presumed) */
+            tp_io_event(w->io, TP_EV_ASTRAY, (uint8_t)moved, p->move.owner, p->move.from, p->move.to);
+            p->has_expect = 0;
+            p->cur = TP_TRI_NONE;
+            p->state = TP_PAT_LOCATE;
+            p->wait = 0;
+            ptl_locate(w);
+            return;
+        }
         p->has_expect = 1;
         p->expect = p->move.to;
         p->expect_owner = p->move.owner;

@@ -64,7 +64,7 @@ size_t tp_log_len(const tp_log_rec *r)
         return TP_LOG_ACK_LEN;
     case TP_LOG_INPUT: {
         const tp_log_input *in = &r->u.input;
-        if (in->moved > 1 || in->more > 1 || in->part > 7 || in->reserved != 0 ||
+        if (in->moved > 1 || in->more > 1 || in->part > 7 || in->astray > 2 || in->reserved != 0 ||
             in->msgs_len > TP_LOG_INPUT_MAX)
             return 0;
         return TP_LOG_INPUT_LEN((size_t)in->msgs_len);
@@ -162,7 +162,8 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
         break;
     case TP_LOG_INPUT: {
         const tp_log_input *in = &r->u.input;
-        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) | in->reserved));
+        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) | (in->astray << 1) |
+                                 in->reserved));
         memcpy(p, in->msgs, in->msgs_len);
         p += in->msgs_len;
         break;
@@ -536,6 +537,9 @@ void tp_logger_bbox_input_drained(tp_logger *l, const struct tp_node *n, const t
     r.type = TP_LOG_INPUT;
     r.round = l->bb_round;
     ri->moved = in != 0 && in->moved ? 1u : 0u;
+    ri->astray = in == 0 ? 0u
+               : in->moved == TP_MOVED_ELSEWHERE ? 1u
+               : in->moved == TP_MOVED_GAVE_UP ? 2u : 0u;
     for (i = 0; in != 0 && i < in->n; i++) {
         const tp_rx *m = &in->rx[i];
         /* what the core could not take is not recorded as taken: it drops

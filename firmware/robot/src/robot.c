@@ -53,7 +53,13 @@ void tp_robot_tick(tp_robot *r)
 
 void tp_robot_moved(tp_robot *r)
 {
-    r->moved = 1;
+    r->moved = TP_MOVED_THERE;
+}
+
+void tp_robot_move_ended(tp_robot *r, uint8_t how)
+{
+    if (how != TP_MOVED_NONE)
+        r->moved = how;
 }
 
 /* Point the inbox at up to `room` messages of q, in place; returns how many. */

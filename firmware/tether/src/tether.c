@@ -131,7 +131,7 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         tt_bytes(&w, m->u.rx.data, m->u.rx.len);
         break;
     case TP_TETHER_ROUND:
-        if (m->u.round.moved > 1)
+        if (m->u.round.moved > TP_MOVED_GAVE_UP)
             return 0;
         tt_put(&w, m->u.round.moved, 1);
         break;
@@ -270,7 +270,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         }
         break;
     case TP_TETHER_ROUND:
-        m->u.round.moved = tt_get8(&r, 0, 1);
+        m->u.round.moved = tt_get8(&r, 0, TP_MOVED_GAVE_UP);
         break;
     case TP_TETHER_QUERY:
         break;
@@ -372,7 +372,7 @@ size_t tp_tether_frame_round(const tp_inbox *in, uint8_t *out, size_t cap)
         n += k;
     }
     rec[0] = TP_TETHER_ROUND;
-    rec[1] = (uint8_t)(in != NULL && in->moved ? 1 : 0);
+    rec[1] = (uint8_t)(in == NULL ? TP_MOVED_NONE : in->moved > TP_MOVED_GAVE_UP ? TP_MOVED_THERE : in->moved);
     k = tp_frame_encode(rec, 2, out + n, cap - n);
     return k == 0 ? 0 : n + k;
 }

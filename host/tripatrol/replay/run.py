@@ -212,7 +212,7 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
             verdict.skipped += 1
             break
         msgs = r.msgs
-        if step(node, ptr, msgs, len(msgs), 1 if r.moved else 0, outbox) != 0:
+        if step(node, ptr, msgs, len(msgs), int(r.moved), outbox) != 0:
             raise TripatrolError(f"{tape.path}: robot {tape.robot}, round {r.round}: its INPUT messages "
                                  "are malformed")
         got_out, got_ev = b"", []

@@ -38,11 +38,16 @@ HDR = int(lib.TP_LOG_HDR_LEN)
 class Round:
     round: int                       # unwrapped round number (the INPUT's)
     msgs: bytes = b""                # the INPUT parts' messages, concatenated
-    moved: bool = False
+    moved: int = 0                   # tp_inbox.moved (TP_MOVED_*): 0 none, 1 there, 2 elsewhere, 3 given up
     events: list = field(default_factory=list)  # the EVENT records (raw), in order
     output: Optional[bytes] = None   # the OUTPUT record (raw)
     complete: bool = False           # every INPUT part and the OUTPUT seen
     t: int = 0                       # the log's time of the round's INPUT (ns)
+
+
+def _moved(moved: int, astray: int) -> int:
+    """tp_inbox.moved from an INPUT record's moved and astray flags."""
+    return 0 if not moved else 1 + int(astray)
 
 
 @dataclass
@@ -151,7 +156,7 @@ def read_tape(log, robot: Optional[int] = None) -> Tape:
         elif rec.name == "input":
             f = v["flags"]
             if f["part"] == 0:
-                cur = Round(round=rec.round, moved=bool(f["moved"]), t=rec.t)
+                cur = Round(round=rec.round, moved=_moved(f["moved"], f.get("astray", 0)), t=rec.t)
                 rounds.append(cur)
                 cur.complete = True
             elif cur is None or cur.round != rec.round:
@@ -199,7 +204,7 @@ class _Layout:
         self.at = {n: self._offsets(proto, n) for n in ("snap", "input")}
         flags_at, flags = self.at["input"]["flags"]
         self.flags_at = flags_at
-        self.moved, self.more, self.part = (flags[k] for k in ("moved", "more", "part"))
+        self.moved, self.more, self.part, self.astray = (flags[k] for k in ("moved", "more", "part", "astray"))
         self.msgs_at = self.at["input"]["msgs"][0]
         snap = self.at["snap"]
         self.snap_at = {k: snap[k][0] for k in ("snap", "part", "parts")}
@@ -302,7 +307,7 @@ def _tape_of(log: RecordLog, robot: int) -> Tape:
     header, pick, hlen = lay.header.unpack_from, lay.robot_round_seq, lay.hdr_len
     decode, rec, ok_status = lib.tp_log_decode, ffi.new("tp_log_rec *"), int(lib.TP_LOG_OK)
     fa = lay.flags_at
-    (m_sh, m_mk), (more_sh, more_mk), (p_sh, p_mk) = lay.moved, lay.more, lay.part
+    (m_sh, m_mk), (more_sh, more_mk), (p_sh, p_mk), (a_sh, a_mk) = lay.moved, lay.more, lay.part, lay.astray
     msgs_at = lay.msgs_at
     s_snap, s_part, s_parts = (lay.snap_at[k] for k in ("snap", "part", "parts"))
     s_size, s_data = lay.size_at, lay.data_at
@@ -355,7 +360,8 @@ def _tape_of(log: RecordLog, robot: int) -> Tape:
         if code == c_input:
             f = raw[fa]
             if (f >> p_sh) & p_mk == 0:
-                cur = Round(round=rnd, msgs=raw[msgs_at:], moved=bool((f >> m_sh) & m_mk), complete=True, t=t)
+                cur = Round(round=rnd, msgs=raw[msgs_at:], moved=_moved((f >> m_sh) & m_mk, (f >> a_sh) & a_mk),
+                            complete=True, t=t)
                 cur_round = rnd
                 add_round(cur)
             elif cur is None or cur_round != rnd:

@@ -39,7 +39,10 @@ enum tp_event_kind {
     TP_EV_TRI_DOWN = 7,  /* owner: owned triangle tri lost a corner */
     TP_EV_MOVE = 8,      /* patroller: moving tri -> tri2 */
     TP_EV_DROP = 9,      /* a message was dropped: arg = tp_drop reason */
-    TP_EV_GIVE_UP = 10   /* patroller: no reply after all retries, relocating */
+    TP_EV_GIVE_UP = 10,  /* patroller: no reply after all retries, relocating */
+    TP_EV_ASTRAY = 11    /* patroller: the move tri -> tri2 (robot = the owner of
+                            tri2) ended elsewhere (arg TP_MOVED_ELSEWHERE) or was
+                            given up (TP_MOVED_GAVE_UP): relocating */
 };
 
 typedef struct tp_event {

@@ -24,7 +24,9 @@
  *               answers it again instead of deciding again), up to
  *               max_retries times, then LOCATE afresh keeping the seq.
  *   MOVING      until the platform reports the move done (tp_inbox.moved);
- *               then LOCATE with the arrival pending.
+ *               then LOCATE with the arrival pending: in the triangle
+ *               asked for, or, when the platform says it ended elsewhere
+ *               or gave up, afresh (event TP_EV_ASTRAY).
  *   BACKOFF     wait `backoff` rounds, then LOCATE (same triangle preferred).
  *
  * The start counts as an arrival (from no triangle), as the kernel counts
@@ -88,7 +90,9 @@ void tp_patroller_init(tp_patroller *p);
 int tp_patroller_match(const tp_patrol_walk *w, const tp_reply *r);
 
 /* One round of the patroller: `reply` is the matching reply heard this
- * round (or NULL), `moved` the platform's "move done". */
+ * round (or NULL), `moved` the platform's "move done" (TP_MOVED_*, io.h:
+ * ELSEWHERE and GAVE_UP send it to LOCATE afresh, with the arrival still
+ * to be recorded wherever it finds itself). */
 void tp_patroller_round(tp_patrol_walk *w, const tp_reply *reply, int moved);
 
 /* Which triangle the patroller stands in (see above), or TP_TRI_NONE;

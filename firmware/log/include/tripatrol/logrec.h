@@ -196,7 +196,8 @@ typedef struct tp_log_ack {
 } tp_log_ack;
 
 typedef struct tp_log_input {
-    uint8_t moved, more, part, reserved; /* flags */
+    uint8_t moved, more, part, astray, reserved; /* flags (astray: 1 the move
+                                                     ended elsewhere, 2 given up) */
     uint8_t msgs_len;
     uint8_t msgs[TP_LOG_INPUT_MAX];
 } tp_log_input;

@@ -81,7 +81,7 @@ typedef struct tp_robot {
     tp_robot_stats stats;
     /* Written by interrupts only: */
     volatile uint8_t ticks; /* rounds the tick asked for (wraps) */
-    volatile uint8_t moved; /* the port reported a move done */
+    volatile uint8_t moved; /* the port reported a move ended (TP_MOVED_*) */
     /* Written by the main loop only (so no update of one is lost): */
     uint8_t ticks_run;      /* ticks answered */
     tp_frame_decoder cmd;   /* host commands arriving as bytes */
@@ -98,9 +98,12 @@ void tp_robot_cfg_default(tp_robot_cfg *cfg, tp_robot_id id, uint8_t role);
  * has one).  TP_NODE_EINVAL on a bad cfg. */
 int tp_robot_init(tp_robot *r, const tp_robot_cfg *cfg, const tp_port *port);
 
-/* ISR-safe: a round is due / the move asked for is done. */
+/* ISR-safe: a round is due / the move asked for is done (in the triangle
+ * asked for) / has ended, and how (TP_MOVED_*, io.h: a navigation layer's
+ * verdict). */
 void tp_robot_tick(tp_robot *r);
 void tp_robot_moved(tp_robot *r);
+void tp_robot_move_ended(tp_robot *r, uint8_t how);
 
 /* Run one round now (boards that keep the time themselves, the tether). */
 void tp_robot_round(tp_robot *r);
