@@ -22,7 +22,8 @@ RONE_IR_SRC   := $(RONE_IR_DIR)/rone_ir.c $(RONE_IR_DIR)/rone_ir_hw.c
 RONE_IR_HDR   := $(RONE_IR_DIR)/rone_ir.h $(RONE_IR_DIR)/rone_ir_hw.h
 RONE_IR_FWH   := firmware/core/include/tripatrol/types.h
 RONE_IR_TEST  := build/ctest/drivers/test_rone_ir
-RONE_IR_MODEL := tests/drivers/rone_ir_model.c tests/drivers/rone_ir_model.h
+RONE_IR_MODEL := tests/drivers/rone_ir_model.c tests/drivers/rone_ir_model.h host/csrc/rone_irgeom.c \
+                 host/csrc/rone_irgeom.h
 
 # The driver's register accesses and its pre-emption points go to the
 # model: TP_RONE_IR_MODEL_HOOKS with the model's header included first.
@@ -30,8 +31,8 @@ $(RONE_IR_TEST): tests/drivers/test_rone_ir.c $(RONE_IR_MODEL) $(RONE_IR_SRC) $(
                  $(RONE_IR_FWH) tests/c/check.h mk/rone_ir.mk
 	@mkdir -p $(@D)
 	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) -I$(RONE_IR_DIR) \
-	    -Itests/drivers -Itests/c -DTP_RONE_IR_MODEL_HOOKS -include tests/drivers/rone_ir_model.h \
-	    -o $@ tests/drivers/test_rone_ir.c tests/drivers/rone_ir_model.c $(RONE_IR_SRC) -lm
+	    -Itests/drivers -Itests/c -Ihost/csrc -DTP_RONE_IR_MODEL_HOOKS -include tests/drivers/rone_ir_model.h \
+	    -o $@ tests/drivers/test_rone_ir.c tests/drivers/rone_ir_model.c host/csrc/rone_irgeom.c $(RONE_IR_SRC) -lm
 
 .PHONY: ctest-rone-ir arm-rone-ir bench-rone-ir-m3
 ctest-rone-ir: $(RONE_IR_TEST)

@@ -15,16 +15,16 @@ RONE_MOTOR_DIR  := firmware/drivers/rone_motor
 RONE_MOTOR_SRC  := $(wildcard $(RONE_MOTOR_DIR)/*.c)
 RONE_MOTOR_HDR  := $(wildcard $(RONE_MOTOR_DIR)/*.h)
 RONE_MOTOR_TEST := build/ctest/drivers/test_rone_motor
-RONE_MOTOR_MODEL := tests/drivers/rone_motor_model.c tests/drivers/rone_robot_model.c
+RONE_MOTOR_MODEL := tests/drivers/rone_motor_model.c tests/drivers/rone_robot_model.c host/csrc/rone_plant.c
 RONE_MOTOR_DEPS := tests/drivers/test_rone_motor.c $(RONE_MOTOR_MODEL) tests/drivers/rone_motor_model.h \
-                   tests/drivers/rone_robot_model.h tests/c/check.h $(RONE_MOTOR_SRC) $(RONE_MOTOR_HDR) \
+                   tests/drivers/rone_robot_model.h host/csrc/rone_plant.h tests/c/check.h $(RONE_MOTOR_SRC) $(RONE_MOTOR_HDR) \
                    mk/rone_motor.mk
 
 # The driver's register accesses and masking go to the model:
 # TP_RONE_MOTOR_MODEL_HOOKS with the model's header included first.
 $(RONE_MOTOR_TEST): $(RONE_MOTOR_DEPS)
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) -I$(RONE_MOTOR_DIR) -Itests/drivers -Itests/c \
+	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) -I$(RONE_MOTOR_DIR) -Itests/drivers -Itests/c -Ihost/csrc \
 	    -DTP_RONE_MOTOR_MODEL_HOOKS -include tests/drivers/rone_motor_model.h \
 	    -o $@ tests/drivers/test_rone_motor.c $(RONE_MOTOR_MODEL) $(RONE_MOTOR_SRC) -lm
 

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "rone_ir_hw.h"
+#include "rone_irgeom.h"
 
 void (*rim_preempt)(struct tp_rone_ir *ir, int where);
 
@@ -109,30 +110,7 @@ uint8_t rim_lit(const rim_regs *m, uint32_t *lit_clocks, uint32_t *period)
 
 double rim_reach_mm(double duty)
 {
-    /* the r-one's range table: power p emits duty (p + 1) / 512 */
-    static const double pw[] = {0, 80, 100, 120, 140, 160, 180, 200, 220, 240, 255};
-    static const double mm[] = {0, 120, 282, 553, 823, 1093, 1364, 1634, 1904, 2174, 2445};
-    unsigned k;
-    double d0, d1;
-    if (duty <= 0)
-        return 0;
-    for (k = 1; k < 11; k++) {
-        d0 = k == 1 ? 0 : (pw[k - 1] + 1) / 512.0;
-        d1 = (pw[k] + 1) / 512.0;
-        if (duty <= d1 || k == 10)
-            return mm[k - 1] + (mm[k] - mm[k - 1]) * (duty - d0) / (d1 - d0);
-    }
-    return 0;
-}
-
-static double rim_wrap(double deg)
-{
-    deg = fmod(deg, 360.0);
-    if (deg > 180.0)
-        deg -= 360.0;
-    if (deg <= -180.0)
-        deg += 360.0;
-    return deg;
+    return tp_irgeom_reach_mm(duty);
 }
 
 #define RIM_DEG (180.0 / 3.14159265358979323846)
@@ -141,7 +119,7 @@ uint8_t rim_seen(const rim_world *w, unsigned i)
 {
     const rim_robot *b = &w->robot[i];
     uint8_t seen = 0;
-    unsigned j, r, k;
+    unsigned j;
     for (j = 0; j < w->n; j++) {
         const rim_robot *a = &w->robot[j];
         uint32_t lit, per;
@@ -149,30 +127,23 @@ uint8_t rim_seen(const rim_world *w, unsigned i)
         if (lit == 0 || mask == 0)
             continue;
         if (j == i) {
+            unsigned k;
             if (!b->self_echo)
                 continue;
-            for (k = 0; k < 8; k++)
-                for (r = 0; r < 8; r++)
-                    if (((mask >> k) & 1u) &&
-                        fabs(rim_wrap(45.0 * k - (22.5 + 45.0 * r))) <= w->echo_half)
-                        seen |= (uint8_t)(1u << r);
+            for (k = 0; k < 8; k++) /* each lit emitter on the receivers beside it */
+                if ((mask >> k) & 1u)
+                    seen |= tp_irgeom_cone(TP_IRGEOM_TX_AXIS0 + 45.0 * k, TP_IRGEOM_RX_AXIS0, w->echo_half);
             continue;
         }
         {
             double dx = a->x - b->x, dy = a->y - b->y, d = sqrt(dx * dx + dy * dy);
             double from_b = atan2(dy, dx) * RIM_DEG - b->heading * RIM_DEG; /* A in B's frame */
             double from_a = atan2(-dy, -dx) * RIM_DEG - a->heading * RIM_DEG; /* B in A's frame */
-            int facing = 0;
             if (d > rim_reach_mm((double)lit / per))
                 continue;
-            for (k = 0; k < 8; k++)
-                if (((mask >> k) & 1u) && fabs(rim_wrap(from_a - 45.0 * k)) <= w->tx_half)
-                    facing = 1;
-            if (!facing)
-                continue;
-            for (r = 0; r < 8; r++)
-                if (fabs(rim_wrap(from_b - (22.5 + 45.0 * r))) <= w->rx_half)
-                    seen |= (uint8_t)(1u << r);
+            if (!(mask & tp_irgeom_cone(from_a, TP_IRGEOM_TX_AXIS0, w->tx_half)))
+                continue; /* no lit emitter faces B */
+            seen |= tp_irgeom_cone(from_b, TP_IRGEOM_RX_AXIS0, w->rx_half);
         }
     }
     return seen;

@@ -5,32 +5,9 @@
  * a first-order lag, the wheel's travel becomes encoder edges on its QEI.
  * Doubles: this is the test's ground truth, not firmware.
  *
- * The H-bridge (per wheel, from the pins' time shares of one PWM period,
- * tp_rmm_pair): only the "reverse" line high drives forward (+), only the
- * "forward" line high drives backward (-) (the sense the r-one's drive law
- * gives them: a positive duty holds the reverse line on and moves the
- * robot forward); both high brakes (the winding shorted); both low coasts
- * (the winding open: no current, no braking but friction).  With u the
- * signed drive share and g the share with the winding closed (drive or
- * brake):
- *
- *     dv/dt = (vmax * u - g * v) / tau  -  a_f * sign(v)
- *
- * v the wheel's surface speed (mm/s), vmax the no-load speed at full drive,
- * tau the mechanical time constant with the winding closed, a_f the
- * running friction's deceleration, a_f = dead * vmax / tau, so that the
- * steady-state duty-to-speed curve (winding closed all the time) is
- *
- *     v = vmax * (u - dead)  for u > dead,  0 below:
- *
- * a dead band of `dead` (a gear train's friction); from rest the wheel
- * only starts when the drive beats 1.2 x the running friction (sticking).
- * Coasting from speed, friction alone stops it.  The two wheels differ
- * (tp_robot_default): left vmax 500 mm/s, dead 0.30, tau 60 ms; right
- * vmax 480 mm/s, dead 0.33, tau 75 ms, so neither matches the
- * controller's feed-forward (0.36 + 0.22 per 100 mm/s) and each must be
- * corrected by its loop.  At the r-one's 99 % clamp both reach just over
- * 300 mm/s (left 348, right 319).
+ * The H-bridge and the motor: host/csrc/rone_plant.h (the same drive
+ * train as the emulator's physics), each wheel's two pin shares of one
+ * PWM period read from the register model (tp_rmm_pair).
  *
  * Encoders: the wheel's travel in um, quantised at 62.5 um per count; each
  * count is one quadrature state on the pins of its QEI (left QEI0, right
@@ -46,11 +23,10 @@
 #define TRIPATROL_RONE_ROBOT_MODEL_H
 
 #include "rone_motor_model.h"
+#include "rone_plant.h"
 
 typedef struct tp_robot_wheel {
-    double vmax, dead, tau; /* the motor */
-    double v;               /* mm/s */
-    double travel_um;       /* since the start */
+    tp_plant_wheel m;       /* the motor (rone_plant.h) */
     long counts;            /* encoder states emitted */
     int mirrored;           /* B leads A when moving forward */
     int unit;               /* its QEI */

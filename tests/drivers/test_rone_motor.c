@@ -717,9 +717,9 @@ static void test_reaches_speeds(void)
         int32_t ml, mr;
         world_start(&W);
         for (long t = 0; t < 1800; t += 16) {
-            double a0 = W.bot.w[0].travel_um, a1 = W.bot.w[1].travel_um, e;
+            double a0 = W.bot.w[0].m.travel_um, a1 = W.bot.w[1].m.travel_um, e;
             wheels_for(16, g, g);
-            e = fmax(fabs((W.bot.w[0].travel_um - a0) / 16.0 - g), fabs((W.bot.w[1].travel_um - a1) / 16.0 - g));
+            e = fmax(fabs((W.bot.w[0].m.travel_um - a0) / 16.0 - g), fabs((W.bot.w[1].m.travel_um - a1) / 16.0 - g));
             if (in_at < 0 && e <= 10.0)
                 in_at = t + 16;
             if (t >= 800 && e > worst)
@@ -734,10 +734,10 @@ static void test_reaches_speeds(void)
         CHECK(worst <= 12.0);
         /* a whole second's mean within 1.5 mm/s */
         for (int i = 0; i < 2; i++) {
-            double t0 = W.bot.w[i].travel_um;
+            double t0 = W.bot.w[i].m.travel_um;
             long ms0 = W.ms;
             wheels_for(1000, g, g);
-            mean[i] = (W.bot.w[i].travel_um - t0) / 1000.0 / ((W.ms - ms0) / 1000.0);
+            mean[i] = (W.bot.w[i].m.travel_um - t0) / 1000.0 / ((W.ms - ms0) / 1000.0);
             CHECK(fabs(mean[i] - g) <= 1.5);
         }
         /* the driver's own measurement: within three counts a period, as the truth */
@@ -760,7 +760,7 @@ static void test_stop_and_stay(void)
         wheels_for(1000, from[k], from[k]);
         for (long t = 0; t < 1000; t++) {
             wheels_for(1, 0, 0);
-            if (stopped_at < 0 && W.bot.w[0].v == 0.0 && W.bot.w[1].v == 0.0)
+            if (stopped_at < 0 && W.bot.w[0].m.v == 0.0 && W.bot.w[1].m.v == 0.0)
                 stopped_at = t;
         }
         /* the set point ramps down in |v| / 16 periods (0.3 s from 300),
@@ -823,9 +823,9 @@ static void test_ramp_limit(void)
             int set = W.mot.motion.wheel[i].set;
             CHECK(abs(set - prev[i]) <= 16);
             prev[i] = set;
-            lead = fmax(lead, W.bot.w[i].v - set);
+            lead = fmax(lead, W.bot.w[i].m.v - set);
         }
-        if (reached < 0 && W.bot.w[0].v >= 290.0 && W.bot.w[1].v >= 290.0)
+        if (reached < 0 && W.bot.w[0].m.v >= 290.0 && W.bot.w[1].m.v >= 290.0)
             reached = t;
     }
     /* 290 mm/s at 1 m/s^2 is 290 ms */
@@ -841,12 +841,12 @@ static void test_ramp_limit(void)
             CHECK(abs(set - prev[i]) <= 16);
             prev[i] = set;
         }
-        if (crossed < 0 && W.bot.w[0].v <= 0.0)
+        if (crossed < 0 && W.bot.w[0].m.v <= 0.0)
             crossed = t;
     }
     /* 300 mm/s down to 0 at 1 m/s^2: 300 ms (less the lead) */
     CHECK(crossed >= 250);
-    CHECK(W.bot.w[0].v < -290.0 && W.bot.w[1].v < -290.0);
+    CHECK(W.bot.w[0].m.v < -290.0 && W.bot.w[1].m.v < -290.0);
     printf("   ramp: 290 mm/s after %ld ms (lead over the set point at most %.1f mm/s); 300 to 0 in %ld ms\n",
            reached, lead, crossed);
 }
@@ -859,11 +859,11 @@ static void test_clamp(void)
     wheels_for(1000, 500, 500);
     CHECK_EQ(W.mot.motion.wheel[0].goal, 300);
     CHECK_EQ(W.mot.motion.wheel[1].goal, 300);
-    t0 = W.bot.w[0].travel_um;
-    t1 = W.bot.w[1].travel_um;
+    t0 = W.bot.w[0].m.travel_um;
+    t1 = W.bot.w[1].m.travel_um;
     wheels_for(1000, 500, 500);
-    m0 = (W.bot.w[0].travel_um - t0) / 1000.0;
-    m1 = (W.bot.w[1].travel_um - t1) / 1000.0;
+    m0 = (W.bot.w[0].m.travel_um - t0) / 1000.0;
+    m1 = (W.bot.w[1].m.travel_um - t1) / 1000.0;
     CHECK(fabs(m0 - 300) <= 1.5 && fabs(m1 - 300) <= 1.5);
     /* through tv/rv: 400 mm/s forward, and a turn no wheel can follow */
     drive_for(500, 400, 0);
@@ -1031,7 +1031,7 @@ static void test_command_timeout(void)
      * the last driven millisecond between 1.90 and 1.94 s */
     CHECK(last_driven >= 1900 && last_driven <= 1936);
     CHECK_EQ(W.mot.motion.timeouts, 1);
-    CHECK(W.bot.w[0].v == 0.0 && W.bot.w[1].v == 0.0);
+    CHECK(W.bot.w[0].m.v == 0.0 && W.bot.w[1].m.v == 0.0);
     c0 = W.bot.w[0].counts;
     c1 = W.bot.w[1].counts;
     world_run(&W, 1000);
@@ -1043,7 +1043,7 @@ static void test_command_timeout(void)
             CHECK_EQ(tp_rone_motor_wheels(&W.mot, 150, 150), 0);
         world_ms(&W);
     }
-    CHECK(W.bot.w[0].v > 140.0 && W.bot.w[1].v > 140.0);
+    CHECK(W.bot.w[0].m.v > 140.0 && W.bot.w[1].m.v > 140.0);
     CHECK_EQ(W.mot.motion.timeouts, 0);
     printf("   time-out: the last driven millisecond %ld after the only command\n", last_driven);
 }
@@ -1118,7 +1118,7 @@ static void test_stop_from_interrupt(void)
         }
         g_observe = NULL;
         CHECK_EQ(g_mixed, 0);
-        CHECK(W.bot.w[0].v == 0.0 && W.bot.w[1].v == 0.0);
+        CHECK(W.bot.w[0].m.v == 0.0 && W.bot.w[1].m.v == 0.0);
         CHECK_EQ(W.mot.stats.refused, 8);
         c0 = W.bot.w[0].counts;
         c1 = W.bot.w[1].counts;
@@ -1131,7 +1131,7 @@ static void test_stop_from_interrupt(void)
         /* resumed, it drives again on the next command */
         tp_rone_motor_resume(&W.mot);
         wheels_for(1000, 150, 150);
-        CHECK(W.bot.w[0].v > 130.0 && W.bot.w[1].v > 130.0);
+        CHECK(W.bot.w[0].m.v > 130.0 && W.bot.w[1].m.v > 130.0);
         CHECK_EQ(tp_rmm_misuse_total(&W.regs), 0);
     }
 
@@ -1174,24 +1174,24 @@ static void test_brake(void)
     long coast_ms = 0, brake_ms = 0;
     world_start(&W);
     wheels_for(1000, 300, 300);
-    t0 = W.bot.w[0].travel_um;
+    t0 = W.bot.w[0].m.travel_um;
     tp_rone_motor_stop(&W.mot);
-    while (W.bot.w[0].v != 0.0 && coast_ms < 2000) {
+    while (W.bot.w[0].m.v != 0.0 && coast_ms < 2000) {
         world_ms(&W);
         coast_ms++;
     }
-    coast_mm = (W.bot.w[0].travel_um - t0) / 1000.0;
+    coast_mm = (W.bot.w[0].m.travel_um - t0) / 1000.0;
 
     world_start(&W);
     wheels_for(1000, 300, 300);
     to_period_edge();
     CHECK_EQ(tp_rone_motor_brake(&W.mot), 0);
-    t0 = W.bot.w[0].travel_um;
-    while (W.bot.w[0].v != 0.0 && brake_ms < 2000) {
+    t0 = W.bot.w[0].m.travel_um;
+    while (W.bot.w[0].m.v != 0.0 && brake_ms < 2000) {
         world_ms(&W);
         brake_ms++;
     }
-    brake_mm = (W.bot.w[0].travel_um - t0) / 1000.0;
+    brake_mm = (W.bot.w[0].m.travel_um - t0) / 1000.0;
     for (int n = 0; n < 4; n++)
         CHECK_EQ(tp_rmm_high(&W.regs, n), 2248);
     CHECK(brake_mm < 0.7 * coast_mm);
