@@ -63,14 +63,13 @@ static tp_move move_abc(void)
  * frame; NAN: not heard) and ranges, heading 0 */
 static uint8_t round3(tp_nav *n, double a, double b, double c, uint16_t ra, uint16_t rb, uint16_t rc)
 {
-    tp_rone_pose p = pose_at(0, 0);
     if (!isnan(a))
         tp_nav_hear(n, A_ID, brg(a), 0, ra, 0);
     if (!isnan(b))
         tp_nav_hear(n, B_ID, brg(b), 0, rb, 0);
     if (!isnan(c))
         tp_nav_hear(n, C_ID, brg(c), 0, rc, 0);
-    return tp_nav_round(n, &p);
+    return tp_nav_round(n);
 }
 
 /* the next frames of every corner are taken raw (the filters emptied), so
@@ -217,10 +216,10 @@ static void test_filters(void)
     /* the round it was heard in closes, then 4 silent rounds: forgotten
      * (after 3: still held) */
     for (k = 0; k < 4; k++)
-        (void)tp_nav_round(&n, &p);
+        (void)tp_nav_round(&n);
     CHECK(n.c[0].signal != 0);
     CHECK(n.c[0].range_mm != 0);
-    (void)tp_nav_round(&n, &p);
+    (void)tp_nav_round(&n);
     CHECK_EQ(n.c[0].signal, 0);
     CHECK_EQ(n.c[0].range_mm, 0);
     tp_nav_hear(&n, A_ID, brg(0), 0, 553, 0);
@@ -314,8 +313,10 @@ static void test_turn_law(void)
     CHECK(tv > 90 && tv < 110);    /* 150 x (60 - 17) / 60 */
 }
 
-/* Across the side, the apex straight on: the aim is the apex, at half
- * speed; clear of every side and the side corners behind: arrived. */
+/* Across the side, the aim makes for the triangle's middle: away from each
+ * gap between consecutive corners wider than 90 degrees, in proportion to
+ * how much wider; every gap at most 165: half speed; at most 150 (clear
+ * of every side): arrived. */
 static void test_cross_then_arrive(void)
 {
     tp_nav n;
@@ -331,19 +332,35 @@ static void test_cross_then_arrive(void)
     CHECK_EQ(round3(&n, 90, -90, 0, 553, 553, 1093), TP_MOVED_NONE);
     CHECK_EQ(n.crossed, 0);
     /* past it: the side subtends 157.5 degrees behind (too wide to be
-     * clear of it), the apex ahead */
+     * clear of it), the apex ahead; gaps a -> c 78.75, c -> b 123.75,
+     * b -> a 157.5: away from the side (0 degrees) with weight 67.5, away
+     * from the middle of c -> b (140.625) with weight 33.75 */
     forget(&n);
     CHECK_EQ(round3(&n, 101.25, -101.25, 22.5, 553, 553, 1093), TP_MOVED_NONE);
     CHECK_EQ(n.crossed, 1);
-    CHECK(ang_err(n.goal, 22.5) < 0.05);
+    {
+        const double r = 140.625 * PI / 180;
+        const double want = atan2(33.75 * sin(r), 33.75 * cos(r) + 67.5) * 180 / PI;
+        CHECK(ang_err(n.goal, want) < 0.2);
+        CHECK(want > 25 && want < 30);
+    }
+    CHECK_EQ(n.tv, 75); /* every gap within 165 */
     tp_nav_control(&n, &p, 0, &tv, &rv);
-    CHECK(tv > 0 && tv <= 75);
+    CHECK(tv > 35 && tv < 45); /* 75 x (60 - 27.3) / 60 */
     CHECK(rv > 0);
-    /* a gap of 157.5 (A to C): not clear of side a-c yet */
+    /* a gap of 157.5 (A to C): not clear of side a-c yet, and the aim
+     * turns away from it */
     forget(&n);
     CHECK_EQ(round3(&n, 135, -112.5, -22.5, 553, 553, 823), TP_MOVED_NONE);
     CHECK_EQ(n.inside, 1);
-    /* gaps 90, 135, 135, a and b behind: there */
+    {
+        /* gaps a -> c 157.5 (middle 56.25), c -> b 90, b -> a 112.5
+         * (middle 180 + 11.25): away from them 236.25 (67.5) and 11.25 (22.5) */
+        const double r1 = 236.25 * PI / 180, r2 = 11.25 * PI / 180;
+        const double want = atan2(67.5 * sin(r1) + 22.5 * sin(r2), 67.5 * cos(r1) + 22.5 * cos(r2)) * 180 / PI;
+        CHECK(ang_err(n.goal, want) < 0.2);
+    }
+    /* gaps 90, 135, 135: there */
     forget(&n);
     CHECK_EQ(round3(&n, 135, -135, 0, 553, 553, 823), TP_MOVED_THERE);
     CHECK_EQ(n.state, TP_NAV_IDLE);
@@ -354,9 +371,9 @@ static void test_cross_then_arrive(void)
     CHECK_EQ(round3(&n, 135, -135, 0, 553, 553, 823), TP_MOVED_NONE); /* reported once */
 }
 
-/* Arrival needs the side corners behind: facing back at the side, the
- * same bearings relative to the floor do not arrive. */
-static void test_arrival_needs_the_side_behind(void)
+/* The verdict is the robot's place, not its heading: facing back at the
+ * side, the same bearings relative to the floor arrive. */
+static void test_arrival_by_place_not_heading(void)
 {
     tp_nav n;
     tp_move m = move_abc();
@@ -371,9 +388,7 @@ static void test_arrival_needs_the_side_behind(void)
     tp_nav_hear(&n, A_ID, brg(135 - 180), 0, 553, 3142);
     tp_nav_hear(&n, B_ID, brg(-135 - 180), 0, 553, 3142);
     tp_nav_hear(&n, C_ID, brg(0 - 180), 0, 823, 3142);
-    CHECK_EQ(tp_nav_round(&n, &p), TP_MOVED_NONE);
-    CHECK_EQ(n.crossed, 1);
-    CHECK_EQ(n.inside, 1);
+    CHECK_EQ(tp_nav_round(&n), TP_MOVED_THERE);
 }
 
 /* Inside with a margin and the apex within 282 mm: arrived, however wide
@@ -528,6 +543,18 @@ static void test_bump_backs_off_and_reaims(void)
     tp_nav_control(&n, &p, 0x08, &tv, &rv);
     CHECK_EQ(n.state, TP_NAV_DRIVE);
     CHECK(ang_err(n.goal, 30.0) < 0.05);
+
+    /* hit from behind (rear-left, rear-right): away from it is forwards,
+     * and a contact ahead then ends that */
+    (void)round3(&n, 45, -45, NAN, 553, 553, 0);
+    (void)round3(&n, 45, -45, NAN, 553, 553, 0);
+    (void)round3(&n, 45, -45, NAN, 553, 553, 0);
+    tp_nav_control(&n, &p, 0x18, &tv, &rv);
+    CHECK_EQ(n.state, TP_NAV_BACK);
+    tp_nav_control(&n, &p, 0x18, &tv, &rv);
+    CHECK_EQ(tv, 100);
+    tp_nav_control(&n, &p, 0x80, &tv, &rv);
+    CHECK_EQ(n.state, TP_NAV_DRIVE);
 }
 
 /* Bumped while inside `to` past its side: stopped there, reported at the
@@ -573,7 +600,7 @@ static void test_idle(void)
     tp_nav_control(&n, &p, 0xFF, &tv, &rv);
     CHECK_EQ(tv, 0);
     CHECK_EQ(rv, 0);
-    CHECK_EQ(tp_nav_round(&n, &p), TP_MOVED_NONE);
+    CHECK_EQ(tp_nav_round(&n), TP_MOVED_NONE);
     CHECK_EQ(n.stats.bumps, 0);
 }
 
@@ -607,7 +634,7 @@ int main(void)
     RUN(test_aim_at_the_side);
     RUN(test_turn_law);
     RUN(test_cross_then_arrive);
-    RUN(test_arrival_needs_the_side_behind);
+    RUN(test_arrival_by_place_not_heading);
     RUN(test_arrival_near_the_apex);
     RUN(test_elsewhere);
     RUN(test_lost_corner_waits);

@@ -11,12 +11,14 @@
 #define NAV_DEG90 16384
 #define NAV_WIDE 27307      /* 150 degrees: a side this wide is aimed at along the bisector */
 #define NAV_SENSE_ASK 28672 /* 157.5 degrees: a first look this near the side asks the apex */
+#define NAV_SLOW 30037     /* 165 degrees: every gap this narrow, half speed */
+#define NAV_NEAR_SIDE 29127 /* 160 degrees: this near another side, a quarter */
 #define NAV_AIM_ROUNDS 3
 #define NAV_ASTRAY_ROUNDS 2
 #define NAV_SIGNAL_MASK 0x0Fu /* the r-one's 4 rounds of history */
-/* bump sensors: 0..3 on the left (22.5..157.5 deg), 3 and 4 at the rear */
+/* bump sensors: 0..3 on the left (22.5..157.5 deg), 2..5 the rear half */
 #define NAV_BUMP_LEFT 0x0Fu
-#define NAV_BUMP_REAR 0x18u
+#define NAV_BUMP_REAR 0x3Cu
 
 /* round(atan(k / 32) * 65536 / (2 pi)), k = 0..32 */
 static const uint16_t nav_atan_tab[33] = {
@@ -91,7 +93,7 @@ void tp_nav_cfg_default(tp_nav_cfg *cfg)
     cfg->back_mm = 60;
     cfg->turn_gain = 250;
     cfg->rv_max = 1500;
-    cfg->arrive_gap = 24576; /* 135 degrees */
+    cfg->arrive_gap = 27307; /* 150 degrees */
     cfg->max_rounds = 120;
     cfg->lost_rounds = 2;
     cfg->max_bumps = 12;
@@ -125,6 +127,7 @@ void tp_nav_init(tp_nav *n, const tp_nav_cfg *cfg)
     n->aim_rounds = 0;
     n->result = TP_MOVED_NONE;
     n->bumped = 0;
+    n->back_dir = -1;
     n->inside = 0;
     n->goal = 0;
     n->aim = 0;
@@ -232,14 +235,36 @@ static void nav_end(tp_nav *n, uint8_t result)
         n->stats.gave_up++;
 }
 
-static int nav_behind(uint16_t bearing, uint16_t heading)
+/* Past the side, with the apex heard: away from each gap between
+ * consecutive corners wider than a right angle, in proportion to how much
+ * wider (the widest gap is the side the robot is nearest, seen from it),
+ * so that the robot makes for the triangle's middle, where no gap is wide;
+ * the arc's bisector (away from the side crossed) while nothing is wider. */
+static uint16_t nav_centre(const tp_nav *n, uint16_t arc, uint16_t mid)
 {
-    int32_t d = tp_nav_sdiff(bearing, heading);
-    return d > NAV_DEG90 || d < -NAV_DEG90;
+    const uint16_t A = n->c[0].bearing, C = n->c[2].bearing;
+    const int32_t s = n->sense;
+    const uint16_t off = (uint16_t)(s > 0 ? C - A : A - C);
+    /* the gaps a -> c, c -> b (in the sense of the arc) and b -> a (the side) */
+    const int32_t gap[3] = {off, (int32_t)arc - off, TP_NAV_TURN - (int32_t)arc};
+    const uint16_t from[3] = {A, C, (uint16_t)(A + s * (int32_t)arc)};
+    int32_t x = 0, y = 0;
+    int k;
+    if (off >= arc)
+        return mid;
+    for (k = 0; k < 3; k++) {
+        const int32_t wgt = (gap[k] - NAV_DEG90) >> 4; /* 0 .. 1024 */
+        const uint16_t away = (uint16_t)(from[k] + s * gap[k] / 2 + NAV_HALF);
+        if (wgt <= 0)
+            continue;
+        x += wgt * tp_rone_cos_q15(away);
+        y += wgt * tp_rone_sin_q15(away);
+    }
+    return (x == 0 && y == 0) ? mid : tp_nav_atan2(y, x);
 }
 
 /* The aim and the judgement of one round (or of the move's first look). */
-static uint8_t nav_decide(tp_nav *n, const tp_rone_pose *pose)
+static uint8_t nav_decide(tp_nav *n)
 {
     const tp_nav_corner *a = &n->c[0], *b = &n->c[1], *c = &n->c[2];
     const int ua = nav_usable(n, a), ub = nav_usable(n, b), uc = nav_usable(n, c);
@@ -273,17 +298,14 @@ static uint8_t nav_decide(tp_nav *n, const tp_rone_pose *pose)
     else if (n->crossed && arc < NAV_HALF - NAV_MARGIN)
         n->crossed = 0; /* pushed back */
 
-    if (!n->crossed) {
-        goal = mid;
-        if (a->range_mm != 0 && b->range_mm != 0 && arc < NAV_WIDE) /* the side's middle */
-            goal = tp_nav_atan2(
-                (int32_t)a->range_mm * tp_rone_sin_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_sin_q15(b->bearing),
-                (int32_t)a->range_mm * tp_rone_cos_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_cos_q15(b->bearing));
-        n->tv = n->cfg.cruise_mms;
-    } else {
-        goal = uc ? c->bearing : mid;
-        n->tv = (int16_t)(n->cfg.cruise_mms / 2);
-    }
+    goal = mid;
+    if (!n->crossed && a->range_mm != 0 && b->range_mm != 0 && arc < NAV_WIDE) /* the side's middle */
+        goal = tp_nav_atan2(
+            (int32_t)a->range_mm * tp_rone_sin_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_sin_q15(b->bearing),
+            (int32_t)a->range_mm * tp_rone_cos_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_cos_q15(b->bearing));
+    else if (n->crossed && uc)
+        goal = nav_centre(n, arc, mid);
+    n->tv = n->cfg.cruise_mms;
     n->goal = (uint16_t)(goal + (n->aim_rounds ? n->aim : 0));
 
     n->inside = 0;
@@ -292,26 +314,33 @@ static uint8_t nav_decide(tp_nav *n, const tp_rone_pose *pose)
         return TP_MOVED_NONE;
     }
     {
-        const uint16_t heading = tp_nav_heading(pose->theta_mrad);
         const int32_t off = (uint16_t)(n->sense > 0 ? c->bearing - a->bearing : a->bearing - c->bearing);
         const int32_t g1 = off, g2 = (int32_t)arc - off, gf = TP_NAV_TURN - (int32_t)arc;
-        if (off >= (int32_t)arc) { /* the apex outside the arc: not in `to` */
+        if (off >= (int32_t)arc || g1 > NAV_HALF + NAV_MARGIN || g2 > NAV_HALF + NAV_MARGIN) {
+            /* past the side, but the corners do not surround the robot:
+             * it left `to` through another side */
             if (++n->astray >= NAV_ASTRAY_ROUNDS)
                 return TP_MOVED_ELSEWHERE;
+            n->tv = 0; /* still, until the next round confirms it */
             return TP_MOVED_NONE;
         }
         n->astray = 0;
         n->inside = g1 <= NAV_HALF - NAV_MARGIN && g2 <= NAV_HALF - NAV_MARGIN && gf <= NAV_HALF - NAV_MARGIN;
-        if (gf <= gap && g1 <= gap && g2 <= gap && nav_behind(a->bearing, heading) &&
-            nav_behind(b->bearing, heading))
+        if (gf <= gap && g1 <= gap && g2 <= gap)
             return TP_MOVED_THERE;
+        /* slower near the sides it must not cross (a thin triangle is
+         * soon crossed), and nearly there */
+        if (g1 > NAV_NEAR_SIDE || g2 > NAV_NEAR_SIDE)
+            n->tv = (int16_t)(n->cfg.cruise_mms / 4);
+        else if (g1 > gap || g2 > gap || gf <= NAV_SLOW)
+            n->tv = (int16_t)(n->cfg.cruise_mms / 2);
         if (n->inside && c->range_mm != 0 && c->range_mm <= TP_NAV_NEAR_MM)
             return TP_MOVED_THERE;
     }
     return TP_MOVED_NONE;
 }
 
-uint8_t tp_nav_round(tp_nav *n, const tp_rone_pose *pose)
+uint8_t tp_nav_round(tp_nav *n)
 {
     uint8_t r;
     nav_filters_round(n);
@@ -331,13 +360,15 @@ uint8_t tp_nav_round(tp_nav *n, const tp_rone_pose *pose)
         n->aim_rounds--;
     if (n->state == TP_NAV_BACK)
         return TP_MOVED_NONE;
-    r = nav_decide(n, pose);
+    r = nav_decide(n);
     if (r != TP_MOVED_NONE)
         nav_end(n, r);
     return r;
 }
 
 /* ---- the wheels ------------------------------------------------------------------- */
+
+static unsigned nav_bits(uint8_t v);
 
 static int32_t nav_clamp(int32_t v, int32_t lim)
 {
@@ -369,6 +400,8 @@ void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t 
             n->state = TP_NAV_BACK;
             n->back_from = pose->odometer_mm;
             n->bumped = bumps;
+            /* away from what was hit: back if more of it is ahead */
+            n->back_dir = nav_bits(bumps & NAV_BUMP_REAR) > nav_bits(bumps & (uint8_t)~NAV_BUMP_REAR) ? 1 : -1;
             return;
         }
         e = tp_nav_sdiff(n->goal, tp_nav_heading(pose->theta_mrad));
@@ -379,8 +412,10 @@ void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t 
         return;
     }
     if (n->state == TP_NAV_BACK) {
-        const int rear = (bumps & NAV_BUMP_REAR) && !(n->bumped & NAV_BUMP_REAR);
-        if (pose->odometer_mm - n->back_from >= n->cfg.back_mm || rear) {
+        /* the half it moves towards, hit now and not at the start: stop */
+        const uint8_t towards = n->back_dir < 0 ? NAV_BUMP_REAR : (uint8_t)~NAV_BUMP_REAR;
+        const int hit = (bumps & towards) && !(n->bumped & towards);
+        if (pose->odometer_mm - n->back_from >= n->cfg.back_mm || hit) {
             /* re-aim away from the side that was hit */
             const unsigned left = nav_bits(n->bumped & NAV_BUMP_LEFT), right = nav_bits(n->bumped) - left;
             const int32_t off = TP_NAV_DEG(n->cfg.reaim_deg);
@@ -390,6 +425,6 @@ void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t 
             n->state = TP_NAV_DRIVE;
             return;
         }
-        *tv = -n->cfg.back_mms;
+        *tv = n->back_dir * n->cfg.back_mms;
     }
 }

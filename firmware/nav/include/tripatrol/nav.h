@@ -36,28 +36,38 @@
  *   - CROSS (arc under half a turn + margin): aim at the side's middle,
  *     estimated from the two ranges (r_A u_A + r_B u_B), or along the
  *     arc's bisector when the ranges say nothing or the side is wide;
- *   - ENTER (past it): aim at the apex, at half the cruise speed (or along
- *     the arc's bisector, away from the side, while the apex is unheard);
- *   - ARRIVED: the apex lies inside the arc (the three corners surround
- *     the robot), each of the three gaps between consecutive corners is at
- *     most cfg.arrive_gap (the robot is clear of every side), and side_a
- *     and side_b lie behind (more than 90 degrees from the heading).  Or,
- *     inside with a margin, the apex is closer than TP_NAV_NEAR_MM or the
- *     robot bumped (into the apex, most likely): it stops there.
+ *   - ENTER (past it): make for the triangle's middle, where no gap
+ *     between consecutive corners is wide: aim away from each gap wider
+ *     than 90 degrees, weighted by how much wider (the widest gap is the
+ *     side the robot is nearest); along the arc's bisector, away from the
+ *     side, while the apex is unheard.  Half the cruise speed once every
+ *     gap is under 165 degrees (the round's decision comes late);
+ *   - ARRIVED: the apex lies inside the arc, on the side expected (the
+ *     three corners surround the robot), and each of the three gaps is at
+ *     most cfg.arrive_gap: the robot is clear of every side, and side_a
+ *     and side_b lie behind it within that angle.  A verdict on the
+ *     robot's place, whatever its heading.  Or, inside with a margin, the
+ *     apex is closer than TP_NAV_NEAR_MM or the robot bumped (into the
+ *     apex, most likely): it stops there.
+ *     (150 degrees, the default, and a bearing off by a whole IR
+ *     direction still leave the robot inside `to`.)
  * Between rounds the heading is held on the last round's aim by odometry:
  * rv proportional to the heading error, tv falling linearly to 0 at 60
  * degrees of error (turning in place beyond).
  *
  * Recovery.
- *   - A bump: stop, back off cfg.back_mm at cfg.back_mms, then aim
- *     cfg.reaim_deg away from the bumped side for two rounds.  More than
- *     cfg.max_bumps bumps in a move: give up.
+ *   - A bump: stop, back off cfg.back_mm at cfg.back_mms (backwards from
+ *     a contact ahead, forwards from one behind; a new contact on the side
+ *     it backs towards ends it early), then aim cfg.reaim_deg away from
+ *     the bumped side for the next rounds.  More than cfg.max_bumps bumps
+ *     in a move: give up.
  *   - A corner unheard for cfg.lost_rounds rounds (side_a or side_b, or
  *     all three past the side): stop and wait; the filters keep its last
  *     bearing, so the drive resumes once it is heard again.
- *   - The wrong triangle: past the side, the apex heard outside the arc
- *     (the robot left `to` through another side) two rounds running: the
- *     move ends TP_MOVED_ELSEWHERE, and the core locates itself afresh
+ *   - The wrong triangle: past the side, a gap between the apex and a side
+ *     corner wider than half a turn (plus a margin; the robot left `to`
+ *     through another side) two rounds running (it stands still after
+ *     the first): the move ends TP_MOVED_ELSEWHERE, and the core locates itself afresh
  *     (tripatrol/patroller.h, LOCATE without an expected triangle).
  *   - Too long: cfg.max_rounds rounds without arriving: TP_MOVED_GAVE_UP.
  * The result goes to the core as tp_inbox.moved (TP_MOVED_*, io.h).
@@ -66,7 +76,7 @@
  *   tp_nav_init(&nav, &cfg);
  *   the core's move:            tp_nav_start(&nav, &move, &pose);
  *   every IR frame heard:       tp_nav_hear(&nav, id, bearing, flags, range_mm, heading);
- *   once a round, after those:  moved = tp_nav_round(&nav, &pose);  -> inbox.moved
+ *   once a round, after those:  moved = tp_nav_round(&nav);  -> inbox.moved
  *   every motor period (16 ms): tp_nav_control(&nav, &pose, bumps, &tv, &rv);
  *                               then the motor driver's velocity command
  */
@@ -103,7 +113,7 @@ typedef struct tp_nav_cfg {
     uint16_t back_mm;    /* how far (60) */
     uint16_t turn_gain;  /* rv = gain / 100 x heading error: 250 = 2.5 / s */
     uint16_t rv_max;     /* mrad/s (1500) */
-    uint16_t arrive_gap; /* binary units: the widest gap allowed on arrival (135 deg) */
+    uint16_t arrive_gap; /* binary units: the widest gap allowed on arrival (150 deg) */
     uint8_t max_rounds;  /* a move's time-out (120 rounds: 60 s) */
     uint8_t lost_rounds; /* a corner unheard this long: wait (2) */
     uint8_t max_bumps;   /* bumps in one move before giving up (12) */
@@ -147,6 +157,7 @@ typedef struct tp_nav {
     uint8_t result;     /* TP_MOVED_* to report (state DONE) */
     uint8_t bumped;     /* bump bits that started the back-off */
     uint8_t inside;     /* the last round found the three corners around */
+    int8_t back_dir;    /* backing off: -1 backwards (hit ahead), +1 forwards */
     uint16_t goal;      /* the heading to hold, odometry frame */
     int16_t aim;        /* the re-aim offset (binary units) */
     int16_t tv;         /* the forward speed of the drive */
@@ -172,7 +183,7 @@ void tp_nav_hear(tp_nav *n, tp_robot_id id, tp_bearing bearing, uint8_t flags, u
 /* Once a round, after the round's frames: TP_MOVED_NONE while moving or
  * idle; the end of the move once (TP_MOVED_THERE, TP_MOVED_ELSEWHERE,
  * TP_MOVED_GAVE_UP), for the core's tp_inbox.moved. */
-uint8_t tp_nav_round(tp_nav *n, const tp_rone_pose *pose);
+uint8_t tp_nav_round(tp_nav *n);
 
 /* Every motor period: the command for the motor driver (tv mm/s, rv
  * mrad/s, counter-clockwise positive). */
