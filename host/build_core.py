@@ -20,7 +20,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "repo") if os.path.isdir(os.path.join(HERE, "repo")) \
     else os.path.dirname(HERE)
 # the firmware parts a host links (boards and drivers are for the robot only)
-FIRMWARE_PARTS = ("core", "log", "port", "robot", "tether")
+FIRMWARE_PARTS = ("core", "log", "port", "robot", "tether", "nav")
+# the portable arithmetic of the r-one drivers the navigation and the
+# emulator's physics (host/csrc/physics.c) use: the robot's own code
+DRIVER_FILES = ("firmware/drivers/rone_motor/rone_motion.c", "firmware/drivers/rone_motor/rone_odom.c",
+                "firmware/drivers/rone_ir/rone_ir.c")
+DRIVER_INC = [os.path.join(ROOT, "firmware", "drivers", d) for d in ("rone_motor", "rone_ir")]
 # parts compiled as translation units of their own (their files keep
 # static helpers of the same name, which one unit cannot hold): the boot
 # loader logic, SHA-256/HMAC and the swarm re-flash, for the re-flash world
@@ -39,6 +44,7 @@ def _c_files():
     files = []
     for src in FIRMWARE_SRC:
         files += sorted(glob.glob(os.path.join(src, "*.c")))
+    files += [os.path.join(ROOT, f) for f in DRIVER_FILES]
     files += sorted(glob.glob(os.path.join(HOST_CSRC, "*.c")))
     if not files:
         raise SystemExit(f"tripatrol build: no C sources under {ROOT}")
@@ -72,7 +78,7 @@ ffibuilder.set_source(
               # what the separately compiled parts give Python
               + ['#include "host/ronebl/rb_world.h"']),
     sources=_separate_files(),
-    include_dirs=[ROOT, *FIRMWARE_INC, HOST_CSRC, RONEBL],
+    include_dirs=[ROOT, *FIRMWARE_INC, *DRIVER_INC, HOST_CSRC, RONEBL],
     # -fno-semantic-interposition: without it, -fPIC forbids inlining the
     # policy functions into the kernel loop (they could be interposed), which
     # costs a factor of three in robot-steps per second.
