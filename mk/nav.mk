@@ -20,15 +20,27 @@ NAV_HDR   := $(wildcard $(NAV_DIR)/include/tripatrol/*.h)
 NAV_DEPS  := $(NAV_SRC) $(NAV_HDR) firmware/drivers/rone_motor/rone_odom.c \
              firmware/drivers/rone_motor/rone_motion.h $(FW_HEADERS) tests/c/check.h mk/nav.mk
 NAV_TEST  := build/ctest/nav/test_nav
+NAV_WORLD_TEST := build/ctest/nav/test_nav_world
+# the physics and what it runs of the robot's own code
+NAV_PHYS_SRC := host/csrc/physics.c host/csrc/rone_irgeom.c host/csrc/rone_plant.c \
+                firmware/drivers/rone_motor/rone_motion.c firmware/drivers/rone_motor/rone_odom.c \
+                firmware/drivers/rone_ir/rone_ir.c firmware/core/src/wire.c
+NAV_PHYS_HDR := $(wildcard host/csrc/*.h) $(NAV_HOST_HDR)
 
 $(NAV_TEST): tests/nav/test_nav.c $(NAV_DEPS)
 	@mkdir -p $(@D)
 	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Itests/c \
 	    -o $@ tests/nav/test_nav.c $(NAV_SRC) firmware/drivers/rone_motor/rone_odom.c -lm
 
+$(NAV_WORLD_TEST): tests/nav/test_nav_world.c $(NAV_DEPS) $(NAV_PHYS_SRC) $(NAV_PHYS_HDR)
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Ihost/csrc -Itests/c \
+	    -o $@ tests/nav/test_nav_world.c $(NAV_SRC) $(NAV_PHYS_SRC) -lm
+
 .PHONY: ctest-nav arm-nav
-ctest-nav: $(NAV_TEST)
-	@echo "== $<"; $<
+ctest-nav: $(NAV_TEST) $(NAV_WORLD_TEST)
+	@echo "== $(NAV_TEST)"; $(NAV_TEST)
+	@echo "== $(NAV_WORLD_TEST)"; $(NAV_WORLD_TEST)
 
 NAV_ARM     := build/arm-nav
 NAV_ARM_OBJ := $(patsubst $(NAV_DIR)/src/%.c,$(NAV_ARM)/%.o,$(NAV_SRC))

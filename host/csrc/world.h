@@ -142,6 +142,9 @@ typedef struct tp_world {
      * outbox recorded into that logger (tp_logger_bbox_input/output around
      * its step), as a robot's own loop records them.  NULL: none. */
     struct tp_logger **bbox;
+    /* The physical world (physics.h): patrollers drive, and their moves
+     * end when their navigation says so.  NULL: moves take move_slots. */
+    struct tp_phys *phys;
 } tp_world;
 
 enum { TP_WORLD_OK = 0, TP_WORLD_EFULL = -1, TP_WORLD_EINVAL = -2, TP_WORLD_EEXT = -3 };
