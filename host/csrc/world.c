@@ -1,6 +1,8 @@
 /* world.c - the emulator's world model (see world.h). */
 #include "world.h"
 
+#include "physics.h"
+
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -212,6 +214,8 @@ int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
                                 w->nodes[w->tri_v[3 * tri + 1]].cfg.id,
                                 w->nodes[w->tri_v[3 * tri + 2]].cfg.id) != TP_NODE_OK)
         return TP_WORLD_EINVAL;
+    if (w->phys != NULL)
+        tp_phys_place(w, p);
     wld_log_arrival(w, w->slot, p, tri);
     return TP_WORLD_OK;
 }
@@ -232,6 +236,10 @@ int tp_world_kill(tp_world *w, int32_t robot)
 static void wld_motion(tp_world *w)
 {
     int32_t p;
+    if (w->phys != NULL) {
+        tp_phys_slot(w);
+        return;
+    }
     for (p = 0; p < w->n_pat; p++) {
         tp_wpat *pt = &w->pats[p];
         tp_wbot *b = &w->bots[pt->robot];
@@ -258,6 +266,10 @@ static void wld_start_move(tp_world *w, int32_t p, const tp_move *m)
     tp_wpat *pt = &w->pats[p];
     const tp_wbot *b = &w->bots[pt->robot];
     int64_t dur;
+    if (w->phys != NULL) {
+        tp_phys_start(w, p, m);
+        return;
+    }
     if (m->to >= (tp_tri_id)w->n_tri)
         return; /* the core never names a triangle the deployment lacks */
     pt->target = (int32_t)m->to;
@@ -346,6 +358,8 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
                      tp_world_bearing(b->x, b->y, b->heading, mb->x, mb->y, w->sectors));
         });
     }
+    if (pat >= 0 && w->phys != NULL)
+        in.n = tp_phys_hear(w, pat, in.rx, in.n);
     w->c.heard += (uint64_t)in.n + in.n_radio;
 
     /* the receiver's burst state moves once per step */
@@ -359,7 +373,7 @@ static void wld_step_robot(tp_world *w, int32_t i, int32_t pat)
     inbox.n = (uint16_t)(in.n + in.n_radio);
     inbox.moved = 0;
     if (pat >= 0 && w->pats[pat].moved) {
-        inbox.moved = 1;
+        inbox.moved = (uint8_t)w->pats[pat].moved;
         w->pats[pat].moved = 0;
     }
     ob = &w->out[2 * (int64_t)i + b->cur];

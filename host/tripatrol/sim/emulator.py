@@ -55,6 +55,7 @@ from ..errors import TripatrolError
 from ..metrics import idleness_series, refresh
 from ..policies import policy_id
 from .kernel import add_series, check_run, lower_bound, spread_starts
+from .physics import SECTORS as PHYSICS_SECTORS, PhysicsResult, config_of as physics_config_of
 from .world import DROP_REASONS, ROLE_MAPPING, ROLE_PATROLLER, Channel, World
 
 #: rounds the mapping robots run before the first patroller is placed, so
@@ -145,6 +146,8 @@ class EmuResult:
     qemu: dict = field(default_factory=dict, repr=False)
     #: run_emulated(record=DIR): robot id -> the log file written for it
     recorded: dict = field(default_factory=dict, repr=False)
+    #: run_emulated(physics=...): the floor's record (tripatrol.sim.physics)
+    physics: Optional[PhysicsResult] = field(default=None, repr=False)
 
     @property
     def max_refresh_rounds(self) -> int:
@@ -202,6 +205,8 @@ class EmuResult:
         }
         if self.qemu:
             d["qemu"] = {str(rid): _qemu_dict(v) for rid, v in sorted(self.qemu.items())}
+        if self.physics is not None:
+            d["physics"] = self.physics.summary()
         return add_series(d, self, per_vertex)
 
 
@@ -311,7 +316,7 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                  qemu_timeout: float | None = None, qemu_shadow: bool = True,
                  qemu_image: str | None = None, record: str | None = None,
                  record_robots: Sequence[int] | None = None,
-                 snap_period: int | None = None) -> EmuResult:
+                 snap_period: int | None = None, physics=False) -> EmuResult:
     """Run the swarm (see the module docstring for the contract).
 
     log_streams: "ROBOT=TARGET" texts (or parsed (robot, target) pairs): the
@@ -350,7 +355,8 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
         raise TripatrolError(f"the window ({a}, {b}] is empty: measure over a window with A < B")
     if sample_every is not None and int(sample_every) < 1:
         raise TripatrolError(f"the sampling interval must be at least 1 round (got {sample_every})")
-    if move_rounds is None and speed is None:
+    phys = physics_config_of(physics)  # a floor: moves last as long as driving takes
+    if move_rounds is None and speed is None and phys is None:
         raise TripatrolError("give a move time in rounds (move_rounds) or a speed in metres per round")
     if move_rounds is not None and int(move_rounds) < 1:
         raise TripatrolError(f"--move-rounds must be at least 1 (got {move_rounds})")
@@ -364,14 +370,14 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                              f"patroller per triangle ({n})")
     slots = ASYNC_SLOTS if async_rounds else 1
     if getattr(env, "has_mesh", False):
-        _check_budget(env, rounds, max_pat, slots, move_rounds, speed)
+        _check_budget(env, rounds, max_pat, slots, 1 if phys else move_rounds, speed)
 
-    channel = Channel(loss=float(loss), sectors=int(sectors))
+    channel = Channel(loss=float(loss), sectors=PHYSICS_SECTORS if phys else int(sectors))
     if burst is not None:
         channel.burst_enter, channel.burst_leave, channel.burst_loss = (float(x) for x in burst)
     world = World(env, policy, max_patrollers=max_pat, seed=seed, channel=channel,
                   slots_per_round=slots, jitter=1 if async_rounds else 0,
-                  move_rounds=move_rounds, speed=speed)
+                  move_rounds=move_rounds, speed=speed, physics=phys)
 
     swarm = None
     if qemu:
@@ -628,7 +634,8 @@ def _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds, e
         rounds_per_move=rpm,
         log_records=dict(streams.records),
         sample_every=int(sample_every) if sample_every else None, idleness=idle,
-        arrivals=np.stack([times, log["patroller"].astype(np.int64), tris], axis=1))
+        arrivals=np.stack([times, log["patroller"].astype(np.int64), tris], axis=1),
+        physics=PhysicsResult.of(world, t0) if world.physics is not None else None)
 
 
 def _rounds_per_move(times: np.ndarray, pats: np.ndarray, lo: int, hi: int) -> Optional[float]:

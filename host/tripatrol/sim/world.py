@@ -150,7 +150,7 @@ class World:
     def __init__(self, env, policy: str, *, max_patrollers: int, seed: int = 0,
                  channel: Channel | None = None, slots_per_round: int = 1, jitter: int = 0,
                  move_rounds: int | None = None, speed: float | None = None,
-                 log_capacity: int = 1 << 16):
+                 log_capacity: int = 1 << 16, physics=None):
         if not getattr(env, "has_mesh", False) or env.owners is None:
             raise TripatrolError(f"{env.name or 'this environment'}: the emulator needs robot "
                                  "positions, triangles and owners (an adjacency-only file is not enough)")
@@ -218,7 +218,9 @@ class World:
         w.pair_pat, w.pair_next, w.pair_cap = self._pair_pat, self._pair_next, pair_cap
         w.range, w.sectors = rng_m, int(ch.sectors)
         w.slot, w.slots, w.jitter = 0, self.slots_per_round, int(jitter)
-        if move_rounds is not None:
+        if physics is not None:  # moves last as long as driving takes (sim/physics.py)
+            w.move_slots, w.speed = 1, 0.0
+        elif move_rounds is not None:
             if int(move_rounds) < 1:
                 raise TripatrolError(f"--move-rounds must be at least 1 (got {move_rounds})")
             w.move_slots, w.speed = int(move_rounds) * self.slots_per_round, 0.0
@@ -264,6 +266,8 @@ class World:
                     raise TripatrolError(f"robot {x}: cannot take triangle {args[0]} "
                                          f"(firmware code {rc}: too many owned triangles?)")
 
+        from .physics import Physics
+        self.physics = Physics(self, physics, seed) if physics is not None else None
         self.arrivals: list[np.ndarray] = []  # drained log chunks: (slot, patroller, tri)
         self.placed = 0
         self._external = None  # flags of the robots stepped outside (QEMU), or None
@@ -355,6 +359,8 @@ class World:
                 [("slot", "<i8"), ("patroller", "<i4"), ("tri", "<i4")])).copy()
             self.arrivals.append(raw)
             self.w.log_len = 0
+        if self.physics is not None:
+            self.physics.drain()
 
     def run_rounds(self, rounds: int) -> None:
         todo = int(rounds) * self.slots_per_round
@@ -434,6 +440,8 @@ class World:
     def snapshot(self) -> dict:
         if self._external is not None:
             raise TripatrolError("a world with QEMU robots cannot be snapshotted (their state is in QEMU)")
+        if self.physics is not None:
+            raise TripatrolError("a world with physics cannot be snapshotted (its bodies are not kept)")
         self._drain()
         return {"bufs": [bytes(ffi.buffer(b)) for b in self._buffers()],
                 "world": bytes(ffi.buffer(self.w)), "placed": self.placed,
