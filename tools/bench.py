@@ -329,8 +329,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small runs (a smoke test, not a measurement)")
     ap.add_argument("--section", default="all",
-                    choices=("all", "kernel", "emulator", "logs", "replay", "flash", "reflash", "ronebl",
-                             "sweep"))
+                    choices=("all", "kernel", "emulator", "physics", "logs", "replay", "flash", "reflash",
+                             "ronebl", "sweep"))
     ap.add_argument("--replay-rounds", type=int, default=None, metavar="N",
                     help="replay section: rounds to record (default 7200, 300 with --quick)")
     args = ap.parse_args()
@@ -357,6 +357,11 @@ def main() -> int:
         print(f"\nemulator: cost per robot-round at most {worst:.2f}x the 200-robot swarm's "
               f"(target <= 2x); {near_10k['rate'] / 1e6:.2f} M robot-rounds/s at "
               f"{near_10k['robots']} robots (target >= {bench_emulator.TARGET_10K / 1e6:.1f} M at 10,000)")
+    if args.section in ("all", "physics"):
+        import bench_physics
+        print("\nphysics: the emulator with the patrollers driving, against the same swarm without "
+              f"(best of {1 if args.quick else bench_physics.REPEATS}, in turn)")
+        bench_physics.print_physics(bench_physics.bench_physics(args.quick))
     if args.section in ("all", "logs"):
         print("\nlogs: capture CPU time per second of stream (1.0 = one whole core)")
         res = bench_logs(args.quick)
