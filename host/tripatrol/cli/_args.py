@@ -150,6 +150,23 @@ def burst(text: str) -> tuple[float, float, float]:
     return tuple(probability(x) for x in parts)  # type: ignore[return-value]
 
 
+def faults(text: str) -> tuple[float, float, int]:
+    """'BUMP:LOSE[:ROUNDS]' -> two probabilities and the rounds a lost
+    corner stays silent (default 3)"""
+    parts = text.split(":")
+    if len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"{text!r} is not BUMP:LOSE or BUMP:LOSE:ROUNDS")
+    rounds = 3
+    if len(parts) == 3:
+        try:
+            rounds = int(parts[2])
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{parts[2]!r} is not a whole number of rounds") from None
+        if not 1 <= rounds <= 255:
+            raise argparse.ArgumentTypeError(f"a lost corner stays silent 1..255 rounds (got {rounds})")
+    return probability(parts[0]), probability(parts[1]), rounds
+
+
 def add_event(text: str) -> tuple[int, int]:
     """'ROUND:COUNT' -> (round, count)"""
     r, sep, c = text.partition(":")

@@ -86,6 +86,20 @@ def register(sub) -> None:
                           "(docs/QEMU.md)")
     emu.add_argument("--qemu-timeout", type=_args.positive_float, default=None, metavar="S",
                      help="seconds a QEMU robot may take to answer a round (default 10)")
+    emu.add_argument("--physics", action="store_true",
+                     help="a floor: the patrollers drive, as r-ones (the navigation controller over the "
+                          "r-one's drive train, bump sensors and IR from the geometry); a move lasts as "
+                          "long as driving takes (no --move-rounds, no --speed)")
+    emu.add_argument("--cruise", type=_args.c_int("int16_t", 1), metavar="MM_S",
+                     help="with --physics: the patrollers' cruise speed in mm/s (default 150)")
+    emu.add_argument("--faults", type=_args.faults, metavar="BUMP:LOSE[:ROUNDS]",
+                     help="with --physics: per patroller round while moving, the probability of a phantom "
+                          "bump and of a corner of the move falling silent for ROUNDS rounds (default 3)")
+    emu.add_argument("-o", "--output", metavar="FILE",
+                     help="with --physics: draw the driven paths over the triangulation (.png, .svg, .pdf)")
+    emu.add_argument("--animate", metavar="FILE",
+                     help="with --physics: the patrol over time, triangles coloured by idleness (.gif; "
+                          ".mp4 where ffmpeg is installed)")
     emu.add_argument("--record", metavar="DIR",
                      help="record each robot as a lab does: its firmware logger with the black box "
                           "on writes DIR/robot-ID.mcap (re-run it with `tripatrol replay DIR`)")
@@ -117,9 +131,9 @@ def run(args) -> int:
         if getattr(args, flag) is not None:
             raise TripatrolError(f"--{flag.replace('_', '-')} is for the emulator: add --emulate")
     if args.add or args.kill or args.loss or args.async_rounds or args.log_stream or args.realtime \
-            or args.qemu or args.record or args.record_robots:
-        raise TripatrolError("--add, --kill, --loss, --async, --log-stream, --realtime, --qemu and "
-                             "--record are for the emulator: add --emulate")
+            or args.qemu or args.record or args.record_robots or args.physics:
+        raise TripatrolError("--add, --kill, --loss, --async, --log-stream, --realtime, --qemu, "
+                             "--record and --physics are for the emulator: add --emulate")
     if args.steps is None:
         raise TripatrolError("--steps N is required (or --emulate with --rounds N)")
     if args.env is not None:
@@ -190,6 +204,7 @@ def run_emulate(args) -> int:
             check_between_processes(f"{target.interface}:{target.channel}", "--log-stream")
     if (args.record_robots or args.snap_period is not None) and not args.record:
         raise TripatrolError("--record-robots and --snap-period go with --record DIR")
+    physics = _physics(args)
     record_robots = None
     if args.record_robots:
         from ..sim.record import parse_robot_ids
@@ -200,7 +215,7 @@ def run_emulate(args) -> int:
     try:
         result = run_emulated(env, args.policy, starts=args.starts, robots=args.robots,
                               rounds=args.rounds, seed=args.seed, move_rounds=args.move_rounds,
-                              speed=args.speed if args.move_rounds is None else None,
+                              speed=args.speed if args.move_rounds is None and not physics else None,
                               loss=args.loss, burst=args.burst, async_rounds=args.async_rounds,
                               add=args.add, kill=args.kill, window=args.window,
                               sample_every=args.sample_every, progress=bar.update,
@@ -209,9 +224,15 @@ def run_emulate(args) -> int:
                               announce=lambda text: print(text, file=sys.stderr, flush=True),
                               qemu=args.qemu, qemu_timeout=args.qemu_timeout,
                               record=args.record, record_robots=record_robots,
-                              snap_period=args.snap_period)
+                              snap_period=args.snap_period, physics=physics or False)
     finally:
         bar.close()
+    if args.output:
+        from ..sim.pictures import draw_paths
+        draw_paths(env, result, args.output)
+    if args.animate:
+        from ..sim.pictures import animate
+        animate(env, result, args.animate)
     if trace_file:
         with trace_file:
             for p, entered in sorted(result.trajectories().items()):
@@ -249,6 +270,8 @@ def run_emulate(args) -> int:
         ("deliveries", f"{m['heard']} heard, {m['lost']} lost, {m['inbox_full']} inbox full"),
         ("dropped", ", ".join(f"{k} {v}" for k, v in m["dropped"].items() if v) or "none"),
     ] + ([("QEMU robots", _qemu_summary(result.qemu))] if result.qemu else [])
+      + (_physics_fields(result.physics.summary()) if result.physics is not None else [])
+      + ([("paths", args.output)] if args.output else []) + ([("animation", args.animate)] if args.animate else [])
       + ([("recorded", f"{len(result.recorded)} robots in {args.record} (tripatrol replay {args.record})")]
          if result.recorded else []))
     if len(result.phases) > 1:
@@ -259,6 +282,39 @@ def run_emulate(args) -> int:
                       p.mean_refresh_rounds, p.lower_bound_moves, p.rounds_per_move,
                       p.lower_bound_rounds] for p in result.phases])
     return 0
+
+
+def _physics(args):
+    """The floor's configuration from the command line, or None."""
+    if not args.physics:
+        for flag in ("cruise", "faults", "output", "animate"):
+            if getattr(args, flag) is not None:
+                raise TripatrolError(f"--{flag} goes with --physics (the patrollers drive)")
+        return None
+    if args.move_rounds is not None:
+        raise TripatrolError("--physics: a move lasts as long as driving takes; drop --move-rounds")
+    if args.qemu:
+        raise TripatrolError("--physics with --qemu: the QEMU robots do not drive in the emulator yet")
+    from ..sim.physics import PhysicsConfig
+    from ..sim.pictures import check_outputs
+    check_outputs(args.output, args.animate)
+    bump, lose, rounds = args.faults or (0.0, 0.0, 3)
+    return PhysicsConfig(cruise_mms=args.cruise, p_bump=bump, p_lose=lose, lose_rounds=rounds,
+                         path_every=1 if (args.output or args.animate) else 0)
+
+
+def _physics_fields(s: dict) -> list:
+    e, d, c = s["ended"], s["duration_rounds"], s["counters"]
+    corr = s["correlation_with_duration"]
+    return [
+        ("moves driven", f"{s['moves']}: {e['there']} there, {e['elsewhere']} elsewhere, {e['gave_up']} given up"
+                         f" (cruise {s['cruise_mms']} mm/s)"),
+        ("move time", "-" if d is None else f"{d['mean']:.1f} rounds (min {d['min']:.1f}, max {d['max']:.1f})"),
+        ("path", "-" if s["path_mm"] is None else f"{s['path_mm']['mean']:.0f} mm a move"),
+        ("time ~ geometry", ", ".join(f"r = {v:.2f} with {k}" for k, v in corr.items()) or "-"),
+        ("contacts", f"{c['bumps']} periods bumped ({c['phantom_bumps']} phantom), {c['lost_frames']} frames "
+                     f"of silent corners, {c['outside_rounds']} rounds outside the region"),
+    ]
 
 
 def _qemu_summary(q: dict) -> str:
