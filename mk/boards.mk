@@ -59,7 +59,7 @@ BOARD_STACK    ?= 2048
 
 # every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
 BOARD_INCS   := $(FW_INCS) -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
-                $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS)
+                $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) -Ifirmware/nav/include
 BOARD_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
                 -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
                 $(BOARD_INCS)
@@ -82,9 +82,11 @@ BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_msp430/*.c)
 BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_ir/*.c)
 
 BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_motor/*.c)
+# the navigation over them (firmware/nav: the motors, IR and bump sensors)
+BOARD_DRIVER_SRC += $(wildcard firmware/nav/src/*.c)
 
 BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/*.h \
-                 firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h)
+                 firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h firmware/nav/include/tripatrol/*.h)
 BOARD_LDS  := $(wildcard firmware/boards/lm3s/*.ld)
 
 # $(call board_image,name,sources,extra cflags,linker script)

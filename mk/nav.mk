@@ -37,10 +37,25 @@ $(NAV_WORLD_TEST): tests/nav/test_nav_world.c $(NAV_DEPS) $(NAV_PHYS_SRC) $(NAV_
 	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Ihost/csrc -Itests/c \
 	    -o $@ tests/nav/test_nav_world.c $(NAV_SRC) $(NAV_PHYS_SRC) -lm
 
+# The r-one board's motion.c (what the robot image links) over the motor
+# driver, its registers in the register model, the model robot's wheels.
+NAV_BOARD_TEST := build/ctest/nav/test_nav_board
+NAV_BOARD_SRC  := firmware/boards/lm3s8962/motion.c firmware/drivers/rone_motor/rone_motor.c \
+                  tests/drivers/rone_motor_model.c tests/drivers/rone_robot_model.c
+$(NAV_BOARD_TEST): tests/nav/test_nav_board.c $(NAV_DEPS) $(NAV_PHYS_SRC) $(NAV_PHYS_HDR) $(NAV_BOARD_SRC) \
+                   firmware/boards/lm3s8962/motion.h firmware/boards/lm3s8962/board.h \
+                   tests/drivers/rone_motor_model.h tests/drivers/rone_robot_model.h
+	@mkdir -p $(@D)
+	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Ihost/csrc -Itests/c \
+	    -Itests/drivers -Ifirmware/boards/lm3s8962 -DBOARD_MOTORS=1 \
+	    -DTP_RONE_MOTOR_MODEL_HOOKS -include tests/drivers/rone_motor_model.h \
+	    -o $@ tests/nav/test_nav_board.c $(NAV_SRC) $(NAV_PHYS_SRC) $(NAV_BOARD_SRC) -lm
+
 .PHONY: ctest-nav arm-nav
-ctest-nav: $(NAV_TEST) $(NAV_WORLD_TEST)
+ctest-nav: $(NAV_TEST) $(NAV_WORLD_TEST) $(NAV_BOARD_TEST)
 	@echo "== $(NAV_TEST)"; $(NAV_TEST)
 	@echo "== $(NAV_WORLD_TEST)"; $(NAV_WORLD_TEST)
+	@echo "== $(NAV_BOARD_TEST)"; $(NAV_BOARD_TEST)
 
 NAV_ARM     := build/arm-nav
 NAV_ARM_OBJ := $(patsubst $(NAV_DIR)/src/%.c,$(NAV_ARM)/%.o,$(NAV_SRC))

@@ -671,10 +671,17 @@ static void test_duty_on_the_pins(void)
 
 /* ==== the closed loop, through the model robot ================================= */
 
-/* The driver's pose and the truth. */
+/* The driver's pose and the truth; the heading-only read (what the
+ * navigation steers by) agrees with it every time. */
 static void pose_now(tp_rone_pose *p)
 {
+    tp_rone_pose h;
     tp_rone_motor_pose(&W.mot, p);
+    tp_rone_motor_heading(&W.mot, &h);
+    CHECK_EQ(h.theta_mrad, p->theta_mrad);
+    CHECK_EQ(h.odometer_mm, p->odometer_mm);
+    CHECK_EQ(h.x_mm, 0);
+    CHECK_EQ(h.y_mm, 0);
 }
 
 /* A navigation layer's loop: the command repeated every 100 ms (a round

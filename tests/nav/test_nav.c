@@ -134,7 +134,7 @@ static void test_sdiff_heading(void)
     CHECK(ang_err(tp_nav_heading(-1571), 270.0) < 0.02);
     CHECK(ang_err(tp_nav_heading(3142), 180.0) < 0.03);
     CHECK(ang_err(tp_nav_heading(-3141), 180.0) < 0.1);
-    CHECK(ang_err(tp_nav_heading(100000), 0.0) < 0.1); /* clamped to 2 pi */
+    CHECK(ang_err(tp_nav_heading(100000), 0.0) < 0.1); /* beyond two turns: 0 */
 }
 
 /* The r-one's vote: the newest unless it jumped more than 45 degrees from

@@ -202,6 +202,9 @@ struct tp_rone_msp430 *board_msp430(void);
 int board_msp430_read(struct tp_rone_msp430_sensors *s);
 /* The MSP430 power-cycles the robot (reset frames until the power goes). */
 void board_msp430_power_cycle(void);
+/* The bump sensors in the last sensor frame (bit k: sensor k in contact;
+ * 0 before the link is valid or without it). */
+uint8_t board_bumps(void);
 
 #if BOARD_REFLASH
 #include "lm3s_flash.h"

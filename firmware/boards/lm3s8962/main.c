@@ -86,12 +86,6 @@ static int board_beacon_out(void *ctx, const uint8_t *data, uint8_t len)
     return board_ir_transmit(data, len);
 }
 
-void board_motion_done(void)
-{
-    if (patrolling)
-        tp_robot_moved(ROBOT);
-}
-
 static void board_motion_start_port(void *ctx, const tp_move *m)
 {
     (void)ctx;
@@ -345,6 +339,7 @@ int main(void)
 
     board_ir_init(&ir_rx);
     board_motion_init();
+    board_motion_init_nav();
     tp_lm3s_rounds_init(&rounds, ROBOT, BOARD_ROUND_MS);
     rounds.transmit = board_beacon_out;
     rounds.random = port.random;
@@ -359,6 +354,11 @@ int main(void)
 #endif
         tp_lm3s_wdt_feed();
         tp_lm3s_uart_rx_deliver(&uart0, host_bytes, ROBOT);
+        if (patrolling) {
+            board_motion_poll();
+            if (tp_robot_due(ROBOT)) /* the navigation's verdict goes into this round */
+                tp_robot_move_ended(ROBOT, board_motion_round());
+        }
         ran = tp_robot_poll(ROBOT);
         if (ran)
             board_radio_poll(); /* once a round: an edge the IRQ line never gave */

@@ -7,15 +7,25 @@
  *
  * board_motion_start(m) is called from the main loop, in the round that
  * decided a move: cross the side (m->side_a, m->side_b) of triangle
- * m->from into triangle m->to, whose third corner is m->apex (the robots
- * are the corners; a navigation layer will steer by their IR bearings).
- * It must return at once; when the move is over (arrived, or given up)
- * the board is told with board_motion_done(), from any context (an
- * interrupt is fine: it only sets a flag the next round reads).  A new
- * board_motion_start replaces a move still running.  There is no
- * navigation layer yet: board_motion_start starts nothing and never
- * reports the move done, so a patroller built with this board never
- * moves (mapping robots never move anyway).
+ * m->from into triangle m->to, whose third corner is m->apex.  It keeps
+ * the move and returns; the navigation controller (firmware/nav,
+ * tripatrol/nav.h) drives it:
+ *   board_motion_poll()    every pass of the main loop: starts a move
+ *                          handed over, gives the navigation the IR frames
+ *                          the IR tick queued (board_nav_heard: the sender
+ *                          from the beacon, its bearing and range; each
+ *                          stamped with the odometry heading when the
+ *                          main loop takes it, within a millisecond of the
+ *                          frame's end), and once a motor period (16 ms)
+ *                          its command for the pose and the bump bits of
+ *                          the MSP430's last sensor frame
+ *   board_motion_round()   in the main loop just before each round: the
+ *                          navigation's round (its filters' history, its
+ *                          verdict); TP_MOVED_NONE, or how the move ended
+ *                          (THERE, ELSEWHERE, GAVE_UP), which main.c hands
+ *                          to the robot (tp_robot_move_ended) for that round
+ * A new board_motion_start replaces a move still running.  With
+ * BOARD_MOTORS=0 nothing moves and no move ends.
  *
  * The motors, for the board and for a navigation layer:
  *   board_motors_tick()    every millisecond, from SysTick (main.c's
@@ -45,9 +55,12 @@
 #include "tripatrol/events.h"
 
 void board_motion_init(void);
+void board_motion_init_nav(void);
 void board_motion_start(const tp_move *m);
-/* Defined by the board (main.c): the move is over. */
-void board_motion_done(void);
+void board_motion_poll(void);
+uint8_t board_motion_round(void);
+/* From the IR tick (ir.c): a frame heard, for the navigation. */
+void board_nav_heard(tp_robot_id id, tp_bearing bearing, uint8_t flags, uint16_t range_mm);
 
 void board_motors_tick(void);
 void board_motors_stop(void);

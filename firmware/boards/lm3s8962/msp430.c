@@ -46,6 +46,12 @@ void board_msp430_power_cycle(void)
     if (msp_up)
         tp_rone_msp430_power_cycle(&msp);
 }
+
+uint8_t board_bumps(void)
+{
+    tp_rone_msp430_sensors s;
+    return board_msp430_read(&s) ? s.bump : 0u;
+}
 #else
 int board_msp430_init(uint32_t sysclk_hz)
 {
@@ -70,5 +76,10 @@ int board_msp430_read(struct tp_rone_msp430_sensors *s)
 
 void board_msp430_power_cycle(void)
 {
+}
+
+uint8_t board_bumps(void)
+{
+    return 0;
 }
 #endif

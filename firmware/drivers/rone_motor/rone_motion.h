@@ -118,6 +118,8 @@ void tp_rone_odom_init(tp_rone_odom *o);
  * tp_rone_enc_delta gives them). */
 void tp_rone_odom_step(tp_rone_odom *o, int32_t dl, int32_t dr);
 void tp_rone_odom_pose(const tp_rone_odom *o, tp_rone_pose *p);
+/* The heading alone, as tp_rone_odom_pose gives it (mrad). */
+int32_t tp_rone_odom_theta_mrad(const tp_rone_odom *o);
 
 /* Binary angles (65536 a turn): sine and cosine in Q15 (32768 = 1), from
  * a 65-entry quarter-wave table, linearly interpolated (error < 1e-4). */

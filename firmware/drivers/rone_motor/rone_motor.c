@@ -276,6 +276,16 @@ void tp_rone_motor_pose(tp_rone_motor *m, tp_rone_pose *p)
     tp_rone_odom_pose(&o, p);
 }
 
+void tp_rone_motor_heading(tp_rone_motor *m, tp_rone_pose *p)
+{
+    uint32_t s = TP_RONE_MOTOR_LOCK();
+    p->theta_mrad = tp_rone_odom_theta_mrad(&m->motion.odom);
+    p->odometer_mm = m->motion.odom.odo_mm;
+    TP_RONE_MOTOR_UNLOCK(s);
+    p->x_mm = 0;
+    p->y_mm = 0;
+}
+
 void tp_rone_motor_pose_reset(tp_rone_motor *m)
 {
     uint32_t s = TP_RONE_MOTOR_LOCK();

@@ -158,6 +158,10 @@ int tp_rone_motor_duty(tp_rone_motor *m, int32_t left, int32_t right);
 /* Main loop: the pose from odometry (a consistent copy), and a new origin
  * (0, 0, heading 0; the odometer is kept). */
 void tp_rone_motor_pose(tp_rone_motor *m, tp_rone_pose *p);
+/* Main loop: the heading and the odometer as tp_rone_motor_pose gives
+ * them, x_mm and y_mm 0: what a navigation layer steers by (nav.h), without
+ * the position's 64-bit arithmetic. */
+void tp_rone_motor_heading(tp_rone_motor *m, tp_rone_pose *p);
 void tp_rone_motor_pose_reset(tp_rone_motor *m);
 /* Main loop: the wheels' last measured speeds (mm/s). */
 void tp_rone_motor_speeds(tp_rone_motor *m, int32_t *left, int32_t *right);

@@ -90,11 +90,16 @@ static int32_t rod_mm(int64_t v)
     return u >= 0 ? (u + 500) / 1000 : -((-u + 500) / 1000);
 }
 
-void tp_rone_odom_pose(const tp_rone_odom *o, tp_rone_pose *p)
+int32_t tp_rone_odom_theta_mrad(const tp_rone_odom *o)
 {
     int32_t t = o->theta > TP_RONE_PI_URAD - 1 ? o->theta - TP_RONE_2PI_URAD : o->theta;
+    return t >= 0 ? (t + 500) / 1000 : -((-t + 500) / 1000);
+}
+
+void tp_rone_odom_pose(const tp_rone_odom *o, tp_rone_pose *p)
+{
     p->x_mm = rod_mm(o->x);
     p->y_mm = rod_mm(o->y);
-    p->theta_mrad = t >= 0 ? (t + 500) / 1000 : -((-t + 500) / 1000);
+    p->theta_mrad = tp_rone_odom_theta_mrad(o);
     p->odometer_mm = o->odo_mm;
 }

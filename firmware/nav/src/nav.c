@@ -1,6 +1,8 @@
 /* nav.c - the patroller's navigation (see tripatrol/nav.h). */
 #include "tripatrol/nav.h"
 
+#include <string.h>
+
 #define NAV_C_HEARD 0x01u   /* a frame this round */
 #define NAV_C_BEARING 0x02u /* the filters hold a bearing */
 
@@ -19,6 +21,7 @@
 /* bump sensors: 0..3 on the left (22.5..157.5 deg), 2..5 the rear half */
 #define NAV_BUMP_LEFT 0x0Fu
 #define NAV_BUMP_REAR 0x3Cu
+#define NAV_BUMP_AHEAD 0xC3u
 
 /* round(atan(k / 32) * 65536 / (2 pi)), k = 0..32 */
 static const uint16_t nav_atan_tab[33] = {
@@ -66,21 +69,17 @@ uint16_t tp_nav_iir_angle(uint16_t avg, uint16_t now, int32_t alpha)
 
 uint16_t tp_nav_vote(const uint16_t h[3])
 {
-    int32_t d01 = tp_nav_sdiff(h[0], h[1]), d02 = tp_nav_sdiff(h[0], h[2]);
-    if (d01 < 0)
-        d01 = -d01;
-    if (d02 < 0)
-        d02 = -d02;
-    return (d01 < NAV_DEG45 || d02 < 2 * NAV_DEG45) ? h[0] : h[1];
+    /* |h0 - h1| < 45 degrees, |h0 - h2| < 90, as one unsigned compare each */
+    const uint16_t d01 = (uint16_t)(h[0] - h[1] + NAV_DEG45), d02 = (uint16_t)(h[0] - h[2] + 2 * NAV_DEG45);
+    return (d01 < 2 * NAV_DEG45 && d01 != 0) || (d02 < 4 * NAV_DEG45 && d02 != 0) ? h[0] : h[1];
 }
 
 uint16_t tp_nav_heading(int32_t theta_mrad)
 {
-    /* tp_rone_bam takes 0 .. 4 pi urad */
-    if (theta_mrad > 6283)
-        theta_mrad = 6283;
-    if (theta_mrad < -6283)
-        theta_mrad = -6283;
+    /* tp_rone_bam takes 0 .. 4 pi urad; odometry gives -pi .. pi, and
+     * anything beyond two turns either way reads as 0 */
+    if ((uint32_t)(theta_mrad + 6283) > 12566u)
+        theta_mrad = 0;
     return tp_rone_bam((uint32_t)(theta_mrad * 1000 + TP_RONE_2PI_URAD));
 }
 
@@ -102,39 +101,18 @@ void tp_nav_cfg_default(tp_nav_cfg *cfg)
 
 static void nav_corner_reset(tp_nav_corner *c, tp_robot_id id)
 {
-    int k;
+    memset(c, 0, sizeof *c);
     c->id = id;
-    c->signal = 0;
-    c->flags = 0;
-    for (k = 0; k < 3; k++)
-        c->hist[k] = 0;
-    c->bearing = 0;
-    c->range_mm = 0;
 }
 
 void tp_nav_init(tp_nav *n, const tp_nav_cfg *cfg)
 {
     int k;
+    memset(n, 0, sizeof *n); /* idle (TP_NAV_IDLE 0), counters 0 */
     n->cfg = *cfg;
     for (k = 0; k < 3; k++)
-        nav_corner_reset(&n->c[k], TP_ROBOT_NONE);
-    n->state = TP_NAV_IDLE;
-    n->sense = 0;
-    n->crossed = 0;
-    n->rounds = 0;
-    n->bumps = 0;
-    n->astray = 0;
-    n->aim_rounds = 0;
-    n->result = TP_MOVED_NONE;
-    n->bumped = 0;
+        n->c[k].id = TP_ROBOT_NONE;
     n->back_dir = -1;
-    n->inside = 0;
-    n->goal = 0;
-    n->aim = 0;
-    n->tv = 0;
-    n->back_from = 0;
-    n->stats.moves = n->stats.arrived = n->stats.elsewhere = n->stats.gave_up = 0;
-    n->stats.bumps = n->stats.waits = 0;
 }
 
 /* ---- the filters -------------------------------------------------------------- */
@@ -200,9 +178,8 @@ void tp_nav_start(tp_nav *n, const tp_move *m, const tp_rone_pose *pose)
     tp_nav_corner old[3], *c = n->c;
     const tp_robot_id ids[3] = {m->side_a, m->side_b, m->apex};
     int k, j;
-    for (k = 0; k < 3; k++)
-        old[k] = c[k];
-    for (k = 0; k < 3; k++) {
+    memcpy(old, c, sizeof old);
+    for (k = 0; k < 3; k++) { /* a corner of the last move keeps its filters */
         nav_corner_reset(&c[k], ids[k]);
         for (j = 0; j < 3; j++)
             if (old[j].id == ids[k] && ids[k] != TP_ROBOT_NONE)
@@ -244,7 +221,7 @@ static uint16_t nav_centre(const tp_nav *n, uint16_t arc, uint16_t mid)
 {
     const uint16_t A = n->c[0].bearing, C = n->c[2].bearing;
     const int32_t s = n->sense;
-    const uint16_t off = (uint16_t)(s > 0 ? C - A : A - C);
+    const uint16_t off = (uint16_t)(s * (int32_t)(uint16_t)(C - A));
     /* the gaps a -> c, c -> b (in the sense of the arc) and b -> a (the side) */
     const int32_t gap[3] = {off, (int32_t)arc - off, TP_NAV_TURN - (int32_t)arc};
     const uint16_t from[3] = {A, C, (uint16_t)(A + s * (int32_t)arc)};
@@ -291,8 +268,8 @@ static uint8_t nav_decide(tp_nav *n)
         else
             n->sense = d >= 0 ? 1 : -1;
     }
-    arc = (uint16_t)(n->sense > 0 ? b->bearing - a->bearing : a->bearing - b->bearing);
-    mid = (uint16_t)(n->sense > 0 ? a->bearing + arc / 2u : a->bearing - arc / 2u);
+    arc = (uint16_t)(n->sense * (int32_t)(uint16_t)(b->bearing - a->bearing));
+    mid = (uint16_t)(a->bearing + n->sense * (int32_t)(arc / 2u));
     if (!n->crossed && arc > NAV_HALF + NAV_MARGIN)
         n->crossed = 1;
     else if (n->crossed && arc < NAV_HALF - NAV_MARGIN)
@@ -314,7 +291,7 @@ static uint8_t nav_decide(tp_nav *n)
         return TP_MOVED_NONE;
     }
     {
-        const int32_t off = (uint16_t)(n->sense > 0 ? c->bearing - a->bearing : a->bearing - c->bearing);
+        const int32_t off = (uint16_t)(n->sense * (int32_t)(uint16_t)(c->bearing - a->bearing));
         const int32_t g1 = off, g2 = (int32_t)arc - off, gf = TP_NAV_TURN - (int32_t)arc;
         if (off >= (int32_t)arc || g1 > NAV_HALF + NAV_MARGIN || g2 > NAV_HALF + NAV_MARGIN) {
             /* past the side, but the corners do not surround the robot:
@@ -368,19 +345,9 @@ uint8_t tp_nav_round(tp_nav *n)
 
 /* ---- the wheels ------------------------------------------------------------------- */
 
-static unsigned nav_bits(uint8_t v);
-
 static int32_t nav_clamp(int32_t v, int32_t lim)
 {
     return v > lim ? lim : v < -lim ? -lim : v;
-}
-
-static unsigned nav_bits(uint8_t v)
-{
-    unsigned k = 0;
-    for (; v; v &= (uint8_t)(v - 1u))
-        k++;
-    return k;
 }
 
 void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t *tv, int32_t *rv)
@@ -400,12 +367,13 @@ void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t 
             n->state = TP_NAV_BACK;
             n->back_from = pose->odometer_mm;
             n->bumped = bumps;
-            /* away from what was hit: back if more of it is ahead */
-            n->back_dir = nav_bits(bumps & NAV_BUMP_REAR) > nav_bits(bumps & (uint8_t)~NAV_BUMP_REAR) ? 1 : -1;
+            /* away from what was hit: backwards unless it is behind only */
+            n->back_dir = (bumps & NAV_BUMP_AHEAD) ? -1 : 1;
             return;
         }
         e = tp_nav_sdiff(n->goal, tp_nav_heading(pose->theta_mrad));
-        *rv = nav_clamp(e * 6283 / TP_NAV_TURN * (int32_t)n->cfg.turn_gain / 100, n->cfg.rv_max);
+        /* e binary units are e 6283 / 65536 mrad: gain / 100 of that */
+        *rv = nav_clamp(e * (int32_t)n->cfg.turn_gain / 1043, n->cfg.rv_max);
         ae = e < 0 ? -e : e;
         if (ae < NAV_DEG60)
             *tv = (int32_t)n->tv * (NAV_DEG60 - ae) / NAV_DEG60;
@@ -416,10 +384,11 @@ void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t 
         const uint8_t towards = n->back_dir < 0 ? NAV_BUMP_REAR : (uint8_t)~NAV_BUMP_REAR;
         const int hit = (bumps & towards) && !(n->bumped & towards);
         if (pose->odometer_mm - n->back_from >= n->cfg.back_mm || hit) {
-            /* re-aim away from the side that was hit */
-            const unsigned left = nav_bits(n->bumped & NAV_BUMP_LEFT), right = nav_bits(n->bumped) - left;
+            /* re-aim away from the side that was hit: to the right when the
+             * left half was (also when both were: two robots that meet
+             * head on both keep right) */
             const int32_t off = TP_NAV_DEG(n->cfg.reaim_deg);
-            n->aim = (int16_t)(left >= right ? -off : off);
+            n->aim = (int16_t)((n->bumped & NAV_BUMP_LEFT) ? -off : off);
             n->aim_rounds = NAV_AIM_ROUNDS;
             n->goal = (uint16_t)(n->goal + n->aim);
             n->state = TP_NAV_DRIVE;

@@ -72,6 +72,9 @@
  *   - Too long: cfg.max_rounds rounds without arriving: TP_MOVED_GAVE_UP.
  * The result goes to the core as tp_inbox.moved (TP_MOVED_*, io.h).
  *
+ * The pose: tp_nav_control and tp_nav_start read its heading and odometer
+ * only (tp_rone_motor_heading gives just those on a robot).
+ *
  * Use (a robot or the emulator's physics):
  *   tp_nav_init(&nav, &cfg);
  *   the core's move:            tp_nav_start(&nav, &move, &pose);
