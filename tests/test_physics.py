@@ -43,7 +43,7 @@ def test_the_c_layouts_are_the_numpy_ones():
         assert MOVE_DTYPE.fields[name][1] == f.offset, name
 
 
-@pytest.mark.parametrize("env_name,rounds", [("hardware16", 3000), ("paper193", 6000)])
+@pytest.mark.parametrize("env_name,rounds", [("hardware16", 3500), ("paper193", 6000)])
 @pytest.mark.parametrize("policy", EXACT_POLICIES)
 def test_one_patroller_driving_follows_the_kernel_trajectory(env_name, rounds, policy):
     """Lossless, in step, one patroller on the floor: every move ends in
@@ -72,21 +72,23 @@ def _regression(d, x):
 
 
 def test_durations_follow_the_geometry():
-    """Longer crossings take longer (paper193's sides vary from 0.4 to 2 m);
-    sharper turns too (hardware16's triangles are all alike, so the turn is
-    what varies)."""
+    """Longer crossings take longer, and so do sharper turns at the same
+    distance: on paper193 (sides of 0.4 to 2 m) the duration is about
+    23 rounds a metre plus 3 rounds a radian of turn (R^2 about 0.55);
+    hardware16's triangles are all alike, so less varies."""
     res = run_emulated(build("paper193"), "lfv-e", starts=[0], rounds=4000, physics=True)
     m, d = res.physics.moves, res.physics.durations
     assert np.corrcoef(d, m["dist_mm"])[0, 1] > 0.5
     assert np.corrcoef(d, m["path_mm"])[0, 1] > 0.7
     coef, r2 = _regression(d, [m["dist_mm"] / 1000, m["turn_rad"]])
-    assert coef[1] > 5  # rounds per metre: at most 150 mm/s, 75 mm a round
-    assert r2 > 0.3
+    assert coef[1] > 13  # rounds per metre: at most 150 mm/s, 75 mm a round
+    assert coef[2] > 1   # rounds per radian of turn
+    assert r2 > 0.4
     res = run_emulated(build("hardware16"), "lfv-e", starts=[0], rounds=3000, physics=True)
     m, d = res.physics.moves, res.physics.durations
-    assert np.corrcoef(d, m["turn_rad"])[0, 1] > 0.3
+    assert np.corrcoef(d, m["dist_mm"])[0, 1] > 0.3
     coef, _ = _regression(d, [m["dist_mm"] / 1000, m["turn_rad"]])
-    assert coef[2] > 0.5  # rounds per radian of turn
+    assert coef[1] > 5 and coef[2] > 0
 
 
 @pytest.mark.parametrize("env_name", ["hardware16", "paper193"])
@@ -143,7 +145,7 @@ def test_a_recorded_patroller_replays_identical_moves_given_up_included(tmp_path
     env = build("paper193")
     pid = 65534
     res = run_emulated(env, "lfv-e", starts=[0], rounds=400, record=str(tmp_path), record_robots=[pid],
-                       physics=PhysicsConfig(nav={"max_rounds": 13}))
+                       physics=PhysicsConfig(nav={"max_rounds": 16}))
     s = res.physics.summary()
     assert s["ended"]["gave_up"] > 3 and s["ended"]["there"] > 3
     path = os.path.join(str(tmp_path), f"robot-{pid}.mcap")

@@ -557,6 +557,33 @@ static void test_bump_backs_off_and_reaims(void)
     CHECK_EQ(n.state, TP_NAV_DRIVE);
 }
 
+/* Past the side (not yet inside with a margin), a bump backs off but does
+ * not re-aim: the aim for the middle keeps clear already. */
+static void test_bump_past_the_side_no_reaim(void)
+{
+    tp_nav n;
+    tp_move m = move_abc();
+    tp_rone_pose p = pose_at(0, 100);
+    int32_t tv, rv;
+    fresh(&n);
+    tp_nav_start(&n, &m, &p);
+    (void)round3(&n, 67.5, -67.5, NAN, 553, 553, 0);
+    forget(&n);
+    (void)round3(&n, 101.25, -101.25, -90, 553, 553, 823); /* a -> c 191.25 wide: not inside */
+    CHECK_EQ(n.crossed, 1);
+    CHECK_EQ(n.inside, 0);
+    {
+        const uint16_t goal = n.goal;
+        tp_nav_control(&n, &p, 0x01, &tv, &rv);
+        CHECK_EQ(n.state, TP_NAV_BACK);
+        p.odometer_mm = 200;
+        tp_nav_control(&n, &p, 0, &tv, &rv);
+        CHECK_EQ(n.state, TP_NAV_DRIVE);
+        CHECK_EQ(n.goal, goal);
+        CHECK_EQ(n.aim_rounds, 0);
+    }
+}
+
 /* Bumped while inside `to` past its side: stopped there, reported at the
  * next round.  Too many bumps: given up. */
 static void test_bump_inside_arrives_and_too_many(void)
@@ -641,6 +668,7 @@ int main(void)
     RUN(test_past_the_side_the_apex_leads);
     RUN(test_time_out);
     RUN(test_bump_backs_off_and_reaims);
+    RUN(test_bump_past_the_side_no_reaim);
     RUN(test_bump_inside_arrives_and_too_many);
     RUN(test_idle);
     RUN(test_sense_from_the_apex);

@@ -282,7 +282,9 @@ static uint8_t nav_decide(tp_nav *n)
             (int32_t)a->range_mm * tp_rone_cos_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_cos_q15(b->bearing));
     else if (n->crossed && uc)
         goal = nav_centre(n, arc, mid);
-    n->tv = n->cfg.cruise_mms;
+    /* half speed through the side itself (the verdict on having crossed
+     * comes a round late, and a corner may be near) */
+    n->tv = (int16_t)(arc > NAV_WIDE ? n->cfg.cruise_mms / 2 : n->cfg.cruise_mms);
     n->goal = (uint16_t)(goal + (n->aim_rounds ? n->aim : 0));
 
     n->inside = 0;
@@ -386,12 +388,17 @@ void tp_nav_control(tp_nav *n, const tp_rone_pose *pose, uint8_t bumps, int32_t 
         if (pose->odometer_mm - n->back_from >= n->cfg.back_mm || hit) {
             /* re-aim away from the side that was hit: to the right when the
              * left half was (also when both were: two robots that meet
-             * head on both keep right) */
+             * head on both keep right).  Only on the way to the side (a
+             * corner or a robot in the gap); past it the aim for the middle
+             * already keeps clear of everything, and an offset could take
+             * the robot over a side of the region */
             const int32_t off = TP_NAV_DEG(n->cfg.reaim_deg);
+            n->state = TP_NAV_DRIVE;
+            if (n->crossed)
+                return;
             n->aim = (int16_t)((n->bumped & NAV_BUMP_LEFT) ? -off : off);
             n->aim_rounds = NAV_AIM_ROUNDS;
             n->goal = (uint16_t)(n->goal + n->aim);
-            n->state = TP_NAV_DRIVE;
             return;
         }
         *tv = n->back_dir * n->cfg.back_mms;

@@ -40,8 +40,10 @@
  *     between consecutive corners is wide: aim away from each gap wider
  *     than 90 degrees, weighted by how much wider (the widest gap is the
  *     side the robot is nearest); along the arc's bisector, away from the
- *     side, while the apex is unheard.  Half the cruise speed once every
- *     gap is under 165 degrees (the round's decision comes late);
+ *     side, while the apex is unheard.  Half the cruise speed through the
+ *     side itself (the arc wider than 150 degrees) and once every gap is
+ *     under 165 degrees, a quarter near another side (a gap to the apex
+ *     over 160 degrees): the round's verdict comes late;
  *   - ARRIVED: the apex lies inside the arc, on the side expected (the
  *     three corners surround the robot), and each of the three gaps is at
  *     most cfg.arrive_gap: the robot is clear of every side, and side_a
@@ -58,8 +60,10 @@
  * Recovery.
  *   - A bump: stop, back off cfg.back_mm at cfg.back_mms (backwards from
  *     a contact ahead, forwards from one behind; a new contact on the side
- *     it backs towards ends it early), then aim cfg.reaim_deg away from
- *     the bumped side for the next rounds.  More than cfg.max_bumps bumps
+ *     it backs towards ends it early); on the way to the side, then aim
+ *     cfg.reaim_deg away from the bumped side for the next rounds (past
+ *     it, the aim for the middle already keeps clear, and an offset could
+ *     take it over a side of the region).  More than cfg.max_bumps bumps
  *     in a move: give up.
  *   - A corner unheard for cfg.lost_rounds rounds (side_a or side_b, or
  *     all three past the side): stop and wait; the filters keep its last
