@@ -27,10 +27,13 @@ QEMU_CAPS      := -DTP_ROBOT_INBOX_MAX=160
 QEMU_LM3S      := firmware/boards/lm3s
 # The hand-over to the r-one's own loader: its state page in RAM, the
 # jump, the image's CRC for HELLO.
+# The navigation (motion in the world), with the odometry's arithmetic it
+# uses (sine, cosine, binary angles).
 QEMU_SRC       := $(FW_SOURCES) $(wildcard $(QEMU_BOARD_DIR)/*.c) \
                   $(addprefix $(QEMU_LM3S)/,startup.c clock.c fault.c uart.c imageid.c \
                                               jump.c ramflash.c ronebl.c) \
-                  firmware/boot/src/crc32.c
+                  firmware/boot/src/crc32.c $(wildcard firmware/nav/src/*.c) \
+                  firmware/drivers/rone_motor/rone_odom.c
 QEMU_ID        := -DBOARD_NAME=\"qemu-lm3s6965\"
 QEMU_OBJS      := $(patsubst %.c,$(QEMU_BUILD)/tether/%.o,$(QEMU_SRC))
 QEMU_STACK     := 4096
@@ -40,7 +43,7 @@ QEMU_LINK      := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,-
 
 $(QEMU_BUILD)/tether/%.o: %.c $(C_HEADERS) $(wildcard $(QEMU_BOARD_DIR)/*.h $(QEMU_LM3S)/*.h) mk/qemu.mk
 	@mkdir -p $(@D)
-	@$(ARM_CC) $(ARM_FLAGS) $(QEMU_CAPS) $(QEMU_ID) -I$(QEMU_BOARD_DIR) -I$(QEMU_LM3S) -fstack-usage -c -o $@ $<
+	@$(ARM_CC) $(ARM_FLAGS) $(QEMU_CAPS) $(QEMU_ID) $(NAV_INCS) -I$(QEMU_BOARD_DIR) -I$(QEMU_LM3S) -fstack-usage -c -o $@ $<
 
 $(QEMU_IMAGE): $(QEMU_OBJS) $(wildcard $(QEMU_LM3S)/*.ld)
 	@$(ARM_CC) $(QEMU_LINK) -Wl,-Map=$(QEMU_BUILD)/tripatrol.map -o $@ $(QEMU_OBJS)

@@ -73,7 +73,6 @@ def test_idleness_counts_from_the_last_visit():
     (["--physics", "--faults", "0.1:2"], "probability"),
     (["--physics", "--faults", "0.1:0.1:0"], "1..255"),
     (["--physics", "--cruise", "0"], "--cruise"),
-    (["--physics", "--qemu", "p0"], "do not drive"),
 ])
 def test_bad_physics_arguments(tmp_path, capsys, monkeypatch, extra, message):
     monkeypatch.chdir(tmp_path)

@@ -88,6 +88,12 @@ def test_setup_carries_every_node_cfg_field():
     assert c_setup == cfg | {"seed", "round_ms"}
 
 
+def test_nav_carries_every_navigation_setting():
+    nav = {name for name, _ in ffi.typeof("tp_nav_cfg").fields}
+    assert nav == {f.name for f in P.message("nav").fields}
+    assert nav == {name for name, _ in ffi.typeof("tp_tether_nav").fields}
+
+
 def test_examples_decode_and_encode_the_same_in_c_and_python():
     n = 0
     for m in P.messages:
@@ -107,9 +113,9 @@ def _random_values(msg, rs):
     """Random values within the description's rules."""
     v = {}
     for f in msg.fields:
-        if f.type in ("u8", "u16", "u32", "i8"):
+        if f.type in ("u8", "u16", "u32", "i8", "i16"):
             lo, hi = f.range or {"u8": (0, 255), "u16": (0, 65535), "u32": (0, 2**32 - 1),
-                                 "i8": (-128, 127)}[f.type]
+                                 "i8": (-128, 127), "i16": (-32768, 32767)}[f.type]
             if f.name in ("id", "nbr"):
                 hi = min(hi, 65534)
             v[f.name] = rs.randint(lo, hi)

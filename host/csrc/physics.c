@@ -209,8 +209,16 @@ void tp_phys_place(tp_world *w, int32_t p)
     const double th = phy_rand32(ph) * (2 * PHY_PI / 4294967296.0) - PHY_PI;
     memset(pp, 0, sizeof *pp);
     tp_pbody_init(&pp->body, b->x * 1000.0, b->y * 1000.0, th);
+    tp_pbody_pose(&pp->body, &pp->pose);
     tp_nav_init(&pp->nav, &ph->nav);
     b->heading = th;
+}
+
+/* Patroller p runs outside the world (a QEMU image) with a navigation of
+ * its own to feed. */
+static int phy_ext(const tp_world *w, int32_t p)
+{
+    return w->phys->ext_ctx != NULL && w->external != NULL && w->external[w->pats[p].robot];
 }
 
 void tp_phys_slot(tp_world *w)
@@ -255,6 +263,9 @@ void tp_phys_slot(tp_world *w)
                 int32_t tv, rv;
                 tp_pbody_pose(&pp->body, &pose);
                 tp_nav_control(&pp->nav, &pose, pp->body.bumps, &tv, &rv);
+                if (phy_ext(w, p) && ph->ext_drive != NULL)
+                    ph->ext_drive(ph->ext_ctx, p, pose.theta_mrad, pose.odometer_mm, pp->body.bumps, tv, rv);
+                pp->pose = pose;
                 tp_pbody_command(&pp->body, tv, rv);
                 tp_pbody_period(&pp->body, ox, oy, n, TP_PHYS_BODY_R_MM);
                 pp->us -= TP_PHYS_PERIOD_US;
@@ -286,12 +297,10 @@ void tp_phys_start(tp_world *w, int32_t p, const tp_move *m)
 {
     tp_phys *ph = w->phys;
     tp_phys_pat *pp = &ph->pats[p];
-    tp_rone_pose pose;
     if (m->to >= (tp_tri_id)w->n_tri)
         return; /* the core never names a triangle the deployment lacks */
-    tp_pbody_pose(&pp->body, &pose);
     pp->move = *m;
-    tp_nav_start(&pp->nav, m, &pose);
+    tp_nav_start(&pp->nav, m, &pp->pose);
     pp->moving = 1;
     pp->start_slot = w->slot;
     pp->start_path_mm = pp->body.path_mm;
@@ -394,6 +403,9 @@ uint16_t tp_phys_hear(tp_world *w, int32_t p, tp_rx *rx, uint16_t n)
         rx[keep].bearing = h.bearing;
         keep++;
         tp_nav_hear(&pp->nav, bc.id, h.bearing, h.flags, h.range_mm, pose.theta_mrad);
+        if (phy_ext(w, p) && ph->ext_heard != NULL)
+            ph->ext_heard(ph->ext_ctx, p, bc.id, h.bearing, (uint8_t)(h.flags & TP_NAV_F_NO_BEARING), h.range_mm,
+                          pose.theta_mrad);
     }
     if (pp->lost_left > 0)
         pp->lost_left--;

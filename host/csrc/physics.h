@@ -112,6 +112,8 @@ typedef struct tp_phys_pat {
     uint8_t moving;
     uint8_t lost_left;    /* rounds the lost corner stays silent */
     tp_robot_id lost_id;
+    tp_rone_pose pose;    /* what the last motor period's command was for
+                             (a move starts from it: as on a robot) */
 } tp_phys_pat;
 
 /* One move, from the core's order to the navigation's verdict. */
@@ -164,6 +166,16 @@ typedef struct tp_phys {
     int64_t path_cap, path_len;
     int32_t path_every;
     tp_phys_counters c;
+    /* External patrollers (QEMU images, sim/qemu.py): their own
+     * navigation is given what the world's copy of it is given, every
+     * frame heard (ext_heard) and every motor period (ext_drive, with the
+     * world's command to compare), while the world drives the body with
+     * its copy.  NULL: none. */
+    void (*ext_heard)(void *ctx, int32_t p, uint16_t id, uint8_t bearing, uint8_t flags, uint16_t range_mm,
+                      int32_t heading_mrad);
+    void (*ext_drive)(void *ctx, int32_t p, int32_t theta_mrad, uint32_t odometer_mm, uint8_t bumps,
+                      int32_t tv, int32_t rv);
+    void *ext_ctx;
 } tp_phys;
 
 struct tp_world;

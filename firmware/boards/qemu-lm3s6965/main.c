@@ -9,6 +9,15 @@
  * robot over the tether, then per round sends what the world delivers to
  * it and the round tick; the board runs tp_robot_round, sends its log
  * records on UART0 and answers with what the round put out.
+ *
+ * Motion in the world (the emulator's physics): the robot's navigation
+ * (firmware/nav) runs here, on what the tether brings: each IR frame its
+ * navigation hears (heard), each motor period of its body in the world
+ * (drive: the heading, the odometer, the bump bits; answered by the
+ * navigation's command, wheels).  Once driven, a move the core decides
+ * starts the navigation, and the navigation's verdict is how the move
+ * ended at each round; undriven (no physics), the round's moved says so,
+ * as before.
  */
 #include <string.h>
 
@@ -19,6 +28,7 @@
 #include "tripatrol/protohash.h"
 #include "tripatrol/robot.h"
 #include "tripatrol/ronebl.h"
+#include "tripatrol/nav.h"
 #include "tripatrol/tether.h"
 
 static tp_robot qb_robot;
@@ -36,6 +46,9 @@ static tp_tether_stats qb_stats;
 static uint32_t qb_dropped_round; /* rx refused since the last round */
 static uint32_t qb_rng = 0x9E3779B9u;
 static tp_frame_decoder qb_tether; /* frames arriving on UART1 */
+static tp_nav qb_nav;
+static tp_rone_pose qb_pose;  /* the body's, at the last drive */
+static uint8_t qb_driven;     /* the world drives the navigation (physics) */
 
 /* ---- the port ---------------------------------------------------------------- */
 static int qb_ir_send(void *ctx, const uint8_t *data, uint8_t len)
@@ -65,6 +78,8 @@ static void qb_motion_start(void *ctx, const tp_move *m)
     (void)ctx;
     qb_sent.out.has_move = 1;
     qb_sent.out.move = *m;
+    if (qb_driven)
+        tp_nav_start(&qb_nav, m, &qb_pose);
 }
 
 static size_t qb_log_room(void *ctx)
@@ -208,6 +223,8 @@ static void qb_round(uint8_t moved)
     qb_sent.out.ir_len = 0;
     qb_sent.out.n_radio = 0;
     qb_sent.out.has_move = 0;
+    if (qb_driven) /* the navigation's verdict, of this round's frames */
+        moved = tp_nav_round(&qb_nav);
     tp_robot_move_ended(&qb_robot, moved);
     t0 = qb_ticks();
     tp_robot_round(&qb_robot);
@@ -282,6 +299,40 @@ static void qb_handle(const uint8_t *rec, size_t len)
     case TP_TETHER_ROUND:
         qb_round(m.u.round.moved);
         break;
+    case TP_TETHER_NAV: {
+        tp_nav_cfg cfg; /* the world's copy's configuration */
+        cfg.cruise_mms = m.u.nav.cruise_mms;
+        cfg.back_mms = m.u.nav.back_mms;
+        cfg.back_mm = m.u.nav.back_mm;
+        cfg.turn_gain = m.u.nav.turn_gain;
+        cfg.rv_max = m.u.nav.rv_max;
+        cfg.arrive_gap = m.u.nav.arrive_gap;
+        cfg.max_rounds = m.u.nav.max_rounds;
+        cfg.lost_rounds = m.u.nav.lost_rounds;
+        cfg.max_bumps = m.u.nav.max_bumps;
+        cfg.reaim_deg = m.u.nav.reaim_deg;
+        tp_nav_init(&qb_nav, &cfg);
+        qb_ack(TP_TETHER_NAV, 0);
+        break;
+    }
+    case TP_TETHER_HEARD:
+        qb_driven = 1;
+        tp_nav_hear(&qb_nav, m.u.heard.id, m.u.heard.bearing, m.u.heard.flags, m.u.heard.range_mm,
+                    m.u.heard.heading_mrad);
+        break;
+    case TP_TETHER_DRIVE: {
+        int32_t tv, rv;
+        qb_driven = 1;
+        qb_pose.theta_mrad = m.u.drive.theta_mrad;
+        qb_pose.odometer_mm = m.u.drive.odometer_mm;
+        tp_nav_control(&qb_nav, &qb_pose, m.u.drive.bumps, &tv, &rv);
+        m.type = TP_TETHER_WHEELS;
+        m.u.wheels.tv = (int16_t)tv;
+        m.u.wheels.rv = (int16_t)rv;
+        m.u.wheels.state = qb_nav.state;
+        qb_send(&m);
+        break;
+    }
     case TP_TETHER_QUERY:
         qb_query();
         break;
@@ -314,6 +365,11 @@ int main(void)
     (void)tp_rxq_init(&qb_ir_q, qb_ir_buf, QB_RXQ_SLOTS, TP_RXQ_DATA_MAX);
     (void)tp_rxq_init(&qb_radio_q, qb_radio_buf, QB_RXQ_SLOTS, TP_RXQ_DATA_MAX);
     tp_frame_decoder_init(&qb_tether);
+    {
+        tp_nav_cfg cfg;
+        tp_nav_cfg_default(&cfg);
+        tp_nav_init(&qb_nav, &cfg);
+    }
     qb_boot();
     for (;;) {
         int c, busy = 0;

@@ -140,6 +140,39 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
     case TP_TETHER_PACKET:
         tt_bytes(&w, m->u.packet.data, TP_TETHER_PACKET_LEN);
         break;
+    case TP_TETHER_HEARD:
+        tt_put(&w, m->u.heard.id, 2);
+        tt_put(&w, m->u.heard.bearing, 1);
+        tt_put(&w, m->u.heard.flags, 1);
+        tt_put(&w, m->u.heard.range_mm, 2);
+        tt_put(&w, (uint16_t)m->u.heard.heading_mrad, 2);
+        break;
+    case TP_TETHER_DRIVE:
+        tt_put(&w, (uint16_t)m->u.drive.theta_mrad, 2);
+        tt_put(&w, m->u.drive.odometer_mm, 4);
+        tt_put(&w, m->u.drive.bumps, 1);
+        break;
+    case TP_TETHER_NAV: {
+        const tp_tether_nav *c = &m->u.nav;
+        if (c->cruise_mms < 1)
+            return 0;
+        tt_put(&w, (uint16_t)c->cruise_mms, 2);
+        tt_put(&w, (uint16_t)c->back_mms, 2);
+        tt_put(&w, c->back_mm, 2);
+        tt_put(&w, c->turn_gain, 2);
+        tt_put(&w, c->rv_max, 2);
+        tt_put(&w, c->arrive_gap, 2);
+        tt_put(&w, c->max_rounds, 1);
+        tt_put(&w, c->lost_rounds, 1);
+        tt_put(&w, c->max_bumps, 1);
+        tt_put(&w, c->reaim_deg, 1);
+        break;
+    }
+    case TP_TETHER_WHEELS:
+        tt_put(&w, (uint16_t)m->u.wheels.tv, 2);
+        tt_put(&w, (uint16_t)m->u.wheels.rv, 2);
+        tt_put(&w, m->u.wheels.state, 1);
+        break;
     case TP_TETHER_BOOT: {
         const tp_tether_boot *b = &m->u.boot;
         tt_put(&w, b->version, 1);
@@ -205,6 +238,12 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         return 0;
     }
     return w.bad || w.n > TP_FRAME_MAX_RECORD ? 0 : w.n;
+}
+
+/* a 16-bit field as the signed value it carries (two's complement) */
+static int16_t tt_i16(uint32_t v)
+{
+    return (int16_t)(v < 0x8000u ? (int32_t)v : (int32_t)v - 0x10000);
 }
 
 int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
@@ -276,6 +315,39 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         break;
     case TP_TETHER_PACKET:
         tt_take(&r, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        break;
+    case TP_TETHER_HEARD:
+        m->u.heard.id = (uint16_t)tt_get(&r, 2);
+        m->u.heard.bearing = (uint8_t)tt_get(&r, 1);
+        m->u.heard.flags = (uint8_t)tt_get(&r, 1);
+        m->u.heard.range_mm = (uint16_t)tt_get(&r, 2);
+        m->u.heard.heading_mrad = tt_i16(tt_get(&r, 2));
+        break;
+    case TP_TETHER_DRIVE:
+        m->u.drive.theta_mrad = tt_i16(tt_get(&r, 2));
+        m->u.drive.odometer_mm = tt_get(&r, 4);
+        m->u.drive.bumps = (uint8_t)tt_get(&r, 1);
+        break;
+    case TP_TETHER_NAV: {
+        tp_tether_nav *c = &m->u.nav;
+        c->cruise_mms = tt_i16(tt_get(&r, 2));
+        if (c->cruise_mms < 1)
+            r.bad = 1;
+        c->back_mms = tt_i16(tt_get(&r, 2));
+        c->back_mm = (uint16_t)tt_get(&r, 2);
+        c->turn_gain = (uint16_t)tt_get(&r, 2);
+        c->rv_max = (uint16_t)tt_get(&r, 2);
+        c->arrive_gap = (uint16_t)tt_get(&r, 2);
+        c->max_rounds = (uint8_t)tt_get(&r, 1);
+        c->lost_rounds = (uint8_t)tt_get(&r, 1);
+        c->max_bumps = (uint8_t)tt_get(&r, 1);
+        c->reaim_deg = (uint8_t)tt_get(&r, 1);
+        break;
+    }
+    case TP_TETHER_WHEELS:
+        m->u.wheels.tv = tt_i16(tt_get(&r, 2));
+        m->u.wheels.rv = tt_i16(tt_get(&r, 2));
+        m->u.wheels.state = (uint8_t)tt_get(&r, 1);
         break;
     case TP_TETHER_BOOT: {
         tp_tether_boot *b = &m->u.boot;

@@ -293,8 +293,6 @@ def _physics(args):
         return None
     if args.move_rounds is not None:
         raise TripatrolError("--physics: a move lasts as long as driving takes; drop --move-rounds")
-    if args.qemu:
-        raise TripatrolError("--physics with --qemu: the QEMU robots do not drive in the emulator yet")
     from ..sim.physics import PhysicsConfig
     from ..sim.pictures import check_outputs
     check_outputs(args.output, args.animate)

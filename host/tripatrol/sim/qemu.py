@@ -16,6 +16,13 @@ answer replaces the outbox the world reads, and the twin's outbox must be
 the same bytes, or the run stops at the first divergence.  Rounds are in
 lockstep: the world waits for each QEMU robot's answer.
 
+On the floor (run_emulated(physics=...)) a QEMU patroller's navigation
+runs in its image: every IR frame the world's copy of it hears goes to it
+too (heard), and every motor period of its body (drive), answered by the
+command its navigation gives (wheels), which must be the world's: the
+world drives the body with its copy, and the first command that differs
+stops the run, as a divergent round does.
+
 Every failure (QEMU missing, the image missing or built for another
 protocol, a process that dies, hangs or answers nonsense) is a
 TripatrolError naming the robot and the round.  No process outlives its
@@ -138,6 +145,7 @@ class QemuRobot:
         self.boot: dict = {}
         self.ticks: list[int] = []  # per round stepped
         self.rounds = 0
+        self.drives = 0  # motor periods its navigation was driven (physics)
 
     # ---- life ---------------------------------------------------------------------
     def spawn(self) -> None:
@@ -395,12 +403,18 @@ class QemuSwarm:
             self._check_boot(bot)
         for i, bot in self.bots.items():
             self._deploy(i, bot)
+            self._deploy_nav(i, bot)
         w = self.world.w
         w.ext_ctx = self._handle
         w.ext_step = lib.tp_world_ext_cb
         w.ext_shadow = 1 if self.shadow else 0
         w.ext_stop = 0
         self.world.set_external(list(self.bots), self)
+        if self.world.physics is not None:
+            ph = self.world.physics.ph
+            ph.ext_heard = lib.tp_phys_ext_heard_cb
+            ph.ext_drive = lib.tp_phys_ext_drive_cb
+            ph.ext_ctx = self._handle
 
     def _check_boot(self, bot: QemuRobot) -> None:
         b = bot.boot
@@ -448,6 +462,15 @@ class QemuSwarm:
                 bot.deploy_call("side", {"nbr": vals[0]}, when)
             else:
                 bot.deploy_call("owned", dict(zip(("tri", "a", "b", "c"), vals)), when)
+
+    def _deploy_nav(self, i: int, bot: QemuRobot) -> None:
+        """The world's navigation settings, for a patroller on the floor."""
+        ph = self.world.physics
+        if ph is None or i < self.world.n_map:
+            return
+        nav = ph.ph.nav
+        bot.deploy_call("nav", {name: int(getattr(nav, name)) for name, _ in ffi.typeof("tp_nav_cfg").fields},
+                        "when given the navigation's settings")
 
     def placed(self, i: int, tri: int, owner: int, a: int, b: int, c: int) -> None:
         """The world placed patroller robot i in tri (tp_world_place_patroller)."""
@@ -500,6 +523,51 @@ class QemuSwarm:
         bot.rounds += 1
         bot.pump_log()
 
+    # ---- motion in the world (physics) -------------------------------------------------------
+    def _patroller_bot(self, p: int) -> QemuRobot:
+        return self.bots[self.world.n_map + int(p)]
+
+    def _frame(self) -> bytes:
+        n = lib.tp_tether_frame(self._msg, self._wire, len(self._wire))
+        return bytes(ffi.buffer(self._wire, n))
+
+    def heard(self, p: int, rid: int, bearing: int, flags: int, range_mm: int, heading: int) -> None:
+        if self.error is not None:
+            return
+        try:
+            m = self._msg
+            m.type = lib.TP_TETHER_HEARD
+            h = m.u.heard
+            h.id, h.bearing, h.flags, h.range_mm, h.heading_mrad = rid, bearing, flags, range_mm, heading
+            self._patroller_bot(p).send(self._frame(), f"in round {self.world.round}")
+        except BaseException as e:  # noqa: BLE001 - re-raised by the world after the C call
+            self.error = e
+            self.world.w.ext_stop = 1
+
+    def drive(self, p: int, theta: int, odometer: int, bumps: int, tv: int, rv: int) -> None:
+        if self.error is not None:
+            return
+        try:
+            bot = self._patroller_bot(p)
+            when = f"in round {self.world.round} (a motor period)"
+            m = self._msg
+            m.type = lib.TP_TETHER_DRIVE
+            m.u.drive.theta_mrad, m.u.drive.odometer_mm, m.u.drive.bumps = theta, odometer, bumps
+            bot.send(self._frame(), when)
+            rec = bot.record(when)
+            if lib.tp_tether_decode(rec, len(rec), m) != 0 or m.type != lib.TP_TETHER_WHEELS:
+                d = tether_protocol().decode(rec, "to_host")
+                raise TripatrolError(f"{bot.label}: answered {d.name or d.code} ({d.error or 'not wheels'}) "
+                                     f"to a motor period {when}")
+            got = (int(m.u.wheels.tv), int(m.u.wheels.rv))
+            if got != (int(tv), int(rv)):
+                raise TripatrolError(f"{bot.label}'s navigation diverged from the world's {when}: it commands "
+                                     f"tv {got[0]} mm/s, rv {got[1]} mrad/s; the world's, tv {tv}, rv {rv}")
+            bot.drives += 1
+        except BaseException as e:  # noqa: BLE001 - re-raised by the world after the C call
+            self.error = e
+            self.world.w.ext_stop = 1
+
     def raise_error(self) -> None:
         e, self.error = self.error, None
         if e is None:
@@ -518,6 +586,7 @@ class QemuSwarm:
             out[bot.rid] = {
                 "index": bot.index, "label": bot.label, "boot": dict(bot.boot), "stats": stats,
                 "rounds": bot.rounds, "ticks": ticks, "tick_hz": hz, "icount_shift": bot.icount,
+                "drives": bot.drives,  # motor periods its navigation was driven (physics)
                 # with -icount shift=0 one instruction is one ns of virtual time
                 "instructions": (ticks * (10**9 // hz)) if bot.icount == 0 else None,
                 "records": list(bot.records),
@@ -531,6 +600,9 @@ class QemuSwarm:
         w = self.world.w
         w.ext_step = ffi.NULL
         w.ext_ctx = ffi.NULL
+        if self.world.physics is not None:
+            ph = self.world.physics.ph
+            ph.ext_heard = ph.ext_drive = ph.ext_ctx = ffi.NULL
         self.world.set_external([], None)
         for bot in self.bots.values():
             bot.close()
@@ -549,6 +621,16 @@ def describe_outbox(ob) -> str:
 @ffi.def_extern()
 def tp_world_ext_cb(ctx, i, inbox, outbox):  # pragma: no cover - called from C
     ffi.from_handle(ctx).step(int(i), inbox, outbox)
+
+
+@ffi.def_extern()
+def tp_phys_ext_heard_cb(ctx, p, rid, bearing, flags, range_mm, heading):  # pragma: no cover - from C
+    ffi.from_handle(ctx).heard(int(p), int(rid), int(bearing), int(flags), int(range_mm), int(heading))
+
+
+@ffi.def_extern()
+def tp_phys_ext_drive_cb(ctx, p, theta, odometer, bumps, tv, rv):  # pragma: no cover - from C
+    ffi.from_handle(ctx).drive(int(p), int(theta), int(odometer), int(bumps), int(tv), int(rv))
 
 
 def parse_qemu_robots(text_or_list, world) -> tuple[list[int], list[str]]:

@@ -36,11 +36,15 @@ enum tp_tether_type {
     TP_TETHER_ROUND = 6,
     TP_TETHER_QUERY = 7,
     TP_TETHER_PACKET = 8,
+    TP_TETHER_HEARD = 9,
+    TP_TETHER_DRIVE = 10,
+    TP_TETHER_NAV = 11,
     /* board -> host */
     TP_TETHER_BOOT = 64,
     TP_TETHER_ACK = 65,
     TP_TETHER_SENT = 66,
-    TP_TETHER_STATS = 67
+    TP_TETHER_STATS = 67,
+    TP_TETHER_WHEELS = 68
 };
 
 /* The largest rx payload (one receive-queue slot, rxq.h TP_RXQ_DATA_MAX). */
@@ -85,6 +89,35 @@ typedef struct tp_tether_round {
     uint8_t moved;
 } tp_tether_round;
 
+/* heard: an IR frame for the navigation (tp_nav_hear's arguments), before
+ * the round's rx messages; drive: one motor period (the heading and the
+ * odometer, the bump bits), answered by wheels (tp_nav_control's command
+ * and the navigation's state). */
+typedef struct tp_tether_heard {
+    uint16_t id;
+    uint8_t bearing, flags;
+    uint16_t range_mm;
+    int16_t heading_mrad;
+} tp_tether_heard;
+
+typedef struct tp_tether_drive {
+    int16_t theta_mrad;
+    uint32_t odometer_mm;
+    uint8_t bumps;
+} tp_tether_drive;
+
+/* nav: the navigation's configuration (tp_nav_cfg's fields, by name) */
+typedef struct tp_tether_nav {
+    int16_t cruise_mms, back_mms;
+    uint16_t back_mm, turn_gain, rv_max, arrive_gap;
+    uint8_t max_rounds, lost_rounds, max_bumps, reaim_deg;
+} tp_tether_nav;
+
+typedef struct tp_tether_wheels {
+    int16_t tv, rv;
+    uint8_t state;
+} tp_tether_wheels;
+
 typedef struct tp_tether_boot {
     uint8_t version;
     uint32_t hash;
@@ -122,6 +155,10 @@ typedef struct tp_tether_msg {
         tp_tether_rx rx;
         tp_tether_round round;
         tp_tether_packet packet;
+        tp_tether_heard heard;
+        tp_tether_drive drive;
+        tp_tether_nav nav;
+        tp_tether_wheels wheels;
         tp_tether_boot boot;
         tp_tether_ack ack;
         tp_tether_sent sent;
