@@ -108,6 +108,70 @@ def hardware16() -> Env:
                          max_side=s, min_angle=20.0)
 
 
+#: layouts of the robot experiment (hw16:SEED): the lattice's spacing drawn
+#: from this range (m), each robot moved within this share of it, every
+#: angle at least this, every side within the IR's full-power reach
+HW16_SPACING = (0.4, 0.6)
+HW16_JITTER = 0.15
+HW16_MIN_ANGLE = 20.0
+HW16_MAX_SIDE = 2.0
+
+
+#: the arrangements of 16 robots a layout starts from: rows of a
+#: triangular lattice (hardware16's is the first), or a square grid
+HW16_ROWS = ((3, 4, 5, 4), (4, 4, 4, 4), (5, 6, 5), "square")
+
+
+def _hw16_base(kind) -> np.ndarray:
+    """16 points at unit spacing."""
+    if kind == "square":
+        return np.asarray([(i, j) for j in range(4) for i in range(4)], dtype=float)
+    pts = []
+    for j, count in enumerate(kind):
+        for i in range(count):
+            pts.append(((i - (count - 1) / 2), j * math.sqrt(3) / 2))
+    return np.asarray(pts)
+
+
+def hw16_layout(seed: int) -> Env:
+    """A plausible layout of the paper's robot experiment, which does not
+    give its own: 16 robots in one of HW16_ROWS's arrangements at a
+    spacing drawn from HW16_SPACING, each moved by up to HW16_JITTER of the
+    spacing in a random direction, keeping the arrangement's own
+    triangulation (its Delaunay: the jitter adds no slivers along the
+    edge); drawn again until no triangle folds over, every angle is at
+    least HW16_MIN_ANGLE degrees and every side within HW16_MAX_SIDE (the
+    robots of a side hear each other)."""
+    import triangle as tr
+    from shapely.geometry import MultiPoint
+    from . import mesh
+    rng = np.random.default_rng([seed, 16])
+    kind = HW16_ROWS[int(rng.integers(0, len(HW16_ROWS)))]
+    base = _hw16_base(kind)
+    tris = np.asarray(tr.triangulate({"vertices": base}, "")["triangles"])
+
+    def signed(p):
+        a, b, c = p[tris[:, 0]], p[tris[:, 1]], p[tris[:, 2]]
+        return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    sense = np.sign(signed(base))
+    for _ in range(1000):
+        s = float(rng.uniform(*HW16_SPACING))
+        r = HW16_JITTER * s * np.sqrt(rng.uniform(0, 1, len(base)))
+        a = rng.uniform(0, 2 * math.pi, len(base))
+        pts = base * s + np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+        if (np.sign(signed(pts)) != sense).any():
+            continue
+        if (mesh.angles_deg(pts, tris).min() < HW16_MIN_ANGLE
+                or mesh.side_lengths(pts, tris).max() > HW16_MAX_SIDE):
+            continue
+        region = Region.from_geometry(MultiPoint([tuple(p) for p in pts]).convex_hull)
+        return env_from_mesh(pts, tris, name=f"hw16:{seed}", region=region, max_side=HW16_MAX_SIDE,
+                             min_angle=HW16_MIN_ANGLE,
+                             extra={"family": {"name": "hw16", "seed": seed, "spacing_m": s,
+                                               "rows": kind if kind == "square" else list(kind)}})
+    raise TripatrolError(f"hw16:{seed}: no well-shaped layout in 1,000 draws")  # pragma: no cover
+
+
 def rooms() -> Env:
     """A 12 x 8 floor: four rooms off a hall, doors 1 m wide, a pillar."""
     t = 0.2
@@ -174,6 +238,8 @@ NAMES = {
     "random:SEED:N": "a random hall with pillars, roughly N triangles, from SEED",
     "chain4:K": "the paper's chain of K 4-cycles in series (4K triangles), start hint recorded",
     "strip:K": "a K x 1 strip cut by diagonals: a path of 2K triangles",
+    "hw16:SEED": "a plausible layout of the robot experiment: 16 robots in rows of a triangular lattice "
+                 "or a square grid, 0.4-0.6 m apart, each moved up to 15 % of it, angles of at least 20 degrees",
 }
 _FIXED: dict[str, Callable[[], Env]] = {
     "paper193": paper193, "hardware16": hardware16, "rooms": rooms, "corridor": corridor,
@@ -208,10 +274,13 @@ def _builder(name: str) -> tuple[Callable[[], Env], bool]:
         seed = _int_param(parts[0], "SEED", name, 0, 2**63 - 1)
         n = _int_param(parts[1], "N", name, 2, MAX_OPEN)
         return (lambda: random_n(seed, n)), n >= 20000
+    if head == "hw16" and len(parts) == 1:
+        seed = _int_param(parts[0], "SEED", name, 0, 2**31 - 1)
+        return (lambda: hw16_layout(seed)), False
     if head in families.FAMILIES and len(parts) == 1:
         k = _int_param(parts[0], "K", name, 1, 100_000)
         return (lambda: families.FAMILIES[head][0](k)), False
-    if head in ("open", "random") or head in families.FAMILIES:
+    if head in ("open", "random", "hw16") or head in families.FAMILIES:
         pattern = next(p for p in NAMES if p.startswith(head + ":"))
         raise TripatrolError(f"environment {name!r}: expected the form {pattern}")
     raise TripatrolError(f"unknown environment {name!r} (choose from {', '.join(NAMES)}, or give a file)")

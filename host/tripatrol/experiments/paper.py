@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass
 
 from . import claims as claims_mod
-from . import fig4c, fig4d, hardware, plots, report, worstcases
+from . import fig4c, fig4d, hardware, hwphysics, plots, report, worstcases
 from .._json import numpy_default
 from ..errors import TripatrolError
 from ..progress import ProgressBar
@@ -53,17 +53,29 @@ def _run_label(spec) -> str:
         return f"Fig. 4d {t[1]} r={t[2]} placement {t[3]}"
     if t[0] == "fig4c":
         return f"Fig. 4c {t[1]}"
+    if t[0] == "hwphys":
+        return f"robot experiment on the floor {t[1]} {t[3]} mm/s seed {t[2]}"
+    if t[0] == "hwlayout":
+        return f"robot experiment, layout hw16:{t[3]} {t[1]} seed {t[2]}"
     return f"robot experiment {t[2]} {t[1]} move {t[4]} seed {t[3]}"
+
+
+def _patrol_tasks(specs) -> list[Task]:
+    tasks = []
+    for s in specs:
+        env = load_env(s.env)
+        cost = s.rounds * ((env.robots or env.n) + s.patrollers_at(s.rounds)) / ROBOT_ROUNDS_PER_S
+        if s.cruise_mms is not None:  # the floor: about 6 us a patroller-round more
+            cost += s.rounds * s.patrollers_at(s.rounds) * 6e-6
+        tasks.append(Task(s.tag, patrol_run, (s,), cost, _run_label(s)))
+    return tasks
 
 
 def build_tasks(plan: Plan) -> list[Task]:
     p193, hw = load_env("paper193"), load_env("hardware16")
-    specs = fig4c.specs(plan) + fig4d.specs(plan, p193.n) + hardware.specs(plan, hw)
-    tasks = []
-    for s in specs:
-        env = p193 if s.env == "paper193" else hw
-        cost = s.rounds * ((env.robots or env.n) + s.patrollers_at(s.rounds)) / ROBOT_ROUNDS_PER_S
-        tasks.append(Task(s.tag, patrol_run, (s,), cost, _run_label(s)))
+    specs = (fig4c.specs(plan) + fig4d.specs(plan, p193.n) + hardware.specs(plan, hw)
+             + hwphysics.fit_specs(plan))
+    tasks = _patrol_tasks(specs)
     for p in WORST_POLICIES:
         tasks.append(Task(("growth", p), worstcases.growth_task, (p, tuple(plan.growth_ks)), 0.05, f"growth {p}"))
         tasks.append(Task(("search", p), worstcases.search_task,
@@ -108,11 +120,16 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
     except OSError as e:
         raise TripatrolError(f"cannot write to the output directory {outdir}: {e.strerror or e}") from None
     tasks = build_tasks(plan)  # builds (and caches) the environments before any worker starts
-    bar = Progress(len(tasks), "experiment paper" + (" --quick" if quick else ""), enabled=progress)
+    # the robot experiment's sampled layouts run after the rest, at the speed
+    # the first batch fits; their number is known now (the bar counts both)
+    n_layout = len(hwphysics.layout_specs(plan, plan.hw_cruise_grid[0]))
+    bar = Progress(len(tasks) + n_layout, "experiment paper" + (" --quick" if quick else ""), enabled=progress)
     try:
         with open_pool(sched) as pool:
             jobs = pool.workers
             res = run_tasks(pool, tasks, bar)
+            cruise = hwphysics.fit(plan, res)["fit"]["cruise_mms"]
+            lay = run_tasks(pool, _patrol_tasks(hwphysics.layout_specs(plan, cruise)), bar)
     finally:
         bar.close()
     run_time = time.monotonic() - t0
@@ -125,15 +142,17 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
     M["fig4c"] = fig4c.analyse(plan, res, p193)
     M["fig4d"] = fig4d.analyse(plan, res, p193, tour)
     M["hardware"] = hardware.analyse(plan, res, hw)
+    M["hardware_physics"] = hwphysics.analyse(plan, res, lay)
     M["worst"] = worstcases.analyse(plan, {p: res[("growth", p)] for p in WORST_POLICIES},
                                     {p: res[("search", p)] for p in WORST_POLICIES}, outdir,
                                     long_growth=res[("growth-long", "lfv-v")])
-    outcomes = [v for k, v in res.items() if k[0] in ("fig4c", "fig4d", "hardware")]
+    outcomes = [v for k, v in list(res.items()) + list(lay.items())
+                if k[0] in ("fig4c", "fig4d", "hardware", "hwphys", "hwlayout")]
     M["backend"] = sorted({o.backend for o in outcomes})
     M["runs"] = {"patrol_runs": len(outcomes), "robot_rounds": int(sum(
-        o.spec.rounds * (((p193 if o.spec.env == "paper193" else hw).robots or 0) + o.spec.patrollers_at(o.spec.rounds))
+        o.spec.rounds * ((load_env(o.spec.env).robots or 0) + o.spec.patrollers_at(o.spec.rounds))
         for o in outcomes)), "run_seconds": float(sum(o.elapsed for o in outcomes)),
-        "tasks": len(tasks), "wall_seconds_tasks": run_time}
+        "tasks": len(tasks) + n_layout, "wall_seconds_tasks": run_time}
     M["plan"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in plan.__dict__.items()}
     M["paper"] = PAPER
     rows = claims_mod.evaluate(M)

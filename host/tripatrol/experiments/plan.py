@@ -78,6 +78,13 @@ class Plan:
     # the move times (rounds of motion per move) tried for the fit: from the
     # shortest the emulator allows to well past what the paper's figures need
     hw_move_grid: tuple = tuple(range(1, 49))
+    # the same experiment on the floor (hwphysics.py): the patrollers drive,
+    # and the one free parameter is their cruise speed (mm/s), tried on this
+    # grid and fitted on HW_FIT as above; then the fitted speed on sampled
+    # layouts of 16 robots (env hw16:SEED, SEED = 1..hw_layouts), seeds each
+    hw_cruise_grid: tuple = (20, 25, 30, 35, 40, 45, 50, 60, 70, 85, 100, 150)
+    hw_layouts: int = 16
+    hw_layout_seeds: int = 2
     # worst cases (graph level)
     growth_ks: tuple = (1, 2, 4, 8, 16, 32, 64)
     search_triangles: int = 30
@@ -101,5 +108,6 @@ def make_plan(quick: bool = False, seed: int = 0) -> Plan:
         return Plan(quick=False, seed=seed)
     return Plan(quick=True, seed=seed, fig4c_rounds=9000, fig4c_additions=((3000, 2), (6000, 6)),
                 fig4c_sample=30, fig4d_robots=(1, 2, 4, 8, 15), fig4d_seeds=1, fig4d_rounds=4000,
-                fig4d_sample=20, hw_seeds=2, hw_move_grid=(20, 24, 28), growth_ks=(1, 2, 4, 8, 16), search_triangles=12,
+                fig4d_sample=20, hw_seeds=2, hw_move_grid=(20, 24, 28), hw_cruise_grid=(30, 40, 55),
+                hw_layouts=3, hw_layout_seeds=1, growth_ks=(1, 2, 4, 8, 16), search_triangles=12,
                 search_evals=300, tsp_kicks=40)

@@ -81,7 +81,8 @@ def table(headers, rows) -> str:
 
 
 def write(path: str, M: dict, claims: list, figs: dict) -> None:
-    parts = [_head(M), _units(M), _fig4c(M, figs), _fig4d(M, figs), _hardware(M, figs), _worst(M, figs),
+    parts = [_head(M), _units(M), _fig4c(M, figs), _fig4d(M, figs), _hardware(M, figs), _hardware_physics(M),
+             _worst(M, figs),
              _tour(M, figs), _claims(claims), _files(M, figs)]
     with open(path, "w") as fh:
         fh.write("\n".join(parts))
@@ -234,6 +235,81 @@ def _fig4d(M, figs) -> str:
     s.append("\nMeasured rounds per move (mean over placements), by r:\n")
     s.append(table(["policy"] + [str(r) for r in d["robots"]], rpm))
     return "\n".join(s)
+
+
+def _hardware_physics(M) -> str:
+    """Section 3b: the robot experiment on the floor (hwphysics.py)."""
+    from .claims import hw_label
+    h = M.get("hardware_physics")
+    if not h:
+        return ""
+    ft, preds, lay, imp, v = h["fit"], h["predictions"], h["layouts"], h["implied"], h["verdict"]
+    s = ["## 3b. The robot experiment predicted from physics\n",
+         "The same experiment with the patrollers driving (`run_emulated(physics=...)`: the navigation "
+         "controller over r-one bodies, IR from the geometry, docs/EMULATOR.md \"The floor\"): a move "
+         "takes what its geometry and the protocol make it. The one free parameter is the patrollers' "
+         f"**cruise speed**, tried at {', '.join(str(c) for c in h['grid'])} mm/s ({h['seeds']} seeds each, "
+         f"{h['loss']:.0%} loss, rounds not in step) and **fitted on {hw_label(ft['figure'])} "
+         f"({ft['paper']} rounds, *paper*): {ft['cruise_mms']} mm/s** ({f(ft['mean'])} rounds, "
+         f"{ft['error']:+.1%})"
+         + (f"; the curve crosses the paper's value at {ft['interpolated_mms']:.1f} mm/s"
+            if ft["interpolated_mms"] is not None else "")
+         + (" **(at the end of the grid: widen plan.hw_cruise_grid)**" if ft["at_edge"] else "") + ".\n"]
+    rows = []
+    cal = M.get("hardware", {}).get("predictions", {})
+    for key, x in preds.items():
+        val = x["value"]
+        err = "(fit)" if x["fit"] else f"{x['error']:+.0%}" + (" ok" if x["within"] else " out")
+        L = lay[key]
+        rows.append([hw_label(key), f"{x['paper']}", f"{f(val['mean'])} +- {f(val['std'])} [{f(val['min'])}, "
+                     f"{f(val['max'])}]", err, f(cal.get(key, {}).get("mean")),
+                     f"{f(L['min'])} .. {f(L['max'])} (mean {f(L['mean'])}, sd {f(L['sd'])})",
+                     "yes" if L["paper_inside"] else "no", f(imp[key]["rounds_per_move"], 1),
+                     f(imp[key]["paper_rounds_per_move"], 1)])
+    s.append(f"Predictions at {ft['cruise_mms']} mm/s on hardware16 (mean +- sd [min, max] over seeds; "
+             f"*ok*: within {v['tolerance']:.0%} of the paper's), beside the calibrated move time's (section 3), "
+             f"and over {len(h['layout_facts'])} sampled layouts of 16 robots at the same speed "
+             f"({h['layout_seeds']} seeds each; rows of a triangular lattice or a square grid, 0.4-0.6 m apart, "
+             "jittered: env hw16:SEED). The last two columns split each figure: the rounds a move took on the "
+             "floor, and the rounds a move would have had to take for the paper's figure, given the worst "
+             "idleness in moves the policy made here.\n")
+    s.append(table(["figure", "*paper*", "physics, hardware16", "vs paper", "calibrated (sec. 3)",
+                    "over layouts", "paper inside", "rounds/move here", "rounds/move the paper needs"], rows))
+    held = v["held_out"]
+    rng = v["implied_rpm_range"]
+    n_ok = sum(bool(preds[k]["within"]) for k in held)
+    verdict = ("\n**Verdict.** " + (
+        f"All three held-out figures are within {v['tolerance']:.0%} on the default layout."
+        if v["all_within"] else
+        f"Not reproduced: {n_ok} of the three held-out figures "
+        + (f"({', '.join(hw_label(k) for k in held if preds[k]['within'])}) " if n_ok else "")
+        + f"within {v['tolerance']:.0%} on the default layout."))
+    if rng is not None and not v["all_within"]:
+        r = {k: imp[k]["paper_rounds_per_move"] for k in imp}
+        here = {k: imp[k]["rounds_per_move"] for k in imp}
+
+        def ratio(d, a, b):
+            return f(d[a] / d[b], 2) if d.get(a) and d.get(b) else "-"
+        verdict += (
+            f" A single speed cannot do it: the paper's four figures need moves of {f(rng[0], 1)} to "
+            f"{f(rng[1], 1)} rounds (last column), where one speed gives one move time per layout and phase "
+            "(the column before). What would have to differ is what sets a move's time figure by figure: "
+            f"LRV-v's single patroller would need moves {ratio(r, 'lrv-v/1', 'lfv-e/1')} x as long as "
+            f"LFV-e's (here {ratio(here, 'lrv-v/1', 'lfv-e/1')} x), and with three patrollers the moves would "
+            f"have to take {ratio(r, 'lfv-e/3', 'lfv-e/1')} x (LFV-e) and {ratio(r, 'lrv-v/3', 'lrv-v/1')} x "
+            f"(LRV-v) their one-patroller time (here {ratio(here, 'lfv-e/3', 'lfv-e/1')} x and "
+            f"{ratio(here, 'lrv-v/3', 'lrv-v/1')} x): a cost per move that depends on the policy and on "
+            "crowding (waiting, contacts, retries, the paper's robots' own protocol) which the floor does not "
+            "give, not a speed.")
+    verdict += (" The layouts explain part of it: the paper's figure falls inside the layouts' range for "
+                f"{', '.join(hw_label(k) for k in v['layouts_cover']) or 'no figure'}"
+                + (f" and outside it for {', '.join(hw_label(k) for k in v['layouts_miss'])}"
+                   if v["layouts_miss"] else "")
+                + "; the default layout's residual, in the layouts' standard deviations: "
+                + ", ".join(f"{hw_label(k)} {f(x['residual_in_sd'], 1)}" for k, x in lay.items()
+                            if x["residual_in_sd"] is not None) + ".\n")
+    s.append(verdict)
+    return "\n".join(s) + "\n"
 
 
 def _hardware(M, figs) -> str:

@@ -36,6 +36,7 @@ class RunSpec:
     sample_every: Optional[int] = None  # worst idleness every k rounds
     loss: float = 0.0
     async_rounds: bool = False
+    cruise_mms: Optional[int] = None  # on the floor (the patrollers drive) at this cruise speed; None: move_rounds
     trace: bool = True
     tag: tuple = ()  # the caller's key, e.g. ("fig4d", "lfv-e", 7, 1)
 
@@ -142,11 +143,16 @@ def patrol_run(spec: RunSpec) -> RunOutcome:
 
     env = load_env(spec.env)
     t0 = time.perf_counter()
+    physics = None
+    if spec.cruise_mms is not None:
+        from ..sim.physics import PhysicsConfig
+        physics = PhysicsConfig(cruise_mms=int(spec.cruise_mms))
     res = emulator.run_emulated(
         env, spec.policy, starts=list(spec.starts) or None,
         robots=None if spec.starts else spec.robots, rounds=spec.rounds, seed=spec.seed,
-        move_rounds=spec.move_rounds, loss=spec.loss, async_rounds=spec.async_rounds,
-        add=tuple(spec.additions), window=spec.window, sample_every=spec.sample_every)
+        move_rounds=None if physics else spec.move_rounds, loss=spec.loss, async_rounds=spec.async_rounds,
+        add=tuple(spec.additions), window=spec.window, sample_every=spec.sample_every,
+        physics=physics or False)
     out = _from_emulator(spec, env, res)
     out.elapsed = time.perf_counter() - t0
     return out
