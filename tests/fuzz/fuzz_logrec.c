@@ -97,7 +97,7 @@ FZ_CHECK static size_t fz_rule_len(const tp_log_rec *r)
         return 0;
     switch (r->type) {
     case 1:
-        return 17;
+        return 25;
     case 2:
         return r->u.event.tri <= 0xFFFFFFu && r->u.event.tri2 <= 0xFFFFFFu ? 16 : 0;
     case 3: {
@@ -119,7 +119,7 @@ FZ_CHECK static size_t fz_rule_len(const tp_log_rec *r)
         return 9;
     case 7: {
         const tp_log_input *x = &r->u.input;
-        return x->moved <= 1 && x->more <= 1 && x->part <= 7 && x->reserved == 0 &&
+        return x->moved <= 1 && x->more <= 1 && x->part <= 7 && x->astray <= 2 && x->reserved == 0 &&
                        x->msgs_len <= 243
                    ? 7u + x->msgs_len
                    : 0;
@@ -148,7 +148,8 @@ FZ_CHECK static int fz_rec_eq(const tp_log_rec *a, const tp_log_rec *b)
                a->u.hello.role == b->u.hello.role && a->u.hello.nbr_max == b->u.hello.nbr_max &&
                a->u.hello.tri_max == b->u.hello.tri_max &&
                a->u.hello.owned_max == b->u.hello.owned_max &&
-               a->u.hello.round_ms == b->u.hello.round_ms;
+               a->u.hello.round_ms == b->u.hello.round_ms &&
+               a->u.hello.image_len == b->u.hello.image_len && a->u.hello.image_crc == b->u.hello.image_crc;
     case 2:
         return a->u.event.kind == b->u.event.kind && a->u.event.arg == b->u.event.arg &&
                a->u.event.subject == b->u.event.subject && a->u.event.tri == b->u.event.tri &&
@@ -188,7 +189,7 @@ FZ_CHECK static int fz_rec_eq(const tp_log_rec *a, const tp_log_rec *b)
     case 7: {
         const tp_log_input *x = &a->u.input, *y = &b->u.input;
         return x->moved == y->moved && x->more == y->more && x->part == y->part &&
-               x->reserved == y->reserved && x->msgs_len == y->msgs_len &&
+               x->astray == y->astray && x->reserved == y->reserved && x->msgs_len == y->msgs_len &&
                memcmp(x->msgs, y->msgs, x->msgs_len) == 0;
     }
     case 8: {
@@ -234,6 +235,8 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
         r->u.hello.tri_max = fz_u8(in);
         r->u.hello.owned_max = fz_u8(in);
         r->u.hello.round_ms = fz_u16(in);
+        r->u.hello.image_len = fz_u32(in);
+        r->u.hello.image_crc = fz_u32(in);
         break;
     case 2:
         r->u.event.kind = fz_u8(in);
@@ -290,6 +293,7 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
         r->u.input.moved = fz_u8(in);
         r->u.input.more = fz_u8(in);
         r->u.input.part = fz_u8(in);
+        r->u.input.astray = fz_u8(in);
         r->u.input.reserved = fz_u8(in);
         r->u.input.msgs_len = fz_u8(in);
         for (i = 0; i < r->u.input.msgs_len && i < TP_LOG_INPUT_MAX; i++)
@@ -391,8 +395,10 @@ static void fz_record(const uint8_t *p, size_t n)
 static int fz_cmd_ok(const tp_log_cmd *c)
 {
     const tp_log_set_log *s = &c->u.set_log;
-    if (c->type < TP_LOG_CMD_HELLO_REQ || c->type > TP_LOG_CMD_SET_LOG)
+    if (c->type < TP_LOG_CMD_HELLO_REQ || c->type > TP_LOG_CMD_ENTER_LOADER)
         return 0;
+    if (c->type == TP_LOG_CMD_ENTER_LOADER)
+        return c->u.enter_loader.mode <= TP_LOG_LOADER_LIMBO;
     return c->type != TP_LOG_CMD_SET_LOG ||
            (s->event <= 1 && s->round <= 1 && s->drops <= 1 && s->text <= 1 && s->bbox <= 1 &&
             s->reserved == 0);
@@ -484,6 +490,8 @@ static void fz_encoders(const uint8_t *p, size_t n)
              cback.u.set_log.round_period != c.u.set_log.round_period ||
              cback.u.set_log.drops_period != c.u.set_log.drops_period ||
              cback.u.set_log.hello_period != c.u.set_log.hello_period))
+            abort();
+        if (c.type == TP_LOG_CMD_ENTER_LOADER && cback.u.enter_loader.mode != c.u.enter_loader.mode)
             abort();
     }
     free(buf);
