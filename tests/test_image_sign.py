@@ -380,8 +380,9 @@ def test_real_images_signed_pass_the_c_check(host, tmp_path):
     from tripatrol.image import load
     for board, mp in (("lm3s8962-tpboot", "lm3s8962"), ("lm3s8962-qemu-tpboot", "qemu")):
         path = os.path.join(ROOT, "build", "firmware", board, "tripatrol.bin")
-        img = load.load(path)
         fmap = B.map("tpboot-lm3s8962" if mp == "lm3s8962" else "tpboot-qemu")
+        # a .bin this long has a reset vector that fits the r-one's own map too
+        img = load.load(path, address=fmap.run.base)
         p = tmp_path / "real.bin"
         p.write_bytes(sign.sign(img.data, KEY, fmap, img.base, 12))
         k = keyfile(tmp_path, KEY)

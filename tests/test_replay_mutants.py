@@ -67,7 +67,8 @@ print(json.dumps(out))
 
 def _build(tmp, name, mutation):
     src = os.path.join(tmp, name)
-    for part in ("firmware", "protocol", os.path.join("host", "csrc"), os.path.join("host", "cdefs")):
+    for part in ("firmware", "protocol", os.path.join("host", "csrc"), os.path.join("host", "cdefs"),
+                 os.path.join("host", "ronebl")):
         shutil.copytree(os.path.join(ROOT, part), os.path.join(src, part))
     rel, old, new = mutation
     path = os.path.join(src, rel)
