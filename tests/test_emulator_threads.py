@@ -81,6 +81,23 @@ def test_unsynchronised_with_loss_kills_and_additions(threads_used):
     assert d["messages"]["lost"] > 0 and d["messages"]["moves"] > 10
 
 
+def test_a_floor_runs_on_one_thread_and_gives_the_same_run(threads_used):
+    """The floor (physics.c) keeps one random stream and shared counters
+    while patrollers hear: whatever is asked, it steps on one thread, and
+    the run is the one threads=1 gives."""
+    from tripatrol.sim.physics import PhysicsConfig
+    env = build("paper193")
+    cfg = PhysicsConfig(p_bump=0.05, p_lose=0.05, lose_rounds=3)
+    runs = []
+    for n in (1, 4):
+        threads_used.clear()
+        res = run_emulated(env, "lfv-e", robots=2, rounds=300, loss=0.1, physics=cfg, threads=n)
+        assert set(threads_used) == {1}
+        runs.append((res.arrivals.tolist(), res.physics.summary()["counters"]))
+    assert runs[0] == runs[1]
+    assert runs[0][1]["phantom_bumps"] > 0  # the floor's random stream was drawn from
+
+
 class _FixedClock:
     """The clocks the recorder and the log writer read, stopped: their
     files then hold nothing that depends on when they were written."""

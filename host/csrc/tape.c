@@ -98,7 +98,8 @@ int tp_tape_build(tp_tape *tape, tp_robot_id robot)
                 cur->t = tape->t[i];
                 cur->msgs_off = tape->msgs_len;
                 cur->ev_first = (uint32_t)tape->n_events;
-                cur->moved = rec.u.input.moved;
+                /* tp_inbox.moved (TP_MOVED_*): 0 none, 1 there, 2 elsewhere, 3 given up */
+                cur->moved = rec.u.input.moved ? (uint8_t)(1u + rec.u.input.astray) : 0u;
                 cur->complete = 1;
             } else if (cur == NULL || cur->round != rnd) {
                 continue; /* a later part of a round whose start was lost */

@@ -6,7 +6,7 @@
  * tp_tape_build reads a log file's records (undecoded, in file order; each
  * checked by the C decoder) and groups one robot's black-box records into
  * rounds: a round is its INPUT parts' messages (concatenated into
- * `msgs`), the moved flag, the EVENT records between its INPUT and its
+ * `msgs`), how it moved (tp_inbox.moved), the EVENT records between its INPUT and its
  * OUTPUT, and its OUTPUT; its snapshots are the SNAP records' parts put
  * together.  It is the grouping tripatrol.replay.tape.read_tape does on a
  * decoded log (tests/test_replay_speed_smoke.py holds the two to the same
@@ -43,7 +43,7 @@ typedef struct tp_tape_round {
     uint32_t ev_first;  /* its EVENT records: events[ev_first .. + ev_n) */
     uint32_t ev_n;
     tp_tape_ref output; /* its OUTPUT record */
-    uint8_t moved;
+    uint8_t moved;      /* tp_inbox.moved (TP_MOVED_*), from the INPUT's moved and astray flags */
     uint8_t complete;   /* every INPUT part and the OUTPUT seen, no record lost in between */
 } tp_tape_round;
 

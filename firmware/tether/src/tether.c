@@ -131,7 +131,7 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         tt_bytes(&w, m->u.rx.data, m->u.rx.len);
         break;
     case TP_TETHER_ROUND:
-        if (m->u.round.moved > 1)
+        if (m->u.round.moved > TP_MOVED_GAVE_UP)
             return 0;
         tt_put(&w, m->u.round.moved, 1);
         break;
@@ -139,6 +139,39 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         break;
     case TP_TETHER_PACKET:
         tt_bytes(&w, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        break;
+    case TP_TETHER_HEARD:
+        tt_put(&w, m->u.heard.id, 2);
+        tt_put(&w, m->u.heard.bearing, 1);
+        tt_put(&w, m->u.heard.flags, 1);
+        tt_put(&w, m->u.heard.range_mm, 2);
+        tt_put(&w, (uint16_t)m->u.heard.heading_mrad, 2);
+        break;
+    case TP_TETHER_DRIVE:
+        tt_put(&w, (uint16_t)m->u.drive.theta_mrad, 2);
+        tt_put(&w, m->u.drive.odometer_mm, 4);
+        tt_put(&w, m->u.drive.bumps, 1);
+        break;
+    case TP_TETHER_NAV: {
+        const tp_tether_nav *c = &m->u.nav;
+        if (c->cruise_mms < 1)
+            return 0;
+        tt_put(&w, (uint16_t)c->cruise_mms, 2);
+        tt_put(&w, (uint16_t)c->back_mms, 2);
+        tt_put(&w, c->back_mm, 2);
+        tt_put(&w, c->turn_gain, 2);
+        tt_put(&w, c->rv_max, 2);
+        tt_put(&w, c->arrive_gap, 2);
+        tt_put(&w, c->max_rounds, 1);
+        tt_put(&w, c->lost_rounds, 1);
+        tt_put(&w, c->max_bumps, 1);
+        tt_put(&w, c->reaim_deg, 1);
+        break;
+    }
+    case TP_TETHER_WHEELS:
+        tt_put(&w, (uint16_t)m->u.wheels.tv, 2);
+        tt_put(&w, (uint16_t)m->u.wheels.rv, 2);
+        tt_put(&w, m->u.wheels.state, 1);
         break;
     case TP_TETHER_BOOT: {
         const tp_tether_boot *b = &m->u.boot;
@@ -207,6 +240,12 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
     return w.bad || w.n > TP_FRAME_MAX_RECORD ? 0 : w.n;
 }
 
+/* a 16-bit field as the signed value it carries (two's complement) */
+static int16_t tt_i16(uint32_t v)
+{
+    return (int16_t)(v < 0x8000u ? (int32_t)v : (int32_t)v - 0x10000);
+}
+
 int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
 {
     tt_r r;
@@ -270,12 +309,45 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         }
         break;
     case TP_TETHER_ROUND:
-        m->u.round.moved = tt_get8(&r, 0, 1);
+        m->u.round.moved = tt_get8(&r, 0, TP_MOVED_GAVE_UP);
         break;
     case TP_TETHER_QUERY:
         break;
     case TP_TETHER_PACKET:
         tt_take(&r, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        break;
+    case TP_TETHER_HEARD:
+        m->u.heard.id = (uint16_t)tt_get(&r, 2);
+        m->u.heard.bearing = (uint8_t)tt_get(&r, 1);
+        m->u.heard.flags = (uint8_t)tt_get(&r, 1);
+        m->u.heard.range_mm = (uint16_t)tt_get(&r, 2);
+        m->u.heard.heading_mrad = tt_i16(tt_get(&r, 2));
+        break;
+    case TP_TETHER_DRIVE:
+        m->u.drive.theta_mrad = tt_i16(tt_get(&r, 2));
+        m->u.drive.odometer_mm = tt_get(&r, 4);
+        m->u.drive.bumps = (uint8_t)tt_get(&r, 1);
+        break;
+    case TP_TETHER_NAV: {
+        tp_tether_nav *c = &m->u.nav;
+        c->cruise_mms = tt_i16(tt_get(&r, 2));
+        if (c->cruise_mms < 1)
+            r.bad = 1;
+        c->back_mms = tt_i16(tt_get(&r, 2));
+        c->back_mm = (uint16_t)tt_get(&r, 2);
+        c->turn_gain = (uint16_t)tt_get(&r, 2);
+        c->rv_max = (uint16_t)tt_get(&r, 2);
+        c->arrive_gap = (uint16_t)tt_get(&r, 2);
+        c->max_rounds = (uint8_t)tt_get(&r, 1);
+        c->lost_rounds = (uint8_t)tt_get(&r, 1);
+        c->max_bumps = (uint8_t)tt_get(&r, 1);
+        c->reaim_deg = (uint8_t)tt_get(&r, 1);
+        break;
+    }
+    case TP_TETHER_WHEELS:
+        m->u.wheels.tv = tt_i16(tt_get(&r, 2));
+        m->u.wheels.rv = tt_i16(tt_get(&r, 2));
+        m->u.wheels.state = (uint8_t)tt_get(&r, 1);
         break;
     case TP_TETHER_BOOT: {
         tp_tether_boot *b = &m->u.boot;
@@ -372,7 +444,7 @@ size_t tp_tether_frame_round(const tp_inbox *in, uint8_t *out, size_t cap)
         n += k;
     }
     rec[0] = TP_TETHER_ROUND;
-    rec[1] = (uint8_t)(in != NULL && in->moved ? 1 : 0);
+    rec[1] = (uint8_t)(in == NULL ? TP_MOVED_NONE : in->moved > TP_MOVED_GAVE_UP ? TP_MOVED_THERE : in->moved);
     k = tp_frame_encode(rec, 2, out + n, cap - n);
     return k == 0 ? 0 : n + k;
 }

@@ -86,9 +86,13 @@ def trace_of(tape: Tape) -> Optional[PatrolTrace]:
     target = None
     out_code, ok = int(lib.TP_LOG_OUTPUT), int(lib.TP_LOG_OK)
     rec = ffi.new("tp_log_rec *")
+    there = int(lib.TP_MOVED_THERE)
     for r in c.rounds[snap.index:c.n_rounds]:
         if r.moved and target is not None:
-            entered.append((int(r.t), target))
+            # a move that ended elsewhere or was given up entered no triangle
+            # the log can name: the patroller locates itself afresh
+            if r.moved == there:
+                entered.append((int(r.t), target))
             target = None
         o = r.output
         if o.len and c.data[o.off] == out_code and lib.tp_log_decode(c.data + o.off, o.len, rec) == ok \

@@ -39,11 +39,16 @@ RUN_METADATA = "tripatrol.run"
 class Round:
     round: int                       # unwrapped round number (the INPUT's)
     msgs: bytes = b""                # the INPUT parts' messages, concatenated
-    moved: bool = False
+    moved: int = 0                   # tp_inbox.moved (TP_MOVED_*): 0 none, 1 there, 2 elsewhere, 3 given up
     events: list = field(default_factory=list)  # the EVENT records (raw), in order
     output: Optional[bytes] = None   # the OUTPUT record (raw)
     complete: bool = False           # every INPUT part and the OUTPUT seen
     t: int = 0                       # the log's time of the round's INPUT (ns)
+
+
+def _moved(moved: int, astray: int) -> int:
+    """tp_inbox.moved from an INPUT record's moved and astray flags."""
+    return 0 if not moved else 1 + int(astray)
 
 
 @dataclass
@@ -171,7 +176,7 @@ class PackedTape:
         cr = ffi.new("tp_tape_round[]", max(n, 1))
         for i, r in enumerate(rounds):
             x = cr[i]
-            x.round, x.t, x.moved, x.complete = r.round, r.t, bool(r.moved), bool(r.complete)
+            x.round, x.t, x.moved, x.complete = r.round, r.t, int(r.moved), bool(r.complete)
             x.msgs_off, x.msgs_len = len(msgs), len(r.msgs)
             msgs += r.msgs
             x.ev_first, x.ev_n = len(events), len(r.events)
@@ -199,7 +204,7 @@ class PackedTape:
         c = self.c
         r = c.rounds[i]
         events = [ffi.buffer(c.data + e.off, e.len)[:] for e in c.events[r.ev_first:r.ev_first + r.ev_n]]
-        return Round(round=r.round, msgs=ffi.buffer(c.msgs + r.msgs_off, r.msgs_len)[:], moved=bool(r.moved),
+        return Round(round=r.round, msgs=ffi.buffer(c.msgs + r.msgs_off, r.msgs_len)[:], moved=int(r.moved),
                      events=events, output=self._bytes(c.data, r.output), complete=bool(r.complete), t=r.t)
 
     def rounds(self) -> list:
@@ -276,7 +281,7 @@ def read_tape(log, robot: Optional[int] = None) -> Tape:
         elif rec.name == "input":
             f = v["flags"]
             if f["part"] == 0:
-                cur = Round(round=rec.round, moved=bool(f["moved"]), t=rec.t)
+                cur = Round(round=rec.round, moved=_moved(f["moved"], f.get("astray", 0)), t=rec.t)
                 rounds.append(cur)
                 cur.complete = True
             elif cur is None or cur.round != rec.round:
