@@ -161,7 +161,7 @@ static void test_the_base_point(void)
     ed_pt b, t, q;
     uint8_t s[32];
     CHECK_EQ(ed_decode(&b, b_enc), 1);
-    CHECK(fe_eq(b.x, ed_bx)); /* (as an element: it may be x + p) */
+    CHECK(fe_eq(b.x, ed_b.x)); /* (as an element: it may be x + p) */
     ed_encode(s, &b);
     CHECK(memcmp(s, b_enc, 32) == 0);
     /* the formulas agree: 2B by doubling and by addition; B + (-B) = 0 */

@@ -18,6 +18,14 @@
 
 #include <string.h>
 
+/* The verification's big frames (the hash's, the points', the encoding's)
+ * are kept apart, so that the deepest stack is one of them, not their sum. */
+#if defined(__GNUC__)
+#define ED_NOINLINE __attribute__((noinline))
+#else
+#define ED_NOINLINE
+#endif
+
 typedef uint32_t ed_fe[8];
 
 typedef struct ed_pt {
@@ -35,14 +43,6 @@ static const uint32_t ed_sqrtm1[8] = {
 static const uint32_t ed_l[8] = {
     0x5CF5D3EDu, 0x5812631Au, 0xA2F79CD6u, 0x14DEF9DEu,
     0x00000000u, 0x00000000u, 0x00000000u, 0x10000000u};
-/* the base point B: y = 4/5, x the even root */
-static const uint32_t ed_bx[8] = {
-    0x8F25D51Au, 0xC9562D60u, 0x9525A7B2u, 0x692CC760u,
-    0xFDD6DC5Cu, 0xC0A4E231u, 0xCD6E53FEu, 0x216936D3u};
-static const uint32_t ed_by[8] = {
-    0x66666658u, 0x66666666u, 0x66666666u, 0x66666666u,
-    0x66666666u, 0x66666666u, 0x66666666u, 0x66666666u};
-
 /* ---- eight-word numbers ---------------------------------------------------- */
 
 /* r = a + b; the carry out of the top word */
@@ -328,7 +328,7 @@ static int ed_decode(ed_pt *p, const uint8_t s[32])
 }
 
 /* the canonical encoding: y, with the low bit of x in bit 255 */
-static void ed_encode(uint8_t s[32], const ed_pt *p)
+static ED_NOINLINE void ed_encode(uint8_t s[32], const ed_pt *p)
 {
     ed_fe zi, x, y;
     unsigned i;
@@ -392,6 +392,70 @@ static unsigned sc_bit(const uint32_t s[8], unsigned i)
 
 /* ---- verification -------------------------------------------------------------- */
 
+/* the base point B (y = 4/5, x the even root) in extended coordinates:
+ * z = 1, t = xy; a constant, so that no frame holds it */
+static const ed_pt ed_b = {
+    {0x8F25D51Au, 0xC9562D60u, 0x9525A7B2u, 0x692CC760u,
+     0xFDD6DC5Cu, 0xC0A4E231u, 0xCD6E53FEu, 0x216936D3u},
+    {0x66666658u, 0x66666666u, 0x66666666u, 0x66666666u,
+     0x66666666u, 0x66666666u, 0x66666666u, 0x66666666u},
+    {1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u},
+    {0xA5B7DDA3u, 0x6DDE8AB3u, 0x775152F5u, 0x20F09F80u,
+     0x64ABE37Du, 0x66EA4E8Eu, 0xD78B7665u, 0x67875F0Fu}};
+
+/* S below L: checked before anything is hashed (sc_sub_l: S >= L) */
+static int ed_s_canonical(const uint8_t sig[TP_ED25519_SIG_LEN])
+{
+    uint32_t s[8];
+    ed_load8(s, sig + 32);
+    return !sc_sub_l(s);
+}
+
+/* k = SHA-512(R || A || M) mod L from the hash that has taken them: 1, or
+ * 0 when the hash refused the message.  A frame of its own: the digest and
+ * SHA-512's block schedule are gone before the points need the stack. */
+static ED_NOINLINE int ed_hash_k(tp_sha512_ctx *h, uint32_t k[8])
+{
+    uint8_t d[TP_SHA512_LEN];
+    if (tp_sha512_final(h, d) != 0)
+        return 0;
+    sc_reduce(k, d);
+    return 1;
+}
+
+/* [S]B - [k]A by Straus's method, one bit of each at a time from bit 252
+ * (both are below L < 2^253): a doubling per bit and an addition of B, -A
+ * or B - A where either bit is set; encoded and compared with R.  1 when
+ * S < L, A is a key worth trusting and the encoding is R's bytes. */
+static ED_NOINLINE int ed_check(const uint8_t sig[TP_ED25519_SIG_LEN], const uint8_t pub[TP_ED25519_PUB_LEN],
+                                const uint32_t k[8])
+{
+    uint32_t s[8];
+    ed_pt tab[2], q; /* -A and B - A (B is ed_b), the sum */
+    int i;
+    ed_load8(s, sig + 32);
+    if (sc_sub_l(s))
+        return 0;                          /* S >= L (the callers checked it first) */
+    if (!ed_pubkey(&tab[0], pub, &q))
+        return 0;
+    fe_neg(tab[0].x, tab[0].x);
+    fe_neg(tab[0].t, tab[0].t);            /* -A */
+    ed_add(&tab[1], &ed_b, &tab[0]);       /* B - A */
+    memset(&q, 0, sizeof q);
+    q.y[0] = q.z[0] = 1;                   /* the identity */
+    for (i = 252; i >= 0; i--) {
+        unsigned idx = sc_bit(s, (unsigned)i) | sc_bit(k, (unsigned)i) << 1;
+        ed_dbl(&q, &q);
+        if (idx)
+            ed_add(&q, &q, idx == 1 ? &ed_b : &tab[idx - 2]);
+    }
+    {
+        uint8_t r[32];
+        ed_encode(r, &q);
+        return memcmp(r, sig, 32) == 0;
+    }
+}
+
 void tp_ed25519_verify_init(tp_ed25519_ctx *v, const uint8_t sig[TP_ED25519_SIG_LEN],
                             const uint8_t pub[TP_ED25519_PUB_LEN])
 {
@@ -407,50 +471,29 @@ void tp_ed25519_verify_update(tp_ed25519_ctx *v, const uint8_t *msg, size_t n)
     (void)tp_sha512_update(&v->h, msg, n); /* a refusal makes final fail */
 }
 
-/* [S]B - [k]A by Straus's method, one bit of each at a time from bit 252
- * (both are below L < 2^253): a doubling per bit and an addition of B, -A
- * or B - A where either bit is set; encoded and compared with R. */
 int tp_ed25519_verify_final(tp_ed25519_ctx *v)
 {
-    uint8_t h[TP_SHA512_LEN];
-    uint32_t s[8], k[8];
-    ed_pt tab[3], q;
-    int i;
-    if (tp_sha512_final(&v->h, h) != 0)
+    uint32_t k[8];
+    return ed_s_canonical(v->sig) && ed_hash_k(&v->h, k) && ed_check(v->sig, v->pub, k);
+}
+
+/* k for a message in one piece, the hash's context in this frame alone */
+static ED_NOINLINE int ed_hash_msg(const uint8_t sig[TP_ED25519_SIG_LEN], const uint8_t *msg, size_t len,
+                                   const uint8_t pub[TP_ED25519_PUB_LEN], uint32_t k[8])
+{
+    tp_sha512_ctx h;
+    tp_sha512_init(&h);
+    if (tp_sha512_update(&h, sig, 32) != 0 || tp_sha512_update(&h, pub, TP_ED25519_PUB_LEN) != 0 ||
+        tp_sha512_update(&h, msg, len) != 0)
         return 0;
-    ed_load8(s, v->sig + 32);
-    if (sc_sub_l(s))
-        return 0;                          /* S >= L */
-    if (!ed_pubkey(&tab[1], v->pub, &tab[2]))
-        return 0;
-    sc_reduce(k, h);
-    memcpy(tab[0].x, ed_bx, sizeof tab[0].x);
-    memcpy(tab[0].y, ed_by, sizeof tab[0].y);
-    memset(tab[0].z, 0, sizeof tab[0].z);
-    tab[0].z[0] = 1;
-    fe_mul(tab[0].t, tab[0].x, tab[0].y);
-    fe_neg(tab[1].x, tab[1].x);
-    fe_neg(tab[1].t, tab[1].t);            /* -A */
-    ed_add(&tab[2], &tab[0], &tab[1]);     /* B - A */
-    memset(&q, 0, sizeof q);
-    q.y[0] = q.z[0] = 1;                   /* the identity */
-    for (i = 252; i >= 0; i--) {
-        unsigned idx = sc_bit(s, (unsigned)i) | sc_bit(k, (unsigned)i) << 1;
-        ed_dbl(&q, &q);
-        if (idx)
-            ed_add(&q, &q, &tab[idx - 1]);
-    }
-    ed_encode(h, &q);
-    return memcmp(h, v->sig, 32) == 0;
+    return ed_hash_k(&h, k);
 }
 
 int tp_ed25519_verify(const uint8_t sig[TP_ED25519_SIG_LEN], const uint8_t *msg, size_t len,
                       const uint8_t pub[TP_ED25519_PUB_LEN])
 {
-    tp_ed25519_ctx v;
-    tp_ed25519_verify_init(&v, sig, pub);
-    tp_ed25519_verify_update(&v, msg, len);
-    return tp_ed25519_verify_final(&v);
+    uint32_t k[8];
+    return ed_s_canonical(sig) && ed_hash_msg(sig, msg, len, pub, k) && ed_check(sig, pub, k);
 }
 
 int tp_ed25519_pubkey_ok(const uint8_t pub[TP_ED25519_PUB_LEN])

@@ -23,9 +23,10 @@
  * (docs/FLASHING.md, "The Ed25519 verifier").
  *
  * Portable C99: no allocation, no globals, a bounded stack (on the
- * Cortex-M3 at most 1,560 bytes for tp_ed25519_verify, 1,248 for
- * tp_ed25519_verify_final with the context elsewhere).  Not constant time:
- * every input of a verification is public.
+ * Cortex-M3 at most 1,024 bytes for tp_ed25519_verify, 1,000 for
+ * tp_ed25519_verify_final with the context elsewhere: the hash's frame and
+ * the points' are never on the stack together).  Not constant time: every
+ * input of a verification is public.
  */
 #ifndef TRIPATROL_ED25519_H
 #define TRIPATROL_ED25519_H
