@@ -39,6 +39,15 @@ build/ctest/crypto/%: tests/crypto/%.c $(CRYPTO_SRC) $(CRYPTO_HDR) tests/c/check
 	@echo "CC $@"
 	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< $(CRYPTO_SRC)
 
+# the tests' Ed25519 signer (white-box over ed25519.c, as the field test
+# is), checked against RFC 8032's signatures; tests/boot and tests/reflash
+# link it to make signed images
+build/ctest/crypto/test_ed25519_sign: tests/crypto/test_ed25519_sign.c tests/crypto/ed25519_sign.c \
+                                      tests/crypto/ed25519_sign.h $(CRYPTO_SRC) $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
+	@mkdir -p $(@D)
+	@echo "CC $@"
+	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< tests/crypto/ed25519_sign.c $(CRYPTO_SRC)
+
 # (white-box: it includes ed25519.c to reach its static functions)
 build/ctest/crypto/test_ed25519_field: tests/crypto/test_ed25519_field.c firmware/crypto/src/ed25519.c \
                                        firmware/crypto/src/sha512.c $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
