@@ -1,7 +1,7 @@
 # tripatrol's boot loader "tpboot" (firmware/boards/tpboot, over the
 # portable engines of firmware/boot) as board images and as a host program.
 #
-#   make tpboot-images [TPBOOT_KEY=path/key]
+#   make tpboot-images [TPBOOT_PUBKEYS=lab.key.pub[,other.pub]]
 #                        build/firmware/tpboot-lm3s8962/tpboot.elf, .bin
 #                        (the LM3S8962, its flash controller) and
 #                        build/firmware/tpboot-qemu/tpboot.elf, .bin (QEMU's
@@ -11,11 +11,13 @@
 #                        worst-case stack (tools/stack_usage.py,
 #                        firmware/boards/tpboot/indirect.txt) exceeds the reserve;
 #                        part of `make firmware`
-#                        and of `make test`.  TPBOOT_KEY: the lab's key
-#                        (`tripatrol image keygen`), built into each loader
-#                        (tools/gen_key_c.py -> build/firmware/tpboot-*/key.c):
-#                        it then runs only images signed with it; without
-#                        it the loader has no key (said in the build output)
+#                        and of `make test`.  TPBOOT_PUBKEYS: up to 4 public
+#                        keys (`tripatrol image keygen` writes lab.key.pub),
+#                        built into each loader's own key block
+#                        (tools/gen_key_c.py -> build/firmware/tpboot-*/key.c,
+#                        public keys only): it then runs only images one of
+#                        them signed; without it the loader has no key (said
+#                        in the build output)
 #   make tpboot-host     build/boot/tpboot-host: the same logic over a
 #                        simulated flash in a file, its port on TCP or a pty
 #                        (host/bootsim/main.c; --help); -O2, no sanitizers
@@ -29,7 +31,7 @@ TPB_OUT    := build/firmware
 # BOOT_SRC and SIMFLASH_SRC; read here by the same globs, as this file may
 # be read first).
 TPB_CORE   := $(wildcard firmware/boot/src/*.c)
-# the image check's HMAC-SHA256 (mk/crypto.mk's CRYPTO_SRC, read later)
+# the image check's SHA-256, SHA-512 and Ed25519 (mk/crypto.mk's CRYPTO_SRC, read later)
 TPB_CRYPTO := $(wildcard firmware/crypto/src/*.c)
 TPB_SIM    := $(wildcard host/bootsim/simflash.c)
 TPB_INC    := -Ifirmware/boot/include -Ifirmware/crypto/include -I$(TPB_DIR) -Ifirmware/boards/lm3s \
@@ -44,18 +46,21 @@ TPB_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc
                -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
                -Wl,--defsym=__stack_size=$(TPB_STACK)
 # the loader's own pieces, then the LM3S layer's start-up and clock
-TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
+TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/keys.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
               firmware/boards/lm3s/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
               $(TPB_CORE) $(TPB_CRYPTO)
-TPBOOT_KEY ?=
+TPBOOT_PUBKEYS ?=
+ifneq ($(TPBOOT_KEY),)
+$(error TPBOOT_KEY is gone: loaders hold public keys now, TPBOOT_PUBKEYS=lab.key.pub[,other.pub] (tripatrol image keygen makes a key pair))
+endif
 
 # $(call tpboot_image,name,sources,extra cflags)
 define tpboot_image
 $(1)_TPB_OBJS := $$(patsubst %.c,$(TPB_OUT)/$(1)/obj/%.o,$(2)) $(TPB_OUT)/$(1)/obj/key.o
 
-# the key, always regenerated (it follows TPBOOT_KEY), rewritten only when it changes
+# the key block, always regenerated (it follows TPBOOT_PUBKEYS), rewritten only when it changes
 $(TPB_OUT)/$(1)/key.c: FORCE
-	@$$(PYTHON) tools/gen_key_c.py $$@ $$(TPBOOT_KEY)
+	@$$(PYTHON) tools/gen_key_c.py $$@ $$(TPBOOT_PUBKEYS)
 
 $(TPB_OUT)/$(1)/obj/key.o: $(TPB_OUT)/$(1)/key.c
 	@mkdir -p $$(@D)
@@ -68,7 +73,8 @@ $(TPB_OUT)/$(1)/obj/%.o: %.c $$(TPB_HDRS) mk/boot.mk
 $(TPB_OUT)/$(1)/tpboot.elf: $$($(1)_TPB_OBJS) $(TPB_DIR)/$(1).ld firmware/boards/lm3s/lm3s_sections.ld
 	@$$(ARM_CC) $$(TPB_LDFLAGS) -T $(TPB_DIR)/$(1).ld -Wl,-Map=$(TPB_OUT)/$(1)/tpboot.map \
 	    -o $$@ $$($(1)_TPB_OBJS)
-	@$$(ARM_SIZE) $$@ | tail -1 | awk '{ printf "  LD  $$@: flash %d of 16384 bytes, RAM %d (.data %d + .bss %d + stack $(TPB_STACK))\n", $$$$1 + $$$$2, $$$$2 + $$$$3 + $(TPB_STACK), $$$$2, $$$$3 }'
+	@used=$$$$(( 0x$$$$($$(BOARD_NM) $$@ | awk '$$$$3 == "__flash_used" { print $$$$1 }') )); \
+	    $$(ARM_SIZE) $$@ | tail -1 | awk -v used=$$$$used '{ printf "  LD  $$@: code %d of 14080 bytes (below its key block at 0x3700), RAM %d (.data %d + .bss %d + stack $(TPB_STACK))\n", used, $$$$2 + $$$$3 + $(TPB_STACK), $$$$2, $$$$3 }'
 
 $(TPB_OUT)/$(1)/tpboot.bin: $(TPB_OUT)/$(1)/tpboot.elf
 	@arm-none-eabi-objcopy -O binary $$< $$@

@@ -13,6 +13,7 @@
 # The image check verifies signatures with firmware/crypto: BOOT_INC names
 # its headers, and whatever links BOOT_SRC links BOOT_CRYPTO_SRC too (the
 # same files as mk/crypto.mk's CRYPTO_SRC, which is read after this file).
+# The tests sign their images with TEST_SIGN_SRC (only tests sign).
 
 BOOT_SRC     := $(wildcard firmware/boot/src/*.c)
 BOOT_CRYPTO_SRC := $(wildcard firmware/crypto/src/*.c)
@@ -20,6 +21,9 @@ BOOT_HDR     := $(wildcard firmware/boot/include/tripatrol/*.h firmware/crypto/i
 BOOT_INC     := -Ifirmware/boot/include -Ifirmware/crypto/include
 SIMFLASH_SRC := host/bootsim/simflash.c
 SIMFLASH_INC := -Ihost/bootsim
+# the tests' Ed25519 signer (tests/crypto/ed25519_sign.h): signed images made in a test
+TEST_SIGN_SRC := tests/crypto/ed25519_sign.c
+TEST_SIGN_INC := -Itests/crypto
 BOOT_TESTS   := $(patsubst tests/boot/%.c,build/ctest/boot/%,$(wildcard tests/boot/test_*.c))
 BOOT_ARM_OBJ := $(patsubst firmware/boot/src/%.c,build/arm-boot/%.o,$(BOOT_SRC))
 BOOT_ARM_CRYPTO := $(patsubst firmware/crypto/src/%.c,build/arm-boot/crypto/%.o,$(BOOT_CRYPTO_SRC))
@@ -29,11 +33,12 @@ bootproto:
 	$(PYTHON) tools/gen_bootproto.py
 
 build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
-                    host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/c/check.h
+                    host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/c/check.h $(TEST_SIGN_SRC) \
+                    tests/crypto/ed25519_sign.h
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(BOOT_INC) $(SIMFLASH_INC) \
-	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC)
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) \
+	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) $(TEST_SIGN_SRC)
 
 ctest-boot: $(BOOT_TESTS)
 	@set -e; for t in $(BOOT_TESTS); do echo "== $$t"; $$t; done
@@ -64,7 +69,7 @@ TEST_EXTRA += ctest-boot arm-boot
 
 # the fuzz target (tests/fuzz/fuzz_boot.c; FUZZ_TARGETS in mk/firmware.mk)
 build/fuzz/fuzz_boot: tests/fuzz/fuzz_boot.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
-                      host/bootsim/simflash.h $(wildcard tests/boot/*.h)
+                      host/bootsim/simflash.h $(wildcard tests/boot/*.h) $(TEST_SIGN_SRC)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) $(BOOT_INC) $(SIMFLASH_INC) -Itests/boot -o $@ tests/fuzz/fuzz_boot.c \
-	    $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) -Itests/boot -o $@ tests/fuzz/fuzz_boot.c \
+	    $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) $(TEST_SIGN_SRC)

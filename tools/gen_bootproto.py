@@ -4,8 +4,8 @@
     tools/gen_bootproto.py          write the header (only if it changed)
     tools/gen_bootproto.py --check  exit 1 when the header is stale
 
-The flashing protocols, the image identity block, the trailer, the key
-block, the seal marks and the flash maps are described once, in protocol/boot.json; the C
+The flashing protocols, the image identity block, the trailer, the
+signature, the key blocks, the loader's table, the seal marks and the flash maps are described once, in protocol/boot.json; the C
 side takes every constant from this header and the host reads the JSON.
 """
 import argparse
@@ -85,26 +85,37 @@ def header_text(doc: dict) -> str:
                 define(f"{prefix}_LEN_{_name(f['name'])}", int(m.group(1)), "{}u")
         d("")
     g = doc["signature"]
-    d("/* signature: the block after a signed image's trailer */")
+    d("/* signature: the block after a signed image's trailer (Ed25519) */")
     define("TP_SIG_MAGIC", _hex(g["magic"]), "0x{:08X}u")
-    define("TP_SIG_SIZE", g["size"], "{}u")
-    define("TP_SIG_FLAG_SIGNED", g["flag_signed"], "{}u")
-    define("TP_SIG_KEY_MIN", g["key_min"], "{}u")
-    define("TP_SIG_KEY_MAX", g["key_max"], "{}u")
+    for k in ("size", "flag_signed", "flag_keys", "key_id_len", "pub_len", "sig_len"):
+        define(f"TP_SIG_{_name(k)}", g[k], "{}u")
     for f in g["fields"]:
         define(f"TP_SIG_OFF_{_name(f['name'])}", f["offset"], "{}u")
     d("")
-    k = doc["key_block"]
-    d("/* key_block: the lab key, in the boot loader at its map's key_block */")
-    define("TP_KEYBLOCK_MAGIC", _hex(k["magic"]), "0x{:08X}u")
-    define("TP_KEYBLOCK_SIZE", k["size"], "{}u")
-    for f in k["fields"]:
-        define(f"TP_KEYBLOCK_OFF_{_name(f['name'])}", f["offset"], "{}u")
-    d("")
+    # the fixed blocks: their magic (or commit word), size and field offsets
+    for block, prefix, what in (("reflash_block", "TP_RFB", "the re-flash announcement's signature, after the signature block"),
+                                ("key_block", "TP_KEYBLOCK", "the public keys a loader trusts"),
+                                ("key_update", "TP_KEYUPD", "the body of a key update"),
+                                ("key_page", "TP_KEYPAGE", "a loader's key page"),
+                                ("bootapi", "TP_BOOTAPI", "the loader's exported table")):
+        b = doc[block]
+        d(f"/* {block}: {what} */")
+        for k in ("magic", "commit"):
+            if k in b:
+                define(f"{prefix}_{_name(k)}", _hex(b[k]), "0x{:08X}u")
+        for k in ("version", "size", "keys_max"):
+            if k in b:
+                define(f"{prefix}_{_name(k)}", b[k], "{}u")
+        for f in b["fields"]:
+            define(f"{prefix}_OFF_{_name(f['name'])}", f["offset"], "{}u")
+        d("")
     r = doc["reflash"]
     d("/* reflash: the swarm re-flash over the radio */")
-    for k in ("k", "payload", "tag_len"):
+    for k in ("k", "payload", "hash_len", "statement_size", "sig_part", "sig_parts"):
         define(f"TP_RF_{_name(k)}", r[k], "{}u")
+    define("TP_RF_STATEMENT_MAGIC", _hex(r["statement_magic"]), "0x{:08X}u")
+    for k, v in r["kinds"].items():
+        define(f"TP_RF_KIND_{_name(k)}", v, "{}u")
     sizes = {"u8": 1, "u16": 2, "u32": 4}
     for k, v in r["messages"].items():
         define(f"TP_RF_MSG_{_name(k)}", _hex(v["code"]))
@@ -182,8 +193,11 @@ def header_text(doc: dict) -> str:
             if region in m:
                 define(f"{p}_{_name(region)}_BASE", _hex(m[region]["base"]), "0x{:08X}u")
                 define(f"{p}_{_name(region)}_SIZE", _hex(m[region]["size"]), "0x{:05X}u")
-        if "key_block" in m:
-            define(f"{p}_KEY_BLOCK", _hex(m["key_block"]), "0x{:05X}u")
+        for k in ("key_block", "bootapi"):
+            if k in m:
+                define(f"{p}_{_name(k)}", _hex(m[k]), "0x{:05X}u")
+        for i, v in enumerate(m.get("key_pages", ())):
+            define(f"{p}_KEY_PAGE{i}", _hex(v), "0x{:05X}u")
     d("")
     d("#endif /* TRIPATROL_BOOTPROTO_H */")
     return "\n".join(out) + "\n"

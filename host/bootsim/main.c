@@ -20,7 +20,9 @@
 #include "keyin.h"
 #include "simwire.h"
 #include "tpboot.h"
+#include "tripatrol/bootapi.h"
 #include "tripatrol/bootimage.h"
+#include "tripatrol/bootkeys.h"
 #include "tripatrol/bootproto.h"
 #include "tripatrol/sha256.h"
 
@@ -28,7 +30,7 @@ static void usage(FILE *to)
 {
     fputs(
         "usage: tpboot-host --flash FILE (--listen PORT | --pty LINK) [options]\n"
-        "       tpboot-host --check IMAGE.bin [--map MAP] [--key-stdin < KEY]\n"
+        "       tpboot-host --check IMAGE.bin [--map MAP] [--pubkeys-stdin < KEYS]\n"
         "\n"
         "tripatrol's boot loader (the boards' logic) over a simulated flash kept in\n"
         "FILE, its serial port on TCP 127.0.0.1:PORT or a pty.\n"
@@ -39,10 +41,12 @@ static void usage(FILE *to)
         "                         addresses).  Mapped shared: a kill -9 at any moment\n"
         "                         leaves it as flash would be\n"
         "  --map lm3s8962|qemu    the flash map (default lm3s8962)\n"
-        "  --key-stdin            the lab's key, its 16..64 raw bytes on standard\n"
-        "                         input (`xxd -r -p lab.key |`): only signed images\n"
-        "                         verify, none older than the run slot's is staged\n"
-        "                         (default: no key)\n"
+        "  --pubkeys-stdin        the loader's own public keys, 1..4 of 32 raw bytes\n"
+        "                         each on standard input (the host reads the .pub\n"
+        "                         files): only images one of the keys in force signed\n"
+        "                         verify, none older than the run slot's is staged;\n"
+        "                         a signed key update puts a newer list into the\n"
+        "                         key pages (lm3s8962 only) (default: no key)\n"
         "  --listen PORT          TCP on 127.0.0.1 (0: a free port); prints\n"
         "                         \"listening on PORT\"; one connection at a time, a\n"
         "                         closed connection leaves the port idle again\n"
@@ -59,12 +63,14 @@ static void usage(FILE *to)
         "                         transfer: 0 after a run or reset, 1 otherwise\n"
         "  --check IMAGE.bin      no serving: IMAGE placed at the run slot of an erased\n"
         "                         flash, prints tp_image_check's verdict (\"ok\",\n"
-        "                         \"unsigned\", \"bad signature\", ...; with a key the\n"
+        "                         \"unsigned\", \"bad signature\", ...; with keys the\n"
         "                         signature is checked); exit 0 if ok, 1 if not\n"
         "\n"
         "stdout, one line per event:\n"
         "  listening on PORT | pty LINK | connected | disconnected\n"
-        "  key id XXXXXXXX        with --key-stdin, after the first line\n"
+        "  keys seq=S ID,...      the key list in force (each key's id: the first 8\n"
+        "                         bytes of its SHA-256), after the first line and\n"
+        "                         after an install that changed it\n"
         "  window                 a runnable image: the wait window opened\n"
         "  heard                  a host spoke in the window: the loader stays\n"
         "  wait                   nothing runnable: the loader serves\n"
@@ -86,7 +92,7 @@ static void usage(FILE *to)
 typedef struct opts {
     const char *flash, *map, *pty, *check, *cut_mode;
     long listen, baud, sf_buffer, wait_ms, cut_after, reset_after;
-    int once, key_stdin;
+    int once, keys_stdin;
 } opts;
 
 static int fail(const char *what, const char *arg)
@@ -127,9 +133,13 @@ static int parse(int argc, char **argv, opts *o)
         } else if (strcmp(a, "--once") == 0) {
             o->once = 1;
             continue;
-        } else if (strcmp(a, "--key-stdin") == 0) {
-            o->key_stdin = 1;
+        } else if (strcmp(a, "--pubkeys-stdin") == 0) {
+            o->keys_stdin = 1;
             continue;
+        } else if (strcmp(a, "--key-stdin") == 0) {
+            fprintf(stderr, "tpboot-host: --key-stdin is gone: a loader holds public keys now, "
+                            "--pubkeys-stdin takes them (32 raw bytes each)\n");
+            exit(2);
         } else if (strcmp(a, "--flash") == 0) {
             o->flash = v;
         } else if (strcmp(a, "--map") == 0) {
@@ -139,8 +149,8 @@ static int parse(int argc, char **argv, opts *o)
         } else if (strcmp(a, "--check") == 0) {
             o->check = v;
         } else if (strcmp(a, "--key") == 0) {
-            fprintf(stderr, "tpboot-host: --key KEYFILE is gone: give the key's raw bytes on standard "
-                            "input with --key-stdin (key files have one reader, the host's)\n");
+            fprintf(stderr, "tpboot-host: --key KEYFILE is gone: give the public keys' raw bytes on "
+                            "standard input with --pubkeys-stdin (key files have one reader, the host's)\n");
             exit(2);
         } else if (strcmp(a, "--cut-mode") == 0) {
             o->cut_mode = v;
@@ -178,31 +188,60 @@ static int parse(int argc, char **argv, opts *o)
     return 0;
 }
 
-/* ---- the key --------------------------------------------------------------- */
-/* The map's key from standard input with --key-stdin (none without it):
- * 0, or 2 (not a key's bytes).  Read once: the loader may be asked again. */
-static int map_key(const opts *o, tp_bootmap *m)
+/* ---- the keys -------------------------------------------------------------- */
+/* The loader's own key block from standard input with --pubkeys-stdin (no
+ * key without it): 0, or 2 (not whole keys).  Read once: the loader may be
+ * asked again. */
+static int own_keys(const opts *o, uint8_t *block)
 {
-    static uint8_t key[TP_SIG_KEY_MAX];
+    static uint8_t keys[TP_KEYBLOCK_SIZE];
     static size_t n;
-    if (!o->key_stdin)
+    if (!o->keys_stdin) {
+        keyin_none(block);
         return 0;
-    if (n == 0 && (n = keyin_read(key)) == 0) {
-        fprintf(stderr, "tpboot-host: --key-stdin: standard input must hold the key's raw bytes, "
-                        "%u..%u of them\n", (unsigned)TP_SIG_KEY_MIN, (unsigned)TP_SIG_KEY_MAX);
+    }
+    if (n == 0 && (n = keyin_read(keys)) == 0) {
+        fprintf(stderr, "tpboot-host: --pubkeys-stdin: standard input must hold 1..%u public keys "
+                        "of %u raw bytes each\n", (unsigned)TP_KEYBLOCK_KEYS_MAX, (unsigned)TP_SIG_PUB_LEN);
         return 2;
     }
-    m->key = key;
-    m->key_len = (uint32_t)n;
+    memcpy(block, keys, TP_KEYBLOCK_SIZE);
     return 0;
 }
 
-/* "key id XXXXXXXX" (as the host names it: SHA-256's first 4 bytes, little-endian) */
-static void say_key_id(const tp_bootmap *m)
+/* The map's keys: the own block, and the key pages of the lm3s8962 map in
+ * the flash at mem (standing at base); then the list in force. */
+static void map_keys(tp_bootmap *m, tp_keystore *ks, const uint8_t *own, const uint8_t *mem, uint32_t base)
 {
-    uint8_t d[TP_SHA256_LEN];
-    if (m->key != NULL && tp_sha256(m->key, m->key_len, d) == 0)
-        printf("key id %02x%02x%02x%02x\n", d[3], d[2], d[1], d[0]);
+    memset(ks, 0, sizeof *ks);
+    ks->own = own;
+    if (m->code == TP_MAP_TPBOOT_LM3S8962_CODE) {
+        ks->page_addr[0] = TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0;
+        ks->page_addr[1] = TP_MAP_TPBOOT_LM3S8962_KEY_PAGE1;
+        ks->page_mem[0] = mem + (TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0 - base);
+        ks->page_mem[1] = mem + (TP_MAP_TPBOOT_LM3S8962_KEY_PAGE1 - base);
+    }
+    tp_keystore_load(ks);
+    m->api = tp_bootapi_own();
+    m->keys = ks;
+}
+
+/* "keys seq=S ID,ID": the list in force, each key by its id */
+static void say_keys(const tp_keystore *ks)
+{
+    const int n = tp_keyblock_count(ks->current);
+    int i;
+    if (n < 1)
+        return;
+    printf("keys seq=%u ", (unsigned)tp_keyblock_seq(ks->current));
+    for (i = 0; i < n; i++) {
+        uint8_t d[TP_SHA256_LEN];
+        unsigned j;
+        tp_sha256(ks->current + TP_KEYBLOCK_OFF_KEYS + (uint32_t)i * TP_SIG_PUB_LEN, TP_SIG_PUB_LEN, d);
+        for (j = 0; j < TP_SIG_KEY_ID_LEN; j++)
+            printf("%02x", d[j]);
+        printf(i + 1 < n ? "," : "\n");
+    }
 }
 
 /* ---- time ---------------------------------------------------------------- */
@@ -229,7 +268,9 @@ static void map_of(const char *name, tp_bootmap *m, uint32_t *base, uint32_t *si
 static int check_image(const opts *o)
 {
     static uint8_t mem[0x40000];
+    static uint8_t own[TP_KEYBLOCK_SIZE];
     tp_bootmap m;
+    tp_keystore ks;
     tp_simflash sf;
     tp_image_info info;
     tp_image_verdict v;
@@ -237,10 +278,11 @@ static int check_image(const opts *o)
     size_t n;
     FILE *f;
     map_of(o->map, &m, &base, &size);
-    if (map_key(o, &m) != 0)
+    if (own_keys(o, own) != 0)
         return 2;
     tp_simflash_init(&sf, mem, base, size);
     tp_simflash_blank(&sf);
+    map_keys(&m, &ks, own, mem, base);
     f = fopen(o->check, "rb");
     if (f == NULL) {
         fprintf(stderr, "tpboot-host: %s: %s\n", o->check, strerror(errno));
@@ -262,6 +304,9 @@ static int check_image(const opts *o)
 typedef struct host {
     opts o;
     tp_bootmap map;
+    tp_keystore keys;
+    uint8_t own[TP_KEYBLOCK_SIZE];
+    const uint8_t *keys_said; /* the list in force last printed */
     tp_simflash sf;
     tpboot t;
     tp_simwire w;
@@ -304,6 +349,15 @@ static void note(void *ctx, tpboot_event ev, const tp_image_info *info)
     }
 }
 
+/* the key list in force, when it changed (a key update installed) */
+static void keys_check(host *h)
+{
+    if (h->keys.current != h->keys_said) {
+        h->keys_said = h->keys.current;
+        say_keys(&h->keys);
+    }
+}
+
 static void power_check(host *h)
 {
     if (h->sf.dead) {
@@ -323,9 +377,11 @@ static void port_idle(host *h)
 static void boot(host *h)
 {
     h->sf_downloading = 0;
+    tp_keystore_load(&h->keys); /* a reset reads the key pages again */
     tpboot_start(&h->t, &h->map, &h->sf.ops, (uint32_t)h->o.wait_ms, (uint16_t)h->o.sf_buffer, note,
                  h, now_ms());
     power_check(h);
+    keys_check(h);
 }
 
 /* After a loader call: the power, what it sent, what it asks for. */
@@ -333,6 +389,7 @@ static void after(host *h, uint8_t mode_before)
 {
     tpboot_do d;
     power_check(h);
+    keys_check(h);
     tp_simwire_put(&h->w, h->t.out.buf, h->t.out.len);
     h->t.out.len = 0;
     d = tpboot_next(&h->t);
@@ -392,12 +449,14 @@ int main(int argc, char **argv)
         return check_image(&h.o);
     t0_us = tp_simwire_now_us();
     map_of(h.o.map, &h.map, &base, &size);
-    if (map_key(&h.o, &h.map) != 0)
+    if (own_keys(&h.o, h.own) != 0)
         return 2;
     mem = tp_simwire_flash_file(h.o.flash, size, "tpboot-host");
     if (mem == NULL)
         return 2;
     tp_simflash_init(&h.sf, mem, base, size);
+    map_keys(&h.map, &h.keys, h.own, mem, base);
+    h.keys_said = h.keys.current;
     if (h.o.cut_after > 0)
         tp_simflash_cut(&h.sf, (uint32_t)h.o.cut_after,
                         strcmp(h.o.cut_mode, "high") == 0 ? TP_SIMFLASH_CUT_HIGH : TP_SIMFLASH_CUT_LOW);
@@ -408,7 +467,7 @@ int main(int argc, char **argv)
         h.w.byte_us = 1;
     if (h.o.pty != NULL ? tp_simwire_pty(&h.w, h.o.pty) != 0 : tp_simwire_listen(&h.w, h.o.listen) != 0)
         return 2;
-    say_key_id(&h.map);
+    say_keys(&h.keys);
     boot(&h);
     after(&h, TP_BSM_IDLE);
 

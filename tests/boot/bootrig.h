@@ -9,18 +9,77 @@
 
 #include "imgmake.h"
 #include "simflash.h"
+#include "tripatrol/bootapi.h"
 #include "tripatrol/bootimage.h"
-#include "tripatrol/hmac.h"
+#include "tripatrol/bootkeys.h"
 #include "tripatrol/bootserial.h"
 #include "tripatrol/bootslot.h"
 
-/* both slots of the largest map, run slot first (they are adjacent in every map) */
-#define RIG_MEM (2u * TP_MAP_TPBOOT_LM3S8962_RUN_SIZE)
+/* the flash of the largest map: its two key pages, then both slots, run
+ * slot first (they are adjacent in every map) */
+#define RIG_KEY_PAGES (TP_MAP_TPBOOT_LM3S8962_RUN_BASE - TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0)
+#define RIG_MEM (RIG_KEY_PAGES + 2u * TP_MAP_TPBOOT_LM3S8962_RUN_SIZE)
 #define RIG_IMG_MAX TP_MAP_TPBOOT_LM3S8962_RUN_SIZE
 
+/* This build's crypto with Ed25519's verdicts remembered: a verdict is a
+ * function of the signature, the key and the hash of R, A and the message
+ * (the context's SHA-512 state when final is called), so a repeat of those
+ * gets the verdict the verifier gave them, without its point arithmetic.
+ * The power-cut tests verify the same few images at every one of
+ * thousands of decisions; under the sanitizers each verification costs a
+ * millisecond or two.  The loader's logic sees the same answers. */
+typedef struct rig_memo {
+    uint8_t in[sizeof(tp_ed25519_ctx)];
+    int filled, verdict;
+} rig_memo;
+
+static inline int rig_verify_final(tp_ed25519_ctx *v)
+{
+    static rig_memo memo[32];
+    static unsigned next;
+    tp_ed25519_ctx c;
+    unsigned i;
+    int ok;
+    if (v->h.bytes > TP_SHA512_MAX_BYTES) /* refused or finished: the real answer, 0 */
+        return tp_ed25519_verify_final(v);
+    memset(&c, 0, sizeof c); /* the key: sig, pub and the hash state, padding zeroed */
+    memcpy(c.sig, v->sig, sizeof c.sig);
+    memcpy(c.pub, v->pub, sizeof c.pub);
+    memcpy(c.h.h, v->h.h, sizeof c.h.h);
+    c.h.bytes = v->h.bytes;
+    memcpy(c.h.buf, v->h.buf, (size_t)(v->h.bytes % TP_SHA512_BLOCK));
+    for (i = 0; i < sizeof memo / sizeof memo[0]; i++)
+        if (memo[i].filled && memcmp(memo[i].in, &c, sizeof c) == 0) {
+            v->h.bytes = UINT64_MAX; /* finished, as the real call leaves it */
+            return memo[i].verdict;
+        }
+    ok = tp_ed25519_verify_final(v);
+    memcpy(memo[next].in, &c, sizeof c);
+    memo[next].filled = 1;
+    memo[next].verdict = ok;
+    next = (next + 1u) % (sizeof memo / sizeof memo[0]);
+    return ok;
+}
+
+static inline const tp_bootapi *rig_api(void)
+{
+    static tp_bootapi api;
+    if (api.magic == 0) {
+        api = *tp_bootapi_own();
+        api.ed25519_verify_final = rig_verify_final;
+    }
+    return &api;
+}
+
+/* A loader's flash and keys: the map with this build's crypto and the key
+ * store (its own block, with no key until rig_keys; the key pages of the
+ * lm3s8962 map in the simulated flash, none under QEMU's). */
 typedef struct rig {
     tp_bootmap map;
+    tp_keystore keys;
+    uint8_t own[TP_KEYBLOCK_SIZE];
     tp_simflash f;
+    uint32_t base, size;  /* the simulated flash: mem[0] stands at base */
     uint8_t mem[RIG_MEM];
 } rig;
 
@@ -30,12 +89,41 @@ static inline void rig_init(rig *r, int lm3s)
         tp_bootmap_lm3s8962(&r->map);
     else
         tp_bootmap_qemu(&r->map);
-    tp_simflash_init(&r->f, r->mem, r->map.run_base, 2u * r->map.slot_size);
+    r->base = lm3s ? TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0 : r->map.run_base;
+    r->size = r->map.stage_base + r->map.slot_size - r->base;
+    memset(&r->keys, 0, sizeof r->keys);
+    img_keyblock(r->own, 0, 0, 0);
+    r->keys.own = r->own;
+    if (lm3s) {
+        r->keys.page_addr[0] = TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0;
+        r->keys.page_addr[1] = TP_MAP_TPBOOT_LM3S8962_KEY_PAGE1;
+        r->keys.page_mem[0] = r->mem;
+        r->keys.page_mem[1] = r->mem + (TP_MAP_TPBOOT_LM3S8962_KEY_PAGE1 - r->base);
+    }
+    r->map.api = rig_api();
+    r->map.keys = &r->keys;
+    tp_simflash_init(&r->f, r->mem, r->base, r->size);
     tp_simflash_blank(&r->f);
+    tp_keystore_load(&r->keys);
 }
 
-static inline uint8_t *rig_run(rig *r) { return r->mem; }
-static inline uint8_t *rig_stage(rig *r) { return r->mem + (r->map.stage_base - r->map.run_base); }
+/* The loader's own list: n keys (0: a loader without keys). */
+static inline void rig_keys(rig *r, const uint8_t (*pubs)[TP_SIG_PUB_LEN], uint32_t n)
+{
+    img_keyblock(r->own, pubs, n, 0);
+    tp_keystore_load(&r->keys);
+}
+
+/* Power back on the flash as mem holds it (a fresh simflash: counters and
+ * cuts gone) and the key pages read again, as at a reset. */
+static inline void rig_power_up(rig *r)
+{
+    tp_simflash_init(&r->f, r->mem, r->base, r->size);
+    tp_keystore_load(&r->keys);
+}
+
+static inline uint8_t *rig_run(rig *r) { return r->mem + (r->map.run_base - r->base); }
+static inline uint8_t *rig_stage(rig *r) { return r->mem + (r->map.stage_base - r->base); }
 static inline uint8_t *rig_seal(rig *r) { return rig_stage(r) + r->map.slot_size - 8u; }
 
 /* The run slot holds img, installed by an earlier transfer: the staging
@@ -55,6 +143,7 @@ static inline void rig_install(rig *r, const uint8_t *img, uint32_t n, int stage
 static inline tp_boot_action rig_boot(rig *r)
 {
     int i;
+    tp_keystore_load(&r->keys); /* what the board does first */
     for (i = 0; i < 4; i++) {
         const tp_boot_action a = tp_boot_decide(&r->map, &r->f.ops);
         if (a != TP_BOOT_INSTALL)

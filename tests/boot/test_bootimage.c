@@ -43,37 +43,6 @@ static void test_maps_from_the_description(void)
     CHECK_EQ(tp_bootmap_image_max(&m), 0x7000 - 1024);
 }
 
-/* A key block gives its key in place; erased flash, another magic, no key
- * or a length out of range give none and leave the map as it was. */
-static void test_key_from_block(void)
-{
-    uint8_t blk[TP_KEYBLOCK_SIZE];
-    tp_bootmap m;
-    unsigned i;
-    tp_bootmap_lm3s8962(&m);
-    memset(blk, 0xFF, sizeof blk);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1); /* erased */
-    CHECK(m.key == NULL && m.key_len == 0);
-    memset(blk, 0, sizeof blk);
-    tp_put_le32(blk + TP_KEYBLOCK_OFF_MAGIC, TP_KEYBLOCK_MAGIC);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1); /* key_len 0: no key */
-    for (i = 0; i < 32; i++)
-        blk[TP_KEYBLOCK_OFF_KEY + i] = (uint8_t)(0x40 + i);
-    tp_put_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN, TP_SIG_KEY_MIN - 1u);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1);
-    tp_put_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN, TP_SIG_KEY_MAX + 1u);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1);
-    CHECK(m.key == NULL && m.key_len == 0);
-    tp_put_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN, 32);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), 0);
-    CHECK(m.key == blk + TP_KEYBLOCK_OFF_KEY && m.key_len == 32); /* in place: not copied */
-    tp_put_le32(blk + TP_KEYBLOCK_OFF_MAGIC, TP_KEYBLOCK_MAGIC ^ 1u);
-    tp_bootmap_lm3s8962(&m);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, blk), -1);
-    CHECK_EQ(tp_bootmap_key_from_block(NULL, blk), -1);
-    CHECK_EQ(tp_bootmap_key_from_block(&m, NULL), -1);
-}
-
 /* the verdict of img (n bytes) put into the run slot */
 static tp_image_verdict verdict(const uint8_t *im, uint32_t n, tp_image_info *info)
 {
@@ -172,7 +141,7 @@ static void test_every_verdict_from_one_corruption(void)
             seen[got]++;
         }
     }
-    /* the verdicts of a map without a key (test_bootsig.c: those of a key) */
+    /* the verdicts of a map without keys (test_bootsig.c: those of keys) */
     for (v = 0; v < TP_IMAGE_UNSIGNED; v++)
         CHECK(seen[v] > 0);
     CHECK(strcmp(tp_image_verdict_name(TP_IMAGE_OK), "ok") == 0);
@@ -377,7 +346,6 @@ int main(void)
 {
     RUN(test_crc32_vectors);
     RUN(test_maps_from_the_description);
-    RUN(test_key_from_block);
     RUN(test_a_sealed_image_verifies);
     RUN(test_every_verdict_from_one_corruption);
     RUN(test_stage_in_odd_chunks);

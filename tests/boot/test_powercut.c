@@ -10,8 +10,12 @@
  * cut once more) and what would run is compared byte by byte with what was
  * sent: the complete OLD, the complete NEW, or nothing (only when there was
  * no OLD).  A cut-free retry must then run NEW.  All of it again with a
- * key in the map and both images signed (the signature checked at every
- * decision, the version at every finish). */
+ * public key in the map and both images signed (the signature verified at
+ * every decision, the version at every finish).  Then a key update (OLD's
+ * key signs a list of another key) cut at every operation of its transfer
+ * and install: after each cut the old list or the new is in force, never
+ * anything else, OLD runs only under the old one, and a retry gets the new
+ * list in force, with OLD refused and an image of the new key running. */
 #include <stdio.h>
 #include <string.h>
 
@@ -34,10 +38,10 @@ static uint32_t transfer_ops; /* of the last transfer, before the board's instal
 
 static void fresh(int variant)
 {
-    memcpy(R.mem, start, 2u * R.map.slot_size);
+    memcpy(R.mem, start, R.size);
     if (variant != NO_OLD)
         rig_install(&R, old_img, old_n, variant == OLD_INSTALLED);
-    tp_simflash_init(&R.f, R.mem, R.map.run_base, 2u * R.map.slot_size);
+    rig_power_up(&R);
 }
 
 /* the whole transfer as its sender does it, then what the board does on
@@ -69,7 +73,7 @@ static int after_reset(uint32_t again)
         rig_boot(&R);
         tp_simflash_power_on(&R.f);
     }
-    rig_boot(&R);
+    rig_boot(&R); /* (which reads the key pages again, as a reset does) */
     return rig_running(&R, old_img, old_n, new_img, new_n);
 }
 
@@ -148,8 +152,8 @@ static void test_install_cut_twice(void)
     CHECK_EQ(tp_stage_begin(&st, &R.map, &R.f.ops, 0), 0);
     CHECK_EQ(tp_stage_write(&st, small, small_n), 0);
     CHECK_EQ(tp_stage_finish(&st), 0);
-    memcpy(staged, R.mem, 2u * R.map.slot_size);
-    tp_simflash_init(&R.f, R.mem, R.map.run_base, 2u * R.map.slot_size);
+    memcpy(staged, R.mem, R.size);
+    rig_power_up(&R);
     CHECK_EQ(rig_boot(&R), TP_BOOT_RUN);
     CHECK_EQ(rig_running(&R, old_img, old_n, small, small_n), 2);
     ops = R.f.ops_done;
@@ -157,8 +161,8 @@ static void test_install_cut_twice(void)
         for (k = 1; k <= ops; k++) {
             for (j = 1 + k % 4u; j <= ops; j += 4u) {
                 int r;
-                memcpy(R.mem, staged, 2u * R.map.slot_size);
-                tp_simflash_init(&R.f, R.mem, R.map.run_base, 2u * R.map.slot_size);
+                memcpy(R.mem, staged, R.size);
+                rig_power_up(&R);
                 tp_simflash_cut(&R.f, k, mode);
                 rig_boot(&R);
                 tp_simflash_power_on(&R.f);
@@ -222,11 +226,6 @@ static void test_transfer_cut_at_every_byte(void)
     }
 }
 
-static const uint8_t lab_key[32] = {
-    0x3c, 0x91, 0x0e, 0x5a, 0x77, 0x12, 0xd4, 0x6b, 0x08, 0xfe, 0x21, 0x9d, 0x40, 0xa3, 0x5f, 0xc6,
-    0x1b, 0x88, 0x72, 0xe9, 0x34, 0x0d, 0xb5, 0x66, 0xca, 0x17, 0x9e, 0x03, 0x58, 0xf1, 0x2d, 0xa0,
-};
-
 static void all_cuts(const char *what)
 {
     cuts_run = ops_covered = outcome[0] = outcome[1] = outcome[2] = 0;
@@ -237,6 +236,92 @@ static void all_cuts(const char *what)
            "   turn; then NEW ran %lu times, OLD %lu, nothing (no OLD to fall back on) %lu, anything\n"
            "   else 0\n", what, cuts_run, outcome[2], outcome[1], outcome[0]);
     CHECK_EQ(cuts_run, ops_covered);
+}
+
+/* ---- a key update cut at every operation ---------------------------------- */
+static uint8_t pub_a[TP_SIG_PUB_LEN], pub_b[TP_SIG_PUB_LEN];
+static uint8_t upd[TP_KEYUPD_SIZE + TP_TRAILER_SIZE + TP_SIG_SIZE], old_list[TP_KEYBLOCK_SIZE];
+static uint32_t upd_n;
+
+/* which list is in force: 1 the old ({A}), 2 the new ({B}), -1 another */
+static int list_in_force(void)
+{
+    if (memcmp(R.keys.current, old_list, TP_KEYBLOCK_SIZE) == 0)
+        return 1;
+    if (tp_keyblock_count(R.keys.current) == 1 && tp_keyblock_seq(R.keys.current) == 1 &&
+        memcmp(R.keys.current + TP_KEYBLOCK_OFF_KEYS, pub_b, TP_SIG_PUB_LEN) == 0)
+        return 2;
+    return -1;
+}
+
+static void test_key_update_cut_at_every_operation(void)
+{
+    static uint8_t b_img[RIG_IMG_MAX];
+    uint32_t total, k, b_n;
+    unsigned long kept = 0, took = 0;
+    int mode, engine;
+    /* a loader on the lm3s8962 map (QEMU's has no key pages), trusting A,
+     * running OLD signed by A */
+    rig_init(&R, 1);
+    rig_keys(&R, (const uint8_t(*)[TP_SIG_PUB_LEN])pub_a, 1);
+    memcpy(start, R.mem, R.size);
+    memcpy(old_list, R.keys.current, TP_KEYBLOCK_SIZE);
+    old_n = img_sign(old_img, img_make(old_img, &R.map, 1500, 100) - TP_TRAILER_SIZE, img_seed_a);
+    upd_n = img_keys(upd, &R.map, (const uint8_t(*)[TP_SIG_PUB_LEN])pub_b, 1, 1, img_seed_a);
+    b_n = img_sign(b_img, img_make(b_img, &R.map, 1800, 300) - TP_TRAILER_SIZE, img_seed_b);
+    for (engine = XM; engine <= SF; engine++) {
+        memcpy(new_img, upd, upd_n);
+        new_n = upd_n;
+        fresh(OLD_INSTALLED);
+        CHECK_EQ(transfer(engine), 1);
+        rig_boot(&R);
+        CHECK_EQ(list_in_force(), 2);
+        CHECK_EQ(rig_running(&R, old_img, old_n, 0, 0), 0); /* OLD's key is revoked */
+        total = R.f.ops_done;
+        for (mode = 0; mode < 2; mode++)
+            for (k = 1; k <= total; k++) {
+                int l, r;
+                fresh(OLD_INSTALLED);
+                tp_simflash_cut(&R.f, k, mode);
+                (void)transfer(engine);
+                CHECK(R.f.dead);
+                tp_simflash_power_on(&R.f);
+                rig_boot(&R);
+                l = list_in_force();
+                r = rig_running(&R, old_img, old_n, 0, 0);
+                if (l < 0 || (l == 1) != (r == 1)) {
+                    fprintf(stderr, "key update, engine %d, cut at %u/%u: list %d, running %d\n", engine,
+                            (unsigned)k, (unsigned)total, l, r);
+                    CHECK(l > 0 && (l == 1) == (r == 1));
+                    return;
+                }
+                /* a retry without a cut (refused once the new list is in
+                 * force: not newer than it): the new list, OLD refused,
+                 * B's image runs */
+                if (l == 1) {
+                    kept++;
+                    CHECK_EQ(transfer(engine), 1);
+                } else {
+                    took++;
+                    CHECK_EQ(transfer(engine), 0);
+                }
+                rig_boot(&R);
+                CHECK_EQ(list_in_force(), 2);
+                CHECK_EQ(rig_running(&R, old_img, old_n, 0, 0), 0);
+                memcpy(new_img, b_img, b_n);
+                new_n = b_n;
+                CHECK_EQ(transfer(engine), 1);
+                CHECK_EQ(rig_running(&R, old_img, old_n, b_img, b_n), 2);
+                memcpy(new_img, upd, upd_n);
+                new_n = upd_n;
+                CHECK_EQ(R.f.bad_addr + R.f.set_bits, 0);
+            }
+    }
+    printf("   a key update (A signs {B}) sent and installed, cut at each of its operations,\n"
+           "   both engines, both halves: the old list in force %lu times (OLD ran), the new %lu\n"
+           "   (OLD refused), anything else never; each retry: the new list, B's image running\n",
+           kept, took);
+    CHECK(kept > 0 && took > 0);
 }
 
 int main(void)
@@ -250,12 +335,15 @@ int main(void)
     all_cuts("no key");
     RUN(test_install_cut_twice);
     RUN(test_transfer_cut_at_every_byte);
-    /* the same with the lab's key: both images signed (NEW is the newer) */
-    R.map.key = lab_key;
-    R.map.key_len = sizeof lab_key;
-    old_n = img_sign(old_img, 1500, lab_key, sizeof lab_key);
-    new_n = img_sign(new_img, 2200, lab_key, sizeof lab_key);
-    all_cuts("a key, signed images");
+    /* the same with a public key: both images signed (NEW is the newer) */
+    img_pub(pub_a, img_seed_a);
+    img_pub(pub_b, img_seed_b);
+    rig_keys(&R, (const uint8_t(*)[TP_SIG_PUB_LEN])pub_a, 1);
+    memcpy(start, R.mem, sizeof start);
+    old_n = img_sign(old_img, 1500, img_seed_a);
+    new_n = img_sign(new_img, 2200, img_seed_a);
+    all_cuts("signed images");
     RUN(test_transfer_cut_at_every_byte);
+    RUN(test_key_update_cut_at_every_operation);
     return check_report("test_powercut");
 }

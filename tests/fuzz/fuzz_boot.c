@@ -32,9 +32,10 @@
  *     trailer (bitwise CRC-32); never nothing (OLD was there), never
  *     anything else.
  *
- * Every script runs twice: as above, then with the lab's key in the map
- * and OLD and NEW signed (NEW the newer): there nothing but the complete
- * OLD or NEW may ever run, as no other bytes carry a MAC under the key.
+ * Every script runs twice: as above, then with a public key in the map and
+ * OLD and NEW signed by it (NEW the newer): there nothing but the complete
+ * OLD or NEW may ever run, as no other bytes carry a signature by the key
+ * (the verifier's verdicts are remembered, bootrig.h: the same answers).
  *
  *   build/fuzz/fuzz_boot -runs=1000000 -max_len=512 build/fuzz/work-boot tests/fuzz/corpus/boot
  */
@@ -55,10 +56,7 @@ static uint32_t lens[2][2];
 static const uint8_t *old_img, *new_img;
 static uint32_t old_n, new_n;
 static int keyed;
-static const uint8_t lab_key[20] = {
-    0x71, 0x0a, 0xe3, 0x5c, 0x96, 0x28, 0xbd, 0x14, 0x4f, 0xd0,
-    0x82, 0x3e, 0xc7, 0x69, 0x05, 0xfb, 0x1d, 0xa8, 0x53, 0xe6,
-};
+static uint8_t lab_pub[TP_SIG_PUB_LEN];
 static tp_bootserial bs;
 static uint32_t now, sent; /* NEW bytes sent by 0xB2 */
 
@@ -153,13 +151,14 @@ static void setup(int with_key)
     static int done;
     int k;
     if (!done) {
+        img_pub(lab_pub, img_seed_a);
         for (k = 0; k < 2; k++) {
             rig_init(&R, 0);
             lens[k][0] = img_make(imgs[k][0], &R.map, 600, 1);
             lens[k][1] = img_make(imgs[k][1], &R.map, 400, 2);
             if (k) {
-                lens[k][0] = img_sign(imgs[k][0], 600, lab_key, sizeof lab_key);
-                lens[k][1] = img_sign(imgs[k][1], 400, lab_key, sizeof lab_key);
+                lens[k][0] = img_sign(imgs[k][0], 600, img_seed_a);
+                lens[k][1] = img_sign(imgs[k][1], 400, img_seed_a);
             }
             rig_install(&R, imgs[k][0], lens[k][0], 1);
             memcpy(start[k], R.mem, sizeof start[k]);
@@ -167,14 +166,13 @@ static void setup(int with_key)
         done = 1;
     }
     keyed = with_key;
-    R.map.key = with_key ? lab_key : 0;
-    R.map.key_len = with_key ? sizeof lab_key : 0;
+    rig_keys(&R, (const uint8_t(*)[TP_SIG_PUB_LEN])lab_pub, with_key ? 1u : 0u);
     old_img = imgs[with_key][0];
     old_n = lens[with_key][0];
     new_img = imgs[with_key][1];
     new_n = lens[with_key][1];
     memcpy(R.mem, start[with_key], sizeof start[with_key]);
-    tp_simflash_init(&R.f, R.mem, R.map.run_base, 2u * R.map.slot_size);
+    rig_power_up(&R);
     now = 0x7FFFFF00u;
     sent = 0;
     tp_bootserial_init(&bs, &R.map, &R.f.ops, 0, now);

@@ -16,8 +16,10 @@
 
 #include <stdint.h>
 
+#include "tripatrol/bootapi.h"
 #include "tripatrol/bootflash.h"
 #include "tripatrol/bootimage.h"
+#include "tripatrol/bootkeys.h"
 
 #ifndef TPBOOT_QEMU
 #define TPBOOT_QEMU 0
@@ -26,14 +28,19 @@
 #define TPBOOT_BAUD 230400u
 #endif
 
-/* ---- the lab's key block (build/firmware/tpboot-NAME/key.c, made by
- * tools/gen_key_c.py from `make tpboot-images TPBOOT_KEY=FILE`) ------------
- * The linker script puts it at the map's key_block address
- * (TP_MAP_*_KEY_BLOCK), where a robot image that re-flashes over the radio
- * reads the key: no application image carries it.  With key_len 0 the
- * loader has no key and runs unsigned images; else only images signed with
- * the key, none older than the running one. */
+/* ---- the keys (keys.c) ---------------------------------------------------
+ * The loader's own key block (build/firmware/tpboot-NAME/key.c, made by
+ * tools/gen_key_c.py from `make tpboot-images TPBOOT_PUBKEYS=a.pub,b.pub`):
+ * public keys only.  The linker script puts it at the map's key_block
+ * address (TP_MAP_*_KEY_BLOCK).  With no key the loader runs unsigned
+ * images; else only images signed by a key of the list in force (its own,
+ * or a newer one a signed key update put into a key page), none older than
+ * the running one. */
 extern const uint8_t tpboot_key_block[];
+/* the exported table (protocol/boot.json "bootapi"), at TP_MAP_*_BOOTAPI */
+extern const tp_bootapi tpboot_api;
+/* the key store: the own block, the key pages (none under QEMU), loaded */
+void tpboot_keystore(tp_keystore *ks);
 
 /* ---- UART0 by polling (uart_poll.c): no interrupt, no ring ---------------- */
 void tpb_uart_init(uint32_t sysclk_hz, uint32_t baud);

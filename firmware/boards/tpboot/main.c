@@ -11,6 +11,7 @@
 
 static tpboot loader;
 static tp_bootmap map;
+static tp_keystore keys;
 static tp_flash_ops flash;
 #if TPBOOT_QEMU
 static tp_lm3s_ramflash ramflash;
@@ -51,13 +52,17 @@ int main(void)
     tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size, map.page);
 #else
     tp_bootmap_lm3s8962(&map);
-    /* the loader's own pages stay out of the driver's reach */
-    if (tp_lm3s_flash_init(&flashctl, sysclk, map.run_base, map.stage_base + map.slot_size) == 0)
+    /* the loader's code and its own key block stay out of the driver's
+     * reach: it may write its key pages and the slots (they follow them) */
+    if (tp_lm3s_flash_init(&flashctl, sysclk, TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0,
+                           map.stage_base + map.slot_size) == 0)
         tp_lm3s_flash_ops(&flashctl, &flash);
     else
         tp_lm3s_reset();
 #endif
-    (void)tp_bootmap_key_from_block(&map, tpboot_key_block); /* no key: unsigned images run */
+    tpboot_keystore(&keys); /* no key in the list: unsigned images run */
+    map.api = &tpboot_api;
+    map.keys = &keys;
     tpboot_start(&loader, &map, &flash, TPBOOT_WAIT_MS, TP_SF_DATA_MAX, 0, 0, tpb_ms());
     act();
     for (;;) {

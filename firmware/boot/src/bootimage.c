@@ -1,12 +1,20 @@
-/* bootimage.c - the flash maps and the check of a sealed (and, with a
- * key, signed) image (tripatrol/bootimage.h).  Reads only, through
+/* bootimage.c - the flash maps and the check of a sealed (and, with
+ * keys, signed) image (tripatrol/bootimage.h).  Reads only, through
  * flash->read, in small chunks. */
 #include "tripatrol/bootimage.h"
 #include "tripatrol/bootle.h"
 
-#include "tripatrol/hmac.h"
+#include <string.h>
 
 #define CHUNK 64u
+
+/* the helpers with buffers of their own stay out of the check's frame,
+ * which already holds the verifier's context */
+#if defined(__GNUC__)
+#define BI_NOINLINE __attribute__((noinline))
+#else
+#define BI_NOINLINE
+#endif
 
 void tp_bootmap_lm3s8962(tp_bootmap *m)
 {
@@ -17,8 +25,8 @@ void tp_bootmap_lm3s8962(tp_bootmap *m)
     m->slot_size = TP_MAP_TPBOOT_LM3S8962_RUN_SIZE;
     m->ram_base = TP_MAP_TPBOOT_LM3S8962_RAM_BASE;
     m->ram_size = TP_MAP_TPBOOT_LM3S8962_RAM_SIZE;
-    m->key = 0;
-    m->key_len = 0;
+    m->api = 0;
+    m->keys = 0;
 }
 
 void tp_bootmap_qemu(tp_bootmap *m)
@@ -30,21 +38,8 @@ void tp_bootmap_qemu(tp_bootmap *m)
     m->slot_size = TP_MAP_TPBOOT_QEMU_RUN_SIZE;
     m->ram_base = TP_MAP_TPBOOT_QEMU_RAM_BASE;
     m->ram_size = TP_MAP_TPBOOT_QEMU_RAM_SIZE;
-    m->key = 0;
-    m->key_len = 0;
-}
-
-int tp_bootmap_key_from_block(tp_bootmap *m, const uint8_t *blk)
-{
-    uint32_t len;
-    if (m == NULL || blk == NULL || tp_le32(blk + TP_KEYBLOCK_OFF_MAGIC) != TP_KEYBLOCK_MAGIC)
-        return -1;
-    len = tp_le32(blk + TP_KEYBLOCK_OFF_KEY_LEN);
-    if (len < TP_SIG_KEY_MIN || len > TP_SIG_KEY_MAX || len > TP_KEYBLOCK_SIZE - TP_KEYBLOCK_OFF_KEY)
-        return -1;
-    m->key = blk + TP_KEYBLOCK_OFF_KEY;
-    m->key_len = len;
-    return 0;
+    m->api = 0;
+    m->keys = 0;
 }
 
 uint32_t tp_bootmap_image_max(const tp_bootmap *m)
@@ -53,34 +48,52 @@ uint32_t tp_bootmap_image_max(const tp_bootmap *m)
     return m->slot_size > m->page ? m->slot_size - m->page : 0;
 }
 
-/* A usable key: 1; none: 0; a key pointer or length alone, or a length
- * out of range: -1 (every image refused). */
+/* What the map's keys ask (tripatrol/bootimage.h): */
+enum { KEYS_UNCHECKED = 0, KEYS_NONE, KEYS_SOME, KEYS_BROKEN };
+
 static int key_state(const tp_bootmap *map)
 {
-    if (map->key == 0 && map->key_len == 0)
+    int n;
+    if (map->keys == 0)
+        return KEYS_UNCHECKED;
+    n = tp_keyblock_count(map->keys->current);
+    if (n < 0 || map->api == 0)
+        return KEYS_BROKEN;
+    return n == 0 ? KEYS_NONE : KEYS_SOME;
+}
+
+/* The signature block at `at`: its magic, and a key of its id in the
+ * list; the context started with its signature and that key.  1, or 0. */
+static BI_NOINLINE int sig_begin(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at, tp_ed25519_ctx *v)
+{
+    uint8_t b[TP_SIG_SIZE];
+    const uint8_t *key;
+    flash->read(flash->ctx, at, b, TP_SIG_SIZE);
+    if (tp_le32(b + TP_SIG_OFF_MAGIC) != TP_SIG_MAGIC)
         return 0;
-    if (map->key == 0 || map->key_len < TP_SIG_KEY_MIN || map->key_len > TP_SIG_KEY_MAX)
-        return -1;
+    key = tp_keyblock_find(map->keys->current, b + TP_SIG_OFF_KEY_ID, map->api);
+    if (key == 0)
+        return 0;
+    map->api->ed25519_verify_init(v, b + TP_SIG_OFF_SIGNATURE, key);
     return 1;
 }
 
-/* The signature block at `at` has the magic and the map key's id. */
-static int block_names_key(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at)
+/* A key update's body (its first TP_KEYUPD_SIZE bytes at `at`): the
+ * magic, word 7, a valid list whose seq is the trailer's version. */
+static BI_NOINLINE int keys_body_ok(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at, uint32_t version)
 {
-    uint8_t b[8], digest[TP_SHA256_LEN];
-    flash->read(flash->ctx, at, b, 8u);
-    if (tp_le32(b + TP_SIG_OFF_MAGIC) != TP_SIG_MAGIC
-        || tp_sha256(map->key, map->key_len, digest) != 0)
+    uint8_t b[TP_KEYUPD_SIZE];
+    unsigned i;
+    flash->read(flash->ctx, at, b, TP_KEYUPD_SIZE);
+    if (tp_le32(b + TP_KEYUPD_OFF_MAGIC) != TP_KEYUPD_MAGIC ||
+        tp_le32(b + TP_KEYUPD_OFF_LENGTH) != TP_KEYUPD_SIZE ||
+        tp_keyblock_seq(b + TP_KEYUPD_OFF_KEYS) != version ||
+        !tp_keyblock_valid(b + TP_KEYUPD_OFF_KEYS, map->api))
         return 0;
-    return tp_le32(b + TP_SIG_OFF_KEY_ID) == tp_le32(digest);
-}
-
-/* The block's MAC equals mac (the one computed over the image and trailer). */
-static int block_mac_is(const tp_flash_ops *flash, uint32_t at, const uint8_t *mac)
-{
-    uint8_t want[TP_SHA256_LEN];
-    flash->read(flash->ctx, at + TP_SIG_OFF_MAC, want, TP_SHA256_LEN);
-    return tp_ct_equal(mac, want, TP_SHA256_LEN);
+    for (i = TP_KEYUPD_OFF_RESERVED; i < TP_KEYUPD_OFF_LENGTH; i++)
+        if (b[i] != 0)
+            return 0;
+    return 1;
 }
 
 tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
@@ -88,11 +101,11 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
 {
     /* the vector table's first 8 words, then the trailer, then chunks of the image */
     uint8_t buf[TP_TRAILER_SIZE];
-    tp_hmac_sha256_ctx mac;
+    tp_ed25519_ctx sig;
     const uint32_t max = tp_bootmap_image_max(map);
     const int keyed = key_state(map);
-    uint32_t len, sp, reset, entry, version, flags, image_crc, crc, off, total, mac_end;
-    int mac_ok = 1;
+    uint32_t len, sp, reset, entry, version, flags, image_crc, crc, off, total, sig_end;
+    int keys_kind;
 
     flash->read(flash->ctx, at, buf, 32u);
     sp = tp_le32(buf);
@@ -111,9 +124,11 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
         return TP_IMAGE_BAD_TRAILER;
     if (tp_le32(buf + TP_TRAILER_OFF_TARGET) != map->code)
         return TP_IMAGE_WRONG_TARGET;
-    if (tp_le32(buf + TP_TRAILER_OFF_LOAD_ADDR) != map->run_base)
-        return TP_IMAGE_WRONG_ADDRESS;
     flags = tp_le32(buf + TP_TRAILER_OFF_FLAGS);
+    keys_kind = (flags & TP_SIG_FLAG_KEYS) != 0;
+    /* a key update runs nowhere: no load address, no vectors */
+    if (tp_le32(buf + TP_TRAILER_OFF_LOAD_ADDR) != (keys_kind ? 0u : map->run_base))
+        return TP_IMAGE_WRONG_ADDRESS;
     total = len + TP_TRAILER_SIZE;
     if (flags & TP_SIG_FLAG_SIGNED) {
         /* the block must fit the room too */
@@ -122,45 +137,52 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
         total += TP_SIG_SIZE;
     }
 
-    /* the stack may start at the very top of RAM (it grows down) */
-    if ((sp & 3u) != 0 || sp < map->ram_base || sp - map->ram_base > map->ram_size)
-        return TP_IMAGE_BAD_VECTORS;
-    entry = reset & ~1u;
-    if ((reset & 1u) == 0 || entry < map->run_base || entry - map->run_base >= len)
-        return TP_IMAGE_BAD_VECTORS;
+    if (keys_kind) {
+        if (len != TP_KEYUPD_SIZE)
+            return TP_IMAGE_BAD_KEYS;
+        sp = reset = 0;
+    } else {
+        /* the stack may start at the very top of RAM (it grows down) */
+        if ((sp & 3u) != 0 || sp < map->ram_base || sp - map->ram_base > map->ram_size)
+            return TP_IMAGE_BAD_VECTORS;
+        entry = reset & ~1u;
+        if ((reset & 1u) == 0 || entry < map->run_base || entry - map->run_base >= len)
+            return TP_IMAGE_BAD_VECTORS;
+    }
 
     version = tp_le32(buf + TP_TRAILER_OFF_VERSION);
     image_crc = tp_le32(buf + TP_TRAILER_OFF_IMAGE_CRC);
-    mac_end = 0;
-    if (keyed != 0) {
+    sig_end = 0;
+    if (keyed == KEYS_BROKEN)
+        return TP_IMAGE_BAD_SIGNATURE;
+    if (keys_kind && keyed == KEYS_NONE)
+        return TP_IMAGE_BAD_KEYS; /* no key it trusts can have signed a new list */
+    if (keyed == KEYS_SOME || (keys_kind && keyed == KEYS_UNCHECKED)) {
         if (!(flags & TP_SIG_FLAG_SIGNED))
             return TP_IMAGE_UNSIGNED;
-        if (keyed < 0 || !block_names_key(map, flash, at + len + TP_TRAILER_SIZE)
-            || tp_hmac_sha256_init(&mac, map->key, map->key_len) != 0)
-            return TP_IMAGE_BAD_SIGNATURE;
-        mac_end = len + TP_TRAILER_SIZE; /* the MAC covers the trailer too */
     }
-    /* one pass: the CRC over the image, the MAC over the image and trailer */
+    if (keyed == KEYS_SOME) {
+        if (!sig_begin(map, flash, at + len + TP_TRAILER_SIZE, &sig))
+            return TP_IMAGE_BAD_SIGNATURE;
+        sig_end = len + TP_TRAILER_SIZE; /* the signature covers the trailer too */
+    }
+    /* one pass: the CRC over the image, the signature's hash over the image and trailer */
     crc = 0;
-    for (off = 0; off < len || off < mac_end; off += CHUNK) {
-        const uint32_t end = len > mac_end ? len : mac_end;
+    for (off = 0; off < len || off < sig_end; off += CHUNK) {
+        const uint32_t end = len > sig_end ? len : sig_end;
         const uint32_t n = end - off < CHUNK ? end - off : CHUNK;
         flash->read(flash->ctx, at + off, buf, n);
         if (off < len)
             crc = tp_crc32(crc, buf, len - off < n ? len - off : n);
-        if (mac_end != 0 && tp_hmac_sha256_update(&mac, buf, n) != 0)
-            mac_ok = 0;
-    }
-    if (mac_end != 0) {
-        /* buf is free again: the MAC goes into its first 32 bytes */
-        if (tp_hmac_sha256_final(&mac, buf) != 0
-            || !block_mac_is(flash, at + len + TP_TRAILER_SIZE, buf))
-            mac_ok = 0;
+        if (sig_end != 0)
+            map->api->ed25519_verify_update(&sig, buf, n);
     }
     if (crc != image_crc)
         return TP_IMAGE_BAD_CRC;
-    if (!mac_ok)
+    if (sig_end != 0 && !map->api->ed25519_verify_final(&sig))
         return TP_IMAGE_BAD_SIGNATURE;
+    if (keys_kind && !keys_body_ok(map, flash, at, version))
+        return TP_IMAGE_BAD_KEYS;
 
     if (info != 0) {
         info->image_len = len;
@@ -179,7 +201,7 @@ const char *tp_image_verdict_name(tp_image_verdict v)
     static const char *const names[TP_IMAGE_VERDICT_COUNT] = {
         "ok", "no length", "no trailer", "bad trailer", "wrong target",
         "wrong address", "bad vectors", "bad crc", "unsigned", "bad signature",
-        "old version",
+        "old version", "bad keys",
     };
     return (unsigned)v < TP_IMAGE_VERDICT_COUNT ? names[v] : "unknown";
 }

@@ -7,10 +7,13 @@
  * own CRC-32).  tp_image_check reads an image in flash through the flash
  * operations and says whether it may run.  Nothing here writes.
  *
- * A map may carry the lab's key (boot.json "signature"): then only a
- * signed image passes (trailer flags bit 0, then a 40-byte block whose key
- * id names the key and whose HMAC-SHA256 over the image and its trailer
- * verifies).  Without a key a signed image's block is ignored.
+ * A map may carry the keys a loader trusts (boot.json "key_block", a
+ * tp_keystore): then only a signed image passes (trailer flags bit 0, then
+ * a 76-byte block whose key id names one of the keys and whose Ed25519
+ * signature of the image and its trailer verifies under it).  A key update
+ * (flags bit 1: a new key list for the loader, boot.json "key_update") is
+ * checked the same way and for its list.  Without keys a signed image's
+ * block is not checked.
  */
 #ifndef TRIPATROL_BOOTIMAGE_H
 #define TRIPATROL_BOOTIMAGE_H
@@ -18,7 +21,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tripatrol/bootapi.h"
 #include "tripatrol/bootflash.h"
+#include "tripatrol/bootkeys.h"
 #include "tripatrol/bootproto.h"
 
 /* A tpboot flash map (protocol/boot.json "maps"): the image runs from the
@@ -33,25 +38,26 @@ typedef struct tp_bootmap {
     uint32_t slot_size;   /* bytes of each slot */
     uint32_t ram_base;    /* the RAM an image's initial stack pointer must lie in */
     uint32_t ram_size;
-    /* the lab's key (TP_SIG_KEY_MIN..MAX bytes), or NULL and 0: no key,
-     * unsigned images pass.  A key pointer with a length out of range, or
-     * a length without a pointer, refuses every image. */
-    const uint8_t *key;
-    uint32_t key_len;
+    /* the hashes and the verifier (the loader's own table; an application
+     * the loader's; a host tp_bootapi_own()): needed with keys */
+    const tp_bootapi *api;
+    /* the keys trusted, keys->current (tripatrol/bootkeys.h):
+     *   NULL                 signatures are not checked here (an
+     *                        application staging an image whose bytes the
+     *                        re-flash's page chain checked: the loader
+     *                        checks it again before it installs it);
+     *   a list of 0 keys     a loader without keys: unsigned images pass,
+     *                        key updates are refused (no key trusts them);
+     *   1..keys_max keys     only images signed by one of them pass;
+     *   anything else        (no block, a broken one, no api): every image
+     *                        is refused. */
+    tp_keystore *keys;
 } tp_bootmap;
 
-/* The maps of protocol/boot.json, filled from bootproto.h, without a key
- * (the platform sets key and key_len when it has one). */
+/* The maps of protocol/boot.json, filled from bootproto.h, without keys
+ * or api (the platform sets them). */
 void tp_bootmap_lm3s8962(tp_bootmap *m);
 void tp_bootmap_qemu(tp_bootmap *m);
-
-/* The key of a key block (protocol/boot.json "key_block": the loader
- * holds one at its map's key_block address, TP_MAP_*_KEY_BLOCK, where an
- * application reads it, so that no image a swarm re-flash broadcasts
- * carries the key): sets m->key and m->key_len and returns 0, or leaves
- * them and returns -1 when blk holds no key (erased flash, another magic,
- * key_len 0 or out of TP_SIG_KEY_MIN..MAX). */
-int tp_bootmap_key_from_block(tp_bootmap *m, const uint8_t *blk);
 
 /* Largest sealed image (image + trailer, + the signature block when
  * signed) a slot takes. */
@@ -71,9 +77,13 @@ typedef enum tp_image_verdict {
     TP_IMAGE_WRONG_ADDRESS, /* linked for another address than the run slot */
     TP_IMAGE_BAD_VECTORS,   /* initial SP outside RAM, or reset vector outside the image */
     TP_IMAGE_BAD_CRC,       /* the image's bytes do not match the trailer's CRC-32 */
-    TP_IMAGE_UNSIGNED,      /* the map has a key, the trailer does not say signed */
-    TP_IMAGE_BAD_SIGNATURE, /* the block's magic, key id or MAC is not the key's */
-    TP_IMAGE_OLD_VERSION,   /* tp_stage_finish with a key: older than the run slot's image */
+    TP_IMAGE_UNSIGNED,      /* the map has keys, the trailer does not say signed */
+    TP_IMAGE_BAD_SIGNATURE, /* the block's magic, no key of that id, or the signature does not
+                               verify under it */
+    TP_IMAGE_OLD_VERSION,   /* tp_stage_finish with keys: older than the run slot's image, or
+                               a key update not newer than the list in force */
+    TP_IMAGE_BAD_KEYS,      /* a key update this map cannot take: its list malformed, no key
+                               trusted to sign it, or (tp_stage_finish) no key pages */
     TP_IMAGE_VERDICT_COUNT
 } tp_image_verdict;
 
@@ -83,14 +93,16 @@ typedef struct tp_image_info {
     uint32_t image_crc;
     uint32_t entry;       /* the reset vector */
     uint32_t stack;       /* the initial stack pointer */
-    uint32_t flags;       /* the trailer's (bit 0: TP_SIG_FLAG_SIGNED) */
+    uint32_t flags;       /* the trailer's (TP_SIG_FLAG_SIGNED, TP_SIG_FLAG_KEYS) */
     uint32_t total;       /* bytes it takes in a slot: image, trailer, the block if signed */
 } tp_image_info;
 
 /* Check the sealed image whose first byte is at flash address `at` (a
  * slot's base), as linked for map->run_base and map->code, and with
- * map->key its signature.  Fills info (when not NULL) on TP_IMAGE_OK.
- * Never TP_IMAGE_OLD_VERSION (that is tp_stage_finish's). */
+ * map->keys its signature.  A key update (flags TP_SIG_FLAG_KEYS) has no
+ * vector table: its load address is 0 and its body a valid key list of
+ * the trailer's version (its seq).  Fills info (when not NULL) on
+ * TP_IMAGE_OK.  Never TP_IMAGE_OLD_VERSION (that is tp_stage_finish's). */
 tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
                                 tp_image_info *info);
 

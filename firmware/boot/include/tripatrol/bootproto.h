@@ -6,7 +6,7 @@
 #ifndef TRIPATROL_BOOTPROTO_H
 #define TRIPATROL_BOOTPROTO_H
 
-#define TP_BOOT_PROTO_VERSION 1u
+#define TP_BOOT_PROTO_VERSION 2u
 
 /* XMODEM-1K, 8-bit checksum */
 #define TP_XM_SOH 0x01u
@@ -75,27 +75,79 @@
 #define TP_TRAILER_OFF_RESERVED 64u
 #define TP_TRAILER_OFF_TRAILER_CRC 68u
 
-/* signature: the block after a signed image's trailer */
+/* signature: the block after a signed image's trailer (Ed25519) */
 #define TP_SIG_MAGIC 0x47535054u
-#define TP_SIG_SIZE 40u
+#define TP_SIG_SIZE 76u
 #define TP_SIG_FLAG_SIGNED 1u
-#define TP_SIG_KEY_MIN 16u
-#define TP_SIG_KEY_MAX 64u
+#define TP_SIG_FLAG_KEYS 2u
+#define TP_SIG_KEY_ID_LEN 8u
+#define TP_SIG_PUB_LEN 32u
+#define TP_SIG_SIG_LEN 64u
 #define TP_SIG_OFF_MAGIC 0u
 #define TP_SIG_OFF_KEY_ID 4u
-#define TP_SIG_OFF_MAC 8u
+#define TP_SIG_OFF_SIGNATURE 12u
 
-/* key_block: the lab key, in the boot loader at its map's key_block */
+/* reflash_block: the re-flash announcement's signature, after the signature block */
+#define TP_RFB_MAGIC 0x46525054u
+#define TP_RFB_SIZE 68u
+#define TP_RFB_OFF_MAGIC 0u
+#define TP_RFB_OFF_SIGNATURE 4u
+
+/* key_block: the public keys a loader trusts */
 #define TP_KEYBLOCK_MAGIC 0x594B5054u
-#define TP_KEYBLOCK_SIZE 72u
+#define TP_KEYBLOCK_SIZE 144u
+#define TP_KEYBLOCK_KEYS_MAX 4u
 #define TP_KEYBLOCK_OFF_MAGIC 0u
-#define TP_KEYBLOCK_OFF_KEY_LEN 4u
-#define TP_KEYBLOCK_OFF_KEY 8u
+#define TP_KEYBLOCK_OFF_COUNT 4u
+#define TP_KEYBLOCK_OFF_SEQ 8u
+#define TP_KEYBLOCK_OFF_RESERVED 12u
+#define TP_KEYBLOCK_OFF_KEYS 16u
+
+/* key_update: the body of a key update */
+#define TP_KEYUPD_MAGIC 0x554B5054u
+#define TP_KEYUPD_SIZE 176u
+#define TP_KEYUPD_OFF_MAGIC 0u
+#define TP_KEYUPD_OFF_RESERVED 4u
+#define TP_KEYUPD_OFF_LENGTH 28u
+#define TP_KEYUPD_OFF_KEYS 32u
+
+/* key_page: a loader's key page */
+#define TP_KEYPAGE_COMMIT 0x434B5054u
+#define TP_KEYPAGE_SIZE 152u
+#define TP_KEYPAGE_OFF_BLOCK 0u
+#define TP_KEYPAGE_OFF_CRC 144u
+#define TP_KEYPAGE_OFF_COMMIT 148u
+
+/* bootapi: the loader's exported table */
+#define TP_BOOTAPI_MAGIC 0x50415054u
+#define TP_BOOTAPI_VERSION 1u
+#define TP_BOOTAPI_SIZE 60u
+#define TP_BOOTAPI_OFF_MAGIC 0u
+#define TP_BOOTAPI_OFF_VERSION 4u
+#define TP_BOOTAPI_OFF_SIZE 8u
+#define TP_BOOTAPI_OFF_SHA256_INIT 12u
+#define TP_BOOTAPI_OFF_SHA256_UPDATE 16u
+#define TP_BOOTAPI_OFF_SHA256_FINAL 20u
+#define TP_BOOTAPI_OFF_SHA512_INIT 24u
+#define TP_BOOTAPI_OFF_SHA512_UPDATE 28u
+#define TP_BOOTAPI_OFF_SHA512_FINAL 32u
+#define TP_BOOTAPI_OFF_ED25519_VERIFY 36u
+#define TP_BOOTAPI_OFF_ED25519_VERIFY_INIT 40u
+#define TP_BOOTAPI_OFF_ED25519_VERIFY_UPDATE 44u
+#define TP_BOOTAPI_OFF_ED25519_VERIFY_FINAL 48u
+#define TP_BOOTAPI_OFF_ED25519_PUBKEY_OK 52u
+#define TP_BOOTAPI_OFF_KEYS 56u
 
 /* reflash: the swarm re-flash over the radio */
 #define TP_RF_K 44u
 #define TP_RF_PAYLOAD 26u
-#define TP_RF_TAG_LEN 8u
+#define TP_RF_HASH_LEN 16u
+#define TP_RF_STATEMENT_SIZE 36u
+#define TP_RF_SIG_PART 24u
+#define TP_RF_SIG_PARTS 3u
+#define TP_RF_STATEMENT_MAGIC 0x4E415054u
+#define TP_RF_KIND_IMAGE 0u
+#define TP_RF_KIND_KEYS 1u
 #define TP_RF_MSG_DATA 0xE0u
 #define TP_RF_DATA_OFF_TYPE 0u
 #define TP_RF_DATA_OFF_PAGE 1u
@@ -109,10 +161,16 @@
 #define TP_RF_ANNOUNCE_OFF_SIZE 6u
 #define TP_RF_ANNOUNCE_OFF_K 10u
 #define TP_RF_ANNOUNCE_OFF_PAYLOAD 11u
-#define TP_RF_ANNOUNCE_OFF_PAGES 12u
-#define TP_RF_ANNOUNCE_OFF_TAG0 14u
-#define TP_RF_ANNOUNCE_OFF_TAG8 22u
+#define TP_RF_ANNOUNCE_OFF_KIND 12u
+#define TP_RF_ANNOUNCE_OFF_RESERVED 13u
+#define TP_RF_ANNOUNCE_OFF_HASH0 14u
 #define TP_RF_ANNOUNCE_SIZE 30u
+#define TP_RF_MSG_ANNOUNCE_SIG 0xF1u
+#define TP_RF_ANNOUNCE_SIG_OFF_TYPE 0u
+#define TP_RF_ANNOUNCE_SIG_OFF_SESSION 1u
+#define TP_RF_ANNOUNCE_SIG_OFF_PART 2u
+#define TP_RF_ANNOUNCE_SIG_OFF_BYTES 3u
+#define TP_RF_ANNOUNCE_SIG_SIZE 27u
 #define TP_RF_MSG_POLL 0xF2u
 #define TP_RF_POLL_OFF_TYPE 0u
 #define TP_RF_POLL_OFF_SESSION 1u
@@ -263,7 +321,10 @@
 #define TP_MAP_TPBOOT_LM3S8962_STAGE_SIZE 0x1E000u
 #define TP_MAP_TPBOOT_LM3S8962_RAM_BASE 0x20000000u
 #define TP_MAP_TPBOOT_LM3S8962_RAM_SIZE 0x10000u
-#define TP_MAP_TPBOOT_LM3S8962_KEY_BLOCK 0x03F00u
+#define TP_MAP_TPBOOT_LM3S8962_KEY_BLOCK 0x03700u
+#define TP_MAP_TPBOOT_LM3S8962_BOOTAPI 0x037C0u
+#define TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0 0x03800u
+#define TP_MAP_TPBOOT_LM3S8962_KEY_PAGE1 0x03C00u
 #define TP_MAP_TPBOOT_QEMU_CODE 3u
 #define TP_MAP_TPBOOT_QEMU_PAGE 1024u
 #define TP_MAP_TPBOOT_QEMU_RUN_BASE 0x20002000u
@@ -272,6 +333,7 @@
 #define TP_MAP_TPBOOT_QEMU_STAGE_SIZE 0x07000u
 #define TP_MAP_TPBOOT_QEMU_RAM_BASE 0x20000000u
 #define TP_MAP_TPBOOT_QEMU_RAM_SIZE 0x02000u
-#define TP_MAP_TPBOOT_QEMU_KEY_BLOCK 0x03F00u
+#define TP_MAP_TPBOOT_QEMU_KEY_BLOCK 0x03700u
+#define TP_MAP_TPBOOT_QEMU_BOOTAPI 0x037C0u
 
 #endif /* TRIPATROL_BOOTPROTO_H */

@@ -11,15 +11,20 @@
  *
  *   staging STAGED, verifies, not INSTALLED  -> install: copy it into the
  *       run slot (page by page), check the copy, program INSTALLED, run it
+ *   staging STAGED holds a key update that verifies and is newer than the
+ *       list in force                         -> install: write its list
+ *       into a key page (tripatrol/bootkeys.h), program INSTALLED
  *   else the run slot verifies                -> run it
  *   else staging STAGED and verifies          -> install it again (the run
- *       slot was damaged after its install)
+ *       slot was damaged after its install; not a key update)
  *   else                                       -> stay in the loader
  *
  * So a cut at any flash operation leaves either the previous image
  * (nothing was STAGED), or a STAGED image that the next reset installs
  * again, or nothing runnable: the loader waits.  An image that does not
- * verify is never run.
+ * verify is never run.  A key update cut anywhere leaves the old list in
+ * force (the next reset installs it again) or the new one; once the new
+ * one is in force, only images its keys signed run.
  */
 #ifndef TRIPATROL_BOOTSLOT_H
 #define TRIPATROL_BOOTSLOT_H
@@ -59,11 +64,13 @@ int tp_stage_begin(tp_stage *s, const tp_bootmap *map, const tp_flash_ops *flash
 int tp_stage_write(tp_stage *s, const uint8_t *data, uint32_t n);
 /* The transfer is complete: check it and, if it verifies, mark it STAGED.
  * The image and its trailer must have come in this transfer (an older
- * trailer left in the slot does not count).  With a key in the map its
+ * trailer left in the slot does not count).  With keys in the map its
  * signature block must have come too (else TP_IMAGE_BAD_SIGNATURE), and
  * an image older than the run slot's verified one is refused
  * (TP_IMAGE_OLD_VERSION; the same version may be flashed again).  The run
- * slot is checked only when its trailer claims a higher version. */
+ * slot is checked only when its trailer claims a higher version.  A key
+ * update must be newer than the list in force (else TP_IMAGE_OLD_VERSION)
+ * and the map must have key pages (else TP_IMAGE_BAD_KEYS). */
 int tp_stage_finish(tp_stage *s);
 
 typedef enum tp_boot_action {
@@ -75,8 +82,9 @@ typedef enum tp_boot_action {
 /* What a reset should do (reads only). */
 tp_boot_action tp_boot_decide(const tp_bootmap *map, const tp_flash_ops *flash);
 
-/* Install the staged image: 0 when the run slot now holds it verified and
- * INSTALLED is written, else < 0 (TP_STAGE_EFLASH, TP_STAGE_EVERIFY). */
+/* Install the staged image: 0 when the run slot now holds it verified (a
+ * key update: its list is in force) and INSTALLED is written, else < 0
+ * (TP_STAGE_EFLASH, TP_STAGE_EVERIFY). */
 int tp_boot_install(const tp_bootmap *map, const tp_flash_ops *flash);
 
 #endif /* TRIPATROL_BOOTSLOT_H */
