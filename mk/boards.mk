@@ -21,10 +21,11 @@
 #                   loader on the LM3S8962 (map tpboot-lm3s8962: 0x4000),
 #                   with the swarm re-flash path (BOARD_REFLASH: the robot's
 #                   engine firmware/reflash, the staging calls of
-#                   firmware/boot, the HMAC, the flash driver); the key
-#                   is the loader's, read from its key block at boot (make
-#                   tpboot-images TPBOOT_KEY=lab.key), never in this image:
-#                   under a loader without a key the path is never entered
+#                   firmware/boot, the flash driver); the verifier and the
+#                   public keys are the loader's, through the table it
+#                   exports (make tpboot-images TPBOOT_PUBKEYS=lab.key.pub):
+#                   no key and no verifier in this image, and under a
+#                   loader without a key the path is never entered
 #   lm3s8962-gateway the robot on the host's USB serial for `tripatrol flash
 #                   IMAGE --swarm --port`: no patrol, UART0 to the radio
 #                   through the bridge (gateway_main.c, firmware/reflash
@@ -117,14 +118,16 @@ $(1)_FILES := $(BOARD_OUT)/$(1)/tripatrol.elf $(BOARD_OUT)/$(1)/tripatrol.bin \
 endef
 
 # The swarm re-flash path of the image for the tpboot-lm3s8962 map: the
-# robot's engine and its codec (not the gateway's), the staging calls and
-# the image check, SHA-256 and HMAC, the flash driver.  No key: the image
-# reads the loader's key block in place (protocol/boot.json key_block), so
-# the image a re-flash broadcasts never holds it.
+# robot's engine and its codec (not the gateway's), the announcement and
+# the page chain, the staging calls and the image check, the key list's
+# reader, the flash driver.  No key and no verifier: SHA-256, Ed25519 and
+# the public keys the loader trusts are the loader's, through its table
+# (protocol/boot.json bootapi), so nothing of firmware/crypto is linked.
 BOARD_RF_SRC := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c \
-                firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tag.c \
-                firmware/reflash/src/reflash_node.c firmware/boot/src/bootslot.c \
-                firmware/boot/src/bootimage.c $(wildcard firmware/crypto/src/*.c)
+                firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_ann.c \
+                firmware/reflash/src/reflash_chain.c firmware/reflash/src/reflash_node.c \
+                firmware/boot/src/bootslot.c firmware/boot/src/bootimage.c firmware/boot/src/bootkeys.c \
+                firmware/boot/src/bootapi.c
 
 # The gateway robot: the board layer, the radio (radio.c built with
 # BOARD_REFLASH for its interrupt's sort: re-flash messages to their own
@@ -142,7 +145,7 @@ BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
 $(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
 $(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone-qemu.ld))
 # for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
-$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1,rone-tpboot.ld))
+$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1 -DTP_BOOT_VERIFY=0,rone-tpboot.ld))
 $(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
 $(eval $(call board_image,lm3s8962-gateway,$(BOARD_GW_SRC),-DBOARD_NAME=\"lm3s8962-gateway\" -DBOARD_REFLASH=1 -DBOARD_RONEBL=1,rone.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other
@@ -177,16 +180,20 @@ firmware-images: $(foreach i,$(BOARD_IMAGES),$($(i)_FILES))
 
 firmware-qemu-images: $(foreach i,$(BOARD_QEMU_IMAGES),$($(i)_FILES))
 
-firmware-images-size: firmware-images
+# (the r-one image for tripatrol's loader counts the loader's exported
+# functions at their worst case: mk/boot.mk measures them)
+firmware-images-size: firmware-images build/firmware/tpboot-lm3s8962/bootapi-stack.txt
 	@rc=0; for i in $(BOARD_SIZE_IMAGES); do \
 	    $(BOARD_PY) tools/size_report.py --elf $(BOARD_OUT)/$$i/tripatrol.elf \
 	        --map $(BOARD_OUT)/$$i/tripatrol.map --nm $(BOARD_NM) \
 	        --flash-budget $(BOARD_FLASH_BUDGET) --ram-budget $(BOARD_RAM_BUDGET) \
 	        --isrs $(BOARD_ISRS) --fast-isrs $(BOARD_FAST_ISRS) --ci-dir $(BOARD_OUT)/$$i/obj \
 	        --indirect $$(if [ $$i = lm3s8962-gateway ]; then echo firmware/boards/lm3s8962/gateway_indirect.txt; \
+	                      elif [ $$i = lm3s8962-tpboot ]; then \
+	                          echo firmware/boards/lm3s8962/indirect.txt,$(TPB_OUT)/tpboot-lm3s8962/bootapi-stack.txt; \
 	                      else echo firmware/boards/lm3s8962/indirect.txt; fi) || rc=1; \
 	done; \
-	echo "lm3s8962-tpboot: its swarm re-flash path (counted above) takes the loader's key from its key block; under a loader without one it is never entered"; \
+	echo "lm3s8962-tpboot: its swarm re-flash path (counted above) calls the loader's verifier through its table (the loader's worst cases counted: $(TPB_OUT)/tpboot-lm3s8962/bootapi-stack.txt); under a loader without a key it is never entered"; \
 	echo "lm3s8962-gateway: the bridge of tripatrol flash --swarm --port (no patrol, no key); never run on a robot or a radio"; \
 	exit $$rc
 else

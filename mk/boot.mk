@@ -92,7 +92,7 @@ TPB_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(s
 FORCE:
 ifneq ($(TPB_TOOLCHAIN),)
 # and the worst-case stack (tools/stack_usage.py) must fit the reserve
-tpboot-images: $(TPB_IMAGES)
+tpboot-images: $(TPB_IMAGES) $(TPB_OUT)/tpboot-lm3s8962/bootapi-stack.txt
 	@for i in tpboot-lm3s8962 tpboot-qemu; do \
 	    $(PYTHON) tools/stack_usage.py --root tp_lm3s_reset_handler --objdir $(TPB_OUT)/$$i/obj \
 	        --indirect $(TPB_DIR)/indirect.txt > $(TPB_OUT)/$$i/stack.txt || exit 1; \
@@ -100,6 +100,21 @@ tpboot-images: $(TPB_IMAGES)
 	    echo "  $$i: worst-case stack $$s of $(TPB_STACK) bytes"; \
 	    test "$$s" -le $(TPB_STACK) || { echo "$$i: the stack does not fit its reserve"; exit 1; }; \
 	done
+
+# The worst-case stack of each function the loader exports (its table,
+# keys.c), for an application's own stack count (tools/stack_usage.py's
+# `= NAME BYTES` lines: mk/boards.mk hands this file to the size report)
+TPB_EXPORTS := tp_sha256_init tp_sha256_update tp_sha256_final tp_sha512_init tp_sha512_update \
+               tp_sha512_final tp_ed25519_verify tp_ed25519_verify_init tp_ed25519_verify_update \
+               tp_ed25519_verify_final tp_ed25519_pubkey_ok tpboot_keys
+$(TPB_OUT)/tpboot-lm3s8962/bootapi-stack.txt: $(TPB_OUT)/tpboot-lm3s8962/tpboot.elf tools/stack_usage.py
+	@{ echo "# GENERATED (mk/boot.mk): the worst-case stack of the loader's exported functions"; \
+	   for f in $(TPB_EXPORTS); do \
+	       s=$$($(PYTHON) tools/stack_usage.py --root $$f --objdir $(TPB_OUT)/tpboot-lm3s8962/obj \
+	           --indirect $(TPB_DIR)/indirect.txt | awk 'NR == 1 { print $$(NF-1) }') || exit 1; \
+	       echo "= $$f $$s"; \
+	   done; } > $@.tmp && mv $@.tmp $@
+	@echo "  tpboot-lm3s8962: its exported functions' worst-case stacks in $@: $$(grep -E '= tp_ed25519_verify ' $@ | cut -d' ' -f3) bytes for tp_ed25519_verify"
 else
 tpboot-images:
 	$(call SKIP,the boot loader images,gcc-arm-none-eabi libnewlib-arm-none-eabi)

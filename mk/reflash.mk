@@ -9,7 +9,7 @@
 #                        robot's and the gateway's engines (reflash_rx.c,
 #                        reflash_tx.c) in the simulated swarm
 #                        (host/csrc/reflash_world.c) over the boot loader's
-#                        staging calls and HMAC (in make test);
+#                        staging calls and the tests' Ed25519 signer (in make test);
 #                        tests/reflash/test_reflash_bridge.c: the gateway
 #                        robot's serial-to-radio bridge under a fake clock
 #   make arm-reflash     the codec, the engines, the robot's node and the bridge
@@ -33,14 +33,14 @@ RFL_ARM   := build/arm-reflash
 RFL_ARM_OBJ := $(RFL_ARM)/gf256.o $(RFL_ARM)/rlnc.o
 # the engines: over the codec, the boot loader's staging calls and HMAC
 RFL_ENG_SRC := firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tx.c \
-               firmware/reflash/src/reflash_tag.c
+               firmware/reflash/src/reflash_ann.c firmware/reflash/src/reflash_chain.c
 RFL_ENG_HDR := firmware/reflash/include/tripatrol/reflash.h
 RFL_ENG_INC := $(RFL_INC) -Ifirmware/boot/include -Ifirmware/crypto/include
 RFL_WORLD   := host/csrc/reflash_world.c
 RFL_ENG_DEPS := $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_WORLD) host/csrc/reflash_world.h \
                 $(wildcard firmware/boot/src/*.c firmware/boot/include/tripatrol/*.h) \
                 $(wildcard firmware/crypto/src/*.c firmware/crypto/include/tripatrol/*.h)
-RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_tag.o \
+RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_ann.o $(RFL_ARM)/reflash_chain.o \
                    $(RFL_ARM)/reflash_node.o $(RFL_ARM)/reflash_bridge.o $(RFL_ARM)/frame.o
 # the robot's engine with a radio's timing (what a robot image links)
 RFL_NODE_SRC := firmware/reflash/src/reflash_node.c
@@ -54,18 +54,21 @@ $(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/refla
 	@echo "CC $@"
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_INC) -Itests/c -o $@ $< $(RFL_SRC)
 
-$(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/check.h tests/boot/imgmake.h mk/reflash.mk
+$(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/check.h tests/boot/imgmake.h \
+                           tests/crypto/ed25519_sign.c mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -Itests/boot -o $@ $< \
-	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -Itests/boot \
+	    -Itests/crypto -o $@ $< $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) \
+	    $(wildcard firmware/crypto/src/*.c) tests/crypto/ed25519_sign.c
 
 $(RFL_CTEST)/test_reflash_node: tests/reflash/test_reflash_node.c $(RFL_NODE_SRC) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) \
-                                tests/c/check.h tests/boot/imgmake.h mk/reflash.mk
+                                tests/c/check.h tests/boot/imgmake.h tests/crypto/ed25519_sign.c mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Itests/c -Itests/boot -o $@ $< \
-	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -Itests/boot \
+	    -Itests/crypto -o $@ $< $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) $(RFL_WORLD) \
+	    $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c) tests/crypto/ed25519_sign.c
 
 $(RFL_CTEST)/test_reflash_bridge: tests/reflash/test_reflash_bridge.c $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) \
                                   $(RFL_NODE_HDR) $(RFL_ENG_HDR) tests/c/check.h mk/reflash.mk
@@ -122,12 +125,12 @@ arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)
              $(CRYPTO_ARM_OBJ)
 	@$(ARM_SIZE) -t $(RFL_ARM_OBJ) | tail -1 | \
 	    awk '{ printf "re-flash codec (GF(256), RLNC) on the Cortex-M3, -Os: text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
-	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tag.o | tail -1 | \
-	    awk '{ printf "robot engine (reflash_rx + tags): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_ann.o $(RFL_ARM)/reflash_chain.o | tail -1 | \
+	    awk '{ printf "robot engine (reflash_rx + the announcement + the page chain): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_tx.o | tail -1 | \
 	    awk '{ printf "gateway engine (reflash_tx): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_node.o | tail -1 | \
-	    awk '{ printf "robot node (reflash_node: report slots, worth): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
+	    awk '{ printf "robot node (reflash_node: report slots, the offer while patrolling): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@$(ARM_SIZE) -t $(RFL_ARM)/reflash_bridge.o | tail -1 | \
 	    awk '{ printf "gateway robot bridge (reflash_bridge: serial to radio, the report window): text %d, data %d, bss %d bytes\n", $$1, $$2, $$3 }'
 	@arm-none-eabi-nm -S --radix=d $(RFL_ARM)/rfl_sizes.o | \
@@ -136,9 +139,9 @@ arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)
 	         $$4 == "rfl_node" { printf "   robot node: sizeof(tp_reflash_node) = %d bytes (the engine included)\n", $$2 + 0 } \
 	         $$4 == "rfl_bridge" { printf "   bridge: sizeof(tp_reflash_bridge) = %d bytes (the frame decoder included)\n", $$2 + 0 }'
 	@set -e; for f in tp_reflash_rx_hear tp_reflash_tx_next tp_reflash_tx_init tp_reflash_node_hear \
-	                  tp_reflash_node_poll tp_reflash_node_worth; do \
+	                  tp_reflash_node_poll tp_reflash_offer_hear; do \
 	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci $(BOOT_ARM_OBJ:.o=.ci) $(CRYPTO_ARM_OBJ:.o=.ci) | \
-	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (the flash and read callbacks not included)/'; done
+	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (the flash and read callbacks and the loader table calls not included)/'; done
 	@set -e; for f in tp_reflash_bridge_host tp_reflash_bridge_hear tp_reflash_bridge_poll; do \
 	    $(PYTHON) tests/arm/stack_usage.py $$f $(RFL_ARM)/*.ci | \
 	        sed -n 1p | sed -e 's/^/   /' -e 's/$$/ (frames included; the radio and host callbacks not)/'; done

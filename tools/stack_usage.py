@@ -14,13 +14,16 @@ the others (the r-one's IR tick) and may pre-empt any of them: the
 deepest of those, with its own entry frame, is added on top of that.
 
 Indirect calls (function pointers: the port's pieces, the event sink, the
-tick callback, a driver's bus) are resolved from a table (--indirect FILE:
-lines `caller: target target ...`, `-` for none): the deepest target
-counts.  A function with an indirect call the table does not name is an
-error, so a new callback cannot slip past the count.  Calls into the C
-library and libgcc (memcpy, memset, division helpers) and to functions
-without a .ci (weak stubs in assembly) are outside the graph: each is
-counted as --extern-frame bytes (default 32) and listed.
+tick callback, a driver's bus) are resolved from a table (--indirect FILE,
+or several FILE,FILE: lines `caller: target target ...`, `-` for none):
+the deepest target counts.  A function with an indirect call the table
+does not name is an error, so a new callback cannot slip past the count.
+A table may also name functions of another program that this one calls
+(the boot loader's exported verifier): `= NAME BYTES` gives NAME's worst
+case, measured in that program's own build.  Calls into the C library and
+libgcc (memcpy, memset, division helpers) and to functions without a .ci
+(weak stubs in assembly) are outside the graph: each is counted as
+--extern-frame bytes (default 32) and listed.
 
 Exits 1 when a frame on the worst path is dynamic or an indirect call is
 undeclared, 2 on bad arguments; recursion is an error.  Standard library
@@ -38,6 +41,7 @@ EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 SIZE = re.compile(r"(\d+) bytes \(([a-z,]+)\)")
 EXC_FRAME = 32 + 4
 INDIRECT = "__indirect_call"
+KNOWN = "="  # the table's entry of functions outside the image with a known worst case
 
 
 class Graph:
@@ -62,17 +66,24 @@ class Graph:
             self.calls.setdefault(src, set()).add(dst)
 
 
-def load_indirect(path: str) -> dict[str, list[str]]:
+def load_indirect(paths: str) -> dict:
     """The targets of each caller's indirect calls: lines `caller: t1 t2 ...`
-    (`-` for none), `#` comments."""
-    table: dict[str, list[str]] = {}
-    with open(path, encoding="utf-8") as f:
-        for line in f:
-            line = line.split("#", 1)[0].strip()
-            if not line:
-                continue
-            caller, _, rest = line.partition(": ")  # a static caller is FILE:NAME
-            table[caller.strip()] = [t for t in rest.split() if t != "-"]
+    (`-` for none), `#` comments; and under KNOWN the functions of another
+    program (`= NAME BYTES`), name -> their worst-case stack.  paths: one
+    file, or several joined by commas."""
+    table: dict = {KNOWN: {}}
+    for path in paths.split(","):
+        with open(path, encoding="utf-8") as f:
+            for line in f:
+                line = line.split("#", 1)[0].strip()
+                if not line:
+                    continue
+                if line.startswith("= "):
+                    name, size = line[2:].split()
+                    table[KNOWN][name] = int(size)
+                    continue
+                caller, _, rest = line.partition(": ")  # a static caller is FILE:NAME
+                table[caller.strip()] = [t for t in rest.split() if t != "-"]
     return table
 
 
@@ -103,9 +114,12 @@ def analyse(graph: Graph, root: str, table: dict[str, list[str]], extern_frame: 
             return []
         out = []
         for n in names:
-            t = resolve(graph, n)
+            # another program's function counts at its known worst case,
+            # whatever this image's objects hold of the same name
+            t = None if n in table.get(KNOWN, {}) else resolve(graph, n)
             if t is None:
-                external.add(n)
+                if n not in table.get(KNOWN, {}):
+                    external.add(n)
                 out.append(n)
             else:
                 out.append(t)
@@ -116,6 +130,8 @@ def analyse(graph: Graph, root: str, table: dict[str, list[str]], extern_frame: 
             return memo[f]
         if f in onpath:
             raise SystemExit(f"stack_usage: recursion through {' -> '.join(onpath[onpath.index(f):] + [f])}")
+        if f in table.get(KNOWN, {}):  # another program's, its worst case known
+            return table[KNOWN][f], [f]
         if f not in graph.frame:
             weak = resolve(graph, f)  # GCC names weak definitions file:name
             if weak is None or weak in onpath:
@@ -167,9 +183,12 @@ def report(graph, root, isrs, table, extern_frame, out=sys.stdout, fast_isrs=())
         if f == "(indirect)":
             print("         (indirect call)", file=out)
             continue
-        lib = f not in graph.frame
-        print(f"  {extern_frame if lib else graph.frame[f]:5d}  {f.rsplit(':', 1)[-1]}"
-              + ("  (C library, counted)" if lib else ""), file=out)
+        known = table.get(KNOWN, {}).get(f)
+        lib = f not in graph.frame or known is not None
+        size = known if known is not None else extern_frame if lib else graph.frame[f]
+        print(f"  {size:5d}  {f.rsplit(':', 1)[-1]}"
+              + ("  (the boot loader's, its worst case)" if known is not None
+                 else "  (C library, counted)" if lib else ""), file=out)
     paths = []
     for level, names in (("interrupt", isrs), ("fast interrupt, above it", fast_isrs)):
         worst, depth, path, e, u = deepest_isr(graph, names, table, extern_frame)

@@ -20,7 +20,7 @@
 
 /* Fill block[TP_KEYBLOCK_SIZE] with the keys read: their count, or 0 when
  * standard input does not hold 1..keys_max whole keys. */
-static size_t keyin_read(uint8_t *block)
+static inline size_t keyin_read(uint8_t *block)
 {
     uint8_t buf[TP_KEYBLOCK_KEYS_MAX * TP_SIG_PUB_LEN + 1];
     size_t n = 0, k;
@@ -36,7 +36,7 @@ static size_t keyin_read(uint8_t *block)
 }
 
 /* A key block of no key (a loader built without public keys). */
-static void keyin_none(uint8_t *block)
+static inline void keyin_none(uint8_t *block)
 {
     memset(block, 0, TP_KEYBLOCK_SIZE);
     tp_put_le32(block + TP_KEYBLOCK_OFF_MAGIC, TP_KEYBLOCK_MAGIC);

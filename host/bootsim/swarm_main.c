@@ -10,14 +10,15 @@
  * line per state and "verified N/M" and exits: 0 when every robot holds
  * the image (--image) byte for byte, STAGED and verifying, else 1.
  *
- *   swarm-host --image FILE --key-stdin --robots N --listen PORT
- *              [--loss P] [--seed S] [--running V] < KEY
+ *   swarm-host --image FILE --pubkeys-stdin --robots N --listen PORT
+ *              [--loss P] [--seed S] [--running V] < KEYS
  *
- * --image is the signed image the robots should end with (it sizes their
- * flash); --listen 0 takes a free port; prints "listening on PORT".
- * --key-stdin: the lab key's raw bytes (16..64) on standard input, up to
- * its end, so that the key never shows on a command line (ps); whoever
- * starts it reads the key file (keyin.h). */
+ * --image is the signed image the robots should end with (as `tripatrol
+ * image sign` wrote it: it sizes their flash, and its reflash_block is
+ * the announcement's signature); --listen 0 takes a free port; prints
+ * "listening on PORT".  --pubkeys-stdin: the public keys the robots'
+ * loaders trust, 1..4 raw keys of 32 bytes on standard input (keyin.h;
+ * whoever starts it reads the .pub files). */
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netinet/in.h>
@@ -44,8 +45,8 @@ static int world_send(void *ctx, const uint8_t *data, uint8_t len)
 
 static int usage(const char *why)
 {
-    fprintf(stderr, "swarm-host: %s\nusage: swarm-host --image FILE --key-stdin --robots N "
-                    "--listen PORT [--loss P] [--seed S] [--running V] < KEY\n", why);
+    fprintf(stderr, "swarm-host: %s\nusage: swarm-host --image FILE --pubkeys-stdin --robots N "
+                    "--listen PORT [--loss P] [--seed S] [--running V] < KEYS\n", why);
     return 2;
 }
 
@@ -63,6 +64,40 @@ static int conn_out(void *ctx, const uint8_t *data, size_t len)
     return 1;
 }
 
+static uint32_t le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+/* A signed image as the signer wrote it: the map's code and version (c),
+ * the bytes a re-flash sends (image, trailer, signature block) and the
+ * announcement's key id and signature (the signature block's id, the
+ * reflash_block's signature).  0, or -1 when it is no such image. */
+static int signed_image(const uint8_t *img, size_t len, tp_rw_cfg *c, uint8_t sig[TP_RF_SIG_BYTES])
+{
+    uint32_t n, flags;
+    const uint8_t *t, *b, *r;
+    if (len < 32u)
+        return -1;
+    n = le32(img + TP_TRAILER_LENGTH_VECTOR_OFFSET);
+    if (n >= len || len - n < TP_TRAILER_SIZE + TP_SIG_SIZE + TP_RFB_SIZE)
+        return -1;
+    t = img + n;
+    flags = le32(t + TP_TRAILER_OFF_FLAGS);
+    b = t + TP_TRAILER_SIZE;
+    r = b + TP_SIG_SIZE;
+    if (le32(t) != TP_TRAILER_MAGIC || !(flags & TP_SIG_FLAG_SIGNED) || le32(b) != TP_SIG_MAGIC ||
+        le32(r) != TP_RFB_MAGIC)
+        return -1;
+    c->map_code = le32(t + TP_TRAILER_OFF_TARGET);
+    c->version = le32(t + TP_TRAILER_OFF_VERSION);
+    c->kind = (flags & TP_SIG_FLAG_KEYS) ? TP_RF_KIND_KEYS : TP_RF_KIND_IMAGE;
+    c->image_size = n + TP_TRAILER_SIZE + TP_SIG_SIZE;
+    memcpy(sig, b + TP_SIG_OFF_KEY_ID, TP_SIG_KEY_ID_LEN);
+    memcpy(sig + TP_SIG_KEY_ID_LEN, r + TP_RFB_OFF_SIGNATURE, TP_SIG_SIG_LEN);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static uint8_t img[IMG_MAX];
@@ -70,12 +105,12 @@ int main(int argc, char **argv)
     static tp_reflash_bridge br;
     static uint8_t reports[RW_REPORTS_MAX * TP_RF_REPORT_LEN];
     const char *image = NULL;
-    int key_stdin = 0;
-    uint8_t key[TP_SIG_KEY_MAX];
+    int keys_stdin = 0;
+    uint8_t keys[TP_KEYBLOCK_SIZE], sig[TP_RF_SIG_BYTES];
     long robots = 0, port = -1, running = 0;
     double loss = 0.0;
     unsigned long long seed = 0;
-    size_t img_len, key_len, need;
+    size_t img_len, need;
     tp_rw_cfg c;
     tp_reflash_bridge_cfg bc;
     uint32_t now = 0; /* the simulated clock, ms */
@@ -88,15 +123,15 @@ int main(int argc, char **argv)
     for (k = 1; k < argc; k++) {
         const char *v = k + 1 < argc ? argv[k + 1] : NULL;
         char *end = NULL;
-        if (strcmp(argv[k], "--key-stdin") == 0) {
-            key_stdin = 1;
+        if (strcmp(argv[k], "--pubkeys-stdin") == 0) {
+            keys_stdin = 1;
             continue;
         }
-        if (strcmp(argv[k], "--key-hex") == 0)
-            return usage("--key-hex is gone (a key on the command line shows in ps): give the key's "
-                         "bytes on standard input with --key-stdin");
+        if (strcmp(argv[k], "--key-stdin") == 0 || strcmp(argv[k], "--key-hex") == 0)
+            return usage("the robots' loaders hold public keys now: give them on standard input with "
+                         "--pubkeys-stdin (32 raw bytes each)");
         if (v == NULL)
-            return usage("every option but --key-stdin takes a value");
+            return usage("every option but --pubkeys-stdin takes a value");
         if (strcmp(argv[k], "--image") == 0)
             image = v;
         else if (strcmp(argv[k], "--robots") == 0)
@@ -115,12 +150,11 @@ int main(int argc, char **argv)
             return usage("a number is not a number");
         k++;
     }
-    if (image == NULL || !key_stdin || robots < 1 || robots > 65535 || port < 0 || port > 65535 ||
+    if (image == NULL || !keys_stdin || robots < 1 || robots > 65535 || port < 0 || port > 65535 ||
         !(loss >= 0.0 && loss < 1.0) || running < 0)
-        return usage("--image, --key-stdin, --robots 1..65535 and --listen 0..65535 are needed, loss in [0, 1)");
-    key_len = keyin_read(key);
-    if (key_len == 0)
-        return usage("--key-stdin: standard input must hold the key's raw bytes, 16..64 of them");
+        return usage("--image, --pubkeys-stdin, --robots 1..65535 and --listen 0..65535 are needed, loss in [0, 1)");
+    if (keyin_read(keys) == 0)
+        return usage("--pubkeys-stdin: standard input must hold 1..4 public keys of 32 raw bytes each");
     f = fopen(image, "rb");
     if (f == NULL) {
         fprintf(stderr, "swarm-host: %s: %s\n", image, strerror(errno));
@@ -131,28 +165,21 @@ int main(int argc, char **argv)
 
     memset(&c, 0, sizeof c);
     c.robots = (int32_t)robots;
-    c.map_code = 0;
-    /* the map: the trailer's target, at the length word 7 names */
-    if (img_len >= 32u) {
-        const uint32_t n = (uint32_t)img[28] | (uint32_t)img[29] << 8 | (uint32_t)img[30] << 16 |
-                           (uint32_t)img[31] << 24;
-        if (n < img_len && img_len - n >= TP_TRAILER_SIZE) {
-            const uint8_t *t = img + n;
-            c.map_code = (uint32_t)t[16] | (uint32_t)t[17] << 8 | (uint32_t)t[18] << 16 | (uint32_t)t[19] << 24;
-            c.version = (uint32_t)t[20] | (uint32_t)t[21] << 8 | (uint32_t)t[22] << 16 | (uint32_t)t[23] << 24;
-        }
+    if (signed_image(img, img_len, &c, sig) < 0) {
+        fprintf(stderr, "swarm-host: %s: not an image signed for a tpboot map (with its announcement's "
+                        "signature)\n", image);
+        return 2;
     }
     c.loss = loss;
     c.seed = seed;
-    c.key = key;
-    c.key_len = (uint32_t)key_len;
+    c.keys = keys;
     c.image = img;
-    c.image_size = (uint32_t)img_len;
+    c.image_sig = sig;
     c.running = (uint32_t)running;
     need = tp_rw_mem_size(&c);
     mem = need ? aligned_alloc(8, (need + 7u) / 8u * 8u) : NULL;
     if (mem == NULL || tp_rw_init(&w, &c, mem, (need + 7u) / 8u * 8u) < 0) {
-        fprintf(stderr, "swarm-host: %s: not a signed image for a tpboot map under this key\n", image);
+        fprintf(stderr, "swarm-host: %s: the re-flash world refused it (its map, its size)\n", image);
         return 2;
     }
 

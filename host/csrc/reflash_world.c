@@ -3,6 +3,9 @@
 
 #include "reflash_world.h"
 
+#include "tripatrol/bootkeys.h"
+#include "tripatrol/bootle.h"
+
 #define RW_PER TP_RF_PAGE_IMAGE /* image bytes a page (the page chain) */
 #define RW_SLOTS 256
 
@@ -130,14 +133,14 @@ size_t tp_rw_mem_size(const tp_rw_cfg *cfg)
 static void rw_robot_start(tp_rw *w, tp_rw_robot *b)
 {
     tp_reflash_rx_cfg rc;
-    b->map.key = b->key;
-    b->map.key_len = w->cfg.key_len;
     rc.map = &b->map;
     rc.flash = &b->ops;
-    rc.key = b->key;
-    rc.key_len = w->cfg.key_len;
+    rc.api = tp_bootapi_own();
+    rc.keys = b->keys;
+    rc.ann = &b->ann;
     rc.running = b->running;
     rc.robot = (uint16_t)b->index;
+    tp_rf_ann_clear(&b->ann);
     (void)tp_reflash_rx_init(&b->rx, &rc);
     b->missing = w->packets;
     b->resend_done = 0;
@@ -154,23 +157,26 @@ static double rw_mean_loss(const tp_rw_cfg *c)
     return c->loss * (1.0 - bad) + c->loss_bad * bad;
 }
 
-static int rw_gateway(tp_rw *w, const uint8_t *img, uint32_t size, uint32_t version, uint8_t session)
+static int rw_gateway(tp_rw *w, const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
+                      const uint8_t *sig, uint8_t session)
 {
     tp_reflash_tx_cfg tc;
     memset(&tc, 0, sizeof tc);
     w->img = img;
     w->img_size = size;
     w->img_version = version;
+    w->img_kind = kind;
     w->packets = rw_packets(size);
     /* the image in payload-sized packets: what any scheme must deliver (the
-     * padding of the last page and the page chain's tags are overhead) */
+     * padding of the last page and the page chain's hashes are overhead) */
     w->t.image_packets = (size + TP_RF_PAYLOAD - 1u) / TP_RF_PAYLOAD;
     tc.read = rw_image_read;
     tc.read_ctx = w;
     tc.size = size;
     tc.version = version;
-    tc.key = w->cfg.key;
-    tc.key_len = w->cfg.key_len;
+    tc.kind = kind;
+    tc.announce_sig = sig;
+    tc.api = tp_bootapi_own();
     tc.session = session;
     tc.window = (uint8_t)w->cfg.window;
     tc.loss_hint = (uint16_t)(rw_mean_loss(&w->cfg) * 1000.0 + 0.5);
@@ -190,8 +196,9 @@ int tp_rw_init(tp_rw *w, const tp_rw_cfg *cfg, void *mem, size_t len)
         return -1;
     memset(w, 0, sizeof *w);
     need = rw_sizes(cfg, &slot_pages, &bitmap);
-    if (need == 0 || mem == NULL || len < need || ((uintptr_t)mem & 7u) != 0 || cfg->key == NULL ||
-        cfg->key_len < TP_SIG_KEY_MIN || cfg->key_len > TP_SIG_KEY_MAX || cfg->robots > 65535 ||
+    if (need == 0 || mem == NULL || len < need || ((uintptr_t)mem & 7u) != 0 || cfg->keys == NULL ||
+        tp_keyblock_count(cfg->keys) < 0 || cfg->image_sig == NULL ||
+        (cfg->image2 != NULL && cfg->image2_sig == NULL) || cfg->robots > 65535 ||
         (cfg->n_faults > 0 && cfg->faults == NULL) || cfg->window < 0 || cfg->window > 255)
         return -1;
     w->cfg = *cfg;
@@ -211,7 +218,7 @@ int tp_rw_init(tp_rw *w, const tp_rw_cfg *cfg, void *mem, size_t len)
     w->poll_window = w->cfg.window;
     w->corrupt_byte = -1;
     w->image_no = 1;
-    if (rw_gateway(w, cfg->image, cfg->image_size, cfg->version, 1) < 0)
+    if (rw_gateway(w, cfg->image, cfg->image_size, cfg->version, cfg->kind, cfg->image_sig, 1) < 0)
         return -1;
     for (i = 0; i < cfg->robots; i++) {
         tp_rw_robot *b = &w->bots[i];
@@ -228,7 +235,7 @@ int tp_rw_init(tp_rw *w, const tp_rw_cfg *cfg, void *mem, size_t len)
         b->ops.ctx = b;
         b->present = 1;
         b->running = cfg->running;
-        memcpy(b->key, cfg->key, cfg->key_len);
+        memcpy(b->keys, cfg->keys, TP_KEYBLOCK_SIZE);
     }
     for (f = 0; f < cfg->n_faults; f++) {
         const tp_rw_fault *x = &cfg->faults[f];
@@ -243,7 +250,7 @@ int tp_rw_init(tp_rw *w, const tp_rw_cfg *cfg, void *mem, size_t len)
             if (x->kind == TP_RW_JOIN && x->round > 0)
                 w->bots[x->robot].present = 0;
             if (x->kind == TP_RW_WRONG_KEY)
-                w->bots[x->robot].key[0] ^= 0x55u;
+                w->bots[x->robot].keys[TP_KEYBLOCK_OFF_KEYS] ^= 0x55u; /* its first key another */
             if (x->kind == TP_RW_RUNNING)
                 w->bots[x->robot].running = (uint32_t)x->arg;
         }
@@ -303,25 +310,35 @@ static void rw_attack(tp_rw *w, const tp_rw_fault *x)
 {
     uint8_t m[TP_RF_MSG_MAX];
     int32_t n, j;
+    unsigned i;
     if (x->kind == TP_RW_FORGE) {
-        (void)tp_reflash_tx_announce(&w->tx, m, sizeof m);
-        m[1] = (uint8_t)(m[1] + 7u);
-        m[2] = (uint8_t)(m[2] + 100u); /* a higher version */
-        for (j = 22; j < 30; j++)
-            m[j] = (uint8_t)rw_next(w);
-        rw_broadcast(w, m, TP_RF_ANNOUNCE_LEN);
-        w->t.attack_packets++;
+        /* the announcement of a higher version in another session, with the
+         * real key id (so that a robot spends its verification on it) and
+         * random bytes for a signature */
+        const uint8_t session = (uint8_t)(w->tx.cfg.session + 7u);
+        for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
+            (void)tp_reflash_tx_announce(&w->tx, i, m, sizeof m);
+            m[1] = session;
+            if (i == 0) {
+                tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) + 100u);
+            } else {
+                for (j = (i == 1 ? TP_SIG_KEY_ID_LEN : 0); j < (int32_t)TP_RF_SIG_PART; j++)
+                    m[TP_RF_ANNOUNCE_SIG_OFF_BYTES + j] = (uint8_t)rw_next(w);
+            }
+            rw_broadcast(w, m, i == 0 ? TP_RF_ANNOUNCE_LEN : TP_RF_ANNOUNCE_SIG_LEN);
+            w->t.attack_packets++;
+        }
     } else if (x->kind == TP_RW_JUNK) {
         n = x->arg > 0 ? x->arg : 1;
         for (j = 0; j < n; j++) {
-            size_t i;
+            size_t k;
             const uint16_t seed = (uint16_t)(TP_RF_K + rw_next(w) % (65536u - TP_RF_K));
             m[0] = (uint8_t)(TP_RF_MSG_DATA | (w->tx.cfg.session & 0x0Fu));
             m[1] = (uint8_t)rw_target_page(w);
             m[2] = (uint8_t)seed;
             m[3] = (uint8_t)(seed >> 8);
-            for (i = TP_RF_DATA_HEAD; i < TP_RF_DATA_LEN; i++)
-                m[i] = (uint8_t)rw_next(w);
+            for (k = TP_RF_DATA_HEAD; k < TP_RF_DATA_LEN; k++)
+                m[k] = (uint8_t)rw_next(w);
             rw_broadcast(w, m, TP_RF_DATA_LEN);
             w->t.attack_packets++;
         }
@@ -344,8 +361,8 @@ static void rw_faults(tp_rw *w)
         case TP_RW_JUNK: rw_attack(w, x); break;
         case TP_RW_CORRUPT: w->corrupt_byte = x->arg >= 0 ? x->arg % (int32_t)TP_RF_DATA_LEN : 0; break;
         case TP_RW_IMAGE2:
-            if (w->image_no == 1 &&
-                rw_gateway(w, w->cfg.image2, w->cfg.image2_size, w->cfg.version2, 2) == 0) {
+            if (w->image_no == 1 && rw_gateway(w, w->cfg.image2, w->cfg.image2_size, w->cfg.version2,
+                                               w->cfg.kind2, w->cfg.image2_sig, 2) == 0) {
                 int32_t i;
                 w->image_no = 2;
                 w->done = 0;
@@ -557,6 +574,8 @@ int tp_rw_round(tp_rw *w)
 static int rw_staged_ok(tp_rw *w, tp_rw_robot *b)
 {
     uint8_t buf[64], seal[4];
+    tp_bootmap loader = b->map;
+    tp_keystore ks;
     uint32_t off;
     for (off = 0; off < w->img_size; off += sizeof buf) {
         const uint32_t n = w->img_size - off < sizeof buf ? w->img_size - off : (uint32_t)sizeof buf;
@@ -568,7 +587,13 @@ static int rw_staged_ok(tp_rw *w, tp_rw_robot *b)
     if (((uint32_t)seal[0] | (uint32_t)seal[1] << 8 | (uint32_t)seal[2] << 16 | (uint32_t)seal[3] << 24) !=
         TP_SEAL_STAGED)
         return 0;
-    return tp_image_check(&b->map, &b->ops, b->map.stage_base, NULL) == TP_IMAGE_OK;
+    /* as its loader checks it before installing it: the signature under
+     * the keys it trusts */
+    memset(&ks, 0, sizeof ks);
+    ks.own = ks.current = b->keys;
+    loader.api = tp_bootapi_own();
+    loader.keys = &ks;
+    return tp_image_check(&loader, &b->ops, b->map.stage_base, NULL) == TP_IMAGE_OK;
 }
 
 int tp_rw_robot_info(tp_rw *w, int32_t i, tp_rw_info *out)
@@ -657,8 +682,8 @@ size_t tp_rw_gw_sizeof(void)
     return sizeof(tp_rw_gw);
 }
 
-int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t version, const uint8_t *key,
-                  uint32_t key_len, uint8_t session, uint16_t swarm, uint16_t loss_permille)
+int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
+                  const uint8_t *sig, uint8_t session, uint16_t swarm, uint16_t loss_permille)
 {
     tp_reflash_tx_cfg tc;
     if (g == NULL || img == NULL)
@@ -670,8 +695,9 @@ int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t versi
     tc.read_ctx = g;
     tc.size = size;
     tc.version = version;
-    tc.key = key;
-    tc.key_len = key_len;
+    tc.kind = kind;
+    tc.announce_sig = sig;
+    tc.api = tp_bootapi_own();
     tc.session = session;
     tc.swarm = swarm;
     tc.loss_hint = loss_permille > 950 ? 950 : loss_permille;
@@ -694,6 +720,44 @@ void tp_rw_gw_report(tp_rw_gw *g, const uint8_t *msg, size_t len)
 int tp_rw_gw_end_window(tp_rw_gw *g)
 {
     return g != NULL ? tp_reflash_tx_end_window(&g->tx) : TP_RF_TX_GAVE_UP;
+}
+
+/* the statement: the chain's head (page 0's hash) in the ANNOUNCE's fields */
+typedef struct rw_buf_img {
+    const uint8_t *img;
+    uint32_t size;
+} rw_buf_img;
+
+static int rw_buf_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
+{
+    const rw_buf_img *b = ctx;
+    if (off > b->size || n > b->size - off)
+        return -1;
+    memcpy(dst, b->img + off, n);
+    return 0;
+}
+
+int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind, uint32_t map_code,
+                    uint8_t out[TP_RF_STATEMENT_SIZE])
+{
+    uint8_t hash[TP_RF_PAGES_MAX][TP_RF_HASH_LEN], page[TP_RF_PAGE_BYTES], head[TP_RF_ANNOUNCE_LEN];
+    rw_buf_img b;
+    if (img == NULL || out == NULL)
+        return -1;
+    b.img = img;
+    b.size = size;
+    if (tp_reflash_chain(tp_bootapi_own(), rw_buf_read, &b, size, hash, page) < 0)
+        return -1;
+    memset(head, 0, sizeof head);
+    head[0] = TP_RF_MSG_ANNOUNCE;
+    tp_put_le32(head + TP_RF_ANNOUNCE_OFF_VERSION, version);
+    tp_put_le32(head + TP_RF_ANNOUNCE_OFF_SIZE, size);
+    head[TP_RF_ANNOUNCE_OFF_K] = TP_RF_K;
+    head[TP_RF_ANNOUNCE_OFF_PAYLOAD] = TP_RF_PAYLOAD;
+    head[TP_RF_ANNOUNCE_OFF_KIND] = kind;
+    memcpy(head + TP_RF_ANNOUNCE_OFF_HASH0, hash[0], TP_RF_HASH_LEN);
+    tp_reflash_statement(out, map_code, head);
+    return 0;
 }
 
 const uint8_t *tp_rw_gw_confirmed(const tp_rw_gw *g, uint32_t *len, uint32_t *count)

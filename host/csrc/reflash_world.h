@@ -30,11 +30,12 @@ enum {
     TP_RW_DIE = 1,        /* robot stops at round */
     TP_RW_REBOOT,         /* robot loses its RAM at round and starts again */
     TP_RW_JOIN,           /* robot is absent until round */
-    TP_RW_FORGE,          /* an ANNOUNCE with a bad tag (a higher version) at round */
+    TP_RW_FORGE,          /* a forged announcement (a higher version, a signature of
+                             random bytes under the image's key id) at round */
     TP_RW_JUNK,           /* arg random DATA packets of the session at round */
     TP_RW_CORRUPT,        /* the round's first DATA has one byte changed (byte arg) */
     TP_RW_IMAGE2,         /* the gateway announces the second image at round */
-    TP_RW_WRONG_KEY,      /* robot holds another key (from the start) */
+    TP_RW_WRONG_KEY,      /* robot's loader trusts another key (from the start) */
     TP_RW_RUNNING,        /* robot runs version arg (from the start) */
     TP_RW_FAULT_KINDS
 };
@@ -51,12 +52,14 @@ typedef struct tp_rw_cfg {
     int32_t burst;              /* Gilbert-Elliott on */
     double p_enter, p_leave, loss_bad;
     uint64_t seed;
-    const uint8_t *key;
-    uint32_t key_len;
-    const uint8_t *image;       /* signed images */
+    const uint8_t *keys;        /* the key block every robot's loader trusts (TP_KEYBLOCK_SIZE) */
+    const uint8_t *image;       /* signed images: image, trailer, signature block */
     uint32_t image_size, version;
+    const uint8_t *image_sig;   /* its announcement's key id and signature (TP_RF_SIG_BYTES) */
+    uint8_t kind, kind2;        /* TP_RF_KIND_* of each */
     const uint8_t *image2;
     uint32_t image2_size, version2;
+    const uint8_t *image2_sig;
     uint32_t running;           /* version every robot runs */
     const tp_rw_fault *faults;
     int32_t n_faults;
@@ -66,14 +69,15 @@ typedef struct tp_rw_cfg {
 
 typedef struct tp_rw_robot {
     tp_reflash_rx rx;
-    tp_bootmap map;
+    tp_rf_ann ann;              /* where its announcements gather */
+    tp_bootmap map;             /* its staging slot (no keys: the chain checks the bytes) */
     tp_flash_ops ops;
     uint8_t *mem;               /* the staging slot's image pages, then its seal page */
     uint8_t *have;              /* resend: a bit per packet */
     uint32_t missing;           /* resend: packets lacking */
     int32_t index;
     uint8_t present, dead, bad, resend_done;
-    uint8_t key[TP_SIG_KEY_MAX];
+    uint8_t keys[TP_KEYBLOCK_SIZE]; /* what its loader trusts */
     uint32_t running;
     uint32_t slot_pages;        /* pages of mem: image pages, then the seal page */
 } tp_rw_robot;
@@ -109,6 +113,7 @@ typedef struct tp_rw {
     int32_t corrupt_byte;       /* >= 0: the next DATA gets that byte changed */
     const uint8_t *img;
     uint32_t img_size, img_version;
+    uint8_t img_kind;
     tp_reflash_tx tx;
     tp_rw_totals t;
 } tp_rw;
@@ -123,7 +128,8 @@ typedef struct tp_rw_info {
     int32_t state;              /* TP_RF_STATE_*, or -1 absent, -2 dead */
     int32_t page, rank, pages;
     uint32_t version;
-    int32_t staged_ok;          /* the slot holds the current image byte for byte, STAGED, verifies */
+    int32_t staged_ok;          /* the slot holds the current image byte for byte, STAGED, and
+                                   it verifies as the robot's loader will check it */
     int32_t confirmed;          /* the gateway confirmed it (rlnc) */
     tp_reflash_counts count;
 } tp_rw_info;
@@ -152,9 +158,11 @@ typedef struct tp_rw_gw {
 } tp_rw_gw;
 
 size_t tp_rw_gw_sizeof(void);
-/* 0, or -1 (tp_reflash_tx_init refused). */
-int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t version, const uint8_t *key,
-                  uint32_t key_len, uint8_t session, uint16_t swarm, uint16_t loss_permille);
+/* img: the signed image's bytes sent (image, trailer, signature block);
+ * sig: its announcement's key id and signature (TP_RF_SIG_BYTES).  0, or
+ * -1 (tp_reflash_tx_init refused). */
+int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
+                  const uint8_t *sig, uint8_t session, uint16_t swarm, uint16_t loss_permille);
 size_t tp_rw_gw_next(tp_rw_gw *g, uint8_t *out, size_t cap);
 void tp_rw_gw_report(tp_rw_gw *g, const uint8_t *msg, size_t len);
 /* tp_reflash_tx_end_window: TP_RF_TX_RUNNING (0), DONE (1), GAVE_UP (2)
@@ -163,6 +171,13 @@ int tp_rw_gw_end_window(tp_rw_gw *g);
 /* The robots confirmed VERIFIED: the bitmap (bit id % 8 of byte id / 8),
  * its bytes in *len, and their count in *count. */
 const uint8_t *tp_rw_gw_confirmed(const tp_rw_gw *g, uint32_t *len, uint32_t *count);
+
+/* What the announcement of the signed image img (size bytes sent) says to
+ * a robot of map_code, the bytes its signature covers (tripatrol image
+ * sign signs them): the page chain computed, its head in the statement.
+ * 0, or -1 (too many pages). */
+int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind, uint32_t map_code,
+                    uint8_t out[TP_RF_STATEMENT_SIZE]);
 
 /* for Python, to which tp_rw is opaque */
 size_t tp_rw_sizeof(void);

@@ -1,9 +1,11 @@
 /* test_reflash.c - the swarm re-flash engines (tripatrol/reflash.h) in the
  * simulated world (host/csrc/reflash_world.h): every robot ends with the
  * image byte for byte and verified, at any loss, through every fault; a
- * forged or changed packet never reaches a staged image; a robot with
- * another key or running the version refuses.  The end is a roll call:
- * done only when every robot confirmed VERIFIED, else incomplete. */
+ * forged or changed packet never reaches a staged image; a forged
+ * announcement costs a robot one verification and nothing else; a robot
+ * whose loader trusts another key, or running the version, refuses.  The
+ * end is a roll call: done only when every robot confirmed VERIFIED, else
+ * incomplete. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -11,28 +13,54 @@
 #include "imgmake.h"
 #include "reflash_world.h"
 #include "tripatrol/bootle.h"
-#include "tripatrol/hmac.h"
 
-static const uint8_t KEY[32] = "tripatrol lab key for the tests";
+/* the robots' loaders trust key A; the images are signed with it */
+static uint8_t KEYS[TP_KEYBLOCK_SIZE];
 
+/* The announcement's signature of a signed image (what `tripatrol image
+ * sign` writes in its reflash_block), with the key id before it. */
+static void ann_sign(uint8_t sig[TP_RF_SIG_BYTES], const uint8_t *img, uint32_t n, uint32_t version,
+                     uint8_t kind, const uint8_t *seed)
+{
+    uint8_t statement[TP_RF_STATEMENT_SIZE], pub[TP_SIG_PUB_LEN];
+    CHECK_EQ(tp_rw_statement(img, n, version, kind, TP_MAP_TPBOOT_QEMU_CODE, statement), 0);
+    img_pub(pub, seed);
+    img_key_id(sig, pub);
+    tpt_ed25519_sign(sig + TP_SIG_KEY_ID_LEN, statement, sizeof statement, seed);
+}
 
 /* A signed image for the qemu map: image_len bytes, trailer, signature. */
 static uint32_t img_signed(uint8_t *img, uint32_t image_len, uint32_t version, uint32_t seed,
-                           const uint8_t *key, size_t key_len)
+                           const uint8_t *key_seed)
 {
     tp_bootmap m;
     tp_bootmap_qemu(&m);
     (void)img_make(img, &m, image_len, seed);
     img_seal(img, image_len, m.run_base, m.code, version);
-    return img_sign(img, image_len, key, (uint32_t)key_len);
+    return img_sign(img, image_len, key_seed);
 }
 
 #define IMG_LEN 4000u
 #define IMG_MAX (IMG_LEN + 1024u)
 static uint8_t img1[IMG_MAX], img2[IMG_MAX + 2048u];
+static uint8_t sig1[TP_RF_SIG_BYTES], sig2[TP_RF_SIG_BYTES];
 static uint32_t n1, n2;
 static uint64_t arena[(16u * 8192u) / 8u + 16u * 1024u];
 static tp_rw world;
+
+/* the gateway's whole announcement, heard by rx (session changed when asked) */
+static void hear_announcement(tp_reflash_rx *rx, int session)
+{
+    uint8_t m[TP_RF_MSG_MAX];
+    unsigned i;
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
+        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        CHECK(n > 0);
+        if (session >= 0)
+            m[1] = (uint8_t)session;
+        tp_reflash_rx_hear(rx, m, n);
+    }
+}
 
 static void cfg_default(tp_rw_cfg *c, int robots, double loss, uint64_t seed)
 {
@@ -41,14 +69,15 @@ static void cfg_default(tp_rw_cfg *c, int robots, double loss, uint64_t seed)
     c->map_code = TP_MAP_TPBOOT_QEMU_CODE;
     c->loss = loss;
     c->seed = seed;
-    c->key = KEY;
-    c->key_len = sizeof KEY;
+    c->keys = KEYS;
     c->image = img1;
     c->image_size = n1;
     c->version = 5;
+    c->image_sig = sig1;
     c->image2 = img2;
     c->image2_size = n2;
     c->version2 = 6;
+    c->image2_sig = sig2;
     c->running = 4;
 }
 
@@ -139,8 +168,14 @@ static void test_losses(void)
             CHECK(world.t.reports >= (uint64_t)robots[b]); /* every robot answered the roll call */
             packets_honest();
             CHECK(world.t.data_packets >= world.t.image_packets);
-            if (loss[a] == 0.0) /* each page's k uncoded packets once (the padding and the chain's tags in them) */
-                CHECK_EQ(world.t.data_packets, (uint64_t)world.tx.pages * TP_RF_K);
+            if (loss[a] == 0.0) { /* each page's uncoded packets once (the chain's hashes in them) */
+                uint64_t want = 0;
+                unsigned p;
+                for (p = 0; p < world.tx.pages; p++)
+                    want += tp_reflash_page_k(n1, p);
+                CHECK_EQ(world.t.data_packets, want);
+                CHECK(want < (uint64_t)world.tx.pages * TP_RF_K); /* the last page is short */
+            }
         }
 }
 
@@ -191,13 +226,16 @@ static void test_forged_and_junk(void)
     CHECK_EQ(run(&c), 1);
     all_ok("forged and junk");
     CHECK(TOTAL(forged) > 0);
+    /* each robot verified the genuine announcement once, and each forged
+     * one it heard whole once: nothing else */
+    CHECK(TOTAL(checks) <= TOTAL(forged) + TOTAL(started));
     CHECK(TOTAL(bad_page) > 0);
     CHECK_EQ(TOTAL(bad_image), 0);
 }
 
 static void test_changed_byte(void)
 {
-    /* a payload byte: the page decodes wrong, fails its tag, is served again */
+    /* a payload byte: the page decodes wrong, fails its hash, is served again */
     tp_rw_fault f[1] = {{0, TP_RW_CORRUPT, 0, 10}};
     tp_rw_cfg c;
     cfg_default(&c, 8, 0.0, 9);
@@ -245,15 +283,19 @@ static void test_second_image(void)
 
 static void test_bad_signature(void)
 {
-    /* the gateway serves an image whose signature is not the key's: the
-     * pages verify (tags are the gateway's), the image does not */
+    /* the announcement verifies (key A signed it), but the image's own
+     * signature block names key B: every page matches the chain, the
+     * robots refuse the whole image at its end */
     static uint8_t bad[IMG_MAX];
+    static uint8_t bad_sig[TP_RF_SIG_BYTES];
     tp_rw_cfg c;
     int i;
     memcpy(bad, img1, n1);
-    bad[n1 - 1] ^= 1u;
+    CHECK_EQ(img_sign(bad, IMG_LEN, img_seed_b), n1);
+    ann_sign(bad_sig, bad, n1, 5, TP_RF_KIND_IMAGE, img_seed_a);
     cfg_default(&c, 4, 0.1, 19);
     c.image = bad;
+    c.image_sig = bad_sig;
     CHECK_EQ(run(&c), 4);
     CHECK_EQ(world.tx.n_confirmed, 0);
     for (i = 0; i < 4; i++) {
@@ -263,6 +305,80 @@ static void test_bad_signature(void)
         CHECK(!info.staged_ok);
         CHECK(world.bots[i].mem[(world.slot_pages - 1u) * 1024u + 1016u] == 0xFFu); /* not STAGED */
     }
+    /* what a robot cannot see: a signer that announced an image whose own
+     * signature is broken.  The robots stage it, their loaders refuse it
+     * (staged_ok: the loader's check) */
+    memcpy(bad, img1, n1);
+    bad[n1 - 1] ^= 1u;
+    ann_sign(bad_sig, bad, n1, 5, TP_RF_KIND_IMAGE, img_seed_a);
+    CHECK_EQ(run(&c), 1);
+    for (i = 0; i < 4; i++) {
+        tp_rw_info info;
+        CHECK(tp_rw_robot_info(&world, i, &info) == 0 && info.state == TP_RF_STATE_VERIFIED);
+        CHECK(!info.staged_ok);
+    }
+    /* and an announcement signed by a key no loader trusts starts nothing */
+    ann_sign(bad_sig, img1, n1, 5, TP_RF_KIND_IMAGE, img_seed_b);
+    c.image = img1;
+    CHECK_EQ(run(&c), 4);
+    CHECK_EQ(TOTAL(started), 0);
+    CHECK(TOTAL(forged) > 0);
+    CHECK_EQ(TOTAL(checks), 0); /* no key of that id: nothing to verify */
+}
+
+/* A forged announcement costs a robot one verification, and leaves what it
+ * does as it was; a shut gate defers it; repeats of the genuine one, in
+ * another session too, cost none. */
+static void test_forged_costs_one_check(void)
+{
+    tp_rw_cfg c;
+    tp_reflash_rx *rx;
+    uint8_t m[TP_RF_MSG_MAX];
+    unsigned i;
+    cfg_default(&c, 1, 0.0, 47);
+    CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
+    rx = &world.bots[0].rx;
+    /* forged: a higher version, the real key id, the real signature (of another statement) */
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
+        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        if (i == 0)
+            tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, 9);
+        tp_reflash_rx_hear(rx, m, n);
+    }
+    CHECK_EQ(rx->count.checks, 1);
+    CHECK_EQ(rx->count.forged, 1);
+    CHECK_EQ(rx->state, TP_RF_STATE_IDLE);
+    /* the gate shut: the genuine one waits, whole, for its next message */
+    rx->gate = 0;
+    hear_announcement(rx, -1);
+    CHECK_EQ(rx->count.checks, 1);
+    CHECK_EQ(rx->state, TP_RF_STATE_IDLE);
+    CHECK(rx->count.deferred >= 1);
+    rx->gate = 1;
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK_EQ(rx->count.checks, 2);
+    CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
+    /* repeats, and the same image in a new session: no verification */
+    hear_announcement(rx, -1);
+    hear_announcement(rx, (int)world.tx.cfg.session + 3);
+    CHECK_EQ(rx->count.checks, 2);
+    CHECK_EQ(rx->session, (uint8_t)(world.tx.cfg.session + 3u));
+    CHECK_EQ(rx->count.started, 1);
+    /* a forged announcement of a newer image mid-transfer: one check, and
+     * the transfer goes on */
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
+        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        if (i == 0)
+            tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, 7);
+        if (i == TP_RF_SIG_PARTS)
+            m[TP_RF_ANNOUNCE_SIG_OFF_BYTES + 5] ^= 1;
+        tp_reflash_rx_hear(rx, m, n);
+    }
+    CHECK_EQ(rx->count.checks, 3);
+    CHECK_EQ(rx->count.forged, 2);
+    CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
+    CHECK_EQ(rx->version, 5);
 }
 
 static void test_resend_costs_more(void)
@@ -284,36 +400,47 @@ static void test_messages_refused(void)
     tp_rw_cfg c;
     tp_reflash_rx *rx;
     uint8_t m[TP_RF_MSG_MAX + 2];
+    unsigned i;
     cfg_default(&c, 1, 0.0, 23);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     rx = &world.bots[0].rx;
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
     tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN - 1);
     CHECK_EQ(rx->count.malformed, 1);
-    m[10] = 0; /* k = 0, tag no longer matches: forged first */
-    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN);
-    CHECK_EQ(rx->count.forged, 1);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_SIG_LEN + 1);
+    m[TP_RF_ANNOUNCE_SIG_OFF_PART] = TP_RF_SIG_PARTS; /* no such part */
+    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK_EQ(rx->count.malformed, 3);
+    /* k = 0: refused on its fields, before any verification */
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
+        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        if (i == 0)
+            m[TP_RF_ANNOUNCE_OFF_K] = 0;
+        tp_reflash_rx_hear(rx, m, n);
+    }
+    CHECK_EQ(rx->count.malformed, 4);
+    CHECK_EQ(rx->count.checks, 0);
     CHECK_EQ(rx->state, TP_RF_STATE_IDLE);
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
-    tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN);
+    hear_announcement(rx, -1);
     CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
     m[0] = TP_RF_MSG_DATA | 1u;
     tp_reflash_rx_hear(rx, m, TP_RF_DATA_LEN + 1);
-    CHECK_EQ(rx->count.malformed, 2);
+    CHECK_EQ(rx->count.malformed, 5);
     m[0] = TP_RF_MSG_DATA | 2u;
     tp_reflash_rx_hear(rx, m, TP_RF_DATA_LEN);
     CHECK_EQ(rx->count.wrong_session, 1);
-    m[0] = 0xF1u; /* a type of no message (page tags travel in the pages) */
+    m[0] = 0xF5u; /* a type of no message (page hashes travel in the pages) */
     tp_reflash_rx_hear(rx, m, 28);
-    CHECK_EQ(rx->count.malformed, 3);
+    CHECK_EQ(rx->count.malformed, 6);
     m[0] = TP_RF_MSG_POLL;
     tp_reflash_rx_hear(rx, m, 5);
-    CHECK_EQ(rx->count.malformed, 4);
+    CHECK_EQ(rx->count.malformed, 7);
     CHECK_EQ(tp_reflash_rx_rank(rx), 0);
 }
 
-/* What a robot checks of an ANNOUNCE beside its tag and version (the board
- * asks before it leaves its patrol): sane fields for its map. */
+/* What a robot checks of an ANNOUNCE before it spends a verification on
+ * it (the board asks before it leaves its patrol): sane fields for its map. */
 static void test_announce_fits(void)
 {
     tp_rw_cfg c;
@@ -322,54 +449,115 @@ static void test_announce_fits(void)
     cfg_default(&c, 1, 0.0, 37);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     map = &world.bots[0].map;
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
     CHECK_EQ(tp_reflash_announce_fits(map, m, TP_RF_ANNOUNCE_LEN), 1);
     CHECK_EQ(tp_reflash_announce_fits(map, m, TP_RF_ANNOUNCE_LEN - 1), 0);
     CHECK_EQ(tp_reflash_announce_fits(NULL, m, TP_RF_ANNOUNCE_LEN), 0);
     memcpy(bad, m, sizeof bad);
     tp_put_le32(bad + TP_RF_ANNOUNCE_OFF_SIZE, tp_bootmap_image_max(map) + 4u); /* too big for the slot */
     CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
-    memcpy(bad, m, sizeof bad);
-    bad[TP_RF_ANNOUNCE_OFF_K] = TP_RLNC_K_MAX + 1u; /* a page no decoder holds */
+    tp_put_le32(bad + TP_RF_ANNOUNCE_OFF_SIZE, n1 + 2u); /* not whole words */
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
+    tp_put_le32(bad + TP_RF_ANNOUNCE_OFF_SIZE, 32u + TP_TRAILER_SIZE); /* no room for a signature */
     CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
     memcpy(bad, m, sizeof bad);
-    bad[TP_RF_ANNOUNCE_OFF_K] = 1;
-    bad[TP_RF_ANNOUNCE_OFF_PAYLOAD] = 8; /* no room beside the chain's tag */
+    bad[TP_RF_ANNOUNCE_OFF_K] = TP_RF_K - 1u; /* another geometry than the one signed */
     CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
     memcpy(bad, m, sizeof bad);
-    bad[TP_RF_ANNOUNCE_OFF_PAGES] = (uint8_t)(bad[TP_RF_ANNOUNCE_OFF_PAGES] + 1u); /* pages do not add up */
+    bad[TP_RF_ANNOUNCE_OFF_PAYLOAD] = TP_RF_PAYLOAD + 1u;
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
+    memcpy(bad, m, sizeof bad);
+    bad[TP_RF_ANNOUNCE_OFF_KIND] = TP_RF_KIND_KEYS + 1u; /* a kind it does not know */
+    CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
+    memcpy(bad, m, sizeof bad);
+    bad[TP_RF_ANNOUNCE_OFF_RESERVED] = 1;
     CHECK_EQ(tp_reflash_announce_fits(map, bad, TP_RF_ANNOUNCE_LEN), 0);
 }
 
-/* The page chain, recomputed here from the image: page p is its image
- * bytes, 0xFF, then page p + 1's tag (0xFF in the last page), and the
- * gateway's tags and the ANNOUNCE's tag0 are those pages' HMACs. */
+/* The page chain, recomputed here from the image with SHA-256: every page
+ * but the last is its image bytes and then page p + 1's hash, the last
+ * only the packets its bytes need (0xFF after them); the gateway's hashes,
+ * the ANNOUNCE's hash0 and the statement the world signs agree. */
 static void test_page_chain(void)
 {
     tp_rw_cfg c;
-    uint8_t page[TP_RF_PAGE_BYTES], tag[TP_RF_TAG_LEN], m[TP_RF_MSG_MAX];
+    uint8_t page[TP_RF_PAGE_BYTES], d[TP_SHA256_LEN], m[TP_RF_MSG_MAX], st[TP_RF_STATEMENT_SIZE];
+    uint8_t want[TP_RF_STATEMENT_SIZE];
     unsigned p, pages;
     cfg_default(&c, 1, 0.0, 31);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     pages = (unsigned)((n1 + TP_RF_PAGE_IMAGE - 1u) / TP_RF_PAGE_IMAGE);
     CHECK_EQ(world.tx.pages, pages);
+    CHECK_EQ(tp_reflash_pages(n1), pages);
     for (p = pages; p-- > 0;) {
         const uint32_t off = p * TP_RF_PAGE_IMAGE;
         const uint32_t have = n1 - off < TP_RF_PAGE_IMAGE ? n1 - off : TP_RF_PAGE_IMAGE;
+        const uint32_t len = p + 1u < pages ? TP_RF_PAGE_BYTES
+                                            : (have + TP_RF_PAYLOAD - 1u) / TP_RF_PAYLOAD * TP_RF_PAYLOAD;
+        CHECK_EQ(tp_reflash_page_k(n1, p) * TP_RF_PAYLOAD, len);
         memset(page, 0xFF, sizeof page);
         memcpy(page, img1 + off, have);
         if (p + 1u < pages)
-            memcpy(page + TP_RF_PAGE_IMAGE, world.tx.tag[p + 1u], TP_RF_TAG_LEN);
-        CHECK(tp_reflash_page_tag(c.key, c.key_len, c.version, (uint8_t)p, page, sizeof page, tag) == 0);
-        CHECK(memcmp(tag, world.tx.tag[p], TP_RF_TAG_LEN) == 0);
+            memcpy(page + TP_RF_PAGE_IMAGE, world.tx.hash[p + 1u], TP_RF_HASH_LEN);
+        CHECK_EQ(tp_sha256(page, len, d), 0);
+        CHECK(memcmp(d, world.tx.hash[p], TP_RF_HASH_LEN) == 0);
     }
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
-    CHECK(memcmp(m + TP_RF_ANNOUNCE_OFF_TAG0, world.tx.tag[0], TP_RF_TAG_LEN) == 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK(memcmp(m + TP_RF_ANNOUNCE_OFF_HASH0, world.tx.hash[0], TP_RF_HASH_LEN) == 0);
+    tp_reflash_statement(st, TP_MAP_TPBOOT_QEMU_CODE, m);
+    CHECK_EQ(tp_rw_statement(img1, n1, 5, TP_RF_KIND_IMAGE, TP_MAP_TPBOOT_QEMU_CODE, want), 0);
+    CHECK(memcmp(st, want, sizeof st) == 0);
+    CHECK_EQ(get32(st), TP_RF_STATEMENT_MAGIC);
+    CHECK_EQ(get32(st + 4), TP_MAP_TPBOOT_QEMU_CODE);
+    CHECK(memcmp(st + 8, m + 2, TP_RF_ANNOUNCE_LEN - 2u) == 0);
+    /* the parts carry the key id and the signature */
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK(memcmp(m + TP_RF_ANNOUNCE_SIG_OFF_BYTES, sig1, TP_RF_SIG_PART) == 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, TP_RF_SIG_PARTS, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK(memcmp(m + TP_RF_ANNOUNCE_SIG_OFF_BYTES, sig1 + TP_RF_SIG_BYTES - TP_RF_SIG_PART, TP_RF_SIG_PART) == 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.tx, TP_RF_SIG_PARTS + 1u, m, sizeof m), 0);
 }
 
-/* A changed packet in a page: the decoded page fails the tag the robot
+/* A key update over the air: the robots compare its version with the seq
+ * of the list in force (not with the image they run), stage it, and their
+ * loaders (staged_ok) take it. */
+static void test_key_update_over_the_air(void)
+{
+    static uint8_t upd[TP_KEYUPD_SIZE + TP_TRAILER_SIZE + TP_SIG_SIZE], usig[TP_RF_SIG_BYTES];
+    uint8_t pubs[2][TP_SIG_PUB_LEN];
+    tp_bootmap m;
+    tp_rw_cfg c;
+    uint32_t n;
+    int i;
+    tp_bootmap_qemu(&m);
+    img_pub(pubs[0], img_seed_a);
+    img_pub(pubs[1], img_seed_b);
+    n = img_keys(upd, &m, (const uint8_t(*)[TP_SIG_PUB_LEN])pubs, 2, 1, img_seed_a);
+    ann_sign(usig, upd, n, 1, TP_RF_KIND_KEYS, img_seed_a);
+    cfg_default(&c, 6, 0.2, 53);
+    c.image = upd;
+    c.image_size = n;
+    c.version = 1;
+    c.kind = TP_RF_KIND_KEYS;
+    c.image_sig = usig;
+    c.running = 40; /* the image they run: no matter */
+    CHECK_EQ(run(&c), 1);
+    all_ok("key update");
+    /* a list not newer than the one in force (seq 0 is the loader's own) */
+    n = img_keys(upd, &m, (const uint8_t(*)[TP_SIG_PUB_LEN])pubs, 2, 0, img_seed_a);
+    ann_sign(usig, upd, n, 0, TP_RF_KIND_KEYS, img_seed_a);
+    c.version = 0;
+    CHECK_EQ(run(&c), 4);
+    for (i = 0; i < 6; i++) {
+        tp_rw_info info;
+        CHECK(tp_rw_robot_info(&world, i, &info) == 0 && info.state == TP_RF_STATE_REFUSED);
+        CHECK_EQ(info.count.old_version, 1);
+    }
+}
+
+/* A changed packet in a page: the decoded page fails the hash the robot
  * holds, nothing of it reaches the slot, and the good packets then
- * complete it (and bring the next page's tag). */
+ * complete it (and bring the next page's hash). */
 static void test_changed_page_dropped(void)
 {
     tp_rw_cfg c;
@@ -402,7 +590,7 @@ static void test_changed_page_dropped(void)
     CHECK_EQ(rx->page, 1);
     CHECK_EQ(rx->count.bad_page, 1);
     CHECK(memcmp(world.bots[0].mem, img1, TP_RF_PAGE_IMAGE) == 0);
-    CHECK(memcmp(rx->tag, world.tx.tag[1], TP_RF_TAG_LEN) == 0);
+    CHECK(memcmp(rx->hash, world.tx.hash[1], TP_RF_HASH_LEN) == 0);
 }
 
 /* Lossy runs end only when every robot is verified and confirmed (a quiet
@@ -446,15 +634,14 @@ static void test_roll_call_not_suppressed(void)
 {
     tp_rw_cfg c;
     tp_reflash_rx *a, *b, *idle;
-    uint8_t m[TP_RF_MSG_MAX], rep[TP_RF_REPORT_LEN], poll[TP_RF_POLL_LEN];
+    uint8_t rep[TP_RF_REPORT_LEN], poll[TP_RF_POLL_LEN];
     cfg_default(&c, 3, 0.0, 31);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     a = &world.bots[0].rx;
     b = &world.bots[1].rx;
     idle = &world.bots[2].rx;
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
-    tp_reflash_rx_hear(a, m, TP_RF_ANNOUNCE_LEN);
-    tp_reflash_rx_hear(b, m, TP_RF_ANNOUNCE_LEN);
+    hear_announcement(a, -1);
+    hear_announcement(b, -1);
     CHECK(a->state == TP_RF_STATE_RECEIVING && b->state == TP_RF_STATE_RECEIVING);
     poll[0] = TP_RF_MSG_POLL;
     poll[1] = world.tx.cfg.session;
@@ -529,10 +716,9 @@ static void test_confirm_silences_the_confirmed(void)
     int i;
     cfg_default(&c, 4, 0.0, 41);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
     for (i = 0; i < 4; i++) {
         rx[i] = &world.bots[i].rx;
-        tp_reflash_rx_hear(rx[i], m, TP_RF_ANNOUNCE_LEN);
+        hear_announcement(rx[i], -1);
         CHECK_EQ(rx[i]->state, TP_RF_STATE_RECEIVING);
     }
     rx[0]->state = rx[1]->state = rx[3]->state = TP_RF_STATE_VERIFIED; /* robot 2 still receives */
@@ -572,10 +758,7 @@ static void test_confirm_silences_the_confirmed(void)
     poll[1] = (uint8_t)(world.tx.cfg.session + 1u);
     tp_reflash_rx_hear(rx[0], poll, sizeof poll);
     CHECK_EQ(tp_reflash_rx_report_slot(rx[0]), 0);
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, m, sizeof m), TP_RF_ANNOUNCE_LEN);
-    m[1] = (uint8_t)(world.tx.cfg.session + 1u);
-    CHECK(tp_reflash_announce_tag(KEY, sizeof KEY, m, m + 22) == 0);
-    tp_reflash_rx_hear(rx[0], m, TP_RF_ANNOUNCE_LEN);
+    hear_announcement(rx[0], (int)world.tx.cfg.session + 1);
     CHECK_EQ(rx[0]->confirmed, 0);
 }
 
@@ -605,7 +788,7 @@ static void test_gateway_sends_confirm(void)
     static const unsigned ids[] = {1, 3, 250};
     uint8_t rep[TP_RF_REPORT_LEN], want[TP_RF_CONFIRM_LEN];
     unsigned n = 0, i, rounds, pass, conf;
-    CHECK(tp_rw_gw_init(&gw, img1, n1, 5, KEY, sizeof KEY, 1, 200, 0) == 0);
+    CHECK(tp_rw_gw_init(&gw, img1, n1, 5, TP_RF_KIND_IMAGE, sig1, 1, 200, 0) == 0);
     /* nobody reports: page after page, the quiet period, the roll call */
     for (rounds = 0; rounds < 200; rounds++) {
         n = gw_batch(msgs, lens, 512);
@@ -694,8 +877,13 @@ static void test_gateway_needs_a_bitmap(void)
 
 int main(void)
 {
-    n1 = img_signed(img1, IMG_LEN, 5, 1, KEY, sizeof KEY);
-    n2 = img_signed(img2, IMG_LEN + 1200u, 6, 2, KEY, sizeof KEY);
+    uint8_t pub[TP_SIG_PUB_LEN];
+    img_pub(pub, img_seed_a);
+    img_keyblock(KEYS, (const uint8_t(*)[TP_SIG_PUB_LEN])pub, 1, 0);
+    n1 = img_signed(img1, IMG_LEN, 5, 1, img_seed_a);
+    n2 = img_signed(img2, IMG_LEN + 1200u, 6, 2, img_seed_a);
+    ann_sign(sig1, img1, n1, 5, TP_RF_KIND_IMAGE, img_seed_a);
+    ann_sign(sig2, img2, n2, 6, TP_RF_KIND_IMAGE, img_seed_a);
     RUN(test_losses);
     RUN(test_bursts);
     RUN(test_die_reboot_join);
@@ -704,10 +892,12 @@ int main(void)
     RUN(test_wrong_key_and_old);
     RUN(test_second_image);
     RUN(test_bad_signature);
+    RUN(test_forged_costs_one_check);
     RUN(test_resend_costs_more);
     RUN(test_messages_refused);
     RUN(test_announce_fits);
     RUN(test_page_chain);
+    RUN(test_key_update_over_the_air);
     RUN(test_changed_page_dropped);
     RUN(test_roll_call_at_half_loss);
     RUN(test_roll_call_not_suppressed);

@@ -3,17 +3,18 @@
  * report leaves in its slot of the window and only then, says what the
  * engine holds, a late one is not sent; the robot is done only once a
  * CONFIRM named it; a forged, old or malformed announcement is not worth
- * a patrol; every length is checked. */
+ * a patrol, and a robot verifies at most one signature a second, while it
+ * patrols and while it re-flashes; every length is checked. */
 #include <string.h>
 
 #include "check.h"
 #include "imgmake.h"
+#include "reflash_world.h"
 #include "tripatrol/bootle.h"
-#include "tripatrol/hmac.h"
 #include "tripatrol/reflash_node.h"
 
-static const uint8_t KEY[32] = "tripatrol lab key for the tests";
-static const uint8_t OTHER_KEY[32] = "another lab, another key, sorry";
+/* the robot's loader trusts key A */
+static uint8_t KEYS[TP_KEYBLOCK_SIZE];
 
 #define ROBOT 3u
 #define RUNNING 4u
@@ -68,11 +69,20 @@ static void f_read(void *ctx, uint32_t addr, uint8_t *dst, uint32_t n)
 static uint8_t img[6000];
 static uint32_t img_n;
 
+static uint8_t img_ann[TP_RF_SIG_BYTES]; /* its announcement's key id and signature */
+
 static uint32_t img_signed(uint32_t image_len, uint32_t version)
 {
+    uint8_t statement[TP_RF_STATEMENT_SIZE], pub[TP_SIG_PUB_LEN];
+    uint32_t n;
     (void)img_make(img, &map, image_len, 1);
     img_seal(img, image_len, map.run_base, map.code, version);
-    return img_sign(img, image_len, KEY, sizeof KEY);
+    n = img_sign(img, image_len, img_seed_a);
+    CHECK_EQ(tp_rw_statement(img, n, version, TP_RF_KIND_IMAGE, map.code, statement), 0);
+    img_pub(pub, img_seed_a);
+    img_key_id(img_ann, pub);
+    tpt_ed25519_sign(img_ann + TP_SIG_KEY_ID_LEN, statement, sizeof statement, img_seed_a);
+    return n;
 }
 
 /* ---- the gateway ------------------------------------------------------------ */
@@ -99,8 +109,8 @@ static void gateway(uint32_t version, uint16_t swarm)
     c.read = img_read;
     c.size = img_n;
     c.version = version;
-    c.key = KEY;
-    c.key_len = sizeof KEY;
+    c.announce_sig = img_ann;
+    c.api = tp_bootapi_own();
     c.session = 7;
     c.window = 16;
     c.swarm = swarm;
@@ -111,6 +121,7 @@ static void gateway(uint32_t version, uint16_t swarm)
 
 /* ---- the robot, the clock and the radio ------------------------------------ */
 static tp_reflash_node node;
+static tp_rf_ann ann;
 static uint32_t now;
 static uint8_t sent[64][TP_RF_MSG_MAX];
 static uint8_t sent_len[64];
@@ -130,12 +141,11 @@ static int radio_send(void *ctx, const uint8_t *data, uint8_t len)
 static tp_reflash_rx_cfg robot_cfg(void)
 {
     tp_reflash_rx_cfg c;
-    map.key = KEY;
-    map.key_len = sizeof KEY;
     c.map = &map;
     c.flash = &ops;
-    c.key = KEY;
-    c.key_len = sizeof KEY;
+    c.api = tp_bootapi_own();
+    c.keys = KEYS;
+    c.ann = &ann;
     c.running = RUNNING;
     c.robot = ROBOT;
     return c;
@@ -190,10 +200,13 @@ static void test_defaults_and_init(void)
     CHECK_EQ(node.rx.state, TP_RF_STATE_IDLE);
     CHECK_EQ(tp_reflash_node_init(NULL, NULL, 0, 0, 0), -1);
     c = robot_cfg();
-    c.key_len = 4; /* below TP_SIG_KEY_MIN */
+    c.api = NULL; /* no verifier */
     CHECK_EQ(tp_reflash_node_init(&node, &c, 3, 9, 0), -1);
     c = robot_cfg();
-    map.key = NULL; /* a map without the key: tp_stage_finish could not check the signature */
+    c.keys = NULL; /* no key list */
+    CHECK_EQ(tp_reflash_node_init(&node, &c, 3, 9, 0), -1);
+    c = robot_cfg();
+    c.ann = NULL; /* nowhere to gather announcements */
     CHECK_EQ(tp_reflash_node_init(&node, &c, 3, 9, 0), -1);
     c = robot_cfg();
     CHECK_EQ(tp_reflash_node_init(&node, &c, 3, 9, 0), 0);
@@ -391,53 +404,115 @@ static void test_lengths_refused(void)
     CHECK_EQ(run_until(100), 0);
 }
 
-static void announce_of(uint8_t *a, uint32_t version, const uint8_t *key)
+/* the gateway's announcement, message i, its version changed when asked */
+static size_t announce_msg(uint8_t *a, unsigned i, uint32_t version)
 {
-    CHECK_EQ(tp_reflash_tx_announce(&tx, a, TP_RF_ANNOUNCE_LEN), TP_RF_ANNOUNCE_LEN);
-    tp_put_le32(a + TP_RF_ANNOUNCE_OFF_VERSION, version);
-    CHECK_EQ(tp_reflash_announce_tag(key, 32, a, a + TP_RF_ANNOUNCE_OFF_TAG8), 0);
+    const size_t n = tp_reflash_tx_announce(&tx, i, a, TP_RF_MSG_MAX);
+    CHECK(n > 0);
+    if (i == 0 && version != 0)
+        tp_put_le32(a + TP_RF_ANNOUNCE_OFF_VERSION, version);
+    return n;
 }
 
-static void test_worth(void)
+/* the whole announcement offered to a patrolling robot at t: what the
+ * last message made of it */
+static int offered(tp_reflash_offer *o, uint32_t running, uint32_t version, int flip, uint32_t t)
 {
-    uint8_t a[TP_RF_ANNOUNCE_LEN + 1];
+    uint8_t a[TP_RF_MSG_MAX];
+    unsigned i;
+    int r = 0;
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
+        const size_t n = announce_msg(a, i, version);
+        if (flip >= 0 && i == (unsigned)flip) /* the head's last byte, a part's first */
+            a[i == 0 ? n - 1 : TP_RF_ANNOUNCE_SIG_OFF_BYTES] ^= 1u;
+        r = tp_reflash_offer_hear(o, &map, tp_bootapi_own(), KEYS, running, a, n, t, 0);
+        if (i < TP_RF_SIG_PARTS)
+            CHECK_EQ(r, 0); /* not whole yet */
+    }
+    return r;
+}
+
+static void test_offer(void)
+{
+    static tp_reflash_offer o;
+    uint8_t a[TP_RF_MSG_MAX + 1];
+    uint32_t t = 5000;
     gateway(5, 1);
-    announce_of(a, 5, KEY);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 1);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 0, a, TP_RF_ANNOUNCE_LEN), 1);
-    /* not newer */
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 5, a, TP_RF_ANNOUNCE_LEN), 0);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 9, a, TP_RF_ANNOUNCE_LEN), 0);
-    announce_of(a, 3, KEY);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 0);
-    /* forged: another key, a changed version with the old tag, a changed tag */
-    announce_of(a, 0xFFFFFFFFu, OTHER_KEY);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 0);
-    announce_of(a, 5, KEY);
-    a[TP_RF_ANNOUNCE_OFF_VERSION + 3] = 0x7F;
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 0);
-    announce_of(a, 5, KEY);
-    a[TP_RF_ANNOUNCE_OFF_TAG8 + 7] ^= 1u;
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 0);
-    /* lengths, types, keys */
-    announce_of(a, 5, KEY);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN - 1), 0);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN + 1), 0);
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, NULL, TP_RF_ANNOUNCE_LEN), 0);
-    CHECK_EQ(tp_reflash_node_worth(KEY, 8, 4, a, TP_RF_ANNOUNCE_LEN), 0);
-    CHECK_EQ(tp_reflash_node_worth(NULL, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 0);
+    tp_reflash_offer_init(&o);
+    CHECK_EQ(offered(&o, 4, 0, -1, t), 1);
+    CHECK_EQ(o.checks, 1);
+    tp_reflash_offer_init(&o);
+    CHECK_EQ(offered(&o, 0, 0, -1, t), 1);
+    /* not newer: refused before any verification */
+    tp_reflash_offer_init(&o);
+    CHECK_EQ(offered(&o, 5, 0, -1, t), 0);
+    CHECK_EQ(offered(&o, 9, 0, -1, t), 0);
+    CHECK_EQ(offered(&o, 4, 3, -1, t), 0);
+    CHECK_EQ(o.checks, 0);
+    CHECK_EQ(o.refused, 3);
+    /* forged: a changed version under the old signature, a changed byte of
+     * the signature, of the key id (no such key: no verification) */
+    CHECK_EQ(offered(&o, 4, 0x7F000005u, -1, t), 0);
+    CHECK_EQ(o.checks, 1);
+    CHECK_EQ(offered(&o, 4, 0, 3, t + 1000), 0);
+    CHECK_EQ(o.checks, 2);
+    CHECK_EQ(offered(&o, 4, 0, 1, t + 2000), 0);
+    CHECK_EQ(o.checks, 2);
+    CHECK_EQ(o.refused, 6);
+    /* one verification a second at most: the next whole one waits, whole,
+     * for a message after the second is over */
+    CHECK_EQ(offered(&o, 4, 0x7F000005u, -1, t + 3000), 0);
+    CHECK_EQ(offered(&o, 4, 0, -1, t + 3500), 0);
+    CHECK_EQ(o.checks, 3);
+    CHECK(o.deferred >= 1);
+    CHECK_EQ(tp_reflash_offer_hear(&o, &map, tp_bootapi_own(), KEYS, 4, a, announce_msg(a, 2, 0), t + 4000, 0), 1);
+    CHECK_EQ(o.checks, 4);
+    /* lengths, types */
+    tp_reflash_offer_init(&o);
+    CHECK_EQ(tp_reflash_offer_hear(&o, &map, tp_bootapi_own(), KEYS, 4, a, TP_RF_ANNOUNCE_LEN + 1, t, 0), 0);
+    CHECK_EQ(tp_reflash_offer_hear(&o, &map, tp_bootapi_own(), KEYS, 4, NULL, TP_RF_ANNOUNCE_LEN, t, 0), 0);
     a[0] = TP_RF_MSG_POLL;
-    CHECK_EQ(tp_reflash_node_worth(KEY, sizeof KEY, 4, a, TP_RF_ANNOUNCE_LEN), 0);
-    /* what is worth it, the node takes: a transfer starts */
-    announce_of(a, 5, KEY);
-    setup(0);
-    tp_reflash_node_hear(&node, a, TP_RF_ANNOUNCE_LEN, 0);
+    CHECK_EQ(tp_reflash_offer_hear(&o, &map, tp_bootapi_own(), KEYS, 4, a, TP_RF_POLL_LEN, t, 0), 0);
+    CHECK_EQ(o.checks, 0);
+    /* what is worth it, the node takes with no second verification */
+    CHECK_EQ(offered(&o, RUNNING, 0, -1, t), 1);
+    setup(t);
+    node.rx.cfg.ann = &o.ann;
+    tp_reflash_node_begin(&node, t);
     CHECK_EQ(node.rx.state, TP_RF_STATE_RECEIVING);
     CHECK_EQ(node.rx.count.started, 1);
+    CHECK_EQ(node.rx.count.checks, 0);
+}
+
+/* Re-flashing: a forged announcement of a newer image costs one
+ * verification, not within a second of the last, and the transfer goes
+ * on either way. */
+static void test_node_checks_once_a_second(void)
+{
+    uint8_t a[TP_RF_MSG_MAX];
+    unsigned i;
+    gateway(5, 1);
+    setup(100);
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++)
+        tp_reflash_node_hear(&node, a, announce_msg(a, i, 0), 100);
+    CHECK_EQ(node.rx.state, TP_RF_STATE_RECEIVING);
+    CHECK_EQ(node.rx.count.checks, 1);
+    for (i = 0; i <= TP_RF_SIG_PARTS; i++)
+        tp_reflash_node_hear(&node, a, announce_msg(a, i, 9), 600);
+    CHECK_EQ(node.rx.count.checks, 1); /* within the second: not looked at */
+    CHECK(node.rx.count.deferred >= 1);
+    tp_reflash_node_hear(&node, a, announce_msg(a, 1, 9), 1100);
+    CHECK_EQ(node.rx.count.checks, 2);
+    CHECK_EQ(node.rx.count.forged, 1);
+    CHECK_EQ(node.rx.state, TP_RF_STATE_RECEIVING);
+    CHECK_EQ(node.rx.version, 5);
 }
 
 int main(void)
 {
+    uint8_t pub[TP_SIG_PUB_LEN];
+    img_pub(pub, img_seed_a);
+    img_keyblock(KEYS, (const uint8_t(*)[TP_SIG_PUB_LEN])pub, 1, 0);
     RUN(test_defaults_and_init);
     RUN(test_roll_call_slot);
     RUN(test_late_report_not_sent);
@@ -446,6 +521,7 @@ int main(void)
     RUN(test_done_only_after_confirm);
     RUN(test_quiet);
     RUN(test_lengths_refused);
-    RUN(test_worth);
+    RUN(test_offer);
+    RUN(test_node_checks_once_a_second);
     return check_report("test_reflash_node");
 }

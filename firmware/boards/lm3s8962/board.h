@@ -39,11 +39,12 @@
  *                         map only; needs the radio): a genuine, newer
  *                         ANNOUNCE ends the patrol, the image is received into
  *                         the loader's staging slot, and the robot resets into
- *                         the loader; the key is the loader's (its key block at
- *                         TP_MAP_TPBOOT_LM3S8962_KEY_BLOCK): without one the
- *                         path is linked but never entered
+ *                         the loader; the verifier and the public keys are the
+ *                         loader's (its table at TP_MAP_TPBOOT_LM3S8962_BOOTAPI):
+ *                         without it or without a key the path is linked but
+ *                         never entered
  *   BOARD_RF_PATROL_SLOTS, BOARD_RF_SLOTS  the re-flash queue while patrolling
- *                         (only an ANNOUNCE matters: 4) and while re-flashing
+ *                         (only an announcement matters: 4) and while re-flashing
  *                         (a page's batch comes back to back: 16)
  *   BOARD_RONEBL=0/1      the hand-over to the r-one's own boot loader (loader.c;
  *                         default 1, but 0 with BOARD_REFLASH: the image for
@@ -56,6 +57,8 @@
  *                         5: the one value the robots and the gateway read) and the silence
  *                         after which a re-flash is given up (10000):
  *                         tripatrol/reflash_node.h
+ *   BOARD_RF_CHECK_MS     at most one announcement's signature verified in this
+ *                         time (TP_REFLASH_NODE_CHECK_MS, 1000), patrolling or not
  */
 #ifndef TP_BOARD_LM3S8962_H
 #define TP_BOARD_LM3S8962_H
@@ -139,6 +142,9 @@
 #ifndef BOARD_RF_QUIET_MS
 #define BOARD_RF_QUIET_MS 10000u
 #endif
+#ifndef BOARD_RF_CHECK_MS
+#define BOARD_RF_CHECK_MS TP_REFLASH_NODE_CHECK_MS /* one signature verified a second at most */
+#endif
 
 /* The deployment: called once after tp_robot_init, before the first
  * round.  A real deployment adds what it learnt from the triangulation:
@@ -207,27 +213,32 @@ void board_msp430_power_cycle(void);
 #include "lm3s_flash.h"
 #include "tripatrol/reflash_node.h"
 /* The re-flash path (reflash.c).  Its state takes the place of the
- * robot's (main.c: a union): a robot does not patrol while it re-flashes. */
+ * robot's (main.c: a union): a robot does not patrol while it re-flashes.
+ * The announcement it gathers while patrolling lives in reflash.c. */
 typedef struct board_rf {
     tp_reflash_node node;
     tp_lm3s_flash ctl;          /* the flash driver, over the staging slot only */
     tp_flash_ops ops;
-    tp_bootmap map;             /* tpboot-lm3s8962, with the key */
+    tp_bootmap map;             /* tpboot-lm3s8962 (no keys: the page chain checks the bytes) */
     uint8_t q_buf[TP_RXQ_BYTES(BOARD_RF_SLOTS, TP_RF_MSG_MAX)]; /* the re-flash queue's */
 } board_rf;
 
-/* The loader holds a lab key (its key block): 1, else 0 and the path is
- * never entered. */
+/* The loader exports a table this image can use and trusts a key: 1, else
+ * 0 and the path is never entered. */
 int board_reflash_keyed(void);
-/* The version of the image in the run slot (it verifies under the key),
- * else 0: once at boot. */
+/* The version of the image in the run slot (as the loader ran it), else
+ * 0: once at boot. */
 uint32_t board_reflash_running(uint32_t sysclk_hz);
-/* The ANNOUNCE is genuine and newer than `running`. */
-int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len);
-/* Set up the flash driver and the engine in rf, and hand it the ANNOUNCE:
- * 0, or -1 (then reset). */
-int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running,
-                        const uint8_t *announce, size_t len, uint32_t now_ms);
+/* A re-flash message heard while patrolling: 1 when it completed a genuine
+ * announcement of a newer image (its signature verified through the
+ * loader's table, at most one verification a BOARD_RF_CHECK_MS): leave the
+ * patrol.  The patrol's state is never touched. */
+int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len, uint32_t now_ms);
+/* The version of the announcement worth it. */
+uint32_t board_reflash_offered(void);
+/* Set up the flash driver and the engine in rf, and start the transfer of
+ * that announcement: 0, or -1 (then reset). */
+int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running, uint32_t now_ms);
 /* One pass of the main loop: hand the queued messages to the engine, send
  * a report when its slot has come.  TP_RFN_BUSY, or TP_RFN_DONE /
  * TP_RFN_QUIET: reset (into the loader, which installs a staged image). */

@@ -13,9 +13,6 @@
 #include "tripatrol/bootimage.h"
 #include "tripatrol/robot.h"
 #include "tripatrol/ronebl.h"
-#if BOARD_REFLASH
-#include "tripatrol/bootle.h"
-#endif
 
 static tp_rxq ir_rx, radio_rx;
 /* Each queue sized for its channel: beacons are short and one a neighbour
@@ -213,15 +210,12 @@ static void host_bytes_dropped(void *ctx, const uint8_t *data, size_t len)
 
 /* The patrol stops for good: first nothing may touch the robot's memory
  * (the round tick, the motion callback, patrol messages), then the
- * re-flash state is laid over it.  The ANNOUNCE is copied first: where it
- * sits is re-used. */
-__attribute__((noinline)) static void board_leave_patrol(const uint8_t *msg, size_t len)
+ * re-flash state is laid over it (the announcement is reflash.c's). */
+__attribute__((noinline)) static void board_leave_patrol(void)
 {
     static const char *const parts[] = {"reflash version=", " running="};
-    uint8_t announce[TP_RF_ANNOUNCE_LEN];
     uint32_t v[2];
-    memcpy(announce, msg, sizeof announce);
-    v[0] = tp_le32(announce + TP_RF_ANNOUNCE_OFF_VERSION);
+    v[0] = board_reflash_offered();
     v[1] = running_version;
     log_text(TP_LOG_INFO, parts, v, 2); /* the last record, if the UART has room */
     tp_robot_drain_log(ROBOT);
@@ -231,21 +225,22 @@ __attribute__((noinline)) static void board_leave_patrol(const uint8_t *msg, siz
     board_radio_patrol_off();
     (void)tp_rxq_init(&rf_rx, mem.rf.q_buf, BOARD_RF_SLOTS, TP_RF_MSG_MAX);
     tp_lm3s_irq_on();
-    if (board_reflash_start(&mem.rf, board_sysclk, board_id, running_version, announce, len,
-                            tp_lm3s_millis()) != 0)
+    if (board_reflash_start(&mem.rf, board_sysclk, board_id, running_version, tp_lm3s_millis()) != 0)
         tp_lm3s_reset();
 }
 
-/* While patrolling: is a re-flash message worth leaving the patrol for? */
+/* While patrolling: do the re-flash messages make an announcement worth
+ * leaving the patrol for? */
 static void board_offer(void)
 {
     const tp_rxq_msg *m;
     while ((m = tp_rxq_peek(&rf_rx, 0)) != NULL) {
-        if (board_reflash_worth(running_version, m->data, m->len)) {
-            board_leave_patrol(m->data, m->len);
+        const int worth = board_reflash_worth(running_version, m->data, m->len, tp_lm3s_millis());
+        tp_rxq_release(&rf_rx, 1);
+        if (worth) {
+            board_leave_patrol();
             return;
         }
-        tp_rxq_release(&rf_rx, 1);
     }
 }
 

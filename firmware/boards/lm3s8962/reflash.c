@@ -3,28 +3,39 @@
  * timing (tripatrol/reflash_node.h) over the LM3S flash driver, which may
  * erase and program the staging slot of the tpboot-lm3s8962 map and
  * nothing else (the running image can never damage itself or the loader).
- * The key is the loader's: its key block at the map's key_block address
- * (protocol/boot.json), read in place, so that the image a re-flash
- * broadcasts never holds it.  A loader without a key (or none there)
- * leaves this path shut. */
+ *
+ * No key and no verifier here: the loader's table (protocol/boot.json
+ * "bootapi", at the map's bootapi address) gives its SHA-256, its Ed25519
+ * verifier and the public keys it trusts now.  An announcement is
+ * verified through it, once, before the patrol ends; after that each page
+ * is checked against a hash the chain gave, and the loader verifies the
+ * image's own signature before it installs it.  A loader without a table
+ * this image can use, or without keys, leaves this path shut. */
 #include "board.h"
 
 #if BOARD_REFLASH
 #include "lm3s.h"
+#include "tripatrol/bootapi.h"
+#include "tripatrol/bootkeys.h"
+#include "tripatrol/bootle.h"
 #include "tripatrol/bootslot.h"
 
-/* the map with the loader's key (tp_stage_finish checks the signature with
- * it): 0, or -1 when the loader holds none */
-static int rf_map(tp_bootmap *m)
+/* The announcement gathered while patrolling: apart from the patrol's
+ * memory, since the engine goes on with it once the patrol has ended. */
+static tp_reflash_offer offer;
+
+/* the loader's table and the keys it trusts: the table, or NULL */
+static const tp_bootapi *rf_api(const uint8_t **keys)
 {
-    tp_bootmap_lm3s8962(m);
-    return tp_bootmap_key_from_block(m, (const uint8_t *)TP_MAP_TPBOOT_LM3S8962_KEY_BLOCK);
+    const tp_bootapi *api = tp_bootapi_at(TP_MAP_TPBOOT_LM3S8962_BOOTAPI);
+    *keys = api != 0 ? api->keys() : 0;
+    return api != 0 && tp_keyblock_count(*keys) >= 1 ? api : 0;
 }
 
 int board_reflash_keyed(void)
 {
-    tp_bootmap m;
-    return rf_map(&m) == 0;
+    const uint8_t *keys;
+    return rf_api(&keys) != 0;
 }
 
 static int rf_flash(tp_lm3s_flash *ctl, tp_flash_ops *ops, const tp_bootmap *m, uint32_t sysclk_hz)
@@ -42,37 +53,51 @@ __attribute__((noinline)) uint32_t board_reflash_running(uint32_t sysclk_hz)
     tp_flash_ops ops;
     tp_bootmap m;
     tp_image_info info;
-    if (rf_map(&m) != 0)
+    const uint8_t *keys;
+    tp_reflash_offer_init(&offer);
+    if (rf_api(&keys) == 0)
         return 0;
-    if (rf_flash(&ctl, &ops, &m, sysclk_hz) != 0 ||
-        tp_image_check(&m, &ops, m.run_base, &info) != TP_IMAGE_OK)
+    /* the structure and the version: the loader verified its signature
+     * before it ran it */
+    tp_bootmap_lm3s8962(&m);
+    if (rf_flash(&ctl, &ops, &m, sysclk_hz) != 0 || tp_image_check(&m, &ops, m.run_base, &info) != TP_IMAGE_OK)
         return 0; /* not run by the loader (a debugger put it there): any newer image is */
     return info.version;
 }
 
-int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len)
+int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len, uint32_t now_ms)
 {
+    const uint8_t *keys;
+    const tp_bootapi *api = rf_api(&keys);
     tp_bootmap m;
-    /* and one the engine would take: else the patrol ends for nothing */
-    return rf_map(&m) == 0 && tp_reflash_node_worth(m.key, m.key_len, running, msg, len) &&
-           tp_reflash_announce_fits(&m, msg, len);
+    if (api == 0)
+        return 0;
+    tp_bootmap_lm3s8962(&m);
+    return tp_reflash_offer_hear(&offer, &m, api, keys, running, msg, len, now_ms, BOARD_RF_CHECK_MS);
 }
 
-int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running,
-                        const uint8_t *announce, size_t len, uint32_t now_ms)
+uint32_t board_reflash_offered(void)
+{
+    return tp_le32(offer.ann.head + TP_RF_ANNOUNCE_OFF_VERSION);
+}
+
+int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running, uint32_t now_ms)
 {
     tp_reflash_rx_cfg c;
-    if (rf_map(&rf->map) != 0 || rf_flash(&rf->ctl, &rf->ops, &rf->map, sysclk_hz) != 0)
+    const uint8_t *keys;
+    c.api = rf_api(&keys);
+    tp_bootmap_lm3s8962(&rf->map); /* no keys: the page chain checks the bytes */
+    if (c.api == 0 || rf_flash(&rf->ctl, &rf->ops, &rf->map, sysclk_hz) != 0)
         return -1;
     c.map = &rf->map;
     c.flash = &rf->ops;
-    c.key = rf->map.key;
-    c.key_len = rf->map.key_len;
+    c.keys = keys;
+    c.ann = &offer.ann;
     c.running = running;
     c.robot = id;
     if (tp_reflash_node_init(&rf->node, &c, BOARD_RF_SLOT_MS, BOARD_RF_QUIET_MS, now_ms) != 0)
         return -1;
-    tp_reflash_node_hear(&rf->node, announce, len, now_ms);
+    tp_reflash_node_begin(&rf->node, offer.checked_at);
     return 0;
 }
 

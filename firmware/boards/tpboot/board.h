@@ -41,6 +41,8 @@ extern const uint8_t tpboot_key_block[];
 extern const tp_bootapi tpboot_api;
 /* the key store: the own block, the key pages (none under QEMU), loaded */
 void tpboot_keystore(tp_keystore *ks);
+/* the key block in force (the table's `keys`) */
+const uint8_t *tpboot_keys(void);
 
 /* ---- UART0 by polling (uart_poll.c): no interrupt, no ring ---------------- */
 void tpb_uart_init(uint32_t sysclk_hz, uint32_t baud);

@@ -27,7 +27,7 @@ void tpboot_keystore(tp_keystore *ks)
 
 /* what the table's `keys` gives an application: read from flash again,
  * the loader's RAM being the application's by then */
-static const uint8_t *tpboot_keys(void)
+const uint8_t *tpboot_keys(void)
 {
     tp_keystore ks;
     tpboot_keystore(&ks);

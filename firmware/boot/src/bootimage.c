@@ -8,6 +8,14 @@
 
 #define CHUNK 64u
 
+/* TP_BOOT_VERIFY=0: a build that never verifies an image's signature
+ * itself (an application: it stages what the re-flash's page chain
+ * checked, and the loader verifies before it installs).  A map with keys
+ * then refuses every image, as a broken key list does. */
+#ifndef TP_BOOT_VERIFY
+#define TP_BOOT_VERIFY 1
+#endif
+
 /* the helpers with buffers of their own stay out of the check's frame,
  * which already holds the verifier's context */
 #if defined(__GNUC__)
@@ -62,6 +70,7 @@ static int key_state(const tp_bootmap *map)
     return n == 0 ? KEYS_NONE : KEYS_SOME;
 }
 
+#if TP_BOOT_VERIFY
 /* The signature block at `at`: its magic, and a key of its id in the
  * list; the context started with its signature and that key.  1, or 0. */
 static BI_NOINLINE int sig_begin(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at, tp_ed25519_ctx *v)
@@ -95,13 +104,16 @@ static BI_NOINLINE int keys_body_ok(const tp_bootmap *map, const tp_flash_ops *f
             return 0;
     return 1;
 }
+#endif
 
 tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
                                 tp_image_info *info)
 {
     /* the vector table's first 8 words, then the trailer, then chunks of the image */
     uint8_t buf[TP_TRAILER_SIZE];
+#if TP_BOOT_VERIFY
     tp_ed25519_ctx sig;
+#endif
     const uint32_t max = tp_bootmap_image_max(map);
     const int keyed = key_state(map);
     uint32_t len, sp, reset, entry, version, flags, image_crc, crc, off, total, sig_end;
@@ -153,7 +165,7 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
     version = tp_le32(buf + TP_TRAILER_OFF_VERSION);
     image_crc = tp_le32(buf + TP_TRAILER_OFF_IMAGE_CRC);
     sig_end = 0;
-    if (keyed == KEYS_BROKEN)
+    if (keyed == KEYS_BROKEN || (!TP_BOOT_VERIFY && keyed != KEYS_UNCHECKED))
         return TP_IMAGE_BAD_SIGNATURE;
     if (keys_kind && keyed == KEYS_NONE)
         return TP_IMAGE_BAD_KEYS; /* no key it trusts can have signed a new list */
@@ -161,11 +173,13 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
         if (!(flags & TP_SIG_FLAG_SIGNED))
             return TP_IMAGE_UNSIGNED;
     }
+#if TP_BOOT_VERIFY
     if (keyed == KEYS_SOME) {
         if (!sig_begin(map, flash, at + len + TP_TRAILER_SIZE, &sig))
             return TP_IMAGE_BAD_SIGNATURE;
         sig_end = len + TP_TRAILER_SIZE; /* the signature covers the trailer too */
     }
+#endif
     /* one pass: the CRC over the image, the signature's hash over the image and trailer */
     crc = 0;
     for (off = 0; off < len || off < sig_end; off += CHUNK) {
@@ -174,15 +188,21 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
         flash->read(flash->ctx, at + off, buf, n);
         if (off < len)
             crc = tp_crc32(crc, buf, len - off < n ? len - off : n);
+#if TP_BOOT_VERIFY
         if (sig_end != 0)
             map->api->ed25519_verify_update(&sig, buf, n);
+#endif
     }
     if (crc != image_crc)
         return TP_IMAGE_BAD_CRC;
+#if TP_BOOT_VERIFY
     if (sig_end != 0 && !map->api->ed25519_verify_final(&sig))
         return TP_IMAGE_BAD_SIGNATURE;
     if (keys_kind && !keys_body_ok(map, flash, at, version))
         return TP_IMAGE_BAD_KEYS;
+#else
+    (void)version; /* an application's map has no keys: the loader checks a key update's list */
+#endif
 
     if (info != 0) {
         info->image_len = len;

@@ -2,8 +2,8 @@
  * (tripatrol/reflash_node.h). */
 #include <string.h>
 
+#include "tripatrol/bootkeys.h"
 #include "tripatrol/bootle.h"
-#include "tripatrol/hmac.h"
 #include "tripatrol/reflash_node.h"
 
 int tp_reflash_node_init(tp_reflash_node *n, const tp_reflash_rx_cfg *cfg, uint32_t slot_ms,
@@ -18,12 +18,30 @@ int tp_reflash_node_init(tp_reflash_node *n, const tp_reflash_rx_cfg *cfg, uint3
     return tp_reflash_rx_init(&n->rx, cfg);
 }
 
+void tp_reflash_node_begin(tp_reflash_node *n, uint32_t checked_ms)
+{
+    if (n == NULL)
+        return;
+    n->checked = 1;
+    n->checked_at = checked_ms;
+    tp_reflash_rx_begin(&n->rx);
+}
+
 void tp_reflash_node_hear(tp_reflash_node *n, const uint8_t *msg, size_t len, uint32_t now_ms)
 {
     if (n == NULL || msg == NULL || len < 1 || msg[0] < 0xE0u)
         return;
     n->heard_at = now_ms;
-    tp_reflash_rx_hear(&n->rx, msg, len);
+    {
+        /* one verification a check window at most (unsigned: right across the wrap) */
+        const uint32_t checks = n->rx.count.checks;
+        n->rx.gate = (uint8_t)(!n->checked || now_ms - n->checked_at >= TP_REFLASH_NODE_CHECK_MS);
+        tp_reflash_rx_hear(&n->rx, msg, len);
+        if (n->rx.count.checks != checks) {
+            n->checked = 1;
+            n->checked_at = now_ms;
+        }
+    }
     if (msg[0] == TP_RF_MSG_POLL && len == TP_RF_POLL_LEN) {
         /* the window starts now, whatever the engine made of the POLL */
         n->window_at = now_ms;
@@ -59,15 +77,40 @@ int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_se
     return TP_RFN_BUSY;
 }
 
-int tp_reflash_node_worth(const uint8_t *key, uint32_t key_len, uint32_t running, const uint8_t *msg,
-                          size_t len)
+void tp_reflash_offer_init(tp_reflash_offer *o)
 {
-    uint8_t tag[TP_RF_TAG_LEN];
-    int ok;
-    if (msg == NULL || len != TP_RF_ANNOUNCE_LEN || msg[0] != TP_RF_MSG_ANNOUNCE)
+    memset(o, 0, sizeof *o);
+}
+
+int tp_reflash_offer_hear(tp_reflash_offer *o, const tp_bootmap *map, const tp_bootapi *api,
+                          const uint8_t *keys, uint32_t running, const uint8_t *msg, size_t len,
+                          uint32_t now_ms, uint32_t check_ms)
+{
+    int v;
+    if (o == NULL || map == NULL || api == NULL || msg == NULL || len < 1 ||
+        (msg[0] != TP_RF_MSG_ANNOUNCE && msg[0] != TP_RF_MSG_ANNOUNCE_SIG))
         return 0;
-    if (tp_reflash_announce_tag(key, key_len, msg, tag) < 0)
+    if (tp_rf_ann_add(&o->ann, msg, len) != 1)
         return 0;
-    ok = tp_ct_equal(tag, msg + TP_RF_ANNOUNCE_OFF_TAG8, TP_RF_TAG_LEN);
-    return ok && tp_le32(msg + TP_RF_ANNOUNCE_OFF_VERSION) > running;
+    /* whole: the cheap checks first, the signature last */
+    if (!tp_reflash_announce_fits(map, o->ann.head, TP_RF_ANNOUNCE_LEN) ||
+        tp_le32(o->ann.head + TP_RF_ANNOUNCE_OFF_VERSION) <= tp_reflash_ann_current(&o->ann, running, keys) ||
+        tp_keyblock_find(keys, o->ann.sig, api) == NULL) {
+        o->refused++;
+        tp_rf_ann_clear(&o->ann);
+        return 0;
+    }
+    if (o->checked && now_ms - o->checked_at < (check_ms ? check_ms : TP_REFLASH_NODE_CHECK_MS)) {
+        o->deferred++; /* kept whole: looked at again at its next message */
+        return 0;
+    }
+    o->checked = 1;
+    o->checked_at = now_ms;
+    o->checks++;
+    v = tp_reflash_ann_check(&o->ann, map, api, keys, running);
+    if (v == TP_RF_ANN_NEWER)
+        return 1;
+    o->refused++;
+    tp_rf_ann_clear(&o->ann);
+    return 0;
 }

@@ -2,14 +2,21 @@
  *
  * One page at a time: the decoder holds the first page the robot lacks;
  * packets of other pages are not for it yet.  Nothing reaches the staging
- * slot before its page's tag verified (the page chain: the tag came with
- * the page before, or the ANNOUNCE), and nothing is STAGED before the
- * whole image's signature and version did. */
+ * slot before its page's hash matched (the page chain: the hash came with
+ * the page before, or with the signed announcement), and nothing is
+ * STAGED before the whole image and its version did. */
 #include <string.h>
 
+#include "tripatrol/bootkeys.h"
 #include "tripatrol/bootle.h"
-#include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
+
+/* a hash's context kept out of the frame that verifies an announcement */
+#if defined(__GNUC__)
+#define RX_NOINLINE __attribute__((noinline))
+#else
+#define RX_NOINLINE
+#endif
 
 
 int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
@@ -23,12 +30,18 @@ int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
     }
     memset(rx, 0, sizeof *rx);
     rx->state = TP_RF_STATE_IDLE;
-    /* the map must carry a key: tp_stage_finish checks the signature with it */
-    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->key == NULL ||
-        cfg->key_len < TP_SIG_KEY_MIN || cfg->key_len > TP_SIG_KEY_MAX || cfg->map->key == NULL)
+    rx->gate = 1;
+    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->api == NULL || cfg->keys == NULL ||
+        cfg->ann == NULL)
         return -1;
     rx->cfg = *cfg;
     return 0;
+}
+
+/* the page's packets: k in every page but the last */
+static unsigned rx_page_k(const tp_reflash_rx *rx)
+{
+    return tp_reflash_page_k(rx->size, rx->page);
 }
 
 static void rx_refuse(tp_reflash_rx *rx)
@@ -37,23 +50,31 @@ static void rx_refuse(tp_reflash_rx *rx)
     rx->report_due = 0;
 }
 
+/* Remember the announcement's image (what its repeats are compared with). */
+static void rx_remember(tp_reflash_rx *rx, const uint8_t *m)
+{
+    rx->session = m[1];
+    rx->version = tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION);
+    rx->size = tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE);
+    rx->k = m[TP_RF_ANNOUNCE_OFF_K];
+    rx->payload = m[TP_RF_ANNOUNCE_OFF_PAYLOAD];
+    rx->kind = m[TP_RF_ANNOUNCE_OFF_KIND];
+    rx->pages = (uint16_t)tp_reflash_pages(rx->size);
+    memcpy(rx->hash0, m + TP_RF_ANNOUNCE_OFF_HASH0, TP_RF_HASH_LEN);
+}
+
 static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
 {
     int r;
     if (rx->state == TP_RF_STATE_RECEIVING || rx->state == TP_RF_STATE_VERIFIED)
         rx->count.abandoned++;
-    rx->session = m[1];
-    rx->version = tp_le32(m + 2);
-    rx->size = tp_le32(m + 6);
-    rx->k = m[10];
-    rx->payload = m[11];
-    rx->pages = tp_le16(m + 12);
-    memcpy(rx->tag0, m + TP_RF_ANNOUNCE_OFF_TAG0, TP_RF_TAG_LEN);
-    memcpy(rx->tag, rx->tag0, TP_RF_TAG_LEN);
+    rx_remember(rx, m);
+    memcpy(rx->hash, rx->hash0, TP_RF_HASH_LEN);
+    memcpy(rx->key_id, rx->cfg.ann->sig, TP_SIG_KEY_ID_LEN);
     rx->page = 0;
     rx->report_due = 0;
     rx->confirmed = 0;
-    (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+    (void)tp_rlnc_dec_init(&rx->dec, rx_page_k(rx), rx->payload);
     r = tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size);
     if (r < 0) {
         if (r == TP_STAGE_ERANGE)
@@ -67,67 +88,72 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     rx->count.started++;
 }
 
-int tp_reflash_announce_fits(const tp_bootmap *map, const uint8_t *m, size_t len)
+void tp_reflash_rx_begin(tp_reflash_rx *rx)
 {
-    uint32_t size, per;
-    unsigned k, payload, pages;
-    if (map == NULL || m == NULL || len != TP_RF_ANNOUNCE_LEN || m[0] != TP_RF_MSG_ANNOUNCE)
-        return 0;
-    size = tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE);
-    k = m[TP_RF_ANNOUNCE_OFF_K];
-    payload = m[TP_RF_ANNOUNCE_OFF_PAYLOAD];
-    pages = tp_le16(m + TP_RF_ANNOUNCE_OFF_PAGES);
-    /* a decodable page with room for the chain's tag, an image that fits
-     * the slot, pages that add up */
-    if (k < 1 || k > TP_RLNC_K_MAX || payload < 1 || payload > TP_RLNC_PAYLOAD_MAX ||
-        TP_RF_DATA_HEAD + payload > TP_RF_MSG_MAX || k * payload <= TP_RF_TAG_LEN || (size & 3u) != 0 ||
-        size < 32u + TP_TRAILER_SIZE + TP_SIG_SIZE || size > tp_bootmap_image_max(map))
-        return 0;
-    per = (uint32_t)k * payload - TP_RF_TAG_LEN; /* image bytes a page */
-    return pages >= 1 && pages <= TP_RF_PAGES_MAX && pages == (size + per - 1u) / per;
+    if (rx != NULL && rx->cfg.ann != NULL)
+        rx_start(rx, rx->cfg.ann->head);
 }
 
-static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+/* The announcement m names the image held: the same version, size, kind
+ * and page 0 (so the same pages), whatever the session. */
+static int rx_same_image(const tp_reflash_rx *rx, const uint8_t *m)
 {
-    uint8_t tag[TP_RF_TAG_LEN];
+    return rx->state != TP_RF_STATE_IDLE && tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) == rx->version &&
+           tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE) == rx->size && m[TP_RF_ANNOUNCE_OFF_KIND] == rx->kind &&
+           memcmp(m + TP_RF_ANNOUNCE_OFF_HASH0, rx->hash0, TP_RF_HASH_LEN) == 0;
+}
+
+/* A whole announcement in cfg.ann: a repeat costs nothing; a new image is
+ * worth its one verification only when it would be taken, and while the
+ * gate is open. */
+static void rx_announcement(tp_reflash_rx *rx)
+{
+    const uint8_t *m = rx->cfg.ann->head;
     uint32_t version;
-    if (len != TP_RF_ANNOUNCE_LEN) {
+    int v;
+    if (!tp_reflash_announce_fits(rx->cfg.map, m, TP_RF_ANNOUNCE_LEN)) {
         rx->count.malformed++;
-        return;
-    }
-    if (tp_reflash_announce_tag(rx->cfg.key, rx->cfg.key_len, m, tag) < 0 ||
-        !tp_ct_equal(tag, m + TP_RF_ANNOUNCE_OFF_TAG8, TP_RF_TAG_LEN)) {
-        rx->count.forged++;
-        return;
-    }
-    if (!tp_reflash_announce_fits(rx->cfg.map, m, len)) {
-        rx->count.malformed++;
+        tp_rf_ann_clear(rx->cfg.ann);
         return;
     }
     version = tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION);
-    if (rx->state != TP_RF_STATE_IDLE) {
-        if (version == rx->version) {
-            if (memcmp(m + TP_RF_ANNOUNCE_OFF_TAG0, rx->tag0, TP_RF_TAG_LEN) != 0) {
-                rx->count.conflict++;
-            } else if (m[1] != rx->session) {
-                /* the same image under a new session: its pages are the same */
-                rx->session = m[1];
-                rx->confirmed = 0;
-            }
-            return; /* a repeat */
+    if (rx_same_image(rx, m)) {
+        /* the same image under a new session: its pages are the same (the
+         * session is no part of what is signed: the gateway picks it) */
+        if (m[1] != rx->session) {
+            rx->session = m[1];
+            rx->confirmed = 0;
         }
-        if (version < rx->version) {
-            rx->count.old_version++;
-            return;
-        }
+        return;
     }
-    if (version <= rx->cfg.running) {
+    if (rx->state != TP_RF_STATE_IDLE && version == rx->version) {
+        rx->count.conflict++;
+        tp_rf_ann_clear(rx->cfg.ann);
+        return;
+    }
+    if (rx->state != TP_RF_STATE_IDLE && version < rx->version) {
+        rx->count.old_version++;
+        tp_rf_ann_clear(rx->cfg.ann);
+        return;
+    }
+    if (!rx->gate) {
+        rx->count.deferred++; /* whole: it is looked at again at its next message */
+        return;
+    }
+    v = tp_reflash_ann_check(rx->cfg.ann, rx->cfg.map, rx->cfg.api, rx->cfg.keys, rx->cfg.running);
+    if (v != TP_RF_ANN_NO_KEY && v != TP_RF_ANN_MALFORMED)
+        rx->count.checks++;
+    if (v < TP_RF_ANN_OLD) {
+        rx->count.forged++;
+        tp_rf_ann_clear(rx->cfg.ann);
+        return;
+    }
+    if (v == TP_RF_ANN_OLD) {
         rx->count.old_version++;
         if (rx->state == TP_RF_STATE_IDLE) {
-            /* remembered, so that its repeats are not counted again */
-            rx->session = m[1];
-            rx->version = version;
-            memcpy(rx->tag0, m + TP_RF_ANNOUNCE_OFF_TAG0, TP_RF_TAG_LEN);
+            /* remembered, so that its repeats cost nothing and are not
+             * counted again */
+            rx_remember(rx, m);
             rx_refuse(rx);
         }
         return;
@@ -135,21 +161,46 @@ static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     rx_start(rx, m);
 }
 
-/* The trailer in the staging slot is of the version announced (the
- * signature, and the version against the run slot's, are tp_stage_finish's:
- * the map carries the key). */
+static void rx_announce(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    const int r = tp_rf_ann_add(rx->cfg.ann, m, len);
+    if (r < 0)
+        rx->count.malformed++;
+    else if (r == 1)
+        rx_announcement(rx);
+}
+
+/* The trailer in the staging slot is of the version and kind announced,
+ * newer than what the robot runs (a key update: than the list in force),
+ * and its signature block names the announcement's key; the rest is
+ * tp_stage_finish's, and the loader's before it installs it. */
 static int rx_version_ok(tp_reflash_rx *rx)
 {
     const tp_flash_ops *f = rx->cfg.flash;
     const uint32_t base = rx->cfg.map->stage_base;
     uint8_t trailer[TP_TRAILER_SIZE];
-    uint32_t len;
+    uint32_t len, current;
     f->read(f->ctx, base + TP_TRAILER_LENGTH_VECTOR_OFFSET, trailer, 4);
     len = tp_le32(trailer);
     if (len > rx->size || rx->size - len < TP_TRAILER_SIZE)
         return 0;
     f->read(f->ctx, base + len, trailer, TP_TRAILER_SIZE);
-    return tp_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version && rx->version > rx->cfg.running;
+    if (rx->size - len < TP_TRAILER_SIZE + TP_SIG_SIZE)
+        return 0;
+    {
+        /* signed by the key that announced it */
+        uint8_t id[TP_SIG_KEY_ID_LEN];
+        f->read(f->ctx, base + len + TP_TRAILER_SIZE + TP_SIG_OFF_KEY_ID, id, sizeof id);
+        if (memcmp(id, rx->key_id, sizeof id) != 0)
+            return 0;
+    }
+    if (rx->kind == TP_RF_KIND_KEYS)
+        current = tp_keyblock_count(rx->cfg.keys) >= 0 ? tp_keyblock_seq(rx->cfg.keys) : 0xFFFFFFFFu;
+    else
+        current = rx->cfg.running;
+    return tp_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version &&
+           ((tp_le32(trailer + TP_TRAILER_OFF_FLAGS) & TP_SIG_FLAG_KEYS) != 0) == (rx->kind == TP_RF_KIND_KEYS) &&
+           rx->version > current;
 }
 
 static void rx_finish(tp_reflash_rx *rx)
@@ -169,33 +220,30 @@ static void rx_finish(tp_reflash_rx *rx)
     rx->report_due = 0;
 }
 
-/* The decoded page against the tag it must have (constant time). */
-static int rx_tag_ok(tp_reflash_rx *rx)
+/* The decoded page against the hash it must have (public data: no need
+ * for a constant-time comparison). */
+static RX_NOINLINE int rx_hash_ok(tp_reflash_rx *rx)
 {
-    uint8_t head[9], mac[TP_SHA256_LEN];
-    tp_hmac_sha256_ctx m;
+    uint8_t d[TP_SHA256_LEN];
+    tp_sha256_ctx c;
+    const unsigned k = rx_page_k(rx);
     unsigned i;
-    int ok;
-    memcpy(head, "PAGE", 4);
-    tp_put_le32(head + 4, rx->version);
-    head[8] = (uint8_t)rx->page;
-    ok = tp_hmac_sha256_init(&m, rx->cfg.key, rx->cfg.key_len) == 0 &&
-         tp_hmac_sha256_update(&m, head, sizeof head) == 0;
-    for (i = 0; ok && i < rx->k; i++)
-        ok = tp_hmac_sha256_update(&m, tp_rlnc_dec_packet(&rx->dec, i), rx->payload) == 0;
-    ok = tp_hmac_sha256_final(&m, mac) == 0 && ok && tp_ct_equal(mac, rx->tag, TP_RF_TAG_LEN);
-    memset(mac, 0, sizeof mac);
-    return ok;
+    int ok = 1;
+    rx->cfg.api->sha256_init(&c);
+    for (i = 0; ok && i < k; i++)
+        ok = rx->cfg.api->sha256_update(&c, tp_rlnc_dec_packet(&rx->dec, i), rx->payload) == 0;
+    return rx->cfg.api->sha256_final(&c, d) == 0 && ok && memcmp(d, rx->hash, TP_RF_HASH_LEN) == 0;
 }
 
-/* The page's image bytes into the slot; its last TP_RF_TAG_LEN bytes are
- * the next page's tag. */
+/* The page's image bytes into the slot; in every page but the last, its
+ * last TP_RF_HASH_LEN bytes are the next page's hash. */
 static int rx_write_page(tp_reflash_rx *rx)
 {
-    const uint32_t per = (uint32_t)rx->k * rx->payload - TP_RF_TAG_LEN, base = rx->page * per;
+    const uint32_t per = TP_RF_PAGE_IMAGE, base = (uint32_t)rx->page * per;
+    const unsigned k = rx_page_k(rx);
     uint32_t done = 0;
     unsigned i;
-    for (i = 0; i < rx->k && done < per && base + done < rx->size; i++) {
+    for (i = 0; i < k && done < per && base + done < rx->size; i++) {
         const uint8_t *pkt = tp_rlnc_dec_packet(&rx->dec, i);
         uint32_t n = rx->payload;
         if (n > per - done)
@@ -209,24 +257,25 @@ static int rx_write_page(tp_reflash_rx *rx)
         }
         done += n;
     }
-    for (i = 0; i < TP_RF_TAG_LEN; i++) {
-        const uint32_t at = per + i;
-        rx->tag[i] = tp_rlnc_dec_packet(&rx->dec, at / rx->payload)[at % rx->payload];
-    }
+    if (rx->page + 1u < rx->pages)
+        for (i = 0; i < TP_RF_HASH_LEN; i++) {
+            const uint32_t at = per + i;
+            rx->hash[i] = tp_rlnc_dec_packet(&rx->dec, at / rx->payload)[at % rx->payload];
+        }
     rx->page++;
-    (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+    (void)tp_rlnc_dec_init(&rx->dec, rx_page_k(rx), rx->payload);
     return 0;
 }
 
-/* A complete page: written when its tag matches, else dropped (a forged or
- * changed packet went in) and started again. */
+/* A complete page: written when its hash matches, else dropped (a forged
+ * or changed packet went in) and started again. */
 static void rx_try_page(tp_reflash_rx *rx)
 {
     if (rx->state != TP_RF_STATE_RECEIVING || !tp_rlnc_dec_complete(&rx->dec) || rx->page >= rx->pages)
         return;
-    if (!rx_tag_ok(rx)) {
+    if (!rx_hash_ok(rx)) {
         rx->count.bad_page++;
-        (void)tp_rlnc_dec_init(&rx->dec, rx->k, rx->payload);
+        (void)tp_rlnc_dec_init(&rx->dec, rx_page_k(rx), rx->payload);
         return;
     }
     if (rx_write_page(rx) == 0 && rx->page == rx->pages)
@@ -314,7 +363,7 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         rx->report_due = 1;
     } else if (page == m[2]) {
         /* the largest deficit first */
-        rx->report_slot = (uint8_t)(q + (rank * (w - q - (w > q ? 1u : 0u))) / rx->k);
+        rx->report_slot = (uint8_t)(q + (rank * (w - q - (w > q ? 1u : 0u))) / rx_page_k(rx));
         rx->report_due = 1;
     }
 }
@@ -359,7 +408,7 @@ static void rx_overhear(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     if (m[4] != TP_RF_STATE_RECEIVING || m[3] != rx->session)
         return;
     rx_said(rx, &page, &rank);
-    if (m[6] < rx->k && (m[5] < page || (m[5] == page && m[6] <= rank)))
+    if (m[6] < tp_reflash_page_k(rx->size, m[5]) && (m[5] < page || (m[5] == page && m[6] <= rank)))
         rx->report_due = 0;
 }
 
@@ -372,7 +421,8 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
         return;
     }
     switch (msg[0]) {
-    case TP_RF_MSG_ANNOUNCE: rx_announce(rx, msg, len); break;
+    case TP_RF_MSG_ANNOUNCE:
+    case TP_RF_MSG_ANNOUNCE_SIG: rx_announce(rx, msg, len); break;
     case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
     case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
     case TP_RF_MSG_CONFIRM: rx_confirm(rx, msg, len); break;

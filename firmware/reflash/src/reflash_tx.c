@@ -8,41 +8,42 @@
  * reports cannot give one, as suppression lets mostly the unluckiest
  * robots speak.  A page's first batch is its k uncoded packets and the
  * coded ones that make the whole swarm (cfg.swarm) complete it with
- * probability 0.9.  Each page ends with the tag of the next (the page
- * chain, tripatrol/reflash.h): the tags are computed once, last page
- * first, at init.  The end is a roll call (reflash.h): done only when
- * every robot expected confirmed VERIFIED; CONFIRM tells the confirmed
- * ones to keep out of the next roll calls. */
+ * probability 0.9.  Each page but the last ends with the hash of the next
+ * (the page chain, tripatrol/reflash.h): the hashes are computed once,
+ * last page first, at init; the last page has only the packets its bytes
+ * need.  The announcement is the ANNOUNCE and its ANNOUNCE_SIG parts, sent
+ * together.  The end is a roll call (reflash.h): done only when every
+ * robot expected confirmed VERIFIED; CONFIRM tells the confirmed ones to
+ * keep out of the next roll calls. */
 #include <string.h>
 
 #include "tripatrol/bootle.h"
-#include "tripatrol/hmac.h"
 #include "tripatrol/reflash.h"
 
 #define TX_NO_PAGE 0xFFFFu
 #define TX_TARGET 0.9f
 
-/* bytes of the image in `page` (the rest of its TP_RF_PAGE_IMAGE up to the
- * next page's tag is 0xFF) */
-static uint32_t tx_page_bytes(const tp_reflash_tx *tx, unsigned page)
+static int tx_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
 {
-    const uint32_t per = TP_RF_PAGE_IMAGE, off = page * per;
-    return tx->cfg.size - off < per ? tx->cfg.size - off : per;
+    const tp_reflash_tx *tx = ctx;
+    return tx->cfg.read(tx->cfg.read_ctx, off, dst, n);
 }
 
-/* The whole page into buf: its image bytes, 0xFF, then the next page's tag
- * (0xFF after the last page). */
+/* packets in `page` */
+static unsigned tx_k(const tp_reflash_tx *tx, unsigned page)
+{
+    return tp_reflash_page_k(tx->cfg.size, page);
+}
+
+/* The whole page into buf, as it is coded. */
 static int tx_load(tp_reflash_tx *tx, unsigned page)
 {
-    const uint32_t have = tx_page_bytes(tx, page);
     if (tx->loaded == page)
         return 0;
     tx->loaded = TX_NO_PAGE;
-    if (tx->cfg.read(tx->cfg.read_ctx, page * TP_RF_PAGE_IMAGE, tx->buf, have) < 0)
+    if (tp_reflash_page(tx_read, tx, tx->cfg.size, page, page + 1u < tx->pages ? tx->hash[page + 1u] : NULL,
+                        tx->buf) == 0)
         return -1;
-    memset(tx->buf + have, 0xFF, TP_RF_PAGE_BYTES - have);
-    if (page + 1u < tx->pages)
-        memcpy(tx->buf + TP_RF_PAGE_IMAGE, tx->tag[page + 1u], TP_RF_TAG_LEN);
     tx->loaded = (uint16_t)page;
     return 0;
 }
@@ -75,7 +76,7 @@ static void tx_plan(tp_reflash_tx *tx, int systematic, unsigned n)
     if (tx->page >= tx->pages)
         return;
     if (systematic) {
-        tx->b_sys = TP_RF_K;
+        tx->b_sys = (uint16_t)tx_k(tx, tx->page);
         tx->passes++;
     } else if (n > 0) {
         tx->repairs++;
@@ -87,17 +88,22 @@ static void tx_plan(tp_reflash_tx *tx, int systematic, unsigned n)
  * the coded ones that make a batch complete them all with probability 0.9 */
 static void tx_plan_page(tp_reflash_tx *tx, unsigned m)
 {
+    const unsigned k = tx_k(tx, tx->page);
     if (tx->page >= tx->served)
         tx->served = (uint16_t)(tx->page + 1u);
-    tx_plan(tx, 1, tx_batch(TP_RF_K, m, tx->loss) - TP_RF_K);
+    tx_plan(tx, 1, tx_batch(k, m, tx->loss) - k);
 }
 
+/* Copies of the announcement (its ANNOUNCE and every ANNOUNCE_SIG part)
+ * until fewer than one robot in a hundred swarms is expected to miss one
+ * of its messages in every copy (at most 16). */
 static uint8_t tx_announce_copies(const tp_reflash_tx *tx)
 {
-    float miss = (float)tx->cfg.swarm;
+    const float parts = (float)(1u + TP_RF_SIG_PARTS);
+    float lost = 1.0f;
     uint8_t n = 0;
-    while (n < 16u && (n < 1u || miss > 0.01f)) {
-        miss *= tx->loss;
+    while (n < 16u && (n < 1u || (float)tx->cfg.swarm * parts * lost > 0.01f)) {
+        lost *= tx->loss;
         n++;
     }
     return n;
@@ -105,23 +111,26 @@ static uint8_t tx_announce_copies(const tp_reflash_tx *tx)
 
 int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
 {
-    const uint32_t per = TP_RF_PAGE_IMAGE;
     tp_reflash_tx_cfg c;
-    unsigned p;
+    uint8_t sig[TP_RF_SIG_BYTES];
     if (tx == NULL)
         return -1;
-    if (cfg != NULL)
+    if (cfg != NULL) {
         c = *cfg; /* (cfg may be tx's own: init again) */
+        if (cfg->announce_sig != NULL)
+            memcpy(sig, cfg->announce_sig, sizeof sig);
+    }
     memset(tx, 0, sizeof *tx);
     tx->status = TP_RF_TX_GAVE_UP;
     if (cfg == NULL)
         return -1;
     cfg = &c;
-    if ( cfg->read == NULL || cfg->size == 0 || cfg->key == NULL ||
-        cfg->key_len < TP_SIG_KEY_MIN || cfg->key_len > TP_SIG_KEY_MAX ||
-        (cfg->size + per - 1u) / per > TP_RF_PAGES_MAX)
+    if (cfg->read == NULL || cfg->size == 0 || cfg->api == NULL || cfg->announce_sig == NULL ||
+        cfg->kind > TP_RF_KIND_KEYS || tp_reflash_pages(cfg->size) > TP_RF_PAGES_MAX)
         return -1;
     tx->cfg = *cfg;
+    memcpy(tx->sig, sig, sizeof tx->sig);
+    tx->cfg.announce_sig = tx->sig;
     if (tx->cfg.window == 0)
         tx->cfg.window = 16;
     if (tx->cfg.announce_every == 0)
@@ -137,15 +146,11 @@ int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
     if (tx->cfg.confirmed == NULL || tx->cfg.confirmed_len < (tx->cfg.swarm + 7u) / 8u)
         return -1;
     memset(tx->cfg.confirmed, 0, tx->cfg.confirmed_len);
-    tx->pages = (uint16_t)((cfg->size + per - 1u) / per);
-    /* the chain, from the last page: page p ends with the tag of p + 1 */
+    tx->pages = (uint16_t)tp_reflash_pages(cfg->size);
+    /* the chain, from the last page: page p ends with the hash of p + 1 */
     tx->loaded = TX_NO_PAGE;
-    for (p = tx->pages; p-- > 0;) {
-        if (tx_load(tx, p) < 0 ||
-            tp_reflash_page_tag(tx->cfg.key, tx->cfg.key_len, tx->cfg.version, (uint8_t)p, tx->buf,
-                                TP_RF_PAGE_BYTES, tx->tag[p]) < 0)
-            return -1;
-    }
+    if (tp_reflash_chain(tx->cfg.api, tx_read, tx, tx->cfg.size, tx->hash, tx->buf) < 0)
+        return -1;
     tx->next_seed = TP_RF_K;
     tx->loss = (float)tx->cfg.loss_hint / 1000.0f;
     if (tx->loss > 0.95f)
@@ -154,28 +159,36 @@ int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
     tx_reset_window(tx);
     tx->want_announce = 1;
     tx_plan_page(tx, tx->cfg.swarm);
-    /* a robot that misses the first ANNOUNCE misses the first page: say it
-     * until fewer than one robot in a hundred swarms is expected to (at most 16) */
+    /* a robot that misses the first announcement misses the first page */
     tx->b_announce = tx_announce_copies(tx);
     return 0;
 }
 
-size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap)
+size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, unsigned i, uint8_t *out, size_t cap)
 {
-    if (tx == NULL || out == NULL || cap < TP_RF_ANNOUNCE_LEN)
+    if (tx == NULL || out == NULL || i > TP_RF_SIG_PARTS)
         return 0;
-    out[0] = TP_RF_MSG_ANNOUNCE;
+    if (i == 0) {
+        if (cap < TP_RF_ANNOUNCE_LEN)
+            return 0;
+        out[0] = TP_RF_MSG_ANNOUNCE;
+        out[1] = tx->cfg.session;
+        tp_put_le32(out + TP_RF_ANNOUNCE_OFF_VERSION, tx->cfg.version);
+        tp_put_le32(out + TP_RF_ANNOUNCE_OFF_SIZE, tx->cfg.size);
+        out[TP_RF_ANNOUNCE_OFF_K] = TP_RF_K;
+        out[TP_RF_ANNOUNCE_OFF_PAYLOAD] = TP_RF_PAYLOAD;
+        out[TP_RF_ANNOUNCE_OFF_KIND] = tx->cfg.kind;
+        out[TP_RF_ANNOUNCE_OFF_RESERVED] = 0;
+        memcpy(out + TP_RF_ANNOUNCE_OFF_HASH0, tx->hash[0], TP_RF_HASH_LEN);
+        return TP_RF_ANNOUNCE_LEN;
+    }
+    if (cap < TP_RF_ANNOUNCE_SIG_LEN)
+        return 0;
+    out[0] = TP_RF_MSG_ANNOUNCE_SIG;
     out[1] = tx->cfg.session;
-    tp_put_le32(out + 2, tx->cfg.version);
-    tp_put_le32(out + 6, tx->cfg.size);
-    out[10] = TP_RF_K;
-    out[11] = TP_RF_PAYLOAD;
-    out[12] = (uint8_t)tx->pages;
-    out[13] = (uint8_t)(tx->pages >> 8);
-    memcpy(out + TP_RF_ANNOUNCE_OFF_TAG0, tx->tag[0], TP_RF_TAG_LEN);
-    if (tp_reflash_announce_tag(tx->cfg.key, tx->cfg.key_len, out, out + 22) < 0)
-        return 0;
-    return TP_RF_ANNOUNCE_LEN;
+    out[TP_RF_ANNOUNCE_SIG_OFF_PART] = (uint8_t)(i - 1u);
+    memcpy(out + TP_RF_ANNOUNCE_SIG_OFF_BYTES, tx->sig + (i - 1u) * TP_RF_SIG_PART, TP_RF_SIG_PART);
+    return TP_RF_ANNOUNCE_SIG_LEN;
 }
 
 static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
@@ -193,9 +206,12 @@ static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
     out[1] = (uint8_t)tx->page;
     out[2] = (uint8_t)seed;
     out[3] = (uint8_t)(seed >> 8);
-    if (tp_rlnc_encode(tx->buf, TP_RF_PAGE_BYTES, TP_RF_K, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
-                       TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
-        return 0;
+    {
+        const unsigned k = tx_k(tx, tx->page);
+        if (tp_rlnc_encode(tx->buf, (size_t)k * TP_RF_PAYLOAD, k, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
+                           TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
+            return 0;
+    }
     tx->sent_page++;
     return TP_RF_DATA_LEN;
 }
@@ -246,8 +262,12 @@ size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap)
     if (n > 0) {
         /* a CONFIRM */
     } else if (tx->b_announce) {
-        tx->b_announce--;
-        n = tp_reflash_tx_announce(tx, out, cap);
+        /* a copy is the ANNOUNCE, then its ANNOUNCE_SIG parts */
+        n = tp_reflash_tx_announce(tx, tx->b_ann_part, out, cap);
+        if (++tx->b_ann_part > TP_RF_SIG_PARTS) {
+            tx->b_ann_part = 0;
+            tx->b_announce--;
+        }
     } else if (tx->b_sys > 0) {
         tx->b_sys--;
         n = tx_data(tx, out, 1);
@@ -307,19 +327,19 @@ void tp_reflash_tx_report(tp_reflash_tx *tx, const uint8_t *m, size_t len)
     page = m[5];
     rank = m[6];
     /* a robot decodes a page as soon as it is complete: rank k is not a report */
-    if (m[4] != TP_RF_STATE_RECEIVING || page >= tx->pages || rank >= TP_RF_K) {
+    if (m[4] != TP_RF_STATE_RECEIVING || page >= tx->pages || rank >= tx_k(tx, page)) {
         tx->bad_reports++;
         return;
     }
     if (tx->r_page == TX_NO_PAGE || page < tx->r_page) {
         tx->r_page = (uint16_t)page;
-        tx->r_deficit = (uint8_t)(TP_RF_K - rank);
+        tx->r_deficit = (uint8_t)(tx_k(tx, page) - rank);
         tx->r_rank = (uint8_t)rank;
         tx->r_at_page = 1;
     } else if (page == tx->r_page) {
         tx->r_at_page++;
-        if (TP_RF_K - rank > tx->r_deficit) {
-            tx->r_deficit = (uint8_t)(TP_RF_K - rank);
+        if (tx_k(tx, page) - rank > tx->r_deficit) {
+            tx->r_deficit = (uint8_t)(tx_k(tx, page) - rank);
             tx->r_rank = (uint8_t)rank;
         }
     }
@@ -438,7 +458,7 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
             tx->status = TP_RF_TX_GAVE_UP;
             return tx->status;
         }
-        if (tx->r_deficit == TP_RF_K)
+        if (tx->r_deficit == tx_k(tx, tx->page))
             tx_plan_page(tx, tx->r_at_page);
         else
             tx_plan(tx, 0, tx_batch(tx->r_deficit, tx->r_at_page, tx->loss));

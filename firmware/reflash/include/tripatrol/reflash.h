@@ -16,14 +16,26 @@
  * means nobody lacks the page; the gateway polls up to `confirm` times (a
  * lost report must not skip a page) and moves on.
  *
- * The page chain: a page is k packets of payload bytes, the first
- * TP_RF_PAGE_IMAGE of them the image's (0xFF past its end), the last
- * TP_RF_TAG_LEN the tag of the next page (0xFF in the last page).  A
- * page's tag is HMAC(key, 'PAGE' + version + page + its k * payload
- * bytes) cut to 8 bytes, and the ANNOUNCE (itself tagged) carries page
- * 0's.  So a robot checks every page the moment it decodes it, against a
- * tag it already holds, and no message carries tags: a lost one cannot
- * stall a robot.
+ * The page chain (Seluge's): every page but the last is k packets of
+ * payload bytes, the first TP_RF_PAGE_IMAGE of them the image's, the last
+ * TP_RF_HASH_LEN the hash of the next page; the last page is as many
+ * packets as its bytes need (0xFF after them) and ends the chain.  A
+ * page's hash is SHA-256 of its bytes as coded, cut to TP_RF_HASH_LEN.
+ * The ANNOUNCE carries page 0's hash with the image's size, version and
+ * kind; ANNOUNCE_SIG, in TP_RF_SIG_PARTS parts, the signer's key id and an
+ * Ed25519 signature of its statement (tp_reflash_statement), made when the
+ * image was signed (its reflash_block): the gateway holds no key.  So a
+ * robot verifies one signature, the announcement's, and then checks every
+ * page the moment it decodes it against a hash it already trusts, and no
+ * message carries hashes: a lost one cannot stall a robot.
+ *
+ * Why 16 bytes of hash: the chain's head is signed, so a forger must find,
+ * during the transfer, a second page whose cut hash equals the one the
+ * robot holds: a second preimage of a 128-bit value, 2^128 tries (2^120
+ * with all 254 pages of a session as targets).  Collisions (2^64) would
+ * help only the signer, who is trusted, and whatever the pages held, the
+ * loader verifies the image's own signature again before it installs it.
+ * Eight bytes (the HMAC tags' length) would leave an unkeyed hash at 2^64.
  *
  * The roll call: every page served and a quiet period (the loss estimate
  * sizes it) passed, the gateway sends POLL with page TP_RF_POLL_ROLL_CALL
@@ -47,16 +59,27 @@
  * robots, the only ones that answer (its width changes with each roll
  * call without progress, so that two robots do not share every slot).
  *
- * Robot: an ANNOUNCE whose tag8 verifies under the robot's key, of a
- * version above the one it runs and above any it holds, starts a transfer
- * (tp_stage_begin on its staging slot).  DATA of its session for the
- * first page it lacks goes to its decoder; a complete page whose tag
- * matches the one it holds is written (tp_stage_write) and its last bytes
- * are the next page's tag; one that does not match is dropped and the page
- * starts again.  After the last page the trailer's version must be the one
- * announced, and tp_stage_finish (the signature under the map's key, the
- * version against the run slot's image) marks it STAGED (VERIFIED), or the
- * robot is REFUSED.  Every message refused is counted.
+ * Robot: an announcement (the ANNOUNCE and every ANNOUNCE_SIG part of one
+ * session, gathered by a tp_rf_ann the caller owns) whose signature
+ * verifies under a key of the list the loader trusts (cfg.keys), of a
+ * version above the one it runs (a key update: above the list's seq) and
+ * above any it holds, starts a transfer (tp_stage_begin on its staging
+ * slot).  A repeat of the announcement it follows (the same image, another
+ * session or not) costs nothing: only a new image is verified, and only
+ * while the caller's gate (rx.gate) is open, so that a forger cannot keep
+ * a robot verifying.  DATA of its session for the first page it lacks goes
+ * to its decoder; a complete page whose hash is the one it holds is
+ * written (tp_stage_write) and its last bytes are the next page's hash;
+ * one that is not is dropped and the page starts again.  After the last
+ * page the trailer's version and kind must be the ones announced, its
+ * signature block must name the key that signed the announcement, and
+ * tp_stage_finish (its structure and CRC: cfg.map has no keys, the bytes
+ * being those the signed chain named) marks it STAGED (VERIFIED), or the
+ * robot is REFUSED.  The loader verifies the image's own signature before
+ * it installs it: only a signer that signed an announcement for an image
+ * whose own signature fails could make a robot say VERIFIED of an image
+ * its loader then refuses (it keeps running the old one).  Every message
+ * refused is counted.
  *
  * Caller-owned state, no globals, no allocation, never blocking; every
  * length checked (a message of the wrong length is counted and dropped).
@@ -67,6 +90,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tripatrol/bootapi.h"
 #include "tripatrol/bootimage.h"
 #include "tripatrol/bootproto.h"
 #include "tripatrol/bootslot.h"
@@ -87,31 +111,82 @@
 #if TP_RLNC_K_MAX < TP_RF_K || TP_RLNC_PAYLOAD_MAX < TP_RF_PAYLOAD
 #error "the decoder (TP_RLNC_K_MAX, TP_RLNC_PAYLOAD_MAX) must hold a re-flash page (TP_RF_K, TP_RF_PAYLOAD)"
 #endif
-#define TP_RF_PAGE_IMAGE (TP_RF_PAGE_BYTES - TP_RF_TAG_LEN)   /* the image's bytes in it */
+#define TP_RF_PAGE_IMAGE (TP_RF_PAGE_BYTES - TP_RF_HASH_LEN)  /* the image's bytes in a page */
+#define TP_RF_ANNOUNCE_SIG_LEN (TP_RF_ANNOUNCE_SIG_OFF_BYTES + TP_RF_SIG_PART)
+#define TP_RF_SIG_BYTES (TP_RF_SIG_PARTS * TP_RF_SIG_PART)     /* key id, then the signature */
+#if TP_RF_SIG_BYTES != TP_SIG_KEY_ID_LEN + TP_SIG_SIG_LEN
+#error "ANNOUNCE_SIG's parts must carry the key id and the signature"
+#endif
 
 /* Refusals and events, counted per robot (and totalled by a gateway for
  * the reports it hears). */
 typedef struct tp_reflash_counts {
-    uint32_t forged;         /* ANNOUNCE whose tag8 does not verify */
-    uint32_t old_version;    /* ANNOUNCE not newer than what runs or is held */
-    uint32_t conflict;       /* ANNOUNCE of the version held with another page-0 tag */
+    uint32_t forged;         /* announcements whose signature does not verify (or no key of its id) */
+    uint32_t old_version;    /* announcements not newer than what runs or is held */
+    uint32_t conflict;       /* an announcement of the version held with another page-0 hash */
     uint32_t wrong_session;  /* DATA/POLL/CONFIRM of another session (or none) */
     uint32_t malformed;      /* a length or a field out of range */
-    uint32_t bad_page;       /* a decoded page whose tag did not verify */
+    uint32_t bad_page;       /* a decoded page whose hash is not the one the chain gave */
     uint32_t bad_image;      /* the complete image refused (signature, version, check) */
     uint32_t flash;          /* the staging slot refused an erase or a write */
     uint32_t abandoned;      /* a transfer left for a newer version */
     uint32_t started;        /* transfers begun */
+    uint32_t checks;         /* signatures verified (each an Ed25519 verification) */
+    uint32_t deferred;       /* whole announcements left for later: the gate was shut */
 } tp_reflash_counts;
+
+/* ---- the announcement ------------------------------------------------------ */
+
+/* An announcement being gathered: the ANNOUNCE and the ANNOUNCE_SIG parts
+ * of one session (caller-owned: a robot keeps one while it patrols, and
+ * its engine goes on with it). */
+typedef struct tp_rf_ann {
+    uint8_t head[TP_RF_ANNOUNCE_LEN];  /* the ANNOUNCE */
+    uint8_t sig[TP_RF_SIG_BYTES];      /* key id, then the signature */
+    uint8_t have;                      /* bit 0: the head; bit 1 + i: part i */
+    uint8_t session;
+} tp_rf_ann;
+
+void tp_rf_ann_clear(tp_rf_ann *a);
+/* An ANNOUNCE or an ANNOUNCE_SIG (anything else is ignored): 1 when the
+ * announcement is now whole, 0 when not yet, -1 when the message is
+ * malformed (its length, a part out of range).  A message of another
+ * session starts the gathering again. */
+int tp_rf_ann_add(tp_rf_ann *a, const uint8_t *msg, size_t len);
+int tp_rf_ann_whole(const tp_rf_ann *a);
+
+/* The 36 bytes an announcement's signature covers (protocol/boot.json
+ * "reflash" statement): 'TPAN', the map's code, the ANNOUNCE's bytes
+ * 2..29 (its session is not signed: the gateway picks it). */
+void tp_reflash_statement(uint8_t out[TP_RF_STATEMENT_SIZE], uint32_t map_code,
+                          const uint8_t announce[TP_RF_ANNOUNCE_LEN]);
+
+/* What a whole announcement is to a robot that runs `running` (its image's
+ * version) and trusts the key block `keys`, checked cheapest first; the
+ * signature is verified (through api) only for TP_RF_ANN_CHECK's callers. */
+enum {
+    TP_RF_ANN_MALFORMED = -3,  /* tp_reflash_announce_fits says no */
+    TP_RF_ANN_NO_KEY = -2,     /* its key id names no key of the list */
+    TP_RF_ANN_FORGED = -1,     /* the signature does not verify */
+    TP_RF_ANN_OLD = 0,         /* genuine, not newer than what the robot runs */
+    TP_RF_ANN_NEWER = 1        /* genuine and newer: worth a transfer */
+};
+/* The version a robot compares an announcement with: its image's, or for
+ * a key update the seq of the list in force. */
+uint32_t tp_reflash_ann_current(const tp_rf_ann *a, uint32_t running, const uint8_t *keys);
+/* Verifies the signature (one Ed25519 verification) unless a cheaper check
+ * already refuses; TP_RF_ANN_*. */
+int tp_reflash_ann_check(const tp_rf_ann *a, const tp_bootmap *map, const tp_bootapi *api,
+                         const uint8_t *keys, uint32_t running);
 
 /* ---- the robot ----------------------------------------------------------- */
 
 typedef struct tp_reflash_rx_cfg {
-    const tp_bootmap *map;      /* its staging slot, with the key (tp_stage_finish checks
-                                   the signature and the version with it) */
+    const tp_bootmap *map;      /* its staging slot (no keys: the chain checks the bytes) */
     const tp_flash_ops *flash;
-    const uint8_t *key;         /* the lab key: tags and the image signature */
-    uint32_t key_len;           /* TP_SIG_KEY_MIN..TP_SIG_KEY_MAX */
+    const tp_bootapi *api;      /* SHA-256 and Ed25519 (a robot: the loader's table) */
+    const uint8_t *keys;        /* the key block the loader trusts (a robot: api->keys()) */
+    tp_rf_ann *ann;             /* where announcements are gathered (caller-owned) */
     uint32_t running;           /* version of the image it runs */
     uint16_t robot;             /* its id, in its reports */
 } tp_reflash_rx_cfg;
@@ -121,10 +196,13 @@ typedef struct tp_reflash_rx {
     uint8_t state;              /* TP_RF_STATE_* */
     uint8_t session;
     uint8_t k, payload;
+    uint8_t kind;               /* TP_RF_KIND_*: of the image held or being received */
+    uint8_t gate;               /* the caller's: 1 when it may verify a signature now */
     uint16_t pages, page;       /* page: the first it lacks (in its decoder) */
     uint32_t version, size;     /* of the image held or being received */
-    uint8_t tag0[TP_RF_TAG_LEN]; /* page 0's tag, from the ANNOUNCE: names the image */
-    uint8_t tag[TP_RF_TAG_LEN]; /* the tag `page` must have */
+    uint8_t hash0[TP_RF_HASH_LEN]; /* page 0's hash, from the announcement: names the image */
+    uint8_t hash[TP_RF_HASH_LEN];  /* the hash `page` must have */
+    uint8_t key_id[TP_SIG_KEY_ID_LEN]; /* of the key that signed the announcement */
     uint8_t report_due;         /* a POLL asked; cleared by report or suppression */
     uint8_t report_slot;
     uint8_t polls;              /* POLLs answered: jitters the slot */
@@ -136,9 +214,14 @@ typedef struct tp_reflash_rx {
     tp_rlnc_dec dec;
 } tp_reflash_rx;
 
-/* 0, or -1 when the configuration is unusable (no map, flash or key, key
- * length out of range, a map without a key). */
+/* 0, or -1 when the configuration is unusable (no map, flash, api, key
+ * block or gathering).  The gate starts open. */
 int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg);
+
+/* Start the transfer of an announcement the caller verified already
+ * (tp_reflash_ann_check gave TP_RF_ANN_NEWER for cfg.ann): a robot checks
+ * one before it leaves its patrol, and this costs no second verification. */
+void tp_reflash_rx_begin(tp_reflash_rx *rx);
 
 /* A radio message of type >= 0xE0 (a REPORT of another robot included:
  * it may suppress this robot's own). */
@@ -165,10 +248,12 @@ typedef int (*tp_reflash_read_fn)(void *ctx, uint32_t off, uint8_t *dst, uint32_
 typedef struct tp_reflash_tx_cfg {
     tp_reflash_read_fn read;
     void *read_ctx;
-    uint32_t size;              /* bytes of the signed image */
+    uint32_t size;              /* bytes sent: image, trailer, signature block */
     uint32_t version;           /* its trailer's version */
-    const uint8_t *key;
-    uint32_t key_len;
+    uint8_t kind;               /* TP_RF_KIND_IMAGE, or _KEYS for a key update */
+    const uint8_t *announce_sig; /* TP_RF_SIG_BYTES: the signature block's key id, then the
+                                   reflash_block's signature (made when the image was signed) */
+    const tp_bootapi *api;      /* SHA-256 for the page chain */
     uint8_t session;
     uint8_t window;             /* report slots after each POLL (0: 16) */
     uint8_t announce_every;     /* rounds between ANNOUNCEs (0: 16) */
@@ -190,7 +275,8 @@ enum { TP_RF_TX_RUNNING = 0, TP_RF_TX_DONE = 1, TP_RF_TX_GAVE_UP = 2, TP_RF_TX_I
 
 typedef struct tp_reflash_tx {
     tp_reflash_tx_cfg cfg;
-    uint8_t tag[TP_RF_PAGES_MAX][TP_RF_TAG_LEN];  /* the page chain: tag[p] of page p */
+    uint8_t sig[TP_RF_SIG_BYTES];   /* a copy of cfg.announce_sig */
+    uint8_t hash[TP_RF_PAGES_MAX][TP_RF_HASH_LEN];  /* the page chain: hash[p] of page p */
     uint16_t pages;
     uint16_t page;              /* the page being served (= pages: all served) */
     uint16_t loaded;            /* the page in buf (0xFFFF: none) */
@@ -201,7 +287,7 @@ typedef struct tp_reflash_tx {
     uint8_t rounds_page;
     uint8_t want_announce;
     /* the batch being sent */
-    uint8_t b_announce, b_poll;
+    uint8_t b_announce, b_ann_part, b_poll;  /* b_ann_part: the next of the ANNOUNCE's messages */
     uint16_t b_seed;            /* next uncoded seed */
     uint16_t b_sys, b_left;     /* uncoded, coded DATA still to send */
     uint16_t sent_page;         /* DATA sent for the page since it was (re)started */
@@ -237,7 +323,8 @@ typedef struct tp_reflash_tx {
 
 /* Reads the image once, last page first (the page chain), and clears
  * cfg.confirmed: 0, or -1 when the configuration is unusable (size 0 or
- * too many pages, no key, read fails, no bitmap or one short of swarm bits). */
+ * too many pages, no api or announcement signature, a kind out of range,
+ * read fails, no bitmap or one short of swarm bits). */
 int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg);
 
 /* The next message of the batch (CONFIRMs when due, ANNOUNCE when due,
@@ -251,24 +338,37 @@ void tp_reflash_tx_report(tp_reflash_tx *tx, const uint8_t *msg, size_t len);
 /* The window is over: plan the next batch.  Returns tx->status. */
 int tp_reflash_tx_end_window(tp_reflash_tx *tx);
 
-/* The ANNOUNCE of this transfer (TP_RF_ANNOUNCE_LEN bytes). */
-size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, uint8_t *out, size_t cap);
+/* Message i of this transfer's announcement: 0 its ANNOUNCE
+ * (TP_RF_ANNOUNCE_LEN bytes), 1..TP_RF_SIG_PARTS its ANNOUNCE_SIG parts
+ * (TP_RF_ANNOUNCE_SIG_LEN); the length, or 0. */
+size_t tp_reflash_tx_announce(const tp_reflash_tx *tx, unsigned i, uint8_t *out, size_t cap);
 
 /* ---- shared ---------------------------------------------------------------- */
 
 /* 1 when an ANNOUNCE's fields are sane for the map (a decodable page, an
- * image its staging slot holds, pages that add up), else 0: what a robot
- * checks, beside the tag and the version, before it takes one. */
+ * image its staging slot holds, pages that add up, a known kind), else 0:
+ * what a robot checks before it spends a verification on one. */
 int tp_reflash_announce_fits(const tp_bootmap *map, const uint8_t *msg, size_t len);
 
-/* tag8 of an ANNOUNCE (its first 22 bytes): 0, or -1 when the key is unusable. */
-int tp_reflash_announce_tag(const uint8_t *key, uint32_t key_len, const uint8_t *msg22,
-                            uint8_t tag[TP_RF_TAG_LEN]);
+/* Pages of an image of `size` bytes, and packets in page p of them (k in
+ * every page but the last, which has as many as its bytes need). */
+unsigned tp_reflash_pages(uint32_t size);
+unsigned tp_reflash_page_k(uint32_t size, unsigned page);
 
-/* The tag of one page: HMAC(key, 'PAGE' + version u32 + page u8 + data) cut to
- * 8 bytes (not the session's: a page's bytes, its last 8 included, are
- * the same in every session of one image). */
-int tp_reflash_page_tag(const uint8_t *key, uint32_t key_len, uint32_t version, uint8_t page,
-                        const uint8_t *data, size_t n, uint8_t tag[TP_RF_TAG_LEN]);
+/* A page's hash (its first TP_RF_HASH_LEN bytes of SHA-256): 0, or -1. */
+int tp_reflash_page_hash(const tp_bootapi *api, const uint8_t *page, size_t n,
+                         uint8_t out[TP_RF_HASH_LEN]);
+
+/* The page chain of an image read through `read`, last page first: hash[p]
+ * of page p for every p < tp_reflash_pages(size); buf holds a page.  0, or
+ * -1 (too many pages, a read failed). */
+int tp_reflash_chain(const tp_bootapi *api, tp_reflash_read_fn read, void *ctx, uint32_t size,
+                     uint8_t (*hash)[TP_RF_HASH_LEN], uint8_t buf[TP_RF_PAGE_BYTES]);
+
+/* Page p of the image in buf as it is coded (its image bytes, the next
+ * page's hash, 0xFF): its length in bytes (k of it * payload), or 0 when
+ * the read failed. */
+uint32_t tp_reflash_page(tp_reflash_read_fn read, void *ctx, uint32_t size, unsigned page,
+                         const uint8_t *next_hash, uint8_t buf[TP_RF_PAGE_BYTES]);
 
 #endif /* TRIPATROL_REFLASH_H */

@@ -27,6 +27,14 @@
  * slot_ms from the end of its POLL, and a little more (a slot's report
  * ends up to 1 ms after it).
  *
+ * Signatures: a robot verifies an announcement's signature (one Ed25519
+ * verification, tens of milliseconds on a robot) only for an image it
+ * would take, and at most once per check_ms (TP_REFLASH_NODE_CHECK_MS):
+ * while it patrols (tp_reflash_offer) and while it re-flashes (the
+ * engine's gate).  A forger who sends a forged announcement without end
+ * thus takes at most one verification a check_ms of the robot's time, and
+ * nothing of its patrol state; its cost is the radio he jams.
+ *
  * Caller-owned state, no globals, no allocation, never blocking; every
  * length checked.
  */
@@ -40,6 +48,7 @@
 
 #define TP_REFLASH_NODE_SLOT_MS 5u      /* a report slot (the default; see above): the bridge's too */
 #define TP_REFLASH_NODE_QUIET_MS 10000u /* no re-flash message for this long: give up */
+#define TP_REFLASH_NODE_CHECK_MS 1000u  /* at most one signature verified in this time */
 
 /* What tp_reflash_node_poll says. */
 enum {
@@ -61,6 +70,8 @@ typedef struct tp_reflash_node {
     uint32_t sent;        /* reports sent */
     uint32_t late;        /* reports not sent: their slot had passed */
     uint32_t unsent;      /* reports the radio did not take */
+    uint32_t checked_at;  /* ms: the last signature verified */
+    uint8_t checked;      /* one was (else the gate is open) */
 } tp_reflash_node;
 
 /* cfg as tp_reflash_rx_init takes it; slot_ms and quiet_ms 0 for the
@@ -68,6 +79,11 @@ typedef struct tp_reflash_node {
  * refused cfg, or n is NULL). */
 int tp_reflash_node_init(tp_reflash_node *n, const tp_reflash_rx_cfg *cfg, uint32_t slot_ms,
                          uint32_t quiet_ms, uint32_t now_ms);
+
+/* Start the transfer of cfg.ann's announcement, which the caller verified
+ * at checked_ms (tp_reflash_offer_hear said so): that verification counts
+ * for the check window. */
+void tp_reflash_node_begin(tp_reflash_node *n, uint32_t checked_ms);
 
 /* A radio message heard (any type: those below 0xE0 are ignored). */
 void tp_reflash_node_hear(tp_reflash_node *n, const uint8_t *msg, size_t len, uint32_t now_ms);
@@ -79,11 +95,31 @@ void tp_reflash_node_hear(tp_reflash_node *n, const uint8_t *msg, size_t len, ui
  * taken again by the ANNOUNCE's repeats) or TP_RFN_BUSY. */
 int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_send_fn send, void *ctx);
 
-/* Before a robot gives anything up for a re-flash: 1 only for an ANNOUNCE
- * of the right length whose tag8 verifies under the key and whose version
- * is above `running`; else 0 (a forged or replayed old announcement never
- * stops a robot's patrol). */
-int tp_reflash_node_worth(const uint8_t *key, uint32_t key_len, uint32_t running, const uint8_t *msg,
-                          size_t len);
+/* While a robot patrols: the announcement it gathers, and when it last
+ * verified one (caller-owned, apart from the patrol's memory: the engine
+ * goes on with ann once the patrol ends). */
+typedef struct tp_reflash_offer {
+    tp_rf_ann ann;
+    uint32_t checked_at;  /* ms: the last signature verified */
+    uint8_t checked;      /* one was (else the gate is open) */
+    uint32_t checks;      /* signatures verified */
+    uint32_t refused;     /* whole announcements not worth the patrol: malformed, no key,
+                             forged, not newer */
+    uint32_t deferred;    /* whole announcements left: the last check was too recent */
+} tp_reflash_offer;
+
+void tp_reflash_offer_init(tp_reflash_offer *o);
+
+/* A radio message heard while patrolling, at now_ms (types below 0xE0 and
+ * others than ANNOUNCE and ANNOUNCE_SIG are ignored): 1 when it completed
+ * a genuine announcement the engine would take (its fields fit map, its
+ * key is in `keys`, its version is above `running`, or above the list's
+ * seq for a key update): leave the patrol and hand o->ann to the engine.
+ * Else 0, and the patrol goes on untouched.  The signature is verified at
+ * most once per check_ms (0: TP_REFLASH_NODE_CHECK_MS), and only for an
+ * announcement that passed every cheaper check. */
+int tp_reflash_offer_hear(tp_reflash_offer *o, const tp_bootmap *map, const tp_bootapi *api,
+                          const uint8_t *keys, uint32_t running, const uint8_t *msg, size_t len,
+                          uint32_t now_ms, uint32_t check_ms);
 
 #endif /* TRIPATROL_REFLASH_NODE_H */
