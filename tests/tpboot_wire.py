@@ -305,12 +305,13 @@ class Loader:
     """One run of build/boot/tpboot-host --listen; its stdout lines in a queue
     (tests/test_tpboot_host.py, tests/test_image_sign.py)."""
 
-    def __init__(self, exe: str, flash: str, *args: str, key: Optional[bytes] = None):
-        """key: the lab key, given on its standard input (--key-stdin)."""
-        from keyed_hosts import popen_with_key
-        more = ["--key-stdin"] if key is not None else []
-        self.proc = popen_with_key([exe, "--flash", flash, "--listen", "0", *more, *args], key or b"",
-                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    def __init__(self, exe: str, flash: str, *args: str, pubkeys: Optional[list] = None):
+        """pubkeys: the loader's own public keys, given on its standard input
+        (--pubkeys-stdin)."""
+        from keyed_hosts import popen_with_keys
+        more = ["--pubkeys-stdin"] if pubkeys is not None else []
+        self.proc = popen_with_keys([exe, "--flash", flash, "--listen", "0", *more, *args], pubkeys or [],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines: list[str] = []
         self.q: queue.Queue = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()

@@ -412,8 +412,10 @@ static void after(host *h, uint8_t mode_before)
         boot(h);
         return;
     }
-    /* a transfer that ended without asking to run */
-    if (mode_before == TP_BSM_XMODEM && h->t.bs.mode == TP_BSM_IDLE) {
+    /* a transfer that ended without asking to run (not one that verified:
+     * a key update may leave nothing runnable) */
+    if (mode_before == TP_BSM_XMODEM && h->t.bs.mode == TP_BSM_IDLE &&
+        !(h->t.bs.xm.error == 0 && h->t.bs.stage.verdict == TP_IMAGE_OK)) {
         printf("failed xmodem error=%u verdict=%s\n", (unsigned)h->t.bs.xm.error,
                tp_image_verdict_name(h->t.bs.stage.verdict));
         if (h->o.once) {

@@ -66,8 +66,12 @@ def register(sub) -> None:
                    help="the version sealed into the trailer (default: kept, else 0; with --swarm "
                         "one above --running-version)")
     p.add_argument("--key", metavar="KEYFILE",
-                   help="the lab's key: sign the image on the fly when it is not signed yet (a signed "
-                        "image must be signed with this key)")
+                   help="the lab's private key: sign the image on the fly when it is not signed yet (a "
+                        "signed image must be signed with this key)")
+    p.add_argument("--pubkey", metavar="FILE[,FILE]",
+                   help="the public keys the loader holds: the image must verify under one of them "
+                        "(checked before a byte is sent); with --swarm --emulate, the keys the "
+                        "emulated robots' loaders hold")
     p.add_argument("--autobaud", action="store_true", help="stellaris: send 0x55 0x55 first")
     p.add_argument("--plain-xmodem", action="store_true",
                    help="a receiver that is no r-one loader (lrzsz's rx, a terminal program): plain "
@@ -88,7 +92,8 @@ def run(args) -> int:
     from ..flash import rone, session
     from ..image import sign
     from ..progress import ProgressBar
-    key = sign.read_key(args.key) if args.key else None
+    key = sign.read_private(args.key) if args.key else None
+    pubkeys = sign.read_publics(args.pubkey) if args.pubkey else None
     bar = ProgressBar(1, "flash", delay=0.5, unit="bytes")
     stages = rone.Stages()
     try:
@@ -96,7 +101,8 @@ def run(args) -> int:
                             verify=args.verify, no_run=args.no_run, target=args.target,
                             address=args.address, data_size=args.data_size, timeout=args.timeout,
                             image_version=args.image_version, autobaud=args.autobaud, key=key,
-                            progress=lambda done, total: bar.update(done, total), stages=stages,
+                            pubkeys=pubkeys, progress=lambda done, total: bar.update(done, total),
+                            stages=stages,
                             plain=args.plain_xmodem)
     except TripatrolError as e:
         if args.json:  # one object, the error in it, also on failure

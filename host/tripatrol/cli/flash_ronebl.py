@@ -27,9 +27,9 @@ from ._output import print_fields, print_json
 #: the options that mean nothing to a ronebl swarm, by where it runs
 PORT_ONLY_NOT = (("--env", "env"), ("--fault", "fault"), ("--burst", "burst"), ("--old", "old"),
                  ("--running-version", "running_version"), ("--loss", "loss"), ("--key", "key"),
-                 ("--robots", "robots"), ("--image-version", "image_version"))
+                 ("--pubkey", "pubkey"), ("--robots", "robots"), ("--image-version", "image_version"))
 EMULATE_NOT = (("--fault", "fault"), ("--burst", "burst"), ("--running-version", "running_version"),
-               ("--key", "key"), ("--image-version", "image_version"))
+               ("--key", "key"), ("--pubkey", "pubkey"), ("--image-version", "image_version"))
 
 
 def _refuse(args, pairs, where: str) -> None:

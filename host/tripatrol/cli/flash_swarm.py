@@ -1,8 +1,10 @@
 """`tripatrol flash IMAGE --swarm`: re-flash a whole swarm over the radio.
 
 The image is prepared as `tripatrol flash --key` would send it (loaded,
-checked against its flash map, sealed, signed); then one gateway
-broadcasts it to every robot, which reports what it still lacks.
+checked against its flash map, sealed, signed; an image signed already is
+sent as it is); then one gateway broadcasts it to every robot, which
+reports what it still lacks.  The gateway holds no key: the image's
+reflash block carries its announcement's signature.
 
 --emulate --env E: the swarm is the emulated world of E, every mapping
 robot (one per vertex of the triangulation, as the emulator places them)
@@ -170,7 +172,11 @@ def add_options(p) -> None:
                         "of IMAGE, every byte different)")
     if "--key" not in p._option_string_actions:
         g.add_argument("--key", metavar="KEYFILE",
-                       help="sign the image with this key (--swarm --emulate without it: a throwaway key)")
+                       help="sign the image with this private key (--swarm --emulate without it and an "
+                            "unsigned image: a throwaway key)")
+    if "--pubkey" not in p._option_string_actions:
+        g.add_argument("--pubkey", metavar="FILE[,FILE]",
+                       help="--emulate: the public keys the robots' loaders hold (default: the signer's)")
 
 
 def check_args(args) -> None:
@@ -212,16 +218,22 @@ def _signer():
     return sign
 
 
-def load_key(path: Optional[str]) -> tuple:
-    """(key bytes, throwaway?): the key of KEYFILE, else a fresh random one."""
-    sign = _signer()
-    if path is None:
-        return sign.generate_key(), True
-    return sign.read_key(path), False
+def load_key(path: Optional[str]) -> Optional[bytes]:
+    """The private key (its seed) of KEYFILE, or None."""
+    return _signer().read_private(path) if path is not None else None
 
 
-def prepare(args, key: bytes) -> dict:
-    """The signed image as `tripatrol flash --key` would send it, and what it is."""
+def signed_already(args) -> bool:
+    """The image is signed already: it is sent as it is."""
+    from ..image import load as image_load, trailer
+    img = image_load.load(args.image, address=args.address, target=args.target)
+    t = trailer.parse(img.data)
+    return t is not None and t.ok and t.signed()
+
+
+def prepare(args, key: Optional[bytes]) -> dict:
+    """The signed image as `tripatrol flash --key` would send it, and what
+    it is: signed now with key (its seed), or signed already (key None)."""
     from ..flash import session
     from ..image import fit, load as image_load, trailer
     img = image_load.load(args.image, address=args.address, target=args.target)
@@ -235,12 +247,17 @@ def prepare(args, key: bytes) -> dict:
         version = (getattr(args, "running_version", None) or 0) + 1
     p = session.plan(args.image, target=args.target, address=args.address,
                      image_version=version, key=key)
+    if p.key_id is None:
+        raise TripatrolError(f"{args.image} is not signed: give --key KEYFILE (the lab's private key) "
+                             "to sign it")
     return {"plan": p, "image": p.payload, "version": p.version, "key_id": p.key_id}
 
 
-def second_image(prep: dict, key: bytes) -> bytes:
+def second_image(prep: dict, key: Optional[bytes]) -> bytes:
     """The image a `second@ROUND` fault announces: the same body one
     version newer, signed with the same key."""
+    if key is None:
+        raise TripatrolError("second@ROUND signs a newer image: it needs --key KEYFILE")
     if prep["version"] >= 0xFFFFFFFF:
         raise TripatrolError("second@ROUND needs a version above the image's, which is the largest")
     return _signer().sign(prep["image"], key, version=prep["version"] + 1)
@@ -414,31 +431,38 @@ def run_port(args) -> int:
     back framed, then a frame of the POLL code alone (the window is over)."""
     import math
 
+    from .._core import lib
     from ..flash.port import open_port
     from ..image import sign
     from ..link.framing import FrameDecoder, encode_frame
     from ..reflash.gateway import Gateway
-    if args.key is None:
-        raise TripatrolError("--swarm --port needs --key KEYFILE: the robots accept only images "
-                             "signed with the lab's key")
     given = [o for o, v in (("--env", args.env), ("--fault", args.fault), ("--burst", args.burst),
                             ("--scheme resend", args.scheme == "resend"),
                             ("--running-version", args.running_version)) if v]
     if given:
         raise TripatrolError(f"{', '.join(given)}: only the emulated swarm (--emulate) has that")
-    key = sign.read_key(args.key)
+    key = load_key(args.key)
+    if key is None and not signed_already(args):
+        raise TripatrolError("--swarm --port sends a signed image: give one signed already (tripatrol "
+                             "image sign) or --key KEYFILE to sign it")
     prep = prepare(args, key)
+    if args.pubkey:
+        ok, why = sign.verify(prep["image"], sign.read_publics(args.pubkey))
+        if not ok:
+            raise TripatrolError(f"{args.image}: robots whose loaders hold the public keys given would "
+                                 f"refuse it: {why}")
     doc = _reflash_doc()
     codes = {k: int(v["code"], 16) for k, v in doc["messages"].items()}
     report_lay = message_layout(doc["messages"]["report"])
     poll_lay = message_layout(doc["messages"]["poll"])
     state_names = {int(v): k for k, v in doc["states"].items()}
-    per_page = int(doc["k"]) * int(doc["payload"])
-    pages = math.ceil(len(prep["image"]) / per_page)
-    image_packets = pages * int(doc["k"])
     loss = PORT_LOSS_HINT if args.loss is None else args.loss
     expected = args.robots
-    gw = Gateway(prep["image"], key, swarm=expected or 1, loss=loss)
+    gw = Gateway(prep["image"], swarm=expected or 1, loss=loss)
+    sent = len(sign.announcement(prep["image"])[0])
+    pages = lib.tp_reflash_pages(sent)
+    # the image in payload-sized packets (as the emulated swarm counts it)
+    image_packets = math.ceil(sent / int(doc["payload"]))
     heard: dict = {}          # robot id -> its last report: (state, page, version)
     radio = rounds = reports = other = 0
     dec = FrameDecoder()
@@ -507,7 +531,7 @@ def run_port(args) -> int:
         "seconds": round(seconds, 3), "radio_packets": radio, "image_packets": image_packets,
         "scheme": "rlnc", "loss": loss, "counters": counters, "per_robot": per,
         "target": prep["plan"].fmap.name, "bytes": len(prep["image"]), "image_version": want,
-        "sha256": hashlib.sha256(prep["image"]).hexdigest(), "key_id": f"0x{prep['key_id']:08X}",
+        "sha256": hashlib.sha256(prep["image"]).hexdigest(), "key_id": sign.key_id_text(prep["key_id"]),
     }
     if args.json:
         print_json(out)
@@ -516,7 +540,7 @@ def run_port(args) -> int:
             ("re-flashed", f"{args.image} -> the robots behind {args.port}: {len(per)} answered"
                            + (f" of {expected} expected" if expected else "")),
             ("image", f"{len(prep['image']):,} bytes signed for {prep['plan'].fmap.name}, version {want}, "
-                      f"key 0x{prep['key_id']:08X}"),
+                      f"key id {sign.key_id_text(prep['key_id'])}"),
             ("verified", f"{verified} of {len(per)} that answered (confirmed by the gateway's roll call)"),
             ("rounds", f"{rounds} ({res['end']})"),
             ("radio packets", f"{radio:,} (sent, and reports heard) for {image_packets:,} image packets"),
@@ -560,9 +584,25 @@ def run_emulated(args) -> int:
                                  f"then {args.robots} patroller{'s' if args.robots > 1 else ''})")
     if sum(f["kind"] == "second" for f in args.fault) > 1:
         raise TripatrolError("--fault second@ROUND: one second image at most")
-    key, throwaway = load_key(args.key)
+    sign = _signer()
+    key = load_key(args.key)
+    throwaway = False
+    if key is None and not signed_already(args):
+        key, throwaway = sign.generate(), True
     prep = prepare(args, key)
-    if prep["version"] <= args.running_version:
+    # the robots' loaders: the keys given, else the signer's
+    if args.pubkey:
+        pubkeys = sign.read_publics(args.pubkey)
+    elif key is not None:
+        pubkeys = [sign.public_of(key)]
+    else:
+        raise TripatrolError(f"{args.image} is signed already: give --pubkey FILE[,FILE], the public keys "
+                             "the emulated robots' loaders hold")
+    ok, why = sign.verify(prep["image"], pubkeys)
+    if not ok:
+        raise TripatrolError(f"{args.image}: the emulated robots' loaders would refuse it: {why}")
+    from ..image import trailer
+    if not sign.is_key_update(trailer.parse(prep["image"])) and prep["version"] <= args.running_version:
         raise TripatrolError(f"the image's version {prep['version']} is not above the "
                              f"{args.running_version} the robots run: they would refuse it "
                              "(seal it with --image-version N)")
@@ -577,7 +617,7 @@ def run_emulated(args) -> int:
     table = LiveTable(robots, quiet=args.json)
     try:
         res = run_swarm(prep["image"], robots, loss=args.loss, burst=args.burst, seed=args.seed,
-                        key=key, scheme=args.scheme, running_version=args.running_version,
+                        pubkeys=pubkeys, scheme=args.scheme, running_version=args.running_version,
                         faults=faults, on_round=table.update)
     finally:
         table.close()
@@ -611,13 +651,14 @@ def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int
         "target": prep["plan"].fmap.name, "bytes": len(prep["image"]),
         "image_version": prep["version"], "final_version": want_version,
         "running_version": args.running_version, "sha256": hashlib.sha256(prep["image"]).hexdigest(),
-        "key_id": f"0x{prep['key_id']:08X}", "throwaway_key": throwaway,
+        "key_id": _signer().key_id_text(prep["key_id"]), "throwaway_key": throwaway,
     }
     if args.json:
         print_json(out)
     else:
-        key = (f"0x{prep['key_id']:08X}" + (" (a throwaway key generated for this run: no --key)"
-                                            if throwaway else f" ({os.path.basename(args.key)})"))
+        key = (_signer().key_id_text(prep["key_id"])
+               + (" (a throwaway key generated for this run: no --key)" if throwaway
+                  else f" ({os.path.basename(args.key)})" if args.key else " (signed already)"))
         rat = "-" if ratio is None else f"{ratio:.3f} x, the limit 1/(1-p) {limit:.3f} x (p the mean loss)"
         c = res["counters"]
         refusals = {k: v for k, v in c.items() if v and k not in NOT_REFUSALS}

@@ -1,6 +1,7 @@
 """`tripatrol flash` as one call: load the image, pick its flash map, check
 that it fits, seal it when the map's loader wants a trailer (and, given the
-lab's key, sign it when it is not signed yet), send it with
+lab's private key, sign it when it is not signed yet; given the loader's
+public keys, check that the image verifies under one of them), send it with
 the map's protocol, and optionally verify that the device then runs it
 (its HELLO record carries the protocol hash the image's identity block
 names).
@@ -43,14 +44,18 @@ class Plan:
     sealed: bool
     version: Optional[int]
     identity: Optional[ident.Identity]
-    key_id: Optional[int] = None      # of the signature the payload carries
+    key_id: Optional[bytes] = None    # of the signature the payload carries
     signed_now: bool = False          # signed here with the key given
 
 
 def plan(path: str, *, protocol: Optional[str] = None, target: Optional[str] = None,
          address: Optional[int] = None, image_version: Optional[int] = None,
          no_run: bool = False, verify: bool = False, tail_small: bool = True,
-         key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None) -> Plan:
+         key: Optional[bytes] = None, pubkeys: Optional[list] = None,
+         boot: Optional[bootdesc.Boot] = None) -> Plan:
+    """key: the lab's private key (its seed), to sign an image not signed
+    yet; pubkeys: the public keys the loader holds, which the payload must
+    verify under (checked before a byte is sent)."""
     boot = boot or bootdesc.get()
     img = image_load.load(path, address=address, target=target, boot=boot)
     fmap = fit.pick_map(img, target, boot)
@@ -77,8 +82,8 @@ def plan(path: str, *, protocol: Optional[str] = None, target: Optional[str] = N
     else:
         if image_version is not None:
             raise FlashError(f"--image-version: {fmap.name}'s loader takes no trailer to carry it")
-        if key is not None:
-            raise FlashError(f"--key: {fmap.name}'s loader ({fmap.loader}) checks no signature")
+        if key is not None or pubkeys is not None:
+            raise FlashError(f"--key, --pubkey: {fmap.name}'s loader ({fmap.loader}) checks no signature")
         payload, sealed = img.data, t is not None
     sealed_t = trailer_mod.parse(payload, boot) if sealed else None
     version = sealed_t.version if sealed_t is not None else None
@@ -92,6 +97,10 @@ def plan(path: str, *, protocol: Optional[str] = None, target: Optional[str] = N
             raise FlashError(f"with XMODEM's padding the image is {padded} bytes, more than the "
                              f"{fmap.image_max} bytes {fmap.name}'s slot takes: use --protocol stellaris")
     blk = sign_mod.block(payload, boot) if sealed else None
+    if pubkeys is not None:
+        ok, why = sign_mod.verify(payload, pubkeys, boot)
+        if not ok:
+            raise FlashError(f"{img.name}: a loader holding the public keys given refuses it: {why}")
     return Plan(img, fmap, proto, payload, sealed, version, identity,
                 blk.key_id if blk is not None else None, signed_now)
 
@@ -101,7 +110,7 @@ def _signed_payload(img, fmap, t, key: bytes, image_version: Optional[int], boot
     this key and verify under it (it is then kept, or signed again for a new
     version); any other is signed now."""
     if t is not None and t.ok and t.signed(boot):
-        ok, why = sign_mod.verify(img.data, key, boot)
+        ok, why = sign_mod.verify(img.data, [sign_mod.public_of(key)], boot)
         if not ok:
             raise FlashError(f"{img.name} is signed, but not for --key: {why}")
         if image_version is None or image_version == t.version:
@@ -141,8 +150,8 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
           timeout: float = DEFAULT_TIMEOUT, image_version: Optional[int] = None,
           autobaud: bool = False, tail_small: bool = True,
           progress: Optional[Callable[[int, int], None]] = None,
-          key: Optional[bytes] = None, boot: Optional[bootdesc.Boot] = None,
-          stages=None, plain: bool = False) -> dict:
+          key: Optional[bytes] = None, pubkeys: Optional[list] = None,
+          boot: Optional[bootdesc.Boot] = None, stages=None, plain: bool = False) -> dict:
     """One flash; for the r-one's own loader, `stages` (a rone.Stages)
     records each step, also when it raises.  An image for the r-one's own
     map always goes the way its loader needs (flash/rone.py), whether the
@@ -153,7 +162,7 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
     from . import rone as rone_mod
     boot = boot or bootdesc.get()
     p = plan(path, protocol=protocol, target=target, address=address, image_version=image_version,
-             no_run=no_run, verify=verify, tail_small=tail_small, key=key, boot=boot)
+             no_run=no_run, verify=verify, tail_small=tail_small, key=key, pubkeys=pubkeys, boot=boot)
     if data_size is not None:
         if p.protocol != "stellaris":
             raise FlashError("--data-size is the Stellaris protocol's packet size (use --protocol stellaris)")

@@ -260,8 +260,9 @@ class Sender:
                 return
             if a == "can":
                 raise XmodemError("the receiver refused the complete image after EOT (CAN CAN): "
-                                  "it did not verify on the device (its trailer, CRC-32 or target; with the lab's key: "
-                                  "its signature, or a version older than the one it runs)")
+                                  "it did not verify on the device (its trailer, CRC-32 or target; with public keys: "
+                                  "its signature, or a version older than the one it runs; a key update "
+                                  "not newer than the list it holds)")
             if a == "nak":
                 # a receiver may NAK the first EOT to make sure of it
                 naks += 1

@@ -31,10 +31,11 @@ def body_len(image: Image, boot: Optional[bootdesc.Boot] = None) -> int:
 
 def flashed_size(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot] = None) -> int:
     """Bytes the transfer writes: sealed when the map wants a trailer (a
-    signed image with its signature block)."""
+    signed image with its signature block and its reflash block)."""
+    from . import sign
     t = trailer_mod.parse(image.data, boot)
     if t is not None:
-        return t.end(boot)
+        return sign.signed_end(image.data, t, boot)
     return trailer_mod.sealed_size(image.size, boot) if fmap.trailer else image.size
 
 
@@ -51,8 +52,34 @@ def loader_key_block(image: Image, boot: Optional[bootdesc.Boot] = None) -> Opti
     return None
 
 
-def problems(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot] = None) -> list:
+def key_update_problems(image: Image, fmap: bootdesc.FlashMap, t,
+                        boot: Optional[bootdesc.Boot] = None) -> list:
+    """A key update (boot.json "key_update") has no vector table: it goes
+    to the map's loader as an image does, if that loader keeps key pages."""
+    from . import sign
     boot = boot or bootdesc.get()
+    out = []
+    if not fmap.key_pages:
+        out.append(f"a key update: {fmap.name}'s loader keeps no key pages, it takes none")
+    if t.target != fmap.code:
+        other = boot.map_by_code(t.target)
+        out.append(f"the key update is sealed for target {t.target}"
+                   f"{f' ({other.name})' if other else ''}, not {fmap.name} ({fmap.code})")
+    if image.base != fmap.run.base:
+        out.append(f"the key update is sent to 0x{image.base:08X}, {fmap.name}'s loader takes it at its "
+                   f"run slot 0x{fmap.run.base:08X}")
+    b = sign.block(image.data, boot)
+    if b is None or not b.ok:
+        out.append("the key update is not signed: a loader takes only a list a key it trusts signed")
+    return out
+
+
+def problems(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot] = None) -> list:
+    from . import sign
+    boot = boot or bootdesc.get()
+    t = trailer_mod.parse(image.data, boot)
+    if t is not None and t.ok and sign.is_key_update(t, boot):
+        return key_update_problems(image, fmap, t, boot)
     out = []
     base = image.base
     kb = loader_key_block(image, boot)

@@ -12,27 +12,50 @@ from . import fit, ident, sign, trailer as trailer_mod
 from .load import Image
 
 
-def _signature(image: Image, t, key: Optional[bytes], boot: bootdesc.Boot) -> dict:
-    """Signed or not, by which key id; with a key, whether it verifies."""
+def _signature(image: Image, t, pubs: Optional[list], boot: bootdesc.Boot) -> dict:
+    """Signed or not, by which key id, the signature and the bytes it
+    covers (so that any Ed25519 library checks it); with public keys,
+    whether it verifies under one of them."""
     b = sign.block(image.data, boot) if t is not None else None
-    d = {"signed": b is not None, "key_id": None, "problems": list(b.problems) if b else [],
-         "verified": None}
+    d = {"signed": b is not None, "alg": None, "key_id": None, "signature": None,
+         "signed_range": None, "problems": list(b.problems) if b else [], "verified": None}
     if b is not None and b.key_id is not None:
+        d["alg"] = sign.layout(boot).alg
         d["key_id"] = sign.key_id_text(b.key_id)
-    if key is not None:
-        ok, why = sign.verify(image.data, key, boot)
+        d["signature"] = b.signature.hex()
+        d["signed_range"] = list(sign.signed_range(t))
+        r = sign.reflash_block(image.data, boot)
+        d["reflash"] = {"signature": r.signature.hex() if r is not None and r.ok else None,
+                        "problems": list(r.problems) if r is not None else
+                        ["no reflash block: a swarm re-flash cannot send it (sign it again)"]}
+    if pubs is not None:
+        ok, why = sign.verify(image.data, pubs, boot)
         d["verified"] = ok
-        d["with_key_id"] = sign.key_id_text(sign.key_id(key))
+        d["with_key_ids"] = [sign.key_id_text(sign.key_id(k, boot)) for k in pubs]
         if not ok:
             d["why"] = why
     return d
 
 
+def _key_update(image: Image, t, boot: bootdesc.Boot) -> Optional[dict]:
+    """A key update's list: its seq and the ids of its keys."""
+    if t is None or not t.ok or not sign.is_key_update(t, boot):
+        return None
+    kb, ku = boot.key_block, boot.key_update
+    at = ku.field("keys").offset
+    v = kb.unpack(image.data, at)
+    n, w = min(int(v["count"]), boot.keys_max), boot.signature.pub_len
+    keys = [bytes(v["keys"][w * i:w * (i + 1)]) for i in range(n)]
+    return {"seq": int(v["seq"]), "count": int(v["count"]),
+            "key_ids": [sign.key_id_text(sign.key_id(k, boot)) for k in keys]}
+
+
 def describe(image: Image, target: Optional[str] = None,
-             boot: Optional[bootdesc.Boot] = None, key: Optional[bytes] = None) -> dict:
+             boot: Optional[bootdesc.Boot] = None, pubs: Optional[list] = None) -> dict:
     """Everything known about the image, JSON-ready.  ``fits`` is False with
     ``problems`` (one line each) when it does not fit the map (or no map),
-    or, with a key, when the image's signature does not verify under it."""
+    or, with public keys, when the image's signature does not verify under
+    one of them."""
     boot = boot or bootdesc.get()
     t = trailer_mod.parse(image.data, boot)
     body = image.data[:t.offset] if t is not None else image.data
@@ -50,12 +73,12 @@ def describe(image: Image, target: Optional[str] = None,
         "proto_hash": f"0x{identity.proto_hash:08X}" if identity else None,
         "proto_version": identity.proto_version if identity else None,
         "sealed": t is not None, "trailer": t.as_dict(boot) if t is not None else None,
-        "signature": _signature(image, t, key, boot),
+        "signature": _signature(image, t, pubs, boot), "key_update": _key_update(image, t, boot),
         "target": None, "map": None, "fits": False, "problems": [],
     }
     sig_problems = list(d["signature"]["problems"])
     if d["signature"].get("why"):
-        sig_problems.append(f"with the key given (id {d['signature']['with_key_id']}): "
+        sig_problems.append(f"with the public keys given ({', '.join(d['signature']['with_key_ids'])}): "
                             + d["signature"]["why"])
     d["signature"]["refusals"] = sig_problems
     try:
@@ -124,12 +147,20 @@ def lines(d: dict) -> list:
     elif sg["key_id"] is None:
         said = "yes, but " + "; ".join(sg["problems"])
     else:
-        said = f"yes, key id {sg['key_id']}" + (" (" + "; ".join(sg["problems"]) + ")"
-                                                if sg["problems"] else "")
+        said = (f"yes, {sg['alg']}, key id {sg['key_id']}, over bytes {sg['signed_range'][0]}.."
+                f"{sg['signed_range'][1]}" + (" (" + "; ".join(sg["problems"]) + ")" if sg["problems"] else ""))
     if sg["verified"] is True:
-        said += ", the signature verifies under the key given"
+        said += ", the signature verifies under a public key given"
     elif sg["verified"] is False:
-        said += f"; NOT valid under the key given (id {sg['with_key_id']})"
+        said += f"; NOT valid under the public keys given ({', '.join(sg['with_key_ids'])})"
     out.append(("signed", said))
+    if sg.get("reflash") is not None:
+        rf = sg["reflash"]
+        out.append(("re-flash", "the announcement's signature is there" if rf["signature"]
+                    else "; ".join(rf["problems"])))
+    ku = d.get("key_update")
+    if ku is not None:
+        out.append(("key update", f"seq {ku['seq']}, {ku['count']} key{'s' if ku['count'] != 1 else ''}: "
+                                  + ", ".join(ku["key_ids"])))
     out.append(("fits", "yes" if d["fits"] else "NO"))
     return out

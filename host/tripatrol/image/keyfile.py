@@ -72,7 +72,7 @@ def _pem(raw: bytes, name: str, kind: tuple, other: tuple, other_says: str) -> b
         if c != 0x0A and not 0x20 <= c < 0x7F:
             raise bad(f"{_what(c)} at byte {i}")
     body = raw[:-1] if raw.endswith(b"\n") else raw
-    if b"-----" not in raw and all(c in _HEX for c in body):
+    if body and b"-----" not in raw and all(c in _HEX for c in body):
         raise KeyFormatError(
             f"{name}: one line of hex digits, a lab key of the old kind (an HMAC key that every "
             f"loader held): images are signed with Ed25519 now, and loaders hold only public keys: "
@@ -84,7 +84,7 @@ def _pem(raw: bytes, name: str, kind: tuple, other: tuple, other_says: str) -> b
         raise bad(f"line 1 is {lines[0].decode('ascii')!r}"
                   + (" (an encrypted key: give it unencrypted)" if b"ENCRYPTED" in lines[0] else ""))
     if len(lines) != 3:
-        raise bad(f"{len(lines)} lines")
+        raise bad(f"{len(lines)} line{'s' if len(lines) != 1 else ''}")
     if lines[0] != f"-----BEGIN {label}-----".encode():
         raise bad("line 1 is not the BEGIN line")
     if lines[2] != f"-----END {label}-----".encode():

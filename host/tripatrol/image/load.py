@@ -242,9 +242,14 @@ def _load_hex(path: str, raw: bytes) -> Image:
 def _infer_base(path: str, data: bytes, maps) -> tuple:
     """The run base of the one map that makes the .bin's reset vector point
     into the image; a sealed image names its own load address."""
+    from ..protocol import boot as bootdesc
     from . import trailer
     t = trailer.parse(data)
     if t is not None and t.ok:
+        boot = bootdesc.get()
+        m = boot.map_by_code(t.target)
+        if t.flags & boot.signature.flag_keys and m is not None:
+            return m.run.base, "trailer"  # a key update runs nowhere: it is sent as images are
         return t.load_addr, "trailer"
     if len(data) < 8:
         raise ImageError(f"{path}: {len(data)} bytes, too short for a vector table: give --address")

@@ -6,8 +6,8 @@ complete, intact image for its map from anything else.
     t = parse(sealed)     # None: not sealed; t.ok / t.problems: the check
 
 A signed image (sign.py) is a sealed one with flags bit 0 set and a block
-after the trailer: sealing keeps it whole, and refuses to change what its
-signature covers.
+after the trailer (then the reflash block): sealing keeps it whole, and
+refuses to change what its signature covers.
 """
 from __future__ import annotations
 
@@ -130,6 +130,11 @@ def cut_short(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[str
         if end > len(data):
             return (f"the trailer says a signature block follows it, to byte {end}; the file ends "
                     f"at byte {len(data)}")
+        rb = boot.reflash_block
+        after = bytes(data[end:end + 4])
+        if t.signed(boot) and after and rb.magic_bytes.startswith(after) and len(data) < end + rb.size:
+            return (f"the reflash block at byte {end} is cut: the file ends at byte {len(data)}, the "
+                    f"block at byte {end + rb.size}")
         return None
     n = struct.unpack_from("<I", data, w7)[0]
     largest = max(m.run.size for m in boot.maps.values())
@@ -171,8 +176,8 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
     verifies and names this map and address (and `version`, if given);
     otherwise its body is sealed again.  A trailer that does not verify is
     refused: the bytes before it may be damaged.  A signed image is kept
-    with its signature block, and never sealed again (that would need the
-    key: sign.sign)."""
+    with its signature block and its reflash block, and never sealed again
+    (that would need the key: sign.sign)."""
     boot = boot or bootdesc.get()
     if version is not None and not 0 <= version <= 0xFFFFFFFF:
         raise SealError(f"version {version} does not fit the trailer's 32 bits")
@@ -182,13 +187,17 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
         if not old.ok:
             raise SealError("the image carries a trailer that does not verify ("
                             + "; ".join(old.problems) + "): refusing to seal it again")
-        same = old.target == fmap.code and old.load_addr == load_addr and version in (None, old.version)
+        # (a key update runs nowhere: its load address is 0, wherever it is sent)
+        keys = bool(old.flags & boot.signature.flag_keys)
+        same = old.target == fmap.code and old.load_addr == (0 if keys else load_addr) and \
+            version in (None, old.version)
         if old.signed(boot):
             if not same:
                 raise SealError(f"the image is signed (version {old.version}, target {old.target}, "
                                 f"0x{old.load_addr:08X}): changing what its signature covers needs "
                                 "the key (tripatrol image sign, or --key)")
-            return bytes(data[:old.end(boot)])
+            from . import sign
+            return bytes(data[:sign.signed_end(data, old, boot)])
         if same:
             return bytes(data[:old.offset + old.size])
         body = bytes(data[:old.offset])

@@ -71,7 +71,9 @@ class FlashMap:
     stage: Optional[Region]
     reserved: tuple
     ram: Region
-    key_block: Optional[int] = None  # where the map's loader holds its key block
+    key_block: Optional[int] = None  # where the map's loader holds its own key block
+    bootapi: Optional[int] = None    # where it exports its table
+    key_pages: tuple = ()            # its two key pages (none: it takes no key update)
 
     @property
     def tpboot(self) -> bool:
@@ -208,17 +210,23 @@ def _map(name: str, d: dict) -> FlashMap:
         run=_region(d["run"], "the run slot"),
         stage=_region(d["stage"], "the staging slot") if "stage" in d else None,
         reserved=tuple(_region(r, r.get("name", "reserved")) for r in d.get("reserved", ())),
-        ram=_region(d["ram"], "RAM"), key_block=_hex(d["key_block"]) if "key_block" in d else None)
+        ram=_region(d["ram"], "RAM"), key_block=_hex(d["key_block"]) if "key_block" in d else None,
+        bootapi=_hex(d["bootapi"]) if "bootapi" in d else None,
+        key_pages=tuple(_hex(v) for v in d.get("key_pages", ())))
 
 
 @dataclass(frozen=True)
 class SigLayout:
-    """boot.json's "signature": the block after a signed image's trailer."""
+    """boot.json's "signature": the block after a signed image's trailer
+    (Ed25519: its key id and signature of the image and trailer)."""
     magic: int
     size: int
+    alg: str
     flag_signed: int
-    key_min: int
-    key_max: int
+    flag_keys: int
+    key_id_len: int
+    pub_len: int
+    sig_len: int
     layout: Layout
 
 
@@ -339,9 +347,16 @@ class Boot:
             self.trailer = _layout(doc["trailer"], f"{source}: trailer")
             g = doc["signature"]
             lay = _layout(g, f"{source}: signature")
-            self.signature = SigLayout(lay.magic, lay.size, int(g["flag_signed"]), int(g["key_min"]),
-                                       int(g["key_max"]), lay)
+            self.signature = SigLayout(lay.magic, lay.size, str(g["alg"]), int(g["flag_signed"]),
+                                       int(g["flag_keys"]), int(g["key_id_len"]), int(g["pub_len"]),
+                                       int(g["sig_len"]), lay)
+            #: the re-flash announcement's signature, after the signature block
+            self.reflash_block = _layout(doc["reflash_block"], f"{source}: reflash_block")
+            #: the public keys a loader trusts, and how many at most
             self.key_block = _layout(doc["key_block"], f"{source}: key_block")
+            self.keys_max = int(doc["key_block"]["keys_max"])
+            #: a key update's body
+            self.key_update = _layout(doc["key_update"], f"{source}: key_update")
             self.seal_staged = _hex(doc["seal"]["staged"])
             self.seal_installed = _hex(doc["seal"]["installed"])
             self.ronebl = _ronebl(doc["ronebl"])

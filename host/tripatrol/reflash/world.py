@@ -1,13 +1,17 @@
 """run_swarm: a swarm re-flashed over a lossy radio, in the C world.
 
     from tripatrol.reflash import run_swarm
-    r = run_swarm(signed_image, 100, loss=0.3, seed=1, key=key)
+    r = run_swarm(signed_image, 100, loss=0.3, seed=1, pubkeys=[pub])
     r["verified"], r["radio_packets"] / r["image_packets"]
 
-The image must be signed under `key` (tripatrol.image.sign); its trailer
-names the flash map (a tpboot map) and the version.  Robots run
-`running_version` and hold their own staging slot; each round the gateway
-sends a batch and listens for reports (protocol/boot.json "reflash").
+The image must be signed (tripatrol.image.sign, with its reflash block)
+by a key of `pubkeys`, the public keys every robot's loader trusts; its
+trailer names the flash map (a tpboot map), the version and the kind (a
+program, or a key update).  Robots run `running_version` and hold their
+own staging slot; each round the gateway sends a batch and listens for
+reports (protocol/boot.json "reflash").  A robot counts as verified when
+it holds the image STAGED and its loader would take it (the signature
+checked under its keys).
 scheme "resend" is the baseline in the same world: uncoded packets, each
 round those some robot lacks (perfect requests).
 
@@ -15,11 +19,11 @@ Faults, each a dict with "kind" and "round" (default 0):
     {"kind": "die", "robot": i, "round": r}       the robot stops
     {"kind": "reboot", "robot": i, "round": r}    RAM lost, starts again
     {"kind": "join", "robot": i, "round": r}      absent until round r
-    {"kind": "forge", "round": r}                 an ANNOUNCE with a bad tag
+    {"kind": "forge", "round": r}                 a forged announcement (its signature random)
     {"kind": "junk", "round": r, "count": n}      n random DATA packets
     {"kind": "corrupt", "round": r, "byte": b}    the round's first DATA with byte b changed
     {"kind": "image2", "round": r, "image": img}  a newer signed image announced
-    {"kind": "wrong_key", "robot": i}             the robot holds another key
+    {"kind": "wrong_key", "robot": i}             the robot's loader trusts another key
     {"kind": "running", "robot": i, "version": v} the robot runs version v
 """
 from __future__ import annotations
@@ -42,7 +46,7 @@ FAULT_KINDS = {
 }
 _ROBOT_FAULTS = ("die", "reboot", "join", "wrong_key", "running")
 COUNTERS = ("forged", "old_version", "conflict", "wrong_session", "malformed", "bad_page",
-            "bad_image", "flash", "abandoned", "started")
+            "bad_image", "flash", "abandoned", "started", "checks", "deferred")
 # "incomplete": the roll calls ended with some robot never confirmed (dead, refused, deaf)
 _DONE = {1: "done", 2: "gave up", 3: "round cap", 4: "incomplete"}
 
@@ -63,16 +67,35 @@ def _state_names() -> dict:
         raise ReflashError(f"cannot read the re-flash states from {path}: {e}") from None
 
 
-def _signed(image: bytes, key: bytes, what: str, boot) -> tuple:
-    """(the signed image's bytes, its trailer), or ReflashError."""
+def _signed(image: bytes, pubkeys: list, what: str, boot) -> tuple:
+    """(the bytes a re-flash sends, the announcement's key id and
+    signature, the trailer), or ReflashError."""
     if not isinstance(image, (bytes, bytearray, memoryview)):
         raise ReflashError(f"{what}: an image is bytes, not {type(image).__name__}")
     image = bytes(image)
-    ok, why = sign_mod.verify(image, key, boot)
+    ok, why = sign_mod.verify(image, pubkeys, boot)
     if not ok:
         raise ReflashError(f"{what}: {why}")
-    t = trailer_mod.parse(image, boot)
-    return image[:t.end(boot)], t
+    try:
+        sent, sig = sign_mod.announcement(image, boot)
+    except sign_mod.SignError as e:
+        raise ReflashError(f"{what}: {e}") from None
+    return sent, sig, trailer_mod.parse(image, boot)
+
+
+def _kind(t, boot) -> int:
+    return lib.TP_RF_KIND_KEYS if sign_mod.is_key_update(t, boot) else lib.TP_RF_KIND_IMAGE
+
+
+def pubkeys_ok(pubkeys, boot) -> list:
+    """The public keys as bytes, 1..keys_max of 32 bytes, or ReflashError."""
+    if not isinstance(pubkeys, (list, tuple)) or not pubkeys:
+        raise ReflashError("pubkeys: a list of 1..4 public keys (bytes)")
+    width = sign_mod.layout(boot).pub_len
+    keys = [bytes(k) for k in pubkeys if isinstance(k, (bytes, bytearray))]
+    if len(keys) != len(pubkeys) or any(len(k) != width for k in keys) or len(keys) > boot.keys_max:
+        raise ReflashError(f"pubkeys: 1..{boot.keys_max} public keys of {width} bytes each")
+    return keys
 
 
 def _int(d: dict, name: str, default: Optional[int] = None) -> int:
@@ -82,7 +105,7 @@ def _int(d: dict, name: str, default: Optional[int] = None) -> int:
     return v
 
 
-def _faults(faults, robots: int, key: bytes, boot) -> tuple:
+def _faults(faults, robots: int, pubkeys: list, boot) -> tuple:
     rows, image2 = [], None
     for d in faults or ():
         if not isinstance(d, dict) or d.get("kind") not in FAULT_KINDS:
@@ -107,7 +130,7 @@ def _faults(faults, robots: int, key: bytes, boot) -> tuple:
         elif kind == "image2":
             if image2 is not None:
                 raise ReflashError("one image2 fault at most")
-            image2 = _signed(d.get("image"), key, "the second image", boot)
+            image2 = _signed(d.get("image"), pubkeys, "the second image", boot)
         rows.append((rnd, FAULT_KINDS[kind], robot, arg))
     return rows, image2
 
@@ -117,7 +140,7 @@ def _counts(c) -> dict:
 
 
 def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed: int = 0,
-              key: bytes, scheme: str = "rlnc", running_version: int = 0, faults=None,
+              pubkeys: list, scheme: str = "rlnc", running_version: int = 0, faults=None,
               on_round: Optional[Callable] = None, max_rounds: int = 0) -> dict:
     """Re-flash `robots` simulated robots with the signed `image` (see the
     module's doc); returns robots, verified, refused, rounds, radio_packets
@@ -133,12 +156,7 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
     boot = bootdesc.get()
     if isinstance(robots, bool) or not isinstance(robots, int) or not 1 <= robots <= 65535:
         raise ReflashError("robots must be 1..65535")
-    if not isinstance(key, (bytes, bytearray)):
-        raise ReflashError("key must be bytes")
-    key = bytes(key)
-    lo, hi = sign_mod.layout(boot).key_min, sign_mod.layout(boot).key_max
-    if not lo <= len(key) <= hi:
-        raise ReflashError(f"key must be {lo}..{hi} bytes, not {len(key)}")
+    pubkeys = pubkeys_ok(pubkeys, boot)
     if scheme not in ("rlnc", "resend"):
         raise ReflashError(f"scheme must be 'rlnc' or 'resend', not {scheme!r}")
     if not 0.0 <= float(loss) < 1.0:
@@ -152,11 +170,11 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
             raise ReflashError("burst: p_enter and p_leave in 0..1, loss_bad in 0..1 (not 1)")
     if not 0 <= running_version <= 0xFFFFFFFF:
         raise ReflashError("running_version must fit 32 bits")
-    img, t = _signed(image, key, "the image", boot)
+    img, sig, t = _signed(image, pubkeys, "the image", boot)
     fmap = boot.map_by_code(t.target)
     if fmap is None or not fmap.tpboot:
         raise ReflashError(f"the image is sealed for target {t.target}, not a tpboot map")
-    rows, image2 = _faults(faults, robots, key, boot)
+    rows, image2 = _faults(faults, robots, pubkeys, boot)
     names = _state_names()
 
     cfg = ffi.new("tp_rw_cfg *")
@@ -167,12 +185,15 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
     if burst is not None:
         cfg.burst, cfg.p_enter, cfg.p_leave, cfg.loss_bad = 1, p_enter, p_leave, loss_bad
     cfg.seed = int(seed) & 0xFFFFFFFFFFFFFFFF
-    keep = [ffi.from_buffer(key), ffi.from_buffer(img)]
-    cfg.key, cfg.key_len = keep[0], len(key)
+    keys = sign_mod.key_block(pubkeys, 0, boot)
+    keep = [ffi.from_buffer(keys), ffi.from_buffer(img), ffi.from_buffer(sig)]
+    cfg.keys = keep[0]
     cfg.image, cfg.image_size, cfg.version = keep[1], len(img), t.version
+    cfg.image_sig, cfg.kind = keep[2], _kind(t, boot)
     if image2 is not None:
-        keep.append(ffi.from_buffer(image2[0]))
-        cfg.image2, cfg.image2_size, cfg.version2 = keep[-1], len(image2[0]), image2[1].version
+        keep += [ffi.from_buffer(image2[0]), ffi.from_buffer(image2[1])]
+        cfg.image2, cfg.image2_size, cfg.version2 = keep[-2], len(image2[0]), image2[2].version
+        cfg.image2_sig, cfg.kind2 = keep[-1], _kind(image2[2], boot)
     cfg.running = running_version
     fl = ffi.new("tp_rw_fault[]", max(1, len(rows)))
     for i, (rnd, kind, robot, arg) in enumerate(rows):
