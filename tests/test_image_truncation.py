@@ -211,15 +211,19 @@ def test_sealed_bin_cut_anywhere_is_refused(tmp_path):
 
 
 def test_signed_bin_cut_in_its_signature_block_is_refused(tmp_path):
-    key = bytes(range(32))
-    signed = sign.sign(image_bytes(LM3S, 0x400), key, LM3S, LM3S.run.base, 3)
+    seed = bytes(range(32))
+    signed = sign.sign(image_bytes(LM3S, 0x400), seed, LM3S, LM3S.run.base, 3)
     t = trailer.parse(signed)
     at = t.offset + t.size
     assert load.load(write(tmp_path, "full.bin", signed)).data == signed
-    for n in _field_cuts(at, B.signature.layout) + _field_cuts(t.offset, B.trailer):
-        if n >= len(signed):
+    # a file that ends with its signature block is whole (signed with no reflash block)
+    assert load.load(write(tmp_path, "s.bin", signed[:t.end()])).data == signed[:t.end()]
+    cuts = _field_cuts(at, B.signature.layout) + _field_cuts(t.offset, B.trailer) + \
+        _field_cuts(t.end(), B.reflash_block)
+    for n in cuts:
+        if n >= len(signed) or n == t.end():
             continue
-        with pytest.raises(load.ImageError, match="cut short"):
+        with pytest.raises(load.ImageError, match="cut"):
             load.load(write(tmp_path, "c.bin", signed[:n]), target="tpboot-lm3s8962")
 
 
@@ -246,7 +250,10 @@ def test_flash_refuses_a_cut_sealed_image_before_opening_the_port(tmp_path):
 
 
 # ---- a boot loader's own image ---------------------------------------------------------------------
-def loader_like(key_at: int = 0x3F00) -> bytes:
+KEY_AT = LM3S.key_block  # where the tpboot maps' loaders keep their key block
+
+
+def loader_like(key_at: int = KEY_AT) -> bytes:
     img = bytearray(vectors(0, 0x20010000, 0x101)) + bytearray(0x4000 - 64)
     block = bytearray(B.key_block.size)
     block[:4] = B.key_block.magic_bytes
@@ -257,8 +264,8 @@ def loader_like(key_at: int = 0x3F00) -> bytes:
 def test_an_image_holding_a_key_block_fits_no_map(tmp_path):
     img = load.load(write(tmp_path, "l.bin", loader_like()), target="rone")
     p = fit.problems(img, RONE)
-    assert any("key block at 0x00003F00" in x for x in p)
-    assert not fit.problems(load.load(write(tmp_path, "a.bin", loader_like(0x3E00)), target="rone"), RONE)
+    assert any(f"key block at 0x{KEY_AT:08X}" in x for x in p)
+    assert not fit.problems(load.load(write(tmp_path, "a.bin", loader_like(KEY_AT - 0x100)), target="rone"), RONE)
     r = cli("image", "info", write(tmp_path, "l2.bin", loader_like()), "--target", "rone")
     assert r.returncode == 2 and "boot loader" in r.stderr and "fits          yes" not in r.stdout
 

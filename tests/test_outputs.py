@@ -24,7 +24,10 @@ def inputs(tmp_path_factory):
     from test_image import LM3S, image_bytes
     d = tmp_path_factory.mktemp("inputs")
     (d / "img.bin").write_bytes(image_bytes(LM3S, 0x400))
-    (d / "lab.key").write_text(bytes(range(32)).hex() + "\n")
+    from tripatrol.image import keyfile
+    (d / "lab.key").write_bytes(keyfile.private_text(bytes(range(32))))
+    from tripatrol.image import sign
+    (d / "lab.key.pub").write_bytes(keyfile.public_text(sign.public_of(bytes(range(32)))))
     (d / "spec.toml").write_text('env = "hardware16"\npolicy = "lfv-e"\nrobots = 1\nsteps = 200\nseeds = 2\n')
     assert main(["sweep", str(d / "spec.toml"), "-o", str(d / "results.csv"), "--scheduler", "serial"]) == 0
     rec = d / "rec"
@@ -40,6 +43,8 @@ def _argv(name: str, inp, out: str) -> list:
         "image sign": ["image", "sign", f"{i}/img.bin", "--target", "tpboot-lm3s8962", "--key",
                        f"{i}/lab.key", "-o", out],
         "image keygen": ["image", "keygen", "-o", out],
+        "image keylist": ["image", "keylist", f"{i}/lab.key.pub", "--key", f"{i}/lab.key", "--seq", "1",
+                          "-o", out],
         "env build": ["env", "build", "hardware16", "-o", out],
         "env show": ["env", "show", "hardware16", "-o", out],
         "env growth": ["env", "growth", "chain4", "--policy", "lfv-e", "--k", "1..2", "-o", out],
@@ -55,6 +60,7 @@ def _argv(name: str, inp, out: str) -> list:
 
 
 EXT = {"image seal": ".bin", "image sign": ".bin", "image keygen": ".key", "env build": ".json",
+       "image keylist": ".bin",
        "env show": ".png", "env growth": ".png", "worstcase": ".json", "replay -o": ".png",
        "sweep plot": ".png", "log export": ".csv", "log capture": ".mcap", "sim --trace": ".jsonl"}
 COMMANDS = sorted(EXT)
@@ -81,7 +87,8 @@ def test_an_existing_output_is_refused_without_force(tmp_path, capsys, inputs, n
     rc = main(_argv(name, inputs, str(out)) + ["--force"])
     capsys.readouterr()
     assert rc == 0 and out.read_bytes() != OLD
-    assert sorted(os.listdir(tmp_path)) == [out.name]
+    # (keygen writes the public key beside the private one)
+    assert sorted(os.listdir(tmp_path)) == [out.name] + ([out.name + ".pub"] if name == "image keygen" else [])
 
 
 @pytest.mark.parametrize("name", ["image seal", "env build", "log export", "log capture", "sim --trace"])

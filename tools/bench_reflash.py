@@ -28,7 +28,7 @@ import random
 import struct
 import time
 
-IMAGE_BYTES = 32768          # the signed image: body, trailer and signature block
+IMAGE_BYTES = 32768          # the bytes sent: body, trailer and signature block
 ROBOTS = (16, 100, 1000)
 LOSSES = (0.0, 0.1, 0.3, 0.5)
 QUICK_ROBOTS = (16, 100)
@@ -36,23 +36,30 @@ QUICK_LOSSES = (0.0, 0.3)
 SCHEMES = ("rlnc", "resend")
 SEEDS = 3                    # runs per row (1 with --quick); the rows show their mean
 GOAL_ROBOTS, GOAL_LOSS, GOAL_RATIO = 100, 0.3, 1.5
-KEY = bytes(range(32))       # a fixed lab key: the same image every run
+KEY = bytes(range(32))       # a fixed lab key (its private seed): the same image every run
+
+
+def _pub() -> bytes:
+    from tripatrol.image import sign
+    return sign.public_of(KEY)
+
+
+PUB = _pub()                 # what the robots' loaders hold
 
 
 def signed_image(fmap_name: str = "tpboot-lm3s8962") -> bytes:
-    """A 32 KB signed image for the map: a vector table and random bytes,
-    sealed as version 1 and signed with KEY."""
+    """A signed image for the map sending 32 KB (a vector table and random
+    bytes, sealed as version 1, signed with KEY; the reflash block after)."""
     from tripatrol.image import sign, trailer
     from tripatrol.protocol import boot as bootdesc
     boot = bootdesc.get()
     fmap = boot.maps[fmap_name]
-    probe = sign.sign(trailer.seal(bytes(64), fmap, fmap.run.base, 1), KEY)
-    extra = len(probe) - 64      # trailer + signature block, as the signer writes them
+    extra = boot.trailer.size + sign.layout(boot).size  # what the signer adds to the body
     body = bytearray(random.Random(14).randbytes(IMAGE_BYTES - extra))
     body[0:8] = struct.pack("<II", fmap.ram.base + fmap.ram.size, fmap.run.base + 0x101)
     body[0x1C:0x20] = bytes(4)
     image = sign.sign(trailer.seal(bytes(body), fmap, fmap.run.base, 1), KEY)
-    assert len(image) == IMAGE_BYTES, len(image)
+    assert len(sign.announcement(image)[0]) == IMAGE_BYTES, len(image)
     return image
 
 
@@ -69,7 +76,7 @@ def bench_reflash(quick: bool) -> list[dict]:
                 runs = []
                 t0 = time.perf_counter()
                 for seed in seeds:
-                    runs.append(run_swarm(image, n, loss=p, seed=seed, key=KEY, scheme=scheme))
+                    runs.append(run_swarm(image, n, loss=p, seed=seed, pubkeys=[PUB], scheme=scheme))
                 wall = (time.perf_counter() - t0) / len(runs)
                 image_packets = runs[0]["image_packets"]
                 radio = sum(r["radio_packets"] for r in runs) / len(runs)
