@@ -840,6 +840,74 @@ static void test_gateway_sends_confirm(void)
     CHECK_EQ(gw.tx.confirms, 6);
 }
 
+/* DATA of the batch: systematic (seed < k) and coded, and its POLL's page */
+static void batch_kinds(uint8_t msgs[][TP_RF_MSG_MAX], unsigned n, unsigned *sys, unsigned *coded, int *polled)
+{
+    unsigned i;
+    *sys = *coded = 0;
+    *polled = -1;
+    for (i = 0; i < n; i++) {
+        if ((msgs[i][0] & 0xF0u) == TP_RF_MSG_DATA) {
+            if (tp_le16(msgs[i] + 2) < tp_reflash_page_k(n1, msgs[i][1]))
+                (*sys)++;
+            else
+                (*coded)++;
+        } else if (msgs[i][0] == TP_RF_MSG_POLL) {
+            *polled = msgs[i][2];
+        }
+    }
+}
+
+/* On a clean channel, a page's one silent window moves the gateway on,
+ * and the last page's leads straight to the roll call.  A robot found
+ * lacking page 0 at page 2: back to page 0 (a repair), then pages 1 and
+ * 2 again whole without asking (it dropped them), then page 3 as usual. */
+static void test_gateway_goes_back(void)
+{
+    static uint8_t msgs[512][TP_RF_MSG_MAX];
+    static size_t lens[512];
+    uint8_t rep[TP_RF_REPORT_LEN];
+    unsigned n, p, sys, coded, pages;
+    int polled;
+    CHECK(tp_rw_gw_init(&gw, img1, n1, 5, TP_RF_KIND_IMAGE, sig1, 1, 200, 0) == 0);
+    pages = gw.tx.pages;
+    CHECK(pages >= 4);
+    for (p = 0; p < pages; p++) {
+        n = gw_batch(msgs, lens, 512);
+        batch_kinds(msgs, n, &sys, &coded, &polled);
+        CHECK_EQ(sys, tp_reflash_page_k(n1, p));
+        CHECK_EQ(coded, 0);
+        CHECK_EQ(polled, (int)p);
+        CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+    }
+    n = gw_batch(msgs, lens, 512);
+    CHECK_EQ(msgs[n - 1][0], TP_RF_MSG_POLL);
+    CHECK_EQ(msgs[n - 1][2], TP_RF_POLL_ROLL_CALL);
+
+    CHECK(tp_rw_gw_init(&gw, img1, n1, 5, TP_RF_KIND_IMAGE, sig1, 1, 200, 0) == 0);
+    for (p = 0; p < 3; p++) {
+        (void)gw_batch(msgs, lens, 512);
+        if (p == 2) {
+            report_of(rep, 7, 1, TP_RF_STATE_RECEIVING, 0, 40, 4);
+            tp_rw_gw_report(&gw, rep, sizeof rep);
+        }
+        CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+    }
+    CHECK_EQ(gw.tx.page, 0);
+    CHECK_EQ(gw.tx.backs, 1);
+    n = gw_batch(msgs, lens, 512);
+    batch_kinds(msgs, n, &sys, &coded, &polled);
+    CHECK(sys == 0 && coded >= 4 && polled == 0); /* the repair: its 4 packets and more */
+    for (p = 1; p <= 3; p++) {
+        CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+        n = gw_batch(msgs, lens, 512);
+        batch_kinds(msgs, n, &sys, &coded, &polled);
+        CHECK_EQ(polled, (int)p);
+        CHECK_EQ(sys, tp_reflash_page_k(n1, p)); /* whole: no POLL-only round to ask */
+    }
+    CHECK_EQ(gw.tx.behind, 0); /* page 3 is new: the swarm's first batch */
+}
+
 /* In the world, at 30 % loss: the gateway's CONFIRMs are in its packets,
  * and the confirmed robots stop answering the roll calls: the reports
  * of the roll calls come to fewer than every robot at each. */
@@ -904,6 +972,7 @@ int main(void)
     RUN(test_gateway_needs_a_bitmap);
     RUN(test_confirm_silences_the_confirmed);
     RUN(test_gateway_sends_confirm);
+    RUN(test_gateway_goes_back);
     RUN(test_confirm_in_the_world);
     return check_report("test_reflash");
 }

@@ -305,9 +305,17 @@ static void test_report_while_receiving(void)
     t0 = now;
     tp_reflash_node_hear(&node, p, sizeof p, t0);
     slot = tp_reflash_rx_report_slot(&node.rx);
-    CHECK(slot >= 0);
-    CHECK_EQ(run_until(t0 + 16 * TP_REFLASH_NODE_SLOT_MS), t0 + (uint32_t)slot * TP_REFLASH_NODE_SLOT_MS);
+    CHECK(slot >= 0 && slot < 15);
+    CHECK_EQ(run_until(t0 + (uint32_t)(slot + 1) * TP_REFLASH_NODE_SLOT_MS),
+             t0 + (uint32_t)slot * TP_REFLASH_NODE_SLOT_MS);
     CHECK_EQ(n_sent, 1);
+    /* and once more, halfway from its slot to the window's end */
+    CHECK_EQ(tp_reflash_rx_report_slot(&node.rx), slot + (16 - slot) / 2);
+    CHECK_EQ(run_until(t0 + 16 * TP_REFLASH_NODE_SLOT_MS),
+             t0 + (uint32_t)(slot + (16 - slot) / 2) * TP_REFLASH_NODE_SLOT_MS);
+    CHECK_EQ(n_sent, 2);
+    CHECK(memcmp(sent[0], sent[1], TP_RF_REPORT_LEN) == 0);
+    CHECK_EQ(tp_reflash_rx_report_slot(&node.rx), -1); /* twice, not more */
     CHECK_EQ(sent[0][0], TP_RF_MSG_REPORT);
     CHECK_EQ(tp_le16(sent[0] + 1), ROBOT);
     CHECK_EQ(sent[0][3], node.rx.session);
@@ -321,7 +329,20 @@ static void test_report_while_receiving(void)
     m[1] = 9; /* another robot, rank 10 too */
     tp_reflash_node_hear(&node, m, TP_RF_REPORT_LEN, now);
     CHECK_EQ(run_until(now + 16 * TP_REFLASH_NODE_SLOT_MS), 0);
-    CHECK_EQ(n_sent, 1);
+    CHECK_EQ(n_sent, 2);
+    /* one overheard after its first report keeps it from the second */
+    poll_msg(p, node.rx.session, 0, 16);
+    t0 = now;
+    tp_reflash_node_hear(&node, p, sizeof p, t0);
+    slot = tp_reflash_rx_report_slot(&node.rx);
+    CHECK_EQ(run_until(t0 + (uint32_t)(slot + 1) * TP_REFLASH_NODE_SLOT_MS),
+             t0 + (uint32_t)slot * TP_REFLASH_NODE_SLOT_MS);
+    CHECK_EQ(n_sent, 3);
+    CHECK(tp_reflash_rx_report_slot(&node.rx) > slot);
+    tp_reflash_node_hear(&node, m, TP_RF_REPORT_LEN, now);
+    CHECK_EQ(tp_reflash_rx_report_slot(&node.rx), -1);
+    CHECK_EQ(run_until(t0 + 16 * TP_REFLASH_NODE_SLOT_MS), 0);
+    CHECK_EQ(n_sent, 3);
 }
 
 /* a whole transfer, lossless: VERIFIED is not done; the CONFIRM is */

@@ -331,6 +331,7 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         return;
     }
     rx->report_due = 0;
+    rx->report_again = 0;
     w = m[3] ? m[3] : 1u;
     q = w / 4u ? w / 4u : 1u;
     rx->polls++;
@@ -365,6 +366,12 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         /* the largest deficit first */
         rx->report_slot = (uint8_t)(q + (rank * (w - q - (w > q ? 1u : 0u))) / rx_page_k(rx));
         rx->report_due = 1;
+    }
+    if (rx->report_due) {
+        /* and again halfway to the window's end: a laggard missed costs a page */
+        const unsigned again = rx->report_slot + (w - rx->report_slot) / 2u;
+        if (again > rx->report_slot && again < w)
+            rx->report_again = (uint8_t)again;
     }
 }
 
@@ -442,6 +449,11 @@ size_t tp_reflash_rx_report(tp_reflash_rx *rx, uint8_t *out, size_t cap)
     if (rx == NULL || out == NULL || !rx->report_due || cap < TP_RF_REPORT_LEN)
         return 0;
     rx->report_due = 0;
+    if (rx->report_again) {
+        rx->report_slot = rx->report_again; /* unless it overhears one as bad first */
+        rx->report_again = 0;
+        rx->report_due = 1;
+    }
     v = rx->state == TP_RF_STATE_VERIFIED ? rx->version : rx->cfg.running;
     if (rx->state == TP_RF_STATE_RECEIVING)
         rx_said(rx, &page, &rank);

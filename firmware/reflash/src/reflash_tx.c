@@ -134,7 +134,7 @@ int tp_reflash_tx_init(tp_reflash_tx *tx, const tp_reflash_tx_cfg *cfg)
     if (tx->cfg.window == 0)
         tx->cfg.window = 16;
     if (tx->cfg.announce_every == 0)
-        tx->cfg.announce_every = 16;
+        tx->cfg.announce_every = 64;
     if (tx->cfg.max_rounds_page == 0)
         tx->cfg.max_rounds_page = 64;
     if (tx->cfg.quiet == 0)
@@ -375,11 +375,10 @@ static unsigned tx_batch(unsigned d, unsigned m, float loss)
     return cap;
 }
 
-/* Silent windows before the roll call: a robot still lacking is heard
- * (its POLL and its REPORT both arrive) with probability (1 - loss)^2 a
- * window; wait until missing it is below 1 in 1000 (at least cfg.quiet,
- * at most 64).  As many roll calls without a new confirmation end the
- * transfer INCOMPLETE: a robot alive would have confirmed by then. */
+/* Roll calls without a new confirmation before the transfer ends
+ * INCOMPLETE: a robot alive is heard (its POLL and its REPORT both
+ * arrive) with probability (1 - loss)^2 a roll call, so wait until
+ * missing it is below 1 in 1000 (at least cfg.quiet, at most 64). */
 static unsigned tx_quiet(const tp_reflash_tx *tx)
 {
     const float q = (1.0f - tx->loss) * (1.0f - tx->loss);
@@ -451,6 +450,8 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
              * missed the end of it): serve that one again */
             tx->page = tx->r_page;
             tx->backs++;
+            if (tx->r_at_page > tx->behind)
+                tx->behind = tx->r_at_page;
             tx->rounds_page = 0;
             tx->sent_page = 0;
         }
@@ -469,14 +470,19 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
             tx->silent = 0;
             tx->rounds_page = 0;
             tx->sent_page = 0;
-            if (tx->page < tx->served)
+            if (tx->page >= tx->pages) {
+                /* every page served: the roll call (one still lacking answers it too) */
+                tx->behind = 0;
+                tx_plan_roll_call(tx);
+            } else if (tx->page < tx->served && tx->behind > 0) {
+                tx_plan_page(tx, tx->behind); /* the robots we went back for lack it all */
+            } else if (tx->page < tx->served) {
                 tx_plan(tx, 0, 0); /* served before (we went back): ask first */
-            else
+            } else {
+                tx->behind = 0;
                 tx_plan_page(tx, tx->cfg.swarm);
-        } else if (tx->page >= tx->pages &&
-                   tx->silent >= (tx->roll_calls ? tx_confirm(tx) : tx_quiet(tx))) {
-            /* the first roll call after a quiet period; after one sent us
-             * back, the next roll call finds anyone still lacking */
+            }
+        } else if (tx->page >= tx->pages) {
             tx->silent = 0;
             tx_plan_roll_call(tx);
         } else {

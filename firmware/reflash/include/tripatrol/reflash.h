@@ -10,11 +10,16 @@
  * again), each in a slot of the window chosen by how far behind it is
  * (the worst first), and a robot that overhears a report at least as bad
  * as its own stays quiet: the gateway hears the worst deficit of the page
- * in one or two reports.  A page's first batch is its k uncoded packets
- * and enough coded ones to complete the whole swarm with probability 0.9;
- * repairs are sized from the worst deficit reported.  A silent window
- * means nobody lacks the page; the gateway polls up to `confirm` times (a
- * lost report must not skip a page) and moves on.
+ * in one or two reports.  A robot lacking a page reports it a second time
+ * later in the window unless it overheard one as bad by then: a laggard
+ * the gateway misses costs it the next page again (the laggard drops what
+ * it cannot use yet), a report costs one packet.  A page's first batch is
+ * its k uncoded packets and enough coded ones to complete the whole swarm
+ * with probability 0.9; repairs are sized from the worst deficit reported.
+ * A silent window means nobody lacks the page; the gateway polls up to
+ * `confirm` times (a lost report must not skip a page) and moves on.  The
+ * robots it went back for lack every page after (they dropped them): each
+ * gets its first batch again, without asking.
  *
  * The page chain (Seluge's): every page but the last is k packets of
  * payload bytes, the first TP_RF_PAGE_IMAGE of them the image's, the last
@@ -37,18 +42,20 @@
  * loader verifies the image's own signature again before it installs it.
  * Eight bytes (the HMAC tags' length) would leave an unkeyed hash at 2^64.
  *
- * The roll call: every page served and a quiet period (the loss estimate
- * sizes it) passed, the gateway sends POLL with page TP_RF_POLL_ROLL_CALL
- * (0xFF) and a window of the robots it has not confirmed yet.  EVERY
+ * The roll call: every page served (and the last one's silent windows,
+ * as any page's: no longer quiet period, as a robot still lacking answers
+ * the roll call too), the gateway sends POLL with page
+ * TP_RF_POLL_ROLL_CALL (0xFF) and a window of the robots it has not
+ * confirmed yet.  EVERY
  * robot answers a roll call, whatever its state and never suppressed, in
  * slot (robot id mod window).  A REPORT VERIFIED of this session and
  * version confirms its robot in the caller's bitmap (cfg.confirmed); the
  * gateway is DONE only once cfg.swarm robots are confirmed (and no robot
  * of the transfer said it lacks something in that window).  A robot
  * answering RECEIVING sends the gateway back to its page (and to another
- * roll call after it); after as many roll calls without a new
- * confirmation as the quiet period has windows it ends INCOMPLETE (a robot
- * died, refused, or never heard it).  After each roll call's window (and
+ * roll call after it); after a quiet period of roll calls without a new
+ * confirmation (the loss estimate sizes it, at least cfg.quiet) it ends
+ * INCOMPLETE (a robot died, refused, or never heard it).  After each roll call's window (and
  * any window that confirmed a robot) the next batch opens with CONFIRM
  * messages: the confirmed ids, one message per TP_RF_CONFIRM_IDS ids that
  * hold one.  A VERIFIED robot that sees its own bit in a CONFIRM of its
@@ -205,6 +212,7 @@ typedef struct tp_reflash_rx {
     uint8_t key_id[TP_SIG_KEY_ID_LEN]; /* of the key that signed the announcement */
     uint8_t report_due;         /* a POLL asked; cleared by report or suppression */
     uint8_t report_slot;
+    uint8_t report_again;       /* the slot of its second report (0: none) */
     uint8_t polls;              /* POLLs answered: jitters the slot */
     uint8_t roll_call;          /* the last POLL was a roll call: no suppression */
     uint8_t confirmed;          /* a CONFIRM of its session held its bit: silent at roll calls
@@ -256,9 +264,11 @@ typedef struct tp_reflash_tx_cfg {
     const tp_bootapi *api;      /* SHA-256 for the page chain */
     uint8_t session;
     uint8_t window;             /* report slots after each POLL (0: 16) */
-    uint8_t announce_every;     /* rounds between ANNOUNCEs (0: 16) */
+    uint8_t announce_every;     /* rounds between copies of the announcement (0: 64: its
+                                   four messages cost what one ANNOUNCE every 16 rounds did) */
     uint8_t max_rounds_page;    /* rounds on one page before giving up (0: 64) */
-    uint8_t quiet;              /* silent windows before done, at least (0: 8) */
+    uint8_t quiet;              /* roll calls without a new confirmation before INCOMPLETE,
+                                   at least (0: 8) */
     uint8_t confirm;            /* silent windows before leaving a page, at most (0: 2;
                                    fewer when the loss estimate is low) */
     uint16_t loss_hint;         /* the operator's loss estimate, per mille */
@@ -318,6 +328,8 @@ typedef struct tp_reflash_tx {
     uint32_t passes;            /* systematic passes sent */
     uint32_t repairs;           /* coded batches sent */
     uint32_t backs;             /* returns to an earlier page */
+    uint8_t behind;             /* robots known to lack the pages after the one it went back
+                                   to (they dropped them): those get a page's first batch */
     uint8_t buf[TP_RF_PAGE_BYTES];  /* the page served */
 } tp_reflash_tx;
 
