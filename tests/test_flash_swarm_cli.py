@@ -24,8 +24,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ENV = "strip:1"              # the smallest built-in environment: 4 mapping robots
 MAPPING = 4
 ROBOTS = MAPPING + 1         # and one patroller (--robots default 1)
-#: counters that count transfers, not refusals
-TRANSFERS = ("started", "abandoned")
+#: counters that count transfers and signature checks, not refusals
+TRANSFERS = ("started", "abandoned", "checks", "deferred")
 KEYS = {"robots", "verified", "seconds", "radio_packets", "image_packets", "rounds", "refused",
         "counters", "scheme", "loss"}
 
@@ -161,10 +161,22 @@ def test_second_image_wins(image):
 def test_key_file(image, tmp_path):
     from tripatrol.image import sign
     key = tmp_path / "lab.key"
-    sign.keygen(str(key))
+    _, pub = sign.keygen(str(key))
     d = result(r := swarm(image, "--key", str(key), loss="0"))
     assert r.returncode == 0, r.stderr
-    assert d["throwaway_key"] is False and d["key_id"] == f"0x{sign.key_id(sign.read_key(str(key))):08X}"
+    assert d["throwaway_key"] is False and d["key_id"] == sign.key_id_text(sign.key_id(pub))
+    # signed already: sent as it is, to robots holding the public key given
+    signed = tmp_path / "signed.bin"
+    signed.write_bytes(_signed(image, sign.read_private(str(key))))
+    d = result(r := swarm(str(signed), "--pubkey", str(key) + ".pub", loss="0"))
+    assert r.returncode == 0, r.stderr
+    assert d["throwaway_key"] is False and d["robots"] == d["verified"] == ROBOTS
+    # ... and refused, before anything is sent, when they hold another key
+    other = tmp_path / "other.key"
+    sign.keygen(str(other))
+    one_line_error(swarm(str(signed), "--pubkey", str(other) + ".pub", loss="0"),
+                   "loaders would refuse it")
+    one_line_error(swarm(str(signed), loss="0"), "signed already", "--pubkey")
 
 
 # ---- bad arguments: one line, exit 2 -------------------------------------------------------------
@@ -224,10 +236,10 @@ def swarm_host():
     return SWARM_HOST
 
 
-def _swarm_host(signed: bytes, key: bytes, tmp_path, robots: int, loss: str = "0.3"):
+def _swarm_host(signed: bytes, pub: bytes, tmp_path, robots: int, loss: str = "0.3"):
     img = tmp_path / "signed.bin"
     img.write_bytes(signed)
-    proc = keyed_hosts.start(img, key, "--robots", str(robots), "--listen", "0", "--loss", loss,
+    proc = keyed_hosts.start(img, [pub], "--robots", str(robots), "--listen", "0", "--loss", loss,
                            "--seed", "5", stderr=subprocess.PIPE)
     first = proc.stdout.readline()
     assert first.startswith("listening on "), (first, proc.stderr.read())
@@ -242,8 +254,8 @@ def _signed(image, key) -> bytes:
 def test_port_every_robot_verified(image, tmp_path, swarm_host):
     from tripatrol.image import sign
     keyfile = str(tmp_path / "lab.key")
-    key = sign.keygen(keyfile)
-    proc, url = _swarm_host(_signed(image, key), key, tmp_path, 6)
+    key, pub = sign.keygen(keyfile)
+    proc, url = _swarm_host(_signed(image, key), pub, tmp_path, 6)
     try:
         r = cli("flash", image, "--swarm", "--port", url, "--key", keyfile, "--image-version", "2",
                 "--robots", "6", "--json")
@@ -260,8 +272,8 @@ def test_port_every_robot_verified(image, tmp_path, swarm_host):
 def test_port_robots_with_another_key_fail(image, tmp_path, swarm_host):
     from tripatrol.image import sign
     keyfile = str(tmp_path / "lab.key")
-    key = sign.keygen(keyfile)
-    proc, url = _swarm_host(_signed(image, key), bytes(range(32)), tmp_path, 3, loss="0")
+    key, _ = sign.keygen(keyfile)
+    proc, url = _swarm_host(_signed(image, key), sign.public_of(bytes(range(32))), tmp_path, 3, loss="0")
     try:
         r = cli("flash", image, "--swarm", "--port", url, "--key", keyfile, "--image-version", "2")
     finally:

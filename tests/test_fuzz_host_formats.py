@@ -160,25 +160,34 @@ def test_fuzz_sealed_bin_cut(size, signed, data):
 
 
 # ---- key files ------------------------------------------------------------------------------------
-def _canonical(raw: bytes, key: bytes) -> bool:
-    line = raw[:-1] if raw.endswith(b"\n") else raw
-    return line.lower() == key.hex().encode()
+def _changed(t) -> bytes:
+    """A key file's text with a few bytes replaced at some place."""
+    text, at, junk = t
+    at %= len(text)
+    return text[:at] + junk + text[at + len(junk):]
+
+
+KEY_TEXTS = st.one_of(st.binary(min_size=32, max_size=32).map(keyfile.private_text),
+                      st.binary(min_size=32, max_size=32).map(keyfile.public_text))
 
 
 @FUZZ
 @given(st.one_of(st.binary(max_size=200),
-                 st.binary(min_size=16, max_size=64).map(keyfile.text),
-                 st.binary(min_size=16, max_size=64).map(lambda k: keyfile.text(k).upper().rstrip(b"\n")),
-                 st.tuples(st.binary(min_size=16, max_size=64), st.integers(0, 200), st.binary(min_size=1, max_size=3))
-                 .map(lambda t: keyfile.text(t[0])[:t[1]] + t[2] + keyfile.text(t[0])[t[1] + len(t[2]):])))
+                 KEY_TEXTS,
+                 KEY_TEXTS.map(lambda t: t.rstrip(b"\n")),
+                 st.binary(min_size=16, max_size=64).map(lambda k: k.hex().encode() + b"\n"),
+                 st.tuples(KEY_TEXTS, st.integers(0, 200), st.binary(min_size=1, max_size=3)).map(_changed)))
 def test_fuzz_key_files(raw):
-    try:
-        key = sign.parse_key(raw, "k")
-    except sign.KeyFileError as e:
-        assert str(e).startswith("k: ") and "\n" not in str(e)
-        return
-    lay = sign.layout()
-    assert lay.key_min <= len(key) <= lay.key_max and _canonical(raw, key)
+    """Each reader gives 32 bytes only for its own file written exactly as
+    keygen writes it (the final newline may be left out); anything else
+    is one line naming the file."""
+    for parse, text in ((sign.parse_private, keyfile.private_text), (sign.parse_public, keyfile.public_text)):
+        try:
+            key = parse(raw, "k")
+        except sign.KeyFileError as e:
+            assert str(e).startswith("k: ") and "\n" not in str(e)
+            continue
+        assert len(key) == 32 and raw in (text(key), text(key).rstrip(b"\n"))
 
 
 # ---- sweep specs ----------------------------------------------------------------------------------

@@ -43,8 +43,8 @@ SWARM_FAULTS = ("forge", "junk", "tamper", "second")
 PORT_LOSS_HINT = 0.1
 #: robots a swarm re-flash tells apart (the u16 robot id of a report)
 MAX_ROBOTS = 65535
-#: counters of run_swarm that count transfers, not refusals
-NOT_REFUSALS = ("started", "abandoned")
+#: counters of run_swarm that count transfers and signature checks, not refusals
+NOT_REFUSALS = ("started", "abandoned", "checks", "deferred")
 #: the CLI's fault names -> run_swarm's
 ENGINE_FAULT = {"late": "join", "tamper": "corrupt", "second": "image2"}
 #: the options of the serial flash that mean nothing to a radio re-flash
