@@ -15,8 +15,10 @@ STAMP    := $(VENV)/.tripatrol-installed
 # mk/firmware.mk for the targets only.
 FW_PARTS   := core log port robot tether
 # (boot's include dir too: its generated bootproto.h holds protocol facts
-# the robot part reads, e.g. the r-one loader's console commands)
-FW_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_PARTS)) -Ifirmware/boot/include
+# the robot part reads, e.g. the r-one loader's console commands; and
+# crypto's, which boot's headers name for the verifier the loader exports)
+FW_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_PARTS)) -Ifirmware/boot/include \
+              -Ifirmware/crypto/include
 FW_SOURCES := $(wildcard $(patsubst %,firmware/%/src/*.c,$(FW_PARTS)))
 FW_HEADERS := $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(FW_PARTS)))
 # Parts a robot image links only where a board asks for them (the boot
