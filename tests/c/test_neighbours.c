@@ -1,5 +1,7 @@
 /* test_neighbours.c - the neighbour table: insert, refresh, timeout,
  * sides, the overflow rule, versions, the 16-bit round wrap. */
+#include <string.h>
+
 #include "check.h"
 #include "tripatrol/neighbours.h"
 
@@ -14,7 +16,8 @@
 static int heard(tp_nbr_table *t, tp_robot_id id, tp_time now, uint8_t ver, tp_robot_id *ev,
                  int *vc)
 {
-    return tp_nbr_heard(t, id, now, (tp_bearing)(id * 7), TP_ROLE_MAPPING, ver, ev, vc);
+    uint32_t fresh = 0;
+    return tp_nbr_heard(t, id, now, (tp_bearing)(id * 7), TP_ROLE_MAPPING, ver, ev, vc, &fresh);
 }
 
 static void test_insert_refresh(void)
@@ -222,6 +225,58 @@ static void test_find_matches_scan(void)
     CHECK(t.n > TP_NBR_MAX / 2); /* the history did fill the table */
 }
 
+/* The slots tp_nbr_heard marks fresh are the ones it refreshed, and
+ * tp_nbr_expire_fresh told them loses exactly what tp_nbr_expire loses:
+ * two tables through the same long random history (beacons lost at
+ * random, sides, evictions, expiries with several timeouts) stay the same
+ * byte for byte. */
+static void test_expire_fresh(void)
+{
+    tp_nbr_table a, b;
+    tp_robot_id ev, lost_a[TP_NBR_MAX], lost_b[TP_NBR_MAX];
+    uint32_t rng = 777u;
+    int vc, round, k, skipped = 0, lost_any = 0;
+    tp_time now = 65000;
+    tp_nbr_init(&a);
+    for (k = 0; k < 5; k++)
+        tp_nbr_add_side(&a, (tp_robot_id)(500 + 3 * k));
+    b = a;
+    for (round = 0; round < 20000; round++) {
+        /* 16 robots, each heard with its own probability this round
+         * (some always, some seldom: evictions, losses, returns) */
+        const uint8_t timeout = (uint8_t)(1 + (round / 1000) % 5);
+        uint32_t fresh = 0;
+        int na, nb;
+        now++;
+        for (k = 0; k < 16; k++) {
+            const tp_robot_id id = (tp_robot_id)(500 + 3 * k);
+            const uint32_t before = fresh;
+            uint32_t unused = 0;
+            int ra;
+            rng = rng * 1103515245u + 12345u;
+            if ((rng >> 24) >= (k < 8 ? 250u : 256u - 16u * (unsigned)(k - 7)))
+                continue;
+            ra = tp_nbr_heard(&a, id, now, 1, TP_ROLE_MAPPING, 0, &ev, &vc, &fresh);
+            CHECK_EQ(tp_nbr_heard(&b, id, now, 1, TP_ROLE_MAPPING, 0, &ev, &vc, &unused), ra);
+            if (ra == TP_NBR_UPDATED) { /* the bit of the slot that holds id */
+                const int i = tp_nbr_find(&a, id);
+                CHECK(i >= 0 && (fresh & ~before) == ((1u << i) & ~before));
+                CHECK(fresh & (1u << i));
+            } else {
+                CHECK_EQ(fresh, before);
+            }
+        }
+        skipped += a.alive != 0 && (a.alive & ~fresh) == 0;
+        na = tp_nbr_expire_fresh(&a, now, timeout, fresh, lost_a);
+        nb = tp_nbr_expire(&b, now, timeout, lost_b);
+        CHECK_EQ(na, nb);
+        CHECK(memcmp(lost_a, lost_b, sizeof(tp_robot_id) * (size_t)(na > 0 ? na : 0)) == 0);
+        CHECK(memcmp(&a, &b, sizeof a) == 0);
+        lost_any += na > 0;
+    }
+    CHECK(skipped > 1000 && lost_any > 1000); /* both ways were taken */
+}
+
 int main(void)
 {
     RUN(test_insert_refresh);
@@ -232,6 +287,7 @@ int main(void)
     RUN(test_expire_many);
     RUN(test_wrap);
     RUN(test_find_matches_scan);
+    RUN(test_expire_fresh);
 #if defined(TP_IDMATCH_SSE2)
     return check_report("test_neighbours (SSE2 lookup)");
 #elif defined(TP_IDMATCH_NEON)

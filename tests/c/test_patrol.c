@@ -52,6 +52,7 @@ static int rig_reply(rig *g, tp_robot_id patroller, tp_reply *r)
 {
     tp_msg m;
     int i;
+    memset(&m, 0, sizeof m); /* replies are compared whole: no stack bytes in their padding */
     for (i = 0; i < g->out.n_radio; i++)
         if (tm_out(&g->out, i, &m) && (m.type == TP_MSG_REPLY || m.type == TP_MSG_REFUSAL) &&
             m.u.reply.patroller == patroller) {

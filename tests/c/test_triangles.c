@@ -1,6 +1,8 @@
 /* test_triangles.c - the triangle table: owned triangles, recognition from
  * announced records, relevance, impossible and conflicting claims, overflow,
  * validity from the neighbour table, purge. */
+#include <string.h>
+
 #include "check.h"
 #include "tripatrol/triangles.h"
 
@@ -18,7 +20,8 @@ static void hear(tp_nbr_table *nb, tp_robot_id id, tp_time now, uint8_t ver)
 {
     tp_robot_id ev;
     int vc;
-    tp_nbr_heard(nb, id, now, 0, TP_ROLE_MAPPING, ver, &ev, &vc);
+    uint32_t fresh = 0;
+    tp_nbr_heard(nb, id, now, 0, TP_ROLE_MAPPING, ver, &ev, &vc, &fresh);
 }
 
 static tp_owner_rec rec(tp_tri_id tri, tp_robot_id a, tp_robot_id b, uint16_t age,
@@ -260,6 +263,110 @@ static void test_find_matches_scan(void)
     }
 }
 
+/* One owner message into the table as the node takes it, the reference
+ * way (tp_tri_check on every record, then tp_tri_learn) and the fast way
+ * (tp_tri_judge_msg once, then tp_tri_learn_judged, or tp_tri_learn again
+ * after a record that changed the table): the same verdicts, results and
+ * tables, byte for byte, through a long random history of messages about
+ * triangles near SELF (its own, its corners', across its sides, made up),
+ * version changes, refreshes and purges, for a mapping robot and a
+ * patroller. */
+static int msg_reference(tp_tri_table *t, const tp_nbr_table *nb, uint8_t role, tp_robot_id o,
+                         uint8_t ver, const tp_owner_rec *r, int n, int *out)
+{
+    int res[TP_WIRE_OWNER_RECS_MAX], i;
+    for (i = 0; i < n; i++) {
+        res[i] = tp_tri_check(t, nb, SELF, role, o, &r[i]);
+        if (res[i] == TP_TRI_IMPOSSIBLE || res[i] == TP_TRI_CONFLICT)
+            return res[i];
+    }
+    for (i = 0; i < n; i++)
+        out[i] = res[i] == TP_TRI_IGNORED ? -1 : tp_tri_learn(t, nb, SELF, role, o, ver, &r[i], 50);
+    return TP_TRI_SAME;
+}
+
+static int msg_fast(tp_tri_table *t, const tp_nbr_table *nb, uint8_t role, tp_robot_id o,
+                    uint8_t ver, const tp_owner_rec *r, int n, int *out)
+{
+    int res[TP_WIRE_OWNER_RECS_MAX], known[TP_WIRE_OWNER_RECS_MAX], i, changed = 0;
+    const int v = tp_tri_judge_msg(t, nb, SELF, role, o, r, n, res, known);
+    if (v != TP_TRI_SAME)
+        return v;
+    for (i = 0; i < n; i++) {
+        if (res[i] == TP_TRI_IGNORED) {
+            out[i] = -1;
+            continue;
+        }
+        out[i] = changed ? tp_tri_learn(t, nb, SELF, role, o, ver, &r[i], 50)
+                         : tp_tri_learn_judged(t, SELF, o, ver, &r[i], 50, known[i]);
+        changed |= out[i] == TP_TRI_CHANGED;
+    }
+    return v;
+}
+
+static void test_judge_msg_as_check_and_learn(void)
+{
+    static const uint8_t roles[] = {TP_ROLE_MAPPING, TP_ROLE_PATROLLER};
+    unsigned k;
+    for (k = 0; k < 2; k++) {
+        tp_tri_table a, b;
+        tp_nbr_table nb;
+        uint32_t rng = 99u + k;
+        int step, seen[8] = {0};
+        setup(&a, &nb);
+        if (roles[k] == TP_ROLE_PATROLLER)
+            tp_tri_init(&a);
+        else
+            CHECK_EQ(tp_tri_add_owned(&a, 101, SELF, 12, 13), 1);
+        b = a;
+        for (step = 0; step < 60000; step++) {
+            tp_owner_rec r[TP_WIRE_OWNER_RECS_MAX];
+            int oa[TP_WIRE_OWNER_RECS_MAX] = {0, 0}, ob[TP_WIRE_OWNER_RECS_MAX] = {0, 0}, i, n;
+            tp_robot_id o;
+            rng = rng * 1103515245u + 12345u;
+            if ((rng >> 24) < 8) { /* now and then: versions move, validity, purges */
+                hear(&nb, (tp_robot_id)(11 + (rng >> 8) % 6), 50,
+                     (uint8_t)(k ? 0 : (rng >> 12) % 3)); /* (a patroller's tables fill up) */
+                tp_tri_refresh(&a, &nb, SELF);
+                tp_tri_refresh(&b, &nb, SELF);
+                if ((rng >> 16) % 4 == 0) {
+                    const tp_robot_id gone = (tp_robot_id)(11 + (rng >> 18) % 6);
+                    CHECK_EQ(tp_tri_purge_owner(&a, gone), tp_tri_purge_owner(&b, gone));
+                }
+                continue;
+            }
+            o = (tp_robot_id)(11 + (rng >> 8) % 7);
+            n = 1 + (int)((rng >> 11) & 1);
+            for (i = 0; i < n; i++) {
+                rng = rng * 1103515245u + 12345u;
+                r[i] = rec((tp_tri_id)(100 + (rng >> 8) % (k ? 300 : 30)),
+                           (tp_robot_id)(10 + (rng >> 13) % 9),
+                           (tp_robot_id)(10 + (rng >> 17) % 9), (uint16_t)((rng >> 21) % 3),
+                           (tp_count)((rng >> 23) % 5));
+                if ((rng >> 26) % 4 == 0)
+                    r[i].age = TP_AGE_NEVER;
+            }
+            {
+                const uint8_t ver = (uint8_t)(k ? 0 : (rng >> 28) % 3);
+                const int va = msg_reference(&a, &nb, roles[k], o, ver, r, n, oa);
+                CHECK_EQ(msg_fast(&b, &nb, roles[k], o, ver, r, n, ob), va);
+                seen[va]++;
+                for (i = 0; i < n && va == TP_TRI_SAME; i++) {
+                    CHECK_EQ(ob[i], oa[i]);
+                    if (oa[i] >= 0)
+                        seen[oa[i]]++;
+                }
+            }
+            CHECK(memcmp(&a, &b, sizeof a) == 0);
+        }
+        /* every verdict and result came up (OVERFLOW: the patroller keeps all) */
+        CHECK(seen[TP_TRI_SAME] > 100 && seen[TP_TRI_CHANGED] > 100 &&
+              seen[TP_TRI_IMPOSSIBLE] > 100 && seen[TP_TRI_CONFLICT] > 100);
+        if (roles[k] == TP_ROLE_PATROLLER)
+            CHECK(seen[TP_TRI_OVERFLOW] > 0);
+    }
+}
+
 int main(void)
 {
     RUN(test_owned);
@@ -268,6 +375,7 @@ int main(void)
     RUN(test_impossible_and_conflicts);
     RUN(test_overflow);
     RUN(test_find_matches_scan);
+    RUN(test_judge_msg_as_check_and_learn);
 #if defined(TP_IDMATCH_SSE2)
     return check_report("test_triangles (SSE2 lookup)");
 #elif defined(TP_IDMATCH_NEON)

@@ -327,6 +327,121 @@ static void test_exhaustive_single_byte(void)
     }
 }
 
+/* The radio's own decoders say what tp_wire_decode says: for OWNER
+ * messages (tp_wire_decode_owner) every byte value at every position of
+ * the one- and two-record messages, every length, records that break each
+ * rule and random bytes; for beacons (tp_wire_decode_beacon, inline) every
+ * value of every byte and every length. */
+static tp_drop same_as_generic_owner(const uint8_t *buf, size_t len)
+{
+    tp_msg m;
+    tp_owner_msg o;
+    const tp_drop want = tp_wire_decode(TP_CHAN_RADIO, buf, len, &m);
+    CHECK_EQ(tp_wire_decode_owner(buf, len, &o), want);
+    if (want == TP_DROP_NONE) {
+        int i;
+        CHECK_EQ(o.sender, m.u.owner.sender);
+        CHECK_EQ(o.ver, m.u.owner.ver);
+        CHECK_EQ(o.n, m.u.owner.n);
+        for (i = 0; i < o.n && i < TP_WIRE_OWNER_RECS_MAX; i++)
+            CHECK(memcmp(&o.rec[i], &m.u.owner.rec[i], sizeof o.rec[i]) == 0);
+    }
+    return want;
+}
+
+static void test_own_decoders_agree(void)
+{
+    tp_msg two = owner2(), one = owner2();
+    uint8_t buf[64];
+    uint32_t rng = 4242u;
+    size_t len, at, cut;
+    int v, k, drops[TP_DROP_COUNT] = {0};
+    one.u.owner.n = 1;
+    for (k = 0; k < 2; k++) {
+        const tp_msg *m = k ? &two : &one;
+        const size_t n = tp_wire_encode(m, buf, sizeof buf);
+        CHECK(n > 0);
+        for (at = 0; at < n; at++)
+            for (v = 0; v < 256; v++) {
+                uint8_t mut[64];
+                memcpy(mut, buf, n);
+                mut[at] = (uint8_t)v;
+                if (mut[0] == TP_MSG_OWNER)
+                    drops[same_as_generic_owner(mut, n)]++;
+            }
+        for (cut = 1; cut <= 31; cut++) /* every length: the bytes, then zeros */
+            same_as_generic_owner(buf, cut);
+    }
+    for (k = 0; k < 200000; k++) { /* random records, ids from a few values */
+        static const uint16_t ids[] = {0, 1, 2, 0x1234, 0xFFFE, 0xFFFF};
+        static const uint32_t tris[] = {0, 1, 0xFFFFFE, 0xFFFFFF};
+        static const uint16_t ages[] = {0, 5, TP_AGE_CAP, TP_AGE_CAP + 1, 0xFFFE, TP_AGE_NEVER};
+        int i;
+        rng = rng * 1103515245u + 12345u;
+        len = 1 + (rng >> 8) % 30;
+        buf[0] = TP_MSG_OWNER;
+        buf[1] = (uint8_t)((rng >> 20) % 4);
+        for (i = 2; i < 31; i += 2) {
+            rng = rng * 1103515245u + 12345u;
+            buf[i] = (uint8_t)(ids[(rng >> 10) % 6] >> 8);
+            buf[i + 1] = (uint8_t)ids[(rng >> 10) % 6];
+        }
+        for (i = 0; i < 2; i++) {
+            uint8_t *p = buf + TP_WIRE_OWNER_HDR_LEN + TP_WIRE_OWNER_REC_LEN * i;
+            rng = rng * 1103515245u + 12345u;
+            if ((rng >> 16) & 1) {
+                const uint32_t t = tris[(rng >> 17) % 4];
+                p[0] = (uint8_t)(t >> 16);
+                p[1] = (uint8_t)(t >> 8);
+                p[2] = (uint8_t)t;
+            }
+            if ((rng >> 20) & 1) {
+                const uint16_t a = ages[(rng >> 21) % 6];
+                p[7] = (uint8_t)(a >> 8);
+                p[8] = (uint8_t)a;
+            }
+        }
+        if ((rng >> 25) & 1) { /* a length that fits the count */
+            if (buf[1] >= 1 && buf[1] <= 2)
+                len = (size_t)TP_WIRE_OWNER_LEN(buf[1]);
+        }
+        drops[same_as_generic_owner(buf, len)]++;
+    }
+    same_as_generic_owner(NULL, 0);
+    same_as_generic_owner(buf, 0);
+    /* the inputs reached every verdict a message of type OWNER can get */
+    CHECK(drops[TP_DROP_NONE] > 1000 && drops[TP_DROP_TRUNCATED] > 0 &&
+          drops[TP_DROP_OVERSIZED] > 0 && drops[TP_DROP_BAD_FIELD] > 1000 &&
+          drops[TP_DROP_BAD_TRIANGLE] > 1000);
+    /* beacons: inline decoder and generic one agree, every byte, every length */
+    {
+        const tp_msg b = beacon(0x0102, 1, 9);
+        const size_t n = tp_wire_encode(&b, buf, sizeof buf);
+        for (at = 0; at < n; at++)
+            for (v = 0; v < 256; v++) {
+                uint8_t mut[8];
+                tp_msg d;
+                tp_beacon e;
+                tp_drop want;
+                memcpy(mut, buf, n);
+                mut[at] = (uint8_t)v;
+                for (len = 0; len <= 7; len++) {
+                    want = tp_wire_decode(TP_CHAN_IR, mut, len, &d);
+                    CHECK_EQ(tp_wire_decode_beacon(mut, len, &e), want);
+                    if (want == TP_DROP_NONE)
+                        CHECK(e.id == d.u.beacon.id && e.role == d.u.beacon.role &&
+                              e.ver == d.u.beacon.ver);
+                    if (want != TP_DROP_NONE)
+                        CHECK(tp_wire_beacon_drop(mut, len) == want);
+                }
+            }
+        {
+            tp_beacon e;
+            CHECK_EQ(tp_wire_decode_beacon(NULL, 5, &e), TP_DROP_TRUNCATED);
+        }
+    }
+}
+
 int main(void)
 {
     RUN(test_golden_bytes);
@@ -334,5 +449,6 @@ int main(void)
     RUN(test_roundtrips);
     RUN(test_field_rules);
     RUN(test_exhaustive_single_byte);
+    RUN(test_own_decoders_agree);
     return check_report("test_wire");
 }

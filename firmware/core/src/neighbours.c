@@ -21,12 +21,6 @@ int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id)
     return i >= 0 && tp_nbr_slot_alive(t, i);
 }
 
-int tp_nbr_is_side(const tp_nbr_table *t, tp_robot_id id)
-{
-    int i = tp_nbr_find(t, id);
-    return i >= 0 && (t->e[i].flags & TP_NBR_SIDE) != 0;
-}
-
 int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id)
 {
     int i = tp_nbr_find(t, id);
@@ -103,8 +97,16 @@ int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_be
 
 int tp_nbr_expire(tp_nbr_table *t, tp_time now, uint8_t timeout, tp_robot_id *lost)
 {
+    return tp_nbr_expire_fresh(t, now, timeout, 0, lost);
+}
+
+int tp_nbr_expire_fresh(tp_nbr_table *t, tp_time now, uint8_t timeout, uint32_t fresh,
+                        tp_robot_id *lost)
+{
     int i = 0, n_lost = 0;
     uint32_t due = 0;
+    if (timeout > 0 && (t->alive & ~fresh) == 0) /* each alive slot heard now: age 0 */
+        return 0;
     /* Most rounds nobody is lost: find that out without a branch per slot
      * (slots from n on are not alive, whatever their age says). */
     for (i = 0; i < TP_NBR_MAX; i++)

@@ -138,11 +138,11 @@ static void node_drop(tp_node *n, const tp_io *io, tp_drop reason)
 
 /* ---- receiving ------------------------------------------------------------ */
 
-static void node_rx_ir(tp_node *n, tp_patrol *pa, const tp_rx *rx)
+static void node_rx_ir(tp_node *n, tp_patrol *pa, const tp_rx *rx, uint32_t *fresh)
 {
     const tp_io *io = pa->io;
     tp_beacon b;
-    tp_robot_id evicted = TP_ROBOT_NONE;
+    tp_robot_id evicted; /* set by tp_nbr_heard when it returns TP_NBR_EVICTED */
     int ver_changed, r;
     tp_drop d = tp_wire_decode_beacon(rx->data, rx->len, &b); /* IR carries beacons only */
     if (d != TP_DROP_NONE) {
@@ -158,8 +158,8 @@ static void node_rx_ir(tp_node *n, tp_patrol *pa, const tp_rx *rx)
         n->stats.ignore[TP_IGN_PATROLLER_BEACON]++;
         return;
     }
-    r = tp_nbr_heard(&n->nbrs, b.id, n->now, rx->bearing, b.role,
-                     b.ver, &evicted, &ver_changed);
+    r = tp_nbr_heard(&n->nbrs, b.id, n->now, rx->bearing, b.role, b.ver, &evicted,
+                     &ver_changed, fresh);
     switch (r) {
     case TP_NBR_UPDATED:
         if (ver_changed)
@@ -184,8 +184,8 @@ static void node_rx_ir(tp_node *n, tp_patrol *pa, const tp_rx *rx)
 
 static void node_rx_owner(tp_node *n, const tp_io *io, const tp_owner_msg *o)
 {
-    int j = tp_nbr_find(&n->nbrs, o->sender), i;
-    int res[TP_WIRE_OWNER_RECS_MAX];
+    int j = tp_nbr_find(&n->nbrs, o->sender), i, changed = 0;
+    int res[TP_WIRE_OWNER_RECS_MAX], known[TP_WIRE_OWNER_RECS_MAX];
 
     if (j < 0 || !tp_nbr_slot_alive(&n->nbrs, j)) {
         n->stats.rx[TP_MSG_OWNER]++;
@@ -194,17 +194,16 @@ static void node_rx_owner(tp_node *n, const tp_io *io, const tp_owner_msg *o)
     }
     /* Judge every record before trusting any of them: one impossible or
      * conflicting record drops the whole message. */
-    for (i = 0; i < o->n; i++) {
-        res[i] = tp_tri_check(&n->tris, &n->nbrs, n->id, n->role, o->sender,
-                              &o->rec[i]);
-        if (res[i] == TP_TRI_IMPOSSIBLE) {
-            node_drop(n, io, TP_DROP_BAD_TRIANGLE);
-            return;
-        }
-        if (res[i] == TP_TRI_CONFLICT) {
-            node_drop(n, io, TP_DROP_CONFLICT);
-            return;
-        }
+    switch (tp_tri_judge_msg(&n->tris, &n->nbrs, n->id, n->role, o->sender, o->rec, o->n, res,
+                             known)) {
+    case TP_TRI_IMPOSSIBLE:
+        node_drop(n, io, TP_DROP_BAD_TRIANGLE);
+        return;
+    case TP_TRI_CONFLICT:
+        node_drop(n, io, TP_DROP_CONFLICT);
+        return;
+    default:
+        break;
     }
     n->stats.rx[TP_MSG_OWNER]++; /* every message is either dropped or received */
     if (n->nbrs.e[j].ver != o->ver) { /* newer than its last beacon */
@@ -217,12 +216,18 @@ static void node_rx_owner(tp_node *n, const tp_io *io, const tp_owner_msg *o)
             n->stats.ignore[TP_IGN_IRRELEVANT]++;
             continue;
         }
-        r = tp_tri_learn(&n->tris, &n->nbrs, n->id, n->role, o->sender, o->ver,
-                         &o->rec[i], n->now);
-        if (r == TP_TRI_CHANGED)
+        /* as judged, unless a record before it changed the table (a new
+         * record may have taken the slot judged): then judged anew */
+        r = changed ? tp_tri_learn(&n->tris, &n->nbrs, n->id, n->role, o->sender, o->ver,
+                                   &o->rec[i], n->now)
+                    : tp_tri_learn_judged(&n->tris, n->id, o->sender, o->ver, &o->rec[i],
+                                          n->now, known[i]);
+        if (r == TP_TRI_CHANGED) {
+            changed = 1;
             n->flags |= TP_NODE_F_LIVE;
-        else if (r == TP_TRI_OVERFLOW)
+        } else if (r == TP_TRI_OVERFLOW) {
             n->stats.tri_overflow++;
+        }
     }
 }
 
@@ -250,6 +255,17 @@ static void node_rx_radio(tp_node *n, const tp_io *io, const tp_patrol_walk *w,
     tp_drop d;
     if (rx->chan != TP_CHAN_RADIO) {
         node_drop(n, io, TP_DROP_WRONG_CHANNEL);
+        return;
+    }
+    if (rx->len != 0 && rx->data != NULL && rx->data[0] == TP_MSG_OWNER) {
+        d = tp_wire_decode_owner(rx->data, rx->len, &m.u.owner);
+        if (d != TP_DROP_NONE) {
+            node_drop(n, io, d);
+        } else if (m.u.owner.sender == n->id) {
+            node_drop(n, io, TP_DROP_OWN_ID);
+        } else {
+            node_rx_owner(n, io, &m.u.owner);
+        }
         return;
     }
     d = tp_wire_decode(TP_CHAN_RADIO, rx->data, rx->len, &m);
@@ -349,6 +365,7 @@ void tp_node_step(tp_node *n, const tp_inbox *in, tp_outbox *out)
     tp_patrol pa;
     tp_patrol_walk w;
     int nq = 0, have_reply = 0, i, n_lost;
+    uint32_t fresh = 0; /* neighbour slots heard this round */
 
     n->now++;
     n->rounds++;
@@ -371,7 +388,7 @@ void tp_node_step(tp_node *n, const tp_inbox *in, tp_outbox *out)
         int first = in->n, last = -1;
         for (i = 0; i < in->n; i++) {
             if (in->rx[i].chan == TP_CHAN_IR) {
-                node_rx_ir(n, &pa, &in->rx[i]);
+                node_rx_ir(n, &pa, &in->rx[i], &fresh);
             } else {
                 if (first > i)
                     first = i;
@@ -383,7 +400,7 @@ void tp_node_step(tp_node *n, const tp_inbox *in, tp_outbox *out)
                 node_rx_radio(n, &io, &w, &in->rx[i], q, &nq, &reply, &have_reply);
     }
 
-    n_lost = tp_nbr_expire(&n->nbrs, n->now, n->nbr_timeout, lost);
+    n_lost = tp_nbr_expire_fresh(&n->nbrs, n->now, n->nbr_timeout, fresh, lost);
     for (i = 0; i < n_lost; i++) {
         n->stats.nbr_lost++;
         tp_tri_purge_owner(&n->tris, lost[i]);

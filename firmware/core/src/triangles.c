@@ -48,33 +48,57 @@ static int tri_same_corners(const tp_tri *e, tp_robot_id o, tp_robot_id a, tp_ro
     return tp_tri_has(e, o) && tp_tri_has(e, a) && tp_tri_has(e, b);
 }
 
-/* A record already known with the same id, owner and corners: it passed
- * every check when it was first learned (the table only changes through
- * tp_tri_learn), so a repeated announce needs none of them again.  Returns
- * its slot, or -1. */
+/* A learned record with the id, owner and corners of `r`: it passed every
+ * check when it was learned (the table only changes through tp_tri_learn*),
+ * so a repeated announce needs none of them again.  Returns its slot, or
+ * -1. */
 static int tri_known_same(const tp_tri_table *t, tp_robot_id owner, const tp_owner_rec *r)
 {
     const int i = tp_tri_find(t, r->tri);
     if (i >= t->n_owned) {
         const tp_tri *e = &t->e[i];
-        if (e->v[0] == owner && e->v[1] == r->a && e->v[2] == r->b)
+        if ((unsigned)(e->v[0] == owner) & (e->v[1] == r->a) & (e->v[2] == r->b))
             return i;
     }
     return -1;
 }
 
-int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
-                 uint8_t role, tp_robot_id owner, const tp_owner_rec *r)
+/* Does record r of `owner` conflict with one kept?  (For a record not kept
+ * already: rare.) */
+static int tri_conflict(const tp_tri_table *t, tp_robot_id owner, const tp_owner_rec *r)
+{
+    int i;
+    for (i = 0; i < t->n; i++) {
+        const tp_tri *e = &t->e[i];
+        if (t->id[i] == r->tri) {
+            if (e->flags & TP_TRI_OWNED)
+                return 1; /* someone claims a triangle we own */
+            if (e->v[0] != owner && (e->flags & TP_TRI_VALID))
+                return 1; /* owned by another, alive robot */
+        } else if ((e->flags & (TP_TRI_OWNED | TP_TRI_VALID)) &&
+                   tri_same_corners(e, owner, r->a, r->b)) {
+            return 1; /* two triangles never share all corners */
+        }
+    }
+    return 0;
+}
+
+/* The verdict of tp_tri_check, and in *known what tp_tri_judge_msg says
+ * (inline: its one caller runs for every record heard). */
+static inline int tri_judge(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
+                            uint8_t role, tp_robot_id owner, const tp_owner_rec *r, int *known)
 {
     const tp_robot_id a = r->a, b = r->b;
-    const int member = (a == self || b == self);
-    int i;
+    const unsigned member = (unsigned)(a == self) | (b == self);
 
+    *known = -1;
     /* The cheap tests first, then the table: most records a robot hears
      * are of triangles it does not keep, and a triangle it keeps passed
      * all of these when it was learned (sides and owned triangles never
-     * change), so the order changes no verdict. */
-    if (owner == self || a == b || owner == a || owner == b || r->tri > TP_TRI_ID_MAX)
+     * change), so the order changes no verdict.  (Bitwise: fewer
+     * branches, and fewer bytes on the robot.) */
+    if ((unsigned)(owner == self) | (a == b) | (owner == a) | (owner == b) |
+        (r->tri > TP_TRI_ID_MAX))
         return TP_TRI_IMPOSSIBLE;
     if (role == TP_ROLE_PATROLLER) {
         if (member) /* a patroller is never a corner */
@@ -82,13 +106,13 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
     } else if (member) {
         /* Our triangles close with our sides only (when we were given any). */
         const tp_robot_id other = (a == self) ? b : a;
-        if (nbrs->sides > 0 && (!tp_nbr_is_side(nbrs, owner) || !tp_nbr_is_side(nbrs, other)))
+        if (nbrs->sides > 0 && !(tp_nbr_is_side(nbrs, owner) && tp_nbr_is_side(nbrs, other)))
             return TP_TRI_IMPOSSIBLE;
     } else {
-        /* Kept only when across a side of a triangle we own.  Bitwise, no
-         * early exit: most records are not, and the test's outcome is
-         * unpredictable record to record. */
+        /* Kept only when across a side of a triangle we own: every owned
+         * slot tested, without an early exit (most records are not). */
         unsigned relevant = 0;
+        int i;
         for (i = 0; i < t->n_owned; i++) {
             const tp_robot_id x = t->e[i].v[1], y = t->e[i].v[2];
             relevant |= ((unsigned)(x == owner) | (x == a) | (x == b)) &
@@ -97,21 +121,31 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
         if (!relevant)
             return TP_TRI_IGNORED;
     }
-    if (tri_known_same(t, owner, r) >= 0)
+    *known = tri_known_same(t, owner, r);
+    if (*known >= 0)
         return TP_TRI_SAME; /* the common case: a repeated announce */
-    for (i = 0; i < t->n; i++) {
-        const tp_tri *e = &t->e[i];
-        if (t->id[i] == r->tri) {
-            if (e->flags & TP_TRI_OWNED)
-                return TP_TRI_CONFLICT; /* someone claims a triangle we own */
-            if (e->v[0] != owner && (e->flags & TP_TRI_VALID))
-                return TP_TRI_CONFLICT; /* owned by another, alive robot */
-        } else if ((e->flags & (TP_TRI_OWNED | TP_TRI_VALID)) &&
-                   tri_same_corners(e, owner, a, b)) {
-            return TP_TRI_CONFLICT; /* two triangles never share all corners */
-        }
+    return tri_conflict(t, owner, r) ? TP_TRI_CONFLICT : TP_TRI_SAME;
+}
+
+int tp_tri_judge_msg(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
+                     uint8_t role, tp_robot_id owner, const tp_owner_rec *rec, int n, int *res,
+                     int *known)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        res[i] = tri_judge(t, nbrs, self, role, owner, &rec[i], &known[i]);
+        if (res[i] == TP_TRI_IMPOSSIBLE || res[i] == TP_TRI_CONFLICT)
+            return res[i];
     }
     return TP_TRI_SAME;
+}
+
+int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
+                 uint8_t role, tp_robot_id owner, const tp_owner_rec *r)
+{
+    int res, known; /* (a message of one record: tri_judge has one caller) */
+    tp_tri_judge_msg(t, nbrs, self, role, owner, r, 1, &res, &known);
+    return res;
 }
 
 /* 1 while a predicted visit is newer than what the owner announces. */
@@ -140,18 +174,25 @@ int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
                  uint8_t role, tp_robot_id owner, uint8_t ver, const tp_owner_rec *r,
                  tp_time now)
 {
+    const int known = tri_known_same(t, owner, r);
+    if (known < 0) {
+        const int v = tp_tri_check(t, nbrs, self, role, owner, r);
+        if (v != TP_TRI_SAME)
+            return v;
+    }
+    return tp_tri_learn_judged(t, self, owner, ver, r, now, known);
+}
+
+int tp_tri_learn_judged(tp_tri_table *t, tp_robot_id self, tp_robot_id owner, uint8_t ver,
+                        const tp_owner_rec *r, tp_time now, int known)
+{
     const tp_robot_id a = r->a, b = r->b;
     const int member = (a == self || b == self);
-    int i, slot, changed;
+    int i, slot = known, changed;
     tp_tri *e;
 
-    slot = tri_known_same(t, owner, r);
-    if (slot < 0) {
-        i = tp_tri_check(t, nbrs, self, role, owner, r);
-        if (i != TP_TRI_SAME)
-            return i;
+    if (slot < 0)
         slot = tp_tri_find(t, r->tri);
-    }
     if (slot < 0) /* a stale record of the same corners: reuse its slot */
         for (i = t->n_owned; i < t->n && slot < 0; i++)
             if (tri_same_corners(&t->e[i], owner, a, b))

@@ -143,10 +143,11 @@ static size_t wire_expected_len(uint8_t type, size_t len, uint8_t second)
     }
 }
 
-/* tp_wire_decode on IR.  Its checks come in the order the generic decoder
- * makes them for the radio types (channel limit, type, channel, exact
- * length, fields), so a drop reason means the same on both channels. */
-tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out)
+/* Why tp_wire_decode_beacon refuses a message: its checks come in the
+ * order the generic decoder makes them for the radio types (channel limit,
+ * type, channel, exact length, fields), so a drop reason means the same on
+ * both channels. */
+tp_drop tp_wire_beacon_drop(const uint8_t *buf, size_t len)
 {
     if (buf == 0 || len == 0)
         return TP_DROP_TRUNCATED;
@@ -157,23 +158,16 @@ tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out)
                                                     : TP_DROP_WRONG_CHANNEL;
     if (len != TP_WIRE_BEACON_LEN)
         return len < TP_WIRE_BEACON_LEN ? TP_DROP_TRUNCATED : TP_DROP_OVERSIZED;
-    if (buf[1] & (uint8_t)~WIRE_FLAG_HI) /* reserved bits */
-        return TP_DROP_BAD_FIELD;
-    out->role = (uint8_t)(buf[1] >> 7);
-    out->id = tp_get16(buf + 2);
-    out->ver = buf[4];
-    return wire_check_beacon(out);
+    return TP_DROP_BAD_FIELD; /* reserved bits, or no robot's id */
 }
 
-tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out)
+/* The checks tp_wire_decode makes on the radio before a message's fields,
+ * in their order: channel limit, type, channel, exact length.  NONE when
+ * they pass. */
+static tp_drop wire_head_drop(uint8_t chan, const uint8_t *buf, size_t len)
 {
     uint8_t type;
     size_t need;
-
-    if (chan == TP_CHAN_IR) {
-        out->type = TP_MSG_BEACON;
-        return tp_wire_decode_beacon(buf, len, &out->u.beacon);
-    }
     if (buf == 0 || len == 0)
         return TP_DROP_TRUNCATED;
     if (len > TP_RADIO_PAYLOAD_MAX)
@@ -190,26 +184,53 @@ tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out
         return TP_DROP_TRUNCATED;
     if (len > need)
         return TP_DROP_OVERSIZED;
+    return TP_DROP_NONE;
+}
 
+tp_drop tp_wire_decode_owner(const uint8_t *buf, size_t len, tp_owner_msg *out)
+{
+    const unsigned n = len == TP_WIRE_OWNER_LEN(1) ? 1u : len == TP_WIRE_OWNER_LEN(2) ? 2u : 0u;
+    if (n != 0 && buf != 0 && buf[0] == TP_MSG_OWNER && buf[1] == n) {
+        /* the head passes (wire_head_drop): what is left is tp_wire_check's */
+        unsigned i;
+        out->n = (uint8_t)n;
+        out->sender = tp_get16(buf + 2);
+        out->ver = buf[4];
+        for (i = 0; i < n; i++) {
+            const uint8_t *p = buf + TP_WIRE_OWNER_HDR_LEN + TP_WIRE_OWNER_REC_LEN * i;
+            tp_owner_rec *w = &out->rec[i];
+            w->tri = tp_get24(p);
+            w->a = tp_get16(p + 3);
+            w->b = tp_get16(p + 5);
+            w->age = tp_get16(p + 7);
+            w->visits = tp_get16(p + 9);
+        }
+        return wire_check_owner(out);
+    }
+    {   /* not an OWNER message whose length is its count's: dropped by the
+         * head (or not an OWNER message at all) */
+        const tp_drop d = wire_head_drop(TP_CHAN_RADIO, buf, len);
+        return d != TP_DROP_NONE ? d : TP_DROP_UNKNOWN_TYPE;
+    }
+}
+
+tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out)
+{
+    uint8_t type;
+    tp_drop d;
+
+    if (chan == TP_CHAN_IR) {
+        out->type = TP_MSG_BEACON;
+        return tp_wire_decode_beacon(buf, len, &out->u.beacon);
+    }
+    d = wire_head_drop(chan, buf, len);
+    if (d != TP_DROP_NONE)
+        return d;
+    type = buf[0];
     out->type = type;
     switch (type) {
-    case TP_MSG_OWNER: {
-        tp_owner_msg *o = &out->u.owner;
-        unsigned i;
-        o->n = buf[1];
-        o->sender = tp_get16(buf + 2);
-        o->ver = buf[4];
-        for (i = 0; i < o->n; i++) {
-            const uint8_t *p = buf + TP_WIRE_OWNER_HDR_LEN + TP_WIRE_OWNER_REC_LEN * i;
-            tp_owner_rec *r = &o->rec[i];
-            r->tri = tp_get24(p);
-            r->a = tp_get16(p + 3);
-            r->b = tp_get16(p + 5);
-            r->age = tp_get16(p + 7);
-            r->visits = tp_get16(p + 9);
-        }
-        break;
-    }
+    case TP_MSG_OWNER: /* (its length is its count's: the head said so) */
+        return tp_wire_decode_owner(buf, len, &out->u.owner);
     case TP_MSG_REQUEST: {
         tp_request *q = &out->u.request;
         if (buf[1] & (uint8_t)~WIRE_FLAG_HI)

@@ -82,8 +82,13 @@ static inline int tp_nbr_slot_alive(const tp_nbr_table *t, int i)
 /* 1 when `id` is in the table and alive. */
 int tp_nbr_alive(const tp_nbr_table *t, tp_robot_id id);
 
-/* 1 when `id` is a deployed side. */
-int tp_nbr_is_side(const tp_nbr_table *t, tp_robot_id id);
+/* 1 when `id` is a deployed side (inline: records naming this robot are
+ * judged by it). */
+static inline int tp_nbr_is_side(const tp_nbr_table *t, tp_robot_id id)
+{
+    const int i = tp_nbr_find(t, id);
+    return i >= 0 && (t->e[i].flags & TP_NBR_SIDE) != 0;
+}
 
 /* The part of tp_nbr_heard for a robot not alive in the table (slot i of
  * a side not alive, or -1): it becomes alive in that slot, a free one or
@@ -94,16 +99,19 @@ int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_be
 /* A beacon from `id` was heard in round `now`.  Returns a tp_nbr_result;
  * sets *evicted to the evicted id (TP_NBR_EVICTED) and *ver_changed to 1
  * when an alive entry's version changed.  Nearly every beacon comes from a
- * robot already alive in the table: that case is inline. */
+ * robot already alive in the table: that case is inline, and it adds the
+ * bit of the slot it refreshed to *fresh (for tp_nbr_expire_fresh). */
 static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
                                tp_bearing bearing, uint8_t role, uint8_t ver,
-                               tp_robot_id *evicted, int *ver_changed)
+                               tp_robot_id *evicted, int *ver_changed, uint32_t *fresh)
 {
     /* the alive mask decides without a load from the matched slot */
     const uint32_t hit = tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id);
+    const uint32_t live = hit & t->alive;
     *ver_changed = 0;
-    if (hit & t->alive) {
-        tp_nbr *e = &t->e[tp_idmatch_first(hit & t->alive, 32)]; /* no alive bit >= n */
+    if (live) {
+        tp_nbr *e = &t->e[tp_idmatch_first(live, 32)]; /* no alive bit >= n */
+        *fresh |= live & (0u - live); /* that slot's bit */
         e->last = now;
         e->bearing = bearing;
         e->role = role;
@@ -120,6 +128,12 @@ static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
 /* End of round `now`: lose every alive entry silent for >= timeout rounds.
  * Their ids go to lost[] (room for TP_NBR_MAX); returns how many. */
 int tp_nbr_expire(tp_nbr_table *t, tp_time now, uint8_t timeout, tp_robot_id *lost);
+
+/* tp_nbr_expire, told which slots were heard in round `now` (bits of
+ * `fresh`, as tp_nbr_heard sets them; none of them can be lost): in most
+ * rounds every alive slot was, and the table need not be read. */
+int tp_nbr_expire_fresh(tp_nbr_table *t, tp_time now, uint8_t timeout, uint32_t fresh,
+                        tp_robot_id *lost);
 
 #ifdef __cplusplus
 }

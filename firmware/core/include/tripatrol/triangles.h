@@ -118,6 +118,18 @@ int tp_tri_across(const tp_tri_table *t, int k, int s);
 int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
                  uint8_t role, tp_robot_id owner, const tp_owner_rec *r);
 
+/* Judge the n records `rec` of one owner message from `owner` as
+ * tp_tri_check does, each against the table as it is: res[i] gets record
+ * i's verdict and known[i] the slot of a record kept already with its id,
+ * owner and corners (-1 when there is none or the verdict is not
+ * TP_TRI_SAME), which tp_tri_learn_judged takes.  Returns the first
+ * verdict that drops the message (TP_TRI_IMPOSSIBLE or TP_TRI_CONFLICT;
+ * the records after it are not judged), else TP_TRI_SAME.  One call per
+ * message: every owner message a robot hears is judged. */
+int tp_tri_judge_msg(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
+                     uint8_t role, tp_robot_id owner, const tp_owner_rec *rec, int n, int *res,
+                     int *known);
+
 /* Learn one announced record of owner `owner` (claims version `ver`),
  * heard in round `now` (the age is converted to this robot's clock,
  * assuming the message was sent in the previous round).  `self` and
@@ -125,6 +137,14 @@ int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id se
 int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
                  uint8_t role, tp_robot_id owner, uint8_t ver, const tp_owner_rec *r,
                  tp_time now);
+
+/* tp_tri_learn of a record tp_tri_judge_msg found TP_TRI_SAME, `known` as
+ * it gave it, on the table as it judged it: no lookup or check twice.  The
+ * table may have been learnt into since only by tp_tri_learn* calls that
+ * did not return TP_TRI_CHANGED (they change no id, corner, VALID or
+ * OWNED flag, which is all a verdict or `known` depends on). */
+int tp_tri_learn_judged(tp_tri_table *t, tp_robot_id self, tp_robot_id owner, uint8_t ver,
+                        const tp_owner_rec *r, tp_time now, int known);
 
 /* Forget every learned record owned by `owner`.  Returns how many. */
 /* A patroller was just sent into learned triangle `id`: count the visit in

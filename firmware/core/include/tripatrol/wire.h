@@ -29,6 +29,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tripatrol/bytes.h"
 #include "tripatrol/config.h"
 #include "tripatrol/types.h"
 
@@ -133,11 +134,37 @@ typedef struct tp_msg {
  * or the reason for dropping (then *out is unspecified). */
 tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out);
 
+/* Why a message on IR that is not a well-formed beacon is dropped (the
+ * order of tp_wire_decode's checks; called by tp_wire_decode_beacon). */
+tp_drop tp_wire_beacon_drop(const uint8_t *buf, size_t len);
+
 /* The IR channel carries beacons only, and a robot hears a dozen a round:
  * these two are the whole IR path of tp_wire_decode / tp_wire_encode (same
- * checks, same drop reasons), callable without building a tp_msg. */
-tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out);
+ * checks, same drop reasons), callable without building a tp_msg.  The
+ * decoder is inline: a beacon as robots send it is told by its length and
+ * two bytes; anything else goes to tp_wire_beacon_drop. */
+static inline tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_beacon *out)
+{
+    if (len == TP_WIRE_BEACON_LEN && buf != 0 && buf[0] == TP_MSG_BEACON &&
+        (buf[1] & 0x7Fu) == 0) { /* the role bit, no reserved ones */
+        out->role = (uint8_t)(buf[1] >> 7);
+        out->id = tp_get16(buf + 2);
+        out->ver = buf[4];
+        if (out->id != TP_ROBOT_NONE)
+            return TP_DROP_NONE;
+    }
+    {   /* (never TP_DROP_NONE: said so that a compiler knows *out is set) */
+        const tp_drop d = tp_wire_beacon_drop(buf, len);
+        return d != TP_DROP_NONE ? d : TP_DROP_BAD_FIELD;
+    }
+}
 size_t tp_wire_encode_beacon(const tp_beacon *b, uint8_t *buf, size_t cap);
+
+/* Most radio messages are OWNER messages: tp_wire_decode on the radio of
+ * one whose first byte says TP_MSG_OWNER, into the owner message alone
+ * (same checks, same drop reasons; a well-formed message of another type
+ * gives TP_DROP_UNKNOWN_TYPE). */
+tp_drop tp_wire_decode_owner(const uint8_t *buf, size_t len, tp_owner_msg *out);
 
 /* Check a decoded or to-be-encoded message (the range rules of the table;
  * a REPLY must have status OK, a REFUSAL any other). */
