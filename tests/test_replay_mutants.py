@@ -38,7 +38,7 @@ MUTANTS = {
 EXPECTED = {
     # an owner with two candidates of equal key picks the other one
     "tie-break": {"hardware16-lfv-e/robot-2.mcap": 14, "hardware16-lfv-e/robot-3.mcap": 34,
-                  "paper193-lrv-v-loss-async/robot-90.mcap": 39218},
+                  "paper193-lrv-v-loss-async/robot-90.mcap": 39219},
     # a robot that fell silent is kept one round longer (robot 5 is
     # silenced at round 92 of the world in hardware16-random-kill)
     "timeout": {"hardware16-random-kill/robot-4.mcap": 95, "hardware16-lfv-e/robot-65534.mcap": 8,
