@@ -66,7 +66,8 @@ def test_100_robots_at_30_percent_loss():
     # signature, CONFIRMs and the roll calls' answers included, within 1.5 x
     # the limit
     assert r["radio_packets"] / r["image_packets"] <= 1.5 * limit
-    assert r["roll_calls"] >= 2 and 1 <= r["confirms"] <= r["roll_calls"]
+    # CONFIRMs: at most 4 copies of one per range of 200 ids, after a window that heard a word
+    assert r["roll_calls"] >= 2 and 1 <= r["confirms"] <= 4 * r["roll_calls"]
     # a confirmed robot answers no more roll calls: the reports of the whole
     # run stay below one per robot per roll call
     assert r["reports"] < r["roll_calls"] * 100
@@ -79,6 +80,35 @@ def test_100_robots_at_30_percent_loss():
     s = run_swarm(IMG, 100, loss=0.3, seed=1, pubkeys=[PUB], running_version=4, scheme="resend")
     assert s["verified"] == 100
     assert s["radio_packets"] > 1.5 * r["radio_packets"]
+
+
+def test_1000_robots_lossy_every_robot_verified():
+    """Every robot of 1,000 at 30 % loss verified and confirmed; the roll
+    call's answers relay each other's words (TALLY), so the reports of the
+    whole run stay within 1.15 per robot (the transfer's included)."""
+    r = run_swarm(IMG, 1000, loss=0.3, seed=4, pubkeys=[PUB], running_version=4)
+    assert r["end"] == "done"
+    assert r["verified"] == 1000 and r["confirmed"] == 1000
+    assert all(p["verified"] and p["confirmed"] for p in r["per_robot"])
+    assert r["reports"] <= 1.15 * 1000
+    assert r["radio_packets"] / r["image_packets"] <= 2.3 * (1 / (1 - 0.3))
+
+
+def test_1000_robots_one_that_did_not_verify_is_named():
+    """A robot whose loader trusts another key never takes the announcement
+    (no key of its id): it answers the roll calls IDLE, the gateway never
+    confirms it, the run ends incomplete and the CLI's line names it, and
+    it alone."""
+    from tripatrol.cli.flash_swarm import _why
+    r = run_swarm(IMG, 1000, loss=0.3, seed=5, pubkeys=[PUB], running_version=4,
+                  faults=[{"kind": "wrong_key", "robot": 617}])
+    assert r["end"] == "incomplete"
+    assert r["confirmed"] == 999 and r["verified"] == 999
+    bad = [p for p in r["per_robot"] if not p["confirmed"]]
+    assert [(p["robot"], p["state"], p["verified"]) for p in bad] == [(617, "idle", False)]
+    assert r["counters"]["forged"] >= 1  # what it made of the announcement
+    line = _why(r, [dict(bad[0], holds_image=False)], [], 5)
+    assert "1 of 1000 robots did not verify" in line and "1 idle (robot 617)" in line
 
 
 def test_bursts_complete():

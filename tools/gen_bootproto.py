@@ -111,7 +111,7 @@ def header_text(doc: dict) -> str:
         d("")
     r = doc["reflash"]
     d("/* reflash: the swarm re-flash over the radio */")
-    for k in ("k", "payload", "hash_len", "statement_size", "sig_part", "sig_parts"):
+    for k in ("k", "payload", "hash_len", "statement_size", "sig_part", "sig_parts", "tally_ids"):
         define(f"TP_RF_{_name(k)}", r[k], "{}u")
     define("TP_RF_STATEMENT_MAGIC", _hex(r["statement_magic"]), "0x{:08X}u")
     for k, v in r["kinds"].items():

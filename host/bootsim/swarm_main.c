@@ -103,7 +103,7 @@ int main(int argc, char **argv)
     static uint8_t img[IMG_MAX];
     static tp_rw w;
     static tp_reflash_bridge br;
-    static uint8_t reports[RW_REPORTS_MAX * TP_RF_REPORT_LEN];
+    static uint8_t reports[RW_REPORTS_MAX * TP_RW_REC];
     const char *image = NULL;
     int keys_stdin = 0;
     uint8_t keys[TP_KEYBLOCK_SIZE], sig[TP_RF_SIG_BYTES];
@@ -223,7 +223,7 @@ int main(int argc, char **argv)
              * clock then jumps to its end, and the bridge ends it */
             count = tp_rw_window(&w, reports, sizeof reports);
             for (r = 0; r < count; r++)
-                tp_reflash_bridge_hear(&br, reports + r * TP_RF_REPORT_LEN, TP_RF_REPORT_LEN, now);
+                tp_reflash_bridge_hear(&br, reports + r * TP_RW_REC + 1u, reports[r * TP_RW_REC], now);
             now += br.length;
             tp_reflash_bridge_poll(&br, now);
         }

@@ -437,9 +437,10 @@ typedef struct rw_buf {
 static void rw_to_buf(void *ctx, const uint8_t *report, size_t len)
 {
     rw_buf *b = ctx;
-    if (b->len + len <= b->cap) {
-        memcpy(b->out + b->len, report, len);
-        b->len += len;
+    if (len <= TP_RF_MSG_MAX && b->len + TP_RW_REC <= b->cap) {
+        b->out[b->len] = (uint8_t)len;
+        memcpy(b->out + b->len + 1u, report, len);
+        b->len += TP_RW_REC;
         b->count++;
     }
 }

@@ -142,8 +142,10 @@ double tp_rw_states(const tp_rw *w, int32_t counts[6]);
 /* A gateway outside the world (a host's, through a bridge robot): its
  * messages go to the robots with tp_rw_radio; after its POLL,
  * tp_rw_window runs the report window (the round's faults first) and
- * writes the reports the gateway hears, TP_RF_REPORT_LEN bytes each, to
- * out (as many as cap holds); it returns their count. */
+ * writes the answers the gateway hears (REPORTs and TALLYs) to out, a
+ * record of TP_RW_REC bytes each (its length, then the message), as many
+ * as cap holds; it returns their count. */
+#define TP_RW_REC (1u + TP_RF_MSG_MAX)
 void tp_rw_radio(tp_rw *w, const uint8_t *msg, size_t len);
 size_t tp_rw_window(tp_rw *w, uint8_t *out, size_t cap);
 

@@ -628,13 +628,15 @@ static void report_of(uint8_t *m, unsigned robot, unsigned session, unsigned sta
 
 /* A normal POLL's report is suppressed by one at least as bad; a roll
  * call's never is, and every robot answers it in slot id mod window,
- * verified or idle.  The gateway confirms a robot once, and only a
- * VERIFIED report of its version from an id its bitmap holds. */
+ * verified or idle; a verified one with a TALLY that carries the words of
+ * the verified robots of its block it overheard.  The gateway confirms a
+ * robot once, and only from a VERIFIED report or a TALLY of its version
+ * from an id its bitmap holds. */
 static void test_roll_call_not_suppressed(void)
 {
     tp_rw_cfg c;
     tp_reflash_rx *a, *b, *idle;
-    uint8_t rep[TP_RF_REPORT_LEN], poll[TP_RF_POLL_LEN];
+    uint8_t rep[TP_RF_REPORT_LEN], poll[TP_RF_POLL_LEN], tal[TP_RF_TALLY_LEN];
     cfg_default(&c, 3, 0.0, 31);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     a = &world.bots[0].rx;
@@ -669,23 +671,41 @@ static void test_roll_call_not_suppressed(void)
     CHECK_EQ(tp_reflash_rx_report_slot(idle), 0);
     CHECK_EQ(tp_reflash_rx_report(idle, rep, sizeof rep), TP_RF_REPORT_LEN);
     CHECK_EQ(rep[4], TP_RF_STATE_IDLE);
-    /* a verified robot answers too, saying all its pages are in */
-    b->state = TP_RF_STATE_VERIFIED;
+    /* a verified robot answers too, with a TALLY: its own word; one that
+     * overheard it carries both (and a short one is refused, not relayed) */
+    a->state = b->state = TP_RF_STATE_VERIFIED;
+    a->version = b->version = 5;
     tp_reflash_rx_hear(b, poll, sizeof poll);
+    tp_reflash_rx_hear(a, poll, sizeof poll);
     CHECK_EQ(tp_reflash_rx_report_slot(b), 1);
-    CHECK_EQ(tp_reflash_rx_report(b, rep, sizeof rep), TP_RF_REPORT_LEN);
-    CHECK(rep[4] == TP_RF_STATE_VERIFIED && rep[5] == b->pages && rep[1] == 1);
-    /* the gateway: confirmed once; another version or an id beyond its bitmap is not */
-    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
-    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
-    CHECK_EQ(world.tx.n_confirmed, 1);
-    CHECK_EQ(world.confirmed[0], 0x02);
+    CHECK_EQ(tp_reflash_rx_report(b, tal, TP_RF_TALLY_LEN - 1), 0); /* no room */
+    CHECK_EQ(tp_reflash_rx_report(b, tal, sizeof tal), TP_RF_TALLY_LEN);
+    CHECK(tal[0] == TP_RF_MSG_TALLY && tal[1] == 1 && tal[2] == 0 && tal[3] == world.tx.cfg.session &&
+          tp_le32(tal + TP_RF_TALLY_OFF_VERSION) == 5 && tal[TP_RF_TALLY_OFF_BITMAP] == 0x02);
+    tp_reflash_rx_hear(a, tal, sizeof tal - 1);
+    CHECK_EQ(a->count.malformed, 1);
+    tp_reflash_rx_hear(a, tal, sizeof tal);
+    CHECK_EQ(tp_reflash_rx_report(a, tal, sizeof tal), TP_RF_TALLY_LEN);
+    CHECK(tal[1] == 0 && tal[TP_RF_TALLY_OFF_BITMAP] == 0x03);
+    /* the gateway: both confirmed by a's TALLY alone, once */
+    tp_reflash_tx_report(&world.tx, tal, sizeof tal);
+    tp_reflash_tx_report(&world.tx, tal, sizeof tal);
+    CHECK_EQ(world.tx.n_confirmed, 2);
+    CHECK_EQ(world.confirmed[0], 0x03);
+    /* not confirmed: another version, a TALLY without its sender's bit, an
+     * id beyond the bitmap */
+    tal[TP_RF_TALLY_OFF_BITMAP] = 0x06;
+    tp_reflash_tx_report(&world.tx, tal, sizeof tal);
     report_of(rep, 2, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 4);
     tp_reflash_tx_report(&world.tx, rep, sizeof rep);
     report_of(rep, 64, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
     tp_reflash_tx_report(&world.tx, rep, sizeof rep);
-    CHECK_EQ(world.tx.n_confirmed, 1);
-    CHECK_EQ(world.tx.bad_reports, 2);
+    CHECK_EQ(world.tx.n_confirmed, 2);
+    CHECK_EQ(world.tx.bad_reports, 3);
+    /* a VERIFIED REPORT confirms its robot too */
+    report_of(rep, 2, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
+    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
+    CHECK_EQ(world.tx.n_confirmed, 3);
 }
 
 /* A CONFIRM by hand: session, first id, count, and the ids set. */
@@ -763,10 +783,11 @@ static void test_confirm_silences_the_confirmed(void)
 }
 
 /* The gateway alone, 200 robots expected: after the roll call confirmed
- * robots 1, 3 and 250, every next batch (after each roll call) opens with
- * CONFIRMs covering exactly those ids, one per range of 200 that holds
- * one, and its roll call's window is for the 197 others; a window that
- * confirmed nobody and was no roll call sends none. */
+ * robots 1, 3 and 250, the next batch opens with CONFIRMs covering exactly
+ * those ids, one per range of 200 in which a word was heard, and its roll
+ * call's window is for the 197 others; a window that heard no robot's word
+ * sends none, one that heard robot 1 again only range 0's; with loss, a
+ * range's CONFIRM goes out in more copies the more words it heard. */
 static tp_rw_gw gw;
 static unsigned gw_batch(uint8_t msgs[][TP_RF_MSG_MAX], size_t *lens, unsigned cap)
 {
@@ -805,39 +826,56 @@ static void test_gateway_sends_confirm(void)
         report_of(rep, ids[i], 1, TP_RF_STATE_VERIFIED, gw.tx.pages, 0, 5);
         tp_rw_gw_report(&gw, rep, sizeof rep);
     }
-    for (pass = 0; pass < 2; pass++) {
+    for (pass = 0; pass < 3; pass++) {
         CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
         n = gw_batch(msgs, lens, 512);
         for (conf = 0; conf < n && msgs[conf][0] == TP_RF_MSG_CONFIRM; conf++)
             CHECK_EQ(lens[conf], TP_RF_CONFIRM_LEN);
-        CHECK_EQ(conf, 2);
+        CHECK_EQ(conf, pass == 1 ? 0u : pass == 0 ? 2u : 1u);
         confirm_of(want, 1, 0, 4, ids, 2);
-        CHECK(memcmp(msgs[0], want, TP_RF_CONFIRM_LEN) == 0);
+        CHECK(pass == 1 || memcmp(msgs[0], want, TP_RF_CONFIRM_LEN) == 0);
         confirm_of(want, 1, 200, 51, ids + 2, 1);
-        CHECK(memcmp(msgs[1], want, TP_RF_CONFIRM_LEN) == 0);
+        CHECK(pass != 0 || memcmp(msgs[1], want, TP_RF_CONFIRM_LEN) == 0);
         for (i = conf; i < n; i++)
             CHECK(msgs[i][0] != TP_RF_MSG_CONFIRM);
         CHECK(msgs[n - 1][0] == TP_RF_MSG_POLL && msgs[n - 1][2] == TP_RF_POLL_ROLL_CALL);
         CHECK_EQ(msgs[n - 1][3], 197 + pass); /* the others, one wider without progress */
+        if (pass == 1) {
+            /* robot 1 missed its CONFIRM and answers again */
+            report_of(rep, 1, 1, TP_RF_STATE_VERIFIED, gw.tx.pages, 0, 5);
+            tp_rw_gw_report(&gw, rep, sizeof rep);
+        }
     }
-    CHECK_EQ(gw.tx.confirms, 4);
+    CHECK_EQ(gw.tx.confirms, 3);
     CHECK_EQ(gw.tx.n_confirmed, 3);
-    /* a robot answers the roll call lacking page 2: back to it (the
-     * roll call's CONFIRMs first); the next window, silent and no roll
-     * call, sends none */
+    /* a robot answers the roll call lacking page 2: back to it (no word
+     * heard: no CONFIRM) */
     report_of(rep, 7, 1, TP_RF_STATE_RECEIVING, 2, 5, 4);
     tp_rw_gw_report(&gw, rep, sizeof rep);
     CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
     CHECK_EQ(gw.tx.page, 2);
     n = gw_batch(msgs, lens, 512);
-    CHECK(n > 2 && msgs[0][0] == TP_RF_MSG_CONFIRM && msgs[1][0] == TP_RF_MSG_CONFIRM);
-    CHECK(msgs[n - 1][0] == TP_RF_MSG_POLL && msgs[n - 1][2] == 2);
-    CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
-    n = gw_batch(msgs, lens, 512);
-    CHECK(n >= 1 && msgs[n - 1][0] == TP_RF_MSG_POLL);
+    CHECK(n > 2 && msgs[n - 1][0] == TP_RF_MSG_POLL && msgs[n - 1][2] == 2);
     for (i = 0; i < n; i++)
         CHECK(msgs[i][0] != TP_RF_MSG_CONFIRM);
-    CHECK_EQ(gw.tx.confirms, 6);
+    CHECK_EQ(gw.tx.confirms, 3);
+    /* at 30 % loss, a roll call that heard 150 robots of range 0 and one of
+     * range 1 (75.5 words a range, 0.3 x 0.49 of them spared by a second
+     * copy: 11.1, by a third 3.3, by a fourth 1.0 - just short): 3 copies
+     * of each, each a pass over the ranges due */
+    CHECK(tp_rw_gw_init(&gw, img1, n1, 5, TP_RF_KIND_IMAGE, sig1, 1, 400, 300) == 0);
+    for (i = 0; i < 150; i++) {
+        report_of(rep, i, 1, TP_RF_STATE_VERIFIED, gw.tx.pages, 0, 5);
+        tp_rw_gw_report(&gw, rep, sizeof rep);
+    }
+    report_of(rep, 300, 1, TP_RF_STATE_VERIFIED, gw.tx.pages, 0, 5);
+    tp_rw_gw_report(&gw, rep, sizeof rep);
+    (void)gw_batch(msgs, lens, 512);
+    CHECK_EQ(tp_rw_gw_end_window(&gw), TP_RF_TX_RUNNING);
+    n = gw_batch(msgs, lens, 512);
+    for (conf = 0; conf < n && msgs[conf][0] == TP_RF_MSG_CONFIRM; conf++)
+        CHECK_EQ(tp_le16(msgs[conf] + TP_RF_CONFIRM_OFF_FIRST), conf % 2u == 0 ? 0u : 200u);
+    CHECK_EQ(conf, 6);
 }
 
 /* DATA of the batch: systematic (seed < k) and coded, and its POLL's page */

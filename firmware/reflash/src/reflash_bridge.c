@@ -102,7 +102,8 @@ void tp_reflash_bridge_hear(tp_reflash_bridge *b, const uint8_t *msg, size_t len
         b->stats.outside++;
         return;
     }
-    if (msg == NULL || len != TP_RF_REPORT_LEN || msg[0] != TP_RF_MSG_REPORT) {
+    if (msg == NULL || !((len == TP_RF_REPORT_LEN && msg[0] == TP_RF_MSG_REPORT) ||
+                         (len == TP_RF_TALLY_LEN && msg[0] == TP_RF_MSG_TALLY))) {
         b->stats.not_report++;
         return;
     }

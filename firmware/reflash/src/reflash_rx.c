@@ -74,6 +74,7 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     rx->page = 0;
     rx->report_due = 0;
     rx->confirmed = 0;
+    memset(rx->tally, 0, sizeof rx->tally);
     (void)tp_rlnc_dec_init(&rx->dec, rx_page_k(rx), rx->payload);
     r = tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size);
     if (r < 0) {
@@ -123,6 +124,7 @@ static void rx_announcement(tp_reflash_rx *rx)
         if (m[1] != rx->session) {
             rx->session = m[1];
             rx->confirmed = 0;
+            memset(rx->tally, 0, sizeof rx->tally);
         }
         return;
     }
@@ -343,7 +345,8 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
             rx->count.wrong_session++;
         if (rx->confirmed && rx->state == TP_RF_STATE_VERIFIED && m[1] == rx->session)
             return;
-        rx->report_slot = (uint8_t)(rx->cfg.robot % w);
+        /* a block's robots in id order: a TALLY carries the earlier ones' */
+        rx->report_slot = (uint8_t)(rx->cfg.robot % TP_RF_TALLY_IDS % w);
         rx->report_due = 1;
         return;
     }
@@ -401,6 +404,23 @@ static void rx_confirm(tp_reflash_rx *rx, const uint8_t *m, size_t len)
         rx->confirmed = 1;
 }
 
+/* Another VERIFIED robot's TALLY of its block, session and version (the
+ * one this robot holds): its words are relayed in this robot's own. */
+static void rx_tally(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    unsigned i;
+    if (len != TP_RF_TALLY_LEN) {
+        rx->count.malformed++;
+        return;
+    }
+    if (rx->state != TP_RF_STATE_VERIFIED || m[TP_RF_TALLY_OFF_SESSION] != rx->session ||
+        tp_le32(m + TP_RF_TALLY_OFF_VERSION) != rx->version ||
+        tp_le16(m + TP_RF_TALLY_OFF_ROBOT) / TP_RF_TALLY_IDS != rx->cfg.robot / TP_RF_TALLY_IDS)
+        return;
+    for (i = 0; i < TP_RF_TALLY_BYTES; i++)
+        rx->tally[i] |= m[TP_RF_TALLY_OFF_BITMAP + i];
+}
+
 /* Another robot's REPORT: one at least as bad as ours says what ours would. */
 static void rx_overhear(tp_reflash_rx *rx, const uint8_t *m, size_t len)
 {
@@ -433,6 +453,7 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
     case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
     case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
     case TP_RF_MSG_CONFIRM: rx_confirm(rx, msg, len); break;
+    case TP_RF_MSG_TALLY: rx_tally(rx, msg, len); break;
     default: rx->count.malformed++; break;
     }
 }
@@ -448,6 +469,21 @@ size_t tp_reflash_rx_report(tp_reflash_rx *rx, uint8_t *out, size_t cap)
     uint32_t v;
     if (rx == NULL || out == NULL || !rx->report_due || cap < TP_RF_REPORT_LEN)
         return 0;
+    if (rx->roll_call && rx->state == TP_RF_STATE_VERIFIED) {
+        /* its word and the ones it overheard (its own bit among them) */
+        const unsigned own = rx->cfg.robot % TP_RF_TALLY_IDS;
+        if (cap < TP_RF_TALLY_LEN)
+            return 0;
+        rx->report_due = 0;
+        rx->tally[own / 8u] |= (uint8_t)(1u << (own % 8u));
+        out[TP_RF_TALLY_OFF_TYPE] = TP_RF_MSG_TALLY;
+        out[TP_RF_TALLY_OFF_ROBOT] = (uint8_t)rx->cfg.robot;
+        out[TP_RF_TALLY_OFF_ROBOT + 1u] = (uint8_t)(rx->cfg.robot >> 8);
+        out[TP_RF_TALLY_OFF_SESSION] = rx->session;
+        tp_put_le32(out + TP_RF_TALLY_OFF_VERSION, rx->version);
+        memcpy(out + TP_RF_TALLY_OFF_BITMAP, rx->tally, TP_RF_TALLY_BYTES);
+        return TP_RF_TALLY_LEN;
+    }
     rx->report_due = 0;
     if (rx->report_again) {
         rx->report_slot = rx->report_again; /* unless it overhears one as bad first */

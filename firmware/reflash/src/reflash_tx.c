@@ -57,6 +57,7 @@ static void tx_reset_window(tp_reflash_tx *tx)
     tx->r_rank = 0;
     tx->r_idle = 0;
     tx->r_new = 0;
+    tx->r_words = 0;
 }
 
 static unsigned tx_batch(unsigned d, unsigned m, float loss);
@@ -221,19 +222,39 @@ static int tx_is_confirmed(const tp_reflash_tx *tx, uint32_t id)
     return (tx->cfg.confirmed[id / 8u] >> (id & 7u)) & 1u;
 }
 
-/* The CONFIRM of the next TP_RF_CONFIRM_IDS-aligned range from b_conf_id
- * that holds a confirmed robot (its bitmap up to the last of them), or 0
- * when no confirmed robot is left: ranges without one cost nothing. */
+/* A robot's word heard: its range gets a CONFIRM after the window. */
+static void tx_heard(tp_reflash_tx *tx, uint32_t id)
+{
+    const uint32_t r = id / TP_RF_CONFIRM_IDS;
+    tx->conf_dirty[r / 8u] |= (uint8_t)(1u << (r % 8u));
+    tx->r_words++;
+}
+
+static int tx_range_due(const tp_reflash_tx *tx, uint32_t r)
+{
+    return (tx->conf_due[r / 8u] >> (r % 8u)) & 1u;
+}
+
+/* The CONFIRM of the next due TP_RF_CONFIRM_IDS-aligned range from
+ * b_conf_id that holds a confirmed robot (its bitmap up to the last of
+ * them), the due ranges again for each copy; 0 when the copies are out. */
 static size_t tx_confirm_msg(tp_reflash_tx *tx, uint8_t *out)
 {
     uint32_t bits = tx->cfg.confirmed_len * 8u, id = tx->b_conf_id, first, i, last = 0;
     if (bits > 65536u)
         bits = 65536u; /* robot ids are u16 */
-    while (id < bits && !tx_is_confirmed(tx, id))
-        id += (id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u;
-    if (id >= bits) {
-        tx->b_confirm = 0;
-        return 0;
+    for (;;) {
+        while (id < bits && (!tx_range_due(tx, id / TP_RF_CONFIRM_IDS) || !tx_is_confirmed(tx, id)))
+            id = !tx_range_due(tx, id / TP_RF_CONFIRM_IDS) ? id - id % TP_RF_CONFIRM_IDS + TP_RF_CONFIRM_IDS
+               : id + ((id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u);
+        if (id < bits)
+            break;
+        if (tx->b_confirm <= 1u || tx->b_conf_id == 0) {
+            tx->b_confirm = 0;
+            return 0;
+        }
+        tx->b_confirm--; /* the next copy */
+        id = tx->b_conf_id = 0;
     }
     first = id - id % TP_RF_CONFIRM_IDS;
     memset(out, 0, TP_RF_CONFIRM_LEN);
@@ -289,11 +310,51 @@ size_t tp_reflash_tx_next(tp_reflash_tx *tx, uint8_t *out, size_t cap)
     return n;
 }
 
+/* A TALLY: its sender's word and the ones it relays, each confirming its
+ * robot (a word relayed is as good as one heard: neither is signed). */
+static void tx_tally(tp_reflash_tx *tx, const uint8_t *m)
+{
+    const uint32_t id = tp_le16(m + TP_RF_TALLY_OFF_ROBOT), base = id - id % TP_RF_TALLY_IDS;
+    const unsigned own = id % TP_RF_TALLY_IDS;
+    unsigned i;
+    if (m[TP_RF_TALLY_OFF_SESSION] != tx->cfg.session) {
+        tx->r_idle = 1; /* it holds another session's image: announce again */
+        return;
+    }
+    if (tp_le32(m + TP_RF_TALLY_OFF_VERSION) != tx->cfg.version ||
+        !((m[TP_RF_TALLY_OFF_BITMAP + own / 8u] >> (own % 8u)) & 1u)) {
+        tx->bad_reports++;
+        return;
+    }
+    for (i = 0; i < TP_RF_TALLY_IDS; i++) {
+        const uint32_t r = base + i;
+        const uint8_t bit = (uint8_t)(1u << (r & 7u));
+        if (!((m[TP_RF_TALLY_OFF_BITMAP + i / 8u] >> (i % 8u)) & 1u))
+            continue;
+        if (r / 8u >= tx->cfg.confirmed_len) {
+            tx->bad_reports++; /* beyond the caller's bitmap: the rest too */
+            return;
+        }
+        if (!(tx->cfg.confirmed[r / 8u] & bit)) {
+            tx->cfg.confirmed[r / 8u] |= bit;
+            tx->n_confirmed++;
+            tx->r_new++;
+        }
+        tx_heard(tx, r);
+    }
+}
+
 void tp_reflash_tx_report(tp_reflash_tx *tx, const uint8_t *m, size_t len)
 {
     unsigned page, rank;
     if (tx == NULL || m == NULL)
         return;
+    if (len == TP_RF_TALLY_LEN && m[0] == TP_RF_MSG_TALLY) {
+        tx->reports++;
+        tx->r_count++;
+        tx_tally(tx, m);
+        return;
+    }
     if (len != TP_RF_REPORT_LEN || m[0] != TP_RF_MSG_REPORT) {
         tx->bad_reports++;
         return;
@@ -322,6 +383,7 @@ void tp_reflash_tx_report(tp_reflash_tx *tx, const uint8_t *m, size_t len)
             tx->n_confirmed++;
             tx->r_new++;
         }
+        tx_heard(tx, id);
         return;
     }
     page = m[5];
@@ -401,6 +463,32 @@ static unsigned tx_confirm(const tp_reflash_tx *tx)
     unsigned n = 1;
     while (n < tx->cfg.confirm && miss > 0.1f) {
         miss *= 1.0f - q;
+        n++;
+    }
+    return n;
+}
+
+/* Copies of a batch's CONFIRMs: a robot that misses them all answers the
+ * next roll call again (one report, if it hears the POLL), so one more
+ * copy of each range's CONFIRM is worth sending while it spares more than
+ * one report, judged by the words heard per range (at least 1, at most 4). */
+static uint8_t tx_confirm_copies(const tp_reflash_tx *tx)
+{
+    const float q = (1.0f - tx->loss) * (1.0f - tx->loss);
+    unsigned ranges = 0, i;
+    float spared;
+    uint8_t n = 1;
+    for (i = 0; i < sizeof tx->conf_due; i++) {
+        unsigned b = tx->conf_due[i];
+        for (; b != 0; b &= b - 1u)
+            ranges++;
+    }
+    if (ranges == 0)
+        return 0;
+    /* robots of a range that would miss n copies and answer again */
+    spared = (float)tx->r_words / (float)ranges * tx->loss * q;
+    while (n < 4u && spared >= 1.0f) {
+        spared *= tx->loss;
         n++;
     }
     return n;
@@ -489,9 +577,11 @@ int tp_reflash_tx_end_window(tp_reflash_tx *tx)
             tx_plan(tx, 0, 0); /* poll again */
         }
     }
-    /* after a roll call (or any window that confirmed someone): tell the
+    /* after a window in which robots' words were heard: tell those ranges'
      * confirmed robots, so that the next roll call hears only the others */
-    tx->b_confirm = (uint8_t)((roll || tx->r_new) && tx->n_confirmed > 0);
+    memcpy(tx->conf_due, tx->conf_dirty, sizeof tx->conf_due);
+    memset(tx->conf_dirty, 0, sizeof tx->conf_dirty);
+    tx->b_confirm = tx->n_confirmed > 0 ? tx_confirm_copies(tx) : 0;
     tx->b_conf_id = 0;
     tx_reset_window(tx);
     return tx->status;

@@ -110,7 +110,14 @@
 #define TP_RF_REPORT_LEN 11u
 #define TP_RF_CONFIRM_LEN 30u
 #define TP_RF_CONFIRM_IDS 200u  /* robot ids one CONFIRM covers, at most (its 25-byte bitmap) */
+#define TP_RF_TALLY_LEN TP_RF_TALLY_SIZE
+#define TP_RF_TALLY_BYTES (TP_RF_TALLY_SIZE - TP_RF_TALLY_OFF_BITMAP)
 #define TP_RF_MSG_MAX 30u
+/* the CONFIRM ranges of every u16 robot id, a bit each */
+#define TP_RF_CONFIRM_RANGES_BYTES ((65536u / TP_RF_CONFIRM_IDS + 1u + 7u) / 8u)
+#if TP_RF_TALLY_BYTES * 8u != TP_RF_TALLY_IDS || TP_RF_TALLY_SIZE > TP_RF_MSG_MAX
+#error "a TALLY's bitmap must cover tally_ids robots in a radio message"
+#endif
 #define TP_RF_PAGES_MAX 254u     /* page indices are u8; "page = pages" means all in;
                                     0xFF is the roll call's */
 #define TP_RF_POLL_ROLL_CALL 0xFFu /* POLL page: roll call, every robot answers */
@@ -217,6 +224,8 @@ typedef struct tp_reflash_rx {
     uint8_t roll_call;          /* the last POLL was a roll call: no suppression */
     uint8_t confirmed;          /* a CONFIRM of its session held its bit: silent at roll calls
                                    (cleared by any new transfer or session) */
+    uint8_t tally[TP_RF_TALLY_BYTES]; /* VERIFIED robots of its block overheard (TALLY), relayed
+                                   in its own TALLY (cleared with `confirmed`) */
     tp_reflash_counts count;
     tp_stage stage;
     tp_rlnc_dec dec;
@@ -237,12 +246,13 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len);
 
 /* After a POLL: the slot of the window this robot would report in, or -1
  * when it has nothing to report (or was suppressed).  After a roll call:
- * robot id mod window, whatever its state, unless it is VERIFIED and a
- * CONFIRM of the session held its bit (-1). */
+ * (robot id mod TP_RF_TALLY_IDS) mod window, whatever its state, unless it
+ * is VERIFIED and a CONFIRM of the session held its bit (-1). */
 int tp_reflash_rx_report_slot(const tp_reflash_rx *rx);
 
-/* At its slot: writes its REPORT (TP_RF_REPORT_LEN bytes) and returns the
- * length, or 0 when nothing is due (suppressed meanwhile) or cap is short. */
+/* At its slot: writes its REPORT (TP_RF_REPORT_LEN bytes), or at a roll
+ * call while VERIFIED its TALLY (TP_RF_TALLY_LEN), and returns the length,
+ * or 0 when nothing is due (suppressed meanwhile) or cap is short. */
 size_t tp_reflash_rx_report(tp_reflash_rx *rx, uint8_t *out, size_t cap);
 
 /* Packets of its current page held (the decoder's rank). */
@@ -302,8 +312,12 @@ typedef struct tp_reflash_tx {
     uint16_t b_sys, b_left;     /* uncoded, coded DATA still to send */
     uint16_t sent_page;         /* DATA sent for the page since it was (re)started */
     uint8_t b_roll;             /* the batch's POLL is a roll call */
-    uint8_t b_confirm;          /* the batch opens with CONFIRMs */
+    uint8_t b_confirm;          /* copies of the batch's CONFIRMs still to send */
     uint32_t b_conf_id;         /* the next robot id a CONFIRM may cover */
+    /* ranges of TP_RF_CONFIRM_IDS ids in which a robot's word was heard: in
+     * this window (dirty), and those the batch's CONFIRMs cover (due) */
+    uint8_t conf_dirty[TP_RF_CONFIRM_RANGES_BYTES];
+    uint8_t conf_due[TP_RF_CONFIRM_RANGES_BYTES];
     uint8_t b_window;           /* its window */
     /* the roll call */
     uint32_t n_confirmed;       /* bits set in cfg.confirmed */
@@ -318,6 +332,7 @@ typedef struct tp_reflash_tx {
     uint8_t r_rank;             /* rank of the worst report */
     uint8_t r_idle;             /* a robot not in this transfer */
     uint16_t r_new;             /* robots confirmed in this window */
+    uint32_t r_words;           /* robots' words heard in this window (again or not) */
     float loss;                 /* the estimate */
     uint32_t rounds;
     uint32_t sent;              /* messages sent */
