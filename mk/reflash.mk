@@ -8,7 +8,8 @@
 #                        Python reference; tests/reflash/test_reflash.c: the
 #                        robot's and the gateway's engines (reflash_rx.c,
 #                        reflash_tx.c) in the simulated swarm
-#                        (host/csrc/reflash_world.c) over the boot loader's
+#                        (host/csrc/reflash_world.c, its gateway the host's
+#                        host/csrc/reflash_gateway.c) over the boot loader's
 #                        staging calls and the tests' Ed25519 signer (in make test);
 #                        tests/reflash/test_reflash_bridge.c: the gateway
 #                        robot's serial-to-radio bridge under a fake clock
@@ -36,8 +37,11 @@ RFL_ENG_SRC := firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tx
                firmware/reflash/src/reflash_ann.c firmware/reflash/src/reflash_chain.c
 RFL_ENG_HDR := firmware/reflash/include/tripatrol/reflash.h
 RFL_ENG_INC := $(RFL_INC) -Ifirmware/boot/include -Ifirmware/crypto/include
-RFL_WORLD   := host/csrc/reflash_world.c
+# the host's gateway (what `flash --swarm --port` runs) and the simulated world around it
+RFL_GATEWAY := host/csrc/reflash_gateway.c
+RFL_WORLD   := host/csrc/reflash_world.c $(RFL_GATEWAY)
 RFL_ENG_DEPS := $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_WORLD) host/csrc/reflash_world.h \
+                host/csrc/reflash_gateway.h \
                 $(wildcard firmware/boot/src/*.c firmware/boot/include/tripatrol/*.h) \
                 $(wildcard firmware/crypto/src/*.c firmware/crypto/include/tripatrol/*.h)
 RFL_ENG_ARM_OBJ := $(RFL_ARM)/reflash_rx.o $(RFL_ARM)/reflash_tx.o $(RFL_ARM)/reflash_ann.o $(RFL_ARM)/reflash_chain.o \

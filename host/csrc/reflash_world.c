@@ -74,15 +74,6 @@ static void rw_read(void *ctx, uint32_t addr, uint8_t *dst, uint32_t n)
     }
 }
 
-static int rw_image_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
-{
-    const tp_rw *w = ctx;
-    if (off > w->img_size || n > w->img_size - off)
-        return -1;
-    memcpy(dst, w->img + off, n);
-    return 0;
-}
-
 static int rw_map(uint32_t code, tp_bootmap *m)
 {
     memset(m, 0, sizeof *m);
@@ -105,12 +96,6 @@ static uint32_t rw_packets(uint32_t size)
     return (size + RW_PER - 1u) / RW_PER * TP_RF_K;
 }
 
-/* the gateway's bitmap of confirmed robots: a bit per robot id */
-static size_t rw_confirmed_len(const tp_rw_cfg *c)
-{
-    return ((size_t)c->robots + 63u) / 64u * 8u;
-}
-
 static size_t rw_sizes(const tp_rw_cfg *c, uint32_t *slot_pages, size_t *bitmap)
 {
     tp_bootmap m;
@@ -119,8 +104,7 @@ static size_t rw_sizes(const tp_rw_cfg *c, uint32_t *slot_pages, size_t *bitmap)
         return 0;
     *slot_pages = (rw_max_size(c) + m.page - 1u) / m.page + 1u;
     *bitmap = ((size_t)rw_packets(rw_max_size(c)) + 63u) / 64u * 8u;
-    return (size_t)c->robots * (sizeof(tp_rw_robot) + (size_t)*slot_pages * m.page + *bitmap) +
-           rw_confirmed_len(c);
+    return (size_t)c->robots * (sizeof(tp_rw_robot) + (size_t)*slot_pages * m.page + *bitmap);
 }
 
 size_t tp_rw_mem_size(const tp_rw_cfg *cfg)
@@ -160,8 +144,8 @@ static double rw_mean_loss(const tp_rw_cfg *c)
 static int rw_gateway(tp_rw *w, const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
                       const uint8_t *sig, uint8_t session)
 {
-    tp_reflash_tx_cfg tc;
-    memset(&tc, 0, sizeof tc);
+    tp_rw_gw_cfg gc;
+    memset(&gc, 0, sizeof gc);
     w->img = img;
     w->img_size = size;
     w->img_version = version;
@@ -170,20 +154,18 @@ static int rw_gateway(tp_rw *w, const uint8_t *img, uint32_t size, uint32_t vers
     /* the image in payload-sized packets: what any scheme must deliver (the
      * padding of the last page and the page chain's hashes are overhead) */
     w->t.image_packets = (size + TP_RF_PAYLOAD - 1u) / TP_RF_PAYLOAD;
-    tc.read = rw_image_read;
-    tc.read_ctx = w;
-    tc.size = size;
-    tc.version = version;
-    tc.kind = kind;
-    tc.announce_sig = sig;
-    tc.api = tp_bootapi_own();
-    tc.session = session;
-    tc.window = (uint8_t)w->cfg.window;
-    tc.loss_hint = (uint16_t)(rw_mean_loss(&w->cfg) * 1000.0 + 0.5);
-    tc.swarm = (uint16_t)w->cfg.robots;
-    tc.confirmed = w->confirmed;
-    tc.confirmed_len = (uint32_t)rw_confirmed_len(&w->cfg);
-    return tp_reflash_tx_init(&w->tx, &tc);
+    gc.img = img;
+    gc.size = size;
+    gc.version = version;
+    gc.kind = kind;
+    gc.sig = sig;
+    gc.session = session;
+    gc.window = (uint8_t)w->cfg.window;
+    gc.swarm = (uint16_t)w->cfg.robots;
+    gc.loss_permille = (uint16_t)(rw_mean_loss(&w->cfg) * 1000.0 + 0.5);
+    /* the robots' ids, in 64s: a report of an id beyond is refused */
+    gc.ids = ((uint32_t)w->cfg.robots + 63u) / 64u * 64u;
+    return tp_rw_gw_setup(&w->gw, &gc);
 }
 
 int tp_rw_init(tp_rw *w, const tp_rw_cfg *cfg, void *mem, size_t len)
@@ -214,7 +196,6 @@ int tp_rw_init(tp_rw *w, const tp_rw_cfg *cfg, void *mem, size_t len)
     p += (size_t)cfg->robots * sizeof(tp_rw_robot);
     w->flash = p;
     p += (size_t)cfg->robots * slot_pages * TP_MAP_TPBOOT_LM3S8962_PAGE;
-    w->confirmed = p + (size_t)cfg->robots * bitmap;
     w->poll_window = w->cfg.window;
     w->corrupt_byte = -1;
     w->image_no = 1;
@@ -315,9 +296,9 @@ static void rw_attack(tp_rw *w, const tp_rw_fault *x)
         /* the announcement of a higher version in another session, with the
          * real key id (so that a robot spends its verification on it) and
          * random bytes for a signature */
-        const uint8_t session = (uint8_t)(w->tx.cfg.session + 7u);
+        const uint8_t session = (uint8_t)(w->gw.tx.cfg.session + 7u);
         for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
-            (void)tp_reflash_tx_announce(&w->tx, i, m, sizeof m);
+            (void)tp_reflash_tx_announce(&w->gw.tx, i, m, sizeof m);
             m[1] = session;
             if (i == 0) {
                 tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) + 100u);
@@ -333,7 +314,7 @@ static void rw_attack(tp_rw *w, const tp_rw_fault *x)
         for (j = 0; j < n; j++) {
             size_t k;
             const uint16_t seed = (uint16_t)(TP_RF_K + rw_next(w) % (65536u - TP_RF_K));
-            m[0] = (uint8_t)(TP_RF_MSG_DATA | (w->tx.cfg.session & 0x0Fu));
+            m[0] = (uint8_t)(TP_RF_MSG_DATA | (w->gw.tx.cfg.session & 0x0Fu));
             m[1] = (uint8_t)rw_target_page(w);
             m[2] = (uint8_t)seed;
             m[3] = (uint8_t)(seed >> 8);
@@ -394,7 +375,7 @@ typedef void (*rw_sink)(void *ctx, const uint8_t *report, size_t len);
 static void rw_to_gateway(void *ctx, const uint8_t *report, size_t len)
 {
     tp_rw *w = ctx;
-    tp_reflash_tx_report(&w->tx, report, len);
+    tp_reflash_tx_report(&w->gw.tx, report, len);
 }
 
 /* due robots report in slot order; each report reaches the gateway (the
@@ -475,9 +456,9 @@ static void rw_round_rlnc(tp_rw *w)
 {
     uint8_t m[TP_RF_MSG_MAX];
     size_t n;
-    if (w->tx.status != TP_RF_TX_RUNNING)
+    if (w->gw.tx.status != TP_RF_TX_RUNNING)
         return;
-    while ((n = tp_reflash_tx_next(&w->tx, m, sizeof m)) > 0) {
+    while ((n = tp_reflash_tx_next(&w->gw.tx, m, sizeof m)) > 0) {
         w->t.radio_packets++;
         w->t.gateway_packets++;
         if ((m[0] & 0xF0u) == TP_RF_MSG_DATA) {
@@ -491,7 +472,7 @@ static void rw_round_rlnc(tp_rw *w)
         rw_broadcast(w, m, n);
     }
     rw_window(w, rw_to_gateway, w);
-    (void)tp_reflash_tx_end_window(&w->tx);
+    (void)tp_reflash_tx_end_window(&w->gw.tx);
 }
 
 /* ---- resend: every packet some robot lacks, again --------------------------- */
@@ -562,10 +543,10 @@ int tp_rw_round(tp_rw *w)
     else
         rw_round_rlnc(w);
     w->round++;
-    over = w->cfg.scheme == TP_RW_RESEND ? rw_resend_over(w) : w->tx.status != TP_RF_TX_RUNNING;
+    over = w->cfg.scheme == TP_RW_RESEND ? rw_resend_over(w) : w->gw.tx.status != TP_RF_TX_RUNNING;
     if (over && !rw_pending(w))
-        w->done = w->cfg.scheme == TP_RW_RESEND || w->tx.status == TP_RF_TX_DONE ? 1
-                : w->tx.status == TP_RF_TX_INCOMPLETE ? 4 : 2;
+        w->done = w->cfg.scheme == TP_RW_RESEND || w->gw.tx.status == TP_RF_TX_DONE ? 1
+                : w->gw.tx.status == TP_RF_TX_INCOMPLETE ? 4 : 2;
     else if (w->round >= w->cfg.max_rounds)
         w->done = 3;
     return w->done == 0;
@@ -610,7 +591,7 @@ int tp_rw_robot_info(tp_rw *w, int32_t i, tp_rw_info *out)
     out->rank = (int32_t)tp_reflash_rx_rank(&b->rx);
     out->version = b->rx.version;
     out->staged_ok = rw_staged_ok(w, b);
-    out->confirmed = w->cfg.scheme == TP_RW_RLNC && ((w->confirmed[i / 8] >> (i % 8)) & 1u);
+    out->confirmed = w->cfg.scheme == TP_RW_RLNC && ((w->gw.confirmed[i / 8] >> (i % 8)) & 1u);
     out->count = b->rx.count;
     return 0;
 }
@@ -654,118 +635,16 @@ int tp_rw_totals_of(const tp_rw *w, tp_rw_totals *out, int32_t *rounds, int32_t 
     *out = w->t;
     out->confirmed = 0;
     if (w->cfg.scheme == TP_RW_RLNC) {
-        out->confirmed = w->tx.n_confirmed;
+        out->confirmed = w->gw.tx.n_confirmed;
     } else {
         int32_t i;
         for (i = 0; i < w->cfg.robots; i++)
             out->confirmed += rw_live(&w->bots[i]) && w->bots[i].rx.state == TP_RF_STATE_VERIFIED;
     }
-    out->roll_calls = w->tx.roll_calls;
-    out->confirms = w->tx.confirms;
+    out->roll_calls = w->gw.tx.roll_calls;
+    out->confirms = w->gw.tx.confirms;
     *rounds = w->round;
     *done = w->done;
     *image_no = w->image_no;
     return 0;
-}
-
-/* ---- the gateway alone ---------------------------------------------------- */
-static int rw_gw_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
-{
-    const tp_rw_gw *g = ctx;
-    if (off > g->size || n > g->size - off)
-        return -1;
-    memcpy(dst, g->img + off, n);
-    return 0;
-}
-
-size_t tp_rw_gw_sizeof(void)
-{
-    return sizeof(tp_rw_gw);
-}
-
-int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
-                  const uint8_t *sig, uint8_t session, uint16_t swarm, uint16_t loss_permille)
-{
-    tp_reflash_tx_cfg tc;
-    if (g == NULL || img == NULL)
-        return -1;
-    g->img = img;
-    g->size = size;
-    memset(&tc, 0, sizeof tc);
-    tc.read = rw_gw_read;
-    tc.read_ctx = g;
-    tc.size = size;
-    tc.version = version;
-    tc.kind = kind;
-    tc.announce_sig = sig;
-    tc.api = tp_bootapi_own();
-    tc.session = session;
-    tc.swarm = swarm;
-    tc.loss_hint = loss_permille > 950 ? 950 : loss_permille;
-    tc.confirmed = g->confirmed;
-    tc.confirmed_len = sizeof g->confirmed;
-    return tp_reflash_tx_init(&g->tx, &tc);
-}
-
-size_t tp_rw_gw_next(tp_rw_gw *g, uint8_t *out, size_t cap)
-{
-    return g != NULL ? tp_reflash_tx_next(&g->tx, out, cap) : 0;
-}
-
-void tp_rw_gw_report(tp_rw_gw *g, const uint8_t *msg, size_t len)
-{
-    if (g != NULL)
-        tp_reflash_tx_report(&g->tx, msg, len);
-}
-
-int tp_rw_gw_end_window(tp_rw_gw *g)
-{
-    return g != NULL ? tp_reflash_tx_end_window(&g->tx) : TP_RF_TX_GAVE_UP;
-}
-
-/* the statement: the chain's head (page 0's hash) in the ANNOUNCE's fields */
-typedef struct rw_buf_img {
-    const uint8_t *img;
-    uint32_t size;
-} rw_buf_img;
-
-static int rw_buf_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
-{
-    const rw_buf_img *b = ctx;
-    if (off > b->size || n > b->size - off)
-        return -1;
-    memcpy(dst, b->img + off, n);
-    return 0;
-}
-
-int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind, uint32_t map_code,
-                    uint8_t out[TP_RF_STATEMENT_SIZE])
-{
-    uint8_t hash[TP_RF_PAGES_MAX][TP_RF_HASH_LEN], page[TP_RF_PAGE_BYTES], head[TP_RF_ANNOUNCE_LEN];
-    rw_buf_img b;
-    if (img == NULL || out == NULL)
-        return -1;
-    b.img = img;
-    b.size = size;
-    if (tp_reflash_chain(tp_bootapi_own(), rw_buf_read, &b, size, hash, page) < 0)
-        return -1;
-    memset(head, 0, sizeof head);
-    head[0] = TP_RF_MSG_ANNOUNCE;
-    tp_put_le32(head + TP_RF_ANNOUNCE_OFF_VERSION, version);
-    tp_put_le32(head + TP_RF_ANNOUNCE_OFF_SIZE, size);
-    head[TP_RF_ANNOUNCE_OFF_K] = TP_RF_K;
-    head[TP_RF_ANNOUNCE_OFF_PAYLOAD] = TP_RF_PAYLOAD;
-    head[TP_RF_ANNOUNCE_OFF_KIND] = kind;
-    memcpy(head + TP_RF_ANNOUNCE_OFF_HASH0, hash[0], TP_RF_HASH_LEN);
-    tp_reflash_statement(out, map_code, head);
-    return 0;
-}
-
-const uint8_t *tp_rw_gw_confirmed(const tp_rw_gw *g, uint32_t *len, uint32_t *count)
-{
-    if (g == NULL || len == NULL || count == NULL)
-        return NULL;
-    *len = sizeof g->confirmed;
-    *count = g->tx.n_confirmed;
-    return g->confirmed;
 }

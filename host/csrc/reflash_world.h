@@ -12,9 +12,10 @@
  * perfectly (the world reads the robots' bitmaps); a complete robot writes
  * its image through tp_stage_* like the others.
  *
- * The caller owns everything: tp_rw, and one buffer of tp_rw_mem_size()
- * bytes (8-aligned) for the robots, their flash and bitmaps, and the
- * gateway's bitmap of the robots confirmed (by the roll call).
+ * The gateway is the host's (reflash_gateway.h), the one `flash --swarm
+ * --port` runs.  The caller owns everything: tp_rw, and one buffer of
+ * tp_rw_mem_size() bytes (8-aligned) for the robots, their flash and
+ * bitmaps.
  */
 #ifndef TRIPATROL_REFLASH_WORLD_H
 #define TRIPATROL_REFLASH_WORLD_H
@@ -22,6 +23,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "reflash_gateway.h"
 #include "tripatrol/reflash.h"
 
 enum { TP_RW_RLNC = 0, TP_RW_RESEND = 1 };
@@ -108,13 +110,12 @@ typedef struct tp_rw {
     int32_t done;               /* 1 done, 2 gave up, 3 round cap, 4 incomplete (a robot
                                    never confirmed) */
     int32_t poll_window;        /* of the last POLL sent: the slots of its window */
-    uint8_t *confirmed;         /* the gateway's bitmap, a bit per robot */
     int32_t image_no;           /* 1 or 2: the image announced */
     int32_t corrupt_byte;       /* >= 0: the next DATA gets that byte changed */
     const uint8_t *img;
     uint32_t img_size, img_version;
     uint8_t img_kind;
-    tp_reflash_tx tx;
+    tp_rw_gw gw;                /* the gateway (reflash_gateway.h), its bitmap of robots confirmed */
     tp_rw_totals t;
 } tp_rw;
 
@@ -148,38 +149,6 @@ double tp_rw_states(const tp_rw *w, int32_t counts[6]);
 #define TP_RW_REC (1u + TP_RF_MSG_MAX)
 void tp_rw_radio(tp_rw *w, const uint8_t *msg, size_t len);
 size_t tp_rw_window(tp_rw *w, uint8_t *out, size_t cap);
-
-/* The gateway engine alone over an image in memory, for a host that
- * drives real robots (through a bridge robot's radio): the same
- * tp_reflash_tx as in the world. */
-typedef struct tp_rw_gw {
-    tp_reflash_tx tx;
-    const uint8_t *img;
-    uint32_t size;
-    uint8_t confirmed[65536u / 8u];  /* every u16 robot id */
-} tp_rw_gw;
-
-size_t tp_rw_gw_sizeof(void);
-/* img: the signed image's bytes sent (image, trailer, signature block);
- * sig: its announcement's key id and signature (TP_RF_SIG_BYTES).  0, or
- * -1 (tp_reflash_tx_init refused). */
-int tp_rw_gw_init(tp_rw_gw *g, const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
-                  const uint8_t *sig, uint8_t session, uint16_t swarm, uint16_t loss_permille);
-size_t tp_rw_gw_next(tp_rw_gw *g, uint8_t *out, size_t cap);
-void tp_rw_gw_report(tp_rw_gw *g, const uint8_t *msg, size_t len);
-/* tp_reflash_tx_end_window: TP_RF_TX_RUNNING (0), DONE (1), GAVE_UP (2)
- * or INCOMPLETE (3). */
-int tp_rw_gw_end_window(tp_rw_gw *g);
-/* The robots confirmed VERIFIED: the bitmap (bit id % 8 of byte id / 8),
- * its bytes in *len, and their count in *count. */
-const uint8_t *tp_rw_gw_confirmed(const tp_rw_gw *g, uint32_t *len, uint32_t *count);
-
-/* What the announcement of the signed image img (size bytes sent) says to
- * a robot of map_code, the bytes its signature covers (tripatrol image
- * sign signs them): the page chain computed, its head in the statement.
- * 0, or -1 (too many pages). */
-int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind, uint32_t map_code,
-                    uint8_t out[TP_RF_STATEMENT_SIZE]);
 
 /* for Python, to which tp_rw is opaque */
 size_t tp_rw_sizeof(void);

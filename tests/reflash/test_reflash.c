@@ -54,7 +54,7 @@ static void hear_announcement(tp_reflash_rx *rx, int session)
     uint8_t m[TP_RF_MSG_MAX];
     unsigned i;
     for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
-        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        const size_t n = tp_reflash_tx_announce(&world.gw.tx, i, m, sizeof m);
         CHECK(n > 0);
         if (session >= 0)
             m[1] = (uint8_t)session;
@@ -164,17 +164,17 @@ static void test_losses(void)
             cfg_default(&c, robots[b], loss[a], 11 + a * 3 + b);
             CHECK_EQ(run(&c), 1);
             all_ok("losses");
-            CHECK_EQ(world.tx.n_confirmed, (uint32_t)robots[b]);
+            CHECK_EQ(world.gw.tx.n_confirmed, (uint32_t)robots[b]);
             CHECK(world.t.reports >= (uint64_t)robots[b]); /* every robot answered the roll call */
             packets_honest();
             CHECK(world.t.data_packets >= world.t.image_packets);
             if (loss[a] == 0.0) { /* each page's uncoded packets once (the chain's hashes in them) */
                 uint64_t want = 0;
                 unsigned p;
-                for (p = 0; p < world.tx.pages; p++)
+                for (p = 0; p < world.gw.tx.pages; p++)
                     want += tp_reflash_page_k(n1, p);
                 CHECK_EQ(world.t.data_packets, want);
-                CHECK(want < (uint64_t)world.tx.pages * TP_RF_K); /* the last page is short */
+                CHECK(want < (uint64_t)world.gw.tx.pages * TP_RF_K); /* the last page is short */
             }
         }
 }
@@ -203,10 +203,10 @@ static void test_die_reboot_join(void)
     /* robot 2 never confirms: incomplete, after a bounded number of roll calls */
     CHECK_EQ(run(&c), 4);
     CHECK(world.round < 2000);
-    CHECK_EQ(world.tx.status, TP_RF_TX_INCOMPLETE);
-    CHECK_EQ(world.tx.n_confirmed, 9);
-    CHECK(world.tx.stale >= 8 && world.tx.stale <= 64);
-    CHECK(world.tx.roll_calls >= world.tx.stale);
+    CHECK_EQ(world.gw.tx.status, TP_RF_TX_INCOMPLETE);
+    CHECK_EQ(world.gw.tx.n_confirmed, 9);
+    CHECK(world.gw.tx.stale >= 8 && world.gw.tx.stale <= 64);
+    CHECK(world.gw.tx.roll_calls >= world.gw.tx.stale);
     for (i = 0; i < 10; i++)
         if (i != 2)
             CHECK(robot_ok(i) && robot_confirmed(i));
@@ -257,8 +257,8 @@ static void test_wrong_key_and_old(void)
     c.faults = f;
     c.n_faults = 2;
     CHECK_EQ(run(&c), 4); /* two robots never confirm */
-    CHECK_EQ(world.tx.n_confirmed, 4);
-    CHECK(world.tx.refused_reports > 0);
+    CHECK_EQ(world.gw.tx.n_confirmed, 4);
+    CHECK(world.gw.tx.refused_reports > 0);
     for (i = 0; i < 6; i++)
         if (i != 1 && i != 3)
             CHECK(robot_ok(i) && robot_confirmed(i));
@@ -297,7 +297,7 @@ static void test_bad_signature(void)
     c.image = bad;
     c.image_sig = bad_sig;
     CHECK_EQ(run(&c), 4);
-    CHECK_EQ(world.tx.n_confirmed, 0);
+    CHECK_EQ(world.gw.tx.n_confirmed, 0);
     for (i = 0; i < 4; i++) {
         tp_rw_info info;
         CHECK(tp_rw_robot_info(&world, i, &info) == 0 && info.state == TP_RF_STATE_REFUSED);
@@ -340,7 +340,7 @@ static void test_forged_costs_one_check(void)
     rx = &world.bots[0].rx;
     /* forged: a higher version, the real key id, the real signature (of another statement) */
     for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
-        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        const size_t n = tp_reflash_tx_announce(&world.gw.tx, i, m, sizeof m);
         if (i == 0)
             tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, 9);
         tp_reflash_rx_hear(rx, m, n);
@@ -355,20 +355,20 @@ static void test_forged_costs_one_check(void)
     CHECK_EQ(rx->state, TP_RF_STATE_IDLE);
     CHECK(rx->count.deferred >= 1);
     rx->gate = 1;
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
     tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_SIG_LEN);
     CHECK_EQ(rx->count.checks, 2);
     CHECK_EQ(rx->state, TP_RF_STATE_RECEIVING);
     /* repeats, and the same image in a new session: no verification */
     hear_announcement(rx, -1);
-    hear_announcement(rx, (int)world.tx.cfg.session + 3);
+    hear_announcement(rx, (int)world.gw.tx.cfg.session + 3);
     CHECK_EQ(rx->count.checks, 2);
-    CHECK_EQ(rx->session, (uint8_t)(world.tx.cfg.session + 3u));
+    CHECK_EQ(rx->session, (uint8_t)(world.gw.tx.cfg.session + 3u));
     CHECK_EQ(rx->count.started, 1);
     /* a forged announcement of a newer image mid-transfer: one check, and
      * the transfer goes on */
     for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
-        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        const size_t n = tp_reflash_tx_announce(&world.gw.tx, i, m, sizeof m);
         if (i == 0)
             tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, 7);
         if (i == TP_RF_SIG_PARTS)
@@ -404,17 +404,17 @@ static void test_messages_refused(void)
     cfg_default(&c, 1, 0.0, 23);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     rx = &world.bots[0].rx;
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
     tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_LEN - 1);
     CHECK_EQ(rx->count.malformed, 1);
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
     tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_SIG_LEN + 1);
     m[TP_RF_ANNOUNCE_SIG_OFF_PART] = TP_RF_SIG_PARTS; /* no such part */
     tp_reflash_rx_hear(rx, m, TP_RF_ANNOUNCE_SIG_LEN);
     CHECK_EQ(rx->count.malformed, 3);
     /* k = 0: refused on its fields, before any verification */
     for (i = 0; i <= TP_RF_SIG_PARTS; i++) {
-        const size_t n = tp_reflash_tx_announce(&world.tx, i, m, sizeof m);
+        const size_t n = tp_reflash_tx_announce(&world.gw.tx, i, m, sizeof m);
         if (i == 0)
             m[TP_RF_ANNOUNCE_OFF_K] = 0;
         tp_reflash_rx_hear(rx, m, n);
@@ -449,7 +449,7 @@ static void test_announce_fits(void)
     cfg_default(&c, 1, 0.0, 37);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     map = &world.bots[0].map;
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
     CHECK_EQ(tp_reflash_announce_fits(map, m, TP_RF_ANNOUNCE_LEN), 1);
     CHECK_EQ(tp_reflash_announce_fits(map, m, TP_RF_ANNOUNCE_LEN - 1), 0);
     CHECK_EQ(tp_reflash_announce_fits(NULL, m, TP_RF_ANNOUNCE_LEN), 0);
@@ -487,7 +487,7 @@ static void test_page_chain(void)
     cfg_default(&c, 1, 0.0, 31);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
     pages = (unsigned)((n1 + TP_RF_PAGE_IMAGE - 1u) / TP_RF_PAGE_IMAGE);
-    CHECK_EQ(world.tx.pages, pages);
+    CHECK_EQ(world.gw.tx.pages, pages);
     CHECK_EQ(tp_reflash_pages(n1), pages);
     for (p = pages; p-- > 0;) {
         const uint32_t off = p * TP_RF_PAGE_IMAGE;
@@ -498,12 +498,12 @@ static void test_page_chain(void)
         memset(page, 0xFF, sizeof page);
         memcpy(page, img1 + off, have);
         if (p + 1u < pages)
-            memcpy(page + TP_RF_PAGE_IMAGE, world.tx.hash[p + 1u], TP_RF_HASH_LEN);
+            memcpy(page + TP_RF_PAGE_IMAGE, world.gw.tx.hash[p + 1u], TP_RF_HASH_LEN);
         CHECK_EQ(tp_sha256(page, len, d), 0);
-        CHECK(memcmp(d, world.tx.hash[p], TP_RF_HASH_LEN) == 0);
+        CHECK(memcmp(d, world.gw.tx.hash[p], TP_RF_HASH_LEN) == 0);
     }
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
-    CHECK(memcmp(m + TP_RF_ANNOUNCE_OFF_HASH0, world.tx.hash[0], TP_RF_HASH_LEN) == 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, 0, m, sizeof m), TP_RF_ANNOUNCE_LEN);
+    CHECK(memcmp(m + TP_RF_ANNOUNCE_OFF_HASH0, world.gw.tx.hash[0], TP_RF_HASH_LEN) == 0);
     tp_reflash_statement(st, TP_MAP_TPBOOT_QEMU_CODE, m);
     CHECK_EQ(tp_rw_statement(img1, n1, 5, TP_RF_KIND_IMAGE, TP_MAP_TPBOOT_QEMU_CODE, want), 0);
     CHECK(memcmp(st, want, sizeof st) == 0);
@@ -511,11 +511,11 @@ static void test_page_chain(void)
     CHECK_EQ(get32(st + 4), TP_MAP_TPBOOT_QEMU_CODE);
     CHECK(memcmp(st + 8, m + 2, TP_RF_ANNOUNCE_LEN - 2u) == 0);
     /* the parts carry the key id and the signature */
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, 1, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
     CHECK(memcmp(m + TP_RF_ANNOUNCE_SIG_OFF_BYTES, sig1, TP_RF_SIG_PART) == 0);
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, TP_RF_SIG_PARTS, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, TP_RF_SIG_PARTS, m, sizeof m), TP_RF_ANNOUNCE_SIG_LEN);
     CHECK(memcmp(m + TP_RF_ANNOUNCE_SIG_OFF_BYTES, sig1 + TP_RF_SIG_BYTES - TP_RF_SIG_PART, TP_RF_SIG_PART) == 0);
-    CHECK_EQ(tp_reflash_tx_announce(&world.tx, TP_RF_SIG_PARTS + 1u, m, sizeof m), 0);
+    CHECK_EQ(tp_reflash_tx_announce(&world.gw.tx, TP_RF_SIG_PARTS + 1u, m, sizeof m), 0);
 }
 
 /* A key update over the air: the robots compare its version with the seq
@@ -571,8 +571,8 @@ static void test_changed_page_dropped(void)
     rx = &world.bots[0].rx;
     for (pass = 0; pass < 2; pass++) {
         /* the gateway's first batch: k uncoded packets, one changed on the first pass */
-        CHECK(tp_reflash_tx_init(&world.tx, &world.tx.cfg) == 0);
-        while ((n = tp_reflash_tx_next(&world.tx, m, sizeof m)) > 0) {
+        CHECK(tp_reflash_tx_init(&world.gw.tx, &world.gw.tx.cfg) == 0);
+        while ((n = tp_reflash_tx_next(&world.gw.tx, m, sizeof m)) > 0) {
             if (pass == 0 && (m[0] & 0xF0u) == TP_RF_MSG_DATA && m[2] == 3 && !changed) {
                 m[TP_RF_DATA_HEAD + 5] ^= 0x20u;
                 changed = 1;
@@ -590,7 +590,7 @@ static void test_changed_page_dropped(void)
     CHECK_EQ(rx->page, 1);
     CHECK_EQ(rx->count.bad_page, 1);
     CHECK(memcmp(world.bots[0].mem, img1, TP_RF_PAGE_IMAGE) == 0);
-    CHECK(memcmp(rx->hash, world.tx.hash[1], TP_RF_HASH_LEN) == 0);
+    CHECK(memcmp(rx->hash, world.gw.tx.hash[1], TP_RF_HASH_LEN) == 0);
 }
 
 /* Lossy runs end only when every robot is verified and confirmed (a quiet
@@ -604,10 +604,10 @@ static void test_roll_call_at_half_loss(void)
         cfg_default(&c, 16, 0.5, seed);
         CHECK_EQ(run(&c), 1);
         all_ok("half loss");
-        CHECK_EQ(world.tx.n_confirmed, 16);
+        CHECK_EQ(world.gw.tx.n_confirmed, 16);
         for (i = 0; i < 16; i++)
             CHECK(robot_confirmed(i));
-        CHECK(world.tx.roll_calls >= 1);
+        CHECK(world.gw.tx.roll_calls >= 1);
         packets_honest();
     }
 }
@@ -646,7 +646,7 @@ static void test_roll_call_not_suppressed(void)
     hear_announcement(b, -1);
     CHECK(a->state == TP_RF_STATE_RECEIVING && b->state == TP_RF_STATE_RECEIVING);
     poll[0] = TP_RF_MSG_POLL;
-    poll[1] = world.tx.cfg.session;
+    poll[1] = world.gw.tx.cfg.session;
     poll[2] = 0;
     poll[3] = 16;
     tp_reflash_rx_hear(a, poll, sizeof poll);
@@ -680,7 +680,7 @@ static void test_roll_call_not_suppressed(void)
     CHECK_EQ(tp_reflash_rx_report_slot(b), 1);
     CHECK_EQ(tp_reflash_rx_report(b, tal, TP_RF_TALLY_LEN - 1), 0); /* no room */
     CHECK_EQ(tp_reflash_rx_report(b, tal, sizeof tal), TP_RF_TALLY_LEN);
-    CHECK(tal[0] == TP_RF_MSG_TALLY && tal[1] == 1 && tal[2] == 0 && tal[3] == world.tx.cfg.session &&
+    CHECK(tal[0] == TP_RF_MSG_TALLY && tal[1] == 1 && tal[2] == 0 && tal[3] == world.gw.tx.cfg.session &&
           tp_le32(tal + TP_RF_TALLY_OFF_VERSION) == 5 && tal[TP_RF_TALLY_OFF_BITMAP] == 0x02);
     tp_reflash_rx_hear(a, tal, sizeof tal - 1);
     CHECK_EQ(a->count.malformed, 1);
@@ -688,24 +688,24 @@ static void test_roll_call_not_suppressed(void)
     CHECK_EQ(tp_reflash_rx_report(a, tal, sizeof tal), TP_RF_TALLY_LEN);
     CHECK(tal[1] == 0 && tal[TP_RF_TALLY_OFF_BITMAP] == 0x03);
     /* the gateway: both confirmed by a's TALLY alone, once */
-    tp_reflash_tx_report(&world.tx, tal, sizeof tal);
-    tp_reflash_tx_report(&world.tx, tal, sizeof tal);
-    CHECK_EQ(world.tx.n_confirmed, 2);
-    CHECK_EQ(world.confirmed[0], 0x03);
+    tp_reflash_tx_report(&world.gw.tx, tal, sizeof tal);
+    tp_reflash_tx_report(&world.gw.tx, tal, sizeof tal);
+    CHECK_EQ(world.gw.tx.n_confirmed, 2);
+    CHECK_EQ(world.gw.confirmed[0], 0x03);
     /* not confirmed: another version, a TALLY without its sender's bit, an
      * id beyond the bitmap */
     tal[TP_RF_TALLY_OFF_BITMAP] = 0x06;
-    tp_reflash_tx_report(&world.tx, tal, sizeof tal);
-    report_of(rep, 2, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 4);
-    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
-    report_of(rep, 64, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
-    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
-    CHECK_EQ(world.tx.n_confirmed, 2);
-    CHECK_EQ(world.tx.bad_reports, 3);
+    tp_reflash_tx_report(&world.gw.tx, tal, sizeof tal);
+    report_of(rep, 2, world.gw.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 4);
+    tp_reflash_tx_report(&world.gw.tx, rep, sizeof rep);
+    report_of(rep, 64, world.gw.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
+    tp_reflash_tx_report(&world.gw.tx, rep, sizeof rep);
+    CHECK_EQ(world.gw.tx.n_confirmed, 2);
+    CHECK_EQ(world.gw.tx.bad_reports, 3);
     /* a VERIFIED REPORT confirms its robot too */
-    report_of(rep, 2, world.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
-    tp_reflash_tx_report(&world.tx, rep, sizeof rep);
-    CHECK_EQ(world.tx.n_confirmed, 3);
+    report_of(rep, 2, world.gw.tx.cfg.session, TP_RF_STATE_VERIFIED, b->pages, 0, 5);
+    tp_reflash_tx_report(&world.gw.tx, rep, sizeof rep);
+    CHECK_EQ(world.gw.tx.n_confirmed, 3);
 }
 
 /* A CONFIRM by hand: session, first id, count, and the ids set. */
@@ -743,7 +743,7 @@ static void test_confirm_silences_the_confirmed(void)
     }
     rx[0]->state = rx[1]->state = rx[3]->state = TP_RF_STATE_VERIFIED; /* robot 2 still receives */
     /* malformed: short, count 0, count 201 */
-    confirm_of(m, world.tx.cfg.session, 0, 4, set, 2);
+    confirm_of(m, world.gw.tx.cfg.session, 0, 4, set, 2);
     tp_reflash_rx_hear(rx[0], m, TP_RF_CONFIRM_LEN - 1);
     m[4] = 0;
     tp_reflash_rx_hear(rx[0], m, TP_RF_CONFIRM_LEN);
@@ -752,19 +752,19 @@ static void test_confirm_silences_the_confirmed(void)
     CHECK_EQ(rx[0]->count.malformed, 3);
     CHECK_EQ(rx[0]->confirmed, 0);
     /* robots 0 and 2 confirmed, robot 3's bit told in another session */
-    confirm_of(m, world.tx.cfg.session, 0, 4, set, 2);
+    confirm_of(m, world.gw.tx.cfg.session, 0, 4, set, 2);
     for (i = 0; i < 3; i++)
         tp_reflash_rx_hear(rx[i], m, TP_RF_CONFIRM_LEN);
-    m[1] = (uint8_t)(world.tx.cfg.session + 1u);
+    m[1] = (uint8_t)(world.gw.tx.cfg.session + 1u);
     m[TP_RF_CONFIRM_OFF_BITMAP] = 0x08u;
     tp_reflash_rx_hear(rx[3], m, TP_RF_CONFIRM_LEN);
     CHECK_EQ(rx[3]->count.wrong_session, 1);
     /* a range that does not hold robot 1: nothing */
-    confirm_of(m, world.tx.cfg.session, 2, 1, set + 1, 1);
+    confirm_of(m, world.gw.tx.cfg.session, 2, 1, set + 1, 1);
     tp_reflash_rx_hear(rx[1], m, TP_RF_CONFIRM_LEN);
     CHECK(rx[0]->confirmed && !rx[1]->confirmed && !rx[2]->confirmed && !rx[3]->confirmed);
     poll[0] = TP_RF_MSG_POLL;
-    poll[1] = world.tx.cfg.session;
+    poll[1] = world.gw.tx.cfg.session;
     poll[2] = TP_RF_POLL_ROLL_CALL;
     poll[3] = 3;
     for (i = 0; i < 4; i++)
@@ -775,10 +775,10 @@ static void test_confirm_silences_the_confirmed(void)
     CHECK_EQ(tp_reflash_rx_report_slot(rx[2]), 2); /* receiving: its bit does not quiet it */
     CHECK_EQ(tp_reflash_rx_report_slot(rx[3]), 0);
     /* a roll call of another session is answered, and a new session clears it */
-    poll[1] = (uint8_t)(world.tx.cfg.session + 1u);
+    poll[1] = (uint8_t)(world.gw.tx.cfg.session + 1u);
     tp_reflash_rx_hear(rx[0], poll, sizeof poll);
     CHECK_EQ(tp_reflash_rx_report_slot(rx[0]), 0);
-    hear_announcement(rx[0], (int)world.tx.cfg.session + 1);
+    hear_announcement(rx[0], (int)world.gw.tx.cfg.session + 1);
     CHECK_EQ(rx[0]->confirmed, 0);
 }
 
@@ -956,9 +956,9 @@ static void test_confirm_in_the_world(void)
     cfg_default(&c, 16, 0.3, 43);
     CHECK_EQ(run(&c), 1);
     all_ok("confirm");
-    CHECK(world.tx.roll_calls >= 2);
-    CHECK(world.tx.confirms >= 1);
-    CHECK_EQ(world.t.gateway_packets, world.tx.sent);
+    CHECK(world.gw.tx.roll_calls >= 2);
+    CHECK(world.gw.tx.confirms >= 1);
+    CHECK_EQ(world.t.gateway_packets, world.gw.tx.sent);
     packets_honest();
     for (i = 0; i < 16; i++)
         quiet += world.bots[i].rx.confirmed;
@@ -972,13 +972,13 @@ static void test_gateway_needs_a_bitmap(void)
     tp_reflash_tx_cfg tc;
     cfg_default(&c, 1, 0.0, 37);
     CHECK(tp_rw_init(&world, &c, arena, sizeof arena) == 0);
-    tc = world.tx.cfg;
+    tc = world.gw.tx.cfg;
     tc.swarm = 9;
     tc.confirmed_len = 1;
-    CHECK(tp_reflash_tx_init(&world.tx, &tc) < 0);
+    CHECK(tp_reflash_tx_init(&world.gw.tx, &tc) < 0);
     tc.confirmed = NULL;
     tc.confirmed_len = 8;
-    CHECK(tp_reflash_tx_init(&world.tx, &tc) < 0);
+    CHECK(tp_reflash_tx_init(&world.gw.tx, &tc) < 0);
 }
 
 int main(void)
