@@ -309,7 +309,7 @@ def test_a_robot_whose_confirmation_was_lost_is_no_clean_verdict(capsys):
            "image_packets": 80, "per_robot": per, "counters": {}, "end": "incomplete", "image": 1}
     args = argparse.Namespace(json=True, image="fw.bin", robots=1, loss=0.3, burst=None, scheme="rlnc",
                               seed=0, fault=[], running_version=1, key=None)
-    prep = {"version": 2, "image": b"\0" * 64, "key_id": 1,
+    prep = {"version": 2, "image": b"\0" * 64, "key_id": bytes(8),
             "plan": argparse.Namespace(fmap=boot.get().map("tpboot-lm3s8962"))}
     env = argparse.Namespace(name=ENV)
     rc = flash_swarm.report(args, env, MAPPING, prep, True, res)

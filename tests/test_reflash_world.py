@@ -99,7 +99,7 @@ def test_1000_robots_one_that_did_not_verify_is_named():
     (no key of its id): it answers the roll calls IDLE, the gateway never
     confirms it, the run ends incomplete and the CLI's line names it, and
     it alone."""
-    from tripatrol.cli.flash_swarm import _why
+    from tripatrol.reflash.session import _why
     r = run_swarm(IMG, 1000, loss=0.3, seed=5, pubkeys=[PUB], running_version=4,
                   faults=[{"kind": "wrong_key", "robot": 617}])
     assert r["end"] == "incomplete"
