@@ -104,14 +104,17 @@ def test_bx_lands_in_the_loader_with_its_state_and_no_watchdog_reset():
         # the loader waits, NAKing every half second, and nothing else: the
         # image's watchdog (a reset 2 s after its last feed) must not start
         # the image again
-        t0 = len(got)
         time.sleep(4.0)
         try:
             while True:
                 got += s.recv(4096)
         except socket.timeout:
             pass
-        after = bytes(got[t0:])
+        # after the banner: its two line ends (ronebl sends LF as LF CR),
+        # which may come in a read of their own, then NAKs only
+        rest = bytes(got[bytes(got).index(banner) + len(banner):])
+        assert rest.startswith(b"\n\r\n\r"), rest[:80]
+        after = rest[4:]
         nak = boot.get().xmodem.nak
         assert len(after) >= 6 and after == bytes([nak]) * len(after), after[:80]
         s.close()
