@@ -4,7 +4,7 @@ import json
 import pytest
 
 from tripatrol.cli import main
-from tripatrol.env.growth import fit_growth, measure_growth, parse_ks
+from tripatrol.worstcase.growth import fit_growth, measure_growth, parse_ks
 
 
 def test_parse_ks():

@@ -11,7 +11,7 @@ from tripatrol.experiments import paper, stats, yardstick
 from tripatrol.experiments.plan import make_plan, move_distance
 from tripatrol.experiments.runs import RunSpec, load_env, patrol_run
 from tripatrol.graph import Graph
-from tripatrol.sweep import engine
+from tripatrol import engine
 
 
 @pytest.fixture(autouse=True)

@@ -4,8 +4,10 @@ import argparse
 
 import pytest
 
+from tripatrol import argtypes
 from tripatrol._core import ffi, lib
-from tripatrol.cli import _args, main
+from tripatrol.cli import main
+from tripatrol.sim import emulator
 from tripatrol.sim.emulator import ASYNC_SLOTS
 
 
@@ -26,27 +28,27 @@ def one_line(rc, err):
 # ---- the types --------------------------------------------------------------------
 
 def test_limits_come_from_the_c():
-    assert _args.c_limits("int64_t") == (-2 ** 63, 2 ** 63 - 1)
-    assert _args.c_limits("uint64_t") == (0, 2 ** 64 - 1)
-    assert _args.c_limits("int32_t") == (-2 ** 31, 2 ** 31 - 1)
-    assert _args.c_limits(ffi.typeof(lib.tp_kernel_run).args[1].cname)[1] == 2 ** 63 - 1
+    assert argtypes.c_limits("int64_t") == (-2 ** 63, 2 ** 63 - 1)
+    assert argtypes.c_limits("uint64_t") == (0, 2 ** 64 - 1)
+    assert argtypes.c_limits("int32_t") == (-2 ** 31, 2 ** 31 - 1)
+    assert argtypes.c_limits(ffi.typeof(lib.tp_kernel_run).args[1].cname)[1] == 2 ** 63 - 1
 
 
 @pytest.mark.parametrize("parse,good,bad", [
-    (_args.positive_int, ["1", str(2 ** 63 - 1)], ["0", str(2 ** 63), "10000000000000000000", "x"]),
-    (_args.integer, ["-5", str(-2 ** 63)], [str(2 ** 63), str(-2 ** 63 - 1)]),
-    (_args.nonnegative_int, ["0"], ["-1", str(2 ** 63)]),
-    (_args.seed, ["0", str(2 ** 64 - 1)], ["-1", str(2 ** 64), "18446744073709551617"]),
-    (_args.move_rounds, ["1", str((2 ** 31 - 1) // ASYNC_SLOTS)],
+    (argtypes.positive_int, ["1", str(2 ** 63 - 1)], ["0", str(2 ** 63), "10000000000000000000", "x"]),
+    (argtypes.integer, ["-5", str(-2 ** 63)], [str(2 ** 63), str(-2 ** 63 - 1)]),
+    (argtypes.nonnegative_int, ["0"], ["-1", str(2 ** 63)]),
+    (argtypes.seed, ["0", str(2 ** 64 - 1)], ["-1", str(2 ** 64), "18446744073709551617"]),
+    (emulator.move_rounds, ["1", str((2 ** 31 - 1) // ASYNC_SLOTS)],
      ["0", "4294967297", str((2 ** 31 - 1) // ASYNC_SLOTS + 1)]),
-    (_args.positive_float, ["0.5", "1e300"], ["0", "-1", "inf", "-inf", "nan", "x"]),
-    (_args.nonnegative_float, ["0", "2.5"], ["-0.1", "inf", "nan"]),
-    (_args.probability, ["0", "1"], ["nan", "inf", "1.1"]),
-    (_args.round_ms, ["1", "500", "65535"], ["inf", "nan", "0", "0.5", "65536", "1e300"]),
-    (_args.window, ["0:10"], [f"0:{2 ** 63}"]),
-    (_args.int_list, ["0,1"], [f"0,{2 ** 63}"]),
-    (_args.add_event, ["5:1"], [f"{2 ** 63}:1", f"5:{2 ** 31}"]),
-    (_args.kill_event, ["5:robot=3"], [f"5:robot={2 ** 31}", f"{2 ** 63}:robot=1"]),
+    (argtypes.positive_float, ["0.5", "1e300"], ["0", "-1", "inf", "-inf", "nan", "x"]),
+    (argtypes.nonnegative_float, ["0", "2.5"], ["-0.1", "inf", "nan"]),
+    (argtypes.probability, ["0", "1"], ["nan", "inf", "1.1"]),
+    (argtypes.round_ms, ["1", "500", "65535"], ["inf", "nan", "0", "0.5", "65536", "1e300"]),
+    (argtypes.window, ["0:10"], [f"0:{2 ** 63}"]),
+    (argtypes.int_list, ["0,1"], [f"0,{2 ** 63}"]),
+    (argtypes.add_event, ["5:1"], [f"{2 ** 63}:1", f"5:{2 ** 31}"]),
+    (argtypes.kill_event, ["5:robot=3"], [f"5:robot={2 ** 31}", f"{2 ** 63}:robot=1"]),
 ])
 def test_types_check_their_range(parse, good, bad):
     for text in good:
@@ -82,8 +84,8 @@ def test_sim_numbers_out_of_range(extra, capsys):
     ["--emulate", "--rounds", "10", "--round-ms", "1e300", "--log-stream", "0=tcp:127.0.0.1:0"],
 ])
 def test_sim_options_that_need_the_c_types(extra, capsys):
-    """These pass once cli/sim.py uses _args.move_rounds, _args.seed and
-    _args.round_ms for --move-rounds, --seed and --round-ms."""
+    """These pass once cli/sim.py uses emulator.move_rounds, argtypes.seed and
+    argtypes.round_ms for --move-rounds, --seed and --round-ms."""
     one_line(*run(SIM + extra, capsys))
 
 

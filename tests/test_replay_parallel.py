@@ -18,7 +18,7 @@ from tripatrol.logs.capture import END_CLOSED, Capture
 from tripatrol.logs.mcapio import LogWriter, read_log
 from tripatrol.logs.records import end_marker
 from tripatrol.protocol import load
-from tripatrol.sweep import engine
+from tripatrol import engine
 
 ROBOTS = [17, 42, 90, 101, 65533, 65534]
 

@@ -18,7 +18,8 @@ import pytest
 
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError
-from tripatrol.sweep import engine, spec
+from tripatrol import engine
+from tripatrol.sweep import spec
 
 
 def _one_line(capsys, argv, *words):

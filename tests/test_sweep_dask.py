@@ -13,7 +13,8 @@ import pandas as pd
 import pytest
 
 from tripatrol.cli import main
-from tripatrol.sweep import engine, results
+from tripatrol import engine
+from tripatrol.sweep import results
 
 GRID = """\
 mode = ["kernel", "emulate"]

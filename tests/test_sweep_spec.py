@@ -53,7 +53,7 @@ def test_modes_take_their_own_axes_and_defaults():
     assert {(c["rounds"], c["loss"], c["window"]) for c in emulate} == {
         (400, 0.0, "200:400"), (800, 0.0, "400:800"), (400, 0.1, "200:400"), (800, 0.1, "400:800")}
     # no move time given: the speed `tripatrol sim --emulate` defaults to
-    from tripatrol.cli.sim import DEFAULT_SPEED
+    from tripatrol.sim.emulator import DEFAULT_SPEED
     assert all(c["speed"] == DEFAULT_SPEED and c["move_rounds"] is None and c["async"] is False
                for c in emulate)
     m = spec.grid({"mode": "emulate", "env": "hardware16", "policy": "lrv-v", "robots": 1, "rounds": 100,

@@ -5,7 +5,7 @@ import pytest
 
 from tripatrol.cli import main
 from tripatrol.env import check_ownership, load_env_file, mesh
-from tripatrol.env.worstcase import connected_subsets, is_region, kite_grid, search
+from tripatrol.worstcase.search import connected_subsets, is_region, kite_grid, search
 
 
 @pytest.fixture(autouse=True)

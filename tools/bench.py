@@ -342,7 +342,7 @@ def bench_replay(quick: bool, rounds: int | None = None) -> dict:
         emu_rate = emu_rounds * w.n_map / dt
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    from tripatrol.sweep.engine import default_workers
+    from tripatrol.engine import default_workers
     return dict(rounds=replayed, size=size, record_s=record_s, whole_s=whole, loop_s=loop,
                 whole_rate=replayed / whole, loop_rate=replayed / loop, emu_rate=emu_rate,
                 emu_robots=w.n_map, old_loop_s=old_loop, files=files, dir_bytes=dir_size,

@@ -45,7 +45,7 @@ def _grid(pool, cells):
 
 def _one_task_per_cell(pool, cells):
     """No batching: a dask task per cell."""
-    from tripatrol.sweep import engine
+    from tripatrol import engine
     from tripatrol.sweep.cell import cost, run_cell
     return {o.task.key: (o.value if o.ok else {"error": repr(o.error)})
             for o in pool.run([engine.Task(c["cell"], run_cell, (c,), cost(c)) for c in cells])}
@@ -105,7 +105,7 @@ def _row(name: str, r: dict, n: int) -> dict:
 
 
 def bench_sweep(quick: bool) -> dict:
-    from tripatrol.sweep import engine
+    from tripatrol import engine
     from tripatrol.sweep.cell import batches
 
     cells = _cells(quick)

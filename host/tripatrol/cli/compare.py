@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..graph import grid_dual
 from ..policies import POLICIES
 from ..sim import run_graph
-from . import _args
+from .. import argtypes
 from ._output import print_table
 
 
@@ -14,8 +14,8 @@ def register(sub) -> None:
                        description="Run every policy with the C kernel on the dual graph of a "
                                    "triangulated 10x10 grid (200 triangles) and print the "
                                    "maximum refresh time after the first cover.")
-    p.add_argument("--steps", type=_args.positive_int, default=20000, help="steps per run (default 20000)")
-    p.add_argument("--robots", type=_args.int_list, default=[1, 3, 8],
+    p.add_argument("--steps", type=argtypes.positive_int, default=20000, help="steps per run (default 20000)")
+    p.add_argument("--robots", type=argtypes.int_list, default=[1, 3, 8],
                    help="robot counts to try (default 1,3,8)")
     p.set_defaults(func=run)
 

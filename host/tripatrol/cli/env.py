@@ -9,7 +9,7 @@ from .. import outputs
 from ..errors import TripatrolError
 from ..graph import _read_json
 from ..policies import POLICIES
-from . import _args
+from .. import argtypes
 from ._output import add_force, print_fields, print_json, print_table
 
 
@@ -30,8 +30,8 @@ def register(sub) -> None:
     q.add_argument("source", metavar="NAME|FILE")
     q.add_argument("-o", "--output", metavar="FILE.json", help="write the environment file")
     add_force(q, "FILE.json")
-    q.add_argument("--max-side", type=_args.positive_float, metavar="L", help="maximum side length (region files)")
-    q.add_argument("--min-angle", type=_args.positive_float, metavar="DEG",
+    q.add_argument("--max-side", type=argtypes.positive_float, metavar="L", help="maximum side length (region files)")
+    q.add_argument("--min-angle", type=argtypes.positive_float, metavar="DEG",
                    help="minimum angle (region files; default 20)")
     q.set_defaults(func=run_build)
 
@@ -49,7 +49,7 @@ def register(sub) -> None:
     q.add_argument("-o", "--output", required=True, metavar="FILE.png")
     add_force(q, "FILE.png")
     q.add_argument("--heat", metavar="RESULT.json", help="a `tripatrol sim --json` result on this environment")
-    q.add_argument("--dpi", type=_args.positive_int, default=150)
+    q.add_argument("--dpi", type=argtypes.positive_int, default=150)
     q.set_defaults(func=run_show)
 
     q = esub.add_parser("growth", help="refresh and cover time against K along a family, with a fitted law",
@@ -59,12 +59,12 @@ def register(sub) -> None:
                                     "refresh time and the cover time.")
     q.add_argument("family", metavar="FAMILY", help="chain4 or strip")
     q.add_argument("--policy", required=True, metavar="P", help=f"patrol policy: {', '.join(POLICIES)}")
-    from ..env.growth import MAX_K, MAX_KS
+    from ..worstcase.growth import MAX_K, MAX_KS
     q.add_argument("--k", required=True, metavar="A..B",
                    help=f"K values: A..B, A..B:x2 (doubling) or 1,2,4; at most {MAX_KS} values, "
                         f"K <= {MAX_K:,} (each K runs 8 n d steps, about K^2)")
-    q.add_argument("--robots", type=_args.positive_int, default=1, help="robots (default 1, from the start hint)")
-    q.add_argument("--window-factor", type=_args.positive_float, metavar="F",
+    q.add_argument("--robots", type=argtypes.positive_int, default=1, help="robots (default 1, from the start hint)")
+    q.add_argument("--window-factor", type=argtypes.positive_float, metavar="F",
                    help="window after the cover of F * n * d steps (default 8)")
     q.add_argument("-o", "--output", metavar="PLOT.png", help="also plot the measurements and fits")
     add_force(q, "PLOT.png")
@@ -221,7 +221,7 @@ def run_show(args) -> int:
 
 
 def run_growth(args) -> int:
-    from ..env.growth import measure_growth, parse_ks
+    from ..worstcase.growth import measure_growth, parse_ks
     ks = parse_ks(args.k)
     if args.output:
         from ..env.draw import _check_path

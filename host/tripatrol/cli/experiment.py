@@ -5,7 +5,7 @@ from __future__ import annotations
 import shlex
 import sys
 
-from . import _args
+from .. import argtypes
 from ._output import add_force, print_table
 from .sweep import add_scheduler
 
@@ -23,13 +23,13 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="a reduced run (shorter, fewer r), for tests")
     add_scheduler(p)
     add_force(p, "the report in DIR (report.md, results.json, the figures)")
-    p.add_argument("--seed", type=_args.integer, default=0, help="seed of placements, loss and searches (default 0)")
+    p.add_argument("--seed", type=argtypes.integer, default=0, help="seed of placements, loss and searches (default 0)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from ..experiments import run_paper
-    from ..sweep.engine import parse_scheduler
+    from ..engine import parse_scheduler
     sched = args.scheduler or parse_scheduler("local")
     command = "tripatrol " + shlex.join(["experiment", args.name, "-o", args.output]
                                         + (["--quick"] if args.quick else [])

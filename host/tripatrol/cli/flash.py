@@ -7,7 +7,8 @@ import sys
 import textwrap
 
 from ..errors import TripatrolError
-from . import _args, flash_swarm
+from .. import argtypes
+from . import flash_swarm
 from ._output import print_fields, print_json
 from .image import address, target_name, version
 
@@ -33,7 +34,7 @@ def data_size(text: str) -> int:
     from ..flash import stellaris
     from ..protocol import boot
     s = boot.get().sflash
-    v = _args.positive_int(text)
+    v = argtypes.positive_int(text)
     try:
         return stellaris.check_data_size(v, s)
     except stellaris.StellarisError as e:
@@ -53,7 +54,7 @@ def register(sub) -> None:
                    help="serial port or pyserial URL (required, except with --swarm --emulate)")
     p.add_argument("--protocol", choices=("xmodem", "stellaris"),
                    help="default: the map's first protocol (xmodem)")
-    p.add_argument("--baud", type=_args.positive_int, default=230400, help="baud rate (default 230400)")
+    p.add_argument("--baud", type=argtypes.positive_int, default=230400, help="baud rate (default 230400)")
     p.add_argument("--verify", action="store_true",
                    help="after the transfer, wait for the image's HELLO and compare its protocol hash "
                         "with the image's identity block")
@@ -62,7 +63,7 @@ def register(sub) -> None:
     p.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
     p.add_argument("--data-size", type=data_size, metavar="N",
                    help="stellaris: data bytes per packet (default 76; 4..252, a multiple of 4)")
-    p.add_argument("--timeout", type=_args.positive_float, default=10.0, metavar="S",
+    p.add_argument("--timeout", type=argtypes.positive_float, default=10.0, metavar="S",
                    help="seconds for the loader's first answer and for the HELLO of --verify (default 10)")
     p.add_argument("--image-version", type=version, metavar="N",
                    help="the version sealed into the trailer (default: kept, else 0; with --swarm "

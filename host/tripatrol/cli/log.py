@@ -5,7 +5,7 @@ import os
 import sys
 
 from ..errors import TripatrolError
-from . import _args
+from .. import argtypes
 from ._output import add_force, print_fields, print_json, print_table
 
 
@@ -31,15 +31,15 @@ def register(sub) -> None:
     src = q.add_mutually_exclusive_group(required=True)
     src.add_argument("--port", metavar="URL", help="serial port or pyserial URL")
     src.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can bus")
-    q.add_argument("--baud", type=_args.positive_int, default=230400, help="serial baud rate (default 230400)")
-    q.add_argument("--connect-wait", type=_args.nonnegative_float, default=5.0, metavar="S",
+    q.add_argument("--baud", type=argtypes.positive_int, default=230400, help="serial baud rate (default 230400)")
+    q.add_argument("--connect-wait", type=argtypes.nonnegative_float, default=5.0, metavar="S",
                    help="socket://: keep trying to connect for S seconds (default 5)")
     q.add_argument("-o", "--output", required=True, metavar="FILE.mcap")
     add_force(q, "FILE.mcap (and the --can-log file)")
     q.add_argument("--can-log", metavar="FILE", help="CAN: also write the raw frames (.log candump, .asc, .blf)")
-    q.add_argument("--duration", type=_args.positive_float, metavar="S", help="stop after S seconds")
-    q.add_argument("--max-records", type=_args.positive_int, metavar="N", help="stop after N records")
-    q.add_argument("--flush", type=_args.positive_float, default=0.5, metavar="S",
+    q.add_argument("--duration", type=argtypes.positive_float, metavar="S", help="stop after S seconds")
+    q.add_argument("--max-records", type=argtypes.positive_int, metavar="N", help="stop after N records")
+    q.add_argument("--flush", type=argtypes.positive_float, default=0.5, metavar="S",
                    help="flush the file every S seconds (default 0.5)")
     q.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
     q.add_argument("--hello", action="store_true", help="ask every robot for a HELLO at the start")
@@ -53,7 +53,7 @@ def register(sub) -> None:
     q = lsub.add_parser("show", help="print the records of a log, one per line")
     q.add_argument("file", metavar="FILE")
     _filters(q)
-    q.add_argument("--limit", type=_args.positive_int, metavar="N", help="at most N records")
+    q.add_argument("--limit", type=argtypes.positive_int, metavar="N", help="at most N records")
     q.set_defaults(func=run_show)
 
     q = lsub.add_parser("stats", help="counts: records, bad frames, robots, rounds",
@@ -81,16 +81,16 @@ def register(sub) -> None:
                                     "ones with `tripatrol sim ... --log-stream`.")
     q.add_argument("streams", nargs="+", metavar="ROBOT=TARGET",
                    help="e.g. 3=tcp:127.0.0.1:5000, 4=pty, 5=can:udp_multicast:239.74.163.2")
-    q.add_argument("--rounds", type=_args.positive_int, default=100, help="rounds to send (default 100)")
+    q.add_argument("--rounds", type=argtypes.positive_int, default=100, help="rounds to send (default 100)")
     q.add_argument("--realtime", action="store_true", help="pace rounds at --round-ms")
-    q.add_argument("--round-ms", type=_args.round_ms, default=500.0, metavar="MS",
+    q.add_argument("--round-ms", type=argtypes.round_ms, default=500.0, metavar="MS",
                    help="round length (default 500)")
-    q.add_argument("--baud", type=_args.positive_int, metavar="B", help="byte streams: hold to B baud")
-    q.add_argument("--seed", type=_args.seed, default=0)
+    q.add_argument("--baud", type=argtypes.positive_int, metavar="B", help="byte streams: hold to B baud")
+    q.add_argument("--seed", type=argtypes.seed, default=0)
     q.add_argument("--bulk", type=_bulk, default=0, metavar="K",
                    help="K extra console lines per round (at most the logger's ring in bytes, "
                         "TP_LOG_RING: more could not fit a round anyway)")
-    q.add_argument("--wait", type=_args.positive_float, metavar="S",
+    q.add_argument("--wait", type=argtypes.positive_float, metavar="S",
                    help="give up when no reader comes within S seconds")
     q.set_defaults(func=run_synth)
 
@@ -98,14 +98,14 @@ def register(sub) -> None:
 def _bulk(text: str) -> int:
     """--bulk: 0 .. TP_LOG_RING lines a round (a line takes a byte at least)."""
     from .._core import lib
-    return _args.c_int("int64_t", 0, int(lib.TP_LOG_RING))(text)
+    return argtypes.c_int("int64_t", 0, int(lib.TP_LOG_RING))(text)
 
 
 def _filters(q) -> None:
-    q.add_argument("--robot", type=_args.integer, metavar="ID", help="only this robot")
+    q.add_argument("--robot", type=argtypes.integer, metavar="ID", help="only this robot")
     q.add_argument("--type", metavar="T", help="only this record type (event, round, ..., unknown, or a code)")
-    q.add_argument("--from", dest="first", type=_args.integer, metavar="R", help="rounds from R")
-    q.add_argument("--to", dest="last", type=_args.integer, metavar="R", help="rounds up to R")
+    q.add_argument("--from", dest="first", type=argtypes.integer, metavar="R", help="rounds from R")
+    q.add_argument("--to", dest="last", type=argtypes.integer, metavar="R", help="rounds up to R")
 
 
 # ---- capture ------------------------------------------------------------------------

@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 import sys
 
-from . import _args
+from .. import argtypes
 from ._output import add_force, print_json, print_table
 from ..errors import TripatrolError
 
@@ -32,11 +32,11 @@ def register(sub) -> None:
                                    "--emulate --record); DIR replays every file in it, the recordings "
                                    "of one run (refused when they say they are of two).")
     p.add_argument("log", metavar="LOG|DIR", help="a log file, or a directory of them")
-    p.add_argument("--robot", type=_args.c_int("uint16_t", high=65534), metavar="ID",
+    p.add_argument("--robot", type=argtypes.c_int("uint16_t", high=65534), metavar="ID",
                    help="the robot to replay (needed when a file holds several)")
-    p.add_argument("--from", dest="start", type=_args.nonnegative_int, metavar="ROUND",
+    p.add_argument("--from", dest="start", type=argtypes.nonnegative_int, metavar="ROUND",
                    help="start at this round (from the last snapshot at or before it)")
-    p.add_argument("--to", dest="stop", type=_args.nonnegative_int, metavar="ROUND",
+    p.add_argument("--to", dest="stop", type=argtypes.nonnegative_int, metavar="ROUND",
                    help="stop after this round")
     p.add_argument("--policy", choices=POLICIES, metavar="P",
                    help=f"what-if: the robot decides by policy P instead ({', '.join(POLICIES)}); "
@@ -48,14 +48,14 @@ def register(sub) -> None:
     p.add_argument("--env", metavar="NAME|FILE",
                    help="DIR: the experiment's environment: its refresh times are then over all its "
                         "triangles, and -o can draw it")
-    p.add_argument("--window", type=_args.window, metavar="A:B",
+    p.add_argument("--window", type=argtypes.window, metavar="A:B",
                    help="DIR: measure refresh times over rounds (A, B] (default: the whole run)")
     p.add_argument("-o", "--output", metavar="FILE.png",
                    help="DIR: a heat map of the region, each triangle coloured by its maximum "
                         "refresh time as reconstructed from the logs (needs --env)")
     add_force(p, "FILE.png")
     from .sweep import scheduler
-    from ..sweep.engine import SCHEDULERS
+    from ..engine import SCHEDULERS
     p.add_argument("--scheduler", type=scheduler, metavar="S",
                    help=f"DIR: where the files are replayed, one task a file: {SCHEDULERS}, as for "
                         "`tripatrol sweep` (dask); by default a process of this machine per CPU, without "

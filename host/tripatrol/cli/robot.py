@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..errors import TripatrolError
-from . import _args
+from .. import argtypes
 from ._output import print_json, print_table
 
 EPILOG = """exit status: 0 every robot asked answered ok; 1 a robot answered but
@@ -28,10 +28,10 @@ def register(sub) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--port", metavar="URL", help="serial port or pyserial URL")
     src.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can bus")
-    p.add_argument("--robot", type=_args.c_int("tp_robot_id", high=0xFFFE), metavar="ID",
+    p.add_argument("--robot", type=argtypes.c_int("tp_robot_id", high=0xFFFE), metavar="ID",
                    help="one robot (default: every robot)")
-    p.add_argument("--baud", type=_args.positive_int, default=230400, help="serial baud rate (default 230400)")
-    p.add_argument("--timeout", type=_args.positive_float, default=2.0, metavar="S",
+    p.add_argument("--baud", type=argtypes.positive_int, default=230400, help="serial baud rate (default 230400)")
+    p.add_argument("--timeout", type=argtypes.positive_float, default=2.0, metavar="S",
                    help="seconds to wait for the ACKs (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

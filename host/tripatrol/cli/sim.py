@@ -5,17 +5,13 @@ from __future__ import annotations
 import json
 import sys
 
+from .. import argtypes
 from ..errors import TripatrolError
 from ..graph import load_graph
 from ..policies import POLICIES
-from ..sim import run_graph
-from . import _args
+from ..sim import emulator, run_graph
 from ._output import print_fields, print_json, print_table
 
-#: default patroller speed, metres per round: 10 cm/s at 500 ms rounds
-DEFAULT_SPEED = 0.05
-#: seconds `--log-stream` waits for its readers (sim/emulator.py LOG_WAIT_SECONDS)
-LOG_WAIT_SECONDS = 30.0
 #: progress on stderr once a run has lasted PROGRESS_DELAY seconds: a bar on
 #: a terminal, elsewhere a line every PROGRESS_EVERY seconds
 PROGRESS_DELAY, PROGRESS_EVERY = 2.0, 60.0
@@ -33,21 +29,21 @@ def register(sub) -> None:
     p.add_argument("--policy", required=True, metavar="P",
                    help=f"patrol policy: {', '.join(POLICIES)}")
     who = p.add_mutually_exclusive_group(required=True)
-    who.add_argument("--starts", type=_args.int_list, metavar="V,V,...",
+    who.add_argument("--starts", type=argtypes.int_list, metavar="V,V,...",
                      help="start vertex of each robot, e.g. 0,37,74")
-    who.add_argument("--robots", type=_args.positive_int, metavar="R",
+    who.add_argument("--robots", type=argtypes.positive_int, metavar="R",
                      help="R robots spread over the vertex ids: robot i starts on floor(i*n/R) "
                           "(at most one robot per vertex: R <= n)")
-    p.add_argument("--steps", type=_args.positive_int, metavar="N",
+    p.add_argument("--steps", type=argtypes.positive_int, metavar="N",
                    help="steps to run (kernel; one move a step; at most 4e12 robot steps, "
                         "steps x robots, refused beyond with the largest N that fits)")
-    p.add_argument("--rounds", type=_args.positive_int, metavar="N",
+    p.add_argument("--rounds", type=argtypes.positive_int, metavar="N",
                    help="rounds to run (--emulate; refused beyond what the arrival log and "
                         "the running time allow, with the largest N that fits)")
-    p.add_argument("--window", type=_args.window, metavar="A:B",
+    p.add_argument("--window", type=argtypes.window, metavar="A:B",
                    help="measure over the window (A, B] (default 0:N)")
-    p.add_argument("--seed", type=_args.seed, default=0, help="seed of the random policy (default 0)")
-    p.add_argument("--sample-every", type=_args.positive_int, metavar="K",
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="seed of the random policy (default 0)")
+    p.add_argument("--sample-every", type=argtypes.positive_int, metavar="K",
                    help="also record the worst idleness every K steps")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--trace", metavar="FILE",
@@ -59,47 +55,47 @@ def register(sub) -> None:
     emu = p.add_argument_group("emulator (--emulate)")
     emu.add_argument("--emulate", action="store_true",
                      help="run the full swarm emulator (every robot a firmware core) on --env")
-    emu.add_argument("--move-rounds", type=_args.move_rounds, metavar="K",
+    emu.add_argument("--move-rounds", type=emulator.move_rounds, metavar="K",
                      help="rounds a move between triangles takes (default: distance / --speed)")
-    emu.add_argument("--speed", type=_args.positive_float, default=DEFAULT_SPEED, metavar="M",
-                     help=f"patroller speed in metres per round (default {DEFAULT_SPEED}: "
+    emu.add_argument("--speed", type=argtypes.positive_float, default=emulator.DEFAULT_SPEED, metavar="M",
+                     help=f"patroller speed in metres per round (default {emulator.DEFAULT_SPEED}: "
                           "10 cm/s at the r-one's 500 ms rounds)")
-    emu.add_argument("--loss", type=_args.probability, default=0.0, metavar="P",
+    emu.add_argument("--loss", type=argtypes.probability, default=0.0, metavar="P",
                      help="independent loss probability of every message at every receiver")
-    emu.add_argument("--burst", type=_args.burst, metavar="ENTER:LEAVE:LOSS",
+    emu.add_argument("--burst", type=argtypes.burst, metavar="ENTER:LEAVE:LOSS",
                      help="burst loss: per receiver, a bad state entered and left with these "
                           "per-round probabilities, losing LOSS of the messages while in it")
     emu.add_argument("--async", dest="async_rounds", action="store_true",
                      help="unsynchronised rounds: own phase, jittered period and clock per robot")
-    emu.add_argument("--add", type=_args.add_event, action="append", default=[], metavar="ROUND:COUNT",
+    emu.add_argument("--add", type=argtypes.add_event, action="append", default=[], metavar="ROUND:COUNT",
                      help="add COUNT patrollers at ROUND (repeatable)")
-    emu.add_argument("--kill", type=_args.kill_event, action="append", default=[],
+    emu.add_argument("--kill", type=argtypes.kill_event, action="append", default=[],
                      metavar="ROUND:robot=ID|patroller=ID", help="silence a robot at ROUND (repeatable)")
     emu.add_argument("--log-stream", action="append", default=[], metavar="ROBOT=TARGET",
                      help="serve robot ROBOT's firmware log stream on TARGET: tcp:HOST:PORT (waits "
                           "for a client, see --log-wait), pty (prints its path) or "
                           "can:INTERFACE:CHANNEL (repeatable); read it with `tripatrol log capture`")
-    emu.add_argument("--log-wait", type=_args.positive_float, default=LOG_WAIT_SECONDS, metavar="S",
+    emu.add_argument("--log-wait", type=argtypes.positive_float, default=emulator.LOG_WAIT_SECONDS, metavar="S",
                      help=f"seconds to wait for the readers of every --log-stream before giving up "
-                          f"(default {LOG_WAIT_SECONDS:g})")
+                          f"(default {emulator.LOG_WAIT_SECONDS:g})")
     emu.add_argument("--realtime", action="store_true",
                      help="pace the rounds at the r-one's 500 ms (or --round-ms)")
-    emu.add_argument("--round-ms", type=_args.round_ms, default=500.0, metavar="MS",
+    emu.add_argument("--round-ms", type=argtypes.round_ms, default=500.0, metavar="MS",
                      help="round length for --realtime and the log records (default 500)")
     emu.add_argument("--qemu", action="append", default=[], metavar="ROBOT[,ROBOT...]",
                      help="run these robots (ids as in the environment, or pN for patroller N) "
                           "as the real robot image under QEMU (qemu-system-arm -M lm3s6965evb), "
                           "in lockstep with the world; build the image with `make qemu-image` "
                           "(docs/QEMU.md)")
-    emu.add_argument("--qemu-timeout", type=_args.positive_float, default=None, metavar="S",
+    emu.add_argument("--qemu-timeout", type=argtypes.positive_float, default=None, metavar="S",
                      help="seconds a QEMU robot may take to answer a round (default 10)")
     emu.add_argument("--physics", action="store_true",
                      help="a floor: the patrollers drive, as r-ones (the navigation controller over the "
                           "r-one's drive train, bump sensors and IR from the geometry); a move lasts as "
                           "long as driving takes (no --move-rounds, no --speed)")
-    emu.add_argument("--cruise", type=_args.c_int("int16_t", 1), metavar="MM_S",
+    emu.add_argument("--cruise", type=argtypes.c_int("int16_t", 1), metavar="MM_S",
                      help="with --physics: the patrollers' cruise speed in mm/s (default 150)")
-    emu.add_argument("--faults", type=_args.faults, metavar="BUMP:LOSE[:ROUNDS]",
+    emu.add_argument("--faults", type=argtypes.faults, metavar="BUMP:LOSE[:ROUNDS]",
                      help="with --physics: per patroller round while moving, the probability of a phantom "
                           "bump and of a corner of the move falling silent for ROUNDS rounds (default 3)")
     emu.add_argument("-o", "--output", metavar="FILE",
@@ -115,10 +111,10 @@ def register(sub) -> None:
     emu.add_argument("--record-robots", metavar="IDS",
                      help="the robots --record records: ids and ranges, e.g. 0,3,10-12 "
                           "(default: every robot, patrollers included)")
-    emu.add_argument("--snap-period", type=_args.c_int("uint8_t"), default=None, metavar="ROUNDS",
+    emu.add_argument("--snap-period", type=argtypes.c_int("uint8_t"), default=None, metavar="ROUNDS",
                      help="rounds between the black box's snapshots (default "
                           f"{_snap_period_default()}; 0: only at the start)")
-    emu.add_argument("--threads", type=_args.c_int("int32_t", 1), default=None, metavar="N",
+    emu.add_argument("--threads", type=argtypes.c_int("int32_t", 1), default=None, metavar="N",
                      help="threads of the world's step (default: every core; 1: one); the "
                           "results do not depend on it")
     p.set_defaults(func=run)

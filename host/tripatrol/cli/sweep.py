@@ -33,7 +33,7 @@ DESCRIPTION = "\n\n".join(textwrap.fill(para, 78) for para in (
 
 def scheduler(text: str):
     """argparse type of --scheduler (sweep, experiment paper)."""
-    from ..sweep.engine import parse_scheduler
+    from ..engine import parse_scheduler
     try:
         return parse_scheduler(text)
     except TripatrolError as e:
@@ -41,7 +41,7 @@ def scheduler(text: str):
 
 
 def add_scheduler(p) -> None:
-    from ..sweep.engine import SCHEDULERS
+    from ..engine import SCHEDULERS
     p.add_argument("--scheduler", type=scheduler, metavar="S",
                    help=f"where the runs go: {SCHEDULERS}. local (the default) starts a dask LocalCluster "
                         "of one worker process per CPU, local:N of N (at most 4 per CPU, within the "
@@ -114,7 +114,8 @@ def run_plot(args) -> int:
 
 def run_sweep(args) -> int:
     from ..progress import ProgressBar
-    from ..sweep import engine, results, spec
+    from .. import engine
+    from ..sweep import results, spec
     from ..sweep.cell import run_grid
 
     results.format_of(args.output)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..errors import TripatrolError
 from ..policies import POLICIES
-from . import _args
+from .. import argtypes
 from ._output import add_force, print_fields, print_json
 
 
@@ -21,18 +21,18 @@ def register(sub) -> None:
                                    "is searched and the best of each size is listed (the normalised "
                                    "objectives favour the smallest sizes).")
     p.add_argument("--policy", required=True, metavar="P", help=f"patrol policy: {', '.join(POLICIES)}")
-    p.add_argument("--triangles", required=True, type=_args.positive_int, metavar="N",
+    p.add_argument("--triangles", required=True, type=argtypes.positive_int, metavar="N",
                    help="triangles of the instances searched (with --up-to: the largest)")
     p.add_argument("--up-to", action="store_true",
                    help="search every size from 2 to N triangles; list the best of each size and "
                         "save the best of size N")
-    p.add_argument("--budget", type=_args.positive_float, default=10.0, metavar="SECONDS",
+    p.add_argument("--budget", type=argtypes.positive_float, default=10.0, metavar="SECONDS",
                    help="time budget (default 10)")
-    p.add_argument("--seed", type=_args.seed, default=0, help="seed of the search (default 0)")
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="seed of the search (default 0)")
     p.add_argument("--objective", choices=("nd", "n", "raw"), default="nd",
                    help="maximise max refresh / (n*d) (default), / n, or the raw value")
-    p.add_argument("--robots", type=_args.positive_int, default=1, help="patrolling robots (default 1)")
-    p.add_argument("--max-evals", type=_args.positive_int, metavar="E",
+    p.add_argument("--robots", type=argtypes.positive_int, default=1, help="patrolling robots (default 1)")
+    p.add_argument("--max-evals", type=argtypes.positive_int, metavar="E",
                    help="also stop after E scored instances (a budget that does not depend on speed)")
     p.add_argument("-o", "--output", metavar="FILE.json", help="save the worst instance as an environment file")
     add_force(p, "FILE.json")
@@ -42,7 +42,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..env import save_env
-    from ..env.worstcase import best_of_size, result_env, search
+    from ..worstcase.search import best_of_size, result_env, search
     if not args.budget > 0:
         raise TripatrolError(f"--budget must be positive (got {args.budget})")
     if args.output:

@@ -7,8 +7,11 @@
 - ``assign_owners`` / ``check_ownership`` (ownership.py);
 - named environments (named.py), worst-case families (families.py);
 - the file format (fileformat.py) and the patrolling_sim import (rosgraph.py);
-- patrol measurements (patrol.py), growth laws (growth.py), the worst-case
-  search (worstcase.py) and pictures (draw.py, imported on demand).
+- pictures (draw.py, imported on demand).
+
+What a policy does on these environments (cover and refresh times, growth
+laws, the worst-case search) runs patrols, so it lives above tripatrol.sim,
+in tripatrol.worstcase.
 
 ``resolve(text)`` turns a command-line NAME|FILE into an Env.
 """

@@ -7,7 +7,7 @@
 - claims.py: the paper's claims judged on the measurements;
 - plots.py, report.py: the output;
 - paper.py: ``run_paper``, the whole experiment (its tasks run through
-  tripatrol.sweep.engine, as a sweep's cells do).
+  tripatrol.engine, as a sweep's cells do).
 """
 #: experiments `tripatrol experiment NAME` knows
 EXPERIMENTS = ("paper",)

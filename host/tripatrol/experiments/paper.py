@@ -2,7 +2,7 @@
 
 Builds the task list of every section (patrol runs through
 runs.patrol_run, the graph-level worst-case growth and searches, the
-offline tour), runs it through tripatrol.sweep.engine (in this process, on
+offline tour), runs it through tripatrol.engine (in this process, on
 a dask LocalCluster or on a dask scheduler), analyses each section, judges
 the claims and writes DIR/report.md with its figures and DIR/results.json.
 """
@@ -19,7 +19,7 @@ from . import fig4c, fig4d, hardware, hwphysics, plots, report, worstcases
 from .._json import numpy_default
 from ..errors import TripatrolError
 from ..progress import ProgressBar
-from ..sweep.engine import Task, open_pool, parse_scheduler, run_tasks
+from ..engine import Task, open_pool, parse_scheduler, run_tasks
 from .plan import PAPER, WORST_POLICIES, Plan, make_plan
 from .runs import load_env, patrol_run
 
@@ -109,7 +109,7 @@ PRODUCTS = ("report.md", "results.json")
 
 def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local", seed: int = 0,
               command: str | None = None, progress: bool | None = None, force: bool = False) -> PaperResult:
-    """scheduler: where the tasks run (sweep.engine: "serial", "local",
+    """scheduler: where the tasks run (tripatrol.engine: "serial", "local",
     "local:N", "tcp://HOST:PORT", or a Scheduler).  A directory that holds
     a report already is refused (before anything runs) unless `force`."""
     t0 = time.monotonic()

@@ -23,12 +23,12 @@ LONG_WINDOW = 64
 
 
 def growth_task(policy: str, ks: tuple, window_factor: float | None = None) -> dict:
-    from ..env.growth import measure_growth
+    from ..worstcase.growth import measure_growth
     return measure_growth("chain4", policy, list(ks), window_factor=window_factor).to_dict()
 
 
 def search_task(policy: str, triangles: int, evals: int, seed: int, objective: str):
-    from ..env.worstcase import search
+    from ..worstcase.search import search
     return search(policy, triangles, budget=SEARCH_BUDGET_S, seed=seed, objective=objective,
                   max_evals=evals)
 
@@ -37,8 +37,8 @@ def analyse(plan: Plan, growth: dict, searches: dict, outdir: str, long_growth: 
     import os
 
     from ..env import save_env
-    from ..env.growth import fit_growth
-    from ..env.worstcase import result_env
+    from ..worstcase.growth import fit_growth
+    from ..worstcase.search import result_env
 
     out = {"growth": {}, "search": {}, "ks": list(plan.growth_ks),
            "search_params": {"triangles": plan.search_triangles, "max_evals": plan.search_evals,

@@ -1,5 +1,5 @@
 """Replaying many log files at once: one task per file on the sweep
-engine (tripatrol.sweep.engine), the way `tripatrol replay DIR` does.
+engine (tripatrol.engine), the way `tripatrol replay DIR` does.
 
 Each task reads its file the fast way (tape.read_records), replays every
 robot it holds (or the one asked for) and sends back, per robot, its
@@ -53,9 +53,9 @@ def replay_files(files: list, *, robot: Optional[int] = None, start: Optional[in
                  stop: Optional[int] = None, policy: Optional[str] = None, settings: Optional[dict] = None,
                  scheduler=None) -> list[Replayed]:
     """replay_file of every file, in file order: on `scheduler` (a
-    sweep.engine Scheduler or its text), by default on a process pool of a
+    tripatrol.engine Scheduler or its text), by default on a process pool of a
     worker per CPU; in this process when there is one file or one CPU."""
-    from ..sweep import engine
+    from .. import engine
     files = [os.fspath(f) for f in files]
     if scheduler is None:
         workers = min(engine.default_workers(), len(files))

@@ -53,6 +53,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from .. import argtypes
 from .._core import ffi, lib
 from ..errors import TripatrolError
 from ..metrics import idleness_series, refresh
@@ -76,6 +77,17 @@ MAX_ARRIVALS = 1 << 24
 MAX_ROBOT_STEPS = 10 ** 12
 #: seconds the run waits for every --log-stream reader by default
 LOG_WAIT_SECONDS = 30.0
+#: the patrollers' speed when neither it nor the move time is given, metres
+#: per round: 10 cm/s at 500 ms rounds (`tripatrol sim`, a sweep's cells)
+DEFAULT_SPEED = 0.05
+
+
+def move_rounds(text: str) -> int:
+    """Rounds a move takes (an argument's text): at least 1, and as slots
+    (up to ASYNC_SLOTS per round) within the C world's move time
+    (tp_world.move_slots)."""
+    ctype = dict(ffi.typeof("tp_world").fields)["move_slots"].type.cname
+    return argtypes.c_int(ctype, 1, argtypes.c_limits(ctype)[1] // ASYNC_SLOTS)(text)
 
 
 def _per_move(x, rounds_per_move):

@@ -122,11 +122,11 @@ def batches(cells: list, workers: int) -> list:
 
 
 def run_grid(pool, cells: list):
-    """Run `cells` on an engine pool (sweep.engine.open_pool) in batches;
+    """Run `cells` on an engine pool (engine.open_pool) in batches;
     yield (params, result) for each cell as its batch finishes.  A batch
     that never returned (its worker died, ...) gives each of its cells the
     error as its result."""
-    from .engine import Task
+    from ..engine import Task
     from .spec import describe
     tasks = [Task(b[0]["cell"], run_cells, (b,), sum(map(cost, b)), describe(b[0]))
              for b in batches(cells, pool.workers)]

@@ -24,6 +24,7 @@ import itertools
 import json
 from dataclasses import dataclass
 
+from .. import argtypes
 from ..errors import TripatrolError
 from .results import PARAMETERS
 
@@ -137,25 +138,22 @@ def _policy(key: str, value) -> str:
 
 
 def _window(key: str, value) -> str:
-    from ..cli import _args
     text = _string(key, value)
     if text != "half":
-        a, b = _arg(_args.window, key, text)
+        a, b = _arg(argtypes.window, key, text)
         text = f"{a}:{b}"
     return text
 
 
 def _burst(key: str, value) -> str:
-    from ..cli import _args
-    return ":".join(repr(x) for x in _arg(_args.burst, key, _string(key, value)))
+    return ":".join(repr(x) for x in _arg(argtypes.burst, key, _string(key, value)))
 
 
 def _add(key: str, value) -> str:
-    from ..cli import _args
     parts = [p for p in _string(key, value).split(",") if p.strip()]
     if not parts:
         raise TripatrolError(f"{key} = {_toml(value)}: give ROUND:COUNT[,ROUND:COUNT...]")
-    return ",".join("%d:%d" % _arg(_args.add_event, key, p.strip()) for p in parts)
+    return ",".join("%d:%d" % _arg(argtypes.add_event, key, p.strip()) for p in parts)
 
 
 def _bool(key: str, value) -> bool:
@@ -165,11 +163,10 @@ def _bool(key: str, value) -> bool:
 
 
 def _parsers() -> dict:
-    from ..cli import _args
-    return {"mode": _mode, "env": _string, "policy": _policy, "robots": _integer(_args.positive_int),
-            "steps": _integer(_args.positive_int), "rounds": _integer(_args.positive_int),
-            "window": _window, "seed": _integer(_args.seed), "move_rounds": _integer(_args.move_rounds),
-            "speed": _number(_args.positive_float), "loss": _number(_args.probability),
+    return {"mode": _mode, "env": _string, "policy": _policy, "robots": _integer(argtypes.positive_int),
+            "steps": _integer(argtypes.positive_int), "rounds": _integer(argtypes.positive_int),
+            "window": _window, "seed": _integer(argtypes.seed), "move_rounds": _integer(emulator.move_rounds),
+            "speed": _number(argtypes.positive_float), "loss": _number(argtypes.probability),
             "burst": _burst, "async": _bool, "add": _add}
 
 
@@ -296,14 +293,13 @@ def _grid(data: dict) -> list[dict]:
 def _check_cell(params: dict, checked: dict) -> None:
     """Fill a cell's defaults, resolve its window, and make the checks its
     run would make (memoised on what they depend on)."""
-    from ..cli.sim import DEFAULT_SPEED
     emulate = params["mode"] == "emulate"
     if emulate:
         for k, v in EMULATE_DEFAULTS.items():
             if params[k] is None:
                 params[k] = v
         if params["move_rounds"] is None and params["speed"] is None:
-            params["speed"] = DEFAULT_SPEED
+            params["speed"] = emulator.DEFAULT_SPEED
     length = params["rounds"] if emulate else params["steps"]
     w = params["window"]
     a, b = (0, length) if w is None else (length // 2, length) if w == "half" else map(int, w.split(":"))

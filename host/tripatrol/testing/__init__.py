@@ -6,7 +6,8 @@
   ``tripatrol_logs`` ini setting;
 - assertions.py: the checks, plain functions that raise AssertionError
   with what a researcher needs to see (robot, triangle, round, numbers);
-- logs.py: a directory of recorded logs (what ``tripatrol_logs`` gives);
+- logs.py: the log files of a target and their replays;
+- recorded.py: a directory of recorded logs (what ``tripatrol_logs`` gives);
 - lab_example.py: the worked example of docs/LAB_CI.md.
 
 Importing this package stays cheap (no numpy, no C core) because pytest
@@ -14,7 +15,7 @@ imports it at the start of every session of a project that has tripatrol
 installed; the checks import what they need when they run.
 """
 from .assertions import assert_all_visited_within, assert_max_refresh_below, assert_replay_identical
-from .logs import RecordedLogs
+from .recorded import RecordedLogs
 
 __all__ = ["RecordedLogs", "assert_all_visited_within", "assert_max_refresh_below",
            "assert_replay_identical"]

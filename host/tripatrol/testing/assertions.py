@@ -10,6 +10,9 @@ from __future__ import annotations
 import os
 from typing import Optional
 
+from ..errors import TripatrolError
+from . import logs
+
 #: triangles (or robots) listed in a message before "... and N more"
 SHOWN = 10
 
@@ -30,14 +33,11 @@ def assert_replay_identical(target, robot: Optional[int] = None, *, start: Optio
     stopped by hand has no end of stream).  Returns the Verdicts.
     """
     __tracebackhide__ = True  # pytest: the failure shows at the caller's line
-    from ..errors import TripatrolError
-    from .logs import RecordedLogs, log_files, replay_files
-
     try:
-        if isinstance(target, RecordedLogs):
+        if callable(getattr(target, "replay", None)):  # a RecordedLogs: its files read once
             verdicts = target.replay(robot, start=start, stop=stop)
         else:
-            verdicts = replay_files(log_files(target), robot, start=start, stop=stop)
+            verdicts = logs.replay_files(logs.log_files(target), robot, start=start, stop=stop)
     except TripatrolError as e:
         # a log that cannot be replayed fails the check: nothing was verified
         raise AssertionError(f"cannot replay: {e}") from None

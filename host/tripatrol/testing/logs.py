@@ -8,15 +8,15 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Optional
+
+from ..errors import TripatrolError
 
 
 def log_files(target) -> list[str]:
     """The log files of a file, a directory (its .mcap files), an emulated
     run's result (its ``recorded`` files), a {robot: path} mapping or a list
     of paths.  TripatrolError when there are none."""
-    from ..errors import TripatrolError
     if isinstance(target, (str, os.PathLike)):
         p = os.fspath(target)
         if os.path.isdir(p):
@@ -47,7 +47,6 @@ def replay_files(files, robot: Optional[int] = None, *, start=None, stop=None, p
     in file order; several files must be of one run (replay.runs.one_run).
     read: how a file is read (default read_records, the fast way
     `tripatrol replay` reads: the same tapes as read_log's)."""
-    from ..errors import TripatrolError
     from ..protocol import get
     from ..replay import read_tape, replay, robots_in
     from ..replay.tape import read_records
@@ -75,51 +74,3 @@ def replay_files(files, robot: Optional[int] = None, *, start=None, stop=None, p
     if robot is not None and not out:
         raise TripatrolError(f"none of the {len(files)} log files holds black-box records of robot {robot}")
     return out
-
-
-class RecordedLogs:
-    """The .mcap logs of a directory: ``files``, ``robots`` (per file, the
-    robots it holds black-box records of), ``replay()`` and
-    ``assert_identical()``.  Each file is read once (the reading is the
-    slow part)."""
-
-    def __init__(self, where):
-        from ..errors import TripatrolError
-        self.dir = Path(where)
-        if not self.dir.is_dir():
-            raise TripatrolError(f"{self.dir}: no such directory")
-        self.files = [Path(p) for p in log_files(self.dir)]
-        self._read: dict = {}
-
-    def __repr__(self) -> str:
-        return f"RecordedLogs({str(self.dir)!r}, {len(self.files)} files)"
-
-    def __len__(self) -> int:
-        return len(self.files)
-
-    def __iter__(self):
-        return iter(self.files)
-
-    def log(self, path):
-        """A file read (tripatrol.logs.mcapio.read_log), kept for later."""
-        key = os.fspath(path)
-        if key not in self._read:
-            from ..logs.mcapio import read_log
-            self._read[key] = read_log(key)
-        return self._read[key]
-
-    @property
-    def robots(self) -> dict[Path, list[int]]:
-        from ..replay import robots_in
-        return {p: robots_in(self.log(p)) for p in self.files}
-
-    def replay(self, robot: Optional[int] = None, *, start=None, stop=None, policy=None) -> list:
-        """Every robot's Verdict (tripatrol.replay.Verdict), or `robot`'s;
-        `policy`: a what-if replay."""
-        return replay_files(self.files, robot, start=start, stop=stop, policy=policy, read=self.log)
-
-    def assert_identical(self, robot: Optional[int] = None, *, start=None, stop=None) -> list:
-        """assert_replay_identical over this directory."""
-        __tracebackhide__ = True
-        from .assertions import assert_replay_identical
-        return assert_replay_identical(self, robot, start=start, stop=stop)

@@ -13,6 +13,9 @@ import os
 
 import pytest
 
+from ..errors import TripatrolError
+from .recorded import RecordedLogs
+
 LOGS_OPTION = "--tripatrol-logs"
 LOGS_INI = "tripatrol_logs"
 # move_rounds not given: 2, unless the caller paces moves by speed= instead
@@ -62,8 +65,6 @@ def tripatrol_logs(pytestconfig):
     if where is None:
         pytest.skip(f"no recorded logs to check: give {LOGS_OPTION} DIR, or set {LOGS_INI} = DIR "
                     "in the pytest configuration")
-    from ..errors import TripatrolError
-    from .logs import RecordedLogs
     try:
         return RecordedLogs(where)
     except TripatrolError as e:

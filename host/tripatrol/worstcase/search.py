@@ -38,12 +38,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 
+from ..env import mesh
+from ..env.model import Env, env_from_mesh
+from ..env.region import Region
 from ..errors import TripatrolError
 from ..policies import policy_id
-from . import mesh
-from .model import Env, env_from_mesh
 from .patrol import default_window, refresh_after_cover
-from .region import Region
 
 MIN_ANGLE = 20.0
 OBJECTIVES = ("nd", "n", "raw")

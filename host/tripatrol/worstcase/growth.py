@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..env.families import FAMILIES
 from ..errors import TripatrolError
 from ..sim import spread_starts
-from .families import FAMILIES
 from .patrol import default_window, refresh_after_cover
 
 #: the largest K measured: a member's window is 8 n d steps, which grows

@@ -32,7 +32,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Optional
 
-from ..errors import TripatrolError
+from .errors import TripatrolError
 
 #: seconds to wait for a dask scheduler at tcp://HOST:PORT before giving up
 CONNECT_SECONDS = 5.0
@@ -141,7 +141,7 @@ def _call(fn, args):
 
 
 def _version() -> str:
-    from .. import __version__
+    from . import __version__
     return __version__
 
 
@@ -361,7 +361,7 @@ def _one_line(e: BaseException) -> str:
 
 def _check_workers(client, address: str) -> None:
     """Workers of another tripatrol would compute other numbers: refuse them."""
-    from .. import __version__
+    from . import __version__
     try:
         versions = client.run(_version)
     except Exception as e:
