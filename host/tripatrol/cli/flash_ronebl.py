@@ -108,8 +108,8 @@ def run(args) -> int:
 
 
 def _plan(args):
-    from ..flash import rone, session
-    p = session.plan(args.image, target=args.target or rone.MAP, address=args.address)
+    from ..flash import plan as flash_plan, rone
+    p = flash_plan.plan(args.image, target=args.target or rone.MAP, address=args.address)
     if not rone.is_rone(p):
         raise TripatrolError(f"--via ronebl: {args.image} is for {p.fmap.name}, not the r-one's own map "
                              f"({rone.MAP}): ronebl sends its program area from 0")

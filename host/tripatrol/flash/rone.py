@@ -25,7 +25,8 @@ from typing import Callable, Optional
 
 from ..protocol import boot as bootdesc
 from . import port as port_mod, xmodem
-from .session import FlashError, Plan, wait_hello
+from .hello import wait_hello
+from .plan import FlashError, Plan
 
 #: the flash map whose loader is ronebl
 MAP = "rone"
