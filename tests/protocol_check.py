@@ -33,6 +33,7 @@ import re
 from typing import Any, Callable, Optional
 
 from tripatrol._core import ffi, lib
+
 from tripatrol.protocol import Protocol
 from tripatrol.protocol.schema import INT_TYPES, Field, Group, Message
 

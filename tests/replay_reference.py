@@ -8,10 +8,23 @@ from __future__ import annotations
 from typing import Optional
 
 from tripatrol._core import ffi, lib
+
 from tripatrol.errors import TripatrolError
 from tripatrol.logs.robotlog import RobotLogger
-from tripatrol.replay.run import (CONTEXT_ROUNDS, Divergence, Verdict, _configure, _context, _decisions,
-                                  _decode, _differences, _event_text, _node_from, _same, check_firmware)
+from tripatrol.replay.run import (
+    CONTEXT_ROUNDS,
+    Divergence,
+    Verdict,
+    _configure,
+    _context,
+    _decisions,
+    _decode,
+    _differences,
+    _event_text,
+    _node_from,
+    _same,
+    check_firmware,
+)
 from tripatrol.replay.tape import HDR
 
 

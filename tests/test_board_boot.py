@@ -24,7 +24,6 @@ import time
 import pytest
 
 from build_needs import make
-
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 

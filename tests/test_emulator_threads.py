@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import tripatrol.logs.capture
+import tripatrol.logs.chunkfile
 import tripatrol.logs.mcapio
 import tripatrol.sim.emulator as emulator
 import tripatrol.sim.record
@@ -122,7 +123,6 @@ def _drain(port, ready):
 
 
 def test_recordings_and_log_streams_are_byte_for_byte_the_same(threads_used, tmp_path, monkeypatch):
-    import tripatrol.logs.chunkfile
     for mod in (tripatrol.sim.record, tripatrol.logs.capture, tripatrol.logs.mcapio,
                 tripatrol.logs.chunkfile):
         monkeypatch.setattr(mod, "time", _FixedClock)

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from tripatrol.env import (Region, build, build_region_env, check_ownership, env_from_mesh, mesh,
-                           named)
+from tripatrol.env import Region, build, build_region_env, check_ownership, env_from_mesh, mesh, named
 from tripatrol.errors import TripatrolError
 from tripatrol.graph import Graph
 

@@ -5,8 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from tripatrol.env import (FORMAT, build, env_from_json_obj, env_to_json_obj, load_env_file, resolve,
-                           save_env)
+from tripatrol.env import FORMAT, build, env_from_json_obj, env_to_json_obj, load_env_file, resolve, save_env
 from tripatrol.env.rosgraph import parse_ros_graph
 from tripatrol.errors import TripatrolError
 from tripatrol.graph import load_graph

@@ -7,8 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from tripatrol.experiments import claims as C
-from tripatrol.experiments import hardware, plots, report
+from tripatrol.experiments import claims as C, hardware, plots, report
 from tripatrol.experiments.plan import HW_FIT, PAPER, Plan, make_plan, move_distance
 from tripatrol.experiments.runs import load_env
 

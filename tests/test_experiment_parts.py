@@ -1,17 +1,17 @@
 """The pieces of `tripatrol experiment`: one patrol run, the offline tour,
 the statistics, the task runner and its progress line."""
 import io
-import re
 import math
+import re
 
 import numpy as np
 import pytest
 
+from tripatrol import engine
 from tripatrol.experiments import paper, stats, yardstick
 from tripatrol.experiments.plan import make_plan, move_distance
 from tripatrol.experiments.runs import RunSpec, load_env, patrol_run
 from tripatrol.graph import Graph
-from tripatrol import engine
 
 
 @pytest.fixture(autouse=True)

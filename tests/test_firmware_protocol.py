@@ -12,8 +12,8 @@ import random
 
 import pytest
 from hypothesis import given, settings, strategies as st
-
 from tripatrol._core import lib
+
 from tripatrol.firmware import DROP_REASONS, IR, RADIO, decode, encode
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -11,10 +11,8 @@ import subprocess
 
 import pytest
 
-from clirun import cli, one_line_error
-
 from build_needs import firmware_images, make, needs_toolchain
-
+from clirun import cli, one_line_error
 from flashpeers import ACK, EOT, NAK, BytePeer, FaultProxy, RxPeer, StellarisResponder, rx_available
 from test_image import LM3S, QEMU, RONE, image_bytes
 from tripatrol.flash import xmodem
@@ -281,7 +279,9 @@ def test_image_seal_bin_and_hex(tmp_path, tpb):
 
 def test_port_errors_named():
     import errno
+
     import serial
+
     from tripatrol.link.uart import open_error
     for code, text, say in [
             (errno.EACCES, "could not open port /dev/ttyS9: [Errno 13] Permission denied: '/dev/ttyS9'",

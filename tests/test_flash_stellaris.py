@@ -13,7 +13,6 @@ import time
 import pytest
 
 from build_needs import make
-
 from flashpeers import BytePeer, StellarisResponder
 from test_image import LM3S, QEMU, image_bytes
 from tripatrol.flash import port as port_mod, session, stellaris

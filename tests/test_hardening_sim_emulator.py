@@ -11,15 +11,14 @@ import time
 
 import numpy as np
 import pytest
-
 from tripatrol._core import ffi, lib
+
 from tripatrol.cli import main
 from tripatrol.env import build
 from tripatrol.errors import TripatrolError
 from tripatrol.graph import Graph
-from tripatrol.sim import emulator
+from tripatrol.sim import emulator, world as world_mod
 from tripatrol.sim.emulator import run_emulated
-from tripatrol.sim import world as world_mod
 from tripatrol.sim.world import Channel, World
 
 

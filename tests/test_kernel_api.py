@@ -8,8 +8,7 @@ from graphgen import random_connected
 from spec_examples import CYCLE6_CHORD
 from tripatrol.errors import TripatrolError
 from tripatrol.graph import Graph, grid_dual
-from tripatrol.sim import kernel as kernel_mod
-from tripatrol.sim import run_graph, spread_starts
+from tripatrol.sim import kernel as kernel_mod, run_graph, spread_starts
 
 GRID = grid_dual(6, 5)
 

@@ -12,8 +12,7 @@ from logutil import Server, standin_rounds
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError
-from tripatrol.link.can import (CanDecoder, parse_can_spec, robot_filter, segment, split_id,
-                                to_messages, type_filter)
+from tripatrol.link.can import CanDecoder, parse_can_spec, robot_filter, segment, split_id, to_messages, type_filter
 from tripatrol.logs.capture import Capture, capture_can
 from tripatrol.logs.mcapio import LogWriter, read_log
 
@@ -221,6 +220,7 @@ def test_a_burst_between_processes_is_captured_whole_or_counted(tmp_path):
     assert s["records"] + s["lost"] == sent
     assert s["complete"] is (s["lost"] == 0)
     import socket
+
     from tripatrol.link.can import RECEIVE_BUFFER
     probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     probe.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER)

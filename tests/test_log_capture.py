@@ -10,7 +10,6 @@ import sys
 import threading
 import time
 
-
 from logutil import Server, damage, standin_rounds, wire
 from tripatrol import protocol
 from tripatrol.cli import main

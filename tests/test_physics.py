@@ -13,6 +13,7 @@ import os
 
 import numpy as np
 import pytest
+from tripatrol._core import ffi, lib
 
 from tripatrol.env import build
 from tripatrol.errors import TripatrolError
@@ -22,7 +23,6 @@ from tripatrol.replay import read_tape, replay
 from tripatrol.sim import run_graph
 from tripatrol.sim.emulator import run_emulated
 from tripatrol.sim.physics import HOW, MOVE_DTYPE, SAMPLE_DTYPE, PhysicsConfig
-from tripatrol._core import ffi, lib
 
 THERE, ELSEWHERE, GAVE_UP = (int(lib.TP_MOVED_THERE), int(lib.TP_MOVED_ELSEWHERE), int(lib.TP_MOVED_GAVE_UP))
 #: the fault rates under which no patroller may leave the region: per

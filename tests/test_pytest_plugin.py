@@ -18,8 +18,7 @@ import tripatrol.testing
 from tripatrol.env import resolve
 from tripatrol.replay import Divergence, Verdict
 from tripatrol.sim.emulator import run_emulated
-from tripatrol.testing import (RecordedLogs, assert_all_visited_within, assert_max_refresh_below,
-                               assert_replay_identical)
+from tripatrol.testing import RecordedLogs, assert_all_visited_within, assert_max_refresh_below, assert_replay_identical
 
 pytest_plugins = ["pytester"]
 

@@ -36,8 +36,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 pytestmark = needs_qemu("QEMU loop")
 
-from tripatrol import protocol  # noqa: E402
 from tripatrol._core import ffi, lib  # noqa: E402
+
+from tripatrol import protocol  # noqa: E402
 from tripatrol.env import build  # noqa: E402
 from tripatrol.link.framing import FrameDecoder  # noqa: E402
 from tripatrol.policies import EXACT_POLICIES  # noqa: E402

@@ -20,11 +20,11 @@ import pytest
 
 from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
 
-
 pytestmark = needs_qemu("QEMU replay")
 
-from tripatrol import protocol  # noqa: E402
 from tripatrol._core import lib  # noqa: E402
+
+from tripatrol import protocol  # noqa: E402
 from tripatrol.cli import main  # noqa: E402
 from tripatrol.env import build  # noqa: E402
 from tripatrol.errors import TripatrolError  # noqa: E402

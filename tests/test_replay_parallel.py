@@ -12,13 +12,13 @@ import shutil
 
 import pytest
 
+from tripatrol import engine
 from tripatrol.cli import main
 from tripatrol.link.framing import encode_frame
 from tripatrol.logs.capture import END_CLOSED, Capture
 from tripatrol.logs.mcapio import LogWriter, read_log
 from tripatrol.logs.records import end_marker
 from tripatrol.protocol import load
-from tripatrol import engine
 
 ROBOTS = [17, 42, 90, 101, 65533, 65534]
 

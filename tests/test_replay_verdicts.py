@@ -214,6 +214,7 @@ def test_an_mcap_of_another_program(tmp_path, capsys):
     """A valid MCAP file that tripatrol did not write: counted, shown and
     refused for replay, each without a traceback."""
     import json as _json
+
     from mcap.writer import Writer
     p = tmp_path / "other.mcap"
     with open(p, "wb") as f:

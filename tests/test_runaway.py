@@ -16,9 +16,9 @@ import time
 
 import pytest
 
+from tripatrol import engine
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError
-from tripatrol import engine
 from tripatrol.sweep import spec
 
 

@@ -12,8 +12,8 @@ import time
 import pandas as pd
 import pytest
 
-from tripatrol.cli import main
 from tripatrol import engine
+from tripatrol.cli import main
 from tripatrol.sweep import results
 
 GRID = """\

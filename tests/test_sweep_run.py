@@ -241,6 +241,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_table(tmp_path, capsys):
 def test_off_a_terminal_the_progress_is_a_line_per_tenth():
     import io
     import re
+
     from tripatrol.progress import ProgressBar
     buf = io.StringIO()
     bar = ProgressBar(45, "sweep", stream=buf, delay=0.0, unit="cells", lines=True, line_every=0.1)

@@ -18,9 +18,8 @@ import time
 
 import pytest
 
-from build_needs import firmware_images, make, needs_toolchain
-
 import tpboot_wire as tw
+from build_needs import firmware_images, make, needs_toolchain
 
 ROOT = tw.ROOT
 HOST = os.path.join(ROOT, "build", "boot", "tpboot-host-asan")

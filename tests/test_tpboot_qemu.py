@@ -27,9 +27,8 @@ import time
 
 import pytest
 
-from build_needs import make
-
 import tpboot_wire as tw
+from build_needs import make
 from qemu_needs import needs_qemu
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder

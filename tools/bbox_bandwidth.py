@@ -58,6 +58,7 @@ except ImportError:  # run from a checkout without the package installed
     sys.path.insert(0, os.path.join(ROOT, "host"))
 
 from tripatrol._core import ffi, lib  # noqa: E402
+
 from tripatrol.link.framing import encode_frame  # noqa: E402
 
 UART_BAUD = 230400

@@ -48,7 +48,6 @@ sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tests"))
 sys.path.insert(0, HERE)
 
 import reference  # noqa: E402  (tests/reference.py)
-
 from tripatrol.graph import grid_dual  # noqa: E402
 from tripatrol.policies import POLICIES  # noqa: E402
 from tripatrol.sim import run_graph, spread_starts  # noqa: E402

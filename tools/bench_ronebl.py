@@ -30,7 +30,6 @@ GOAL_ROBOTS, GOAL_LOSS = 100, 0.3
 
 def bench_ronebl(quick: bool) -> list[dict]:
     import bench_reflash
-
     from tripatrol.reflash import ronebl
     image = bench_reflash.signed_image()
     seeds = range(1, 2 if quick else 1 + SEEDS)

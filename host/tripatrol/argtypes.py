@@ -13,6 +13,10 @@ import math
 from functools import lru_cache
 from typing import Callable, Optional
 
+from ._core import ffi, lib
+from .engine import parse_scheduler
+from .errors import TripatrolError
+
 
 def int_list(text: str) -> list[int]:
     """'0,37,74' -> [0, 37, 74]"""
@@ -47,7 +51,6 @@ def window(text: str) -> tuple[int, int]:
 @lru_cache(maxsize=None)
 def c_limits(ctype: str) -> tuple[int, int]:
     """(smallest, largest) value of the C integer type `ctype`, from cffi."""
-    from ._core import ffi
     bits = 8 * ffi.sizeof(ctype)
     signed = int(ffi.cast(ctype, -1)) < 0
     return (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
@@ -133,7 +136,6 @@ def nonnegative_float(text: str) -> float:
 def round_ms(text: str) -> float:
     """A round length in milliseconds: positive, and at most what the
     firmware's logger keeps (tp_logger_init's round_ms, a uint16_t)."""
-    from ._core import ffi, lib
     v = positive_float(text)
     ctype = ffi.typeof(lib.tp_logger_init).args[3].cname
     hi = c_limits(ctype)[1]
@@ -208,5 +210,12 @@ def kill_event(text: str) -> tuple[int, str, int]:
 def seed(text: str) -> int:
     """A seed: the C's uint64_t (tp_kernel_init, tp_world_init_robot),
     0 .. 2^64 - 1."""
-    from ._core import ffi, lib
     return c_int(ffi.typeof(lib.tp_kernel_init).args[-1].cname)(text)
+
+
+def scheduler(text: str):
+    """Where tasks run (--scheduler): tripatrol.engine's Scheduler."""
+    try:
+        return parse_scheduler(text)
+    except TripatrolError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None

@@ -26,12 +26,18 @@ guard (the `tripatrol` command has it).
 from __future__ import annotations
 
 import contextlib
+import logging
+import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Optional
 
+from . import __version__
 from .errors import TripatrolError
 
 #: seconds to wait for a dask scheduler at tcp://HOST:PORT before giving up
@@ -141,7 +147,6 @@ def _call(fn, args):
 
 
 def _version() -> str:
-    from . import __version__
     return __version__
 
 
@@ -167,7 +172,6 @@ def _ignore_sigint() -> None:
     """(A worker process's start) Ctrl-C stops the run in the process
     that started it; its workers ignore it rather than each printing a
     KeyboardInterrupt traceback."""
-    import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
@@ -183,8 +187,6 @@ class ProcessPool:
         self.running = 0
 
     def run(self, tasks: list[Task]) -> Iterator[Outcome]:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
         order = sorted(tasks, key=lambda t: -t.cost)
         if not order:
             return
@@ -267,7 +269,6 @@ class DaskPool:
 def _silence() -> None:
     """Not even dask's errors: for a pool being torn down early, where
     "Couldn't gather keys" of a cancelled task is no news."""
-    import logging
     logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
 
 
@@ -277,7 +278,6 @@ def _reap() -> None:
     ended worker only when their event loop comes to it, and its close may
     return before.  (Ending them here first does not help: the nannies
     start new ones.)"""
-    import multiprocessing
     children = multiprocessing.active_children()  # (joins those that ended)
     deadline = time.monotonic() + REAP_SECONDS
     for p in children:
@@ -290,7 +290,6 @@ def _reap() -> None:
 def _quiet() -> None:
     """No dashboard and only dask's errors on stderr, here and in the
     worker processes (which read the environment when they import dask)."""
-    import logging
     os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
     logging.getLogger("distributed").setLevel(logging.ERROR)
 
@@ -301,8 +300,6 @@ def _workers_ignore_sigint():
     meanwhile, inherit SIGINT ignored (through exec, and Python keeps it so),
     and only this process stops the sweep, instead of each worker printing
     a KeyboardInterrupt traceback."""
-    import signal
-    import threading
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -361,7 +358,6 @@ def _one_line(e: BaseException) -> str:
 
 def _check_workers(client, address: str) -> None:
     """Workers of another tripatrol would compute other numbers: refuse them."""
-    from . import __version__
     try:
         versions = client.run(_version)
     except Exception as e:

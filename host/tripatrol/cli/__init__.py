@@ -7,6 +7,8 @@ line on stderr with exit status 2 (never a traceback).
 from __future__ import annotations
 
 import argparse
+import importlib
+import os
 import sys
 from typing import NoReturn
 
@@ -25,20 +27,23 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> Parser:
-    import importlib
-
+def build_parser(argv: list[str] | None = None) -> Parser:
+    """The parser of every subcommand, or, when `argv` names one, of that
+    one only: each subcommand's module imports the library it runs, so a
+    command starts with what it needs and only --help loads them all."""
     parser = Parser(prog="tripatrol",
                     description="Patrol a triangulated region with a robot swarm.")
     parser.add_argument("--version", action="version", version=f"tripatrol {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for name in COMMANDS:
+    first = next((a for a in (argv or ()) if not a.startswith("-")), None)
+    for name in (first,) if first in COMMANDS else COMMANDS:
         importlib.import_module(f".{name}", __name__).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
@@ -55,7 +60,6 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         # e.g. `tripatrol sim ... | head`: the reader left; silence the
         # final flush at exit instead of printing a traceback
-        import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
 

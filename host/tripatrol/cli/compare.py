@@ -2,10 +2,10 @@
 (Named apart from `make demo`, which re-runs the paper's experiments.)"""
 from __future__ import annotations
 
+from .. import argtypes
 from ..graph import grid_dual
 from ..policies import POLICIES
 from ..sim import run_graph
-from .. import argtypes
 from ._output import print_table
 
 

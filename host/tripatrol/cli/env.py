@@ -5,11 +5,13 @@ import os
 
 import numpy as np
 
-from .. import outputs
+from .. import argtypes, outputs
+from ..env import Region, build_region_env, check_ownership, list_names, mesh, resolve, save_env
+from ..env.draw import _check_path, draw_env, draw_growth
 from ..errors import TripatrolError
 from ..graph import _read_json
 from ..policies import POLICIES
-from .. import argtypes
+from ..worstcase.growth import MAX_K, MAX_KS, measure_growth, parse_ks
 from ._output import add_force, print_fields, print_json, print_table
 
 
@@ -59,7 +61,6 @@ def register(sub) -> None:
                                     "refresh time and the cover time.")
     q.add_argument("family", metavar="FAMILY", help="chain4 or strip")
     q.add_argument("--policy", required=True, metavar="P", help=f"patrol policy: {', '.join(POLICIES)}")
-    from ..worstcase.growth import MAX_K, MAX_KS
     q.add_argument("--k", required=True, metavar="A..B",
                    help=f"K values: A..B, A..B:x2 (doubling) or 1,2,4; at most {MAX_KS} values, "
                         f"K <= {MAX_K:,} (each K runs 8 n d steps, about K^2)")
@@ -75,13 +76,11 @@ def register(sub) -> None:
 # --- actions ----------------------------------------------------------------------
 
 def run_list(args) -> int:
-    from ..env import list_names
     print_table(["name", "what"], list_names())
     return 0
 
 
 def _load_region_file(path: str, obj, args):
-    from ..env import Region, build_region_env
     region_obj = obj.get("region", obj)
     region = Region.from_json_obj(region_obj, source=path)
     max_side = args.max_side if args.max_side is not None else obj.get("max_side")
@@ -100,7 +99,6 @@ def _load_region_file(path: str, obj, args):
 
 
 def run_build(args) -> int:
-    from ..env import resolve, save_env
     if args.output:
         outputs.check(args.output, args.force)
     src = args.source
@@ -128,8 +126,6 @@ def _print_summary(env) -> None:
 
 
 def env_info(env) -> dict:
-    from ..env import check_ownership
-    from ..env import mesh
     g = env.graph
     hist = np.bincount(g.degrees, minlength=1).tolist()
     info = {
@@ -160,7 +156,6 @@ def env_info(env) -> dict:
 
 
 def run_info(args) -> int:
-    from ..env import resolve
     env = resolve(args.source)
     info = env_info(env)
     if args.json:
@@ -209,28 +204,22 @@ def _read_heat(path: str, n: int) -> np.ndarray:
 
 
 def run_show(args) -> int:
-    from ..env import resolve
-    from ..env.draw import _check_path
     _check_path(args.output, args.dpi, args.force)
     env = resolve(args.source)
     heat = _read_heat(args.heat, env.n) if args.heat else None
-    from ..env.draw import draw_env
     draw_env(env, args.output, heat=heat, dpi=args.dpi)
     print(f"wrote {args.output}")
     return 0
 
 
 def run_growth(args) -> int:
-    from ..worstcase.growth import measure_growth, parse_ks
     ks = parse_ks(args.k)
     if args.output:
-        from ..env.draw import _check_path
         _check_path(args.output, force=args.force)
     if args.window_factor is not None and not args.window_factor > 0:
         raise TripatrolError("--window-factor must be positive")
     g = measure_growth(args.family, args.policy, ks, robots=args.robots, window_factor=args.window_factor)
     if args.output:
-        from ..env.draw import draw_growth
         draw_growth(g, args.output)
     if args.json:
         print_json(g.to_dict())

@@ -6,12 +6,13 @@ import shlex
 import sys
 
 from .. import argtypes
+from ..engine import parse_scheduler
+from ..experiments import EXPERIMENTS, run_paper
 from ._output import add_force, print_table
 from .sweep import add_scheduler
 
 
 def register(sub) -> None:
-    from ..experiments import EXPERIMENTS
     p = sub.add_parser("experiment", help="re-run the seed paper's experiments and write a report",
                        description="Re-run the seed paper's experiments (Fig. 4c and 4d on paper193, the "
                                    "robot experiment on hardware16, the worst-case theorems, an offline "
@@ -28,8 +29,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..experiments import run_paper
-    from ..engine import parse_scheduler
     sched = args.scheduler or parse_scheduler("local")
     command = "tripatrol " + shlex.join(["experiment", args.name, "-o", args.output]
                                         + (["--quick"] if args.quick else [])

@@ -6,12 +6,15 @@ import argparse
 import sys
 import textwrap
 
-from ..errors import TripatrolError
 from .. import argtypes
+from ..errors import TripatrolError
+from ..flash import rone, session, stellaris
+from ..image import sign
+from ..progress import ProgressBar
+from ..protocol import boot
 from . import flash_swarm
 from ._output import print_fields, print_json
 from .image import address, target_name, version
-
 
 RONE_EPILOG = """\
 An image for the r-one's own map (--target rone, or inferred: an image at
@@ -31,8 +34,6 @@ the message says how to recover); 5 the robot does not run the image sent
 
 
 def data_size(text: str) -> int:
-    from ..flash import stellaris
-    from ..protocol import boot
     s = boot.get().sflash
     v = argtypes.positive_int(text)
     try:
@@ -88,9 +89,6 @@ def run(args) -> int:
         return flash_swarm.run(args)
     if args.port is None:
         raise TripatrolError("flash: --port URL is required (or --swarm --emulate --env E)")
-    from ..flash import rone, session
-    from ..image import sign
-    from ..progress import ProgressBar
     key = sign.read_key(args.key) if args.key else None
     bar = ProgressBar(1, "flash", delay=0.5, unit="bytes")
     stages = rone.Stages()

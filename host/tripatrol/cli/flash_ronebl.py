@@ -21,7 +21,13 @@ import sys
 import time
 from typing import Optional
 
+from ..env import resolve
 from ..errors import TripatrolError
+from ..flash import plan as flash_plan, rone
+from ..image import load as image_load
+from ..progress import ProgressBar
+from ..reflash import ronebl
+from ..reflash.ronebl import MEANING, ranges, robots
 from ._output import print_fields, print_json
 
 #: the options that mean nothing to a ronebl swarm, by where it runs
@@ -72,7 +78,6 @@ class Display:
 
     @staticmethod
     def _event(e: tuple) -> Optional[str]:
-        from ..reflash.ronebl import ranges
         if e[0] == "phase":
             return f"ronebl: {e[1].replace('_', ' ')}"
         if e[0] == "robot":
@@ -108,7 +113,6 @@ def run(args) -> int:
 
 
 def _plan(args):
-    from ..flash import plan as flash_plan, rone
     p = flash_plan.plan(args.image, target=args.target or rone.MAP, address=args.address)
     if not rone.is_rone(p):
         raise TripatrolError(f"--via ronebl: {args.image} is for {p.fmap.name}, not the r-one's own map "
@@ -117,14 +121,10 @@ def _plan(args):
 
 
 def _told(console) -> list:
-    from ..reflash.ronebl import MEANING
     return [dict(r, meaning=MEANING[r["outcome"]]) for r in console.per_robot()]
 
 
 def run_port(args) -> int:
-    from ..flash import rone
-    from ..progress import ProgressBar
-    from ..reflash import ronebl
     _refuse(args, PORT_ONLY_NOT, "--port")
     p = _plan(args)
     stages = rone.Stages()
@@ -166,7 +166,6 @@ def run_port(args) -> int:
 
 
 def _print_told(args, per: list, counts: dict, console, res: dict) -> None:
-    from ..reflash.ronebl import MEANING, robots
     by = {}
     for r in per:
         by.setdefault(r["outcome"], []).append(r["robot"])
@@ -182,9 +181,6 @@ def _print_told(args, per: list, counts: dict, console, res: dict) -> None:
 
 
 def run_emulated(args) -> int:
-    from ..env import resolve
-    from ..image import load as image_load
-    from ..reflash import ronebl
     _refuse(args, EMULATE_NOT, "--emulate")
     if args.env is None:
         raise TripatrolError("--swarm --via ronebl --emulate needs --env NAME|FILE")

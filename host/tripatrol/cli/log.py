@@ -4,8 +4,19 @@ from __future__ import annotations
 import os
 import sys
 
+from .. import argtypes, outputs
+from .._core import lib
 from ..errors import TripatrolError
-from .. import argtypes
+from ..link.can import RECEIVE_BUFFER, check_between_processes, open_bus, to_messages
+from ..link.framing import encode_frame
+from ..link.uart import open_serial
+from ..logs.analyze import describe, export_csv, export_jsonl, select, stats
+from ..logs.capture import Capture, capture_can, capture_serial, status_stream
+from ..logs.mcapio import LogWriter, read_log
+from ..logs.standin import StandinRobot
+from ..logs.stream import LogStream, StreamClosed, parse_log_stream
+from ..outputs import check, open_stream
+from ..protocol import get
 from ._output import add_force, print_fields, print_json, print_table
 
 
@@ -97,7 +108,6 @@ def register(sub) -> None:
 
 def _bulk(text: str) -> int:
     """--bulk: 0 .. TP_LOG_RING lines a round (a line takes a byte at least)."""
-    from .._core import lib
     return argtypes.c_int("int64_t", 0, int(lib.TP_LOG_RING))(text)
 
 
@@ -111,24 +121,17 @@ def _filters(q) -> None:
 # ---- capture ------------------------------------------------------------------------
 
 def run_capture(args) -> int:
-    from ..logs.capture import Capture, capture_can, capture_serial, status_stream
-    from ..logs.mcapio import LogWriter
-    from ..protocol import get
 
     proto = get()
     if args.can_log and not args.can:
         raise TripatrolError("--can-log goes with --can")
-    from .. import outputs
     outputs.check(args.output, args.force)  # before the port opens: nothing is read for nothing
     if args.can_log:
         outputs.check(args.can_log, args.force, "--can-log")
     if args.port:
-        from ..link.framing import encode_frame
-        from ..link.uart import open_serial
         port = open_serial(args.port, args.baud, connect_wait=args.connect_wait)
         source = f"serial {args.port} @ {args.baud}"
     else:
-        from ..link.can import RECEIVE_BUFFER, check_between_processes, open_bus, to_messages
         check_between_processes(args.can, "--can")
         bus = open_bus(args.can, receive_buffer=RECEIVE_BUFFER)
         source = f"can {args.can}"
@@ -166,7 +169,6 @@ def run_capture(args) -> int:
 # ---- show / stats / export -------------------------------------------------------------
 
 def _load(path: str):
-    from ..logs.mcapio import read_log
     if not os.path.exists(path):
         raise TripatrolError(f"{path}: no such file")
     log = read_log(path)
@@ -180,12 +182,10 @@ def _load(path: str):
 
 
 def _selected(args, log):
-    from ..logs.analyze import select
     return select(log, robot=args.robot, rtype=args.type, first=args.first, last=args.last)
 
 
 def run_show(args) -> int:
-    from ..logs.analyze import describe
     log = _load(args.file)
     recs = _selected(args, log)
     if args.limit:
@@ -196,7 +196,6 @@ def run_show(args) -> int:
 
 
 def run_stats(args) -> int:
-    from ..logs.analyze import stats
     log = _load(args.file)
     s = stats(log)
     if args.json:
@@ -233,8 +232,6 @@ def run_stats(args) -> int:
 
 
 def run_export(args) -> int:
-    from ..logs.analyze import export_csv, export_jsonl
-    from ..outputs import check, open_stream
     if args.output:
         check(args.output, args.force)
     log = _load(args.file)
@@ -255,10 +252,7 @@ def run_export(args) -> int:
 # ---- synth ------------------------------------------------------------------------------
 
 def run_synth(args) -> int:
-    from ..logs.standin import StandinRobot
-    from ..logs.stream import LogStream, StreamClosed, parse_log_stream
 
-    from ..link.can import check_between_processes
     specs = [parse_log_stream(s) for s in args.streams]
     for _, target in specs:
         if target.kind == "can":

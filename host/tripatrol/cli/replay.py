@@ -5,11 +5,20 @@ is not whole goes (exit 3: no verdict on the whole recording)."""
 from __future__ import annotations
 
 import os
+import re
 import sys
 
 from .. import argtypes
-from ._output import add_force, print_json, print_table
+from ..engine import SCHEDULERS
+from ..env import resolve
+from ..env.draw import _check_path, draw_env
 from ..errors import TripatrolError
+from ..policies import POLICIES
+from ..replay.batch import replay_files
+from ..replay.experiment import reconstruct
+from ..replay.run import SETTABLE
+from ..replay.runs import NO_RUN, one_run
+from ._output import add_force, print_json, print_table
 
 #: exit statuses (2 is bad input, as everywhere)
 EXIT_IDENTICAL, EXIT_DIVERGES, EXIT_INCOMPLETE = 0, 1, 3
@@ -22,7 +31,6 @@ EPILOG = ("exit status: 0 every robot replayed identical over its whole log; 1 a
 
 
 def register(sub) -> None:
-    from ..policies import POLICIES
     p = sub.add_parser("replay", help="re-run a recorded robot through the C core, to the first divergence",
                        epilog=EPILOG,
                        description="Rebuild a recorded robot from its black box's snapshot, feed it the "
@@ -41,7 +49,6 @@ def register(sub) -> None:
     p.add_argument("--policy", choices=POLICIES, metavar="P",
                    help=f"what-if: the robot decides by policy P instead ({', '.join(POLICIES)}); "
                         "reports where it would have decided differently")
-    from ..replay.run import SETTABLE
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
                    help="what-if: change a setting of the robot's configuration, e.g. nbr_timeout=6 "
                         f"(repeatable; KEY: {', '.join(SETTABLE)})")
@@ -54,9 +61,7 @@ def register(sub) -> None:
                    help="DIR: a heat map of the region, each triangle coloured by its maximum "
                         "refresh time as reconstructed from the logs (needs --env)")
     add_force(p, "FILE.png")
-    from .sweep import scheduler
-    from ..engine import SCHEDULERS
-    p.add_argument("--scheduler", type=scheduler, metavar="S",
+    p.add_argument("--scheduler", type=argtypes.scheduler, metavar="S",
                    help=f"DIR: where the files are replayed, one task a file: {SCHEDULERS}, as for "
                         "`tripatrol sweep` (dask); by default a process of this machine per CPU, without "
                         "dask")
@@ -65,7 +70,6 @@ def register(sub) -> None:
 
 
 def _natural(name: str):
-    import re
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
 
 
@@ -82,7 +86,6 @@ def _files(path: str) -> list[str]:
 
 def _one_run(where: str, files: list, env, env_name):
     """replay.runs.one_run, its warning on stderr."""
-    from ..replay.runs import NO_RUN, one_run
     run = one_run(where, files, env, env_name)
     if run is None:
         print(f"tripatrol: warning: {where}: {NO_RUN}", file=sys.stderr)
@@ -110,14 +113,11 @@ def run(args) -> int:
         raise TripatrolError("-o draws the region: give its environment with --env")
     env = None
     if args.env:
-        from ..env import resolve
         env = resolve(args.env)
     if args.output:
-        from ..env.draw import _check_path
         _check_path(args.output, force=args.force)
     files = _files(args.log)
     run = _one_run(args.log, files, env, args.env) if is_dir else None
-    from ..replay.batch import replay_files
     replayed = replay_files(files, robot=args.robot, start=args.start, stop=args.stop, policy=args.policy,
                             settings=_settings(args.settings), scheduler=args.scheduler)
     verdicts = [r.verdict for r in replayed]
@@ -127,7 +127,6 @@ def run(args) -> int:
                   + "; ".join(v.incomplete) + "): the verdict covers only the rounds it holds", file=sys.stderr)
     ex = None
     if is_dir:
-        from ..replay.experiment import reconstruct
         try:
             ex = reconstruct([r.trace for r in replayed if r.trace is not None],
                              n=env.n if env is not None else None, window=args.window)
@@ -141,7 +140,6 @@ def run(args) -> int:
                             f"{', '.join(map(str, cut))}): the trajectories and refresh times may miss "
                             "what those logs lost")
     if args.output and ex is not None and not isinstance(ex, str):
-        from ..env.draw import draw_env
         draw_env(env, args.output, heat=ex.per_triangle_max_refresh,
                  title=f"from the logs: max refresh in ({ex.window[0]}, {ex.window[1]}]")
     status = (EXIT_DIVERGES if not all(v.identical for v in verdicts)

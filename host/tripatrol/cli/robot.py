@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import TripatrolError
 from .. import argtypes
+from ..errors import TripatrolError
+from ..link import commands
+from ..link.can import open_bus
+from ..link.uart import open_serial
 from ._output import print_json, print_table
 
 EPILOG = """exit status: 0 every robot asked answered ok; 1 a robot answered but
@@ -41,14 +44,12 @@ _NAMES = {"ping": "ping", "hello": "hello_req", "enter-loader": "enter_loader"}
 
 
 def run(args) -> int:
-    from ..link import commands
     if args.mode is not None and args.action != "enter-loader":
         raise TripatrolError(f"robot {args.action}: MODE goes with enter-loader only")
     values = {"mode": args.mode or "xmodem"} if args.action == "enter-loader" else {}
     robot = commands.known_robot(args.robot)
     name = _NAMES[args.action]
     if args.port:
-        from ..link.uart import open_serial
         port = open_serial(args.port, args.baud)
         try:
             answers = commands.send_serial(port, name, robot, timeout=args.timeout,
@@ -56,7 +57,6 @@ def run(args) -> int:
         finally:
             port.close()
     else:
-        from ..link.can import open_bus
         bus = open_bus(args.can)
         try:
             answers = commands.send_can(bus, name, robot, timeout=args.timeout, **values)

@@ -6,10 +6,20 @@ import json
 import sys
 
 from .. import argtypes
+from .._core import lib
+from ..env import resolve
 from ..errors import TripatrolError
 from ..graph import load_graph
+from ..link.can import check_between_processes
+from ..logs.stream import parse_log_stream
+from ..outputs import check, open_stream
 from ..policies import POLICIES
+from ..progress import ProgressBar
 from ..sim import emulator, run_graph
+from ..sim.emulator import run_emulated
+from ..sim.physics import PhysicsConfig
+from ..sim.pictures import animate, check_outputs, draw_paths
+from ..sim.record import claim_dir, parse_robot_ids
 from ._output import print_fields, print_json, print_table
 
 #: progress on stderr once a run has lasted PROGRESS_DELAY seconds: a bar on
@@ -121,12 +131,10 @@ def register(sub) -> None:
 
 
 def _snap_period_default() -> int:
-    from .._core import lib
     return int(lib.TP_LOG_DEFAULT_SNAP_PERIOD)
 
 
 def _open_trace(path: str, force: bool):
-    from ..outputs import open_stream
     return open_stream(path, force=force, binary=False)
 
 
@@ -143,7 +151,6 @@ def run(args) -> int:
     if args.steps is None:
         raise TripatrolError("--steps N is required (or --emulate with --rounds N)")
     if args.env is not None:
-        from ..env import resolve
         graph = resolve(args.env).graph
     else:
         graph = load_graph(args.graph)
@@ -152,7 +159,6 @@ def run(args) -> int:
         raise TripatrolError(f"--robots {args.robots}: the graph has {graph.n} vertices; at most "
                              f"one robot per vertex ({graph.n})")
     trace_file = _open_trace(args.trace, args.force) if args.trace else None
-    from ..progress import ProgressBar
     bar = ProgressBar(args.steps, f"{graph.name or 'graph'} {args.policy}", unit="steps",
                       delay=PROGRESS_DELAY, every=PROGRESS_EVERY)
 
@@ -190,11 +196,6 @@ def run(args) -> int:
 
 
 def run_emulate(args) -> int:
-    from ..env import resolve
-    from ..progress import ProgressBar
-    from ..link.can import check_between_processes
-    from ..logs.stream import parse_log_stream
-    from ..sim.emulator import run_emulated
 
     if args.env is None:
         raise TripatrolError("--emulate needs --env NAME|FILE (robot positions, triangles, owners)")
@@ -210,13 +211,10 @@ def run_emulate(args) -> int:
     physics = _physics(args)
     record_robots = None
     if args.record_robots:
-        from ..sim.record import parse_robot_ids
         record_robots = parse_robot_ids(args.record_robots)
     if args.record:
-        from ..sim.record import claim_dir
         claim_dir(args.record, args.force)  # before anything runs
     if args.trace:
-        from ..outputs import check
         check(args.trace, args.force, "--trace")
     bar = ProgressBar(args.rounds, f"{env.name} {args.policy}", unit="rounds", delay=PROGRESS_DELAY,
                       every=PROGRESS_EVERY)
@@ -238,10 +236,8 @@ def run_emulate(args) -> int:
     finally:
         bar.close()
     if args.output:
-        from ..sim.pictures import draw_paths
         draw_paths(env, result, args.output)
     if args.animate:
-        from ..sim.pictures import animate
         animate(env, result, args.animate)
     if args.trace:
         with _open_trace(args.trace, args.force) as trace_file:
@@ -303,8 +299,6 @@ def _physics(args):
         return None
     if args.move_rounds is not None:
         raise TripatrolError("--physics: a move lasts as long as driving takes; drop --move-rounds")
-    from ..sim.physics import PhysicsConfig
-    from ..sim.pictures import check_outputs
     check_outputs(args.output, args.animate, args.force)
     bump, lose, rounds = args.faults or (0.0, 0.0, 3)
     return PhysicsConfig(cruise_mms=args.cruise, p_bump=bump, p_lose=lose, lose_rounds=rounds,

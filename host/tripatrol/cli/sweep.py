@@ -7,7 +7,13 @@ import sys
 import textwrap
 import time
 
+from .. import argtypes, engine
+from ..engine import SCHEDULERS, parse_scheduler
+from ..env.draw import _check_path
 from ..errors import TripatrolError
+from ..progress import ProgressBar
+from ..sweep import plot as sweep_plot, results, spec
+from ..sweep.cell import run_grid
 
 USAGE = ("tripatrol sweep SPEC -o RESULTS [--scheduler S] [--resume]\n"
          "       tripatrol sweep plot RESULTS --x COL --y COL [--hue COL] [--facet COL] "
@@ -31,18 +37,8 @@ DESCRIPTION = "\n\n".join(textwrap.fill(para, 78) for para in (
     "docs/SWEEPS.md has the format, the columns and a cluster example."))
 
 
-def scheduler(text: str):
-    """argparse type of --scheduler (sweep, experiment paper)."""
-    from ..engine import parse_scheduler
-    try:
-        return parse_scheduler(text)
-    except TripatrolError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-
-
 def add_scheduler(p) -> None:
-    from ..engine import SCHEDULERS
-    p.add_argument("--scheduler", type=scheduler, metavar="S",
+    p.add_argument("--scheduler", type=argtypes.scheduler, metavar="S",
                    help=f"where the runs go: {SCHEDULERS}. local (the default) starts a dask LocalCluster "
                         "of one worker process per CPU, local:N of N (at most 4 per CPU, within the "
                         "open-files limit); serial runs them in this process; "
@@ -94,7 +90,6 @@ def main(args) -> int:
 
 
 def run_plot(args) -> int:
-    from ..sweep import results
     if args.table is None:
         raise TripatrolError("tripatrol sweep plot RESULTS: name the results table to plot")
     if args.scheduler is not None or args.resume:
@@ -102,21 +97,15 @@ def run_plot(args) -> int:
     for k in ("x", "y"):
         if getattr(args, k) is None:
             raise TripatrolError(f"tripatrol sweep plot needs --{k} COL")
-    from ..env.draw import _check_path
     _check_path(args.output, force=args.force)
     df = results.read(args.table)
-    from ..sweep.plot import plot
     kw = {} if args.spread is None else {"spread": args.spread}
-    plot(df, x=args.x, y=args.y, hue=args.hue, facet=args.facet, out=args.output, where=args.where, **kw)
+    sweep_plot.plot(df, x=args.x, y=args.y, hue=args.hue, facet=args.facet, out=args.output, where=args.where, **kw)
     print(f"{args.output}: {args.y} against {args.x} ({len(df)} cells in {args.table})")
     return 0
 
 
 def run_sweep(args) -> int:
-    from ..progress import ProgressBar
-    from .. import engine
-    from ..sweep import results, spec
-    from ..sweep.cell import run_grid
 
     results.format_of(args.output)
     sweep = spec.load(args.target)

@@ -2,10 +2,13 @@
 patrols badly, and save the worst found as an environment file."""
 from __future__ import annotations
 
-from ..errors import TripatrolError
-from ..policies import POLICIES
 from .. import argtypes
-from ._output import add_force, print_fields, print_json
+from ..env import save_env
+from ..errors import TripatrolError
+from ..outputs import check
+from ..policies import POLICIES
+from ..worstcase.search import best_of_size, result_env, search
+from ._output import add_force, print_fields, print_json, print_table
 
 
 def register(sub) -> None:
@@ -41,12 +44,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..env import save_env
-    from ..worstcase.search import best_of_size, result_env, search
     if not args.budget > 0:
         raise TripatrolError(f"--budget must be positive (got {args.budget})")
     if args.output:
-        from ..outputs import check
         check(args.output, args.force)
     res = search(args.policy, args.triangles, budget=args.budget, seed=args.seed,
                  objective=args.objective, robots=args.robots, max_evals=args.max_evals,
@@ -74,7 +74,6 @@ def run(args) -> int:
         ("searched", f"{w['evaluations']} instances in {w['searched']['elapsed']} s; " + _exhaustive(w)),
     ])
     if args.up_to:
-        from ._output import print_table
         print()
         print(f"the best of each size (by the objective, {args.objective}):")
         print_table(["triangles", "dual diameter", "max refresh", "max refresh / n", "max refresh / (n*d)"],

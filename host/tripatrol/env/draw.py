@@ -10,15 +10,12 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-
-from ..errors import TripatrolError  # noqa: E402
-from . import mesh  # noqa: E402
+from ..errors import TripatrolError
+from ..figures import pyplot
+from ..outputs import check, save_figure
+from . import mesh
 
 FORMATS = (".png", ".svg", ".pdf")
 
@@ -29,7 +26,6 @@ MAX_DPI = 1200
 
 def _check_path(path: str, dpi: int = 150, force: bool = True) -> None:
     """A picture file name `path` can take (and, unless `force`, free)."""
-    from ..outputs import check
     if os.path.isdir(path):
         raise TripatrolError(f"{path}: is a directory; give a picture file name "
                              f"({', '.join('NAME' + e for e in FORMATS)})")
@@ -45,7 +41,7 @@ def _check_path(path: str, dpi: int = 150, force: bool = True) -> None:
 
 
 def _save(fig, path: str, dpi: int) -> None:
-    from ..outputs import save_figure
+    plt = pyplot()
     try:
         save_figure(fig, path, dpi=dpi, bbox_inches="tight")
     finally:
@@ -69,6 +65,8 @@ def _layout(env) -> np.ndarray:
 
 
 def draw_env(env, path: str, heat=None, dpi: int = 150, title: str | None = None) -> None:
+    plt = pyplot()
+    from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
     _check_path(path, dpi)
     n = env.n
@@ -124,6 +122,7 @@ def draw_env(env, path: str, heat=None, dpi: int = 150, title: str | None = None
 
 
 def draw_growth(growth, path: str, dpi: int = 150) -> None:
+    plt = pyplot()
     _check_path(path, dpi)
     ks = np.asarray([r.k for r in growth.rows], dtype=float)
     fig, ax = plt.subplots(figsize=(7, 5))

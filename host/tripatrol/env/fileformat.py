@@ -27,9 +27,11 @@ import numpy as np
 
 from ..errors import GraphError, TripatrolError
 from ..graph import Graph, _read_json
+from ..outputs import write
 from . import mesh
 from .model import Env
 from .region import Region
+from .rosgraph import load_ros_graph
 
 FORMAT = "tripatrol-env/1"
 KNOWN = ("format", "name", "adjacency", "points", "triangles", "owners", "region", "start",
@@ -174,7 +176,6 @@ def env_to_json_obj(env: Env) -> dict:
 
 def save_env(env: Env, path: str | os.PathLike) -> None:
     """The environment file, written atomically (tripatrol.outputs)."""
-    from ..outputs import write
     write(path, (json.dumps(env_to_json_obj(env), separators=(",", ":")) + "\n").encode("utf-8"))
 
 
@@ -182,7 +183,6 @@ def load_env_file(path: str | os.PathLike) -> Env:
     """Read an environment file: tripatrol-env JSON, or a patrolling_sim
     ``.graph`` file (by its extension)."""
     if str(path).endswith(".graph"):
-        from .rosgraph import load_ros_graph
         return load_ros_graph(path)
     env = env_from_json_obj(_read_json(path), source=str(path))
     if not env.name:

@@ -8,6 +8,7 @@ the graph: everything that needs a graph works on it.
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Optional
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from ..graph import Graph
 from . import mesh
+from .ownership import assign_owners
 
 if TYPE_CHECKING:  # pragma: no cover
     from .region import Region
@@ -45,7 +47,6 @@ class Env:
     def digest(self) -> str:
         """16 hex digits that change with the dual graph, the triangles and
         their owners: which environment a recording was made on."""
-        import hashlib
         h = hashlib.sha256()
         for a in (self.graph.offsets, self.graph.arcs[:, 0], self.triangles, self.owners):
             if a is not None:
@@ -84,7 +85,6 @@ def env_from_mesh(points, triangles, *, name: str = "", region=None, start=None,
                   owners=None) -> Env:
     """An Env from points and triangles: renumbered in spatial order (unless
     renumber=False), with its dual graph and an owner assignment."""
-    from .ownership import assign_owners
 
     points = np.asarray(points, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)

@@ -21,7 +21,7 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
 from ..errors import TripatrolError
-from . import families
+from . import families, mesh
 from .model import Env, env_from_mesh
 from .region import Region, rectangle, regular_polygon
 from .triangulate import triangulate
@@ -144,7 +144,6 @@ def hw16_layout(seed: int) -> Env:
     robots of a side hear each other)."""
     import triangle as tr
     from shapely.geometry import MultiPoint
-    from . import mesh
     rng = np.random.default_rng([seed, 16])
     kind = HW16_ROWS[int(rng.integers(0, len(HW16_ROWS)))]
     base = _hw16_base(kind)
@@ -311,8 +310,7 @@ def _cache_read(name: str) -> Env | None:
             obj = json.load(f)
         if obj.get("build_version") != BUILD_VERSION or obj.get("name") != name:
             return None
-        from .region import Region as R
-        region = R.from_json_obj(obj["region"]) if obj.get("region") else None
+        region = Region.from_json_obj(obj["region"]) if obj.get("region") else None
         return env_from_mesh(np.asarray(obj["points"]), np.asarray(obj["triangles"]), name=name,
                              region=region, start=obj.get("start"), max_side=obj.get("max_side"),
                              min_angle=obj.get("min_angle"), extra=obj.get("extra", {}),

@@ -9,14 +9,9 @@
 - paper.py: ``run_paper``, the whole experiment (its tasks run through
   tripatrol.engine, as a sweep's cells do).
 """
+from .paper import PaperResult, run_paper
+
 #: experiments `tripatrol experiment NAME` knows
 EXPERIMENTS = ("paper",)
 
-
-def __getattr__(name):
-    # run_paper pulls in matplotlib: imported when asked for, so that every
-    # other command (and `tripatrol --help`) starts without it
-    if name in ("run_paper", "PaperResult"):
-        from . import paper
-        return getattr(paper, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["EXPERIMENTS", "PaperResult", "run_paper"]

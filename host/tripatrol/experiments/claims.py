@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+from .plan import PAPER
+
 #: nearly Hamiltonian: the settled single-robot cycle is at most this many times n
 HAMILTONIAN_SLACK = 1.25
 #: linear speedup: y ~ r^-beta with beta in this range and R^2 (log-log) at least
@@ -279,7 +281,6 @@ def _fit_failed(h) -> str | None:
 
 
 def _hw(M, p):
-    from .plan import PAPER
     h = M["hardware"]
     pp1, pp2 = PAPER["hardware"][p]
     sens = hardware_sensitivity(h)

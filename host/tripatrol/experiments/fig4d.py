@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..sim import run_graph, spread_starts
 from .plan import FIG4D_POLICIES, PAPER193_MOVE_ROUNDS, Plan
 from .runs import RunSpec, starts_of
 from .stats import settled, speedup_fit, spread, summary
+from .yardstick import split_max_refresh
 
 ENV = "paper193"
 
@@ -65,7 +67,6 @@ def analyse(plan: Plan, runs: dict, env, tour: dict | None) -> dict:
     best1 = None
     if 1 in plan.fig4d_robots:
         best1 = min(((table[p]["1"]["avg"]["mean"], p) for p in FIG4D_POLICIES))
-    from .yardstick import split_max_refresh
     tour_split = {str(r): split_max_refresh(tour["walk"], n, r) for r in plan.fig4d_robots} if tour else {}
     return {"env": ENV, "n": n, "rounds": plan.fig4d_rounds, "kernel": kernel_reference(plan, env, c1),
             "window": [a, b], "robots": list(plan.fig4d_robots),
@@ -80,7 +81,6 @@ def kernel_reference(plan: Plan, env, c1: float) -> dict:
     same settled half, in rounds (moves x c1).  In the kernel the patrollers
     act one after another on fresh counters; in the swarm they act in
     parallel on what the owners last heard."""
-    from ..sim import run_graph, spread_starts
     steps = max(2, int(plan.fig4d_rounds / c1))
     k = max(1, int(round(plan.fig4d_sample / c1)))
     table = {}

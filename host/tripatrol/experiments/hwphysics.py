@@ -26,7 +26,7 @@ import numpy as np
 
 from . import hardware
 from .plan import HARDWARE_POLICIES, HW_FIGURES, HW_FIT, PAPER, Plan
-from .runs import RunSpec
+from .runs import RunSpec, load_env
 from .stats import spread
 
 ENV = hardware.ENV
@@ -135,7 +135,6 @@ def analyse(plan: Plan, runs: dict, layout_runs: dict) -> dict:
                "layouts_miss": [k for k, v in layouts.items() if not v["paper_inside"]]}
     layout_facts = []
     for j in range(1, plan.hw_layouts + 1):
-        from .runs import load_env
         e = load_env(f"hw16:{j}")
         fam = e.extra.get("family", {})
         layout_facts.append({"name": e.name, "triangles": e.n, "rows": fam.get("rows"),

@@ -14,14 +14,15 @@ import time
 from dataclasses import dataclass
 
 from .. import outputs
-from . import claims as claims_mod
-from . import fig4c, fig4d, hardware, hwphysics, plots, report, worstcases
 from .._json import numpy_default
+from ..engine import Task, open_pool, parse_scheduler, run_tasks
+from ..env import mesh
 from ..errors import TripatrolError
 from ..progress import ProgressBar
-from ..engine import Task, open_pool, parse_scheduler, run_tasks
+from . import claims as claims_mod, fig4c, fig4d, hardware, hwphysics, plots, report, worstcases
 from .plan import PAPER, WORST_POLICIES, Plan, make_plan
 from .runs import load_env, patrol_run
+from .yardstick import best_tour
 
 #: expected emulator speed, mapping-robot rounds per second per core (for ordering tasks)
 ROBOT_ROUNDS_PER_S = 5e6
@@ -44,7 +45,6 @@ def Progress(total: int, title: str, stream=None, enabled: bool | None = None):
 
 
 def tour_task(env_name: str, kicks: int, seed: int) -> dict:
-    from .yardstick import best_tour
     return best_tour(load_env(env_name).graph, kicks=kicks, seed=seed)
 
 
@@ -90,7 +90,6 @@ def build_tasks(plan: Plan) -> list[Task]:
 
 
 def env_facts(env) -> dict:
-    from ..env import mesh
     out = {"name": env.name, "triangles": env.n, "mapping_robots": env.robots, "dual_edges": env.graph.m,
            "dual_diameter": env.dual_diameter()}
     if env.has_mesh:

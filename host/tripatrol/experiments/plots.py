@@ -3,12 +3,11 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
+from ..figures import pyplot
+from ..outputs import save_figure
+from .claims import HW_TOLERANCE
 
 COLORS = {"lrv-v": "tab:blue", "lfv-v": "tab:green", "lrv-e": "tab:purple", "lfv-e": "tab:red",
           "random": "tab:gray", "rotor": "tab:orange"}
@@ -24,7 +23,7 @@ STYLE = {"lrv-v": dict(marker="o", ms=7, mfc="none", lw=2.6, alpha=0.7),
 
 
 def _save(fig, path):
-    from ..outputs import save_figure
+    plt = pyplot()
     try:
         save_figure(fig, path, dpi=DPI, bbox_inches="tight")
     finally:
@@ -32,6 +31,7 @@ def _save(fig, path):
 
 
 def fig4c(d: dict, path: str) -> None:
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.2))
     for p, v in d["policies"].items():
         y = np.asarray(v["series"], dtype=float)
@@ -52,6 +52,7 @@ def fig4c(d: dict, path: str) -> None:
 
 
 def fig4d(d: dict, tour_len: int | None, path: str) -> None:
+    plt = pyplot()
     rs = np.asarray(d["robots"], dtype=float)
     c1, n = d["rounds_per_move_1"], d["n"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
@@ -110,7 +111,7 @@ def hardware(d: dict, paper: dict, path: str) -> None:
     """Three panels: the predictions at the fitted move time against the
     paper's four values; each figure against the move time, with the paper's
     values and the fitted move time; the worst idleness over time at the fit."""
-    from .claims import HW_TOLERANCE
+    plt = pyplot()
     ft, preds = d["fit"], d["predictions"]
     c = d["curves"][ft["condition"]]
     fig, axes = plt.subplots(1, 3, figsize=(16.5, 4.3), gridspec_kw={"width_ratios": [1, 1.4, 1.4]})
@@ -185,6 +186,7 @@ def _same_as(series: dict) -> dict:
 
 
 def worstcases(w: dict, path: str) -> None:
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
     same = _same_as({p: [r["max_refresh"] for r in g["rows"]] for p, g in w["growth"].items()})
@@ -225,6 +227,7 @@ def worstcases(w: dict, path: str) -> None:
 
 
 def _mesh(ax, env):
+    from matplotlib.collections import LineCollection
     pts, tris = env.points, env.triangles
     segs = np.concatenate([pts[tris[:, [0, 1]]], pts[tris[:, [1, 2]]], pts[tris[:, [2, 0]]]])
     ax.add_collection(LineCollection(segs, colors="0.75", linewidths=0.5))
@@ -238,6 +241,8 @@ def walk(env, cycle, path: str, title: str, jitter: float = 0.0) -> None:
     """A closed walk through triangle centroids, coloured by age (dark = recent);
     `jitter` (a fraction of the mean triangle size) offsets the passes so
     that a side crossed twice shows twice."""
+    plt = pyplot()
+    from matplotlib.collections import LineCollection
     cen = env.centroids()
     cycle = [int(v) for v in cycle]
     closed = len(cycle) > 1 and (cycle[0] == cycle[-1] or

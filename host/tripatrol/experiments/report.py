@@ -13,7 +13,12 @@ import platform
 import subprocess
 import sys
 
+import tripatrol
+
 from .. import __version__
+from ..outputs import write as write_file
+from . import claims
+from .claims import HW_TOLERANCE, hardware_sensitivity, hw_close, hw_label, hw_ranges_text
 from .plan import PAPER, PAPER193_MOVE_ROUNDS
 
 
@@ -35,7 +40,6 @@ def source(module) -> str:
     """Where a module's source is, as the repository names it (from the
     root of the checkout the package runs from; from the package's parent
     when it is installed elsewhere): computed from the module, never typed in."""
-    import tripatrol
     package_dir = os.path.dirname(os.path.abspath(tripatrol.__file__))
     base = os.path.dirname(package_dir)
     checkout = os.path.dirname(base)
@@ -84,7 +88,6 @@ def write(path: str, M: dict, claims: list, figs: dict) -> None:
     parts = [_head(M), _units(M), _fig4c(M, figs), _fig4d(M, figs), _hardware(M, figs), _hardware_physics(M),
              _worst(M, figs),
              _tour(M, figs), _claims(claims), _files(M, figs)]
-    from ..outputs import write as write_file
     write_file(path, "\n".join(parts).encode("utf-8"))
 
 
@@ -239,7 +242,6 @@ def _fig4d(M, figs) -> str:
 
 def _hardware_physics(M) -> str:
     """Section 3b: the robot experiment on the floor (hwphysics.py)."""
-    from .claims import hw_label
     h = M.get("hardware_physics")
     if not h:
         return ""
@@ -313,7 +315,6 @@ def _hardware_physics(M) -> str:
 
 
 def _hardware(M, figs) -> str:
-    from .claims import HW_TOLERANCE, hardware_sensitivity, hw_close, hw_label, hw_ranges_text
     h = M["hardware"]
     T, tail = h["phase_rounds"], h["tail_rounds"]
     ft, preds = h["fit"], h["predictions"]
@@ -474,7 +475,6 @@ def _tour(M, figs) -> str:
 
 
 def _claims(rows) -> str:
-    from . import claims
     s = ["## 6. Claims\n",
          "Each claim the paper makes about these experiments, what this run measured, the criterion the "
          f"verdict is computed with (`{source(claims)}`) and the verdict. A claim that does not reproduce "

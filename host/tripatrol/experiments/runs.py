@@ -19,7 +19,10 @@ from typing import Optional
 
 import numpy as np
 
+from ..env import resolve
 from ..errors import TripatrolError
+from ..sim import emulator, spread_starts
+from ..sim.physics import PhysicsConfig
 
 
 @dataclass(frozen=True)
@@ -121,7 +124,6 @@ class RunOutcome:
 
 
 def starts_of(spec: RunSpec, n: int) -> list[int]:
-    from ..sim import spread_starts
     return [int(s) for s in spec.starts] if spec.starts else spread_starts(n, spec.robots)
 
 
@@ -132,20 +134,17 @@ def load_env(name: str):
     """The environment of a spec, built once per process."""
     env = _ENVS.get(name)
     if env is None:
-        from ..env import resolve
         env = _ENVS[name] = resolve(name)
     return env
 
 
 def patrol_run(spec: RunSpec) -> RunOutcome:
     """Run one patrol in the emulator (the real firmware core in host/csrc/world.c)."""
-    from ..sim import emulator
 
     env = load_env(spec.env)
     t0 = time.perf_counter()
     physics = None
     if spec.cruise_mms is not None:
-        from ..sim.physics import PhysicsConfig
         physics = PhysicsConfig(cruise_mms=int(spec.cruise_mms))
     res = emulator.run_emulated(
         env, spec.policy, starts=list(spec.starts) or None,

@@ -12,6 +12,11 @@ use the kernel, whose trajectories the emulator reproduces.
 """
 from __future__ import annotations
 
+import os
+
+from ..env import save_env
+from ..worstcase.growth import fit_growth, measure_growth
+from ..worstcase.search import result_env, search
 from .plan import WORST_POLICIES, Plan
 
 SEARCH_BUDGET_S = 3600.0  # far above what max_evals needs: the evaluation count binds
@@ -23,22 +28,16 @@ LONG_WINDOW = 64
 
 
 def growth_task(policy: str, ks: tuple, window_factor: float | None = None) -> dict:
-    from ..worstcase.growth import measure_growth
     return measure_growth("chain4", policy, list(ks), window_factor=window_factor).to_dict()
 
 
 def search_task(policy: str, triangles: int, evals: int, seed: int, objective: str):
-    from ..worstcase.search import search
     return search(policy, triangles, budget=SEARCH_BUDGET_S, seed=seed, objective=objective,
                   max_evals=evals)
 
 
 def analyse(plan: Plan, growth: dict, searches: dict, outdir: str, long_growth: dict | None = None) -> dict:
-    import os
 
-    from ..env import save_env
-    from ..worstcase.growth import fit_growth
-    from ..worstcase.search import result_env
 
     out = {"growth": {}, "search": {}, "ks": list(plan.growth_ks),
            "search_params": {"triangles": plan.search_triangles, "max_evals": plan.search_evals,

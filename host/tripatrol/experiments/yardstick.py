@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..env import mesh
+
 
 def metric(graph) -> np.ndarray:
     """All-pairs hop distances of the dual graph (BFS from every vertex)."""
-    from ..env import mesh
     nb = mesh.padded_neighbours(graph)
     return np.stack([mesh.bfs_levels(nb, s) for s in range(graph.n)]).astype(np.int64)
 
@@ -136,7 +137,6 @@ def best_tour(graph, kicks: int = 200, seed: int = 0) -> dict:
 def expand(graph, order) -> np.ndarray:
     """The closed walk in the dual graph: shortest paths between consecutive stops
     (the walk's last step returns to its first vertex)."""
-    from ..env import mesh
     nb = mesh.padded_neighbours(graph)
     out = []
     order = list(order)

@@ -13,6 +13,7 @@ same code through cffi.
 from __future__ import annotations
 
 import os
+import socket
 from typing import Optional
 
 from .._core import ffi, lib
@@ -69,7 +70,6 @@ def open_bus(spec: str, receive_buffer: Optional[int] = None, **kwargs):
 
 
 def _grow_receive_buffer(bus, size: int) -> None:
-    import socket
     try:
         fd = bus.fileno()
     except (NotImplementedError, AttributeError, OSError, ValueError):

@@ -13,8 +13,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional
 
-from ..errors import TripatrolError
 from .. import protocol
+from ..errors import TripatrolError
+from .can import CanDecoder, to_messages
+from .framing import FrameDecoder, command_frame
 
 BROADCAST = 0xFFFF
 _tokens = itertools.count(1)
@@ -48,7 +50,6 @@ def send_serial(port, name: str, robot: int = BROADCAST, timeout: float = 2.0, l
     """Send one command on an open pyserial port and collect the ACKs for it
     (one robot: until it answers; all: for `timeout`).  `linger`: seconds
     to read on after the ACK, keeping the text that is not frames."""
-    from .framing import FrameDecoder, command_frame
     proto = protocol.get()
     token = next(_tokens) & 0xFF
     code = proto.message(name).code
@@ -79,7 +80,6 @@ def send_serial(port, name: str, robot: int = BROADCAST, timeout: float = 2.0, l
 
 def send_can(bus, name: str, robot: int = BROADCAST, timeout: float = 2.0, **values) -> list[Answer]:
     """The same on a python-can bus (no text there)."""
-    from .can import CanDecoder, to_messages
     proto = protocol.get()
     token = next(_tokens) & 0xFF
     code = proto.message(name).code

@@ -7,7 +7,11 @@
 from __future__ import annotations
 
 import errno
+import os
 import re
+import select
+import socket
+import time
 
 from ..errors import TripatrolError
 
@@ -26,8 +30,6 @@ def open_serial(url: str, baud: int = R_ONE_BAUD, timeout: float = 0.05,
     """Open `url` for reading and writing; a TripatrolError names the problem
     in one line.  A socket:// URL is retried for `connect_wait` seconds (the
     server may not be listening yet); other ports fail at once."""
-    import socket
-    import time
     import serial
     deadline = time.monotonic() + max(0.0, connect_wait)
     retry = url.startswith("socket://")
@@ -89,7 +91,6 @@ def _reason(e: Exception) -> str:
 
 def is_pty(port) -> bool:
     """True for the reading end of a pseudo-terminal (/dev/pts/N)."""
-    import os
     name = getattr(port, "port", None) or ""
     if not isinstance(name, str) or "://" in name:
         return False
@@ -113,7 +114,6 @@ def read_some(port, size: int = 4096) -> bytes:
     (the normal end of a TCP stream) or the other side of a pty closed it
     (``hung_up`` also set: a pty hang-up, where the kernel drops what the
     reader had not read yet)."""
-    import select
     import serial
     name = getattr(port, "portstr", None) or port.port or "port"
     sock = getattr(port, "_socket", None)

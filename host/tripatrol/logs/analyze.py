@@ -2,10 +2,13 @@
 from __future__ import annotations
 
 import csv
+import datetime as dt
 import json
 from typing import Iterable, Optional, TextIO
 
+from .._core import lib
 from ..errors import TripatrolError
+from .capture import END_CLOSED, lost_per_robot
 from .mcapio import LogFile
 from .records import LogRecord
 
@@ -49,7 +52,6 @@ def why_incomplete(*, truncation: str = "", damaged: int = 0, lost: int = 0, rob
     any (`ends`: robot -> records sent), else a capture that ended with
     the stream (its summary's `end`).  `log stats` and `replay` both say
     what this says."""
-    from .capture import END_CLOSED
     why = []
     if truncation:
         why.append(f"the file ends early: {truncation}")
@@ -88,7 +90,6 @@ def stats(log: LogFile) -> dict:
             if r.round is not None:
                 p["first_round"] = min(p["first_round"], r.round)
                 p["last_round"] = max(p["last_round"], r.round)
-    from .capture import lost_per_robot
     lost = lost_per_robot(log.book, log.ends)
     for robot in log.ends:
         per_robot.setdefault(robot, {"records": 0, "first_round": None, "last_round": None})
@@ -147,7 +148,6 @@ def stats(log: LogFile) -> dict:
 
 def clock(t_ns: int) -> str:
     """A receive time (ns since the epoch) as a UTC date and time, to the ms."""
-    import datetime as dt
     when = dt.datetime.fromtimestamp(t_ns // 1_000_000_000, dt.timezone.utc)
     return f"{when:%Y-%m-%d %H:%M:%S}.{(t_ns // 1_000_000) % 1000:03d}Z"
 
@@ -157,7 +157,6 @@ def sentinels(proto, name: Optional[str]) -> dict[str, tuple[int, str]]:
     a record type: the protocol description's ``none``, and the C core's
     "no robot" (TP_ROBOT_NONE) for the robot a record is about, and "never"
     (TP_AGE_NEVER) for an age."""
-    from .._core import lib
     out: dict[str, tuple[int, str]] = {}
     try:
         msg = proto.message(name) if name else None

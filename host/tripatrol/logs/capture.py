@@ -29,12 +29,13 @@ from contextlib import contextmanager
 from typing import Callable, Optional
 
 from ..errors import TripatrolError
+from ..link.can import CanDecoder
 from ..link.framing import FrameDecoder
 from ..link.uart import PortGone, read_some
+from ..outputs import check
 from ..protocol import Protocol
 from .mcapio import LogWriter
 from .records import LogRecord, RobotBook, end_marker_sent
-
 
 #: how a capture ended: the other end closed a socket (TCP: every byte
 #: before the close arrived), or a pty's other side closed it
@@ -88,7 +89,6 @@ class Capture:
             self._record(t, raw)
 
     def feed_can(self, msg, t: Optional[int] = None) -> None:
-        from ..link.can import CanDecoder
         if self.can is None:
             self.can = CanDecoder()
         t = t if t is not None else (int(msg.timestamp * 1e9) if msg.timestamp else time.time_ns())
@@ -281,7 +281,6 @@ def capture_serial(port, cap: Capture, *, duration: Optional[float] = None,
 
 def _open_can_log(path: str, force: bool = False):
     import can
-    from ..outputs import check
     ext = os.path.splitext(path)[1].lower()
     if ext not in (".log", ".asc", ".blf", ".csv", ".trc"):
         raise TripatrolError(f"--can-log {path}: use .log (can-utils candump), .asc, .blf, .csv or .trc")

@@ -26,19 +26,45 @@ import json
 import struct
 import time
 import zlib
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from typing import Optional
 
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata,
-                          MetadataIndex, Schema, Statistics, SummaryOffset)
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
 
 from .. import __version__
 from ..errors import TripatrolError
+from ..outputs import open_stream
 from ..protocol import Protocol
-from .mcapio import (CAPTURE_METADATA, END_TOPIC, MAGIC, PROFILE, RECORD_ENCODING, RECORD_SCHEMA,
-                     RECORD_SCHEMA_ENCODING, RECORDS_TOPIC, RUN_METADATA, STATUS_TOPIC,
-                     SUMMARY_METADATA, capture_metadata)
+from .mcapio import (
+    CAPTURE_METADATA,
+    END_TOPIC,
+    MAGIC,
+    PROFILE,
+    RECORD_ENCODING,
+    RECORD_SCHEMA,
+    RECORD_SCHEMA_ENCODING,
+    RECORDS_TOPIC,
+    RUN_METADATA,
+    STATUS_TOPIC,
+    SUMMARY_METADATA,
+    capture_metadata,
+)
 
 #: a MessageIndex record's head: opcode, record length, channel id, the entries' byte length
 _INDEX_HEAD = struct.Struct("<BQHI")
@@ -56,7 +82,6 @@ class ChunkFile:
                  run: Optional[dict] = None, force: bool = False):
         import zstandard
 
-        from ..outputs import open_stream
         self.path, self.source = path, source
         self._f = open_stream(path, force=force)
         self._zstd = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
@@ -253,8 +278,6 @@ class WriterThread:
     by the next ``submit`` or ``close``."""
 
     def __init__(self, max_bytes: int = 64 * 1024 * 1024):
-        from collections import deque
-        from concurrent.futures import ThreadPoolExecutor
         self._ex = ThreadPoolExecutor(max_workers=1, thread_name_prefix="tripatrol-chunks")
         self._pending: deque = deque()  # (future, bytes)
         self._bytes = 0

@@ -28,17 +28,23 @@ the records it held count as lost (``LogFile.lost_in_file``).
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
+import mmap
 import os
 import struct
 import time
+import zlib
 from dataclasses import dataclass, field
+from io import BytesIO
 from typing import Any, Iterator, Optional
 
 from mcap.writer import CompressionType, Writer
 
 from .. import __version__
+from .._core import ffi, lib
 from ..errors import TripatrolError
+from ..outputs import open_stream
 from ..protocol import Protocol, load as load_protocol
 from .records import LogRecord, RobotBook
 
@@ -87,7 +93,6 @@ class LogWriter:
     def __init__(self, path: str, proto: Protocol, source: str, *, flush_every: float = 0.5,
                  chunk_size: int = 64 * 1024, compression: str = "zstd", extra: Optional[dict] = None,
                  run: Optional[dict] = None, force: bool = False):
-        from ..outputs import open_stream
         self.path = path
         self.proto = proto
         self.flush_every = flush_every
@@ -219,12 +224,9 @@ def iter_mcap(path: str) -> Iterator[tuple[str, Any]]:
     the next record; bytes that are no record are skipped up to the next
     chunk whose CRC checks.  Ends with ("truncated", reason) when the file
     stops before its footer."""
-    import io
-    import mmap
     from mcap.data_stream import ReadDataStream
     from mcap.opcode import Opcode
-    from mcap.records import (Channel, Chunk, DataEnd, Footer, Message, MessageIndex, Metadata,
-                              Schema)
+    from mcap.records import Channel, Chunk, DataEnd, Footer, Message, MessageIndex, Metadata, Schema
     from mcap.stream_reader import breakup_chunk
 
     known = {int(o) for o in Opcode}
@@ -572,7 +574,6 @@ class _RecordStore:
         the C walk (tp_mcap_walk, with `kind` the channel table), every
         other record handed to walk_stop(buf, at, end) -> the offset after
         it."""
-        from .._core import ffi, lib
         first, end, at = self.n, len(buf), 0
         self.room(end // MSG_RECORD_MIN + 1)  # as many as the chunk can hold
         n = ffi.new("size_t *", self.n)
@@ -627,11 +628,9 @@ def read_raw(path: str) -> RawLog:
     unreadable bytes, a record the walk does not expect) is read again
     through ``iter_mcap`` with read_log's rules, so a damaged file gives
     what read_log gives."""
-    import zlib
 
     from mcap.opcode import Opcode
 
-    from .._core import lib
 
     NotPlain = _NotPlain
 
@@ -731,7 +730,6 @@ def read_raw(path: str) -> RawLog:
         raw.ends[e[0]] = e[1]
 
     def metadata(p: int, end: int) -> None:
-        from io import BytesIO
         from mcap.data_stream import ReadDataStream
         from mcap.records import Metadata
         m = Metadata.read(ReadDataStream(BytesIO(data[p:end])))

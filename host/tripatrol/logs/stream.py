@@ -40,12 +40,16 @@ from __future__ import annotations
 import os
 import select
 import socket
+import struct
 import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Optional
 
 from ..errors import TripatrolError
+from ..link.can import open_bus, parse_can_spec, to_messages
 from ..link.framing import FrameDecoder, encode_frame
+from ..protocol import get
+from .records import end_marker
 
 
 class StreamClosed(TripatrolError):
@@ -83,7 +87,6 @@ def parse_target(text: str) -> Target:
             raise TripatrolError(f"{text!r}: a TCP target is tcp:HOST:PORT (e.g. tcp:127.0.0.1:5000)") from None
         return Target("tcp", host=host.strip("[]"), port=p)
     if kind == "can":
-        from ..link.can import parse_can_spec
         iface, chan = parse_can_spec(rest)
         return Target("can", interface=iface, channel=chan)
     raise TripatrolError(f"{text!r}: a log stream target is tcp:HOST:PORT, pty or can:INTERFACE:CHANNEL")
@@ -158,7 +161,6 @@ class LogStream:
             os.set_blocking(master, False)
             self._master = master
         else:
-            from ..link.can import open_bus
             self._bus = open_bus(f"{t.interface}:{t.channel}")
             self.where = str(t)
         if self.announce is not None:
@@ -218,7 +220,6 @@ class LogStream:
 
     def _send(self, records: list[bytes]) -> None:
         if self._bus is not None:
-            from ..link.can import to_messages
             for rec in records:
                 for msg in to_messages(rec, timestamp=time.time()):
                     try:
@@ -318,8 +319,6 @@ class LogStream:
             return False
         if self._master is not None and self.reader_gone():
             return False
-        from ..protocol import get
-        from .records import end_marker
         robot, round16, seq = self._last if self._last is not None else (self.robot, 0, -1)
         if robot is None:
             return False
@@ -335,7 +334,6 @@ class LogStream:
         """Wait until the reader has read what is in the pty (closing the
         master side throws that away), while it keeps reading."""
         import fcntl
-        import struct
         import termios
         try:
             probe = os.open(self.where, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from ..errors import TripatrolError
+from . import protocol_dir
 
 FILE = "boot.json"
 SCHEMA = "tripatrol-boot/1"
@@ -363,7 +364,6 @@ class Boot:
 
 
 def load(directory: Optional[str] = None) -> Boot:
-    from . import protocol_dir
     directory = directory or protocol_dir()
     path = os.path.join(directory, FILE)
     try:

@@ -16,8 +16,11 @@ import os
 from dataclasses import dataclass
 from typing import Optional
 
+from .. import engine
+from ..protocol import get
 from .experiment import PatrolTrace, trace_of
-from .run import Verdict
+from .run import Verdict, replay
+from .tape import read_records, read_tape, robots_in
 
 
 @dataclass
@@ -34,9 +37,6 @@ def replay_file(path: str, robot: Optional[int] = None, start: Optional[int] = N
     """Every robot of one file replayed (only `robot` if given); a
     TripatrolError when the file cannot be (no black-box records, robot not
     in it, ...)."""
-    from ..protocol import get
-    from .run import replay
-    from .tape import read_records, read_tape, robots_in
     log = read_records(path)  # the raw records only: decoded where the tape needs them
     robots = [robot] if robot is not None else robots_in(log)
     if robot is None and not robots:
@@ -55,7 +55,6 @@ def replay_files(files: list, *, robot: Optional[int] = None, start: Optional[in
     """replay_file of every file, in file order: on `scheduler` (a
     tripatrol.engine Scheduler or its text), by default on a process pool of a
     worker per CPU; in this process when there is one file or one CPU."""
-    from .. import engine
     files = [os.fspath(f) for f in files]
     if scheduler is None:
         workers = min(engine.default_workers(), len(files))

@@ -17,6 +17,7 @@ from .._core import ffi, lib
 from ..errors import TripatrolError
 from ..logs.robotlog import RobotLogger
 from ..policies import policy_id
+from ..protocol import get
 from .tape import HDR, Tape
 
 CONTEXT_ROUNDS = 3
@@ -198,7 +199,6 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     """Replay rounds [start, stop] of the tape (default: all from its first
     snapshot).  With `policy` or `settings` ({cfg field: value}, see
     SETTABLE), a what-if: the node goes on under that configuration."""
-    from ..protocol import get
     proto = proto or get()
     check_firmware(tape)
     if start is not None and stop is not None and stop < start:

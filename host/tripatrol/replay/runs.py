@@ -13,6 +13,7 @@ import os
 from typing import Optional
 
 from ..errors import TripatrolError
+from ..logs.mcapio import iter_mcap
 from .tape import RUN_METADATA
 
 #: said (on stderr by the CLI) when no file says its run
@@ -23,7 +24,6 @@ NO_RUN = ("its files do not say which run they are of (recorded before tripatrol
 def run_of(path: str) -> Optional[dict]:
     """The "tripatrol.run" metadata of a log file (None when it has none),
     read from the file's start: a recorder writes it before any record."""
-    from ..logs.mcapio import iter_mcap
     for kind, r in iter_mcap(path):
         if kind == "metadata" and r.name == RUN_METADATA:
             return dict(r.metadata)

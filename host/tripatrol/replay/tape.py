@@ -25,6 +25,10 @@ from typing import TYPE_CHECKING, Optional
 
 from .._core import ffi, lib
 from ..errors import TripatrolError
+from ..logs.analyze import why_incomplete
+from ..logs.capture import lost_per_robot
+from ..logs.mcapio import read_log, read_raw
+from ..protocol import get
 
 if TYPE_CHECKING:
     from ..logs.mcapio import LogFile
@@ -300,8 +304,6 @@ def read_tape(log, robot: Optional[int] = None) -> Tape:
     for r in rounds:
         if r.output is None:
             r.complete = False
-    from ..logs.analyze import why_incomplete
-    from ..logs.capture import lost_per_robot
     incomplete = why_incomplete(
         truncation=log.truncation if log.truncated else "", damaged=len(log.damaged),
         lost=lost_per_robot(log.book, log.ends).get(robot, 0), robots=[robot], ends=log.ends,
@@ -320,7 +322,6 @@ def _proto():
     """This host's description (loaded once) and its records.json as a file holds it."""
     global _PROTO
     if _PROTO is None:
-        from ..protocol import get
         proto = get()
         _PROTO = (proto, proto.records_json())
     return _PROTO
@@ -348,7 +349,6 @@ class RecordLog:
 
     def incomplete(self, robot: int, records: int, lost: int) -> list[str]:
         """Why robot's part of the file is not whole (why_incomplete)."""
-        from ..logs.analyze import why_incomplete
         i = self.info
         lost = max(lost, i.ends.get(robot, records) - records)
         return why_incomplete(truncation=i.truncation, damaged=i.damaged, lost=lost, robots=[robot],
@@ -394,7 +394,6 @@ def read_records(path) -> "RecordLog | LogFile":
     the file was written with another protocol description than this
     host's, the file read by read_log (decoded by the description it
     carries).  Either goes to robots_in and read_tape."""
-    from ..logs.mcapio import read_log, read_raw
     path = os.fspath(path)
     proto, records_json = _proto()
     info = read_raw(path)

@@ -56,10 +56,14 @@ import numpy as np
 from .. import argtypes
 from .._core import ffi, lib
 from ..errors import TripatrolError
+from ..logs.robotlog import RobotLogger
+from ..logs.stream import LogStream, StreamClosed, parse_log_stream
 from ..metrics import idleness_series, refresh
 from ..policies import policy_id
+from . import qemu as qemu_mod
 from .kernel import add_series, check_run, lower_bound, spread_starts
 from .physics import SECTORS as PHYSICS_SECTORS, PhysicsResult, config_of as physics_config_of
+from . import record as record_mod
 from .world import DROP_REASONS, ROLE_MAPPING, ROLE_PATROLLER, Channel, World
 
 #: rounds the mapping robots run before the first patroller is placed, so
@@ -403,7 +407,6 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
 
     swarm = None
     if qemu:
-        from . import qemu as qemu_mod
         indices, labels = qemu_mod.parse_qemu_robots(qemu, world)
         swarm = qemu_mod.QemuSwarm(world, indices, labels, image=qemu_image,
                                    timeout=qemu_timeout or qemu_mod.ANSWER_TIMEOUT,
@@ -416,11 +419,10 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                 swarm.start()
             streams = _LogStreams(world, log_streams, round_ms, announce, wait_timeout, swarm)
             if record is not None:
-                from .record import Recorders, run_metadata
-                recorders = Recorders(world, record, record_robots, round_ms=round_ms,
+                recorders = record_mod.Recorders(world, record, record_robots, round_ms=round_ms,
                                       snap_period=snap_period, streamed=set(streams.records),
                                       source=f"{env.name} {policy} seed {seed}", swarm=swarm,
-                                      force=record_force, run=run_metadata(env, policy, seed))
+                                      force=record_force, run=record_mod.run_metadata(env, policy, seed))
             pace = _Pacer(round_ms) if realtime else None
             res = _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds,
                        events, (a, b), sample_every, progress, slots, recorders)
@@ -457,8 +459,6 @@ class _LogStreams:
             raise
 
     def _open(self, specs, round_ms, announce, swarm) -> None:
-        from ..logs.robotlog import RobotLogger
-        from ..logs.stream import LogStream, parse_log_stream
 
         world = self.world
         index = {int(rid): i for i, rid in enumerate(world.ids.tolist())}
@@ -515,7 +515,6 @@ class _LogStreams:
 
     def pump(self) -> None:
         """After a round: each streamed robot's records go out."""
-        from ..logs.stream import StreamClosed
 
         for entry in list(self.live):
             rid, i, lg, stream = entry
@@ -551,7 +550,6 @@ class _Pacer:
     """Real time: round k ends no earlier than k * round_ms after the start."""
 
     def __init__(self, round_ms: float):
-        import time
         self.time, self.period = time, float(round_ms) / 1000.0
         self.t0, self.k = None, 0
 

@@ -7,6 +7,7 @@ host/csrc/kernel.c, whose decisions come from firmware/src/policy.c.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
@@ -183,7 +184,6 @@ class _Pace:
     """Steps per C call, grown or shrunk so that a call lasts about CALL_SECONDS."""
 
     def __init__(self) -> None:
-        import time
         self._clock = time.perf_counter
         self.steps = 64  # grows fast (x4 a call) to what CALL_SECONDS allows
         self._t = 0.0

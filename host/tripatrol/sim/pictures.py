@@ -14,9 +14,11 @@ import os
 
 import numpy as np
 
-from ..env.draw import _check_path, _save, plt  # the headless (Agg) pyplot and its checks
 from ..env import mesh
+from ..env.draw import _check_path, _save
 from ..errors import TripatrolError
+from ..figures import pyplot
+from ..outputs import check
 
 ANIMATIONS = (".gif", ".mp4")
 #: the most frames an animation holds (one every few rounds beyond)
@@ -55,6 +57,7 @@ def _triangulation(ax, env, colour="0.55", width=0.6):
 
 def draw_paths(env, res, path: str, dpi: int = 150) -> None:
     """The driven paths of every patroller over the triangulation."""
+    plt = pyplot()
     _check_path(path, dpi)
     ph = _samples(res)
     s = ph.samples
@@ -80,7 +83,6 @@ def draw_paths(env, res, path: str, dpi: int = 150) -> None:
 
 
 def _check_animation(path: str, force: bool = True) -> str:
-    from ..outputs import check
     if os.path.isdir(path):
         raise TripatrolError(f"{path}: is a directory; give an animation file name (NAME.gif or NAME.mp4)")
     parent = os.path.dirname(os.path.abspath(str(path)))
@@ -114,6 +116,7 @@ def idleness_at(arrivals: np.ndarray, n: int, times: np.ndarray) -> np.ndarray:
 
 def animate(env, res, path: str, fps: int = 10, dpi: int = 100) -> int:
     """The patrol over time, coloured by idleness.  Returns the frames written."""
+    plt = pyplot()
     from matplotlib import animation
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle

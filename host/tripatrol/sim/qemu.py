@@ -39,7 +39,6 @@ import shutil
 import signal
 import socket
 import subprocess
-import sys
 import tempfile
 import time
 import weakref
@@ -47,9 +46,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .. import protocol
 from .._core import ffi, lib
 from ..errors import TripatrolError
-from ..link.framing import FrameDecoder
+from ..link.framing import FrameDecoder, command_frame, encode_frame
 
 QEMU = os.environ.get("TRIPATROL_QEMU", "qemu-system-arm")
 #: seconds a QEMU robot may take to boot, and to answer any one message
@@ -81,7 +81,6 @@ def missing() -> Optional[str]:
 
 
 def tether_protocol():
-    from .. import protocol
     return protocol.get("tether.json")
 
 
@@ -294,7 +293,6 @@ class QemuRobot:
 
     def request(self, name: str, values: dict, answer: str, when: str) -> dict:
         P = tether_protocol()
-        from ..link.framing import encode_frame
         self.send(encode_frame(P.encode(name, values)), when)
         return self.expect(answer, when)
 
@@ -361,7 +359,6 @@ class QemuRobot:
     def host_command(self, record: bytes) -> None:
         """A host command (from a log stream's reader) onto its UART0, as a
         host sends one (a 0x00 first: tripatrol/console.h)."""
-        from ..link.framing import command_frame
         try:
             self.uart0.sendall(command_frame(record))
         except OSError:

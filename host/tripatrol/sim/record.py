@@ -33,9 +33,17 @@ from __future__ import annotations
 
 import os
 import time
+import uuid
 
 from .._core import ffi, lib
 from ..errors import TripatrolError
+from ..link.framing import DROP_REASONS, encode_frame
+from ..logs.capture import END_CLOSED, Capture, summary_metadata
+from ..logs.chunkfile import ChunkFile, WriterThread
+from ..logs.mcapio import LogWriter
+from ..logs.records import end_marker
+from ..logs.robotlog import RobotLogger
+from ..protocol import get, load
 from .world import ROLE_MAPPING, ROLE_PATROLLER
 
 #: seconds between the flushes of the recorded robots' files (as a capture's)
@@ -49,8 +57,6 @@ def run_metadata(env, policy: str, seed: int, proto=None) -> dict:
     its triangles), the policy and seed, and the protocol hash.  `replay
     DIR` refuses files of two runs, and `replay --env E` a run of another
     environment."""
-    import uuid
-    from ..protocol import get
     proto = proto or get()
     return {"run": uuid.uuid4().hex, "env": env.name or "", "env_digest": env.digest(),
             "triangles": env.n, "policy": policy, "seed": seed,
@@ -121,8 +127,6 @@ class Recorders:
     def __init__(self, world, where, robots=None, *, round_ms: float = 500.0, snap_period=None,
                  source: str = "", streamed=(), swarm=None, force: bool = False,
                  run: dict | None = None):
-        from ..logs.robotlog import RobotLogger
-        from ..protocol import load
 
         self.world = world
         self.run = run
@@ -184,7 +188,6 @@ class Recorders:
             raise
 
     def _file(self, where, rid, source):
-        from ..logs.chunkfile import ChunkFile
         return ChunkFile(os.path.join(where, f"robot-{rid}.mcap"), self.proto,
                          f"emulator robot {rid}" + (f" ({source})" if source else ""),
                          extra={"robot": rid, "emulated": "yes"}, run=self.run)
@@ -209,7 +212,6 @@ class Recorders:
             e.bot = bots + k
         self._bots, self._n = bots, n
         self._last_flush = time.monotonic()
-        from ..logs.chunkfile import WriterThread
         self._thread = WriterThread()
 
     def _later(self, fn, *args) -> None:
@@ -238,8 +240,6 @@ class Recorders:
     def _qemu(self, rid, i, bot, where, source):
         """A QEMU robot: its black box on by SET_LOG, its UART0 to its file,
         through the capture path (its file holds the bytes its UART0 carried)."""
-        from ..logs.capture import Capture
-        from ..logs.mcapio import LogWriter
         path = os.path.join(where, f"robot-{rid}.mcap")
         writer = LogWriter(path, self.proto, f"QEMU robot {rid}" + (f" ({source})" if source else ""),
                            extra={"robot": rid, "emulated": "qemu", "image": bot.image}, run=self.run)
@@ -254,7 +254,6 @@ class Recorders:
         self._black_box_on(rec)
 
     def _feed_records(self, rec, recs) -> None:
-        from ..link.framing import encode_frame
         if recs:
             rec.cap.feed_bytes(b"".join(encode_frame(r) for r in recs), self._now())
 
@@ -344,9 +343,6 @@ class Recorders:
     def close(self) -> None:
         """Each file ends as a stream that ended cleanly: the end marker
         (how many records were sent), then the file's summary."""
-        from ..link.framing import encode_frame
-        from ..logs.capture import END_CLOSED, summary_metadata
-        from ..logs.records import end_marker
         t = self._now()
         try:
             for e in self.live:
@@ -397,7 +393,6 @@ def _stats(e: "_Emulated", records: int, lost: int, end: str) -> dict:
     firmware's encoder made them and nothing lay between), none came as
     bytes or CAN frames, and its lost records are those its logger lost
     (a full ring), each a gap in its sequence numbers."""
-    from ..link.framing import DROP_REASONS
     return {"records": records, "unknown": 0, "unknown_types": {}, "malformed": 0, "bad_frames": 0,
             "frame_drops": {r: 0 for r in DROP_REASONS}, "bytes": 0, "can_frames": 0,
             "robots": [e.rid] if records else [], "lost": lost, "ended": [e.rid],

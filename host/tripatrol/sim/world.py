@@ -12,6 +12,7 @@ sizes) are read from it through cffi, never restated here.
 from __future__ import annotations
 
 import math
+import mmap
 import numbers
 import os
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ import numpy as np
 from .._core import ffi, lib
 from ..errors import TripatrolError
 from ..policies import policy_id
+from .physics import Physics
 
 ROLE_MAPPING, ROLE_PATROLLER = int(lib.TP_ROLE_MAPPING), int(lib.TP_ROLE_PATROLLER)
 MAX_ROBOT_ID = int(lib.TP_ROBOT_NONE) - 1  # TP_ROBOT_NONE means "none"
@@ -56,7 +58,6 @@ class _Array:
     def __init__(self, ctype: str, n: int):
         size = max(1, n) * ffi.sizeof(ctype)
         if size >= HUGE_PAGES_FROM:
-            import mmap
             self._keep = mmap.mmap(-1, size)  # page-aligned, zeroed
             if hasattr(mmap, "MADV_HUGEPAGE"):
                 try:
@@ -335,7 +336,6 @@ class World:
                     raise TripatrolError(f"robot {x}: cannot take triangle {args[0]} "
                                          f"(firmware code {rc}: too many owned triangles?)")
 
-        from .physics import Physics
         self.physics = Physics(self, physics, seed) if physics is not None else None
         self.arrivals: list[np.ndarray] = []  # drained log chunks: (slot, patroller, tri)
         self.placed = 0

@@ -11,8 +11,13 @@ from __future__ import annotations
 
 import time
 
+from ..engine import Task
 from ..errors import TripatrolError
+from ..experiments.runs import load_env
+from ..sim import run_graph
+from ..sim.emulator import ASYNC_SLOTS, run_emulated
 from .results import METRICS
+from .spec import add_events, describe
 
 
 def run_cell(params: dict) -> dict:
@@ -46,8 +51,6 @@ def _window(params: dict) -> tuple[int, int]:
 
 
 def _kernel(p: dict) -> dict:
-    from ..experiments.runs import load_env
-    from ..sim import run_graph
     graph = load_env(p["env"]).graph
     r = run_graph(graph, p["policy"], robots=p["robots"], steps=p["steps"], window=_window(p),
                   seed=p["seed"])
@@ -61,9 +64,6 @@ def _kernel(p: dict) -> dict:
 
 
 def _emulate(p: dict) -> dict:
-    from ..experiments.runs import load_env
-    from ..sim.emulator import run_emulated
-    from .spec import add_events
     env = load_env(p["env"])
     burst = tuple(float(x) for x in p["burst"].split(":")) if p["burst"] else None
     r = run_emulated(env, p["policy"], robots=p["robots"], rounds=p["rounds"], seed=p["seed"],
@@ -91,8 +91,6 @@ def cost(p: dict) -> float:
     """A cell's expected seconds, roughly."""
     if p["mode"] == "kernel":
         return p["steps"] * p["robots"] / KERNEL_RATE
-    from ..experiments.runs import load_env
-    from ..sim.emulator import ASYNC_SLOTS
     env = load_env(p["env"])
     robots = len(env.points) if getattr(env, "points", None) is not None else 0
     return p["rounds"] * (robots + p["robots"]) * (ASYNC_SLOTS if p["async"] else 1) / EMULATOR_RATE
@@ -126,8 +124,6 @@ def run_grid(pool, cells: list):
     yield (params, result) for each cell as its batch finishes.  A batch
     that never returned (its worker died, ...) gives each of its cells the
     error as its result."""
-    from ..engine import Task
-    from .spec import describe
     tasks = [Task(b[0]["cell"], run_cells, (b,), sum(map(cost, b)), describe(b[0]))
              for b in batches(cells, pool.workers)]
     for o in pool.run(tasks):

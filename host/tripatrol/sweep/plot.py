@@ -23,15 +23,18 @@ import difflib
 import math
 import os
 from dataclasses import dataclass
-from typing import Iterable, Optional
+from typing import TYPE_CHECKING, Iterable, Optional
 
 import numpy as np
-import pandas as pd
 
 from ..errors import TripatrolError
-from ..experiments.plots import COLORS, _save, plt
+from ..experiments.plots import COLORS, _save
 from ..experiments.stats import spread as seed_spread
+from ..figures import pyplot
 from .results import failed as failed_mask, parameter_columns
+
+if TYPE_CHECKING:  # pandas is imported by the functions that use it (1.5 s)
+    import pandas as pd
 
 FORMATS = ("png", "svg", "pdf")
 #: how the error bars are drawn: name -> words in the figure's caption
@@ -88,6 +91,7 @@ def _parse_where(df: pd.DataFrame, where) -> list[tuple[str, list]]:
 def _typed(col: pd.Series, key: str, v):
     """A --where value as the column's type: '10' matches 10 and 10.0;
     NA matches the cells the parameter does not apply to."""
+    import pandas as pd
     if v is None or v is pd.NA or v == NA:
         return None
     if not isinstance(v, str):
@@ -114,6 +118,7 @@ def _where_text(where) -> str:
 
 
 def _apply_where(df: pd.DataFrame, conds) -> pd.DataFrame:
+    import pandas as pd
     for key, vals in conds:
         col = df[key]
         given = [v for v in vals if v is not None]
@@ -136,6 +141,7 @@ def _sort_key(values) -> list:
 
 
 def _fmt(v) -> str:
+    import pandas as pd
     if v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v)):
         return "NA"
     if isinstance(v, (float, np.floating)) and float(v).is_integer():
@@ -162,6 +168,7 @@ def points(df: pd.DataFrame, x: str, y: str, hue: Optional[str] = None, facet: O
     facet, hue, x (those given), mean, lo, hi (the error bar's ends) and n
     (the seeds behind the point); and the counts of failed cells and of
     cells without a value of y, x, hue or facet that were left out."""
+    import pandas as pd
     if spread not in SPREADS:
         raise TripatrolError(f"unknown spread {spread!r}; one of {', '.join(SPREADS)}")
     _columns(df, x, y, hue, facet)
@@ -223,6 +230,7 @@ def points(df: pd.DataFrame, x: str, y: str, hue: Optional[str] = None, facet: O
 
 
 def _numeric(col: pd.Series) -> bool:
+    import pandas as pd
     return pd.api.types.is_numeric_dtype(col) and not pd.api.types.is_bool_dtype(col)
 
 
@@ -244,6 +252,7 @@ def plot(df: pd.DataFrame, x: str, y: str, hue: Optional[str] = None, facet: Opt
     and a subplot per facet value; write it to `out` (.png, .svg or .pdf)
     if given.  Bad columns, a non-numeric y, no rows left, or parameters
     varying within a point: TripatrolError, one line."""
+    plt = pyplot()
     if out is not None:
         _check_out(out)
     table, failed, missing = points(df, x, y, hue, facet, where, spread)

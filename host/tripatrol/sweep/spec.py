@@ -26,6 +26,10 @@ from dataclasses import dataclass
 
 from .. import argtypes
 from ..errors import TripatrolError
+from ..experiments.runs import load_env
+from ..policies import policy_id
+from ..sim import emulator
+from ..sim.kernel import check_budget, check_run
 from .results import PARAMETERS
 
 MODES = ("kernel", "emulate")
@@ -129,7 +133,6 @@ def _mode(key: str, value) -> str:
 
 
 def _policy(key: str, value) -> str:
-    from ..policies import policy_id
     try:
         policy_id(_string(key, value))
     except TripatrolError as e:
@@ -319,8 +322,6 @@ def _check_cell(params: dict, checked: dict) -> None:
 
 
 def _check_run(params: dict, window: tuple, length: int) -> None:
-    from ..experiments.runs import load_env
-    from ..sim.kernel import check_run
     try:
         env = load_env(params["env"])
     except TripatrolError as e:
@@ -331,14 +332,12 @@ def _check_run(params: dict, window: tuple, length: int) -> None:
     check_run(env.n, None, params["robots"], length, window, thing="vertex" if kernel else "triangle",
               unit="steps" if kernel else "rounds")
     if kernel:
-        from ..sim.kernel import check_budget
         check_budget(length, params["robots"])
     a, b = window
     if a == b:  # (as `tripatrol sim` refuses it)
         raise TripatrolError(f"window {a}:{b} is empty: measure over (A, B] with A < B")
     if kernel:
         return
-    from ..sim import emulator
     mesh = getattr(env, "has_mesh", False)
     if mesh:
         env.graph.require_connected(f"{env.name or 'the environment'}: the dual graph of its triangles")

@@ -3,8 +3,7 @@
 The fixtures (tripatrol_swarm, tripatrol_logs) come from tripatrol's
 pytest plugin, which pytest finds once tripatrol is installed.
 """
-from tripatrol.testing import (assert_all_visited_within, assert_max_refresh_below,
-                               assert_replay_identical)
+from tripatrol.testing import assert_all_visited_within, assert_max_refresh_below, assert_replay_identical
 
 
 def test_recorded_run_replays_identically(tripatrol_swarm):

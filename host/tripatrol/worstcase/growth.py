@@ -16,6 +16,7 @@ import numpy as np
 
 from ..env.families import FAMILIES
 from ..errors import TripatrolError
+from ..policies import policy_id
 from ..sim import spread_starts
 from .patrol import default_window, refresh_after_cover
 
@@ -142,7 +143,6 @@ def measure_growth(family: str, policy: str, ks, robots: int = 1,
                    window_factor: float | None = None) -> Growth:
     if family not in FAMILIES:
         raise TripatrolError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
-    from ..policies import policy_id
     policy_id(policy)
     builder = FAMILIES[family][0]
     ks = [int(k) for k in ks]

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -565,7 +565,6 @@ def best_of_size(res: SearchResult, n: int) -> SearchResult:
     pick = res.by_size.get(n)
     if pick is None:
         return res
-    from dataclasses import replace
     return replace(res, best=pick)
 
 
