@@ -60,10 +60,9 @@ from ..logs.robotlog import RobotLogger
 from ..logs.stream import LogStream, StreamClosed, parse_log_stream
 from ..metrics import idleness_series, refresh
 from ..policies import policy_id
-from . import qemu as qemu_mod
+from . import qemu as qemu_mod, record as record_mod
 from .kernel import add_series, check_run, lower_bound, spread_starts
 from .physics import SECTORS as PHYSICS_SECTORS, PhysicsResult, config_of as physics_config_of
-from . import record as record_mod
 from .world import DROP_REASONS, ROLE_MAPPING, ROLE_PATROLLER, Channel, World
 
 #: rounds the mapping robots run before the first patroller is placed, so
