@@ -1,8 +1,9 @@
 """The `tripatrol` command line: a thin layer over the library.
 
 Each subcommand lives in its own module with a ``register(subparsers)``
-function; this module only assembles them and turns user errors into one
-line on stderr with exit status 2 (never a traceback).
+function; this module only assembles them and turns every TripatrolError
+into one line on stderr and its exit status (never a traceback): 2 for bad
+input, 6 for a failure while running (tripatrol.errors).
 """
 from __future__ import annotations
 
@@ -13,7 +14,16 @@ import sys
 from typing import NoReturn
 
 from .. import __version__
-from ..errors import TripatrolError
+from ..errors import EXIT_BAD_INPUT, EXIT_RUN_FAILURE, TripatrolError
+
+#: how every command ends (a command's --help says which of its own it uses)
+EPILOG = (f"exit status: 0 done; 1 the command's answer is no (replay: a robot diverges; robot: a robot "
+          f"refused; sweep: a cell failed); {EXIT_BAD_INPUT} bad input (an argument, a file, an image, a "
+          f"description); 3 to 5 a command's own (replay: 3, identical "
+          f"as far as an incomplete log goes; flash: 3 to 5, how far a transfer got, 4 for --swarm); "
+          f"{EXIT_RUN_FAILURE} a failure while running, the input being fine (a device or port gone, a "
+          f"socket closed or reset, a QEMU process that died, a robot or loader that stopped answering); "
+          f"130 interrupted. Every error is one line on stderr.")
 
 # subcommand modules, in the order `tripatrol --help` lists them
 COMMANDS = ("sim", "compare", "env", "worstcase", "log", "replay", "experiment", "sweep", "image", "flash",
@@ -31,8 +41,8 @@ def build_parser(argv: list[str] | None = None) -> Parser:
     """The parser of every subcommand, or, when `argv` names one, of that
     one only: each subcommand's module imports the library it runs, so a
     command starts with what it needs and only --help loads them all."""
-    parser = Parser(prog="tripatrol",
-                    description="Patrol a triangulated region with a robot swarm.")
+    parser = Parser(prog="tripatrol", description="Patrol a triangulated region with a robot swarm.",
+                    epilog=EPILOG)
     parser.add_argument("--version", action="version", version=f"tripatrol {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     first = next((a for a in (argv or ()) if not a.startswith("-")), None)
@@ -52,8 +62,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except TripatrolError as e:
         print(f"tripatrol: error: {e}", file=sys.stderr)
-        # a command may document finer statuses (e.g. flash --target rone)
-        return int(getattr(e, "exit_status", 2))
+        # bad input or a failure while running; a command may document
+        # finer statuses of its own (e.g. flash --target rone)
+        return int(e.exit_status)
     except KeyboardInterrupt:
         print("tripatrol: interrupted", file=sys.stderr)
         return 130

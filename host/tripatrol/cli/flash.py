@@ -38,7 +38,7 @@ def data_size(text: str) -> int:
     v = argtypes.positive_int(text)
     try:
         return stellaris.check_data_size(v, s)
-    except stellaris.StellarisError as e:
+    except TripatrolError as e:
         raise argparse.ArgumentTypeError(str(e).replace("--data-size ", "")) from None
 
 
@@ -46,8 +46,11 @@ def register(sub) -> None:
     p = sub.add_parser("flash", help="send a firmware image to a robot's boot loader",
                        description="Check that IMAGE (.elf, .hex, .bin) fits its flash map, seal it when "
                                    "the map's loader wants a trailer, and send it over URL (any pyserial "
-                                   "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Exit 2 with one line "
-                                   "on any failure; success only when every block was acknowledged.",
+                                   "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Success only when "
+                                   "every block was acknowledged. Exit status: 0 flashed (and verified); "
+                                   "2 bad input (nothing sent); 6 the transfer failed, or the device does "
+                                   "not run the image sent (--verify); an r-one image: below. Every "
+                                   "failure is one line.",
                        epilog=RONE_EPILOG + "\n\n" + textwrap.fill("--swarm: " + flash_swarm.EPILOG, 78),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("image", metavar="IMAGE")
@@ -101,7 +104,7 @@ def run(args) -> int:
                             plain=args.plain_xmodem)
     except TripatrolError as e:
         if args.json:  # one object, the error in it, also on failure
-            print_json({"ok": False, "error": str(e), "exit_status": int(getattr(e, "exit_status", 2)),
+            print_json({"ok": False, "error": str(e), "exit_status": int(e.exit_status),
                         "file": args.image, "port": args.port, "stages": stages.items})
         raise
     finally:

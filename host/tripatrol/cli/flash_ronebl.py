@@ -137,7 +137,7 @@ def run_port(args) -> int:
                          on_text=shown.text, progress=lambda done, total: bar.update(done, total))
     except TripatrolError as e:
         if args.json:
-            print_json({"ok": False, "error": str(e), "exit_status": int(getattr(e, "exit_status", 2)),
+            print_json({"ok": False, "error": str(e), "exit_status": int(e.exit_status),
                         "via": "ronebl", "stages": stages.items, "per_robot": _told(console)})
         raise
     finally:

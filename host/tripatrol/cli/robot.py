@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from .. import argtypes
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..link import commands
 from ..link.can import open_bus
 from ..link.uart import open_serial
@@ -13,8 +13,8 @@ from ._output import print_json, print_table
 
 EPILOG = """exit status: 0 every robot asked answered ok; 1 a robot answered but
 refused (e.g. enter-loader on an image with no loader to hand over to: the
-tripatrol-loader and emulated images); 2 bad arguments, no answer, or the
-port failed."""
+tripatrol-loader and emulated images); 2 bad arguments, or a port that
+cannot be opened; 6 no answer, or the port failed while open."""
 
 
 def register(sub) -> None:
@@ -75,7 +75,7 @@ def run(args) -> int:
                 return 1
             raise
     elif not answers:
-        raise TripatrolError(f"no robot answered {args.action} within {args.timeout:g} s")
+        raise RunFailure(f"no robot answered {args.action} within {args.timeout:g} s")
     ok = all(a.status == "ok" for a in answers)
     if args.json:
         print_json({"ok": ok, "answers": [{"robot": a.robot, "status": a.status, "text": a.text}

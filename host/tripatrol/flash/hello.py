@@ -6,7 +6,7 @@ import time
 from .. import protocol
 from ..link.framing import FrameDecoder
 from . import port as port_mod
-from .plan import FlashError
+from .plan import FlashFailed
 
 
 def wait_hello(port: port_mod.Port, timeout: float, first: bytes = b"") -> dict:
@@ -25,6 +25,6 @@ def wait_hello(port: port_mod.Port, timeout: float, first: bytes = b"") -> dict:
                         "image_len": d.values.get("image_len"), "image_crc": d.values.get("image_crc")}
         left = deadline - time.monotonic()
         if left <= 0:
-            raise FlashError(f"the device sent no HELLO within {timeout:g} s after the transfer: "
-                             "not verified (did it boot the image?)")
+            raise FlashFailed(f"the device sent no HELLO within {timeout:g} s after the transfer: "
+                              "not verified (did it boot the image?)")
         chunk = port.read(min(left, 0.25))

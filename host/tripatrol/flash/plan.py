@@ -1,20 +1,25 @@
 """What one flash will send: the image loaded, its flash map picked, checked
 to fit, sealed when the map's loader wants a trailer and signed with the
 lab's key when one is given; everything checked before a port opens.
-FlashError: a flash that cannot start or did not complete."""
+FlashError: a flash that cannot start; FlashFailed: one that started and failed."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Optional
 
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..image import fit, ident, load as image_load, sign as sign_mod, trailer as trailer_mod
 from ..protocol import boot as bootdesc
 from . import xmodem
 
 
 class FlashError(TripatrolError):
-    """A flash that cannot start or did not complete."""
+    """A flash that cannot start: the image, the map or the options."""
+
+
+class FlashFailed(FlashError, RunFailure):
+    """A flash that started and did not complete, or whose image the
+    device does not then run."""
 
 
 @dataclass

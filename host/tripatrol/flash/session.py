@@ -19,7 +19,7 @@ from ..image import sign as sign_mod
 from ..protocol import boot as bootdesc
 from . import port as port_mod, rone as rone_mod, stellaris, xmodem
 from .hello import wait_hello
-from .plan import FlashError, plan
+from .plan import FlashError, FlashFailed, plan
 
 DEFAULT_BAUD = 230400
 #: seconds for the loader's first answer and for the booted image's HELLO
@@ -83,14 +83,14 @@ def flash(path: str, url: str, *, protocol: Optional[str] = None, baud: int = DE
         if p.protocol == "xmodem":
             result["start_wait"] = round(st.start_wait, 3)
         if st.bytes != len(p.payload):  # never claim a partial transfer
-            raise FlashError(f"only {st.bytes} of {len(p.payload)} bytes were acknowledged")
+            raise FlashFailed(f"only {st.bytes} of {len(p.payload)} bytes were acknowledged")
         if verify:
             hello = wait_hello(port, timeout, engine.leftover())
             result["hello"] = {"robot": hello["robot"], "version": hello["version"],
                                "hash": f"0x{hello['hash']:08X}"}
             want = p.identity.proto_hash
             if hello["hash"] != want:
-                raise FlashError(f"the device's HELLO carries protocol hash 0x{hello['hash']:08X}, the "
-                                 f"image 0x{want:08X}: it does not run the image just flashed")
+                raise FlashFailed(f"the device's HELLO carries protocol hash 0x{hello['hash']:08X}, the "
+                                  f"image 0x{want:08X}: it does not run the image just flashed")
             result["verified"] = True
     return result

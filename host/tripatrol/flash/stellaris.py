@@ -16,12 +16,12 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..protocol import boot as bootdesc
 from .port import Port
 
 
-class StellarisError(TripatrolError):
+class StellarisError(RunFailure):
     """The device refused, or never answered."""
 
 
@@ -53,7 +53,7 @@ def command(name: str, s: bootdesc.SflashConsts, *words: int, data: bytes = b"")
 
 def check_data_size(n: int, s: bootdesc.SflashConsts) -> int:
     if not (s.data_multiple <= n <= s.data_max and n % s.data_multiple == 0):
-        raise StellarisError(f"--data-size {n}: need a multiple of {s.data_multiple} from "
+        raise TripatrolError(f"--data-size {n}: need a multiple of {s.data_multiple} from "
                              f"{s.data_multiple} to {s.data_max}")
     return n
 

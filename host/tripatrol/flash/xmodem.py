@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from ..errors import TripatrolError
+from ..errors import RunFailure
 from ..protocol import boot as bootdesc
 from .port import Port
 
@@ -39,7 +39,7 @@ RONEBL_ACK_TIMEOUT = 3.0
 RONEBL_NAK_MARGIN = 0.1
 
 
-class XmodemError(TripatrolError):
+class XmodemError(RunFailure):
     """The transfer failed; the message says where and why.  partial: it
     failed after the first block went out, so the device may hold part
     of the image."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from .. import protocol
-from ..errors import TripatrolError
+from ..errors import RunFailure
 from .can import CanDecoder, to_messages
 from .framing import FrameDecoder, command_frame
 
@@ -22,8 +22,9 @@ BROADCAST = 0xFFFF
 _tokens = itertools.count(1)
 
 
-class CommandError(TripatrolError):
-    """A command that got no answer, or an answer that refuses it."""
+class CommandError(RunFailure):
+    """A command that got no answer, or an answer that refuses it (the
+    command line tells a refusal apart: exit 1)."""
 
 
 @dataclass

@@ -13,7 +13,7 @@ import select
 import socket
 import time
 
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 
 R_ONE_BAUD = 230400
 #: seconds `open_serial` keeps trying to connect a socket:// URL (a server,
@@ -21,7 +21,7 @@ R_ONE_BAUD = 230400
 CONNECT_WAIT = 5.0
 
 
-class PortGone(TripatrolError):
+class PortGone(RunFailure):
     """The port failed while open (unplugged, closed by the other end)."""
 
 

@@ -45,14 +45,14 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Optional
 
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..link.can import open_bus, parse_can_spec, to_messages
 from ..link.framing import FrameDecoder, encode_frame
 from ..protocol import get
 from .records import end_marker
 
 
-class StreamClosed(TripatrolError):
+class StreamClosed(RunFailure):
     """The reader of a log stream went away."""
 
 

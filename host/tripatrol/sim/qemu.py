@@ -48,7 +48,7 @@ import numpy as np
 
 from .. import protocol
 from .._core import ffi, lib
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..link.framing import FrameDecoder, command_frame, encode_frame
 
 QEMU = os.environ.get("TRIPATROL_QEMU", "qemu-system-arm")
@@ -176,7 +176,7 @@ class QemuRobot:
                                          stderr=self._stderr, preexec_fn=_die_with_parent,
                                          close_fds=True)
         except OSError as e:
-            raise TripatrolError(f"cannot start {QEMU}: {e.strerror or e}") from None
+            raise RunFailure(f"cannot start {QEMU}: {e.strerror or e}") from None
         _LIVE.add(self)
 
     def connect(self, deadline: float) -> None:
@@ -186,8 +186,8 @@ class QemuRobot:
                 left = deadline - time.monotonic()
                 self._check_alive("while starting")
                 if left <= 0:
-                    raise TripatrolError(f"{self.label}: QEMU did not connect its UARTs "
-                                         f"within {BOOT_TIMEOUT:g} s")
+                    raise RunFailure(f"{self.label}: QEMU did not connect its UARTs "
+                                     f"within {BOOT_TIMEOUT:g} s")
                 r, _, _ = select.select([s], [], [], min(left, 0.1))
                 if r:
                     c, _ = s.accept()
@@ -244,8 +244,8 @@ class QemuRobot:
     def _check_alive(self, when: str) -> None:
         if self.proc is not None and self.proc.poll() is not None:
             tail = self.stderr_tail()
-            raise TripatrolError(f"{self.label}: the QEMU process {_status(self.proc.returncode)} "
-                                 f"{when}" + (f" ({tail})" if tail else ""))
+            raise RunFailure(f"{self.label}: the QEMU process {_status(self.proc.returncode)} "
+                             f"{when}" + (f" ({tail})" if tail else ""))
 
     # ---- the tether -----------------------------------------------------------------
     def send(self, data: bytes, when: str) -> None:
@@ -254,7 +254,7 @@ class QemuRobot:
         except OSError:
             self._wait_exit()
             self._check_alive(when)
-            raise TripatrolError(f"{self.label}: its tether closed {when}") from None
+            raise RunFailure(f"{self.label}: its tether closed {when}") from None
 
     def _wait_exit(self) -> None:
         if self.proc is not None:
@@ -271,7 +271,7 @@ class QemuRobot:
             left = deadline - time.monotonic()
             if left <= 0:
                 self._check_alive(when)
-                raise TripatrolError(f"{self.label}: no answer within {self.timeout:g} s {when}")
+                raise RunFailure(f"{self.label}: no answer within {self.timeout:g} s {when}")
             # UART0 is read while waiting: QEMU writes it a byte at a time,
             # blocking (and holding up the whole machine) when it is full
             watch = [self.tether] if self.uart0 is None else [self.tether, self.uart0]
@@ -287,7 +287,7 @@ class QemuRobot:
             if not data:
                 self._wait_exit()
                 self._check_alive(when)
-                raise TripatrolError(f"{self.label}: its tether closed {when}")
+                raise RunFailure(f"{self.label}: its tether closed {when}")
             self._pending.extend(self._tether_dec.feed(data))
         return self._pending.pop(0)
 
@@ -301,8 +301,8 @@ class QemuRobot:
         d = P.decode(self.record(when, deadline), "to_host")
         if not d.ok or d.name != answer:
             what = d.name or f"type {d.code}"
-            raise TripatrolError(f"{self.label}: answered {what} ({d.error or 'unexpected'}) "
-                                 f"instead of {answer} {when}")
+            raise RunFailure(f"{self.label}: answered {what} ({d.error or 'unexpected'}) "
+                             f"instead of {answer} {when}")
         return d.values
 
     def deploy_call(self, name: str, values: dict, when: str) -> None:
@@ -500,8 +500,8 @@ class QemuSwarm:
         msg = self._msg
         if lib.tp_tether_decode(rec, len(rec), msg) != 0 or msg.type != lib.TP_TETHER_SENT:
             d = tether_protocol().decode(rec, "to_host")
-            raise TripatrolError(f"{bot.label}: answered {d.name or d.code} "
-                                 f"({d.error or 'not sent'}) to round {rnd}")
+            raise RunFailure(f"{bot.label}: answered {d.name or d.code} "
+                             f"({d.error or 'not sent'}) to round {rnd}")
         sent = msg.u.sent
         if sent.rx_dropped:
             raise TripatrolError(f"{bot.label}: its receive queues refused {sent.rx_dropped} "
@@ -554,8 +554,8 @@ class QemuSwarm:
             rec = bot.record(when)
             if lib.tp_tether_decode(rec, len(rec), m) != 0 or m.type != lib.TP_TETHER_WHEELS:
                 d = tether_protocol().decode(rec, "to_host")
-                raise TripatrolError(f"{bot.label}: answered {d.name or d.code} ({d.error or 'not wheels'}) "
-                                     f"to a motor period {when}")
+                raise RunFailure(f"{bot.label}: answered {d.name or d.code} ({d.error or 'not wheels'}) "
+                                 f"to a motor period {when}")
             got = (int(m.u.wheels.tv), int(m.u.wheels.rv))
             if got != (int(tv), int(rv)):
                 raise TripatrolError(f"{bot.label}'s navigation diverged from the world's {when}: it commands "
@@ -568,7 +568,7 @@ class QemuSwarm:
     def raise_error(self) -> None:
         e, self.error = self.error, None
         if e is None:
-            raise TripatrolError("a QEMU robot stopped the run")
+            raise RunFailure("a QEMU robot stopped the run")
         raise e
 
     # ---- results ----------------------------------------------------------------------------
