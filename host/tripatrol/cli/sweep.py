@@ -8,7 +8,7 @@ import textwrap
 import time
 
 from .. import argtypes, engine
-from ..engine import SCHEDULERS, parse_scheduler
+from ..engine import SCHEDULERS
 from ..env.draw import _check_path
 from ..errors import TripatrolError
 from ..progress import ProgressBar
