@@ -15,6 +15,7 @@ from build_needs import firmware_images, make, needs_toolchain
 from clirun import cli, one_line_error
 from flashpeers import ACK, EOT, NAK, BytePeer, FaultProxy, RxPeer, StellarisResponder, rx_available
 from test_image import LM3S, QEMU, RONE, image_bytes
+from tripatrol.errors import EXIT_RUN_FAILURE
 from tripatrol.flash import xmodem
 from tripatrol.image import trailer
 from tripatrol.protocol import boot
@@ -90,20 +91,20 @@ def test_refused_socket(qemu_image):
 def test_no_answer_at_all(qemu_image):
     with BytePeer() as peer:
         one_line_error(cli("flash", qemu_image, "--port", peer.url, "--timeout", "0.5"),
-                       "no XMODEM NAK", "within 0.5 s")
+                       "no XMODEM NAK", "within 0.5 s", status=EXIT_RUN_FAILURE)
     with BytePeer() as peer:
         one_line_error(cli("flash", qemu_image, "--port", peer.url, "--protocol", "stellaris",
-                           "--timeout", "0.4"), "no answer to PING")
+                           "--timeout", "0.4"), "no answer to PING", status=EXIT_RUN_FAILURE)
 
 
 def test_port_gone_mid_transfer(qemu_image):
     with _acking_device(close_after_bytes=2000) as peer:
-        one_line_error(cli("flash", qemu_image, "--port", peer.url), "went away")
+        one_line_error(cli("flash", qemu_image, "--port", peer.url), "went away", status=EXIT_RUN_FAILURE)
     s = boot.get().sflash
     r = StellarisResponder(s.commands, s.ack, s.nak, status=lambda n: s.status["success"].code)
     with BytePeer(answer=r, close_after_bytes=700) as peer:
         one_line_error(cli("flash", qemu_image, "--port", peer.url, "--protocol", "stellaris"),
-                       "went away")
+                       "went away", status=EXIT_RUN_FAILURE)
 
 
 def test_option_conflicts(qemu_image, tmp_path):
@@ -209,13 +210,13 @@ def test_verify_compares_the_hello(qemu_image, same):
         res = json.loads(r.stdout)
         assert res["verified"] is True and res["hello"] == {"robot": 9, "version": 1, "hash": "0x12345678"}
     else:
-        one_line_error(r, "HELLO carries protocol hash 0xDEADBEEF, the image 0x12345678")
+        one_line_error(r, "HELLO carries protocol hash 0xDEADBEEF, the image 0x12345678", status=EXIT_RUN_FAILURE)
 
 
 def test_verify_without_a_hello(qemu_image):
     with _acking_device() as peer:
         one_line_error(cli("flash", qemu_image, "--port", peer.url, "--verify", "--timeout", "0.5"),
-                       "no HELLO within 0.5 s")
+                       "no HELLO within 0.5 s", status=EXIT_RUN_FAILURE)
 
 
 def test_flash_cli_against_the_loader_stellaris(tmp_path, qemu_image, tpb):

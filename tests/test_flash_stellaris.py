@@ -15,6 +15,7 @@ import pytest
 from build_needs import make
 from flashpeers import BytePeer, StellarisResponder
 from test_image import LM3S, QEMU, image_bytes
+from tripatrol.errors import RunFailure, TripatrolError
 from tripatrol.flash import port as port_mod, session, stellaris
 from tripatrol.image import trailer
 from tripatrol.protocol import boot
@@ -47,8 +48,9 @@ def test_reply_parser():
 def test_data_size_rules():
     assert stellaris.check_data_size(S.data_default, S) == 76
     for bad in (0, 2, 77, S.data_max + 4):
-        with pytest.raises(stellaris.StellarisError, match="multiple of 4 from 4 to 252"):
+        with pytest.raises(TripatrolError, match="multiple of 4 from 4 to 252") as e:
             stellaris.check_data_size(bad, S)
+        assert not isinstance(e.value, RunFailure)  # bad input (exit 2), not the device's answer
 
 
 # ---- fakes -----------------------------------------------------------------------------------

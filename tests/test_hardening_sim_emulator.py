@@ -15,7 +15,7 @@ from tripatrol._core import ffi, lib
 
 from tripatrol.cli import main
 from tripatrol.env import build
-from tripatrol.errors import TripatrolError
+from tripatrol.errors import EXIT_RUN_FAILURE, RunFailure, TripatrolError
 from tripatrol.graph import Graph
 from tripatrol.sim import emulator, world as world_mod
 from tripatrol.sim.emulator import run_emulated
@@ -42,8 +42,8 @@ def _tripatrol(args, timeout=60, **kw):
     return p.returncode, p.stdout, p.stderr
 
 
-def _one_line_error(rc, err, *words):
-    assert rc == 2, err
+def _one_line_error(rc, err, *words, status=2):
+    assert rc == status, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("tripatrol"), err
     for w in words:
@@ -117,7 +117,7 @@ def test_restore_keeps_the_worlds_own_arrays():
 def test_no_reader_the_run_gives_up_after_the_stated_time():
     assert inspect.signature(run_emulated).parameters["wait_timeout"].default == 30
     t0 = time.monotonic()
-    with pytest.raises(TripatrolError, match=r"no reader came to tcp:127\.0\.0\.1:\d+ within 0\.5 s"):
+    with pytest.raises(RunFailure, match=r"no reader came to tcp:127\.0\.0\.1:\d+ within 0\.5 s"):
         run_emulated(build("hardware16"), "lrv-v", robots=1, rounds=10, move_rounds=1,
                      log_streams=[f"3=tcp:127.0.0.1:{_free_port()}"], announce=lambda t: None,
                      wait_timeout=0.5)
@@ -129,7 +129,8 @@ def test_cli_log_wait(capsys):
                                 "--log-stream", f"3=tcp:127.0.0.1:{_free_port()}", "--log-wait", "0.3"],
                          capsys)
     err_lines = [l for l in err.strip().splitlines() if "log stream on" not in l]
-    _one_line_error(rc, "\n".join(err_lines), "within 0.3 s", "--log-wait")
+    # nobody came to read: a failure while running, not bad input
+    _one_line_error(rc, "\n".join(err_lines), "within 0.3 s", "--log-wait", status=EXIT_RUN_FAILURE)
     rc, out, _ = _main(["sim", "--help"], capsys)
     assert "--log-wait" in out and "default 30" in " ".join(out.split())
 

@@ -6,7 +6,7 @@ import time
 import pytest
 
 from logutil import standin_rounds
-from tripatrol.errors import TripatrolError
+from tripatrol.errors import RunFailure, TripatrolError
 from tripatrol.link.framing import FrameDecoder
 from tripatrol.logs.stream import LogStream, StreamClosed, parse_log_stream, parse_target
 
@@ -31,7 +31,7 @@ def test_tcp_waits_for_a_client_and_streams_frames():
     s = LogStream("tcp:127.0.0.1:0", robot=3, announce=said.append)
     where = s.open()
     assert said == [f"robot 3 log stream on {where}"]
-    with pytest.raises(TripatrolError, match="no client"):
+    with pytest.raises(RunFailure, match="no client"):
         s.wait_ready(timeout=0.05)
     c = socket.create_connection(("127.0.0.1", int(where.rsplit(":", 1)[1])))
     s.wait_ready(timeout=5)
@@ -56,7 +56,7 @@ def test_pty_announces_its_path_and_waits_for_a_reader():
     s = LogStream("pty")
     path = s.open()
     assert path.startswith("/dev/")
-    with pytest.raises(TripatrolError, match="nobody opened"):
+    with pytest.raises(RunFailure, match="nobody opened"):
         s.wait_ready(timeout=0.05)
     fd = os.open(path, os.O_RDWR | os.O_NOCTTY)
     s.wait_ready(timeout=5)

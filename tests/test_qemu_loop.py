@@ -40,6 +40,7 @@ from tripatrol._core import ffi, lib  # noqa: E402
 
 from tripatrol import protocol  # noqa: E402
 from tripatrol.env import build  # noqa: E402
+from tripatrol.errors import EXIT_RUN_FAILURE  # noqa: E402
 from tripatrol.link.framing import FrameDecoder  # noqa: E402
 from tripatrol.policies import EXACT_POLICIES  # noqa: E402
 from tripatrol.sim import run_graph  # noqa: E402
@@ -355,7 +356,7 @@ def _wait_children(proc, n, timeout=20.0):
 
 @pytest.mark.parametrize("sig,says", [(signal.SIGKILL, "killed by SIGKILL"),
                                       (signal.SIGSTOP, "no answer within 2 s")])
-def test_a_dead_or_hung_qemu_robot_is_one_error_line_and_exit_2(image, sig, says):
+def test_a_dead_or_hung_qemu_robot_is_one_error_line_and_a_run_failure(image, sig, says):
     proc = _cli(image, "--qemu", "2,p0", "--qemu-timeout", "2")
     try:
         kids = _wait_children(proc, 2)
@@ -364,7 +365,7 @@ def test_a_dead_or_hung_qemu_robot_is_one_error_line_and_exit_2(image, sig, says
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 2, err
+    assert proc.returncode == EXIT_RUN_FAILURE, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("tripatrol: error: QEMU robot "), err
     assert says in lines[0] and "round" in lines[0], lines[0]

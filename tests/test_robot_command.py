@@ -10,6 +10,8 @@ import socket
 import subprocess
 import sys
 
+from tripatrol.errors import EXIT_RUN_FAILURE
+
 EXE = os.path.join(os.path.dirname(sys.executable), "tripatrol")
 
 
@@ -63,7 +65,7 @@ def test_the_loader_refused_by_an_image_without_one():
 
 def test_a_robot_not_on_the_link_is_named():
     r = _once("ping", "--robot", "7", "--timeout", "0.5")
-    assert r.returncode == 2 and r.stdout == ""
+    assert r.returncode == EXIT_RUN_FAILURE and r.stdout == ""  # a failure while running, not bad input
     assert r.stderr.count("\n") == 1 and "robot 7 did not answer ping" in r.stderr
 
 

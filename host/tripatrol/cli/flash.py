@@ -27,8 +27,8 @@ Exit status: 0 flashed (and verified); 2 bad input, or the image refused
 before a byte was sent; 3 ronebl's XMODEM not reached (nothing written);
 4 the transfer failed after it started (the robot may hold part of the image:
 the message says how to recover); 5 the robot does not run the image sent
-(--verify). --json prints one object also on failure ("ok": false, "error",
-"stages").
+(--verify); 6 the port went away. --json prints one object also on failure
+("ok": false, "error", "stages").
 
 --swarm --via ronebl: see docs/FLASHING.md."""
 

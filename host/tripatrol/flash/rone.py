@@ -26,7 +26,7 @@ from typing import Callable, Optional
 from ..protocol import boot as bootdesc
 from . import port as port_mod, xmodem
 from .hello import wait_hello
-from .plan import FlashError, Plan
+from .plan import FlashError, FlashFailed, Plan
 
 #: the flash map whose loader is ronebl
 MAP = "rone"
@@ -34,8 +34,8 @@ MAP = "rone"
 #: (a little more than its NAK period)
 LISTEN_MARGIN = 0.3
 
-#: exit statuses of `tripatrol flash --target rone` (cli/flash.py --help)
-EXIT_REFUSED = 2      # bad input, or the image refused before a byte was sent
+#: exit statuses of `tripatrol flash --target rone` (cli/flash.py --help),
+#: besides bad input's 2 (an image refused before a byte was sent: FlashError)
 EXIT_NOT_ENTERED = 3  # ronebl's XMODEM was not reached: nothing was written
 EXIT_TRANSFER = 4     # the transfer failed after it started: the robot may hold part of the image
 EXIT_VERIFY = 5       # the transfer ended, but the robot does not run the image sent
@@ -46,8 +46,9 @@ RECOVER = ("to recover: if the robot's application still starts and takes consol
            "first; a robot whose application no longer starts can only be reached with JTAG")
 
 
-class RoneError(FlashError):
-    """A flash through ronebl that failed; exit_status: EXIT_*."""
+class RoneError(FlashFailed):
+    """A flash through ronebl that started and failed (a failure while
+    running); exit_status: EXIT_*, how far it got."""
 
     def __init__(self, message: str, exit_status: int):
         super().__init__(message)
@@ -69,9 +70,8 @@ def check_fits(p: Plan, boot: bootdesc.Boot) -> None:
     would reach ronebl itself is refused here, before a byte is sent."""
     end = p.image.base + len(sent_bytes(p.payload, boot))
     if end > boot.ronebl.base:
-        raise RoneError(f"{p.image.name} ends at 0x{end:05X} with XMODEM's padding, past 0x{boot.ronebl.base:05X}"
-                        f" where ronebl itself lies: ronebl does not stop there, it would overwrite itself",
-                        EXIT_REFUSED)
+        raise FlashError(f"{p.image.name} ends at 0x{end:05X} with XMODEM's padding, past 0x{boot.ronebl.base:05X}"
+                         f" where ronebl itself lies: ronebl does not stop there, it would overwrite itself")
 
 
 class Stages:

@@ -176,7 +176,7 @@ class LogStream:
             try:
                 conn, _ = self._listener.accept()
             except socket.timeout:
-                raise TripatrolError(f"no client connected to {self.where} within {timeout} s") from None
+                raise RunFailure(f"no client connected to {self.where} within {timeout} s") from None
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             conn.settimeout(None)
             self._conn = conn
@@ -185,7 +185,7 @@ class LogStream:
             p.register(self._master, select.POLLHUP)
             while p.poll(0) and p.poll(0)[0][1] & select.POLLHUP:
                 if deadline is not None and time.monotonic() >= deadline:
-                    raise TripatrolError(f"nobody opened {self.where} within {timeout} s")
+                    raise RunFailure(f"nobody opened {self.where} within {timeout} s")
                 time.sleep(0.01)
         self._t0 = time.monotonic()
 

@@ -55,7 +55,7 @@ import numpy as np
 
 from .. import argtypes
 from .._core import ffi, lib
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..logs.robotlog import RobotLogger
 from ..logs.stream import LogStream, StreamClosed, parse_log_stream
 from ..metrics import idleness_series, refresh
@@ -498,9 +498,9 @@ class _LogStreams:
                     left = 1e-3  # one last look: a reader may be waiting already
             try:
                 stream.wait_ready(left)
-            except TripatrolError:
-                raise TripatrolError(f"--log-stream: no reader came to {stream.where} within "
-                                     f"{float(wait_timeout):g} s (wait longer with --log-wait S)") from None
+            except RunFailure:
+                raise RunFailure(f"--log-stream: no reader came to {stream.where} within "
+                                 f"{float(wait_timeout):g} s (wait longer with --log-wait S)") from None
 
     def __bool__(self) -> bool:
         return bool(self.live)

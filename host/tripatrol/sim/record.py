@@ -36,7 +36,7 @@ import time
 import uuid
 
 from .._core import ffi, lib
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
 from ..link.framing import DROP_REASONS, encode_frame
 from ..logs.capture import END_CLOSED, Capture, summary_metadata
 from ..logs.chunkfile import ChunkFile, WriterThread
@@ -285,13 +285,13 @@ class Recorders:
                 d = self.proto.decode(raw)
                 if d.ok and d.name == "ack" and d.values.get("cmd") == code and d.values.get("token") == token:
                     if d.values.get("status") not in (0, "ok"):
-                        raise TripatrolError(f"{bot.label} refused its SET_LOG (black box on): "
-                                             f"{d.values.get('status')}")
+                        raise RunFailure(f"{bot.label} refused its SET_LOG (black box on): "
+                                         f"{d.values.get('status')}")
                     return
             rec.acked = len(bot.records)
             if time.monotonic() > deadline:
-                raise TripatrolError(f"{bot.label} did not acknowledge its SET_LOG (black box on) "
-                                     f"within {bot.timeout:g} s")
+                raise RunFailure(f"{bot.label} did not acknowledge its SET_LOG (black box on) "
+                                 f"within {bot.timeout:g} s")
             time.sleep(0.005)
 
     def _pump(self, rec) -> None:
