@@ -51,7 +51,8 @@ from .. import __version__
 from ..errors import TripatrolError
 from ..outputs import open_stream
 from ..protocol import Protocol
-from .mcapio import (
+from .mcapio import capture_metadata
+from .mcaplayout import (
     CAPTURE_METADATA,
     END_TOPIC,
     MAGIC,
@@ -63,7 +64,6 @@ from .mcapio import (
     RUN_METADATA,
     STATUS_TOPIC,
     SUMMARY_METADATA,
-    capture_metadata,
 )
 
 #: a MessageIndex record's head: opcode, record length, channel id, the entries' byte length

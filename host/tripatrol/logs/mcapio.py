@@ -34,32 +34,32 @@ import mmap
 import os
 import struct
 import time
-import zlib
 from dataclasses import dataclass, field
-from io import BytesIO
 from typing import Any, Iterator, Optional
 
 from mcap.writer import CompressionType, Writer
 
 from .. import __version__
-from .._core import ffi, lib
 from ..errors import TripatrolError
 from ..outputs import open_stream
 from ..protocol import Protocol, load as load_protocol
+from .mcaplayout import (
+    CAPTURE_METADATA,
+    END_TOPIC,
+    MAGIC,
+    PROFILE,
+    RECORD_ENCODING,
+    RECORD_SCHEMA,
+    RECORD_SCHEMA_ENCODING,
+    RECORDS_TOPIC,
+    RUN_METADATA,
+    STATUS_TOPIC,
+    SUMMARY_METADATA,
+)
+from .mcapraw import PlainWalk, RawLog, end_of
 from .records import LogRecord, RobotBook
 
-PROFILE = "tripatrol"
-RECORD_SCHEMA = "tripatrol.records"
-RECORD_SCHEMA_ENCODING = "tripatrol-protocol/1"
-RECORDS_TOPIC, RECORD_ENCODING = "/records", "tripatrol.record"
 _CAN = struct.Struct(">IB")
-
-
-#: the metadata records: what captured the file (at its start), which run
-#: it is of (next, when the recorder says), its summary (at a clean end)
-CAPTURE_METADATA, RUN_METADATA, SUMMARY_METADATA = "tripatrol.capture", "tripatrol.run", "tripatrol.summary"
-#: the channels besides /records: (topic, the title of its JSON schema)
-END_TOPIC, STATUS_TOPIC = ("/capture/end", "tripatrol.end"), ("/capture/status", "tripatrol.status")
 
 
 def capture_metadata(proto: Protocol, source: str, start_ns: int, extra: Optional[dict] = None) -> dict:
@@ -198,19 +198,16 @@ class LogFile:
 
     @property
     def summary(self) -> dict:
-        return self.metadata.get("tripatrol.summary", {})
+        return self.metadata.get(SUMMARY_METADATA, {})
 
     @property
     def capture(self) -> dict:
-        return self.metadata.get("tripatrol.capture", {})
+        return self.metadata.get(CAPTURE_METADATA, {})
 
 
 def _reason(e: Exception) -> str:
     text = str(e).strip() or type(e).__name__
     return f"{type(e).__name__}: {text.splitlines()[0]}"
-
-
-MAGIC = b"\x89MCAP0\r\n"
 
 
 def iter_mcap(path: str) -> Iterator[tuple[str, Any]]:
@@ -424,7 +421,7 @@ def read_log(path: str) -> LogFile:
                 out = start()
             ch = channels.get(r.channel_id)
             topic = ch.topic if ch else ""
-            if topic == "/records":
+            if topic == RECORDS_TOPIC:
                 if last_seq is not None and r.sequence > last_seq + 1:
                     seq_gaps += r.sequence - last_seq - 1
                 elif last_seq is None and damaged and r.sequence > 0:
@@ -435,12 +432,12 @@ def read_log(path: str) -> LogFile:
                 out.raw_bytes += len(r.data)
             elif topic == "/raw/can":
                 out.can_frames += 1
-            elif topic == "/capture/status":
+            elif topic == STATUS_TOPIC[0]:
                 try:
                     out.status = json.loads(r.data)
                 except (ValueError, RecursionError):
                     pass
-            elif topic == "/capture/end":
+            elif topic == END_TOPIC[0]:
                 try:
                     end = json.loads(r.data)
                     out.ends[int(end["robot"])] = int(end["sent"])
@@ -459,7 +456,7 @@ def read_log(path: str) -> LogFile:
     for d in damaged:
         d["messages"] = {(channels[c].topic if c in channels else str(c)): n
                          for c, n in d["messages"].items()}
-    in_index = sum(d["messages"].get("/records", 0) for d in damaged)
+    in_index = sum(d["messages"].get(RECORDS_TOPIC, 0) for d in damaged)
     summary = out.summary
     tail = 0
     try:
@@ -478,138 +475,10 @@ def read_log(path: str) -> LogFile:
 
 # ---- reading the raw records fast ------------------------------------------------------
 
-class RawLog:
-    """What ``read_raw`` reads of a log file: its records undecoded, and
-    what says whether the file is whole (as ``read_log`` has it).
-
-    The records are kept as the file's chunks hold them: record i is
-    ``data[off[i]:off[i] + size[i]]``, logged at ``t[i]`` (numpy arrays),
-    so that a reader of a robot's hour (some 20,000 records) makes no
-    Python object per record; ``records`` gives them as (log time, bytes)."""
-
-    def __init__(self, path: str, records=(), schema: Optional[bytes] = None):
-        self.path = path
-        self.schema = schema                  # the first records.json schema's data
-        self.metadata: dict = {}              # name -> {key: value}
-        self.truncation = ""                  # why the file ends early ("" when it does not)
-        self.damaged = 0                      # chunks or byte runs skipped as unreadable
-        self.ends: dict = {}                  # robot -> records sent (its end marker)
-        self._store = _RecordStore()
-        for t, b in records:
-            self._store.add(t, b)
-
-    @property
-    def truncated(self) -> bool:
-        return bool(self.truncation)
-
-    @property
-    def data(self) -> bytes:
-        """The bytes the records sit in."""
-        return self._store.data
-
-    @property
-    def off(self):
-        return self._store.off[:self._store.n]
-
-    @property
-    def size(self):
-        return self._store.size[:self._store.n]
-
-    @property
-    def t(self):
-        return self._store.t[:self._store.n]
-
-    def __len__(self) -> int:
-        return self._store.n
-
-    @property
-    def records(self) -> list:
-        """(log time, record bytes) of every record, in file order."""
-        d, off, size, t = self._store.data, self.off.tolist(), self.size.tolist(), self.t.tolist()
-        return [(t[i], bytes(d[off[i]:off[i] + size[i]])) for i in range(len(off))]
-
-
-class _RecordStore:
-    """The records of a RawLog as read: the bytes they sit in (the chunks'
-    contents, one after the other) and where each is."""
-
-    def __init__(self) -> None:
-        import numpy as np
-        self._parts: list = []   # the bytes, in pieces (decompressed chunks, single records)
-        self._size = 0           # their total length
-        self._data = None        # the pieces joined, once asked for
-        self.n = 0
-        self.off = np.zeros(1024, dtype=np.uint64)
-        self.size = np.zeros(1024, dtype=np.uint32)
-        self.t = np.zeros(1024, dtype=np.int64)
-
-    @property
-    def data(self) -> bytes:
-        if self._data is None or len(self._parts) > 1:
-            self._data = b"".join(self._parts)
-            self._parts = [self._data]
-        return self._data
-
-    def _piece(self, buf) -> int:
-        """buf appended to the bytes; where it starts."""
-        base = self._size
-        self._parts.append(buf)
-        self._size += len(buf)
-        return base
-
-    def room(self, more: int) -> None:
-        """Arrays for `more` records beyond those held."""
-        import numpy as np
-        if self.n + more > len(self.off):
-            cap = max(2 * len(self.off), self.n + more)
-            self.off, self.size, self.t = (np.resize(a, cap) for a in (self.off, self.size, self.t))
-
-    def add(self, t: int, record) -> None:
-        self.room(1)
-        self.off[self.n], self.size[self.n], self.t[self.n] = self._piece(bytes(record)), len(record), t
-        self.n += 1
-
-    def chunk(self, buf: bytes, walk_stop) -> None:
-        """A decompressed chunk's records: its /records messages noted by
-        the C walk (tp_mcap_walk, with `kind` the channel table), every
-        other record handed to walk_stop(buf, at, end) -> the offset after
-        it."""
-        first, end, at = self.n, len(buf), 0
-        self.room(end // MSG_RECORD_MIN + 1)  # as many as the chunk can hold
-        n = ffi.new("size_t *", self.n)
-        cbuf, kind = ffi.from_buffer("uint8_t[]", buf), ffi.from_buffer("uint8_t[]", self.kind)
-        off, size, t = (ffi.from_buffer(c, a) for c, a in (("uint64_t[]", self.off), ("uint32_t[]", self.size),
-                                                          ("int64_t[]", self.t)))
-        while at < end:
-            got = lib.tp_mcap_walk(cbuf, end, at, kind, off, size, t, len(self.off), n)
-            if got < 0 or (got < end and n[0] == len(self.off)):
-                raise _NotPlain("a record cut short inside a chunk")
-            at = walk_stop(buf, got, end) if got < end else got
-        self.n = n[0]
-        self.off[first:self.n] += self._piece(buf)  # (the walk's offsets are the chunk's)
-
-
-#: the smallest MCAP Message record (opcode, length, its head): the most a chunk can hold
-MSG_RECORD_MIN = 9 + 22
-
-
-class _NotPlain(Exception):
-    """read_raw's fast walk meets what iter_mcap must decide."""
-
-
 def read_raw_records(path: str) -> tuple[list[tuple[int, bytes]], Optional[bytes]]:
     """``read_raw``'s records and schema."""
     r = read_raw(path)
     return r.records, r.schema
-
-
-def _end_of(data) -> Optional[tuple[int, int]]:
-    """A /capture/end message's (robot, sent), or None."""
-    try:
-        end = json.loads(bytes(data))
-        return int(end["robot"]), int(end["sent"])
-    except (ValueError, KeyError, TypeError, RecursionError):
-        return None
 
 
 def read_raw(path: str) -> RawLog:
@@ -620,218 +489,47 @@ def read_raw(path: str) -> RawLog:
     streams' end markers, and whether the file was cut or damaged, as
     read_log says.
 
-    A plain file (every chunk's CRC checks, every message's channel is
-    known, the file ends with its footer or is cut at its end) is walked
-    here with struct, the decompressor and, inside the chunks, a C walk
-    (tp_mcap_walk) that notes where each record is and steps over the
-    other channels' messages by their channel id; anything else (a damaged chunk,
-    unreadable bytes, a record the walk does not expect) is read again
-    through ``iter_mcap`` with read_log's rules, so a damaged file gives
-    what read_log gives."""
-
-    from mcap.opcode import Opcode
-
-
-    NotPlain = _NotPlain
-
-    def exact() -> RawLog:
-        channels: dict[int, Any] = _summary_channels(path)
-        out = RawLog(path)
-        for kind, r in iter_mcap(path):
-            if kind == "schema":
-                if out.schema is None and r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING:
-                    out.schema = bytes(r.data)
-            elif kind == "channel":
-                channels[r.id] = r
-            elif kind == "message":
-                ch = channels.get(r.channel_id)
-                if ch is not None and ch.topic == "/records":
-                    out._store.add(r.log_time, bytes(r.data))
-                elif ch is not None and ch.topic == "/capture/end":
-                    e = _end_of(r.data)
-                    if e is not None:
-                        out.ends[e[0]] = e[1]
-                elif ch is None:
-                    out.damaged = max(out.damaged, 1)  # a message of no readable channel
-            elif kind == "metadata":
-                out.metadata[r.name] = dict(r.metadata)
-            elif kind == "damaged":
-                out.damaged += 1
-            elif kind == "truncated":
-                out.truncation = r
-        return out
-
+    A plain file is walked fast (mcapraw.PlainWalk); anything else (a
+    damaged chunk, unreadable bytes, a record the walk does not expect) is
+    read again through ``iter_mcap`` with read_log's rules, so a damaged
+    file gives what read_log gives."""
     try:
         with open(path, "rb") as f:
             data = f.read()
     except OSError as e:
         raise TripatrolError(f"cannot read {path}: {e.strerror or e}") from None
-    size = len(data)
-    if size <= len(MAGIC) or not data.startswith(MAGIC):
-        return exact()  # iter_mcap says what is wrong
-    known = {int(o) for o in Opcode}
-    u16, u32, u64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
-    OP_CHUNK, OP_MESSAGE, OP_CHANNEL, OP_SCHEMA = (int(Opcode.CHUNK), int(Opcode.MESSAGE),
-                                                   int(Opcode.CHANNEL), int(Opcode.SCHEMA))
-    OP_FOOTER, OP_HEADER, OP_DATA_END = int(Opcode.FOOTER), int(Opcode.HEADER), int(Opcode.DATA_END)
-    OP_MESSAGE_INDEX, OP_METADATA = int(Opcode.MESSAGE_INDEX), int(Opcode.METADATA)
-    MSG_HEAD = 22  # channel id u16, sequence u32, log time u64, publish time u64 (the MCAP spec)
-    record_ids: set[int] = set()
-    end_ids: set[int] = set()
-    seen_ids: set[int] = set()
-    raw = RawLog(path)
-    out = raw._store
-    out.kind = bytearray(65536)  # channel id -> what the C walk does with its messages (TP_MCAP_*)
-    schema: list[bytes] = []
-
-    def string(buf, p: int, end: int) -> tuple[str, int]:
-        n = u32.unpack_from(buf, p)[0]
-        if p + 4 + n > end:
-            raise NotPlain("a string past its record")
-        return bytes(buf[p + 4:p + 4 + n]).decode("utf-8"), p + 4 + n
-
-    def record(buf, op: int, p: int, end: int) -> None:
-        """A message, channel or schema record, its body from p to end."""
-        if op == OP_MESSAGE:
-            if end - p < MSG_HEAD:
-                raise NotPlain("a message cut short")
-            cid = u16.unpack_from(buf, p)[0]
-            if cid in record_ids:
-                out.add(u64.unpack_from(buf, p + 6)[0], bytes(buf[p + MSG_HEAD:end]))
-            elif cid in end_ids:
-                end_marker(buf[p + MSG_HEAD:end])
-            elif cid not in seen_ids:
-                raise NotPlain("a message of a channel not defined before it")
-        elif op == OP_CHANNEL:
-            cid = u16.unpack_from(buf, p)[0]
-            topic, _ = string(buf, p + 4, end)
-            seen_ids.add(cid)
-            record_ids.discard(cid)
-            end_ids.discard(cid)
-            if topic == "/records":
-                record_ids.add(cid)
-            elif topic == "/capture/end":
-                end_ids.add(cid)
-            out.kind[cid] = (lib.TP_MCAP_TAKE if topic == "/records" else
-                             lib.TP_MCAP_STOP if topic == "/capture/end" else lib.TP_MCAP_SKIP)
-        elif op == OP_SCHEMA:
-            name, q = string(buf, p + 2, end)
-            encoding, q = string(buf, q, end)
-            n = u32.unpack_from(buf, q)[0]
-            if q + 4 + n > end:
-                raise NotPlain("a schema cut short")
-            if not schema and name == RECORD_SCHEMA and encoding == RECORD_SCHEMA_ENCODING:
-                schema.append(bytes(buf[q + 4:q + 4 + n]))
-
-    def end_marker(body) -> None:
-        e = _end_of(body)
-        if e is None:
-            raise NotPlain("an end marker that does not read")
-        raw.ends[e[0]] = e[1]
-
-    def metadata(p: int, end: int) -> None:
-        from mcap.data_stream import ReadDataStream
-        from mcap.records import Metadata
-        m = Metadata.read(ReadDataStream(BytesIO(data[p:end])))
-        raw.metadata[m.name] = dict(m.metadata)
-
-    view = memoryview(data)
-    zstd: list = []  # one decompressor for all chunks
-
-    def chunk(p: int, end: int):
-        """The records of the chunk record whose body runs from p to end
-        (its CRC checked)."""
-        if end - p < 40:
-            raise NotPlain("a chunk record too short")
-        usize = u64.unpack_from(data, p + 16)[0]
-        crc = u32.unpack_from(data, p + 24)[0]
-        compression, q = string(data, p + 28, end)
-        n = u64.unpack_from(data, q)[0]
-        if q + 8 + n != end or not crc:
-            raise NotPlain("a chunk of another length, or without a CRC")
-        body = view[q + 8:end]
-        if compression == "zstd":
-            if not zstd:
-                import zstandard
-                zstd.append(zstandard.ZstdDecompressor())
-            buf = zstd[0].decompress(body, max_output_size=usize)
-        elif compression == "lz4":
-            import lz4.frame
-            buf = lz4.frame.decompress(body)
-        elif compression == "":
-            buf = bytes(body)
-        else:
-            raise NotPlain(f"compression {compression!r}")
-        if zlib.crc32(buf) != crc:
-            raise NotPlain("a chunk's CRC does not check")
-        return buf
-
-    def walk_stop(buf, at: int, end: int) -> int:
-        """A record of a chunk the C walk left to Python (a channel, a
-        schema, a message of the end markers' channel or of no channel
-        defined before it); the offset after it."""
-        op, length = top(buf, at)
-        record(buf, op, at + 9, at + 9 + length)
-        return at + 9 + length
-
-    def good_chunk_after(at: int) -> bool:
-        """Whether a chunk whose CRC checks starts after `at` (where
-        iter_mcap, meeting bytes it cannot read, would go on)."""
-        p = data.find(bytes([OP_CHUNK]), at + 1)
-        while p != -1:
-            if p + 9 <= size:
-                e = p + 9 + u64.unpack_from(data, p + 1)[0]
-                if e <= size:
-                    try:
-                        chunk(p + 9, e)
-                        return True
-                    except Exception:  # noqa: BLE001 - no good chunk there
-                        pass
-            p = data.find(bytes([OP_CHUNK]), p + 1)
-        return False
-
-    top = struct.Struct("<BQ").unpack_from
+    if len(data) <= len(MAGIC) or not data.startswith(MAGIC):
+        return _read_raw_exact(path)  # iter_mcap says what is wrong
     try:
-        at = len(MAGIC)
-        data_end = False
-        cut = None  # why the walk stopped before the footer (iter_mcap's words)
-        while True:
-            if at + 9 > size:  # cut at the end; iter_mcap reads up to there too
-                cut = ("the summary section at the end is cut (all data was read)" if data_end
-                       else "no end of data" if at == size else "a record cut short")
-                break
-            op, end = top(data, at)
-            end += at + 9
-            if op == OP_MESSAGE_INDEX and end <= size:
-                at = end  # (what it says is not needed: the chunk's messages are read one by one)
-                continue
-            misplaced = ((op == OP_FOOTER and end + len(MAGIC) != size) or (op == OP_HEADER and at != len(MAGIC))
-                         or (op == OP_DATA_END and end - at - 9 != 4))
-            if op not in known or end > size or misplaced:
-                if data_end:
-                    cut = "the summary section at the end is cut or damaged (all data was read)"
-                    break
-                if op in known and end > size and not good_chunk_after(at):
-                    cut = "a chunk cut short" if op == OP_CHUNK else "a record cut short"
-                    break  # the last record cut short: nothing after it
-                return exact()
-            if op == OP_CHUNK:
-                if data_end:
-                    return exact()
-                out.chunk(chunk(at + 9, end), walk_stop)
-            elif op == OP_MESSAGE or op == OP_CHANNEL or op == OP_SCHEMA:
-                if data_end and op == OP_MESSAGE:
-                    return exact()
-                record(data, op, at + 9, end)
-            elif op == OP_METADATA:
-                metadata(at + 9, end)
-            elif op == OP_DATA_END:
-                data_end = True
-            elif op == OP_FOOTER:
-                break
-            at = end
+        return PlainWalk(path, data).read()
     except Exception:  # noqa: BLE001 - NotPlain, struct.error, a decompressor's error: iter_mcap decides
-        return exact()
-    raw.schema = schema[0] if schema else None
-    raw.truncation = cut or ""
-    return raw
+        return _read_raw_exact(path)
+
+
+def _read_raw_exact(path: str) -> RawLog:
+    """read_raw through iter_mcap: slower, and what read_log reads of any file."""
+    channels: dict[int, Any] = _summary_channels(path)
+    out = RawLog(path)
+    for kind, r in iter_mcap(path):
+        if kind == "schema":
+            if out.schema is None and r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING:
+                out.schema = bytes(r.data)
+        elif kind == "channel":
+            channels[r.id] = r
+        elif kind == "message":
+            ch = channels.get(r.channel_id)
+            if ch is not None and ch.topic == RECORDS_TOPIC:
+                out.add(r.log_time, bytes(r.data))
+            elif ch is not None and ch.topic == END_TOPIC[0]:
+                e = end_of(r.data)
+                if e is not None:
+                    out.ends[e[0]] = e[1]
+            elif ch is None:
+                out.damaged = max(out.damaged, 1)  # a message of no readable channel
+        elif kind == "metadata":
+            out.metadata[r.name] = dict(r.metadata)
+        elif kind == "damaged":
+            out.damaged += 1
+        elif kind == "truncated":
+            out.truncation = r
+    return out

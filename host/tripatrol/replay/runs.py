@@ -14,7 +14,7 @@ from typing import Optional
 
 from ..errors import TripatrolError
 from ..logs.mcapio import iter_mcap
-from .tape import RUN_METADATA
+from ..logs.mcaplayout import RUN_METADATA
 
 #: said (on stderr by the CLI) when no file says its run
 NO_RUN = ("its files do not say which run they are of (recorded before tripatrol wrote run ids, "

@@ -28,15 +28,13 @@ from ..errors import TripatrolError
 from ..logs.analyze import why_incomplete
 from ..logs.capture import lost_per_robot
 from ..logs.mcapio import read_log, read_raw
+from ..logs.mcaplayout import RUN_METADATA, SUMMARY_METADATA
 from ..protocol import get
 
 if TYPE_CHECKING:
     from ..logs.mcapio import LogFile
 
 HDR = int(lib.TP_LOG_HDR_LEN)
-#: the metadata record a recorder writes to say which run a file is of
-#: (tripatrol.sim.record.run_metadata)
-RUN_METADATA = "tripatrol.run"
 
 
 @dataclass
@@ -352,7 +350,7 @@ class RecordLog:
         i = self.info
         lost = max(lost, i.ends.get(robot, records) - records)
         return why_incomplete(truncation=i.truncation, damaged=i.damaged, lost=lost, robots=[robot],
-                              ends=i.ends, end=i.metadata.get("tripatrol.summary", {}).get("end"))
+                              ends=i.ends, end=i.metadata.get(SUMMARY_METADATA, {}).get("end"))
 
     def robots_in(self) -> list[int]:
         """robots_in: the robots of a good INPUT record (tp_tape_robots)."""
