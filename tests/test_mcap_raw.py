@@ -21,7 +21,7 @@ from mcap.stream_reader import StreamReader
 from tripatrol.logs.capture import Capture
 from tripatrol.logs.mcapio import LogWriter, read_log, read_raw
 from tripatrol.logs.mcaplayout import END_TOPIC, RECORD_SCHEMA, RECORD_SCHEMA_ENCODING, RECORDS_TOPIC
-from tripatrol.logs.mcapraw import PlainWalk, end_of
+from tripatrol.logs.mcapraw import NotPlain, PlainWalk, end_of
 from tripatrol.protocol import get
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -157,7 +157,7 @@ def test_a_damaged_chunk_is_not_plain_and_read_raw_reads_what_read_log_reads(cap
     path = str(tmp_path / "damaged.mcap")
     with open(path, "wb") as f:
         f.write(whole)
-    with pytest.raises(Exception):
+    with pytest.raises(NotPlain, match="CRC"):
         by_walk(path, bytes(whole))
     raw = read_raw(path)
     assert raw.damaged >= 1 and 100 <= len(raw.records) < len(before)  # that chunk's records lost, no more
