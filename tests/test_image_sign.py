@@ -26,6 +26,7 @@ from build_needs import firmware_images, make, needs_toolchain
 
 from test_image import QEMU, image_bytes
 import tpboot_wire as tw
+from tripatrol.errors import EXIT_RUN_FAILURE
 from tripatrol.image import sign, trailer
 from tripatrol.protocol import boot
 
@@ -392,9 +393,10 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
         assert ld.expect(lambda line: line.startswith("key id ")) == \
             f"key id {sign.key_id(KEY):08x}"
         ld.expect(lambda line: line == "wait")
-        # an unsigned image: XMODEM's EOT is answered CAN, exit 2; nothing runs
+        # an unsigned image: XMODEM's EOT is answered CAN, exit 6 (the
+        # transfer failed: a failure while running); nothing runs
         r = flash(ld, str(unsigned))
-        one_line_error(r, "refused")
+        one_line_error(r, "refused", status=EXIT_RUN_FAILURE)
         ld.expect(lambda line: line.startswith("failed xmodem") and "verdict=unsigned" in line)
         # signed on the fly (XMODEM): it runs
         r = flash(ld, str(unsigned), "--key", k, "--image-version", "3")
@@ -418,10 +420,10 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
         old.write_bytes(signed_image(2))
         for path, verdict in ((other, "bad signature"), (old, "old version"), (unsigned, "unsigned")):
             r = flash(ld, str(path))
-            one_line_error(r, "refused", "lab's key")
+            one_line_error(r, "refused", "lab's key", status=EXIT_RUN_FAILURE)
             ld.expect(lambda line: line.startswith("failed xmodem") and f"verdict={verdict}" in line)
             r = flash(ld, str(path), "--protocol", "stellaris", "--data-size", "252")
-            one_line_error(r, "FLASH_FAIL", "lab's key")
+            one_line_error(r, "FLASH_FAIL", "lab's key", status=EXIT_RUN_FAILURE)
             ld.expect(lambda line: line.startswith("failed stellaris") and f"verdict={verdict}" in line)
         # the same version again is allowed (a re-flash)
         r = flash(ld, str(s4))

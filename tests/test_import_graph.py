@@ -45,9 +45,9 @@ LAYERS = (
 LAZY_ALLOWED = ("tripatrol.testing",)
 
 #: Known problems in code another branch is reworking right now (the image
-#: signing and trailer modules, the swarm re-flash and its command line);
-#: listed so they stay visible.  Remove each once that branch is merged.
-KNOWN_LATER_CIRCLES = {frozenset({"tripatrol.image.sign", "tripatrol.image.trailer"})}
+#: loader, the swarm re-flash and its command line): imports inside
+#: functions, listed so they stay visible.  Remove each once that branch is
+#: merged.
 KNOWN_LATER_LAZY = ("tripatrol.image", "tripatrol.reflash", "tripatrol.cli.flash_swarm",
                     "tripatrol.cli.image")
 
@@ -155,8 +155,7 @@ def problems(edges) -> list[str]:
     """Everything wrong with these arrows, one line each."""
     out = []
     for comp in circles(edges):
-        if frozenset(comp) not in KNOWN_LATER_CIRCLES:
-            out.append("circle: " + " <-> ".join(comp))
+        out.append("circle: " + " <-> ".join(comp))
     for a, b, lazy, line in edges:
         where = f"{a} (line {line}) imports {b}"
         if _under(b, ("tripatrol.cli",)) and not _under(a, ("tripatrol.cli", "tripatrol.__main__")):
@@ -181,12 +180,6 @@ def test_the_package_has_no_circle_no_arrow_up_and_no_hidden_import():
 
 def test_every_module_has_a_layer():
     assert [m for m in modules() if layer_of(m) is None] == []
-
-
-def test_the_known_later_circle_is_still_there():
-    # when the image branch lands this fails: then drop KNOWN_LATER_CIRCLES
-    found = {frozenset(c) for c in circles(imports(modules()))}
-    assert KNOWN_LATER_CIRCLES <= found
 
 
 @pytest.fixture

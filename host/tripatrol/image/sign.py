@@ -17,6 +17,7 @@ import struct
 from dataclasses import dataclass, field
 from typing import Optional
 
+from .. import outputs
 from ..errors import TripatrolError
 from ..protocol import boot as bootdesc
 from . import keyfile, trailer as trailer_mod
@@ -79,7 +80,6 @@ def keygen(path: str, force: bool = False) -> bytes:
     written beside it and renamed over it (tripatrol.outputs.write), so a
     symbolic link at `path` is replaced, never followed, and an existing
     file only with `force`."""
-    from .. import outputs
     key = generate_key()
     try:
         outputs.write(path, keyfile.text(key), force=force, mode=0o600)

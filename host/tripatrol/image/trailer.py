@@ -48,16 +48,17 @@ class Trailer:
     def ok(self) -> bool:
         return not self.problems
 
+    # (the signature's layout is read from boot.json here, not through
+    # sign.py, which builds on this module)
     def signed(self, boot: Optional[bootdesc.Boot] = None) -> bool:
         """The trailer says a signature block follows it."""
-        from . import sign
-        return bool(self.flags & sign.layout(boot).flag_signed)
+        return bool(self.flags & (boot or bootdesc.get()).signature.flag_signed)
 
     def end(self, boot: Optional[bootdesc.Boot] = None) -> int:
         """Where the sealed image ends: after the trailer, or after the
         signature block when signed."""
-        from . import sign
-        return self.offset + self.size + (sign.layout(boot).size if self.signed(boot) else 0)
+        sig = (boot or bootdesc.get()).signature
+        return self.offset + self.size + (sig.size if self.signed(boot) else 0)
 
     def as_dict(self, boot: Optional[bootdesc.Boot] = None) -> dict:
         m = (boot or bootdesc.get()).map_by_code(self.target)
