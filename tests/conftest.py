@@ -1,12 +1,22 @@
-"""Shared test setup: hypothesis profiles and small graph builders."""
+"""Shared test setup: hypothesis profiles, the fixtures several test files
+use, and CI's rule that nothing is skipped."""
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
+
+from qemu_needs import qemu_image_path
 
 settings.register_profile("default", deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("ci", parent=settings.get_profile("default"), max_examples=300)
 settings.load_profile("ci" if os.environ.get("CI") else "default")
+
+
+@pytest.fixture(scope="module")
+def image():
+    """The QEMU robot image (tests/qemu_needs.py), built by its make rule."""
+    return qemu_image_path()
 
 
 # CI installs every tool the suite uses (.ci/run), so a test skipped there

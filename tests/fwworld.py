@@ -23,7 +23,7 @@ def grid(w: int, h: int):
     its bottom-left to its top-right corner into a lower triangle 2*(y*w+x)
     (bottom and right sides) and an upper one 2*(y*w+x)+1 (top and left)."""
     pts = [(x, y) for y in range(h + 1) for x in range(w + 1)]
-    idx = lambda x, y: y * (w + 1) + x  # noqa: E731
+    idx = lambda x, y: y * (w + 1) + x
     tris = []
     for y in range(h):
         for x in range(w):

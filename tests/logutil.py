@@ -38,7 +38,7 @@ class Server:
                 self.stream.send_round(recs)
             if self.hold:
                 time.sleep(self.hold)
-        except Exception as e:  # noqa: BLE001 - reported by join()
+        except Exception as e:  # reported by join()
             self.error = e
         finally:
             self.stream.close()

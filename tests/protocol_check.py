@@ -33,7 +33,6 @@ import re
 from typing import Any, Callable, Optional
 
 from tripatrol._core import ffi, lib
-
 from tripatrol.protocol import Protocol
 from tripatrol.protocol.schema import INT_TYPES, Field, Group, Message
 
@@ -290,7 +289,8 @@ def _counted(fields: list[Field]) -> set[str]:
 
 
 def _diff(a: bytes, b: bytes) -> list[int]:
-    return [i for i in range(min(len(a), len(b))) if a[i] != b[i]] + list(range(min(len(a), len(b)), max(len(a), len(b))))
+    short, long = min(len(a), len(b)), max(len(a), len(b))
+    return [i for i in range(short) if a[i] != b[i]] + list(range(short, long))
 
 
 def check_offsets(proto: Protocol, m: Message, rnd: random.Random) -> list[str]:

@@ -1,8 +1,8 @@
 """What the tests that run the robot image under QEMU share: their skip
 mark (the tools they need, each with the Debian package that brings it;
-under CI, tests/conftest.py turns a skip into a failure), the image
-fixture (import it into the test module) and a board whose UART0 is a TCP
-port (QemuBoard)."""
+under CI, tests/conftest.py turns a skip into a failure), the image they
+run (qemu_image_path; the `image` fixture of tests/conftest.py builds it)
+and a board whose UART0 is a TCP port (QemuBoard)."""
 import os
 import shutil
 import socket
@@ -25,9 +25,8 @@ def needs_qemu(what: str):
         f"{t} missing (Debian package {p})" for t, p in missing))
 
 
-@pytest.fixture(scope="module")
-def image():
-    """The image, built (incrementally) by its make rule."""
+def qemu_image_path() -> str:
+    """The QEMU robot image, built (incrementally) by its make rule."""
     make("qemu-image")
     path = os.path.join(ROOT, "build", "firmware", "qemu-lm3s6965", "tripatrol.elf")
     assert os.path.isfile(path)

@@ -46,7 +46,7 @@ def simulate(adjacency, policy, starts, steps):
                 w = nbrs[u][rotor[u]]
                 rotor[u] = (rotor[u] + 1) % len(nbrs[u])
             else:
-                def key(w):
+                def key(w, u=u):  # (used at once, by min below)
                     e = edge(u, w)
                     if policy == "lrv-v":
                         return last_visit[w]

@@ -8,7 +8,6 @@ from __future__ import annotations
 from typing import Optional
 
 from tripatrol._core import ffi, lib
-
 from tripatrol.errors import TripatrolError
 from tripatrol.logs.robotlog import RobotLogger
 from tripatrol.replay.run import (

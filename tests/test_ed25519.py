@@ -201,7 +201,7 @@ def test_mixed_order_keys_and_small_order_r_agree_with_cryptography(exe):
     only under the cofactored equation, and a non-canonical R."""
     rng = random.Random(SEED + 3)
     cases, kinds = [], []
-    for i in range(40):
+    for _ in range(40):
         a, t, pub = mixed_key(rng)
         msg = rng.randbytes(rng.randrange(100))
         sig = None

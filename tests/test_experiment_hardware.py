@@ -195,5 +195,5 @@ def test_a_small_real_calibration():
     assert c[5] > c[1]
     target = PAPER["hardware"][HW_FIT[0]][HW_FIT[1] - 1]
     assert h["fit"]["move_rounds"] == min(c, key=lambda m: abs(c[m] - target))
-    for k, x in h["predictions"].items():
+    for x in h["predictions"].values():
         assert x["mean"] == hardware.curve(h["curves"]["robot-like"], x["policy"], x["phase"])[h["fit"]["move_rounds"]]

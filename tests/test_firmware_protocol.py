@@ -12,8 +12,8 @@ import random
 
 import pytest
 from hypothesis import given, settings, strategies as st
-from tripatrol._core import lib
 
+from tripatrol._core import lib
 from tripatrol.firmware import DROP_REASONS, IR, RADIO, decode, encode
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -240,7 +240,7 @@ def test_unknown_types_and_channels():
     for code in [0] + list(range(6, 256)):
         for chan in (IR, RADIO):
             assert decode(chan, bytes([code]) + bytes(4))[1] == "unknown_type"
-    for name, m in MSGS.items():
+    for m in MSGS.values():
         other = RADIO if m["channel"] == "ir" else IR
         err = decode(other, bytes.fromhex(m["examples"][0]["hex"]))[1]
         assert err in ("wrong_channel", "oversized")

@@ -271,7 +271,8 @@ def test_image_seal_bin_and_hex(tmp_path, tpb):
     assert d["address_from"] == "trailer"
     c = subprocess.run([TPB, "--check", out], capture_output=True, text=True)  # the loader's own check
     assert c.stdout.strip() == "ok" and c.returncode == 0
-    one_line_error(cli("image", "seal", str(src), "-o", str(tmp_path / "r.bin"), "--target", "rone"), "takes no trailer")
+    one_line_error(cli("image", "seal", str(src), "-o", str(tmp_path / "r.bin"), "--target", "rone"),
+                   "takes no trailer")
 
 
 # The loader under QEMU, flashed by this command and booting the image:

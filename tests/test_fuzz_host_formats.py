@@ -115,8 +115,8 @@ def test_fuzz_hex_any_bytes(raw):
 # ---- ELF ------------------------------------------------------------------------------------------
 @st.composite
 def elf_files(draw):
+    from test_image import LM3S, QEMU, image_bytes
     from test_image_truncation import elf_with_sections
-    from test_image import image_bytes, QEMU, LM3S
     fmap = draw(st.sampled_from([QEMU, LM3S]))
     size = draw(st.integers(0x60, 0x400))
     return fmap, elf_with_sections(image_bytes(fmap, size), fmap.run.base)
@@ -281,6 +281,7 @@ def recording_dirs(draw):
 @given(recording_dirs())
 def test_fuzz_replay_directories(d):
     import contextlib
+
     from tripatrol.cli import main
     files, mixed = d
     tmp = tempfile.mkdtemp()

@@ -3,9 +3,9 @@ JSON nested deeper than Python reads: one line, exit 2, never a traceback."""
 import argparse
 
 import pytest
-from tripatrol._core import ffi, lib
 
 from tripatrol import argtypes
+from tripatrol._core import ffi, lib
 from tripatrol.cli import main
 from tripatrol.sim import emulator
 from tripatrol.sim.emulator import ASYNC_SLOTS

@@ -6,10 +6,10 @@ import os
 import re
 
 import pytest
-from tripatrol._core import lib
 
 from logutil import standin_rounds, wire
 from tripatrol import protocol
+from tripatrol._core import lib
 from tripatrol.cli import main
 from tripatrol.experiments import plots, report
 from tripatrol.logs.capture import Capture

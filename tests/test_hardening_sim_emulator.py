@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 import pytest
-from tripatrol._core import ffi, lib
 
+from tripatrol._core import ffi, lib
 from tripatrol.cli import main
 from tripatrol.env import build
 from tripatrol.errors import EXIT_RUN_FAILURE, RunFailure, TripatrolError

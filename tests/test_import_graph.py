@@ -92,7 +92,7 @@ def imports(mods) -> list[tuple[str, str, bool, int]]:
         with open(path, encoding="utf-8") as f:
             tree = ast.parse(f.read(), path)
 
-        def walk(node, in_function):
+        def walk(node, in_function, name=name, is_pkg=is_pkg):  # (called in this pass of the loop only)
             for child in ast.iter_child_nodes(node):
                 if isinstance(child, (ast.Import, ast.ImportFrom)):
                     for t in _targets(name, is_pkg, child, mods):

@@ -22,7 +22,7 @@ def test_identifier_layout_matches_the_description():
     rec = bytes([5, 0x01, 0x02]) + bytes(range(30))  # TEXT of robot 0x0102
     frames = segment(rec)
     fields = {f["name"]: f for f in can_desc["id_fields"]}
-    for i, (fid, data) in enumerate(frames):
+    for i, (fid, _data) in enumerate(frames):
         got = {n: (fid >> f["shift"]) & ((1 << f["bits"]) - 1) for n, f in fields.items()}
         assert got == split_id(fid)
         assert got["type"] == 5 and got["robot"] == 0x0102 and got["index"] == i

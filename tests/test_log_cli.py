@@ -122,5 +122,5 @@ def test_the_file_opens_with_the_mcap_library(logfile):
                 "/capture/status"} <= topics
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         assert meta["tripatrol.summary"]["robots_seen"] == "1,2"
-        for schema, channel, message in reader.iter_messages(topics=["/log/hello"]):
+        for schema, _channel, message in reader.iter_messages(topics=["/log/hello"]):
             assert schema.encoding == "jsonschema" and json.loads(message.data)["type"] == "hello"

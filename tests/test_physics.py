@@ -13,8 +13,8 @@ import os
 
 import numpy as np
 import pytest
-from tripatrol._core import ffi, lib
 
+from tripatrol._core import ffi, lib
 from tripatrol.env import build
 from tripatrol.errors import TripatrolError
 from tripatrol.logs.mcapio import read_log

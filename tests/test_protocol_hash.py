@@ -5,9 +5,8 @@ import os
 import subprocess
 import sys
 
-from tripatrol._core import lib
-
 from tripatrol import protocol
+from tripatrol._core import lib
 from tripatrol.protocol import canon
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

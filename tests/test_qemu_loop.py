@@ -14,7 +14,7 @@ world (protocol/tether.json, docs/QEMU.md).
 - the random policy keeps the world's seeds (robot 0's is 0); a twin that
   differs is reported at the round it diverges;
 - a QEMU process killed with SIGKILL or stopped (a hang): one error line,
-  exit 2, no QEMU left; the CLI killed (SIGTERM, SIGKILL): no QEMU left;
+  exit 6, no QEMU left; the CLI killed (SIGTERM, SIGKILL): no QEMU left;
 - instructions per round (-icount shift=0) and stack high-water, printed.
 """
 import json
@@ -30,21 +30,19 @@ import time
 import numpy as np
 import pytest
 
-from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from qemu_needs import needs_qemu
+from tripatrol import protocol
+from tripatrol._core import ffi, lib
+from tripatrol.env import build
+from tripatrol.errors import EXIT_RUN_FAILURE
+from tripatrol.link.framing import FrameDecoder
+from tripatrol.policies import EXACT_POLICIES
+from tripatrol.sim import run_graph
+from tripatrol.sim.emulator import run_emulated
 
 pytestmark = needs_qemu("QEMU loop")
 
-from tripatrol._core import ffi, lib  # noqa: E402
-
-from tripatrol import protocol  # noqa: E402
-from tripatrol.env import build  # noqa: E402
-from tripatrol.errors import EXIT_RUN_FAILURE  # noqa: E402
-from tripatrol.link.framing import FrameDecoder  # noqa: E402
-from tripatrol.policies import EXACT_POLICIES  # noqa: E402
-from tripatrol.sim import run_graph  # noqa: E402
-from tripatrol.sim.emulator import run_emulated  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 MOVES = 300
 ROUNDS = 960  # about 3 rounds a move at move_rounds=1: >= 300 moves

@@ -15,15 +15,14 @@ first that differs), as every round's bytes must be its twin's.
 import numpy as np
 import pytest
 
-from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
+from qemu_needs import needs_qemu
+from tripatrol.env import build
+from tripatrol.errors import TripatrolError
+from tripatrol.sim import run_graph
+from tripatrol.sim.emulator import run_emulated
+from tripatrol.sim.physics import PhysicsConfig
 
 pytestmark = needs_qemu("QEMU on the floor")
-
-from tripatrol.env import build  # noqa: E402
-from tripatrol.errors import TripatrolError  # noqa: E402
-from tripatrol.sim import run_graph  # noqa: E402
-from tripatrol.sim.emulator import run_emulated  # noqa: E402
-from tripatrol.sim.physics import PhysicsConfig  # noqa: E402
 
 
 @pytest.mark.parametrize("env_name,rounds", [("hardware16", 300), ("paper193", 400)])

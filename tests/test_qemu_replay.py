@@ -18,19 +18,17 @@ import os
 
 import pytest
 
-from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
+from qemu_needs import needs_qemu
+from tripatrol import protocol
+from tripatrol._core import lib
+from tripatrol.cli import main
+from tripatrol.env import build
+from tripatrol.errors import TripatrolError
+from tripatrol.logs.mcapio import read_log
+from tripatrol.replay import read_tape, replay, robots_in
+from tripatrol.sim.emulator import run_emulated
 
 pytestmark = needs_qemu("QEMU replay")
-
-from tripatrol._core import lib  # noqa: E402
-
-from tripatrol import protocol  # noqa: E402
-from tripatrol.cli import main  # noqa: E402
-from tripatrol.env import build  # noqa: E402
-from tripatrol.errors import TripatrolError  # noqa: E402
-from tripatrol.logs.mcapio import read_log  # noqa: E402
-from tripatrol.replay import read_tape, replay, robots_in  # noqa: E402
-from tripatrol.sim.emulator import run_emulated  # noqa: E402
 
 QEMU_ROBOT = 3  # a mapping robot of hardware16 owning four triangles
 RUN = dict(policy="lfv-e", robots=1, rounds=150, move_rounds=2)

@@ -12,10 +12,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 CORPUS = os.path.join(HERE, "replay")
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tools"))
 
-from replay_bless import summary_lines  # noqa: E402
-from tripatrol.logs.mcapio import read_log  # noqa: E402
-from tripatrol.replay import read_tape, replay, robots_in  # noqa: E402
-from tripatrol.testing import assert_replay_identical  # noqa: E402
+from replay_bless import summary_lines
+from tripatrol.logs.mcapio import read_log
+from tripatrol.replay import read_tape, replay, robots_in
+from tripatrol.testing import assert_replay_identical
 
 
 def _files():

@@ -43,6 +43,7 @@ allowance, not a proved bound).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import re
@@ -52,14 +53,11 @@ from dataclasses import dataclass, field
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "..")
-try:
-    import tripatrol  # noqa: F401
-except ImportError:  # run from a checkout without the package installed
+if importlib.util.find_spec("tripatrol") is None:  # run from a checkout without the package installed
     sys.path.insert(0, os.path.join(ROOT, "host"))
 
-from tripatrol._core import ffi, lib  # noqa: E402
-
-from tripatrol.link.framing import encode_frame  # noqa: E402
+from tripatrol._core import ffi, lib
+from tripatrol.link.framing import encode_frame
 
 UART_BAUD = 230400
 UART_BITS_PER_BYTE = 10  # 8N1: start, 8 data, stop
@@ -324,7 +322,7 @@ def rows(m: Measure, cap: dict) -> list[tuple]:
         c = m.mean(names)
         out.append((f"{label}, mean round", c.uart, _pct(c.uart, cap["uart_bytes"]), c.can_frames,
                     c.can_bits, _pct(c.can_bits, cap["can_bits"])))
-        for key, ckey in (("uart", "uart_bytes"), ("can_bits", "can_bits")):
+        for key, _ckey in (("uart", "uart_bytes"), ("can_bits", "can_bits")):
             i, w = m.worst(names, key)
             if key == "uart":
                 out.append((f"{label}, worst round (world round {i}{', a snapshot' if i in m.snap_rounds else ''})",

@@ -47,10 +47,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tests"))
 sys.path.insert(0, HERE)
 
-import reference  # noqa: E402  (tests/reference.py)
-from tripatrol.graph import grid_dual  # noqa: E402
-from tripatrol.policies import POLICIES  # noqa: E402
-from tripatrol.sim import run_graph, spread_starts  # noqa: E402
+import reference  # tests/reference.py
+from tripatrol.graph import grid_dual
+from tripatrol.policies import POLICIES
+from tripatrol.sim import run_graph, spread_starts
 
 REFERENCE_POLICIES = ("lrv-v", "lfv-v", "lrv-e", "lfv-e", "rotor")
 KERNEL_TARGET = 75e6  # robot-steps/s, lfv-e with 15 robots
@@ -78,12 +78,14 @@ def bench_kernel(quick: bool) -> list[dict]:
             starts = spread_starts(g.n, r)
             for policy in POLICIES:
                 steps = kernel_work // r
-                k_rate = best_rate(lambda: run_graph(g, policy, starts, steps), steps * r,
+                k_rate = best_rate(lambda g=g, policy=policy, starts=starts, steps=steps:
+                                   run_graph(g, policy, starts, steps), steps * r,
                                    1 if quick else 3)
                 ref_rate = None
                 if policy in REFERENCE_POLICIES:
                     rsteps = ref_work // r
-                    ref_rate = best_rate(lambda: reference.run(adjacency, policy, starts, rsteps),
+                    ref_rate = best_rate(lambda adjacency=adjacency, policy=policy, starts=starts, rsteps=rsteps:
+                                         reference.run(adjacency, policy, starts, rsteps),
                                          rsteps * r, 1)
                 rows.append(dict(n=g.n, robots=r, policy=policy, kernel=k_rate, reference=ref_rate))
                 ratio = f"{k_rate / ref_rate:8.0f}x" if ref_rate else "        -"
@@ -264,7 +266,7 @@ def bench_replay(quick: bool, rounds: int | None = None) -> dict:
     import subprocess
     import tempfile
 
-    import replay_reference  # noqa: E402  (tests/replay_reference.py)
+    import replay_reference  # tests/replay_reference.py
     from tripatrol import protocol
     from tripatrol.env import resolve
     from tripatrol.logs.mcapio import read_log

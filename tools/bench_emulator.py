@@ -257,7 +257,7 @@ def _print_row(r: dict, first: dict) -> None:
 
 def print_summary(rows: list[dict]) -> None:
     worst = max(rows[0]["one"] / r["one"] for r in rows)
-    near = lambda n: min(rows, key=lambda r: abs(r["robots"] - n))  # noqa: E731
+    near = lambda n: min(rows, key=lambda r: abs(r["robots"] - n))
     r10, r100 = near(10_000), near(100_000)
     print(f"\nemulator: cost per robot-round at most {worst:.2f}x the 200-robot swarm's (1 thread); "
           f"{r10['many'] / 1e6:.2f} M robot-rounds/s at {r10['robots']} robots on {r10['threads']} "

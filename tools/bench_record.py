@@ -72,7 +72,6 @@ def _c_side(env, robots: int, rounds: int, ids: list, repeats: int) -> float:
     """Seconds of the world's rounds with the loggers and the recorder on,
     chunks thrown away when full (no compression, no file)."""
     from tripatrol._core import ffi, lib
-
     from tripatrol.logs.robotlog import RobotLogger
     from tripatrol.sim.kernel import spread_starts
     from tripatrol.sim.world import ROLE_MAPPING, ROLE_PATROLLER, World

@@ -27,7 +27,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import stack_usage  # noqa: E402
+import stack_usage
 
 SECTION = re.compile(r"^ (\.[^\s]+|COMMON)(?:\s*\n\s+|\s+)0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", re.M)
 FLASH_END = 0x20000000

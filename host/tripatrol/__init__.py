@@ -6,4 +6,4 @@ firmware's own C through cffi), and the host tools for real robots.
 """
 __version__ = "0.1.0"
 
-from .errors import TripatrolError  # noqa: F401
+from .errors import TripatrolError

@@ -58,7 +58,8 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--trace", metavar="FILE",
                    help='kernel: every robot\'s position at every step, JSON lines {"t": T, "positions": [...]}; '
-                        'emulator: per patroller the triangles it entered, {"patroller": P, "entered": [[ROUND, TRI], ...]}')
+                        'emulator: per patroller the triangles it entered, '
+                        '{"patroller": P, "entered": [[ROUND, TRI], ...]}')
     p.add_argument("--force", action="store_true",
                    help="replace the --trace FILE if it exists, and the recordings a --record DIR holds "
                         "(deleted first); without it either is refused")

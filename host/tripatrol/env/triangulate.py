@@ -51,7 +51,7 @@ def _densify(ring: np.ndarray, max_len: float) -> np.ndarray:
 def triangle_input(region: Region, max_side: float) -> dict:
     verts, segs, holes = [], [], []
     base = 0
-    for r, ring in enumerate(region.rings()):
+    for ring in region.rings():
         dense = _densify(ring, max_side)
         k = len(dense)
         verts.append(dense)

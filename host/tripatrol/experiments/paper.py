@@ -167,7 +167,7 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
 
     figs = {"fig4c": "fig4c.png", "fig4b": "fig4b-trace.png", "fig4d": "fig4d.png", "hardware": "hardware.png",
             "worst": "worstcases.png", "tour": "tour.png"}
-    path = lambda k: os.path.join(outdir, figs[k])  # noqa: E731
+    path = lambda k: os.path.join(outdir, figs[k])
     plots.fig4c(M["fig4c"], path("fig4c"))
     per = M["fig4c"]["policies"]["lfv-e"]["period"]
     walk = per.get("cycle") or res[("fig4c", "lfv-e")].walk(0, 0, plan.fig4c_additions[0][0])[-p193.n:].tolist()

@@ -197,7 +197,7 @@ class Node:
 
     def patroller(self) -> dict:
         p = lib.tp_node_patroller(self._node)
-        none = lambda x: None if x == TRI_NONE else x  # noqa: E731
+        none = lambda x: None if x == TRI_NONE else x
         return {"state": PATROLLER_STATES[p.state], "seq": p.seq, "arrived": bool(p.arrived),
                 "cur": none(p.cur), "cur_owner": None if p.cur_owner == ROBOT_NONE else p.cur_owner,
                 "tries": p.tries, "last_status": REPLY_STATUS[p.last_status]

@@ -252,7 +252,7 @@ class Sender:
     def _finish(self) -> None:
         c = self.c
         naks = 0
-        for tries in range(1, self.max_tries + 1):
+        for _ in range(self.max_tries):
             self._discard_stale()
             self.port.write(bytes([c.eot]))
             a = self._answer(self.block_timeout)

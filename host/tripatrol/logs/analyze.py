@@ -160,7 +160,7 @@ def sentinels(proto, name: Optional[str]) -> dict[str, tuple[int, str]]:
     out: dict[str, tuple[int, str]] = {}
     try:
         msg = proto.message(name) if name else None
-    except Exception:  # noqa: BLE001 - a type this description lacks: no sentinels
+    except Exception:  # a type this description lacks: no sentinels
         msg = None
 
     def walk(fields):

@@ -66,7 +66,7 @@ class Capture:
         self.ends: dict[int, int] = {}  # robot -> records sent, from its end-of-stream record
         try:
             self._text_code = proto.message("text").code  # an end-of-stream record is a TEXT record
-        except Exception:  # noqa: BLE001 - a description without TEXT: no end records
+        except Exception:  # a description without TEXT: no end records
             self._text_code = None
         self.last_input = time.monotonic()
         self.status_out = status_out

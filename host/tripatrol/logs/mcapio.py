@@ -273,7 +273,7 @@ def _records(data, size, known, Opcode, ReadDataStream, BytesIO, breakup_chunk, 
             if not c.uncompressed_crc:
                 return None
             return c, breakup_chunk(c, validate_crc=True), 9 + stream.count
-        except Exception:  # noqa: BLE001 - not a good chunk
+        except Exception:  # not a good chunk
             return None
 
     def resync(pos: int) -> int:
@@ -323,7 +323,7 @@ def _records(data, size, known, Opcode, ReadDataStream, BytesIO, breakup_chunk, 
                     c = Chunk.read(ReadDataStream(BytesIO(data[at + 9:end])))
                     breakup_chunk(c, validate_crc=True)
                     damaged["reason"] = "the chunk has no CRC"
-                except Exception as e:  # noqa: BLE001 - CRC, decompression, parsing
+                except Exception as e:  # CRC, decompression, parsing
                     damaged["reason"] = _reason(e)
                 yield "damaged", damaged
                 at = end
@@ -360,7 +360,7 @@ def _records(data, size, known, Opcode, ReadDataStream, BytesIO, breakup_chunk, 
                 data_end = True
             elif op == Opcode.FOOTER:
                 return
-        except Exception as e:  # noqa: BLE001 - a damaged record outside the chunks
+        except Exception as e:  # a damaged record outside the chunks
             yield "damaged", {"chunk": None, "offset": at, "messages": {}, "reason": _reason(e)}
         if op != Opcode.MESSAGE_INDEX:
             damaged = None
@@ -376,7 +376,7 @@ def _summary_channels(path: str) -> dict[int, Any]:
         with open(path, "rb") as f:
             summary = make_reader(f).get_summary()
         return dict(summary.channels) if summary is not None else {}
-    except Exception:  # noqa: BLE001 - a truncated or damaged summary: stream only
+    except Exception:  # a truncated or damaged summary: stream only
         return {}
 
 
@@ -404,7 +404,7 @@ def read_log(path: str) -> LogFile:
             if r.name == RECORD_SCHEMA and r.encoding == RECORD_SCHEMA_ENCODING and proto is None:
                 try:
                     proto = load_protocol(docs={"records.json": json.loads(r.data)})
-                except Exception:  # noqa: BLE001 - fall back to this host's description
+                except Exception:  # fall back to this host's description
                     proto = None
         elif kind == "channel":
             channels[r.id] = r
@@ -502,7 +502,7 @@ def read_raw(path: str) -> RawLog:
         return _read_raw_exact(path)  # iter_mcap says what is wrong
     try:
         return PlainWalk(path, data).read()
-    except Exception:  # noqa: BLE001 - NotPlain, struct.error, a decompressor's error: iter_mcap decides
+    except Exception:  # NotPlain, struct.error, a decompressor's error: iter_mcap decides
         return _read_raw_exact(path)
 
 

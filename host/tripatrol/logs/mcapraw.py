@@ -320,7 +320,7 @@ class PlainWalk:
                     try:
                         self._chunk(p + 9, e)
                         return True
-                    except Exception:  # noqa: BLE001 - no good chunk there
+                    except Exception:  # no good chunk there
                         pass
             p = data.find(bytes([OP_CHUNK]), p + 1)
         return False

@@ -224,7 +224,7 @@ class LogStream:
                 for msg in to_messages(rec, timestamp=time.time()):
                     try:
                         self._bus.send(msg)
-                    except Exception as e:  # noqa: BLE001 - python-can raises several kinds
+                    except Exception as e:  # python-can raises several kinds
                         raise StreamClosed(f"CAN send on {self.where} failed: {e}") from None
                     self.frames += 1
         else:

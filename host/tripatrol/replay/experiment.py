@@ -120,7 +120,7 @@ def reconstruct(tapes: list, *, n: Optional[int] = None, window: Optional[tuple[
         raise TripatrolError("no HELLO record gives the round length")
     round_ns = round_ms * 1_000_000
     t0 = min(t.first_t for t in pats)
-    when = lambda t: int(round((t - t0) / round_ns))  # noqa: E731
+    when = lambda t: int(round((t - t0) / round_ns))
     trajectories = {t.robot: [(when(x), tri) for x, tri in t.entered] for t in pats}
     times = np.array([x for tr in trajectories.values() for x, _ in tr], dtype=np.int64)
     tris = np.array([y for tr in trajectories.values() for _, y in tr], dtype=np.int64)

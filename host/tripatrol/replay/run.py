@@ -154,12 +154,12 @@ def _differences(proto, exp_out: bytes, got_out: bytes, exp_ev: list, got_ev: li
         a = er[k] if k < len(er) else None
         b = gr[k] if k < len(gr) else None
         if a != b:
-            show = lambda x: "nothing" if x is None else (  # noqa: E731
+            show = lambda x: "nothing" if x is None else (
                 f"type {x['mtype']}, {x['len']} bytes, crc 0x{x['crc']:04x}")
             what.append(f"radio packet {k}: expected {show(a)}, got {show(b)}")
     if (e.get("oflags", {}).get("has_move"), e.get("move_to"), e.get("move_crc")) != \
             (g.get("oflags", {}).get("has_move"), g.get("move_to"), g.get("move_crc")):
-        show = lambda x: (f"a move to triangle {x.get('move_to')}" if x.get("oflags", {}).get("has_move")  # noqa: E731
+        show = lambda x: (f"a move to triangle {x.get('move_to')}" if x.get("oflags", {}).get("has_move")
                           else "no move")
         what.append(f"move: expected {show(e)}, got {show(g)}")
     if events_logged:

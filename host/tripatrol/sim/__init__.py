@@ -1,2 +1,2 @@
 """Simulation: the graph-level kernel (and, later, the swarm emulator)."""
-from .kernel import GraphRunResult, lower_bound, run_graph, spread_starts  # noqa: F401
+from .kernel import GraphRunResult, lower_bound, run_graph, spread_starts

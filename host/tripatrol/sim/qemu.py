@@ -101,7 +101,7 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child
         import ctypes
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except Exception:  # noqa: BLE001 - not Linux: atexit and close() remain
+    except Exception:  # not Linux: atexit and close() remain
         pass
 
 
@@ -484,7 +484,7 @@ class QemuSwarm:
             return
         try:
             self._step(i, inbox, outbox)
-        except BaseException as e:  # noqa: BLE001 - re-raised by the world after the C call
+        except BaseException as e:  # re-raised by the world after the C call
             self.error = e
             self.world.w.ext_stop = 1
 
@@ -537,7 +537,7 @@ class QemuSwarm:
             h = m.u.heard
             h.id, h.bearing, h.flags, h.range_mm, h.heading_mrad = rid, bearing, flags, range_mm, heading
             self._patroller_bot(p).send(self._frame(), f"in round {self.world.round}")
-        except BaseException as e:  # noqa: BLE001 - re-raised by the world after the C call
+        except BaseException as e:  # re-raised by the world after the C call
             self.error = e
             self.world.w.ext_stop = 1
 
@@ -561,7 +561,7 @@ class QemuSwarm:
                 raise TripatrolError(f"{bot.label}'s navigation diverged from the world's {when}: it commands "
                                      f"tv {got[0]} mm/s, rv {got[1]} mrad/s; the world's, tv {tv}, rv {rv}")
             bot.drives += 1
-        except BaseException as e:  # noqa: BLE001 - re-raised by the world after the C call
+        except BaseException as e:  # re-raised by the world after the C call
             self.error = e
             self.world.w.ext_stop = 1
 

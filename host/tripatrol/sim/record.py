@@ -367,7 +367,7 @@ class Recorders:
         for rec in self.qemu:
             try:
                 self._pump(rec)
-            except Exception:  # noqa: BLE001 - a dead QEMU: its file ends with what came
+            except Exception:  # a dead QEMU: its file ends with what came
                 pass
             # the end marker: every record the line carried, the next
             # sequence number after its last record's

@@ -72,7 +72,7 @@ def kite_grid(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
 def diag_grid(a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
     """a x b unit squares, each cut by one diagonal."""
     pts = np.asarray([(x, y) for y in range(b + 1) for x in range(a + 1)], dtype=float)
-    idx = lambda x, y: y * (a + 1) + x  # noqa: E731
+    idx = lambda x, y: y * (a + 1) + x
     tris = []
     for i in range(a):
         for j in range(b):
@@ -84,7 +84,7 @@ def lattice(cols: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
     """A parallelogram of the equilateral triangular lattice: 2*cols*rows triangles."""
     h = math.sqrt(3) / 2
     pts = np.asarray([(x + 0.5 * y, h * y) for y in range(rows + 1) for x in range(cols + 1)], dtype=float)
-    idx = lambda x, y: y * (cols + 1) + x  # noqa: E731
+    idx = lambda x, y: y * (cols + 1) + x
     tris = []
     for x in range(cols):
         for y in range(rows):
@@ -435,7 +435,7 @@ def search(policy: str, max_triangles: int, budget: float = 10.0, seed: int = 0,
     pending = {name: None for name in gens}
     size = max_triangles if exact else 2
     if exact:
-        for name, (pts, tris, gen) in gens.items():
+        for name, (_pts, tris, _gen) in gens.items():
             if len(tris) < max_triangles:
                 ex["templates"][name]["done"] = True
     stopped = False

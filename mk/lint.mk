@@ -1,0 +1,7 @@
+# `make lint`: ruff over the Python of host/, tools/ and tests/, with the
+# configuration of host/pyproject.toml ([tool.ruff]; --config, as tools/ and
+# tests/ lie outside host/).  ruff comes with the package's test extra, so
+# the .venv that `make setup` makes has it.
+.PHONY: lint
+lint: $(STAMP)
+	$(VENV)/bin/ruff check --config host/pyproject.toml host tools tests
