@@ -5,7 +5,7 @@ import os
 import pytest
 from hypothesis import HealthCheck, settings
 
-from qemu_needs import qemu_image_path
+from helpers.qemu_needs import qemu_image_path
 
 settings.register_profile("default", deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -15,7 +15,7 @@ settings.load_profile("ci" if os.environ.get("CI") else "default")
 
 @pytest.fixture(scope="module")
 def image():
-    """The QEMU robot image (tests/qemu_needs.py), built by its make rule."""
+    """The QEMU robot image (tests/helpers/qemu_needs.py), built by its make rule."""
     return qemu_image_path()
 
 

@@ -23,7 +23,7 @@ import time
 
 import pytest
 
-from build_needs import make
+from helpers.build_needs import make
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 

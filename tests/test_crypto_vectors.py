@@ -14,7 +14,7 @@ import subprocess
 
 import pytest
 
-from build_needs import make
+from helpers.build_needs import make
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "crypto", "crypto_vectors")

@@ -7,7 +7,7 @@ hostile bytes.  The C unit tests (tests/c/test_*.c) go into each part.
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from fwworld import Net, grid
+from helpers.fwworld import Net, grid
 from tripatrol.errors import TripatrolError
 from tripatrol.firmware import IR, RADIO, Node, decode, encode
 from tripatrol.graph import grid_dual

@@ -261,7 +261,7 @@ def test_the_table_reads_as_the_project_schema(monkeypatch):
 
 def test_random_messages_from_the_c_side_unpack_by_the_table():
     """What the core sends (a small world's traffic) reads the same by the table."""
-    from fwworld import Net
+    from helpers.fwworld import Net
     rnd = random.Random(4)
     net = Net([(0, 0), (1, 0), (0, 1), (1, 1)], [(0, 1, 3), (0, 3, 2)], policy="lfv-e")
     net.add_patroller(0)

@@ -11,9 +11,9 @@ import subprocess
 
 import pytest
 
-from build_needs import firmware_images, make, needs_toolchain
-from clirun import cli, one_line_error
-from flashpeers import ACK, EOT, NAK, BytePeer, FaultProxy, RxPeer, StellarisResponder, rx_available
+from helpers.build_needs import firmware_images, make, needs_toolchain
+from helpers.clirun import cli, one_line_error
+from helpers.flashpeers import ACK, EOT, NAK, BytePeer, FaultProxy, RxPeer, StellarisResponder, rx_available
 from test_image import LM3S, QEMU, RONE, image_bytes
 from tripatrol.errors import EXIT_RUN_FAILURE
 from tripatrol.flash import xmodem

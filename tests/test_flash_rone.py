@@ -8,9 +8,9 @@ import zlib
 
 import pytest
 
-from build_needs import make
-from clirun import cli
-from ronehost import RoneHost
+from helpers.build_needs import make
+from helpers.clirun import cli
+from helpers.ronehost import RoneHost
 from test_image import RONE, image_bytes
 from tripatrol.protocol import boot
 

@@ -12,8 +12,8 @@ import time
 
 import pytest
 
-from build_needs import make
-from flashpeers import BytePeer, StellarisResponder
+from helpers.build_needs import make
+from helpers.flashpeers import BytePeer, StellarisResponder
 from test_image import LM3S, QEMU, image_bytes
 from tripatrol.errors import RunFailure, TripatrolError
 from tripatrol.flash import port as port_mod, session, stellaris

@@ -13,11 +13,10 @@ import sys
 
 import pytest
 
-from clirun import cli, one_line_error
+from helpers.clirun import cli, one_line_error
 
-from build_needs import make
-import keyed_hosts
-
+from helpers.build_needs import make
+from helpers import keyed_hosts
 from test_image import LM3S, RONE, image_bytes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -9,9 +9,9 @@ import json
 
 import pytest
 
-from build_needs import make
-from clirun import cli, one_line_error
-from ronehost import RoneHost
+from helpers.build_needs import make
+from helpers.clirun import cli, one_line_error
+from helpers.ronehost import RoneHost
 from test_image import RONE, image_bytes
 from tripatrol.reflash import ronebl
 

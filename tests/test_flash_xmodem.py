@@ -8,7 +8,7 @@ import random
 
 import pytest
 
-from flashpeers import CAN, NAK, BytePeer, FaultProxy, RxPeer, rx_available
+from helpers.flashpeers import CAN, NAK, BytePeer, FaultProxy, RxPeer, rx_available
 from tripatrol.errors import TripatrolError
 from tripatrol.flash import port as port_mod, xmodem
 from tripatrol.protocol import boot

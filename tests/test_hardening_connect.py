@@ -4,7 +4,7 @@ import socket
 import threading
 import time
 
-from logutil import Server, standin_rounds
+from helpers.logutil import Server, standin_rounds
 from tripatrol.cli import build_parser, main
 from tripatrol.logs.mcapio import read_log
 

@@ -7,7 +7,7 @@ import struct
 
 import pytest
 
-from logutil import standin_rounds, wire
+from helpers.logutil import standin_rounds, wire
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.logs.analyze import stats

@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from logutil import standin_rounds, wire
+from helpers.logutil import standin_rounds, wire
 from tripatrol import protocol
 from tripatrol._core import lib
 from tripatrol.cli import main

@@ -13,7 +13,7 @@ import zlib
 
 import pytest
 
-from build_needs import firmware_images, needs_toolchain
+from helpers.build_needs import firmware_images, needs_toolchain
 from tripatrol.errors import TripatrolError
 from tripatrol.image import fit, ident, info, load, trailer
 from tripatrol.protocol import boot

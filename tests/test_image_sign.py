@@ -20,12 +20,12 @@ import sys
 
 import pytest
 
-from clirun import cli, one_line_error
+from helpers.clirun import cli, one_line_error
 
-from build_needs import firmware_images, make, needs_toolchain
+from helpers.build_needs import firmware_images, make, needs_toolchain
 
 from test_image import QEMU, image_bytes
-import tpboot_wire as tw
+from helpers import tpboot_wire as tw
 from tripatrol.errors import EXIT_RUN_FAILURE
 from tripatrol.image import sign, trailer
 from tripatrol.protocol import boot
@@ -240,7 +240,7 @@ def test_the_host_programs_take_the_key_on_stdin_only(host, tmp_path, swarm_host
 @pytest.fixture(scope="module")
 def swarm_host_exe():
     make("swarm-host")
-    import keyed_hosts
+    from helpers import keyed_hosts
     return keyed_hosts.SWARM_HOST
 
 

@@ -15,8 +15,8 @@ import sys
 
 import pytest
 
-from build_needs import ROOT, firmware_images, make, needs_toolchain
-from clirun import cli, one_line_error
+from helpers.build_needs import ROOT, firmware_images, make, needs_toolchain
+from helpers.clirun import cli, one_line_error
 from test_image import LM3S, QEMU, RONE, image_bytes, make_elf, vectors, write
 from tripatrol.image import fit, load, sign, trailer
 from tripatrol.protocol import boot

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import reference
-from graphgen import random_connected
+from helpers.graphgen import random_connected
 from spec_examples import CYCLE6_CHORD
 from tripatrol.errors import TripatrolError
 from tripatrol.graph import Graph, grid_dual

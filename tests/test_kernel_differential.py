@@ -9,7 +9,7 @@ import random
 from hypothesis import given, settings, strategies as st
 
 import reference
-from graphgen import random_connected
+from helpers.graphgen import random_connected
 from tripatrol.graph import Graph
 from tripatrol.policies import EXACT_POLICIES
 from tripatrol.sim import run_graph

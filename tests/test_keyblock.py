@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from build_needs import ROOT, firmware_images, make, needs_toolchain
+from helpers.build_needs import ROOT, firmware_images, make, needs_toolchain
 
 with open(os.path.join(ROOT, "protocol", "boot.json"), encoding="utf-8") as f:
     BOOT = json.load(f)

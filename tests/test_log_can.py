@@ -8,7 +8,7 @@ import time
 import can
 import pytest
 
-from logutil import Server, standin_rounds
+from helpers.logutil import Server, standin_rounds
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError

@@ -10,7 +10,7 @@ import sys
 import threading
 import time
 
-from logutil import Server, damage, standin_rounds, wire
+from helpers.logutil import Server, damage, standin_rounds, wire
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.link.uart import open_serial

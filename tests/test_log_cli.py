@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from logutil import standin_rounds, wire
+from helpers.logutil import standin_rounds, wire
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.logs.capture import Capture

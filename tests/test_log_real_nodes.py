@@ -1,12 +1,12 @@
-"""Real robots' log streams: firmware nodes wired by hand (tests/fwworld.py),
+"""Real robots' log streams: firmware nodes wired by hand (tests/helpers/fwworld.py),
 each with the C logger on its event hook, streamed by the stream server over
 TCP and captured by `tripatrol log capture`: the records captured are the
 records the robots' firmware produced, record for record, and they tell the
 patrol that happened."""
 import pytest
 
-from fwworld import Net, grid
-from logutil import Server
+from helpers.fwworld import Net, grid
+from helpers.logutil import Server
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.logs.mcapio import read_log

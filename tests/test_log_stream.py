@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from logutil import standin_rounds
+from helpers.logutil import standin_rounds
 from tripatrol.errors import RunFailure, TripatrolError
 from tripatrol.link.framing import FrameDecoder
 from tripatrol.logs.stream import LogStream, StreamClosed, parse_log_stream, parse_target

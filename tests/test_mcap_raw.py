@@ -75,7 +75,7 @@ def captures(tmp_path_factory):
     """Capture files of a stand-in robot, one per compression: raw bytes,
     decoded logs, status lines and an end marker among the records, chunks
     of a few KB."""
-    from logutil import standin_rounds, wire
+    from helpers.logutil import standin_rounds, wire
     d = tmp_path_factory.mktemp("captures")
     _, produced = standin_rounds(robot=4, n=400, seed=3)
     data = wire(produced)

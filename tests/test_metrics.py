@@ -5,7 +5,7 @@ import random
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from graphgen import random_connected
+from helpers.graphgen import random_connected
 from tripatrol.graph import Graph
 from tripatrol.metrics import idleness_series, refresh
 from tripatrol.policies import POLICIES

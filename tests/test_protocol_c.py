@@ -5,7 +5,7 @@ import copy
 
 import pytest
 
-import protocol_check as check
+from helpers import protocol_check as check
 from tripatrol import protocol
 from tripatrol.protocol import canon
 

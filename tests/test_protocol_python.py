@@ -104,6 +104,6 @@ def _descriptions():
 def test_every_description_builds_and_its_golden_vectors_round_trip(name):
     """The same builder serves every protocol/*.json of this schema
     (records.json, and the neighbour messages' messages.json)."""
-    import protocol_check as check
+    from helpers import protocol_check as check
     p = protocol.load(name=name)
     assert check.python_matches_examples(p) == []

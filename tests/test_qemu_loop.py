@@ -30,7 +30,7 @@ import time
 import numpy as np
 import pytest
 
-from qemu_needs import needs_qemu
+from helpers.qemu_needs import needs_qemu
 from tripatrol import protocol
 from tripatrol._core import ffi, lib
 from tripatrol.env import build

@@ -15,7 +15,7 @@ first that differs), as every round's bytes must be its twin's.
 import numpy as np
 import pytest
 
-from qemu_needs import needs_qemu
+from helpers.qemu_needs import needs_qemu
 from tripatrol.env import build
 from tripatrol.errors import TripatrolError
 from tripatrol.sim import run_graph

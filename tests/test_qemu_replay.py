@@ -18,7 +18,7 @@ import os
 
 import pytest
 
-from qemu_needs import needs_qemu
+from helpers.qemu_needs import needs_qemu
 from tripatrol import protocol
 from tripatrol._core import lib
 from tripatrol.cli import main

@@ -21,7 +21,7 @@ import time
 
 import pytest
 
-from clirun import ROOT, cli
+from helpers.clirun import ROOT, cli
 from tripatrol.env import resolve
 from tripatrol.logs.analyze import stats
 from tripatrol.logs.mcapio import iter_mcap, read_log, read_raw

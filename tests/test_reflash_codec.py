@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from build_needs import make
+from helpers.build_needs import make
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tests", "reflash"))

@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-import keyed_hosts
+from helpers import keyed_hosts
 from tripatrol.image import sign
 from tripatrol.protocol import boot
 from tripatrol.reflash import ReflashError, run_swarm

@@ -27,9 +27,9 @@ import zlib
 
 import pytest
 
-from build_needs import make
-from clirun import cli
-from qemu_needs import QemuBoard, needs_qemu
+from helpers.build_needs import make
+from helpers.clirun import cli
+from helpers.qemu_needs import QemuBoard, needs_qemu
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 from tripatrol.protocol import boot

@@ -17,9 +17,9 @@ import zlib
 
 import pytest
 
-from build_needs import make
-from clirun import cli
-from qemu_needs import QemuBoard, needs_qemu
+from helpers.build_needs import make
+from helpers.clirun import cli
+from helpers.qemu_needs import QemuBoard, needs_qemu
 from test_image import RONE, image_bytes
 from tripatrol.protocol import boot
 

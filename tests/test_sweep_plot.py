@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from clirun import cli, one_line_error
+from helpers.clirun import cli, one_line_error
 from tripatrol.errors import TripatrolError
 from tripatrol.sweep import results
 from tripatrol.sweep.plot import plot, points

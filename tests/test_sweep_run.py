@@ -11,7 +11,7 @@ import time
 import pandas as pd
 import pytest
 
-from clirun import ROOT
+from helpers.clirun import ROOT
 from tripatrol.cli import main
 from tripatrol.sweep import results, spec
 from tripatrol.sweep.results import COLUMNS, DTYPES

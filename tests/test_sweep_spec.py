@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from clirun import cli, one_line_error
+from helpers.clirun import cli, one_line_error
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError
 from tripatrol.sweep import spec

@@ -2,7 +2,7 @@
 the boards' logic, firmware/boards/tpboot/tpboot.c, over the simulated
 flash kept in a file), driven with raw bytes over its TCP port: XMODEM-1K
 blocks and Stellaris packets built here from protocol/boot.json, images
-sealed here from boot.json too (tests/tpboot_wire.py).
+sealed here from boot.json too (tests/helpers/tpboot_wire.py).
 
 What must hold: a transfer by either protocol ends with the image in the
 run slot and "run"; a kill -9 in the middle of a transfer, a power cut at
@@ -18,8 +18,8 @@ import time
 
 import pytest
 
-import tpboot_wire as tw
-from build_needs import firmware_images, make, needs_toolchain
+from helpers import tpboot_wire as tw
+from helpers.build_needs import firmware_images, make, needs_toolchain
 
 ROOT = tw.ROOT
 HOST = os.path.join(ROOT, "build", "boot", "tpboot-host-asan")

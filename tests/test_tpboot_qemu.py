@@ -27,9 +27,9 @@ import time
 
 import pytest
 
-import tpboot_wire as tw
-from build_needs import make
-from qemu_needs import needs_qemu
+from helpers import tpboot_wire as tw
+from helpers.build_needs import make
+from helpers.qemu_needs import needs_qemu
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 

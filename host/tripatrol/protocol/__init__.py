@@ -3,7 +3,7 @@
 ``get()`` loads protocol/records.json once: the construct Structs that
 decode and encode log records and host commands are built from it here, at
 import time, so Python follows the description by construction.  The C side
-is checked against the same file by tests (tests/protocol_check.py).
+is checked against the same file by tests (tests/helpers/protocol_check.py).
 
 The description is protocol/*.json of the repository.  An installed package
 carries a copy made at build time (tripatrol/protocol/data, see setup.py);

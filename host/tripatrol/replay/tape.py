@@ -13,7 +13,7 @@ wire).
 records (``mcapio.read_raw``: undecoded, left where the chunks hold them)
 and groups them in C (host/csrc/tape.c: each record checked by the C
 decoder, ``tp_log_decode``, held to the description by
-tests/protocol_check.py); it makes the same Tape as reading through
+tests/helpers/protocol_check.py); it makes the same Tape as reading through
 read_log (tests/test_replay_speed_smoke.py).
 """
 from __future__ import annotations

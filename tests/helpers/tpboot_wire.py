@@ -19,7 +19,8 @@ import time
 import zlib
 from typing import Optional
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
+
 with open(os.path.join(ROOT, "protocol", "boot.json"), encoding="utf-8") as _f:
     BOOT = json.load(_f)
 
@@ -307,7 +308,7 @@ class Loader:
 
     def __init__(self, exe: str, flash: str, *args: str, key: Optional[bytes] = None):
         """key: the lab key, given on its standard input (--key-stdin)."""
-        from keyed_hosts import popen_with_key
+        from .keyed_hosts import popen_with_key
         more = ["--key-stdin"] if key is not None else []
         self.proc = popen_with_key([exe, "--flash", flash, "--listen", "0", *more, *args], key or b"",
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -12,9 +12,8 @@ import time
 
 import pytest
 
-from build_needs import make
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
+from .build_needs import make
 
 TOOLS = (("qemu-system-arm", "qemu-system-arm"), ("arm-none-eabi-gcc", "gcc-arm-none-eabi"))
 

@@ -9,7 +9,8 @@ import fcntl
 import os
 import subprocess
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
+
 LOCK = os.path.join(ROOT, "build", ".tests-make.lock")
 
 

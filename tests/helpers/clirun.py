@@ -1,10 +1,9 @@
 """Running the `tripatrol` command line from a test, and the check every
 bad input must pass: exit status 2, one line on stderr, no traceback."""
-import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
 
 
 def cli(*args, timeout=120):

@@ -36,8 +36,8 @@ from tripatrol._core import ffi, lib
 from tripatrol.protocol import Protocol
 from tripatrol.protocol.schema import INT_TYPES, Field, Group, Message
 
-# the repository (this file is tests/protocol_check.py)
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT as _ROOT
+
 # the firmware headers, by part (core, log, ...): firmware/<part>/include/tripatrol
 INCLUDES = sorted(glob.glob(os.path.join(_ROOT, "firmware", "*", "include", "tripatrol")))
 

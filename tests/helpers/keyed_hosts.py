@@ -6,7 +6,8 @@ from __future__ import annotations
 import os
 import subprocess
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
+
 SWARM_HOST = os.path.join(ROOT, "build", "boot", "swarm-host")
 
 

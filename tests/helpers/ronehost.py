@@ -8,7 +8,8 @@ import subprocess
 import threading
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
+
 BIN = os.path.join(ROOT, "build", "boot", "rone-host-asan")
 FLASH_SIZE = 0x40000
 
