@@ -6,6 +6,7 @@ import sys
 
 import pytest
 
+from helpers.clirun import run_main
 from spec_examples import CYCLE6_CHORD, PATH4
 from tripatrol.cli import main
 
@@ -68,7 +69,7 @@ def test_trace_file(path4, tmp_path, capsys):
     (["--policy", "lrv-v", "--steps", "5"], "one of the arguments --starts --robots is required"),
 ])
 def test_bad_arguments_exit_2_with_one_line(path4, capsys, argv, message):
-    code = _run(["sim", "--graph", path4] + argv)
+    code = run_main(["sim", "--graph", path4] + argv).code
     err = capsys.readouterr().err
     assert code == 2
     assert message in err
@@ -85,7 +86,7 @@ def test_bad_arguments_exit_2_with_one_line(path4, capsys, argv, message):
 def test_bad_graph_files_exit_2(tmp_path, capsys, adjacency, message):
     p = tmp_path / "bad.json"
     p.write_text(json.dumps({"adjacency": adjacency}))
-    assert _run(["sim", "--graph", str(p), "--policy", "lrv-v", "--starts", "0", "--steps", "5"]) == 2
+    assert run_main(["sim", "--graph", str(p), "--policy", "lrv-v", "--starts", "0", "--steps", "5"]).code == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
 
@@ -100,13 +101,6 @@ def test_no_traceback_from_the_installed_command(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.startswith("tripatrol: error: ") and "not valid JSON" in proc.stderr
-
-
-def _run(argv):
-    try:
-        return main(argv)
-    except SystemExit as e:  # argparse errors exit from inside parse_args
-        return e.code
 
 
 def test_compare_names_its_graph_plainly_and_demo_is_make_demo_only(capsys):

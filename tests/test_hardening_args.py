@@ -4,25 +4,19 @@ import argparse
 
 import pytest
 
+from helpers.clirun import run_main
 from tripatrol import argtypes
 from tripatrol._core import ffi, lib
-from tripatrol.cli import main
 from tripatrol.sim import emulator
 from tripatrol.sim.emulator import ASYNC_SLOTS
 
 
-def run(argv, capsys):
-    try:
-        rc = main(argv)
-    except SystemExit as e:  # argparse's check of an option's type
-        rc = e.code
-    err = capsys.readouterr().err.strip().splitlines()
-    return rc, err
-
-
-def one_line(rc, err):
-    assert rc == 2, err
+def one_line(ran):
+    """ran (clirun.run_main) failed as bad input: exit 2, one error line; its lines."""
+    err = ran.err.strip().splitlines()
+    assert ran.code == 2, err
     assert len(err) == 1 and "error:" in err[0] and "Traceback" not in err[0], err
+    return err
 
 
 # ---- the types --------------------------------------------------------------------
@@ -75,7 +69,7 @@ SIM = ["sim", "--env", "paper193", "--policy", "lrv-v", "--robots", "1"]
     ["--emulate", "--rounds", "10", "--seed", "18446744073709551617"],
 ])
 def test_sim_numbers_out_of_range(extra, capsys):
-    one_line(*run(SIM + extra, capsys))
+    one_line(run_main(SIM + extra, capsys))
 
 
 @pytest.mark.parametrize("extra", [
@@ -86,7 +80,7 @@ def test_sim_numbers_out_of_range(extra, capsys):
 def test_sim_options_that_need_the_c_types(extra, capsys):
     """These pass once cli/sim.py uses emulator.move_rounds, argtypes.seed and
     argtypes.round_ms for --move-rounds, --seed and --round-ms."""
-    one_line(*run(SIM + extra, capsys))
+    one_line(run_main(SIM + extra, capsys))
 
 
 @pytest.mark.parametrize("argv", [
@@ -107,7 +101,7 @@ def test_sim_options_that_need_the_c_types(extra, capsys):
 ])
 def test_other_commands(argv, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    one_line(*run(argv, capsys))
+    one_line(run_main(argv, capsys))
     assert not (tmp_path / "x.mcap").exists() and not (tmp_path / "x.png").exists()
 
 
@@ -132,6 +126,5 @@ def test_json_nested_too_deep(argv, deep, tmp_path, capsys):
     """These pass once graph.py's _read_json (the one JSON reader of input
     files) turns RecursionError and ValueError into a TripatrolError."""
     argv = [a.format(deep=deep, tmp=tmp_path) for a in argv]
-    rc, err = run(argv, capsys)
-    one_line(rc, err)
+    err = one_line(run_main(argv, capsys))
     assert "deep.json" in err[0]

@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 
+from helpers.clirun import run_main
 from tripatrol._core import ffi, lib
-from tripatrol.cli import main
 from tripatrol.env import build
 from tripatrol.errors import EXIT_RUN_FAILURE, RunFailure, TripatrolError
 from tripatrol.graph import Graph
@@ -48,15 +48,6 @@ def _one_line_error(rc, err, *words, status=2):
     assert len(lines) == 1 and lines[0].startswith("tripatrol"), err
     for w in words:
         assert w in lines[0], lines[0]
-
-
-def _main(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 EMU = ["sim", "--env", "hardware16", "--emulate", "--policy", "lfv-e"]
@@ -125,13 +116,13 @@ def test_no_reader_the_run_gives_up_after_the_stated_time():
 
 
 def test_cli_log_wait(capsys):
-    rc, out, err = _main(EMU + ["--robots", "1", "--rounds", "10", "--move-rounds", "1",
-                                "--log-stream", f"3=tcp:127.0.0.1:{_free_port()}", "--log-wait", "0.3"],
-                         capsys)
+    rc, out, err = run_main(EMU + ["--robots", "1", "--rounds", "10", "--move-rounds", "1",
+                                   "--log-stream", f"3=tcp:127.0.0.1:{_free_port()}", "--log-wait", "0.3"],
+                            capsys)
     err_lines = [l for l in err.strip().splitlines() if "log stream on" not in l]
     # nobody came to read: a failure while running, not bad input
     _one_line_error(rc, "\n".join(err_lines), "within 0.3 s", "--log-wait", status=EXIT_RUN_FAILURE)
-    rc, out, _ = _main(["sim", "--help"], capsys)
+    rc, out, _ = run_main(["sim", "--help"], capsys)
     assert "--log-wait" in out and "default 30" in " ".join(out.split())
 
 
@@ -167,10 +158,10 @@ def test_the_largest_run_the_bound_names_is_accepted():
 
 def test_empty_runs_are_refused(capsys, tmp_path):
     g = {"adjacency": [[1], [0, 2], [1]]}
-    rc, _, err = _main(["sim", "--graph", _write(tmp_path, g), "--policy", "lrv-v", "--robots", "1",
-                        "--steps", "0"], capsys)
+    rc, _, err = run_main(["sim", "--graph", _write(tmp_path, g), "--policy", "lrv-v", "--robots", "1",
+                           "--steps", "0"], capsys)
     _one_line_error(rc, err, "at least 1")
-    rc, _, err = _main(EMU + ["--robots", "1", "--rounds", "0", "--move-rounds", "1"], capsys)
+    rc, _, err = run_main(EMU + ["--robots", "1", "--rounds", "0", "--move-rounds", "1"], capsys)
     _one_line_error(rc, err, "at least 1")
     with pytest.raises(TripatrolError, match="at least 1"):
         run_emulated(build("hardware16"), "lrv-v", robots=1, rounds=0, move_rounds=1)
@@ -186,15 +177,15 @@ def _write(tmp_path, obj):
 
 def test_a_disconnected_graph_is_refused(capsys, tmp_path):
     g = {"adjacency": [[1], [0], [3], [2]]}  # two separate edges
-    rc, out, err = _main(["sim", "--graph", _write(tmp_path, g), "--policy", "lrv-v", "--starts", "0",
-                          "--steps", "50"], capsys)
+    rc, out, err = run_main(["sim", "--graph", _write(tmp_path, g), "--policy", "lrv-v", "--starts", "0",
+                             "--steps", "50"], capsys)
     _one_line_error(rc, err, "not connected", "vertex 2")
     with pytest.raises(TripatrolError, match="not connected"):
         Graph.from_adjacency(g["adjacency"]).require_connected()
 
 
 def test_a_speed_too_small_to_move_is_refused(capsys):
-    rc, _, err = _main(EMU + ["--robots", "1", "--rounds", "400", "--speed", "1e-300"], capsys)
+    rc, _, err = run_main(EMU + ["--robots", "1", "--rounds", "400", "--speed", "1e-300"], capsys)
     _one_line_error(rc, err, "nothing would move")
 
 
@@ -261,8 +252,8 @@ def test_constants_come_from_the_c():
 # ---- 6. units ----------------------------------------------------------------------------
 
 def test_every_time_says_its_unit(capsys):
-    rc, out, _ = _main(EMU + ["--robots", "2", "--rounds", "2000", "--move-rounds", "3",
-                              "--add", "1000:1", "--json"], capsys)
+    rc, out, _ = run_main(EMU + ["--robots", "2", "--rounds", "2000", "--move-rounds", "3",
+                                 "--add", "1000:1", "--json"], capsys)
     assert rc == 0
     d = json.loads(out)
     for key in ("max_refresh", "mean_refresh", "lower_bound"):
@@ -277,8 +268,8 @@ def test_every_time_says_its_unit(capsys):
                 "lower_bound_moves", "lower_bound_rounds", "rounds_per_move"} <= set(ph)
         assert "max_refresh" not in ph and "lower_bound" not in ph
         assert ph["lower_bound_rounds"] == pytest.approx(ph["lower_bound_moves"] * ph["rounds_per_move"])
-    rc, out, _ = _main(EMU + ["--robots", "2", "--rounds", "2000", "--move-rounds", "3",
-                              "--add", "1000:1"], capsys)
+    rc, out, _ = run_main(EMU + ["--robots", "2", "--rounds", "2000", "--move-rounds", "3",
+                                 "--add", "1000:1"], capsys)
     assert "max refresh (rounds)" in out and "ceil(n/r) (moves)" in out and "ceil(n/r) (rounds)" in out
     line = next(l for l in out.splitlines() if l.startswith("max refresh"))
     assert "rounds" in line and "moves" in line

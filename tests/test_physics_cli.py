@@ -8,23 +8,16 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tripatrol.cli import main
+from helpers.clirun import run_main
 from tripatrol.sim.pictures import idleness_at
 
 BASE = ["sim", "--env", "hardware16", "--emulate", "--policy", "lfv-e"]
 
 
-def _run(argv):
-    try:
-        return main(argv)
-    except SystemExit as e:
-        return e.code
-
-
 def test_summary_pictures_and_animation(tmp_path, capsys):
     png, gif = tmp_path / "run.png", tmp_path / "run.gif"
-    assert _run(BASE + ["--robots", "2", "--rounds", "120", "--physics", "-o", str(png),
-                        "--animate", str(gif)]) == 0
+    assert run_main(BASE + ["--robots", "2", "--rounds", "120", "--physics", "-o", str(png),
+                            "--animate", str(gif)]).code == 0
     out = capsys.readouterr().out
     for field in ("moves driven", "move time", "time ~ geometry", "contacts", "paths", "animation"):
         assert field in out
@@ -38,8 +31,8 @@ def test_summary_pictures_and_animation(tmp_path, capsys):
 
 
 def test_json_carries_the_moves(capsys):
-    assert _run(BASE + ["--robots", "1", "--rounds", "100", "--physics", "--cruise", "250",
-                        "--faults", "0.1:0.1:2", "--json"]) == 0
+    assert run_main(BASE + ["--robots", "1", "--rounds", "100", "--physics", "--cruise", "250",
+                            "--faults", "0.1:0.1:2", "--json"]).code == 0
     d = json.loads(capsys.readouterr().out)
     p = d["physics"]
     assert p["cruise_mms"] == 250 and p["moves"] > 5
@@ -50,7 +43,8 @@ def test_json_carries_the_moves(capsys):
 def test_faster_cruise_shorter_moves(capsys):
     times = {}
     for v in (100, 280):
-        assert _run(BASE + ["--robots", "1", "--rounds", "300", "--physics", "--cruise", str(v), "--json"]) == 0
+        assert run_main(BASE + ["--robots", "1", "--rounds", "300", "--physics", "--cruise", str(v),
+                                "--json"]).code == 0
         times[v] = json.loads(capsys.readouterr().out)["physics"]["duration_rounds"]["mean"]
     assert times[280] < 0.8 * times[100]
 
@@ -76,7 +70,7 @@ def test_idleness_counts_from_the_last_visit():
 ])
 def test_bad_physics_arguments(tmp_path, capsys, monkeypatch, extra, message):
     monkeypatch.chdir(tmp_path)
-    code = _run(BASE + ["--robots", "1", "--rounds", "20"] + extra)
+    code = run_main(BASE + ["--robots", "1", "--rounds", "20"] + extra).code
     err = capsys.readouterr().err
     assert code == 2
     assert message in err and len(err.strip().splitlines()) == 1
@@ -84,7 +78,7 @@ def test_bad_physics_arguments(tmp_path, capsys, monkeypatch, extra, message):
 
 def test_mp4_where_ffmpeg_is_else_one_line(tmp_path, capsys):
     mp4 = tmp_path / "x.mp4"
-    code = _run(BASE + ["--robots", "1", "--rounds", "20", "--physics", "--animate", str(mp4)])
+    code = run_main(BASE + ["--robots", "1", "--rounds", "20", "--physics", "--animate", str(mp4)]).code
     if shutil.which("ffmpeg"):
         assert code == 0 and mp4.stat().st_size > 1000
     else:
@@ -92,6 +86,6 @@ def test_mp4_where_ffmpeg_is_else_one_line(tmp_path, capsys):
 
 
 def test_physics_without_emulate(capsys):
-    code = _run(["sim", "--env", "hardware16", "--policy", "lfv-e", "--robots", "1", "--steps", "5",
-                 "--physics"])
+    code = run_main(["sim", "--env", "hardware16", "--policy", "lfv-e", "--robots", "1", "--steps", "5",
+                     "--physics"]).code
     assert code == 2 and "add --emulate" in capsys.readouterr().err

@@ -21,7 +21,7 @@ import time
 
 import pytest
 
-from helpers.clirun import ROOT, cli
+from helpers.clirun import ROOT, cli, run_main
 from tripatrol.env import resolve
 from tripatrol.logs.analyze import stats
 from tripatrol.logs.mcapio import iter_mcap, read_log, read_raw
@@ -176,13 +176,6 @@ def run_dir(tmp_path_factory):
     return d
 
 
-def _main(capsys, *argv):
-    from tripatrol.cli import main
-    rc = main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
 def test_every_reader_reads_the_new_files(run_dir, capsys):
     from mcap.reader import make_reader
     files = sorted(os.listdir(run_dir))
@@ -199,18 +192,18 @@ def test_every_reader_reads_the_new_files(run_dir, capsys):
         assert [(t, d) for topic, t, d in got if topic == "/records"] == [(r.t, r.raw) for r in log.records]
         assert sum(ci.uncompressed_size for ci in summary.chunk_indexes) > 0
         assert {c.topic for c in summary.channels.values()} == {"/records", "/capture/end", "/capture/status"}
-        rc, out, err = _main(capsys, "log", "stats", path, "--json")
+        rc, out, err = run_main(["log", "stats", path, "--json"], capsys)
         assert rc == 0, err
         s = json.loads(out)
         assert s["complete"] is True and s["records"] == n and s["lost"] == 0 and s["ended"] == [int(f[6:-5])]
-        rc, out, err = _main(capsys, "log", "show", path, "--type", "output", "--from", "10", "--to", "12")
+        rc, out, err = run_main(["log", "show", path, "--type", "output", "--from", "10", "--to", "12"], capsys)
         assert rc == 0 and out.count("output") == 3, out + err
         jsonl = str(run_dir.parent / f"{f}.jsonl")
-        rc, out, err = _main(capsys, "log", "export", path, "--jsonl", "-o", jsonl)
+        rc, out, err = run_main(["log", "export", path, "--jsonl", "-o", jsonl], capsys)
         assert rc == 0, err
         with open(jsonl) as fh:
             assert [json.loads(line)["seq"] for line in fh] == [r.seq for r in log.records]
-    rc, out, err = _main(capsys, "replay", str(run_dir), "--env", "hardware16")
+    rc, out, err = run_main(["replay", str(run_dir), "--env", "hardware16"], capsys)
     assert rc == 0 and "3 of 3 robots identical" in out, out + err
 
 

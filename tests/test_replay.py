@@ -8,6 +8,7 @@ import re
 
 import pytest
 
+from helpers.clirun import run_main
 from tripatrol.cli import main
 from tripatrol.link.framing import encode_frame
 from tripatrol.logs.capture import END_CLOSED, Capture
@@ -17,12 +18,6 @@ from tripatrol.replay import read_tape, replay
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FILE = os.path.join(HERE, "replay", "hardware16-lfv-e", "robot-3.mcap")
-
-
-def _run(capsys, *argv):
-    rc = main(["replay", *argv])
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def _rewrite(src, dst, change):
@@ -37,7 +32,7 @@ def _rewrite(src, dst, change):
 
 
 def test_a_faithful_recording_replays_identical(capsys):
-    rc, out, err = _run(capsys, FILE)
+    rc, out, err = run_main(["replay", FILE], capsys)
     assert rc == 0 and err == ""
     tape = read_tape(read_log(FILE))
     assert out.strip() == (f"replayed {len(tape.rounds)} rounds of robot 3: identical "
@@ -45,7 +40,7 @@ def test_a_faithful_recording_replays_identical(capsys):
 
 
 def test_json(capsys):
-    rc, out, _ = _run(capsys, FILE, "--json", "--from", "100", "--to", "150")
+    rc, out, _ = run_main(["replay", FILE, "--json", "--from", "100", "--to", "150"], capsys)
     d = json.loads(out)
     assert rc == 0 and d["robot"] == 3 and d["identical"] is True
     assert d["rounds"] == 51 and d["first_round"] == 100 and d["last_round"] == 150
@@ -79,7 +74,7 @@ def test_a_changed_output_is_the_first_divergence(tmp_path, capsys):
         return raw
     bad = str(tmp_path / "bad.mcap")
     _rewrite(FILE, bad, change)
-    rc, out, err = _run(capsys, bad)
+    rc, out, err = run_main(["replay", bad], capsys)
     assert rc == 1 and err == ""
     lines = out.splitlines()
     assert lines[0].endswith(f"diverges at round {target['round']}")
@@ -87,7 +82,7 @@ def test_a_changed_output_is_the_first_divergence(tmp_path, capsys):
                  lines[1].strip())
     assert m and int(m.group(2), 16) ^ int(m.group(3), 16) == 0x0101, lines[1]
     assert "the rounds before, as recorded:" in out
-    rc, out, _ = _run(capsys, bad, "--json")
+    rc, out, _ = run_main(["replay", bad, "--json"], capsys)
     d = json.loads(out)
     assert rc == 1 and d["identical"] is False and d["first_divergence"]["round"] == target["round"]
 
@@ -103,7 +98,7 @@ def test_firmware_of_another_protocol_is_refused(tmp_path, capsys):
         return raw
     other = str(tmp_path / "other.mcap")
     _rewrite(FILE, other, change)
-    rc, out, err = _run(capsys, other)
+    rc, out, err = run_main(["replay", other], capsys)
     assert rc == 2 and out == ""
     assert err.startswith("tripatrol: error: ") and "runs firmware of protocol 0x" in err
     assert len(err.strip().splitlines()) == 1
@@ -114,7 +109,7 @@ def test_a_log_without_a_black_box_says_so(tmp_path, capsys):
     bbox = {proto.message(n).code for n in ("input", "output", "snap")}
     plain = str(tmp_path / "plain.mcap")
     _rewrite(FILE, plain, lambda raw: None if raw[0] in bbox else raw)
-    rc, out, err = _run(capsys, plain)
+    rc, out, err = run_main(["replay", plain], capsys)
     assert rc == 2 and "no black-box records" in err and len(err.strip().splitlines()) == 1
 
 
@@ -123,7 +118,7 @@ def test_lost_snapshot_parts_leave_no_snapshot_to_start_from(tmp_path, capsys):
     snap = proto.message("snap").code
     cut = str(tmp_path / "cut.mcap")
     _rewrite(FILE, cut, lambda raw: None if raw[0] == snap and proto.decode(raw).values["part"] == 1 else raw)
-    rc, out, err = _run(capsys, cut)
+    rc, out, err = run_main(["replay", cut], capsys)
     assert rc == 2 and "has no complete snapshot" in err
 
 
@@ -132,16 +127,16 @@ def test_lost_snapshot_parts_leave_no_snapshot_to_start_from(tmp_path, capsys):
     (["--robot", "7"], "no black-box records of robot 7"),
 ])
 def test_bad_arguments(capsys, argv, msg):
-    rc, out, err = _run(capsys, FILE, *argv)
+    rc, out, err = run_main(["replay", FILE, *argv], capsys)
     assert rc == 2 and msg in err
 
 
 def test_what_if_another_policy(capsys):
-    rc, out, _ = _run(capsys, FILE, "--policy", "lrv-v")
+    rc, out, _ = run_main(["replay", FILE, "--policy", "lrv-v"], capsys)
     assert rc == 1
     assert out.startswith("what-if policy lrv-v: robot 3 goes differently in ")
     assert "decision" in out
-    rc, out, _ = _run(capsys, FILE, "--policy", "lfv-e")  # the policy it ran: the same
+    rc, out, _ = run_main(["replay", FILE, "--policy", "lfv-e"], capsys)  # the policy it ran: the same
     assert rc == 0 and "decides the same in all" in out
 
 
@@ -151,9 +146,9 @@ def test_an_emulated_experiment_recorded_and_replayed(tmp_path, capsys):
                  "--rounds", "120", "--move-rounds", "2", "--record", rec, "--record-robots", "0-3,65534"]) == 0
     capsys.readouterr()
     assert sorted(os.listdir(rec)) == sorted(f"robot-{i}.mcap" for i in (0, 1, 2, 3, 65534))
-    rc, out, _ = _run(capsys, rec)
+    rc, out, _ = run_main(["replay", rec], capsys)
     assert rc == 0 and "\n5 of 5 robots identical\n" in out
-    rc, out, _ = _run(capsys, rec, "--json")
+    rc, out, _ = run_main(["replay", rec, "--json"], capsys)
     d = json.loads(out)
     assert d["identical"] and sorted(r["robot"] for r in d["robots"]) == [0, 1, 2, 3, 65534]
     # the files are what a lab capture writes: log stats reads them as complete
@@ -199,33 +194,33 @@ def test_the_experiment_from_its_logs_equals_the_emulators(tmp_path):
 def test_replay_dir_prints_the_experiment_and_draws_it(tmp_path, capsys):
     d = os.path.join(HERE, "replay", "hardware16-lfv-e")
     png = str(tmp_path / "heat.png")
-    rc, out, err = _run(capsys, d, "--env", "hardware16", "-o", png)
+    rc, out, err = run_main(["replay", d, "--env", "hardware16", "-o", png], capsys)
     assert rc == 0 and err == ""
     assert "the experiment, from the logs: 1 patroller, " in out
     assert re.search(r"max refresh \d+ rounds, mean [\d.]+ rounds, over \(0, \d+\]", out)
     with open(png, "rb") as f:
         assert f.read(8) == b"\x89PNG\r\n\x1a\n"
-    rc, out, err = _run(capsys, d, "-o", png)
+    rc, out, err = run_main(["replay", d, "-o", png], capsys)
     assert rc == 2 and "give its environment with --env" in err
-    rc, out, err = _run(capsys, FILE, "--env", "hardware16")
+    rc, out, err = run_main(["replay", FILE, "--env", "hardware16"], capsys)
     assert rc == 2 and "for a directory" in err
-    rc, out, _ = _run(capsys, d, "--json", "--env", "hardware16")
+    rc, out, _ = run_main(["replay", d, "--json", "--env", "hardware16"], capsys)
     exp = json.loads(out)["experiment"]
     assert exp["triangles"] == 19 and len(exp["per_triangle_max_refresh"]) == 19
 
 
 def test_what_if_another_setting(capsys):
     kill = os.path.join(HERE, "replay", "hardware16-random-kill", "robot-4.mcap")
-    rc, out, _ = _run(capsys, kill, "--set", "nbr_timeout=6")
+    rc, out, _ = run_main(["replay", kill, "--set", "nbr_timeout=6"], capsys)
     # robot 5 falls silent: with a longer timeout robot 4 notices it later
     assert rc == 1 and out.startswith("what-if nbr_timeout=6: robot 4 goes differently in ")
     from tripatrol._core import ffi, lib
     snap = read_tape(read_log(kill)).snapshots[0].data
     node = ffi.new("tp_node *")
     assert lib.tp_snap_decode(node, snap, len(snap)) == 0
-    rc, out, _ = _run(capsys, kill, "--set", f"nbr_timeout={node.cfg.nbr_timeout}")  # what it ran with
+    rc, out, _ = run_main(["replay", kill, "--set", f"nbr_timeout={node.cfg.nbr_timeout}"], capsys)  # what it ran with
     assert rc == 0 and "decides the same in all" in out
     for bad, msg in [("nbr_timeout=0", "must be at least 1"), ("bogus=1", "not a setting of the node"),
                      ("backoff=256", "out of range 0..255"), ("backoff", "give KEY=VALUE")]:
-        rc, out, err = _run(capsys, kill, "--set", bad)
+        rc, out, err = run_main(["replay", kill, "--set", bad], capsys)
         assert rc == 2 and msg in err, (bad, err)

@@ -16,6 +16,7 @@ import shutil
 
 import pytest
 
+from helpers.clirun import run_main
 from tripatrol.cli import main
 from tripatrol.link.framing import encode_frame
 from tripatrol.logs.capture import Capture
@@ -26,12 +27,6 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RUN = os.path.join(HERE, "replay", "hardware16-lfv-e")
 FILE = os.path.join(RUN, "robot-3.mcap")
 OTHER_RUN = os.path.join(HERE, "replay", "hardware16-random-kill")
-
-
-def _run(capsys, *argv):
-    rc = main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def _one_error(rc, err, *words):
@@ -50,21 +45,21 @@ def _cuts(size: int) -> list:
 def test_replay_of_a_cut_file_is_never_a_clean_verdict(tmp_path, capsys, at):
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(open(FILE, "rb").read()[:at])
-    rc, out, err = _run(capsys, "replay", str(cut), "--json")
+    rc, out, err = run_main(["replay", str(cut), "--json"], capsys)
     assert rc in (2, 3), (rc, out, err)  # too short for a snapshot: an error; else incomplete
     assert "Traceback" not in err
     if rc == 3:
         d = json.loads(out)
         assert d["complete"] is False and d["verdict"] == "incomplete" and d["incomplete"]
         assert "incomplete" in err and "the file ends early" in err
-        rc, out, err = _run(capsys, "replay", str(cut))
+        rc, out, err = run_main(["replay", str(cut)], capsys)
         assert rc == 3 and "INCOMPLETE" in out and "identical (" in out
     # log stats agrees, and neither it nor show crashes
-    rc, out, err = _run(capsys, "log", "stats", str(cut), "--json")
+    rc, out, err = run_main(["log", "stats", str(cut), "--json"], capsys)
     assert rc == 0 and json.loads(out)["complete"] is False, err
-    rc, out, err = _run(capsys, "log", "stats", str(cut))
+    rc, out, err = run_main(["log", "stats", str(cut)], capsys)
     assert rc == 0 and "complete       no" in out and "Traceback" not in err
-    assert _run(capsys, "log", "show", str(cut))[0] == 0
+    assert run_main(["log", "show", str(cut)], capsys)[0] == 0
 
 
 def _rewrite(dst, change=lambda k, raw: raw, end=True):
@@ -87,7 +82,7 @@ def _rewrite(dst, change=lambda k, raw: raw, end=True):
 
 def test_the_rewrite_itself_is_clean(tmp_path, capsys):
     _rewrite(tmp_path / "same.mcap")
-    rc, out, err = _run(capsys, "replay", str(tmp_path / "same.mcap"))
+    rc, out, err = run_main(["replay", str(tmp_path / "same.mcap")], capsys)
     assert rc == 0 and err == "" and "INCOMPLETE" not in out
 
 
@@ -99,11 +94,11 @@ def test_the_rewrite_itself_is_clean(tmp_path, capsys):
 def test_replay_of_an_incomplete_log_exits_3(tmp_path, capsys, what, change, end, says):
     p = tmp_path / "r.mcap"
     _rewrite(p, change, end)
-    rc, out, err = _run(capsys, "replay", str(p), "--json")
+    rc, out, err = run_main(["replay", str(p), "--json"], capsys)
     d = json.loads(out)
     assert rc in (1, 3) and d["complete"] is False and says in " ".join(d["incomplete"]), (what, d)
     assert rc == 1 or (d["verdict"] == "incomplete" and says in err)
-    rc2, out, _ = _run(capsys, "log", "stats", str(p), "--json")
+    rc2, out, _ = run_main(["log", "stats", str(p), "--json"], capsys)
     assert json.loads(out)["complete"] is False
 
 
@@ -112,19 +107,19 @@ def test_replay_dir_with_an_incomplete_file(tmp_path, capsys):
     shutil.copytree(RUN, d)
     data = (d / "robot-2.mcap").read_bytes()
     (d / "robot-2.mcap").write_bytes(data[:len(data) * 2 // 3])
-    rc, out, err = _run(capsys, "replay", str(d))
+    rc, out, err = run_main(["replay", str(d)], capsys)
     last = [x for x in out.splitlines() if "robots identical" in x]
     assert rc == 3 and len(last) == 1
     assert "INCOMPLETE (robot 2)" in last[0] and "no verdict on the whole recording" in last[0]
     assert "robot-2.mcap: robot 2's log is incomplete" in err
     assert "rebuilt from incomplete logs (robot 2)" in out
-    rc, out, err = _run(capsys, "replay", str(d), "--json")
+    rc, out, err = run_main(["replay", str(d), "--json"], capsys)
     j = json.loads(out)
     assert rc == 3 and j["verdict"] == "incomplete" and j["identical"] is False and j["complete"] is False
     assert [r["robot"] for r in j["robots"] if not r["complete"]] == [2]
     # whole again: clean
     shutil.copy(os.path.join(RUN, "robot-2.mcap"), d / "robot-2.mcap")
-    rc, out, err = _run(capsys, "replay", str(d), "--json")
+    rc, out, err = run_main(["replay", str(d), "--json"], capsys)
     assert rc == 0 and json.loads(out)["verdict"] == "identical" and json.loads(out)["run"]["env"] == "hardware16"
 
 
@@ -144,13 +139,13 @@ def test_a_directory_mixing_two_runs_is_refused(tmp_path, capsys):
     d = tmp_path / "mixed"
     shutil.copytree(RUN, d)
     shutil.copy(os.path.join(OTHER_RUN, "robot-4.mcap"), d / "robot-4.mcap")
-    rc, out, err = _run(capsys, "replay", str(d))
+    rc, out, err = run_main(["replay", str(d)], capsys)
     _one_error(rc, err, "mixes the recordings of 2 runs", "lfv-e seed 1", "random seed 3", "robot-4.mcap")
     assert "identical" not in out
     # a file that says no run among files that say one is a mix too
     os.unlink(d / "robot-4.mcap")
     _rewrite(d / "robot-9.mcap")
-    rc, out, err = _run(capsys, "replay", str(d), "--json")
+    rc, out, err = run_main(["replay", str(d), "--json"], capsys)
     _one_error(rc, err, "2 runs", "no run id")
 
 
@@ -158,19 +153,19 @@ def test_sim_record_twice_into_one_directory_cannot_mix(tmp_path, capsys):
     d = tmp_path / "rec"
     base = ["sim", "--emulate", "--env", "hardware16", "--robots", "1", "--rounds", "40", "--move-rounds", "2",
             "--record", str(d)]
-    assert _run(capsys, *base, "--policy", "lfv-e", "--record-robots", "2,65534")[0] == 0
-    rc, _, err = _run(capsys, *base, "--policy", "random", "--record-robots", "3")
+    assert run_main([*base, "--policy", "lfv-e", "--record-robots", "2,65534"], capsys)[0] == 0
+    rc, _, err = run_main([*base, "--policy", "random", "--record-robots", "3"], capsys)
     _one_error(rc, err, "holds 2 recording(s)", "--force")
-    assert _run(capsys, *base, "--policy", "random", "--record-robots", "3", "--force")[0] == 0
+    assert run_main([*base, "--policy", "random", "--record-robots", "3", "--force"], capsys)[0] == 0
     assert sorted(os.listdir(d)) == ["robot-3.mcap"]
-    rc, out, err = _run(capsys, "replay", str(d))
+    rc, out, err = run_main(["replay", str(d)], capsys)
     assert rc == 0, err
 
 
 def test_replay_env_of_another_environment_is_refused(capsys):
-    rc, out, err = _run(capsys, "replay", RUN, "--env", "paper193")
+    rc, out, err = run_main(["replay", RUN, "--env", "paper193"], capsys)
     _one_error(rc, err, "recorded on hardware16", "not on --env paper193", "wrong region")
-    rc, out, err = _run(capsys, "replay", RUN, "--env", "hardware16")
+    rc, out, err = run_main(["replay", RUN, "--env", "hardware16"], capsys)
     assert rc == 0, err
 
 
@@ -178,16 +173,16 @@ def test_files_that_say_no_run_are_replayed_with_a_warning(tmp_path, capsys):
     d = tmp_path / "old"
     d.mkdir()
     _rewrite(d / "robot-3.mcap")
-    rc, out, err = _run(capsys, "replay", str(d))
+    rc, out, err = run_main(["replay", str(d)], capsys)
     assert rc == 0 and "do not say which run" in err
 
 
 # ---- arguments that ask for nothing ----------------------------------------------------------------
 def test_from_past_the_end_and_to_before_the_snapshot(capsys):
-    rc, out, err = _run(capsys, "replay", FILE, "--from", "100000")
+    rc, out, err = run_main(["replay", FILE, "--from", "100000"], capsys)
     _one_error(rc, err, "--from 100000 is past the end", "0..211")
     assert "identical" not in out
-    rc, out, err = _run(capsys, "replay", FILE, "--from", "210", "--to", "210")
+    rc, out, err = run_main(["replay", FILE, "--from", "210", "--to", "210"], capsys)
     assert rc == 0 and "replayed 1 rounds" in out
 
 
@@ -224,12 +219,12 @@ def test_an_mcap_of_another_program(tmp_path, capsys):
         for i in range(10):
             w.add_message(cid, log_time=i, publish_time=i, data=_json.dumps({"x": i}).encode())
         w.finish()
-    rc, out, err = _run(capsys, "log", "stats", str(p))
+    rc, out, err = run_main(["log", "stats", str(p)], capsys)
     assert rc == 0 and "Traceback" not in err and "complete       no" in out and "protocol       -" in out
-    rc, out, err = _run(capsys, "log", "stats", str(p), "--json")
+    rc, out, err = run_main(["log", "stats", str(p), "--json"], capsys)
     assert rc == 0 and json.loads(out)["protocol_hash"] is None and json.loads(out)["complete"] is False
-    assert _run(capsys, "log", "show", str(p))[0] == 0
-    rc, out, err = _run(capsys, "replay", str(p))
+    assert run_main(["log", "show", str(p)], capsys)[0] == 0
+    rc, out, err = run_main(["replay", str(p)], capsys)
     _one_error(rc, err, "no black-box records")
 
 
@@ -250,11 +245,11 @@ def test_a_recording_cut_at_every_record_boundary(tmp_path, capsys):
     for n in cuts:
         p = tmp_path / "c.mcap"
         p.write_bytes(raw[:n])
-        rc, out, err = _run(capsys, "replay", str(p), "--json")
+        rc, out, err = run_main(["replay", str(p), "--json"], capsys)
         assert rc in (2, 3) and "Traceback" not in err, (n, rc, err)
         if rc == 3:
             assert json.loads(out)["complete"] is False
-        rc, out, err = _run(capsys, "log", "stats", str(p), "--json")
+        rc, out, err = run_main(["log", "stats", str(p), "--json"], capsys)
         assert rc == 0 and json.loads(out)["complete"] is False, n
 
 

@@ -1,9 +1,33 @@
-"""Running the `tripatrol` command line from a test, and the check every
-bad input must pass: exit status 2, one line on stderr, no traceback."""
+"""Running the `tripatrol` command line from a test, in a process of its
+own (cli) or in this one (run_main), and the check every bad input must
+pass: exit status 2, one line on stderr, no traceback."""
 import subprocess
 import sys
+from typing import NamedTuple
+
+from tripatrol.cli import main
 
 from . import ROOT
+
+
+class Ran(NamedTuple):
+    """What `tripatrol ARGV` did in this process."""
+    code: int
+    out: str
+    err: str
+
+
+def run_main(argv, capsys=None) -> Ran:
+    """`tripatrol ARGV` in this process (tripatrol.cli.main): its exit
+    status, argparse's own exit (a bad option) counted as its code, and,
+    given pytest's capsys, what it printed (read, so the next call starts
+    afresh)."""
+    try:
+        code = main(list(argv))
+    except SystemExit as e:
+        code = e.code
+    out, err = capsys.readouterr() if capsys is not None else ("", "")
+    return Ran(code, out, err)
 
 
 def cli(*args, timeout=120):

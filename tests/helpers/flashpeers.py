@@ -21,6 +21,8 @@ import subprocess
 import threading
 import time
 
+from .threadserver import ThreadServer
+
 RX = shutil.which("rx")
 
 SOH, STX, EOT, ACK, NAK, CAN = 0x01, 0x02, 0x04, 0x06, 0x15, 0x18
@@ -34,20 +36,17 @@ def _listener() -> socket.socket:
     return s
 
 
-class _Server:
+class _Server(ThreadServer):
+    """A peer on a TCP port of its own (`url` for the host): it takes one
+    connection and serves it (serve_conn)."""
+
     def __init__(self):
+        super().__init__()
         self.sock = _listener()
         self.port = self.sock.getsockname()[1]
         self.url = f"socket://127.0.0.1:{self.port}"
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.error = None
-        self.stop = threading.Event()
 
-    def start(self):
-        self.thread.start()
-        return self
-
-    def _run(self):
+    def serve(self):
         self.sock.settimeout(0.1)
         while True:   # until a host connects, or close()
             try:
@@ -60,31 +59,21 @@ class _Server:
                 return
         conn.settimeout(None)
         try:
-            self.serve(conn)
-        except Exception as e:  # shown by the test that looks at it
-            self.error = e
+            self.serve_conn(conn)
         finally:
             try:
                 conn.close()
             except OSError:
                 pass
 
-    def serve(self, conn):
+    def serve_conn(self, conn):
         raise NotImplementedError
 
-    def close(self):
-        self.stop.set()
+    def interrupt(self):
         try:
             self.sock.close()
         except OSError:
             pass
-        self.thread.join(timeout=20)
-
-    def __enter__(self):
-        return self.start()
-
-    def __exit__(self, *exc):
-        self.close()
 
 
 class RxPeer(_Server):
@@ -98,7 +87,7 @@ class RxPeer(_Server):
         self.returncode = None
         self.stderr = b""
 
-    def serve(self, conn):
+    def serve_conn(self, conn):
         # rx refuses a path with directories (its restricted mode): run it there
         r = subprocess.run([RX, "-X", *self.extra, "-b", "-y", "-t", str(self.timeout_tenths),
                             os.path.basename(self.out)], cwd=os.path.dirname(os.path.abspath(self.out)),
@@ -135,7 +124,7 @@ class FaultProxy(_Server):
         self.hits = []          # what was done, for the test's asserts
         self._lock = threading.Lock()
 
-    def serve(self, host):
+    def serve_conn(self, host):
         up = socket.create_connection(("127.0.0.1", self.upstream_port), timeout=10)
         done = threading.Event()
         t = threading.Thread(target=self._down, args=(up, host, done), daemon=True)
@@ -238,7 +227,7 @@ class BytePeer(_Server):
         self.lifetime = lifetime
         self.received = bytearray()
 
-    def serve(self, conn):
+    def serve_conn(self, conn):
         conn.settimeout(self.period)
         end = time.monotonic() + self.lifetime
         while time.monotonic() < end and not self.stop.is_set():

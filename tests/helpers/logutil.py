@@ -1,9 +1,11 @@
 """Helpers of the log tests: stand-in streams, servers in threads, damage."""
-import threading
+import time
 
 from tripatrol.link.framing import encode_frame
 from tripatrol.logs.standin import StandinRobot
 from tripatrol.logs.stream import LogStream
+
+from .threadserver import ThreadServer
 
 
 def standin_rounds(robot=3, n=40, seed=1, **kw):
@@ -17,36 +19,28 @@ def wire(records):
     return b"".join(encode_frame(r) for r in records)
 
 
-class Server:
-    """A LogStream serving `rounds` (or raw `data`) from a thread."""
+class Server(ThreadServer):
+    """A LogStream serving `rounds` (or raw `data`) from a thread, started
+    at once; `where` is where it listens."""
 
     def __init__(self, target, rounds=None, data=None, hold=0.0, **kw):
+        super().__init__()
         self.stream = LogStream(target, **kw)
         self.where = self.stream.open()
         self.rounds, self.data, self.hold = rounds or [], data, hold
-        self.error = None
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
+        self.start()
 
-    def _run(self):
-        import time
-        try:
-            self.stream.wait_ready(10)
-            if self.data is not None:
-                self.stream.send_bytes(self.data)
-            for recs in self.rounds:
-                self.stream.send_round(recs)
-            if self.hold:
-                time.sleep(self.hold)
-        except Exception as e:  # reported by join()
-            self.error = e
-        finally:
-            self.stream.close()
+    def serve(self):
+        self.stream.wait_ready(10)
+        if self.data is not None:
+            self.stream.send_bytes(self.data)
+        for recs in self.rounds:
+            self.stream.send_round(recs)
+        if self.hold:
+            time.sleep(self.hold)
 
-    def join(self, timeout=10):
-        self.thread.join(timeout)
-        assert not self.thread.is_alive(), "server thread still running"
-        return self.error
+    def finish(self):
+        self.stream.close()
 
 
 def damage(records, rng, every=4):
