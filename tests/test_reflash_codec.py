@@ -14,12 +14,12 @@ import sys
 
 import pytest
 
-from build_needs import make
+from helpers.build_needs import make
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tests", "reflash"))
 
-import gf256_ref as ref  # noqa: E402
+import gf256_ref as ref
 
 VECTORS_TARGET = "build/ctest/reflash/rlnc_vectors"  # the make rule is relative to ROOT
 VECTORS = os.path.join(ROOT, VECTORS_TARGET)

@@ -5,8 +5,9 @@
     tools/gen_bootproto.py --check  exit 1 when the header is stale
 
 The flashing protocols, the image identity block, the trailer, the
-signature, the key blocks, the loader's table, the seal marks and the flash maps are described once, in protocol/boot.json; the C
-side takes every constant from this header and the host reads the JSON.
+signature, the key blocks, the loader's table, the seal marks and the
+flash maps are described once, in protocol/boot.json; the C side takes
+every constant from this header and the host reads the JSON.
 """
 import argparse
 import json
@@ -93,7 +94,8 @@ def header_text(doc: dict) -> str:
         define(f"TP_SIG_OFF_{_name(f['name'])}", f["offset"], "{}u")
     d("")
     # the fixed blocks: their magic (or commit word), size and field offsets
-    for block, prefix, what in (("reflash_block", "TP_RFB", "the re-flash announcement's signature, after the signature block"),
+    for block, prefix, what in (("reflash_block", "TP_RFB",
+                                 "the re-flash announcement's signature, after the signature block"),
                                 ("key_block", "TP_KEYBLOCK", "the public keys a loader trusts"),
                                 ("key_update", "TP_KEYUPD", "the body of a key update"),
                                 ("key_page", "TP_KEYPAGE", "a loader's key page"),

@@ -1,38 +1,20 @@
-"""`tripatrol flash IMAGE --swarm`: re-flash a whole swarm over the radio.
-
-The image is prepared as `tripatrol flash --key` would send it (loaded,
-checked against its flash map, sealed, signed; an image signed already is
-sent as it is); then one gateway broadcasts it to every robot, which
-reports what it still lacks.  The gateway holds no key: the image's
-reflash block carries its announcement's signature.
-
---emulate --env E: the swarm is the emulated world of E, every mapping
-robot (one per vertex of the triangulation, as the emulator places them)
-and --robots patrollers, each with the robots' own re-flash engine and
-staging slot, over a lossy radio (tripatrol.reflash.world.run_swarm); the
-gateway is one robot more that holds the image.
-
---port URL: the host runs the gateway engine (tripatrol.reflash.Gateway)
-and a gateway robot on URL puts its messages on the air, framed as log
-records are (COBS + CRC-16), answering each POLL with the reports it
-heard and a frame of the POLL code alone.  build/boot/swarm-host is such
-a robot with a simulated swarm behind it.
-
-What the words mean: a robot has *verified* the image when its own
-VERIFIED report for this image was heard in the gateway's roll call (the
-one thing a lab can know of a robot it cannot touch); the re-flash is
-*complete* when every robot has verified and the transfer ended.  Exit 0
-only when complete; 4 when the transfer ran but is incomplete (one line
-naming the robots that did not verify, and why; with --emulate also those
-of them that hold the image all the same, their confirmation lost); 2 on
-bad input, before anything was sent.  --json's "ok" is "complete".
-"""
+"""`tripatrol flash IMAGE --swarm`: re-flash a whole swarm over the radio,
+emulated (--emulate --env E) or through a gateway robot (--port URL).  The
+command line only: its options, their checks, and the report printed; the
+session engine, and what "verified" and "complete" mean, are
+tripatrol.reflash.session's."""
 from __future__ import annotations
 
+import sys
+
+from .. import argtypes
+from ..env import resolve
 from ..errors import TripatrolError
-from ..reflash.session import EXIT_INCOMPLETE, PORT_LOSS_HINT, report  # noqa: F401 (the CLI's verdict)
-from . import _args
-from .flash_swarm_types import ROBOT_FAULTS, SWARM_FAULTS, burst, fault, id_range, loss  # noqa: F401
+from ..reflash import session
+from ..reflash.session import PORT_LOSS_HINT
+from . import flash_ronebl
+from ._output import print_fields, print_json
+from .flash_swarm_types import burst, fault, id_range, loss
 
 EPILOG = ("verified: the robot's own VERIFIED report for this image, heard in the gateway's roll call; "
           "complete: every robot verified and the transfer ended. Exit status: 0 complete; 2 bad input "
@@ -56,7 +38,7 @@ def add_options(p) -> None:
                    help="--swarm: the swarm is the emulated world of --env")
     g.add_argument("--env", metavar="NAME|FILE",
                    help="--emulate: its mapping robots (one per vertex) and --robots patrollers receive")
-    g.add_argument("--robots", type=_args.positive_int, metavar="R",
+    g.add_argument("--robots", type=argtypes.positive_int, metavar="R",
                    help="--emulate: patrollers besides the mapping robots (default 1); --port: the "
                         "robots expected to answer (default: any)")
     g.add_argument("--loss", type=loss, metavar="P",
@@ -66,7 +48,7 @@ def add_options(p) -> None:
                    help="--emulate: Gilbert-Elliott bursts per robot: each packet it enters the bad "
                         "state with P_ENTER, leaves it with P_LEAVE; it loses --loss while good, "
                         "LOSS_BAD while bad")
-    g.add_argument("--seed", type=_args.seed, default=0, help="seed of the radio and faults (default 0)")
+    g.add_argument("--seed", type=argtypes.seed, default=0, help="seed of the radio and faults (default 0)")
     g.add_argument("--scheme", choices=SCHEMES, default="rlnc",
                    help="rlnc: coded repairs (the robots' engine, default); resend: repair by "
                         "resending each lost packet with perfect requests (the baseline)")
@@ -75,13 +57,13 @@ def add_options(p) -> None:
                         "then), forge@ROUND (forged announces), junk@ROUND (random data), "
                         "tamper@ROUND (a data packet with changed bytes), second@ROUND (a newer "
                         "image announced then); robots are numbered mapping robots first, then patrollers")
-    g.add_argument("--running-version", type=_args.c_int("uint32_t"), default=0, metavar="N",
+    g.add_argument("--running-version", type=argtypes.c_int("uint32_t"), default=0, metavar="N",
                    help="--emulate: the image version the robots run (default 0)")
     g.add_argument("--via", choices=("gateway", "ronebl"), default="gateway",
                    help="gateway: tripatrol's coded re-flash (default); ronebl: the r-one's own loader's "
                         "radio programming, from the robot on --port (XMODEMed first) or, with "
                         "--emulate, in an emulated swarm")
-    g.add_argument("--subnet", type=_args.c_int("uint8_t"), metavar="S",
+    g.add_argument("--subnet", type=argtypes.c_int("uint8_t"), metavar="S",
                    help="--via ronebl: the radio subnet (0..3) typed into ronebl's dialogue (default: "
                         "its own default, the robot's subnet)")
     g.add_argument("--ids", type=id_range, metavar="A-B",
@@ -130,7 +112,16 @@ def check_args(args) -> None:
 def run(args) -> int:
     check_args(args)
     if args.via == "ronebl":
-        from . import flash_ronebl
         return flash_ronebl.run(args)
-    from ..reflash import session
-    return session.run_port(args) if args.port else session.run_emulated(args)
+    if args.port:
+        outcome = session.run_port(args)
+    else:
+        outcome = session.run_emulated(args, resolve(args.env))
+    if args.json:
+        print_json(outcome.json)
+    else:
+        print_fields(outcome.fields)
+        sys.stdout.flush()
+    if outcome.error is not None:
+        print(f"tripatrol: error: {outcome.error}", file=sys.stderr)
+    return outcome.status

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from . import _args
+from .. import argtypes
 
 #: faults that name a robot (KIND:ROBOT@ROUND) and those that do not (KIND@ROUND)
 ROBOT_FAULTS = ("die", "reboot", "late")
@@ -13,7 +13,7 @@ SWARM_FAULTS = ("forge", "junk", "tamper", "second")
 
 def loss(text: str) -> float:
     """A loss probability in [0, 1): at 1 nothing ever arrives."""
-    v = _args.probability(text)
+    v = argtypes.probability(text)
     if v >= 1.0:
         raise argparse.ArgumentTypeError(f"must be in [0, 1): at loss {text} nothing arrives")
     return v
@@ -26,7 +26,7 @@ def burst(text: str) -> tuple:
     parts = text.split(",")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"{text!r} is not P_ENTER,P_LEAVE,LOSS_BAD (three probabilities)")
-    enter, leave, bad = (_args.probability(x) for x in parts)
+    enter, leave, bad = (argtypes.probability(x) for x in parts)
     if enter > 0 and leave == 0:
         raise argparse.ArgumentTypeError(f"{text!r}: P_LEAVE 0 would never leave the bad state")
     if bad >= 1.0:
@@ -53,9 +53,9 @@ def fault(text: str) -> dict:
         raise argparse.ArgumentTypeError(f"{text!r}: ROBOT and ROUND must be integers") from None
     if r < 0 or (i is not None and i < 0):
         raise argparse.ArgumentTypeError(f"{text!r}: ROBOT and ROUND must not be negative")
-    out = {"kind": kind, "round": _args.c_int("int32_t", 0)(str(r))}
+    out = {"kind": kind, "round": argtypes.c_int("int32_t", 0)(str(r))}
     if i is not None:
-        out["robot"] = _args.c_int("int32_t", 0)(str(i))
+        out["robot"] = argtypes.c_int("int32_t", 0)(str(i))
     return out
 
 

@@ -4,8 +4,19 @@ from __future__ import annotations
 import os
 import sys
 
+from .. import argtypes, outputs
+from .._core import lib
 from ..errors import TripatrolError
-from . import _args
+from ..link.can import RECEIVE_BUFFER, check_between_processes, open_bus, to_messages
+from ..link.framing import encode_frame
+from ..link.uart import open_serial
+from ..logs.analyze import describe, export_csv, export_jsonl, select, stats
+from ..logs.capture import Capture, capture_can, capture_serial, status_stream
+from ..logs.mcapio import LogWriter, read_log
+from ..logs.standin import StandinRobot
+from ..logs.stream import LogStream, StreamClosed, parse_log_stream
+from ..outputs import check, open_stream
+from ..protocol import get
 from ._output import add_force, print_fields, print_json, print_table
 
 
@@ -31,15 +42,15 @@ def register(sub) -> None:
     src = q.add_mutually_exclusive_group(required=True)
     src.add_argument("--port", metavar="URL", help="serial port or pyserial URL")
     src.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can bus")
-    q.add_argument("--baud", type=_args.positive_int, default=230400, help="serial baud rate (default 230400)")
-    q.add_argument("--connect-wait", type=_args.nonnegative_float, default=5.0, metavar="S",
+    q.add_argument("--baud", type=argtypes.positive_int, default=230400, help="serial baud rate (default 230400)")
+    q.add_argument("--connect-wait", type=argtypes.nonnegative_float, default=5.0, metavar="S",
                    help="socket://: keep trying to connect for S seconds (default 5)")
     q.add_argument("-o", "--output", required=True, metavar="FILE.mcap")
     add_force(q, "FILE.mcap (and the --can-log file)")
     q.add_argument("--can-log", metavar="FILE", help="CAN: also write the raw frames (.log candump, .asc, .blf)")
-    q.add_argument("--duration", type=_args.positive_float, metavar="S", help="stop after S seconds")
-    q.add_argument("--max-records", type=_args.positive_int, metavar="N", help="stop after N records")
-    q.add_argument("--flush", type=_args.positive_float, default=0.5, metavar="S",
+    q.add_argument("--duration", type=argtypes.positive_float, metavar="S", help="stop after S seconds")
+    q.add_argument("--max-records", type=argtypes.positive_int, metavar="N", help="stop after N records")
+    q.add_argument("--flush", type=argtypes.positive_float, default=0.5, metavar="S",
                    help="flush the file every S seconds (default 0.5)")
     q.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
     q.add_argument("--hello", action="store_true", help="ask every robot for a HELLO at the start")
@@ -53,7 +64,7 @@ def register(sub) -> None:
     q = lsub.add_parser("show", help="print the records of a log, one per line")
     q.add_argument("file", metavar="FILE")
     _filters(q)
-    q.add_argument("--limit", type=_args.positive_int, metavar="N", help="at most N records")
+    q.add_argument("--limit", type=argtypes.positive_int, metavar="N", help="at most N records")
     q.set_defaults(func=run_show)
 
     q = lsub.add_parser("stats", help="counts: records, bad frames, robots, rounds",
@@ -81,54 +92,46 @@ def register(sub) -> None:
                                     "ones with `tripatrol sim ... --log-stream`.")
     q.add_argument("streams", nargs="+", metavar="ROBOT=TARGET",
                    help="e.g. 3=tcp:127.0.0.1:5000, 4=pty, 5=can:udp_multicast:239.74.163.2")
-    q.add_argument("--rounds", type=_args.positive_int, default=100, help="rounds to send (default 100)")
+    q.add_argument("--rounds", type=argtypes.positive_int, default=100, help="rounds to send (default 100)")
     q.add_argument("--realtime", action="store_true", help="pace rounds at --round-ms")
-    q.add_argument("--round-ms", type=_args.round_ms, default=500.0, metavar="MS",
+    q.add_argument("--round-ms", type=argtypes.round_ms, default=500.0, metavar="MS",
                    help="round length (default 500)")
-    q.add_argument("--baud", type=_args.positive_int, metavar="B", help="byte streams: hold to B baud")
-    q.add_argument("--seed", type=_args.seed, default=0)
+    q.add_argument("--baud", type=argtypes.positive_int, metavar="B", help="byte streams: hold to B baud")
+    q.add_argument("--seed", type=argtypes.seed, default=0)
     q.add_argument("--bulk", type=_bulk, default=0, metavar="K",
                    help="K extra console lines per round (at most the logger's ring in bytes, "
                         "TP_LOG_RING: more could not fit a round anyway)")
-    q.add_argument("--wait", type=_args.positive_float, metavar="S",
+    q.add_argument("--wait", type=argtypes.positive_float, metavar="S",
                    help="give up when no reader comes within S seconds")
     q.set_defaults(func=run_synth)
 
 
 def _bulk(text: str) -> int:
     """--bulk: 0 .. TP_LOG_RING lines a round (a line takes a byte at least)."""
-    from .._core import lib
-    return _args.c_int("int64_t", 0, int(lib.TP_LOG_RING))(text)
+    return argtypes.c_int("int64_t", 0, int(lib.TP_LOG_RING))(text)
 
 
 def _filters(q) -> None:
-    q.add_argument("--robot", type=_args.integer, metavar="ID", help="only this robot")
+    q.add_argument("--robot", type=argtypes.integer, metavar="ID", help="only this robot")
     q.add_argument("--type", metavar="T", help="only this record type (event, round, ..., unknown, or a code)")
-    q.add_argument("--from", dest="first", type=_args.integer, metavar="R", help="rounds from R")
-    q.add_argument("--to", dest="last", type=_args.integer, metavar="R", help="rounds up to R")
+    q.add_argument("--from", dest="first", type=argtypes.integer, metavar="R", help="rounds from R")
+    q.add_argument("--to", dest="last", type=argtypes.integer, metavar="R", help="rounds up to R")
 
 
 # ---- capture ------------------------------------------------------------------------
 
 def run_capture(args) -> int:
-    from ..logs.capture import Capture, capture_can, capture_serial, status_stream
-    from ..logs.mcapio import LogWriter
-    from ..protocol import get
 
     proto = get()
     if args.can_log and not args.can:
         raise TripatrolError("--can-log goes with --can")
-    from .. import outputs
     outputs.check(args.output, args.force)  # before the port opens: nothing is read for nothing
     if args.can_log:
         outputs.check(args.can_log, args.force, "--can-log")
     if args.port:
-        from ..link.framing import encode_frame
-        from ..link.uart import open_serial
         port = open_serial(args.port, args.baud, connect_wait=args.connect_wait)
         source = f"serial {args.port} @ {args.baud}"
     else:
-        from ..link.can import RECEIVE_BUFFER, check_between_processes, open_bus, to_messages
         check_between_processes(args.can, "--can")
         bus = open_bus(args.can, receive_buffer=RECEIVE_BUFFER)
         source = f"can {args.can}"
@@ -166,7 +169,6 @@ def run_capture(args) -> int:
 # ---- show / stats / export -------------------------------------------------------------
 
 def _load(path: str):
-    from ..logs.mcapio import read_log
     if not os.path.exists(path):
         raise TripatrolError(f"{path}: no such file")
     log = read_log(path)
@@ -180,12 +182,10 @@ def _load(path: str):
 
 
 def _selected(args, log):
-    from ..logs.analyze import select
     return select(log, robot=args.robot, rtype=args.type, first=args.first, last=args.last)
 
 
 def run_show(args) -> int:
-    from ..logs.analyze import describe
     log = _load(args.file)
     recs = _selected(args, log)
     if args.limit:
@@ -196,7 +196,6 @@ def run_show(args) -> int:
 
 
 def run_stats(args) -> int:
-    from ..logs.analyze import stats
     log = _load(args.file)
     s = stats(log)
     if args.json:
@@ -233,8 +232,6 @@ def run_stats(args) -> int:
 
 
 def run_export(args) -> int:
-    from ..logs.analyze import export_csv, export_jsonl
-    from ..outputs import check, open_stream
     if args.output:
         check(args.output, args.force)
     log = _load(args.file)
@@ -255,10 +252,7 @@ def run_export(args) -> int:
 # ---- synth ------------------------------------------------------------------------------
 
 def run_synth(args) -> int:
-    from ..logs.standin import StandinRobot
-    from ..logs.stream import LogStream, StreamClosed, parse_log_stream
 
-    from ..link.can import check_between_processes
     specs = [parse_log_stream(s) for s in args.streams]
     for _, target in specs:
         if target.kind == "can":

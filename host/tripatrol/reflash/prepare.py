@@ -6,25 +6,17 @@ from __future__ import annotations
 from typing import Optional
 
 from ..errors import TripatrolError
-
-
-def _signer():
-    try:
-        from ..image import sign
-    except ImportError:
-        raise TripatrolError("image signing (tripatrol.image.sign) is not available in this "
-                             "installation") from None
-    return sign
+from ..flash import session
+from ..image import fit, load as image_load, sign, trailer
 
 
 def load_key(path: Optional[str]) -> Optional[bytes]:
     """The private key (its seed) of KEYFILE, or None."""
-    return _signer().read_private(path) if path is not None else None
+    return sign.read_private(path) if path is not None else None
 
 
 def signed_already(args) -> bool:
     """The image is signed already: it is sent as it is."""
-    from ..image import load as image_load, trailer
     img = image_load.load(args.image, address=args.address, target=args.target)
     t = trailer.parse(img.data)
     return t is not None and t.ok and t.signed()
@@ -33,8 +25,6 @@ def signed_already(args) -> bool:
 def prepare(args, key: Optional[bytes]) -> dict:
     """The signed image as `tripatrol flash --key` would send it, and what
     it is: signed now with key (its seed), or signed already (key None)."""
-    from ..flash import session
-    from ..image import fit, load as image_load, trailer
     img = image_load.load(args.image, address=args.address, target=args.target)
     fmap = fit.pick_map(img, args.target)
     if not fmap.trailer:
@@ -59,4 +49,4 @@ def second_image(prep: dict, key: Optional[bytes]) -> bytes:
         raise TripatrolError("second@ROUND signs a newer image: it needs --key KEYFILE")
     if prep["version"] >= 0xFFFFFFFF:
         raise TripatrolError("second@ROUND needs a version above the image's, which is the largest")
-    return _signer().sign(prep["image"], key, version=prep["version"] + 1)
+    return sign.sign(prep["image"], key, version=prep["version"] + 1)
