@@ -46,7 +46,8 @@ CDEFS     := $(wildcard host/cdefs/*.cdef)
 SANITIZE    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 # The host's builds of the core take the host's fast id lookups
 # (host/csrc/idmatch_simd.h); the robot's keep the plain C.
-HOST_FAST   := -DTP_IDMATCH_SIMD -Ihost/csrc
+SIMD_LOOKUP := -DTP_IDMATCH_SIMD='"idmatch_simd.h"'
+HOST_FAST   := $(SIMD_LOOKUP) -Ihost/csrc
 CTEST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -O1 $(FW_INCS) $(FW_FLASH_INCS) $(NAV_INCS) $(HOST_FAST) -Itests/c
 C_TESTS     := $(patsubst tests/c/%.c,build/ctest/%,$(wildcard tests/c/test_*.c))
 CTEST_OBJS  := $(patsubst %.c,build/ctest/obj/%.o,$(C_SOURCES))

@@ -84,8 +84,9 @@ ffibuilder.set_source(
     # costs a factor of three in robot-steps per second.
     extra_compile_args=["-O3", "-std=gnu99", "-Wall", "-Wno-unused-function",
                         "-fno-semantic-interposition",
-                        # the host's fast id lookups (csrc/idmatch_simd.h)
-                        "-DTP_IDMATCH_SIMD", "-pthread"],
+                        # the host's fast id lookups, the header the core's
+                        # idmatch.h includes by this name (from csrc/)
+                        '-DTP_IDMATCH_SIMD="idmatch_simd.h"', "-pthread"],
     # the emulator's world steps on POSIX threads (libc has them since glibc 2.34)
     extra_link_args=["-pthread"],
 )

@@ -21,7 +21,7 @@ CD_BASE   := $(CD_DIR)/base
 CD_SRC    := tests/corediff
 CD_HDRS   := $(CD_SRC)/corediff.h tests/c/tpworld.h
 # the base's own headers and SIMD lookups, before this tree's
-CD_BASE_INCS := -I$(CD_BASE)/firmware/core/include -DTP_IDMATCH_SIMD -I$(CD_BASE)/host/csrc \
+CD_BASE_INCS := -I$(CD_BASE)/firmware/core/include $(SIMD_LOOKUP) -I$(CD_BASE)/host/csrc \
                 -Ihost/csrc -Itests/c -I$(CD_SRC)
 CD_NEW_INCS  := $(FW_INCS) $(HOST_FAST) -Itests/c -I$(CD_SRC)
 CD_CFLAGS    := -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE)
@@ -38,7 +38,7 @@ $(CD_BASE)/.exported:
 define CD_RENAMED
 	@rm -rf $(3).d && mkdir -p $(3).d
 	@for f in $(CD_BASE)/firmware/core/src/*.c; do \
-	    $(1) $(2) -I$(CD_BASE)/firmware/core/include -DTP_IDMATCH_SIMD -I$(CD_BASE)/host/csrc \
+	    $(1) $(2) -I$(CD_BASE)/firmware/core/include $(SIMD_LOOKUP) -I$(CD_BASE)/host/csrc \
 	        -c -o $(3).d/$$(basename $$f .c).o $$f || exit 1; done
 	@ld -r -o $(3).all $(3).d/*.o
 	@nm -g --defined-only $(3).all | awk '$$3 ~ /^tp_/ { print $$3, "base_" $$3 }' > $(3).syms

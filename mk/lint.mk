@@ -1,7 +1,8 @@
 # `make lint`: ruff over the Python of host/, tools/ and tests/, with the
 # configuration of host/pyproject.toml ([tool.ruff]; --config, as tools/ and
 # tests/ lie outside host/).  ruff comes with the package's test extra, so
-# the .venv that `make setup` makes has it.
+# the .venv that `make setup` makes has it.  Part of `make test`.
 .PHONY: lint
+TEST_EXTRA += lint
 lint: $(STAMP)
 	$(VENV)/bin/ruff check --config host/pyproject.toml host tools tests

@@ -18,13 +18,13 @@
 
 #include <stdint.h>
 
-/* A platform may supply faster lookups with the same contract: the host
- * build (the emulator, its tests) defines TP_IDMATCH_SIMD and puts
- * host/csrc on the include path; idmatch_simd.h then defines tp_idmatch16
- * and tp_idmatch32 with SSE2 or NEON and sets TP_IDMATCH_HAVE_SIMD.  The
- * robot pays nothing for it.  TP_IDMATCH_PORTABLE forces the plain C. */
+/* A platform may supply faster lookups with the same contract: its build
+ * defines TP_IDMATCH_SIMD as the name of the header that has them (the
+ * host's emulator: SSE2 or NEON), which defines tp_idmatch16 and
+ * tp_idmatch32 and sets TP_IDMATCH_HAVE_SIMD.  The core names no such file
+ * and the robot pays nothing.  TP_IDMATCH_PORTABLE forces the plain C. */
 #if defined(TP_IDMATCH_SIMD) && !defined(TP_IDMATCH_PORTABLE)
-#include "idmatch_simd.h"
+#include TP_IDMATCH_SIMD
 #endif
 
 /* Slots an array must have for n ids: whole groups of 16. */
