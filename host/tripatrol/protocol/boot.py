@@ -361,6 +361,8 @@ class Boot:
             self.seal_staged = _hex(doc["seal"]["staged"])
             self.seal_installed = _hex(doc["seal"]["installed"])
             self.ronebl = _ronebl(doc["ronebl"])
+            #: a swarm re-flash robot's state code -> its name
+            self.reflash_states = {int(v): k for k, v in doc["reflash"]["states"].items()}
             self.maps = {k: _map(k, v) for k, v in doc["maps"].items() if isinstance(v, dict)}
         except (KeyError, TypeError, ValueError) as e:
             raise BootDescriptionError(f"{source}: malformed ({type(e).__name__}: {e})") from None

@@ -42,10 +42,11 @@ from ..errors import TripatrolError
 from ..flash.port import open_port
 from ..image import sign, trailer
 from ..link.framing import FrameDecoder, encode_frame
+from ..protocol import boot as bootdesc
 from .gateway import Gateway
 from .live import STATES, LiveTable
 from .prepare import load_key, prepare, second_image, signed_already
-from .world import _state_names, run_swarm
+from .world import run_swarm
 
 #: the exit status of a transfer that ran and is incomplete (2 is bad input)
 EXIT_INCOMPLETE = 4
@@ -172,7 +173,7 @@ def run_port(args) -> Outcome:
         if not ok:
             raise TripatrolError(f"{args.image}: robots whose loaders hold the public keys given would "
                                  f"refuse it: {why}")
-    state_names = _state_names()
+    state_names = bootdesc.get().reflash_states
     loss = PORT_LOSS_HINT if args.loss is None else args.loss
     expected = args.robots
     gw = Gateway(prep["image"], swarm=expected or 1, loss=loss)

@@ -28,8 +28,6 @@ Faults, each a dict with "kind" and "round" (default 0):
 """
 from __future__ import annotations
 
-import json
-import os
 import time
 from typing import Callable, Optional
 
@@ -52,18 +50,6 @@ _DONE = {1: "done", 2: "gave up", 3: "round cap", 4: "incomplete"}
 
 class ReflashError(TripatrolError):
     """A swarm re-flash that cannot be set up as asked."""
-
-
-def _state_names() -> dict:
-    """state code -> name, from protocol/boot.json "reflash" "states"."""
-    from ..protocol import protocol_dir
-    path = os.path.join(protocol_dir(), bootdesc.FILE)
-    try:
-        with open(path, encoding="utf-8") as f:
-            states = json.load(f)["reflash"]["states"]
-        return {int(v): k for k, v in states.items()}
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise ReflashError(f"cannot read the re-flash states from {path}: {e}") from None
 
 
 def _signed(image: bytes, pubkeys: list, what: str, boot) -> tuple:
@@ -174,7 +160,7 @@ def run_swarm(image: bytes, robots: int, *, loss: float = 0.0, burst=None, seed:
     if fmap is None or not fmap.tpboot:
         raise ReflashError(f"the image is sealed for target {t.target}, not a tpboot map")
     rows, image2 = _faults(faults, robots, pubkeys, boot)
-    names = _state_names()
+    names = boot.reflash_states
 
     cfg = ffi.new("tp_rw_cfg *")
     cfg.robots = robots
