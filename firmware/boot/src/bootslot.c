@@ -18,6 +18,15 @@
 #define BS_NOINLINE
 #endif
 
+/* TP_BOOT_VERIFY=0 (bootimage.c): tp_image_check refuses every image of a
+ * map with keys, so an image that checked came through a map without one
+ * and the key paths after a check are dead: such a build (an
+ * application's staging) leaves them out. */
+#ifndef TP_BOOT_VERIFY
+#define TP_BOOT_VERIFY 1
+#endif
+#define MAP_KEYS(m) (TP_BOOT_VERIFY ? (m)->keys : 0)
+
 /* the word STAGED goes to; INSTALLED is the next one */
 static uint32_t seal_addr(const tp_bootmap *m)
 {
@@ -117,14 +126,14 @@ static int run_slot_newer(const tp_bootmap *m, const tp_flash_ops *f, uint32_t v
 /* The map holds keys to check (not an application's unchecked map). */
 static int keyed(const tp_bootmap *m)
 {
-    return m->keys != 0 && tp_keyblock_count(m->keys->current) != 0;
+    return MAP_KEYS(m) != 0 && tp_keyblock_count(m->keys->current) != 0;
 }
 
 /* A key update verified in place (info) is one to install: newer than the
  * list in force, with key pages to take it. */
 static int keys_newer(const tp_bootmap *m, const tp_image_info *info)
 {
-    return m->keys != 0 && m->keys->page_addr[0] != 0 && m->keys->page_addr[1] != 0 &&
+    return MAP_KEYS(m) != 0 && m->keys->page_addr[0] != 0 && m->keys->page_addr[1] != 0 &&
            tp_keyblock_count(m->keys->current) >= 1 && info->version > tp_keyblock_seq(m->keys->current);
 }
 
@@ -153,10 +162,10 @@ int tp_stage_finish(tp_stage *s)
     if (s->verdict == TP_IMAGE_OK && (info.flags & TP_SIG_FLAG_KEYS)) {
         /* a new key list: newer than the one in force, and a place to go
          * (an application's unchecked map leaves that to the loader) */
-        if (s->map->keys != 0 && tp_keyblock_count(s->map->keys->current) >= 1 &&
+        if (MAP_KEYS(s->map) != 0 && tp_keyblock_count(s->map->keys->current) >= 1 &&
             info.version <= tp_keyblock_seq(s->map->keys->current))
             s->verdict = TP_IMAGE_OLD_VERSION;
-        else if (s->map->keys != 0 && !keys_newer(s->map, &info))
+        else if (MAP_KEYS(s->map) != 0 && !keys_newer(s->map, &info))
             s->verdict = TP_IMAGE_BAD_KEYS;
     } else if (s->verdict == TP_IMAGE_OK && keyed(s->map) &&
                run_slot_newer(s->map, s->flash, info.version)) {
