@@ -1311,6 +1311,85 @@ static void test_foreign_hook(void)
     check_clean(&b);
 }
 
+/* The message hook: every tripatrol message goes to it instead of the rx
+ * queue (whole, in order), the ones it refuses counted as drop_queue;
+ * foreign packets still go to the foreign hook only; removed, the queue
+ * takes them again. */
+typedef struct message_log {
+    unsigned n, refuse_from;
+    uint8_t len[8];
+    uint8_t data[8][TP_NRF_MSG_MAX];
+} message_log;
+
+static int on_message(void *ctx, const uint8_t *msg, uint8_t len)
+{
+    message_log *l = (message_log *)ctx;
+    if (l->n >= l->refuse_from || l->n >= 8)
+        return 0;
+    l->len[l->n] = len;
+    memcpy(l->data[l->n], msg, len);
+    l->n++;
+    return 1;
+}
+
+static void test_message_hook(void)
+{
+    nrfm_air air;
+    nrfm f;
+    node a, b;
+    node *all[2] = {&a, &b};
+    message_log ml;
+    foreign_log fl;
+    static const unsigned lens[] = {1, 30, 7, 12};
+    uint8_t msg[4][30], p[32];
+    unsigned i;
+
+    nrfm_air_init(&air);
+    nrfm_init(&f, &air, "foreign");
+    node_init(&a, &air, "a", &CFG);
+    node_init(&b, &air, "b", &CFG);
+    raw_sender_init(&f);
+    memset(&ml, 0, sizeof ml);
+    ml.refuse_from = 3;
+    memset(&fl, 0, sizeof fl);
+    fl.drv = &b.drv;
+    tp_nrf_on_message(&b.drv, on_message, &ml);
+    tp_nrf_on_foreign(&b.drv, on_foreign, &fl);
+    run(&air, all, 2, 2000);
+    for (i = 0; i < 4; i++) {
+        fill(msg[i], lens[i], i + 40);
+        CHECK_EQ(tp_nrf_send(&a.drv, msg[i], (uint8_t)lens[i]), 1);
+        run(&air, all, 2, 1500);
+    }
+    CHECK_EQ(ml.n, 3);
+    for (i = 0; i < 3; i++) {
+        CHECK_EQ(ml.len[i], lens[i]);
+        CHECK(memcmp(ml.data[i], msg[i], lens[i]) == 0);
+    }
+    CHECK_EQ(b.drv.received, 3);
+    CHECK_EQ(b.drv.drop_queue, 1);
+    CHECK_EQ(tp_rxq_count(&b.q), 0);
+    /* a foreign packet: the foreign hook's, never the message hook's */
+    memset(p, 0, sizeof p);
+    p[0] = 0x05;
+    p[1] = 0xFF;
+    raw_send(&f, p, 32);
+    run(&air, all, 2, 1000);
+    CHECK_EQ(fl.n, 1);
+    CHECK_EQ(ml.n, 3);
+    CHECK_EQ(b.drv.drop_header, 1);
+    /* the hook removed: the queue again */
+    tp_nrf_on_message(&b.drv, NULL, NULL);
+    CHECK_EQ(tp_nrf_send(&a.drv, msg[1], (uint8_t)lens[1]), 1);
+    run(&air, all, 2, 1500);
+    CHECK_EQ(ml.n, 3);
+    CHECK_EQ(tp_rxq_count(&b.q), 1);
+    CHECK(msg_is(tp_rxq_peek(&b.q, 0), msg[1], lens[1]));
+    CHECK_EQ(b.drv.received, 4);
+    check_clean(&a);
+    check_clean(&b);
+}
+
 int main(void)
 {
     RUN(test_model_reset_values);
@@ -1339,5 +1418,6 @@ int main(void)
     RUN(test_feature_that_never_sticks);
     RUN(test_tripatrol_and_rone_firmware_share_the_air);
     RUN(test_foreign_hook);
+    RUN(test_message_hook);
     return check_report("test_nrf24l01");
 }

@@ -26,25 +26,18 @@ static tp_nrf nrf;
 static volatile uint8_t radio_up;
 
 #if BOARD_REFLASH
-/* The driver's queue, emptied by the same interrupt that fills it: the
- * chip holds 3 packets, and one more may land while the handler drains. */
-#define RADIO_IN_SLOTS 4
-static tp_rxq radio_in;
-static uint8_t radio_in_buf[TP_RXQ_BYTES(RADIO_IN_SLOTS, TP_NRF_MSG_MAX)];
-static tp_rxq *patrol_rx, *reflash_rx; /* patrol_rx NULL: the patrol has stopped */
+/* The driver hands each message straight to its queue (tp_nrf_on_message):
+ * no queue in between.  patrol_rx NULL: the patrol has stopped. */
+static tp_rxq *patrol_rx, *reflash_rx;
 
 /* The patrol never sees a re-flash message; the re-flash queue holds the
  * millisecond each came in its bearing byte. */
-static void radio_sort(void)
+static int radio_sort(void *ctx, const uint8_t *msg, uint8_t len)
 {
-    const tp_rxq_msg *m;
-    while ((m = tp_rxq_peek(&radio_in, 0)) != NULL) {
-        if (m->len > 0 && m->data[0] >= 0xE0u)
-            (void)tp_rxq_push(reflash_rx, m->chan, (tp_bearing)tp_lm3s_millis(), m->data, m->len);
-        else if (patrol_rx != NULL)
-            (void)tp_rxq_push(patrol_rx, m->chan, m->bearing, m->data, m->len);
-        tp_rxq_release(&radio_in, 1);
-    }
+    (void)ctx;
+    if (msg[0] >= 0xE0u)
+        return tp_rxq_push(reflash_rx, TP_CHAN_RADIO, (tp_bearing)tp_lm3s_millis(), msg, len);
+    return patrol_rx != NULL && tp_rxq_push(patrol_rx, TP_CHAN_RADIO, 0, msg, len);
 }
 
 void board_radio_patrol_off(void)
@@ -62,9 +55,6 @@ static void radio_serve(void)
 {
     tp_lm3s_random_stir(tp_lm3s_cycles());
     tp_nrf_irq(&nrf);
-#if BOARD_REFLASH
-    radio_sort();
-#endif
 }
 
 void tp_lm3s_isr_gpioc(void)
@@ -111,17 +101,20 @@ int board_radio_init(tp_port *port, tp_rxq *rx, tp_rxq *rf_rx, uint32_t sysclk_h
         return -1;
     tp_nrf_cfg_rone(&nc);
 #if BOARD_REFLASH
-    if (rf_rx == NULL || tp_rxq_init(&radio_in, radio_in_buf, RADIO_IN_SLOTS, TP_NRF_MSG_MAX) != 0)
+    if (rf_rx == NULL)
         return -1;
     patrol_rx = rx;
     reflash_rx = rf_rx;
-    rx = &radio_in;
+    rx = rf_rx; /* the driver's, unused once radio_sort takes every message */
 #else
     (void)rf_rx;
 #endif
     rc = tp_nrf_init(&nrf, &b, &nc, rx);
     if (rc != 0)
         return rc;
+#if BOARD_REFLASH
+    tp_nrf_on_message(&nrf, radio_sort, NULL);
+#endif
     tp_rone_nrf_irq_clear(); /* an edge from the start-up */
     radio_up = 1;
     tp_lm3s_irq_enable(TP_IRQ_GPIOC);

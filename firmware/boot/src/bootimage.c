@@ -64,6 +64,8 @@ static int key_state(const tp_bootmap *map)
     int n;
     if (map->keys == 0)
         return KEYS_UNCHECKED;
+    if (!TP_BOOT_VERIFY)
+        return KEYS_BROKEN; /* refused all the same (tp_image_check), its list unread */
     n = tp_keyblock_count(map->keys->current);
     if (n < 0 || map->api == 0)
         return KEYS_BROKEN;

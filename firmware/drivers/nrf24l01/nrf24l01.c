@@ -208,6 +208,14 @@ void tp_nrf_on_foreign(tp_nrf *r, tp_nrf_foreign_fn fn, void *ctx)
     r->foreign = fn;
 }
 
+void tp_nrf_on_message(tp_nrf *r, tp_nrf_message_fn fn, void *ctx)
+{
+    if (!r)
+        return;
+    r->message_ctx = ctx;
+    r->message = fn;
+}
+
 /* One payload read from the RX FIFO: queue it or count why not; a packet
  * not in tripatrol's format goes to the foreign hook first. */
 static void nrf_take(tp_nrf *r, const uint8_t *p)
@@ -221,7 +229,8 @@ static void nrf_take(tp_nrf *r, const uint8_t *p)
             r->drop_header++;
         else
             r->drop_len++;
-    } else if (tp_rxq_push(r->rx, TP_CHAN_RADIO, 0, p + 2, len)) {
+    } else if (r->message ? r->message(r->message_ctx, p + 2, len)
+                          : tp_rxq_push(r->rx, TP_CHAN_RADIO, 0, p + 2, len)) {
         r->received++;
     } else {
         r->drop_queue++;

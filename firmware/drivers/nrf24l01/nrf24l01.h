@@ -153,9 +153,16 @@ typedef struct tp_nrf_cfg {
  * context of tp_nrf_irq, before it is counted and dropped. */
 typedef void (*tp_nrf_foreign_fn)(void *ctx, const uint8_t pkt[TP_NRF_PAYLOAD]);
 
+/* Where a tripatrol message heard goes instead of the rx queue (its 1..
+ * TP_NRF_MSG_MAX bytes), in the context of tp_nrf_irq: 1 when it was
+ * kept, 0 when dropped (counted in drop_queue). */
+typedef int (*tp_nrf_message_fn)(void *ctx, const uint8_t *msg, uint8_t len);
+
 typedef struct tp_nrf {
     tp_nrf_bus bus;   /* a copy of the caller's */
     tp_rxq *rx;       /* where packets heard go (TP_CHAN_RADIO, bearing 0) */
+    tp_nrf_message_fn message; /* optional (tp_nrf_on_message): instead of rx */
+    void *message_ctx;
     volatile uint8_t txing; /* 1: set up as transmitter (PRIM_RX = 0, CE high) */
     uint8_t ready;    /* tp_nrf_init succeeded */
     uint8_t dyn_ack;  /* FEATURE.EN_DYN_ACK read back set (W_TX_PAYLOAD_NOACK honoured) */
@@ -169,7 +176,7 @@ typedef struct tp_nrf {
     volatile uint32_t tx_done;     /* TX_DS interrupts handled */
     volatile uint32_t max_rt;      /* MAX_RT seen (never with EN_AA = 0; cleared) */
     /* receiving (tp_nrf_irq) */
-    volatile uint32_t received;    /* packets queued into rx */
+    volatile uint32_t received;    /* packets queued into rx (or kept by the message hook) */
     volatile uint32_t drop_len;    /* dropped: header right, length byte 0 or > TP_NRF_MSG_MAX */
     volatile uint32_t drop_header; /* dropped: header byte not TP_NRF_LINK_HDR */
     volatile uint32_t drop_queue;  /* dropped: rx queue full */
@@ -199,6 +206,12 @@ int tp_nrf_init(tp_nrf *r, const tp_nrf_bus *bus, const tp_nrf_cfg *cfg, tp_rxq 
  * Call it after tp_nrf_init (which clears it) and before tp_nrf_irq can
  * run in an interrupt (or with that interrupt masked). */
 void tp_nrf_on_foreign(tp_nrf *r, tp_nrf_foreign_fn fn, void *ctx);
+
+/* Hand every tripatrol message to fn(ctx, msg, len) from now on instead of
+ * queueing it into rx (fn NULL: into rx again), so that a caller sorting
+ * messages to queues of its own needs no queue in between.  Call it as
+ * tp_nrf_on_foreign. */
+void tp_nrf_on_message(tp_nrf *r, tp_nrf_message_fn fn, void *ctx);
 
 /* The port's radio send (tripatrol/port.h), ctx = the tp_nrf: put one
  * message of 1..TP_NRF_MSG_MAX bytes in the TX FIFO and have it sent.
