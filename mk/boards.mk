@@ -147,7 +147,7 @@ BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
 $(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
 $(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone-qemu.ld))
 # for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
-$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1 -DTP_BOOT_VERIFY=0,rone-tpboot.ld))
+$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1 -DTP_BOOT_VERIFY=0 -DTP_ROBOT_CAN=0,rone-tpboot.ld))
 $(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
 $(eval $(call board_image,lm3s8962-gateway,$(BOARD_GW_SRC),-DBOARD_NAME=\"lm3s8962-gateway\" -DBOARD_REFLASH=1 -DBOARD_RONEBL=1,rone.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other

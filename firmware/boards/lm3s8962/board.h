@@ -81,6 +81,9 @@
 #if BOARD_CAN && BOARD_IR
 #error "BOARD_CAN and BOARD_IR both want PD0/PD1 (CAN0 / IR receivers 0 and 1)"
 #endif
+#if BOARD_CAN && defined(TP_ROBOT_CAN) && !TP_ROBOT_CAN
+#error "BOARD_CAN needs the robot's CAN sink (TP_ROBOT_CAN)"
+#endif
 #ifndef BOARD_MOTORS
 #define BOARD_MOTORS (!BOARD_QEMU)
 #endif

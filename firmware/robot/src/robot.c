@@ -94,6 +94,9 @@ static size_t robot_round_bytes(const tp_inbox *in)
            (size_t)in->n * (TP_LOG_EVENT_LEN + 1u);
 }
 
+/* the port's CAN sink, unless the build has none (TP_ROBOT_CAN) */
+#define ROBOT_CAN(r) (TP_ROBOT_CAN && (r)->port.can.send != NULL)
+
 /* The black box's snapshot, before the step: part by part, each drained
  * to the sinks at once, so that the ring needs room for one part only.  A
  * round whose inbox would leave too little room for the rest puts the
@@ -104,7 +107,7 @@ static void robot_snapshot(tp_robot *r, const tp_inbox *in)
     const unsigned parts = tp_logger_snap_parts(&r->node);
     size_t room = tp_logger_room(&r->log);
     unsigned k;
-    if (r->port.log.write != NULL && r->port.can.send == NULL)
+    if (r->port.log.write != NULL && !ROBOT_CAN(r))
         room += r->port.log.room(r->port.log.ctx);
     if (room < tp_snap_size(&r->node) + robot_round_bytes(in) + TP_ROBOT_LOG_RESERVE) {
         tp_logger_snap_cut(&r->log);
@@ -205,7 +208,7 @@ static TP_ROBOT_NOINLINE void robot_send_can(tp_robot *r, const uint8_t *rec, si
  * is never cut, a record never reaches one sink and not the other). */
 void tp_robot_drain_log(tp_robot *r)
 {
-    const int uart = r->port.log.write != NULL, can = r->port.can.send != NULL;
+    const int uart = r->port.log.write != NULL, can = ROBOT_CAN(r);
     uint8_t rec[TP_LOG_MAX_LEN];
     size_t len;
     if (!uart && !can)

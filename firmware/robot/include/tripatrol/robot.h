@@ -52,6 +52,12 @@ extern "C" {
 #define TP_ROBOT_LOG_RESERVE (2u * TP_LOG_MAX_LEN)
 #endif
 
+/* 0: a platform without a CAN sink (an r-one, whose CAN0 pins are IR
+ * receivers): port.can is never used, and the CAN framing is not linked. */
+#ifndef TP_ROBOT_CAN
+#define TP_ROBOT_CAN 1
+#endif
+
 typedef struct tp_robot_cfg {
     tp_node_cfg node;
     uint16_t round_ms;      /* the round length the HELLO record reports */
