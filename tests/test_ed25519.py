@@ -33,7 +33,7 @@ from cryptography.hazmat.primitives import serialization
 from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey, Ed25519PublicKey
 
 import ed25519_ref as ref
-from build_needs import make
+from helpers.build_needs import make
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXE = os.path.join(ROOT, "build", "crypto", "ed25519_vectors")
@@ -201,7 +201,7 @@ def test_mixed_order_keys_and_small_order_r_agree_with_cryptography(exe):
     only under the cofactored equation, and a non-canonical R."""
     rng = random.Random(SEED + 3)
     cases, kinds = [], []
-    for i in range(40):
+    for _ in range(40):
         a, t, pub = mixed_key(rng)
         msg = rng.randbytes(rng.randrange(100))
         sig = None

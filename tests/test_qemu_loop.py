@@ -14,7 +14,7 @@ world (protocol/tether.json, docs/QEMU.md).
 - the random policy keeps the world's seeds (robot 0's is 0); a twin that
   differs is reported at the round it diverges;
 - a QEMU process killed with SIGKILL or stopped (a hang): one error line,
-  exit 2, no QEMU left; the CLI killed (SIGTERM, SIGKILL): no QEMU left;
+  exit 6, no QEMU left; the CLI killed (SIGTERM, SIGKILL): no QEMU left;
 - instructions per round (-icount shift=0) and stack high-water, printed.
 """
 import json
@@ -30,19 +30,19 @@ import time
 import numpy as np
 import pytest
 
-from qemu_needs import image, needs_qemu  # noqa: F401 (image: a fixture)
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from helpers.qemu_needs import needs_qemu
+from tripatrol import protocol
+from tripatrol._core import ffi, lib
+from tripatrol.env import build
+from tripatrol.errors import EXIT_RUN_FAILURE
+from tripatrol.link.framing import FrameDecoder
+from tripatrol.policies import EXACT_POLICIES
+from tripatrol.sim import run_graph
+from tripatrol.sim.emulator import run_emulated
 
 pytestmark = needs_qemu("QEMU loop")
 
-from tripatrol import protocol  # noqa: E402
-from tripatrol._core import ffi, lib  # noqa: E402
-from tripatrol.env import build  # noqa: E402
-from tripatrol.link.framing import FrameDecoder  # noqa: E402
-from tripatrol.policies import EXACT_POLICIES  # noqa: E402
-from tripatrol.sim import run_graph  # noqa: E402
-from tripatrol.sim.emulator import run_emulated  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 MOVES = 300
 ROUNDS = 960  # about 3 rounds a move at move_rounds=1: >= 300 moves
@@ -354,7 +354,7 @@ def _wait_children(proc, n, timeout=20.0):
 
 @pytest.mark.parametrize("sig,says", [(signal.SIGKILL, "killed by SIGKILL"),
                                       (signal.SIGSTOP, "no answer within 2 s")])
-def test_a_dead_or_hung_qemu_robot_is_one_error_line_and_exit_2(image, sig, says):
+def test_a_dead_or_hung_qemu_robot_is_one_error_line_and_a_run_failure(image, sig, says):
     proc = _cli(image, "--qemu", "2,p0", "--qemu-timeout", "2")
     try:
         kids = _wait_children(proc, 2)
@@ -363,7 +363,7 @@ def test_a_dead_or_hung_qemu_robot_is_one_error_line_and_exit_2(image, sig, says
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 2, err
+    assert proc.returncode == EXIT_RUN_FAILURE, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("tripatrol: error: QEMU robot "), err
     assert says in lines[0] and "round" in lines[0], lines[0]

@@ -16,9 +16,10 @@ import time
 
 import pytest
 
+from tripatrol import engine
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError
-from tripatrol.sweep import engine, spec
+from tripatrol.sweep import spec
 
 
 def _one_line(capsys, argv, *words):

@@ -12,8 +12,9 @@ import time
 import pandas as pd
 import pytest
 
+from tripatrol import engine
 from tripatrol.cli import main
-from tripatrol.sweep import engine, results
+from tripatrol.sweep import results
 
 GRID = """\
 mode = ["kernel", "emulate"]

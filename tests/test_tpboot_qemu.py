@@ -27,10 +27,9 @@ import time
 
 import pytest
 
-from build_needs import make
-
-import tpboot_wire as tw
-from qemu_needs import needs_qemu
+from helpers import tpboot_wire as tw
+from helpers.build_needs import make
+from helpers.qemu_needs import needs_qemu
 from tripatrol import protocol
 from tripatrol.link.framing import FrameDecoder
 

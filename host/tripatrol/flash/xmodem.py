@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from ..errors import TripatrolError
+from ..errors import RunFailure
 from ..protocol import boot as bootdesc
 from .port import Port
 
@@ -39,7 +39,7 @@ RONEBL_ACK_TIMEOUT = 3.0
 RONEBL_NAK_MARGIN = 0.1
 
 
-class XmodemError(TripatrolError):
+class XmodemError(RunFailure):
     """The transfer failed; the message says where and why.  partial: it
     failed after the first block went out, so the device may hold part
     of the image."""
@@ -252,7 +252,7 @@ class Sender:
     def _finish(self) -> None:
         c = self.c
         naks = 0
-        for tries in range(1, self.max_tries + 1):
+        for _ in range(self.max_tries):
             self._discard_stale()
             self.port.write(bytes([c.eot]))
             a = self._answer(self.block_timeout)

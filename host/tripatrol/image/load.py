@@ -172,6 +172,7 @@ def _check_elf_extents(path: str, elf, size: int) -> None:
 
 def _load_elf(path: str, raw: bytes) -> Image:
     import io
+
     from elftools.elf.elffile import ELFFile
     _check_elf_header(path, raw)
     try:
@@ -216,6 +217,7 @@ def _check_hex_end(path: str, text: str) -> None:
 
 def _load_hex(path: str, raw: bytes) -> Image:
     import io
+
     from intelhex import IntelHex, IntelHexError
     ih = IntelHex()
     try:

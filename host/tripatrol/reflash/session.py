@@ -31,15 +31,21 @@ bad input, before anything was sent.  --json's "ok" is "complete".
 from __future__ import annotations
 
 import hashlib
+import math
 import os
-import sys
 import time
+from dataclasses import dataclass
 from typing import Optional
 
-from ..cli._output import print_fields, print_json
+from .._core import lib
 from ..errors import TripatrolError
+from ..flash.port import open_port
+from ..image import sign, trailer
+from ..link.framing import FrameDecoder, encode_frame
+from .gateway import Gateway
 from .live import STATES, LiveTable
-from .prepare import _signer, load_key, prepare, second_image, signed_already
+from .prepare import load_key, prepare, second_image, signed_already
+from .world import _state_names, run_swarm
 
 #: the exit status of a transfer that ran and is incomplete (2 is bad input)
 EXIT_INCOMPLETE = 4
@@ -51,6 +57,20 @@ MAX_ROBOTS = 65535
 NOT_REFUSALS = ("started", "abandoned", "checks", "deferred")
 #: the CLI's fault names -> run_swarm's
 ENGINE_FAULT = {"late": "join", "tamper": "corrupt", "second": "image2"}
+
+
+@dataclass
+class Outcome:
+    """What a swarm re-flash ended with, for the command line to print:
+    the --json object, the text report's (name, value) lines, and the one
+    line that says why it is incomplete (None when complete)."""
+    json: dict
+    fields: list
+    error: Optional[str]
+
+    @property
+    def status(self) -> int:
+        return 0 if self.error is None else EXIT_INCOMPLETE
 
 
 def mean_loss(p: float, burst_: Optional[tuple]) -> float:
@@ -94,7 +114,7 @@ def _why(res: dict, failed: list, stale: list, want_version: int, tail: Optional
     n = len(failed) + len(stale)
     what = (f"incomplete: {n} of {res['robots']} robots did not verify the new image (version "
             f"{want_version}): " + "; ".join(parts)) if n else \
-        f"incomplete: every robot verified, but the transfer did not end"
+        "incomplete: every robot verified, but the transfer did not end"
     end = res.get("end", "done")
     if end != "done":
         what += f"; the transfer ended after {res['rounds']} rounds: {end}"
@@ -109,17 +129,11 @@ def _why(res: dict, failed: list, stale: list, want_version: int, tail: Optional
 
 # ---- through a gateway robot on serial -----------------------------------------------------------
 
-def _state_names() -> dict:
-    from .world import _state_names as names
-    return names()
-
-
 def answer(rec: bytes, state_names: dict, pages: int) -> Optional[tuple]:
     """A robot's answer heard in a window, by the C's message layouts:
     (robot, state, page, version) of a REPORT, or of a TALLY's sender
     (VERIFIED, every page in; the words it relays the gateway counts), else
     None (another frame)."""
-    from .._core import lib
     if rec[:1] == bytes([lib.TP_RF_MSG_REPORT]) and len(rec) == lib.TP_RF_REPORT_SIZE:
         return (_u16(rec, lib.TP_RF_REPORT_OFF_ROBOT),
                 state_names.get(rec[lib.TP_RF_REPORT_OFF_STATE], "refused"),
@@ -138,17 +152,11 @@ def _u32(b: bytes, at: int) -> int:
     return int.from_bytes(b[at:at + 4], "little")
 
 
-def run_port(args) -> int:
+def run_port(args) -> Outcome:
     """The host's gateway engine, its radio messages framed (COBS + CRC-16)
     to a gateway robot on URL; after each POLL the reports it heard come
     back framed, then a frame of the POLL code alone (the window is over)."""
-    import math
 
-    from .._core import lib
-    from ..flash.port import open_port
-    from ..image import sign
-    from ..link.framing import FrameDecoder, encode_frame
-    from .gateway import Gateway
     given = [o for o, v in (("--env", args.env), ("--fault", args.fault), ("--burst", args.burst),
                             ("--scheme resend", args.scheme == "resend"),
                             ("--running-version", args.running_version)) if v]
@@ -241,22 +249,18 @@ def run_port(args) -> int:
         "target": prep["plan"].fmap.name, "bytes": len(prep["image"]), "image_version": want,
         "sha256": hashlib.sha256(prep["image"]).hexdigest(), "key_id": sign.key_id_text(prep["key_id"]),
     }
-    if args.json:
-        print_json(out)
-    else:
-        print_fields([
-            ("re-flashed", f"{args.image} -> the robots behind {args.port}: {len(per)} answered"
-                           + (f" of {expected} expected" if expected else "")),
-            ("image", f"{len(prep['image']):,} bytes signed for {prep['plan'].fmap.name}, version {want}, "
-                      f"key id {sign.key_id_text(prep['key_id'])}"),
-            ("verified", f"{verified} of {len(per)} that answered (confirmed by the gateway's roll call)"),
-            ("rounds", f"{rounds} ({res['end']})"),
-            ("radio packets", f"{radio:,} (sent, and reports heard) for {image_packets:,} image packets"),
-            ("seconds", f"{seconds:.2f}"),
-        ])
-        sys.stdout.flush()
+    fields = [
+        ("re-flashed", f"{args.image} -> the robots behind {args.port}: {len(per)} answered"
+                       + (f" of {expected} expected" if expected else "")),
+        ("image", f"{len(prep['image']):,} bytes signed for {prep['plan'].fmap.name}, version {want}, "
+                  f"key id {sign.key_id_text(prep['key_id'])}"),
+        ("verified", f"{verified} of {len(per)} that answered (confirmed by the gateway's roll call)"),
+        ("rounds", f"{rounds} ({res['end']})"),
+        ("radio packets", f"{radio:,} (sent, and reports heard) for {image_packets:,} image packets"),
+        ("seconds", f"{seconds:.2f}"),
+    ]
     if ok:
-        return 0
+        return Outcome(out, fields, None)
     if not per:
         why = f"no robot behind {args.port} answered (the gateway {res['end']} after {rounds} rounds)"
     elif short:
@@ -264,17 +268,16 @@ def run_port(args) -> int:
     else:
         why = _why(res, failed, [], want, f"their last reports; {reports} reports heard, "
                                            f"{other} other frames, {fs.bad_frames} bad frames")
-    print(f"tripatrol: error: {why}", file=sys.stderr)
-    return EXIT_INCOMPLETE
+    return Outcome(out, fields, why)
 
 
 
-def run_emulated(args) -> int:
-    from ..env import resolve
+def run_emulated(args, env) -> Outcome:
+    """The swarm of env (a tripatrol.env Environment, resolved by the
+    command line from --env) re-flashed in the emulated world."""
     # the emulated swarm's defaults (through a port the same options mean other things)
     args.robots = 1 if args.robots is None else args.robots
     args.loss = 0.0 if args.loss is None else args.loss
-    env = resolve(args.env)
     if env.points is None:
         raise TripatrolError(f"{env.name or args.env}: the emulated swarm needs robot positions "
                              "(an adjacency-only file has none)")
@@ -293,7 +296,6 @@ def run_emulated(args) -> int:
                                  f"then {args.robots} patroller{'s' if args.robots > 1 else ''})")
     if sum(f["kind"] == "second" for f in args.fault) > 1:
         raise TripatrolError("--fault second@ROUND: one second image at most")
-    sign = _signer()
     key = load_key(args.key)
     throwaway = False
     if key is None and not signed_already(args):
@@ -310,7 +312,6 @@ def run_emulated(args) -> int:
     ok, why = sign.verify(prep["image"], pubkeys)
     if not ok:
         raise TripatrolError(f"{args.image}: the emulated robots' loaders would refuse it: {why}")
-    from ..image import trailer
     if not sign.is_key_update(trailer.parse(prep["image"])) and prep["version"] <= args.running_version:
         raise TripatrolError(f"the image's version {prep['version']} is not above the "
                              f"{args.running_version} the robots run: they would refuse it "
@@ -322,7 +323,6 @@ def run_emulated(args) -> int:
             f["image"] = second_image(prep, key)
         faults.append(f)
 
-    from .world import run_swarm
     table = LiveTable(robots, quiet=args.json)
     try:
         res = run_swarm(prep["image"], robots, loss=args.loss, burst=args.burst, seed=args.seed,
@@ -333,7 +333,7 @@ def run_emulated(args) -> int:
     return report(args, env, n_map, prep, throwaway, res)
 
 
-def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int:
+def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> Outcome:
     # verified: the robot's own VERIFIED, heard in the gateway's roll call
     # (what a lab knows); holds_image: the emulator's ground truth, the
     # robot's state says verified and its slot holds the image, staged
@@ -369,41 +369,34 @@ def report(args, env, n_map: int, prep: dict, throwaway: bool, res: dict) -> int
         "target": prep["plan"].fmap.name, "bytes": len(prep["image"]),
         "image_version": prep["version"], "final_version": want_version,
         "running_version": args.running_version, "sha256": hashlib.sha256(prep["image"]).hexdigest(),
-        "key_id": _signer().key_id_text(prep["key_id"]), "throwaway_key": throwaway,
+        "key_id": sign.key_id_text(prep["key_id"]), "throwaway_key": throwaway,
     }
-    if args.json:
-        print_json(out)
-    else:
-        key = (_signer().key_id_text(prep["key_id"])
-               + (" (a throwaway key generated for this run: no --key)" if throwaway
-                  else f" ({os.path.basename(args.key)})" if args.key else " (signed already)"))
-        rat = "-" if ratio is None else f"{ratio:.3f} x, the limit 1/(1-p) {limit:.3f} x (p the mean loss)"
-        c = res["counters"]
-        refusals = {k: v for k, v in c.items() if v and k not in NOT_REFUSALS}
-        print_fields([
-            ("re-flashed", f"{args.image} -> {res['robots']} robots of {env.name} ({n_map} mapping robots, "
-                           f"{args.robots} patroller{'s' if args.robots > 1 else ''}) from 1 gateway"),
-            ("image", f"{len(prep['image']):,} bytes signed for {prep['plan'].fmap.name}, version "
-                      f"{prep['version']} (robots ran {args.running_version})"),
-            ("key", key),
-            ("radio", f"{args.scheme}, loss {args.loss:g}"
-                      + (f", bursts {','.join(f'{x:g}' for x in args.burst)}" if args.burst else "")
-                      + f", seed {args.seed}"),
-            ("verified", f"{out['verified']} of {res['robots']} (their own word, heard in the roll call)"
-                         + (f" (version {want_version})" if want_version != prep["version"] else "")
-                         + (f"; {out['hold_image']} hold the image" if out["hold_image"] != out["verified"]
-                            else "")),
-            ("complete", "yes" if ok else "no"),
-            ("states", ", ".join(f"{s} {v}" for s, v in counts.items() if v or s in STATES)),
-            ("rounds", f"{res['rounds']} ({res.get('end', 'done')})"),
-            ("radio packets", f"{res['radio_packets']:,} for {res['image_packets']:,} image packets: {rat}"),
-            ("transfers", f"{c.get('started', 0)} started, {c.get('abandoned', 0)} abandoned for a "
-                          "newer image"),
-            ("refusals", ", ".join(f"{k} {v}" for k, v in sorted(refusals.items())) or "none"),
-            ("seconds", f"{res['seconds']:.2f}"),
-        ])
-        sys.stdout.flush()
-    if ok:
-        return 0
-    print(f"tripatrol: error: {_why(res, failed, stale, want_version)}", file=sys.stderr)
-    return EXIT_INCOMPLETE
+    key = (sign.key_id_text(prep["key_id"])
+           + (" (a throwaway key generated for this run: no --key)" if throwaway
+              else f" ({os.path.basename(args.key)})" if args.key else " (signed already)"))
+    rat = "-" if ratio is None else f"{ratio:.3f} x, the limit 1/(1-p) {limit:.3f} x (p the mean loss)"
+    c = res["counters"]
+    refusals = {k: v for k, v in c.items() if v and k not in NOT_REFUSALS}
+    fields = [
+        ("re-flashed", f"{args.image} -> {res['robots']} robots of {env.name} ({n_map} mapping robots, "
+                       f"{args.robots} patroller{'s' if args.robots > 1 else ''}) from 1 gateway"),
+        ("image", f"{len(prep['image']):,} bytes signed for {prep['plan'].fmap.name}, version "
+                  f"{prep['version']} (robots ran {args.running_version})"),
+        ("key", key),
+        ("radio", f"{args.scheme}, loss {args.loss:g}"
+                  + (f", bursts {','.join(f'{x:g}' for x in args.burst)}" if args.burst else "")
+                  + f", seed {args.seed}"),
+        ("verified", f"{out['verified']} of {res['robots']} (their own word, heard in the roll call)"
+                     + (f" (version {want_version})" if want_version != prep["version"] else "")
+                     + (f"; {out['hold_image']} hold the image" if out["hold_image"] != out["verified"]
+                        else "")),
+        ("complete", "yes" if ok else "no"),
+        ("states", ", ".join(f"{s} {v}" for s, v in counts.items() if v or s in STATES)),
+        ("rounds", f"{res['rounds']} ({res.get('end', 'done')})"),
+        ("radio packets", f"{res['radio_packets']:,} for {res['image_packets']:,} image packets: {rat}"),
+        ("transfers", f"{c.get('started', 0)} started, {c.get('abandoned', 0)} abandoned for a "
+                      "newer image"),
+        ("refusals", ", ".join(f"{k} {v}" for k, v in sorted(refusals.items())) or "none"),
+        ("seconds", f"{res['seconds']:.2f}"),
+    ]
+    return Outcome(out, fields, None if ok else _why(res, failed, stale, want_version))
