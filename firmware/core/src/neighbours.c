@@ -3,6 +3,13 @@
 
 #define NBR_BIT(i) ((uint32_t)1u << (i))
 
+#ifdef __OPTIMIZE_SIZE__
+int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
+{
+    return tp_nbr_find_inline(t, id);
+}
+#endif
+
 void tp_nbr_init(tp_nbr_table *t)
 {
     int i;

@@ -1,6 +1,13 @@
 /* triangles.c - the triangle table (see tripatrol/triangles.h). */
 #include "tripatrol/triangles.h"
 
+#ifdef __OPTIMIZE_SIZE__
+int tp_tri_find(const tp_tri_table *t, tp_tri_id id)
+{
+    return tp_tri_find_inline(t, id);
+}
+#endif
+
 void tp_tri_init(tp_tri_table *t)
 {
     int i;

@@ -67,11 +67,21 @@ int tp_nbr_add_side(tp_nbr_table *t, tp_robot_id id);
 
 /* Slot of `id`, or -1.  Inline, as the common case of tp_nbr_heard: a
  * robot hears a dozen beacons a round and the emulator steps 10^4-10^5
- * robots. */
-static inline int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
+ * robots.  A build for size (-Os: the robot images), whose compiler
+ * would not inline it anyway, calls one copy (neighbours.c) instead of
+ * a copy in each file. */
+static inline int tp_nbr_find_inline(const tp_nbr_table *t, tp_robot_id id)
 {
     return tp_idmatch_first(tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id), t->n);
 }
+#ifdef __OPTIMIZE_SIZE__
+int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id);
+#else
+static inline int tp_nbr_find(const tp_nbr_table *t, tp_robot_id id)
+{
+    return tp_nbr_find_inline(t, id);
+}
+#endif
 
 /* 1 when slot i is alive. */
 static inline int tp_nbr_slot_alive(const tp_nbr_table *t, int i)

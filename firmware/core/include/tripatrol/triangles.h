@@ -86,11 +86,20 @@ void tp_tri_init(tp_tri_table *t);
 int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a,
                      tp_robot_id b);
 
-/* Slot of triangle `id`, or -1 (inline: every record heard is looked up). */
-static inline int tp_tri_find(const tp_tri_table *t, tp_tri_id id)
+/* Slot of triangle `id`, or -1 (inline: every record heard is looked up;
+ * a build for size calls one copy, triangles.c, as tp_nbr_find). */
+static inline int tp_tri_find_inline(const tp_tri_table *t, tp_tri_id id)
 {
     return tp_idmatch_first(tp_idmatch32(t->id, TP_TRI_ID_SLOTS, id), t->n);
 }
+#ifdef __OPTIMIZE_SIZE__
+int tp_tri_find(const tp_tri_table *t, tp_tri_id id);
+#else
+static inline int tp_tri_find(const tp_tri_table *t, tp_tri_id id)
+{
+    return tp_tri_find_inline(t, id);
+}
+#endif
 
 /* 1 when record `r` has corner `v`. */
 static inline int tp_tri_has(const tp_tri *r, tp_robot_id v)
