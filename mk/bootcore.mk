@@ -4,7 +4,9 @@
 #
 #   make bootproto    rewrite firmware/boot/include/tripatrol/bootproto.h
 #                     from protocol/boot.json (tools/gen_bootproto.py)
-#   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test)
+#   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test);
+#                     test_bootnoverify.c with firmware/boot built
+#                     TP_BOOT_VERIFY=0 (an application's staging)
 #   make arm-boot     firmware/boot/src cross-compiled for the Cortex-M3
 #                     with -Werror, and its size (in make test when
 #                     arm-none-eabi-gcc is installed)
@@ -39,6 +41,18 @@ build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(
 	@echo "CC $@"
 	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) \
 	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) $(TEST_SIGN_SRC)
+
+# test_bootnoverify: the image check and the staging of an application's
+# build (TP_BOOT_VERIFY=0, the tpboot robot image's), firmware/boot built
+# with it too (this rule, not the one above: an explicit rule wins)
+build/ctest/boot/test_bootnoverify: tests/boot/test_bootnoverify.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) \
+                    $(SIMFLASH_SRC) host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/c/check.h \
+                    $(TEST_SIGN_SRC) tests/crypto/ed25519_sign.h
+	@mkdir -p $(@D)
+	@echo "CC $@ (TP_BOOT_VERIFY=0)"
+	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) -DTP_BOOT_VERIFY=0 $(BOOT_INC) $(SIMFLASH_INC) \
+	    $(TEST_SIGN_INC) -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) \
+	    $(TEST_SIGN_SRC)
 
 ctest-boot: $(BOOT_TESTS)
 	@set -e; for t in $(BOOT_TESTS); do echo "== $$t"; $$t; done
