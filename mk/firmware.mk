@@ -229,3 +229,17 @@ bench-node: build/bench/bench_node
 	@build/bench/bench_node 316 316 40
 
 BENCH_EXTRA += bench-node
+
+# ---- the robot part without a CAN sink -----------------------------------
+# tests/c/test_robot_nocan.c (in `make ctest`): test_robot.c against
+# robot.c built with TP_ROBOT_CAN=0, as the tpboot robot image builds it;
+# every other object is `make ctest`'s (this rule, not the Makefile's
+# pattern rule: an explicit rule wins).
+CTEST_NOCAN_OBJS := $(filter-out build/ctest/obj/firmware/robot/src/robot.o,$(CTEST_OBJS))
+
+build/ctest/test_robot_nocan: tests/c/test_robot_nocan.c tests/c/test_robot.c firmware/robot/src/robot.c \
+                              $(CTEST_NOCAN_OBJS) $(C_HEADERS) $(wildcard tests/c/*.h)
+	@mkdir -p $(@D)
+	@echo "CC $@ (TP_ROBOT_CAN=0)"
+	@$(CC) $(CTEST_FLAGS) $(SANITIZE) -DTP_ROBOT_CAN=0 -o $@ $< firmware/robot/src/robot.c \
+	    $(CTEST_NOCAN_OBJS) -lm -pthread

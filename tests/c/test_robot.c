@@ -488,6 +488,7 @@ static uint32_t fake_random(void *ctx)
     return fake_rand += 0x01000001u;
 }
 
+#if TP_ROBOT_CAN
 static void test_both_sinks_get_every_record(void)
 {
     tp_can_slot slots[4];
@@ -531,6 +532,40 @@ static void test_both_sinks_get_every_record(void)
     CHECK_EQ(robots[0].stats.can_frames, can_len);
     CHECK_EQ(ra.dropped[TP_CAN_DROP_INCOMPLETE] + ra.dropped[TP_CAN_DROP_SEQUENCE], 0);
 }
+
+#else
+/* A build without a CAN sink (TP_ROBOT_CAN=0: test_robot_nocan.c, the
+ * tpboot robot image's): a port's CAN sink is never used, and the robot's
+ * UART gets what it gets without one, byte for byte. */
+static uint8_t log_with_can[LOG_CAP];
+
+static void test_no_can_sink_in_this_build(void)
+{
+    size_t with_len;
+    uint32_t with_frames;
+    int r;
+    world_init();
+    robots[0].port.can.ctx = NULL;
+    robots[0].port.can.room = fake_can_room;
+    robots[0].port.can.send = fake_can_send;
+    can_len = 0;
+    can_room = 3; /* a sink in use would hold most records back, for the UART too */
+    for (r = 0; r < 25; r++)
+        world_round();
+    CHECK_EQ(can_len, 0);
+    CHECK_EQ(robots[0].stats.can_frames, 0);
+    CHECK(robots[0].stats.log_frames > 20);
+    with_len = fakes[0].log_len;
+    with_frames = robots[0].stats.log_frames;
+    memcpy(log_with_can, fakes[0].log, with_len);
+    world_init(); /* the same world, no CAN sink on the port */
+    for (r = 0; r < 25; r++)
+        world_round();
+    CHECK_EQ(fakes[0].log_len, with_len);
+    CHECK(memcmp(fakes[0].log, log_with_can, with_len) == 0);
+    CHECK_EQ(robots[0].stats.log_frames, with_frames);
+}
+#endif
 
 static void test_seed_and_clock_from_the_port(void)
 {
@@ -651,7 +686,11 @@ static void test_black_box_through_a_small_sink(void)
 
 int main(void)
 {
+#if TP_ROBOT_CAN
     RUN(test_both_sinks_get_every_record);
+#else
+    RUN(test_no_can_sink_in_this_build);
+#endif
     RUN(test_seed_and_clock_from_the_port);
     RUN(test_swarm_patrols_through_ports);
     RUN(test_inbox_order_and_limit);
@@ -662,5 +701,5 @@ int main(void)
     RUN(test_loader_from_console_and_command);
     RUN(test_console_and_frames_share_the_uart);
     RUN(test_black_box_through_a_small_sink);
-    return check_report("test_robot");
+    return check_report(TP_ROBOT_CAN ? "test_robot" : "test_robot (TP_ROBOT_CAN=0)");
 }
