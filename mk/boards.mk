@@ -61,9 +61,13 @@ BOARD_STACK    ?= 2048
 # every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
 BOARD_INCS   := $(FW_INCS) -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
                 $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) -Ifirmware/nav/include
+# No image of the board has a CAN sink (board.h: BOARD_CAN is 0 in each, the
+# r-one's IR receivers 0 and 1 on CAN0's pins, QEMU modelling no CAN), so
+# the robot part links no CAN framing (TP_ROBOT_CAN=0; a build with
+# BOARD_CAN=1 must set TP_ROBOT_CAN=1, board.h refuses it otherwise).
 BOARD_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
                 -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
-                $(BOARD_INCS)
+                -DTP_ROBOT_CAN=0 $(BOARD_INCS)
 BOARD_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs \
                  -Wl,--gc-sections -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
                  -Wl,--defsym=__stack_size=$(BOARD_STACK)
@@ -147,7 +151,7 @@ BOARD_ID_QEMU := -DBOARD_NAME=\"lm3s8962-qemu\"
 $(eval $(call board_image,lm3s8962,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC),$(BOARD_ID_R1),rone.ld))
 $(eval $(call board_image,lm3s8962-qemu,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),rone-qemu.ld))
 # for the tpboot maps' run slots (firmware/boards/lm3s/*-tpboot.ld)
-$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1 -DTP_BOOT_VERIFY=0 -DTP_ROBOT_CAN=0,rone-tpboot.ld))
+$(eval $(call board_image,lm3s8962-tpboot,$(BOARD_COMMON_SRC) $(BOARD_DRIVER_SRC) $(BOARD_RF_SRC),$(BOARD_ID_R1) -DBOARD_REFLASH=1 -DTP_BOOT_VERIFY=0,rone-tpboot.ld))
 $(eval $(call board_image,lm3s8962-qemu-tpboot,$(BOARD_COMMON_SRC),-DBOARD_QEMU=1 $(BOARD_ID_QEMU),qemu-tpboot.ld))
 $(eval $(call board_image,lm3s8962-gateway,$(BOARD_GW_SRC),-DBOARD_NAME=\"lm3s8962-gateway\" -DBOARD_REFLASH=1 -DBOARD_RONEBL=1,rone.ld))
 # The test variants differ from lm3s8962-qemu in main.c alone: the other
