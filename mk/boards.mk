@@ -10,7 +10,8 @@
 #
 # Images:
 #   lm3s8962        the r-one robot (radio and MSP430 bottom board on the
-#                   shared SPI bus, CAN, UART0 log)
+#                   shared SPI bus, IR, motors, UART0 log; no CAN: the IR
+#                   receivers have CAN0's pins)
 #   lm3s8962-qemu   the r-one board built for QEMU's lm3s6965evb: no
 #                   radio, no CAN (QEMU models neither), profile records on
 #   lm3s8962-qemu-fault   the QEMU image with a deliberate UsageFault after 3
