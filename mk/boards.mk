@@ -10,7 +10,8 @@
 #
 # Images:
 #   lm3s8962        the r-one robot (radio and MSP430 bottom board on the
-#                   shared SPI bus, CAN, UART0 log)
+#                   shared SPI bus, IR, motors, UART0 log; no CAN: the IR
+#                   receivers have CAN0's pins)
 #   lm3s8962-qemu   the r-one board built for QEMU's lm3s6965evb: no
 #                   radio, no CAN (QEMU models neither), profile records on
 #   lm3s8962-qemu-fault   the QEMU image with a deliberate UsageFault after 3
@@ -61,9 +62,13 @@ BOARD_STACK    ?= 2048
 # every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
 BOARD_INCS   := $(FW_INCS) -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
                 $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) -Ifirmware/nav/include
+# No image of the board has a CAN sink (board.h: BOARD_CAN is 0 in each, the
+# r-one's IR receivers 0 and 1 on CAN0's pins, QEMU modelling no CAN), so
+# the robot part links no CAN framing (TP_ROBOT_CAN=0; a build with
+# BOARD_CAN=1 must set TP_ROBOT_CAN=1, board.h refuses it otherwise).
 BOARD_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
                 -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
-                $(BOARD_INCS)
+                -DTP_ROBOT_CAN=0 $(BOARD_INCS)
 BOARD_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs \
                  -Wl,--gc-sections -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
                  -Wl,--defsym=__stack_size=$(BOARD_STACK)
