@@ -28,7 +28,8 @@ DRIVER_FILES = ("firmware/drivers/rone_motor/rone_motion.c", "firmware/drivers/r
 DRIVER_INC = [os.path.join(ROOT, "firmware", "drivers", d) for d in ("rone_motor", "rone_ir")]
 # parts compiled as translation units of their own (their files keep
 # static helpers of the same name, which one unit cannot hold): the boot
-# loader logic, SHA-256/HMAC and the swarm re-flash, for the re-flash world
+# loader logic, SHA-256, SHA-512 and Ed25519 and the swarm re-flash, for
+# the re-flash world
 SEPARATE_PARTS = ("boot", "crypto", "reflash")
 FIRMWARE_SRC = [os.path.join(ROOT, "firmware", p, "src") for p in FIRMWARE_PARTS]
 FIRMWARE_INC = [os.path.join(ROOT, "firmware", p, "include")

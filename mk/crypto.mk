@@ -1,6 +1,8 @@
-# SHA-256 and HMAC-SHA256 (firmware/crypto), for images signed with a lab
-# key: the boot loader and a robot image check an HMAC over the image; and
-# SHA-512 with Ed25519 verification, for images signed with a public key.
+# firmware/crypto: SHA-256, SHA-512 and Ed25519 verification, which the
+# boot loader links (images signed with Ed25519, its key ids) and exports
+# in its table (a robot image's re-flash calls them there); and
+# HMAC-SHA256, left from the shared-key design: tested, benchmarked and
+# fuzzed here, linked by no image.
 #
 #   make ctest-crypto    tests/crypto/test_*.c under ASan + UBSan, and
 #                        build/crypto/crypto_vectors, build/crypto/ed25519_vectors

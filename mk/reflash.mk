@@ -23,7 +23,7 @@
 #                        qemu-system-arm -icount (in make bench)
 #   build/fuzz/fuzz_rlnc the libFuzzer target tests/fuzz/fuzz_rlnc.c
 #
-# The page size the decoder holds: TP_RLNC_K_MAX (default 32) and
+# The page size the decoder holds: TP_RLNC_K_MAX (default 44) and
 # TP_RLNC_PAYLOAD_MAX (default 26) in tripatrol/rlnc.h.
 
 RFL_SRC   := firmware/reflash/src/gf256.c firmware/reflash/src/rlnc.c
@@ -32,7 +32,8 @@ RFL_INC   := -Ifirmware/reflash/include
 RFL_CTEST := build/ctest/reflash
 RFL_ARM   := build/arm-reflash
 RFL_ARM_OBJ := $(RFL_ARM)/gf256.o $(RFL_ARM)/rlnc.o
-# the engines: over the codec, the boot loader's staging calls and HMAC
+# the engines: over the codec, the boot loader's staging calls, and SHA-256
+# and the Ed25519 verifier through a tp_bootapi (a robot: the loader's table)
 RFL_ENG_SRC := firmware/reflash/src/reflash_rx.c firmware/reflash/src/reflash_tx.c \
                firmware/reflash/src/reflash_ann.c firmware/reflash/src/reflash_chain.c
 RFL_ENG_HDR := firmware/reflash/include/tripatrol/reflash.h

@@ -40,7 +40,8 @@
  * with all 254 pages of a session as targets).  Collisions (2^64) would
  * help only the signer, who is trusted, and whatever the pages held, the
  * loader verifies the image's own signature again before it installs it.
- * Eight bytes (the HMAC tags' length) would leave an unkeyed hash at 2^64.
+ * Eight bytes (the keyed tags' length in the former HMAC design) would
+ * leave an unkeyed hash at 2^64.
  *
  * The roll call: every page served (and the last one's silent windows,
  * as any page's: no longer quiet period, as a robot still lacking answers

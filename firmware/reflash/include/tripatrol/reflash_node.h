@@ -19,7 +19,9 @@
  * 329 us on the air at 1 Mbit/s (165 us at 2), plus 130 us for the
  * chip's switch to sending and 130 us back to listening.  The robot's
  * clock counts whole milliseconds, the POLL waits in the queue until the
- * main loop takes it (up to about 2 ms behind a page's HMAC), and the
+ * main loop takes it (up to about 2 ms behind a page's SHA-256 and its
+ * write; a new announcement's signature, tens of milliseconds, makes that
+ * window's report late, and it is not sent), and the
  * report leaves at the first pass after its slot opened (SysTick wakes
  * the loop every millisecond): the start of a slot is known to within
  * about 3 ms, so a slot of 5 ms keeps two neighbouring slots' reports
