@@ -3,7 +3,9 @@
 # a simulated flash that loses power on demand (host/bootsim/simflash.c).
 #
 #   make bootproto    rewrite firmware/boot/include/tripatrol/bootproto.h
-#                     from protocol/boot.json (tools/gen_bootproto.py)
+#                     from protocol/boot.json: an alias of `make protocol`
+#                     (mk/protocol.mk; tools/gen_bootproto.py is its boot
+#                     backend)
 #   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test)
 #   make arm-boot     firmware/boot/src cross-compiled for the Cortex-M3
 #                     with -Werror, and its size (in make test when
@@ -25,8 +27,7 @@ BOOT_ARM_OBJ := $(patsubst firmware/boot/src/%.c,build/arm-boot/%.o,$(BOOT_SRC))
 BOOT_ARM_CRYPTO := $(patsubst firmware/crypto/src/%.c,build/arm-boot/crypto/%.o,$(BOOT_CRYPTO_SRC))
 
 .PHONY: bootproto ctest-boot arm-boot
-bootproto:
-	$(PYTHON) tools/gen_bootproto.py
+bootproto: protocol
 
 build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
                     host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/c/check.h

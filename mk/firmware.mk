@@ -58,10 +58,10 @@ build/fuzz/fuzz_frame: tests/fuzz/fuzz_frame.c firmware/log/src/frame.c $(FW_HEA
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_frame.c firmware/log/src/frame.c
 
 # the logger's ROUND and DROPS records come from a node: the core is linked in
-build/fuzz/fuzz_logrec: tests/fuzz/fuzz_logrec.c $(FUZZ_LOG_SRC) host/csrc/logdec.c \
+build/fuzz/fuzz_logrec: tests/fuzz/fuzz_logrec.c $(FUZZ_LOG_SRC) \
                         host/csrc/logcan_reasm.c $(FW_CORE_SRC) $(FW_HEADERS) $(FUZZ_HOST_H)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_logrec.c $(FUZZ_LOG_SRC) host/csrc/logdec.c \
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_logrec.c $(FUZZ_LOG_SRC) \
 	    host/csrc/logcan_reasm.c $(FW_CORE_SRC)
 
 build/fuzz/fuzz_logcan: tests/fuzz/fuzz_logcan.c firmware/log/src/logcan.c host/csrc/logcan_reasm.c \

@@ -12,8 +12,8 @@ replay-bless: $(STAMP) qemu-image
 FUZZ_TARGETS  += tape
 FUZZ_OPTS_tape := -max_len=4096
 build/fuzz/fuzz_tape: tests/fuzz/fuzz_tape.c host/csrc/tape.c host/csrc/mcapwalk.c host/csrc/replay.c \
-                      host/csrc/logdec.c host/csrc/snapdec.c $(FUZZ_LOG_SRC) $(FW_CORE_SRC) \
+                      host/csrc/snapdec.c $(FUZZ_LOG_SRC) $(FW_CORE_SRC) \
                       $(FW_HEADERS) $(FUZZ_HOST_H)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_tape.c host/csrc/tape.c host/csrc/mcapwalk.c \
-	    host/csrc/replay.c host/csrc/logdec.c host/csrc/snapdec.c $(FUZZ_LOG_SRC) $(FW_CORE_SRC)
+	    host/csrc/replay.c host/csrc/snapdec.c $(FUZZ_LOG_SRC) $(FW_CORE_SRC)

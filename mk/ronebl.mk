@@ -90,7 +90,7 @@ RBQ_BOARD := firmware/boards/tpboot/uart_poll.c firmware/boards/tpboot/mstime.c 
 RBQ_RONEBL_SRC := $(RBQ_DIR)/main.c $(RONEBL_SRC) $(RBQ_BOARD)
 RBQ_APP_SRC := $(RBQ_DIR)/testapp.c firmware/boards/lm3s/jump.c firmware/boards/lm3s/ronebl.c \
                firmware/boards/lm3s/ramflash.c $(RONEBL_APP) firmware/boot/src/crc32.c \
-               firmware/log/src/logrec.c firmware/log/src/frame.c $(RBQ_BOARD)
+               firmware/log/src/logcodec.c firmware/log/src/frame.c $(RBQ_BOARD)
 RBQ_DEPS := $(RONEBL_HDR) $(wildcard $(RBQ_DIR)/*.h $(RBQ_DIR)/*.ld firmware/boards/lm3s/*.h) \
             firmware/boards/lm3s/lm3s_sections.ld mk/ronebl.mk
 

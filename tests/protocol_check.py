@@ -1,8 +1,9 @@
 """Check the C core against a protocol description.
 
 Python is made from protocol/records.json; the C encoders and decoders
-(firmware/log/src/logrec.c, logcan.c) are written by hand and *checked* here
-against the same file, through cffi:
+(firmware/log/src/logcodec.c, logcan.c) are written by hand and *checked*
+here against the same file, through cffi (their constants, enums and
+structs are generated from it: tools/gen_protocol.py):
 
 - type codes, fixed sizes, the minimum and maximum length of every record;
 - that every field of the description is a member of the C struct of the
@@ -44,13 +45,14 @@ INCLUDES = sorted(glob.glob(os.path.join(_ROOT, "firmware", "*", "include", "tri
 # which C enum each enum of the description mirrors: header, enum tag, prefix,
 # enumerators that are not values (sentinels)
 C_ENUMS = {
-    "event_kind": ("events.h", "tp_event_kind", "TP_EV_", ()),
-    "drop_reason": ("wire.h", "tp_drop", "TP_DROP_", ("NONE", "COUNT")),
-    "role": ("types.h", "tp_role", "TP_ROLE_", ()),
-    "patroller_state": ("patroller.h", "tp_pat_state", "TP_PAT_", ()),
-    "level": ("logrec.h", "tp_log_level", "TP_LOG_", ()),
-    "ack_status": ("logrec.h", "tp_log_ack_status", "TP_LOG_ACK_", ()),
-    "can_kind": ("logcan.h", "tp_can_kind", "TP_CAN_", ()),
+    "event_kind": ("proto_core.h", "tp_event_kind", "TP_EV_", ()),
+    "drop_reason": ("proto_core.h", "tp_drop", "TP_DROP_", ("NONE", "COUNT")),
+    "role": ("proto_core.h", "tp_role", "TP_ROLE_", ()),
+    "patroller_state": ("proto_core.h", "tp_pat_state", "TP_PAT_", ("STATES",)),
+    "level": ("proto_records.h", "tp_log_level", "TP_LOG_", ()),
+    "ack_status": ("proto_records.h", "tp_log_ack_status", "TP_LOG_ACK_", ()),
+    "loader_mode": ("proto_records.h", "tp_log_loader_mode", "TP_LOG_LOADER_", ("MODES",)),
+    "can_kind": ("proto_records.h", "tp_can_kind", "TP_CAN_", ()),
 }
 
 

@@ -1,4 +1,4 @@
-"""The C records (firmware/log/src/logrec.c, logcan.c) against protocol/records.json:
+"""The C records (firmware/log/src/logcodec.c, logcan.c) against protocol/records.json:
 sizes, offsets, codes, enums, CAN layout, golden vectors both ways. A change
 to one side that the other does not follow fails here."""
 import copy
@@ -76,5 +76,5 @@ def test_a_changed_hash_alone_is_detected(docs):
 
 
 def test_c_enums_are_read_from_the_headers():
-    assert check.c_enum("events.h", "tp_event_kind", "TP_EV_")["decision"] == 1
-    assert "none" not in check.c_enum("wire.h", "tp_drop", "TP_DROP_", ("NONE", "COUNT"))
+    assert check.c_enum("proto_core.h", "tp_event_kind", "TP_EV_")["decision"] == 1
+    assert "none" not in check.c_enum("proto_core.h", "tp_drop", "TP_DROP_", ("NONE", "COUNT"))

@@ -77,7 +77,7 @@ def test_codes_and_version_come_from_the_json():
     assert P.version == lib.TP_TETHER_VERSION
     for m in P.messages:
         assert getattr(lib, f"TP_TETHER_{m.name.upper()}") == m.code, m.name
-    assert P.message("rx").fields[-1].max == lib.TP_TETHER_RX_MAX
+    assert P.message("rx").fields[-1].max == lib.TP_TETHER_RX_DATA_MAX
 
 
 def test_setup_carries_every_node_cfg_field():

@@ -227,8 +227,8 @@ def measure(path: str) -> Measure:
 def input_lengths(n_msgs: int, msg_len: int) -> list[int]:
     """Lengths of the INPUT records of n_msgs messages of msg_len bytes, as
     tp_logger_bbox_input cuts them (2 + len bytes a message, parts of at
-    most TP_LOG_INPUT_MAX bytes, at most TP_LOG_INPUT_PARTS parts)."""
-    cap, parts_max, per = int(lib.TP_LOG_INPUT_MAX), int(lib.TP_LOG_INPUT_PARTS), 2 + min(msg_len, 31)
+    most TP_LOG_INPUT_MSGS_MAX bytes, at most TP_LOG_INPUT_PARTS parts)."""
+    cap, parts_max, per = int(lib.TP_LOG_INPUT_MSGS_MAX), int(lib.TP_LOG_INPUT_PARTS), 2 + min(msg_len, 31)
     parts, used = [], 0
     for _ in range(n_msgs):
         if used + per > cap and len(parts) < parts_max - 1:
@@ -288,7 +288,7 @@ def theoretical() -> dict[str, list[int]]:
         "snap": snap_lens,
         "hello": [int(lib.TP_LOG_HELLO_LEN)],
         "round": [hdr + 7 + 2 * min(int(lib.TP_NBR_MAX), 24)
-                  + int(lib.TP_LOG_OWNED_LEN) * min(int(lib.TP_OWNED_MAX), 12)],
+                  + int(lib.TP_LOG_ROUND_OWNED_LEN) * min(int(lib.TP_OWNED_MAX), 12)],
         "drops": [hdr + 5 + 4 * (int(lib.TP_DROP_COUNT) - 1)],
         "event": [int(lib.TP_LOG_EVENT_LEN)] * n_events,
     }

@@ -51,6 +51,13 @@ static int logcan_copy_out(const uint8_t *src, size_t n, uint8_t *rec)
     return (int)n;
 }
 
+const char *tp_can_drop_name(int reason)
+{
+    static const char *const names[TP_CAN_DROP_COUNT] = {"foreign", "orphan", "sequence", "length",
+                                                         "incomplete", "evicted"};
+    return reason >= 0 && reason < TP_CAN_DROP_COUNT ? names[reason] : 0;
+}
+
 int tp_can_reasm_feed(tp_can_reasm *r, uint32_t id, int extended, const uint8_t *data,
                       uint8_t dlc, uint8_t *rec)
 {

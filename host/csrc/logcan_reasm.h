@@ -25,6 +25,8 @@ typedef enum tp_can_drop {
     TP_CAN_DROP_EVICTED = 5,    /* the oldest record in progress, table full */
     TP_CAN_DROP_COUNT = 6
 } tp_can_drop;
+/* The name of a tp_can_drop ("foreign", ...; NULL when out of range). */
+const char *tp_can_drop_name(int reason);
 
 typedef struct tp_can_slot {
     tp_robot_id robot;

@@ -20,7 +20,7 @@
 
 /* The most messages one round's INPUT records can hold (2 bytes each at
  * least). */
-#define TP_REPLAY_RX_MAX ((TP_LOG_INPUT_PARTS * TP_LOG_INPUT_MAX) / 2)
+#define TP_REPLAY_RX_MAX ((TP_LOG_INPUT_PARTS * TP_LOG_INPUT_MSGS_MAX) / 2)
 
 /* Parse msgs (len bytes) into rx[0..max): the number of messages, or -1
  * when the bytes are not a sequence of whole messages. */

@@ -3,6 +3,17 @@
 
 #include <string.h>
 
+const char *tp_snap_strerror(int rc)
+{
+    switch (rc) {
+    case TP_SNAP_OK: return "ok";
+    case TP_SNAP_ELEN: return "its length does not match its contents";
+    case TP_SNAP_ELAYOUT: return "it was made by another core layout";
+    case TP_SNAP_ERANGE: return "a value is out of its range";
+    default: return 0;
+    }
+}
+
 /* Field f's element k inside node n. */
 static uint8_t *snapdec_at(tp_node *n, const tp_snap_field *f, size_t k)
 {

@@ -18,10 +18,17 @@
 extern "C" {
 #endif
 
-#define TP_SNAP_ELEN -1    /* too short, too long, or a count runs past the end */
-#define TP_SNAP_ELAYOUT -2 /* the layout hash is not tp_snap_layout() */
-#define TP_SNAP_ERANGE -3  /* a count or value out of its range, or fields that
-                              disagree (a copy of cfg, a mask bit past a count) */
+/* Why a snapshot was refused: negative; tp_snap_strerror says it in words. */
+enum tp_snap_status {
+    TP_SNAP_OK = 0,
+    TP_SNAP_ELEN = -1,    /* too short, too long, or a count runs past the end */
+    TP_SNAP_ELAYOUT = -2, /* the layout hash is not tp_snap_layout() */
+    TP_SNAP_ERANGE = -3   /* a count or value out of its range, or fields that
+                             disagree (a copy of cfg, a mask bit past a count) */
+};
+/* A tp_snap_status in words, as a sentence's end ("it was made by another
+ * core layout"); NULL for a code it does not know. */
+const char *tp_snap_strerror(int rc);
 
 /* Rebuild n from a snapshot of exactly len bytes.  Returns 0 or one of the
  * codes above; n is left untouched on failure.  On success n is as

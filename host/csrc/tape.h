@@ -24,7 +24,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "logdec.h"
+#include "tripatrol/logcodec.h"
 #include "replay.h"
 #include "tripatrol/logrec.h"
 #include "tripatrol/node.h"

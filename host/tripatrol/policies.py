@@ -8,8 +8,9 @@ from .errors import TripatrolError
 POLICIES: tuple[str, ...] = tuple(
     ffi.string(lib.tp_policy_name(i)).decode() for i in range(lib.TP_POLICY_COUNT)
 )
-#: the four policies of the exact contract (docs/SEMANTICS.md)
-EXACT_POLICIES: tuple[str, ...] = ("lrv-v", "lfv-v", "lrv-e", "lfv-e")
+#: the four policies of the exact contract (docs/SEMANTICS.md): the keyed
+#: ones, as policy.c says (tp_policy_is_keyed)
+EXACT_POLICIES: tuple[str, ...] = tuple(p for i, p in enumerate(POLICIES) if lib.tp_policy_is_keyed(i))
 
 
 def policy_id(name: str) -> int:

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "logdec.h"
+#include "tripatrol/logcodec.h"
 #include "tripatrol/bootproto.h"
 #include "tripatrol/console.h"
 #include "tripatrol/frame.h"

@@ -9,7 +9,7 @@
 #include "tripatrol/node.h"
 #include "tripatrol/wire.h"
 #include "logcan_reasm.h" /* the host halves of the protocol */
-#include "logdec.h"
+#include "tripatrol/logcodec.h"
 
 static void round_trip(const tp_log_rec *r, size_t want_len)
 {
@@ -89,14 +89,14 @@ static void test_every_type_round_trips(void)
 
     memset(&r.u, 0, sizeof r.u);
     r.type = TP_LOG_DROPS;
-    r.u.drops.n = TP_LOG_DROPS_MAX;
+    r.u.drops.n = TP_LOG_DROPS_COUNT_MAX;
     r.u.drops.count[15] = 0xFFFFFFFFu;
-    round_trip(&r, TP_LOG_DROPS_LEN(TP_LOG_DROPS_MAX));
+    round_trip(&r, TP_LOG_DROPS_LEN(TP_LOG_DROPS_COUNT_MAX));
 
     memset(&r.u, 0, sizeof r.u);
     r.type = TP_LOG_TEXT;
-    r.u.text.text_len = TP_LOG_TEXT_MAX;
-    memset(r.u.text.text, 'a', TP_LOG_TEXT_MAX);
+    r.u.text.text_len = TP_LOG_TEXT_TEXT_MAX;
+    memset(r.u.text.text, 'a', TP_LOG_TEXT_TEXT_MAX);
     round_trip(&r, TP_LOG_MAX_LEN);
 }
 
@@ -184,7 +184,7 @@ static void test_logger_ring_loses_and_counts(void)
     tp_logger_init(&l, 9, TP_ROLE_MAPPING, 500);
     /* 250-byte records: 251 bytes each in the ring */
     for (i = 0; i < 10; i++) {
-        char text[TP_LOG_TEXT_MAX];
+        char text[TP_LOG_TEXT_TEXT_MAX];
         memset(text, 'x', sizeof text);
         if (tp_logger_text(&l, (tp_time)i, TP_LOG_INFO, text, sizeof text) == 0)
             ok++;
@@ -200,7 +200,7 @@ static void test_logger_ring_loses_and_counts(void)
     CHECK_EQ(recs[0].seq, 0);
     CHECK_EQ(recs[1].seq, 1);
     CHECK_EQ(recs[0].robot, 9);
-    CHECK_EQ(recs[0].u.text.text_len, TP_LOG_TEXT_MAX);
+    CHECK_EQ(recs[0].u.text.text_len, TP_LOG_TEXT_TEXT_MAX);
     CHECK_EQ(l.used, 0);
     /* and it wraps around the ring cleanly */
     for (i = 0; i < 50; i++) {

@@ -6,7 +6,7 @@
 
 #include "check.h"
 #include "logcan_reasm.h" /* the host's halves: reassembling and decoding */
-#include "logdec.h"
+#include "tripatrol/logcodec.h"
 #include "tripatrol/robot.h"
 
 /* ---- a tiny world: every robot hears every other one ---------------------- */

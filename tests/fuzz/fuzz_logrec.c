@@ -2,7 +2,7 @@
  *
  * The robot's half (firmware/log/src/logrec.c: tp_log_encode,
  * tp_log_cmd_decode, the tp_logger) against the host's half
- * (host/csrc/logdec.c: tp_log_decode, tp_log_cmd_encode).  The first input
+ * (firmware/log/src/logcodec.c: tp_log_decode, tp_log_cmd_encode).  The first input
  * byte chooses what the rest is (buffers are copied to their exact size,
  * so ASan sees any access past them):
  *
@@ -40,7 +40,7 @@
 #include <string.h>
 
 #include "logcan_reasm.h"
-#include "logdec.h"
+#include "tripatrol/logcodec.h"
 #include "tripatrol/frame.h"
 #include "tripatrol/logrec.h"
 #include "tripatrol/node.h"
@@ -164,7 +164,7 @@ FZ_CHECK static int fz_rec_eq(const tp_log_rec *a, const tp_log_rec *b)
             if (x->nbr[i] != y->nbr[i])
                 return 0;
         for (i = 0; i < x->n_owned; i++) {
-            const tp_log_owned *s = &x->owned[i], *t = &y->owned[i];
+            const tp_log_owned_tri *s = &x->owned[i], *t = &y->owned[i];
             if (s->tri != t->tri || s->valid != t->valid || s->never != t->never ||
                 s->edge_never != t->edge_never || s->reserved != t->reserved || s->age != t->age ||
                 s->visits != t->visits || s->uses[0] != t->uses[0] || s->uses[1] != t->uses[1] ||
@@ -259,7 +259,7 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
             o->nbr[i] = fz_u16(in);
         o->n_owned = fz_u8(in);
         for (i = 0; i < o->n_owned && i < TP_LOG_ROUND_OWNED_MAX; i++) {
-            tp_log_owned *t = &o->owned[i];
+            tp_log_owned_tri *t = &o->owned[i];
             t->tri = fz_u32(in);
             t->valid = fz_u8(in);
             t->never = fz_u8(in);
@@ -275,13 +275,13 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
     case 4:
         r->u.drops.lost = fz_u32(in);
         r->u.drops.n = fz_u8(in);
-        for (i = 0; i < r->u.drops.n && i < TP_LOG_DROPS_MAX; i++)
+        for (i = 0; i < r->u.drops.n && i < TP_LOG_DROPS_COUNT_MAX; i++)
             r->u.drops.count[i] = fz_u32(in);
         break;
     case 5:
         r->u.text.level = fz_u8(in);
         r->u.text.text_len = fz_u8(in);
-        for (i = 0; i < r->u.text.text_len && i < TP_LOG_TEXT_MAX; i++)
+        for (i = 0; i < r->u.text.text_len && i < TP_LOG_TEXT_TEXT_MAX; i++)
             r->u.text.text[i] = (char)fz_u8(in);
         break;
     case 6:
@@ -296,7 +296,7 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
         r->u.input.astray = fz_u8(in);
         r->u.input.reserved = fz_u8(in);
         r->u.input.msgs_len = fz_u8(in);
-        for (i = 0; i < r->u.input.msgs_len && i < TP_LOG_INPUT_MAX; i++)
+        for (i = 0; i < r->u.input.msgs_len && i < TP_LOG_INPUT_MSGS_MAX; i++)
             r->u.input.msgs[i] = fz_u8(in);
         break;
     case 8: {
@@ -369,13 +369,13 @@ static void fz_record(const uint8_t *p, size_t n)
             abort();
         if (r.type == TP_LOG_DROPS &&
             !fz_zero(r.u.drops.count + r.u.drops.n,
-                     sizeof r.u.drops.count[0] * (TP_LOG_DROPS_MAX - r.u.drops.n)))
+                     sizeof r.u.drops.count[0] * (TP_LOG_DROPS_COUNT_MAX - r.u.drops.n)))
             abort();
         if (r.type == TP_LOG_TEXT &&
-            !fz_zero(r.u.text.text + r.u.text.text_len, TP_LOG_TEXT_MAX - r.u.text.text_len))
+            !fz_zero(r.u.text.text + r.u.text.text_len, TP_LOG_TEXT_TEXT_MAX - r.u.text.text_len))
             abort();
         if (r.type == TP_LOG_INPUT &&
-            !fz_zero(r.u.input.msgs + r.u.input.msgs_len, TP_LOG_INPUT_MAX - r.u.input.msgs_len))
+            !fz_zero(r.u.input.msgs + r.u.input.msgs_len, TP_LOG_INPUT_MSGS_MAX - r.u.input.msgs_len))
             abort();
         if (r.type == TP_LOG_OUTPUT &&
             !fz_zero(r.u.output.radio + r.u.output.n_radio,
@@ -777,7 +777,7 @@ static void fz_logger(const uint8_t *p, size_t n)
             const uint8_t level = fz_u8(&in);
             const tp_time now = fz_u16(&in);
             const size_t len = fz_u8(&in);
-            const size_t keep = len > TP_LOG_TEXT_MAX ? TP_LOG_TEXT_MAX : len;
+            const size_t keep = len > TP_LOG_TEXT_TEXT_MAX ? TP_LOG_TEXT_TEXT_MAX : len;
             const uint8_t fill = fz_u8(&in); /* the text: fill, fill + 1, ... */
             char raw[256];
             uint8_t *text;

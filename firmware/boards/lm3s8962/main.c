@@ -165,7 +165,7 @@ static void host_bytes(void *ctx, const uint8_t *data, size_t len)
 /* ---- text records ------------------------------------------------------------ */
 static size_t put_text(char *buf, size_t at, const char *s)
 {
-    while (*s && at < TP_LOG_TEXT_MAX)
+    while (*s && at < TP_LOG_TEXT_TEXT_MAX)
         buf[at++] = *s++;
     return at;
 }
@@ -178,7 +178,7 @@ static size_t put_u32(char *buf, size_t at, uint32_t v)
         d[n++] = (char)('0' + v % 10u);
         v /= 10u;
     } while (v);
-    while (n > 0 && at < TP_LOG_TEXT_MAX)
+    while (n > 0 && at < TP_LOG_TEXT_TEXT_MAX)
         buf[at++] = d[--n];
     return at;
 }

@@ -339,7 +339,7 @@ static void qb_handle(const uint8_t *rec, size_t len)
     case TP_TETHER_PACKET: {
         /* what the r-one's radio would hear below the tripatrol link: only
          * the loader's PROGRAM_TIME means anything here */
-        const int mode = qb_ready ? tp_ronebl_program_time(m.u.packet.data, TP_TETHER_PACKET_LEN,
+        const int mode = qb_ready ? tp_ronebl_program_time(m.u.packet.data, TP_TETHER_PACKET_DATA_LEN,
                                                            qb_robot.log.robot, QB_RONE_SUBNET)
                                   : 0;
         if (mode)

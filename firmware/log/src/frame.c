@@ -8,14 +8,20 @@ uint16_t tp_crc16(const uint8_t *data, size_t len, uint16_t crc)
     for (i = 0; i < len; i++) {
         crc ^= (uint16_t)((uint16_t)data[i] << 8);
         for (b = 0; b < 8; b++)
-            crc = (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ 0x1021u) : (uint16_t)(crc << 1);
+            crc = (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ TP_FRAME_CRC_POLY) : (uint16_t)(crc << 1);
     }
     return crc;
 }
 
 uint16_t tp_frame_crc(const uint8_t *data, size_t len)
 {
-    return (uint16_t)(tp_crc16(data, len, 0xFFFFu) ^ 0xFFFFu);
+    return (uint16_t)(tp_crc16(data, len, TP_FRAME_CRC_INIT) ^ TP_FRAME_CRC_XOROUT);
+}
+
+const char *tp_frame_drop_name(int reason)
+{
+    static const char *const names[TP_FRAME_DROP_COUNT] = {"too_long", "cobs", "short", "crc"};
+    return reason >= 0 && reason < TP_FRAME_DROP_COUNT ? names[reason] : 0;
 }
 
 size_t tp_frame_encode(const uint8_t *record, size_t len, uint8_t *out, size_t cap)

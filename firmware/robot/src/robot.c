@@ -90,7 +90,7 @@ static size_t robot_round_bytes(const tp_inbox *in)
     unsigned i;
     for (i = 0; i < in->n; i++)
         msgs += 2u + (in->rx[i].len > 31u ? 31u : in->rx[i].len);
-    return msgs + (msgs / TP_LOG_INPUT_MAX + 1u) * (TP_LOG_INPUT_LEN(0u) + 1u) +
+    return msgs + (msgs / TP_LOG_INPUT_MSGS_MAX + 1u) * (TP_LOG_INPUT_LEN(0u) + 1u) +
            (size_t)in->n * (TP_LOG_EVENT_LEN + 1u);
 }
 

@@ -124,7 +124,7 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
         tt_put(&w, m->u.place.c, 2);
         break;
     case TP_TETHER_RX:
-        if (m->u.rx.chan > TP_CHAN_RADIO || m->u.rx.len > TP_TETHER_RX_MAX)
+        if (m->u.rx.chan > TP_CHAN_RADIO || m->u.rx.len > TP_TETHER_RX_DATA_MAX)
             return 0;
         tt_put(&w, m->u.rx.chan, 1);
         tt_put(&w, m->u.rx.bearing, 1);
@@ -138,7 +138,7 @@ size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap)
     case TP_TETHER_QUERY:
         break;
     case TP_TETHER_PACKET:
-        tt_bytes(&w, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        tt_bytes(&w, m->u.packet.data, TP_TETHER_PACKET_DATA_LEN);
         break;
     case TP_TETHER_HEARD:
         tt_put(&w, m->u.heard.id, 2);
@@ -301,7 +301,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
     case TP_TETHER_RX:
         m->u.rx.chan = tt_get8(&r, 0, 1);
         m->u.rx.bearing = (uint8_t)tt_get(&r, 1);
-        if (!r.bad && len - r.n <= TP_TETHER_RX_MAX) {
+        if (!r.bad && len - r.n <= TP_TETHER_RX_DATA_MAX) {
             m->u.rx.len = (uint8_t)(len - r.n);
             tt_take(&r, m->u.rx.data, m->u.rx.len);
         } else {
@@ -314,7 +314,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
     case TP_TETHER_QUERY:
         break;
     case TP_TETHER_PACKET:
-        tt_take(&r, m->u.packet.data, TP_TETHER_PACKET_LEN);
+        tt_take(&r, m->u.packet.data, TP_TETHER_PACKET_DATA_LEN);
         break;
     case TP_TETHER_HEARD:
         m->u.heard.id = (uint16_t)tt_get(&r, 2);
@@ -427,12 +427,12 @@ size_t tp_tether_frame(const tp_tether_msg *m, uint8_t *out, size_t cap)
 /* ---- host side ------------------------------------------------------------------ */
 size_t tp_tether_frame_round(const tp_inbox *in, uint8_t *out, size_t cap)
 {
-    uint8_t rec[3 + TP_TETHER_RX_MAX];
+    uint8_t rec[3 + TP_TETHER_RX_DATA_MAX];
     size_t n = 0, k;
     unsigned i, count = in != NULL ? in->n : 0;
     for (i = 0; i < count; i++) {
         const tp_rx *x = &in->rx[i];
-        if (x->len > TP_TETHER_RX_MAX || x->chan > TP_CHAN_RADIO)
+        if (x->len > TP_TETHER_RX_DATA_MAX || x->chan > TP_CHAN_RADIO)
             return 0;
         rec[0] = TP_TETHER_RX;
         rec[1] = x->chan;

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Iterable, Optional, Sequence
 
 from .._core import ffi, lib
+from ..cnames import names
 from ..errors import TripatrolError
 from ..policies import policy_id
 
@@ -29,20 +30,18 @@ ROBOT_NONE = lib.TP_ROBOT_NONE
 TRI_NONE = lib.TP_TRI_NONE
 AGE_NEVER = lib.TP_AGE_NEVER
 
-MSG_TYPES = {lib.TP_MSG_BEACON: "beacon", lib.TP_MSG_OWNER: "owner", lib.TP_MSG_REQUEST: "request",
-             lib.TP_MSG_REPLY: "reply", lib.TP_MSG_REFUSAL: "refusal"}
+# the names are the C's (cnames): the protocol's from protocol/*.json, the
+# core's ignore reasons from stats.h
+MSG_TYPES = {code: ffi.string(lib.tp_msg_type_name(code)).decode()
+             for code in range(1, lib.TP_MSG_TYPES)}
 MSG_CODES = {v: k for k, v in MSG_TYPES.items()}
 #: tp_drop, index = reason code (0 = accepted)
-DROP_REASONS = ("none", "truncated", "oversized", "unknown_type", "wrong_channel", "bad_field",
-                "own_id", "bad_triangle", "conflict")
+DROP_REASONS = names(lib.tp_drop_name, lib.TP_DROP_COUNT)
 #: tp_ignore
-IGNORE_REASONS = ("not_for_us", "unknown_sender", "irrelevant", "patroller_beacon", "wrong_role",
-                  "stale_reply")
-REPLY_STATUS = ("ok", "no_exit", "not_owner", "not_alive", "busy")
-PATROLLER_STATES = ("locate", "wait_reply", "moving", "backoff")
+IGNORE_REASONS = names(lib.tp_ignore_name, lib.TP_IGN_COUNT)
+REPLY_STATUS = names(lib.tp_reply_status_name, lib.TP_REPLY_STATUSES)
+PATROLLER_STATES = names(lib.tp_pat_state_name, lib.TP_PAT_STATES)
 ROLES = {"mapping": lib.TP_ROLE_MAPPING, "patroller": lib.TP_ROLE_PATROLLER}
-
-assert len(DROP_REASONS) == lib.TP_DROP_COUNT and len(IGNORE_REASONS) == lib.TP_IGN_COUNT
 
 _ERRORS = {lib.TP_NODE_EINVAL: "an argument is out of range", lib.TP_NODE_EFULL: "a table is full",
            lib.TP_NODE_EEXIST: "that triangle id is known already",

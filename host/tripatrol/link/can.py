@@ -16,11 +16,12 @@ import os
 from typing import Optional
 
 from .._core import ffi, lib
+from ..cnames import names
 from ..errors import TripatrolError
 
-DROP_REASONS = ("foreign", "orphan", "sequence", "length", "incomplete", "evicted")  # tp_can_drop
+DROP_REASONS = names(lib.tp_can_drop_name, lib.TP_CAN_DROP_COUNT)  # tp_can_drop
 BAD_REASONS = DROP_REASONS[1:]  # foreign frames are other traffic, not damage
-KINDS = ("single", "first", "next")
+KINDS = names(lib.tp_can_kind_name, lib.TP_CAN_NEXT + 1)  # tp_can_kind
 
 
 def parse_can_spec(text: str) -> tuple[str, str]:

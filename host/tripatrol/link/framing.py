@@ -9,10 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .._core import ffi, lib
+from ..cnames import names
 from ..errors import TripatrolError
 
 MAX_RECORD = lib.TP_FRAME_MAX_RECORD
-DROP_REASONS = ("too_long", "cobs", "short", "crc")  # order of enum tp_frame_drop
+DROP_REASONS = names(lib.tp_frame_drop_name, lib.TP_FRAME_DROP_COUNT)  # tp_frame_drop
 
 
 def crc16(data: bytes) -> int:

@@ -20,8 +20,6 @@ from ..policies import policy_id
 from .tape import HDR, Tape
 
 CONTEXT_ROUNDS = 3
-SNAP_ERRORS = {-1: "its length does not match its contents", -2: "it was made by another core layout",
-               -3: "a value is out of its range"}
 
 
 @dataclass
@@ -120,12 +118,18 @@ def check_firmware(tape: Tape) -> None:
                              f"replays protocol 0x{ours:08X} only: use the tripatrol of that firmware")
 
 
+def _snap_error(rc: int) -> str:
+    """tp_snap_decode's code in words (tp_snap_strerror)."""
+    p = lib.tp_snap_strerror(rc)
+    return ffi.string(p).decode() if p != ffi.NULL else f"code {rc}"
+
+
 def _node_from(tape: Tape, data: bytes):
     node = ffi.new("tp_node *")
     rc = lib.tp_snap_decode(node, data, len(data))
     if rc != 0:
         raise TripatrolError(f"{tape.path}: robot {tape.robot}'s snapshot cannot be read: "
-                             f"{SNAP_ERRORS.get(rc, f'code {rc}')}")
+                             f"{_snap_error(rc)}")
     return node
 
 

@@ -20,15 +20,14 @@ from typing import Optional
 import numpy as np
 
 from .._core import ffi, lib
+from ..cnames import names
 from ..errors import TripatrolError
 from ..policies import policy_id
 
 ROLE_MAPPING, ROLE_PATROLLER = int(lib.TP_ROLE_MAPPING), int(lib.TP_ROLE_PATROLLER)
 MAX_ROBOT_ID = int(lib.TP_ROBOT_NONE) - 1  # TP_ROBOT_NONE means "none"
 #: the firmware's drop reasons (tp_drop), by value: DROP_REASONS[k] names drop[k]
-DROP_REASONS = tuple(name[len("TP_DROP_"):].lower() for name, _ in sorted(
-    ((k, getattr(lib, k)) for k in dir(lib) if k.startswith("TP_DROP_") and k != "TP_DROP_COUNT"),
-    key=lambda kv: kv[1]))
+DROP_REASONS = names(lib.tp_drop_name, lib.TP_DROP_COUNT)
 RANGE_MARGIN = 1.02  # the range reaches the longest side with a little room
 #: mapping robots a thread of the world's step takes at a time (a spatial
 #: block); a world has at most one thread per two such chunks, since with

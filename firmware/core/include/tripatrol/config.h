@@ -51,10 +51,10 @@
 #define TP_RADIO_TX_MAX 4
 #endif
 
-/* Channel budgets (platform.md): IR payload 6 bytes including the robot
- * id; nRF24L01 packets of 32 bytes = 2 header + 30 data bytes. */
-#define TP_IR_PAYLOAD_MAX 6
-#define TP_RADIO_PAYLOAD_MAX 30
+/* Channel budgets, TP_IR_PAYLOAD_MAX and TP_RADIO_PAYLOAD_MAX
+ * (protocol/messages.json channels: the IR payload is 6 bytes including the
+ * robot id; nRF24L01 packets of 32 bytes = 2 header + 30 data bytes). */
+#include "tripatrol/proto_core.h"
 
 /* ---- run-time defaults (tp_node_cfg) --------------------------------- */
 #define TP_DEFAULT_NBR_TIMEOUT 4      /* rounds of silence that drop a neighbour */

@@ -28,22 +28,21 @@ typedef struct tp_move {
     tp_robot_id side_a, side_b, apex, owner;
 } tp_move;
 
-/* Kinds of events passed to the event hook. */
-enum tp_event_kind {
-    TP_EV_DECISION = 1,  /* owner: robot = patroller, tri -> tri2, arg = side */
-    TP_EV_ARRIVAL = 2,   /* owner: robot = patroller arrived in tri from tri2 */
-    TP_EV_REFUSAL = 3,   /* owner: robot = patroller, tri, arg = tp_reply_status */
-    TP_EV_NBR_FOUND = 4, /* robot = neighbour now heard */
-    TP_EV_NBR_LOST = 5,  /* robot = neighbour silent for the timeout */
-    TP_EV_TRI_UP = 6,    /* owner: owned triangle tri became alive */
-    TP_EV_TRI_DOWN = 7,  /* owner: owned triangle tri lost a corner */
-    TP_EV_MOVE = 8,      /* patroller: moving tri -> tri2 */
-    TP_EV_DROP = 9,      /* a message was dropped: arg = tp_drop reason */
-    TP_EV_GIVE_UP = 10,  /* patroller: no reply after all retries, relocating */
-    TP_EV_ASTRAY = 11    /* patroller: the move tri -> tri2 (robot = the owner of
-                            tri2) ended elsewhere (arg TP_MOVED_ELSEWHERE) or was
-                            given up (TP_MOVED_GAVE_UP): relocating */
-};
+/* Kinds of events passed to the event hook (enum tp_event_kind,
+ * protocol/records.json event_kind, in proto_core.h with tp_event_kind_name):
+ *   TP_EV_DECISION   owner: robot = patroller, tri -> tri2, arg = side
+ *   TP_EV_ARRIVAL    owner: robot = patroller arrived in tri from tri2
+ *   TP_EV_REFUSAL    owner: robot = patroller, tri, arg = tp_reply_status
+ *   TP_EV_NBR_FOUND  robot = neighbour now heard
+ *   TP_EV_NBR_LOST   robot = neighbour silent for the timeout
+ *   TP_EV_TRI_UP     owner: owned triangle tri became alive
+ *   TP_EV_TRI_DOWN   owner: owned triangle tri lost a corner
+ *   TP_EV_MOVE       patroller: moving tri -> tri2
+ *   TP_EV_DROP       a message was dropped: arg = tp_drop reason
+ *   TP_EV_GIVE_UP    patroller: no reply after all retries, relocating
+ *   TP_EV_ASTRAY     patroller: the move tri -> tri2 (robot = the owner of
+ *                    tri2) ended elsewhere (arg TP_MOVED_ELSEWHERE) or was
+ *                    given up (TP_MOVED_GAVE_UP): relocating */
 
 typedef struct tp_event {
     uint8_t kind;      /* tp_event_kind */

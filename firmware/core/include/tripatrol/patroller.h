@@ -50,12 +50,8 @@ extern "C" {
 /* Locating by announced triangles uses corners heard this recently. */
 #define TP_LOCATE_FRESH 2
 
-enum tp_pat_state {
-    TP_PAT_LOCATE = 0,
-    TP_PAT_WAIT_REPLY = 1,
-    TP_PAT_MOVING = 2,
-    TP_PAT_BACKOFF = 3
-};
+/* The states (enum tp_pat_state: TP_PAT_LOCATE, WAIT_REPLY, MOVING,
+ * BACKOFF) are protocol/records.json's patroller_state: proto_core.h. */
 
 typedef struct tp_patroller {
     tp_tri_id cur;      /* triangle asked about (LOCATE: last known) */

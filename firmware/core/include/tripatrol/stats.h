@@ -26,6 +26,16 @@ enum tp_ignore {
     TP_IGN_COUNT = 6
 };
 
+/* The name of a tp_ignore (NULL when out of range): the core's own
+ * reasons, not a protocol's. */
+static inline const char *tp_ignore_name(int v)
+{
+    static const char *const names[TP_IGN_COUNT] = {
+        "not_for_us", "unknown_sender", "irrelevant", "patroller_beacon", "wrong_role", "stale_reply",
+    };
+    return v >= 0 && v < TP_IGN_COUNT ? names[v] : 0;
+}
+
 typedef struct tp_stats {
     uint32_t rx[TP_MSG_TYPES];     /* accepted, per message type */
     uint32_t tx[TP_MSG_TYPES];     /* sent, per message type */

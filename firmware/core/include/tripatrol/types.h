@@ -22,45 +22,40 @@
 
 #include <stdint.h>
 
+/* TP_ROBOT_NONE, TP_TRI_NONE, TP_TRI_ID_MAX, TP_AGE_CAP, TP_AGE_NEVER, enum
+ * tp_role and enum tp_chan: protocol/messages.json, tether.json */
+#include "tripatrol/proto_core.h"
+
 typedef uint16_t tp_robot_id;
 typedef uint32_t tp_tri_id;
 typedef uint16_t tp_time;  /* a round number, modulo 2^16 */
 typedef uint16_t tp_count; /* a visit or use count, modulo 2^16 */
 
-#define TP_ROBOT_NONE 0xFFFFu
-#define TP_TRI_NONE 0xFFFFFFu      /* wire encoding of "no triangle" */
-#define TP_TRI_ID_MAX 0xFFFFFEu    /* largest usable triangle id */
-
-/* Roles of a robot running the core. */
-enum tp_role {
-    TP_ROLE_MAPPING = 0,   /* stationary, at a vertex of the triangulation */
-    TP_ROLE_PATROLLER = 1  /* mobile, moves from triangle to triangle */
-};
-
-/* Channels a message travels on. */
-enum tp_chan {
-    TP_CHAN_IR = 0,    /* IR beacon: payload <= TP_IR_PAYLOAD_MAX, with bearing */
-    TP_CHAN_RADIO = 1  /* radio broadcast: <= TP_RADIO_PAYLOAD_MAX data bytes */
-};
+/* TP_ROBOT_NONE: no robot; TP_TRI_NONE: the wire's "no triangle";
+ * TP_TRI_ID_MAX: the largest usable triangle id.
+ *
+ * Roles (enum tp_role): TP_ROLE_MAPPING, stationary at a vertex of the
+ * triangulation; TP_ROLE_PATROLLER, mobile from triangle to triangle.
+ * Channels (enum tp_chan): TP_CHAN_IR, the IR beacon (payload <=
+ * TP_IR_PAYLOAD_MAX, with a bearing); TP_CHAN_RADIO, the radio broadcast
+ * (<= TP_RADIO_PAYLOAD_MAX data bytes). */
 
 /* Bearings are binary angles: 256 units = one turn, counter-clockwise from
  * the receiving robot's heading (the r-one reports the bearing of each IR
  * message from its 8 receivers; finer hardware just fills more bits). */
 typedef uint8_t tp_bearing;
 
-/* Ages (now - then) above this many rounds are clamped to it: the core
+/* Ages (now - then) above TP_AGE_CAP rounds are clamped to it: the core
  * visits every stored time at least once per TP_SWEEP_PERIOD *
  * (TP_TRI_MAX + TP_CACHE_MAX) rounds (1,792 by default, far below the
  * 2^16 - TP_AGE_CAP = 16,384 allowed) and clamps it, so no stored time
  * ever gets 2^16 rounds old and wraps back to looking recent.  LRV decisions equal those of unbounded
  * times as long as every compared age is at most TP_AGE_CAP (13.6 hours of
  * 1 s rounds, 6.8 hours of the r-one's 500 ms rounds); older times compare
- * equal (ties go to the smallest triangle id). */
-#define TP_AGE_CAP 0xC000u
+ * equal (ties go to the smallest triangle id).  (TP_AGE_NEVER is the wire's
+ * "never".) */
 /* Rounds between two steps of that sweep (one slot per step). */
 #define TP_SWEEP_PERIOD 64u
-/* Wire value of an age meaning "never". */
-#define TP_AGE_NEVER 0xFFFFu
 
 /* Rounds from `then` to `now` on a 16-bit clock (exact for true ages below
  * 2^16, which the clamping above guarantees for stored times). */

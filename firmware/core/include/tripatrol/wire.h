@@ -36,47 +36,34 @@
 extern "C" {
 #endif
 
-enum tp_msg_type {
-    TP_MSG_BEACON = 1,
-    TP_MSG_OWNER = 2,
-    TP_MSG_REQUEST = 3,
-    TP_MSG_REPLY = 4,   /* tp_reply with status TP_REPLY_OK */
-    TP_MSG_REFUSAL = 5, /* tp_reply with any other status */
-    TP_MSG_TYPES = 6    /* one more than the largest type */
-};
+/* The type codes (enum tp_msg_type: TP_MSG_BEACON .. TP_MSG_REFUSAL, and
+ * TP_MSG_TYPES one more than the largest; a REPLY is a tp_reply with status
+ * TP_REPLY_OK, a REFUSAL one with any other status), the lengths
+ * (TP_WIRE_<TYPE>_LEN), the field offsets, the drop reasons and the reply
+ * statuses are protocol/messages.json's and records.json's, generated: */
+#include "tripatrol/proto_core.h"
 
-#define TP_WIRE_BEACON_LEN 5
-#define TP_WIRE_OWNER_HDR_LEN 5
-#define TP_WIRE_OWNER_REC_LEN 11
-#define TP_WIRE_OWNER_RECS_MAX 2
-#define TP_WIRE_OWNER_LEN(n) (TP_WIRE_OWNER_HDR_LEN + TP_WIRE_OWNER_REC_LEN * (n))
-#define TP_WIRE_REQUEST_LEN 14
-#define TP_WIRE_REPLY_LEN 20
-#define TP_WIRE_REFUSAL_LEN 10
+/* the owner message's names here (proto_core.h: its REC field) */
+#define TP_WIRE_OWNER_HDR_LEN TP_WIRE_OWNER_LEN(0)
+#define TP_WIRE_OWNER_RECS_MAX TP_WIRE_OWNER_REC_MAX
 
-/* Why a message was dropped (index into tp_stats.drop; 0 = accepted). */
-typedef enum tp_drop {
-    TP_DROP_NONE = 0,
-    TP_DROP_TRUNCATED = 1,    /* empty, or shorter than its type needs */
-    TP_DROP_OVERSIZED = 2,    /* longer than its channel or its type allows */
-    TP_DROP_UNKNOWN_TYPE = 3, /* type code not in tp_msg_type */
-    TP_DROP_WRONG_CHANNEL = 4,/* a beacon on the radio, a packet on IR */
-    TP_DROP_BAD_FIELD = 5,    /* reserved bits set, value out of range, non-canonical */
-    TP_DROP_OWN_ID = 6,       /* claims to come from this robot */
-    TP_DROP_BAD_TRIANGLE = 7, /* an impossible triangle (corners, id, sides) */
-    TP_DROP_CONFLICT = 8,     /* contradicts what this robot owns or knows */
-    TP_DROP_COUNT = 9
-} tp_drop;
-
-/* Status of a reply. */
-enum tp_reply_status {
-    TP_REPLY_OK = 0,        /* go to `next` across (side_a, side_b) */
-    TP_REPLY_NO_EXIT = 1,   /* the triangle has no live neighbour: stay */
-    TP_REPLY_NOT_OWNER = 2, /* the robot asked does not own that triangle */
-    TP_REPLY_NOT_ALIVE = 3, /* the owner hears neither other corner of it */
-    TP_REPLY_BUSY = 4,      /* the owner cannot keep another patroller's reply */
-    TP_REPLY_STATUSES = 5
-};
+/* Why a message was dropped (tp_drop: an index into tp_stats.drop; 0 =
+ * accepted; tp_drop_name gives its name):
+ *   TRUNCATED      empty, or shorter than its type needs
+ *   OVERSIZED      longer than its channel or its type allows
+ *   UNKNOWN_TYPE   type code not in tp_msg_type
+ *   WRONG_CHANNEL  a beacon on the radio, a packet on IR
+ *   BAD_FIELD      reserved bits set, value out of range, non-canonical
+ *   OWN_ID         claims to come from this robot
+ *   BAD_TRIANGLE   an impossible triangle (corners, id, sides)
+ *   CONFLICT       contradicts what this robot owns or knows
+ *
+ * The status of a reply (enum tp_reply_status, tp_reply_status_name):
+ *   OK         go to `next` across (side_a, side_b)
+ *   NO_EXIT    the triangle has no live neighbour: stay
+ *   NOT_OWNER  the robot asked does not own that triangle
+ *   NOT_ALIVE  the owner hears neither other corner of it
+ *   BUSY       the owner cannot keep another patroller's reply */
 
 typedef struct tp_beacon {
     tp_robot_id id;

@@ -19,18 +19,20 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* TP_FRAME_MAX_RECORD, TP_FRAME_DELIMITER, TP_FRAME_CRC_*: records.json framing */
+#include "tripatrol/proto_records.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define TP_FRAME_MAX_RECORD 250u
 /* record + 2 CRC bytes, + 1 COBS code byte per 254 bytes, + delimiter */
 #define TP_FRAME_MAX_BODY (TP_FRAME_MAX_RECORD + 2u)
 #define TP_FRAME_MAX_WIRE (TP_FRAME_MAX_BODY + 1u + TP_FRAME_MAX_BODY / 254u + 1u)
 
-/* The CRC-16 register update (polynomial 0x1021, MSB first), from `crc`. */
+/* The CRC-16 register update (polynomial TP_FRAME_CRC_POLY, MSB first), from `crc`. */
 uint16_t tp_crc16(const uint8_t *data, size_t len, uint16_t crc);
-/* The frame check: tp_crc16(data, len, 0xFFFF) ^ 0xFFFF. */
+/* The frame check: tp_crc16(data, len, TP_FRAME_CRC_INIT) ^ TP_FRAME_CRC_XOROUT. */
 uint16_t tp_frame_crc(const uint8_t *data, size_t len);
 
 /* Encode one record into `out`.  Returns the number of bytes written,
@@ -46,6 +48,8 @@ typedef enum tp_frame_drop {
     TP_FRAME_DROP_CRC = 3,      /* CRC mismatch */
     TP_FRAME_DROP_COUNT = 4
 } tp_frame_drop;
+/* The name of a tp_frame_drop ("too_long", ...; NULL when out of range). */
+const char *tp_frame_drop_name(int reason);
 
 /* A streaming decoder: feed it bytes as they arrive. */
 typedef struct tp_frame_decoder {

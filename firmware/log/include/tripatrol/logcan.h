@@ -44,23 +44,9 @@
 extern "C" {
 #endif
 
-#define TP_CAN_TYPE_SHIFT 23
-#define TP_CAN_TYPE_BITS 6
-#define TP_CAN_KIND_SHIFT 21
-#define TP_CAN_KIND_BITS 2
-#define TP_CAN_INDEX_SHIFT 16
-#define TP_CAN_INDEX_BITS 5
-#define TP_CAN_ROBOT_SHIFT 0
-#define TP_CAN_ROBOT_BITS 16
-#define TP_CAN_IN_ID 3          /* record bytes carried by the identifier */
-#define TP_CAN_FIRST_DATA 7     /* payload bytes in a FIRST frame */
-#define TP_CAN_MAX_FRAMES 31    /* frames of the longest record */
-
-enum tp_can_kind {
-    TP_CAN_SINGLE = 0,
-    TP_CAN_FIRST = 1,
-    TP_CAN_NEXT = 2
-};
+/* The identifier's fields (TP_CAN_<FIELD>_SHIFT, _BITS), TP_CAN_IN_ID,
+ * TP_CAN_FIRST_DATA, TP_CAN_MAX_FRAMES and enum tp_can_kind (SINGLE,
+ * FIRST, NEXT) are records.json's "can", in proto_records.h (frame.h). */
 
 typedef struct tp_can_frame {
     uint32_t id; /* 29-bit extended identifier */
@@ -70,9 +56,10 @@ typedef struct tp_can_frame {
 
 static inline uint32_t tp_can_id(uint8_t type, uint8_t kind, uint8_t index, tp_robot_id robot)
 {
-    return ((uint32_t)(type & 0x3Fu) << TP_CAN_TYPE_SHIFT) |
-           ((uint32_t)(kind & 0x3u) << TP_CAN_KIND_SHIFT) |
-           ((uint32_t)(index & 0x1Fu) << TP_CAN_INDEX_SHIFT) | (uint32_t)robot;
+    return ((uint32_t)(type & ((1u << TP_CAN_TYPE_BITS) - 1u)) << TP_CAN_TYPE_SHIFT) |
+           ((uint32_t)(kind & ((1u << TP_CAN_KIND_BITS) - 1u)) << TP_CAN_KIND_SHIFT) |
+           ((uint32_t)(index & ((1u << TP_CAN_INDEX_BITS) - 1u)) << TP_CAN_INDEX_SHIFT) |
+           ((uint32_t)robot << TP_CAN_ROBOT_SHIFT);
 }
 
 /* Frames needed for a record of len bytes (0 when it cannot go on CAN). */

@@ -23,32 +23,13 @@
 extern "C" {
 #endif
 
-#define TP_TETHER_VERSION 1 /* protocol/tether.json "version" */
+/* TP_TETHER_VERSION, the type codes (enum tp_tether_type, host -> board
+ * 1..11, board -> host 64..68), the lengths and field offsets are
+ * protocol/tether.json's, generated: */
+#include "tripatrol/proto_tether.h"
 
-/* Message type codes (protocol/tether.json). */
-enum tp_tether_type {
-    /* host -> board */
-    TP_TETHER_SETUP = 1,
-    TP_TETHER_SIDE = 2,
-    TP_TETHER_OWNED = 3,
-    TP_TETHER_PLACE = 4,
-    TP_TETHER_RX = 5,
-    TP_TETHER_ROUND = 6,
-    TP_TETHER_QUERY = 7,
-    TP_TETHER_PACKET = 8,
-    TP_TETHER_HEARD = 9,
-    TP_TETHER_DRIVE = 10,
-    TP_TETHER_NAV = 11,
-    /* board -> host */
-    TP_TETHER_BOOT = 64,
-    TP_TETHER_ACK = 65,
-    TP_TETHER_SENT = 66,
-    TP_TETHER_STATS = 67,
-    TP_TETHER_WHEELS = 68
-};
-
-/* The largest rx payload (one receive-queue slot, rxq.h TP_RXQ_DATA_MAX). */
-#define TP_TETHER_RX_MAX 32
+/* The largest rx payload, TP_TETHER_RX_DATA_MAX, is one receive-queue slot
+ * (rxq.h TP_RXQ_DATA_MAX). */
 
 /* setup: the fields of tp_node_cfg, by name, without the event sink. */
 typedef struct tp_tether_setup {
@@ -76,13 +57,12 @@ typedef struct tp_tether_place {
 
 typedef struct tp_tether_rx {
     uint8_t chan, bearing, len;
-    uint8_t data[TP_TETHER_RX_MAX];
+    uint8_t data[TP_TETHER_RX_DATA_MAX];
 } tp_tether_rx;
 
-/* packet: a raw radio packet, the nRF24L01's 32 bytes */
-#define TP_TETHER_PACKET_LEN 32
+/* packet: a raw radio packet, the nRF24L01's 32 bytes (TP_TETHER_PACKET_DATA_LEN) */
 typedef struct tp_tether_packet {
-    uint8_t data[TP_TETHER_PACKET_LEN];
+    uint8_t data[TP_TETHER_PACKET_DATA_LEN];
 } tp_tether_packet;
 
 typedef struct tp_tether_round {
@@ -181,8 +161,8 @@ size_t tp_tether_frame(const tp_tether_msg *m, uint8_t *out, size_t cap);
 /* A robot's round as the host sends it: one framed rx per message of the
  * inbox, in order, then the framed round (moved = in->moved).  Returns the
  * bytes written, or 0 when cap is too small or a message is longer than
- * TP_TETHER_RX_MAX.  TP_TETHER_ROUND_WIRE_MAX(n) bytes always suffice. */
-#define TP_TETHER_RX_WIRE_MAX (3u + TP_TETHER_RX_MAX + 2u + 2u + 1u)
+ * TP_TETHER_RX_DATA_MAX.  TP_TETHER_ROUND_WIRE_MAX(n) bytes always suffice. */
+#define TP_TETHER_RX_WIRE_MAX (TP_TETHER_RX_MAX_LEN + 2u + 2u + 1u)
 #define TP_TETHER_ROUND_WIRE_MAX(n) ((size_t)(n) * TP_TETHER_RX_WIRE_MAX + 8u)
 size_t tp_tether_frame_round(const tp_inbox *in, uint8_t *out, size_t cap);
 
