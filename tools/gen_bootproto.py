@@ -198,6 +198,19 @@ def header_text(doc: dict) -> str:
                 define(f"{p}_{_name(k)}", _hex(m[k]), "0x{:05X}u")
         for i, v in enumerate(m.get("key_pages", ())):
             define(f"{p}_KEY_PAGE{i}", _hex(v), "0x{:05X}u")
+        # the map's first byte: where a whole-flash copy of it starts
+        lows = [_hex(m[r]["base"]) for r in ("run", "stage") if r in m]
+        lows += [_hex(r["base"]) for r in m.get("reserved", ())]
+        define(f"{p}_LOW", min(lows), "0x{:08X}u")
+    # One row per map with a staging slot (a tpboot loader's): C walks
+    # this list (tp_bootmap_of) instead of a hand-written function a map.
+    rows = [(name, f"TP_MAP_{_name(name)}") for name, m in doc["maps"].items()
+            if name != "doc" and "stage" in m]
+    d("")
+    d("/* the tpboot maps, X(name, prefix of its TP_MAP_ constants) each */")
+    d("#define TP_TPBOOT_MAPS(X) \\")
+    d(" \\\n".join(f'    X("{n}", {p})' for n, p in rows))
+    define("TP_TPBOOT_MAP_COUNT", len(rows), "{}u")
     d("")
     d("#endif /* TRIPATROL_BOOTPROTO_H */")
     return "\n".join(out) + "\n"

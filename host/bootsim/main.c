@@ -100,10 +100,13 @@ static int fail(const char *what, const char *arg)
     return tp_simwire_fail("tpboot-host", what, arg);
 }
 
+static int map_of(const char *name, tp_bootmap *m, uint32_t *base, uint32_t *size);
 
 static int parse(int argc, char **argv, opts *o)
 {
     int i;
+    tp_bootmap m;
+    uint32_t base, size;
     memset(o, 0, sizeof *o);
     o->map = "lm3s8962";
     o->listen = -1;
@@ -161,7 +164,7 @@ static int parse(int argc, char **argv, opts *o)
             return fail("bad value for", a);
         i++;
     }
-    if (strcmp(o->map, "lm3s8962") != 0 && strcmp(o->map, "qemu") != 0)
+    if (map_of(o->map, &m, &base, &size) < 0)
         return fail("--map must be lm3s8962 or qemu, not", o->map);
     if (strcmp(o->cut_mode, "low") != 0 && strcmp(o->cut_mode, "high") != 0)
         return fail("--cut-mode must be low or high, not", o->cut_mode);
@@ -239,16 +242,18 @@ static uint32_t now_ms(void)
 }
 
 /* ---- the flash ------------------------------------------------------------ */
-static void map_of(const char *name, tp_bootmap *m, uint32_t *base, uint32_t *size)
+/* --map NAME is boot.json's map "tpboot-NAME"; the simulated flash runs
+ * from the map's first byte to the staging slot's end: 0, or -1 for no map */
+static int map_of(const char *name, tp_bootmap *m, uint32_t *base, uint32_t *size)
 {
-    if (strcmp(name, "qemu") == 0) {
-        tp_bootmap_qemu(m);
-        *base = TP_MAP_TPBOOT_QEMU_RAM_BASE;
-    } else {
-        tp_bootmap_lm3s8962(m);
-        *base = 0;
-    }
+    char full[40];
+    if (strlen(name) >= sizeof full - 7u)
+        return -1;
+    snprintf(full, sizeof full, "tpboot-%s", name);
+    if (tp_bootmap_named(full, m, base) != TP_BOOTMAP_OK)
+        return -1;
     *size = m->stage_base + m->slot_size - *base;
+    return 0;
 }
 
 static int check_image(const opts *o)
@@ -263,7 +268,7 @@ static int check_image(const opts *o)
     uint32_t base, size;
     size_t n;
     FILE *f;
-    map_of(o->map, &m, &base, &size);
+    (void)map_of(o->map, &m, &base, &size); /* checked with the options */
     if (own_keys(o, own) != 0)
         return 2;
     tp_simflash_init(&sf, mem, base, size);
@@ -436,7 +441,7 @@ int main(int argc, char **argv)
     if (h.o.check != NULL)
         return check_image(&h.o);
     t0_us = tp_simwire_now_us();
-    map_of(h.o.map, &h.map, &base, &size);
+    (void)map_of(h.o.map, &h.map, &base, &size);
     if (own_keys(&h.o, h.own) != 0)
         return 2;
     mem = tp_simwire_flash_file(h.o.flash, size, "tpboot-host");

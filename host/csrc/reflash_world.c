@@ -86,13 +86,7 @@ static int rw_image_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
 static int rw_map(uint32_t code, tp_bootmap *m)
 {
     memset(m, 0, sizeof *m);
-    if (code == TP_MAP_TPBOOT_LM3S8962_CODE)
-        tp_bootmap_lm3s8962(m);
-    else if (code == TP_MAP_TPBOOT_QEMU_CODE)
-        tp_bootmap_qemu(m);
-    else
-        return -1;
-    return 0;
+    return tp_bootmap_of(code, m) == TP_BOOTMAP_OK ? 0 : -1;
 }
 
 static uint32_t rw_max_size(const tp_rw_cfg *c)

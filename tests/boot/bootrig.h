@@ -85,10 +85,7 @@ typedef struct rig {
 
 static inline void rig_init(rig *r, int lm3s)
 {
-    if (lm3s)
-        tp_bootmap_lm3s8962(&r->map);
-    else
-        tp_bootmap_qemu(&r->map);
+    (void)tp_bootmap_of(lm3s ? TP_MAP_TPBOOT_LM3S8962_CODE : TP_MAP_TPBOOT_QEMU_CODE, &r->map);
     r->base = lm3s ? TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0 : r->map.run_base;
     r->size = r->map.stage_base + r->map.slot_size - r->base;
     memset(&r->keys, 0, sizeof r->keys);

@@ -29,18 +29,34 @@ static void test_crc32_vectors(void)
 
 static void test_maps_from_the_description(void)
 {
-    tp_bootmap m;
-    tp_bootmap_lm3s8962(&m);
+    tp_bootmap m, before;
+    uint32_t low = 1;
+    CHECK_EQ(tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &m), TP_BOOTMAP_OK);
     CHECK_EQ(m.code, 2);
     CHECK_EQ(m.run_base, 0x4000);
     CHECK_EQ(m.stage_base, 0x22000);
     CHECK_EQ(m.slot_size, 0x1E000);
     CHECK_EQ(tp_bootmap_image_max(&m), 0x1E000 - 1024);
-    tp_bootmap_qemu(&m);
+    CHECK_EQ(tp_bootmap_named("tpboot-lm3s8962", &m, &low), TP_BOOTMAP_OK);
+    CHECK_EQ(m.code, 2);
+    CHECK_EQ(low, 0); /* the loader's pages from 0 */
+    CHECK_EQ(tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &m), TP_BOOTMAP_OK);
     CHECK_EQ(m.code, 3);
     CHECK_EQ(m.run_base, 0x20002000u);
     CHECK_EQ(m.ram_size, 0x2000);
     CHECK_EQ(tp_bootmap_image_max(&m), 0x7000 - 1024);
+    CHECK_EQ(tp_bootmap_named("tpboot-qemu", &m, &low), TP_BOOTMAP_OK);
+    CHECK_EQ(low, 0x20000000u);
+    CHECK_EQ(m.stage_base, 0x20009000u);
+    /* the r-one's own map has no staging slot, and an unknown one is no map */
+    before = m;
+    CHECK_EQ(tp_bootmap_of(TP_MAP_RONE_CODE, &m), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(tp_bootmap_of(99, &m), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(tp_bootmap_named("rone", &m, &low), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(tp_bootmap_named("qemu", &m, NULL), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(m.code, before.code);
+    CHECK_EQ(m.run_base, before.run_base);
+    CHECK_EQ(low, 0x20000000u);
 }
 
 /* the verdict of img (n bytes) put into the run slot */
@@ -255,7 +271,7 @@ static void test_stage_finish_refuses(void)
     rig_init(&R, 1);
     {
         tp_bootmap q;
-        tp_bootmap_qemu(&q);
+        (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &q);
         n = img_make(img, &q, 2000, 15);
     }
     CHECK_EQ(tp_stage_begin(&st, &R.map, &R.f.ops, 0), 0);

@@ -326,7 +326,7 @@ static void test_key_update_cut_at_every_operation(void)
 
 int main(void)
 {
-    tp_bootmap_qemu(&R.map);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &R.map);
     rig_init(&R, 0);
     memcpy(start, R.mem, sizeof start);
     old_n = img_make(old_img, &R.map, 1500, 100);

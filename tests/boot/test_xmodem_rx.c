@@ -269,7 +269,7 @@ static void test_refused_images(void)
     CHECK_EQ(st.verdict, TP_IMAGE_WRONG_ADDRESS);
     /* sealed for another target */
     setup(0);
-    tp_bootmap_lm3s8962(&other);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &other);
     other.run_base = R.map.run_base;
     other.ram_base = R.map.ram_base;
     other.ram_size = R.map.ram_size;

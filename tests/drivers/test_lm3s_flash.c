@@ -342,7 +342,7 @@ static void test_loader_flow_same_as_simflash(void)
     equiv_begin();
     both[0] = &g_ops;
     both[1] = &g_sim.ops;
-    tp_bootmap_lm3s8962(&map);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &map);
     for (v = 1; v <= 2; v++) {
         len = make_sealed(img, v == 1 ? 20000u : 7000u, (uint32_t)v);
         for (k = 0; k < 2; k++) {

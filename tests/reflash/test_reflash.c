@@ -34,7 +34,7 @@ static uint32_t img_signed(uint8_t *img, uint32_t image_len, uint32_t version, u
                            const uint8_t *key_seed)
 {
     tp_bootmap m;
-    tp_bootmap_qemu(&m);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &m);
     (void)img_make(img, &m, image_len, seed);
     img_seal(img, image_len, m.run_base, m.code, version);
     return img_sign(img, image_len, key_seed);
@@ -529,7 +529,7 @@ static void test_key_update_over_the_air(void)
     tp_rw_cfg c;
     uint32_t n;
     int i;
-    tp_bootmap_qemu(&m);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &m);
     img_pub(pubs[0], img_seed_a);
     img_pub(pubs[1], img_seed_b);
     n = img_keys(upd, &m, (const uint8_t(*)[TP_SIG_PUB_LEN])pubs, 2, 1, img_seed_a);

@@ -103,7 +103,7 @@ static int img_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
 static void gateway(uint32_t version, uint16_t swarm)
 {
     tp_reflash_tx_cfg c;
-    tp_bootmap_qemu(&map);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &map);
     img_n = img_signed(3000, version);
     memset(&c, 0, sizeof c);
     c.read = img_read;
@@ -154,7 +154,7 @@ static tp_reflash_rx_cfg robot_cfg(void)
 static void setup(uint32_t t0)
 {
     tp_reflash_rx_cfg c;
-    tp_bootmap_qemu(&map);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &map);
     memset(mem, 0xFF, sizeof mem);
     ops.erase = f_erase;
     ops.program = f_program;

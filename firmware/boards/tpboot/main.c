@@ -48,10 +48,10 @@ int main(void)
     tpb_uart_init(sysclk, TPBOOT_BAUD);
     tpb_ms_init(sysclk);
 #if TPBOOT_QEMU
-    tp_bootmap_qemu(&map);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &map);
     tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size, map.page);
 #else
-    tp_bootmap_lm3s8962(&map);
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &map);
     /* the loader's code and its own key block stay out of the driver's
      * reach: it may write its key pages and the slots (they follow them) */
     if (tp_lm3s_flash_init(&flashctl, sysclk, TP_MAP_TPBOOT_LM3S8962_KEY_PAGE0,

@@ -24,30 +24,19 @@
 #define BI_NOINLINE
 #endif
 
-void tp_bootmap_lm3s8962(tp_bootmap *m)
+int tp_bootmap_named(const char *name, tp_bootmap *m, uint32_t *low)
 {
-    m->code = TP_MAP_TPBOOT_LM3S8962_CODE;
-    m->page = TP_MAP_TPBOOT_LM3S8962_PAGE;
-    m->run_base = TP_MAP_TPBOOT_LM3S8962_RUN_BASE;
-    m->stage_base = TP_MAP_TPBOOT_LM3S8962_STAGE_BASE;
-    m->slot_size = TP_MAP_TPBOOT_LM3S8962_RUN_SIZE;
-    m->ram_base = TP_MAP_TPBOOT_LM3S8962_RAM_BASE;
-    m->ram_size = TP_MAP_TPBOOT_LM3S8962_RAM_SIZE;
-    m->api = 0;
-    m->keys = 0;
-}
-
-void tp_bootmap_qemu(tp_bootmap *m)
-{
-    m->code = TP_MAP_TPBOOT_QEMU_CODE;
-    m->page = TP_MAP_TPBOOT_QEMU_PAGE;
-    m->run_base = TP_MAP_TPBOOT_QEMU_RUN_BASE;
-    m->stage_base = TP_MAP_TPBOOT_QEMU_STAGE_BASE;
-    m->slot_size = TP_MAP_TPBOOT_QEMU_RUN_SIZE;
-    m->ram_base = TP_MAP_TPBOOT_QEMU_RAM_BASE;
-    m->ram_size = TP_MAP_TPBOOT_QEMU_RAM_SIZE;
-    m->api = 0;
-    m->keys = 0;
+#define BI_IF_NAMED(n, P)                                  \
+    if (strcmp(name, n) == 0) {                            \
+        if (low != NULL)                                   \
+            *low = P##_LOW;                                \
+        return tp_bootmap_of(P##_CODE, m);                 \
+    }
+    if (name == NULL || m == NULL)
+        return TP_BOOTMAP_EUNKNOWN;
+    TP_TPBOOT_MAPS(BI_IF_NAMED)
+    return TP_BOOTMAP_EUNKNOWN;
+#undef BI_IF_NAMED
 }
 
 uint32_t tp_bootmap_image_max(const tp_bootmap *m)

@@ -54,10 +54,30 @@ typedef struct tp_bootmap {
     tp_keystore *keys;
 } tp_bootmap;
 
-/* The maps of protocol/boot.json, filled from bootproto.h, without keys
- * or api (the platform sets them). */
-void tp_bootmap_lm3s8962(tp_bootmap *m);
-void tp_bootmap_qemu(tp_bootmap *m);
+/* tp_bootmap_of, tp_bootmap_named: a code or a name no map has */
+enum { TP_BOOTMAP_OK = 0, TP_BOOTMAP_EUNKNOWN = -1 };
+
+/* The map of protocol/boot.json whose trailer "target" is code, from its
+ * row of bootproto.h's TP_TPBOOT_MAPS, without keys or api (the platform
+ * sets them): TP_BOOTMAP_OK, or TP_BOOTMAP_EUNKNOWN leaving *m as it was.
+ * Inline, so that a board naming its own map's code costs no table. */
+#define TP_BOOTMAP_IF_CODE(name, P)                                                         \
+    if (code == P##_CODE) {                                                                 \
+        m->code = P##_CODE; m->page = P##_PAGE;                                             \
+        m->run_base = P##_RUN_BASE; m->stage_base = P##_STAGE_BASE;                         \
+        m->slot_size = P##_RUN_SIZE; m->ram_base = P##_RAM_BASE; m->ram_size = P##_RAM_SIZE; \
+        m->api = 0; m->keys = 0;                                                            \
+        return TP_BOOTMAP_OK;                                                               \
+    }
+static inline int tp_bootmap_of(uint32_t code, tp_bootmap *m)
+{
+    TP_TPBOOT_MAPS(TP_BOOTMAP_IF_CODE)
+    return TP_BOOTMAP_EUNKNOWN;
+}
+
+/* The same by boot.json's name ("tpboot-qemu"); *low, when not NULL, gets
+ * the map's first byte (TP_MAP_*_LOW: its loader's pages included). */
+int tp_bootmap_named(const char *name, tp_bootmap *m, uint32_t *low);
 
 /* Largest sealed image (image + trailer, + the signature block when
  * signed) a slot takes. */
