@@ -80,3 +80,22 @@ def test_an_enum_given_twice_must_agree():
     d["tether"]["enums"]["role"]["patroller"] = 2
     with pytest.raises(SystemExit):
         gen.core_header(d["messages"], d["records"], d["tether"])
+
+
+def test_hand_written_cdefs_restate_no_number():
+    """A size or value the C has is read from it (cffi's `...`), never copied:
+    no array length and no #define value written as a number in the
+    hand-written host/cdefs (the generated ones take theirs from the JSON)."""
+    import glob
+    import re
+    generated = set(_generated())
+    literal = re.compile(r"\[\s*\d+\s*\]|^\s*#define\s+\w+\s+-?\d", re.M)
+    found = []
+    for path in sorted(glob.glob(os.path.join(ROOT, "host", "cdefs", "*.cdef"))):
+        rel = os.path.relpath(path, ROOT)
+        if rel in generated:
+            continue
+        with open(path, encoding="utf-8") as f:
+            text = re.sub(r"/\*.*?\*/", "", f.read(), flags=re.S)
+        found += [f"{rel}: {m.group(0).strip()}" for m in literal.finditer(text)]
+    assert not found, found

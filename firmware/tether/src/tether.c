@@ -37,15 +37,21 @@ static void tt_bytes(tt_w *w, const uint8_t *d, size_t len)
 typedef struct tt_r {
     const uint8_t *p;
     size_t n, len;
-    int bad;
+    int bad; /* 0, or the first tp_tether_err met */
 } tt_r;
+
+static void tt_fail(tt_r *r, int err)
+{
+    if (r->bad == 0)
+        r->bad = err;
+}
 
 static uint32_t tt_get(tt_r *r, unsigned bytes)
 {
     uint32_t v = 0;
     while (bytes-- > 0) {
         if (r->n >= r->len) {
-            r->bad = 1;
+            tt_fail(r, TP_TETHER_ELENGTH);
             return 0;
         }
         v = (v << 8) | r->p[r->n++];
@@ -58,14 +64,14 @@ static uint8_t tt_get8(tt_r *r, unsigned lo, unsigned hi)
 {
     uint8_t v = (uint8_t)tt_get(r, 1);
     if (v < lo || v > hi)
-        r->bad = 1;
+        tt_fail(r, TP_TETHER_ERANGE);
     return v;
 }
 
 static void tt_take(tt_r *r, uint8_t *d, size_t len)
 {
     if (r->len - r->n < len) {
-        r->bad = 1;
+        tt_fail(r, TP_TETHER_ELENGTH);
         return;
     }
     memcpy(d, r->p + r->n, len);
@@ -256,13 +262,15 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
     r.bad = 0;
     memset(m, 0, sizeof *m);
     m->type = (uint8_t)tt_get(&r, 1);
+    if (r.bad)
+        return r.bad;
     switch (m->type) {
     case TP_TETHER_SETUP: {
         tp_tether_setup *s = &m->u.setup;
         uint32_t hi;
         s->id = (uint16_t)tt_get(&r, 2);
         if (s->id == TP_ROBOT_NONE)
-            r.bad = 1;
+            tt_fail(&r, TP_TETHER_ERANGE);
         s->role = tt_get8(&r, 0, 1);
         s->policy = (uint8_t)tt_get(&r, 1);
         s->nbr_timeout = (uint8_t)tt_get(&r, 1);
@@ -283,7 +291,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
     case TP_TETHER_SIDE:
         m->u.side.nbr = (uint16_t)tt_get(&r, 2);
         if (m->u.side.nbr == TP_ROBOT_NONE)
-            r.bad = 1;
+            tt_fail(&r, TP_TETHER_ERANGE);
         break;
     case TP_TETHER_OWNED:
         m->u.owned.tri = tt_get(&r, 4);
@@ -305,7 +313,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
             m->u.rx.len = (uint8_t)(len - r.n);
             tt_take(&r, m->u.rx.data, m->u.rx.len);
         } else {
-            r.bad = 1;
+            tt_fail(&r, TP_TETHER_ELENGTH);
         }
         break;
     case TP_TETHER_ROUND:
@@ -332,7 +340,7 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         tp_tether_nav *c = &m->u.nav;
         c->cruise_mms = tt_i16(tt_get(&r, 2));
         if (c->cruise_mms < 1)
-            r.bad = 1;
+            tt_fail(&r, TP_TETHER_ERANGE);
         c->back_mms = tt_i16(tt_get(&r, 2));
         c->back_mm = (uint16_t)tt_get(&r, 2);
         c->turn_gain = (uint16_t)tt_get(&r, 2);
@@ -412,9 +420,22 @@ int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m)
         break;
     }
     default:
-        return -1;
+        return TP_TETHER_EUNKNOWN;
     }
-    return r.bad || r.n != len ? -1 : 0;
+    if (r.bad == 0 && r.n != len)
+        tt_fail(&r, TP_TETHER_ELENGTH);
+    return r.bad;
+}
+
+const char *tp_tether_strerror(int rc)
+{
+    switch (rc) {
+    case TP_TETHER_OK: return "ok";
+    case TP_TETHER_EUNKNOWN: return "unknown message type";
+    case TP_TETHER_ELENGTH: return "wrong length for its type";
+    case TP_TETHER_ERANGE: return "a value out of its range";
+    default: return "unknown tether error";
+    }
 }
 
 size_t tp_tether_frame(const tp_tether_msg *m, uint8_t *out, size_t cap)

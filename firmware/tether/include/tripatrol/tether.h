@@ -150,8 +150,18 @@ typedef struct tp_tether_msg {
  * field breaks the description (a range, a length) or cap is too small. */
 size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap);
 
-/* A record back into a message.  Returns 0, or -1 when it is not a well
- * formed tether message (unknown type, wrong length, a value out of range). */
+/* Why tp_tether_decode refused a record: negative; tp_tether_strerror
+ * says it in words (and "ok" for TP_TETHER_OK). */
+typedef enum tp_tether_err {
+    TP_TETHER_OK = 0,
+    TP_TETHER_EUNKNOWN = -1, /* no message has this type */
+    TP_TETHER_ELENGTH = -2,  /* shorter or longer than its type's description */
+    TP_TETHER_ERANGE = -3    /* a field's value outside its range */
+} tp_tether_err;
+const char *tp_tether_strerror(int rc);
+
+/* A record back into a message: TP_TETHER_OK, or the first tp_tether_err
+ * met (a record that is not a well formed tether message). */
 int tp_tether_decode(const uint8_t *rec, size_t len, tp_tether_msg *m);
 
 /* One message, framed (tp_frame_encode): bytes written, or 0. */
