@@ -25,6 +25,12 @@
 static tp_reflash_offer offer;
 
 /* the loader's table and the keys it trusts: the table, or NULL */
+/* the map, without keys: one copy of the inline fill for the three users */
+__attribute__((noinline)) static void rf_plain_map(tp_bootmap *m)
+{
+    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, m);
+}
+
 static const tp_bootapi *rf_api(const uint8_t **keys)
 {
     const tp_bootapi *api = tp_bootapi_at(TP_MAP_TPBOOT_LM3S8962_BOOTAPI);
@@ -59,7 +65,7 @@ __attribute__((noinline)) uint32_t board_reflash_running(uint32_t sysclk_hz)
         return 0;
     /* the structure and the version: the loader verified its signature
      * before it ran it */
-    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &m);
+    rf_plain_map(&m);
     if (rf_flash(&ctl, &ops, &m, sysclk_hz) != 0 || tp_image_check(&m, &ops, m.run_base, &info) != TP_IMAGE_OK)
         return 0; /* not run by the loader (a debugger put it there): any newer image is */
     return info.version;
@@ -72,7 +78,7 @@ int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len, uint32
     tp_bootmap m;
     if (api == 0)
         return 0;
-    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &m);
+    rf_plain_map(&m);
     return tp_reflash_offer_hear(&offer, &m, api, keys, running, msg, len, now_ms, BOARD_RF_CHECK_MS);
 }
 
@@ -86,7 +92,7 @@ int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32
     tp_reflash_rx_cfg c;
     const uint8_t *keys;
     c.api = rf_api(&keys);
-    (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &rf->map); /* no keys: the page chain checks the bytes */
+    rf_plain_map(&rf->map); /* no keys: the page chain checks the bytes */
     if (c.api == 0 || rf_flash(&rf->ctl, &rf->ops, &rf->map, sysclk_hz) != 0)
         return -1;
     c.map = &rf->map;

@@ -109,7 +109,7 @@ typedef struct tp_reply {
 
 typedef struct tp_msg {
     uint8_t type; /* tp_msg_type (REPLY and REFUSAL both use u.reply) */
-    union {
+    union tp_msg_body { /* named: Python reads it through cffi */
         tp_beacon beacon;
         tp_owner_msg owner;
         tp_request request;
