@@ -439,6 +439,7 @@ def records_header(records):
     out.append("")
     for m in records["messages"]:
         _message_c(out, "TP_LOG_", m, hdrs[m["header"]], cdef)
+    _fixed_records_c(out, records)
     out.append("/* the records' contents, one struct per type */")
     structs = _records_structs(records)
     out += structs
@@ -446,6 +447,38 @@ def records_header(records):
     out.append("")
     out.append("#endif /* TRIPATROL_PROTO_RECORDS_H */")
     return "\n".join(out) + "\n", "\n".join(cdef) + "\n"
+
+
+CMAX = {"uint8_t": 0xFF, "uint16_t": 0xFFFF, "uint32_t": 0xFFFFFFFF}
+
+
+def _fixed_records_c(out, records):
+    """The log records of scalar fields only, as lists C walks
+    (logcodec.c encodes, decodes and checks every one of them from these):
+    a new record of that kind needs no hand-written codec."""
+    fixed = [m for m in records["messages"]
+             if m["channel"] == "log" and m["fields"] and all(f["type"] in SIZES for f in m["fields"])]
+    out.append("/* the records of scalar fields only: X(TYPE, member) each */")
+    out.append("#define TP_LOG_FIXED_RECORDS(X) \\")
+    out.append(" \\\n".join(f"    X({_up(m['name'])}, {m['name']})" for m in fixed))
+    for m in fixed:
+        p = f"TP_LOG_{_up(m['name'])}"
+        out.append(f"/* {m['name']}: F(member, field, bytes) in wire order; {p}_VALID(v) the ranges */")
+        out.append(f"#define {p}_FIELDS(F) \\")
+        out.append(" \\\n".join(f"    F({m['name']}, {f['name']}, {SIZES[f['type']]})" for f in m["fields"]))
+        checks = []
+        for f in m["fields"]:
+            if f["type"].startswith("i"):
+                raise SystemExit(f"gen_protocol: {m['name']}.{f['name']}: a signed field in a fixed record")
+            top = (1 << (8 * SIZES[f["type"]])) - 1
+            lo, hi = f.get("range", (0, top))
+            cmax = CMAX[CTYPES[f["type"]]]
+            if lo > 0:
+                checks.append(f"(v)->{f['name']} >= {lo}u")
+            if hi < cmax:
+                checks.append(f"(v)->{f['name']} <= {hi}u")
+        out.append(f"#define {p}_VALID(v) ({' && '.join(checks) if checks else '1'})")
+    out.append("")
 
 
 def tether_header(tether):

@@ -12,6 +12,24 @@ typedef char logcodec_drops_fit[(TP_LOG_DROPS_LEN(TP_LOG_DROPS_COUNT_MAX) <= TP_
 typedef char logcodec_text_fits[(TP_LOG_TEXT_LEN(TP_LOG_TEXT_TEXT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logcodec_input_fits[(TP_LOG_INPUT_LEN(TP_LOG_INPUT_MSGS_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logcodec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+/* The records of scalar fields only come from their lists in
+ * proto_records.h (TP_LOG_FIXED_RECORDS): a field of n bytes is put and
+ * got by LC_PUT_n / LC_GET_n, big-endian. */
+#define LC_PUT_1 tp_put8
+#define LC_PUT_2 tp_put16
+#define LC_PUT_3 tp_put24
+#define LC_PUT_4 tp_put32
+#define LC_GET_1(p) (p)[0]
+#define LC_GET_2 tp_get16
+#define LC_GET_3 tp_get24
+#define LC_GET_4 tp_get32
+#define LC_BYTES(m, f, n) + n
+#define LC_PUT(m, f, n) p = LC_PUT_##n(p, r->u.m.f);
+#define LC_GET(m, f, n) out->u.m.f = LC_GET_##n(p); p += n;
+/* each list's widths add up to its length */
+#define LC_FITS(T, m) typedef char logcodec_##m##_is_fixed[(TP_LOG_HDR_LEN TP_LOG_##T##_FIELDS(LC_BYTES)) == TP_LOG_##T##_LEN ? 1 : -1];
+TP_LOG_FIXED_RECORDS(LC_FITS)
+
 typedef char logcodec_snap_fits[(TP_LOG_SNAP_LEN(TP_LOG_SNAP_DATA_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 
 const char *tp_log_strerror(int rc)
@@ -50,12 +68,11 @@ size_t tp_log_len(const tp_log_rec *r)
     if (r->robot == TP_ROBOT_NONE)
         return 0;
     switch (r->type) {
-    case TP_LOG_HELLO:
-        return TP_LOG_HELLO_LEN;
-    case TP_LOG_EVENT:
-        if (r->u.event.tri > 0xFFFFFFu || r->u.event.tri2 > 0xFFFFFFu)
-            return 0;
-        return TP_LOG_EVENT_LEN;
+#define LC_LEN(T, m)                                          \
+    case TP_LOG_##T:                                          \
+        return TP_LOG_##T##_VALID(&r->u.m) ? TP_LOG_##T##_LEN : 0;
+    TP_LOG_FIXED_RECORDS(LC_LEN)
+#undef LC_LEN
     case TP_LOG_ROUND:
         if (!tp_log_round_ok(&r->u.round))
             return 0;
@@ -68,8 +85,6 @@ size_t tp_log_len(const tp_log_rec *r)
         if (r->u.text.text_len > TP_LOG_TEXT_TEXT_MAX)
             return 0;
         return TP_LOG_TEXT_LEN((size_t)r->u.text.text_len);
-    case TP_LOG_ACK:
-        return TP_LOG_ACK_LEN;
     case TP_LOG_INPUT: {
         const tp_log_input *in = &r->u.input;
         if (in->moved > 1 || in->more > 1 || in->part > 7 || in->astray > 2 || in->reserved != 0 ||
@@ -106,28 +121,12 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
     p = tp_put16(p, r->round);
     p = tp_put8(p, r->seq);
     switch (r->type) {
-    case TP_LOG_HELLO: {
-        const tp_log_hello *h = &r->u.hello;
-        p = tp_put8(p, h->version);
-        p = tp_put32(p, h->hash);
-        p = tp_put8(p, h->role);
-        p = tp_put8(p, h->nbr_max);
-        p = tp_put8(p, h->tri_max);
-        p = tp_put8(p, h->owned_max);
-        p = tp_put16(p, h->round_ms);
-        p = tp_put32(p, h->image_len);
-        p = tp_put32(p, h->image_crc);
+#define LC_ENCODE(T, m)                 \
+    case TP_LOG_##T:                    \
+        TP_LOG_##T##_FIELDS(LC_PUT)     \
         break;
-    }
-    case TP_LOG_EVENT: {
-        const tp_log_event *e = &r->u.event;
-        p = tp_put8(p, e->kind);
-        p = tp_put8(p, e->arg);
-        p = tp_put16(p, e->subject);
-        p = tp_put24(p, e->tri);
-        p = tp_put24(p, e->tri2);
-        break;
-    }
+    TP_LOG_FIXED_RECORDS(LC_ENCODE)
+#undef LC_ENCODE
     case TP_LOG_ROUND: {
         const tp_log_round *o = &r->u.round;
         p = tp_put8(p, (uint8_t)((o->role << 7) | (o->pstate << 4) | (o->trunc_nbr << 3) |
@@ -162,11 +161,6 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
         p = tp_put8(p, r->u.text.level);
         for (i = 0; i < r->u.text.text_len; i++)
             p = tp_put8(p, (uint8_t)r->u.text.text[i]);
-        break;
-    case TP_LOG_ACK:
-        p = tp_put8(p, r->u.ack.cmd);
-        p = tp_put8(p, r->u.ack.token);
-        p = tp_put8(p, r->u.ack.status);
         break;
     case TP_LOG_INPUT: {
         const tp_log_input *in = &r->u.input;
@@ -284,17 +278,15 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
     p = buf + TP_LOG_HDR_LEN;
 
     switch (out->type) {
-    case TP_LOG_HELLO:
-    case TP_LOG_EVENT:
-    case TP_LOG_ACK: {
-        const size_t need = out->type == TP_LOG_HELLO ? TP_LOG_HELLO_LEN
-                            : out->type == TP_LOG_EVENT ? TP_LOG_EVENT_LEN : TP_LOG_ACK_LEN;
-        if (len < need)
-            return TP_LOG_ESHORT;
-        if (len > need)
-            return TP_LOG_ELONG;
+#define LC_NEED(T, m)                   \
+    case TP_LOG_##T:                    \
+        if (len < TP_LOG_##T##_LEN)     \
+            return TP_LOG_ESHORT;       \
+        if (len > TP_LOG_##T##_LEN)     \
+            return TP_LOG_ELONG;        \
         break;
-    }
+    TP_LOG_FIXED_RECORDS(LC_NEED)
+#undef LC_NEED
     case TP_LOG_ROUND:
     case TP_LOG_DROPS:
     case TP_LOG_TEXT:
@@ -309,28 +301,14 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
         return TP_LOG_EFIELD;
 
     switch (out->type) {
-    case TP_LOG_HELLO: {
-        tp_log_hello *h = &out->u.hello;
-        h->version = p[0];
-        h->hash = tp_get32(p + 1);
-        h->role = p[5];
-        h->nbr_max = p[6];
-        h->tri_max = p[7];
-        h->owned_max = p[8];
-        h->round_ms = tp_get16(p + 9);
-        h->image_len = tp_get32(p + 11);
-        h->image_crc = tp_get32(p + 15);
+#define LC_DECODE(T, m)                                   \
+    case TP_LOG_##T:                                      \
+        TP_LOG_##T##_FIELDS(LC_GET)                       \
+        if (!TP_LOG_##T##_VALID(&out->u.m))               \
+            return TP_LOG_EFIELD;                         \
         break;
-    }
-    case TP_LOG_EVENT: {
-        tp_log_event *e = &out->u.event;
-        e->kind = p[0];
-        e->arg = p[1];
-        e->subject = tp_get16(p + 2);
-        e->tri = tp_get24(p + 4);
-        e->tri2 = tp_get24(p + 7);
-        break;
-    }
+    TP_LOG_FIXED_RECORDS(LC_DECODE)
+#undef LC_DECODE
     case TP_LOG_ROUND: {
         tp_log_round *o = &out->u.round;
         size_t need;
@@ -407,11 +385,6 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
         out->u.text.text_len = (uint8_t)(len - TP_LOG_TEXT_LEN(0u));
         for (i = 0; i < out->u.text.text_len; i++)
             out->u.text.text[i] = (char)p[1 + i];
-        break;
-    case TP_LOG_ACK:
-        out->u.ack.cmd = p[0];
-        out->u.ack.token = p[1];
-        out->u.ack.status = p[2];
         break;
     case TP_LOG_INPUT: {
         tp_log_input *in = &out->u.input;

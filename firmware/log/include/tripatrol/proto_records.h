@@ -289,6 +289,38 @@ static inline const char *tp_log_type_name(int v)
 #define TP_LOG_ENTER_LOADER_LEN 5
 #define TP_LOG_ENTER_LOADER_OFF_MODE 4
 
+/* the records of scalar fields only: X(TYPE, member) each */
+#define TP_LOG_FIXED_RECORDS(X) \
+    X(HELLO, hello) \
+    X(EVENT, event) \
+    X(ACK, ack)
+/* hello: F(member, field, bytes) in wire order; TP_LOG_HELLO_VALID(v) the ranges */
+#define TP_LOG_HELLO_FIELDS(F) \
+    F(hello, version, 1) \
+    F(hello, hash, 4) \
+    F(hello, role, 1) \
+    F(hello, nbr_max, 1) \
+    F(hello, tri_max, 1) \
+    F(hello, owned_max, 1) \
+    F(hello, round_ms, 2) \
+    F(hello, image_len, 4) \
+    F(hello, image_crc, 4)
+#define TP_LOG_HELLO_VALID(v) (1)
+/* event: F(member, field, bytes) in wire order; TP_LOG_EVENT_VALID(v) the ranges */
+#define TP_LOG_EVENT_FIELDS(F) \
+    F(event, kind, 1) \
+    F(event, arg, 1) \
+    F(event, subject, 2) \
+    F(event, tri, 3) \
+    F(event, tri2, 3)
+#define TP_LOG_EVENT_VALID(v) ((v)->tri <= 16777215u && (v)->tri2 <= 16777215u)
+/* ack: F(member, field, bytes) in wire order; TP_LOG_ACK_VALID(v) the ranges */
+#define TP_LOG_ACK_FIELDS(F) \
+    F(ack, cmd, 1) \
+    F(ack, token, 1) \
+    F(ack, status, 1)
+#define TP_LOG_ACK_VALID(v) (1)
+
 /* the records' contents, one struct per type */
 typedef struct tp_log_hello {
     uint8_t version;
