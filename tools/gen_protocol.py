@@ -58,6 +58,7 @@ ENUMS = {
     "event_kind": ("tp_event_kind", "TP_EV_", False, None, None, "core"),
     "drop_reason": ("tp_drop", "TP_DROP_", True, "TP_DROP_NONE", "TP_DROP_COUNT", "core"),
     "patroller_state": ("tp_pat_state", "TP_PAT_", False, None, "TP_PAT_STATES", "core"),
+    "moved": ("tp_moved", "TP_MOVED_", False, "TP_MOVED_NONE", None, "core"),
     "can_kind": ("tp_can_kind", "TP_CAN_", False, None, None, "records"),
     "level": ("tp_log_level", "TP_LOG_", False, None, None, "records"),
     "ack_status": ("tp_log_ack_status", "TP_LOG_ACK_", False, None, None, "records"),

@@ -213,6 +213,58 @@ static void test_swarm_patrols_through_ports(void)
     CHECK_EQ(move_events, moves);
 }
 
+/* The MOVE_END records of a robot's log, in order, into out[0..max). */
+static int move_ends(const fake *f, tp_log_rec *out, int max)
+{
+    tp_frame_decoder d;
+    uint8_t rec[TP_FRAME_MAX_RECORD];
+    size_t i;
+    int n_out = 0;
+    tp_frame_decoder_init(&d);
+    for (i = 0; i < f->log_len; i++) {
+        const int n = tp_frame_decoder_feed(&d, f->log[i], rec);
+        tp_log_rec r;
+        if (n >= 0 && tp_log_decode(rec, (size_t)n, &r) == TP_LOG_OK && r.type == TP_LOG_MOVE_END
+            && n_out < max)
+            out[n_out++] = r;
+    }
+    return n_out;
+}
+
+static void test_a_move_report_is_logged(void)
+{
+    tp_log_rec got[8];
+    int r, started = -1;
+    world_init();
+    for (r = 0; r < 60 && started < 0; r++) {
+        world_round();
+        if (fakes[4].moves > 0)
+            started = r;
+    }
+    CHECK(started >= 0);
+    CHECK_EQ(move_ends(&fakes[4], got, 8), 0); /* nothing ended yet */
+    world_round();
+    world_round(); /* two rounds on the way */
+    tp_robot_move_ended(&robots[4], TP_MOVED_GAVE_UP);
+    world_round();
+    CHECK_EQ(move_ends(&fakes[4], got, 8), 1);
+    CHECK_EQ(got[0].robot, ids[4]);
+    CHECK_EQ(got[0].u.move_end.result, TP_MOVED_GAVE_UP);
+    CHECK_EQ(got[0].u.move_end.to, fakes[4].last_move.to);
+    CHECK_EQ(got[0].u.move_end.rounds, 3);
+    CHECK_EQ(got[0].round, tp_node_now(&robots[4].node) - 1u); /* the round that read the report */
+    /* a value past the known ones reads as THERE, as the core reads it */
+    tp_robot_move_ended(&robots[4], 9);
+    world_round();
+    CHECK_EQ(move_ends(&fakes[4], got, 8), 2);
+    CHECK_EQ(got[1].u.move_end.result, TP_MOVED_THERE);
+    /* with the event records off, none */
+    robots[4].log.en_event = 0;
+    tp_robot_moved(&robots[4]);
+    world_round();
+    CHECK_EQ(move_ends(&fakes[4], got, 8), 2);
+}
+
 static void test_inbox_order_and_limit(void)
 {
     uint8_t junk[4] = {0xFF, 0xFF, 0xFF, 0xFF};
@@ -654,6 +706,7 @@ int main(void)
     RUN(test_both_sinks_get_every_record);
     RUN(test_seed_and_clock_from_the_port);
     RUN(test_swarm_patrols_through_ports);
+    RUN(test_a_move_report_is_logged);
     RUN(test_inbox_order_and_limit);
     RUN(test_tick_runs_one_round_and_counts_late);
     RUN(test_unsent_counted);

@@ -82,6 +82,20 @@ int tp_logger_text(tp_logger *l, tp_time now, uint8_t level, const char *text, s
     return tp_logger_put(l, &r);
 }
 
+int tp_logger_move_end(tp_logger *l, tp_time now, uint8_t result, tp_tri_id to, uint16_t rounds)
+{
+    tp_log_rec r;
+    if (!l->en_event)
+        return 0;
+    memset(&r, 0, sizeof r);
+    r.type = TP_LOG_MOVE_END;
+    r.round = now;
+    r.u.move_end.result = result;
+    r.u.move_end.to = to;
+    r.u.move_end.rounds = rounds;
+    return tp_logger_put(l, &r);
+}
+
 void tp_logger_on_event(void *ctx, const tp_event *e)
 {
     tp_logger *l = (tp_logger *)ctx;

@@ -40,6 +40,7 @@ int tp_robot_init(tp_robot *r, const tp_robot_cfg *cfg, const tp_port *port)
     r->log.image_len = cfg->image_len;
     r->log.image_crc = cfg->image_crc;
     r->log.loader_ok = port->loader.enter != NULL;
+    r->move_to = TP_TRI_NONE;
     tp_frame_decoder_init(&r->cmd);
     tp_console_init(&r->console);
     (void)tp_logger_hello(&r->log, tp_node_now(&r->node));
@@ -135,8 +136,14 @@ void tp_robot_round(tp_robot *r)
     in.rx = r->rx;
     in.n = (uint16_t)(n_ir + n_radio);
     in.moved = r->moved;
-    if (in.moved) /* cleared only once read: a report landing now is not lost */
+    if (r->move_rounds < 0xFFFFu)
+        r->move_rounds++;
+    if (in.moved) { /* cleared only once read: a report landing now is not lost */
         r->moved = 0;
+        (void)tp_logger_move_end(&r->log, tp_node_now(&r->node),
+                                 in.moved > TP_MOVED_GAVE_UP ? (uint8_t)TP_MOVED_THERE : in.moved,
+                                 r->move_to, r->move_rounds);
+    }
 
     if (tp_logger_snap_due(&r->log, &r->node))
         robot_snapshot(r, &in);
@@ -158,8 +165,11 @@ void tp_robot_round(tp_robot *r)
             !r->port.radio.send(r->port.radio.ctx, out->radio[i], out->radio_len[i]))
             r->stats.radio_unsent++;
     }
-    if (out->has_move && r->port.motion.start != NULL)
+    if (out->has_move && r->port.motion.start != NULL) {
         r->port.motion.start(r->port.motion.ctx, &out->move);
+        r->move_to = out->move.to;
+        r->move_rounds = 0;
+    }
 
     tp_logger_end_round(&r->log, &r->node);
     r->stats.rounds++;

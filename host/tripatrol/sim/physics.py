@@ -19,6 +19,7 @@ from typing import Optional
 import numpy as np
 
 from .._core import ffi, lib
+from ..cnames import names
 from ..errors import TripatrolError
 
 #: tp_phys_move as numpy reads it
@@ -30,8 +31,8 @@ MOVE_DTYPE = np.dtype([("start_slot", "<i8"), ("end_slot", "<i8"), ("patroller",
 SAMPLE_DTYPE = np.dtype([("slot", "<i8"), ("patroller", "<i4"), ("pad", "<i4"), ("x", "<f8"), ("y", "<f8"),
                          ("th", "<f8")], align=True)
 #: how a move ended (tp_inbox.moved), by value
-HOW = {int(lib.TP_MOVED_THERE): "there", int(lib.TP_MOVED_ELSEWHERE): "elsewhere",
-       int(lib.TP_MOVED_GAVE_UP): "gave_up"}
+HOW = {i: n for i, n in enumerate(names(lib.tp_moved_name, int(lib.TP_MOVED_GAVE_UP) + 1))
+       if i != int(lib.TP_MOVED_NONE)}
 ROUND_MS = 500  # the r-one's round
 #: the bearings of a world with physics: the r-one's 16 directions (its 8
 #: receivers and the pairs between them), for the mapping robots' links too

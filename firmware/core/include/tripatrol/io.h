@@ -33,12 +33,11 @@ typedef struct tp_rx {
     tp_bearing bearing; /* TP_CHAN_IR: where it came from */
 } tp_rx;
 
-/* tp_inbox.moved: a patroller's move has ended, and how. */
-#define TP_MOVED_NONE 0u      /* not (yet) */
-#define TP_MOVED_THERE 1u     /* in the triangle asked for */
-#define TP_MOVED_ELSEWHERE 2u /* in another triangle: locate afresh */
-#define TP_MOVED_GAVE_UP 3u   /* the platform gave up (the move took too
-                                 long): locate afresh */
+/* tp_inbox.moved: a patroller's move has ended, and how (enum tp_moved,
+ * proto_core.h from records.json "moved"): TP_MOVED_NONE not (yet),
+ * TP_MOVED_THERE in the triangle asked for, TP_MOVED_ELSEWHERE in another
+ * triangle (locate afresh), TP_MOVED_GAVE_UP the platform gave up (the move
+ * took too long: locate afresh). */
 
 typedef struct tp_inbox {
     const tp_rx *rx;

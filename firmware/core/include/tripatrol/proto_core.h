@@ -140,6 +140,24 @@ static inline const char *tp_drop_name(int v)
     }
 }
 
+/* records.json enum moved */
+enum tp_moved {
+    TP_MOVED_NONE = 0,
+    TP_MOVED_THERE = 1,
+    TP_MOVED_ELSEWHERE = 2,
+    TP_MOVED_GAVE_UP = 3
+};
+static inline const char *tp_moved_name(int v)
+{
+    switch (v) {
+    case 0: return "none";
+    case 1: return "there";
+    case 2: return "elsewhere";
+    case 3: return "gave_up";
+    default: return 0;
+    }
+}
+
 /* tether.json enum chan */
 enum tp_chan {
     TP_CHAN_IR = 0,

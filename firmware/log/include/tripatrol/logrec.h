@@ -94,6 +94,10 @@ int tp_logger_put(tp_logger *l, tp_log_rec *r);
 
 int tp_logger_hello(tp_logger *l, tp_time now);
 int tp_logger_text(tp_logger *l, tp_time now, uint8_t level, const char *text, size_t len);
+/* A MOVE_END record (with EVENT records: set_log's event bit): a move
+ * for triangle `to` (or TP_TRI_NONE) ended `result` (TP_MOVED_THERE..
+ * GAVE_UP) `rounds` rounds after it began.  0, or -1 when lost. */
+int tp_logger_move_end(tp_logger *l, tp_time now, uint8_t result, tp_tri_id to, uint16_t rounds);
 /* The event sink: cfg.events.event = tp_logger_on_event, cfg.events.ctx = logger. */
 void tp_logger_on_event(void *ctx, const tp_event *e);
 int tp_logger_round(tp_logger *l, const struct tp_node *n);

@@ -121,6 +121,7 @@ enum tp_log_type {
     TP_LOG_INPUT = 7,
     TP_LOG_OUTPUT = 8,
     TP_LOG_SNAP = 9,
+    TP_LOG_MOVE_END = 10,
     TP_LOG_CMD_HELLO_REQ = 32,
     TP_LOG_CMD_PING = 33,
     TP_LOG_CMD_SET_LOG = 34,
@@ -138,6 +139,7 @@ static inline const char *tp_log_type_name(int v)
     case 7: return "input";
     case 8: return "output";
     case 9: return "snap";
+    case 10: return "move_end";
     case 32: return "hello_req";
     case 33: return "ping";
     case 34: return "set_log";
@@ -262,6 +264,12 @@ static inline const char *tp_log_type_name(int v)
 #define TP_LOG_SNAP_OFF_DATA 11
 #define TP_LOG_SNAP_DATA_MAX 239
 
+/* move_end (code 10) */
+#define TP_LOG_MOVE_END_LEN 12
+#define TP_LOG_MOVE_END_OFF_RESULT 6
+#define TP_LOG_MOVE_END_OFF_TO 7
+#define TP_LOG_MOVE_END_OFF_ROUNDS 10
+
 /* hello_req (code 32) */
 #define TP_LOG_HELLO_REQ_LEN 4
 
@@ -293,7 +301,8 @@ static inline const char *tp_log_type_name(int v)
 #define TP_LOG_FIXED_RECORDS(X) \
     X(HELLO, hello) \
     X(EVENT, event) \
-    X(ACK, ack)
+    X(ACK, ack) \
+    X(MOVE_END, move_end)
 /* hello: F(member, field, bytes) in wire order; TP_LOG_HELLO_VALID(v) the ranges */
 #define TP_LOG_HELLO_FIELDS(F) \
     F(hello, version, 1) \
@@ -320,6 +329,12 @@ static inline const char *tp_log_type_name(int v)
     F(ack, token, 1) \
     F(ack, status, 1)
 #define TP_LOG_ACK_VALID(v) (1)
+/* move_end: F(member, field, bytes) in wire order; TP_LOG_MOVE_END_VALID(v) the ranges */
+#define TP_LOG_MOVE_END_FIELDS(F) \
+    F(move_end, result, 1) \
+    F(move_end, to, 3) \
+    F(move_end, rounds, 2)
+#define TP_LOG_MOVE_END_VALID(v) ((v)->result >= 1u && (v)->result <= 3u && (v)->to <= 16777215u)
 
 /* the records' contents, one struct per type */
 typedef struct tp_log_hello {
@@ -412,6 +427,11 @@ typedef struct tp_log_snap {
     uint8_t data_len;
     uint8_t data[239];
 } tp_log_snap;
+typedef struct tp_log_move_end {
+    uint8_t result;
+    uint32_t to;
+    uint16_t rounds;
+} tp_log_move_end;
 typedef struct tp_log_set_log {
     uint8_t event;
     uint8_t round;
@@ -441,6 +461,7 @@ typedef struct tp_log_rec {
         tp_log_input input;
         tp_log_output output;
         tp_log_snap snap;
+        tp_log_move_end move_end;
     } u;
 } tp_log_rec;
 typedef struct tp_log_cmd {

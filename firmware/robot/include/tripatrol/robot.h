@@ -88,6 +88,8 @@ typedef struct tp_robot {
     tp_console console;     /* and the console's command lines among them */
     tp_rx rx[TP_ROBOT_INBOX_MAX];
     tp_outbox out;
+    tp_tri_id move_to;      /* the last move started (TP_TRI_NONE: none), for MOVE_END */
+    uint16_t move_rounds;   /* rounds since it started (saturating) */
 } tp_robot;
 
 void tp_robot_cfg_default(tp_robot_cfg *cfg, tp_robot_id id, uint8_t role);
