@@ -5,7 +5,8 @@ A gateway robot holds a 32 KB image and broadcasts it over the nRF24L01 to
 N robots (16, 100, 1000), each losing packets independently (Bernoulli p in
 {0, 0.1, 0.3, 0.5}, or a Gilbert-Elliott burst channel).  A radio message
 is at most 30 bytes (TP_RADIO_PAYLOAD_MAX, read from the firmware's
-tripatrol/config.h; protocol/radio-link.md); the proposed data message
+tripatrol/proto_core.h, which make protocol writes from
+protocol/messages.json; protocol/radio-link.md); the proposed data message
 spends 4 of them on a header:
 
     byte 0     message type (one code for re-flash data)
@@ -59,7 +60,7 @@ import numpy as np
 def _radio_max() -> int:
     """TP_RADIO_PAYLOAD_MAX, as the firmware defines it."""
     path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                        "firmware", "core", "include", "tripatrol", "config.h")
+                        "firmware", "core", "include", "tripatrol", "proto_core.h")
     try:
         with open(path, encoding="utf-8") as f:
             m = re.search(r"#define\s+TP_RADIO_PAYLOAD_MAX\s+(\d+)", f.read())
