@@ -351,7 +351,7 @@ static void fz_record(const uint8_t *p, size_t n)
     if ((n < TP_LOG_HDR_LEN && rc != TP_LOG_ESHORT) || (n > TP_LOG_MAX_LEN && rc != TP_LOG_ELONG))
         abort();
     if (rc != TP_LOG_OK) {
-        if (rc < TP_LOG_ESHORT || rc > TP_LOG_EFIELD)
+        if (rc > TP_LOG_ESHORT || rc < TP_LOG_EFIELD) /* the statuses are -1..-4 */
             abort();
     } else {
         uint8_t *out = malloc(n), *small = malloc(n - 1u);
@@ -413,7 +413,7 @@ static void fz_command(const uint8_t *p, size_t n)
     if (n < TP_LOG_CMD_HDR_LEN && rc != TP_LOG_ESHORT)
         abort();
     if (rc != TP_LOG_OK) {
-        if (rc < TP_LOG_ESHORT || rc > TP_LOG_EFIELD)
+        if (rc > TP_LOG_ESHORT || rc < TP_LOG_EFIELD) /* the statuses are -1..-4 */
             abort();
     } else {
         uint8_t *out = malloc(n), *small = malloc(n - 1u);
