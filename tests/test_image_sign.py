@@ -30,12 +30,11 @@ import pytest
 from cryptography.exceptions import InvalidSignature
 from cryptography.hazmat.primitives.serialization import load_pem_private_key, load_pem_public_key
 
-from clirun import cli, one_line_error
-
-from build_needs import firmware_images, make, needs_toolchain
-
+from helpers import tpboot_wire as tw
+from helpers.build_needs import firmware_images, make, needs_toolchain
+from helpers.clirun import cli, one_line_error
 from test_image import LM3S, QEMU, image_bytes
-import tpboot_wire as tw
+from tripatrol.errors import EXIT_RUN_FAILURE
 from tripatrol.image import keyfile as kf, sign, trailer
 from tripatrol.protocol import boot
 
@@ -354,7 +353,7 @@ def test_the_host_programs_take_public_keys_on_stdin(host, tmp_path, swarm_host_
 @pytest.fixture(scope="module")
 def swarm_host_exe():
     make("swarm-host")
-    import keyed_hosts
+    from helpers import keyed_hosts
     return keyed_hosts.SWARM_HOST
 
 
@@ -374,7 +373,7 @@ def test_tools_gen_key_c_reads_the_same_keys(tmp_path):
     first = ", ".join(f"0x{b:02x}" for b in PUB[:4])  # the block's bytes: tests/test_keyblock.py
     assert first in text and "tpboot_key_block[144]" in text
     # every private key file the host refuses, refused too; and a private key where a public one goes
-    for i, (content, words) in enumerate(bad_private_files()):
+    for i, (content, _words) in enumerate(bad_private_files()):
         if content == kf.public_text(PUB):
             continue  # (a public key file: the one thing it takes)
         (tmp_path / f"bad{i}").write_bytes(content)
@@ -565,9 +564,10 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
     try:
         assert ld.expect(lambda line: line.startswith("keys ")) == f"keys seq=0 {sign.key_id(PUB).hex()}"
         ld.expect(lambda line: line == "wait")
-        # an unsigned image: XMODEM's EOT is answered CAN, exit 2; nothing runs
+        # an unsigned image: XMODEM's EOT is answered CAN, exit 6 (the
+        # transfer failed: a failure while running); nothing runs
         r = flash(ld, str(unsigned))
-        one_line_error(r, "refused")
+        one_line_error(r, "refused", status=EXIT_RUN_FAILURE)
         ld.expect(lambda line: line.startswith("failed xmodem") and "verdict=unsigned" in line)
         # signed on the fly (XMODEM), checked against the loader's key first: it runs
         r = flash(ld, str(unsigned), "--key", p, "--pubkey", q, "--image-version", "3")
@@ -591,11 +591,11 @@ def test_end_to_end_only_signed_newer_images_run(host, tmp_path):
         old.write_bytes(signed_image(2))
         for path, verdict in ((other, "bad signature"), (old, "old version"), (unsigned, "unsigned")):
             r = flash(ld, str(path))
-            one_line_error(r, "refused", "public keys")
-            ld.expect(lambda line: line.startswith("failed xmodem") and f"verdict={verdict}" in line)
+            one_line_error(r, "refused", "public keys", status=EXIT_RUN_FAILURE)
+            ld.expect(lambda line, v=verdict: line.startswith("failed xmodem") and f"verdict={v}" in line)
             r = flash(ld, str(path), "--protocol", "stellaris", "--data-size", "252")
-            one_line_error(r, "FLASH_FAIL", "public keys")
-            ld.expect(lambda line: line.startswith("failed stellaris") and f"verdict={verdict}" in line)
+            one_line_error(r, "FLASH_FAIL", "public keys", status=EXIT_RUN_FAILURE)
+            ld.expect(lambda line, v=verdict: line.startswith("failed stellaris") and f"verdict={v}" in line)
         # the same version again is allowed (a re-flash)
         r = flash(ld, str(s4))
         assert r.returncode == 0, r.stderr
@@ -642,7 +642,7 @@ def test_end_to_end_a_key_update_revokes_a_key(host, tmp_path):
         assert ld.lines[-3:-1] == ["install", "wait"]  # A's image in the run slot no longer runs
         a2 = tmp_path / "a2.bin"
         a2.write_bytes(signed_image(2, seed=SEED, fmap=LM3S))
-        one_line_error(flash(ld, str(a2)), "refused")
+        one_line_error(flash(ld, str(a2)), "refused", status=EXIT_RUN_FAILURE)
         ld.expect(lambda line: line.startswith("failed xmodem") and "verdict=bad signature" in line)
         b2 = tmp_path / "b2.bin"
         b2.write_bytes(signed_image(2, seed=OTHER, fmap=LM3S))
@@ -654,7 +654,7 @@ def test_end_to_end_a_key_update_revokes_a_key(host, tmp_path):
     try:
         assert ld.expect(lambda line: line.startswith("keys ")) == f"keys seq=1 {sign.key_id(OTHER_PUB).hex()}"
         assert ld.expect(lambda line: line.startswith("run ") or line == "window").startswith("window")
-        one_line_error(flash(ld, str(upd)), "refused")
+        one_line_error(flash(ld, str(upd)), "refused", status=EXIT_RUN_FAILURE)
         ld.expect(lambda line: line.startswith("failed xmodem") and "verdict=bad signature" in line)
     finally:
         ld.close()

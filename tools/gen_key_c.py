@@ -63,7 +63,8 @@ def c_text(keys: list) -> str:
     out.append("/* key ids " + ", ".join(key_id(k) for k in keys) + " */" if keys
                else "/* no key (count 0): the loader runs unsigned images */")
     data = block(keys)
-    out.append(f'__attribute__((section(".tp_key"), used, aligned(4))) const uint8_t tpboot_key_block[{len(data)}] = {{')
+    out.append('__attribute__((section(".tp_key"), used, aligned(4))) '
+               f'const uint8_t tpboot_key_block[{len(data)}] = {{')
     for i in range(0, len(data), 12):
         out.append("    " + ", ".join(f"0x{b:02x}" for b in data[i:i + 12]) + ",")
     out.append("};")

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import TripatrolError
-from . import _args
+from .. import argtypes
+from ..errors import RunFailure, TripatrolError
+from ..link import commands
+from ..link.can import open_bus
+from ..link.uart import open_serial
 from ._output import print_json, print_table
 
 EPILOG = """exit status: 0 every robot asked answered ok; 1 a robot answered but
 refused (e.g. enter-loader on an image with no loader to hand over to: the
-tripatrol-loader and emulated images); 2 bad arguments, no answer, or the
-port failed."""
+tripatrol-loader and emulated images); 2 bad arguments, or a port that
+cannot be opened; 6 no answer, or the port failed while open."""
 
 
 def register(sub) -> None:
@@ -28,10 +31,10 @@ def register(sub) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--port", metavar="URL", help="serial port or pyserial URL")
     src.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can bus")
-    p.add_argument("--robot", type=_args.c_int("tp_robot_id", high=0xFFFE), metavar="ID",
+    p.add_argument("--robot", type=argtypes.c_int("tp_robot_id", high=0xFFFE), metavar="ID",
                    help="one robot (default: every robot)")
-    p.add_argument("--baud", type=_args.positive_int, default=230400, help="serial baud rate (default 230400)")
-    p.add_argument("--timeout", type=_args.positive_float, default=2.0, metavar="S",
+    p.add_argument("--baud", type=argtypes.positive_int, default=230400, help="serial baud rate (default 230400)")
+    p.add_argument("--timeout", type=argtypes.positive_float, default=2.0, metavar="S",
                    help="seconds to wait for the ACKs (default 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -41,14 +44,12 @@ _NAMES = {"ping": "ping", "hello": "hello_req", "enter-loader": "enter_loader"}
 
 
 def run(args) -> int:
-    from ..link import commands
     if args.mode is not None and args.action != "enter-loader":
         raise TripatrolError(f"robot {args.action}: MODE goes with enter-loader only")
     values = {"mode": args.mode or "xmodem"} if args.action == "enter-loader" else {}
     robot = commands.known_robot(args.robot)
     name = _NAMES[args.action]
     if args.port:
-        from ..link.uart import open_serial
         port = open_serial(args.port, args.baud)
         try:
             answers = commands.send_serial(port, name, robot, timeout=args.timeout,
@@ -56,7 +57,6 @@ def run(args) -> int:
         finally:
             port.close()
     else:
-        from ..link.can import open_bus
         bus = open_bus(args.can)
         try:
             answers = commands.send_can(bus, name, robot, timeout=args.timeout, **values)
@@ -75,7 +75,7 @@ def run(args) -> int:
                 return 1
             raise
     elif not answers:
-        raise TripatrolError(f"no robot answered {args.action} within {args.timeout:g} s")
+        raise RunFailure(f"no robot answered {args.action} within {args.timeout:g} s")
     ok = all(a.status == "ok" for a in answers)
     if args.json:
         print_json({"ok": ok, "answers": [{"robot": a.robot, "status": a.status, "text": a.text}

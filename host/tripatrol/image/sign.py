@@ -22,6 +22,7 @@ import hashlib
 from dataclasses import dataclass, field
 from typing import Optional
 
+from .. import outputs
 from ..errors import TripatrolError
 from ..protocol import boot as bootdesc
 from . import keyfile, trailer as trailer_mod
@@ -139,7 +140,6 @@ def keygen(path: str, force: bool = False) -> tuple:
     (tripatrol.outputs.write), so a symbolic link there is replaced, never
     followed, and an existing file only with `force` (both are checked
     before either is written).  Returns (seed, public key)."""
-    from .. import outputs
     pub_file = pub_path(path)
     for p in (path, pub_file):
         try:
@@ -221,17 +221,6 @@ def reflash_block(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional
     if v["magic"] != lay.magic:
         r.problems.append(f"no reflash magic after the signature block (0x{v['magic']:08X})")
     return r
-
-
-def signed_end(data: bytes, t, boot: Optional[bootdesc.Boot] = None) -> int:
-    """Where the signed file ends: after its signature block, and after its
-    reflash block when it has one."""
-    boot = boot or bootdesc.get()
-    end = t.end(boot)
-    if t.signed(boot) and len(data) >= end + boot.reflash_block.size and \
-            data[end:end + 4] == boot.reflash_block.magic_bytes:
-        end += boot.reflash_block.size
-    return end
 
 
 def signed_range(t) -> tuple:

@@ -35,8 +35,7 @@ from typing import Callable, Optional
 
 from .._core import ffi, lib
 from ..errors import TripatrolError
-from ..image import sign as sign_mod
-from ..image import trailer as trailer_mod
+from ..image import sign as sign_mod, trailer as trailer_mod
 from ..protocol import boot as bootdesc
 
 FAULT_KINDS = {

@@ -17,6 +17,7 @@ from .._core import ffi, lib
 from ..errors import TripatrolError
 from ..logs.robotlog import RobotLogger
 from ..policies import policy_id
+from ..protocol import get
 from .tape import HDR, Tape
 
 CONTEXT_ROUNDS = 3
@@ -157,12 +158,12 @@ def _differences(proto, exp_out: bytes, got_out: bytes, exp_ev: list, got_ev: li
         a = er[k] if k < len(er) else None
         b = gr[k] if k < len(gr) else None
         if a != b:
-            show = lambda x: "nothing" if x is None else (  # noqa: E731
+            show = lambda x: "nothing" if x is None else (
                 f"type {x['mtype']}, {x['len']} bytes, crc 0x{x['crc']:04x}")
             what.append(f"radio packet {k}: expected {show(a)}, got {show(b)}")
     if (e.get("oflags", {}).get("has_move"), e.get("move_to"), e.get("move_crc")) != \
             (g.get("oflags", {}).get("has_move"), g.get("move_to"), g.get("move_crc")):
-        show = lambda x: (f"a move to triangle {x.get('move_to')}" if x.get("oflags", {}).get("has_move")  # noqa: E731
+        show = lambda x: (f"a move to triangle {x.get('move_to')}" if x.get("oflags", {}).get("has_move")
                           else "no move")
         what.append(f"move: expected {show(e)}, got {show(g)}")
     if events_logged:
@@ -202,7 +203,6 @@ def replay(tape: Tape, *, start: Optional[int] = None, stop: Optional[int] = Non
     """Replay rounds [start, stop] of the tape (default: all from its first
     snapshot).  With `policy` or `settings` ({cfg field: value}, see
     SETTABLE), a what-if: the node goes on under that configuration."""
-    from ..protocol import get
     proto = proto or get()
     check_firmware(tape)
     if start is not None and stop is not None and stop < start:

@@ -53,10 +53,14 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from .. import argtypes
 from .._core import ffi, lib
-from ..errors import TripatrolError
+from ..errors import RunFailure, TripatrolError
+from ..logs.robotlog import RobotLogger
+from ..logs.stream import LogStream, StreamClosed, parse_log_stream
 from ..metrics import idleness_series, refresh
 from ..policies import policy_id
+from . import qemu as qemu_mod, record as record_mod
 from .kernel import add_series, check_run, lower_bound, spread_starts
 from .physics import SECTORS as PHYSICS_SECTORS, PhysicsResult, config_of as physics_config_of
 from .world import DROP_REASONS, ROLE_MAPPING, ROLE_PATROLLER, Channel, World
@@ -76,6 +80,17 @@ MAX_ARRIVALS = 1 << 24
 MAX_ROBOT_STEPS = 10 ** 12
 #: seconds the run waits for every --log-stream reader by default
 LOG_WAIT_SECONDS = 30.0
+#: the patrollers' speed when neither it nor the move time is given, metres
+#: per round: 10 cm/s at 500 ms rounds (`tripatrol sim`, a sweep's cells)
+DEFAULT_SPEED = 0.05
+
+
+def move_rounds(text: str) -> int:
+    """Rounds a move takes (an argument's text): at least 1, and as slots
+    (up to ASYNC_SLOTS per round) within the C world's move time
+    (tp_world.move_slots)."""
+    ctype = dict(ffi.typeof("tp_world").fields)["move_slots"].type.cname
+    return argtypes.c_int(ctype, 1, argtypes.c_limits(ctype)[1] // ASYNC_SLOTS)(text)
 
 
 def _per_move(x, rounds_per_move):
@@ -391,7 +406,6 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
 
     swarm = None
     if qemu:
-        from . import qemu as qemu_mod
         indices, labels = qemu_mod.parse_qemu_robots(qemu, world)
         swarm = qemu_mod.QemuSwarm(world, indices, labels, image=qemu_image,
                                    timeout=qemu_timeout or qemu_mod.ANSWER_TIMEOUT,
@@ -404,11 +418,10 @@ def run_emulated(env, policy: str, *, starts: Sequence[int] | None = None,
                 swarm.start()
             streams = _LogStreams(world, log_streams, round_ms, announce, wait_timeout, swarm)
             if record is not None:
-                from .record import Recorders, run_metadata
-                recorders = Recorders(world, record, record_robots, round_ms=round_ms,
+                recorders = record_mod.Recorders(world, record, record_robots, round_ms=round_ms,
                                       snap_period=snap_period, streamed=set(streams.records),
                                       source=f"{env.name} {policy} seed {seed}", swarm=swarm,
-                                      force=record_force, run=run_metadata(env, policy, seed))
+                                      force=record_force, run=record_mod.run_metadata(env, policy, seed))
             pace = _Pacer(round_ms) if realtime else None
             res = _run(world, streams, pace, env, policy, starts, rounds, seed, move_rounds,
                        events, (a, b), sample_every, progress, slots, recorders)
@@ -445,8 +458,6 @@ class _LogStreams:
             raise
 
     def _open(self, specs, round_ms, announce, swarm) -> None:
-        from ..logs.robotlog import RobotLogger
-        from ..logs.stream import LogStream, parse_log_stream
 
         world = self.world
         index = {int(rid): i for i, rid in enumerate(world.ids.tolist())}
@@ -487,9 +498,9 @@ class _LogStreams:
                     left = 1e-3  # one last look: a reader may be waiting already
             try:
                 stream.wait_ready(left)
-            except TripatrolError:
-                raise TripatrolError(f"--log-stream: no reader came to {stream.where} within "
-                                     f"{float(wait_timeout):g} s (wait longer with --log-wait S)") from None
+            except RunFailure:
+                raise RunFailure(f"--log-stream: no reader came to {stream.where} within "
+                                 f"{float(wait_timeout):g} s (wait longer with --log-wait S)") from None
 
     def __bool__(self) -> bool:
         return bool(self.live)
@@ -503,7 +514,6 @@ class _LogStreams:
 
     def pump(self) -> None:
         """After a round: each streamed robot's records go out."""
-        from ..logs.stream import StreamClosed
 
         for entry in list(self.live):
             rid, i, lg, stream = entry
@@ -539,7 +549,6 @@ class _Pacer:
     """Real time: round k ends no earlier than k * round_ms after the start."""
 
     def __init__(self, round_ms: float):
-        import time
         self.time, self.period = time, float(round_ms) / 1000.0
         self.t0, self.k = None, 0
 

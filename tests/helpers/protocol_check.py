@@ -37,8 +37,8 @@ from tripatrol._core import ffi, lib
 from tripatrol.protocol import Protocol
 from tripatrol.protocol.schema import INT_TYPES, Field, Group, Message
 
-# the repository (this file is tests/protocol_check.py)
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT as _ROOT
+
 # the firmware headers, by part (core, log, ...): firmware/<part>/include/tripatrol
 INCLUDES = sorted(glob.glob(os.path.join(_ROOT, "firmware", "*", "include", "tripatrol")))
 
@@ -291,7 +291,8 @@ def _counted(fields: list[Field]) -> set[str]:
 
 
 def _diff(a: bytes, b: bytes) -> list[int]:
-    return [i for i in range(min(len(a), len(b))) if a[i] != b[i]] + list(range(min(len(a), len(b)), max(len(a), len(b))))
+    short, long = min(len(a), len(b)), max(len(a), len(b))
+    return [i for i in range(short) if a[i] != b[i]] + list(range(short, long))
 
 
 def check_offsets(proto: Protocol, m: Message, rnd: random.Random) -> list[str]:

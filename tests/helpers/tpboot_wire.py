@@ -19,7 +19,8 @@ import time
 import zlib
 from typing import Optional
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from . import ROOT
+
 with open(os.path.join(ROOT, "protocol", "boot.json"), encoding="utf-8") as _f:
     BOOT = json.load(_f)
 
@@ -308,7 +309,7 @@ class Loader:
     def __init__(self, exe: str, flash: str, *args: str, pubkeys: Optional[list] = None):
         """pubkeys: the loader's own public keys, given on its standard input
         (--pubkeys-stdin)."""
-        from keyed_hosts import popen_with_keys
+        from .keyed_hosts import popen_with_keys
         more = ["--pubkeys-stdin"] if pubkeys is not None else []
         self.proc = popen_with_keys([exe, "--flash", flash, "--listen", "0", *more, *args], pubkeys or [],
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
