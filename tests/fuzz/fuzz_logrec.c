@@ -132,6 +132,9 @@ FZ_CHECK static size_t fz_rule_len(const tp_log_rec *r)
     }
     case 9:
         return r->u.snap.parts >= 1 && r->u.snap.data_len <= 239 ? 11u + r->u.snap.data_len : 0;
+    case 10:
+        return r->u.move_end.result >= 1 && r->u.move_end.result <= 3 && r->u.move_end.to <= 0xFFFFFFu ? 12
+                                                                                                       : 0;
     default:
         return 0;
     }
@@ -211,6 +214,9 @@ FZ_CHECK static int fz_rec_eq(const tp_log_rec *a, const tp_log_rec *b)
                x->size == y->size && x->data_len == y->data_len &&
                memcmp(x->data, y->data, x->data_len) == 0;
     }
+    case 10:
+        return a->u.move_end.result == b->u.move_end.result && a->u.move_end.to == b->u.move_end.to &&
+               a->u.move_end.rounds == b->u.move_end.rounds;
     default:
         return 0;
     }
@@ -325,6 +331,11 @@ static void fz_read_rec(fz_in *in, tp_log_rec *r)
         r->u.snap.data_len = fz_u8(in);
         for (i = 0; i < r->u.snap.data_len && i < TP_LOG_SNAP_DATA_MAX; i++)
             r->u.snap.data[i] = fz_u8(in);
+        break;
+    case 10:
+        r->u.move_end.result = fz_u8(in);
+        r->u.move_end.to = fz_u32(in);
+        r->u.move_end.rounds = fz_u16(in);
         break;
     default:
         break;
