@@ -237,6 +237,8 @@ def logrec_seeds():
         + struct.pack(">HIHBH", 0x55AA, 70001, 0xBEEF, 2, 0x4242)
     seeds["fields-snap"] = bytes([2, 9]) + struct.pack(">HHB", 7, 1, 0) + struct.pack(">BBBHB", 3, 1, 4, 801, 5) \
         + b"\x00\x01\x02\x03\x04"
+    seeds["fields-move_end"] = bytes([2, 10]) + struct.pack(">HHB", 7, 1, 0) + bytes([2]) \
+        + struct.pack(">IH", 70, 17)
     ping7, ping_all, ping_other = (bytes([33, 0, 7, 1]), bytes([33, 0xFF, 0xFF, 2]),
                                    bytes([33, 0, 8, 3]))
     hello_req = bytes([32, 0, 7, 4])
