@@ -22,7 +22,8 @@
  *   INPUT   7    8..250    black box: the messages a round's step takes in
  *   OUTPUT  8    19..51    black box: a digest of what the step sent and reported
  *   SNAP    9    11..250   black box: a part of a snapshot of the node (snapshot.h)
- *   NAV     10   13        the patroller's navigation: a leg started, ended
+ *   MOVE_END 10  12        how a patroller's move ended (its navigation's report),
+ *                             for which triangle, after how many rounds
  *
  *   header  type u8, robot u16, round u16, seq u8    (every record)
  *
