@@ -33,9 +33,7 @@ int tp_logger_snap_part(tp_logger *l, const struct tp_node *n, unsigned part)
     const unsigned parts = tp_logger_snap_parts(n);
     if (part >= parts || size > 0xFFFFu)
         return -1;
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_SNAP;
-    r.round = tp_node_now(n);
+    tp_log_rec_start(&r, TP_LOG_SNAP, l->robot, tp_node_now(n));
     r.u.snap.snap = l->snap_seq;
     r.u.snap.part = (uint8_t)part;
     r.u.snap.parts = (uint8_t)parts;
@@ -75,9 +73,7 @@ void tp_logger_bbox_input_drained(tp_logger *l, const struct tp_node *n, const t
     l->bb_events = 0;
     l->bb_ev_crc = 0xFFFFu;
     l->bb_round = tp_node_now(n);
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_INPUT;
-    r.round = l->bb_round;
+    tp_log_rec_start(&r, TP_LOG_INPUT, l->robot, l->bb_round);
     ri->moved = in != 0 && in->moved ? 1u : 0u;
     ri->astray = in == 0 ? 0u
                : in->moved == TP_MOVED_ELSEWHERE ? 1u
@@ -148,9 +144,7 @@ void tp_logger_bbox_output(tp_logger *l, const tp_outbox *out)
     if (!l->en_bbox || !l->bb_open)
         return;
     l->bb_open = 0;
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_OUTPUT;
-    r.round = l->bb_round;
+    tp_log_rec_start(&r, TP_LOG_OUTPUT, l->robot, l->bb_round);
     tp_log_output_digest(&r.u.output, out, l->bb_events, l->bb_ev_crc);
     (void)tp_logger_put(l, &r);
 }

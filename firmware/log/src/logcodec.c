@@ -45,6 +45,14 @@ const char *tp_log_strerror(int rc)
     }
 }
 
+void tp_log_rec_start(tp_log_rec *r, uint8_t type, tp_robot_id robot, tp_time round)
+{
+    memset(r, 0, sizeof *r);
+    r->type = type;
+    r->robot = robot;
+    r->round = round;
+}
+
 /* ---- rules (the "range"s and bit widths of records.json) ---------------- */
 
 int tp_log_round_ok(const tp_log_round *o)

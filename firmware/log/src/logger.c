@@ -48,9 +48,7 @@ int tp_logger_put(tp_logger *l, tp_log_rec *r)
 int tp_logger_hello(tp_logger *l, tp_time now)
 {
     tp_log_rec r;
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_HELLO;
-    r.round = now;
+    tp_log_rec_start(&r, TP_LOG_HELLO, l->robot, now);
     r.u.hello.version = (uint8_t)TP_PROTO_VERSION;
     r.u.hello.hash = TP_PROTO_HASH;
     r.u.hello.role = l->role;
@@ -72,9 +70,7 @@ int tp_logger_text(tp_logger *l, tp_time now, uint8_t level, const char *text, s
         len = 0;
     if (len > TP_LOG_TEXT_TEXT_MAX)
         len = TP_LOG_TEXT_TEXT_MAX;
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_TEXT;
-    r.round = now;
+    tp_log_rec_start(&r, TP_LOG_TEXT, l->robot, now);
     r.u.text.level = level;
     r.u.text.text_len = (uint8_t)len;
     if (len > 0)
@@ -87,9 +83,7 @@ int tp_logger_move_end(tp_logger *l, tp_time now, uint8_t result, tp_tri_id to, 
     tp_log_rec r;
     if (!l->en_event)
         return 0;
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_MOVE_END;
-    r.round = now;
+    tp_log_rec_start(&r, TP_LOG_MOVE_END, l->robot, now);
     r.u.move_end.result = result;
     r.u.move_end.to = to;
     r.u.move_end.rounds = rounds;
@@ -148,9 +142,7 @@ size_t tp_logger_room(const tp_logger *l)
 static void logger_ack(tp_logger *l, tp_time now, uint8_t cmd, uint8_t token, uint8_t status)
 {
     tp_log_rec r;
-    memset(&r, 0, sizeof r);
-    r.type = TP_LOG_ACK;
-    r.round = now;
+    tp_log_rec_start(&r, TP_LOG_ACK, l->robot, now);
     r.u.ack.cmd = cmd;
     r.u.ack.token = token;
     r.u.ack.status = status;

@@ -16,10 +16,7 @@ static uint32_t lognode_tri24(tp_tri_id t)
 
 void tp_log_from_event(tp_log_rec *r, tp_robot_id robot, const tp_event *e)
 {
-    memset(r, 0, sizeof *r);
-    r->type = TP_LOG_EVENT;
-    r->robot = robot;
-    r->round = e->round;
+    tp_log_rec_start(r, TP_LOG_EVENT, robot, e->round);
     r->u.event.kind = e->kind;
     r->u.event.arg = e->arg;
     r->u.event.subject = e->robot;
@@ -34,10 +31,7 @@ void tp_log_round_from_node(tp_log_rec *r, const struct tp_node *n)
     tp_tri_info ti;
     int i, k, count;
 
-    memset(r, 0, sizeof *r);
-    r->type = TP_LOG_ROUND;
-    r->robot = n->cfg.id;
-    r->round = tp_node_now(n);
+    tp_log_rec_start(r, TP_LOG_ROUND, n->cfg.id, tp_node_now(n));
     o->role = (uint8_t)(n->cfg.role & 1u);
     o->cur = TP_TRI_NONE;
     if (n->cfg.role == TP_ROLE_PATROLLER) {
@@ -81,10 +75,7 @@ void tp_log_drops_from_node(tp_log_rec *r, const struct tp_node *n, uint32_t los
 {
     const tp_stats *s = tp_node_stats(n);
     unsigned i;
-    memset(r, 0, sizeof *r);
-    r->type = TP_LOG_DROPS;
-    r->robot = n->cfg.id;
-    r->round = tp_node_now(n);
+    tp_log_rec_start(r, TP_LOG_DROPS, n->cfg.id, tp_node_now(n));
     r->u.drops.lost = lost;
     r->u.drops.n = (uint8_t)(TP_DROP_COUNT - 1);
     for (i = 1; i < TP_DROP_COUNT; i++)

@@ -68,6 +68,9 @@ enum tp_log_status {
 /* A tp_log_status in words ("ok" for 0; NULL for a code it does not know). */
 const char *tp_log_strerror(int rc);
 
+/* A record of `type` from `robot` at `round`, every other field zero
+ * (where each maker of a record starts). */
+void tp_log_rec_start(tp_log_rec *r, uint8_t type, tp_robot_id robot, tp_time round);
 /* The encoded length of r, or 0 when it breaks a rule (unknown type, a
  * count or value out of range, robot 65535). */
 size_t tp_log_len(const tp_log_rec *r);
