@@ -140,7 +140,7 @@ def run_capture(args) -> int:
         writer = LogWriter(args.output, proto, source, flush_every=args.flush, compression=args.compression,
                            run=run, force=args.force)
         cap = Capture(writer, proto, status_out=None if args.quiet else status_stream())
-        hello = proto.encode("hello_req", {"robot": 0xFFFF, "token": 0}) if args.hello else None
+        hello = proto.encode("hello_req", {"robot": int(lib.TP_ROBOT_NONE), "token": 0}) if args.hello else None
         if args.port:
             if hello:
                 port.write(encode_frame(hello))

@@ -5,11 +5,16 @@ from __future__ import annotations
 import sys
 
 from .. import argtypes
+from .._core import lib
+from ..cnames import names
 from ..errors import RunFailure, TripatrolError
 from ..link import commands
 from ..link.can import open_bus
 from ..link.uart import open_serial
 from ._output import print_json, print_table
+
+#: the loader's modes ENTER_LOADER can ask for (tp_log_loader_mode)
+MODES = names(lib.tp_log_loader_mode_name, lib.TP_LOG_LOADER_MODES)
 
 EPILOG = """exit status: 0 every robot asked answered ok; 1 a robot answered but
 refused (e.g. enter-loader on an image with no loader to hand over to: the
@@ -22,16 +27,16 @@ def register(sub) -> None:
                        description="Send one host command (protocol/records.json) to a robot, or to every "
                                    "robot on the link (no --robot), and print each robot's ACK. "
                                    "enter-loader hands the robot over to the r-one's own boot loader in "
-                                   "MODE (xmodem, host, receive, limbo), as typing bx, bh or br on its "
+                                   f"MODE ({', '.join(MODES)}), as typing bx, bh or br on its "
                                    "console does; on a serial port the loader's first line is shown.",
                        epilog=EPILOG)
     p.add_argument("action", choices=("ping", "hello", "enter-loader"))
-    p.add_argument("mode", nargs="?", choices=("xmodem", "host", "receive", "limbo"),
-                   help="enter-loader: the loader's mode (default xmodem)")
+    p.add_argument("mode", nargs="?", choices=MODES,
+                   help=f"enter-loader: the loader's mode (default {MODES[0]})")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--port", metavar="URL", help="serial port or pyserial URL")
     src.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can bus")
-    p.add_argument("--robot", type=argtypes.c_int("tp_robot_id", high=0xFFFE), metavar="ID",
+    p.add_argument("--robot", type=argtypes.c_int("tp_robot_id", high=int(lib.TP_ROBOT_NONE) - 1), metavar="ID",
                    help="one robot (default: every robot)")
     p.add_argument("--baud", type=argtypes.positive_int, default=230400, help="serial baud rate (default 230400)")
     p.add_argument("--timeout", type=argtypes.positive_float, default=2.0, metavar="S",
@@ -46,7 +51,7 @@ _NAMES = {"ping": "ping", "hello": "hello_req", "enter-loader": "enter_loader"}
 def run(args) -> int:
     if args.mode is not None and args.action != "enter-loader":
         raise TripatrolError(f"robot {args.action}: MODE goes with enter-loader only")
-    values = {"mode": args.mode or "xmodem"} if args.action == "enter-loader" else {}
+    values = {"mode": args.mode or MODES[0]} if args.action == "enter-loader" else {}
     robot = commands.known_robot(args.robot)
     name = _NAMES[args.action]
     if args.port:

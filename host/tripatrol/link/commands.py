@@ -14,11 +14,12 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from .. import protocol
+from .._core import lib
 from ..errors import RunFailure
 from .can import CanDecoder, to_messages
 from .framing import FrameDecoder, command_frame
 
-BROADCAST = 0xFFFF
+BROADCAST = int(lib.TP_ROBOT_NONE)  # the C takes a command for robot 65535 as for every robot
 _tokens = itertools.count(1)
 
 

@@ -21,8 +21,12 @@ from typing import Iterator, Optional
 
 from .._core import ffi, lib
 
-_TRI_NONE = 0xFFFFFF
-_KIND = {"decision": 1, "arrival": 2, "refusal": 3, "nbr_found": 4, "nbr_lost": 5, "drop": 9}
+_TRI_NONE, _ROBOT_NONE = int(lib.TP_TRI_NONE), int(lib.TP_ROBOT_NONE)
+_NEVER, _AGE_CAP = int(lib.TP_AGE_NEVER), int(lib.TP_AGE_CAP)
+#: the event kinds it makes up, with their codes (tp_event_kind)
+_KIND = {k: int(getattr(lib, "TP_EV_" + k.upper()))
+         for k in ("decision", "arrival", "refusal", "nbr_found", "nbr_lost", "drop")}
+_DROP_REASONS = int(lib.TP_DROP_COUNT) - 1  # tp_drop 1.. (0 is no reason)
 
 
 class StandinRobot:
@@ -43,9 +47,9 @@ class StandinRobot:
         self.bulk = bulk  # extra console lines per round (to saturate a link)
         self.nbrs = [robot + 1 + i for i in range(neighbours)]
         base = robot * 10
-        self.tris = [{"tri": base + k, "visits": 0, "age": 0xFFFF, "uses": [0, 0, 0], "valid": 1}
+        self.tris = [{"tri": base + k, "visits": 0, "age": _NEVER, "uses": [0, 0, 0], "valid": 1}
                      for k in range(owned)]
-        self.drops = [0] * 8
+        self.drops = [0] * _DROP_REASONS
         self.produced: list[bytes] = []
         self._round_out: list[bytes] = []  # taken out of the C ring, not yet sent
 
@@ -64,7 +68,7 @@ class StandinRobot:
         self._round_out.extend(out)
         return out
 
-    def _event(self, kind: str, arg: int = 0, subject: int = 0xFFFF, tri: int = _TRI_NONE,
+    def _event(self, kind: str, arg: int = 0, subject: int = _ROBOT_NONE, tri: int = _TRI_NONE,
                tri2: int = _TRI_NONE) -> None:
         r = self._rec
         ffi.memmove(r, bytes(ffi.sizeof("tp_log_rec")), ffi.sizeof("tp_log_rec"))
@@ -99,7 +103,7 @@ class StandinRobot:
             e = o.owned[i]
             e.tri = t["tri"]
             e.valid = t["valid"]
-            e.never = 1 if t["age"] == 0xFFFF else 0
+            e.never = 1 if t["age"] == _NEVER else 0
             e.age = t["age"]
             e.visits = t["visits"] & 0xFFFF
             for k in range(3):
@@ -132,8 +136,8 @@ class StandinRobot:
         else:
             self.now = (self.now + 1) & 0xFFFF
         for t in self.tris:
-            if t["age"] != 0xFFFF:
-                t["age"] = min(t["age"] + 1, 0xC000)
+            if t["age"] != _NEVER:
+                t["age"] = min(t["age"] + 1, _AGE_CAP)
         for _ in range(rng.randint(*self.events)):
             what = rng.random()
             t = rng.choice(self.tris)
@@ -146,7 +150,7 @@ class StandinRobot:
                 t["uses"][side] += 1
                 self._event("decision", arg=side, subject=200, tri=t["tri"], tri2=t["tri"] + 100 + side)
             elif what < 0.9:
-                reason = rng.randint(1, 8)
+                reason = rng.randint(1, _DROP_REASONS)
                 self.drops[reason - 1] += 1
                 self._event("drop", arg=reason)
             else:
