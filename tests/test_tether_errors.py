@@ -42,4 +42,4 @@ def test_the_codes_are_negative_and_named_apart():
     assert all(c < 0 for c in codes) and len(set(codes)) == 3
     words = {_words(c) for c in codes}
     assert len(words) == 3 and _words(lib.TP_TETHER_OK) == "ok"
-    assert "unknown" in _words(-99)
+    assert lib.tp_tether_strerror(-99) == ffi.NULL  # a code it does not know

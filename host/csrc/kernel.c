@@ -9,6 +9,17 @@
 #define TP_ALWAYS_INLINE inline
 #endif
 
+const char *tp_kernel_strerror(int rc)
+{
+    switch (rc) {
+    case TP_KERNEL_OK: return "ok";
+    case TP_KERNEL_EBADPOLICY: return "no such policy";
+    case TP_KERNEL_EBADSTART: return "a robot starts outside the graph";
+    case TP_KERNEL_EBADARG: return "an empty graph, a negative count or a missing array";
+    default: return 0;
+    }
+}
+
 int tp_kernel_init(tp_kernel *k, int policy, int32_t n, int32_t m,
                    const int32_t *offsets, const tp_arc *arcs,
                    tp_vertex_state *vertices, tp_counter *edges,

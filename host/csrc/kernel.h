@@ -58,6 +58,8 @@ enum {
     TP_KERNEL_EBADSTART = -2,
     TP_KERNEL_EBADARG = -3
 };
+/* A tp_kernel_init code in words ("ok" for 0; NULL for one it does not know). */
+const char *tp_kernel_strerror(int rc);
 
 /* Reset all state and place the robots (the start counts as a visit at
  * t = 0).  The window defaults to (0, +inf). */

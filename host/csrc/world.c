@@ -870,6 +870,17 @@ int tp_world_threads_used(const tp_world *w)
     return n;
 }
 
+const char *tp_world_strerror(int rc)
+{
+    switch (rc) {
+    case TP_WORLD_OK: return "ok";
+    case TP_WORLD_EFULL: return "the arrival log is full (drain it and run on)";
+    case TP_WORLD_EINVAL: return "an argument is out of range";
+    case TP_WORLD_EEXT: return "an external robot's step stopped the run";
+    default: return 0;
+    }
+}
+
 int tp_world_run(tp_world *w, int64_t slots)
 {
     wld_thread t[WLD_THREADS_MAX];

@@ -194,6 +194,8 @@ typedef struct tp_world {
 } tp_world;
 
 enum { TP_WORLD_OK = 0, TP_WORLD_EFULL = -1, TP_WORLD_EINVAL = -2, TP_WORLD_EEXT = -3 };
+/* A TP_WORLD_* code in words ("ok" for 0; NULL for a code it does not know). */
+const char *tp_world_strerror(int rc);
 
 /* Bearing (binary angle, 256 = a turn) at which a robot at (rx, ry) with
  * heading `heading` sees (sx, sy), quantised to `sectors` receivers. */

@@ -3,8 +3,9 @@
 The protocol's enums have name tables generated with their values
 (tools/gen_protocol.py: ``tp_drop_name``, ``tp_reply_status_name``, ...);
 the C modules' own reasons have hand-written ones beside their enums
-(``tp_ignore_name``, ``tp_frame_drop_name``, ``tp_can_drop_name``).  Python
-takes its names from there and never restates them.
+(``tp_ignore_name``, ``tp_frame_drop_name``, ``tp_can_drop_name``), and each
+module's errors one ``tp_<module>_strerror``.  Python takes its names and
+its words for an error code from there and never restates them.
 """
 from __future__ import annotations
 
@@ -23,3 +24,10 @@ def names(name_of: Callable, count: int) -> tuple[str, ...]:
             raise RuntimeError(f"the C names no code {code} ({name_of.__name__})")
         out.append(ffi.string(p).decode())
     return tuple(out)
+
+
+def strerror(words_of: Callable, rc: int) -> str:
+    """A C module's error code in its words (``tp_<module>_strerror``), or
+    "code N" for a code it does not know."""
+    p = words_of(int(rc))
+    return ffi.string(p).decode() if p != ffi.NULL else f"code {int(rc)}"

@@ -358,6 +358,21 @@ static void test_install_fails_with_the_flash(void)
     CHECK_EQ(rig_running(&R, 0, 0, img, n), 2);
 }
 
+/* every staging code has its words, and only those */
+static void test_stage_strerror(void)
+{
+    const int codes[] = {0, TP_STAGE_EFLASH, TP_STAGE_ERANGE, TP_STAGE_EORDER, TP_STAGE_EVERIFY};
+    unsigned i, k;
+    for (i = 0; i < sizeof codes / sizeof codes[0]; i++) {
+        CHECK(tp_stage_strerror(codes[i]) != NULL && tp_stage_strerror(codes[i])[0] != '\0');
+        for (k = 0; k < i; k++)
+            CHECK(strcmp(tp_stage_strerror(codes[i]), tp_stage_strerror(codes[k])) != 0);
+    }
+    CHECK(strcmp(tp_stage_strerror(0), "ok") == 0);
+    CHECK(tp_stage_strerror(1) == NULL);
+    CHECK(tp_stage_strerror(TP_STAGE_EVERIFY - 1) == NULL);
+}
+
 int main(void)
 {
     RUN(test_crc32_vectors);
@@ -370,5 +385,6 @@ int main(void)
     RUN(test_decide_and_install);
     RUN(test_an_installed_copy_repairs_a_damaged_run_slot);
     RUN(test_install_fails_with_the_flash);
+    RUN(test_stage_strerror);
     return check_report("test_bootimage");
 }

@@ -33,6 +33,18 @@ static void read_seal(const tp_bootmap *m, const tp_flash_ops *f, uint32_t *stag
     *installed = tp_le32(b + 4);
 }
 
+const char *tp_stage_strerror(int rc)
+{
+    switch (rc) {
+    case 0: return "ok";
+    case TP_STAGE_EFLASH: return "the flash refused an erase or a write";
+    case TP_STAGE_ERANGE: return "past the staging slot's room";
+    case TP_STAGE_EORDER: return "out of order (before begin, after finish, or not at the next offset)";
+    case TP_STAGE_EVERIFY: return "the staged image does not verify";
+    default: return 0;
+    }
+}
+
 int tp_stage_begin(tp_stage *s, const tp_bootmap *map, const tp_flash_ops *flash, uint32_t size)
 {
     s->map = map;

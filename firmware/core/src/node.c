@@ -25,6 +25,19 @@ void tp_node_cfg_default(tp_node_cfg *cfg, tp_robot_id id, uint8_t role)
     cfg->seed = 0;
 }
 
+const char *tp_node_strerror(int rc)
+{
+    switch (rc) {
+    case TP_NODE_OK: return "ok";
+    case TP_NODE_EINVAL: return "an argument is out of range";
+    case TP_NODE_EFULL: return "a table is full";
+    case TP_NODE_EEXIST: return "that triangle id is known already";
+    case TP_NODE_ESTARTED: return "deployment must come before the first round";
+    case TP_NODE_EROLE: return "not for a robot of this role";
+    default: return 0;
+    }
+}
+
 int tp_node_init(tp_node *n, const tp_node_cfg *cfg)
 {
     if (n == NULL || cfg == NULL)

@@ -434,7 +434,7 @@ const char *tp_tether_strerror(int rc)
     case TP_TETHER_EUNKNOWN: return "unknown message type";
     case TP_TETHER_ELENGTH: return "wrong length for its type";
     case TP_TETHER_ERANGE: return "a value out of its range";
-    default: return "unknown tether error";
+    default: return 0;
     }
 }
 

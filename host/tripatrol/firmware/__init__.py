@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Iterable, Optional, Sequence
 
 from .._core import ffi, lib
-from ..cnames import names
+from ..cnames import names, strerror
 from ..errors import TripatrolError
 from ..policies import policy_id
 
@@ -43,10 +43,6 @@ REPLY_STATUS = names(lib.tp_reply_status_name, lib.TP_REPLY_STATUSES)
 PATROLLER_STATES = names(lib.tp_pat_state_name, lib.TP_PAT_STATES)
 ROLES = {"mapping": lib.TP_ROLE_MAPPING, "patroller": lib.TP_ROLE_PATROLLER}
 
-_ERRORS = {lib.TP_NODE_EINVAL: "an argument is out of range", lib.TP_NODE_EFULL: "a table is full",
-           lib.TP_NODE_EEXIST: "that triangle id is known already",
-           lib.TP_NODE_ESTARTED: "deployment must come before the first round",
-           lib.TP_NODE_EROLE: "not for a robot of this role"}
 
 _CFG_KEYS = ("nbr_timeout", "announce_period", "publish_repeat", "reply_timeout", "max_retries",
              "cache_ttl", "cache_hold", "backoff", "locate_wait", "first_round", "seed")
@@ -87,7 +83,7 @@ class Node:
             setattr(self._cfg, k, int(v))
         rc = lib.tp_node_init(self._node, self._cfg)
         if rc != lib.TP_NODE_OK:
-            raise TripatrolError(f"robot {robot_id}: bad configuration ({_ERRORS.get(rc, rc)})")
+            raise TripatrolError(f"robot {robot_id}: bad configuration ({strerror(lib.tp_node_strerror, rc)})")
         self.id = int(robot_id)
         self.role = role
         self._keep = []  # buffers the current inbox points into
@@ -106,7 +102,7 @@ class Node:
 
     def _check(self, rc: int, what: str) -> None:
         if rc != lib.TP_NODE_OK:
-            raise TripatrolError(f"robot {self.id}: {what}: {_ERRORS.get(rc, rc)}")
+            raise TripatrolError(f"robot {self.id}: {what}: {strerror(lib.tp_node_strerror, rc)}")
 
     # ---- the round -------------------------------------------------------
     def step(self, heard: Iterable[Sequence] = (), moved: bool = False) -> Outbox:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from .._core import ffi, lib
+from ..cnames import strerror
 from ..errors import TripatrolError
 from ..logs.robotlog import RobotLogger
 from ..policies import policy_id
@@ -119,18 +120,12 @@ def check_firmware(tape: Tape) -> None:
                              f"replays protocol 0x{ours:08X} only: use the tripatrol of that firmware")
 
 
-def _snap_error(rc: int) -> str:
-    """tp_snap_decode's code in words (tp_snap_strerror)."""
-    p = lib.tp_snap_strerror(rc)
-    return ffi.string(p).decode() if p != ffi.NULL else f"code {rc}"
-
-
 def _node_from(tape: Tape, data: bytes):
     node = ffi.new("tp_node *")
     rc = lib.tp_snap_decode(node, data, len(data))
     if rc != 0:
         raise TripatrolError(f"{tape.path}: robot {tape.robot}'s snapshot cannot be read: "
-                             f"{_snap_error(rc)}")
+                             f"{strerror(lib.tp_snap_strerror, rc)}")
     return node
 
 

@@ -14,6 +14,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from .._core import ffi, lib
+from ..cnames import strerror
 from ..errors import TripatrolError
 from ..graph import Graph
 from ..policies import policy_id
@@ -173,7 +174,7 @@ class _Kernel:
             ffi.from_buffer("int32_t[]", self._starts),
             seed & 0xFFFFFFFFFFFFFFFF)
         if rc != 0:  # Python checks first; this is a guard, not the message
-            raise TripatrolError(f"the kernel refused its setup (code {rc})")
+            raise TripatrolError(f"the kernel refused its setup: {strerror(lib.tp_kernel_strerror, rc)}")
 
     def counters(self, cdata, count: int) -> np.ndarray:
         return np.frombuffer(ffi.buffer(cdata, count * ffi.sizeof(cdata[0])),

@@ -21,7 +21,7 @@ from typing import Optional
 import numpy as np
 
 from .._core import ffi, lib
-from ..cnames import names
+from ..cnames import names, strerror
 from ..errors import TripatrolError
 from ..policies import policy_id
 from .physics import Physics
@@ -318,7 +318,8 @@ class World:
             rc = lib.tp_world_init_robot(w, i, int(self.ids[i]), ROLE_MAPPING if mapping else ROLE_PATROLLER,
                                          pid, ((seed << 20) ^ i) & 0xFFFFFFFFFFFFFFFF, int(clocks[i]))
             if rc != 0:
-                raise TripatrolError(f"robot {i}: the firmware refused its configuration")
+                raise TripatrolError(f"robot {i}: the firmware refused its configuration "
+                                     f"({strerror(lib.tp_world_strerror, rc)})")
         for p in range(self.max_pat):
             self._pats[p].robot = self.n_map + p
             self._pats[p].target = -1
@@ -332,8 +333,8 @@ class World:
             else:
                 rc = lib.tp_world_add_owned(w, x, *args)
                 if rc != 0:
-                    raise TripatrolError(f"robot {x}: cannot take triangle {args[0]} "
-                                         f"(firmware code {rc}: too many owned triangles?)")
+                    raise TripatrolError(f"robot {x}: cannot take triangle {args[0]}: "
+                                         f"{strerror(lib.tp_node_strerror, rc)}")
 
         self.physics = Physics(self, physics, seed) if physics is not None else None
         self.arrivals: list[np.ndarray] = []  # drained log chunks: (slot, patroller, tri)
@@ -456,13 +457,13 @@ class World:
             before = self.slot
             rc = lib.tp_world_run(self.w, todo)
             todo -= self.slot - before
-            if rc == -1:
+            if rc == lib.TP_WORLD_EFULL:
                 self._drain()
             elif rc == lib.TP_WORLD_EEXT and self._ext_owner is not None:
                 self._drain()
                 self._ext_owner.raise_error()
             elif rc != 0:
-                raise TripatrolError(f"the world refused to run (code {rc})")
+                raise TripatrolError(f"the world refused to run: {strerror(lib.tp_world_strerror, rc)}")
         self._drain()
 
     # ---- events ------------------------------------------------------------

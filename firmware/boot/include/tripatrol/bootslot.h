@@ -41,6 +41,8 @@ enum {
     TP_STAGE_EORDER = -3,    /* a write before begin, or not at the next offset */
     TP_STAGE_EVERIFY = -4    /* finish: the image does not verify (tp_stage.verdict) */
 };
+/* A staging call's code in words ("ok" for 0; NULL for a code it does not know). */
+const char *tp_stage_strerror(int rc);
 
 /* The state of one transfer into the staging slot (caller-owned). */
 typedef struct tp_stage {

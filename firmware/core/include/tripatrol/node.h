@@ -59,6 +59,8 @@ enum tp_node_rc {
     TP_NODE_ESTARTED = -4, /* deployment after the first round */
     TP_NODE_EROLE = -5     /* not for this role */
 };
+/* A tp_node_rc in words ("ok" for 0; NULL for a code it does not know). */
+const char *tp_node_strerror(int rc);
 
 typedef struct tp_node {
     /* Touched every round, kept in the first three cache lines: the header,

@@ -151,7 +151,8 @@ typedef struct tp_tether_msg {
 size_t tp_tether_encode(const tp_tether_msg *m, uint8_t *rec, size_t cap);
 
 /* Why tp_tether_decode refused a record: negative; tp_tether_strerror
- * says it in words (and "ok" for TP_TETHER_OK). */
+ * says it in words ("ok" for TP_TETHER_OK; NULL for a code it does not
+ * know). */
 typedef enum tp_tether_err {
     TP_TETHER_OK = 0,
     TP_TETHER_EUNKNOWN = -1, /* no message has this type */
