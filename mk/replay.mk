@@ -11,6 +11,9 @@ replay-bless: $(STAMP) qemu-image
 # (tests/fuzz/fuzz_tape.c).
 FUZZ_TARGETS  += tape
 FUZZ_OPTS_tape := -max_len=4096
+# (the runs' prerequisites, $(FUZZ_BINS), were expanded when mk/firmware.mk
+# was read, before this file added tape: its binary is named here)
+fuzz-short-run fuzz-long fuzz-merge: build/fuzz/fuzz_tape
 build/fuzz/fuzz_tape: tests/fuzz/fuzz_tape.c host/csrc/tape.c host/csrc/mcapwalk.c host/csrc/replay.c \
                       host/csrc/snapdec.c $(FUZZ_LOG_SRC) $(FW_CORE_SRC) \
                       $(FW_HEADERS) $(FUZZ_HOST_H)
