@@ -29,18 +29,34 @@ static void test_crc32_vectors(void)
 
 static void test_maps_from_the_description(void)
 {
-    tp_bootmap m;
-    tp_bootmap_lm3s8962(&m);
+    tp_bootmap m, before;
+    uint32_t low = 1;
+    CHECK_EQ(tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &m), TP_BOOTMAP_OK);
     CHECK_EQ(m.code, 2);
     CHECK_EQ(m.run_base, 0x4000);
     CHECK_EQ(m.stage_base, 0x22000);
     CHECK_EQ(m.slot_size, 0x1E000);
     CHECK_EQ(tp_bootmap_image_max(&m), 0x1E000 - 1024);
-    tp_bootmap_qemu(&m);
+    CHECK_EQ(tp_bootmap_named("tpboot-lm3s8962", &m, &low), TP_BOOTMAP_OK);
+    CHECK_EQ(m.code, 2);
+    CHECK_EQ(low, 0); /* the loader's pages from 0 */
+    CHECK_EQ(tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &m), TP_BOOTMAP_OK);
     CHECK_EQ(m.code, 3);
     CHECK_EQ(m.run_base, 0x20002000u);
     CHECK_EQ(m.ram_size, 0x2000);
     CHECK_EQ(tp_bootmap_image_max(&m), 0x7000 - 1024);
+    CHECK_EQ(tp_bootmap_named("tpboot-qemu", &m, &low), TP_BOOTMAP_OK);
+    CHECK_EQ(low, 0x20000000u);
+    CHECK_EQ(m.stage_base, 0x20009000u);
+    /* the r-one's own map has no staging slot, and an unknown one is no map */
+    before = m;
+    CHECK_EQ(tp_bootmap_of(TP_MAP_RONE_CODE, &m), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(tp_bootmap_of(99, &m), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(tp_bootmap_named("rone", &m, &low), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(tp_bootmap_named("qemu", &m, NULL), TP_BOOTMAP_EUNKNOWN);
+    CHECK_EQ(m.code, before.code);
+    CHECK_EQ(m.run_base, before.run_base);
+    CHECK_EQ(low, 0x20000000u);
 }
 
 /* the verdict of img (n bytes) put into the run slot */
@@ -255,7 +271,7 @@ static void test_stage_finish_refuses(void)
     rig_init(&R, 1);
     {
         tp_bootmap q;
-        tp_bootmap_qemu(&q);
+        (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &q);
         n = img_make(img, &q, 2000, 15);
     }
     CHECK_EQ(tp_stage_begin(&st, &R.map, &R.f.ops, 0), 0);
@@ -342,6 +358,21 @@ static void test_install_fails_with_the_flash(void)
     CHECK_EQ(rig_running(&R, 0, 0, img, n), 2);
 }
 
+/* every staging code has its words, and only those */
+static void test_stage_strerror(void)
+{
+    const int codes[] = {0, TP_STAGE_EFLASH, TP_STAGE_ERANGE, TP_STAGE_EORDER, TP_STAGE_EVERIFY};
+    unsigned i, k;
+    for (i = 0; i < sizeof codes / sizeof codes[0]; i++) {
+        CHECK(tp_stage_strerror(codes[i]) != NULL && tp_stage_strerror(codes[i])[0] != '\0');
+        for (k = 0; k < i; k++)
+            CHECK(strcmp(tp_stage_strerror(codes[i]), tp_stage_strerror(codes[k])) != 0);
+    }
+    CHECK(strcmp(tp_stage_strerror(0), "ok") == 0);
+    CHECK(tp_stage_strerror(1) == NULL);
+    CHECK(tp_stage_strerror(TP_STAGE_EVERIFY - 1) == NULL);
+}
+
 int main(void)
 {
     RUN(test_crc32_vectors);
@@ -354,5 +385,6 @@ int main(void)
     RUN(test_decide_and_install);
     RUN(test_an_installed_copy_repairs_a_damaged_run_slot);
     RUN(test_install_fails_with_the_flash);
+    RUN(test_stage_strerror);
     return check_report("test_bootimage");
 }

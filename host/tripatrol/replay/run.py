@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from .._core import ffi, lib
+from ..cnames import strerror
 from ..errors import TripatrolError
 from ..logs.robotlog import RobotLogger
 from ..policies import policy_id
@@ -21,8 +22,6 @@ from ..protocol import get
 from .tape import HDR, Tape
 
 CONTEXT_ROUNDS = 3
-SNAP_ERRORS = {-1: "its length does not match its contents", -2: "it was made by another core layout",
-               -3: "a value is out of its range"}
 
 
 @dataclass
@@ -126,7 +125,7 @@ def _node_from(tape: Tape, data: bytes):
     rc = lib.tp_snap_decode(node, data, len(data))
     if rc != 0:
         raise TripatrolError(f"{tape.path}: robot {tape.robot}'s snapshot cannot be read: "
-                             f"{SNAP_ERRORS.get(rc, f'code {rc}')}")
+                             f"{strerror(lib.tp_snap_strerror, rc)}")
     return node
 
 
