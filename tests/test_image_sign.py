@@ -543,6 +543,10 @@ def test_keylist(tmp_path, host):
     r = cli("image", "info", str(out))
     assert r.returncode == 0 and "key update" in r.stdout and "seq 4" in r.stdout
     one_line_error(cli("image", "keylist", q, "--key", p, "--seq", "1", "-o", str(out)), "exists")
+    # seq 0 is every loader's own list: an update no loader would take
+    one_line_error(cli("image", "keylist", q, "--key", p, "--seq", "0", "-o", str(tmp_path / "k0.bin")),
+                   "--seq 0")
+    assert not (tmp_path / "k0.bin").exists()
     one_line_error(cli("image", "keylist", q, "--key", p, "--seq", "1", "--target", "tpboot-qemu",
                        "-o", str(tmp_path / "k2.bin")), "keeps no key pages")
     one_line_error(cli("image", "keylist", q, "--key", q, "--seq", "1", "-o", str(tmp_path / "k3.bin")),

@@ -194,6 +194,10 @@ def run_keygen(args) -> int:
 def run_keylist(args) -> int:
     from ..image import sign
     from ..protocol import boot
+    if args.seq == 0:
+        # a loader's own list is seq 0: no loader would ever take this one
+        raise TripatrolError("--seq 0: every loader holds a list of seq 0 at least and takes only a newer "
+                             "one; give 1 or more")
     outputs.check(args.output, args.force)
     pubs = sign.read_publics(args.pubkeys)
     seed = sign.read_private(args.key)

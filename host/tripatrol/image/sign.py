@@ -365,7 +365,7 @@ def verify(data: bytes, pubs: list, boot: Optional[bootdesc.Boot] = None) -> tup
     pub = by_id.get(b.key_id)
     if pub is None:
         return False, (f"the image is signed with key id {key_id_text(b.key_id)}, none of the "
-                       f"public keys given ({', '.join(key_id_text(k) for k in by_id)})")
+                       f"keys given ({', '.join(key_id_text(k) for k in by_id)})")
     start, end = signed_range(t)
     if not _verifies(pub, b.signature, bytes(data[start:end])):
         return False, (f"the signature does not verify under key {key_id_text(b.key_id)}: the image or "
