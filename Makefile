@@ -8,55 +8,77 @@ PY       := $(VENV)/bin/python
 STAMP    := $(VENV)/.tripatrol-installed
 
 # The firmware is cut into parts, each a folder with include/tripatrol/*.h
-# and src/*.c: core (the patrol, hardware-free), log (the robot's logger),
-# port (what a platform supplies), robot (the round loop over the port),
-# tether (a QEMU robot's link to the emulator, linked by both ends).
-# Boards and drivers (firmware/boards, firmware/drivers) are built by
-# mk/firmware.mk for the targets only.
-FW_PARTS   := core log port robot tether
+# and src/*.c, listed once in mk/parts.mk (the Python build reads the same
+# list: host/fwparts.py).  Boards, drivers and applications
+# (firmware/boards, firmware/drivers, firmware/apps) are built by
+# mk/boards.mk for the targets only.
+include mk/parts.mk
+part_incs = $(patsubst %,-Ifirmware/%/include,$(1))
+part_srcs = $(wildcard $(patsubst %,firmware/%/src/*.c,$(1)))
+part_hdrs = $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(1)))
+FW_PARTS   := $(PARTS_ROBOT)
 # (boot's include dir too: its generated bootproto.h holds protocol facts
 # the robot part reads, e.g. the r-one loader's console commands; and
 # crypto's, which boot's headers name for the verifier the loader exports)
-FW_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_PARTS)) -Ifirmware/boot/include \
-              -Ifirmware/crypto/include
-FW_SOURCES := $(wildcard $(patsubst %,firmware/%/src/*.c,$(FW_PARTS)))
-FW_HEADERS := $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(FW_PARTS)))
+FW_INCS    := $(call part_incs,$(FW_PARTS) boot crypto)
+FW_SOURCES := $(call part_srcs,$(FW_PARTS))
+FW_HEADERS := $(call part_hdrs,$(FW_PARTS))
 # Parts a robot image links only where a board asks for them (the boot
-# loader, the crypto, the swarm re-flash), but the host's C core always
-# (host/build_core.py: the emulated swarm re-flash runs them).
-FW_FLASH_PARTS   := boot crypto reflash
-FW_FLASH_INCS    := $(patsubst %,-Ifirmware/%/include,$(FW_FLASH_PARTS))
-FW_FLASH_SOURCES := $(wildcard $(patsubst %,firmware/%/src/*.c,$(FW_FLASH_PARTS)))
-FW_FLASH_HEADERS := $(wildcard $(patsubst %,firmware/%/include/tripatrol/*.h,$(FW_FLASH_PARTS)))
-# The patroller's navigation (firmware/nav, mk/nav.mk) and the portable
-# arithmetic of the r-one drivers it and the emulator's physics use: the
-# host's C core and the C tests link them (host/build_core.py: the same
-# files); a robot image only where its board asks for them.
-NAV_INCS     := -Ifirmware/nav/include -Ifirmware/drivers/rone_motor -Ifirmware/drivers/rone_ir
-NAV_HOST_SRC := $(wildcard firmware/nav/src/*.c) firmware/drivers/rone_motor/rone_motion.c \
-                firmware/drivers/rone_motor/rone_odom.c firmware/drivers/rone_ir/rone_ir.c
-NAV_HOST_HDR := $(wildcard firmware/nav/include/tripatrol/*.h) firmware/drivers/rone_motor/rone_motion.h \
-                firmware/drivers/rone_ir/rone_ir.h
-C_SOURCES := $(FW_SOURCES) $(FW_FLASH_SOURCES) $(NAV_HOST_SRC) $(wildcard host/csrc/*.c)
-C_HEADERS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(NAV_HOST_HDR) $(wildcard host/csrc/*.h)
+# loader, the crypto, the swarm re-flash), but the host's C core always.
+FW_FLASH_PARTS   := $(PARTS_FLASH)
+FW_FLASH_INCS    := $(call part_incs,$(FW_FLASH_PARTS))
+FW_FLASH_SOURCES := $(call part_srcs,$(FW_FLASH_PARTS))
+FW_FLASH_HEADERS := $(call part_hdrs,$(FW_FLASH_PARTS))
+# The patroller's navigation (mk/nav.mk) and the portable arithmetic of the
+# r-one drivers it and the emulator's physics use: the host's C core and
+# the C tests link them; a robot image only where its board asks for them.
+HOST_DRIVER_DIRS := $(patsubst %/,%,$(sort $(dir $(HOST_DRIVER_SRC))))
+NAV_INCS     := $(call part_incs,$(PARTS_NAV)) $(addprefix -I,$(HOST_DRIVER_DIRS))
+NAV_HOST_SRC := $(call part_srcs,$(PARTS_NAV)) $(HOST_DRIVER_SRC)
+NAV_HOST_HDR := $(call part_hdrs,$(PARTS_NAV)) $(wildcard $(HOST_DRIVER_SRC:.c=.h))
+HOST_UNIT_SRC := $(wildcard $(addsuffix /*.c,$(HOST_UNIT_DIRS)))
+HOST_UNIT_HDR := $(wildcard $(addsuffix /*.h,$(HOST_UNIT_DIRS)))
+C_SOURCES := $(FW_SOURCES) $(FW_FLASH_SOURCES) $(NAV_HOST_SRC) $(HOST_UNIT_SRC)
+C_HEADERS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(NAV_HOST_HDR) $(HOST_UNIT_HDR)
 CDEFS     := $(wildcard host/cdefs/*.cdef)
 
-# C unit tests: every tests/c/test_*.c, linked with the whole C core,
-# under AddressSanitizer and UndefinedBehaviorSanitizer.
+# ---- compiler flags, written once ------------------------------------------
+# Every C file of the project is C99 with every warning an error.
+C_STRICT    := -std=c99 -Wall -Wextra -Werror
+# A host program of the tests: debug info, light optimisation; with
+# AddressSanitizer and UndefinedBehaviorSanitizer: HOST_TEST_CFLAGS.
 SANITIZE    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+HOST_CFLAGS := $(C_STRICT) -g -O1
+HOST_TEST_CFLAGS := $(HOST_CFLAGS) $(SANITIZE)
 # The host's builds of the core take the host's fast id lookups
 # (host/csrc/idmatch_simd.h); the robot's keep the plain C.
 HOST_FAST   := -DTP_IDMATCH_SIMD -Ihost/csrc
-CTEST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -O1 $(FW_INCS) $(FW_FLASH_INCS) $(NAV_INCS) $(HOST_FAST) -Itests/c
+
+# C unit tests of the core: every tests/c/test_*.c, linked with the whole
+# C core, under the sanitizers.
+CTEST_FLAGS := $(HOST_CFLAGS) $(FW_INCS) $(FW_FLASH_INCS) $(NAV_INCS) $(HOST_FAST) -Itests/c
 C_TESTS     := $(patsubst tests/c/%.c,build/ctest/%,$(wildcard tests/c/test_*.c))
 CTEST_OBJS  := $(patsubst %.c,build/ctest/obj/%.o,$(C_SOURCES))
 .SECONDARY: $(CTEST_OBJS)
 
-# Cortex-M3 cross build of the firmware core (r-one: LM3S8962).
-ARM_CC     ?= arm-none-eabi-gcc
-ARM_SIZE   ?= arm-none-eabi-size
-ARM_FLAGS  := -mcpu=cortex-m3 -mthumb -Os -std=c99 -Wall -Wextra -Werror \
-              -ffunction-sections -fdata-sections $(FW_INCS)
+# Cortex-M3 cross builds (r-one: LM3S8962).  ARM_FLAGS: an object of a
+# part (-Os, sections for --gc-sections); ARM_STACK_INFO: the .su and .ci
+# files the stack reports read; ARM_LDFLAGS: a bare-metal image over the
+# LM3S linker scripts (firmware/boards/lm3s); ARM_TEST_LINK: a test
+# program on QEMU's lm3s6965evb (tests/arm: its memory map, semihosting).
+ARM_CC      ?= arm-none-eabi-gcc
+ARM_SIZE    ?= arm-none-eabi-size
+ARM_OBJCOPY ?= arm-none-eabi-objcopy
+ARM_NM      ?= arm-none-eabi-nm
+ARM_CPU     := -mcpu=cortex-m3 -mthumb
+ARM_FLAGS   := $(ARM_CPU) -Os $(C_STRICT) -ffunction-sections -fdata-sections $(FW_INCS)
+ARM_STACK_INFO := -fstack-usage -fcallgraph-info=su
+ARM_LDFLAGS := $(ARM_CPU) -nostartfiles --specs=nano.specs -Wl,--gc-sections \
+               -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s
+ARM_TEST_LINK := $(ARM_CPU) -nostartfiles -T tests/arm/lm3s.ld -Wl,--gc-sections \
+                 --specs=nano.specs --specs=nosys.specs
+# the cross compiler with newlib, as an image needs
+ARM_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(shell $(ARM_CC) --specs=nano.specs -print-file-name=libc_nano.a 2>/dev/null)))
 
 # A step of `make test` that needs a tool this machine lacks prints one line
 # naming the Debian packages that would enable it, and is skipped.  Under CI
@@ -70,7 +92,10 @@ SKIP = @echo "skipped: $(1) (install $(2))"; \
 # (TEST_EXTRA collects extra steps of `make test`, BENCH_EXTRA of `make bench`).
 TEST_EXTRA  :=
 BENCH_EXTRA :=
--include $(wildcard mk/*.mk)
+# The build's own rules first (an ARM image, a host C test suite), then
+# every part's fragment.
+include mk/rules.mk
+-include $(filter-out mk/parts.mk mk/rules.mk,$(wildcard mk/*.mk))
 
 .PHONY: all setup demo test ctest pytest bench firmware firmware-size clean
 

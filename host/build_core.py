@@ -13,30 +13,34 @@ sdist puts in repo/ (the same rule as setup.py's ROOT).
 """
 import glob
 import os
+import sys
 
 from cffi import FFI
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "repo") if os.path.isdir(os.path.join(HERE, "repo")) \
     else os.path.dirname(HERE)
-# the firmware parts a host links (boards and drivers are for the robot only)
-FIRMWARE_PARTS = ("core", "log", "port", "robot", "tether", "nav")
-# the portable arithmetic of the r-one drivers the navigation and the
-# emulator's physics (host/csrc/physics.c) use: the robot's own code
-DRIVER_FILES = ("firmware/drivers/rone_motor/rone_motion.c", "firmware/drivers/rone_motor/rone_odom.c",
-                "firmware/drivers/rone_ir/rone_ir.c")
-DRIVER_INC = [os.path.join(ROOT, "firmware", "drivers", d) for d in ("rone_motor", "rone_ir")]
-# parts compiled as translation units of their own (their files keep
-# static helpers of the same name, which one unit cannot hold): the boot
-# loader logic, SHA-256/HMAC and the swarm re-flash, for the re-flash world
-SEPARATE_PARTS = ("boot", "crypto", "reflash")
+# the parts list (mk/parts.mk), read by its reader beside this script
+sys.path.insert(0, HERE)
+import fwparts  # noqa: E402
+
+PARTS = fwparts.read(ROOT)
+# the firmware parts in the one translation unit (boards and drivers are
+# for the robot only, but for the drivers' portable files the host links)
+FIRMWARE_PARTS = PARTS["PARTS_ROBOT"] + PARTS["PARTS_NAV"]
+DRIVER_FILES = PARTS["HOST_DRIVER_SRC"]
+DRIVER_INC = sorted({os.path.join(ROOT, os.path.dirname(f)) for f in DRIVER_FILES})
+# parts compiled as translation units of their own: the boot loader logic,
+# SHA-256/HMAC and the swarm re-flash, for the re-flash world
+SEPARATE_PARTS = PARTS["PARTS_FLASH"]
 FIRMWARE_SRC = [os.path.join(ROOT, "firmware", p, "src") for p in FIRMWARE_PARTS]
 FIRMWARE_INC = [os.path.join(ROOT, "firmware", p, "include")
                 for p in FIRMWARE_PARTS + SEPARATE_PARTS]
-HOST_CSRC = os.path.join(ROOT, "host", "csrc")
+HOST_UNIT = [os.path.join(ROOT, d) for d in PARTS["HOST_UNIT_DIRS"]]
 # the stand-in for the r-one's own loader and its simulated swarm, its own
 # translation units too (host/ronebl/rb_*.c; its host programs are not)
-RONEBL = os.path.join(ROOT, "host", "ronebl")
+HOST_SEPARATE = [os.path.join(ROOT, d) for d in PARTS["HOST_SEPARATE_DIRS"]]
+HOST_SEPARATE_GLOB = PARTS["HOST_SEPARATE_PREFIX"][0] + "*.c"
 HOST_CDEFS = os.path.join(ROOT, "host", "cdefs")
 
 
@@ -45,7 +49,8 @@ def _c_files():
     for src in FIRMWARE_SRC:
         files += sorted(glob.glob(os.path.join(src, "*.c")))
     files += [os.path.join(ROOT, f) for f in DRIVER_FILES]
-    files += sorted(glob.glob(os.path.join(HOST_CSRC, "*.c")))
+    for d in HOST_UNIT:
+        files += sorted(glob.glob(os.path.join(d, "*.c")))
     if not files:
         raise SystemExit(f"tripatrol build: no C sources under {ROOT}")
     return files
@@ -55,7 +60,8 @@ def _separate_files():
     files = []
     for p in SEPARATE_PARTS:
         files += sorted(glob.glob(os.path.join(ROOT, "firmware", p, "src", "*.c")))
-    files += sorted(glob.glob(os.path.join(RONEBL, "rb_*.c")))
+    for d in HOST_SEPARATE:
+        files += sorted(glob.glob(os.path.join(d, HOST_SEPARATE_GLOB)))
     # setuptools wants them relative to setup.py's directory
     return [os.path.relpath(f, HERE).replace(os.sep, "/") for f in files]
 
@@ -78,7 +84,7 @@ ffibuilder.set_source(
               # what the separately compiled parts give Python
               + ['#include "host/ronebl/rb_world.h"']),
     sources=_separate_files(),
-    include_dirs=[ROOT, *FIRMWARE_INC, *DRIVER_INC, HOST_CSRC, RONEBL],
+    include_dirs=[ROOT, *FIRMWARE_INC, *DRIVER_INC, *HOST_UNIT, *HOST_SEPARATE],
     # -fno-semantic-interposition: without it, -fPIC forbids inlining the
     # policy functions into the kernel loop (they could be interposed), which
     # costs a factor of three in robot-steps per second.

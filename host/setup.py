@@ -7,15 +7,17 @@
 #   tripatrol/protocol/data/*.json, where tripatrol.protocol reads it.  An
 #   editable install gets no copy: it reads the repository's protocol/.
 # - sdist adds the repository's sources the build needs to the archive,
-#   under repo/ in the repository's own layout (firmware/, host/csrc,
-#   host/cdefs, protocol/*.json), so an sdist builds without the repository
-#   around it and every relative #include means what it means there.
+#   under repo/ in the repository's own layout (the firmware parts and host
+#   C that the parts list mk/parts.mk names, the list itself, host/cdefs,
+#   protocol/*.json), so an sdist builds without the repository around it
+#   and every relative #include means what it means there.
 #
 # Neither writes into the source tree.  ROOT, the directory laid out as the
 # repository, is found by the same rule in build_core.py.
 import glob
 import os
 import shutil
+import sys
 
 from setuptools import setup
 from setuptools.command.build_py import build_py
@@ -27,9 +29,23 @@ SDIST_TREE = "repo"
 ROOT = os.path.join(HERE, SDIST_TREE) if os.path.isdir(os.path.join(HERE, SDIST_TREE)) \
     else os.path.dirname(HERE)
 
-# what the build reads, relative to ROOT: directories copied whole, and the protocol
-TREE_DIRS = ("firmware", os.path.join("host", "csrc"), os.path.join("host", "cdefs"),
-             os.path.join("host", "ronebl"))
+# the parts list (mk/parts.mk), read by its reader beside this script
+sys.path.insert(0, HERE)
+import fwparts  # noqa: E402
+
+
+def tree_dirs():
+    """What the build reads, relative to ROOT: the directories the parts
+    list names (the parts, the folders of the drivers' files the host
+    links, the host's C), copied whole, and the cdefs."""
+    parts = fwparts.read(ROOT)
+    dirs = [os.path.join("firmware", p) for p in parts["PARTS_ROBOT"] + parts["PARTS_NAV"]
+            + parts["PARTS_FLASH"]]
+    dirs += sorted({os.path.dirname(f) for f in parts["HOST_DRIVER_SRC"]})
+    dirs += parts["HOST_UNIT_DIRS"] + parts["HOST_SEPARATE_DIRS"] + [os.path.join("host", "cdefs")]
+    return [os.path.normpath(d) for d in dirs]
+
+
 PROTOCOL_GLOB = os.path.join("protocol", "*.json")
 # where the package keeps its copy of the protocol description
 PACKAGE_DATA_DIR = os.path.join("tripatrol", "protocol", "data")
@@ -70,12 +86,14 @@ class Sdist(sdist):
     def make_release_tree(self, base_dir, files):
         super().make_release_tree(base_dir, files)
         tree = os.path.join(base_dir, SDIST_TREE)
-        for d in TREE_DIRS:
+        for d in tree_dirs():
             src = os.path.join(ROOT, d)
             if not os.path.isdir(src):
                 raise SystemExit(f"tripatrol sdist: {src} is missing")
             shutil.copytree(src, os.path.join(tree, d),
                             ignore=shutil.ignore_patterns("__pycache__", "*.o", "*.so"))
+        os.makedirs(os.path.join(tree, os.path.dirname(fwparts.PARTS_MK)))
+        shutil.copyfile(os.path.join(ROOT, fwparts.PARTS_MK), os.path.join(tree, fwparts.PARTS_MK))
         os.makedirs(os.path.join(tree, "protocol"))
         for src in protocol_files():
             shutil.copyfile(src, os.path.join(tree, "protocol", os.path.basename(src)))

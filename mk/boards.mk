@@ -50,8 +50,6 @@ BOARD_QEMU_IMAGES := lm3s8962-qemu lm3s8962-qemu-fault lm3s8962-qemu-hang lm3s89
 # image runs from SRAM addresses, which the report would count as RAM (its
 # flash and RAM are those of lm3s8962-qemu, linked elsewhere).
 BOARD_SIZE_IMAGES := lm3s8962 lm3s8962-qemu lm3s8962-tpboot lm3s8962-gateway
-BOARD_OBJCOPY  ?= arm-none-eabi-objcopy
-BOARD_NM       ?= arm-none-eabi-nm
 BOARD_PY       ?= $(PYTHON)
 BOARD_FLASH_BUDGET ?= 40960
 BOARD_RAM_BUDGET   ?= 8192
@@ -59,15 +57,8 @@ BOARD_RAM_BUDGET   ?= 8192
 BOARD_STACK    ?= 2048
 
 # every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
-BOARD_INCS   := $(FW_INCS) -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
+BOARD_INCS   := -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
                 $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) -Ifirmware/nav/include
-BOARD_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
-                -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
-                $(BOARD_INCS)
-BOARD_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs \
-                 -Wl,--gc-sections -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
-                 -Wl,--defsym=__stack_size=$(BOARD_STACK)
-
 # the robot images' board: every file of it but the gateway's main; the
 # image's CRC (HELLO) and the hand-over to the r-one's own loader (its
 # state page: the flash driver)
@@ -88,36 +79,10 @@ BOARD_DRIVER_SRC += $(wildcard firmware/nav/src/*.c)
 
 BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/*.h \
                  firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h firmware/nav/include/tripatrol/*.h)
-BOARD_LDS  := $(wildcard firmware/boards/lm3s/*.ld)
 
-# $(call board_image,name,sources,extra cflags,linker script)
-define board_image
-$(1)_OBJS := $$(patsubst %.c,$(BOARD_OUT)/$(1)/obj/%.o,$(2))
-
-# the flags the image was built with: a change (make BOARD_STACK=...) rebuilds it
-$(BOARD_OUT)/$(1)/flags: board-flags-force
-	@mkdir -p $$(@D)
-	@echo '$$(BOARD_CFLAGS) $(3) $$(BOARD_LDFLAGS)' | cmp -s - $$@ || \
-	    echo '$$(BOARD_CFLAGS) $(3) $$(BOARD_LDFLAGS)' > $$@
-
-$(BOARD_OUT)/$(1)/obj/%.o: %.c $$(BOARD_HDRS) mk/boards.mk $(BOARD_OUT)/$(1)/flags
-	@mkdir -p $$(@D)
-	@$$(ARM_CC) $$(BOARD_CFLAGS) $(3) -c -o $$@ $$<
-
-$(BOARD_OUT)/$(1)/tripatrol.elf: $$($(1)_OBJS) $$(BOARD_LDS) $(BOARD_OUT)/$(1)/flags
-	@$$(ARM_CC) $$(BOARD_LDFLAGS) -T $(4) -Wl,-Map=$(BOARD_OUT)/$(1)/tripatrol.map \
-	    -o $$@ $$($(1)_OBJS)
-	@echo "  LD  $$@"
-
-$(BOARD_OUT)/$(1)/tripatrol.bin: $(BOARD_OUT)/$(1)/tripatrol.elf
-	@$$(BOARD_OBJCOPY) -O binary $$< $$@
-
-$(BOARD_OUT)/$(1)/tripatrol.hex: $(BOARD_OUT)/$(1)/tripatrol.elf
-	@$$(BOARD_OBJCOPY) -O ihex $$< $$@
-
-$(1)_FILES := $(BOARD_OUT)/$(1)/tripatrol.elf $(BOARD_OUT)/$(1)/tripatrol.bin \
-              $(BOARD_OUT)/$(1)/tripatrol.hex
-endef
+# $(call board_image,name,sources,extra cflags,linker script): mk/rules.mk's
+# arm_image, as build/firmware/<name>/tripatrol.elf (.bin, .hex, .map)
+board_image = $(call arm_image,$(1),$(BOARD_OUT)/$(1)/tripatrol.elf,$(2),$(BOARD_INCS) $(3),$(4),$(BOARD_STACK),$(BOARD_HDRS) mk/boards.mk)
 
 # The swarm re-flash path of the image for the tpboot-lm3s8962 map: the
 # robot's engine and its codec (not the gateway's), the announcement and
@@ -174,10 +139,8 @@ $(BOARD_OUT)/lm3s8962-qemu-tpboot-fault/tripatrol.elf: $(filter-out %/main.o,$(l
 BOARD_ISRS := tp_lm3s_isr_systick,tp_lm3s_isr_uart0,tp_lm3s_isr_gpioa,tp_lm3s_isr_gpiob,tp_lm3s_isr_gpioc,tp_lm3s_isr_gpiod,tp_lm3s_isr_gpioe,tp_lm3s_isr_can0,tp_lm3s_isr_ssi0
 BOARD_FAST_ISRS := tp_lm3s_isr_timer1a
 
-BOARD_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(shell $(ARM_CC) --specs=nano.specs -print-file-name=libc_nano.a 2>/dev/null)))
-
-.PHONY: firmware-images firmware-images-size firmware-qemu-images board-flags-force
-ifneq ($(BOARD_TOOLCHAIN),)
+.PHONY: firmware-images firmware-images-size firmware-qemu-images
+ifneq ($(ARM_TOOLCHAIN),)
 firmware-images: $(foreach i,$(BOARD_IMAGES),$($(i)_FILES))
 
 firmware-qemu-images: $(foreach i,$(BOARD_QEMU_IMAGES),$($(i)_FILES))
@@ -187,7 +150,7 @@ firmware-qemu-images: $(foreach i,$(BOARD_QEMU_IMAGES),$($(i)_FILES))
 firmware-images-size: firmware-images build/firmware/tpboot-lm3s8962/bootapi-stack.txt
 	@rc=0; for i in $(BOARD_SIZE_IMAGES); do \
 	    $(BOARD_PY) tools/size_report.py --elf $(BOARD_OUT)/$$i/tripatrol.elf \
-	        --map $(BOARD_OUT)/$$i/tripatrol.map --nm $(BOARD_NM) \
+	        --map $(BOARD_OUT)/$$i/tripatrol.map --nm $(ARM_NM) \
 	        --flash-budget $(BOARD_FLASH_BUDGET) --ram-budget $(BOARD_RAM_BUDGET) \
 	        --isrs $(BOARD_ISRS) --fast-isrs $(BOARD_FAST_ISRS) --ci-dir $(BOARD_OUT)/$$i/obj \
 	        --indirect $$(if [ $$i = lm3s8962-gateway ]; then echo firmware/boards/lm3s8962/gateway_indirect.txt; \

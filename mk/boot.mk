@@ -40,11 +40,6 @@ TPB_HDRS   := $(wildcard firmware/boot/include/tripatrol/*.h firmware/crypto/inc
                  $(TPB_DIR)/*.h $(TPB_DIR)/indirect.txt \
                  firmware/drivers/lm3s_flash/*.h firmware/boards/lm3s/*.h)
 TPB_STACK  := 2048
-TPB_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
-              -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su $(TPB_INC)
-TPB_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
-               -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s \
-               -Wl,--defsym=__stack_size=$(TPB_STACK)
 # the loader's own pieces, then the LM3S layer's start-up and clock
 TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/keys.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
               firmware/boards/lm3s/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
@@ -54,30 +49,21 @@ ifneq ($(TPBOOT_KEY),)
 $(error TPBOOT_KEY is gone: loaders hold public keys now, TPBOOT_PUBKEYS=lab.key.pub[,other.pub] (tripatrol image keygen makes a key pair))
 endif
 
-# $(call tpboot_image,name,sources,extra cflags)
+# what the link says of a loader: its code against the room below its key
+# block (the linker's __flash_used), and its RAM with the stack
+tpboot_ld_report = used=$$(( 0x$$($(ARM_NM) $@ | awk '$$3 == "__flash_used" { print $$1 }') )); \
+    $(ARM_SIZE) $@ | tail -1 | awk -v used=$$used '{ printf "  LD  $@: code %d of 14080 bytes (below its key block at 0x3700), RAM %d (.data %d + .bss %d + stack $(TPB_STACK))\n", used, $$2 + $$3 + $(TPB_STACK), $$2, $$3 }'
+
+# $(call tpboot_image,name,sources,extra cflags): mk/rules.mk's arm_image
+# as build/firmware/<name>/tpboot.elf, with the key block (below)
 define tpboot_image
-$(1)_TPB_OBJS := $$(patsubst %.c,$(TPB_OUT)/$(1)/obj/%.o,$(2)) $(TPB_OUT)/$(1)/obj/key.o
+$(1)_LD_REPORT = $$(tpboot_ld_report)
+$$(eval $$(call arm_image,$(1),$(TPB_OUT)/$(1)/tpboot.elf,$(2) $(TPB_OUT)/$(1)/key.c,$$(TPB_INC) $(3),$(TPB_DIR)/$(1).ld,$(TPB_STACK),$$(TPB_HDRS) mk/boot.mk))
 
 # the key block, always regenerated (it follows TPBOOT_PUBKEYS), rewritten only when it changes
 $(TPB_OUT)/$(1)/key.c: FORCE
+	@mkdir -p $$(@D)
 	@$$(PYTHON) tools/gen_key_c.py $$@ $$(TPBOOT_PUBKEYS)
-
-$(TPB_OUT)/$(1)/obj/key.o: $(TPB_OUT)/$(1)/key.c
-	@mkdir -p $$(@D)
-	@$$(ARM_CC) $$(TPB_CFLAGS) $(3) -c -o $$@ $$<
-
-$(TPB_OUT)/$(1)/obj/%.o: %.c $$(TPB_HDRS) mk/boot.mk
-	@mkdir -p $$(@D)
-	@$$(ARM_CC) $$(TPB_CFLAGS) $(3) -c -o $$@ $$<
-
-$(TPB_OUT)/$(1)/tpboot.elf: $$($(1)_TPB_OBJS) $(TPB_DIR)/$(1).ld firmware/boards/lm3s/lm3s_sections.ld
-	@$$(ARM_CC) $$(TPB_LDFLAGS) -T $(TPB_DIR)/$(1).ld -Wl,-Map=$(TPB_OUT)/$(1)/tpboot.map \
-	    -o $$@ $$($(1)_TPB_OBJS)
-	@used=$$$$(( 0x$$$$($$(BOARD_NM) $$@ | awk '$$$$3 == "__flash_used" { print $$$$1 }') )); \
-	    $$(ARM_SIZE) $$@ | tail -1 | awk -v used=$$$$used '{ printf "  LD  $$@: code %d of 14080 bytes (below its key block at 0x3700), RAM %d (.data %d + .bss %d + stack $(TPB_STACK))\n", used, $$$$2 + $$$$3 + $(TPB_STACK), $$$$2, $$$$3 }'
-
-$(TPB_OUT)/$(1)/tpboot.bin: $(TPB_OUT)/$(1)/tpboot.elf
-	@arm-none-eabi-objcopy -O binary $$< $$@
 endef
 
 $(eval $(call tpboot_image,tpboot-lm3s8962,$(TPB_COMMON) firmware/drivers/lm3s_flash/lm3s_flash.c,))
@@ -85,12 +71,9 @@ $(eval $(call tpboot_image,tpboot-qemu,$(TPB_COMMON) firmware/boards/lm3s/ramfla
 
 TPB_IMAGES := $(foreach i,tpboot-lm3s8962 tpboot-qemu,$(TPB_OUT)/$(i)/tpboot.elf $(TPB_OUT)/$(i)/tpboot.bin)
 
-# the cross compiler and newlib (as mk/boards.mk asks)
-TPB_TOOLCHAIN := $(and $(shell command -v $(ARM_CC) 2>/dev/null),$(filter /%,$(shell $(ARM_CC) --specs=nano.specs -print-file-name=libc_nano.a 2>/dev/null)))
-
 .PHONY: tpboot-images tpboot-host FORCE
 FORCE:
-ifneq ($(TPB_TOOLCHAIN),)
+ifneq ($(ARM_TOOLCHAIN),)
 # and the worst-case stack (tools/stack_usage.py) must fit the reserve
 tpboot-images: $(TPB_IMAGES) $(TPB_OUT)/tpboot-lm3s8962/bootapi-stack.txt
 	@for i in tpboot-lm3s8962 tpboot-qemu; do \
@@ -125,7 +108,7 @@ TEST_EXTRA += tpboot-images
 # ---- the host program -------------------------------------------------------
 TPB_HOST_SRC := host/bootsim/main.c host/bootsim/simwire.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_CRYPTO) $(TPB_SIM)
 TPB_HOST_DEPS := $(TPB_HOST_SRC) $(TPB_HDRS) $(wildcard host/bootsim/*.h) mk/boot.mk
-TPB_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g -Ifirmware/boot/include -Ifirmware/crypto/include \
+TPB_HOST_FLAGS := $(C_STRICT) -g -Ifirmware/boot/include -Ifirmware/crypto/include \
                   -I$(TPB_DIR) -Ihost/bootsim
 
 build/boot/tpboot-host: $(TPB_HOST_DEPS)

@@ -24,34 +24,26 @@ SIMFLASH_INC := -Ihost/bootsim
 # the tests' Ed25519 signer (tests/crypto/ed25519_sign.h): signed images made in a test
 TEST_SIGN_SRC := tests/crypto/ed25519_sign.c
 TEST_SIGN_INC := -Itests/crypto
-BOOT_TESTS   := $(patsubst tests/boot/%.c,build/ctest/boot/%,$(wildcard tests/boot/test_*.c))
 BOOT_ARM_OBJ := $(patsubst firmware/boot/src/%.c,build/arm-boot/%.o,$(BOOT_SRC))
 BOOT_ARM_CRYPTO := $(patsubst firmware/crypto/src/%.c,build/arm-boot/crypto/%.o,$(BOOT_CRYPTO_SRC))
 
-.PHONY: bootproto ctest-boot arm-boot
+.PHONY: bootproto arm-boot
 bootproto:
 	$(PYTHON) tools/gen_bootproto.py
 
-build/ctest/boot/%: tests/boot/%.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \
-                    host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/c/check.h $(TEST_SIGN_SRC) \
-                    tests/crypto/ed25519_sign.h
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) \
-	    -Itests/c -Itests/boot -o $@ $< $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) $(TEST_SIGN_SRC)
-
-ctest-boot: $(BOOT_TESTS)
-	@set -e; for t in $(BOOT_TESTS); do echo "== $$t"; $$t; done
+$(eval $(call host_ctest,boot,$(wildcard tests/boot/test_*.c),$(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) \
+    $(TEST_SIGN_SRC),$(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) -Itests/boot,$(BOOT_HDR) host/bootsim/simflash.h \
+    $(wildcard tests/boot/*.h) tests/crypto/ed25519_sign.h))
 
 build/arm-boot/%.o: firmware/boot/src/%.c $(BOOT_HDR)
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 build/arm-boot/crypto/%.o: firmware/crypto/src/%.c $(BOOT_HDR)
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(BOOT_INC)) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-boot: $(BOOT_ARM_OBJ) $(BOOT_ARM_CRYPTO)
@@ -65,7 +57,7 @@ arm-boot:
 	$(call SKIP,the Cortex-M3 build of the boot loader logic,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-boot arm-boot
+TEST_EXTRA += arm-boot
 
 # the fuzz target (tests/fuzz/fuzz_boot.c; FUZZ_TARGETS in mk/firmware.mk)
 build/fuzz/fuzz_boot: tests/fuzz/fuzz_boot.c $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(BOOT_HDR) $(SIMFLASH_SRC) \

@@ -24,7 +24,7 @@ CD_HDRS   := $(CD_SRC)/corediff.h tests/c/tpworld.h
 CD_BASE_INCS := -I$(CD_BASE)/firmware/core/include -DTP_IDMATCH_SIMD -I$(CD_BASE)/host/csrc \
                 -Ihost/csrc -Itests/c -I$(CD_SRC)
 CD_NEW_INCS  := $(FW_INCS) $(HOST_FAST) -Itests/c -I$(CD_SRC)
-CD_CFLAGS    := -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE)
+CD_CFLAGS    := $(HOST_TEST_CFLAGS)
 CD_OK     = $(shell git cat-file -e $(CORE_BASE)^{commit} 2>/dev/null && echo yes)
 
 # The base's core sources, exported once.
@@ -68,7 +68,7 @@ $(CD_DIR)/corediff: $(CD_SRC)/corediff.c $(CD_DIR)/cd_world_new.o $(CD_DIR)/cd_w
 	    $(CD_NEW_CORE) $(CD_DIR)/base_core.o -lm
 
 # ---- the fuzz target: the same, built by clang with libFuzzer -----------------
-CD_FUZZ_FLAGS := -std=c99 -g -O1 -Wall -Wextra -Werror -fsanitize=fuzzer-no-link,address,undefined \
+CD_FUZZ_FLAGS := $(HOST_CFLAGS) -fsanitize=fuzzer-no-link,address,undefined \
                  -fno-sanitize-recover=all
 
 $(CD_DIR)/fuzz_base_core.o: $(CD_BASE)/.exported mk/corediff.mk

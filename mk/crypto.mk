@@ -28,46 +28,36 @@
 CRYPTO_SRC     := $(wildcard firmware/crypto/src/*.c)
 CRYPTO_HDR     := $(wildcard firmware/crypto/include/tripatrol/*.h)
 CRYPTO_INC     := -Ifirmware/crypto/include
-CRYPTO_TESTS   := $(patsubst tests/crypto/%.c,build/ctest/crypto/%,$(wildcard tests/crypto/test_*.c))
 CRYPTO_VECTORS := build/crypto/crypto_vectors build/crypto/ed25519_vectors
 CRYPTO_ARM     := build/arm-crypto
 CRYPTO_ARM_OBJ := $(patsubst firmware/crypto/src/%.c,$(CRYPTO_ARM)/%.o,$(CRYPTO_SRC))
-CRYPTO_CFLAGS  := -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(CRYPTO_INC)
+CRYPTO_CFLAGS  := $(HOST_TEST_CFLAGS) $(CRYPTO_INC)
 
-build/ctest/crypto/%: tests/crypto/%.c $(CRYPTO_SRC) $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< $(CRYPTO_SRC)
-
+$(eval $(call host_ctest,crypto,$(filter-out %/test_ed25519_field.c %/test_ed25519_sign.c,\
+    $(wildcard tests/crypto/test_*.c)),$(CRYPTO_SRC),$(CRYPTO_INC),$(CRYPTO_HDR) mk/crypto.mk))
 # the tests' Ed25519 signer (white-box over ed25519.c, as the field test
 # is), checked against RFC 8032's signatures; tests/boot and tests/reflash
 # link it to make signed images
-build/ctest/crypto/test_ed25519_sign: tests/crypto/test_ed25519_sign.c tests/crypto/ed25519_sign.c \
-                                      tests/crypto/ed25519_sign.h $(CRYPTO_SRC) $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< tests/crypto/ed25519_sign.c $(CRYPTO_SRC)
-
+$(eval $(call host_ctest,crypto,tests/crypto/test_ed25519_sign.c,tests/crypto/ed25519_sign.c $(CRYPTO_SRC),\
+    $(CRYPTO_INC),tests/crypto/ed25519_sign.h $(CRYPTO_HDR) mk/crypto.mk))
 # (white-box: it includes ed25519.c to reach its static functions)
-build/ctest/crypto/test_ed25519_field: tests/crypto/test_ed25519_field.c firmware/crypto/src/ed25519.c \
-                                       firmware/crypto/src/sha512.c $(CRYPTO_HDR) tests/c/check.h mk/crypto.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) $(CRYPTO_CFLAGS) -Itests/c -o $@ $< firmware/crypto/src/sha512.c
+$(eval $(call host_ctest,crypto,tests/crypto/test_ed25519_field.c,firmware/crypto/src/sha512.c,$(CRYPTO_INC),\
+    firmware/crypto/src/ed25519.c $(CRYPTO_HDR) mk/crypto.mk))
 
 build/crypto/%: tests/crypto/%.c $(CRYPTO_SRC) $(CRYPTO_HDR) mk/crypto.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
 	@$(CC) $(CRYPTO_CFLAGS) -o $@ $< $(CRYPTO_SRC)
 
-.PHONY: ctest-crypto arm-crypto bench-crypto
-ctest-crypto: $(CRYPTO_TESTS) $(CRYPTO_VECTORS)
-	@set -e; for t in $(CRYPTO_TESTS); do echo "== $$t"; $$t; done
+.PHONY: arm-crypto bench-crypto
+# (the vector programs: the Python tests run them)
+ctest-crypto:: $(CRYPTO_VECTORS)
+	@:
 
 # -fcallgraph-info=su writes the .ci beside the object (the stack's call tree)
 $(CRYPTO_ARM)/%.o: firmware/crypto/src/%.c $(CRYPTO_HDR) mk/crypto.mk
 	@mkdir -p $(@D)
-	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+	@$(ARM_CC) $(ARM_FLAGS) $(CRYPTO_INC) $(ARM_STACK_INFO) -c -o $@ $<
 
 # what each object costs on the Cortex-M3 (-Os, constants included): the
 # HMAC pair, then SHA-512 and Ed25519 on their own
@@ -90,11 +80,11 @@ arm-crypto:
 	$(call SKIP,the Cortex-M3 build of SHA-256 and HMAC-SHA256,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-crypto arm-crypto
+TEST_EXTRA += arm-crypto
 
 build/bench/bench_crypto: tests/crypto/bench_crypto.c $(CRYPTO_SRC) $(CRYPTO_HDR) mk/crypto.mk
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -O2 -Wall -Wextra -Werror $(CRYPTO_INC) -o $@ $< $(CRYPTO_SRC)
+	$(CC) $(C_STRICT) -O2 $(CRYPTO_INC) -o $@ $< $(CRYPTO_SRC)
 
 bench-crypto: build/bench/bench_crypto
 	@build/bench/bench_crypto
@@ -108,8 +98,7 @@ build/fuzz/fuzz_crypto build/fuzz/fuzz_ed25519: build/fuzz/fuzz_%: tests/fuzz/fu
 
 # ---- the Cortex-M3 under QEMU: instructions per block -----------------------
 CRYPTO_M3      := $(CRYPTO_ARM)/m3_count.elf
-CRYPTO_M3_LINK := -mcpu=cortex-m3 -mthumb -nostartfiles -T tests/arm/lm3s.ld -Wl,--entry=m3_reset \
-                  -Wl,--gc-sections --specs=nano.specs --specs=nosys.specs
+CRYPTO_M3_LINK := $(ARM_TEST_LINK) -Wl,--entry=m3_reset
 # (also set by mk/firmware.mk, which is read after this file)
 QEMU_ARM       ?= qemu-system-arm
 

@@ -16,7 +16,7 @@ HAVE_TSAN      = $(shell echo 'int main(void){return 0;}' | \
 
 $(EMU_TSAN_TEST): tests/c/test_world_threads.c tests/c/check.h $(EMU_TSAN_SRC) $(C_HEADERS)
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 -fsanitize=thread $(FW_INCS) $(HOST_FAST) \
+	$(CC) $(HOST_CFLAGS) -fsanitize=thread $(FW_INCS) $(HOST_FAST) \
 	    -Itests/c -DSW_ROUNDS=8 -o $@ $< $(EMU_TSAN_SRC) -lm -pthread
 
 .PHONY: ctest-emulator

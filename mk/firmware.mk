@@ -20,7 +20,7 @@ FW_CORE     := $(basename $(notdir $(FW_CORE_SRC)))
 # Without clang or its fuzzer runtime, fuzz-short says it is skipped; with
 # CI=true (CI installs everything) that is a failure instead.
 FUZZ_CC    ?= clang
-FUZZ_FLAGS := -std=c99 -g -O1 -Wall -Wextra -Werror $(FW_INCS) -Ihost/csrc \
+FUZZ_FLAGS := $(HOST_CFLAGS) $(FW_INCS) -Ihost/csrc \
               -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZ_TIME  ?= 3
 FUZZ_RUNS  ?= 5000000
@@ -144,21 +144,19 @@ TEST_EXTRA += fuzz-short
 
 # ---- Cortex-M3: a linked image, its sizes and its stack ---------------------
 ARM_PROBE     := build/arm-probe
-ARM_LINK      := -mcpu=cortex-m3 -mthumb -nostartfiles -T tests/arm/lm3s.ld -Wl,--gc-sections \
-                 --specs=nano.specs --specs=nosys.specs
 ARM_CORE_OBJS := $(patsubst %,$(ARM_PROBE)/%.o,$(FW_CORE))
 
 $(ARM_PROBE)/%.o: firmware/core/src/%.c $(C_HEADERS)
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS)) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS)) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 $(ARM_PROBE)/probe.o: tests/arm/probe.c tests/arm/m3rig.h $(C_HEADERS)
 	@mkdir -p $(@D)
 	@$(ARM_CC) $(ARM_FLAGS) -Itests/arm -c -o $@ $<
 
 $(ARM_PROBE)/probe.elf: $(ARM_PROBE)/probe.o $(ARM_CORE_OBJS) tests/arm/lm3s.ld
-	@$(ARM_CC) $(ARM_LINK) -o $@ $(ARM_PROBE)/probe.o $(ARM_CORE_OBJS)
+	@$(ARM_CC) $(ARM_TEST_LINK) -o $@ $(ARM_PROBE)/probe.o $(ARM_CORE_OBJS)
 
 .PHONY: firmware-report firmware-qemu bench-node
 ifeq ($(call HAVE,$(ARM_CC)),yes)
@@ -202,7 +200,7 @@ A64_TESTS := $(patsubst %,build/a64/%,test_neighbours test_neighbours_portable \
 
 build/a64/%: tests/c/%.c $(FW_CORE_SRC) $(FW_HEADERS) tests/c/check.h
 	@mkdir -p $(@D)
-	$(A64_CC) -std=c99 -O2 -Wall -Wextra -Werror -static $(FW_INCS) $(HOST_FAST) -Itests/c \
+	$(A64_CC) $(C_STRICT) -O2 -static $(FW_INCS) $(HOST_FAST) -Itests/c \
 	    -o $@ $< $(FW_CORE_SRC)
 
 .PHONY: ctest-aarch64
@@ -221,7 +219,7 @@ endif
 # ---- the cost of a robot-round ---------------------------------------------
 build/bench/bench_node: tests/c/bench_node.c $(FW_CORE_SRC) $(FW_HEADERS)
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -O3 -flto $(FW_INCS) $(HOST_FAST) -o $@ tests/c/bench_node.c $(FW_CORE_SRC)
+	$(CC) $(C_STRICT) -O3 -flto $(FW_INCS) $(HOST_FAST) -o $@ tests/c/bench_node.c $(FW_CORE_SRC)
 
 bench-node: build/bench/bench_node
 	@build/bench/bench_node 14 14 4000

@@ -10,7 +10,6 @@
 LM3S_CAN_DIR  := firmware/drivers/lm3s_can
 LM3S_CAN_SRC  := $(LM3S_CAN_DIR)/lm3s_can.c
 LM3S_CAN_HDR  := $(LM3S_CAN_DIR)/lm3s_can.h
-LM3S_CAN_TEST := build/ctest/test_lm3s_can
 # the headers the driver reads (not all of FW_HEADERS: building these
 # targets never regenerates a generated header)
 LM3S_CAN_FWH  := firmware/log/include/tripatrol/logcan.h firmware/log/include/tripatrol/frame.h \
@@ -18,23 +17,14 @@ LM3S_CAN_FWH  := firmware/log/include/tripatrol/logcan.h firmware/log/include/tr
 # The host's reassembler checks what the bus carried.
 LM3S_CAN_REASM := host/csrc/logcan_reasm.c
 
-LM3S_CAN_DEPS := tests/drivers/test_lm3s_can.c tests/drivers/lm3s_can_model.c \
-                 tests/drivers/lm3s_can_model.h tests/c/check.h $(LM3S_CAN_SRC) $(LM3S_CAN_HDR) \
-                 firmware/log/src/logcan.c $(LM3S_CAN_REASM) $(LM3S_CAN_FWH)
-
 # The driver's register accesses and interrupt masking go to the model:
 # TP_LM3S_CAN_MODEL_HOOKS with the model's header included first.
-$(LM3S_CAN_TEST): $(LM3S_CAN_DEPS)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) -I$(LM3S_CAN_DIR) \
-	    -Itests/drivers -Itests/c -Ihost/csrc -DTP_LM3S_CAN_MODEL_HOOKS \
-	    -include tests/drivers/lm3s_can_model.h \
-	    -o $@ tests/drivers/test_lm3s_can.c tests/drivers/lm3s_can_model.c $(LM3S_CAN_SRC) \
-	    firmware/log/src/logcan.c $(LM3S_CAN_REASM)
+$(eval $(call host_ctest,lm3s-can,tests/drivers/test_lm3s_can.c,tests/drivers/lm3s_can_model.c \
+    $(LM3S_CAN_SRC) firmware/log/src/logcan.c $(LM3S_CAN_REASM),$(FW_INCS) -I$(LM3S_CAN_DIR) \
+    -Itests/drivers -Ihost/csrc -DTP_LM3S_CAN_MODEL_HOOKS -include tests/drivers/lm3s_can_model.h,\
+    tests/drivers/lm3s_can_model.h $(LM3S_CAN_HDR) $(LM3S_CAN_FWH) mk/lm3s_can.mk))
 
-.PHONY: ctest-lm3s-can arm-lm3s-can
-ctest-lm3s-can: $(LM3S_CAN_TEST)
-	@echo "== $<"; $<
+.PHONY: arm-lm3s-can
 
 LM3S_CAN_ARM_OBJ := build/arm-drivers/lm3s_can.o
 
@@ -51,4 +41,4 @@ arm-lm3s-can:
 	$(call SKIP,the Cortex-M3 build of the CAN driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-lm3s-can arm-lm3s-can
+TEST_EXTRA += arm-lm3s-can

@@ -13,7 +13,6 @@
 LM3S_FLASH_DIR  := firmware/drivers/lm3s_flash
 LM3S_FLASH_SRC  := $(LM3S_FLASH_DIR)/lm3s_flash.c
 LM3S_FLASH_HDR  := $(LM3S_FLASH_DIR)/lm3s_flash.h
-LM3S_FLASH_TEST := build/ctest/test_lm3s_flash
 LM3S_FLASH_INC  := -Ifirmware/boot/include -Ifirmware/crypto/include -I$(LM3S_FLASH_DIR)
 LM3S_FLASH_FWH  := firmware/boot/include/tripatrol/bootflash.h
 
@@ -24,25 +23,15 @@ LM3S_FLASH_SIM := $(wildcard host/bootsim/simflash.c)
 LM3S_FLASH_SIMFLAGS := $(if $(LM3S_FLASH_SIM),-DTP_TEST_SIMFLASH -Ihost/bootsim)
 LM3S_FLASH_BOOT := $(if $(LM3S_FLASH_SIM),$(wildcard firmware/boot/src/*.c firmware/crypto/src/*.c))
 
-LM3S_FLASH_DEPS := tests/drivers/test_lm3s_flash.c tests/drivers/lm3s_flash_model.c \
-                   tests/drivers/lm3s_flash_model.h tests/c/check.h $(LM3S_FLASH_SRC) \
-                   $(LM3S_FLASH_HDR) $(LM3S_FLASH_FWH) $(LM3S_FLASH_SIM) \
-                   $(wildcard host/bootsim/simflash.h) $(LM3S_FLASH_BOOT) \
-                   $(wildcard firmware/boot/include/tripatrol/*.h)
-
 # The driver's register and array accesses go to the model:
 # TP_LM3S_FLASH_MODEL_HOOKS with the model's header included first.
-$(LM3S_FLASH_TEST): $(LM3S_FLASH_DEPS)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(LM3S_FLASH_INC) \
-	    -Itests/drivers -Itests/c -DTP_LM3S_FLASH_MODEL_HOOKS $(LM3S_FLASH_SIMFLAGS) \
-	    -include tests/drivers/lm3s_flash_model.h \
-	    -o $@ tests/drivers/test_lm3s_flash.c tests/drivers/lm3s_flash_model.c \
-	    $(LM3S_FLASH_SRC) $(LM3S_FLASH_SIM) $(LM3S_FLASH_BOOT)
+$(eval $(call host_ctest,lm3s-flash,tests/drivers/test_lm3s_flash.c,tests/drivers/lm3s_flash_model.c \
+    $(LM3S_FLASH_SRC) $(LM3S_FLASH_SIM) $(LM3S_FLASH_BOOT),$(LM3S_FLASH_INC) -Itests/drivers \
+    -DTP_LM3S_FLASH_MODEL_HOOKS $(LM3S_FLASH_SIMFLAGS) -include tests/drivers/lm3s_flash_model.h,\
+    tests/drivers/lm3s_flash_model.h $(LM3S_FLASH_HDR) $(LM3S_FLASH_FWH) $(wildcard host/bootsim/simflash.h) \
+    $(wildcard firmware/boot/include/tripatrol/*.h) mk/lm3s_flash.mk))
 
-.PHONY: ctest-lm3s-flash arm-lm3s-flash
-ctest-lm3s-flash: $(LM3S_FLASH_TEST)
-	@echo "== $<"; $<
+.PHONY: arm-lm3s-flash
 
 LM3S_FLASH_ARM_OBJ := build/arm-drivers/lm3s_flash.o
 
@@ -59,4 +48,4 @@ arm-lm3s-flash:
 	$(call SKIP,the Cortex-M3 build of the flash driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-lm3s-flash arm-lm3s-flash
+TEST_EXTRA += arm-lm3s-flash

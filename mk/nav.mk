@@ -17,52 +17,35 @@
 NAV_DIR   := firmware/nav
 NAV_SRC   := $(wildcard $(NAV_DIR)/src/*.c)
 NAV_HDR   := $(wildcard $(NAV_DIR)/include/tripatrol/*.h)
-NAV_DEPS  := $(NAV_SRC) $(NAV_HDR) firmware/drivers/rone_motor/rone_odom.c \
-             firmware/drivers/rone_motor/rone_motion.h $(FW_HEADERS) tests/c/check.h mk/nav.mk
-NAV_TEST  := build/ctest/nav/test_nav
-NAV_WORLD_TEST := build/ctest/nav/test_nav_world
+NAV_DEPS  := $(NAV_HDR) firmware/drivers/rone_motor/rone_motion.h $(FW_HEADERS) mk/nav.mk
+NAV_CFLAGS := $(FW_INCS) $(NAV_INCS) -Ihost/csrc
 # the physics and what it runs of the robot's own code
 NAV_PHYS_SRC := host/csrc/physics.c host/csrc/rone_irgeom.c host/csrc/rone_plant.c \
                 firmware/drivers/rone_motor/rone_motion.c firmware/drivers/rone_motor/rone_odom.c \
                 firmware/drivers/rone_ir/rone_ir.c firmware/core/src/wire.c
 NAV_PHYS_HDR := $(wildcard host/csrc/*.h) $(NAV_HOST_HDR)
 
-$(NAV_TEST): tests/nav/test_nav.c $(NAV_DEPS)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Itests/c \
-	    -o $@ tests/nav/test_nav.c $(NAV_SRC) firmware/drivers/rone_motor/rone_odom.c -lm
-
-$(NAV_WORLD_TEST): tests/nav/test_nav_world.c $(NAV_DEPS) $(NAV_PHYS_SRC) $(NAV_PHYS_HDR)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Ihost/csrc -Itests/c \
-	    -o $@ tests/nav/test_nav_world.c $(NAV_SRC) $(NAV_PHYS_SRC) -lm
-
+$(eval $(call host_ctest,nav,tests/nav/test_nav.c,$(NAV_SRC) firmware/drivers/rone_motor/rone_odom.c,\
+    $(NAV_CFLAGS),$(NAV_DEPS)))
+$(eval $(call host_ctest,nav,tests/nav/test_nav_world.c,$(NAV_SRC) $(NAV_PHYS_SRC),$(NAV_CFLAGS),\
+    $(NAV_DEPS) $(NAV_PHYS_HDR)))
 # The r-one board's motion.c (what the robot image links) over the motor
 # driver, its registers in the register model, the model robot's wheels.
-NAV_BOARD_TEST := build/ctest/nav/test_nav_board
 NAV_BOARD_SRC  := firmware/boards/lm3s8962/motion.c firmware/drivers/rone_motor/rone_motor.c \
                   tests/drivers/rone_motor_model.c tests/drivers/rone_robot_model.c
-$(NAV_BOARD_TEST): tests/nav/test_nav_board.c $(NAV_DEPS) $(NAV_PHYS_SRC) $(NAV_PHYS_HDR) $(NAV_BOARD_SRC) \
-                   firmware/boards/lm3s8962/motion.h firmware/boards/lm3s8962/board.h \
-                   tests/drivers/rone_motor_model.h tests/drivers/rone_robot_model.h
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(NAV_INCS) -Ihost/csrc -Itests/c \
-	    -Itests/drivers -Ifirmware/boards/lm3s8962 -DBOARD_MOTORS=1 \
-	    -DTP_RONE_MOTOR_MODEL_HOOKS -include tests/drivers/rone_motor_model.h \
-	    -o $@ tests/nav/test_nav_board.c $(NAV_SRC) $(NAV_PHYS_SRC) $(NAV_BOARD_SRC) -lm
+$(eval $(call host_ctest,nav,tests/nav/test_nav_board.c,$(NAV_SRC) $(NAV_PHYS_SRC) $(NAV_BOARD_SRC),\
+    $(NAV_CFLAGS) -Itests/drivers -Ifirmware/boards/lm3s8962 -DBOARD_MOTORS=1 -DTP_RONE_MOTOR_MODEL_HOOKS \
+    -include tests/drivers/rone_motor_model.h,$(NAV_DEPS) $(NAV_PHYS_HDR) firmware/boards/lm3s8962/motion.h \
+    firmware/boards/lm3s8962/board.h tests/drivers/rone_motor_model.h tests/drivers/rone_robot_model.h))
 
-.PHONY: ctest-nav arm-nav
-ctest-nav: $(NAV_TEST) $(NAV_WORLD_TEST) $(NAV_BOARD_TEST)
-	@echo "== $(NAV_TEST)"; $(NAV_TEST)
-	@echo "== $(NAV_WORLD_TEST)"; $(NAV_WORLD_TEST)
-	@echo "== $(NAV_BOARD_TEST)"; $(NAV_BOARD_TEST)
+.PHONY: arm-nav
 
 NAV_ARM     := build/arm-nav
 NAV_ARM_OBJ := $(patsubst $(NAV_DIR)/src/%.c,$(NAV_ARM)/%.o,$(NAV_SRC))
 
 $(NAV_ARM)/%.o: $(NAV_DIR)/src/%.c $(NAV_HDR) $(FW_HEADERS) mk/nav.mk
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_FLAGS) $(NAV_INCS) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+	$(ARM_CC) $(ARM_FLAGS) $(NAV_INCS) $(ARM_STACK_INFO) -c -o $@ $<
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-nav: $(NAV_ARM_OBJ)
@@ -77,4 +60,4 @@ arm-nav:
 	$(call SKIP,the Cortex-M3 build of the navigation,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-nav arm-nav
+TEST_EXTRA += arm-nav

@@ -11,20 +11,12 @@ NRF_DIR     := firmware/drivers/nrf24l01
 NRF_SRC     := $(NRF_DIR)/nrf24l01.c
 NRF_HDR     := $(NRF_DIR)/nrf24l01.h
 NRF_MODEL   := tests/drivers/nrf24l01_model.c
-NRF_TEST    := build/ctest/drivers/test_nrf24l01
 NRF_ARM_OBJ := build/arm-drivers/nrf24l01.o
 
-$(NRF_TEST): tests/drivers/test_nrf24l01.c $(NRF_MODEL) tests/drivers/nrf24l01_model.h \
-             $(NRF_SRC) $(NRF_HDR) firmware/port/src/rxq.c $(FW_HEADERS) tests/c/check.h
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) -I$(NRF_DIR) \
-	    -Itests/c -Itests/drivers -o $@ tests/drivers/test_nrf24l01.c $(NRF_MODEL) \
-	    $(NRF_SRC) firmware/port/src/rxq.c
+$(eval $(call host_ctest,nrf24l01,tests/drivers/test_nrf24l01.c,$(NRF_MODEL) $(NRF_SRC) firmware/port/src/rxq.c,\
+    $(FW_INCS) -I$(NRF_DIR) -Itests/drivers,tests/drivers/nrf24l01_model.h $(NRF_HDR) $(FW_HEADERS) mk/nrf24l01.mk))
 
-.PHONY: ctest-nrf24l01 arm-nrf24l01
-ctest-nrf24l01: $(NRF_TEST)
-	@echo "== $<"
-	@$<
+.PHONY: arm-nrf24l01
 
 $(NRF_ARM_OBJ): $(NRF_SRC) $(NRF_HDR) $(FW_HEADERS)
 	@mkdir -p $(@D)
@@ -39,4 +31,4 @@ arm-nrf24l01:
 	$(call SKIP,the Cortex-M3 build of the nRF24L01 driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-nrf24l01 arm-nrf24l01
+TEST_EXTRA += arm-nrf24l01

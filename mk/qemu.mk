@@ -35,29 +35,14 @@ QEMU_SRC       := $(FW_SOURCES) $(wildcard $(QEMU_BOARD_DIR)/*.c) \
                   firmware/boot/src/crc32.c $(wildcard firmware/nav/src/*.c) \
                   firmware/drivers/rone_motor/rone_odom.c
 QEMU_ID        := -DBOARD_NAME=\"qemu-lm3s6965\"
-QEMU_OBJS      := $(patsubst %.c,$(QEMU_BUILD)/tether/%.o,$(QEMU_SRC))
 QEMU_STACK     := 4096
-QEMU_LINK      := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
-                  -Wl,--no-warn-rwx-segments -L$(QEMU_LM3S) -T rone-qemu.ld \
-                  -Wl,--defsym=__stack_size=$(QEMU_STACK)
-
-$(QEMU_BUILD)/tether/%.o: %.c $(C_HEADERS) $(wildcard $(QEMU_BOARD_DIR)/*.h $(QEMU_LM3S)/*.h) mk/qemu.mk
-	@mkdir -p $(@D)
-	@$(ARM_CC) $(ARM_FLAGS) $(QEMU_CAPS) $(QEMU_ID) $(NAV_INCS) -I$(QEMU_BOARD_DIR) -I$(QEMU_LM3S) -fstack-usage -c -o $@ $<
-
-$(QEMU_IMAGE): $(QEMU_OBJS) $(wildcard $(QEMU_LM3S)/*.ld)
-	@$(ARM_CC) $(QEMU_LINK) -Wl,-Map=$(QEMU_BUILD)/tripatrol.map -o $@ $(QEMU_OBJS)
-	@$(ARM_SIZE) $@ | tail -1 | awk '{ printf "  LD  $@: flash %d, RAM %d bytes (static)\n", $$1 + $$2, $$2 + $$3 }'
-
-$(QEMU_BUILD)/tripatrol.bin: $(QEMU_IMAGE)
-	@arm-none-eabi-objcopy -O binary $< $@
-
-$(QEMU_BUILD)/tripatrol.hex: $(QEMU_IMAGE)
-	@arm-none-eabi-objcopy -O ihex $< $@
+$(eval $(call arm_image,qemu-image,$(QEMU_IMAGE),$(QEMU_SRC),$(QEMU_CAPS) $(QEMU_ID) $(NAV_INCS) \
+    -I$(QEMU_BOARD_DIR) -I$(QEMU_LM3S),rone-qemu.ld,$(QEMU_STACK),$(C_HEADERS) \
+    $(wildcard $(QEMU_BOARD_DIR)/*.h $(QEMU_LM3S)/*.h) mk/qemu.mk))
 
 .PHONY: qemu-image test-qemu-loop
-ifeq ($(call HAVE,$(ARM_CC)),yes)
-qemu-image: $(QEMU_IMAGE) $(QEMU_BUILD)/tripatrol.bin $(QEMU_BUILD)/tripatrol.hex
+ifneq ($(ARM_TOOLCHAIN),)
+qemu-image: $(qemu-image_FILES)
 else
 qemu-image:
 	$(call SKIP,the QEMU robot image,gcc-arm-none-eabi libnewlib-arm-none-eabi)

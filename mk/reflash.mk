@@ -49,63 +49,40 @@ RFL_NODE_HDR := firmware/reflash/include/tripatrol/reflash_node.h
 RFL_BRIDGE_SRC := firmware/reflash/src/reflash_bridge.c firmware/log/src/frame.c
 RFL_BRIDGE_HDR := firmware/reflash/include/tripatrol/reflash_bridge.h firmware/log/include/tripatrol/frame.h
 
-$(RFL_CTEST)/%: tests/reflash/%.c $(RFL_SRC) $(RFL_HDR) tests/c/check.h mk/reflash.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_INC) -Itests/c -o $@ $< $(RFL_SRC)
+# the codec's tests, and the line-driven codec a Python test drives
+$(eval $(call host_ctest,reflash,tests/reflash/test_rlnc.c tests/reflash/rlnc_vectors.c,$(RFL_SRC),$(RFL_INC),\
+    $(RFL_HDR) mk/reflash.mk))
+RFL_BOOT_SRC := $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+# (signed images: the tests' Ed25519 signer, tests/crypto/ed25519_sign.c)
+RFL_SIGN_SRC := tests/crypto/ed25519_sign.c
+$(eval $(call host_ctest,reflash,tests/reflash/test_reflash.c,$(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(RFL_BOOT_SRC) \
+    $(RFL_SIGN_SRC),$(RFL_ENG_INC) -Ihost/csrc -Itests/boot -Itests/crypto,$(RFL_ENG_DEPS) tests/boot/imgmake.h \
+    mk/reflash.mk))
+$(eval $(call host_ctest,reflash,tests/reflash/test_reflash_node.c,$(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) \
+    $(RFL_WORLD) $(RFL_BOOT_SRC) $(RFL_SIGN_SRC),$(RFL_ENG_INC) -Ihost/csrc -Itests/boot -Itests/crypto,\
+    $(RFL_NODE_HDR) $(RFL_ENG_DEPS) tests/boot/imgmake.h mk/reflash.mk))
+$(eval $(call host_ctest,reflash,tests/reflash/test_reflash_bridge.c,$(RFL_BRIDGE_SRC),$(RFL_ENG_INC) \
+    -Ifirmware/log/include,$(RFL_BRIDGE_HDR) $(RFL_NODE_HDR) $(RFL_ENG_HDR) mk/reflash.mk))
 
-$(RFL_CTEST)/test_reflash: tests/reflash/test_reflash.c $(RFL_ENG_DEPS) tests/c/check.h tests/boot/imgmake.h \
-                           tests/crypto/ed25519_sign.c mk/reflash.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -Itests/boot \
-	    -Itests/crypto -o $@ $< $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) \
-	    $(wildcard firmware/crypto/src/*.c) tests/crypto/ed25519_sign.c
-
-$(RFL_CTEST)/test_reflash_node: tests/reflash/test_reflash_node.c $(RFL_NODE_SRC) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) \
-                                tests/c/check.h tests/boot/imgmake.h tests/crypto/ed25519_sign.c mk/reflash.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ihost/csrc -Itests/c -Itests/boot \
-	    -Itests/crypto -o $@ $< $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_NODE_SRC) $(RFL_WORLD) \
-	    $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c) tests/crypto/ed25519_sign.c
-
-$(RFL_CTEST)/test_reflash_bridge: tests/reflash/test_reflash_bridge.c $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) \
-                                  $(RFL_NODE_HDR) $(RFL_ENG_HDR) tests/c/check.h mk/reflash.mk
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RFL_ENG_INC) -Ifirmware/log/include -Itests/c \
-	    -o $@ $< $(RFL_BRIDGE_SRC)
-
-.PHONY: ctest-reflash arm-reflash bench-reflash
-ctest-reflash: $(RFL_CTEST)/test_rlnc $(RFL_CTEST)/rlnc_vectors $(RFL_CTEST)/test_reflash \
-               $(RFL_CTEST)/test_reflash_node $(RFL_CTEST)/test_reflash_bridge
-	@echo "== $(RFL_CTEST)/test_rlnc"
-	@$(RFL_CTEST)/test_rlnc
-	@echo "== $(RFL_CTEST)/test_reflash"
-	@$(RFL_CTEST)/test_reflash
-	@echo "== $(RFL_CTEST)/test_reflash_node"
-	@$(RFL_CTEST)/test_reflash_node
-	@echo "== $(RFL_CTEST)/test_reflash_bridge"
-	@$(RFL_CTEST)/test_reflash_bridge
+.PHONY: arm-reflash bench-reflash
 
 # each object in its own directory: GCC names the .su/.ci files after it
 $(RFL_ARM)/%.o: firmware/reflash/src/%.c $(RFL_HDR) mk/reflash.mk
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_INC)) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_INC)) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 $(RFL_ARM)/reflash_%.o: firmware/reflash/src/reflash_%.c $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) \
                         $(RFL_BRIDGE_HDR) mk/reflash.mk
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_ENG_INC) -Ifirmware/log/include) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RFL_ENG_INC) -Ifirmware/log/include) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 # the bridge's frames (the log part's frame.c), so that its stacks count them
 $(RFL_ARM)/frame.o: firmware/log/src/frame.c firmware/log/include/tripatrol/frame.h mk/reflash.mk
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) -Ifirmware/log/include) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) -Ifirmware/log/include) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 # sizeof(tp_reflash_rx), sizeof(tp_reflash_tx) on the Cortex-M3, read back from an object's symbols
 $(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) $(RFL_BRIDGE_HDR)
@@ -114,11 +91,10 @@ $(RFL_ARM)/rfl_sizes.o: mk/reflash.mk $(RFL_HDR) $(RFL_ENG_HDR) $(RFL_NODE_HDR) 
 	    $(ARM_CC) $(ARM_FLAGS) $(RFL_ENG_INC) -Ifirmware/log/include -fcommon -x c -c -o $@ -
 
 # a bare-metal program for QEMU's lm3s6965evb (the memory map of tests/arm)
-RFL_M3_FLAGS := -mcpu=cortex-m3 -mthumb -Os -std=c99 -Wall -Wextra -Werror $(RFL_INC) -Itests/arm
+RFL_M3_FLAGS := $(ARM_FLAGS) $(RFL_INC) -Itests/arm
 $(RFL_ARM)/m3_rlnc.elf: tests/reflash/m3_rlnc.c tests/arm/m3rig.h $(RFL_SRC) $(RFL_HDR) tests/arm/lm3s.ld mk/reflash.mk
 	@mkdir -p $(@D)
-	@$(ARM_CC) $(RFL_M3_FLAGS) -ffunction-sections -fdata-sections -nostartfiles -T tests/arm/lm3s.ld \
-	    -Wl,--gc-sections -Wl,-e,m3_reset --specs=nano.specs --specs=nosys.specs -o $@ tests/reflash/m3_rlnc.c $(RFL_SRC)
+	@$(ARM_CC) $(RFL_M3_FLAGS) $(ARM_TEST_LINK) -Wl,-e,m3_reset -o $@ tests/reflash/m3_rlnc.c $(RFL_SRC)
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-reflash: $(RFL_ARM_OBJ) $(RFL_ENG_ARM_OBJ) $(RFL_ARM)/rfl_sizes.o $(RFL_ARM)/m3_rlnc.elf $(BOOT_ARM_OBJ) \
@@ -154,12 +130,12 @@ arm-reflash:
 	$(call SKIP,the Cortex-M3 build of the re-flash codec,gcc-arm-none-eabi libnewlib-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-reflash arm-reflash
+TEST_EXTRA += arm-reflash
 
 # ---- benchmarks --------------------------------------------------------------
 build/bench/bench_rlnc: tests/reflash/bench_rlnc.c $(RFL_SRC) $(RFL_HDR)
 	@mkdir -p $(@D)
-	$(CC) -std=c99 -O2 -Wall -Wextra -Werror $(RFL_INC) -o $@ tests/reflash/bench_rlnc.c $(RFL_SRC)
+	$(CC) $(C_STRICT) -O2 $(RFL_INC) -o $@ tests/reflash/bench_rlnc.c $(RFL_SRC)
 
 QEMU_ARM ?= qemu-system-arm
 bench-reflash: build/bench/bench_rlnc
@@ -189,9 +165,9 @@ SWARM_HOST := build/boot/swarm-host
 $(SWARM_HOST): host/bootsim/swarm_main.c host/bootsim/keyin.h $(RFL_BRIDGE_SRC) $(RFL_BRIDGE_HDR) $(RFL_NODE_HDR) $(RFL_ENG_DEPS) mk/reflash.mk
 	@mkdir -p $(@D)
 	@echo "CC $@"
-	@$(CC) -std=c99 -D_POSIX_C_SOURCE=200809L -D_ISOC11_SOURCE -Wall -Wextra -Werror -g -O1 $(SANITIZE) \
+	@$(CC) $(HOST_TEST_CFLAGS) -D_POSIX_C_SOURCE=200809L -D_ISOC11_SOURCE \
 	    $(RFL_ENG_INC) -Ifirmware/log/include -Ihost/csrc -o $@ $< $(RFL_BRIDGE_SRC) \
-	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(wildcard firmware/boot/src/*.c) $(wildcard firmware/crypto/src/*.c)
+	    $(RFL_SRC) $(RFL_ENG_SRC) $(RFL_WORLD) $(RFL_BOOT_SRC)
 
 .PHONY: swarm-host
 swarm-host: $(SWARM_HOST)

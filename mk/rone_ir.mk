@@ -21,29 +21,24 @@ RONE_IR_DIR   := firmware/drivers/rone_ir
 RONE_IR_SRC   := $(RONE_IR_DIR)/rone_ir.c $(RONE_IR_DIR)/rone_ir_hw.c
 RONE_IR_HDR   := $(RONE_IR_DIR)/rone_ir.h $(RONE_IR_DIR)/rone_ir_hw.h
 RONE_IR_FWH   := firmware/core/include/tripatrol/types.h
-RONE_IR_TEST  := build/ctest/drivers/test_rone_ir
 RONE_IR_MODEL := tests/drivers/rone_ir_model.c tests/drivers/rone_ir_model.h host/csrc/rone_irgeom.c \
                  host/csrc/rone_irgeom.h
 
 # The driver's register accesses and its pre-emption points go to the
 # model: TP_RONE_IR_MODEL_HOOKS with the model's header included first.
-$(RONE_IR_TEST): tests/drivers/test_rone_ir.c $(RONE_IR_MODEL) $(RONE_IR_SRC) $(RONE_IR_HDR) \
-                 $(RONE_IR_FWH) tests/c/check.h mk/rone_ir.mk
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) -I$(RONE_IR_DIR) \
-	    -Itests/drivers -Itests/c -Ihost/csrc -DTP_RONE_IR_MODEL_HOOKS -include tests/drivers/rone_ir_model.h \
-	    -o $@ tests/drivers/test_rone_ir.c tests/drivers/rone_ir_model.c host/csrc/rone_irgeom.c $(RONE_IR_SRC) -lm
+$(eval $(call host_ctest,rone-ir,tests/drivers/test_rone_ir.c,tests/drivers/rone_ir_model.c \
+    host/csrc/rone_irgeom.c $(RONE_IR_SRC),$(FW_INCS) -I$(RONE_IR_DIR) -Itests/drivers -Ihost/csrc \
+    -DTP_RONE_IR_MODEL_HOOKS -include tests/drivers/rone_ir_model.h,$(RONE_IR_MODEL) $(RONE_IR_HDR) \
+    $(RONE_IR_FWH) mk/rone_ir.mk))
 
-.PHONY: ctest-rone-ir arm-rone-ir bench-rone-ir-m3
-ctest-rone-ir: $(RONE_IR_TEST)
-	@echo "== $<"; $<
+.PHONY: arm-rone-ir bench-rone-ir-m3
 
 RONE_IR_ARM     := build/arm-drivers/rone_ir
 RONE_IR_ARM_OBJ := $(RONE_IR_ARM)/rone_ir.o $(RONE_IR_ARM)/rone_ir_hw.o
 
 $(RONE_IR_ARM)/%.o: $(RONE_IR_DIR)/%.c $(RONE_IR_HDR) $(RONE_IR_FWH) mk/rone_ir.mk
 	@mkdir -p $(@D)
-	@$(ARM_CC) $(ARM_FLAGS) -I$(RONE_IR_DIR) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+	@$(ARM_CC) $(ARM_FLAGS) -I$(RONE_IR_DIR) $(ARM_STACK_INFO) -c -o $@ $<
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-rone-ir: $(RONE_IR_ARM_OBJ)
@@ -58,7 +53,7 @@ arm-rone-ir:
 	$(call SKIP,the Cortex-M3 build of the IR driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-rone-ir arm-rone-ir
+TEST_EXTRA += arm-rone-ir
 
 # the fuzz target (tests/fuzz/fuzz_rone_ir.c)
 build/fuzz/fuzz_rone_ir: tests/fuzz/fuzz_rone_ir.c $(RONE_IR_DIR)/rone_ir.c $(RONE_IR_HDR) $(RONE_IR_FWH)
@@ -67,8 +62,7 @@ build/fuzz/fuzz_rone_ir: tests/fuzz/fuzz_rone_ir.c $(RONE_IR_DIR)/rone_ir.c $(RO
 
 # ---- the tick on the Cortex-M3 under QEMU: instructions -----------------------
 RONE_IR_M3      := $(RONE_IR_ARM)/m3_rone_ir.elf
-RONE_IR_M3_LINK := -mcpu=cortex-m3 -mthumb -nostartfiles -T tests/arm/lm3s.ld -Wl,--entry=m3_reset \
-                   -Wl,--gc-sections --specs=nano.specs --specs=nosys.specs
+RONE_IR_M3_LINK := $(ARM_TEST_LINK) -Wl,--entry=m3_reset
 
 $(RONE_IR_M3): tests/drivers/m3_rone_ir.c tests/arm/m3rig.h $(RONE_IR_SRC) $(RONE_IR_HDR) tests/arm/lm3s.ld mk/rone_ir.mk
 	@mkdir -p $(@D)

@@ -14,23 +14,15 @@
 RONE_MOTOR_DIR  := firmware/drivers/rone_motor
 RONE_MOTOR_SRC  := $(wildcard $(RONE_MOTOR_DIR)/*.c)
 RONE_MOTOR_HDR  := $(wildcard $(RONE_MOTOR_DIR)/*.h)
-RONE_MOTOR_TEST := build/ctest/drivers/test_rone_motor
 RONE_MOTOR_MODEL := tests/drivers/rone_motor_model.c tests/drivers/rone_robot_model.c host/csrc/rone_plant.c
-RONE_MOTOR_DEPS := tests/drivers/test_rone_motor.c $(RONE_MOTOR_MODEL) tests/drivers/rone_motor_model.h \
-                   tests/drivers/rone_robot_model.h host/csrc/rone_plant.h tests/c/check.h $(RONE_MOTOR_SRC) $(RONE_MOTOR_HDR) \
-                   mk/rone_motor.mk
-
 # The driver's register accesses and masking go to the model:
 # TP_RONE_MOTOR_MODEL_HOOKS with the model's header included first.
-$(RONE_MOTOR_TEST): $(RONE_MOTOR_DEPS)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) -I$(RONE_MOTOR_DIR) -Itests/drivers -Itests/c -Ihost/csrc \
-	    -DTP_RONE_MOTOR_MODEL_HOOKS -include tests/drivers/rone_motor_model.h \
-	    -o $@ tests/drivers/test_rone_motor.c $(RONE_MOTOR_MODEL) $(RONE_MOTOR_SRC) -lm
+$(eval $(call host_ctest,rone-motor,tests/drivers/test_rone_motor.c,$(RONE_MOTOR_MODEL) $(RONE_MOTOR_SRC),\
+    -I$(RONE_MOTOR_DIR) -Itests/drivers -Ihost/csrc -DTP_RONE_MOTOR_MODEL_HOOKS \
+    -include tests/drivers/rone_motor_model.h,tests/drivers/rone_motor_model.h tests/drivers/rone_robot_model.h \
+    host/csrc/rone_plant.h $(RONE_MOTOR_HDR) mk/rone_motor.mk))
 
-.PHONY: ctest-rone-motor arm-rone-motor
-ctest-rone-motor: $(RONE_MOTOR_TEST)
-	@echo "== $<"; $<
+.PHONY: arm-rone-motor
 
 RONE_MOTOR_ARM := build/arm-drivers/rone_motor
 RONE_MOTOR_ARM_OBJ := $(patsubst $(RONE_MOTOR_DIR)/%.c,$(RONE_MOTOR_ARM)/%.o,$(RONE_MOTOR_SRC))
@@ -38,7 +30,7 @@ RONE_MOTOR_ARM_OBJ := $(patsubst $(RONE_MOTOR_DIR)/%.c,$(RONE_MOTOR_ARM)/%.o,$(R
 # -fcallgraph-info=su writes the .ci beside the object (the stack's call tree)
 $(RONE_MOTOR_ARM)/%.o: $(RONE_MOTOR_DIR)/%.c $(RONE_MOTOR_HDR) mk/rone_motor.mk
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_FLAGS) -I$(RONE_MOTOR_DIR) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+	$(ARM_CC) $(ARM_FLAGS) -I$(RONE_MOTOR_DIR) $(ARM_STACK_INFO) -c -o $@ $<
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-rone-motor: $(RONE_MOTOR_ARM_OBJ)
@@ -54,4 +46,4 @@ arm-rone-motor:
 	$(call SKIP,the Cortex-M3 build of the r-one motor driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-rone-motor arm-rone-motor
+TEST_EXTRA += arm-rone-motor

@@ -12,7 +12,6 @@
 RONE_MSP430_DIR  := firmware/drivers/rone_msp430
 RONE_MSP430_SRC  := $(RONE_MSP430_DIR)/rone_msp430.c
 RONE_MSP430_HDR  := $(RONE_MSP430_DIR)/rone_msp430.h
-RONE_MSP430_TEST := build/ctest/drivers/test_rone_msp430
 RONE_MSP430_ARM  := build/arm-drivers/rone_msp430.o
 # the bus under it and the models on it (as mk/rone_spi.mk builds them)
 RONE_MSP430_INCS := -I$(RONE_MSP430_DIR) -Ifirmware/drivers/rone_spi -Ifirmware/drivers/nrf24l01
@@ -25,16 +24,11 @@ RONE_MSP430_THDR := tests/drivers/rone_spi_model.h tests/drivers/nrf24l01_model.
                     firmware/drivers/rone_spi/rone_spi.h firmware/drivers/nrf24l01/nrf24l01.h \
                     $(FW_HEADERS) tests/c/check.h
 
-$(RONE_MSP430_TEST): tests/drivers/test_rone_msp430.c $(RONE_MSP430_TSRC) $(RONE_MSP430_THDR)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(RONE_MSP430_INCS) \
-	    -Itests/c -Itests/drivers -DTP_RONE_SPI_MODEL_HOOKS -include tests/drivers/rone_spi_model.h \
-	    -o $@ tests/drivers/test_rone_msp430.c $(RONE_MSP430_TSRC)
+$(eval $(call host_ctest,rone-msp430,tests/drivers/test_rone_msp430.c,$(RONE_MSP430_TSRC),$(FW_INCS) \
+    $(RONE_MSP430_INCS) -Itests/drivers -DTP_RONE_SPI_MODEL_HOOKS -include tests/drivers/rone_spi_model.h,\
+    $(RONE_MSP430_THDR) mk/rone_msp430.mk))
 
-.PHONY: ctest-rone-msp430 arm-rone-msp430
-ctest-rone-msp430: $(RONE_MSP430_TEST)
-	@echo "== $<"
-	@$<
+.PHONY: arm-rone-msp430
 
 $(RONE_MSP430_ARM): $(RONE_MSP430_SRC) $(RONE_MSP430_HDR) firmware/drivers/rone_spi/rone_spi.h \
                     firmware/drivers/nrf24l01/nrf24l01.h $(FW_HEADERS)
@@ -50,4 +44,4 @@ arm-rone-msp430:
 	$(call SKIP,the Cortex-M3 build of the r-one MSP430 driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-rone-msp430 arm-rone-msp430
+TEST_EXTRA += arm-rone-msp430

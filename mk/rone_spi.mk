@@ -11,7 +11,6 @@
 RONE_SPI_DIR   := firmware/drivers/rone_spi
 RONE_SPI_SRC   := $(RONE_SPI_DIR)/rone_spi.c
 RONE_SPI_HDR   := $(RONE_SPI_DIR)/rone_spi.h
-RONE_SPI_TEST  := build/ctest/drivers/test_rone_spi
 RONE_SPI_ARM   := build/arm-drivers/rone_spi.o
 # the drivers on the bus and the models of what is on it
 RONE_SPI_INCS  := -I$(RONE_SPI_DIR) -Ifirmware/drivers/nrf24l01 -Ifirmware/drivers/rone_msp430
@@ -26,16 +25,10 @@ RONE_SPI_THDR  := $(wildcard tests/drivers/rone_spi_model.h tests/drivers/nrf24l
 
 # The drivers' register accesses go to the model: TP_RONE_SPI_MODEL_HOOKS
 # with the model's header included first.
-$(RONE_SPI_TEST): tests/drivers/test_rone_spi.c $(RONE_SPI_TSRC) $(RONE_SPI_THDR)
-	@mkdir -p $(@D)
-	$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(FW_INCS) $(RONE_SPI_INCS) \
-	    -Itests/c -Itests/drivers -DTP_RONE_SPI_MODEL_HOOKS -include tests/drivers/rone_spi_model.h \
-	    -o $@ tests/drivers/test_rone_spi.c $(RONE_SPI_TSRC)
+$(eval $(call host_ctest,rone-spi,tests/drivers/test_rone_spi.c,$(RONE_SPI_TSRC),$(FW_INCS) $(RONE_SPI_INCS) \
+    -Itests/drivers -DTP_RONE_SPI_MODEL_HOOKS -include tests/drivers/rone_spi_model.h,$(RONE_SPI_THDR) mk/rone_spi.mk))
 
-.PHONY: ctest-rone-spi arm-rone-spi
-ctest-rone-spi: $(RONE_SPI_TEST)
-	@echo "== $<"
-	@$<
+.PHONY: arm-rone-spi
 
 $(RONE_SPI_ARM): $(RONE_SPI_SRC) $(RONE_SPI_HDR) firmware/drivers/nrf24l01/nrf24l01.h $(FW_HEADERS)
 	@mkdir -p $(@D)
@@ -50,4 +43,4 @@ arm-rone-spi:
 	$(call SKIP,the Cortex-M3 build of the r-one SPI bus driver,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-rone-spi arm-rone-spi
+TEST_EXTRA += arm-rone-spi

@@ -14,25 +14,18 @@ RONEBL_HDR  := $(wildcard host/ronebl/*.h) firmware/boot/include/tripatrol/bootp
 RONEBL_INC  := -Ihost/ronebl -Ifirmware/boot/include
 # the simulated robots hand over with the robot's own code (firmware/robot ronebl.c)
 RONEBL_APP  := firmware/robot/src/ronebl.c
-RONEBL_TESTS := $(patsubst tests/ronebl/%.c,build/ctest/ronebl/%,$(wildcard tests/ronebl/test_*.c))
 RONEBL_ARM_OBJ := $(patsubst host/ronebl/%.c,build/arm-ronebl/%.o,$(RONEBL_SRC))
 
-.PHONY: ctest-ronebl arm-ronebl
+.PHONY: arm-ronebl
 
-build/ctest/ronebl/%: tests/ronebl/%.c $(RONEBL_SRC) $(RONEBL_HDR) $(wildcard tests/ronebl/*.h) \
-                      host/bootsim/simflash.c host/bootsim/simflash.h tests/c/check.h
-	@mkdir -p $(@D)
-	@echo "CC $@"
-	@$(CC) -std=c99 -Wall -Wextra -Werror -g -O1 $(SANITIZE) $(RONEBL_INC) $(FW_INCS) -Ihost/bootsim \
-	    -Itests/c -Itests/ronebl -o $@ $< $(RONEBL_SRC) $(RONEBL_WORLD) $(RONEBL_APP) host/bootsim/simflash.c
-
-ctest-ronebl: $(RONEBL_TESTS)
-	@set -e; for t in $(RONEBL_TESTS); do echo "== $$t"; $$t; done
+$(eval $(call host_ctest,ronebl,$(wildcard tests/ronebl/test_*.c),$(RONEBL_SRC) $(RONEBL_WORLD) $(RONEBL_APP) \
+    host/bootsim/simflash.c,$(RONEBL_INC) $(FW_INCS) -Ihost/bootsim -Itests/ronebl,$(RONEBL_HDR) \
+    $(wildcard tests/ronebl/*.h) host/bootsim/simflash.h))
 
 build/arm-ronebl/%.o: host/ronebl/%.c $(RONEBL_HDR)
 	@mkdir -p $(@D)
-	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RONEBL_INC)) -fstack-usage \
-	    -fcallgraph-info=su -c -o $(notdir $@) $(CURDIR)/$<
+	@cd $(@D) && $(ARM_CC) $(patsubst -I%,-I$(CURDIR)/%,$(ARM_FLAGS) $(RONEBL_INC)) $(ARM_STACK_INFO) \
+	    -c -o $(notdir $@) $(CURDIR)/$<
 
 ifeq ($(call HAVE,$(ARM_CC)),yes)
 arm-ronebl: $(RONEBL_ARM_OBJ)
@@ -46,7 +39,7 @@ arm-ronebl:
 	$(call SKIP,the Cortex-M3 build of the ronebl stand-in,gcc-arm-none-eabi)
 endif
 
-TEST_EXTRA += ctest-ronebl arm-ronebl
+TEST_EXTRA += arm-ronebl
 
 # ---- rone-host: a simulated r-one behind a port (host/ronebl/rone_host.c) -------
 #   make rone-host      build/boot/rone-host (-O2) and build/boot/rone-host-asan
@@ -56,7 +49,7 @@ TEST_EXTRA += ctest-ronebl arm-ronebl
 RONE_HOST_SRC := host/ronebl/rone_host.c $(RONEBL_SRC) $(RONEBL_WORLD) host/bootsim/simwire.c \
                  firmware/boot/src/crc32.c $(FW_SOURCES)
 RONE_HOST_DEPS := $(RONE_HOST_SRC) $(RONEBL_HDR) $(FW_HEADERS) host/bootsim/simwire.h mk/ronebl.mk
-RONE_HOST_FLAGS := -std=c99 -Wall -Wextra -Werror -g $(RONEBL_INC) -Ihost/bootsim $(FW_INCS)
+RONE_HOST_FLAGS := $(C_STRICT) -g $(RONEBL_INC) -Ihost/bootsim $(FW_INCS)
 
 build/boot/rone-host: $(RONE_HOST_DEPS)
 	@mkdir -p $(@D)
@@ -80,10 +73,6 @@ rone-host: build/boot/rone-host build/boot/rone-host-asan
 RBQ_DIR := host/ronebl/qemu
 RBQ_OUT := build/ronebl/qemu
 RBQ_INC := $(RONEBL_INC) -I$(RBQ_DIR) -Ifirmware/boards/tpboot -Ifirmware/boards/lm3s $(FW_INCS)
-RBQ_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -g -std=c99 -Wall -Wextra -Werror \
-              -ffunction-sections -fdata-sections $(RBQ_INC)
-RBQ_LDFLAGS := -mcpu=cortex-m3 -mthumb -nostartfiles --specs=nano.specs -Wl,--gc-sections \
-               -Wl,--no-warn-rwx-segments -Lfirmware/boards/lm3s -Wl,--defsym=__stack_size=2048
 # the polled UART and millisecond clock of tripatrol's loader, the LM3S start-up
 RBQ_BOARD := firmware/boards/tpboot/uart_poll.c firmware/boards/tpboot/mstime.c \
              firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c firmware/boards/lm3s/fault.c
@@ -91,23 +80,15 @@ RBQ_RONEBL_SRC := $(RBQ_DIR)/main.c $(RONEBL_SRC) $(RBQ_BOARD)
 RBQ_APP_SRC := $(RBQ_DIR)/testapp.c firmware/boards/lm3s/jump.c firmware/boards/lm3s/ronebl.c \
                firmware/boards/lm3s/ramflash.c $(RONEBL_APP) firmware/boot/src/crc32.c \
                firmware/log/src/logrec.c firmware/log/src/frame.c $(RBQ_BOARD)
-RBQ_DEPS := $(RONEBL_HDR) $(wildcard $(RBQ_DIR)/*.h $(RBQ_DIR)/*.ld firmware/boards/lm3s/*.h) \
-            firmware/boards/lm3s/lm3s_sections.ld mk/ronebl.mk
-
-$(RBQ_OUT)/obj/%.o: %.c $(RBQ_DEPS)
-	@mkdir -p $(@D)
-	@$(ARM_CC) $(RBQ_CFLAGS) -c -o $@ $<
-
-$(RBQ_OUT)/ronebl.elf: $(patsubst %.c,$(RBQ_OUT)/obj/%.o,$(RBQ_RONEBL_SRC)) $(RBQ_DIR)/ronebl-qemu.ld
-	@$(ARM_CC) $(RBQ_LDFLAGS) -T $(RBQ_DIR)/ronebl-qemu.ld -o $@ $(filter %.o,$^)
-	@$(ARM_SIZE) $@ | tail -1 | awk '{ printf "  LD  $@: flash %d of 23552 bytes, RAM %d (+ stack 2048)\n", $$1 + $$2, $$2 + $$3 }'
-
-$(RBQ_OUT)/testapp.elf: $(patsubst %.c,$(RBQ_OUT)/obj/%.o,$(RBQ_APP_SRC)) $(RBQ_DIR)/testapp.ld
-	@$(ARM_CC) $(RBQ_LDFLAGS) -T $(RBQ_DIR)/testapp.ld -o $@ $(filter %.o,$^)
-	@$(ARM_SIZE) $@ | tail -1 | awk '{ printf "  LD  $@: flash %d bytes, RAM %d (+ stack 2048)\n", $$1 + $$2, $$2 + $$3 }'
+RBQ_DEPS := $(RONEBL_HDR) $(wildcard $(RBQ_DIR)/*.h firmware/boards/lm3s/*.h) mk/ronebl.mk
+# (each image its objects: mk/rules.mk's arm_image)
+rbq-ronebl_OBJDIR  := $(RBQ_OUT)/obj-ronebl
+rbq-testapp_OBJDIR := $(RBQ_OUT)/obj-testapp
+$(eval $(call arm_image,rbq-ronebl,$(RBQ_OUT)/ronebl.elf,$(RBQ_RONEBL_SRC),$(RBQ_INC),$(RBQ_DIR)/ronebl-qemu.ld,2048,$(RBQ_DEPS)))
+$(eval $(call arm_image,rbq-testapp,$(RBQ_OUT)/testapp.elf,$(RBQ_APP_SRC),$(RBQ_INC),$(RBQ_DIR)/testapp.ld,2048,$(RBQ_DEPS)))
 
 .PHONY: ronebl-qemu
-ifneq ($(TPB_TOOLCHAIN),)
+ifneq ($(ARM_TOOLCHAIN),)
 ronebl-qemu: $(RBQ_OUT)/ronebl.elf $(RBQ_OUT)/testapp.elf
 else
 ronebl-qemu:
