@@ -75,5 +75,10 @@ $$(ctest_$(1)_BINS): build/ctest/$(1)/%: $$(dir $$(firstword $(2)))%.c $(3) $(5)
 ctest-$(1):: $$(ctest_$(1)_BINS)
 	@set -e; for t in $$(filter build/ctest/$(1)/test_%,$$^); do echo "== $$$$t"; $$$$t; done
 
-TEST_EXTRA += ctest-$(1)
+TEST_EXTRA += $$(filter-out $$(TEST_EXTRA),ctest-$(1))
 endef
+
+# `make -s print-VAR`: a variable of the build as make sees it (the tests
+# compare the Python build's file lists with make's)
+print-%:
+	@echo $($*)
