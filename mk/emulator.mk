@@ -9,15 +9,16 @@
 #                          with shorter stretches)
 
 EMU_TSAN_TEST := build/tsan/test_world_threads
-# what world.c links: the core and the logger (the black box)
-EMU_TSAN_SRC  := host/csrc/world.c $(wildcard firmware/core/src/*.c firmware/log/src/*.c)
+# what world.c links: the whole C core, as the C unit tests link it (the
+# core, the logger's black box, the floor's physics over the navigation)
+EMU_TSAN_SRC  := $(C_SOURCES)
 HAVE_TSAN      = $(shell echo 'int main(void){return 0;}' | \
                    $(CC) -fsanitize=thread -x c - -o /dev/null 2>/dev/null && echo yes)
 
 $(EMU_TSAN_TEST): tests/c/test_world_threads.c tests/c/check.h $(EMU_TSAN_SRC) $(C_HEADERS)
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) -fsanitize=thread $(FW_INCS) $(HOST_FAST) \
-	    -Itests/c -DSW_ROUNDS=8 -o $@ $< $(EMU_TSAN_SRC) -lm -pthread
+	$(CC) $(CTEST_FLAGS) -fsanitize=thread \
+	    -DSW_ROUNDS=8 -o $@ $< $(EMU_TSAN_SRC) -lm -pthread
 
 .PHONY: ctest-emulator
 ifeq ($(HAVE_TSAN),yes)
