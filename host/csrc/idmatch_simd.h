@@ -31,16 +31,18 @@ static inline uint32_t tp_idmatch16(const uint16_t *ids, int slots, uint16_t key
      * per lookup) */
     const __m128i k = _mm_shuffle_epi32(_mm_shufflelo_epi16(_mm_cvtsi32_si128(key), 0), 0);
     for (i = 0; i < slots; i += 16) {
-        const __m128i lo = _mm_cmpeq_epi16(_mm_loadu_si128((const __m128i *)(const void *)(ids + i)), k);
-        const __m128i hi = _mm_cmpeq_epi16(_mm_loadu_si128((const __m128i *)(const void *)(ids + i + 8)), k);
+        const __m128i lo =
+            _mm_cmpeq_epi16(_mm_loadu_si128((const __m128i *)(const void *)(ids + i)), k);
+        const __m128i hi =
+            _mm_cmpeq_epi16(_mm_loadu_si128((const __m128i *)(const void *)(ids + i + 8)), k);
         /* equal lanes are -1: packed to bytes, their sign bits are the mask */
         hit |= (uint32_t)_mm_movemask_epi8(_mm_packs_epi16(lo, hi)) << i;
     }
 #else /* TP_IDMATCH_NEON */
     /* equal lanes are all ones: keep each lane's own bit and add them up */
     const uint16x8_t k = vdupq_n_u16(key);
-    const uint16x8_t bit = vcombine_u16(vcreate_u16(0x0008000400020001ull),
-                                        vcreate_u16(0x0080004000200010ull));
+    const uint16x8_t bit =
+        vcombine_u16(vcreate_u16(0x0008000400020001ull), vcreate_u16(0x0080004000200010ull));
     for (i = 0; i < slots; i += 8)
         hit |= (uint32_t)vaddvq_u16(vandq_u16(vceqq_u16(vld1q_u16(ids + i), k), bit)) << i;
 #endif
@@ -65,8 +67,8 @@ static inline uint32_t tp_idmatch32(const uint32_t *ids, int slots, uint32_t key
     }
 #else /* TP_IDMATCH_NEON */
     const uint32x4_t k = vdupq_n_u32(key);
-    const uint32x4_t bit = vcombine_u32(vcreate_u32(0x0000000200000001ull),
-                                        vcreate_u32(0x0000000800000004ull));
+    const uint32x4_t bit =
+        vcombine_u32(vcreate_u32(0x0000000200000001ull), vcreate_u32(0x0000000800000004ull));
     for (i = 0; i < slots; i += 4)
         hit |= (uint32_t)vaddvq_u32(vandq_u32(vceqq_u32(vld1q_u32(ids + i), k), bit)) << i;
 #endif

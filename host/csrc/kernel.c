@@ -9,11 +9,9 @@
 #define TP_ALWAYS_INLINE inline
 #endif
 
-int tp_kernel_init(tp_kernel *k, int policy, int32_t n, int32_t m,
-                   const int32_t *offsets, const tp_arc *arcs,
-                   tp_vertex_state *vertices, tp_counter *edges,
-                   int32_t robots, int32_t *pos, const int32_t *starts,
-                   uint64_t seed)
+int tp_kernel_init(tp_kernel *k, int policy, int32_t n, int32_t m, const int32_t *offsets,
+                   const tp_arc *arcs, tp_vertex_state *vertices, tp_counter *edges, int32_t robots,
+                   int32_t *pos, const int32_t *starts, uint64_t seed)
 {
     int32_t v, i;
     if (policy < 0 || policy >= TP_POLICY_COUNT)
@@ -87,8 +85,7 @@ void tp_kernel_set_trace(tp_kernel *k, int32_t *buf, int64_t t0, int64_t rows)
 /* One step of every robot in index order, for a policy known at compile
  * time (the dispatcher below passes constants, so each combination of policy
  * and recording becomes its own tight loop). */
-static TP_ALWAYS_INLINE void step_all(tp_kernel *k, const tp_policy policy,
-                                      const int record)
+static TP_ALWAYS_INLINE void step_all(tp_kernel *k, const tp_policy policy, const int record)
 {
     const int32_t *off = k->offsets;
     const tp_arc *arcs = k->arcs;
@@ -116,9 +113,8 @@ static TP_ALWAYS_INLINE void step_all(tp_kernel *k, const tp_policy policy,
             int32_t a;
             tp_choice_init(&ch);
             for (a = beg; a < end; a++) {
-                const tp_counter *c = tp_policy_on_edges(policy)
-                                          ? &es[arcs[a].edge]
-                                          : &vs[arcs[a].to].c;
+                const tp_counter *c =
+                    tp_policy_on_edges(policy) ? &es[arcs[a].edge] : &vs[arcs[a].to].c;
                 tp_choice_offer(&ch, (uint32_t)a, tp_policy_key(policy, c));
             }
             j = (int32_t)ch.index;
@@ -144,26 +140,35 @@ static TP_ALWAYS_INLINE void step_all(tp_kernel *k, const tp_policy policy,
     }
 }
 
-#define TP_RUN_CHUNK(P)                                                     \
-    do {                                                                    \
-        if (record)                                                         \
-            for (s = 0; s < chunk; s++) { step_all(k, P, 1); TRACE_ROW(); } \
-        else                                                                \
-            for (s = 0; s < chunk; s++) { step_all(k, P, 0); TRACE_ROW(); } \
+#define TP_RUN_CHUNK(P)                   \
+    do {                                  \
+        if (record)                       \
+            for (s = 0; s < chunk; s++) { \
+                step_all(k, P, 1);        \
+                TRACE_ROW();              \
+            }                             \
+        else                              \
+            for (s = 0; s < chunk; s++) { \
+                step_all(k, P, 0);        \
+                TRACE_ROW();              \
+            }                             \
     } while (0)
 
-#define TRACE_ROW()                                                         \
-    do {                                                                    \
-        const int64_t row_t_ = k->t - k->trace_t0;                          \
-        if (k->trace != NULL && row_t_ >= 0 && row_t_ < k->trace_rows) {    \
-            int32_t r_;                                                     \
-            int32_t *row_ = k->trace + row_t_ * (int64_t)k->robots;         \
-            for (r_ = 0; r_ < k->robots; r_++)                              \
-                row_[r_] = k->pos[r_];                                      \
-        }                                                                   \
+#define TRACE_ROW()                                                      \
+    do {                                                                 \
+        const int64_t row_t_ = k->t - k->trace_t0;                       \
+        if (k->trace != NULL && row_t_ >= 0 && row_t_ < k->trace_rows) { \
+            int32_t r_;                                                  \
+            int32_t *row_ = k->trace + row_t_ * (int64_t)k->robots;      \
+            for (r_ = 0; r_ < k->robots; r_++)                           \
+                row_[r_] = k->pos[r_];                                   \
+        }                                                                \
     } while (0)
 
-static int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
+static int64_t min64(int64_t a, int64_t b)
+{
+    return a < b ? a : b;
+}
 
 int64_t tp_kernel_run(tp_kernel *k, int64_t steps)
 {
@@ -181,18 +186,30 @@ int64_t tp_kernel_run(tp_kernel *k, int64_t steps)
         record = k->t >= k->window_a && k->t < k->window_b;
 
         switch (k->policy) {
-        case TP_POLICY_LRV_V: TP_RUN_CHUNK(TP_POLICY_LRV_V); break;
-        case TP_POLICY_LFV_V: TP_RUN_CHUNK(TP_POLICY_LFV_V); break;
-        case TP_POLICY_LRV_E: TP_RUN_CHUNK(TP_POLICY_LRV_E); break;
-        case TP_POLICY_LFV_E: TP_RUN_CHUNK(TP_POLICY_LFV_E); break;
-        case TP_POLICY_RANDOM: TP_RUN_CHUNK(TP_POLICY_RANDOM); break;
-        case TP_POLICY_ROTOR: TP_RUN_CHUNK(TP_POLICY_ROTOR); break;
-        default: return k->t; /* unreachable: init checked the policy */
+        case TP_POLICY_LRV_V:
+            TP_RUN_CHUNK(TP_POLICY_LRV_V);
+            break;
+        case TP_POLICY_LFV_V:
+            TP_RUN_CHUNK(TP_POLICY_LFV_V);
+            break;
+        case TP_POLICY_LRV_E:
+            TP_RUN_CHUNK(TP_POLICY_LRV_E);
+            break;
+        case TP_POLICY_LFV_E:
+            TP_RUN_CHUNK(TP_POLICY_LFV_E);
+            break;
+        case TP_POLICY_RANDOM:
+            TP_RUN_CHUNK(TP_POLICY_RANDOM);
+            break;
+        case TP_POLICY_ROTOR:
+            TP_RUN_CHUNK(TP_POLICY_ROTOR);
+            break;
+        default:
+            return k->t; /* unreachable: init checked the policy */
         }
         steps -= chunk;
 
-        if (k->sample_every > 0 && k->t % k->sample_every == 0 &&
-            k->series_len < k->series_cap)
+        if (k->sample_every > 0 && k->t % k->sample_every == 0 && k->series_len < k->series_cap)
             k->series[k->series_len++] = tp_kernel_idleness(k);
     }
     return k->t;

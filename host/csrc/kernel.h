@@ -39,7 +39,7 @@ typedef struct tp_kernel {
     tp_counter *edges;         /* m */
     int32_t *pos;              /* robots */
     tp_rng rng;
-    int64_t t;                 /* steps taken so far */
+    int64_t t;                  /* steps taken so far */
     int64_t window_a, window_b; /* gaps are recorded for later visits in (a, b] */
     uint64_t gap_count, gap_sum;
     /* optional: worst current idleness every `sample_every` steps */
@@ -61,11 +61,9 @@ enum {
 
 /* Reset all state and place the robots (the start counts as a visit at
  * t = 0).  The window defaults to (0, +inf). */
-int tp_kernel_init(tp_kernel *k, int policy, int32_t n, int32_t m,
-                   const int32_t *offsets, const tp_arc *arcs,
-                   tp_vertex_state *vertices, tp_counter *edges,
-                   int32_t robots, int32_t *pos, const int32_t *starts,
-                   uint64_t seed);
+int tp_kernel_init(tp_kernel *k, int policy, int32_t n, int32_t m, const int32_t *offsets,
+                   const tp_arc *arcs, tp_vertex_state *vertices, tp_counter *edges, int32_t robots,
+                   int32_t *pos, const int32_t *starts, uint64_t seed);
 
 void tp_kernel_set_window(tp_kernel *k, int64_t a, int64_t b);
 void tp_kernel_set_series(tp_kernel *k, int64_t every, int64_t *buf, int64_t cap);

@@ -35,7 +35,8 @@ static tp_can_slot *logcan_take(tp_can_reasm *r)
         tp_can_slot *s = &r->slot[i];
         if (s->type == 0)
             return s;
-        if (oldest == 0 || (uint32_t)(r->clock - s->started) > (uint32_t)(r->clock - oldest->started))
+        if (oldest == 0 ||
+            (uint32_t)(r->clock - s->started) > (uint32_t)(r->clock - oldest->started))
             oldest = s;
     }
     if (oldest != 0)
@@ -51,8 +52,8 @@ static int logcan_copy_out(const uint8_t *src, size_t n, uint8_t *rec)
     return (int)n;
 }
 
-int tp_can_reasm_feed(tp_can_reasm *r, uint32_t id, int extended, const uint8_t *data,
-                      uint8_t dlc, uint8_t *rec)
+int tp_can_reasm_feed(tp_can_reasm *r, uint32_t id, int extended, const uint8_t *data, uint8_t dlc,
+                      uint8_t *rec)
 {
     const uint8_t type = (uint8_t)((id >> TP_CAN_TYPE_SHIFT) & 0x3Fu);
     const uint8_t kind = (uint8_t)((id >> TP_CAN_KIND_SHIFT) & 0x3u);

@@ -28,10 +28,10 @@ typedef enum tp_can_drop {
 
 typedef struct tp_can_slot {
     tp_robot_id robot;
-    uint8_t type;   /* 0: free */
-    uint8_t next;   /* index of the NEXT frame expected */
-    uint8_t total;  /* payload length */
-    uint8_t got;    /* payload bytes received */
+    uint8_t type;     /* 0: free */
+    uint8_t next;     /* index of the NEXT frame expected */
+    uint8_t total;    /* payload length */
+    uint8_t got;      /* payload bytes received */
     uint32_t started; /* reassembler clock at the FIRST frame */
     uint8_t rec[TP_FRAME_MAX_RECORD];
 } tp_can_slot;
@@ -44,15 +44,14 @@ typedef struct tp_can_reasm {
     uint32_t dropped[TP_CAN_DROP_COUNT];
 } tp_can_reasm;
 
-
 void tp_can_reasm_init(tp_can_reasm *r, tp_can_slot *slots, uint16_t n_slots);
 
 /* Feed one frame (extended = 1 for an extended data frame, 0 for anything
  * else: standard, remote or error frames are foreign).  Returns the record
  * length when this frame completes a record (copied into rec, capacity
  * TP_FRAME_MAX_RECORD), else -1. */
-int tp_can_reasm_feed(tp_can_reasm *r, uint32_t id, int extended, const uint8_t *data,
-                      uint8_t dlc, uint8_t *rec);
+int tp_can_reasm_feed(tp_can_reasm *r, uint32_t id, int extended, const uint8_t *data, uint8_t dlc,
+                      uint8_t *rec);
 
 /* End of input: every record in progress is dropped as incomplete.
  * Returns how many. */

@@ -25,8 +25,9 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
     case TP_LOG_HELLO:
     case TP_LOG_EVENT:
     case TP_LOG_ACK: {
-        const size_t need = out->type == TP_LOG_HELLO ? TP_LOG_HELLO_LEN
-                            : out->type == TP_LOG_EVENT ? TP_LOG_EVENT_LEN : TP_LOG_ACK_LEN;
+        const size_t need = out->type == TP_LOG_HELLO   ? TP_LOG_HELLO_LEN
+                            : out->type == TP_LOG_EVENT ? TP_LOG_EVENT_LEN
+                                                        : TP_LOG_ACK_LEN;
         if (len < need)
             return TP_LOG_ESHORT;
         if (len > need)
@@ -241,7 +242,7 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
     if (c->type == TP_LOG_CMD_SET_LOG) {
         const tp_log_set_log *s = &c->u.set_log;
         p = tp_put8(p, (uint8_t)((s->event << 7) | (s->round << 6) | (s->drops << 5) |
-                                     (s->text << 4) | (s->bbox << 3) | s->reserved));
+                                 (s->text << 4) | (s->bbox << 3) | s->reserved));
         p = tp_put8(p, s->round_period);
         p = tp_put8(p, s->drops_period);
         p = tp_put8(p, s->hello_period);
@@ -252,4 +253,3 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
     }
     return (size_t)(p - buf);
 }
-

@@ -16,8 +16,8 @@ static uint64_t mcapw_le(const uint8_t *p, unsigned bytes)
     return v;
 }
 
-long long tp_mcap_walk(const uint8_t *buf, size_t len, size_t at, const uint8_t *kind, uint64_t *off,
-                       uint32_t *rlen, int64_t *t, size_t cap, size_t *n)
+long long tp_mcap_walk(const uint8_t *buf, size_t len, size_t at, const uint8_t *kind,
+                       uint64_t *off, uint32_t *rlen, int64_t *t, size_t cap, size_t *n)
 {
     while (at < len) {
         const uint8_t *r = buf + at;

@@ -32,7 +32,7 @@
  * stops the walk there, for the caller to read.  Returns the offset of
  * that record, len at the end, TP_MCAP_ECUT; or, when the arrays are full,
  * the offset of the Message that did not fit (*n == cap). */
-long long tp_mcap_walk(const uint8_t *buf, size_t len, size_t at, const uint8_t *kind, uint64_t *off,
-                       uint32_t *rlen, int64_t *t, size_t cap, size_t *n);
+long long tp_mcap_walk(const uint8_t *buf, size_t len, size_t at, const uint8_t *kind,
+                       uint64_t *off, uint32_t *rlen, int64_t *t, size_t cap, size_t *n);
 
 #endif /* TRIPATROL_MCAPWALK_H */

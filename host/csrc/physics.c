@@ -88,7 +88,8 @@ void tp_pbody_period(tp_pbody *b, const double *ox, const double *oy, int n, dou
     /* the encoders count the wheels' travel, slipping or not */
     for (i = 0; i < 2; i++)
         c[i] = (long)floor(b->wheel[i].travel_um / PHY_UM_PER_COUNT);
-    tp_rone_motion_step(&b->motion, (int32_t)(c[0] - b->counts[0]), (int32_t)(c[1] - b->counts[1]), b->lines);
+    tp_rone_motion_step(&b->motion, (int32_t)(c[0] - b->counts[0]), (int32_t)(c[1] - b->counts[1]),
+                        b->lines);
     b->counts[0] = c[0];
     b->counts[1] = c[1];
 }
@@ -102,8 +103,10 @@ int tp_phys_ir(double rx, double ry, double rth, double sx, double sy, double st
     memset(h, 0, sizeof *h);
     if (d > tp_irgeom_reach_mm(tp_irgeom_duty(PHY_FULL_POWER)))
         return 0;
-    h->emitters = tp_irgeom_cone(atan2(-dy, -dx) * PHY_DEG - sth * PHY_DEG, TP_IRGEOM_TX_AXIS0, tx_half);
-    h->receivers = tp_irgeom_cone(atan2(dy, dx) * PHY_DEG - rth * PHY_DEG, TP_IRGEOM_RX_AXIS0, rx_half);
+    h->emitters =
+        tp_irgeom_cone(atan2(-dy, -dx) * PHY_DEG - sth * PHY_DEG, TP_IRGEOM_TX_AXIS0, tx_half);
+    h->receivers =
+        tp_irgeom_cone(atan2(dy, dx) * PHY_DEG - rth * PHY_DEG, TP_IRGEOM_RX_AXIS0, rx_half);
     if (h->emitters == 0 || h->receivers == 0)
         return 0;
     h->range_bits = tp_irgeom_range_bits(d);
@@ -134,7 +137,8 @@ static uint32_t phy_rand32(tp_phys *ph)
 
 /* The mapping robots within r metres of (x, y), by the world's grid: up to
  * cap of them into out; returns how many (*more: some did not fit). */
-static int phy_near(const tp_world *w, double x, double y, double r, int32_t *out, int cap, int *more)
+static int phy_near(const tp_world *w, double x, double y, double r, int32_t *out, int cap,
+                    int *more)
 {
     int32_t cx0 = (int32_t)floor((x - r - w->grid_x0) / w->grid_cell);
     int32_t cx1 = (int32_t)floor((x + r - w->grid_x0) / w->grid_cell);
@@ -225,7 +229,8 @@ void tp_phys_slot(tp_world *w)
 {
     tp_phys *ph = w->phys;
     /* far enough for any disc the body can touch within the slot */
-    const double r_mm = 2 * TP_PHYS_BODY_R_MM + TP_RONE_WHEEL_MAX * (double)ph->slot_us / 1e6 + 50.0;
+    const double r_mm =
+        2 * TP_PHYS_BODY_R_MM + TP_RONE_WHEEL_MAX * (double)ph->slot_us / 1e6 + 50.0;
     int32_t p;
     for (p = 0; p < w->n_pat; p++) {
         tp_phys_pat *pp = &ph->pats[p];
@@ -264,7 +269,8 @@ void tp_phys_slot(tp_world *w)
                 tp_pbody_pose(&pp->body, &pose);
                 tp_nav_control(&pp->nav, &pose, pp->body.bumps, &tv, &rv);
                 if (phy_ext(w, p) && ph->ext_drive != NULL)
-                    ph->ext_drive(ph->ext_ctx, p, pose.theta_mrad, pose.odometer_mm, pp->body.bumps, tv, rv);
+                    ph->ext_drive(ph->ext_ctx, p, pose.theta_mrad, pose.odometer_mm, pp->body.bumps,
+                                  tv, rv);
                 pp->pose = pose;
                 tp_pbody_command(&pp->body, tv, rv);
                 tp_pbody_period(&pp->body, ox, oy, n, TP_PHYS_BODY_R_MM);
@@ -335,7 +341,8 @@ static void phy_end_move(tp_world *w, int32_t p, uint8_t how, int32_t ended)
         r->waits = (uint16_t)(pp->nav.stats.waits - pp->start_waits);
         r->path_mm = pp->body.path_mm - pp->start_path_mm;
         r->dist_mm = sqrt(dx * dx + dy * dy);
-        r->turn_rad = r->dist_mm > 0 ? fabs(remainder(atan2(dy, dx) - pp->start_th, 2 * PHY_PI)) : 0.0;
+        r->turn_rad =
+            r->dist_mm > 0 ? fabs(remainder(atan2(dy, dx) - pp->start_th, 2 * PHY_PI)) : 0.0;
     } else {
         ph->c.moves_dropped++;
     }
@@ -379,7 +386,8 @@ uint16_t tp_phys_hear(tp_world *w, int32_t p, tp_rx *rx, uint16_t n)
         tp_beacon bc;
         tp_phys_heard h;
         int32_t m = -1;
-        if (rx[i].chan != TP_CHAN_IR || tp_wire_decode_beacon(rx[i].data, rx[i].len, &bc) != TP_DROP_NONE) {
+        if (rx[i].chan != TP_CHAN_IR ||
+            tp_wire_decode_beacon(rx[i].data, rx[i].len, &bc) != TP_DROP_NONE) {
             rx[keep++] = rx[i]; /* not a beacon: the core judges it */
             continue;
         }
@@ -394,8 +402,8 @@ uint16_t tp_phys_hear(tp_world *w, int32_t p, tp_rx *rx, uint16_t n)
             ph->c.lost_frames++;
             continue;
         }
-        if (!tp_phys_ir(pp->body.x, pp->body.y, pp->body.th, w->bots[m].x * 1000.0, w->bots[m].y * 1000.0,
-                        w->bots[m].heading, ph->rx_half, ph->tx_half, &h)) {
+        if (!tp_phys_ir(pp->body.x, pp->body.y, pp->body.th, w->bots[m].x * 1000.0,
+                        w->bots[m].y * 1000.0, w->bots[m].heading, ph->rx_half, ph->tx_half, &h)) {
             ph->c.unseen++;
             continue;
         }
@@ -404,8 +412,8 @@ uint16_t tp_phys_hear(tp_world *w, int32_t p, tp_rx *rx, uint16_t n)
         keep++;
         tp_nav_hear(&pp->nav, bc.id, h.bearing, h.flags, h.range_mm, pose.theta_mrad);
         if (phy_ext(w, p) && ph->ext_heard != NULL)
-            ph->ext_heard(ph->ext_ctx, p, bc.id, h.bearing, (uint8_t)(h.flags & TP_NAV_F_NO_BEARING), h.range_mm,
-                          pose.theta_mrad);
+            ph->ext_heard(ph->ext_ctx, p, bc.id, h.bearing,
+                          (uint8_t)(h.flags & TP_NAV_F_NO_BEARING), h.range_mm, pose.theta_mrad);
     }
     if (pp->lost_left > 0)
         pp->lost_left--;

@@ -63,19 +63,19 @@
 #include "tripatrol/nav.h"
 
 #define TP_PHYS_PERIOD_US ((int64_t)TP_RONE_PERIOD_MS * 1000)
-#define TP_PHYS_BODY_R_MM 50.0  /* an r-one: a 10 cm disc */
-#define TP_PHYS_NEAR_MAX 64     /* discs one body may touch within a slot */
+#define TP_PHYS_BODY_R_MM 50.0 /* an r-one: a 10 cm disc */
+#define TP_PHYS_NEAR_MAX 64    /* discs one body may touch within a slot */
 
 /* ---- a body ----------------------------------------------------------------- */
 typedef struct tp_pbody {
-    double x, y, th;          /* mm, mm, rad (counter-clockwise from x): the truth */
-    tp_plant_wheel wheel[2];  /* left, right */
-    long counts[2];           /* encoder counts emitted */
-    tp_rone_motion motion;    /* the robot's controller and odometry */
-    tp_rone_lines lines[2];   /* the bridges' inputs now */
-    uint8_t bumps;            /* the bump sensors now */
-    uint8_t phantom;          /* a bump sensor to fire at the next period */
-    double path_mm;           /* distance the centre travelled */
+    double x, y, th;         /* mm, mm, rad (counter-clockwise from x): the truth */
+    tp_plant_wheel wheel[2]; /* left, right */
+    long counts[2];          /* encoder counts emitted */
+    tp_rone_motion motion;   /* the robot's controller and odometry */
+    tp_rone_lines lines[2];  /* the bridges' inputs now */
+    uint8_t bumps;           /* the bump sensors now */
+    uint8_t phantom;         /* a bump sensor to fire at the next period */
+    double path_mm;          /* distance the centre travelled */
 } tp_pbody;
 
 void tp_pbody_init(tp_pbody *b, double x_mm, double y_mm, double th);
@@ -105,14 +105,14 @@ typedef struct tp_phys_pat {
     tp_pbody body;
     tp_nav nav;
     tp_move move;
-    int64_t us;           /* simulated time owed to it (us) */
-    int64_t start_slot;   /* of the move under way */
+    int64_t us;         /* simulated time owed to it (us) */
+    int64_t start_slot; /* of the move under way */
     double start_path_mm, start_x, start_y, start_th;
     uint16_t start_bumps, start_waits; /* the navigation's counters then */
     uint8_t moving;
-    uint8_t lost_left;    /* rounds the lost corner stays silent */
+    uint8_t lost_left; /* rounds the lost corner stays silent */
     tp_robot_id lost_id;
-    tp_rone_pose pose;    /* what the last motor period's command was for
+    tp_rone_pose pose; /* what the last motor period's command was for
                              (a move starts from it: as on a robot) */
 } tp_phys_pat;
 
@@ -120,13 +120,13 @@ typedef struct tp_phys_pat {
 typedef struct tp_phys_move {
     int64_t start_slot, end_slot;
     int32_t patroller, from, to;
-    int32_t ended;        /* the triangle the body stopped in, -1 outside all */
-    uint8_t how;          /* TP_MOVED_* */
+    int32_t ended; /* the triangle the body stopped in, -1 outside all */
+    uint8_t how;   /* TP_MOVED_* */
     uint8_t pad;
-    uint16_t bumps, waits;/* felt, and rounds waiting for a corner */
-    double path_mm;       /* driven by the centre */
-    double dist_mm;       /* from start to end, straight */
-    double turn_rad;      /* between the start heading and the start-to-end line, 0..pi */
+    uint16_t bumps, waits; /* felt, and rounds waiting for a corner */
+    double path_mm;        /* driven by the centre */
+    double dist_mm;        /* from start to end, straight */
+    double turn_rad;       /* between the start heading and the start-to-end line, 0..pi */
 } tp_phys_move;
 
 /* A patroller's body, sampled. */
@@ -134,7 +134,7 @@ typedef struct tp_phys_sample {
     int64_t slot;
     int32_t patroller;
     int32_t pad;
-    double x, y, th;      /* metres, metres, rad */
+    double x, y, th; /* metres, metres, rad */
 } tp_phys_sample;
 
 typedef struct tp_phys_counters {
@@ -146,23 +146,23 @@ typedef struct tp_phys_counters {
     uint64_t outside_rounds; /* patroller rounds with the centre outside every triangle */
     uint64_t mislocated;     /* arrivals (THERE) whose centre is not in `to` */
     uint64_t moves_dropped, path_dropped; /* logs full */
-    uint64_t near_full;      /* discs beyond TP_PHYS_NEAR_MAX near a body */
+    uint64_t near_full;                   /* discs beyond TP_PHYS_NEAR_MAX near a body */
 } tp_phys_counters;
 
 typedef struct tp_phys {
-    tp_phys_pat *pats;        /* max_pat */
-    const uint16_t *ids;      /* robot id by robot index (n_bots) */
-    const int32_t *vt_off;    /* n_map + 1: the triangles around each mapping robot (CSR) */
+    tp_phys_pat *pats;     /* max_pat */
+    const uint16_t *ids;   /* robot id by robot index (n_bots) */
+    const int32_t *vt_off; /* n_map + 1: the triangles around each mapping robot (CSR) */
     const int32_t *vt_tri;
-    tp_nav_cfg nav;           /* every patroller's */
-    double rx_half, tx_half;  /* degrees */
-    int64_t slot_us;          /* physical time of a slot */
-    uint32_t p_bump, p_lose;  /* per patroller round while moving, * 2^32 */
+    tp_nav_cfg nav;          /* every patroller's */
+    double rx_half, tx_half; /* degrees */
+    int64_t slot_us;         /* physical time of a slot */
+    uint32_t p_bump, p_lose; /* per patroller round while moving, * 2^32 */
     uint8_t lose_rounds;
     uint64_t rng;
-    tp_phys_move *moves;      /* the log of moves (the caller drains it) */
+    tp_phys_move *moves; /* the log of moves (the caller drains it) */
     int64_t moves_cap, moves_len;
-    tp_phys_sample *path;     /* bodies sampled every path_every slots (0: none) */
+    tp_phys_sample *path; /* bodies sampled every path_every slots (0: none) */
     int64_t path_cap, path_len;
     int32_t path_every;
     tp_phys_counters c;
@@ -171,8 +171,8 @@ typedef struct tp_phys {
      * frame heard (ext_heard) and every motor period (ext_drive, with the
      * world's command to compare), while the world drives the body with
      * its copy.  NULL: none. */
-    void (*ext_heard)(void *ctx, int32_t p, uint16_t id, uint8_t bearing, uint8_t flags, uint16_t range_mm,
-                      int32_t heading_mrad);
+    void (*ext_heard)(void *ctx, int32_t p, uint16_t id, uint8_t bearing, uint8_t flags,
+                      uint16_t range_mm, int32_t heading_mrad);
     void (*ext_drive)(void *ctx, int32_t p, int32_t theta_mrad, uint32_t odometer_mm, uint8_t bumps,
                       int32_t tv, int32_t rv);
     void *ext_ctx;

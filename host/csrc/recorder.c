@@ -31,7 +31,8 @@ static int rec_drain(tp_rec_bot *b, uint64_t t)
             return TP_REC_BLOCKED;
         m = b->chunk + b->chunk_len;
         /* (0 when the record does not fit what is left) */
-        len = tp_logger_peek(b->log, m + TP_REC_MSG_HEAD, b->chunk_cap - b->chunk_len - TP_REC_MSG_HEAD);
+        len = tp_logger_peek(b->log, m + TP_REC_MSG_HEAD,
+                             b->chunk_cap - b->chunk_len - TP_REC_MSG_HEAD);
         if (len == 0)
             return TP_REC_BLOCKED;
         tp_logger_drop(b->log);

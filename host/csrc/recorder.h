@@ -54,16 +54,17 @@
 typedef struct tp_rec_bot {
     tp_logger *log;             /* the robot's logger, its black box on */
     const struct tp_node *node; /* the robot's node */
-    const uint8_t *alive;       /* the world's flag: a silent robot takes no snapshot (NULL: always alive) */
-    uint16_t channel;           /* the /records channel's id in the robot's file */
-    uint8_t *chunk;             /* the open chunk's records */
+    const uint8_t
+        *alive;       /* the world's flag: a silent robot takes no snapshot (NULL: always alive) */
+    uint16_t channel; /* the /records channel's id in the robot's file */
+    uint8_t *chunk;   /* the open chunk's records */
     uint32_t chunk_cap, chunk_len;
-    uint8_t *index;             /* its message index entries */
+    uint8_t *index; /* its message index entries */
     uint32_t index_cap, index_len;
-    uint32_t messages;          /* in the open chunk */
-    uint64_t t_first, t_last;   /* their log times, least and greatest */
-    uint32_t seq;               /* the next /records message's sequence number in the file */
-    uint32_t taken;             /* records taken from the logger so far */
+    uint32_t messages;        /* in the open chunk */
+    uint64_t t_first, t_last; /* their log times, least and greatest */
+    uint32_t seq;             /* the next /records message's sequence number in the file */
+    uint32_t taken;           /* records taken from the logger so far */
 } tp_rec_bot;
 
 /* A robot to record, its chunk in chunk[0..chunk_cap) (at least

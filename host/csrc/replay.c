@@ -40,7 +40,8 @@ int tp_replay_configure(tp_node *n, const tp_node_cfg *cfg)
     tp_node scratch;
     const tp_event_sink sink = n->cfg.events;
     const uint64_t seed = n->cfg.seed;
-    if (tp_node_init(&scratch, cfg) != TP_NODE_OK || cfg->id != n->cfg.id || cfg->role != n->cfg.role)
+    if (tp_node_init(&scratch, cfg) != TP_NODE_OK || cfg->id != n->cfg.id ||
+        cfg->role != n->cfg.role)
         return TP_NODE_EINVAL;
     n->cfg = *cfg;
     n->cfg.events = sink;

@@ -12,10 +12,22 @@ static uint8_t *snapdec_at(tp_node *n, const tp_snap_field *f, size_t k)
 static void snapdec_store(uint8_t *p, unsigned width, uint64_t v)
 {
     switch (width) {
-    case 1: *p = (uint8_t)v; break;
-    case 2: { const uint16_t x = (uint16_t)v; memcpy(p, &x, 2); break; }
-    case 4: { const uint32_t x = (uint32_t)v; memcpy(p, &x, 4); break; }
-    default: memcpy(p, &v, 8); break;
+    case 1:
+        *p = (uint8_t)v;
+        break;
+    case 2: {
+        const uint16_t x = (uint16_t)v;
+        memcpy(p, &x, 2);
+        break;
+    }
+    case 4: {
+        const uint32_t x = (uint32_t)v;
+        memcpy(p, &x, 4);
+        break;
+    }
+    default:
+        memcpy(p, &v, 8);
+        break;
     }
 }
 

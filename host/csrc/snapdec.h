@@ -20,7 +20,8 @@ extern "C" {
 
 #define TP_SNAP_ELEN -1    /* too short, too long, or a count runs past the end */
 #define TP_SNAP_ELAYOUT -2 /* the layout hash is not tp_snap_layout() */
-#define TP_SNAP_ERANGE -3  /* a count or value out of its range, or fields that
+#define TP_SNAP_ERANGE \
+    -3 /* a count or value out of its range, or fields that
                               disagree (a copy of cfg, a mask bit past a count) */
 
 /* Rebuild n from a snapshot of exactly len bytes.  Returns 0 or one of the

@@ -104,7 +104,8 @@ int tp_tape_build(tp_tape *tape, tp_robot_id robot)
             } else if (cur == NULL || cur->round != rnd) {
                 continue; /* a later part of a round whose start was lost */
             }
-            if (tape_append(tape->msgs, &tape->msgs_len, tape->msgs_cap, msgs, rec.u.input.msgs_len) != 0)
+            if (tape_append(tape->msgs, &tape->msgs_len, tape->msgs_cap, msgs,
+                            rec.u.input.msgs_len) != 0)
                 return -1;
             cur->msgs_len += rec.u.input.msgs_len;
             cur_more = rec.u.input.more;
@@ -151,8 +152,8 @@ int tp_tape_build(tp_tape *tape, tp_robot_id robot)
                 continue;
             }
             snap_got++;
-            if (tape_append(tape->snap_data, &tape->snap_len, tape->snap_cap, raw + len - s->data_len,
-                            s->data_len) != 0)
+            if (tape_append(tape->snap_data, &tape->snap_len, tape->snap_cap,
+                            raw + len - s->data_len, s->data_len) != 0)
                 return -1;
             if (snap_got == snap_parts) {
                 if (tape->snap_len - snap_start == snap_size) {

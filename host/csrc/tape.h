@@ -36,11 +36,11 @@ typedef struct tp_tape_ref {
 } tp_tape_ref;
 
 typedef struct tp_tape_round {
-    int64_t round;      /* unwrapped round number (the INPUT's) */
-    int64_t t;          /* the log time of its INPUT (part 0) */
-    uint64_t msgs_off;  /* its INPUT parts' messages, concatenated: msgs[msgs_off .. + msgs_len) */
+    int64_t round;     /* unwrapped round number (the INPUT's) */
+    int64_t t;         /* the log time of its INPUT (part 0) */
+    uint64_t msgs_off; /* its INPUT parts' messages, concatenated: msgs[msgs_off .. + msgs_len) */
     uint32_t msgs_len;
-    uint32_t ev_first;  /* its EVENT records: events[ev_first .. + ev_n) */
+    uint32_t ev_first; /* its EVENT records: events[ev_first .. + ev_n) */
     uint32_t ev_n;
     tp_tape_ref output; /* its OUTPUT record */
     uint8_t moved;      /* tp_inbox.moved (TP_MOVED_*), from the INPUT's moved and astray flags */
@@ -48,9 +48,9 @@ typedef struct tp_tape_round {
 } tp_tape_round;
 
 typedef struct tp_tape_snap {
-    int64_t round;      /* taken before that round's step */
-    uint32_t index;     /* the index in rounds of that round (the rounds before it: index) */
-    uint64_t data_off;  /* its bytes: snap_data[data_off .. + size) */
+    int64_t round;     /* taken before that round's step */
+    uint32_t index;    /* the index in rounds of that round (the rounds before it: index) */
+    uint64_t data_off; /* its bytes: snap_data[data_off .. + size) */
     uint32_t size;
 } tp_tape_snap;
 
@@ -59,7 +59,7 @@ typedef struct tp_tape {
     const uint8_t *data;
     const uint64_t *off;
     const uint32_t *len;
-    const int64_t *t;   /* its log time */
+    const int64_t *t; /* its log time */
     size_t n;
     /* what tp_tape_build fills: caller-owned arrays of the capacities given */
     tp_tape_round *rounds;
@@ -72,12 +72,12 @@ typedef struct tp_tape {
     size_t n_snaps, snaps_cap;
     uint8_t *snap_data;
     size_t snap_len, snap_cap;
-    int64_t hello;          /* the robot's last good HELLO record (an index of the records), -1: none */
-    uint8_t events_logged;  /* the log holds the robot's EVENT records */
-    uint32_t gaps;          /* sequence gaps inside its black box (the round then incomplete) */
-    uint32_t broken;        /* snapshots missing a part, or of the wrong size */
-    uint32_t records;       /* the robot's records (every one with a header, good or not) */
-    uint32_t lost;          /* records its sequence numbers say are missing */
+    int64_t hello; /* the robot's last good HELLO record (an index of the records), -1: none */
+    uint8_t events_logged; /* the log holds the robot's EVENT records */
+    uint32_t gaps;         /* sequence gaps inside its black box (the round then incomplete) */
+    uint32_t broken;       /* snapshots missing a part, or of the wrong size */
+    uint32_t records;      /* the robot's records (every one with a header, good or not) */
+    uint32_t lost;         /* records its sequence numbers say are missing */
 } tp_tape;
 
 /* The robots of the good INPUT records among the log's records, ascending,
@@ -101,16 +101,16 @@ int tp_tape_build(tp_tape *tape, tp_robot_id robot);
 
 typedef struct tp_tape_run {
     /* in: where to go on, and what counts */
-    size_t resume;          /* the round index to feed first */
+    size_t resume; /* the round index to feed first */
     uint8_t has_start, has_stop;
-    int64_t start, stop;    /* rounds before start are fed, not counted; those after stop not fed */
+    int64_t start, stop; /* rounds before start are fed, not counted; those after stop not fed */
     /* in and out: the counted rounds so far */
     uint32_t counted;
     int64_t first_round, last_round;
     /* out */
-    size_t at;              /* the round index it stopped at (n_rounds at the end) */
-    int why;                /* TP_TAPE_* */
-    size_t got_len;         /* DIFFERS: the replay's OUTPUT and EVENT records of that round in got,
+    size_t at;      /* the round index it stopped at (n_rounds at the end) */
+    int why;        /* TP_TAPE_* */
+    size_t got_len; /* DIFFERS: the replay's OUTPUT and EVENT records of that round in got,
                              * in the order written, each its length byte then its bytes */
 } tp_tape_run;
 

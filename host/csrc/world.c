@@ -54,8 +54,8 @@ void tp_world_link_bearings(const double *x, const double *y, const double *head
 {
     int64_t k;
     for (k = 0; k < n; k++)
-        out[k] = tp_world_bearing(x[src[k]], y[src[k]], heading[src[k]], x[dst[k]], y[dst[k]],
-                                  sectors);
+        out[k] =
+            tp_world_bearing(x[src[k]], y[src[k]], heading[src[k]], x[dst[k]], y[dst[k]], sectors);
 }
 
 /* ---- threads ------------------------------------------------------------------ */
@@ -97,17 +97,17 @@ typedef struct wld_thread {
  * is left; the slot is over when `done` reaches n_chunks. */
 typedef struct wld_run {
     tp_world *w;
-    int64_t end;       /* the slot to stop at */
-    int n;             /* threads */
+    int64_t end;                  /* the slot to stop at */
+    int n;                        /* threads */
     int32_t chunk, pat_chunk;     /* robots a chunk */
     int32_t map_chunks, n_chunks; /* chunks of mapping robots, then of patrollers */
-    int64_t now;       /* the open slot */
-    unsigned gen;      /* the open slot's generation (0: none yet) */
-    uint64_t next;     /* gen << 32 | the next chunk to take */
-    int32_t done;      /* chunks of the open slot stepped */
-    int stop;          /* the run is over */
+    int64_t now;                  /* the open slot */
+    unsigned gen;                 /* the open slot's generation (0: none yet) */
+    uint64_t next;                /* gen << 32 | the next chunk to take */
+    int32_t done;                 /* chunks of the open slot stepped */
+    int stop;                     /* the run is over */
     int rc;
-    int sleeping;      /* threads waiting on cv (for gen, or thread 0 for done) */
+    int sleeping; /* threads waiting on cv (for gen, or thread 0 for done) */
     pthread_mutex_t mu;
     pthread_cond_t cv;
 } __attribute__((aligned(64))) wld_run;
@@ -127,8 +127,9 @@ static void wld_wake(wld_run *run)
 static void wld_wait(wld_run *run, const void *p, int is_gen, unsigned v)
 {
     int k;
-#define WLD_READY() (is_gen ? __atomic_load_n((const unsigned *)p, __ATOMIC_SEQ_CST) != v \
-                            : (unsigned)__atomic_load_n((const int32_t *)p, __ATOMIC_SEQ_CST) == v)
+#define WLD_READY()                                                       \
+    (is_gen ? __atomic_load_n((const unsigned *)p, __ATOMIC_SEQ_CST) != v \
+            : (unsigned)__atomic_load_n((const int32_t *)p, __ATOMIC_SEQ_CST) == v)
     for (k = 0; k < WLD_SPIN; k++) {
         if (WLD_READY())
             return;
@@ -160,7 +161,7 @@ typedef struct wld_inbox {
 typedef struct wld_recv {
     int64_t since, now;
     uint32_t loss;
-    int sync;      /* synchronous rounds: only version (now - 1) & 1 can be new */
+    int sync; /* synchronous rounds: only version (now - 1) & 1 can be new */
     uint64_t *rng;
 } wld_recv;
 
@@ -202,8 +203,7 @@ static void wld_deliver(wld_thread *t, wld_inbox *in, const wld_recv *r, const u
  * versions sent in slots [since, now), version 0 first.  A version in that
  * window is never the one being written in this slot (world.h), so its
  * bytes are read without care. */
-static void wld_pull(wld_thread *t, wld_inbox *in, const wld_recv *r, int32_t j,
-                     tp_bearing bearing)
+static void wld_pull(wld_thread *t, wld_inbox *in, const wld_recv *r, int32_t j, tp_bearing bearing)
 {
     const tp_world *w = t->w;
     int v;
@@ -269,7 +269,7 @@ static unsigned wld_radio_entries(const tp_world *w, int v, const int32_t *with_
  * packet finds it in no cache: it was written a whole slot ago). */
 #define WLD_AHEAD 3
 typedef struct wld_ahead {
-    int32_t robot; /* whose, or -1 */
+    int32_t robot;  /* whose, or -1 */
     unsigned k, nr; /* links with radio, radio packets */
     int32_t with_radio[TP_WORLD_INBOX_MAX / (1 + TP_RADIO_TX_MAX)];
 } wld_ahead;
@@ -348,22 +348,28 @@ void tp_world_links_rx(tp_world *w)
 #define WLD_FOR_NEAR(w, PX, PY, m, BODY)                                                 \
     do {                                                                                 \
         const double qx_ = (PX), qy_ = (PY), r_ = (w)->range, r2_ = r_ * r_;             \
-        int32_t cx0_ = (int32_t)floor((qx_ - r_ - (w)->grid_x0) / (w)->grid_cell);        \
-        int32_t cx1_ = (int32_t)floor((qx_ + r_ - (w)->grid_x0) / (w)->grid_cell);        \
-        int32_t cy0_ = (int32_t)floor((qy_ - r_ - (w)->grid_y0) / (w)->grid_cell);        \
-        int32_t cy1_ = (int32_t)floor((qy_ + r_ - (w)->grid_y0) / (w)->grid_cell);        \
+        int32_t cx0_ = (int32_t)floor((qx_ - r_ - (w)->grid_x0) / (w)->grid_cell);       \
+        int32_t cx1_ = (int32_t)floor((qx_ + r_ - (w)->grid_x0) / (w)->grid_cell);       \
+        int32_t cy0_ = (int32_t)floor((qy_ - r_ - (w)->grid_y0) / (w)->grid_cell);       \
+        int32_t cy1_ = (int32_t)floor((qy_ + r_ - (w)->grid_y0) / (w)->grid_cell);       \
         int32_t cx_, cy_, q_;                                                            \
-        if (cx0_ < 0) cx0_ = 0;                                                          \
-        if (cy0_ < 0) cy0_ = 0;                                                          \
-        if (cx1_ >= (w)->grid_w) cx1_ = (w)->grid_w - 1;                                 \
-        if (cy1_ >= (w)->grid_h) cy1_ = (w)->grid_h - 1;                                 \
+        if (cx0_ < 0)                                                                    \
+            cx0_ = 0;                                                                    \
+        if (cy0_ < 0)                                                                    \
+            cy0_ = 0;                                                                    \
+        if (cx1_ >= (w)->grid_w)                                                         \
+            cx1_ = (w)->grid_w - 1;                                                      \
+        if (cy1_ >= (w)->grid_h)                                                         \
+            cy1_ = (w)->grid_h - 1;                                                      \
         for (cy_ = cy0_; cy_ <= cy1_; cy_++)                                             \
             for (cx_ = cx0_; cx_ <= cx1_; cx_++) {                                       \
                 const int32_t cell_ = cy_ * (w)->grid_w + cx_;                           \
                 for (q_ = (w)->cell_off[cell_]; q_ < (w)->cell_off[cell_ + 1]; q_++) {   \
                     const int32_t m = (w)->cell_items[q_];                               \
                     const double dx_ = (w)->bots[m].x - qx_, dy_ = (w)->bots[m].y - qy_; \
-                    if (dx_ * dx_ + dy_ * dy_ <= r2_) { BODY; }                          \
+                    if (dx_ * dx_ + dy_ * dy_ <= r2_) {                                  \
+                        BODY;                                                            \
+                    }                                                                    \
                 }                                                                        \
             }                                                                            \
     } while (0)
@@ -413,11 +419,10 @@ int tp_world_place_patroller(tp_world *w, int32_t p, int32_t tri)
     wld_silence(w, pt->robot);
     if (p >= w->n_pat)
         w->n_pat = p + 1;
-    if (tp_node_place_patroller(&w->nodes[pt->robot], (tp_tri_id)tri,
-                                w->nodes[w->tri_owner[tri]].cfg.id,
-                                w->nodes[w->tri_v[3 * tri]].cfg.id,
-                                w->nodes[w->tri_v[3 * tri + 1]].cfg.id,
-                                w->nodes[w->tri_v[3 * tri + 2]].cfg.id) != TP_NODE_OK)
+    if (tp_node_place_patroller(
+            &w->nodes[pt->robot], (tp_tri_id)tri, w->nodes[w->tri_owner[tri]].cfg.id,
+            w->nodes[w->tri_v[3 * tri]].cfg.id, w->nodes[w->tri_v[3 * tri + 1]].cfg.id,
+            w->nodes[w->tri_v[3 * tri + 2]].cfg.id) != TP_NODE_OK)
         return TP_WORLD_EINVAL;
     if (w->phys != NULL)
         tp_phys_place(w, p);
@@ -463,8 +468,8 @@ static void wld_motion(tp_world *w, int64_t now)
             pt->moved = 1;
             wld_log_arrival(w, pt->arrive_slot, p, pt->tri);
         } else {
-            const double f = (double)(now - pt->depart_slot) /
-                             (double)(pt->arrive_slot - pt->depart_slot);
+            const double f =
+                (double)(now - pt->depart_slot) / (double)(pt->arrive_slot - pt->depart_slot);
             b->x = pt->x0 + f * (pt->x1 - pt->x0);
             b->y = pt->y0 + f * (pt->y1 - pt->y0);
         }
@@ -545,8 +550,8 @@ static void wld_publish(tp_world *w, int32_t i, int v, const tp_outbox *ob, int6
     if (ob->n_radio) {
         tp_wradio *r = &w->radio[x];
         for (k = 0; k < ob->n_radio && k < TP_RADIO_TX_MAX; k++) {
-            const uint8_t len = ob->radio_len[k] <= TP_RADIO_PAYLOAD_MAX ? ob->radio_len[k]
-                                                                         : TP_RADIO_PAYLOAD_MAX;
+            const uint8_t len =
+                ob->radio_len[k] <= TP_RADIO_PAYLOAD_MAX ? ob->radio_len[k] : TP_RADIO_PAYLOAD_MAX;
             r->len[k] = len;
             memcpy(r->data[k], ob->radio[k], len);
         }
@@ -561,7 +566,10 @@ static void wld_publish(tp_world *w, int32_t i, int v, const tp_outbox *ob, int6
     __atomic_store_n(&s->stamp, now, __ATOMIC_RELAXED);
 }
 
-static int wld_sync(const tp_world *w) { return w->slots == 1 && w->jitter == 0; }
+static int wld_sync(const tp_world *w)
+{
+    return w->slots == 1 && w->jitter == 0;
+}
 
 /* Synchronous lossless rounds after the first, beacons of the usual
  * length: mapping robots hear their links through link_rx. */
@@ -603,8 +611,8 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, c
             wld_ahead here;
             const int32_t *with_radio;
             unsigned k, nr;
-            const unsigned n_ir = base != NULL ? (unsigned)w->link_rx_n[i]
-                                               : wld_beacon_entries(w, vr, i, in.rx);
+            const unsigned n_ir =
+                base != NULL ? (unsigned)w->link_rx_n[i] : wld_beacon_entries(w, vr, i, in.rx);
             if (ah == NULL || ah->robot != i) {
                 wld_look_ahead(w, vr, i, &here);
                 ah = &here;
@@ -613,7 +621,8 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, c
             k = ah->k;
             nr = ah->nr;
             if (base != NULL && !extras && nr <= TP_WORLD_RX_RADIO &&
-                (w->bbox == NULL || w->bbox[i] == NULL) && (w->external == NULL || !w->external[i])) {
+                (w->bbox == NULL || w->bbox[i] == NULL) &&
+                (w->external == NULL || !w->external[i])) {
                 /* the core reads it in place, the radio in front (the
                  * inbox of a recorded or external robot keeps the order of
                  * the copy below, as the general path has it) */
@@ -655,7 +664,8 @@ static void wld_step_robot(wld_thread *t, int32_t i, int32_t pat, int64_t now, c
     /* the receiver's burst state moves once per step */
     if (w->p_enter_bad != 0) {
         const uint32_t u = wld_rand32(&b->rng);
-        b->burst_bad = b->burst_bad ? (uint8_t)(u >= w->p_leave_bad) : (uint8_t)(u < w->p_enter_bad);
+        b->burst_bad =
+            b->burst_bad ? (uint8_t)(u >= w->p_leave_bad) : (uint8_t)(u < w->p_enter_bad);
     }
 
     if (in.n_radio)
@@ -917,7 +927,10 @@ int tp_world_run(tp_world *w, int64_t slots)
 
 /* ---- set-up helpers, so that Python needs no node declarations ------------- */
 
-size_t tp_world_node_size(void) { return sizeof(tp_node); }
+size_t tp_world_node_size(void)
+{
+    return sizeof(tp_node);
+}
 
 int tp_world_init_robot(tp_world *w, int32_t i, uint16_t id, uint8_t role, uint8_t policy,
                         uint64_t seed, uint16_t first_round)

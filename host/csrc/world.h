@@ -47,17 +47,17 @@
  * thread that steps the robot, and between the slot's steps by the one
  * that moves the patrollers (their positions, the patrollers in range). */
 typedef struct tp_wbot {
-    double x, y;          /* position (metres) */
-    double heading;       /* radians; bearings are relative to it */
-    int64_t next_slot;    /* the slot of its next step */
-    int64_t last_pull;    /* messages sent in slots >= this are new to it */
-    uint64_t rng;         /* its own random stream (loss, bursts, jitter) */
+    double x, y;       /* position (metres) */
+    double heading;    /* radians; bearings are relative to it */
+    int64_t next_slot; /* the slot of its next step */
+    int64_t last_pull; /* messages sent in slots >= this are new to it */
+    uint64_t rng;      /* its own random stream (loss, bursts, jitter) */
     uint8_t alive;
-    uint8_t role;         /* tp_role */
-    uint8_t burst_bad;    /* Gilbert-Elliott state of its receiver */
-    uint8_t cur;          /* outbox version written next (unsynchronised rounds) */
-    int32_t extra_head;   /* first entry of the patrollers in range (pair pool) */
-    int64_t extra_slot;   /* the slot extra_head belongs to */
+    uint8_t role;       /* tp_role */
+    uint8_t burst_bad;  /* Gilbert-Elliott state of its receiver */
+    uint8_t cur;        /* outbox version written next (unsynchronised rounds) */
+    int32_t extra_head; /* first entry of the patrollers in range (pair pool) */
+    int64_t extra_slot; /* the slot extra_head belongs to */
 } tp_wbot;
 
 /* What robot j put on the air in one outbox version, as its receivers
@@ -66,7 +66,7 @@ typedef struct tp_wbot {
  * n_bots + j]: in synchronous rounds every robot writes version (slot & 1)
  * and reads the other, so a round's reads touch one array of the two. */
 typedef struct tp_wsent {
-    int64_t stamp;        /* send slot (-1: none, or dead) */
+    int64_t stamp; /* send slot (-1: none, or dead) */
     uint8_t ir_len;
     uint8_t n_radio;
     uint8_t ir[TP_IR_PAYLOAD_MAX];
@@ -100,26 +100,26 @@ typedef struct tp_arrival {
 } tp_arrival;
 
 typedef struct tp_world_counters {
-    uint64_t sent_ir, sent_radio;   /* messages put on the air */
-    uint64_t heard, lost;           /* deliveries that reached / missed a receiver */
-    uint64_t inbox_full;            /* deliveries dropped: receiver's inbox full */
+    uint64_t sent_ir, sent_radio; /* messages put on the air */
+    uint64_t heard, lost;         /* deliveries that reached / missed a receiver */
+    uint64_t inbox_full;          /* deliveries dropped: receiver's inbox full */
     uint64_t moves;
 } tp_world_counters;
 
 #define TP_WORLD_INBOX_MAX 160 /* messages one robot hears in one step */
 
 typedef struct tp_world {
-    int32_t n_map, n_bots;      /* mapping robots; all robot slots */
+    int32_t n_map, n_bots; /* mapping robots; all robot slots */
     int32_t n_tri;
     int32_t n_pat, max_pat;
-    tp_node *nodes;             /* n_bots */
-    tp_wradio *radio;           /* 2 * n_bots: version v of robot i at v * n_bots + i */
-    tp_wbot *bots;              /* n_bots */
-    tp_wsent *sent;             /* 2 * n_bots, as radio */
-    tp_wpat *pats;              /* max_pat */
+    tp_node *nodes;   /* n_bots */
+    tp_wradio *radio; /* 2 * n_bots: version v of robot i at v * n_bots + i */
+    tp_wbot *bots;    /* n_bots */
+    tp_wsent *sent;   /* 2 * n_bots, as radio */
+    tp_wpat *pats;    /* max_pat */
     /* static links between mapping robots (CSR, both directions), with the
      * bearing at which i hears each sender */
-    const int32_t *link_off;    /* n_map + 1 */
+    const int32_t *link_off; /* n_map + 1 */
     const int32_t *link_to;
     const uint8_t *link_bearing;
     /* Synchronous rounds: what each mapping robot hears from its links,
@@ -133,15 +133,15 @@ typedef struct tp_world {
      * radio_n[v * n_bots + j]: radio packets in robot j's version v, one
      * byte a robot, so that finding the links with radio touches little
      * memory. */
-    tp_rx *link_rx;             /* tp_world_link_rx_size(w) */
-    int16_t *link_rx_n;         /* n_map */
-    uint8_t *radio_n;           /* 2 * n_bots */
-    int32_t irregular;          /* a mapping robot sent a beacon of another length */
+    tp_rx *link_rx;     /* tp_world_link_rx_size(w) */
+    int16_t *link_rx_n; /* n_map */
+    uint8_t *radio_n;   /* 2 * n_bots */
+    int32_t irregular;  /* a mapping robot sent a beacon of another length */
     /* spatial grid of the mapping robots (cell size >= range), CSR by cell */
     int32_t grid_w, grid_h;
     double grid_x0, grid_y0, grid_cell;
-    const int32_t *cell_off;    /* grid_w * grid_h + 1 */
-    const int32_t *cell_items;  /* n_map */
+    const int32_t *cell_off;   /* grid_w * grid_h + 1 */
+    const int32_t *cell_items; /* n_map */
     /* geometry */
     const double *tri_cx, *tri_cy; /* n_tri centroids */
     const int32_t *tri_v;          /* 3 * n_tri corners (mapping robot indices) */
@@ -149,19 +149,19 @@ typedef struct tp_world {
     /* patrollers in range of each mapping robot, rebuilt every slot */
     int32_t *pair_pat, *pair_next;
     int32_t pair_cap, pair_len;
-    double range;               /* IR and radio range (metres) */
-    int32_t sectors;            /* bearing resolution: IR receivers (0: exact) */
+    double range;    /* IR and radio range (metres) */
+    int32_t sectors; /* bearing resolution: IR receivers (0: exact) */
     /* time */
-    int64_t slot;               /* slots stepped */
-    int32_t slots;              /* slots per nominal round */
-    int32_t jitter;             /* +- slots of period noise per round */
-    int32_t move_slots;         /* fixed move time, or 0: distance / speed */
-    double speed;               /* metres per slot (move_slots == 0) */
+    int64_t slot;       /* slots stepped */
+    int32_t slots;      /* slots per nominal round */
+    int32_t jitter;     /* +- slots of period noise per round */
+    int32_t move_slots; /* fixed move time, or 0: distance / speed */
+    double speed;       /* metres per slot (move_slots == 0) */
     /* channel */
-    uint32_t loss_good;         /* loss probability * 2^32, good state */
-    uint32_t loss_bad;          /* in the bad (burst) state */
+    uint32_t loss_good;                /* loss probability * 2^32, good state */
+    uint32_t loss_bad;                 /* in the bad (burst) state */
     uint32_t p_enter_bad, p_leave_bad; /* per-step transition probabilities * 2^32 */
-    uint64_t seed;              /* each robot's random stream is drawn from (seed, robot) */
+    uint64_t seed;                     /* each robot's random stream is drawn from (seed, robot) */
     /* threads: how many step a slot's robots, which they take `chunk`
      * contiguous mapping robots at a time (a spatial block: the robots are
      * in Hilbert order); results do not depend on either */

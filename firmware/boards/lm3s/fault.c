@@ -26,7 +26,8 @@ static size_t put_hex(char *buf, size_t at, size_t cap, uint32_t v)
 
 size_t tp_lm3s_fault_text(const tp_lm3s_fault *f, char *buf, size_t cap)
 {
-    static const char *const names[] = {"exc", "pc", "lr", "psr", "sp", "cfsr", "hfsr", "mmfar", "bfar"};
+    static const char *const names[] = {"exc",  "pc",   "lr",    "psr", "sp",
+                                        "cfsr", "hfsr", "mmfar", "bfar"};
     uint32_t v[9];
     size_t at, i;
     if (cap == 0)

@@ -12,8 +12,9 @@
 #error "imageid.c: define BOARD_NAME (the board's name, a string)"
 #endif
 
-#define TP_ID_LE32(v) (uint8_t)((v) & 0xFFu), (uint8_t)(((v) >> 8) & 0xFFu), \
-                      (uint8_t)(((v) >> 16) & 0xFFu), (uint8_t)(((v) >> 24) & 0xFFu)
+#define TP_ID_LE32(v)                                                                    \
+    (uint8_t)((v)&0xFFu), (uint8_t)(((v) >> 8) & 0xFFu), (uint8_t)(((v) >> 16) & 0xFFu), \
+        (uint8_t)(((v) >> 24) & 0xFFu)
 
 typedef struct tp_image_id_block {
     uint8_t head[12]; /* magic, format, proto_version, reserved, proto_hash */

@@ -46,7 +46,7 @@ uint32_t tp_lm3s_stack_unused(void);
 typedef struct tp_lm3s_fault {
     uint32_t exc;
     uint32_t frame_ok;
-    uint32_t sp;                      /* the stack pointer the frame was pushed to */
+    uint32_t sp;                               /* the stack pointer the frame was pushed to */
     uint32_t r0, r1, r2, r3, r12, lr, pc, psr; /* the stacked frame */
     uint32_t cfsr, hfsr, mmfar, bfar;
 } tp_lm3s_fault;
@@ -139,17 +139,18 @@ int tp_lm3s_beacon_send(void *ctx, const uint8_t *data, uint8_t len);
 #ifndef TP_LM3S_UART_RX_LEN
 #define TP_LM3S_UART_RX_LEN 128 /* a power of two */
 #endif
-#if (TP_LM3S_UART_TX_LEN & (TP_LM3S_UART_TX_LEN - 1)) || (TP_LM3S_UART_RX_LEN & (TP_LM3S_UART_RX_LEN - 1))
+#if (TP_LM3S_UART_TX_LEN & (TP_LM3S_UART_TX_LEN - 1)) || \
+    (TP_LM3S_UART_RX_LEN & (TP_LM3S_UART_RX_LEN - 1))
 #error "the UART rings must be powers of two"
 #endif
 
 typedef struct tp_lm3s_uart {
     uintptr_t base;
     uint8_t irq;
-    volatile uint16_t tx_head; /* main loop */
-    volatile uint16_t tx_tail; /* interrupt (or the main loop with the interrupt masked) */
-    volatile uint16_t rx_head; /* interrupt */
-    volatile uint16_t rx_tail; /* main loop */
+    volatile uint16_t tx_head;    /* main loop */
+    volatile uint16_t tx_tail;    /* interrupt (or the main loop with the interrupt masked) */
+    volatile uint16_t rx_head;    /* interrupt */
+    volatile uint16_t rx_tail;    /* main loop */
     volatile uint32_t rx_dropped; /* ring full */
     volatile uint32_t rx_errors;  /* framing, parity, break, overrun */
     uint8_t tx[TP_LM3S_UART_TX_LEN];
@@ -218,8 +219,8 @@ void tp_lm3s_ramflash_init(tp_lm3s_ramflash *r, struct tp_flash_ops *ops, uint32
  * what it drives (motors, IR carrier) and lets its UART drain first.
  * When the state does not read back it resets instead: this image runs
  * again. */
-void tp_lm3s_ronebl_enter(const struct tp_flash_ops *f, uint32_t page, uint32_t state, uint32_t subnet)
-    __attribute__((noreturn));
+void tp_lm3s_ronebl_enter(const struct tp_flash_ops *f, uint32_t page, uint32_t state,
+                          uint32_t subnet) __attribute__((noreturn));
 
 /* ---- identity ------------------------------------------------------------
  * The factory MAC address in USER0/USER1 (LM3S parts with Ethernet; QEMU's

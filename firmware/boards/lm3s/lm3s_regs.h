@@ -47,8 +47,9 @@
 #define RCGC2_GPIO(port) (1u << (port)) /* 0 = A .. 6 = G */
 
 /* ---- GPIO (port A at 0x40004000, B +0x1000 .. D; E.. at 0x40024000) ------ */
-#define GPIO_BASE(port) ((port) < 4 ? 0x40004000u + 0x1000u * (uint32_t)(port) \
-                                    : 0x40024000u + 0x1000u * (uint32_t)((port) - 4))
+#define GPIO_BASE(port)                                    \
+    ((port) < 4 ? 0x40004000u + 0x1000u * (uint32_t)(port) \
+                : 0x40024000u + 0x1000u * (uint32_t)((port)-4))
 #define GPIO_DATA_ALL(b) TP_REG((b) + 0x3FCu)
 #define GPIO_DIR(b) TP_REG((b) + 0x400u)
 #define GPIO_IS(b) TP_REG((b) + 0x404u)
@@ -137,12 +138,30 @@
 
 /* Interrupt numbers (vector = 16 + irq) of the LM3S8962. */
 enum tp_lm3s_irq {
-    TP_IRQ_GPIOA = 0, TP_IRQ_GPIOB = 1, TP_IRQ_GPIOC = 2, TP_IRQ_GPIOD = 3, TP_IRQ_GPIOE = 4,
-    TP_IRQ_UART0 = 5, TP_IRQ_UART1 = 6, TP_IRQ_SSI0 = 7, TP_IRQ_I2C0 = 8,
-    TP_IRQ_PWM_GEN0 = 10, TP_IRQ_PWM_GEN1 = 11, TP_IRQ_PWM_GEN2 = 12, TP_IRQ_QEI0 = 13,
-    TP_IRQ_WDT = 18, TP_IRQ_TIMER0A = 19, TP_IRQ_TIMER1A = 21, TP_IRQ_TIMER1B = 22,
-    TP_IRQ_GPIOF = 30, TP_IRQ_GPIOG = 31, TP_IRQ_UART2 = 33, TP_IRQ_QEI1 = 38,
-    TP_IRQ_CAN0 = 39, TP_IRQ_ETH = 42, TP_IRQ_HIB = 43,
+    TP_IRQ_GPIOA = 0,
+    TP_IRQ_GPIOB = 1,
+    TP_IRQ_GPIOC = 2,
+    TP_IRQ_GPIOD = 3,
+    TP_IRQ_GPIOE = 4,
+    TP_IRQ_UART0 = 5,
+    TP_IRQ_UART1 = 6,
+    TP_IRQ_SSI0 = 7,
+    TP_IRQ_I2C0 = 8,
+    TP_IRQ_PWM_GEN0 = 10,
+    TP_IRQ_PWM_GEN1 = 11,
+    TP_IRQ_PWM_GEN2 = 12,
+    TP_IRQ_QEI0 = 13,
+    TP_IRQ_WDT = 18,
+    TP_IRQ_TIMER0A = 19,
+    TP_IRQ_TIMER1A = 21,
+    TP_IRQ_TIMER1B = 22,
+    TP_IRQ_GPIOF = 30,
+    TP_IRQ_GPIOG = 31,
+    TP_IRQ_UART2 = 33,
+    TP_IRQ_QEI1 = 38,
+    TP_IRQ_CAN0 = 39,
+    TP_IRQ_ETH = 42,
+    TP_IRQ_HIB = 43,
     TP_LM3S_IRQ_COUNT = 44
 };
 

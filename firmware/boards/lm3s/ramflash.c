@@ -35,7 +35,8 @@ static void rf_read(void *ctx, uint32_t addr, uint8_t *dst, uint32_t n)
         memset(dst + in, 0xFF, n - in);
 }
 
-void tp_lm3s_ramflash_init(tp_lm3s_ramflash *r, tp_flash_ops *ops, uint32_t lo, uint32_t hi, uint32_t page)
+void tp_lm3s_ramflash_init(tp_lm3s_ramflash *r, tp_flash_ops *ops, uint32_t lo, uint32_t hi,
+                           uint32_t page)
 {
     r->lo = lo;
     r->hi = hi;

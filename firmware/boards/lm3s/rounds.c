@@ -21,7 +21,8 @@ void tp_lm3s_rounds_tick(tp_lm3s_rounds *r)
     uint16_t ms = (uint16_t)(r->ms + 1u);
     if (ms >= r->round_ms) {
         ms = 0;
-        if (r->beacon_at != BEACON_NONE && r->beacon_at != 0) { /* the last round's was never sent */
+        if (r->beacon_at != BEACON_NONE &&
+            r->beacon_at != 0) { /* the last round's was never sent */
             r->beacon_at = BEACON_NONE;
             r->late++;
         }

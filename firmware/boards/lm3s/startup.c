@@ -57,19 +57,68 @@ TP_WEAK_ISR(tp_lm3s_isr_hib);
 typedef void (*tp_vector)(void);
 #define F tp_lm3s_fault_entry /* faults, and vectors the part does not implement */
 
-__attribute__((section(".vectors"), used)) const tp_vector tp_lm3s_vectors[16 + TP_LM3S_IRQ_COUNT] = {
-    (tp_vector)(uintptr_t)__stack_top, tp_lm3s_reset_handler,
-    tp_lm3s_isr_nmi, F /* HardFault */, F /* MemManage */, F /* BusFault */, F /* UsageFault */,
-    0, 0, 0, 0, tp_lm3s_isr_svc, tp_lm3s_isr_debugmon, 0, tp_lm3s_isr_pendsv, tp_lm3s_isr_systick,
-    /* 0 */ tp_lm3s_isr_gpioa, tp_lm3s_isr_gpiob, tp_lm3s_isr_gpioc, tp_lm3s_isr_gpiod,
-    /* 4 */ tp_lm3s_isr_gpioe, tp_lm3s_isr_uart0, tp_lm3s_isr_uart1, tp_lm3s_isr_ssi0,
-    /* 8 */ tp_lm3s_isr_i2c0, F, F, F, F, F /* PWM, QEI */,
-    /* 14 */ tp_lm3s_isr_adc0, tp_lm3s_isr_adc1, tp_lm3s_isr_adc2, tp_lm3s_isr_adc3,
-    /* 18 */ tp_lm3s_isr_wdt, tp_lm3s_isr_timer0a, tp_lm3s_isr_timer0b, tp_lm3s_isr_timer1a,
-    /* 22 */ tp_lm3s_isr_timer1b, tp_lm3s_isr_timer2a, tp_lm3s_isr_timer2b, F, F, F,
-    /* 28 */ tp_lm3s_isr_sysctl, tp_lm3s_isr_flash, tp_lm3s_isr_gpiof, tp_lm3s_isr_gpiog,
-    /* 32 */ F, tp_lm3s_isr_uart2, F, tp_lm3s_isr_timer3a, tp_lm3s_isr_timer3b,
-    /* 37 */ tp_lm3s_isr_i2c1, F, tp_lm3s_isr_can0, F, F, tp_lm3s_isr_eth, tp_lm3s_isr_hib,
+__attribute__((section(".vectors"), used))
+const tp_vector tp_lm3s_vectors[16 + TP_LM3S_IRQ_COUNT] = {
+    (tp_vector)(uintptr_t)__stack_top,
+    tp_lm3s_reset_handler,
+    tp_lm3s_isr_nmi,
+    F /* HardFault */,
+    F /* MemManage */,
+    F /* BusFault */,
+    F /* UsageFault */,
+    0,
+    0,
+    0,
+    0,
+    tp_lm3s_isr_svc,
+    tp_lm3s_isr_debugmon,
+    0,
+    tp_lm3s_isr_pendsv,
+    tp_lm3s_isr_systick,
+    /* 0 */ tp_lm3s_isr_gpioa,
+    tp_lm3s_isr_gpiob,
+    tp_lm3s_isr_gpioc,
+    tp_lm3s_isr_gpiod,
+    /* 4 */ tp_lm3s_isr_gpioe,
+    tp_lm3s_isr_uart0,
+    tp_lm3s_isr_uart1,
+    tp_lm3s_isr_ssi0,
+    /* 8 */ tp_lm3s_isr_i2c0,
+    F,
+    F,
+    F,
+    F,
+    F /* PWM, QEI */,
+    /* 14 */ tp_lm3s_isr_adc0,
+    tp_lm3s_isr_adc1,
+    tp_lm3s_isr_adc2,
+    tp_lm3s_isr_adc3,
+    /* 18 */ tp_lm3s_isr_wdt,
+    tp_lm3s_isr_timer0a,
+    tp_lm3s_isr_timer0b,
+    tp_lm3s_isr_timer1a,
+    /* 22 */ tp_lm3s_isr_timer1b,
+    tp_lm3s_isr_timer2a,
+    tp_lm3s_isr_timer2b,
+    F,
+    F,
+    F,
+    /* 28 */ tp_lm3s_isr_sysctl,
+    tp_lm3s_isr_flash,
+    tp_lm3s_isr_gpiof,
+    tp_lm3s_isr_gpiog,
+    /* 32 */ F,
+    tp_lm3s_isr_uart2,
+    F,
+    tp_lm3s_isr_timer3a,
+    tp_lm3s_isr_timer3b,
+    /* 37 */ tp_lm3s_isr_i2c1,
+    F,
+    tp_lm3s_isr_can0,
+    F,
+    F,
+    tp_lm3s_isr_eth,
+    tp_lm3s_isr_hib,
 };
 #undef F
 
@@ -117,30 +166,29 @@ void tp_lm3s_reset(void)
  * free. */
 void tp_lm3s_fault_entry(void)
 {
-    __asm__ volatile(
-        "cpsid i\n\t"
-        "tst lr, #4\n\t"
-        "ite eq\n\t"
-        "mrseq r1, msp\n\t"
-        "mrsne r1, psp\n\t"
-        "movs r0, #0\n\t"
-        "ldr r2, =0x20000000\n\t"
-        "cmp r1, r2\n\t"
-        "blo 1f\n\t"
-        "ldr r2, =__stack_top - 32\n\t"
-        "cmp r1, r2\n\t"
-        "bhi 1f\n\t"
-        "tst r1, #3\n\t"
-        "bne 1f\n\t"
-        "ldm r1, {r3, r4, r5, r6, r7, r8, r9, r10}\n\t"
-        "ldr r2, =tp_lm3s_fault_frame\n\t"
-        "stm r2, {r3, r4, r5, r6, r7, r8, r9, r10}\n\t"
-        "movs r0, #1\n"
-        "1:\n\t"
-        "ldr r2, =__stack_top\n\t"
-        "mov sp, r2\n\t"
-        "b tp_lm3s_fault_c\n\t"
-        ".ltorg\n");
+    __asm__ volatile("cpsid i\n\t"
+                     "tst lr, #4\n\t"
+                     "ite eq\n\t"
+                     "mrseq r1, msp\n\t"
+                     "mrsne r1, psp\n\t"
+                     "movs r0, #0\n\t"
+                     "ldr r2, =0x20000000\n\t"
+                     "cmp r1, r2\n\t"
+                     "blo 1f\n\t"
+                     "ldr r2, =__stack_top - 32\n\t"
+                     "cmp r1, r2\n\t"
+                     "bhi 1f\n\t"
+                     "tst r1, #3\n\t"
+                     "bne 1f\n\t"
+                     "ldm r1, {r3, r4, r5, r6, r7, r8, r9, r10}\n\t"
+                     "ldr r2, =tp_lm3s_fault_frame\n\t"
+                     "stm r2, {r3, r4, r5, r6, r7, r8, r9, r10}\n\t"
+                     "movs r0, #1\n"
+                     "1:\n\t"
+                     "ldr r2, =__stack_top\n\t"
+                     "mov sp, r2\n\t"
+                     "b tp_lm3s_fault_c\n\t"
+                     ".ltorg\n");
 }
 
 void tp_lm3s_fault_c(uint32_t frame_ok, uint32_t sp)

@@ -12,13 +12,13 @@ void tp_lm3s_wdt_init(uint32_t load_cycles)
     WDT_LOAD = load_cycles;
     WDT_TEST |= WDT_TEST_STALL;
     WDT_CTL = WDT_CTL_INTEN | WDT_CTL_RESEN; /* INTEN starts the counter */
-    WDT_LOCK = 0; /* any other value locks */
+    WDT_LOCK = 0;                            /* any other value locks */
 }
 
 void tp_lm3s_wdt_feed(void)
 {
     WDT_LOCK = WDT_UNLOCK_KEY;
-    WDT_ICR = 1u;          /* clear a first time-out */
-    WDT_LOAD = WDT_LOAD;   /* reload the counter */
+    WDT_ICR = 1u;        /* clear a first time-out */
+    WDT_LOAD = WDT_LOAD; /* reload the counter */
     WDT_LOCK = 0;
 }

@@ -220,9 +220,9 @@ uint8_t board_bumps(void);
  * The announcement it gathers while patrolling lives in reflash.c. */
 typedef struct board_rf {
     tp_reflash_node node;
-    tp_lm3s_flash ctl;          /* the flash driver, over the staging slot only */
+    tp_lm3s_flash ctl; /* the flash driver, over the staging slot only */
     tp_flash_ops ops;
-    tp_bootmap map;             /* tpboot-lm3s8962 (no keys: the page chain checks the bytes) */
+    tp_bootmap map; /* tpboot-lm3s8962 (no keys: the page chain checks the bytes) */
     uint8_t q_buf[TP_RXQ_BYTES(BOARD_RF_SLOTS, TP_RF_MSG_MAX)]; /* the re-flash queue's */
 } board_rf;
 
@@ -241,7 +241,8 @@ int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len, uint32
 uint32_t board_reflash_offered(void);
 /* Set up the flash driver and the engine in rf, and start the transfer of
  * that announcement: 0, or -1 (then reset). */
-int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running, uint32_t now_ms);
+int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running,
+                        uint32_t now_ms);
 /* One pass of the main loop: hand the queued messages to the engine, send
  * a report when its slot has come.  TP_RFN_BUSY, or TP_RFN_DONE /
  * TP_RFN_QUIET: reset (into the loader, which installs a staged image). */

@@ -33,7 +33,8 @@ static void board_ir_heard(void *ctx, const tp_rone_ir_msg *m)
     tp_beacon b;
     (void)tp_rxq_push((tp_rxq *)ctx, TP_CHAN_IR, m->bearing, m->data, m->len);
     if (tp_wire_decode_beacon(m->data, m->len, &b) == TP_DROP_NONE)
-        board_nav_heard(b.id, m->bearing, (uint8_t)(m->flags & TP_RONE_IR_F_NO_BEARING), m->range_mm);
+        board_nav_heard(b.id, m->bearing, (uint8_t)(m->flags & TP_RONE_IR_F_NO_BEARING),
+                        m->range_mm);
 }
 
 void tp_lm3s_isr_timer1a(void)

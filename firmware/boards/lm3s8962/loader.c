@@ -41,11 +41,12 @@ int board_loader_init(tp_port *port, tp_lm3s_uart *uart, uint32_t sysclk_hz)
     loader_uart = uart;
 #if BOARD_QEMU
     (void)sysclk_hz;
-    tp_lm3s_ramflash_init(&loader_ram, &loader_ops, LOADER_PAGE, LOADER_PAGE + TP_RONEBL_STATE_PAGE_SIZE,
-                          TP_RONEBL_STATE_PAGE_SIZE);
+    tp_lm3s_ramflash_init(&loader_ram, &loader_ops, LOADER_PAGE,
+                          LOADER_PAGE + TP_RONEBL_STATE_PAGE_SIZE, TP_RONEBL_STATE_PAGE_SIZE);
 #else
     /* the driver may touch the state page and nothing else */
-    if (tp_lm3s_flash_init(&loader_ctl, sysclk_hz, LOADER_PAGE, LOADER_PAGE + TP_RONEBL_STATE_PAGE_SIZE) != 0)
+    if (tp_lm3s_flash_init(&loader_ctl, sysclk_hz, LOADER_PAGE,
+                           LOADER_PAGE + TP_RONEBL_STATE_PAGE_SIZE) != 0)
         return -1;
     tp_lm3s_flash_ops(&loader_ctl, &loader_ops);
 #endif

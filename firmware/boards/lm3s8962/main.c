@@ -59,9 +59,10 @@ static uint32_t prof_last, prof_max, prof_min = 0xFFFFFFFFu;
  * section the linker keeps in the ELF file but never loads. */
 __attribute__((section(".tp_sizes"), used)) static const uint32_t board_sizes[] = {
     0x54505A31u, /* "TPZ1" */
-    sizeof(tp_robot), sizeof(tp_node), sizeof(tp_logger), TP_LOG_RING, sizeof(tp_frame_decoder),
-    sizeof(((tp_robot *)0)->rx) + sizeof(tp_outbox), BOARD_IR_SLOTS, BOARD_RADIO_SLOTS,
-    sizeof(tp_lm3s_uart), TP_LM3S_UART_TX_LEN, TP_LM3S_UART_RX_LEN};
+    sizeof(tp_robot),    sizeof(tp_node),          sizeof(tp_logger),
+    TP_LOG_RING,         sizeof(tp_frame_decoder), sizeof(((tp_robot *)0)->rx) + sizeof(tp_outbox),
+    BOARD_IR_SLOTS,      BOARD_RADIO_SLOTS,        sizeof(tp_lm3s_uart),
+    TP_LM3S_UART_TX_LEN, TP_LM3S_UART_RX_LEN};
 
 /* ---- interrupts ---------------------------------------------------------- */
 void tp_lm3s_isr_uart0(void)
@@ -98,7 +99,8 @@ static void board_fault(const tp_lm3s_fault *f)
         return;
     }
 #endif
-    tp_lm3s_fault_emit(f, UART_BASE(0), ROBOT->log.robot, tp_node_now(&ROBOT->node), ROBOT->log.seq);
+    tp_lm3s_fault_emit(f, UART_BASE(0), ROBOT->log.robot, tp_node_now(&ROBOT->node),
+                       ROBOT->log.seq);
 }
 
 /* ---- the hand-over to the r-one's own loader (loader.c) ---------------------- */
@@ -180,8 +182,8 @@ static size_t put_u32(char *buf, size_t at, uint32_t v)
     return at;
 }
 
-__attribute__((noinline)) static void log_text(uint8_t level, const char *const *parts, const uint32_t *values,
-                                                int n)
+__attribute__((noinline)) static void log_text(uint8_t level, const char *const *parts,
+                                               const uint32_t *values, int n)
 {
     char buf[120];
     size_t at = 0;
@@ -219,7 +221,8 @@ __attribute__((noinline)) static void board_leave_patrol(void)
     board_radio_patrol_off();
     (void)tp_rxq_init(&rf_rx, mem.rf.q_buf, BOARD_RF_SLOTS, TP_RF_MSG_MAX);
     tp_lm3s_irq_on();
-    if (board_reflash_start(&mem.rf, board_sysclk, board_id, running_version, tp_lm3s_millis()) != 0)
+    if (board_reflash_start(&mem.rf, board_sysclk, board_id, running_version, tp_lm3s_millis()) !=
+        0)
         tp_lm3s_reset();
 }
 
@@ -377,9 +380,9 @@ int main(void)
                     prof_min = prof_last;
             }
             if (ROBOT->stats.rounds % BOARD_PROFILE_PERIOD == 0) {
-                static const char *const parts[] = {"prof rounds=", " cycles_last=", " cycles_min=",
-                                                    " cycles_max=", " stack_unused=", " beacons=",
-                                                    " late=", " ms="};
+                static const char *const parts[] = {
+                    "prof rounds=",   " cycles_last=", " cycles_min=", " cycles_max=",
+                    " stack_unused=", " beacons=",     " late=",       " ms="};
                 uint32_t v[8];
                 v[0] = ROBOT->stats.rounds;
                 v[1] = prof_last;
@@ -410,7 +413,8 @@ int main(void)
          * interrupt taken between the test and the wfi still wakes it:
          * PRIMASK holds it pending) */
         tp_lm3s_irq_off();
-        if (!tp_robot_due(ROBOT) && uart0.rx_head == uart0.rx_tail && RF_QUEUE_EMPTY && !LOADER_ASKED)
+        if (!tp_robot_due(ROBOT) && uart0.rx_head == uart0.rx_tail && RF_QUEUE_EMPTY &&
+            !LOADER_ASKED)
             tp_lm3s_wfi();
         tp_lm3s_irq_on();
     }

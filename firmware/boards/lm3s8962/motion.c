@@ -26,12 +26,12 @@ static struct {
     /* the core's move, handed over in its round (board_motion_start) and
      * started by the main loop (board_motion_poll), out of the round's stack */
     tp_move move_next;
-    uint32_t period;            /* the motor period the last command was for */
+    uint32_t period; /* the motor period the last command was for */
     board_frame frames[BOARD_NAV_FRAMES];
     volatile uint8_t fr_head, fr_tail;
     volatile uint8_t move_pending;
-    uint8_t driving;            /* commands go out (and a last 0 once idle) */
-    uint16_t fr_lost;           /* frames the ring had no room for */
+    uint8_t driving;  /* commands go out (and a last 0 once idle) */
+    uint16_t fr_lost; /* frames the ring had no room for */
 } mo;
 
 void board_motion_init(void)

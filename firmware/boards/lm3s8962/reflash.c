@@ -60,7 +60,8 @@ __attribute__((noinline)) uint32_t board_reflash_running(uint32_t sysclk_hz)
     /* the structure and the version: the loader verified its signature
      * before it ran it */
     tp_bootmap_lm3s8962(&m);
-    if (rf_flash(&ctl, &ops, &m, sysclk_hz) != 0 || tp_image_check(&m, &ops, m.run_base, &info) != TP_IMAGE_OK)
+    if (rf_flash(&ctl, &ops, &m, sysclk_hz) != 0 ||
+        tp_image_check(&m, &ops, m.run_base, &info) != TP_IMAGE_OK)
         return 0; /* not run by the loader (a debugger put it there): any newer image is */
     return info.version;
 }
@@ -73,7 +74,8 @@ int board_reflash_worth(uint32_t running, const uint8_t *msg, size_t len, uint32
     if (api == 0)
         return 0;
     tp_bootmap_lm3s8962(&m);
-    return tp_reflash_offer_hear(&offer, &m, api, keys, running, msg, len, now_ms, BOARD_RF_CHECK_MS);
+    return tp_reflash_offer_hear(&offer, &m, api, keys, running, msg, len, now_ms,
+                                 BOARD_RF_CHECK_MS);
 }
 
 uint32_t board_reflash_offered(void)
@@ -81,7 +83,8 @@ uint32_t board_reflash_offered(void)
     return tp_le32(offer.ann.head + TP_RF_ANNOUNCE_OFF_VERSION);
 }
 
-int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running, uint32_t now_ms)
+int board_reflash_start(board_rf *rf, uint32_t sysclk_hz, tp_robot_id id, uint32_t running,
+                        uint32_t now_ms)
 {
     tp_reflash_rx_cfg c;
     const uint8_t *keys;

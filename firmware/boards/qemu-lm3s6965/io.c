@@ -7,8 +7,14 @@
 
 /* The UART interrupts only wake the main loop: they mask themselves and the
  * main loop reads the FIFOs. */
-void tp_lm3s_isr_uart0(void) { UART_IM(UART_BASE(0)) = 0; }
-void tp_lm3s_isr_uart1(void) { UART_IM(UART_BASE(1)) = 0; }
+void tp_lm3s_isr_uart0(void)
+{
+    UART_IM(UART_BASE(0)) = 0;
+}
+void tp_lm3s_isr_uart1(void)
+{
+    UART_IM(UART_BASE(1)) = 0;
+}
 
 static void qb_fault(const tp_lm3s_fault *f)
 {

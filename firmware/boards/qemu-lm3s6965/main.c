@@ -41,14 +41,14 @@ static tp_rxq qb_ir_q, qb_radio_q;
 #define QB_RXQ_SLOTS TP_RXQ_SLOTS_MAX
 static uint8_t qb_ir_buf[TP_RXQ_BYTES(QB_RXQ_SLOTS, TP_RXQ_DATA_MAX)];
 static uint8_t qb_radio_buf[TP_RXQ_BYTES(QB_RXQ_SLOTS, TP_RXQ_DATA_MAX)];
-static tp_tether_sent qb_sent;  /* this round's output, filled by the port */
+static tp_tether_sent qb_sent; /* this round's output, filled by the port */
 static tp_tether_stats qb_stats;
 static uint32_t qb_dropped_round; /* rx refused since the last round */
 static uint32_t qb_rng = 0x9E3779B9u;
 static tp_frame_decoder qb_tether; /* frames arriving on UART1 */
 static tp_nav qb_nav;
-static tp_rone_pose qb_pose;  /* the body's, at the last drive */
-static uint8_t qb_driven;     /* the world drives the navigation (physics) */
+static tp_rone_pose qb_pose; /* the body's, at the last drive */
+static uint8_t qb_driven;    /* the world drives the navigation (physics) */
 
 /* ---- the port ---------------------------------------------------------------- */
 static int qb_ir_send(void *ctx, const uint8_t *data, uint8_t len)
@@ -134,7 +134,8 @@ static void qb_loader_enter(void *ctx, uint8_t mode)
 }
 
 static const tp_port qb_port = {
-    &qb_ir_q, &qb_radio_q,
+    &qb_ir_q,
+    &qb_radio_q,
     {NULL, qb_ir_send},
     {NULL, qb_radio_send},
     {NULL, qb_motion_start},
@@ -230,7 +231,7 @@ static void qb_round(uint8_t moved)
     tp_robot_round(&qb_robot);
     t1 = qb_ticks();
     dt = (t0 - t1) & QB_TICK_MASK; /* SysTick counts down */
-    tp_robot_drain_log(&qb_robot);  /* the round's records, before the answer */
+    tp_robot_drain_log(&qb_robot); /* the round's records, before the answer */
     qb_stats.rounds++;
     qb_stats.ticks_total += dt;
     if (dt > qb_stats.ticks_max)
@@ -274,20 +275,19 @@ static void qb_handle(const uint8_t *rec, size_t len)
         qb_ack(m.type, qb_setup(&m.u.setup));
         break;
     case TP_TETHER_SIDE:
-        qb_ack(m.type, qb_ready ? tp_node_add_neighbour(&qb_robot.node, m.u.side.nbr)
-                                : TP_NODE_EINVAL);
+        qb_ack(m.type,
+               qb_ready ? tp_node_add_neighbour(&qb_robot.node, m.u.side.nbr) : TP_NODE_EINVAL);
         break;
     case TP_TETHER_OWNED:
         qb_ack(m.type, qb_ready ? tp_node_add_owned_triangle(&qb_robot.node, m.u.owned.tri,
-                                                             m.u.owned.a, m.u.owned.b,
-                                                             m.u.owned.c)
+                                                             m.u.owned.a, m.u.owned.b, m.u.owned.c)
                                 : TP_NODE_EINVAL);
         break;
     case TP_TETHER_PLACE:
-        qb_ack(m.type, qb_ready ? tp_node_place_patroller(&qb_robot.node, m.u.place.tri,
-                                                          m.u.place.owner, m.u.place.a,
-                                                          m.u.place.b, m.u.place.c)
-                                : TP_NODE_EINVAL);
+        qb_ack(m.type, qb_ready
+                           ? tp_node_place_patroller(&qb_robot.node, m.u.place.tri, m.u.place.owner,
+                                                     m.u.place.a, m.u.place.b, m.u.place.c)
+                           : TP_NODE_EINVAL);
         break;
     case TP_TETHER_RX:
         if (!tp_rxq_push(m.u.rx.chan == TP_CHAN_IR ? &qb_ir_q : &qb_radio_q, m.u.rx.chan,
@@ -361,7 +361,8 @@ int main(void)
     static uint8_t rec[TP_FRAME_MAX_RECORD];
     qb_init();
     tp_lm3s_ramflash_init(&qb_state_ram, &qb_state_ops, TP_RONEBL_QEMU_STATE_PAGE,
-                          TP_RONEBL_QEMU_STATE_PAGE + TP_RONEBL_STATE_PAGE_SIZE, TP_RONEBL_STATE_PAGE_SIZE);
+                          TP_RONEBL_QEMU_STATE_PAGE + TP_RONEBL_STATE_PAGE_SIZE,
+                          TP_RONEBL_STATE_PAGE_SIZE);
     (void)tp_rxq_init(&qb_ir_q, qb_ir_buf, QB_RXQ_SLOTS, TP_RXQ_DATA_MAX);
     (void)tp_rxq_init(&qb_radio_q, qb_radio_buf, QB_RXQ_SLOTS, TP_RXQ_DATA_MAX);
     tp_frame_decoder_init(&qb_tether);

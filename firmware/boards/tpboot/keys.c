@@ -34,4 +34,5 @@ const uint8_t *tpboot_keys(void)
     return ks.current;
 }
 
-__attribute__((section(".tp_bootapi"), used)) const tp_bootapi tpboot_api = TP_BOOTAPI_OWN_INIT(tpboot_keys);
+__attribute__((section(".tp_bootapi"), used)) const tp_bootapi tpboot_api =
+    TP_BOOTAPI_OWN_INIT(tpboot_keys);

@@ -49,7 +49,8 @@ int main(void)
     tpb_ms_init(sysclk);
 #if TPBOOT_QEMU
     tp_bootmap_qemu(&map);
-    tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size, map.page);
+    tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size,
+                          map.page);
 #else
     tp_bootmap_lm3s8962(&map);
     /* the loader's code and its own key block stay out of the driver's

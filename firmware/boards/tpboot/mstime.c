@@ -13,7 +13,7 @@ void tpb_ms_init(uint32_t sysclk_hz)
     ms_cycles_left = 0;
     SYST_CSR = 0;
     SYST_RVR = SYST_MAX;
-    SYST_CVR = 0; /* reloads at the next count */
+    SYST_CVR = 0;                                    /* reloads at the next count */
     SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_CLKSOURCE; /* no TICKINT: polled */
     ms_last = SYST_CVR;
 }

@@ -40,22 +40,22 @@
 #define TPBOOT_OUT_CAP 32u
 
 typedef enum tpboot_do {
-    TPBOOT_DO_NOTHING = 0,  /* keep serving */
-    TPBOOT_DO_RUN,          /* run the run slot's image (tpboot.info) */
-    TPBOOT_DO_RESET         /* reset the processor */
+    TPBOOT_DO_NOTHING = 0, /* keep serving */
+    TPBOOT_DO_RUN,         /* run the run slot's image (tpboot.info) */
+    TPBOOT_DO_RESET        /* reset the processor */
 } tpboot_do;
 
 /* What happened, for a platform that reports it (the host build prints
  * one line each; the boards say nothing on the wire). */
 typedef enum tpboot_event {
-    TPBOOT_EV_INSTALL = 0,      /* a staged image is being installed */
-    TPBOOT_EV_INSTALL_FAILED,   /* ... and that failed (flash or verify) */
-    TPBOOT_EV_WAIT,             /* nothing runnable: serving */
-    TPBOOT_EV_WINDOW,           /* a runnable image: the wait window opened */
-    TPBOOT_EV_HEARD,            /* a host spoke in the window: no run, serving */
-    TPBOOT_EV_STAGED,           /* a transfer completed, verified and STAGED */
-    TPBOOT_EV_RUN,              /* about to run (tpboot.info) */
-    TPBOOT_EV_RESET             /* about to reset */
+    TPBOOT_EV_INSTALL = 0,    /* a staged image is being installed */
+    TPBOOT_EV_INSTALL_FAILED, /* ... and that failed (flash or verify) */
+    TPBOOT_EV_WAIT,           /* nothing runnable: serving */
+    TPBOOT_EV_WINDOW,         /* a runnable image: the wait window opened */
+    TPBOOT_EV_HEARD,          /* a host spoke in the window: no run, serving */
+    TPBOOT_EV_STAGED,         /* a transfer completed, verified and STAGED */
+    TPBOOT_EV_RUN,            /* about to run (tpboot.info) */
+    TPBOOT_EV_RESET           /* about to reset */
 } tpboot_event;
 
 typedef void (*tpboot_note_fn)(void *ctx, tpboot_event ev, const tp_image_info *info);
@@ -66,13 +66,13 @@ typedef struct tpboot {
     const tp_flash_ops *flash;
     uint32_t wait_ms;
     uint16_t sf_limit;
-    uint8_t window;        /* the wait window is open */
-    uint8_t todo;          /* tpboot_do */
-    uint8_t sf_staged;     /* the Stellaris engine's staged flag, last seen */
-    uint8_t staged_said;   /* TPBOOT_EV_STAGED noted for the image waiting */
+    uint8_t window;      /* the wait window is open */
+    uint8_t todo;        /* tpboot_do */
+    uint8_t sf_staged;   /* the Stellaris engine's staged flag, last seen */
+    uint8_t staged_said; /* TPBOOT_EV_STAGED noted for the image waiting */
     uint32_t window_at;
-    tp_image_info info;    /* of the image to run */
-    tpboot_note_fn note;   /* may be NULL */
+    tp_image_info info;  /* of the image to run */
+    tpboot_note_fn note; /* may be NULL */
     void *note_ctx;
     uint8_t out_buf[TPBOOT_OUT_CAP];
     tp_bootio out;

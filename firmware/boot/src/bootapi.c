@@ -6,13 +6,14 @@
 /* On the robot (32-bit pointers) the struct is the table boot.json lays
  * out: its first entry, a middle one, its last, its size. */
 #define BOOTAPI_WIDE (sizeof(void (*)(void)) != 4u)
-typedef char bootapi_layout_check[(BOOTAPI_WIDE ||
-                                   (offsetof(tp_bootapi, sha256_init) == TP_BOOTAPI_OFF_SHA256_INIT &&
-                                    offsetof(tp_bootapi, ed25519_verify) == TP_BOOTAPI_OFF_ED25519_VERIFY &&
-                                    offsetof(tp_bootapi, keys) == TP_BOOTAPI_OFF_KEYS &&
-                                    sizeof(tp_bootapi) == TP_BOOTAPI_SIZE))
-                                      ? 1
-                                      : -1];
+typedef char
+    bootapi_layout_check[(BOOTAPI_WIDE ||
+                          (offsetof(tp_bootapi, sha256_init) == TP_BOOTAPI_OFF_SHA256_INIT &&
+                           offsetof(tp_bootapi, ed25519_verify) == TP_BOOTAPI_OFF_ED25519_VERIFY &&
+                           offsetof(tp_bootapi, keys) == TP_BOOTAPI_OFF_KEYS &&
+                           sizeof(tp_bootapi) == TP_BOOTAPI_SIZE))
+                             ? 1
+                             : -1];
 
 static const uint8_t *bootapi_no_keys(void)
 {

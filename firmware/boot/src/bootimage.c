@@ -73,7 +73,8 @@ static int key_state(const tp_bootmap *map)
 #if TP_BOOT_VERIFY
 /* The signature block at `at`: its magic, and a key of its id in the
  * list; the context started with its signature and that key.  1, or 0. */
-static BI_NOINLINE int sig_begin(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at, tp_ed25519_ctx *v)
+static BI_NOINLINE int sig_begin(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
+                                 tp_ed25519_ctx *v)
 {
     uint8_t b[TP_SIG_SIZE];
     const uint8_t *key;
@@ -89,7 +90,8 @@ static BI_NOINLINE int sig_begin(const tp_bootmap *map, const tp_flash_ops *flas
 
 /* A key update's body (its first TP_KEYUPD_SIZE bytes at `at`): the
  * magic, word 7, a valid list whose seq is the trailer's version. */
-static BI_NOINLINE int keys_body_ok(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at, uint32_t version)
+static BI_NOINLINE int keys_body_ok(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t at,
+                                    uint32_t version)
 {
     uint8_t b[TP_KEYUPD_SIZE];
     unsigned i;
@@ -129,10 +131,10 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
     flash->read(flash->ctx, at + len, buf, TP_TRAILER_SIZE);
     if (tp_le32(buf + TP_TRAILER_OFF_MAGIC) != TP_TRAILER_MAGIC)
         return TP_IMAGE_NO_TRAILER;
-    if (tp_crc32(0, buf, TP_TRAILER_OFF_TRAILER_CRC) != tp_le32(buf + TP_TRAILER_OFF_TRAILER_CRC)
-        || tp_le16(buf + TP_TRAILER_OFF_FORMAT) != TP_TRAILER_FORMAT
-        || tp_le16(buf + TP_TRAILER_OFF_SIZE) != TP_TRAILER_SIZE
-        || tp_le32(buf + TP_TRAILER_OFF_IMAGE_LEN) != len)
+    if (tp_crc32(0, buf, TP_TRAILER_OFF_TRAILER_CRC) != tp_le32(buf + TP_TRAILER_OFF_TRAILER_CRC) ||
+        tp_le16(buf + TP_TRAILER_OFF_FORMAT) != TP_TRAILER_FORMAT ||
+        tp_le16(buf + TP_TRAILER_OFF_SIZE) != TP_TRAILER_SIZE ||
+        tp_le32(buf + TP_TRAILER_OFF_IMAGE_LEN) != len)
         return TP_IMAGE_BAD_TRAILER;
     if (tp_le32(buf + TP_TRAILER_OFF_TARGET) != map->code)
         return TP_IMAGE_WRONG_TARGET;
@@ -219,9 +221,8 @@ tp_image_verdict tp_image_check(const tp_bootmap *map, const tp_flash_ops *flash
 const char *tp_image_verdict_name(tp_image_verdict v)
 {
     static const char *const names[TP_IMAGE_VERDICT_COUNT] = {
-        "ok", "no length", "no trailer", "bad trailer", "wrong target",
-        "wrong address", "bad vectors", "bad crc", "unsigned", "bad signature",
-        "old version", "bad keys",
+        "ok",          "no length", "no trailer", "bad trailer",   "wrong target", "wrong address",
+        "bad vectors", "bad crc",   "unsigned",   "bad signature", "old version",  "bad keys",
     };
     return (unsigned)v < TP_IMAGE_VERDICT_COUNT ? names[v] : "unknown";
 }

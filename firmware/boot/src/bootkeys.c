@@ -56,7 +56,8 @@ int tp_keyblock_valid(const uint8_t *blk, const tp_bootapi *api)
 static int keys_page_ok(const uint8_t *pg)
 {
     return pg != NULL && tp_le32(pg + TP_KEYPAGE_OFF_COMMIT) == TP_KEYPAGE_COMMIT &&
-           tp_crc32(0, pg + TP_KEYPAGE_OFF_BLOCK, TP_KEYBLOCK_SIZE) == tp_le32(pg + TP_KEYPAGE_OFF_CRC) &&
+           tp_crc32(0, pg + TP_KEYPAGE_OFF_BLOCK, TP_KEYBLOCK_SIZE) ==
+               tp_le32(pg + TP_KEYPAGE_OFF_CRC) &&
            tp_keyblock_count(pg + TP_KEYPAGE_OFF_BLOCK) >= 1;
 }
 
@@ -86,7 +87,8 @@ int tp_keystore_put(tp_keystore *ks, const tp_flash_ops *f, const uint8_t *block
     uint8_t word[4];
     uint32_t at, i;
     if (ks->page_addr[0] == 0 || ks->page_addr[1] == 0 ||
-        (tp_keyblock_count(ks->current) >= 0 && tp_keyblock_seq(block) <= tp_keyblock_seq(ks->current)))
+        (tp_keyblock_count(ks->current) >= 0 &&
+         tp_keyblock_seq(block) <= tp_keyblock_seq(ks->current)))
         return -2;
     at = ks->page_addr[to];
     if (f->erase(f->ctx, at) < 0)

@@ -125,7 +125,8 @@ static int keyed(const tp_bootmap *m)
 static int keys_newer(const tp_bootmap *m, const tp_image_info *info)
 {
     return m->keys != 0 && m->keys->page_addr[0] != 0 && m->keys->page_addr[1] != 0 &&
-           tp_keyblock_count(m->keys->current) >= 1 && info->version > tp_keyblock_seq(m->keys->current);
+           tp_keyblock_count(m->keys->current) >= 1 &&
+           info->version > tp_keyblock_seq(m->keys->current);
 }
 
 int tp_stage_finish(tp_stage *s)
@@ -174,7 +175,8 @@ int tp_stage_finish(tp_stage *s)
 /* What the STAGED image in the staging slot claims to be, read from its
  * trailer before any check: its flags and version; 0, or -1 when no
  * trailer is where word 7 says (tp_image_check decides the rest). */
-static int staged_claim(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t *flags, uint32_t *version)
+static int staged_claim(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t *flags,
+                        uint32_t *version)
 {
     uint8_t b[4];
     uint32_t len;
@@ -195,8 +197,8 @@ static int staged_claim(const tp_bootmap *map, const tp_flash_ops *flash, uint32
  *   want 1: a program not INSTALLED yet, or (repair) any program;
  *   2: a key update newer than the list in force.
  * The trailer's claims are looked at first; the check decides. */
-static int staged_kind(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t staged, uint32_t installed,
-                       int repair)
+static int staged_kind(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t staged,
+                       uint32_t installed, int repair)
 {
     tp_image_info info;
     uint32_t flags, version;
@@ -252,7 +254,8 @@ static int same_bytes(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t
 }
 
 /* Install a key update from the staging slot: its list into a key page. */
-static BS_NOINLINE int install_keys(const tp_bootmap *map, const tp_flash_ops *flash, uint32_t installed)
+static BS_NOINLINE int install_keys(const tp_bootmap *map, const tp_flash_ops *flash,
+                                    uint32_t installed)
 {
     uint8_t block[TP_KEYBLOCK_SIZE];
     flash->read(flash->ctx, map->stage_base + TP_KEYUPD_OFF_KEYS, block, TP_KEYBLOCK_SIZE);
@@ -272,7 +275,8 @@ int tp_boot_install(const tp_bootmap *map, const tp_flash_ops *flash)
     uint32_t staged, installed, total, off, at, i;
 
     read_seal(map, flash, &staged, &installed);
-    if (staged != TP_SEAL_STAGED || tp_image_check(map, flash, map->stage_base, &info) != TP_IMAGE_OK)
+    if (staged != TP_SEAL_STAGED ||
+        tp_image_check(map, flash, map->stage_base, &info) != TP_IMAGE_OK)
         return TP_STAGE_EVERIFY;
     if (info.flags & TP_SIG_FLAG_KEYS)
         return keys_newer(map, &info) ? install_keys(map, flash, installed) : TP_STAGE_EVERIFY;
@@ -294,12 +298,12 @@ int tp_boot_install(const tp_bootmap *map, const tp_flash_ops *flash)
      * verify the signature again */
     plain = *map;
     plain.keys = 0;
-    if (tp_image_check(&plain, flash, map->run_base, &copy) != TP_IMAGE_OK
-        || copy.image_len != info.image_len || copy.image_crc != info.image_crc
-        || !same_bytes(map, flash, total))
+    if (tp_image_check(&plain, flash, map->run_base, &copy) != TP_IMAGE_OK ||
+        copy.image_len != info.image_len || copy.image_crc != info.image_crc ||
+        !same_bytes(map, flash, total))
         return TP_STAGE_EVERIFY;
-    if (installed != TP_SEAL_INSTALLED
-        && flash->program(flash->ctx, seal_addr(map) + 4u, TP_SEAL_INSTALLED) < 0)
+    if (installed != TP_SEAL_INSTALLED &&
+        flash->program(flash->ctx, seal_addr(map) + 4u, TP_SEAL_INSTALLED) < 0)
         return TP_STAGE_EFLASH;
     return 0;
 }

@@ -132,6 +132,7 @@ void tp_xmodem_rx_poll(tp_xmodem_rx *x, uint32_t now_ms, tp_bootio *out)
         }
         return;
     }
-    if ((x->state == TP_XMS_IDLE || x->state == TP_XMS_RECEIVING) && quiet >= TP_XM_BLOCK_TIMEOUT_MS)
+    if ((x->state == TP_XMS_IDLE || x->state == TP_XMS_RECEIVING) &&
+        quiet >= TP_XM_BLOCK_TIMEOUT_MS)
         nak(x, now_ms, out);
 }

@@ -32,6 +32,11 @@ void tp_io_event(const tp_io *io, uint8_t kind, uint8_t arg, tp_robot_id robot, 
         io->sink->event(io->sink->ctx, &e);
     }
 #else
-    (void)io; (void)kind; (void)arg; (void)robot; (void)tri; (void)tri2;
+    (void)io;
+    (void)kind;
+    (void)arg;
+    (void)robot;
+    (void)tri;
+    (void)tri2;
 #endif
 }

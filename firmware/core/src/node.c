@@ -30,9 +30,8 @@ int tp_node_init(tp_node *n, const tp_node_cfg *cfg)
     if (n == NULL || cfg == NULL)
         return TP_NODE_EINVAL;
     if (cfg->id == TP_ROBOT_NONE || cfg->role > TP_ROLE_PATROLLER ||
-        cfg->policy >= TP_POLICY_COUNT || cfg->nbr_timeout < 1 ||
-        cfg->announce_period < 1 || cfg->publish_repeat < 1 || cfg->reply_timeout < 1 ||
-        cfg->cache_ttl < 1 || cfg->backoff < 1)
+        cfg->policy >= TP_POLICY_COUNT || cfg->nbr_timeout < 1 || cfg->announce_period < 1 ||
+        cfg->publish_repeat < 1 || cfg->reply_timeout < 1 || cfg->cache_ttl < 1 || cfg->backoff < 1)
         return TP_NODE_EINVAL;
     memset(n, 0, sizeof *n);
     n->cfg = *cfg;
@@ -70,8 +69,8 @@ int tp_node_add_owned_triangle(tp_node *n, tp_tri_id tri, tp_robot_id a, tp_robo
         return TP_NODE_EROLE;
     if (n->flags & TP_NODE_F_STARTED)
         return TP_NODE_ESTARTED;
-    if (tri > TP_TRI_ID_MAX || a == TP_ROBOT_NONE || b == TP_ROBOT_NONE ||
-        c == TP_ROBOT_NONE || a == b || b == c || a == c)
+    if (tri > TP_TRI_ID_MAX || a == TP_ROBOT_NONE || b == TP_ROBOT_NONE || c == TP_ROBOT_NONE ||
+        a == b || b == c || a == c)
         return TP_NODE_EINVAL;
     if (a == self) {
         x = b;
@@ -158,8 +157,8 @@ static void node_rx_ir(tp_node *n, tp_patrol *pa, const tp_rx *rx, uint32_t *fre
         n->stats.ignore[TP_IGN_PATROLLER_BEACON]++;
         return;
     }
-    r = tp_nbr_heard(&n->nbrs, b.id, n->now, rx->bearing, b.role, b.ver, &evicted,
-                     &ver_changed, fresh);
+    r = tp_nbr_heard(&n->nbrs, b.id, n->now, rx->bearing, b.role, b.ver, &evicted, &ver_changed,
+                     fresh);
     switch (r) {
     case TP_NBR_UPDATED:
         if (ver_changed)
@@ -194,8 +193,8 @@ static void node_rx_owner(tp_node *n, const tp_io *io, const tp_owner_msg *o)
     }
     /* Judge every record before trusting any of them: one impossible or
      * conflicting record drops the whole message. */
-    switch (tp_tri_judge_msg(&n->tris, &n->nbrs, n->id, n->role, o->sender, o->rec, o->n, res,
-                             known)) {
+    switch (
+        tp_tri_judge_msg(&n->tris, &n->nbrs, n->id, n->role, o->sender, o->rec, o->n, res, known)) {
     case TP_TRI_IMPOSSIBLE:
         node_drop(n, io, TP_DROP_BAD_TRIANGLE);
         return;
@@ -205,7 +204,7 @@ static void node_rx_owner(tp_node *n, const tp_io *io, const tp_owner_msg *o)
     default:
         break;
     }
-    n->stats.rx[TP_MSG_OWNER]++; /* every message is either dropped or received */
+    n->stats.rx[TP_MSG_OWNER]++;      /* every message is either dropped or received */
     if (n->nbrs.e[j].ver != o->ver) { /* newer than its last beacon */
         n->nbrs.e[j].ver = o->ver;
         n->flags |= TP_NODE_F_LIVE;
@@ -220,8 +219,8 @@ static void node_rx_owner(tp_node *n, const tp_io *io, const tp_owner_msg *o)
          * record may have taken the slot judged): then judged anew */
         r = changed ? tp_tri_learn(&n->tris, &n->nbrs, n->id, n->role, o->sender, o->ver,
                                    &o->rec[i], n->now)
-                    : tp_tri_learn_judged(&n->tris, n->id, o->sender, o->ver, &o->rec[i],
-                                          n->now, known[i]);
+                    : tp_tri_learn_judged(&n->tris, n->id, o->sender, o->ver, &o->rec[i], n->now,
+                                          known[i]);
         if (r == TP_TRI_CHANGED) {
             changed = 1;
             n->flags |= TP_NODE_F_LIVE;
@@ -247,9 +246,8 @@ static void node_queue_request(tp_node *n, tp_request *q, int *nq, const tp_requ
     (*nq)++;
 }
 
-static void node_rx_radio(tp_node *n, const tp_io *io, const tp_patrol_walk *w,
-                          const tp_rx *rx, tp_request *q, int *nq, tp_reply *reply,
-                          int *have_reply)
+static void node_rx_radio(tp_node *n, const tp_io *io, const tp_patrol_walk *w, const tp_rx *rx,
+                          tp_request *q, int *nq, tp_reply *reply, int *have_reply)
 {
     tp_msg m;
     tp_drop d;
@@ -338,8 +336,8 @@ static void node_refresh(tp_node *n, tp_patrol *pa)
                     n->stats.tri_up++;
                 else
                     n->stats.tri_down++;
-                tp_io_event(pa->io, (mask & bit) ? TP_EV_TRI_UP : TP_EV_TRI_DOWN, 0,
-                              TP_ROBOT_NONE, n->tris.id[k], TP_TRI_NONE);
+                tp_io_event(pa->io, (mask & bit) ? TP_EV_TRI_UP : TP_EV_TRI_DOWN, 0, TP_ROBOT_NONE,
+                            n->tris.id[k], TP_TRI_NONE);
             }
         }
     }
@@ -428,8 +426,8 @@ int tp_node_place_patroller(tp_node *n, tp_tri_id tri, tp_robot_id owner, tp_rob
     tp_patroller *p = &n->pat;
     if (n->cfg.role != TP_ROLE_PATROLLER)
         return TP_NODE_EROLE;
-    if (tri > TP_TRI_ID_MAX || owner == TP_ROBOT_NONE || a == TP_ROBOT_NONE ||
-        b == TP_ROBOT_NONE || c == TP_ROBOT_NONE)
+    if (tri > TP_TRI_ID_MAX || owner == TP_ROBOT_NONE || a == TP_ROBOT_NONE || b == TP_ROBOT_NONE ||
+        c == TP_ROBOT_NONE)
         return TP_NODE_EINVAL;
     /* the expectation a reply leaves after a move (patroller.c) */
     p->has_expect = 1;
@@ -448,18 +446,39 @@ int tp_node_place_patroller(tp_node *n, tp_tri_id tri, tp_robot_id owner, tp_rob
 
 /* ---- looking inside --------------------------------------------------------- */
 
-tp_time tp_node_now(const tp_node *n) { return n->now; }
-const tp_stats *tp_node_stats(const tp_node *n) { return &n->stats; }
-int tp_node_nbr_count(const tp_node *n) { return n->nbrs.n; }
-int tp_node_tri_count(const tp_node *n) { return n->tris.n; }
-int tp_node_tri_find(const tp_node *n, tp_tri_id id) { return tp_tri_find(&n->tris, id); }
-const tp_patroller *tp_node_patroller(const tp_node *n) { return &n->pat; }
+tp_time tp_node_now(const tp_node *n)
+{
+    return n->now;
+}
+const tp_stats *tp_node_stats(const tp_node *n)
+{
+    return &n->stats;
+}
+int tp_node_nbr_count(const tp_node *n)
+{
+    return n->nbrs.n;
+}
+int tp_node_tri_count(const tp_node *n)
+{
+    return n->tris.n;
+}
+int tp_node_tri_find(const tp_node *n, tp_tri_id id)
+{
+    return tp_tri_find(&n->tris, id);
+}
+const tp_patroller *tp_node_patroller(const tp_node *n)
+{
+    return &n->pat;
+}
 
 tp_tri_id tp_node_locate(const tp_node *n, tp_robot_id *owner)
 {
     return tp_patroller_locate(&n->pat, &n->tris, &n->nbrs, n->now, owner);
 }
-size_t tp_node_size(void) { return sizeof(tp_node); }
+size_t tp_node_size(void)
+{
+    return sizeof(tp_node);
+}
 
 int tp_node_nbr_info(const tp_node *n, int i, tp_nbr_info *out)
 {

@@ -11,8 +11,8 @@ typedef struct patrol_cand {
 
 /* The counter a keyed policy reads for candidate c of owned slot k, as a
  * tp_counter ordered like the unbounded one (policy.h). */
-static tp_counter patrol_counter(const tp_patrol *pa, int k, tp_policy p,
-                                 const patrol_cand *c, uint16_t count_ref)
+static tp_counter patrol_counter(const tp_patrol *pa, int k, tp_policy p, const patrol_cand *c,
+                                 uint16_t count_ref)
 {
     if (tp_policy_on_edges(p)) {
         const tp_owned *o = &pa->own[k];
@@ -63,8 +63,8 @@ void tp_patrol_decide(tp_patrol *pa, int k, tp_decision *d)
         pick = (int)tp_rng_index(pa->rng, (uint32_t)nc);
     } else {
         /* counts are compared relative to the first candidate's */
-        const uint16_t ref = tp_policy_on_edges(p) ? pa->own[k].edge[c[0].side].uses
-                                                   : pa->tris->e[c[0].slot].visits;
+        const uint16_t ref =
+            tp_policy_on_edges(p) ? pa->own[k].edge[c[0].side].uses : pa->tris->e[c[0].slot].visits;
         tp_choice ch;
         tp_choice_init(&ch);
         for (i = 0; i < nc; i++) {
@@ -112,7 +112,7 @@ void tp_patrol_arrival(tp_patrol *pa, int k, tp_tri_id from, uint8_t since)
         const int s = (j >= 0 && j != k) ? tp_tri_shared_side(t, &pa->tris->e[j]) : -1;
         if (s >= 0) {
             patrol_stamp(&o->edge[s].stamp, (o->never >> s) & 1u, at);
-            o->never &= (uint8_t)~(1u << s);
+            o->never &= (uint8_t) ~(1u << s);
             o->edge[s].uses++;
         } else {
             pa->io->stats->arrival_unknown_from++;
@@ -213,7 +213,7 @@ void tp_patrol_serve(tp_patrol *pa, const tp_request *q)
                 tp_owned *o = &pa->own[k];
                 o->edge[d.side].stamp = pa->io->now;
                 o->edge[d.side].uses++;
-                o->never &= (uint8_t)~(1u << d.side);
+                o->never &= (uint8_t) ~(1u << d.side);
                 tp_tri_predict_visit(pa->tris, d.next, pa->io->now);
                 pa->io->stats->decisions++;
                 tp_io_event(pa->io, TP_EV_DECISION, d.side, q->patroller, q->tri, d.next);

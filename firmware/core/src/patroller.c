@@ -1,7 +1,6 @@
 /* patroller.c - the patrolling robot's side (see tripatrol/patroller.h). */
 #include "tripatrol/patroller.h"
 
-
 void tp_patroller_init(tp_patroller *p)
 {
     int i;
@@ -24,9 +23,21 @@ void tp_patroller_init(tp_patroller *p)
 int tp_bearings_surround(tp_bearing a, tp_bearing b, tp_bearing c)
 {
     tp_bearing t;
-    if (a > b) { t = a; a = b; b = t; }
-    if (b > c) { t = b; b = c; c = t; }
-    if (a > b) { t = a; a = b; b = t; }
+    if (a > b) {
+        t = a;
+        a = b;
+        b = t;
+    }
+    if (b > c) {
+        t = b;
+        b = c;
+        c = t;
+    }
+    if (a > b) {
+        t = a;
+        a = b;
+        b = t;
+    }
     /* gaps between consecutive bearings around the circle */
     return (b - a) <= 128 && (c - b) <= 128 && (256 - (c - a)) <= 128;
 }
@@ -42,8 +53,8 @@ static int ptl_heard(const tp_nbr_table *nb, tp_time now, tp_robot_id id, uint16
     return 1;
 }
 
-tp_tri_id tp_patroller_locate(const tp_patroller *p, const tp_tri_table *t,
-                              const tp_nbr_table *nb, tp_time now, tp_robot_id *owner)
+tp_tri_id tp_patroller_locate(const tp_patroller *p, const tp_tri_table *t, const tp_nbr_table *nb,
+                              tp_time now, tp_robot_id *owner)
 {
     const uint16_t any = 0xFFFFu;
     int j, best_in = -1, best_any = -1;
@@ -52,7 +63,8 @@ tp_tri_id tp_patroller_locate(const tp_patroller *p, const tp_tri_table *t,
     if (p->has_expect) {
         /* After a move: the triangle the owner sent us to, once its three
          * corners are heard (the old ones are still in the table). */
-        if (ptl_heard(nb, now, p->expect_v[0], any, &b0) && ptl_heard(nb, now, p->expect_v[1], any, &b1) &&
+        if (ptl_heard(nb, now, p->expect_v[0], any, &b0) &&
+            ptl_heard(nb, now, p->expect_v[1], any, &b1) &&
             ptl_heard(nb, now, p->expect_v[2], any, &b2)) {
             *owner = p->expect_owner;
             return p->expect;
@@ -194,7 +206,8 @@ void tp_patroller_round(tp_patrol_walk *w, const tp_reply *reply, int moved)
         if (moved == TP_MOVED_ELSEWHERE || moved == TP_MOVED_GAVE_UP) {
             /* not where the reply sent it: the bearings must say where
              * (neither `to` nor the triangle it left is presumed) */
-            tp_io_event(w->io, TP_EV_ASTRAY, (uint8_t)moved, p->move.owner, p->move.from, p->move.to);
+            tp_io_event(w->io, TP_EV_ASTRAY, (uint8_t)moved, p->move.owner, p->move.from,
+                        p->move.to);
             p->has_expect = 0;
             p->cur = TP_TRI_NONE;
             p->state = TP_PAT_LOCATE;

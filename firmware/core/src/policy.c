@@ -27,8 +27,8 @@ const char *tp_policy_name(int policy)
 
 int tp_policy_is_keyed(tp_policy p)
 {
-    return p == TP_POLICY_LRV_V || p == TP_POLICY_LFV_V ||
-           p == TP_POLICY_LRV_E || p == TP_POLICY_LFV_E;
+    return p == TP_POLICY_LRV_V || p == TP_POLICY_LFV_V || p == TP_POLICY_LRV_E ||
+           p == TP_POLICY_LFV_E;
 }
 
 int tp_policy_on_edges(tp_policy p)

@@ -10,8 +10,7 @@ void tp_tri_init(tp_tri_table *t)
     t->n_owned = 0;
 }
 
-int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a,
-                     tp_robot_id b)
+int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a, tp_robot_id b)
 {
     tp_tri *e;
     if (t->n != t->n_owned || t->n_owned >= TP_OWNED_MAX)
@@ -140,8 +139,8 @@ int tp_tri_judge_msg(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_i
     return TP_TRI_SAME;
 }
 
-int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
-                 uint8_t role, tp_robot_id owner, const tp_owner_rec *r)
+int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self, uint8_t role,
+                 tp_robot_id owner, const tp_owner_rec *r)
 {
     int res, known; /* (a message of one record: tri_judge has one caller) */
     tp_tri_judge_msg(t, nbrs, self, role, owner, r, 1, &res, &known);
@@ -170,9 +169,8 @@ void tp_tri_predict_visit(tp_tri_table *t, tp_tri_id id, tp_time now)
     e->flags = (uint8_t)((e->flags & (uint8_t)~TP_TRI_NEVER) | TP_TRI_AHEAD);
 }
 
-int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
-                 uint8_t role, tp_robot_id owner, uint8_t ver, const tp_owner_rec *r,
-                 tp_time now)
+int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self, uint8_t role,
+                 tp_robot_id owner, uint8_t ver, const tp_owner_rec *r, tp_time now)
 {
     const int known = tri_known_same(t, owner, r);
     if (known < 0) {

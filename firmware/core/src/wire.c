@@ -6,7 +6,9 @@
 
 /* Compile-time checks that every message fits its channel. */
 typedef char wire_beacon_fits_ir[(TP_WIRE_BEACON_LEN <= TP_IR_PAYLOAD_MAX) ? 1 : -1];
-typedef char wire_owner_fits_radio[(TP_WIRE_OWNER_LEN(TP_WIRE_OWNER_RECS_MAX) <= TP_RADIO_PAYLOAD_MAX) ? 1 : -1];
+typedef char
+    wire_owner_fits_radio[(TP_WIRE_OWNER_LEN(TP_WIRE_OWNER_RECS_MAX) <= TP_RADIO_PAYLOAD_MAX) ? 1
+                                                                                              : -1];
 typedef char wire_request_fits_radio[(TP_WIRE_REQUEST_LEN <= TP_RADIO_PAYLOAD_MAX) ? 1 : -1];
 typedef char wire_reply_fits_radio[(TP_WIRE_REPLY_LEN <= TP_RADIO_PAYLOAD_MAX) ? 1 : -1];
 
@@ -40,8 +42,8 @@ static tp_drop wire_check_owner(const tp_owner_msg *o)
         const tp_owner_rec *r = &o->rec[i];
         if (!wire_tri_ok(r->tri))
             return TP_DROP_BAD_TRIANGLE;
-        if (r->a == TP_ROBOT_NONE || r->b == TP_ROBOT_NONE || r->a == r->b ||
-            r->a == o->sender || r->b == o->sender)
+        if (r->a == TP_ROBOT_NONE || r->b == TP_ROBOT_NONE || r->a == r->b || r->a == o->sender ||
+            r->b == o->sender)
             return TP_DROP_BAD_TRIANGLE;
         if (r->a > r->b) /* canonical order */
             return TP_DROP_BAD_FIELD;
@@ -58,8 +60,7 @@ static tp_drop wire_check_owner(const tp_owner_msg *o)
 
 static tp_drop wire_check_request(const tp_request *q)
 {
-    if (q->patroller == TP_ROBOT_NONE || q->owner == TP_ROBOT_NONE ||
-        q->patroller == q->owner)
+    if (q->patroller == TP_ROBOT_NONE || q->owner == TP_ROBOT_NONE || q->patroller == q->owner)
         return TP_DROP_BAD_FIELD;
     if (q->arrived > 1)
         return TP_DROP_BAD_FIELD;
@@ -77,8 +78,7 @@ static tp_drop wire_check_request(const tp_request *q)
 
 static tp_drop wire_check_reply(uint8_t type, const tp_reply *r)
 {
-    if (r->owner == TP_ROBOT_NONE || r->patroller == TP_ROBOT_NONE ||
-        r->owner == r->patroller)
+    if (r->owner == TP_ROBOT_NONE || r->patroller == TP_ROBOT_NONE || r->owner == r->patroller)
         return TP_DROP_BAD_FIELD;
     if (r->status >= TP_REPLY_STATUSES || type != tp_wire_reply_type(r->status))
         return TP_DROP_BAD_FIELD;
@@ -88,14 +88,12 @@ static tp_drop wire_check_reply(uint8_t type, const tp_reply *r)
         return TP_DROP_NONE;
     if (!wire_tri_ok(r->next) || r->next == r->tri)
         return TP_DROP_BAD_TRIANGLE;
-    if (r->side_a == TP_ROBOT_NONE || r->side_b == TP_ROBOT_NONE ||
-        r->apex == TP_ROBOT_NONE || r->side_a == r->apex || r->side_b == r->apex ||
-        r->side_a == r->side_b)
+    if (r->side_a == TP_ROBOT_NONE || r->side_b == TP_ROBOT_NONE || r->apex == TP_ROBOT_NONE ||
+        r->side_a == r->apex || r->side_b == r->apex || r->side_a == r->side_b)
         return TP_DROP_BAD_TRIANGLE;
     if (r->side_a > r->side_b)
         return TP_DROP_BAD_FIELD;
-    if (r->next_owner != r->side_a && r->next_owner != r->side_b &&
-        r->next_owner != r->apex)
+    if (r->next_owner != r->side_a && r->next_owner != r->side_b && r->next_owner != r->apex)
         return TP_DROP_BAD_TRIANGLE; /* an owner is a corner */
     if (r->owner == r->apex)
         return TP_DROP_BAD_TRIANGLE; /* the owner of tri is a corner of tri */
@@ -154,8 +152,7 @@ tp_drop tp_wire_beacon_drop(const uint8_t *buf, size_t len)
     if (len > TP_IR_PAYLOAD_MAX)
         return TP_DROP_OVERSIZED;
     if (buf[0] != TP_MSG_BEACON)
-        return buf[0] == 0 || buf[0] >= TP_MSG_TYPES ? TP_DROP_UNKNOWN_TYPE
-                                                    : TP_DROP_WRONG_CHANNEL;
+        return buf[0] == 0 || buf[0] >= TP_MSG_TYPES ? TP_DROP_UNKNOWN_TYPE : TP_DROP_WRONG_CHANNEL;
     if (len != TP_WIRE_BEACON_LEN)
         return len < TP_WIRE_BEACON_LEN ? TP_DROP_TRUNCATED : TP_DROP_OVERSIZED;
     return TP_DROP_BAD_FIELD; /* reserved bits, or no robot's id */
@@ -207,7 +204,7 @@ tp_drop tp_wire_decode_owner(const uint8_t *buf, size_t len, tp_owner_msg *out)
         }
         return wire_check_owner(out);
     }
-    {   /* not an OWNER message whose length is its count's: dropped by the
+    { /* not an OWNER message whose length is its count's: dropped by the
          * head (or not an OWNER message at all) */
         const tp_drop d = wire_head_drop(TP_CHAN_RADIO, buf, len);
         return d != TP_DROP_NONE ? d : TP_DROP_UNKNOWN_TYPE;
@@ -273,8 +270,7 @@ tp_drop tp_wire_decode(uint8_t chan, const uint8_t *buf, size_t len, tp_msg *out
 
 size_t tp_wire_encode_beacon(const tp_beacon *b, uint8_t *buf, size_t cap)
 {
-    if (b == 0 || buf == 0 || wire_check_beacon(b) != TP_DROP_NONE ||
-        cap < TP_WIRE_BEACON_LEN)
+    if (b == 0 || buf == 0 || wire_check_beacon(b) != TP_DROP_NONE || cap < TP_WIRE_BEACON_LEN)
         return 0;
     buf[0] = TP_MSG_BEACON;
     buf[1] = b->role ? WIRE_FLAG_HI : 0;

@@ -33,16 +33,13 @@ typedef struct ed_pt {
 } ed_pt;
 
 /* d = -121665/121666 and sqrt(-1) = 2^((p-1)/4), mod p */
-static const uint32_t ed_d[8] = {
-    0x135978A3u, 0x75EB4DCAu, 0x4141D8ABu, 0x00700A4Du,
-    0x7779E898u, 0x8CC74079u, 0x2B6FFE73u, 0x52036CEEu};
-static const uint32_t ed_sqrtm1[8] = {
-    0x4A0EA0B0u, 0xC4EE1B27u, 0xAD2FE478u, 0x2F431806u,
-    0x3DFBD7A7u, 0x2B4D0099u, 0x4FC1DF0Bu, 0x2B832480u};
+static const uint32_t ed_d[8] = {0x135978A3u, 0x75EB4DCAu, 0x4141D8ABu, 0x00700A4Du,
+                                 0x7779E898u, 0x8CC74079u, 0x2B6FFE73u, 0x52036CEEu};
+static const uint32_t ed_sqrtm1[8] = {0x4A0EA0B0u, 0xC4EE1B27u, 0xAD2FE478u, 0x2F431806u,
+                                      0x3DFBD7A7u, 0x2B4D0099u, 0x4FC1DF0Bu, 0x2B832480u};
 /* the group order L = 2^252 + 27742317777372353535851937790883648493 */
-static const uint32_t ed_l[8] = {
-    0x5CF5D3EDu, 0x5812631Au, 0xA2F79CD6u, 0x14DEF9DEu,
-    0x00000000u, 0x00000000u, 0x00000000u, 0x10000000u};
+static const uint32_t ed_l[8] = {0x5CF5D3EDu, 0x5812631Au, 0xA2F79CD6u, 0x14DEF9DEu,
+                                 0x00000000u, 0x00000000u, 0x00000000u, 0x10000000u};
 /* ---- eight-word numbers ---------------------------------------------------- */
 
 /* r = a + b; the carry out of the top word */
@@ -244,19 +241,19 @@ static void ed_add(ed_pt *r, const ed_pt *p, const ed_pt *q)
     ed_fe a, b, c, d, e;
     fe_sub(a, p->y, p->x);
     fe_sub(e, q->y, q->x);
-    fe_mul(a, a, e);           /* A = (Y1-X1)(Y2-X2) */
+    fe_mul(a, a, e); /* A = (Y1-X1)(Y2-X2) */
     fe_add(b, p->y, p->x);
     fe_add(e, q->y, q->x);
-    fe_mul(b, b, e);           /* B = (Y1+X1)(Y2+X2) */
+    fe_mul(b, b, e); /* B = (Y1+X1)(Y2+X2) */
     fe_mul(c, p->t, q->t);
     fe_mul(c, c, ed_d);
-    fe_add(c, c, c);           /* C = T1 2d T2 (d doubled: a constant 2d costs 32 bytes) */
+    fe_add(c, c, c); /* C = T1 2d T2 (d doubled: a constant 2d costs 32 bytes) */
     fe_mul(d, p->z, q->z);
-    fe_add(d, d, d);           /* D = 2 Z1 Z2 */
-    fe_sub(e, b, a);           /* E = B - A */
-    fe_add(b, b, a);           /* H = B + A */
-    fe_sub(a, d, c);           /* F = D - C */
-    fe_add(d, d, c);           /* G = D + C */
+    fe_add(d, d, d); /* D = 2 Z1 Z2 */
+    fe_sub(e, b, a); /* E = B - A */
+    fe_add(b, b, a); /* H = B + A */
+    fe_sub(a, d, c); /* F = D - C */
+    fe_add(d, d, c); /* G = D + C */
     fe_mul(r->x, e, a);
     fe_mul(r->y, d, b);
     fe_mul(r->t, e, b);
@@ -267,16 +264,16 @@ static void ed_add(ed_pt *r, const ed_pt *p, const ed_pt *q)
 static void ed_dbl(ed_pt *r, const ed_pt *p)
 {
     ed_fe a, b, c, e, h;
-    fe_sq(a, p->x);            /* A = X1^2 */
-    fe_sq(b, p->y);            /* B = Y1^2 */
+    fe_sq(a, p->x); /* A = X1^2 */
+    fe_sq(b, p->y); /* B = Y1^2 */
     fe_sq(c, p->z);
-    fe_add(c, c, c);           /* C = 2 Z1^2 */
+    fe_add(c, c, c); /* C = 2 Z1^2 */
     fe_add(e, p->x, p->y);
     fe_sq(e, e);
-    fe_add(h, a, b);           /* H = A + B */
-    fe_sub(e, h, e);           /* E = H - (X1+Y1)^2 */
-    fe_sub(a, a, b);           /* G = A - B */
-    fe_add(c, c, a);           /* F = C + G */
+    fe_add(h, a, b); /* H = A + B */
+    fe_sub(e, h, e); /* E = H - (X1+Y1)^2 */
+    fe_sub(a, a, b); /* G = A - B */
+    fe_add(c, c, a); /* F = C + G */
     fe_mul(r->x, e, c);
     fe_mul(r->y, a, h);
     fe_mul(r->t, e, h);
@@ -294,23 +291,23 @@ static int ed_decode(ed_pt *p, const uint8_t s[32])
     p->y[7] &= 0x7FFFFFFFu;
     fe_canon(t, p->y);
     if (memcmp(t, p->y, sizeof t) != 0)
-        return 0;                          /* y >= p */
+        return 0; /* y >= p */
     memset(p->z, 0, sizeof p->z);
     p->z[0] = 1;
     fe_sq(u, p->y);
     fe_mul(v, u, ed_d);
-    fe_sub(u, u, p->z);                    /* u = y^2 - 1 */
-    fe_add(v, v, p->z);                    /* v = d y^2 + 1 */
+    fe_sub(u, u, p->z); /* u = y^2 - 1 */
+    fe_add(v, v, p->z); /* v = d y^2 + 1 */
     fe_sq(w, v);
-    fe_mul(w, w, v);                       /* v^3 */
+    fe_mul(w, w, v); /* v^3 */
     fe_sq(t, w);
     fe_mul(t, t, v);
-    fe_mul(t, t, u);                       /* u v^7 */
+    fe_mul(t, t, u); /* u v^7 */
     fe_pow2523(t, t);
     fe_mul(t, t, w);
-    fe_mul(p->x, t, u);                    /* x = u v^3 (u v^7)^((p-5)/8) */
+    fe_mul(p->x, t, u); /* x = u v^3 (u v^7)^((p-5)/8) */
     fe_sq(w, p->x);
-    fe_mul(w, w, v);                       /* v x^2: u, -u, or no root */
+    fe_mul(w, w, v); /* v x^2: u, -u, or no root */
     if (!fe_eq(w, u)) {
         fe_add(w, w, u);
         if (!fe_iszero(w))
@@ -320,7 +317,7 @@ static int ed_decode(ed_pt *p, const uint8_t s[32])
     fe_canon(p->x, p->x);
     if ((p->x[0] & 1u) != sign) {
         if (fe_iszero(p->x))
-            return 0;                      /* x = 0 has no negative */
+            return 0; /* x = 0 has no negative */
         fe_neg(p->x, p->x);
     }
     fe_mul(p->t, p->x, p->y);
@@ -394,14 +391,13 @@ static unsigned sc_bit(const uint32_t s[8], unsigned i)
 
 /* the base point B (y = 4/5, x the even root) in extended coordinates:
  * z = 1, t = xy; a constant, so that no frame holds it */
-static const ed_pt ed_b = {
-    {0x8F25D51Au, 0xC9562D60u, 0x9525A7B2u, 0x692CC760u,
-     0xFDD6DC5Cu, 0xC0A4E231u, 0xCD6E53FEu, 0x216936D3u},
-    {0x66666658u, 0x66666666u, 0x66666666u, 0x66666666u,
-     0x66666666u, 0x66666666u, 0x66666666u, 0x66666666u},
-    {1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u},
-    {0xA5B7DDA3u, 0x6DDE8AB3u, 0x775152F5u, 0x20F09F80u,
-     0x64ABE37Du, 0x66EA4E8Eu, 0xD78B7665u, 0x67875F0Fu}};
+static const ed_pt ed_b = {{0x8F25D51Au, 0xC9562D60u, 0x9525A7B2u, 0x692CC760u, 0xFDD6DC5Cu,
+                            0xC0A4E231u, 0xCD6E53FEu, 0x216936D3u},
+                           {0x66666658u, 0x66666666u, 0x66666666u, 0x66666666u, 0x66666666u,
+                            0x66666666u, 0x66666666u, 0x66666666u},
+                           {1u, 0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                           {0xA5B7DDA3u, 0x6DDE8AB3u, 0x775152F5u, 0x20F09F80u, 0x64ABE37Du,
+                            0x66EA4E8Eu, 0xD78B7665u, 0x67875F0Fu}};
 
 /* S below L: checked before anything is hashed (sc_sub_l: S >= L) */
 static int ed_s_canonical(const uint8_t sig[TP_ED25519_SIG_LEN])
@@ -427,22 +423,22 @@ static ED_NOINLINE int ed_hash_k(tp_sha512_ctx *h, uint32_t k[8])
  * (both are below L < 2^253): a doubling per bit and an addition of B, -A
  * or B - A where either bit is set; encoded and compared with R.  1 when
  * S < L, A is a key worth trusting and the encoding is R's bytes. */
-static ED_NOINLINE int ed_check(const uint8_t sig[TP_ED25519_SIG_LEN], const uint8_t pub[TP_ED25519_PUB_LEN],
-                                const uint32_t k[8])
+static ED_NOINLINE int ed_check(const uint8_t sig[TP_ED25519_SIG_LEN],
+                                const uint8_t pub[TP_ED25519_PUB_LEN], const uint32_t k[8])
 {
     uint32_t s[8];
     ed_pt tab[2], q; /* -A and B - A (B is ed_b), the sum */
     int i;
     ed_load8(s, sig + 32);
     if (sc_sub_l(s))
-        return 0;                          /* S >= L (the callers checked it first) */
+        return 0; /* S >= L (the callers checked it first) */
     if (!ed_pubkey(&tab[0], pub, &q))
         return 0;
     fe_neg(tab[0].x, tab[0].x);
-    fe_neg(tab[0].t, tab[0].t);            /* -A */
-    ed_add(&tab[1], &ed_b, &tab[0]);       /* B - A */
+    fe_neg(tab[0].t, tab[0].t);      /* -A */
+    ed_add(&tab[1], &ed_b, &tab[0]); /* B - A */
     memset(&q, 0, sizeof q);
-    q.y[0] = q.z[0] = 1;                   /* the identity */
+    q.y[0] = q.z[0] = 1; /* the identity */
     for (i = 252; i >= 0; i--) {
         unsigned idx = sc_bit(s, (unsigned)i) | sc_bit(k, (unsigned)i) << 1;
         ed_dbl(&q, &q);
@@ -478,8 +474,8 @@ int tp_ed25519_verify_final(tp_ed25519_ctx *v)
 }
 
 /* k for a message in one piece, the hash's context in this frame alone */
-static ED_NOINLINE int ed_hash_msg(const uint8_t sig[TP_ED25519_SIG_LEN], const uint8_t *msg, size_t len,
-                                   const uint8_t pub[TP_ED25519_PUB_LEN], uint32_t k[8])
+static ED_NOINLINE int ed_hash_msg(const uint8_t sig[TP_ED25519_SIG_LEN], const uint8_t *msg,
+                                   size_t len, const uint8_t pub[TP_ED25519_PUB_LEN], uint32_t k[8])
 {
     tp_sha512_ctx h;
     tp_sha512_init(&h);

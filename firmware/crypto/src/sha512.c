@@ -45,9 +45,8 @@ static const uint64_t sha5_k[80] = {
 
 /* the square roots of the first 8 primes, likewise (section 5.3.5) */
 static const uint64_t sha5_h0[8] = {
-    UINT64_C(0x6A09E667F3BCC908), UINT64_C(0xBB67AE8584CAA73B),
-    UINT64_C(0x3C6EF372FE94F82B), UINT64_C(0xA54FF53A5F1D36F1),
-    UINT64_C(0x510E527FADE682D1), UINT64_C(0x9B05688C2B3E6C1F),
+    UINT64_C(0x6A09E667F3BCC908), UINT64_C(0xBB67AE8584CAA73B), UINT64_C(0x3C6EF372FE94F82B),
+    UINT64_C(0xA54FF53A5F1D36F1), UINT64_C(0x510E527FADE682D1), UINT64_C(0x9B05688C2B3E6C1F),
     UINT64_C(0x1F83D9ABFB41BD6B), UINT64_C(0x5BE0CD19137E2179),
 };
 
@@ -77,7 +76,7 @@ static void sha5_block(uint64_t h[8], const uint8_t *p)
 {
     uint64_t w[16], s[8];
     unsigned t, i;
-#define SV(n) s[((n) - t) & 7u]
+#define SV(n) s[((n)-t) & 7u]
     memcpy(s, h, sizeof s);
     for (t = 0; t < 80; t++) {
         uint64_t x, t1, t2, a = SV(0), e = SV(4);
@@ -90,11 +89,12 @@ static void sha5_block(uint64_t h[8], const uint8_t *p)
                 (ROTR64(w15, 1) ^ ROTR64(w15, 8) ^ (w15 >> 7)) + w[t & 15u];
         }
         w[t & 15u] = x;
-        t1 = SV(7) + (ROTR64(e, 14) ^ ROTR64(e, 18) ^ ROTR64(e, 41)) + ((e & SV(5)) ^ (~e & SV(6))) +
-             sha5_k[t] + x;
-        t2 = (ROTR64(a, 28) ^ ROTR64(a, 34) ^ ROTR64(a, 39)) + ((a & SV(1)) ^ (a & SV(2)) ^ (SV(1) & SV(2)));
-        SV(3) += t1;      /* the next round's e */
-        SV(7) = t1 + t2;  /* the next round's a */
+        t1 = SV(7) + (ROTR64(e, 14) ^ ROTR64(e, 18) ^ ROTR64(e, 41)) +
+             ((e & SV(5)) ^ (~e & SV(6))) + sha5_k[t] + x;
+        t2 = (ROTR64(a, 28) ^ ROTR64(a, 34) ^ ROTR64(a, 39)) +
+             ((a & SV(1)) ^ (a & SV(2)) ^ (SV(1) & SV(2)));
+        SV(3) += t1;     /* the next round's e */
+        SV(7) = t1 + t2; /* the next round's a */
     }
 #undef SV
     /* 80 rounds turn the names a whole number of times: a is s[0] again */

@@ -247,7 +247,7 @@ int tp_lm3s_can_init(tp_lm3s_can *c, uintptr_t base, uint32_t sysclk_hz, uint32_
     WR(c, TP_LM3S_CAN_CTL, TP_LM3S_CAN_CTL_INIT | TP_LM3S_CAN_CTL_CCE);
     WR(c, TP_LM3S_CAN_BIT, bit);
     WR(c, TP_LM3S_CAN_BRPE, brpe);
-    (void)RD(c, TP_LM3S_CAN_STS); /* acknowledges a pending status interrupt */
+    (void)RD(c, TP_LM3S_CAN_STS);                  /* acknowledges a pending status interrupt */
     WR(c, TP_LM3S_CAN_STS, TP_LM3S_CAN_STS_LEC_M); /* TXOK, RXOK 0; LEC "no event" */
     /* leave init mode: object interrupts and error (bus-off, warning)
      * interrupts; no status interrupt per frame */
@@ -305,10 +305,10 @@ static int lm3s_can_rx_object(tp_lm3s_can *c, unsigned obj, tp_robot_id robot)
            TP_LM3S_CAN_CMSK_CONTROL);
     /* compare the robot (bits 15:0), bit 28, IDE and the direction */
     WR(c, i + TP_LM3S_CAN_IF_MSK1, 0xFFFFu);
-    WR(c, i + TP_LM3S_CAN_IF_MSK2,
-       TP_LM3S_CAN_MSK2_MXTD | TP_LM3S_CAN_MSK2_MDIR | (cmd_bit >> 16));
+    WR(c, i + TP_LM3S_CAN_IF_MSK2, TP_LM3S_CAN_MSK2_MXTD | TP_LM3S_CAN_MSK2_MDIR | (cmd_bit >> 16));
     WR(c, i + TP_LM3S_CAN_IF_ARB1, robot);
-    WR(c, i + TP_LM3S_CAN_IF_ARB2, TP_LM3S_CAN_ARB2_MSGVAL | TP_LM3S_CAN_ARB2_XTD | (cmd_bit >> 16));
+    WR(c, i + TP_LM3S_CAN_IF_ARB2,
+       TP_LM3S_CAN_ARB2_MSGVAL | TP_LM3S_CAN_ARB2_XTD | (cmd_bit >> 16));
     WR(c, i + TP_LM3S_CAN_IF_MCTL,
        TP_LM3S_CAN_MCTL_UMASK | TP_LM3S_CAN_MCTL_RXIE | TP_LM3S_CAN_MCTL_EOB | 8u);
     WR(c, i + TP_LM3S_CAN_IF_CRQ, obj);

@@ -175,12 +175,12 @@ typedef struct tp_lm3s_can {
     uintptr_t base;
     uint32_t head, tail; /* ring: frames [tail, head), free-running */
     tp_can_frame ring[TP_LM3S_CAN_RING];
-    uint8_t next_obj;    /* next transmit object to fill, 1..TX_OBJS + 1 */
-    uint8_t state;       /* TP_LM3S_CAN_S_* seen at the last status read */
-    tp_robot_id robot;   /* receive filter (tp_lm3s_can_listen) */
+    uint8_t next_obj;  /* next transmit object to fill, 1..TX_OBJS + 1 */
+    uint8_t state;     /* TP_LM3S_CAN_S_* seen at the last status read */
+    tp_robot_id robot; /* receive filter (tp_lm3s_can_listen) */
     tp_lm3s_can_rx_fn on_rx;
     void *rx_ctx;
-    uint32_t canbit;     /* the CANBIT and CANBRPE values programmed */
+    uint32_t canbit; /* the CANBIT and CANBRPE values programmed */
     uint32_t canbrpe;
     tp_lm3s_can_stats stats;
 } tp_lm3s_can;

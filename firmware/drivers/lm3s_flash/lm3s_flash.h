@@ -55,8 +55,8 @@ extern "C" {
 #define TP_LM3S_FLASH_FMC_ERASE 0x2u
 #define TP_LM3S_FLASH_FMC_MERASE 0x4u
 #define TP_LM3S_FLASH_FMC_COMT 0x8u
-#define TP_LM3S_FLASH_ARIS 0x1u  /* FCRIS, FCMISC: access violation */
-#define TP_LM3S_FLASH_PRIS 0x2u  /* FCRIS, FCMISC: programming done */
+#define TP_LM3S_FLASH_ARIS 0x1u /* FCRIS, FCMISC: access violation */
+#define TP_LM3S_FLASH_PRIS 0x2u /* FCRIS, FCMISC: programming done */
 
 #define TP_LM3S_FLASH_PAGE 1024u
 #define TP_LM3S_FLASH_SIZE_8962 0x40000u /* 256 KB */
@@ -70,19 +70,19 @@ extern "C" {
 
 /* Errors (negative), as tp_flash_ops wants them */
 enum {
-    TP_LM3S_FLASH_EREFUSED = -1,  /* outside [lo, hi) or unaligned: nothing done */
-    TP_LM3S_FLASH_ETIMEOUT = -2,  /* the command bit never cleared */
-    TP_LM3S_FLASH_EACCESS = -3    /* the controller flagged an access violation */
+    TP_LM3S_FLASH_EREFUSED = -1, /* outside [lo, hi) or unaligned: nothing done */
+    TP_LM3S_FLASH_ETIMEOUT = -2, /* the command bit never cleared */
+    TP_LM3S_FLASH_EACCESS = -3   /* the controller flagged an access violation */
 };
 
 typedef struct tp_lm3s_flash_stats {
-    uint32_t erases, programs;   /* operations that succeeded */
+    uint32_t erases, programs; /* operations that succeeded */
     uint32_t refused, timeouts, violations;
 } tp_lm3s_flash_stats;
 
 typedef struct tp_lm3s_flash {
-    uint32_t lo, hi;             /* the writable range */
-    uint32_t polls;              /* the bound of the busy wait */
+    uint32_t lo, hi; /* the writable range */
+    uint32_t polls;  /* the bound of the busy wait */
     tp_lm3s_flash_stats stats;
 } tp_lm3s_flash;
 

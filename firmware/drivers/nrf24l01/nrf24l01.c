@@ -107,14 +107,22 @@ int tp_nrf_init(tp_nrf *r, const tp_nrf_bus *bus, const tp_nrf_cfg *cfg, tp_rxq 
     r->bus = *bus;
     r->rx = rx;
 
-    regs[0][0] = TP_NRF_REG_CONFIG;     regs[0][1] = NRF_CONFIG_BASE; /* power down */
-    regs[1][0] = TP_NRF_REG_EN_AA;      regs[1][1] = 0x00;  /* no auto-acknowledge */
-    regs[2][0] = TP_NRF_REG_EN_RXADDR;  regs[2][1] = 0x01;  /* pipe 0 only */
-    regs[3][0] = TP_NRF_REG_SETUP_AW;   regs[3][1] = 0x03;  /* 5-byte addresses */
-    regs[4][0] = TP_NRF_REG_SETUP_RETR; regs[4][1] = 0x00;  /* no retransmission */
-    regs[5][0] = TP_NRF_REG_RF_CH;      regs[5][1] = cfg->channel;
-    regs[6][0] = TP_NRF_REG_RF_SETUP;   regs[6][1] = cfg->rf_setup;
-    regs[7][0] = TP_NRF_REG_RX_PW_P0;   regs[7][1] = TP_NRF_PAYLOAD;
+    regs[0][0] = TP_NRF_REG_CONFIG;
+    regs[0][1] = NRF_CONFIG_BASE; /* power down */
+    regs[1][0] = TP_NRF_REG_EN_AA;
+    regs[1][1] = 0x00; /* no auto-acknowledge */
+    regs[2][0] = TP_NRF_REG_EN_RXADDR;
+    regs[2][1] = 0x01; /* pipe 0 only */
+    regs[3][0] = TP_NRF_REG_SETUP_AW;
+    regs[3][1] = 0x03; /* 5-byte addresses */
+    regs[4][0] = TP_NRF_REG_SETUP_RETR;
+    regs[4][1] = 0x00; /* no retransmission */
+    regs[5][0] = TP_NRF_REG_RF_CH;
+    regs[5][1] = cfg->channel;
+    regs[6][0] = TP_NRF_REG_RF_SETUP;
+    regs[6][1] = cfg->rf_setup;
+    regs[7][0] = TP_NRF_REG_RX_PW_P0;
+    regs[7][1] = TP_NRF_PAYLOAD;
 
     /* CE low first: out of RX/TX (a warm restart), into standby or power
      * down, where registers may be written. */

@@ -53,8 +53,8 @@ extern "C" {
 #endif
 
 /* ---- the link format (protocol/radio-link.md) ---------------------------- */
-#define TP_NRF_PAYLOAD 32u   /* static payload width on the air */
-#define TP_NRF_MSG_MAX 30u   /* message bytes in one packet */
+#define TP_NRF_PAYLOAD 32u    /* static payload width on the air */
+#define TP_NRF_MSG_MAX 30u    /* message bytes in one packet */
 #define TP_NRF_LINK_HDR 0x51u /* byte 1: high nibble 0x5 = tripatrol, low = version 1 */
 #define TP_NRF_ADDR_LEN 5u    /* address width used (SETUP_AW = 3) */
 
@@ -143,9 +143,9 @@ typedef struct tp_nrf_bus {
 } tp_nrf_bus;
 
 typedef struct tp_nrf_cfg {
-    uint8_t channel;                  /* RF_CH, 0..125 (2400 + channel MHz) */
-    uint8_t addr[TP_NRF_ADDR_LEN];    /* broadcast address, first byte = LSByte */
-    uint8_t rf_setup;                 /* RF_SETUP as written, e.g. TP_NRF_RONE_RF_SETUP */
+    uint8_t channel;               /* RF_CH, 0..125 (2400 + channel MHz) */
+    uint8_t addr[TP_NRF_ADDR_LEN]; /* broadcast address, first byte = LSByte */
+    uint8_t rf_setup;              /* RF_SETUP as written, e.g. TP_NRF_RONE_RF_SETUP */
 } tp_nrf_cfg;
 
 /* A packet that is not tripatrol's (header byte not TP_NRF_LINK_HDR, or
@@ -154,25 +154,25 @@ typedef struct tp_nrf_cfg {
 typedef void (*tp_nrf_foreign_fn)(void *ctx, const uint8_t pkt[TP_NRF_PAYLOAD]);
 
 typedef struct tp_nrf {
-    tp_nrf_bus bus;   /* a copy of the caller's */
-    tp_rxq *rx;       /* where packets heard go (TP_CHAN_RADIO, bearing 0) */
-    volatile uint8_t txing; /* 1: set up as transmitter (PRIM_RX = 0, CE high) */
-    uint8_t ready;    /* tp_nrf_init succeeded */
-    uint8_t dyn_ack;  /* FEATURE.EN_DYN_ACK read back set (W_TX_PAYLOAD_NOACK honoured) */
-    uint8_t activated; /* init needed the ACTIVATE command (a plain nRF24L01) */
+    tp_nrf_bus bus;            /* a copy of the caller's */
+    tp_rxq *rx;                /* where packets heard go (TP_CHAN_RADIO, bearing 0) */
+    volatile uint8_t txing;    /* 1: set up as transmitter (PRIM_RX = 0, CE high) */
+    uint8_t ready;             /* tp_nrf_init succeeded */
+    uint8_t dyn_ack;           /* FEATURE.EN_DYN_ACK read back set (W_TX_PAYLOAD_NOACK honoured) */
+    uint8_t activated;         /* init needed the ACTIVATE command (a plain nRF24L01) */
     tp_nrf_foreign_fn foreign; /* optional (tp_nrf_on_foreign) */
     void *foreign_ctx;
     /* sending (tp_nrf_send) */
-    volatile uint32_t sent;        /* packets taken into the TX FIFO */
-    volatile uint32_t tx_full;     /* refused: TX FIFO full */
-    volatile uint32_t tx_bad_len;  /* refused: len 0 or > TP_NRF_MSG_MAX */
-    volatile uint32_t tx_done;     /* TX_DS interrupts handled */
-    volatile uint32_t max_rt;      /* MAX_RT seen (never with EN_AA = 0; cleared) */
+    volatile uint32_t sent;       /* packets taken into the TX FIFO */
+    volatile uint32_t tx_full;    /* refused: TX FIFO full */
+    volatile uint32_t tx_bad_len; /* refused: len 0 or > TP_NRF_MSG_MAX */
+    volatile uint32_t tx_done;    /* TX_DS interrupts handled */
+    volatile uint32_t max_rt;     /* MAX_RT seen (never with EN_AA = 0; cleared) */
     /* receiving (tp_nrf_irq) */
-    volatile uint32_t received;    /* packets queued into rx */
-    volatile uint32_t drop_len;    /* dropped: header right, length byte 0 or > TP_NRF_MSG_MAX */
-    volatile uint32_t drop_header; /* dropped: header byte not TP_NRF_LINK_HDR */
-    volatile uint32_t drop_queue;  /* dropped: rx queue full */
+    volatile uint32_t received;     /* packets queued into rx */
+    volatile uint32_t drop_len;     /* dropped: header right, length byte 0 or > TP_NRF_MSG_MAX */
+    volatile uint32_t drop_header;  /* dropped: header byte not TP_NRF_LINK_HDR */
+    volatile uint32_t drop_queue;   /* dropped: rx queue full */
     volatile uint32_t rx_fifo_full; /* the chip's RX FIFO was found full
                                      * (packets may have been lost there) */
 } tp_nrf;

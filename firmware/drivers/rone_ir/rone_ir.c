@@ -16,19 +16,19 @@
 /* Range slots: each power level in two consecutive slots (the r-one's
  * guard against sampling a slot's edge), slot 0 dark.  Slot 20's entry is
  * the table's; the transmitter leaves that slot dark. */
-static const uint8_t ir_slot_pwr[TP_RONE_IR_RANGE_SLOTS] = {
-    0, 255, 255, 240, 240, 220, 220, 200, 200, 180, 180,
-    160, 160, 140, 140, 120, 120, 100, 100, 80, 80};
+static const uint8_t ir_slot_pwr[TP_RONE_IR_RANGE_SLOTS] = {0,   255, 255, 240, 240, 220, 220,
+                                                            200, 200, 180, 180, 160, 160, 140,
+                                                            140, 120, 120, 100, 100, 80,  80};
 static const uint16_t ir_slot_mm[TP_RONE_IR_RANGE_SLOTS] = {
     2445, 2445, 2445, 2174, 2174, 1904, 1904, 1634, 1634, 1364, 1364,
-    1093, 1093, 823, 823, 553, 553, 282, 282, 120, 120};
+    1093, 1093, 823,  823,  553,  553,  282,  282,  120,  120};
 
 /* CRC-16/ARC (reflected polynomial 0xA001) four bits at a time: entry n
  * is the register after shifting nibble n out (32 bytes of table instead
  * of the byte table's 512). */
-static const uint16_t ir_crc_nib[16] = {
-    0x0000, 0xCC01, 0xD801, 0x1400, 0xF001, 0x3C00, 0x2800, 0xE401,
-    0xA001, 0x6C00, 0x7800, 0xB401, 0x5000, 0x9C01, 0x8801, 0x4400};
+static const uint16_t ir_crc_nib[16] = {0x0000, 0xCC01, 0xD801, 0x1400, 0xF001, 0x3C00,
+                                        0x2800, 0xE401, 0xA001, 0x6C00, 0x7800, 0xB401,
+                                        0x5000, 0x9C01, 0x8801, 0x4400};
 
 unsigned tp_rone_ir_check_bits(unsigned p)
 {
@@ -226,7 +226,8 @@ int tp_rone_ir_busy(const tp_rone_ir *ir)
 int tp_rone_ir_send(tp_rone_ir *ir, const uint8_t *data, size_t len)
 {
     unsigned i, p = ir->cfg.payload_bits;
-    if (ir->bytes == 0 || len != ir->bytes || ((p & 7u) != 0 && (data[len - 1u] >> (p & 7u)) != 0)) {
+    if (ir->bytes == 0 || len != ir->bytes ||
+        ((p & 7u) != 0 && (data[len - 1u] >> (p & 7u)) != 0)) {
         ir->stats.tx_rejected++;
         return -1;
     }
@@ -381,7 +382,8 @@ static void ir_rx_judge(tp_rone_ir *ir, unsigned r)
     if (rx->set == 0) {
         rx->first = (uint8_t)r;
         rx->set = bit;
-    } else if (rx->check[r] == rx->check[rx->first] && ir_same(rx->data[r], rx->data[rx->first], ir->bytes)) {
+    } else if (rx->check[r] == rx->check[rx->first] &&
+               ir_same(rx->data[r], rx->data[rx->first], ir->bytes)) {
         rx->set |= bit;
     } else {
         ir->stats.rx_other++;

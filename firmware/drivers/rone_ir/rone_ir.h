@@ -109,16 +109,16 @@ extern "C" {
 #define TP_RONE_IR_RECEIVERS 8u
 #define TP_RONE_IR_EMITTERS 8u
 #define TP_RONE_IR_TICK_US 100u
-#define TP_RONE_IR_BIT_TICKS 8u    /* ticks per bit */
-#define TP_RONE_IR_SAMPLE_TICK 4u  /* a bit is sampled at this tick of its 8 */
+#define TP_RONE_IR_BIT_TICKS 8u   /* ticks per bit */
+#define TP_RONE_IR_SAMPLE_TICK 4u /* a bit is sampled at this tick of its 8 */
 #define TP_RONE_IR_ORIENT_BITS 8u
 #define TP_RONE_IR_RANGE_SLOTS 21u /* one tick each */
 #define TP_RONE_IR_CRC_FROM 9u     /* payloads of this many bits and more: CRC-16 */
 #define TP_RONE_IR_CRC_BITS 16u
 #define TP_RONE_IR_PAYLOAD_BITS_MAX 48u
-#define TP_RONE_IR_PAYLOAD_MAX 6u  /* bytes */
+#define TP_RONE_IR_PAYLOAD_MAX 6u /* bytes */
 #define TP_RONE_IR_POWER_MAX 255u
-#define TP_RONE_IR_ALL 0xFFu       /* every emitter / receiver */
+#define TP_RONE_IR_ALL 0xFFu /* every emitter / receiver */
 
 /* ---- the frame ------------------------------------------------------------ */
 
@@ -201,16 +201,16 @@ typedef struct tp_rone_ir_cfg {
 } tp_rone_ir_cfg;
 
 typedef struct tp_rone_ir_stats {
-    uint32_t tx_frames;    /* frames put on the air */
-    uint32_t tx_busy;      /* send refused: a frame still waiting or going out */
-    uint32_t tx_rejected;  /* send of the wrong length, or with unused bits set */
-    uint32_t tx_deferred;  /* frames that waited for the channel to fall quiet */
-    uint32_t tx_forced;    /* frames that went after defer_max_ticks anyway */
-    uint32_t rx_frames;    /* frames heard from others (delivered) */
-    uint32_t rx_echoes;    /* our own frames heard (delivered only with cfg.echoes) */
-    uint32_t rx_bad;       /* frames no receiver got a good check of */
-    uint32_t rx_other;     /* receivers with a good check of another payload (dropped) */
-    uint32_t rx_abandoned; /* detections with a dark start bit: no frame */
+    uint32_t tx_frames;     /* frames put on the air */
+    uint32_t tx_busy;       /* send refused: a frame still waiting or going out */
+    uint32_t tx_rejected;   /* send of the wrong length, or with unused bits set */
+    uint32_t tx_deferred;   /* frames that waited for the channel to fall quiet */
+    uint32_t tx_forced;     /* frames that went after defer_max_ticks anyway */
+    uint32_t rx_frames;     /* frames heard from others (delivered) */
+    uint32_t rx_echoes;     /* our own frames heard (delivered only with cfg.echoes) */
+    uint32_t rx_bad;        /* frames no receiver got a good check of */
+    uint32_t rx_other;      /* receivers with a good check of another payload (dropped) */
+    uint32_t rx_abandoned;  /* detections with a dark start bit: no frame */
     uint32_t rx_no_bearing; /* frames heard on all 8 receivers */
 } tp_rone_ir_stats;
 
@@ -218,14 +218,14 @@ typedef struct tp_rone_ir_stats {
  * receiver r) where the message ORs over receivers, per receiver where
  * each is checked on its own. */
 typedef struct tp_rone_ir_rx {
-    uint16_t t;                 /* ticks since detection; 0xFFFF: idle */
-    uint8_t echo;               /* detected while our frame was on the air */
-    uint8_t start;              /* receivers lit through the start bit */
-    uint8_t space;              /* receivers lit in the space bit */
-    uint8_t set;                /* receivers of the message so far (judged in the range slots) */
-    uint8_t first;              /* the receiver that defines it */
-    uint8_t orient[TP_RONE_IR_ORIENT_BITS];  /* sample of orientation bit k */
-    uint8_t range[TP_RONE_IR_RANGE_SLOTS];   /* sample of range slot s */
+    uint16_t t;    /* ticks since detection; 0xFFFF: idle */
+    uint8_t echo;  /* detected while our frame was on the air */
+    uint8_t start; /* receivers lit through the start bit */
+    uint8_t space; /* receivers lit in the space bit */
+    uint8_t set;   /* receivers of the message so far (judged in the range slots) */
+    uint8_t first; /* the receiver that defines it */
+    uint8_t orient[TP_RONE_IR_ORIENT_BITS];                     /* sample of orientation bit k */
+    uint8_t range[TP_RONE_IR_RANGE_SLOTS];                      /* sample of range slot s */
     uint8_t data[TP_RONE_IR_RECEIVERS][TP_RONE_IR_PAYLOAD_MAX]; /* per receiver */
     uint16_t check[TP_RONE_IR_RECEIVERS];
     uint8_t echo_data[TP_RONE_IR_PAYLOAD_MAX]; /* what we were sending */
@@ -233,22 +233,22 @@ typedef struct tp_rone_ir_rx {
 
 typedef struct tp_rone_ir {
     tp_rone_ir_cfg cfg;
-    uint8_t check_bits;  /* C */
-    uint8_t bytes;       /* ceil(P / 8) */
+    uint8_t check_bits; /* C */
+    uint8_t bytes;      /* ceil(P / 8) */
     uint16_t frame_ticks;
     /* the mailbox: send fills it while `full` is 0, the tick empties it */
     volatile uint8_t full;
     volatile uint8_t mail[TP_RONE_IR_PAYLOAD_MAX];
     /* the transmitter (the tick's) */
-    uint8_t tx_state;    /* TP_RONE_IR_TX_* */
-    uint8_t on_air;      /* the emission of this tick belongs to a frame */
-    uint8_t backoff;     /* ticks of silence still to wait */
-    uint16_t tx_t;       /* next tick of the frame to emit */
-    uint16_t waited;     /* ticks the frame has waited */
+    uint8_t tx_state; /* TP_RONE_IR_TX_* */
+    uint8_t on_air;   /* the emission of this tick belongs to a frame */
+    uint8_t backoff;  /* ticks of silence still to wait */
+    uint16_t tx_t;    /* next tick of the frame to emit */
+    uint16_t waited;  /* ticks the frame has waited */
     uint32_t rng;
     tp_rone_ir_frame frame;
     tp_rone_ir_rx rx;
-    tp_rone_ir_msg msg;  /* the message handed to on_msg (kept off the stack) */
+    tp_rone_ir_msg msg; /* the message handed to on_msg (kept off the stack) */
     tp_rone_ir_stats stats;
 } tp_rone_ir;
 

@@ -27,7 +27,8 @@ static void rir_shift(tp_rone_ir_hw *h, uint8_t reg)
         WR(TP_RIR_GPIO_DATA(TP_RIR_GPIOB, TP_RIR_PIN_CLK), 0);
     }
     /* as found: set again only if it was set */
-    WR(TP_RIR_PWM + TP_RIR_PWM_ENABLE, (RD(TP_RIR_PWM + TP_RIR_PWM_ENABLE) & ~TP_RIR_PWM_OUT4) | on);
+    WR(TP_RIR_PWM + TP_RIR_PWM_ENABLE,
+       (RD(TP_RIR_PWM + TP_RIR_PWM_ENABLE) & ~TP_RIR_PWM_OUT4) | on);
     h->reg = reg;
     h->shifts++;
 }

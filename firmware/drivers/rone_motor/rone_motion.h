@@ -44,22 +44,22 @@ extern "C" {
 /* ---- the robot ----------------------------------------------------------- */
 #define TP_RONE_LEFT 0
 #define TP_RONE_RIGHT 1
-#define TP_RONE_PERIOD_MS 16u        /* controller and odometry period */
-#define TP_RONE_BASE_MM 78           /* wheel base */
+#define TP_RONE_PERIOD_MS 16u /* controller and odometry period */
+#define TP_RONE_BASE_MM 78    /* wheel base */
 /* 62.5 um per count, as a fraction: counts * 125 / 2 = um */
 #define TP_RONE_UM_PER_COUNT_NUM 125
 #define TP_RONE_UM_PER_COUNT_DEN 2
 
 /* ---- the PWM ------------------------------------------------------------- */
-#define TP_RONE_PWM_PERIOD 2272u     /* 50 MHz / 2272 = 22.0 kHz */
+#define TP_RONE_PWM_PERIOD 2272u                                /* 50 MHz / 2272 = 22.0 kHz */
 #define TP_RONE_PWM_WIDTH_MAX (TP_RONE_PWM_PERIOD * 99u / 100u) /* 2249: "100 %" */
 #define TP_RONE_DUTY_FULL 1000
 
 /* ---- the controller ------------------------------------------------------ */
-#define TP_RONE_WHEEL_MAX 300        /* mm/s, each wheel's goal */
-#define TP_RONE_RAMP 16              /* mm/s per period */
-#define TP_RONE_FF_OFFSET 360        /* per mille, the motors' dead band */
-#define TP_RONE_FF_GAIN 220          /* per mille per 100 mm/s */
+#define TP_RONE_WHEEL_MAX 300 /* mm/s, each wheel's goal */
+#define TP_RONE_RAMP 16       /* mm/s per period */
+#define TP_RONE_FF_OFFSET 360 /* per mille, the motors' dead band */
+#define TP_RONE_FF_GAIN 220   /* per mille per 100 mm/s */
 #define TP_RONE_KP 80
 #define TP_RONE_KI 40
 #define TP_RONE_KD 15
@@ -100,7 +100,7 @@ typedef struct tp_rone_odom {
     int32_t theta;     /* urad, 0 .. TP_RONE_2PI_URAD - 1 */
     int32_t theta_rem; /* 39ths of a urad, -38..38 */
     uint32_t odo_mm;
-    uint32_t odo_rem;  /* quarter um, < 4000 */
+    uint32_t odo_rem; /* quarter um, < 4000 */
 } tp_rone_odom;
 
 #define TP_RONE_2PI_URAD 6283185

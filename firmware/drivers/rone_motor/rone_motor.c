@@ -108,8 +108,8 @@ void tp_rone_motor_init(tp_rone_motor *m)
     rmr_gen_init(GEN1);
     WR(TP_RONE_PWM_BASE + TP_RONE_PWM_SYNC, 0x3u); /* both counters from 0 together */
     rmr_set_bits(TP_RONE_PWM_BASE + TP_RONE_PWM_ENABLE, 0xFu);
-    rmr_pins(TP_RONE_GPIOF, 1u << 0);            /* PWM0 */
-    rmr_pins(TP_RONE_GPIOG, 1u << 1);            /* PWM1 */
+    rmr_pins(TP_RONE_GPIOF, 1u << 0);               /* PWM0 */
+    rmr_pins(TP_RONE_GPIOG, 1u << 1);               /* PWM1 */
     rmr_pins(TP_RONE_GPIOB, (1u << 0) | (1u << 1)); /* PWM2, PWM3 */
 
     rmr_qei_init(TP_RONE_QEI0_BASE, TP_RONE_QEI_CTL_SWAP);

@@ -96,10 +96,10 @@ extern "C" {
 #define TP_RONE_PWM_X_CTL_MODE 0x02u /* count up/down */
 /* PWMnGENA/B actions: 0 none, 1 invert, 2 low, 3 high; fields ZERO 1:0,
  * LOAD 3:2, CMPA up 5:4, CMPA down 7:6, CMPB up 9:8, CMPB down 11:10 */
-#define TP_RONE_PWM_GENA_PULSE ((3u << 4) | (2u << 6))   /* up: high, down: low */
+#define TP_RONE_PWM_GENA_PULSE ((3u << 4) | (2u << 6)) /* up: high, down: low */
 #define TP_RONE_PWM_GENB_PULSE ((3u << 8) | (2u << 10))
-#define TP_RONE_PWM_GEN_OFF ((2u << 0) | (2u << 2))      /* low at zero and load */
-#define TP_RONE_PWM_LOAD (TP_RONE_PWM_PERIOD / 2u)       /* 1136 */
+#define TP_RONE_PWM_GEN_OFF ((2u << 0) | (2u << 2)) /* low at zero and load */
+#define TP_RONE_PWM_LOAD (TP_RONE_PWM_PERIOD / 2u)  /* 1136 */
 
 #define TP_RONE_QEI0_BASE 0x4002C000u
 #define TP_RONE_QEI1_BASE 0x4002D000u

@@ -86,7 +86,9 @@ void tp_rone_odom_step(tp_rone_odom *o, int32_t dl, int32_t dr)
 static int32_t rod_mm(int64_t v)
 {
     int64_t um = v >= 0 ? (v + (1 << 16)) >> 17 : -((-v + (1 << 16)) >> 17);
-    int32_t u = (int32_t)(um > ROD_UM_LIMIT ? ROD_UM_LIMIT : um < -ROD_UM_LIMIT ? -ROD_UM_LIMIT : um);
+    int32_t u = (int32_t)(um > ROD_UM_LIMIT    ? ROD_UM_LIMIT
+                          : um < -ROD_UM_LIMIT ? -ROD_UM_LIMIT
+                                               : um);
     return u >= 0 ? (u + 500) / 1000 : -((-u + 500) / 1000);
 }
 

@@ -67,7 +67,7 @@ void tp_rone_msp430_decode(const uint8_t payload[TP_MSP430_KEEP], tp_rone_msp430
 {
     unsigned i;
     /* payload[0] is frame byte 3 */
-#define AT(off) payload[(off) - TP_MSP430_S_BUMP]
+#define AT(off) payload[(off)-TP_MSP430_S_BUMP]
     s->bump = AT(TP_MSP430_S_BUMP);
     for (i = 0; i < 3; i++) {
         s->accel[i] = be16(&AT(TP_MSP430_S_ACCEL + 2u * i));
@@ -127,7 +127,8 @@ int tp_rone_msp430_init(tp_rone_msp430 *m, tp_rone_spi *bus)
                                      TP_RONE_SPI_QUIET) != 0)
         return -1;
     /* the buttons: plain inputs, as the r-one's firmware has them */
-    TP_RONE_REG_WR(TP_RONE_SYSCTL_RCGC2, TP_RONE_REG_RD(TP_RONE_SYSCTL_RCGC2) | TP_RONE_RCGC2_GPIO(5));
+    TP_RONE_REG_WR(TP_RONE_SYSCTL_RCGC2,
+                   TP_RONE_REG_RD(TP_RONE_SYSCTL_RCGC2) | TP_RONE_RCGC2_GPIO(5));
     settle = TP_RONE_REG_RD(TP_RONE_SYSCTL_RCGC2);
     (void)settle;
     TP_RONE_REG_WR(f + TP_RONE_GPIO_AFSEL, TP_RONE_REG_RD(f + TP_RONE_GPIO_AFSEL) & ~pins);

@@ -91,38 +91,38 @@ extern "C" {
 #define TP_RONE_BUTTON_PINS ((1u << 1) | (1u << 2) | (1u << 3))
 
 typedef struct tp_rone_msp430_sensors {
-    uint8_t bump;         /* bit k: bump sensor k in contact */
-    int16_t accel[3];     /* X, Y, Z as sent (12 bits, left-justified: / 16 for counts) */
-    int16_t gyro[3];      /* X, Y, Z as sent */
-    uint16_t battery_cv;  /* centivolts */
-    uint8_t usb;          /* USB power */
+    uint8_t bump;        /* bit k: bump sensor k in contact */
+    int16_t accel[3];    /* X, Y, Z as sent (12 bits, left-justified: / 16 for counts) */
+    int16_t gyro[3];     /* X, Y, Z as sent */
+    uint16_t battery_cv; /* centivolts */
+    uint8_t usb;         /* USB power */
     uint8_t power_button;
-    uint8_t version;      /* bits 7-6 hardware, 5-0 software */
+    uint8_t version; /* bits 7-6 hardware, 5-0 software */
 } tp_rone_msp430_sensors;
 
 typedef struct tp_rone_msp430 {
     tp_rone_spi *bus;
-    tp_rone_spi_dev dev;            /* code 1, mode 1, 2 MHz, quiet */
+    tp_rone_spi_dev dev; /* code 1, mode 1, 2 MHz, quiet */
     /* sending */
     uint8_t leds[TP_MSP430_LEDS];
     uint8_t sysled;
-    uint8_t buttons;                /* as read at the start of the frame */
-    volatile uint8_t request;       /* 0, or the command every frame carries */
-    uint8_t frame_cmd;              /* the command of the frame under way */
-    uint8_t tx_pos;                 /* its next byte, 0..25 */
-    uint8_t tx_sum;                 /* the sum of its bytes 3.. sent so far */
+    uint8_t buttons;          /* as read at the start of the frame */
+    volatile uint8_t request; /* 0, or the command every frame carries */
+    uint8_t frame_cmd;        /* the command of the frame under way */
+    uint8_t tx_pos;           /* its next byte, 0..25 */
+    uint8_t tx_sum;           /* the sum of its bytes 3.. sent so far */
     /* receiving */
-    uint8_t win[TP_MSP430_FRAME];   /* the last 26 bytes, a ring; win[head] the oldest */
+    uint8_t win[TP_MSP430_FRAME]; /* the last 26 bytes, a ring; win[head] the oldest */
     uint8_t head;
-    uint8_t phase;                  /* bytes since the last good frame ended, mod 26 */
-    uint8_t synced;                 /* a good frame has come */
-    volatile uint8_t valid;         /* ... one with a non-zero version */
-    uint8_t last[TP_MSP430_KEEP];   /* bytes 3..19 of the last good frame */
-    volatile uint32_t good;         /* frames taken */
-    volatile uint32_t bad_sum;      /* windows with the code whose sum failed */
-    volatile uint32_t resyncs;      /* good frames not a whole number of frames
+    uint8_t phase;                 /* bytes since the last good frame ended, mod 26 */
+    uint8_t synced;                /* a good frame has come */
+    volatile uint8_t valid;        /* ... one with a non-zero version */
+    uint8_t last[TP_MSP430_KEEP];  /* bytes 3..19 of the last good frame */
+    volatile uint32_t good;        /* frames taken */
+    volatile uint32_t bad_sum;     /* windows with the code whose sum failed */
+    volatile uint32_t resyncs;     /* good frames not a whole number of frames
                                      * after the one before (the stream slipped) */
-    volatile uint32_t bus_refused;  /* ticks whose byte the bus refused (retried) */
+    volatile uint32_t bus_refused; /* ticks whose byte the bus refused (retried) */
 } tp_rone_msp430;
 
 /* ---- the frames (pure) ----------------------------------------------------- */

@@ -51,7 +51,8 @@ int tp_rone_spi_init(tp_rone_spi *bus, uint32_t sysclk_hz, const tp_rone_spi_hoo
     clocks_on(TP_RONE_RCGC1_SSI0, TP_RONE_RCGC2_GPIO(0) | TP_RONE_RCGC2_GPIO(6));
     gpio_make_out(TP_RONE_GPIO_G, TP_RONE_SPI_ENABLE_PIN, 0);
     gpio_make_out(TP_RONE_GPIO_A, TP_RONE_SPI_CODE_PINS, 0);
-    WR(TP_RONE_GPIO_A + TP_RONE_GPIO_AFSEL, RD(TP_RONE_GPIO_A + TP_RONE_GPIO_AFSEL) | TP_RONE_SPI_PINS);
+    WR(TP_RONE_GPIO_A + TP_RONE_GPIO_AFSEL,
+       RD(TP_RONE_GPIO_A + TP_RONE_GPIO_AFSEL) | TP_RONE_SPI_PINS);
     WR(TP_RONE_GPIO_A + TP_RONE_GPIO_DEN, RD(TP_RONE_GPIO_A + TP_RONE_GPIO_DEN) | TP_RONE_SPI_PINS);
     WR(SSI(TP_RONE_SSI_CR1), 0); /* disabled, master */
     WR(SSI(TP_RONE_SSI_IM), 0);  /* polled */
@@ -193,7 +194,8 @@ static size_t ssi_move(const uint8_t *tx, uint8_t *rx, size_t n)
     return in;
 }
 
-int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, uint8_t *rx, size_t n)
+int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, uint8_t *rx,
+                     size_t n)
 {
     uint32_t state;
     size_t got = 0, k;

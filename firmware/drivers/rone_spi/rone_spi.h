@@ -96,8 +96,8 @@ extern "C" {
 #define TP_RONE_GPIO_DEN 0x51Cu
 
 #define TP_RONE_SSI0 0x40008000u
-#define TP_RONE_SSI_CR0 0x000u  /* SCR 15:8, SPH 7, SPO 6, FRF 5:4, DSS 3:0 */
-#define TP_RONE_SSI_CR1 0x004u  /* SOD 3, MS 2, SSE 1, LBM 0 */
+#define TP_RONE_SSI_CR0 0x000u /* SCR 15:8, SPH 7, SPO 6, FRF 5:4, DSS 3:0 */
+#define TP_RONE_SSI_CR1 0x004u /* SOD 3, MS 2, SSE 1, LBM 0 */
 #define TP_RONE_SSI_DR 0x008u
 #define TP_RONE_SSI_SR 0x00Cu   /* BSY 4, RFF 3, RNE 2, TNF 1, TFE 0 */
 #define TP_RONE_SSI_CPSR 0x010u /* CPSDVSR 7:0, even, 2..254 */
@@ -114,12 +114,11 @@ extern "C" {
 #define TP_RONE_SSI_FIFO 8u
 
 /* ---- the r-one's wiring --------------------------------------------------- */
-#define TP_RONE_SPI_PINS ((1u << 2) | (1u << 4) | (1u << 5)) /* PA2 clk, PA4 rx, PA5 tx */
+#define TP_RONE_SPI_PINS ((1u << 2) | (1u << 4) | (1u << 5))      /* PA2 clk, PA4 rx, PA5 tx */
 #define TP_RONE_SPI_CODE_PINS ((1u << 3) | (1u << 6) | (1u << 7)) /* PA3 A, PA6 B, PA7 C */
 #define TP_RONE_SPI_ENABLE_PIN (1u << 0)                          /* PG0 */
 /* The PA3/PA6/PA7 levels of decoder code c (0..7). */
-#define TP_RONE_SPI_CODE_BITS(c) \
-    ((((c) & 1u) << 3) | (((c) & 2u) << 5) | (((c) & 4u) << 5))
+#define TP_RONE_SPI_CODE_BITS(c) ((((c)&1u) << 3) | (((c)&2u) << 5) | (((c)&4u) << 5))
 
 #define TP_RONE_SPI_MSP430 1u /* decoder codes */
 #define TP_RONE_SPI_RADIO 2u
@@ -155,9 +154,9 @@ typedef struct tp_rone_spi_dev {
 typedef struct tp_rone_spi {
     const tp_rone_spi_hooks *hooks; /* NULL: none */
     uint32_t sysclk_hz;
-    uint16_t cur_cr0;           /* what SSI0 holds; cur_cpsr 0: nothing valid */
+    uint16_t cur_cr0; /* what SSI0 holds; cur_cpsr 0: nothing valid */
     uint8_t cur_cpsr;
-    volatile uint8_t busy;      /* a transfer is under way */
+    volatile uint8_t busy;        /* a transfer is under way */
     volatile uint32_t timeouts;   /* transfers cut short (all devices) */
     volatile uint32_t collisions; /* transfers refused: the bus was busy */
     volatile uint32_t reconfigs;  /* SSI0 set up for another device */
@@ -187,7 +186,8 @@ uint32_t tp_rone_spi_dev_hz(const tp_rone_spi *bus, const tp_rone_spi_dev *dev);
  * (rx may be NULL).  Returns 0; -1 refused (NULL argument, device not
  * made, or the bus busy: nothing selected, rx all 0xFF); -2 cut short by a
  * wait (counted; the rest of rx 0xFF).  Never blocks. */
-int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, uint8_t *rx, size_t n);
+int tp_rone_spi_xfer(tp_rone_spi *bus, tp_rone_spi_dev *dev, const uint8_t *tx, uint8_t *rx,
+                     size_t n);
 
 /* The hooks' lock, for a user that keeps several transfers together. */
 uint32_t tp_rone_spi_lock(tp_rone_spi *bus);

@@ -136,8 +136,8 @@ int tp_frame_decoder_feed(tp_frame_decoder *d, uint8_t byte, uint8_t *record)
     return n - 2;
 }
 
-int tp_frame_decoder_push(tp_frame_decoder *d, const uint8_t *data, size_t len,
-                          size_t *consumed, uint8_t *record)
+int tp_frame_decoder_push(tp_frame_decoder *d, const uint8_t *data, size_t len, size_t *consumed,
+                          uint8_t *record)
 {
     size_t i;
     for (i = 0; i < len; i++) {

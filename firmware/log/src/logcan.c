@@ -63,4 +63,3 @@ int tp_can_segment(const uint8_t *rec, size_t len, tp_can_frame *out, int max)
             return 0;
     return n;
 }
-

@@ -8,15 +8,18 @@
 #include "tripatrol/node.h"
 #include "tripatrol/snapshot.h"
 
-typedef char logrec_round_fits[(TP_LOG_ROUND_LEN(TP_LOG_ROUND_NBR_MAX, TP_LOG_ROUND_OWNED_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char logrec_round_fits
+    [(TP_LOG_ROUND_LEN(TP_LOG_ROUND_NBR_MAX, TP_LOG_ROUND_OWNED_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_drops_fit[(TP_LOG_DROPS_LEN(TP_LOG_DROPS_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_text_fits[(TP_LOG_TEXT_LEN(TP_LOG_TEXT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_input_fits[(TP_LOG_INPUT_LEN(TP_LOG_INPUT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
-typedef char logrec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char
+    logrec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_snap_fits[(TP_LOG_SNAP_LEN(TP_LOG_SNAP_DATA_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logrec_radio_digest_fits[(TP_RADIO_TX_MAX <= TP_LOG_OUTPUT_RADIO_MAX) ? 1 : -1];
 /* a round's inbox, at 2 + len bytes a message, fits its INPUT parts */
-typedef char logrec_snap_parts_fit[((TP_SNAP_MAX + TP_LOG_SNAP_DATA_MAX - 1) / TP_LOG_SNAP_DATA_MAX <= 255) ? 1 : -1];
+typedef char logrec_snap_parts_fit
+    [((TP_SNAP_MAX + TP_LOG_SNAP_DATA_MAX - 1) / TP_LOG_SNAP_DATA_MAX <= 255) ? 1 : -1];
 typedef char logrec_reasons_fit[(TP_DROP_COUNT - 1 <= TP_LOG_DROPS_MAX) ? 1 : -1];
 
 /* ---- rules (the "range"s and bit widths of records.json) ---------------- */
@@ -123,7 +126,7 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
     case TP_LOG_ROUND: {
         const tp_log_round *o = &r->u.round;
         p = tp_put8(p, (uint8_t)((o->role << 7) | (o->pstate << 4) | (o->trunc_nbr << 3) |
-                                     (o->trunc_owned << 2) | o->reserved));
+                                 (o->trunc_owned << 2) | o->reserved));
         p = tp_put24(p, o->cur);
         p = tp_put8(p, o->n_known);
         p = tp_put8(p, o->n_nbr);
@@ -134,7 +137,7 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
             const tp_log_owned *t = &o->owned[i];
             p = tp_put24(p, t->tri);
             p = tp_put8(p, (uint8_t)((t->valid << 7) | (t->never << 6) | (t->edge_never << 3) |
-                                         t->reserved));
+                                     t->reserved));
             p = tp_put16(p, t->age);
             p = tp_put16(p, t->visits);
             for (k = 0; k < 3; k++)
@@ -162,8 +165,8 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
         break;
     case TP_LOG_INPUT: {
         const tp_log_input *in = &r->u.input;
-        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) | (in->astray << 1) |
-                                 in->reserved));
+        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) |
+                                 (in->astray << 1) | in->reserved));
         memcpy(p, in->msgs, in->msgs_len);
         p += in->msgs_len;
         break;
@@ -429,7 +432,8 @@ void tp_logger_on_event(void *ctx, const tp_event *e)
         /* the digest covers the EVENT payload: everything the record says */
         uint8_t buf[TP_LOG_EVENT_LEN];
         if (tp_log_encode(&r, buf, sizeof buf) == TP_LOG_EVENT_LEN) {
-            l->bb_ev_crc = tp_crc16(buf + TP_LOG_HDR_LEN, TP_LOG_EVENT_LEN - TP_LOG_HDR_LEN, l->bb_ev_crc);
+            l->bb_ev_crc =
+                tp_crc16(buf + TP_LOG_HDR_LEN, TP_LOG_EVENT_LEN - TP_LOG_HDR_LEN, l->bb_ev_crc);
             l->bb_events++;
         }
     }
@@ -537,15 +541,17 @@ void tp_logger_bbox_input_drained(tp_logger *l, const struct tp_node *n, const t
     r.type = TP_LOG_INPUT;
     r.round = l->bb_round;
     ri->moved = in != 0 && in->moved ? 1u : 0u;
-    ri->astray = in == 0 ? 0u
-               : in->moved == TP_MOVED_ELSEWHERE ? 1u
-               : in->moved == TP_MOVED_GAVE_UP ? 2u : 0u;
+    ri->astray = in == 0                           ? 0u
+                 : in->moved == TP_MOVED_ELSEWHERE ? 1u
+                 : in->moved == TP_MOVED_GAVE_UP   ? 2u
+                                                   : 0u;
     for (i = 0; in != 0 && i < in->n; i++) {
         const tp_rx *m = &in->rx[i];
         /* what the core could not take is not recorded as taken: it drops
          * messages over 31 bytes whatever they say */
         const uint8_t len = (uint8_t)(m->len > 31u ? 31u : m->len);
-        if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MAX && ri->part < TP_LOG_INPUT_PARTS - 1u) {
+        if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MAX &&
+            ri->part < TP_LOG_INPUT_PARTS - 1u) {
             ri->more = 1;
             (void)tp_logger_put(l, &r);
             if (drain != 0)
@@ -581,11 +587,14 @@ void tp_log_output_digest(tp_log_output *o, const tp_outbox *out, uint8_t n_even
     unsigned i;
     memset(o, 0, sizeof *o);
     o->ir_len = out->ir_len;
-    o->ir_crc = tp_frame_crc(out->ir, out->ir_len > TP_IR_PAYLOAD_MAX ? TP_IR_PAYLOAD_MAX : out->ir_len);
-    o->n_radio = (uint8_t)(out->n_radio > TP_LOG_OUTPUT_RADIO_MAX ? TP_LOG_OUTPUT_RADIO_MAX : out->n_radio);
+    o->ir_crc =
+        tp_frame_crc(out->ir, out->ir_len > TP_IR_PAYLOAD_MAX ? TP_IR_PAYLOAD_MAX : out->ir_len);
+    o->n_radio =
+        (uint8_t)(out->n_radio > TP_LOG_OUTPUT_RADIO_MAX ? TP_LOG_OUTPUT_RADIO_MAX : out->n_radio);
     for (i = 0; i < o->n_radio && i < TP_RADIO_TX_MAX; i++) {
-        const uint8_t len = (uint8_t)(out->radio_len[i] > TP_RADIO_PAYLOAD_MAX ? TP_RADIO_PAYLOAD_MAX
-                                                                               : out->radio_len[i]);
+        const uint8_t len =
+            (uint8_t)(out->radio_len[i] > TP_RADIO_PAYLOAD_MAX ? TP_RADIO_PAYLOAD_MAX
+                                                               : out->radio_len[i]);
         o->radio[i].mtype = len > 0 ? out->radio[i][0] : 0u;
         o->radio[i].len = len;
         o->radio[i].crc = tp_frame_crc(out->radio[i], len);
@@ -634,7 +643,8 @@ int tp_logger_command(tp_logger *l, tp_time now, const uint8_t *buf, size_t len)
     if (c.robot != l->robot && c.robot != TP_ROBOT_NONE)
         return TP_LOG_ENOTUS;
     if (rc != TP_LOG_OK) {
-        logrec_ack(l, now, c.type, c.token, rc == TP_LOG_ETYPE ? TP_LOG_ACK_UNKNOWN : TP_LOG_ACK_BAD);
+        logrec_ack(l, now, c.type, c.token,
+                   rc == TP_LOG_ETYPE ? TP_LOG_ACK_UNKNOWN : TP_LOG_ACK_BAD);
         return rc;
     }
     switch (c.type) {

@@ -27,11 +27,16 @@ typedef char snap_strides_fit[(sizeof(tp_nbr) <= 255 && sizeof(tp_tri) <= 255 &&
 
 #define SNAP_W(m) ((uint8_t)sizeof(((tp_node *)0)->m))
 /* a scalar member, and the largest value accepted (0: any) */
-#define SNAP_ONE(m, max) {(uint16_t)offsetof(tp_node, m), SNAP_W(m), 1u, 0u, TP_SNAP_ALL, (max), 0u}
+#define SNAP_ONE(m, max)                                                           \
+    {                                                                              \
+        (uint16_t) offsetof(tp_node, m), SNAP_W(m), 1u, 0u, TP_SNAP_ALL, (max), 0u \
+    }
 /* member m of element 0 of an array of `count` elements of type `elem` */
-#define SNAP_ARR(m, elem, count, used, max)                                                \
-    {(uint16_t)offsetof(tp_node, m), SNAP_W(m), (uint8_t)(count), (uint8_t)sizeof(elem),  \
-     (used), (max), 0u}
+#define SNAP_ARR(m, elem, count, used, max)                                                  \
+    {                                                                                        \
+        (uint16_t) offsetof(tp_node, m), SNAP_W(m), (uint8_t)(count), (uint8_t)sizeof(elem), \
+            (used), (max), 0u                                                                \
+    }
 
 static const tp_snap_field snap_table[] = {
     /* header */
@@ -143,10 +148,17 @@ size_t tp_snap_used(const tp_node *n, const tp_snap_field *f)
 {
     size_t k;
     switch (f->used) {
-    case TP_SNAP_NBRS: k = n->nbrs.n; break;
-    case TP_SNAP_TRIS: k = n->tris.n; break;
-    case TP_SNAP_OWNED: k = n->tris.n_owned; break;
-    default: return f->count;
+    case TP_SNAP_NBRS:
+        k = n->nbrs.n;
+        break;
+    case TP_SNAP_TRIS:
+        k = n->tris.n;
+        break;
+    case TP_SNAP_OWNED:
+        k = n->tris.n_owned;
+        break;
+    default:
+        return f->count;
     }
     return k < f->count ? k : f->count; /* a corrupt count reads no further */
 }
@@ -181,10 +193,23 @@ static uint64_t snap_read(const tp_node *n, const tp_snap_field *f, size_t i)
 {
     const uint8_t *p = (const uint8_t *)n + f->off + i * f->stride;
     switch (f->width) {
-    case 1: return *p;
-    case 2: { uint16_t v; memcpy(&v, p, 2); return v; }
-    case 4: { uint32_t v; memcpy(&v, p, 4); return v; }
-    default: { uint64_t v; memcpy(&v, p, 8); return v; }
+    case 1:
+        return *p;
+    case 2: {
+        uint16_t v;
+        memcpy(&v, p, 2);
+        return v;
+    }
+    case 4: {
+        uint32_t v;
+        memcpy(&v, p, 4);
+        return v;
+    }
+    default: {
+        uint64_t v;
+        memcpy(&v, p, 8);
+        return v;
+    }
     }
 }
 

@@ -6,14 +6,14 @@
 #define NAV_C_HEARD 0x01u   /* a frame this round */
 #define NAV_C_BEARING 0x02u /* the filters hold a bearing */
 
-#define NAV_HALF 32768     /* half a turn */
-#define NAV_MARGIN 2048    /* 11.25 degrees: one half of an IR direction */
+#define NAV_HALF 32768  /* half a turn */
+#define NAV_MARGIN 2048 /* 11.25 degrees: one half of an IR direction */
 #define NAV_DEG45 8192
 #define NAV_DEG60 10923
 #define NAV_DEG90 16384
 #define NAV_WIDE 27307      /* 150 degrees: a side this wide is aimed at along the bisector */
 #define NAV_SENSE_ASK 28672 /* 157.5 degrees: a first look this near the side asks the apex */
-#define NAV_SLOW 30037     /* 165 degrees: every gap this narrow, half speed */
+#define NAV_SLOW 30037      /* 165 degrees: every gap this narrow, half speed */
 #define NAV_NEAR_SIDE 29127 /* 160 degrees: this near another side, a quarter */
 #define NAV_AIM_ROUNDS 3
 #define NAV_ASTRAY_ROUNDS 2
@@ -24,9 +24,10 @@
 #define NAV_BUMP_AHEAD 0xC3u
 
 /* round(atan(k / 32) * 65536 / (2 pi)), k = 0..32 */
-static const uint16_t nav_atan_tab[33] = {
-    0,    326,  651,  975,  1297, 1617, 1933, 2246, 2555, 2860, 3159, 3453, 3742, 4025, 4302, 4572, 4836,
-    5094, 5344, 5589, 5826, 6058, 6282, 6500, 6712, 6917, 7117, 7310, 7498, 7679, 7856, 8026, 8192};
+static const uint16_t nav_atan_tab[33] = {0,    326,  651,  975,  1297, 1617, 1933, 2246, 2555,
+                                          2860, 3159, 3453, 3742, 4025, 4302, 4572, 4836, 5094,
+                                          5344, 5589, 5826, 6058, 6282, 6500, 6712, 6917, 7117,
+                                          7310, 7498, 7679, 7856, 8026, 8192};
 
 /* ---- angles ----------------------------------------------------------------- */
 
@@ -44,7 +45,9 @@ uint16_t tp_nav_atan2(int32_t y, int32_t x)
     t = ((lo << 16) + hi / 2u) / hi; /* Q16, 0..65536, rounded */
     i = t >> 11;
     a = i >= 32 ? nav_atan_tab[32]
-                : nav_atan_tab[i] + (((uint32_t)(nav_atan_tab[i + 1] - nav_atan_tab[i]) * (t & 0x7FFu) + 1024u) >> 11);
+                : nav_atan_tab[i] +
+                      (((uint32_t)(nav_atan_tab[i + 1] - nav_atan_tab[i]) * (t & 0x7FFu) + 1024u) >>
+                       11);
     if (ay > ax)
         a = 16384u - a;
     if (x < 0)
@@ -70,7 +73,8 @@ uint16_t tp_nav_iir_angle(uint16_t avg, uint16_t now, int32_t alpha)
 uint16_t tp_nav_vote(const uint16_t h[3])
 {
     /* |h0 - h1| < 45 degrees, |h0 - h2| < 90, as one unsigned compare each */
-    const uint16_t d01 = (uint16_t)(h[0] - h[1] + NAV_DEG45), d02 = (uint16_t)(h[0] - h[2] + 2 * NAV_DEG45);
+    const uint16_t d01 = (uint16_t)(h[0] - h[1] + NAV_DEG45),
+                   d02 = (uint16_t)(h[0] - h[2] + 2 * NAV_DEG45);
     return (d01 < 2 * NAV_DEG45 && d01 != 0) || (d02 < 4 * NAV_DEG45 && d02 != 0) ? h[0] : h[1];
 }
 
@@ -263,8 +267,10 @@ static uint8_t nav_decide(tp_nav *n)
     n->state = TP_NAV_DRIVE;
     if (n->sense == 0) {
         const int32_t d = tp_nav_sdiff(b->bearing, a->bearing);
-        if (uc && (d > NAV_SENSE_ASK || d < -NAV_SENSE_ASK)) /* on the side: the apex lies past it */
-            n->sense = (uint16_t)(c->bearing - a->bearing) < (uint16_t)(b->bearing - a->bearing) ? 1 : -1;
+        if (uc &&
+            (d > NAV_SENSE_ASK || d < -NAV_SENSE_ASK)) /* on the side: the apex lies past it */
+            n->sense =
+                (uint16_t)(c->bearing - a->bearing) < (uint16_t)(b->bearing - a->bearing) ? 1 : -1;
         else
             n->sense = d >= 0 ? 1 : -1;
     }
@@ -276,10 +282,12 @@ static uint8_t nav_decide(tp_nav *n)
         n->crossed = 0; /* pushed back */
 
     goal = mid;
-    if (!n->crossed && a->range_mm != 0 && b->range_mm != 0 && arc < NAV_WIDE) /* the side's middle */
-        goal = tp_nav_atan2(
-            (int32_t)a->range_mm * tp_rone_sin_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_sin_q15(b->bearing),
-            (int32_t)a->range_mm * tp_rone_cos_q15(a->bearing) + (int32_t)b->range_mm * tp_rone_cos_q15(b->bearing));
+    if (!n->crossed && a->range_mm != 0 && b->range_mm != 0 &&
+        arc < NAV_WIDE) /* the side's middle */
+        goal = tp_nav_atan2((int32_t)a->range_mm * tp_rone_sin_q15(a->bearing) +
+                                (int32_t)b->range_mm * tp_rone_sin_q15(b->bearing),
+                            (int32_t)a->range_mm * tp_rone_cos_q15(a->bearing) +
+                                (int32_t)b->range_mm * tp_rone_cos_q15(b->bearing));
     else if (n->crossed && uc)
         goal = nav_centre(n, arc, mid);
     /* half speed through the side itself (the verdict on having crossed
@@ -304,7 +312,8 @@ static uint8_t nav_decide(tp_nav *n)
             return TP_MOVED_NONE;
         }
         n->astray = 0;
-        n->inside = g1 <= NAV_HALF - NAV_MARGIN && g2 <= NAV_HALF - NAV_MARGIN && gf <= NAV_HALF - NAV_MARGIN;
+        n->inside = g1 <= NAV_HALF - NAV_MARGIN && g2 <= NAV_HALF - NAV_MARGIN &&
+                    gf <= NAV_HALF - NAV_MARGIN;
         if (gf <= gap && g1 <= gap && g2 <= gap)
             return TP_MOVED_THERE;
         /* slower near the sides it must not cross (a thin triangle is

@@ -6,8 +6,8 @@
 
 static tp_rxq_msg *rxq_slot(const tp_rxq *q, uint8_t index)
 {
-    return (tp_rxq_msg *)(void *)(q->buf + (size_t)(index & q->mask) *
-                                               (TP_RXQ_HDR + (size_t)q->data_max));
+    return (tp_rxq_msg *)(void *)(q->buf +
+                                  (size_t)(index & q->mask) * (TP_RXQ_HDR + (size_t)q->data_max));
 }
 
 int tp_rxq_init(tp_rxq *q, uint8_t *buf, unsigned slots, unsigned data_max)

@@ -87,7 +87,7 @@ void tp_gf_muladd(uint8_t *dst, const uint8_t *src, uint8_t c, size_t n)
     if (c == 0 || n == 0)
         return;
     e = gf_exp + gf_log[c]; /* e[log s] = c * s, log s <= 254 */
-    do { /* one branch back per byte: the decoder's inner loop */
+    do {                    /* one branch back per byte: the decoder's inner loop */
         uint8_t s = *src++;
         if (s != 0)
             *dst ^= e[gf_log[s]];

@@ -40,7 +40,8 @@ int tp_rf_ann_add(tp_rf_ann *a, const uint8_t *m, size_t len)
     if (bit == 0)
         memcpy(a->head, m, TP_RF_ANNOUNCE_LEN);
     else
-        memcpy(a->sig + (bit - 1u) * TP_RF_SIG_PART, m + TP_RF_ANNOUNCE_SIG_OFF_BYTES, TP_RF_SIG_PART);
+        memcpy(a->sig + (bit - 1u) * TP_RF_SIG_PART, m + TP_RF_ANNOUNCE_SIG_OFF_BYTES,
+               TP_RF_SIG_PART);
     a->have |= (uint8_t)(1u << bit);
     return tp_rf_ann_whole(a);
 }

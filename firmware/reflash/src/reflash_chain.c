@@ -23,7 +23,8 @@ unsigned tp_reflash_page_k(uint32_t size, unsigned page)
     return (unsigned)((rest + TP_RF_PAYLOAD - 1u) / TP_RF_PAYLOAD);
 }
 
-int tp_reflash_page_hash(const tp_bootapi *api, const uint8_t *page, size_t n, uint8_t out[TP_RF_HASH_LEN])
+int tp_reflash_page_hash(const tp_bootapi *api, const uint8_t *page, size_t n,
+                         uint8_t out[TP_RF_HASH_LEN])
 {
     uint8_t d[TP_SHA256_LEN];
     tp_sha256_ctx c;
@@ -59,7 +60,8 @@ int tp_reflash_chain(const tp_bootapi *api, tp_reflash_read_fn read, void *ctx, 
     if (size == 0 || pages > TP_RF_PAGES_MAX || read == NULL)
         return -1;
     for (p = pages; p-- > 0;) {
-        const uint32_t n = tp_reflash_page(read, ctx, size, p, p + 1u < pages ? hash[p + 1u] : NULL, buf);
+        const uint32_t n =
+            tp_reflash_page(read, ctx, size, p, p + 1u < pages ? hash[p + 1u] : NULL, buf);
         if (n == 0 || tp_reflash_page_hash(api, buf, n, hash[p]) < 0)
             return -1;
     }

@@ -50,7 +50,8 @@ void tp_reflash_node_hear(tp_reflash_node *n, const uint8_t *msg, size_t len, ui
     }
 }
 
-int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_send_fn send, void *ctx)
+int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_send_fn send,
+                         void *ctx)
 {
     uint8_t out[TP_RF_MSG_MAX];
     int slot;
@@ -94,7 +95,8 @@ int tp_reflash_offer_hear(tp_reflash_offer *o, const tp_bootmap *map, const tp_b
         return 0;
     /* whole: the cheap checks first, the signature last */
     if (!tp_reflash_announce_fits(map, o->ann.head, TP_RF_ANNOUNCE_LEN) ||
-        tp_le32(o->ann.head + TP_RF_ANNOUNCE_OFF_VERSION) <= tp_reflash_ann_current(&o->ann, running, keys) ||
+        tp_le32(o->ann.head + TP_RF_ANNOUNCE_OFF_VERSION) <=
+            tp_reflash_ann_current(&o->ann, running, keys) ||
         tp_keyblock_find(keys, o->ann.sig, api) == NULL) {
         o->refused++;
         tp_rf_ann_clear(&o->ann);

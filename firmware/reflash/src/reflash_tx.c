@@ -41,8 +41,8 @@ static int tx_load(tp_reflash_tx *tx, unsigned page)
     if (tx->loaded == page)
         return 0;
     tx->loaded = TX_NO_PAGE;
-    if (tp_reflash_page(tx_read, tx, tx->cfg.size, page, page + 1u < tx->pages ? tx->hash[page + 1u] : NULL,
-                        tx->buf) == 0)
+    if (tp_reflash_page(tx_read, tx, tx->cfg.size, page,
+                        page + 1u < tx->pages ? tx->hash[page + 1u] : NULL, tx->buf) == 0)
         return -1;
     tx->loaded = (uint16_t)page;
     return 0;
@@ -208,8 +208,8 @@ static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
     out[3] = (uint8_t)(seed >> 8);
     {
         const unsigned k = tx_k(tx, tx->page);
-        if (tp_rlnc_encode(tx->buf, (size_t)k * TP_RF_PAYLOAD, k, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
-                           TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
+        if (tp_rlnc_encode(tx->buf, (size_t)k * TP_RF_PAYLOAD, k, TP_RF_PAYLOAD, seed,
+                           out + TP_RF_DATA_HEAD, TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
             return 0;
     }
     tx->sent_page++;

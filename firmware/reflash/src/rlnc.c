@@ -154,8 +154,7 @@ tp_rlnc_result tp_rlnc_dec_add_coef(tp_rlnc_dec *d, const uint8_t *coef, size_t 
 {
     if (d == NULL)
         return TP_RLNC_BAD;
-    if (!rlnc_state_ok(d) || coef == NULL || data == NULL || ncoef != d->k ||
-        len != d->payload) {
+    if (!rlnc_state_ok(d) || coef == NULL || data == NULL || ncoef != d->k || len != d->payload) {
         d->bad++;
         return TP_RLNC_BAD;
     }

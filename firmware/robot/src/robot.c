@@ -26,7 +26,7 @@ int tp_robot_init(tp_robot *r, const tp_robot_cfg *cfg, const tp_port *port)
         return TP_NODE_EINVAL;
     memset(r, 0, sizeof *r);
     nc = cfg->node;
-    if (cfg->seed_from_port && port->random.get != NULL) { /* the random policy's seed */
+    if (cfg->seed_from_port && port->random.get != NULL) {      /* the random policy's seed */
         const uint64_t hi = port->random.get(port->random.ctx); /* in this order */
         nc.seed = (hi << 32) | port->random.get(port->random.ctx);
     }

@@ -39,7 +39,8 @@ int tp_ronebl_write_state(const tp_flash_ops *f, uint32_t page, uint32_t state, 
     if (f->erase(f->ctx, page) != 0 || f->program(f->ctx, page + RONEBL_STATE_OFF, state) != 0 ||
         f->program(f->ctx, page + RONEBL_SUBNET_OFF, subnet) != 0)
         return -1;
-    if (ronebl_word(f, page + RONEBL_STATE_OFF) != state || ronebl_word(f, page + RONEBL_SUBNET_OFF) != subnet)
+    if (ronebl_word(f, page + RONEBL_STATE_OFF) != state ||
+        ronebl_word(f, page + RONEBL_SUBNET_OFF) != subnet)
         return -1;
     return 0;
 }
@@ -53,7 +54,8 @@ int tp_ronebl_program_time(const uint8_t *pkt, size_t len, uint16_t id, uint8_t 
     from = (uint8_t)(pkt[0] >> TP_RONEBL_RADIO_SUBNET_SHIFT);
     if (type < RONEBL_PROGRAM_TIME_FIRST)
         return 0;
-    if (type == TP_RONEBL_TYPE_PROGRAM_TIME && (from == 0 || from == subnet) && id >= pkt[1] && id <= pkt[2])
+    if (type == TP_RONEBL_TYPE_PROGRAM_TIME && (from == 0 || from == subnet) && id >= pkt[1] &&
+        id <= pkt[2])
         return 1 + TP_LOG_LOADER_RECEIVE;
     return 1 + TP_LOG_LOADER_LIMBO;
 }

@@ -444,7 +444,9 @@ size_t tp_tether_frame_round(const tp_inbox *in, uint8_t *out, size_t cap)
         n += k;
     }
     rec[0] = TP_TETHER_ROUND;
-    rec[1] = (uint8_t)(in == NULL ? TP_MOVED_NONE : in->moved > TP_MOVED_GAVE_UP ? TP_MOVED_THERE : in->moved);
+    rec[1] = (uint8_t)(in == NULL                     ? TP_MOVED_NONE
+                       : in->moved > TP_MOVED_GAVE_UP ? TP_MOVED_THERE
+                                                      : in->moved);
     k = tp_frame_encode(rec, 2, out + n, cap - n);
     return k == 0 ? 0 : n + k;
 }
@@ -462,10 +464,9 @@ int tp_tether_outbox_equal(const tp_outbox *a, const tp_outbox *b)
         if (a->radio_len[k] != b->radio_len[k] || a->radio_len[k] > TP_RADIO_PAYLOAD_MAX ||
             memcmp(a->radio[k], b->radio[k], a->radio_len[k]) != 0)
             return 0;
-    if (a->has_move &&
-        (a->move.from != b->move.from || a->move.to != b->move.to ||
-         a->move.side_a != b->move.side_a || a->move.side_b != b->move.side_b ||
-         a->move.apex != b->move.apex || a->move.owner != b->move.owner))
+    if (a->has_move && (a->move.from != b->move.from || a->move.to != b->move.to ||
+                        a->move.side_a != b->move.side_a || a->move.side_b != b->move.side_b ||
+                        a->move.apex != b->move.apex || a->move.owner != b->move.owner))
         return 0;
     return 1;
 }

@@ -26,9 +26,9 @@
 #include "tripatrol/sha512.h"
 
 typedef struct tp_bootapi {
-    uint32_t magic;    /* TP_BOOTAPI_MAGIC */
-    uint32_t version;  /* TP_BOOTAPI_VERSION */
-    uint32_t size;     /* sizeof(tp_bootapi) (TP_BOOTAPI_SIZE on the robot) */
+    uint32_t magic;   /* TP_BOOTAPI_MAGIC */
+    uint32_t version; /* TP_BOOTAPI_VERSION */
+    uint32_t size;    /* sizeof(tp_bootapi) (TP_BOOTAPI_SIZE on the robot) */
     void (*sha256_init)(tp_sha256_ctx *c);
     int (*sha256_update)(tp_sha256_ctx *c, const uint8_t *data, size_t n);
     int (*sha256_final)(tp_sha256_ctx *c, uint8_t out[TP_SHA256_LEN]);
@@ -49,11 +49,13 @@ typedef struct tp_bootapi {
 /* The table of this build's own functions, with `keys` (NULL: a function
  * that gives NULL).  The loader exports one of these; a host program uses
  * one.  An expression for an initialiser. */
-#define TP_BOOTAPI_OWN_INIT(keys_fn)                                                                 \
-    {TP_BOOTAPI_MAGIC,        TP_BOOTAPI_VERSION,     (uint32_t)sizeof(tp_bootapi), tp_sha256_init,     \
-     tp_sha256_update,        tp_sha256_final,        tp_sha512_init,               tp_sha512_update,   \
-     tp_sha512_final,         tp_ed25519_verify,      tp_ed25519_verify_init,       tp_ed25519_verify_update, \
-     tp_ed25519_verify_final, tp_ed25519_pubkey_ok,   keys_fn}
+#define TP_BOOTAPI_OWN_INIT(keys_fn)                                                              \
+    {                                                                                             \
+        TP_BOOTAPI_MAGIC, TP_BOOTAPI_VERSION, (uint32_t)sizeof(tp_bootapi), tp_sha256_init,       \
+            tp_sha256_update, tp_sha256_final, tp_sha512_init, tp_sha512_update, tp_sha512_final, \
+            tp_ed25519_verify, tp_ed25519_verify_init, tp_ed25519_verify_update,                  \
+            tp_ed25519_verify_final, tp_ed25519_pubkey_ok, keys_fn                                \
+    }
 
 /* This build's own table, keys giving NULL (the host's: its maps carry
  * their keys themselves). */

@@ -31,12 +31,12 @@
  * the seal marks, so an image with its trailer takes at most
  * slot_size - page bytes. */
 typedef struct tp_bootmap {
-    uint32_t code;        /* the trailer's "target" */
-    uint32_t page;        /* erase page, bytes */
-    uint32_t run_base;    /* where images are linked to run */
-    uint32_t stage_base;  /* where they are received */
-    uint32_t slot_size;   /* bytes of each slot */
-    uint32_t ram_base;    /* the RAM an image's initial stack pointer must lie in */
+    uint32_t code;       /* the trailer's "target" */
+    uint32_t page;       /* erase page, bytes */
+    uint32_t run_base;   /* where images are linked to run */
+    uint32_t stage_base; /* where they are received */
+    uint32_t slot_size;  /* bytes of each slot */
+    uint32_t ram_base;   /* the RAM an image's initial stack pointer must lie in */
     uint32_t ram_size;
     /* the hashes and the verifier (the loader's own table; an application
      * the loader's; a host tp_bootapi_own()): needed with keys */
@@ -88,13 +88,13 @@ typedef enum tp_image_verdict {
 } tp_image_verdict;
 
 typedef struct tp_image_info {
-    uint32_t image_len;   /* bytes before the trailer */
+    uint32_t image_len; /* bytes before the trailer */
     uint32_t version;
     uint32_t image_crc;
-    uint32_t entry;       /* the reset vector */
-    uint32_t stack;       /* the initial stack pointer */
-    uint32_t flags;       /* the trailer's (TP_SIG_FLAG_SIGNED, TP_SIG_FLAG_KEYS) */
-    uint32_t total;       /* bytes it takes in a slot: image, trailer, the block if signed */
+    uint32_t entry; /* the reset vector */
+    uint32_t stack; /* the initial stack pointer */
+    uint32_t flags; /* the trailer's (TP_SIG_FLAG_SIGNED, TP_SIG_FLAG_KEYS) */
+    uint32_t total; /* bytes it takes in a slot: image, trailer, the block if signed */
 } tp_image_info;
 
 /* Check the sealed image whose first byte is at flash address `at` (a

@@ -17,8 +17,8 @@
 typedef struct tp_bootio {
     uint8_t *buf;
     uint16_t cap;
-    uint16_t len;       /* bytes to send */
-    uint16_t dropped;   /* bytes that did not fit */
+    uint16_t len;     /* bytes to send */
+    uint16_t dropped; /* bytes that did not fit */
 } tp_bootio;
 
 /* append one byte (counted in dropped when full) */

@@ -41,10 +41,10 @@ const uint8_t *tp_keyblock_find(const uint8_t *blk, const uint8_t *id, const tp_
 int tp_keyblock_valid(const uint8_t *blk, const tp_bootapi *api);
 
 typedef struct tp_keystore {
-    const uint8_t *own;          /* the loader's own key block, read in place (may be NULL) */
-    uint32_t page_addr[2];       /* the key pages through the flash operations; 0: none */
-    const uint8_t *page_mem[2];  /* the same pages, read in place */
-    const uint8_t *current;      /* the key block in force (tp_keystore_load, _put) */
+    const uint8_t *own;         /* the loader's own key block, read in place (may be NULL) */
+    uint32_t page_addr[2];      /* the key pages through the flash operations; 0: none */
+    const uint8_t *page_mem[2]; /* the same pages, read in place */
+    const uint8_t *current;     /* the key block in force (tp_keystore_load, _put) */
 } tp_keystore;
 
 /* Sets ks->current: the valid key page with the higher seq, else ks->own. */

@@ -23,8 +23,8 @@ typedef enum tp_bs_mode { TP_BSM_IDLE = 0, TP_BSM_XMODEM, TP_BSM_SFLASH } tp_bs_
 
 typedef enum tp_bs_action {
     TP_BSA_NONE = 0,
-    TP_BSA_RUN,     /* an image was staged (XMODEM EOT) or RUN came: decide, install, run */
-    TP_BSA_RESET    /* RESET came */
+    TP_BSA_RUN,  /* an image was staged (XMODEM EOT) or RUN came: decide, install, run */
+    TP_BSA_RESET /* RESET came */
 } tp_bs_action;
 
 typedef struct tp_bootserial {
@@ -33,10 +33,10 @@ typedef struct tp_bootserial {
     tp_sflash_rx sf;
     const tp_bootmap *map;
     const tp_flash_ops *flash;
-    uint8_t mode;           /* tp_bs_mode */
-    uint8_t heard;          /* a host has sent something: the wait window is over */
-    uint32_t idle_ms;       /* when the port last became idle */
-    uint8_t action;         /* tp_bs_action not yet taken by tp_bootserial_action */
+    uint8_t mode;     /* tp_bs_mode */
+    uint8_t heard;    /* a host has sent something: the wait window is over */
+    uint32_t idle_ms; /* when the port last became idle */
+    uint8_t action;   /* tp_bs_action not yet taken by tp_bootserial_action */
     uint32_t action_addr;
 } tp_bootserial;
 

@@ -36,23 +36,23 @@
 
 /* Errors of the staging calls (negative); 0 is success. */
 enum {
-    TP_STAGE_EFLASH = -1,    /* the flash refused an erase or a write */
-    TP_STAGE_ERANGE = -2,    /* past the slot's room (tp_bootmap_image_max) */
-    TP_STAGE_EORDER = -3,    /* a write before begin, or not at the next offset */
-    TP_STAGE_EVERIFY = -4    /* finish: the image does not verify (tp_stage.verdict) */
+    TP_STAGE_EFLASH = -1, /* the flash refused an erase or a write */
+    TP_STAGE_ERANGE = -2, /* past the slot's room (tp_bootmap_image_max) */
+    TP_STAGE_EORDER = -3, /* a write before begin, or not at the next offset */
+    TP_STAGE_EVERIFY = -4 /* finish: the image does not verify (tp_stage.verdict) */
 };
 
 /* The state of one transfer into the staging slot (caller-owned). */
 typedef struct tp_stage {
     const tp_bootmap *map;
     const tp_flash_ops *flash;
-    uint32_t next;          /* offset of the next byte expected */
-    uint32_t erased_to;     /* offset up to which pages are erased */
-    uint32_t announced;     /* size announced at begin (0: unknown, XMODEM) */
-    uint8_t word[4];        /* bytes of a word not yet programmed */
+    uint32_t next;      /* offset of the next byte expected */
+    uint32_t erased_to; /* offset up to which pages are erased */
+    uint32_t announced; /* size announced at begin (0: unknown, XMODEM) */
+    uint8_t word[4];    /* bytes of a word not yet programmed */
     uint8_t word_fill;
     uint8_t active;
-    tp_image_verdict verdict;  /* of the last finish */
+    tp_image_verdict verdict; /* of the last finish */
 } tp_stage;
 
 /* Start a transfer of `size` bytes (0 when the protocol does not say). */
@@ -74,9 +74,9 @@ int tp_stage_write(tp_stage *s, const uint8_t *data, uint32_t n);
 int tp_stage_finish(tp_stage *s);
 
 typedef enum tp_boot_action {
-    TP_BOOT_WAIT = 0,   /* nothing runnable: stay in the loader */
-    TP_BOOT_RUN,        /* run the run slot's image */
-    TP_BOOT_INSTALL     /* copy the staged image into the run slot first */
+    TP_BOOT_WAIT = 0, /* nothing runnable: stay in the loader */
+    TP_BOOT_RUN,      /* run the run slot's image */
+    TP_BOOT_INSTALL   /* copy the staged image into the run slot first */
 } tp_boot_action;
 
 /* What a reset should do (reads only). */

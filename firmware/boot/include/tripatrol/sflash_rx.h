@@ -29,27 +29,27 @@
 
 typedef enum tp_sf_action {
     TP_SFA_NONE = 0,
-    TP_SFA_RUN,     /* RUN came (action_addr): the board decides and runs */
-    TP_SFA_RESET    /* RESET came */
+    TP_SFA_RUN,  /* RUN came (action_addr): the board decides and runs */
+    TP_SFA_RESET /* RESET came */
 } tp_sf_action;
 
 typedef struct tp_sflash_rx {
     tp_stage *stage;
     const tp_bootmap *map;
     const tp_flash_ops *flash;
-    uint16_t data_limit;    /* the largest payload of a packet it takes */
-    uint8_t phase;          /* where in a packet (internal; 0: between packets) */
-    uint8_t size;           /* the packet's size byte */
-    uint8_t sum;            /* its checksum byte */
-    uint8_t got;            /* data bytes so far */
-    uint8_t status;         /* TP_SF_STATUS_* of the last command */
-    uint8_t action;         /* tp_sf_action, cleared by the board */
-    uint8_t downloading;    /* a DOWNLOAD is under way */
-    uint8_t staged;         /* the last DOWNLOAD's image verified */
+    uint16_t data_limit; /* the largest payload of a packet it takes */
+    uint8_t phase;       /* where in a packet (internal; 0: between packets) */
+    uint8_t size;        /* the packet's size byte */
+    uint8_t sum;         /* its checksum byte */
+    uint8_t got;         /* data bytes so far */
+    uint8_t status;      /* TP_SF_STATUS_* of the last command */
+    uint8_t action;      /* tp_sf_action, cleared by the board */
+    uint8_t downloading; /* a DOWNLOAD is under way */
+    uint8_t staged;      /* the last DOWNLOAD's image verified */
     uint32_t action_addr;
     uint32_t last_ms;
-    uint32_t packets;       /* packets ACKed */
-    uint32_t bad;           /* packets NAKed or drained */
+    uint32_t packets; /* packets ACKed */
+    uint32_t bad;     /* packets NAKed or drained */
     uint8_t data[TP_SF_MAX_PACKET];
 } tp_sflash_rx;
 

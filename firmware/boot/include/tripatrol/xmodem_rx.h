@@ -23,35 +23,35 @@
 #include "tripatrol/bootslot.h"
 
 typedef enum tp_xm_state {
-    TP_XMS_IDLE = 0,    /* no transfer yet: NAKs to start one */
-    TP_XMS_RECEIVING,   /* blocks are coming */
-    TP_XMS_DONE,        /* EOT came and the image verified and is STAGED */
-    TP_XMS_FAILED       /* cancelled (tp_xmodem_rx.error says why) */
+    TP_XMS_IDLE = 0,  /* no transfer yet: NAKs to start one */
+    TP_XMS_RECEIVING, /* blocks are coming */
+    TP_XMS_DONE,      /* EOT came and the image verified and is STAGED */
+    TP_XMS_FAILED     /* cancelled (tp_xmodem_rx.error says why) */
 } tp_xm_state;
 
 typedef enum tp_xm_error {
     TP_XME_NONE = 0,
-    TP_XME_SEQUENCE,    /* a block out of order */
-    TP_XME_TRIES,       /* too many NAKs in a row */
-    TP_XME_STAGE,       /* the staging slot refused a write (range, flash) */
-    TP_XME_VERIFY,      /* the complete image does not verify */
-    TP_XME_CANCELLED    /* the sender sent CAN CAN */
+    TP_XME_SEQUENCE, /* a block out of order */
+    TP_XME_TRIES,    /* too many NAKs in a row */
+    TP_XME_STAGE,    /* the staging slot refused a write (range, flash) */
+    TP_XME_VERIFY,   /* the complete image does not verify */
+    TP_XME_CANCELLED /* the sender sent CAN CAN */
 } tp_xm_error;
 
 typedef struct tp_xmodem_rx {
     tp_stage *stage;
     const tp_bootmap *map;
     const tp_flash_ops *flash;
-    uint8_t state;          /* tp_xm_state */
-    uint8_t error;          /* tp_xm_error */
-    uint8_t expect;         /* number of the next block */
-    uint8_t tries;          /* NAKs in a row */
-    uint8_t cans;           /* CAN bytes in a row from the sender */
-    uint16_t got;           /* bytes of the current block so far (header included) */
-    uint16_t need;          /* bytes of the current block in all */
-    uint32_t last_ms;       /* when the last byte came, or the last NAK went */
-    uint32_t blocks;        /* blocks written */
-    uint32_t naks;          /* NAKs sent */
+    uint8_t state;    /* tp_xm_state */
+    uint8_t error;    /* tp_xm_error */
+    uint8_t expect;   /* number of the next block */
+    uint8_t tries;    /* NAKs in a row */
+    uint8_t cans;     /* CAN bytes in a row from the sender */
+    uint16_t got;     /* bytes of the current block so far (header included) */
+    uint16_t need;    /* bytes of the current block in all */
+    uint32_t last_ms; /* when the last byte came, or the last NAK went */
+    uint32_t blocks;  /* blocks written */
+    uint32_t naks;    /* NAKs sent */
     uint8_t block[3 + TP_XM_BLOCK_LARGE + 1];
 } tp_xmodem_rx;
 

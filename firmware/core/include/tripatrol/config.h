@@ -57,15 +57,15 @@
 #define TP_RADIO_PAYLOAD_MAX 30
 
 /* ---- run-time defaults (tp_node_cfg) --------------------------------- */
-#define TP_DEFAULT_NBR_TIMEOUT 4      /* rounds of silence that drop a neighbour */
-#define TP_DEFAULT_ANNOUNCE_PERIOD 8  /* rounds between full owner-state announces */
-#define TP_DEFAULT_PUBLISH_REPEAT 2   /* rounds a changed owner state is sent */
-#define TP_DEFAULT_REPLY_TIMEOUT 3    /* patroller: rounds to wait for a reply */
-#define TP_DEFAULT_MAX_RETRIES 6      /* patroller: resends before relocating */
-#define TP_DEFAULT_CACHE_TTL 255      /* owner: rounds a cached reply answers retries */
-#define TP_DEFAULT_CACHE_HOLD 32      /* owner: rounds before another patroller may evict it */
-#define TP_DEFAULT_BACKOFF 4          /* patroller: rounds to wait after a refusal */
-#define TP_DEFAULT_LOCATE_WAIT 4      /* patroller: rounds to wait for the corners */
+#define TP_DEFAULT_NBR_TIMEOUT 4     /* rounds of silence that drop a neighbour */
+#define TP_DEFAULT_ANNOUNCE_PERIOD 8 /* rounds between full owner-state announces */
+#define TP_DEFAULT_PUBLISH_REPEAT 2  /* rounds a changed owner state is sent */
+#define TP_DEFAULT_REPLY_TIMEOUT 3   /* patroller: rounds to wait for a reply */
+#define TP_DEFAULT_MAX_RETRIES 6     /* patroller: resends before relocating */
+#define TP_DEFAULT_CACHE_TTL 255     /* owner: rounds a cached reply answers retries */
+#define TP_DEFAULT_CACHE_HOLD 32     /* owner: rounds before another patroller may evict it */
+#define TP_DEFAULT_BACKOFF 4         /* patroller: rounds to wait after a refusal */
+#define TP_DEFAULT_LOCATE_WAIT 4     /* patroller: rounds to wait for the corners */
 
 /* ---- limits ---------------------------------------------------------- */
 /* Tables of at most 32 slots: a lookup compares them all into a 32-bit
@@ -83,7 +83,8 @@
 #error "TP_CACHE_MAX must be in 1..250"
 #endif
 #if TP_TRI_MAX + TP_CACHE_MAX > 250
-#error "TP_TRI_MAX + TP_CACHE_MAX must be at most 250 (the wrap sweep's position is 8-bit and a full sweep must take < 16,384 rounds)"
+#error \
+    "TP_TRI_MAX + TP_CACHE_MAX must be at most 250 (the wrap sweep's position is 8-bit and a full sweep must take < 16,384 rounds)"
 #endif
 #if TP_REQ_PER_ROUND < 1 || TP_REQ_PER_ROUND > 64
 #error "TP_REQ_PER_ROUND must be in 1..64"

@@ -46,9 +46,9 @@ enum tp_event_kind {
 };
 
 typedef struct tp_event {
-    uint8_t kind;      /* tp_event_kind */
+    uint8_t kind; /* tp_event_kind */
     uint8_t arg;
-    tp_time round;     /* the node's round */
+    tp_time round; /* the node's round */
     tp_robot_id robot;
     tp_tri_id tri, tri2;
 } tp_event;

@@ -37,7 +37,8 @@ typedef struct tp_rx {
 #define TP_MOVED_NONE 0u      /* not (yet) */
 #define TP_MOVED_THERE 1u     /* in the triangle asked for */
 #define TP_MOVED_ELSEWHERE 2u /* in another triangle: locate afresh */
-#define TP_MOVED_GAVE_UP 3u   /* the platform gave up (the move took too
+#define TP_MOVED_GAVE_UP \
+    3u /* the platform gave up (the move took too
                                  long): locate afresh */
 
 typedef struct tp_inbox {

@@ -49,8 +49,8 @@ typedef struct tp_nbr_table {
     tp_robot_id id[TP_NBR_ID_SLOTS]; /* of slot i */
     tp_nbr e[TP_NBR_MAX];
     uint32_t alive; /* bit i: slot i heard within the timeout (none from n on) */
-    uint8_t n;     /* e[0..n) in use */
-    uint8_t sides; /* how many of them are sides */
+    uint8_t n;      /* e[0..n) in use */
+    uint8_t sides;  /* how many of them are sides */
 } tp_nbr_table;
 
 enum tp_nbr_result {
@@ -101,9 +101,9 @@ int tp_nbr_heard_anew(tp_nbr_table *t, int i, tp_robot_id id, tp_time now, tp_be
  * when an alive entry's version changed.  Nearly every beacon comes from a
  * robot already alive in the table: that case is inline, and it adds the
  * bit of the slot it refreshed to *fresh (for tp_nbr_expire_fresh). */
-static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
-                               tp_bearing bearing, uint8_t role, uint8_t ver,
-                               tp_robot_id *evicted, int *ver_changed, uint32_t *fresh)
+static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now, tp_bearing bearing,
+                               uint8_t role, uint8_t ver, tp_robot_id *evicted, int *ver_changed,
+                               uint32_t *fresh)
 {
     /* the alive mask decides without a load from the matched slot */
     const uint32_t hit = tp_idmatch16(t->id, TP_NBR_ID_SLOTS, id);
@@ -111,7 +111,7 @@ static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
     *ver_changed = 0;
     if (live) {
         tp_nbr *e = &t->e[tp_idmatch_first(live, 32)]; /* no alive bit >= n */
-        *fresh |= live & (0u - live); /* that slot's bit */
+        *fresh |= live & (0u - live);                  /* that slot's bit */
         e->last = now;
         e->bearing = bearing;
         e->role = role;
@@ -121,8 +121,7 @@ static inline int tp_nbr_heard(tp_nbr_table *t, tp_robot_id id, tp_time now,
         }
         return TP_NBR_UPDATED;
     }
-    return tp_nbr_heard_anew(t, tp_idmatch_first(hit, t->n), id, now, bearing, role, ver,
-                             evicted);
+    return tp_nbr_heard_anew(t, tp_idmatch_first(hit, t->n), id, now, bearing, role, ver, evicted);
 }
 
 /* End of round `now`: lose every alive entry silent for >= timeout rounds.

@@ -88,8 +88,6 @@ typedef struct tp_node {
 #define TP_NODE_F_STARTED 0x01u /* stepped at least once */
 #define TP_NODE_F_LIVE 0x02u    /* triangle validity to recompute */
 
-
-
 /* ---- set-up ----------------------------------------------------------- */
 void tp_node_cfg_default(tp_node_cfg *cfg, tp_robot_id id, uint8_t role);
 int tp_node_init(tp_node *n, const tp_node_cfg *cfg);

@@ -104,8 +104,8 @@ typedef struct tp_owner_sched {
  * policy, the configuration, the robot's claims version and the round's io.
  * The node builds it; tests may build one over their own tables. */
 typedef struct tp_patrol {
-    tp_owned *own;           /* TP_OWNED_MAX, slot k with triangle slot k */
-    tp_cache *cache;         /* TP_CACHE_MAX */
+    tp_owned *own;   /* TP_OWNED_MAX, slot k with triangle slot k */
+    tp_cache *cache; /* TP_CACHE_MAX */
     tp_owner_sched *sched;
     tp_tri_table *tris;
     const tp_nbr_table *nbrs;

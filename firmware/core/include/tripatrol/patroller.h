@@ -58,20 +58,20 @@ enum tp_pat_state {
 };
 
 typedef struct tp_patroller {
-    tp_tri_id cur;      /* triangle asked about (LOCATE: last known) */
-    tp_tri_id from;     /* triangle of the pending arrival's origin */
-    tp_tri_id expect;   /* triangle the last reply sent it to */
+    tp_tri_id cur;    /* triangle asked about (LOCATE: last known) */
+    tp_tri_id from;   /* triangle of the pending arrival's origin */
+    tp_tri_id expect; /* triangle the last reply sent it to */
     tp_robot_id cur_owner, expect_owner;
     tp_robot_id expect_v[3]; /* corners of `expect` */
-    tp_move move;       /* the last move asked for */
-    uint8_t state;      /* tp_pat_state */
-    uint8_t seq;        /* sequence number of the current request */
-    uint8_t arrived;    /* an arrival is still to be recorded */
-    uint8_t since;      /* rounds since that arrival */
-    uint8_t wait;       /* rounds in the current state / since the last send */
-    uint8_t tries;      /* resends of the current request */
+    tp_move move;            /* the last move asked for */
+    uint8_t state;           /* tp_pat_state */
+    uint8_t seq;             /* sequence number of the current request */
+    uint8_t arrived;         /* an arrival is still to be recorded */
+    uint8_t since;           /* rounds since that arrival */
+    uint8_t wait;            /* rounds in the current state / since the last send */
+    uint8_t tries;           /* resends of the current request */
     uint8_t has_expect;
-    uint8_t last_status;/* status of the last reply */
+    uint8_t last_status; /* status of the last reply */
 } tp_patroller;
 
 /* What the patroller side works on: its state, the tables it reads, the
@@ -97,8 +97,8 @@ void tp_patroller_round(tp_patrol_walk *w, const tp_reply *reply, int moved);
 
 /* Which triangle the patroller stands in (see above), or TP_TRI_NONE;
  * *owner gets its owner.  `now` is the round.  Reads only. */
-tp_tri_id tp_patroller_locate(const tp_patroller *p, const tp_tri_table *t,
-                              const tp_nbr_table *nb, tp_time now, tp_robot_id *owner);
+tp_tri_id tp_patroller_locate(const tp_patroller *p, const tp_tri_table *t, const tp_nbr_table *nb,
+                              tp_time now, tp_robot_id *owner);
 
 /* 1 when three bearings surround the observer: no gap between consecutive
  * bearings exceeds half a turn (128 units). */

@@ -22,12 +22,12 @@ extern "C" {
 #endif
 
 typedef enum tp_policy {
-    TP_POLICY_LRV_V = 0, /* least recently visited vertex   */
-    TP_POLICY_LFV_V = 1, /* least frequently visited vertex */
-    TP_POLICY_LRV_E = 2, /* least recently used edge        */
-    TP_POLICY_LFV_E = 3, /* least frequently used edge      */
+    TP_POLICY_LRV_V = 0,  /* least recently visited vertex   */
+    TP_POLICY_LFV_V = 1,  /* least frequently visited vertex */
+    TP_POLICY_LRV_E = 2,  /* least recently used edge        */
+    TP_POLICY_LFV_E = 3,  /* least frequently used edge      */
     TP_POLICY_RANDOM = 4, /* seeded uniform random walk     */
-    TP_POLICY_ROTOR = 5, /* rotor-router                    */
+    TP_POLICY_ROTOR = 5,  /* rotor-router                    */
     TP_POLICY_COUNT = 6
 } tp_policy;
 

@@ -17,12 +17,12 @@ extern "C" {
 /* Well-formed messages that are not for this robot (index into
  * tp_stats.ignore).  Not bad input, so not drops. */
 enum tp_ignore {
-    TP_IGN_NOT_FOR_US = 0,      /* request or reply addressed to another robot */
-    TP_IGN_UNKNOWN_SENDER = 1,  /* owner data from a robot not heard (by IR) */
-    TP_IGN_IRRELEVANT = 2,      /* an announced triangle this robot does not keep */
-    TP_IGN_PATROLLER_BEACON = 3,/* beacons of patrollers are not neighbours */
-    TP_IGN_WRONG_ROLE = 4,      /* a request heard by a patroller, a reply by a mapping robot */
-    TP_IGN_STALE_REPLY = 5,     /* a reply to a request not (or no longer) awaited */
+    TP_IGN_NOT_FOR_US = 0,       /* request or reply addressed to another robot */
+    TP_IGN_UNKNOWN_SENDER = 1,   /* owner data from a robot not heard (by IR) */
+    TP_IGN_IRRELEVANT = 2,       /* an announced triangle this robot does not keep */
+    TP_IGN_PATROLLER_BEACON = 3, /* beacons of patrollers are not neighbours */
+    TP_IGN_WRONG_ROLE = 4,       /* a request heard by a patroller, a reply by a mapping robot */
+    TP_IGN_STALE_REPLY = 5,      /* a reply to a request not (or no longer) awaited */
     TP_IGN_COUNT = 6
 };
 

@@ -43,7 +43,8 @@ extern "C" {
 #define TP_TRI_VALID 0x02u  /* alive as far as this robot can tell */
 #define TP_TRI_NEVER 0x04u  /* never visited: `stamp` means nothing */
 #define TP_TRI_MEMBER 0x08u /* this robot is one of its corners */
-#define TP_TRI_AHEAD 0x10u  /* learned record running ahead of its owner's word:
+#define TP_TRI_AHEAD \
+    0x10u /* learned record running ahead of its owner's word:
                                this robot sent a patroller there (see
                                tp_tri_predict_visit) */
 
@@ -56,8 +57,8 @@ typedef struct tp_tri {
     tp_robot_id v[3]; /* corners: v[0] the owner, v[1] < v[2] */
     tp_time stamp;    /* last visit, on this robot's clock */
     tp_count visits;
-    uint8_t ver;      /* learned: the owner's claims version it came with */
-    uint8_t flags;    /* TP_TRI_* */
+    uint8_t ver;   /* learned: the owner's claims version it came with */
+    uint8_t flags; /* TP_TRI_* */
 } tp_tri;
 
 #define TP_TRI_ID_SLOTS TP_IDMATCH_PAD(TP_TRI_MAX)
@@ -83,8 +84,7 @@ void tp_tri_init(tp_tri_table *t);
 /* Deployment: this robot `self` owns triangle `id` with other corners a, b.
  * Returns the slot, or -1 (full, or learned records exist already), -2 (id
  * known already). */
-int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a,
-                     tp_robot_id b);
+int tp_tri_add_owned(tp_tri_table *t, tp_tri_id id, tp_robot_id self, tp_robot_id a, tp_robot_id b);
 
 /* Slot of triangle `id`, or -1 (inline: every record heard is looked up). */
 static inline int tp_tri_find(const tp_tri_table *t, tp_tri_id id)
@@ -115,8 +115,8 @@ int tp_tri_across(const tp_tri_table *t, int k, int s);
  * TP_TRI_SAME (acceptable), TP_TRI_IGNORED, TP_TRI_IMPOSSIBLE or
  * TP_TRI_CONFLICT.  `self` and `role` are this robot's; `nbrs` says which
  * robots are its sides. */
-int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
-                 uint8_t role, tp_robot_id owner, const tp_owner_rec *r);
+int tp_tri_check(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self, uint8_t role,
+                 tp_robot_id owner, const tp_owner_rec *r);
 
 /* Judge the n records `rec` of one owner message from `owner` as
  * tp_tri_check does, each against the table as it is: res[i] gets record
@@ -134,9 +134,8 @@ int tp_tri_judge_msg(const tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_i
  * heard in round `now` (the age is converted to this robot's clock,
  * assuming the message was sent in the previous round).  `self` and
  * `role` are this robot's; `nbrs` says which robots are sides. */
-int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self,
-                 uint8_t role, tp_robot_id owner, uint8_t ver, const tp_owner_rec *r,
-                 tp_time now);
+int tp_tri_learn(tp_tri_table *t, const tp_nbr_table *nbrs, tp_robot_id self, uint8_t role,
+                 tp_robot_id owner, uint8_t ver, const tp_owner_rec *r, tp_time now);
 
 /* tp_tri_learn of a record tp_tri_judge_msg found TP_TRI_SAME, `known` as
  * it gave it, on the table as it judged it: no lookup or check twice.  The

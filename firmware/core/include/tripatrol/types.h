@@ -28,19 +28,19 @@ typedef uint16_t tp_time;  /* a round number, modulo 2^16 */
 typedef uint16_t tp_count; /* a visit or use count, modulo 2^16 */
 
 #define TP_ROBOT_NONE 0xFFFFu
-#define TP_TRI_NONE 0xFFFFFFu      /* wire encoding of "no triangle" */
-#define TP_TRI_ID_MAX 0xFFFFFEu    /* largest usable triangle id */
+#define TP_TRI_NONE 0xFFFFFFu   /* wire encoding of "no triangle" */
+#define TP_TRI_ID_MAX 0xFFFFFEu /* largest usable triangle id */
 
 /* Roles of a robot running the core. */
 enum tp_role {
-    TP_ROLE_MAPPING = 0,   /* stationary, at a vertex of the triangulation */
-    TP_ROLE_PATROLLER = 1  /* mobile, moves from triangle to triangle */
+    TP_ROLE_MAPPING = 0,  /* stationary, at a vertex of the triangulation */
+    TP_ROLE_PATROLLER = 1 /* mobile, moves from triangle to triangle */
 };
 
 /* Channels a message travels on. */
 enum tp_chan {
-    TP_CHAN_IR = 0,    /* IR beacon: payload <= TP_IR_PAYLOAD_MAX, with bearing */
-    TP_CHAN_RADIO = 1  /* radio broadcast: <= TP_RADIO_PAYLOAD_MAX data bytes */
+    TP_CHAN_IR = 0,   /* IR beacon: payload <= TP_IR_PAYLOAD_MAX, with bearing */
+    TP_CHAN_RADIO = 1 /* radio broadcast: <= TP_RADIO_PAYLOAD_MAX data bytes */
 };
 
 /* Bearings are binary angles: 256 units = one turn, counter-clockwise from

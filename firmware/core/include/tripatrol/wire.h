@@ -58,14 +58,14 @@ enum tp_msg_type {
 /* Why a message was dropped (index into tp_stats.drop; 0 = accepted). */
 typedef enum tp_drop {
     TP_DROP_NONE = 0,
-    TP_DROP_TRUNCATED = 1,    /* empty, or shorter than its type needs */
-    TP_DROP_OVERSIZED = 2,    /* longer than its channel or its type allows */
-    TP_DROP_UNKNOWN_TYPE = 3, /* type code not in tp_msg_type */
-    TP_DROP_WRONG_CHANNEL = 4,/* a beacon on the radio, a packet on IR */
-    TP_DROP_BAD_FIELD = 5,    /* reserved bits set, value out of range, non-canonical */
-    TP_DROP_OWN_ID = 6,       /* claims to come from this robot */
-    TP_DROP_BAD_TRIANGLE = 7, /* an impossible triangle (corners, id, sides) */
-    TP_DROP_CONFLICT = 8,     /* contradicts what this robot owns or knows */
+    TP_DROP_TRUNCATED = 1,     /* empty, or shorter than its type needs */
+    TP_DROP_OVERSIZED = 2,     /* longer than its channel or its type allows */
+    TP_DROP_UNKNOWN_TYPE = 3,  /* type code not in tp_msg_type */
+    TP_DROP_WRONG_CHANNEL = 4, /* a beacon on the radio, a packet on IR */
+    TP_DROP_BAD_FIELD = 5,     /* reserved bits set, value out of range, non-canonical */
+    TP_DROP_OWN_ID = 6,        /* claims to come from this robot */
+    TP_DROP_BAD_TRIANGLE = 7,  /* an impossible triangle (corners, id, sides) */
+    TP_DROP_CONFLICT = 8,      /* contradicts what this robot owns or knows */
     TP_DROP_COUNT = 9
 } tp_drop;
 
@@ -102,17 +102,17 @@ typedef struct tp_owner_msg {
 typedef struct tp_request {
     tp_robot_id patroller, owner;
     uint8_t seq;
-    uint8_t arrived;  /* 1: record the arrival in `tri` (from `from`) first */
-    tp_tri_id tri;    /* the triangle the patroller stands in */
-    tp_tri_id from;   /* the triangle it came from, or TP_TRI_NONE */
-    uint8_t since;    /* rounds since it arrived (arrived = 1), else 0 */
+    uint8_t arrived; /* 1: record the arrival in `tri` (from `from`) first */
+    tp_tri_id tri;   /* the triangle the patroller stands in */
+    tp_tri_id from;  /* the triangle it came from, or TP_TRI_NONE */
+    uint8_t since;   /* rounds since it arrived (arrived = 1), else 0 */
 } tp_request;
 
 typedef struct tp_reply {
     tp_robot_id owner, patroller;
     uint8_t seq;
-    uint8_t status;   /* tp_reply_status */
-    tp_tri_id tri;    /* the triangle asked about */
+    uint8_t status; /* tp_reply_status */
+    tp_tri_id tri;  /* the triangle asked about */
     /* status OK only: */
     tp_tri_id next;
     tp_robot_id next_owner;
@@ -153,7 +153,7 @@ static inline tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_b
         if (out->id != TP_ROBOT_NONE)
             return TP_DROP_NONE;
     }
-    {   /* (never TP_DROP_NONE: said so that a compiler knows *out is set) */
+    { /* (never TP_DROP_NONE: said so that a compiler knows *out is set) */
         const tp_drop d = tp_wire_beacon_drop(buf, len);
         return d != TP_DROP_NONE ? d : TP_DROP_BAD_FIELD;
     }

@@ -36,12 +36,12 @@
 
 #include "tripatrol/sha512.h"
 
-#define TP_ED25519_PUB_LEN 32u   /* bytes of a public key (A) */
-#define TP_ED25519_SIG_LEN 64u   /* bytes of a signature: R, then S little-endian */
+#define TP_ED25519_PUB_LEN 32u /* bytes of a public key (A) */
+#define TP_ED25519_SIG_LEN 64u /* bytes of a signature: R, then S little-endian */
 
 typedef struct tp_ed25519_ctx {
-    tp_sha512_ctx h;                  /* has taken R || A, then the message so far */
-    uint8_t sig[TP_ED25519_SIG_LEN];  /* copies: the caller's may change meanwhile */
+    tp_sha512_ctx h;                 /* has taken R || A, then the message so far */
+    uint8_t sig[TP_ED25519_SIG_LEN]; /* copies: the caller's may change meanwhile */
     uint8_t pub[TP_ED25519_PUB_LEN];
 } tp_ed25519_ctx;
 

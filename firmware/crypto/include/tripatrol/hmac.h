@@ -22,8 +22,8 @@
 #include "tripatrol/sha256.h"
 
 typedef struct tp_hmac_sha256_ctx {
-    tp_sha256_ctx inner;  /* has taken (K0 xor ipad), then the message */
-    tp_sha256_ctx outer;  /* has taken (K0 xor opad) */
+    tp_sha256_ctx inner; /* has taken (K0 xor ipad), then the message */
+    tp_sha256_ctx outer; /* has taken (K0 xor opad) */
 } tp_hmac_sha256_ctx;
 
 /* key may be NULL when key_len is 0. */

@@ -19,15 +19,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define TP_SHA256_LEN   32u   /* bytes of a digest */
-#define TP_SHA256_BLOCK 64u   /* bytes of a message block */
+#define TP_SHA256_LEN 32u   /* bytes of a digest */
+#define TP_SHA256_BLOCK 64u /* bytes of a message block */
 /* the longest message, bytes: its length in bits still fits 64 bits */
 #define TP_SHA256_MAX_BYTES ((UINT64_C(1) << 61) - 1u)
 
 typedef struct tp_sha256_ctx {
-    uint32_t h[8];                 /* the intermediate hash value */
-    uint64_t bytes;                /* message bytes so far; > TP_SHA256_MAX_BYTES: unusable */
-    uint8_t buf[TP_SHA256_BLOCK];  /* the block being filled: bytes % 64 of them */
+    uint32_t h[8];                /* the intermediate hash value */
+    uint64_t bytes;               /* message bytes so far; > TP_SHA256_MAX_BYTES: unusable */
+    uint8_t buf[TP_SHA256_BLOCK]; /* the block being filled: bytes % 64 of them */
 } tp_sha256_ctx;
 
 void tp_sha256_init(tp_sha256_ctx *c);

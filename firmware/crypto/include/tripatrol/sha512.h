@@ -20,17 +20,17 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define TP_SHA512_LEN   64u    /* bytes of a digest */
-#define TP_SHA512_BLOCK 128u   /* bytes of a message block */
+#define TP_SHA512_LEN 64u    /* bytes of a digest */
+#define TP_SHA512_BLOCK 128u /* bytes of a message block */
 /* the longest message, bytes: the count is 64 bits wide (FIPS 180-4 allows
  * 2^128 bits; no memory holds 2^64 bytes) and its top value marks an
  * unusable context */
 #define TP_SHA512_MAX_BYTES (UINT64_MAX - 1u)
 
 typedef struct tp_sha512_ctx {
-    uint64_t h[8];                 /* the intermediate hash value */
-    uint64_t bytes;                /* message bytes so far; > TP_SHA512_MAX_BYTES: unusable */
-    uint8_t buf[TP_SHA512_BLOCK];  /* the block being filled: bytes % 128 of them */
+    uint64_t h[8];                /* the intermediate hash value */
+    uint64_t bytes;               /* message bytes so far; > TP_SHA512_MAX_BYTES: unusable */
+    uint8_t buf[TP_SHA512_BLOCK]; /* the block being filled: bytes % 128 of them */
 } tp_sha512_ctx;
 
 void tp_sha512_init(tp_sha512_ctx *c);

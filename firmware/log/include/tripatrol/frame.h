@@ -68,8 +68,8 @@ int tp_frame_decoder_feed(tp_frame_decoder *d, uint8_t byte, uint8_t *record);
 /* Feed bytes until one completes a good frame: returns its record length
  * and sets *consumed to the bytes used so far; or returns -1 with
  * *consumed = len when the buffer ran out first.  Call again with the rest. */
-int tp_frame_decoder_push(tp_frame_decoder *d, const uint8_t *data, size_t len,
-                          size_t *consumed, uint8_t *record);
+int tp_frame_decoder_push(tp_frame_decoder *d, const uint8_t *data, size_t len, size_t *consumed,
+                          uint8_t *record);
 
 #ifdef __cplusplus
 }

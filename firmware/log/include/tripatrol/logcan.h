@@ -52,15 +52,11 @@ extern "C" {
 #define TP_CAN_INDEX_BITS 5
 #define TP_CAN_ROBOT_SHIFT 0
 #define TP_CAN_ROBOT_BITS 16
-#define TP_CAN_IN_ID 3          /* record bytes carried by the identifier */
-#define TP_CAN_FIRST_DATA 7     /* payload bytes in a FIRST frame */
-#define TP_CAN_MAX_FRAMES 31    /* frames of the longest record */
+#define TP_CAN_IN_ID 3       /* record bytes carried by the identifier */
+#define TP_CAN_FIRST_DATA 7  /* payload bytes in a FIRST frame */
+#define TP_CAN_MAX_FRAMES 31 /* frames of the longest record */
 
-enum tp_can_kind {
-    TP_CAN_SINGLE = 0,
-    TP_CAN_FIRST = 1,
-    TP_CAN_NEXT = 2
-};
+enum tp_can_kind { TP_CAN_SINGLE = 0, TP_CAN_FIRST = 1, TP_CAN_NEXT = 2 };
 
 typedef struct tp_can_frame {
     uint32_t id; /* 29-bit extended identifier */

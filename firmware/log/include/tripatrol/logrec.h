@@ -113,11 +113,11 @@ enum tp_log_type {
 /* Results of decoding (and of tp_logger_command). */
 enum tp_log_status {
     TP_LOG_OK = 0,
-    TP_LOG_ESHORT = 1,  /* shorter than its type needs (or than a header) */
-    TP_LOG_ELONG = 2,   /* longer than its type allows */
-    TP_LOG_ETYPE = 3,   /* a type code this side does not know */
-    TP_LOG_EFIELD = 4,  /* a field out of its range, reserved bits set */
-    TP_LOG_ENOTUS = 5   /* a command for another robot (tp_logger_command) */
+    TP_LOG_ESHORT = 1, /* shorter than its type needs (or than a header) */
+    TP_LOG_ELONG = 2,  /* longer than its type allows */
+    TP_LOG_ETYPE = 3,  /* a type code this side does not know */
+    TP_LOG_EFIELD = 4, /* a field out of its range, reserved bits set */
+    TP_LOG_ENOTUS = 5  /* a command for another robot (tp_logger_command) */
 };
 
 /* Statuses in an ACK (records.json enum ack_status). */
@@ -138,12 +138,7 @@ enum tp_log_loader_mode {
 };
 
 /* Console levels (records.json enum level). */
-enum tp_log_level {
-    TP_LOG_DEBUG = 0,
-    TP_LOG_INFO = 1,
-    TP_LOG_WARN = 2,
-    TP_LOG_ERROR = 3
-};
+enum tp_log_level { TP_LOG_DEBUG = 0, TP_LOG_INFO = 1, TP_LOG_WARN = 2, TP_LOG_ERROR = 3 };
 
 /* ---- record contents: one struct per type; member names are the field
  * names of records.json ("bits" sub-fields are members of their own; a
@@ -294,7 +289,7 @@ void tp_log_drops_from_node(tp_log_rec *r, const struct tp_node *n, uint32_t los
 #error "TP_LOG_RING must be in TP_LOG_MAX_LEN+1..65535"
 #endif
 
-#define TP_LOG_DEFAULT_ROUND_PERIOD 1  /* ROUND every round */
+#define TP_LOG_DEFAULT_ROUND_PERIOD 1 /* ROUND every round */
 #define TP_LOG_DEFAULT_DROPS_PERIOD 10
 #define TP_LOG_DEFAULT_HELLO_PERIOD 20 /* a host that joins late learns who speaks */
 #define TP_LOG_DEFAULT_SNAP_PERIOD 100 /* black box: rounds between snapshots */
@@ -317,8 +312,10 @@ typedef struct tp_logger {
     uint32_t snap_cut;   /* snapshots abandoned or put off: no room */
     uint16_t round_ms;
     uint32_t image_len, image_crc; /* the running image, for HELLO (0: not known) */
-    uint8_t loader_ok;  /* 1: ENTER_LOADER can be honoured (the robot has a loader to hand over to) */
-    uint8_t loader_req; /* set by ENTER_LOADER: 1 + the mode asked for; the owner acts on it and clears it */
+    uint8_t
+        loader_ok; /* 1: ENTER_LOADER can be honoured (the robot has a loader to hand over to) */
+    uint8_t
+        loader_req; /* set by ENTER_LOADER: 1 + the mode asked for; the owner acts on it and clears it */
     uint32_t queued; /* records queued */
     uint32_t lost;   /* records lost: ring full */
     uint16_t head;   /* ring: first byte of the oldest record */

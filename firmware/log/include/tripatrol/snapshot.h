@@ -72,9 +72,9 @@ struct tp_node;
 #define TP_SNAP_CACHE_LEN 23u /* per cache entry: every member but pad */
 
 /* Worst-case encoded length (every table full). */
-#define TP_SNAP_MAX                                                                    \
-    (TP_SNAP_HEAD_LEN + TP_SNAP_FIXED_LEN + TP_SNAP_NBR_LEN * TP_NBR_MAX +            \
-     TP_SNAP_TRI_LEN * TP_TRI_MAX + TP_SNAP_OWNED_LEN * TP_OWNED_MAX +                \
+#define TP_SNAP_MAX                                                        \
+    (TP_SNAP_HEAD_LEN + TP_SNAP_FIXED_LEN + TP_SNAP_NBR_LEN * TP_NBR_MAX + \
+     TP_SNAP_TRI_LEN * TP_TRI_MAX + TP_SNAP_OWNED_LEN * TP_OWNED_MAX +     \
      TP_SNAP_CACHE_LEN * TP_CACHE_MAX)
 
 /* Exact encoded length of n's snapshot. */
@@ -96,10 +96,10 @@ uint32_t tp_snap_layout(void);
 
 /* How many elements of an array field are in use. */
 enum tp_snap_in_use {
-    TP_SNAP_ALL = 0,   /* all `count` */
-    TP_SNAP_NBRS = 1,  /* nbrs.n */
-    TP_SNAP_TRIS = 2,  /* tris.n */
-    TP_SNAP_OWNED = 3  /* tris.n_owned */
+    TP_SNAP_ALL = 0,  /* all `count` */
+    TP_SNAP_NBRS = 1, /* nbrs.n */
+    TP_SNAP_TRIS = 2, /* tris.n */
+    TP_SNAP_OWNED = 3 /* tris.n_owned */
 };
 
 typedef struct tp_snap_field {

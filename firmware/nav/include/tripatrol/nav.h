@@ -104,7 +104,7 @@ extern "C" {
 /* Binary angles: 65536 a turn, counter-clockwise (tp_bearing << 8). */
 #define TP_NAV_TURN 65536
 /* whole degrees as binary units */
-#define TP_NAV_DEG(d) ((int32_t)(d) * 65536 / 360)
+#define TP_NAV_DEG(d) ((int32_t)(d)*65536 / 360)
 
 /* Frame flags (tp_nav_hear): the IR driver's "heard on all 8 receivers"
  * (TP_RONE_IR_F_NO_BEARING has this value). */
@@ -129,12 +129,12 @@ typedef struct tp_nav_cfg {
 
 /* One corner of the move, as the filters see it. */
 typedef struct tp_nav_corner {
-    tp_robot_id id;     /* TP_ROBOT_NONE: free */
-    uint8_t signal;     /* bit k: heard in the round k rounds before the last closed */
-    uint8_t flags;      /* NAV_C_* (nav.c) */
-    uint16_t hist[3];   /* raw bearings, odometry frame, newest first */
-    uint16_t bearing;   /* filtered, odometry frame */
-    uint16_t range_mm;  /* filtered; 0: no range heard */
+    tp_robot_id id;    /* TP_ROBOT_NONE: free */
+    uint8_t signal;    /* bit k: heard in the round k rounds before the last closed */
+    uint8_t flags;     /* NAV_C_* (nav.c) */
+    uint16_t hist[3];  /* raw bearings, odometry frame, newest first */
+    uint16_t bearing;  /* filtered, odometry frame */
+    uint16_t range_mm; /* filtered; 0: no range heard */
 } tp_nav_corner;
 
 enum tp_nav_state {

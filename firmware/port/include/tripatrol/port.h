@@ -95,15 +95,15 @@ typedef struct tp_port_loader {
 } tp_port_loader;
 
 typedef struct tp_port {
-    tp_rxq *ir_rx;        /* filled by the platform (may be NULL) */
-    tp_rxq *radio_rx;     /* filled by the platform (may be NULL) */
-    tp_port_send ir;      /* this round's beacon */
-    tp_port_send radio;   /* a radio packet */
+    tp_rxq *ir_rx;      /* filled by the platform (may be NULL) */
+    tp_rxq *radio_rx;   /* filled by the platform (may be NULL) */
+    tp_port_send ir;    /* this round's beacon */
+    tp_port_send radio; /* a radio packet */
     tp_port_motion motion;
-    tp_port_bytes log;    /* COBS frames of log records */
-    tp_port_can can;      /* CAN frames of log records */
-    tp_port_u32 random;   /* 32 random bits */
-    tp_port_u32 clock_ms; /* milliseconds since boot */
+    tp_port_bytes log;     /* COBS frames of log records */
+    tp_port_can can;       /* CAN frames of log records */
+    tp_port_u32 random;    /* 32 random bits */
+    tp_port_u32 clock_ms;  /* milliseconds since boot */
     tp_port_loader loader; /* the boot loader to hand over to (may be NULL) */
 } tp_port;
 

@@ -54,7 +54,7 @@ typedef struct tp_rxq {
     uint8_t mask;          /* slots - 1 */
     uint8_t data_max;      /* message bytes a slot holds */
     volatile uint32_t overflow, too_long;
-    uint8_t *buf;          /* TP_RXQ_BYTES(slots, data_max), the caller's */
+    uint8_t *buf; /* TP_RXQ_BYTES(slots, data_max), the caller's */
 } tp_rxq;
 
 /* Set up q over buf: `slots` a power of two in 2..TP_RXQ_SLOTS_MAX,

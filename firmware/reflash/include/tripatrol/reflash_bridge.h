@@ -74,9 +74,9 @@ typedef struct tp_reflash_bridge_cfg {
 } tp_reflash_bridge_cfg;
 
 typedef struct tp_reflash_bridge_stats {
-    uint32_t relayed;     /* messages the radio took */
-    uint32_t windows;     /* windows ended (end frames sent) */
-    uint32_t reports;     /* REPORTs framed to the host */
+    uint32_t relayed; /* messages the radio took */
+    uint32_t windows; /* windows ended (end frames sent) */
+    uint32_t reports; /* REPORTs framed to the host */
     /* dropped, from the host */
     uint32_t not_reflash; /* empty, or type below 0xE0 */
     uint32_t too_long;    /* longer than TP_RF_MSG_MAX */
@@ -84,9 +84,9 @@ typedef struct tp_reflash_bridge_stats {
     uint32_t busy;        /* sent while a window was open (refused) */
     uint32_t full;        /* the radio's queue was full */
     /* dropped, from the radio */
-    uint32_t outside;     /* heard outside a window */
-    uint32_t not_report;  /* heard in a window, not a REPORT */
-    uint32_t out_lost;    /* a REPORT the host link had no room for */
+    uint32_t outside;    /* heard outside a window */
+    uint32_t not_report; /* heard in a window, not a REPORT */
+    uint32_t out_lost;   /* a REPORT the host link had no room for */
 } tp_reflash_bridge_stats;
 
 typedef struct tp_reflash_bridge {

@@ -46,15 +46,15 @@
 
 #include "tripatrol/reflash.h"
 
-#define TP_REFLASH_NODE_SLOT_MS 5u      /* a report slot (the default; see above): the bridge's too */
+#define TP_REFLASH_NODE_SLOT_MS 5u /* a report slot (the default; see above): the bridge's too */
 #define TP_REFLASH_NODE_QUIET_MS 10000u /* no re-flash message for this long: give up */
 #define TP_REFLASH_NODE_CHECK_MS 1000u  /* at most one signature verified in this time */
 
 /* What tp_reflash_node_poll says. */
 enum {
-    TP_RFN_BUSY = 0,    /* keep going */
-    TP_RFN_DONE = 1,    /* VERIFIED and confirmed by the gateway: reset into the loader */
-    TP_RFN_QUIET = -1   /* nothing heard for quiet_ms: the session is over without it */
+    TP_RFN_BUSY = 0,  /* keep going */
+    TP_RFN_DONE = 1,  /* VERIFIED and confirmed by the gateway: reset into the loader */
+    TP_RFN_QUIET = -1 /* nothing heard for quiet_ms: the session is over without it */
 };
 
 /* Sends one message: 1 when taken (the port's radio send, tripatrol/port.h). */
@@ -63,15 +63,15 @@ typedef int (*tp_reflash_node_send_fn)(void *ctx, const uint8_t *data, uint8_t l
 typedef struct tp_reflash_node {
     tp_reflash_rx rx;
     uint32_t slot_ms, quiet_ms;
-    uint32_t window_at;   /* ms: the last POLL heard (its window's start) */
-    uint32_t heard_at;    /* ms: the last re-flash message heard */
-    uint8_t window;       /* the last POLL's window (slots) */
-    uint8_t polled;       /* a POLL was heard since init */
-    uint32_t sent;        /* reports sent */
-    uint32_t late;        /* reports not sent: their slot had passed */
-    uint32_t unsent;      /* reports the radio did not take */
-    uint32_t checked_at;  /* ms: the last signature verified */
-    uint8_t checked;      /* one was (else the gate is open) */
+    uint32_t window_at;  /* ms: the last POLL heard (its window's start) */
+    uint32_t heard_at;   /* ms: the last re-flash message heard */
+    uint8_t window;      /* the last POLL's window (slots) */
+    uint8_t polled;      /* a POLL was heard since init */
+    uint32_t sent;       /* reports sent */
+    uint32_t late;       /* reports not sent: their slot had passed */
+    uint32_t unsent;     /* reports the radio did not take */
+    uint32_t checked_at; /* ms: the last signature verified */
+    uint8_t checked;     /* one was (else the gate is open) */
 } tp_reflash_node;
 
 /* cfg as tp_reflash_rx_init takes it; slot_ms and quiet_ms 0 for the
@@ -93,19 +93,20 @@ void tp_reflash_node_hear(tp_reflash_node *n, const uint8_t *msg, size_t len, ui
  * message for quiet_ms, whatever the state: a REFUSED robot stays until
  * the session is over, so that it answers the roll calls and is not
  * taken again by the ANNOUNCE's repeats) or TP_RFN_BUSY. */
-int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_send_fn send, void *ctx);
+int tp_reflash_node_poll(tp_reflash_node *n, uint32_t now_ms, tp_reflash_node_send_fn send,
+                         void *ctx);
 
 /* While a robot patrols: the announcement it gathers, and when it last
  * verified one (caller-owned, apart from the patrol's memory: the engine
  * goes on with ann once the patrol ends). */
 typedef struct tp_reflash_offer {
     tp_rf_ann ann;
-    uint32_t checked_at;  /* ms: the last signature verified */
-    uint8_t checked;      /* one was (else the gate is open) */
-    uint32_t checks;      /* signatures verified */
-    uint32_t refused;     /* whole announcements not worth the patrol: malformed, no key,
+    uint32_t checked_at; /* ms: the last signature verified */
+    uint8_t checked;     /* one was (else the gate is open) */
+    uint32_t checks;     /* signatures verified */
+    uint32_t refused;    /* whole announcements not worth the patrol: malformed, no key,
                              forged, not newer */
-    uint32_t deferred;    /* whole announcements left: the last check was too recent */
+    uint32_t deferred;   /* whole announcements left: the last check was too recent */
 } tp_reflash_offer;
 
 void tp_reflash_offer_init(tp_reflash_offer *o);

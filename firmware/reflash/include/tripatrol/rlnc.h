@@ -86,26 +86,26 @@ size_t tp_rlnc_encode(const uint8_t *page, size_t page_len, unsigned k, size_t p
 
 /* ---- the decoder (a robot) ---------------------------------------------- */
 typedef enum tp_rlnc_result {
-    TP_RLNC_BAD = -1,       /* refused: wrong length, NULL, state not initialised */
-    TP_RLNC_REDUNDANT = 0,  /* nothing new: a duplicate, a combination of rows
+    TP_RLNC_BAD = -1,      /* refused: wrong length, NULL, state not initialised */
+    TP_RLNC_REDUNDANT = 0, /* nothing new: a duplicate, a combination of rows
                                already held, or the page is complete */
-    TP_RLNC_INNOVATIVE = 1  /* the rank grew by one */
+    TP_RLNC_INNOVATIVE = 1 /* the rank grew by one */
 } tp_rlnc_result;
 
 /* Row c, when pivot[c], has its leading 1 in column c and zeros in every
  * other pivot column; at rank k the coefficients are the identity and
  * data[i] is source packet i. */
 typedef struct tp_rlnc_dec {
-    uint16_t k;             /* packets in the page */
-    uint16_t payload;       /* bytes per packet */
+    uint16_t k;       /* packets in the page */
+    uint16_t payload; /* bytes per packet */
     uint8_t rank;
     uint8_t pivot[TP_RLNC_K_MAX];
-    uint32_t innovative;    /* packets counted by outcome */
+    uint32_t innovative; /* packets counted by outcome */
     uint32_t redundant;
     uint32_t bad;
     uint8_t coef[TP_RLNC_K_MAX][TP_RLNC_K_MAX];
     uint8_t data[TP_RLNC_K_MAX][TP_RLNC_PAYLOAD_MAX];
-    uint8_t in_coef[TP_RLNC_K_MAX];      /* the packet being eliminated */
+    uint8_t in_coef[TP_RLNC_K_MAX]; /* the packet being eliminated */
     uint8_t in_data[TP_RLNC_PAYLOAD_MAX];
 } tp_rlnc_dec;
 

@@ -30,8 +30,8 @@ extern "C" {
 #endif
 
 typedef struct tp_console {
-    uint8_t n;     /* characters of the current line (3: more than a command has) */
-    uint8_t c[2];  /* its first two */
+    uint8_t n;    /* characters of the current line (3: more than a command has) */
+    uint8_t c[2]; /* its first two */
 } tp_console;
 
 void tp_console_init(tp_console *c);

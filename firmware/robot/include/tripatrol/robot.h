@@ -83,9 +83,9 @@ typedef struct tp_robot {
     volatile uint8_t ticks; /* rounds the tick asked for (wraps) */
     volatile uint8_t moved; /* the port reported a move ended (TP_MOVED_*) */
     /* Written by the main loop only (so no update of one is lost): */
-    uint8_t ticks_run;      /* ticks answered */
-    tp_frame_decoder cmd;   /* host commands arriving as bytes */
-    tp_console console;     /* and the console's command lines among them */
+    uint8_t ticks_run;    /* ticks answered */
+    tp_frame_decoder cmd; /* host commands arriving as bytes */
+    tp_console console;   /* and the console's command lines among them */
     tp_rx rx[TP_ROBOT_INBOX_MAX];
     tp_outbox out;
 } tp_robot;

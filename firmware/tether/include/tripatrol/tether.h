@@ -53,8 +53,8 @@ enum tp_tether_type {
 /* setup: the fields of tp_node_cfg, by name, without the event sink. */
 typedef struct tp_tether_setup {
     uint16_t id;
-    uint8_t role, policy, nbr_timeout, announce_period, publish_repeat, reply_timeout,
-        max_retries, cache_ttl, cache_hold, backoff, locate_wait;
+    uint8_t role, policy, nbr_timeout, announce_period, publish_repeat, reply_timeout, max_retries,
+        cache_ttl, cache_hold, backoff, locate_wait;
     uint16_t first_round;
     uint64_t seed;
     uint16_t round_ms;
@@ -183,7 +183,7 @@ size_t tp_tether_frame(const tp_tether_msg *m, uint8_t *out, size_t cap);
  * bytes written, or 0 when cap is too small or a message is longer than
  * TP_TETHER_RX_MAX.  TP_TETHER_ROUND_WIRE_MAX(n) bytes always suffice. */
 #define TP_TETHER_RX_WIRE_MAX (3u + TP_TETHER_RX_MAX + 2u + 2u + 1u)
-#define TP_TETHER_ROUND_WIRE_MAX(n) ((size_t)(n) * TP_TETHER_RX_WIRE_MAX + 8u)
+#define TP_TETHER_ROUND_WIRE_MAX(n) ((size_t)(n)*TP_TETHER_RX_WIRE_MAX + 8u)
 size_t tp_tether_frame_round(const tp_inbox *in, uint8_t *out, size_t cap);
 
 /* The used parts of two outboxes (beacon, radio packets, move) are equal:
