@@ -1,5 +1,5 @@
 """protocol/messages.json is the one description of the neighbour messages:
-the C encoders and decoders (firmware/src/wire.c) follow it.
+the C encoders and decoders (firmware/core/src/wire.c) follow it.
 
 An independent reader of the JSON table (below; it knows nothing of the C)
 packs and unpacks messages field by field; the tests compare it with the C

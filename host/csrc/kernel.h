@@ -2,7 +2,7 @@
  * kernel.h - the graph-level patrol kernel (host only).
  *
  * Runs the patrol semantics (docs/SEMANTICS.md) directly on a graph in CSR form,
- * for fast sweeps.  Decisions come from firmware/src/policy.c, the same code
+ * for fast sweeps.  Decisions come from firmware/core/src/policy.c, the same code
  * the robots run.  The caller owns every array; the kernel never allocates.
  *
  * Widths: times, counts and gap sums are 64-bit, so a run is limited to

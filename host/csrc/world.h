@@ -1,7 +1,7 @@
 /*
  * world.h - the emulator's world model (host only).
  *
- * Holds a whole swarm of real firmware cores (tp_node, firmware/src) and
+ * Holds a whole swarm of real firmware cores (tp_node, firmware/core) and
  * steps them: who hears whom (range, bearing quantised to the r-one's IR
  * receivers), message loss (independent, optional Gilbert-Elliott bursts),
  * synchronous or unsynchronised rounds, patroller motion between triangle

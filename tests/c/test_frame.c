@@ -1,4 +1,4 @@
-/* Unit tests of the COBS + CRC-16 framing (firmware/src/frame.c). */
+/* Unit tests of the COBS + CRC-16 framing (firmware/log/src/frame.c). */
 #include <string.h>
 
 #include "check.h"

@@ -1,4 +1,4 @@
-/* Unit tests of the policy functions (firmware/src/policy.c). */
+/* Unit tests of the policy functions (firmware/core/src/policy.c). */
 #include <string.h>
 
 #include "check.h"

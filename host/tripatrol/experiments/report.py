@@ -96,7 +96,7 @@ def _head(M) -> str:
          "captions and the text are what is reproduced here. Numbers marked *paper* are the paper's own; "
          "every other number was computed by the run described below.\n"]
     s.append("Every patrol run below went through the emulator: every mapping robot and patroller is the "
-                 "real firmware core (`firmware/src`) stepped round by round by the world model "
+                 "real firmware core (`firmware/core`) stepped round by round by the world model "
                  "(`host/csrc/world.c`). The worst-case section is graph-level (the C kernel) by nature.\n")
     s.append("## How this report was made\n")
     s.append(table(["", ""], [

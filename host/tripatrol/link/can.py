@@ -1,7 +1,7 @@
 """Log records on CAN, through python-can and the firmware's own mapping.
 
 The identifier layout and the segmentation are implemented once, in C
-(firmware/src/logcan.c, logcan.h; described in protocol/records.json
+(firmware/log/src/logcan.c, logcan.h; described in protocol/records.json
 "can"): the robot segments with it and this module reassembles with the
 same code through cffi.
 

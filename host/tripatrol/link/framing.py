@@ -1,7 +1,7 @@
 """COBS + CRC-16 framing of log records, by the firmware's own C code.
 
 The host decodes with the same functions the robot encodes with
-(firmware/src/frame.c, through cffi), so the two cannot disagree.
+(firmware/log/src/frame.c, through cffi), so the two cannot disagree.
 Wire format: protocol/framing.md.
 """
 from __future__ import annotations

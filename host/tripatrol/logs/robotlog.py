@@ -1,4 +1,4 @@
-"""One robot's C logger (tp_logger, firmware/include/tripatrol/logrec.h),
+"""One robot's C logger (tp_logger, firmware/log/include/tripatrol/logrec.h),
 held from Python: what the emulator attaches to a streamed robot's node.
 
     lg = RobotLogger(robot=3, role=0, round_ms=500)

@@ -1,6 +1,6 @@
 """The software-in-the-loop emulator: a whole swarm of real firmware cores.
 
-Every mapping robot and every patroller is a ``tp_node`` (firmware/src),
+Every mapping robot and every patroller is a ``tp_node`` (firmware/core),
 stepped round by round by the C world model in host/csrc/world.c, which
 also models the channels (IR beacons with bearings, radio packets, range,
 loss) and the patrollers' motion.  Python builds the world from an

@@ -3,7 +3,7 @@
 ``run_graph`` is the notebook-friendly entry point; it returns a
 ``GraphRunResult`` with the refresh metrics of the window (a, b] and numpy
 arrays of per-vertex figures.  All the stepping happens in
-host/csrc/kernel.c, whose decisions come from firmware/src/policy.c.
+host/csrc/kernel.c, whose decisions come from firmware/core/src/policy.c.
 """
 from __future__ import annotations
 
