@@ -97,15 +97,17 @@ BENCH_EXTRA :=
 include mk/rules.mk
 -include $(filter-out mk/parts.mk mk/rules.mk,$(wildcard mk/*.mk))
 
-.PHONY: all setup demo test ctest pytest bench firmware firmware-size clean
+.PHONY: all setup demo test check check-py ctest pytest bench firmware firmware-size clean
 
 all: setup
 
 setup: $(STAMP)
 
-$(STAMP): host/pyproject.toml host/setup.py host/build_core.py $(C_SOURCES) $(C_HEADERS) $(CDEFS)
+$(STAMP): host/pyproject.toml host/setup.py host/build_core.py host/fwparts.py mk/parts.mk \
+          $(C_SOURCES) $(C_HEADERS) $(CDEFS)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e 'host[test]'
+	@mkdir -p $(dir $(CORE_INPLACE)) && touch $(CORE_INPLACE)
 	@touch $@
 
 demo: $(STAMP)
@@ -130,6 +132,24 @@ build/ctest/%: tests/c/%.c $(CTEST_OBJS) $(C_HEADERS) $(wildcard tests/c/*.h)
 # files' fixtures (recorded runs, servers, QEMU robots) stay shared.
 pytest: $(STAMP)
 	$(PY) -m pytest -q -n auto --dist loadfile tests
+
+# ---- make check: the fast tier, run on every change --------------------------
+# The C format check, the core's C unit tests (ASan, UBSan) and the Python
+# tests not marked slow (tests/conftest.py: no QEMU, no cross build, no
+# package install).  It installs nothing: it needs .venv (make setup, once)
+# and says so without it; C changed since is compiled into the package in
+# place (setup.py build_ext --inplace), not reinstalled.
+CORE_INPLACE := build/.core-inplace
+check: lint-c ctest check-py
+
+check-py: $(CORE_INPLACE)
+	$(PY) -m pytest -q -n 2 --dist loadfile -m "not slow" tests
+
+$(CORE_INPLACE): host/build_core.py host/fwparts.py mk/parts.mk $(C_SOURCES) $(C_HEADERS) $(CDEFS)
+	@test -x $(PY) || { echo "make check: no $(VENV) here: run make setup once (it installs the package)"; exit 2; }
+	@echo "make check: the C changed since the package was built: compiling its C core in place"
+	@cd host && ../$(PY) setup.py -q build_ext --inplace >/dev/null
+	@mkdir -p $(@D) && touch $@
 
 bench: $(STAMP) $(BENCH_EXTRA)
 	$(PY) tools/bench.py
