@@ -29,3 +29,39 @@ def pytest_sessionfinish(session, exitstatus):
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
     if reporter is not None and reporter.stats.get("skipped") and session.exitstatus == 0:
         session.exitstatus = 1
+
+
+# ---- the fast tier (make check: pytest -m "not slow") -----------------------
+# A test file is slow when it builds with the project's make rules or runs
+# QEMU (it uses build_needs or qemu_needs: robot images, the boot loader,
+# host programs), or when it is named in SLOW_FILES below: what measured
+# longest otherwise (installing packages, long emulated runs, the replay
+# corpus).  make check leaves them out; make test runs everything.
+SLOW_HELPERS = ("build_needs", "qemu_needs")
+SLOW_FILES = frozenset()
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: left out of make check (builds, QEMU, installs, "
+                                       "long runs); make test runs it")
+
+
+def _is_slow(module) -> bool:
+    name = os.path.basename(module.__file__)
+    if name in SLOW_FILES:
+        return True
+    return any(getattr(v, "__module__", None) in SLOW_HELPERS or
+               getattr(v, "__name__", None) in SLOW_HELPERS for v in vars(module).values())
+
+
+def pytest_collection_modifyitems(config, items):
+    import pytest
+    seen = {}
+    for item in items:
+        mod = getattr(item, "module", None)
+        if mod is None:
+            continue
+        if mod not in seen:
+            seen[mod] = _is_slow(mod)
+        if seen[mod]:
+            item.add_marker(pytest.mark.slow)

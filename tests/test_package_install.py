@@ -28,6 +28,8 @@ from tripatrol.protocol import canon
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # what a build of the package may read: host/ and the repository's sources
 SOURCES = ("host", "firmware", "protocol")
+# and the firmware parts list (mk/parts.mk) that setup.py and build_core.py read
+SOURCE_FILES = (os.path.join("mk", "parts.mk"),)
 IGNORE = shutil.ignore_patterns(".venv", "build", "dist", "*.egg-info", "__pycache__",
                                 "*.so", "*.o", "*.pyc", ".pytest_cache", ".hypothesis")
 # the build front end (the backend and its requirements: pyproject.toml)
@@ -71,6 +73,9 @@ def installed(tmp_path_factory):
     src = top / "src"
     for d in SOURCES:
         shutil.copytree(os.path.join(ROOT, d), src / d, ignore=IGNORE)
+    for f in SOURCE_FILES:
+        (src / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(os.path.join(ROOT, f), src / f)
     env = _clean_env()
     venv = top / "venv"
     _run([sys.executable, "-m", "venv", str(venv)], top, env)

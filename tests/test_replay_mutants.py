@@ -71,6 +71,9 @@ def _build(tmp, name, mutation):
     # package, nor its packaging, which setuptools would read)
     shutil.copytree(os.path.join(ROOT, "firmware"), os.path.join(src, "firmware"))
     shutil.copytree(os.path.join(ROOT, "protocol"), os.path.join(src, "protocol"))
+    # the parts list build_core.py reads (mk/parts.mk)
+    os.makedirs(os.path.join(src, "mk"))
+    shutil.copyfile(os.path.join(ROOT, "mk", "parts.mk"), os.path.join(src, "mk", "parts.mk"))
     shutil.copytree(os.path.join(ROOT, "host"), os.path.join(src, "host"),
                     ignore=shutil.ignore_patterns("tripatrol", "build", "dist", "*.egg-info", "__pycache__",
                                                   "*.so", "pyproject.toml", "setup.py", "MANIFEST.in"))
