@@ -107,7 +107,6 @@ $(STAMP): host/pyproject.toml host/setup.py host/build_core.py host/fwparts.py m
           $(C_SOURCES) $(C_HEADERS) $(CDEFS)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e 'host[test]'
-	@mkdir -p $(dir $(CORE_INPLACE)) && touch $(CORE_INPLACE)
 	@touch $@
 
 demo: $(STAMP)
@@ -129,27 +128,28 @@ build/ctest/%: tests/c/%.c $(CTEST_OBJS) $(C_HEADERS) $(wildcard tests/c/*.h)
 	@$(CC) $(CTEST_FLAGS) $(SANITIZE) -o $@ $< $(CTEST_OBJS) -lm -pthread
 
 # On every core (pytest-xdist), the tests of one file in one worker: the
-# files' fixtures (recorded runs, servers, QEMU robots) stay shared.
+# files' fixtures (recorded runs, servers, QEMU robots) stay shared.  Two
+# workers a core: the QEMU robots in the loop answer round by round and
+# leave a core mostly idle while they wait for each other, so a second
+# worker's tests use it.
+NPROC          := $(shell nproc 2>/dev/null || echo 2)
+PYTEST_WORKERS ?= $(shell expr 2 \* $(NPROC))
 pytest: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist loadfile tests
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile tests
 
 # ---- make check: the fast tier, run on every change --------------------------
 # The C format check, the core's C unit tests (ASan, UBSan) and the Python
 # tests not marked slow (tests/conftest.py: no QEMU, no cross build, no
-# package install).  It installs nothing: it needs .venv (make setup, once)
-# and says so without it; C changed since is compiled into the package in
-# place (setup.py build_ext --inplace), not reinstalled.
-CORE_INPLACE := build/.core-inplace
+# package install).  It installs nothing: it needs the .venv of make setup
+# and says so without it, or when the C changed since the package's C core
+# was built (make setup rebuilds it; make test does so itself).
 check: lint-c ctest check-py
 
-check-py: $(CORE_INPLACE)
-	$(PY) -m pytest -q -n 2 --dist loadfile -m "not slow" tests
-
-$(CORE_INPLACE): host/build_core.py host/fwparts.py mk/parts.mk $(C_SOURCES) $(C_HEADERS) $(CDEFS)
+check-py:
 	@test -x $(PY) || { echo "make check: no $(VENV) here: run make setup once (it installs the package)"; exit 2; }
-	@echo "make check: the C changed since the package was built: compiling its C core in place"
-	@cd host && ../$(PY) setup.py -q build_ext --inplace >/dev/null
-	@mkdir -p $(@D) && touch $@
+	@test -z "$$(find $(C_SOURCES) $(C_HEADERS) $(CDEFS) mk/parts.mk host/build_core.py -newer $(STAMP) 2>/dev/null | head -1)" -a -f $(STAMP) || \
+	    { echo "make check: the C changed since the package's C core was built: run make setup (or make test)"; exit 2; }
+	$(PY) -m pytest -q -n $(NPROC) --dist loadfile -m "not slow" tests
 
 bench: $(STAMP) $(BENCH_EXTRA)
 	$(PY) tools/bench.py

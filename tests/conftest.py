@@ -38,7 +38,16 @@ def pytest_sessionfinish(session, exitstatus):
 # longest otherwise (installing packages, long emulated runs, the replay
 # corpus).  make check leaves them out; make test runs everything.
 SLOW_HELPERS = ("build_needs", "qemu_needs")
-SLOW_FILES = frozenset()
+# (each took 12 s or more on two loaded cores, or compiles a C core)
+SLOW_FILES = frozenset({
+    "test_package_install.py", "test_replay_mutants.py", "test_replay_verdicts.py",
+    "test_experiment_paper.py", "test_sweep_plot.py", "test_runaway.py", "test_physics_cli.py",
+    "test_emulator.py", "test_bench_smoke.py", "test_record_chunks.py",
+    "test_hardening_sim_emulator.py", "test_sweep_dask.py", "test_protocol_c.py",
+    "test_hardening_mcap.py", "test_log_capture.py", "test_flash_xmodem.py", "test_replay.py",
+    "test_robot_command.py", "test_outputs.py", "test_worstcase.py", "test_log_bench_smoke.py",
+    "test_env_cli.py", "test_replay_speed_smoke.py", "test_firmware_protocol.py",
+})
 
 
 def pytest_configure(config):
