@@ -58,7 +58,7 @@ BOARD_STACK    ?= 2048
 
 # every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
 BOARD_INCS   := -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
-                $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) -Ifirmware/nav/include
+                $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) $(call part_incs,$(PARTS_NAV))
 # the robot images' board: every file of it but the gateway's main; the
 # image's CRC (HELLO) and the hand-over to the r-one's own loader (its
 # state page: the flash driver)
@@ -75,10 +75,10 @@ BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_ir/*.c)
 
 BOARD_DRIVER_SRC += $(wildcard firmware/drivers/rone_motor/*.c)
 # the navigation over them (firmware/nav: the motors, IR and bump sensors)
-BOARD_DRIVER_SRC += $(wildcard firmware/nav/src/*.c)
+BOARD_DRIVER_SRC += $(call part_srcs,$(PARTS_NAV))
 
 BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/*.h \
-                 firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h firmware/nav/include/tripatrol/*.h)
+                 firmware/boards/lm3s8962/*.h firmware/drivers/*/*.h) $(call part_hdrs,$(PARTS_NAV))
 
 # $(call board_image,name,sources,extra cflags,linker script): mk/rules.mk's
 # arm_image, as build/firmware/<name>/tripatrol.elf (.bin, .hex, .map)
