@@ -52,7 +52,8 @@ HOST_CFLAGS := $(C_STRICT) -g -O1
 HOST_TEST_CFLAGS := $(HOST_CFLAGS) $(SANITIZE)
 # The host's builds of the core take the host's fast id lookups
 # (host/csrc/idmatch_simd.h); the robot's keep the plain C.
-HOST_FAST   := -DTP_IDMATCH_SIMD -Ihost/csrc
+SIMD_LOOKUP := -DTP_IDMATCH_SIMD='"idmatch_simd.h"'
+HOST_FAST   := $(SIMD_LOOKUP) -Ihost/csrc
 
 # C unit tests of the core: every tests/c/test_*.c, linked with the whole
 # C core, under the sanitizers.

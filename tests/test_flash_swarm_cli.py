@@ -13,11 +13,9 @@ import sys
 
 import pytest
 
-from clirun import cli, one_line_error
-
-from build_needs import make
-import keyed_hosts
-
+from helpers import keyed_hosts
+from helpers.build_needs import make
+from helpers.clirun import cli, one_line_error
 from test_image import LM3S, RONE, image_bytes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -294,14 +292,15 @@ def test_port_needs_a_key_and_an_answer(image, tmp_path):
                        "--fault", "forge@1"), "--fault", "--emulate")
 
 
-def test_a_robot_whose_confirmation_was_lost_is_no_clean_verdict(capsys):
+def test_a_robot_whose_confirmation_was_lost_is_no_clean_verdict():
     """The verdict's words, its exit status and --json's ok agree: every
     robot holds the image, one robot's VERIFIED was never heard, the
     gateway's roll call ended without it: incomplete (exit 4), that robot
     named as holding the image all the same; never "every robot verified"."""
     import argparse
-    from tripatrol.cli import flash_swarm
+
     from tripatrol.protocol import boot
+    from tripatrol.reflash import session
 
     per = [{"robot": i, "state": "verified", "verified": True, "confirmed": i != 3, "page": 0,
             "version": 2} for i in range(5)]
@@ -309,13 +308,12 @@ def test_a_robot_whose_confirmation_was_lost_is_no_clean_verdict(capsys):
            "image_packets": 80, "per_robot": per, "counters": {}, "end": "incomplete", "image": 1}
     args = argparse.Namespace(json=True, image="fw.bin", robots=1, loss=0.3, burst=None, scheme="rlnc",
                               seed=0, fault=[], running_version=1, key=None)
-    prep = {"version": 2, "image": b"\0" * 64, "key_id": 1,
+    prep = {"version": 2, "image": b"\0" * 64, "key_id": bytes(8),
             "plan": argparse.Namespace(fmap=boot.get().map("tpboot-lm3s8962"))}
     env = argparse.Namespace(name=ENV)
-    rc = flash_swarm.report(args, env, MAPPING, prep, True, res)
-    out, err = capsys.readouterr()
-    d = json.loads(out)
-    assert rc == flash_swarm.EXIT_INCOMPLETE == 4
+    outcome = session.report(args, env, MAPPING, prep, True, res)
+    d, err = outcome.json, outcome.error
+    assert outcome.status == session.EXIT_INCOMPLETE == 4
     assert d["ok"] is False and d["complete"] is False and d["verified"] == 4 and d["hold_image"] == 5
     assert "hold the image, but their VERIFIED was never heard (robot 3)" in err
-    assert "every robot verified" not in err and err.count("\n") == 1
+    assert "every robot verified" not in err and "\n" not in err

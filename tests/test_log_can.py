@@ -8,12 +8,11 @@ import time
 import can
 import pytest
 
-from logutil import Server, standin_rounds
+from helpers.logutil import Server, standin_rounds
 from tripatrol import protocol
 from tripatrol.cli import main
 from tripatrol.errors import TripatrolError
-from tripatrol.link.can import (CanDecoder, parse_can_spec, robot_filter, segment, split_id,
-                                to_messages, type_filter)
+from tripatrol.link.can import CanDecoder, parse_can_spec, robot_filter, segment, split_id, to_messages, type_filter
 from tripatrol.logs.capture import Capture, capture_can
 from tripatrol.logs.mcapio import LogWriter, read_log
 
@@ -23,7 +22,7 @@ def test_identifier_layout_matches_the_description():
     rec = bytes([5, 0x01, 0x02]) + bytes(range(30))  # TEXT of robot 0x0102
     frames = segment(rec)
     fields = {f["name"]: f for f in can_desc["id_fields"]}
-    for i, (fid, data) in enumerate(frames):
+    for i, (fid, _data) in enumerate(frames):
         got = {n: (fid >> f["shift"]) & ((1 << f["bits"]) - 1) for n, f in fields.items()}
         assert got == split_id(fid)
         assert got["type"] == 5 and got["robot"] == 0x0102 and got["index"] == i
@@ -221,6 +220,7 @@ def test_a_burst_between_processes_is_captured_whole_or_counted(tmp_path):
     assert s["records"] + s["lost"] == sent
     assert s["complete"] is (s["lost"] == 0)
     import socket
+
     from tripatrol.link.can import RECEIVE_BUFFER
     probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     probe.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER)

@@ -18,6 +18,7 @@
 #define RX_NOINLINE
 #endif
 
+
 int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
 {
     tp_reflash_rx_cfg c;
@@ -30,8 +31,8 @@ int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
     memset(rx, 0, sizeof *rx);
     rx->state = TP_RF_STATE_IDLE;
     rx->gate = 1;
-    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->api == NULL ||
-        cfg->keys == NULL || cfg->ann == NULL)
+    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->api == NULL || cfg->keys == NULL ||
+        cfg->ann == NULL)
         return -1;
     rx->cfg = *cfg;
     return 0;
@@ -73,6 +74,7 @@ static void rx_start(tp_reflash_rx *rx, const uint8_t *m)
     rx->page = 0;
     rx->report_due = 0;
     rx->confirmed = 0;
+    memset(rx->tally, 0, sizeof rx->tally);
     (void)tp_rlnc_dec_init(&rx->dec, rx_page_k(rx), rx->payload);
     r = tp_stage_begin(&rx->stage, rx->cfg.map, rx->cfg.flash, rx->size);
     if (r < 0) {
@@ -97,10 +99,8 @@ void tp_reflash_rx_begin(tp_reflash_rx *rx)
  * and page 0 (so the same pages), whatever the session. */
 static int rx_same_image(const tp_reflash_rx *rx, const uint8_t *m)
 {
-    return rx->state != TP_RF_STATE_IDLE &&
-           tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) == rx->version &&
-           tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE) == rx->size &&
-           m[TP_RF_ANNOUNCE_OFF_KIND] == rx->kind &&
+    return rx->state != TP_RF_STATE_IDLE && tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) == rx->version &&
+           tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE) == rx->size && m[TP_RF_ANNOUNCE_OFF_KIND] == rx->kind &&
            memcmp(m + TP_RF_ANNOUNCE_OFF_HASH0, rx->hash0, TP_RF_HASH_LEN) == 0;
 }
 
@@ -124,6 +124,7 @@ static void rx_announcement(tp_reflash_rx *rx)
         if (m[1] != rx->session) {
             rx->session = m[1];
             rx->confirmed = 0;
+            memset(rx->tally, 0, sizeof rx->tally);
         }
         return;
     }
@@ -196,13 +197,11 @@ static int rx_version_ok(tp_reflash_rx *rx)
             return 0;
     }
     if (rx->kind == TP_RF_KIND_KEYS)
-        current =
-            tp_keyblock_count(rx->cfg.keys) >= 0 ? tp_keyblock_seq(rx->cfg.keys) : 0xFFFFFFFFu;
+        current = tp_keyblock_count(rx->cfg.keys) >= 0 ? tp_keyblock_seq(rx->cfg.keys) : 0xFFFFFFFFu;
     else
         current = rx->cfg.running;
     return tp_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version &&
-           ((tp_le32(trailer + TP_TRAILER_OFF_FLAGS) & TP_SIG_FLAG_KEYS) != 0) ==
-               (rx->kind == TP_RF_KIND_KEYS) &&
+           ((tp_le32(trailer + TP_TRAILER_OFF_FLAGS) & TP_SIG_FLAG_KEYS) != 0) == (rx->kind == TP_RF_KIND_KEYS) &&
            rx->version > current;
 }
 
@@ -274,8 +273,7 @@ static int rx_write_page(tp_reflash_rx *rx)
  * or changed packet went in) and started again. */
 static void rx_try_page(tp_reflash_rx *rx)
 {
-    if (rx->state != TP_RF_STATE_RECEIVING || !tp_rlnc_dec_complete(&rx->dec) ||
-        rx->page >= rx->pages)
+    if (rx->state != TP_RF_STATE_RECEIVING || !tp_rlnc_dec_complete(&rx->dec) || rx->page >= rx->pages)
         return;
     if (!rx_hash_ok(rx)) {
         rx->count.bad_page++;
@@ -301,8 +299,7 @@ static int rx_in_session(tp_reflash_rx *rx, uint8_t session)
 
 static void rx_data(tp_reflash_rx *rx, const uint8_t *m, size_t len)
 {
-    if (len !=
-        TP_RF_DATA_HEAD + (rx->state == TP_RF_STATE_RECEIVING ? rx->payload : TP_RF_PAYLOAD)) {
+    if (len != TP_RF_DATA_HEAD + (rx->state == TP_RF_STATE_RECEIVING ? rx->payload : TP_RF_PAYLOAD)) {
         rx->count.malformed++;
         return;
     }
@@ -311,8 +308,7 @@ static void rx_data(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     if (m[1] != rx->page)
         return; /* a page it has, or one it cannot take yet */
     if (tp_rlnc_dec_add(&rx->dec, (uint16_t)(m[2] | (m[3] << 8)), m + TP_RF_DATA_HEAD,
-                        len - TP_RF_DATA_HEAD) == TP_RLNC_INNOVATIVE &&
-        tp_rlnc_dec_complete(&rx->dec))
+                        len - TP_RF_DATA_HEAD) == TP_RLNC_INNOVATIVE && tp_rlnc_dec_complete(&rx->dec))
         rx_try_page(rx);
 }
 
@@ -349,7 +345,8 @@ static void rx_poll(tp_reflash_rx *rx, const uint8_t *m, size_t len)
             rx->count.wrong_session++;
         if (rx->confirmed && rx->state == TP_RF_STATE_VERIFIED && m[1] == rx->session)
             return;
-        rx->report_slot = (uint8_t)(rx->cfg.robot % w);
+        /* a block's robots in id order: a TALLY carries the earlier ones' */
+        rx->report_slot = (uint8_t)(rx->cfg.robot % TP_RF_TALLY_IDS % w);
         rx->report_due = 1;
         return;
     }
@@ -400,12 +397,28 @@ static void rx_confirm(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     }
     first = tp_le16(m + TP_RF_CONFIRM_OFF_FIRST);
     count = m[TP_RF_CONFIRM_OFF_COUNT];
-    if (rx->state != TP_RF_STATE_VERIFIED || rx->cfg.robot < first ||
-        rx->cfg.robot - first >= count)
+    if (rx->state != TP_RF_STATE_VERIFIED || rx->cfg.robot < first || rx->cfg.robot - first >= count)
         return;
     i = rx->cfg.robot - first;
     if ((m[TP_RF_CONFIRM_OFF_BITMAP + i / 8u] >> (i % 8u)) & 1u)
         rx->confirmed = 1;
+}
+
+/* Another VERIFIED robot's TALLY of its block, session and version (the
+ * one this robot holds): its words are relayed in this robot's own. */
+static void rx_tally(tp_reflash_rx *rx, const uint8_t *m, size_t len)
+{
+    unsigned i;
+    if (len != TP_RF_TALLY_LEN) {
+        rx->count.malformed++;
+        return;
+    }
+    if (rx->state != TP_RF_STATE_VERIFIED || m[TP_RF_TALLY_OFF_SESSION] != rx->session ||
+        tp_le32(m + TP_RF_TALLY_OFF_VERSION) != rx->version ||
+        tp_le16(m + TP_RF_TALLY_OFF_ROBOT) / TP_RF_TALLY_IDS != rx->cfg.robot / TP_RF_TALLY_IDS)
+        return;
+    for (i = 0; i < TP_RF_TALLY_BYTES; i++)
+        rx->tally[i] |= m[TP_RF_TALLY_OFF_BITMAP + i];
 }
 
 /* Another robot's REPORT: one at least as bad as ours says what ours would. */
@@ -436,21 +449,12 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
     }
     switch (msg[0]) {
     case TP_RF_MSG_ANNOUNCE:
-    case TP_RF_MSG_ANNOUNCE_SIG:
-        rx_announce(rx, msg, len);
-        break;
-    case TP_RF_MSG_POLL:
-        rx_poll(rx, msg, len);
-        break;
-    case TP_RF_MSG_REPORT:
-        rx_overhear(rx, msg, len);
-        break;
-    case TP_RF_MSG_CONFIRM:
-        rx_confirm(rx, msg, len);
-        break;
-    default:
-        rx->count.malformed++;
-        break;
+    case TP_RF_MSG_ANNOUNCE_SIG: rx_announce(rx, msg, len); break;
+    case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
+    case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
+    case TP_RF_MSG_CONFIRM: rx_confirm(rx, msg, len); break;
+    case TP_RF_MSG_TALLY: rx_tally(rx, msg, len); break;
+    default: rx->count.malformed++; break;
     }
 }
 
@@ -465,6 +469,21 @@ size_t tp_reflash_rx_report(tp_reflash_rx *rx, uint8_t *out, size_t cap)
     uint32_t v;
     if (rx == NULL || out == NULL || !rx->report_due || cap < TP_RF_REPORT_LEN)
         return 0;
+    if (rx->roll_call && rx->state == TP_RF_STATE_VERIFIED) {
+        /* its word and the ones it overheard (its own bit among them) */
+        const unsigned own = rx->cfg.robot % TP_RF_TALLY_IDS;
+        if (cap < TP_RF_TALLY_LEN)
+            return 0;
+        rx->report_due = 0;
+        rx->tally[own / 8u] |= (uint8_t)(1u << (own % 8u));
+        out[TP_RF_TALLY_OFF_TYPE] = TP_RF_MSG_TALLY;
+        out[TP_RF_TALLY_OFF_ROBOT] = (uint8_t)rx->cfg.robot;
+        out[TP_RF_TALLY_OFF_ROBOT + 1u] = (uint8_t)(rx->cfg.robot >> 8);
+        out[TP_RF_TALLY_OFF_SESSION] = rx->session;
+        tp_put_le32(out + TP_RF_TALLY_OFF_VERSION, rx->version);
+        memcpy(out + TP_RF_TALLY_OFF_BITMAP, rx->tally, TP_RF_TALLY_BYTES);
+        return TP_RF_TALLY_LEN;
+    }
     rx->report_due = 0;
     if (rx->report_again) {
         rx->report_slot = rx->report_again; /* unless it overhears one as bad first */

@@ -6,11 +6,15 @@ import argparse
 import sys
 import textwrap
 
+from .. import argtypes
 from ..errors import TripatrolError
-from . import _args, flash_swarm
+from ..flash import rone, session, stellaris
+from ..image import sign
+from ..progress import ProgressBar
+from ..protocol import boot
+from . import flash_swarm
 from ._output import print_fields, print_json
 from .image import address, target_name, version
-
 
 RONE_EPILOG = """\
 An image for the r-one's own map (--target rone, or inferred: an image at
@@ -23,20 +27,18 @@ Exit status: 0 flashed (and verified); 2 bad input, or the image refused
 before a byte was sent; 3 ronebl's XMODEM not reached (nothing written);
 4 the transfer failed after it started (the robot may hold part of the image:
 the message says how to recover); 5 the robot does not run the image sent
-(--verify). --json prints one object also on failure ("ok": false, "error",
-"stages").
+(--verify); 6 the port went away. --json prints one object also on failure
+("ok": false, "error", "stages").
 
 --swarm --via ronebl: see docs/FLASHING.md."""
 
 
 def data_size(text: str) -> int:
-    from ..flash import stellaris
-    from ..protocol import boot
     s = boot.get().sflash
-    v = _args.positive_int(text)
+    v = argtypes.positive_int(text)
     try:
         return stellaris.check_data_size(v, s)
-    except stellaris.StellarisError as e:
+    except TripatrolError as e:
         raise argparse.ArgumentTypeError(str(e).replace("--data-size ", "")) from None
 
 
@@ -44,8 +46,11 @@ def register(sub) -> None:
     p = sub.add_parser("flash", help="send a firmware image to a robot's boot loader",
                        description="Check that IMAGE (.elf, .hex, .bin) fits its flash map, seal it when "
                                    "the map's loader wants a trailer, and send it over URL (any pyserial "
-                                   "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Exit 2 with one line "
-                                   "on any failure; success only when every block was acknowledged.",
+                                   "URL: /dev/ttyUSB0, socket://HOST:PORT, loop://). Success only when "
+                                   "every block was acknowledged. Exit status: 0 flashed (and verified); "
+                                   "2 bad input (nothing sent); 6 the transfer failed, or the device does "
+                                   "not run the image sent (--verify); an r-one image: below. Every "
+                                   "failure is one line.",
                        epilog=RONE_EPILOG + "\n\n" + textwrap.fill("--swarm: " + flash_swarm.EPILOG, 78),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("image", metavar="IMAGE")
@@ -53,7 +58,7 @@ def register(sub) -> None:
                    help="serial port or pyserial URL (required, except with --swarm --emulate)")
     p.add_argument("--protocol", choices=("xmodem", "stellaris"),
                    help="default: the map's first protocol (xmodem)")
-    p.add_argument("--baud", type=_args.positive_int, default=230400, help="baud rate (default 230400)")
+    p.add_argument("--baud", type=argtypes.positive_int, default=230400, help="baud rate (default 230400)")
     p.add_argument("--verify", action="store_true",
                    help="after the transfer, wait for the image's HELLO and compare its protocol hash "
                         "with the image's identity block")
@@ -62,7 +67,7 @@ def register(sub) -> None:
     p.add_argument("--address", type=address, metavar="A", help="where a .bin goes (default: inferred)")
     p.add_argument("--data-size", type=data_size, metavar="N",
                    help="stellaris: data bytes per packet (default 76; 4..252, a multiple of 4)")
-    p.add_argument("--timeout", type=_args.positive_float, default=10.0, metavar="S",
+    p.add_argument("--timeout", type=argtypes.positive_float, default=10.0, metavar="S",
                    help="seconds for the loader's first answer and for the HELLO of --verify (default 10)")
     p.add_argument("--image-version", type=version, metavar="N",
                    help="the version sealed into the trailer (default: kept, else 0; with --swarm "
@@ -91,9 +96,6 @@ def run(args) -> int:
         return flash_swarm.run(args)
     if args.port is None:
         raise TripatrolError("flash: --port URL is required (or --swarm --emulate --env E)")
-    from ..flash import rone, session
-    from ..image import sign
-    from ..progress import ProgressBar
     key = sign.read_private(args.key) if args.key else None
     pubkeys = sign.read_publics(args.pubkey) if args.pubkey else None
     bar = ProgressBar(1, "flash", delay=0.5, unit="bytes")
@@ -104,11 +106,10 @@ def run(args) -> int:
                             address=args.address, data_size=args.data_size, timeout=args.timeout,
                             image_version=args.image_version, autobaud=args.autobaud, key=key,
                             pubkeys=pubkeys, progress=lambda done, total: bar.update(done, total),
-                            stages=stages,
-                            plain=args.plain_xmodem)
+                            stages=stages, plain=args.plain_xmodem)
     except TripatrolError as e:
         if args.json:  # one object, the error in it, also on failure
-            print_json({"ok": False, "error": str(e), "exit_status": int(getattr(e, "exit_status", 2)),
+            print_json({"ok": False, "error": str(e), "exit_status": int(e.exit_status),
                         "file": args.image, "port": args.port, "stages": stages.items})
         raise
     finally:

@@ -6,16 +6,14 @@ from __future__ import annotations
 import argparse
 import os
 
-from .. import outputs
+from .. import argtypes, outputs
 from ..errors import TripatrolError
-from . import _args
 from ._output import add_force, print_fields, print_json
 
-
 #: an address of the 32-bit space: 0x4000, 16384
-address = _args.uint32("is not an address (0x4000 or 16384)", "is outside the 32-bit address space")
+address = argtypes.uint32("is not an address (0x4000 or 16384)", "is outside the 32-bit address space")
 #: the trailer's 32-bit version (decimal or 0x...)
-version = _args.uint32("is not an integer", "does not fit the trailer's 32-bit version")
+version = argtypes.uint32("is not an integer", "does not fit the trailer's 32-bit version")
 
 
 def target_name(text: str) -> str:
@@ -150,6 +148,7 @@ def _write(out: str, data: bytes, base: int, force: bool) -> None:
     """raw, or Intel HEX at base when out ends in .hex (tripatrol.outputs)"""
     if out.lower().endswith(".hex"):
         import io
+
         from intelhex import IntelHex
         ih = IntelHex()
         ih.frombytes(data, offset=base)

@@ -2,7 +2,7 @@
 
 Builds the task list of every section (patrol runs through
 runs.patrol_run, the graph-level worst-case growth and searches, the
-offline tour), runs it through tripatrol.sweep.engine (in this process, on
+offline tour), runs it through tripatrol.engine (in this process, on
 a dask LocalCluster or on a dask scheduler), analyses each section, judges
 the claims and writes DIR/report.md with its figures and DIR/results.json.
 """
@@ -14,14 +14,15 @@ import time
 from dataclasses import dataclass
 
 from .. import outputs
-from . import claims as claims_mod
-from . import fig4c, fig4d, hardware, hwphysics, plots, report, worstcases
 from .._json import numpy_default
+from ..engine import Task, open_pool, parse_scheduler, run_tasks
+from ..env import mesh
 from ..errors import TripatrolError
 from ..progress import ProgressBar
-from ..sweep.engine import Task, open_pool, parse_scheduler, run_tasks
+from . import claims as claims_mod, fig4c, fig4d, hardware, hwphysics, plots, report, worstcases
 from .plan import PAPER, WORST_POLICIES, Plan, make_plan
 from .runs import load_env, patrol_run
+from .yardstick import best_tour
 
 #: expected emulator speed, mapping-robot rounds per second per core (for ordering tasks)
 ROBOT_ROUNDS_PER_S = 5e6
@@ -44,7 +45,6 @@ def Progress(total: int, title: str, stream=None, enabled: bool | None = None):
 
 
 def tour_task(env_name: str, kicks: int, seed: int) -> dict:
-    from .yardstick import best_tour
     return best_tour(load_env(env_name).graph, kicks=kicks, seed=seed)
 
 
@@ -90,7 +90,6 @@ def build_tasks(plan: Plan) -> list[Task]:
 
 
 def env_facts(env) -> dict:
-    from ..env import mesh
     out = {"name": env.name, "triangles": env.n, "mapping_robots": env.robots, "dual_edges": env.graph.m,
            "dual_diameter": env.dual_diameter()}
     if env.has_mesh:
@@ -109,7 +108,7 @@ PRODUCTS = ("report.md", "results.json")
 
 def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local", seed: int = 0,
               command: str | None = None, progress: bool | None = None, force: bool = False) -> PaperResult:
-    """scheduler: where the tasks run (sweep.engine: "serial", "local",
+    """scheduler: where the tasks run (tripatrol.engine: "serial", "local",
     "local:N", "tcp://HOST:PORT", or a Scheduler).  A directory that holds
     a report already is refused (before anything runs) unless `force`."""
     t0 = time.monotonic()
@@ -168,7 +167,7 @@ def run_paper(outdir: str = "out/paper", quick: bool = False, scheduler="local",
 
     figs = {"fig4c": "fig4c.png", "fig4b": "fig4b-trace.png", "fig4d": "fig4d.png", "hardware": "hardware.png",
             "worst": "worstcases.png", "tour": "tour.png"}
-    path = lambda k: os.path.join(outdir, figs[k])  # noqa: E731
+    path = lambda k: os.path.join(outdir, figs[k])
     plots.fig4c(M["fig4c"], path("fig4c"))
     per = M["fig4c"]["policies"]["lfv-e"]["period"]
     walk = per.get("cycle") or res[("fig4c", "lfv-e")].walk(0, 0, plan.fig4c_additions[0][0])[-p193.n:].tolist()

@@ -32,10 +32,9 @@ def body_len(image: Image, boot: Optional[bootdesc.Boot] = None) -> int:
 def flashed_size(image: Image, fmap: bootdesc.FlashMap, boot: Optional[bootdesc.Boot] = None) -> int:
     """Bytes the transfer writes: sealed when the map wants a trailer (a
     signed image with its signature block and its reflash block)."""
-    from . import sign
     t = trailer_mod.parse(image.data, boot)
     if t is not None:
-        return sign.signed_end(image.data, t, boot)
+        return trailer_mod.signed_end(image.data, t, boot)
     return trailer_mod.sealed_size(image.size, boot) if fmap.trailer else image.size
 
 

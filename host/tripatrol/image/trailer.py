@@ -48,16 +48,17 @@ class Trailer:
     def ok(self) -> bool:
         return not self.problems
 
+    # (the signature's layout is read from boot.json here, not through
+    # sign.py, which builds on this module)
     def signed(self, boot: Optional[bootdesc.Boot] = None) -> bool:
         """The trailer says a signature block follows it."""
-        from . import sign
-        return bool(self.flags & sign.layout(boot).flag_signed)
+        return bool(self.flags & (boot or bootdesc.get()).signature.flag_signed)
 
     def end(self, boot: Optional[bootdesc.Boot] = None) -> int:
         """Where the sealed image ends: after the trailer, or after the
         signature block when signed."""
-        from . import sign
-        return self.offset + self.size + (sign.layout(boot).size if self.signed(boot) else 0)
+        sig = (boot or bootdesc.get()).signature
+        return self.offset + self.size + (sig.size if self.signed(boot) else 0)
 
     def as_dict(self, boot: Optional[bootdesc.Boot] = None) -> dict:
         m = (boot or bootdesc.get()).map_by_code(self.target)
@@ -196,8 +197,7 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
                 raise SealError(f"the image is signed (version {old.version}, target {old.target}, "
                                 f"0x{old.load_addr:08X}): changing what its signature covers needs "
                                 "the key (tripatrol image sign, or --key)")
-            from . import sign
-            return bytes(data[:sign.signed_end(data, old, boot)])
+            return bytes(data[:signed_end(data, old, boot)])
         if same:
             return bytes(data[:old.offset + old.size])
         body = bytes(data[:old.offset])
@@ -214,6 +214,17 @@ def seal(data: bytes, fmap: bootdesc.FlashMap, load_addr: int, version: Optional
     struct.pack_into("<I", body, w7, n)
     body = bytes(body)
     return body + build_trailer(body, load_addr, fmap.code, version or 0, boot)
+
+
+def signed_end(data: bytes, t, boot: Optional[bootdesc.Boot] = None) -> int:
+    """Where the signed file ends: after its signature block, and after its
+    reflash block when it has one."""
+    boot = boot or bootdesc.get()
+    end = t.end(boot)
+    if t.signed(boot) and len(data) >= end + boot.reflash_block.size and \
+            data[end:end + 4] == boot.reflash_block.magic_bytes:
+        end += boot.reflash_block.size
+    return end
 
 
 def word7_taken(data: bytes, boot: Optional[bootdesc.Boot] = None) -> Optional[str]:

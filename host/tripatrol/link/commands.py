@@ -13,15 +13,18 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional
 
-from ..errors import TripatrolError
 from .. import protocol
+from ..errors import RunFailure
+from .can import CanDecoder, to_messages
+from .framing import FrameDecoder, command_frame
 
 BROADCAST = 0xFFFF
 _tokens = itertools.count(1)
 
 
-class CommandError(TripatrolError):
-    """A command that got no answer, or an answer that refuses it."""
+class CommandError(RunFailure):
+    """A command that got no answer, or an answer that refuses it (the
+    command line tells a refusal apart: exit 1)."""
 
 
 @dataclass
@@ -48,7 +51,6 @@ def send_serial(port, name: str, robot: int = BROADCAST, timeout: float = 2.0, l
     """Send one command on an open pyserial port and collect the ACKs for it
     (one robot: until it answers; all: for `timeout`).  `linger`: seconds
     to read on after the ACK, keeping the text that is not frames."""
-    from .framing import FrameDecoder, command_frame
     proto = protocol.get()
     token = next(_tokens) & 0xFF
     code = proto.message(name).code
@@ -79,7 +81,6 @@ def send_serial(port, name: str, robot: int = BROADCAST, timeout: float = 2.0, l
 
 def send_can(bus, name: str, robot: int = BROADCAST, timeout: float = 2.0, **values) -> list[Answer]:
     """The same on a python-can bus (no text there)."""
-    from .can import CanDecoder, to_messages
     proto = protocol.get()
     token = next(_tokens) & 0xFF
     code = proto.message(name).code

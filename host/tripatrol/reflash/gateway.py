@@ -22,8 +22,7 @@ refused or never reached); "gave up" when a page never completed.
 from __future__ import annotations
 
 from .._core import ffi, lib
-from ..image import sign as sign_mod
-from ..image import trailer as trailer_mod
+from ..image import sign as sign_mod, trailer as trailer_mod
 from ..protocol import boot as bootdesc
 from .world import ReflashError, _kind
 

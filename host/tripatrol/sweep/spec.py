@@ -8,7 +8,7 @@ every parameter column of the results (None where it does not apply) and
 its id, ``cell``.
 
 Every value goes through the parser `tripatrol sim` uses for it
-(cli/_args), and every cell through the checks the run itself makes
+(tripatrol.argtypes), and every cell through the checks the run itself makes
 (sim.kernel.check_run and check_budget, the emulator's budget and events),
 so a bad spec fails before any run starts, in one line that names the key
 or the cell.  The grid's size is counted from the axes' lengths before any
@@ -24,7 +24,12 @@ import itertools
 import json
 from dataclasses import dataclass
 
+from .. import argtypes
 from ..errors import TripatrolError
+from ..experiments.runs import load_env
+from ..policies import policy_id
+from ..sim import emulator
+from ..sim.kernel import check_budget, check_run
 from .results import PARAMETERS
 
 MODES = ("kernel", "emulate")
@@ -86,7 +91,7 @@ def _text(v) -> str:
 # --- values ---------------------------------------------------------------------------
 
 def _arg(parse, key: str, value):
-    """Run a cli/_args parser on a TOML value; its complaint names the key."""
+    """Run a tripatrol.argtypes parser on a TOML value; its complaint names the key."""
     try:
         return parse(str(value))
     except argparse.ArgumentTypeError as e:
@@ -128,7 +133,6 @@ def _mode(key: str, value) -> str:
 
 
 def _policy(key: str, value) -> str:
-    from ..policies import policy_id
     try:
         policy_id(_string(key, value))
     except TripatrolError as e:
@@ -137,25 +141,22 @@ def _policy(key: str, value) -> str:
 
 
 def _window(key: str, value) -> str:
-    from ..cli import _args
     text = _string(key, value)
     if text != "half":
-        a, b = _arg(_args.window, key, text)
+        a, b = _arg(argtypes.window, key, text)
         text = f"{a}:{b}"
     return text
 
 
 def _burst(key: str, value) -> str:
-    from ..cli import _args
-    return ":".join(repr(x) for x in _arg(_args.burst, key, _string(key, value)))
+    return ":".join(repr(x) for x in _arg(argtypes.burst, key, _string(key, value)))
 
 
 def _add(key: str, value) -> str:
-    from ..cli import _args
     parts = [p for p in _string(key, value).split(",") if p.strip()]
     if not parts:
         raise TripatrolError(f"{key} = {_toml(value)}: give ROUND:COUNT[,ROUND:COUNT...]")
-    return ",".join("%d:%d" % _arg(_args.add_event, key, p.strip()) for p in parts)
+    return ",".join("%d:%d" % _arg(argtypes.add_event, key, p.strip()) for p in parts)
 
 
 def _bool(key: str, value) -> bool:
@@ -165,11 +166,10 @@ def _bool(key: str, value) -> bool:
 
 
 def _parsers() -> dict:
-    from ..cli import _args
-    return {"mode": _mode, "env": _string, "policy": _policy, "robots": _integer(_args.positive_int),
-            "steps": _integer(_args.positive_int), "rounds": _integer(_args.positive_int),
-            "window": _window, "seed": _integer(_args.seed), "move_rounds": _integer(_args.move_rounds),
-            "speed": _number(_args.positive_float), "loss": _number(_args.probability),
+    return {"mode": _mode, "env": _string, "policy": _policy, "robots": _integer(argtypes.positive_int),
+            "steps": _integer(argtypes.positive_int), "rounds": _integer(argtypes.positive_int),
+            "window": _window, "seed": _integer(argtypes.seed), "move_rounds": _integer(emulator.move_rounds),
+            "speed": _number(argtypes.positive_float), "loss": _number(argtypes.probability),
             "burst": _burst, "async": _bool, "add": _add}
 
 
@@ -296,14 +296,13 @@ def _grid(data: dict) -> list[dict]:
 def _check_cell(params: dict, checked: dict) -> None:
     """Fill a cell's defaults, resolve its window, and make the checks its
     run would make (memoised on what they depend on)."""
-    from ..cli.sim import DEFAULT_SPEED
     emulate = params["mode"] == "emulate"
     if emulate:
         for k, v in EMULATE_DEFAULTS.items():
             if params[k] is None:
                 params[k] = v
         if params["move_rounds"] is None and params["speed"] is None:
-            params["speed"] = DEFAULT_SPEED
+            params["speed"] = emulator.DEFAULT_SPEED
     length = params["rounds"] if emulate else params["steps"]
     w = params["window"]
     a, b = (0, length) if w is None else (length // 2, length) if w == "half" else map(int, w.split(":"))
@@ -323,8 +322,6 @@ def _check_cell(params: dict, checked: dict) -> None:
 
 
 def _check_run(params: dict, window: tuple, length: int) -> None:
-    from ..experiments.runs import load_env
-    from ..sim.kernel import check_run
     try:
         env = load_env(params["env"])
     except TripatrolError as e:
@@ -335,14 +332,12 @@ def _check_run(params: dict, window: tuple, length: int) -> None:
     check_run(env.n, None, params["robots"], length, window, thing="vertex" if kernel else "triangle",
               unit="steps" if kernel else "rounds")
     if kernel:
-        from ..sim.kernel import check_budget
         check_budget(length, params["robots"])
     a, b = window
     if a == b:  # (as `tripatrol sim` refuses it)
         raise TripatrolError(f"window {a}:{b} is empty: measure over (A, B] with A < B")
     if kernel:
         return
-    from ..sim import emulator
     mesh = getattr(env, "has_mesh", False)
     if mesh:
         env.graph.require_connected(f"{env.name or 'the environment'}: the dual graph of its triangles")
