@@ -92,8 +92,8 @@ static int rw_buf_read(void *ctx, uint32_t off, uint8_t *dst, uint32_t n)
     return 0;
 }
 
-int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind, uint32_t map_code,
-                    uint8_t out[TP_RF_STATEMENT_SIZE])
+int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
+                    uint32_t map_code, uint8_t out[TP_RF_STATEMENT_SIZE])
 {
     uint8_t hash[TP_RF_PAGES_MAX][TP_RF_HASH_LEN], page[TP_RF_PAGE_BYTES], head[TP_RF_ANNOUNCE_LEN];
     rw_buf_img b;

@@ -23,19 +23,19 @@ typedef struct tp_rw_gw {
     tp_reflash_tx tx;
     const uint8_t *img;
     uint32_t size;
-    uint8_t confirmed[65536u / 8u];  /* every u16 robot id */
+    uint8_t confirmed[65536u / 8u]; /* every u16 robot id */
 } tp_rw_gw;
 
 typedef struct tp_rw_gw_cfg {
-    const uint8_t *img;         /* the signed image's bytes sent (image, trailer, signature block) */
+    const uint8_t *img; /* the signed image's bytes sent (image, trailer, signature block) */
     uint32_t size, version;
-    uint8_t kind;               /* TP_RF_KIND_* */
-    const uint8_t *sig;         /* its announcement's key id and signature (TP_RF_SIG_BYTES) */
+    uint8_t kind;       /* TP_RF_KIND_* */
+    const uint8_t *sig; /* its announcement's key id and signature (TP_RF_SIG_BYTES) */
     uint8_t session;
-    uint8_t window;             /* report slots (0: the engine's default) */
-    uint16_t swarm;             /* robots expected */
-    uint16_t loss_permille;     /* the operator's loss estimate (at most 950 taken) */
-    uint32_t ids;               /* robot ids 0..ids-1 it may confirm (0: every u16 id) */
+    uint8_t window;         /* report slots (0: the engine's default) */
+    uint16_t swarm;         /* robots expected */
+    uint16_t loss_permille; /* the operator's loss estimate (at most 950 taken) */
+    uint32_t ids;           /* robot ids 0..ids-1 it may confirm (0: every u16 id) */
 } tp_rw_gw_cfg;
 
 size_t tp_rw_gw_sizeof(void);
@@ -57,7 +57,7 @@ const uint8_t *tp_rw_gw_confirmed(const tp_rw_gw *g, uint32_t *len, uint32_t *co
  * a robot of map_code, the bytes its signature covers (tripatrol image
  * sign signs them): the page chain computed, its head in the statement.
  * 0, or -1 (too many pages). */
-int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind, uint32_t map_code,
-                    uint8_t out[TP_RF_STATEMENT_SIZE]);
+int tp_rw_statement(const uint8_t *img, uint32_t size, uint32_t version, uint8_t kind,
+                    uint32_t map_code, uint8_t out[TP_RF_STATEMENT_SIZE]);
 
 #endif /* TRIPATROL_REFLASH_GATEWAY_H */

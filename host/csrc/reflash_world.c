@@ -301,7 +301,8 @@ static void rw_attack(tp_rw *w, const tp_rw_fault *x)
             (void)tp_reflash_tx_announce(&w->gw.tx, i, m, sizeof m);
             m[1] = session;
             if (i == 0) {
-                tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION, tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) + 100u);
+                tp_put_le32(m + TP_RF_ANNOUNCE_OFF_VERSION,
+                            tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) + 100u);
             } else {
                 for (j = (i == 1 ? TP_SIG_KEY_ID_LEN : 0); j < (int32_t)TP_RF_SIG_PART; j++)
                     m[TP_RF_ANNOUNCE_SIG_OFF_BYTES + j] = (uint8_t)rw_next(w);
@@ -335,15 +336,26 @@ static void rw_faults(tp_rw *w)
         if (x->round != w->round)
             continue;
         switch (x->kind) {
-        case TP_RW_DIE: b->dead = 1; break;
-        case TP_RW_REBOOT: rw_robot_start(w, b); break;
-        case TP_RW_JOIN: b->present = 1; break;
+        case TP_RW_DIE:
+            b->dead = 1;
+            break;
+        case TP_RW_REBOOT:
+            rw_robot_start(w, b);
+            break;
+        case TP_RW_JOIN:
+            b->present = 1;
+            break;
         case TP_RW_FORGE:
-        case TP_RW_JUNK: rw_attack(w, x); break;
-        case TP_RW_CORRUPT: w->corrupt_byte = x->arg >= 0 ? x->arg % (int32_t)TP_RF_DATA_LEN : 0; break;
+        case TP_RW_JUNK:
+            rw_attack(w, x);
+            break;
+        case TP_RW_CORRUPT:
+            w->corrupt_byte = x->arg >= 0 ? x->arg % (int32_t)TP_RF_DATA_LEN : 0;
+            break;
         case TP_RW_IMAGE2:
-            if (w->image_no == 1 && rw_gateway(w, w->cfg.image2, w->cfg.image2_size, w->cfg.version2,
-                                               w->cfg.kind2, w->cfg.image2_sig, 2) == 0) {
+            if (w->image_no == 1 &&
+                rw_gateway(w, w->cfg.image2, w->cfg.image2_size, w->cfg.version2, w->cfg.kind2,
+                           w->cfg.image2_sig, 2) == 0) {
                 int32_t i;
                 w->image_no = 2;
                 w->done = 0;
@@ -352,7 +364,8 @@ static void rw_faults(tp_rw *w)
                         rw_robot_start(w, &w->bots[i]);
             }
             break;
-        default: break;
+        default:
+            break;
         }
     }
 }
@@ -362,8 +375,8 @@ static int rw_pending(const tp_rw *w)
     int32_t f;
     for (f = 0; f < w->cfg.n_faults; f++) {
         const tp_rw_fault *x = &w->cfg.faults[f];
-        if (x->round > w->round &&
-            (x->kind == TP_RW_JOIN || x->kind == TP_RW_REBOOT || (x->kind == TP_RW_IMAGE2 && w->image_no == 1)))
+        if (x->round > w->round && (x->kind == TP_RW_JOIN || x->kind == TP_RW_REBOOT ||
+                                    (x->kind == TP_RW_IMAGE2 && w->image_no == 1)))
             return 1;
     }
     return 0;
@@ -546,7 +559,8 @@ int tp_rw_round(tp_rw *w)
     over = w->cfg.scheme == TP_RW_RESEND ? rw_resend_over(w) : w->gw.tx.status != TP_RF_TX_RUNNING;
     if (over && !rw_pending(w))
         w->done = w->cfg.scheme == TP_RW_RESEND || w->gw.tx.status == TP_RF_TX_DONE ? 1
-                : w->gw.tx.status == TP_RF_TX_INCOMPLETE ? 4 : 2;
+                  : w->gw.tx.status == TP_RF_TX_INCOMPLETE                          ? 4
+                                                                                    : 2;
     else if (w->round >= w->cfg.max_rounds)
         w->done = 3;
     return w->done == 0;
@@ -560,14 +574,15 @@ static int rw_staged_ok(tp_rw *w, tp_rw_robot *b)
     tp_keystore ks;
     uint32_t off;
     for (off = 0; off < w->img_size; off += sizeof buf) {
-        const uint32_t n = w->img_size - off < sizeof buf ? w->img_size - off : (uint32_t)sizeof buf;
+        const uint32_t n =
+            w->img_size - off < sizeof buf ? w->img_size - off : (uint32_t)sizeof buf;
         rw_read(b, b->map.stage_base + off, buf, n);
         if (memcmp(buf, w->img + off, n) != 0)
             return 0;
     }
     rw_read(b, b->map.stage_base + b->map.slot_size - 8u, seal, 4);
-    if (((uint32_t)seal[0] | (uint32_t)seal[1] << 8 | (uint32_t)seal[2] << 16 | (uint32_t)seal[3] << 24) !=
-        TP_SEAL_STAGED)
+    if (((uint32_t)seal[0] | (uint32_t)seal[1] << 8 | (uint32_t)seal[2] << 16 |
+         (uint32_t)seal[3] << 24) != TP_SEAL_STAGED)
         return 0;
     /* as its loader checks it before installing it: the signature under
      * the keys it trusts */
@@ -628,7 +643,8 @@ size_t tp_rw_sizeof(void)
     return sizeof(tp_rw);
 }
 
-int tp_rw_totals_of(const tp_rw *w, tp_rw_totals *out, int32_t *rounds, int32_t *done, int32_t *image_no)
+int tp_rw_totals_of(const tp_rw *w, tp_rw_totals *out, int32_t *rounds, int32_t *done,
+                    int32_t *image_no)
 {
     if (w == NULL || out == NULL || rounds == NULL || done == NULL || image_no == NULL)
         return -1;

@@ -18,7 +18,6 @@
 #define RX_NOINLINE
 #endif
 
-
 int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
 {
     tp_reflash_rx_cfg c;
@@ -31,8 +30,8 @@ int tp_reflash_rx_init(tp_reflash_rx *rx, const tp_reflash_rx_cfg *cfg)
     memset(rx, 0, sizeof *rx);
     rx->state = TP_RF_STATE_IDLE;
     rx->gate = 1;
-    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->api == NULL || cfg->keys == NULL ||
-        cfg->ann == NULL)
+    if (cfg == NULL || cfg->map == NULL || cfg->flash == NULL || cfg->api == NULL ||
+        cfg->keys == NULL || cfg->ann == NULL)
         return -1;
     rx->cfg = *cfg;
     return 0;
@@ -99,8 +98,10 @@ void tp_reflash_rx_begin(tp_reflash_rx *rx)
  * and page 0 (so the same pages), whatever the session. */
 static int rx_same_image(const tp_reflash_rx *rx, const uint8_t *m)
 {
-    return rx->state != TP_RF_STATE_IDLE && tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) == rx->version &&
-           tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE) == rx->size && m[TP_RF_ANNOUNCE_OFF_KIND] == rx->kind &&
+    return rx->state != TP_RF_STATE_IDLE &&
+           tp_le32(m + TP_RF_ANNOUNCE_OFF_VERSION) == rx->version &&
+           tp_le32(m + TP_RF_ANNOUNCE_OFF_SIZE) == rx->size &&
+           m[TP_RF_ANNOUNCE_OFF_KIND] == rx->kind &&
            memcmp(m + TP_RF_ANNOUNCE_OFF_HASH0, rx->hash0, TP_RF_HASH_LEN) == 0;
 }
 
@@ -197,11 +198,13 @@ static int rx_version_ok(tp_reflash_rx *rx)
             return 0;
     }
     if (rx->kind == TP_RF_KIND_KEYS)
-        current = tp_keyblock_count(rx->cfg.keys) >= 0 ? tp_keyblock_seq(rx->cfg.keys) : 0xFFFFFFFFu;
+        current =
+            tp_keyblock_count(rx->cfg.keys) >= 0 ? tp_keyblock_seq(rx->cfg.keys) : 0xFFFFFFFFu;
     else
         current = rx->cfg.running;
     return tp_le32(trailer + TP_TRAILER_OFF_VERSION) == rx->version &&
-           ((tp_le32(trailer + TP_TRAILER_OFF_FLAGS) & TP_SIG_FLAG_KEYS) != 0) == (rx->kind == TP_RF_KIND_KEYS) &&
+           ((tp_le32(trailer + TP_TRAILER_OFF_FLAGS) & TP_SIG_FLAG_KEYS) != 0) ==
+               (rx->kind == TP_RF_KIND_KEYS) &&
            rx->version > current;
 }
 
@@ -273,7 +276,8 @@ static int rx_write_page(tp_reflash_rx *rx)
  * or changed packet went in) and started again. */
 static void rx_try_page(tp_reflash_rx *rx)
 {
-    if (rx->state != TP_RF_STATE_RECEIVING || !tp_rlnc_dec_complete(&rx->dec) || rx->page >= rx->pages)
+    if (rx->state != TP_RF_STATE_RECEIVING || !tp_rlnc_dec_complete(&rx->dec) ||
+        rx->page >= rx->pages)
         return;
     if (!rx_hash_ok(rx)) {
         rx->count.bad_page++;
@@ -299,7 +303,8 @@ static int rx_in_session(tp_reflash_rx *rx, uint8_t session)
 
 static void rx_data(tp_reflash_rx *rx, const uint8_t *m, size_t len)
 {
-    if (len != TP_RF_DATA_HEAD + (rx->state == TP_RF_STATE_RECEIVING ? rx->payload : TP_RF_PAYLOAD)) {
+    if (len !=
+        TP_RF_DATA_HEAD + (rx->state == TP_RF_STATE_RECEIVING ? rx->payload : TP_RF_PAYLOAD)) {
         rx->count.malformed++;
         return;
     }
@@ -308,7 +313,8 @@ static void rx_data(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     if (m[1] != rx->page)
         return; /* a page it has, or one it cannot take yet */
     if (tp_rlnc_dec_add(&rx->dec, (uint16_t)(m[2] | (m[3] << 8)), m + TP_RF_DATA_HEAD,
-                        len - TP_RF_DATA_HEAD) == TP_RLNC_INNOVATIVE && tp_rlnc_dec_complete(&rx->dec))
+                        len - TP_RF_DATA_HEAD) == TP_RLNC_INNOVATIVE &&
+        tp_rlnc_dec_complete(&rx->dec))
         rx_try_page(rx);
 }
 
@@ -397,7 +403,8 @@ static void rx_confirm(tp_reflash_rx *rx, const uint8_t *m, size_t len)
     }
     first = tp_le16(m + TP_RF_CONFIRM_OFF_FIRST);
     count = m[TP_RF_CONFIRM_OFF_COUNT];
-    if (rx->state != TP_RF_STATE_VERIFIED || rx->cfg.robot < first || rx->cfg.robot - first >= count)
+    if (rx->state != TP_RF_STATE_VERIFIED || rx->cfg.robot < first ||
+        rx->cfg.robot - first >= count)
         return;
     i = rx->cfg.robot - first;
     if ((m[TP_RF_CONFIRM_OFF_BITMAP + i / 8u] >> (i % 8u)) & 1u)
@@ -449,12 +456,24 @@ void tp_reflash_rx_hear(tp_reflash_rx *rx, const uint8_t *msg, size_t len)
     }
     switch (msg[0]) {
     case TP_RF_MSG_ANNOUNCE:
-    case TP_RF_MSG_ANNOUNCE_SIG: rx_announce(rx, msg, len); break;
-    case TP_RF_MSG_POLL: rx_poll(rx, msg, len); break;
-    case TP_RF_MSG_REPORT: rx_overhear(rx, msg, len); break;
-    case TP_RF_MSG_CONFIRM: rx_confirm(rx, msg, len); break;
-    case TP_RF_MSG_TALLY: rx_tally(rx, msg, len); break;
-    default: rx->count.malformed++; break;
+    case TP_RF_MSG_ANNOUNCE_SIG:
+        rx_announce(rx, msg, len);
+        break;
+    case TP_RF_MSG_POLL:
+        rx_poll(rx, msg, len);
+        break;
+    case TP_RF_MSG_REPORT:
+        rx_overhear(rx, msg, len);
+        break;
+    case TP_RF_MSG_CONFIRM:
+        rx_confirm(rx, msg, len);
+        break;
+    case TP_RF_MSG_TALLY:
+        rx_tally(rx, msg, len);
+        break;
+    default:
+        rx->count.malformed++;
+        break;
     }
 }
 

@@ -245,8 +245,9 @@ static size_t tx_confirm_msg(tp_reflash_tx *tx, uint8_t *out)
         bits = 65536u; /* robot ids are u16 */
     for (;;) {
         while (id < bits && (!tx_range_due(tx, id / TP_RF_CONFIRM_IDS) || !tx_is_confirmed(tx, id)))
-            id = !tx_range_due(tx, id / TP_RF_CONFIRM_IDS) ? id - id % TP_RF_CONFIRM_IDS + TP_RF_CONFIRM_IDS
-               : id + ((id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u);
+            id = !tx_range_due(tx, id / TP_RF_CONFIRM_IDS)
+                     ? id - id % TP_RF_CONFIRM_IDS + TP_RF_CONFIRM_IDS
+                     : id + ((id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u);
         if (id < bits)
             break;
         if (tx->b_confirm <= 1u || tx->b_conf_id == 0) {

@@ -103,13 +103,13 @@
 #include "tripatrol/bootslot.h"
 #include "tripatrol/rlnc.h"
 
-#define TP_RF_DATA_HEAD 4u       /* type, page, seed u16 */
+#define TP_RF_DATA_HEAD 4u /* type, page, seed u16 */
 #define TP_RF_DATA_LEN (TP_RF_DATA_HEAD + TP_RF_PAYLOAD)
 #define TP_RF_ANNOUNCE_LEN 30u
 #define TP_RF_POLL_LEN 4u
 #define TP_RF_REPORT_LEN 11u
 #define TP_RF_CONFIRM_LEN 30u
-#define TP_RF_CONFIRM_IDS 200u  /* robot ids one CONFIRM covers, at most (its 25-byte bitmap) */
+#define TP_RF_CONFIRM_IDS 200u /* robot ids one CONFIRM covers, at most (its 25-byte bitmap) */
 #define TP_RF_TALLY_LEN TP_RF_TALLY_SIZE
 #define TP_RF_TALLY_BYTES (TP_RF_TALLY_SIZE - TP_RF_TALLY_OFF_BITMAP)
 #define TP_RF_MSG_MAX 30u
@@ -118,16 +118,18 @@
 #if TP_RF_TALLY_BYTES * 8u != TP_RF_TALLY_IDS || TP_RF_TALLY_SIZE > TP_RF_MSG_MAX
 #error "a TALLY's bitmap must cover tally_ids robots in a radio message"
 #endif
-#define TP_RF_PAGES_MAX 254u     /* page indices are u8; "page = pages" means all in;
+#define TP_RF_PAGES_MAX \
+    254u                           /* page indices are u8; "page = pages" means all in;
                                     0xFF is the roll call's */
 #define TP_RF_POLL_ROLL_CALL 0xFFu /* POLL page: roll call, every robot answers */
-#define TP_RF_PAGE_BYTES (TP_RF_K * TP_RF_PAYLOAD)           /* a page, as coded */
+#define TP_RF_PAGE_BYTES (TP_RF_K * TP_RF_PAYLOAD) /* a page, as coded */
 #if TP_RLNC_K_MAX < TP_RF_K || TP_RLNC_PAYLOAD_MAX < TP_RF_PAYLOAD
-#error "the decoder (TP_RLNC_K_MAX, TP_RLNC_PAYLOAD_MAX) must hold a re-flash page (TP_RF_K, TP_RF_PAYLOAD)"
+#error \
+    "the decoder (TP_RLNC_K_MAX, TP_RLNC_PAYLOAD_MAX) must hold a re-flash page (TP_RF_K, TP_RF_PAYLOAD)"
 #endif
-#define TP_RF_PAGE_IMAGE (TP_RF_PAGE_BYTES - TP_RF_HASH_LEN)  /* the image's bytes in a page */
+#define TP_RF_PAGE_IMAGE (TP_RF_PAGE_BYTES - TP_RF_HASH_LEN) /* the image's bytes in a page */
 #define TP_RF_ANNOUNCE_SIG_LEN (TP_RF_ANNOUNCE_SIG_OFF_BYTES + TP_RF_SIG_PART)
-#define TP_RF_SIG_BYTES (TP_RF_SIG_PARTS * TP_RF_SIG_PART)     /* key id, then the signature */
+#define TP_RF_SIG_BYTES (TP_RF_SIG_PARTS * TP_RF_SIG_PART) /* key id, then the signature */
 #if TP_RF_SIG_BYTES != TP_SIG_KEY_ID_LEN + TP_SIG_SIG_LEN
 #error "ANNOUNCE_SIG's parts must carry the key id and the signature"
 #endif
@@ -135,18 +137,18 @@
 /* Refusals and events, counted per robot (and totalled by a gateway for
  * the reports it hears). */
 typedef struct tp_reflash_counts {
-    uint32_t forged;         /* announcements whose signature does not verify (or no key of its id) */
-    uint32_t old_version;    /* announcements not newer than what runs or is held */
-    uint32_t conflict;       /* an announcement of the version held with another page-0 hash */
-    uint32_t wrong_session;  /* DATA/POLL/CONFIRM of another session (or none) */
-    uint32_t malformed;      /* a length or a field out of range */
-    uint32_t bad_page;       /* a decoded page whose hash is not the one the chain gave */
-    uint32_t bad_image;      /* the complete image refused (signature, version, check) */
-    uint32_t flash;          /* the staging slot refused an erase or a write */
-    uint32_t abandoned;      /* a transfer left for a newer version */
-    uint32_t started;        /* transfers begun */
-    uint32_t checks;         /* signatures verified (each an Ed25519 verification) */
-    uint32_t deferred;       /* whole announcements left for later: the gate was shut */
+    uint32_t forged;      /* announcements whose signature does not verify (or no key of its id) */
+    uint32_t old_version; /* announcements not newer than what runs or is held */
+    uint32_t conflict;    /* an announcement of the version held with another page-0 hash */
+    uint32_t wrong_session; /* DATA/POLL/CONFIRM of another session (or none) */
+    uint32_t malformed;     /* a length or a field out of range */
+    uint32_t bad_page;      /* a decoded page whose hash is not the one the chain gave */
+    uint32_t bad_image;     /* the complete image refused (signature, version, check) */
+    uint32_t flash;         /* the staging slot refused an erase or a write */
+    uint32_t abandoned;     /* a transfer left for a newer version */
+    uint32_t started;       /* transfers begun */
+    uint32_t checks;        /* signatures verified (each an Ed25519 verification) */
+    uint32_t deferred;      /* whole announcements left for later: the gate was shut */
 } tp_reflash_counts;
 
 /* ---- the announcement ------------------------------------------------------ */
@@ -155,9 +157,9 @@ typedef struct tp_reflash_counts {
  * of one session (caller-owned: a robot keeps one while it patrols, and
  * its engine goes on with it). */
 typedef struct tp_rf_ann {
-    uint8_t head[TP_RF_ANNOUNCE_LEN];  /* the ANNOUNCE */
-    uint8_t sig[TP_RF_SIG_BYTES];      /* key id, then the signature */
-    uint8_t have;                      /* bit 0: the head; bit 1 + i: part i */
+    uint8_t head[TP_RF_ANNOUNCE_LEN]; /* the ANNOUNCE */
+    uint8_t sig[TP_RF_SIG_BYTES];     /* key id, then the signature */
+    uint8_t have;                     /* bit 0: the head; bit 1 + i: part i */
     uint8_t session;
 } tp_rf_ann;
 
@@ -179,11 +181,11 @@ void tp_reflash_statement(uint8_t out[TP_RF_STATEMENT_SIZE], uint32_t map_code,
  * version) and trusts the key block `keys`, checked cheapest first; the
  * signature is verified (through api) only for TP_RF_ANN_CHECK's callers. */
 enum {
-    TP_RF_ANN_MALFORMED = -3,  /* tp_reflash_announce_fits says no */
-    TP_RF_ANN_NO_KEY = -2,     /* its key id names no key of the list */
-    TP_RF_ANN_FORGED = -1,     /* the signature does not verify */
-    TP_RF_ANN_OLD = 0,         /* genuine, not newer than what the robot runs */
-    TP_RF_ANN_NEWER = 1        /* genuine and newer: worth a transfer */
+    TP_RF_ANN_MALFORMED = -3, /* tp_reflash_announce_fits says no */
+    TP_RF_ANN_NO_KEY = -2,    /* its key id names no key of the list */
+    TP_RF_ANN_FORGED = -1,    /* the signature does not verify */
+    TP_RF_ANN_OLD = 0,        /* genuine, not newer than what the robot runs */
+    TP_RF_ANN_NEWER = 1       /* genuine and newer: worth a transfer */
 };
 /* The version a robot compares an announcement with: its image's, or for
  * a key update the seq of the list in force. */
@@ -196,33 +198,33 @@ int tp_reflash_ann_check(const tp_rf_ann *a, const tp_bootmap *map, const tp_boo
 /* ---- the robot ----------------------------------------------------------- */
 
 typedef struct tp_reflash_rx_cfg {
-    const tp_bootmap *map;      /* its staging slot (no keys: the chain checks the bytes) */
+    const tp_bootmap *map; /* its staging slot (no keys: the chain checks the bytes) */
     const tp_flash_ops *flash;
-    const tp_bootapi *api;      /* SHA-256 and Ed25519 (a robot: the loader's table) */
-    const uint8_t *keys;        /* the key block the loader trusts (a robot: api->keys()) */
-    tp_rf_ann *ann;             /* where announcements are gathered (caller-owned) */
-    uint32_t running;           /* version of the image it runs */
-    uint16_t robot;             /* its id, in its reports */
+    const tp_bootapi *api; /* SHA-256 and Ed25519 (a robot: the loader's table) */
+    const uint8_t *keys;   /* the key block the loader trusts (a robot: api->keys()) */
+    tp_rf_ann *ann;        /* where announcements are gathered (caller-owned) */
+    uint32_t running;      /* version of the image it runs */
+    uint16_t robot;        /* its id, in its reports */
 } tp_reflash_rx_cfg;
 
 typedef struct tp_reflash_rx {
     tp_reflash_rx_cfg cfg;
-    uint8_t state;              /* TP_RF_STATE_* */
+    uint8_t state; /* TP_RF_STATE_* */
     uint8_t session;
     uint8_t k, payload;
-    uint8_t kind;               /* TP_RF_KIND_*: of the image held or being received */
-    uint8_t gate;               /* the caller's: 1 when it may verify a signature now */
-    uint16_t pages, page;       /* page: the first it lacks (in its decoder) */
-    uint32_t version, size;     /* of the image held or being received */
-    uint8_t hash0[TP_RF_HASH_LEN]; /* page 0's hash, from the announcement: names the image */
-    uint8_t hash[TP_RF_HASH_LEN];  /* the hash `page` must have */
+    uint8_t kind;                      /* TP_RF_KIND_*: of the image held or being received */
+    uint8_t gate;                      /* the caller's: 1 when it may verify a signature now */
+    uint16_t pages, page;              /* page: the first it lacks (in its decoder) */
+    uint32_t version, size;            /* of the image held or being received */
+    uint8_t hash0[TP_RF_HASH_LEN];     /* page 0's hash, from the announcement: names the image */
+    uint8_t hash[TP_RF_HASH_LEN];      /* the hash `page` must have */
     uint8_t key_id[TP_SIG_KEY_ID_LEN]; /* of the key that signed the announcement */
-    uint8_t report_due;         /* a POLL asked; cleared by report or suppression */
+    uint8_t report_due;                /* a POLL asked; cleared by report or suppression */
     uint8_t report_slot;
-    uint8_t report_again;       /* the slot of its second report (0: none) */
-    uint8_t polls;              /* POLLs answered: jitters the slot */
-    uint8_t roll_call;          /* the last POLL was a roll call: no suppression */
-    uint8_t confirmed;          /* a CONFIRM of its session held its bit: silent at roll calls
+    uint8_t report_again;             /* the slot of its second report (0: none) */
+    uint8_t polls;                    /* POLLs answered: jitters the slot */
+    uint8_t roll_call;                /* the last POLL was a roll call: no suppression */
+    uint8_t confirmed;                /* a CONFIRM of its session held its bit: silent at roll calls
                                    (cleared by any new transfer or session) */
     uint8_t tally[TP_RF_TALLY_BYTES]; /* VERIFIED robots of its block overheard (TALLY), relayed
                                    in its own TALLY (cleared with `confirmed`) */
@@ -266,27 +268,27 @@ typedef int (*tp_reflash_read_fn)(void *ctx, uint32_t off, uint8_t *dst, uint32_
 typedef struct tp_reflash_tx_cfg {
     tp_reflash_read_fn read;
     void *read_ctx;
-    uint32_t size;              /* bytes sent: image, trailer, signature block */
-    uint32_t version;           /* its trailer's version */
-    uint8_t kind;               /* TP_RF_KIND_IMAGE, or _KEYS for a key update */
+    uint32_t size;               /* bytes sent: image, trailer, signature block */
+    uint32_t version;            /* its trailer's version */
+    uint8_t kind;                /* TP_RF_KIND_IMAGE, or _KEYS for a key update */
     const uint8_t *announce_sig; /* TP_RF_SIG_BYTES: the signature block's key id, then the
                                    reflash_block's signature (made when the image was signed) */
-    const tp_bootapi *api;      /* SHA-256 for the page chain */
+    const tp_bootapi *api;       /* SHA-256 for the page chain */
     uint8_t session;
-    uint8_t window;             /* report slots after each POLL (0: 16) */
-    uint8_t announce_every;     /* rounds between copies of the announcement (0: 64: its
+    uint8_t window;          /* report slots after each POLL (0: 16) */
+    uint8_t announce_every;  /* rounds between copies of the announcement (0: 64: its
                                    four messages cost what one ANNOUNCE every 16 rounds did) */
-    uint8_t max_rounds_page;    /* rounds on one page before giving up (0: 64) */
-    uint8_t quiet;              /* roll calls without a new confirmation before INCOMPLETE,
+    uint8_t max_rounds_page; /* rounds on one page before giving up (0: 64) */
+    uint8_t quiet;           /* roll calls without a new confirmation before INCOMPLETE,
                                    at least (0: 8) */
-    uint8_t confirm;            /* silent windows before leaving a page, at most (0: 2;
+    uint8_t confirm;         /* silent windows before leaving a page, at most (0: 2;
                                    fewer when the loss estimate is low) */
-    uint16_t loss_hint;         /* the operator's loss estimate, per mille */
-    uint16_t swarm;             /* robots expected (0: 1): sizes each page's first batch;
+    uint16_t loss_hint;      /* the operator's loss estimate, per mille */
+    uint16_t swarm;          /* robots expected (0: 1): sizes each page's first batch;
                                    DONE once this many are confirmed */
-    uint8_t *confirmed;         /* caller-owned: bit (id % 8) of byte id / 8 set when robot id
+    uint8_t *confirmed;      /* caller-owned: bit (id % 8) of byte id / 8 set when robot id
                                    confirmed VERIFIED in this session (cleared by init) */
-    uint32_t confirmed_len;     /* its bytes: for the robot ids in use, at least swarm bits */
+    uint32_t confirmed_len;  /* its bytes: for the robot ids in use, at least swarm bits */
 } tp_reflash_tx_cfg;
 
 /* INCOMPLETE: roll calls without a new confirmation ran out before
@@ -295,57 +297,57 @@ enum { TP_RF_TX_RUNNING = 0, TP_RF_TX_DONE = 1, TP_RF_TX_GAVE_UP = 2, TP_RF_TX_I
 
 typedef struct tp_reflash_tx {
     tp_reflash_tx_cfg cfg;
-    uint8_t sig[TP_RF_SIG_BYTES];   /* a copy of cfg.announce_sig */
-    uint8_t hash[TP_RF_PAGES_MAX][TP_RF_HASH_LEN];  /* the page chain: hash[p] of page p */
+    uint8_t sig[TP_RF_SIG_BYTES];                  /* a copy of cfg.announce_sig */
+    uint8_t hash[TP_RF_PAGES_MAX][TP_RF_HASH_LEN]; /* the page chain: hash[p] of page p */
     uint16_t pages;
-    uint16_t page;              /* the page being served (= pages: all served) */
-    uint16_t loaded;            /* the page in buf (0xFFFF: none) */
-    uint16_t served;            /* pages before it had their first batch */
-    uint16_t next_seed;         /* of the next coded packet */
-    uint8_t status;             /* TP_RF_TX_* */
-    uint8_t silent;             /* silent windows in a row */
+    uint16_t page;      /* the page being served (= pages: all served) */
+    uint16_t loaded;    /* the page in buf (0xFFFF: none) */
+    uint16_t served;    /* pages before it had their first batch */
+    uint16_t next_seed; /* of the next coded packet */
+    uint8_t status;     /* TP_RF_TX_* */
+    uint8_t silent;     /* silent windows in a row */
     uint8_t rounds_page;
     uint8_t want_announce;
     /* the batch being sent */
-    uint8_t b_announce, b_ann_part, b_poll;  /* b_ann_part: the next of the ANNOUNCE's messages */
-    uint16_t b_seed;            /* next uncoded seed */
-    uint16_t b_sys, b_left;     /* uncoded, coded DATA still to send */
-    uint16_t sent_page;         /* DATA sent for the page since it was (re)started */
-    uint8_t b_roll;             /* the batch's POLL is a roll call */
-    uint8_t b_confirm;          /* copies of the batch's CONFIRMs still to send */
-    uint32_t b_conf_id;         /* the next robot id a CONFIRM may cover */
+    uint8_t b_announce, b_ann_part, b_poll; /* b_ann_part: the next of the ANNOUNCE's messages */
+    uint16_t b_seed;                        /* next uncoded seed */
+    uint16_t b_sys, b_left;                 /* uncoded, coded DATA still to send */
+    uint16_t sent_page;                     /* DATA sent for the page since it was (re)started */
+    uint8_t b_roll;                         /* the batch's POLL is a roll call */
+    uint8_t b_confirm;                      /* copies of the batch's CONFIRMs still to send */
+    uint32_t b_conf_id;                     /* the next robot id a CONFIRM may cover */
     /* ranges of TP_RF_CONFIRM_IDS ids in which a robot's word was heard: in
      * this window (dirty), and those the batch's CONFIRMs cover (due) */
     uint8_t conf_dirty[TP_RF_CONFIRM_RANGES_BYTES];
     uint8_t conf_due[TP_RF_CONFIRM_RANGES_BYTES];
-    uint8_t b_window;           /* its window */
+    uint8_t b_window; /* its window */
     /* the roll call */
-    uint32_t n_confirmed;       /* bits set in cfg.confirmed */
-    uint32_t roll_calls;        /* roll calls sent */
-    uint32_t confirms;          /* CONFIRM messages sent */
-    uint8_t stale;              /* roll calls in a row without a new confirmation */
+    uint32_t n_confirmed; /* bits set in cfg.confirmed */
+    uint32_t roll_calls;  /* roll calls sent */
+    uint32_t confirms;    /* CONFIRM messages sent */
+    uint8_t stale;        /* roll calls in a row without a new confirmation */
     /* the reports of the window */
     uint16_t r_count;
-    uint16_t r_page;            /* the lowest page reported lacking */
-    uint8_t r_deficit;          /* the largest deficit at r_page */
-    uint8_t r_at_page;          /* reports at r_page */
-    uint8_t r_rank;             /* rank of the worst report */
-    uint8_t r_idle;             /* a robot not in this transfer */
-    uint16_t r_new;             /* robots confirmed in this window */
-    uint32_t r_words;           /* robots' words heard in this window (again or not) */
-    float loss;                 /* the estimate */
+    uint16_t r_page;   /* the lowest page reported lacking */
+    uint8_t r_deficit; /* the largest deficit at r_page */
+    uint8_t r_at_page; /* reports at r_page */
+    uint8_t r_rank;    /* rank of the worst report */
+    uint8_t r_idle;    /* a robot not in this transfer */
+    uint16_t r_new;    /* robots confirmed in this window */
+    uint32_t r_words;  /* robots' words heard in this window (again or not) */
+    float loss;        /* the estimate */
     uint32_t rounds;
-    uint32_t sent;              /* messages sent */
-    uint32_t reports;           /* reports heard */
-    uint32_t refused_reports;   /* reports of REFUSED robots */
-    uint32_t bad_reports;       /* malformed, of another session, or VERIFIED of another
+    uint32_t sent;                 /* messages sent */
+    uint32_t reports;              /* reports heard */
+    uint32_t refused_reports;      /* reports of REFUSED robots */
+    uint32_t bad_reports;          /* malformed, of another session, or VERIFIED of another
                                    version or of a robot id beyond cfg.confirmed */
-    uint32_t passes;            /* systematic passes sent */
-    uint32_t repairs;           /* coded batches sent */
-    uint32_t backs;             /* returns to an earlier page */
-    uint8_t behind;             /* robots known to lack the pages after the one it went back
+    uint32_t passes;               /* systematic passes sent */
+    uint32_t repairs;              /* coded batches sent */
+    uint32_t backs;                /* returns to an earlier page */
+    uint8_t behind;                /* robots known to lack the pages after the one it went back
                                    to (they dropped them): those get a page's first batch */
-    uint8_t buf[TP_RF_PAGE_BYTES];  /* the page served */
+    uint8_t buf[TP_RF_PAGE_BYTES]; /* the page served */
 } tp_reflash_tx;
 
 /* Reads the image once, last page first (the page chain), and clears
