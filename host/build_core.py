@@ -22,7 +22,7 @@ ROOT = os.path.join(HERE, "repo") if os.path.isdir(os.path.join(HERE, "repo")) \
     else os.path.dirname(HERE)
 # the parts list (mk/parts.mk), read by its reader beside this script
 sys.path.insert(0, HERE)
-import fwparts  # noqa: E402
+import fwparts
 
 PARTS = fwparts.read(ROOT)
 # the firmware parts in the one translation unit (boards and drivers are

@@ -19,7 +19,7 @@ def read(root: str) -> dict:
         with open(path, encoding="utf-8") as f:
             text = f.read()
     except OSError as e:
-        raise SystemExit(f"tripatrol build: cannot read the parts list {path}: {e.strerror}")
+        raise SystemExit(f"tripatrol build: cannot read the parts list {path}: {e.strerror}") from None
     out = {}
     for line in text.replace("\\\n", " ").splitlines():
         line = line.strip()

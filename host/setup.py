@@ -31,7 +31,7 @@ ROOT = os.path.join(HERE, SDIST_TREE) if os.path.isdir(os.path.join(HERE, SDIST_
 
 # the parts list (mk/parts.mk), read by its reader beside this script
 sys.path.insert(0, HERE)
-import fwparts  # noqa: E402
+import fwparts
 
 
 def tree_dirs():

@@ -8,16 +8,24 @@ import importlib.metadata
 import importlib.util
 import os
 import subprocess
-import sys
 
 import pytest
 
 import tripatrol
+from helpers import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HOST = os.path.join(ROOT, "host")
-sys.path.insert(0, HOST)
-import fwparts  # noqa: E402
+
+
+def host_module(name: str, file: str):
+    """A module of host/ that is no module of the package (the build's own)."""
+    spec = importlib.util.spec_from_file_location(name, os.path.join(HOST, file))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+fwparts = host_module("tp_fwparts", "fwparts.py")
 
 
 def make_var(name: str) -> list:
@@ -27,10 +35,7 @@ def make_var(name: str) -> list:
 
 
 def build_core():
-    spec = importlib.util.spec_from_file_location("tp_build_core", os.path.join(HOST, "build_core.py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return host_module("tp_build_core", "build_core.py")
 
 
 def test_every_listed_part_is_a_part_folder():
