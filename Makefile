@@ -51,9 +51,10 @@ SANITIZE    := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-
 HOST_CFLAGS := $(C_STRICT) -g -O1
 HOST_TEST_CFLAGS := $(HOST_CFLAGS) $(SANITIZE)
 # The host's builds of the core take the host's fast id lookups
-# (host/csrc/idmatch_simd.h); the robot's keep the plain C.
-SIMD_LOOKUP := -DTP_IDMATCH_SIMD='"idmatch_simd.h"'
-HOST_FAST   := $(SIMD_LOOKUP) -Ihost/csrc
+# (HOST_SIMD_HEADER of the parts list, in host/csrc); the robot's keep the
+# plain C.
+SIMD_LOOKUP := -DTP_IDMATCH_SIMD='"$(HOST_SIMD_HEADER)"'
+HOST_FAST   := $(SIMD_LOOKUP) $(addprefix -I,$(HOST_UNIT_DIRS))
 
 # C unit tests of the core: every tests/c/test_*.c, linked with the whole
 # C core, under the sanitizers.

@@ -42,6 +42,9 @@ HOST_UNIT = [os.path.join(ROOT, d) for d in PARTS["HOST_UNIT_DIRS"]]
 HOST_SEPARATE = [os.path.join(ROOT, d) for d in PARTS["HOST_SEPARATE_DIRS"]]
 HOST_SEPARATE_GLOB = PARTS["HOST_SEPARATE_PREFIX"][0] + "*.c"
 HOST_CDEFS = os.path.join(ROOT, "host", "cdefs")
+# the host's fast id lookups: the header (of the host's C) that the core's
+# idmatch.h includes by the name TP_IDMATCH_SIMD gives
+SIMD_LOOKUP = '-DTP_IDMATCH_SIMD="%s"' % PARTS["HOST_SIMD_HEADER"][0]
 
 
 def _c_files():
@@ -90,9 +93,7 @@ ffibuilder.set_source(
     # costs a factor of three in robot-steps per second.
     extra_compile_args=["-O3", "-std=gnu99", "-Wall", "-Wno-unused-function",
                         "-fno-semantic-interposition",
-                        # the host's fast id lookups, the header the core's
-                        # idmatch.h includes by this name (from csrc/)
-                        '-DTP_IDMATCH_SIMD="idmatch_simd.h"', "-pthread"],
+                        SIMD_LOOKUP, "-pthread"],
     # the emulator's world steps on POSIX threads (libc has them since glibc 2.34)
     extra_link_args=["-pthread"],
 )

@@ -34,6 +34,11 @@ HOST_DRIVER_SRC := firmware/drivers/rone_motor/rone_motion.c \
                    firmware/drivers/rone_motor/rone_odom.c \
                    firmware/drivers/rone_ir/rone_ir.c
 
+# The host's fast id lookups (SSE2, NEON): the header of the host's C
+# (HOST_UNIT_DIRS) that the core's idmatch.h includes where a build defines
+# TP_IDMATCH_SIMD as its name (every host build of the core; a robot's never).
+HOST_SIMD_HEADER := idmatch_simd.h
+
 # Host-only C: every .c of these folders in the one unit (host/csrc), and
 # the stand-in for the r-one's own loader, its files (rb_*.c) units of
 # their own (host/ronebl; its host programs are not in the core).

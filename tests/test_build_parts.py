@@ -66,6 +66,14 @@ def test_make_part_lists_are_the_file_s():
     assert make_var("FW_FLASH_PARTS") == parts["PARTS_FLASH"]
 
 
+def test_make_and_the_python_build_name_the_same_fast_lookups():
+    simd = make_var("SIMD_LOOKUP")
+    assert simd == [build_core().SIMD_LOOKUP]
+    header = fwparts.read(ROOT)["HOST_SIMD_HEADER"]
+    assert simd == [f'-DTP_IDMATCH_SIMD="{header[0]}"']
+    assert any(os.path.isfile(os.path.join(ROOT, d, header[0])) for d in make_var("HOST_UNIT_DIRS"))
+
+
 @pytest.mark.parametrize("line", ["PARTS_ROBOT := $(wildcard firmware/*)",
                                   "PARTS_ROBOT += core",
                                   "ifeq ($(X),y)"])
