@@ -47,7 +47,7 @@ def pytest_sessionfinish(session, exitstatus):
 # host programs), or when it is named in SLOW_FILES below: what measured
 # longest otherwise (installing packages, long emulated runs, the replay
 # corpus).  make check leaves them out; make test runs everything.
-SLOW_HELPERS = ("build_needs", "qemu_needs")
+SLOW_HELPERS = ("helpers.build_needs", "helpers.qemu_needs")
 # (each took 12 s or more on two loaded cores, or compiles a C core)
 SLOW_FILES = frozenset({
     "test_package_install.py", "test_replay_mutants.py", "test_replay_verdicts.py",
