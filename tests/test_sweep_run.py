@@ -213,8 +213,12 @@ def test_sigkill_then_resume_gives_the_uninterrupted_table(tmp_path, capsys):
     journal = results.journal_path(str(out))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [os.path.join(ROOT, "tests"),
                                                                      os.environ.get("PYTHONPATH")])))
-    # folding every 0.05 s, so that the kill may also land in a fold
+    # folding every 0.05 s, so that the kill may also land in a fold; each
+    # cell 0.05 s longer (outside its measured seconds), so that the cells
+    # left after the 8th (a second or more) outlast this loop's read and kill
     proc = subprocess.Popen([sys.executable, "-c", "import tripatrol.sweep.results as r; r.FOLD_SECONDS = 0.05; "
+                             "import time, tripatrol.sweep.cell as c; f = c.run_cell; "
+                             "c.run_cell = lambda p: (time.sleep(0.05), f(p))[1]; "
                              "import sys; from tripatrol.cli import main; sys.exit(main(sys.argv[1:]))",
                              "sweep", path, "-o", str(out), "--scheduler", "serial"],
                             cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
