@@ -140,8 +140,8 @@ pytest: $(STAMP)
 	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile tests
 
 # ---- make check: the fast tier, run on every change --------------------------
-# The C format check, the core's C unit tests (ASan, UBSan) and the Python
-# tests not marked slow (tests/conftest.py: no QEMU, no cross build, no
+# The C format check, the core's C unit tests (ASan, UBSan), ruff (make
+# lint's) and the Python tests not marked slow (tests/conftest.py: no QEMU, no cross build, no
 # package install).  It installs nothing: it needs the .venv of make setup
 # and says so without it, or when the C changed since the package's C core
 # was built (make setup rebuilds it; make test does so itself).
@@ -151,6 +151,7 @@ check-py:
 	@test -x $(PY) || { echo "make check: no $(VENV) here: run make setup once (it installs the package)"; exit 2; }
 	@test -z "$$(find $(C_SOURCES) $(C_HEADERS) $(CDEFS) mk/parts.mk host/build_core.py -newer $(STAMP) 2>/dev/null | head -1)" -a -f $(STAMP) || \
 	    { echo "make check: the C changed since the package's C core was built: run make setup (or make test)"; exit 2; }
+	$(RUFF_CHECK)
 	$(PY) -m pytest -q -n $(NPROC) --dist loadfile -m "not slow" tests
 
 bench: $(STAMP) $(BENCH_EXTRA)
