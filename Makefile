@@ -91,13 +91,18 @@ SKIP = @echo "skipped: $(1) (install $(2))"; \
        if [ "$$CI" = true ]; then echo "CI must skip nothing: $(1)"; exit 1; fi
 
 # Later parts of the build add their own rules and test steps in mk/*.mk
-# (TEST_EXTRA collects extra steps of `make test`, BENCH_EXTRA of `make bench`).
-TEST_EXTRA  :=
-BENCH_EXTRA :=
+# (TEST_EXTRA collects extra steps of `make test`, BENCH_EXTRA of `make bench`,
+# FUZZ_TARGETS the libFuzzer targets the fuzz runs of mk/firmware.mk run).
+TEST_EXTRA   :=
+BENCH_EXTRA  :=
+FUZZ_TARGETS :=
 # The build's own rules first (an ARM image, a host C test suite), then
 # every part's fragment.
 include mk/rules.mk
 -include $(filter-out mk/parts.mk mk/rules.mk,$(wildcard mk/*.mk))
+# (a rule's prerequisites are expanded as make reads it: the fuzz runs'
+# programs are named here, once every fragment has added its targets)
+fuzz-short-run fuzz-long fuzz-merge: $(FUZZ_BINS)
 
 .PHONY: all setup demo test check check-py ctest pytest bench firmware firmware-size clean
 

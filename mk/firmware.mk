@@ -24,7 +24,7 @@ FUZZ_FLAGS := $(HOST_CFLAGS) $(FW_INCS) -Ihost/csrc \
               -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 FUZZ_TIME  ?= 3
 FUZZ_RUNS  ?= 5000000
-FUZZ_TARGETS := wire node frame logrec logcan snapshot boot crypto ed25519 rlnc rone_ir
+FUZZ_TARGETS += wire node frame logrec logcan snapshot boot crypto ed25519 rlnc rone_ir
 FUZZ_BINS   = $(patsubst %,build/fuzz/fuzz_%,$(FUZZ_TARGETS))
 # Per target libFuzzer options of the runs (not of merges): inputs long
 # enough for every path (the longest frame and an overlong one; logger,
@@ -96,7 +96,9 @@ fuzz-short:
 	$(MAKE) --no-print-directory fuzz-short-run
 
 # New inputs go to build/fuzz/short-*/ (the committed corpus is only read).
-fuzz-short-run: $(FUZZ_BINS)
+# (fuzz-short-run, fuzz-long and fuzz-merge build FUZZ_BINS: the Makefile
+# names them once every fragment has added to FUZZ_TARGETS)
+fuzz-short-run:
 	@set -e; for t in $(FUZZ_TARGETS); do \
 	    $(FUZZ_OPTS_CASE); \
 	    mkdir -p build/fuzz/short-$$t; \
@@ -108,7 +110,7 @@ fuzz-short-run: $(FUZZ_BINS)
 	done
 
 # A failure stops the loop and fails (its input is build/fuzz/crash-*).
-fuzz-long: $(FUZZ_BINS)
+fuzz-long:
 	@set -e; for t in $(FUZZ_TARGETS); do \
 	    $(FUZZ_OPTS_CASE); \
 	    mkdir -p build/fuzz/work-$$t; \
@@ -123,7 +125,7 @@ fuzz-long: $(FUZZ_BINS)
 
 # Keep the committed corpus small: the seeds plus a minimal set covering the
 # same edges (-use_counters=0: edge coverage only, not hit counts).
-fuzz-merge: $(FUZZ_BINS)
+fuzz-merge:
 	@set -e; for t in $(FUZZ_TARGETS); do \
 	    rm -rf build/fuzz/merged-$$t; mkdir -p build/fuzz/merged-$$t build/fuzz/work-$$t; \
 	    build/fuzz/fuzz_$$t -merge=1 -use_counters=0 build/fuzz/merged-$$t tests/fuzz/corpus/$$t \

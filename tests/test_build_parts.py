@@ -74,6 +74,16 @@ def test_make_and_the_python_build_name_the_same_fast_lookups():
     assert any(os.path.isfile(os.path.join(ROOT, d, header[0])) for d in make_var("HOST_UNIT_DIRS"))
 
 
+def test_the_fuzz_runs_build_every_fuzz_target():
+    # fragments read after mk/firmware.mk add targets too (mk/replay.mk: tape)
+    r = subprocess.run(["make", "-n", "-B", "--no-print-directory", "fuzz-short-run"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120, check=True)
+    targets = make_var("FUZZ_TARGETS")
+    assert "tape" in targets
+    for t in targets:
+        assert f"-o build/fuzz/fuzz_{t} " in r.stdout, t
+
+
 @pytest.mark.parametrize("line", ["PARTS_ROBOT := $(wildcard firmware/*)",
                                   "PARTS_ROBOT += core",
                                   "ifeq ($(X),y)"])
