@@ -104,6 +104,14 @@ include mk/rules.mk
 # programs are named here, once every fragment has added its targets)
 fuzz-short-run fuzz-long fuzz-merge: $(FUZZ_BINS)
 
+# The robot images (mk/boards.mk) and what they cost: `make firmware-size`
+# reports the core alone (mk/firmware.mk) and every image, and fails when an
+# image is over its budget (docs/BOARDS.md).  Part of `make test`
+# (added to TEST_EXTRA before the test rule below takes it).
+firmware: firmware-images
+firmware-size: firmware-images-size
+TEST_EXTRA += firmware-size
+
 .PHONY: all setup demo test check check-py ctest pytest bench firmware firmware-size clean
 
 all: setup
@@ -161,13 +169,6 @@ check-py:
 
 bench: $(STAMP) $(BENCH_EXTRA)
 	$(PY) tools/bench.py
-
-# The robot images (mk/boards.mk) and what they cost: `make firmware-size`
-# reports the core alone (mk/firmware.mk) and every image, and fails when an
-# image is over its budget (docs/BOARDS.md).  Part of `make test`.
-firmware: firmware-images
-firmware-size: firmware-images-size
-TEST_EXTRA += firmware-size
 
 clean:
 	rm -rf build host/build host/dist host/*.egg-info host/tripatrol/_core*.so .pytest_cache

@@ -84,6 +84,18 @@ def test_the_fuzz_runs_build_every_fuzz_target():
         assert f"-o build/fuzz/fuzz_{t} " in r.stdout, t
 
 
+def test_make_test_runs_every_step_the_fragments_add():
+    # make's database (-p, nothing run: -q) holds the test rule's prerequisites
+    # as make expanded them where it read the rule
+    r = subprocess.run(["make", "-pq", "--no-print-directory", "test"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    rules = [line for line in r.stdout.splitlines() if line.startswith("test: ")]
+    assert len(rules) == 1, rules
+    steps = make_var("TEST_EXTRA")
+    assert "firmware-size" in steps and "fuzz-short" in steps
+    assert set(steps) <= set(rules[0].split()[1:])
+
+
 @pytest.mark.parametrize("line", ["PARTS_ROBOT := $(wildcard firmware/*)",
                                   "PARTS_ROBOT += core",
                                   "ifeq ($(X),y)"])
