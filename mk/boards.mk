@@ -10,7 +10,8 @@
 #
 # Images:
 #   lm3s8962        the r-one robot (radio and MSP430 bottom board on the
-#                   shared SPI bus, CAN, UART0 log)
+#                   shared SPI bus, IR, motors, UART0 log; no CAN: the IR
+#                   receivers have CAN0's pins)
 #   lm3s8962-qemu   the r-one board built for QEMU's lm3s6965evb: no
 #                   radio, no CAN (QEMU models neither), profile records on
 #   lm3s8962-qemu-fault   the QEMU image with a deliberate UsageFault after 3
@@ -59,6 +60,12 @@ BOARD_STACK    ?= 2048
 # every driver's folder is an include dir (firmware/drivers/<driver>/<driver>.h)
 BOARD_INCS   := -Ifirmware/boards/lm3s -Ifirmware/boards/lm3s8962 \
                 $(addprefix -I,$(wildcard firmware/drivers/*)) $(FW_FLASH_INCS) $(call part_incs,$(PARTS_NAV))
+# No image of the board has a CAN sink (board.h: BOARD_CAN is 0 in each, the
+# r-one's IR receivers 0 and 1 on CAN0's pins, QEMU modelling no CAN), so
+# the robot part links no CAN framing (TP_ROBOT_CAN=0; a build with
+# BOARD_CAN=1 must set TP_ROBOT_CAN=1, board.h refuses it otherwise).
+BOARD_DEFS   := -DTP_ROBOT_CAN=0
+
 # the robot images' board: every file of it but the gateway's main; the
 # image's CRC (HELLO) and the hand-over to the r-one's own loader (its
 # state page: the flash driver)
@@ -82,7 +89,7 @@ BOARD_HDRS := $(FW_HEADERS) $(FW_FLASH_HEADERS) $(wildcard firmware/boards/lm3s/
 
 # $(call board_image,name,sources,extra cflags,linker script): mk/rules.mk's
 # arm_image, as build/firmware/<name>/tripatrol.elf (.bin, .hex, .map)
-board_image = $(call arm_image,$(1),$(BOARD_OUT)/$(1)/tripatrol.elf,$(2),$(BOARD_INCS) $(3),$(4),$(BOARD_STACK),$(BOARD_HDRS) mk/boards.mk)
+board_image = $(call arm_image,$(1),$(BOARD_OUT)/$(1)/tripatrol.elf,$(2),$(BOARD_DEFS) $(BOARD_INCS) $(3),$(4),$(BOARD_STACK),$(BOARD_HDRS) mk/boards.mk)
 
 # The swarm re-flash path of the image for the tpboot-lm3s8962 map: the
 # robot's engine and its codec (not the gateway's), the announcement and

@@ -4,7 +4,9 @@
 #
 #   make bootproto    rewrite firmware/boot/include/tripatrol/bootproto.h
 #                     from protocol/boot.json (tools/gen_bootproto.py)
-#   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test)
+#   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test);
+#                     test_bootnoverify.c with firmware/boot built
+#                     TP_BOOT_VERIFY=0 (an application's staging)
 #   make arm-boot     firmware/boot/src cross-compiled for the Cortex-M3
 #                     with -Werror, and its size (in make test when
 #                     arm-none-eabi-gcc is installed)
@@ -31,9 +33,17 @@ BOOT_ARM_CRYPTO := $(patsubst firmware/crypto/src/%.c,build/arm-boot/crypto/%.o,
 bootproto:
 	$(PYTHON) tools/gen_bootproto.py
 
-$(eval $(call host_ctest,boot,$(wildcard tests/boot/test_*.c),$(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) \
-    $(TEST_SIGN_SRC),$(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) -Itests/boot,$(BOOT_HDR) host/bootsim/simflash.h \
-    $(wildcard tests/boot/*.h) tests/crypto/ed25519_sign.h))
+BOOT_CTEST_LINK := $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) $(TEST_SIGN_SRC)
+BOOT_CTEST_INC  := $(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) -Itests/boot
+BOOT_CTEST_DEPS := $(BOOT_HDR) host/bootsim/simflash.h $(wildcard tests/boot/*.h) tests/crypto/ed25519_sign.h \
+                   mk/bootcore.mk
+$(eval $(call host_ctest,boot,$(filter-out %/test_bootnoverify.c,$(wildcard tests/boot/test_*.c)),\
+    $(BOOT_CTEST_LINK),$(BOOT_CTEST_INC),$(BOOT_CTEST_DEPS)))
+# test_bootnoverify: the image check and the staging of an application's
+# build (TP_BOOT_VERIFY=0, the tpboot robot image's), firmware/boot built
+# with it too
+$(eval $(call host_ctest,boot,tests/boot/test_bootnoverify.c,$(BOOT_CTEST_LINK),-DTP_BOOT_VERIFY=0 \
+    $(BOOT_CTEST_INC),$(BOOT_CTEST_DEPS)))
 
 build/arm-boot/%.o: firmware/boot/src/%.c $(BOOT_HDR)
 	@mkdir -p $(@D)
