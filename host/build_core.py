@@ -31,7 +31,7 @@ FIRMWARE_PARTS = PARTS["PARTS_ROBOT"] + PARTS["PARTS_NAV"]
 DRIVER_FILES = PARTS["HOST_DRIVER_SRC"]
 DRIVER_INC = sorted({os.path.join(ROOT, os.path.dirname(f)) for f in DRIVER_FILES})
 # parts compiled as translation units of their own: the boot loader logic,
-# SHA-256/HMAC and the swarm re-flash, for the re-flash world
+# SHA-256, SHA-512 and Ed25519 and the swarm re-flash, for the re-flash world
 SEPARATE_PARTS = PARTS["PARTS_FLASH"]
 FIRMWARE_SRC = [os.path.join(ROOT, "firmware", p, "src") for p in FIRMWARE_PARTS]
 FIRMWARE_INC = [os.path.join(ROOT, "firmware", p, "include")

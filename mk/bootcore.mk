@@ -3,7 +3,9 @@
 # a simulated flash that loses power on demand (host/bootsim/simflash.c).
 #
 #   make bootproto    rewrite firmware/boot/include/tripatrol/bootproto.h
-#                     from protocol/boot.json (tools/gen_bootproto.py)
+#                     from protocol/boot.json: an alias of `make protocol`
+#                     (mk/protocol.mk; tools/gen_bootproto.py is its boot
+#                     backend)
 #   make ctest-boot   tests/boot/test_*.c, ASan + UBSan (in make test);
 #                     test_bootnoverify.c with firmware/boot built
 #                     TP_BOOT_VERIFY=0 (an application's staging)
@@ -30,8 +32,7 @@ BOOT_ARM_OBJ := $(patsubst firmware/boot/src/%.c,build/arm-boot/%.o,$(BOOT_SRC))
 BOOT_ARM_CRYPTO := $(patsubst firmware/crypto/src/%.c,build/arm-boot/crypto/%.o,$(BOOT_CRYPTO_SRC))
 
 .PHONY: bootproto arm-boot
-bootproto:
-	$(PYTHON) tools/gen_bootproto.py
+bootproto: protocol
 
 BOOT_CTEST_LINK := $(BOOT_SRC) $(BOOT_CRYPTO_SRC) $(SIMFLASH_SRC) $(TEST_SIGN_SRC)
 BOOT_CTEST_INC  := $(BOOT_INC) $(SIMFLASH_INC) $(TEST_SIGN_INC) -Itests/boot

@@ -79,7 +79,7 @@ RBQ_BOARD := firmware/boards/tpboot/uart_poll.c firmware/boards/tpboot/mstime.c 
 RBQ_RONEBL_SRC := $(RBQ_DIR)/main.c $(RONEBL_SRC) $(RBQ_BOARD)
 RBQ_APP_SRC := $(RBQ_DIR)/testapp.c firmware/boards/lm3s/jump.c firmware/boards/lm3s/ronebl.c \
                firmware/boards/lm3s/ramflash.c $(RONEBL_APP) firmware/boot/src/crc32.c \
-               firmware/log/src/logrec.c firmware/log/src/frame.c $(RBQ_BOARD)
+               firmware/log/src/logcodec.c firmware/log/src/frame.c $(RBQ_BOARD)
 RBQ_DEPS := $(RONEBL_HDR) $(wildcard $(RBQ_DIR)/*.h firmware/boards/lm3s/*.h) mk/ronebl.mk
 # (each image its objects: mk/rules.mk's arm_image)
 rbq-ronebl_OBJDIR  := $(RBQ_OUT)/obj-ronebl
