@@ -1,5 +1,5 @@
 /* Unit tests of the log records, the logger and the CAN mapping
- * (firmware/log/src/logrec.c, logcan.c), under ASan and UBSan. */
+ * (firmware/log/src: logcodec.c, logger.c, lognode.c, logcan.c), under ASan and UBSan. */
 #include <string.h>
 
 #include "check.h"

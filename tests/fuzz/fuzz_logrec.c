@@ -1,8 +1,8 @@
 /* fuzz_logrec.c - libFuzzer target: log records, host commands, the logger.
  *
- * The robot's half (firmware/log/src/logrec.c: tp_log_encode,
- * tp_log_cmd_decode, the tp_logger) against the host's half
- * (firmware/log/src/logcodec.c: tp_log_decode, tp_log_cmd_encode).  The first input
+ * The robot's half (tp_log_encode, tp_log_cmd_decode; the tp_logger of
+ * firmware/log/src/logger.c) against the host's half (tp_log_decode,
+ * tp_log_cmd_encode), both in firmware/log/src/logcodec.c.  The first input
  * byte chooses what the rest is (buffers are copied to their exact size,
  * so ASan sees any access past them):
  *
