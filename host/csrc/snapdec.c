@@ -6,11 +6,16 @@
 const char *tp_snap_strerror(int rc)
 {
     switch (rc) {
-    case TP_SNAP_OK: return "ok";
-    case TP_SNAP_ELEN: return "its length does not match its contents";
-    case TP_SNAP_ELAYOUT: return "it was made by another core layout";
-    case TP_SNAP_ERANGE: return "a value is out of its range";
-    default: return 0;
+    case TP_SNAP_OK:
+        return "ok";
+    case TP_SNAP_ELEN:
+        return "its length does not match its contents";
+    case TP_SNAP_ELAYOUT:
+        return "it was made by another core layout";
+    case TP_SNAP_ERANGE:
+        return "a value is out of its range";
+    default:
+        return 0;
     }
 }
 
@@ -23,10 +28,22 @@ static uint8_t *snapdec_at(tp_node *n, const tp_snap_field *f, size_t k)
 static void snapdec_store(uint8_t *p, unsigned width, uint64_t v)
 {
     switch (width) {
-    case 1: *p = (uint8_t)v; break;
-    case 2: { const uint16_t x = (uint16_t)v; memcpy(p, &x, 2); break; }
-    case 4: { const uint32_t x = (uint32_t)v; memcpy(p, &x, 4); break; }
-    default: memcpy(p, &v, 8); break;
+    case 1:
+        *p = (uint8_t)v;
+        break;
+    case 2: {
+        const uint16_t x = (uint16_t)v;
+        memcpy(p, &x, 2);
+        break;
+    }
+    case 4: {
+        const uint32_t x = (uint32_t)v;
+        memcpy(p, &x, 4);
+        break;
+    }
+    default:
+        memcpy(p, &v, 8);
+        break;
     }
 }
 

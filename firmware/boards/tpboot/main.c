@@ -49,7 +49,8 @@ int main(void)
     tpb_ms_init(sysclk);
 #if TPBOOT_QEMU
     (void)tp_bootmap_of(TP_MAP_TPBOOT_QEMU_CODE, &map);
-    tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size, map.page);
+    tp_lm3s_ramflash_init(&ramflash, &flash, map.run_base, map.stage_base + map.slot_size,
+                          map.page);
 #else
     (void)tp_bootmap_of(TP_MAP_TPBOOT_LM3S8962_CODE, &map);
     /* the loader's code and its own key block stay out of the driver's

@@ -9,7 +9,8 @@
 #include "tripatrol/node.h"
 #include "tripatrol/snapshot.h"
 
-typedef char bbox_snap_parts_fit[((TP_SNAP_MAX + TP_LOG_SNAP_DATA_MAX - 1) / TP_LOG_SNAP_DATA_MAX <= 255) ? 1 : -1];
+typedef char bbox_snap_parts_fit
+    [((TP_SNAP_MAX + TP_LOG_SNAP_DATA_MAX - 1) / TP_LOG_SNAP_DATA_MAX <= 255) ? 1 : -1];
 
 int tp_logger_snap_due(const tp_logger *l, const struct tp_node *n)
 {
@@ -75,15 +76,17 @@ void tp_logger_bbox_input_drained(tp_logger *l, const struct tp_node *n, const t
     l->bb_round = tp_node_now(n);
     tp_log_rec_start(&r, TP_LOG_INPUT, l->robot, l->bb_round);
     ri->moved = in != 0 && in->moved ? 1u : 0u;
-    ri->astray = in == 0 ? 0u
-               : in->moved == TP_MOVED_ELSEWHERE ? 1u
-               : in->moved == TP_MOVED_GAVE_UP ? 2u : 0u;
+    ri->astray = in == 0                           ? 0u
+                 : in->moved == TP_MOVED_ELSEWHERE ? 1u
+                 : in->moved == TP_MOVED_GAVE_UP   ? 2u
+                                                   : 0u;
     for (i = 0; in != 0 && i < in->n; i++) {
         const tp_rx *m = &in->rx[i];
         /* what the core could not take is not recorded as taken: it drops
          * messages over 31 bytes whatever they say */
         const uint8_t len = (uint8_t)(m->len > 31u ? 31u : m->len);
-        if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MSGS_MAX && ri->part < TP_LOG_INPUT_PARTS - 1u) {
+        if ((size_t)ri->msgs_len + 2u + len > TP_LOG_INPUT_MSGS_MAX &&
+            ri->part < TP_LOG_INPUT_PARTS - 1u) {
             ri->more = 1;
             (void)tp_logger_put(l, &r);
             if (drain != 0)
@@ -119,11 +122,14 @@ void tp_log_output_digest(tp_log_output *o, const tp_outbox *out, uint8_t n_even
     unsigned i;
     memset(o, 0, sizeof *o);
     o->ir_len = out->ir_len;
-    o->ir_crc = tp_frame_crc(out->ir, out->ir_len > TP_IR_PAYLOAD_MAX ? TP_IR_PAYLOAD_MAX : out->ir_len);
-    o->n_radio = (uint8_t)(out->n_radio > TP_LOG_OUTPUT_RADIO_MAX ? TP_LOG_OUTPUT_RADIO_MAX : out->n_radio);
+    o->ir_crc =
+        tp_frame_crc(out->ir, out->ir_len > TP_IR_PAYLOAD_MAX ? TP_IR_PAYLOAD_MAX : out->ir_len);
+    o->n_radio =
+        (uint8_t)(out->n_radio > TP_LOG_OUTPUT_RADIO_MAX ? TP_LOG_OUTPUT_RADIO_MAX : out->n_radio);
     for (i = 0; i < o->n_radio && i < TP_RADIO_TX_MAX; i++) {
-        const uint8_t len = (uint8_t)(out->radio_len[i] > TP_RADIO_PAYLOAD_MAX ? TP_RADIO_PAYLOAD_MAX
-                                                                               : out->radio_len[i]);
+        const uint8_t len =
+            (uint8_t)(out->radio_len[i] > TP_RADIO_PAYLOAD_MAX ? TP_RADIO_PAYLOAD_MAX
+                                                               : out->radio_len[i]);
         o->radio[i].mtype = len > 0 ? out->radio[i][0] : 0u;
         o->radio[i].len = len;
         o->radio[i].crc = tp_frame_crc(out->radio[i], len);

@@ -8,7 +8,8 @@ uint16_t tp_crc16(const uint8_t *data, size_t len, uint16_t crc)
     for (i = 0; i < len; i++) {
         crc ^= (uint16_t)((uint16_t)data[i] << 8);
         for (b = 0; b < 8; b++)
-            crc = (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ TP_FRAME_CRC_POLY) : (uint16_t)(crc << 1);
+            crc =
+                (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ TP_FRAME_CRC_POLY) : (uint16_t)(crc << 1);
     }
     return crc;
 }
@@ -142,8 +143,8 @@ int tp_frame_decoder_feed(tp_frame_decoder *d, uint8_t byte, uint8_t *record)
     return n - 2;
 }
 
-int tp_frame_decoder_push(tp_frame_decoder *d, const uint8_t *data, size_t len,
-                          size_t *consumed, uint8_t *record)
+int tp_frame_decoder_push(tp_frame_decoder *d, const uint8_t *data, size_t len, size_t *consumed,
+                          uint8_t *record)
 {
     size_t i;
     for (i = 0; i < len; i++) {

@@ -7,11 +7,15 @@
 
 #include "tripatrol/bytes.h"
 
-typedef char logcodec_round_fits[(TP_LOG_ROUND_LEN(TP_LOG_ROUND_NBR_MAX, TP_LOG_ROUND_OWNED_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
-typedef char logcodec_drops_fit[(TP_LOG_DROPS_LEN(TP_LOG_DROPS_COUNT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char logcodec_round_fits
+    [(TP_LOG_ROUND_LEN(TP_LOG_ROUND_NBR_MAX, TP_LOG_ROUND_OWNED_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char
+    logcodec_drops_fit[(TP_LOG_DROPS_LEN(TP_LOG_DROPS_COUNT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 typedef char logcodec_text_fits[(TP_LOG_TEXT_LEN(TP_LOG_TEXT_TEXT_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
-typedef char logcodec_input_fits[(TP_LOG_INPUT_LEN(TP_LOG_INPUT_MSGS_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
-typedef char logcodec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char
+    logcodec_input_fits[(TP_LOG_INPUT_LEN(TP_LOG_INPUT_MSGS_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
+typedef char
+    logcodec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
 /* The records of scalar fields only come from their lists in
  * proto_records.h (TP_LOG_FIXED_RECORDS): a field of n bytes is put and
  * got by LC_PUT_n / LC_GET_n, big-endian. */
@@ -23,11 +27,15 @@ typedef char logcodec_output_fits[(TP_LOG_OUTPUT_LEN(TP_LOG_OUTPUT_RADIO_MAX) <=
 #define LC_GET_2 tp_get16
 #define LC_GET_3 tp_get24
 #define LC_GET_4 tp_get32
-#define LC_BYTES(m, f, n) + n
+#define LC_BYTES(m, f, n) +n
 #define LC_PUT(m, f, n) p = LC_PUT_##n(p, r->u.m.f);
-#define LC_GET(m, f, n) out->u.m.f = LC_GET_##n(p); p += n;
+#define LC_GET(m, f, n)         \
+    out->u.m.f = LC_GET_##n(p); \
+    p += n;
 /* each list's widths add up to its length */
-#define LC_FITS(T, m) typedef char logcodec_##m##_is_fixed[(TP_LOG_HDR_LEN TP_LOG_##T##_FIELDS(LC_BYTES)) == TP_LOG_##T##_LEN ? 1 : -1];
+#define LC_FITS(T, m)                    \
+    typedef char logcodec_##m##_is_fixed \
+        [(TP_LOG_HDR_LEN TP_LOG_##T##_FIELDS(LC_BYTES)) == TP_LOG_##T##_LEN ? 1 : -1];
 TP_LOG_FIXED_RECORDS(LC_FITS)
 
 typedef char logcodec_snap_fits[(TP_LOG_SNAP_LEN(TP_LOG_SNAP_DATA_MAX) <= TP_LOG_MAX_LEN) ? 1 : -1];
@@ -35,13 +43,20 @@ typedef char logcodec_snap_fits[(TP_LOG_SNAP_LEN(TP_LOG_SNAP_DATA_MAX) <= TP_LOG
 const char *tp_log_strerror(int rc)
 {
     switch (rc) {
-    case TP_LOG_OK: return "ok";
-    case TP_LOG_ESHORT: return "shorter than its type needs";
-    case TP_LOG_ELONG: return "longer than its type allows";
-    case TP_LOG_ETYPE: return "a type code this side does not know";
-    case TP_LOG_EFIELD: return "a field out of its range";
-    case TP_LOG_ENOTUS: return "a command for another robot";
-    default: return 0;
+    case TP_LOG_OK:
+        return "ok";
+    case TP_LOG_ESHORT:
+        return "shorter than its type needs";
+    case TP_LOG_ELONG:
+        return "longer than its type allows";
+    case TP_LOG_ETYPE:
+        return "a type code this side does not know";
+    case TP_LOG_EFIELD:
+        return "a field out of its range";
+    case TP_LOG_ENOTUS:
+        return "a command for another robot";
+    default:
+        return 0;
     }
 }
 
@@ -76,10 +91,10 @@ size_t tp_log_len(const tp_log_rec *r)
     if (r->robot == TP_ROBOT_NONE)
         return 0;
     switch (r->type) {
-#define LC_LEN(T, m)                                          \
-    case TP_LOG_##T:                                          \
+#define LC_LEN(T, m) \
+    case TP_LOG_##T: \
         return TP_LOG_##T##_VALID(&r->u.m) ? TP_LOG_##T##_LEN : 0;
-    TP_LOG_FIXED_RECORDS(LC_LEN)
+        TP_LOG_FIXED_RECORDS(LC_LEN)
 #undef LC_LEN
     case TP_LOG_ROUND:
         if (!tp_log_round_ok(&r->u.round))
@@ -129,16 +144,15 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
     p = tp_put16(p, r->round);
     p = tp_put8(p, r->seq);
     switch (r->type) {
-#define LC_ENCODE(T, m)                 \
-    case TP_LOG_##T:                    \
-        TP_LOG_##T##_FIELDS(LC_PUT)     \
-        break;
-    TP_LOG_FIXED_RECORDS(LC_ENCODE)
+#define LC_ENCODE(T, m) \
+    case TP_LOG_##T:    \
+        TP_LOG_##T##_FIELDS(LC_PUT) break;
+        TP_LOG_FIXED_RECORDS(LC_ENCODE)
 #undef LC_ENCODE
     case TP_LOG_ROUND: {
         const tp_log_round *o = &r->u.round;
         p = tp_put8(p, (uint8_t)((o->role << 7) | (o->pstate << 4) | (o->trunc_nbr << 3) |
-                                     (o->trunc_owned << 2) | o->reserved));
+                                 (o->trunc_owned << 2) | o->reserved));
         p = tp_put24(p, o->cur);
         p = tp_put8(p, o->n_known);
         p = tp_put8(p, o->n_nbr);
@@ -149,7 +163,7 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
             const tp_log_owned_tri *t = &o->owned[i];
             p = tp_put24(p, t->tri);
             p = tp_put8(p, (uint8_t)((t->valid << 7) | (t->never << 6) | (t->edge_never << 3) |
-                                         t->reserved));
+                                     t->reserved));
             p = tp_put16(p, t->age);
             p = tp_put16(p, t->visits);
             for (k = 0; k < 3; k++)
@@ -172,8 +186,8 @@ size_t tp_log_encode(const tp_log_rec *r, uint8_t *buf, size_t cap)
         break;
     case TP_LOG_INPUT: {
         const tp_log_input *in = &r->u.input;
-        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) | (in->astray << 1) |
-                                 in->reserved));
+        p = tp_put8(p, (uint8_t)((in->moved << 7) | (in->more << 6) | (in->part << 3) |
+                                 (in->astray << 1) | in->reserved));
         memcpy(p, in->msgs, in->msgs_len);
         p += in->msgs_len;
         break;
@@ -286,14 +300,14 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
     p = buf + TP_LOG_HDR_LEN;
 
     switch (out->type) {
-#define LC_NEED(T, m)                   \
-    case TP_LOG_##T:                    \
-        if (len < TP_LOG_##T##_LEN)     \
-            return TP_LOG_ESHORT;       \
-        if (len > TP_LOG_##T##_LEN)     \
-            return TP_LOG_ELONG;        \
+#define LC_NEED(T, m)               \
+    case TP_LOG_##T:                \
+        if (len < TP_LOG_##T##_LEN) \
+            return TP_LOG_ESHORT;   \
+        if (len > TP_LOG_##T##_LEN) \
+            return TP_LOG_ELONG;    \
         break;
-    TP_LOG_FIXED_RECORDS(LC_NEED)
+        TP_LOG_FIXED_RECORDS(LC_NEED)
 #undef LC_NEED
     case TP_LOG_ROUND:
     case TP_LOG_DROPS:
@@ -309,13 +323,11 @@ int tp_log_decode(const uint8_t *buf, size_t len, tp_log_rec *out)
         return TP_LOG_EFIELD;
 
     switch (out->type) {
-#define LC_DECODE(T, m)                                   \
-    case TP_LOG_##T:                                      \
-        TP_LOG_##T##_FIELDS(LC_GET)                       \
-        if (!TP_LOG_##T##_VALID(&out->u.m))               \
-            return TP_LOG_EFIELD;                         \
+#define LC_DECODE(T, m)                                                                       \
+    case TP_LOG_##T:                                                                          \
+        TP_LOG_##T##_FIELDS(LC_GET) if (!TP_LOG_##T##_VALID(&out->u.m)) return TP_LOG_EFIELD; \
         break;
-    TP_LOG_FIXED_RECORDS(LC_DECODE)
+        TP_LOG_FIXED_RECORDS(LC_DECODE)
 #undef LC_DECODE
     case TP_LOG_ROUND: {
         tp_log_round *o = &out->u.round;
@@ -484,7 +496,7 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
     if (c->type == TP_LOG_CMD_SET_LOG) {
         const tp_log_set_log *s = &c->u.set_log;
         p = tp_put8(p, (uint8_t)((s->event << 7) | (s->round << 6) | (s->drops << 5) |
-                                     (s->text << 4) | (s->bbox << 3) | s->reserved));
+                                 (s->text << 4) | (s->bbox << 3) | s->reserved));
         p = tp_put8(p, s->round_period);
         p = tp_put8(p, s->drops_period);
         p = tp_put8(p, s->hello_period);
@@ -495,4 +507,3 @@ size_t tp_log_cmd_encode(const tp_log_cmd *c, uint8_t *buf, size_t cap)
     }
     return (size_t)(p - buf);
 }
-

@@ -101,7 +101,8 @@ void tp_logger_on_event(void *ctx, const tp_event *e)
         /* the digest covers the EVENT payload: everything the record says */
         uint8_t buf[TP_LOG_EVENT_LEN];
         if (tp_log_encode(&r, buf, sizeof buf) == TP_LOG_EVENT_LEN) {
-            l->bb_ev_crc = tp_crc16(buf + TP_LOG_HDR_LEN, TP_LOG_EVENT_LEN - TP_LOG_HDR_LEN, l->bb_ev_crc);
+            l->bb_ev_crc =
+                tp_crc16(buf + TP_LOG_HDR_LEN, TP_LOG_EVENT_LEN - TP_LOG_HDR_LEN, l->bb_ev_crc);
             l->bb_events++;
         }
     }
@@ -158,7 +159,8 @@ int tp_logger_command(tp_logger *l, tp_time now, const uint8_t *buf, size_t len)
     if (c.robot != l->robot && c.robot != TP_ROBOT_NONE)
         return TP_LOG_ENOTUS;
     if (rc != TP_LOG_OK) {
-        logger_ack(l, now, c.type, c.token, rc == TP_LOG_ETYPE ? TP_LOG_ACK_UNKNOWN : TP_LOG_ACK_BAD);
+        logger_ack(l, now, c.type, c.token,
+                   rc == TP_LOG_ETYPE ? TP_LOG_ACK_UNKNOWN : TP_LOG_ACK_BAD);
         return rc;
     }
     switch (c.type) {
@@ -257,4 +259,3 @@ int tp_logger_pop_can(tp_logger *l, tp_can_frame *out, int max)
         logger_drop_oldest(l, len);
     return n;
 }
-

@@ -41,8 +41,8 @@ static int tx_load(tp_reflash_tx *tx, unsigned page)
     if (tx->loaded == page)
         return 0;
     tx->loaded = TX_NO_PAGE;
-    if (tp_reflash_page(tx_read, tx, tx->cfg.size, page, page + 1u < tx->pages ? tx->hash[page + 1u] : NULL,
-                        tx->buf) == 0)
+    if (tp_reflash_page(tx_read, tx, tx->cfg.size, page,
+                        page + 1u < tx->pages ? tx->hash[page + 1u] : NULL, tx->buf) == 0)
         return -1;
     tx->loaded = (uint16_t)page;
     return 0;
@@ -209,8 +209,8 @@ static size_t tx_data(tp_reflash_tx *tx, uint8_t *out, int systematic)
     out[3] = (uint8_t)(seed >> 8);
     {
         const unsigned k = tx_k(tx, tx->page);
-        if (tp_rlnc_encode(tx->buf, (size_t)k * TP_RF_PAYLOAD, k, TP_RF_PAYLOAD, seed, out + TP_RF_DATA_HEAD,
-                           TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
+        if (tp_rlnc_encode(tx->buf, (size_t)k * TP_RF_PAYLOAD, k, TP_RF_PAYLOAD, seed,
+                           out + TP_RF_DATA_HEAD, TP_RF_PAYLOAD) != TP_RF_PAYLOAD)
             return 0;
     }
     tx->sent_page++;
@@ -245,8 +245,9 @@ static size_t tx_confirm_msg(tp_reflash_tx *tx, uint8_t *out)
         bits = 65536u; /* robot ids are u16 */
     for (;;) {
         while (id < bits && (!tx_range_due(tx, id / TP_RF_CONFIRM_IDS) || !tx_is_confirmed(tx, id)))
-            id = !tx_range_due(tx, id / TP_RF_CONFIRM_IDS) ? id - id % TP_RF_CONFIRM_IDS + TP_RF_CONFIRM_IDS
-               : id + ((id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u);
+            id = !tx_range_due(tx, id / TP_RF_CONFIRM_IDS)
+                     ? id - id % TP_RF_CONFIRM_IDS + TP_RF_CONFIRM_IDS
+                     : id + ((id & 7u) == 0 && tx->cfg.confirmed[id / 8u] == 0 ? 8u : 1u);
         if (id < bits)
             break;
         if (tx->b_confirm <= 1u || tx->b_conf_id == 0) {

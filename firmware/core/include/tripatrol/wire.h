@@ -89,17 +89,17 @@ typedef struct tp_owner_msg {
 typedef struct tp_request {
     tp_robot_id patroller, owner;
     uint8_t seq;
-    uint8_t arrived;  /* 1: record the arrival in `tri` (from `from`) first */
-    tp_tri_id tri;    /* the triangle the patroller stands in */
-    tp_tri_id from;   /* the triangle it came from, or TP_TRI_NONE */
-    uint8_t since;    /* rounds since it arrived (arrived = 1), else 0 */
+    uint8_t arrived; /* 1: record the arrival in `tri` (from `from`) first */
+    tp_tri_id tri;   /* the triangle the patroller stands in */
+    tp_tri_id from;  /* the triangle it came from, or TP_TRI_NONE */
+    uint8_t since;   /* rounds since it arrived (arrived = 1), else 0 */
 } tp_request;
 
 typedef struct tp_reply {
     tp_robot_id owner, patroller;
     uint8_t seq;
-    uint8_t status;   /* tp_reply_status */
-    tp_tri_id tri;    /* the triangle asked about */
+    uint8_t status; /* tp_reply_status */
+    tp_tri_id tri;  /* the triangle asked about */
     /* status OK only: */
     tp_tri_id next;
     tp_robot_id next_owner;
@@ -108,7 +108,7 @@ typedef struct tp_reply {
 } tp_reply;
 
 typedef struct tp_msg {
-    uint8_t type; /* tp_msg_type (REPLY and REFUSAL both use u.reply) */
+    uint8_t type;       /* tp_msg_type (REPLY and REFUSAL both use u.reply) */
     union tp_msg_body { /* named: Python reads it through cffi */
         tp_beacon beacon;
         tp_owner_msg owner;
@@ -140,7 +140,7 @@ static inline tp_drop tp_wire_decode_beacon(const uint8_t *buf, size_t len, tp_b
         if (out->id != TP_ROBOT_NONE)
             return TP_DROP_NONE;
     }
-    {   /* (never TP_DROP_NONE: said so that a compiler knows *out is set) */
+    { /* (never TP_DROP_NONE: said so that a compiler knows *out is set) */
         const tp_drop d = tp_wire_beacon_drop(buf, len);
         return d != TP_DROP_NONE ? d : TP_DROP_BAD_FIELD;
     }

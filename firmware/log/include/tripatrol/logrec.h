@@ -53,7 +53,7 @@ void tp_log_drops_from_node(tp_log_rec *r, const struct tp_node *n, uint32_t los
 #error "TP_LOG_RING must be in TP_LOG_MAX_LEN+1..65535"
 #endif
 
-#define TP_LOG_DEFAULT_ROUND_PERIOD 1  /* ROUND every round */
+#define TP_LOG_DEFAULT_ROUND_PERIOD 1 /* ROUND every round */
 #define TP_LOG_DEFAULT_DROPS_PERIOD 10
 #define TP_LOG_DEFAULT_HELLO_PERIOD 20 /* a host that joins late learns who speaks */
 #define TP_LOG_DEFAULT_SNAP_PERIOD 100 /* black box: rounds between snapshots */
@@ -76,8 +76,10 @@ typedef struct tp_logger {
     uint32_t snap_cut;   /* snapshots abandoned or put off: no room */
     uint16_t round_ms;
     uint32_t image_len, image_crc; /* the running image, for HELLO (0: not known) */
-    uint8_t loader_ok;  /* 1: ENTER_LOADER can be honoured (the robot has a loader to hand over to) */
-    uint8_t loader_req; /* set by ENTER_LOADER: 1 + the mode asked for; the owner acts on it and clears it */
+    uint8_t
+        loader_ok; /* 1: ENTER_LOADER can be honoured (the robot has a loader to hand over to) */
+    uint8_t
+        loader_req; /* set by ENTER_LOADER: 1 + the mode asked for; the owner acts on it and clears it */
     uint32_t queued; /* records queued */
     uint32_t lost;   /* records lost: ring full */
     uint16_t head;   /* ring: first byte of the oldest record */

@@ -89,13 +89,13 @@ typedef struct tp_robot {
     volatile uint8_t ticks; /* rounds the tick asked for (wraps) */
     volatile uint8_t moved; /* the port reported a move ended (TP_MOVED_*) */
     /* Written by the main loop only (so no update of one is lost): */
-    uint8_t ticks_run;      /* ticks answered */
-    tp_frame_decoder cmd;   /* host commands arriving as bytes */
-    tp_console console;     /* and the console's command lines among them */
+    uint8_t ticks_run;    /* ticks answered */
+    tp_frame_decoder cmd; /* host commands arriving as bytes */
+    tp_console console;   /* and the console's command lines among them */
     tp_rx rx[TP_ROBOT_INBOX_MAX];
     tp_outbox out;
-    tp_tri_id move_to;      /* the last move started (TP_TRI_NONE: none), for MOVE_END */
-    uint16_t move_rounds;   /* rounds since it started (saturating) */
+    tp_tri_id move_to;    /* the last move started (TP_TRI_NONE: none), for MOVE_END */
+    uint16_t move_rounds; /* rounds since it started (saturating) */
 } tp_robot;
 
 void tp_robot_cfg_default(tp_robot_cfg *cfg, tp_robot_id id, uint8_t role);
