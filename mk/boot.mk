@@ -30,7 +30,10 @@ TPB_OUT    := build/firmware
 # The portable engines and the simulated flash (mk/bootcore.mk names them
 # BOOT_SRC and SIMFLASH_SRC; read here by the same globs, as this file may
 # be read first).
-TPB_CORE   := $(wildcard firmware/boot/src/*.c)
+# the loader as a program (platform-free, firmware/boot), then the rest of
+# the boot library
+TPB_PROG   := firmware/boot/src/tpboot.c
+TPB_CORE   := $(filter-out $(TPB_PROG),$(wildcard firmware/boot/src/*.c))
 # the image check's SHA-256, SHA-512 and Ed25519 (mk/crypto.mk's CRYPTO_SRC, read later)
 TPB_CRYPTO := $(wildcard firmware/crypto/src/*.c)
 TPB_SIM    := $(wildcard host/bootsim/simflash.c)
@@ -41,7 +44,7 @@ TPB_HDRS   := $(wildcard firmware/boot/include/tripatrol/*.h firmware/crypto/inc
                  firmware/drivers/lm3s_flash/*.h firmware/boards/lm3s/*.h)
 TPB_STACK  := 2048
 # the loader's own pieces, then the LM3S layer's start-up and clock
-TPB_COMMON := $(TPB_DIR)/main.c $(TPB_DIR)/tpboot.c $(TPB_DIR)/keys.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
+TPB_COMMON := $(TPB_DIR)/main.c $(TPB_PROG) $(TPB_DIR)/keys.c $(TPB_DIR)/uart_poll.c $(TPB_DIR)/mstime.c \
               firmware/boards/lm3s/jump.c firmware/boards/lm3s/startup.c firmware/boards/lm3s/clock.c \
               $(TPB_CORE) $(TPB_CRYPTO)
 TPBOOT_PUBKEYS ?=
@@ -106,7 +109,7 @@ firmware: tpboot-images
 TEST_EXTRA += tpboot-images
 
 # ---- the host program -------------------------------------------------------
-TPB_HOST_SRC := host/bootsim/main.c host/bootsim/simwire.c $(TPB_DIR)/tpboot.c $(TPB_CORE) $(TPB_CRYPTO) $(TPB_SIM)
+TPB_HOST_SRC := host/bootsim/main.c host/bootsim/simwire.c $(TPB_PROG) $(TPB_CORE) $(TPB_CRYPTO) $(TPB_SIM)
 TPB_HOST_DEPS := $(TPB_HOST_SRC) $(TPB_HDRS) $(wildcard host/bootsim/*.h) mk/boot.mk
 TPB_HOST_FLAGS := $(C_STRICT) -g -Ifirmware/boot/include -Ifirmware/crypto/include \
                   -I$(TPB_DIR) -Ihost/bootsim

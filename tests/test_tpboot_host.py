@@ -1,5 +1,5 @@
 """tripatrol's boot loader as a host program (build/boot/tpboot-host-asan:
-the boards' logic, firmware/boards/tpboot/tpboot.c, over the simulated
+the loader program's logic, firmware/boot/src/tpboot.c, over the simulated
 flash kept in a file), driven with raw bytes over its TCP port: XMODEM-1K
 blocks and Stellaris packets built here from protocol/boot.json, images
 sealed here from boot.json too (tests/helpers/tpboot_wire.py).

@@ -1,6 +1,6 @@
 /* main.c - tpboot-host: tripatrol's boot loader as a host program.
  *
- * It runs the boards' own logic (firmware/boards/tpboot/tpboot.c: decide,
+ * It runs the boards' own logic (firmware/boot/src/tpboot.c: decide,
  * install, the wait window, the serial port's two protocols, RUN and
  * RESET) over the simulated flash (simflash.c) kept in a file, and serves
  * the port over TCP or a pty instead of UART0.  See usage() for the
@@ -19,7 +19,7 @@
 #include "simflash.h"
 #include "keyin.h"
 #include "simwire.h"
-#include "tpboot.h"
+#include "tripatrol/tpboot.h"
 #include "tripatrol/bootapi.h"
 #include "tripatrol/bootimage.h"
 #include "tripatrol/bootkeys.h"

@@ -3,7 +3,7 @@
  * interrupt is ever enabled, and UART0 carries only protocol bytes. */
 #include "board.h"
 #include "lm3s.h"
-#include "tpboot.h"
+#include "tripatrol/tpboot.h"
 #include "tripatrol/bootproto.h"
 #if !TPBOOT_QEMU
 #include "lm3s_flash.h"

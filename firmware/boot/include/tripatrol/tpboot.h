@@ -2,8 +2,8 @@
  * tpboot.h - tripatrol's boot loader as a program: what it does at reset
  * and while it serves its serial port, over any platform.
  *
- * The same logic runs on the LM3S8962 (main.c with the flash driver), under
- * QEMU (main.c with ramflash.c) and on the host (host/bootsim/main.c over a
+ * The same logic runs on the LM3S8962 (firmware/boards/tpboot/main.c with
+ * the flash driver), under QEMU (that main.c with ramflash.c) and on the host (host/bootsim/main.c over a
  * simulated flash); the platform only moves bytes, tells the time and
  * carries out "run" and "reset".
  *
@@ -25,8 +25,8 @@
  * Bytes to send collect in t->out (the caller sends them after each call,
  * then sets t->out.len = 0).  No globals: the caller owns the tpboot.
  */
-#ifndef TPBOOT_H
-#define TPBOOT_H
+#ifndef TRIPATROL_TPBOOT_H
+#define TRIPATROL_TPBOOT_H
 
 #include <stdint.h>
 
@@ -88,4 +88,4 @@ void tpboot_poll(tpboot *t, uint32_t now_ms);
  * verified just now (t->info). */
 tpboot_do tpboot_next(tpboot *t);
 
-#endif /* TPBOOT_H */
+#endif /* TRIPATROL_TPBOOT_H */

@@ -1,5 +1,5 @@
 /* tpboot.c - the boot loader's logic over any platform (tpboot.h). */
-#include "tpboot.h"
+#include "tripatrol/tpboot.h"
 
 #include <stddef.h>
 
