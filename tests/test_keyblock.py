@@ -10,7 +10,6 @@ import hashlib
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 
@@ -162,25 +161,18 @@ def test_no_build_output_holds_the_private_key(tmp_path):
     is found in the loaders (so the scan does see key material), and a file
     with the seed planted in it is caught."""
     pub = pub_file(tmp_path)
-    copies = tmp_path / "build"
+    # into a build directory of its own: the other tests' QEMU loaders keep
+    # reading build/firmware, where a keyed loader would refuse their images
+    out = tmp_path / "build" / "firmware"
     os.makedirs(os.path.dirname(LOCK), exist_ok=True)
     with open(LOCK, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # no other test's make meanwhile
-        try:
-            r = subprocess.run(["make", "-s", "-j2", "tpboot-images", "firmware-images",
-                                f"TPBOOT_PUBKEYS={pub}"], cwd=ROOT, capture_output=True, text=True,
-                               timeout=900)
-            assert r.returncode == 0, r.stdout + r.stderr
-            files = built_files(os.path.join(ROOT, "build"))
-            for p in files:
-                dst = copies / os.path.relpath(p, ROOT)
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(p, dst)
-            key_c = (tmp_path / "key.c")
-            shutil.copyfile(os.path.join(ROOT, "build", "firmware", "tpboot-lm3s8962", "key.c"), key_c)
-        finally:
-            # the loaders as the other tests expect them: no key
-            subprocess.run(["make", "-s", "-j2", "tpboot-images"], cwd=ROOT, capture_output=True, timeout=900)
+        r = subprocess.run(["make", "-s", "-j2", "tpboot-images", "firmware-images", f"TPBOOT_PUBKEYS={pub}",
+                            f"TPB_OUT={out}", f"BOARD_OUT={out}"], cwd=ROOT, capture_output=True, text=True,
+                           timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    copies = tmp_path / "build"
+    key_c = out / "tpboot-lm3s8962" / "key.c"
     scanned = built_files(str(copies))
     assert len(scanned) >= 10 and any(p.endswith("tpboot.bin") for p in scanned)
     found = {p: leaks(p, secrets_of(SEED)) for p in scanned}
