@@ -8,6 +8,8 @@
 #ifndef TRIPATROL_CHECK_H
 #define TRIPATROL_CHECK_H
 
+#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 
 static int check_failures_;
@@ -44,6 +46,17 @@ static int check_failed_;
             fprintf(stderr, "FAILED: %s\n", #fn);                          \
         }                                                                  \
     } while (0)
+
+/* n bytes from 2n hex digits (test vectors written as hex strings) */
+static inline void check_unhex(const char *s, uint8_t *out, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        unsigned v;
+        sscanf(s + 2 * i, "%2x", &v);
+        out[i] = (uint8_t)v;
+    }
+}
 
 static int check_report(const char *suite)
 {

@@ -17,16 +17,6 @@
 #include "tripatrol/ed25519.h"
 #include "tripatrol/sha512.h"
 
-static void unhex(const char *s, uint8_t *out, size_t n)
-{
-    size_t i;
-    for (i = 0; i < n; i++) {
-        unsigned v;
-        sscanf(s + 2 * i, "%2x", &v);
-        out[i] = (uint8_t)v;
-    }
-}
-
 typedef struct rfc_vector {
     const char *name, *pub, *sig;
     const char *msg; /* hex; NULL: SHA-512("abc") */
@@ -91,11 +81,11 @@ typedef struct vec {
 
 static void load(const rfc_vector *r, vec *v)
 {
-    unhex(r->pub, v->pub, 32);
-    unhex(r->sig, v->sig, 64);
+    check_unhex(r->pub, v->pub, 32);
+    check_unhex(r->sig, v->sig, 64);
     if (r->msg) {
         v->len = strlen(r->msg) / 2;
-        unhex(r->msg, v->msg, v->len);
+        check_unhex(r->msg, v->msg, v->len);
     } else {
         v->len = TP_SHA512_LEN;
         CHECK_EQ(tp_sha512((const uint8_t *)"abc", 3, v->msg), 0);
@@ -221,7 +211,7 @@ static void test_non_canonical_s_is_refused(void)
     static vec v;
     uint8_t l[32], sig[64];
     int k;
-    unhex(l_hex, l, 32);
+    check_unhex(l_hex, l, 32);
     for (k = 0; k < 5; k++) {
         load(&rfc[k], &v);
         memcpy(sig, v.sig, 64);
@@ -245,7 +235,7 @@ static void test_the_identity_key_forges_nothing(void)
 {
     uint8_t pub[32] = {1}, sig[64] = {0};
     static const char b_hex[] = "5866666666666666666666666666666666666666666666666666666666666666";
-    unhex(b_hex, sig, 32);
+    check_unhex(b_hex, sig, 32);
     sig[32] = 1;
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 0);
     CHECK_EQ(tp_ed25519_verify(sig, (const uint8_t *)"any message", 11, pub), 0);
@@ -273,7 +263,7 @@ static void test_which_public_keys_are_accepted(void)
     uint8_t pub[32];
     unsigned i, y;
     for (i = 0; i < 8; i++) {
-        unhex(small[i], pub, 32);
+        check_unhex(small[i], pub, 32);
         CHECK_EQ(tp_ed25519_pubkey_ok(pub), 0);
     }
     /* y = p + y' for y' = 0..18 (2^255 - 19 + y'), either sign: y >= p */
@@ -292,7 +282,7 @@ static void test_which_public_keys_are_accepted(void)
     pub[0] = 1;
     pub[31] = 0x80;
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 0);
-    unhex(small[1], pub, 32);
+    check_unhex(small[1], pub, 32);
     pub[31] |= 0x80;
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 0);
     /* y = 2 and y = 7: no x (not on the curve); y = 3 is */
@@ -305,11 +295,11 @@ static void test_which_public_keys_are_accepted(void)
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 1);
     pub[31] = 0x80; /* and so is its negative */
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 1);
-    unhex(mixed, pub, 32);
+    check_unhex(mixed, pub, 32);
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 1);
     /* TEST 1's key with its sign bit flipped is -A, a key like any other
      * (TEST 1's signature fails under it: test_every_bit_flip_is_refused) */
-    unhex(rfc[0].pub, pub, 32);
+    check_unhex(rfc[0].pub, pub, 32);
     pub[31] ^= 0x80;
     CHECK_EQ(tp_ed25519_pubkey_ok(pub), 1);
 }

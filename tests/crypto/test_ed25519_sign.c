@@ -11,16 +11,6 @@
 #include "tripatrol/ed25519.h"
 #include "tripatrol/sha512.h"
 
-static void unhex(const char *s, uint8_t *out, size_t n)
-{
-    size_t i;
-    for (i = 0; i < n; i++) {
-        unsigned v;
-        sscanf(s + 2 * i, "%2x", &v);
-        out[i] = (uint8_t)v;
-    }
-}
-
 typedef struct sign_vector {
     const char *name, *secret, *pub, *sig, *msg; /* msg NULL: SHA-512("abc") */
 } sign_vector;
@@ -50,12 +40,12 @@ static void test_rfc8032_signatures(void)
     for (k = 0; k < 4; k++) {
         uint8_t seed[32], pub[32], want_pub[32], sig[64], want[64], msg[64];
         size_t len;
-        unhex(rfc[k].secret, seed, 32);
-        unhex(rfc[k].pub, want_pub, 32);
-        unhex(rfc[k].sig, want, 64);
+        check_unhex(rfc[k].secret, seed, 32);
+        check_unhex(rfc[k].pub, want_pub, 32);
+        check_unhex(rfc[k].sig, want, 64);
         if (rfc[k].msg) {
             len = strlen(rfc[k].msg) / 2;
-            unhex(rfc[k].msg, msg, len);
+            check_unhex(rfc[k].msg, msg, len);
         } else {
             len = TP_SHA512_LEN;
             CHECK_EQ(tp_sha512((const uint8_t *)"abc", 3, msg), 0);

@@ -11,21 +11,11 @@
 #include "tripatrol/sha256.h"
 
 /* n bytes of hex into out */
-static void unhex(const char *s, uint8_t *out, size_t n)
-{
-    size_t i;
-    for (i = 0; i < n; i++) {
-        unsigned v;
-        sscanf(s + 2 * i, "%2x", &v);
-        out[i] = (uint8_t)v;
-    }
-}
-
 /* whether the first n bytes of d are those of hex h */
 static int same_hex(const uint8_t *d, const char *h, size_t n)
 {
     uint8_t want[TP_SHA256_LEN];
-    unhex(h, want, n);
+    check_unhex(h, want, n);
     return memcmp(d, want, n) == 0;
 }
 

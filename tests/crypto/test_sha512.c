@@ -9,20 +9,10 @@
 #include "check.h"
 #include "tripatrol/sha512.h"
 
-static void unhex(const char *s, uint8_t *out, size_t n)
-{
-    size_t i;
-    for (i = 0; i < n; i++) {
-        unsigned v;
-        sscanf(s + 2 * i, "%2x", &v);
-        out[i] = (uint8_t)v;
-    }
-}
-
 static int same_hex(const uint8_t *d, const char *h)
 {
     uint8_t want[TP_SHA512_LEN];
-    unhex(h, want, TP_SHA512_LEN);
+    check_unhex(h, want, TP_SHA512_LEN);
     return memcmp(d, want, TP_SHA512_LEN) == 0;
 }
 
